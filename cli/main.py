@@ -1,0 +1,38 @@
+"""The ``toeid`` console script: one sub-command per module in this folder."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import typer
+
+import toeid
+
+app = typer.Typer(
+    name="toeid",
+    help="Identify passive toes and transmissions of legged robots; predict what a gait costs.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"toeid {toeid.__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool,
+        typer.Option("--version", callback=_version, is_eager=True, help="Print the version."),
+    ] = False,
+) -> None:
+    """Identify passive toes and transmissions of legged robots; predict what a gait costs."""
+
+
+def main() -> None:
+    """Entry point of the console script."""
+    app()

@@ -1,0 +1,87 @@
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import pytest
+
+from toeid.errors import ParameterError
+from toeid.io import atomic_output_dir, read_param_file, write_yaml
+
+
+@dataclass(frozen=True)
+class Inner:
+    stiffness: float
+    note: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.stiffness <= 0:
+            raise ParameterError(f"stiffness must be > 0, got {self.stiffness}", key="stiffness")
+
+
+@dataclass(frozen=True)
+class Outer:
+    toe_joint: Inner
+    mode: Literal["a", "b"] = "a"
+    values: list[float] = field(default_factory=list)
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+def _write(tmp_path, text):
+    p = tmp_path / "p.yaml"
+    p.write_text(text)
+    return p
+
+
+def test_round_trip_through_write_yaml(tmp_path):
+    p = tmp_path / "out.yaml"
+    write_yaml(p, {"schema": "toeid/x/1", "toe_joint": {"stiffness": 0.69}, "values": [1, 2.5]})
+    got = read_param_file(p, Outer, schema="toeid/x/1")
+    assert got.toe_joint.stiffness == 0.69 and got.values == [1.0, 2.5]
+    assert not [f for f in tmp_path.iterdir() if f.name.startswith(".")]
+
+
+@pytest.mark.parametrize(
+    ("text", "needle"),
+    [
+        (
+            "schema: toeid/x/1\ntoe_joint: {stiffness: 1, stifness: 2}\n",
+            "p.yaml:toe_joint.stifness",
+        ),
+        (
+            "schema: toeid/x/1\ntoe_joint: {stiffness: soft}\n",
+            "toe_joint.stiffness: expected a number",
+        ),
+        (
+            "schema: toeid/x/1\ntoe_joint: {stiffness: -1}\n",
+            "toe_joint.stiffness: stiffness must be > 0",
+        ),
+        ("schema: toeid/x/1\ntoe_joint: {}\n", "toe_joint.stiffness: missing"),
+        ("schema: toeid/x/1\ntoe_joint: {stiffness: 1}\nmode: c\n", "mode: 'c' is not one of"),
+        ("schema: toeid/x/1\ntoe_joint: {stiffness: 1}\nvalues: [1, x]\n", "values[1]"),
+        ("toe_joint: {stiffness: 1}\n", "schema: missing"),
+        ("schema: toeid/x/2\ntoe_joint: {stiffness: 1}\n", "reads version 1"),
+        ("schema: toeid/y/1\ntoe_joint: {stiffness: 1}\n", "is this the right file"),
+        ("schema: [unclosed\n", "not valid YAML at line"),
+        ("- 1\n- 2\n", "expected a YAML mapping"),
+    ],
+)
+def test_loader_names_file_and_dotted_key(tmp_path, text, needle):
+    with pytest.raises(ParameterError) as info:
+        read_param_file(_write(tmp_path, text), Outer, schema="toeid/x/1")
+    assert needle in str(info.value)
+
+
+def test_missing_file_is_a_parameter_error(tmp_path):
+    with pytest.raises(ParameterError, match="file not found"):
+        read_param_file(tmp_path / "nope.yaml", Outer, schema="toeid/x/1")
+
+
+def test_failed_output_dir_leaves_nothing(tmp_path):
+    dest = tmp_path / "run"
+    with pytest.raises(RuntimeError), atomic_output_dir(dest) as tmp:
+        (tmp / "half.csv").write_text("1,2\n")
+        raise RuntimeError("boom")
+    assert not dest.exists()
+    assert list(tmp_path.iterdir()) == []
+    with atomic_output_dir(dest) as tmp:
+        (tmp / "whole.csv").write_text("1,2\n")
+    assert (dest / "whole.csv").read_text() == "1,2\n"

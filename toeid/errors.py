@@ -1,0 +1,77 @@
+"""The toeid exception family.
+
+Every error a user can cause derives from :class:`ToeidError`; each subclass also
+inherits the builtin it refines so callers may catch either. Messages say what was
+wrong, the offending value, and how to fix it.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "DataError",
+    "IdentificationError",
+    "KinematicsError",
+    "ModelError",
+    "ParameterError",
+    "ToeidError",
+    "TrackingError",
+    "VideoError",
+]
+
+
+class ToeidError(Exception):
+    """Base class of every error toeid raises on purpose."""
+
+
+class ParameterError(ToeidError, ValueError):
+    """A parameter file or option is invalid.
+
+    Attributes:
+        path: The file that holds the bad value, if any.
+        key: The dotted key of the bad value, if any.
+    """
+
+    def __init__(self, message: str, *, path: str | None = None, key: str | None = None):
+        super().__init__(message)
+        self.path = path
+        self.key = key
+
+
+class DataError(ToeidError, ValueError):
+    """Input data (a log, a track file) cannot be used as given."""
+
+
+class VideoError(ToeidError, OSError):
+    """A video cannot be opened or decoded."""
+
+
+class TrackingError(ToeidError, RuntimeError):
+    """Markers cannot be found or followed.
+
+    Attributes:
+        frame_range: First and last frame index of the failure, if known.
+    """
+
+    def __init__(self, message: str, *, frame_range: tuple[int, int] | None = None):
+        super().__init__(message)
+        self.frame_range = frame_range
+
+
+class IdentificationError(ToeidError, RuntimeError):
+    """A model cannot be identified from the data (no oscillation, no excitation)."""
+
+
+class ModelError(ToeidError, ValueError):
+    """A robot model is missing something toeid needs, or is physically invalid."""
+
+
+class KinematicsError(ToeidError, ValueError):
+    """A pose is unreachable, singular, or outside a joint's range.
+
+    Attributes:
+        time: Time of the offending sample in [s], if known.
+    """
+
+    def __init__(self, message: str, *, time: float | None = None):
+        super().__init__(message)
+        self.time = time

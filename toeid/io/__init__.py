@@ -1,0 +1,16 @@
+"""Reading and writing toeid's files: validated YAML parameter files, atomic outputs."""
+
+from toeid.io.atomic import atomic_output_dir, atomic_write_bytes, atomic_write_text, sha256_file
+from toeid.io.paramfile import dump_yaml, from_mapping, load_yaml, read_param_file, write_yaml
+
+__all__ = [
+    "atomic_output_dir",
+    "atomic_write_bytes",
+    "atomic_write_text",
+    "dump_yaml",
+    "from_mapping",
+    "load_yaml",
+    "read_param_file",
+    "sha256_file",
+    "write_yaml",
+]

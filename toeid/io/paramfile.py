@@ -1,0 +1,277 @@
+"""One validating loader for toeid's versioned YAML parameter files.
+
+Every parameter file is a YAML mapping with a ``schema:`` key such as
+``toeid/toe/1``. :func:`read_param_file` checks the schema, then builds a frozen
+dataclass from the rest, rejecting unknown keys and wrong types with an error that
+names ``file:dotted.key`` and the expected type. Raw dicts stop here.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import types
+import typing
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any, TypeVar
+
+import yaml
+
+from toeid.errors import ParameterError
+from toeid.io.atomic import atomic_write_text
+
+__all__ = ["dump_yaml", "from_mapping", "load_yaml", "read_param_file", "write_yaml"]
+
+T = TypeVar("T")
+
+
+def load_yaml(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """Parse a YAML file that must hold a mapping.
+
+    Args:
+        path: The file.
+
+    Returns:
+        The parsed mapping.
+
+    Raises:
+        ParameterError: The file is missing, is not valid YAML, or is not a mapping.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise ParameterError(f"{p}: file not found; check the path", path=str(p))
+    try:
+        data = yaml.safe_load(p.read_text(encoding="utf-8"))
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        raise ParameterError(f"{p}: not valid YAML{where}; fix the syntax", path=str(p)) from err
+    except UnicodeDecodeError as err:
+        raise ParameterError(f"{p}: not a text file; pass a YAML file", path=str(p)) from err
+    if not isinstance(data, dict):
+        raise ParameterError(
+            f"{p}: expected a YAML mapping at the top level, got {type(data).__name__}",
+            path=str(p),
+        )
+    return data
+
+
+def read_param_file(path: str | os.PathLike[str], cls: type[T], *, schema: str) -> T:
+    """Read a versioned parameter file into the dataclass ``cls``.
+
+    Args:
+        path: The YAML file.
+        cls: A dataclass whose fields are the file's top-level keys (``schema`` aside).
+        schema: The expected schema, e.g. ``"toeid/toe/1"``.
+
+    Returns:
+        An instance of ``cls``.
+
+    Raises:
+        ParameterError: Wrong or missing schema, unknown key, missing key, wrong type,
+            or a value the dataclass rejects; the message names the file and key.
+    """
+    data = load_yaml(path)
+    found = data.pop("schema", None)
+    if found is None:
+        raise ParameterError(
+            f"{path}:schema: missing; add 'schema: {schema}' at the top",
+            path=str(path),
+            key="schema",
+        )
+    if found != schema:
+        kind, _, version = schema.rpartition("/")
+        if isinstance(found, str) and found.rpartition("/")[0] == kind:
+            hint = f"this toeid reads version {version}; regenerate the file with this version"
+        else:
+            hint = f"expected '{schema}'; is this the right file?"
+        raise ParameterError(
+            f"{path}:schema: '{found}' is not supported; {hint}", path=str(path), key="schema"
+        )
+    return from_mapping(cls, data, path=str(path))
+
+
+def from_mapping(cls: type[T], data: Any, *, path: str = "<input>", key: str = "") -> T:
+    """Build a dataclass from a mapping, validating keys and types recursively.
+
+    Supported field types: ``float``, ``int``, ``str``, ``bool``, ``X | None``,
+    ``Literal[...]``, ``list[X]``, ``tuple[X, ...]``, ``dict[str, X]``, nested
+    dataclasses and ``Any`` (kept as is).
+
+    Args:
+        cls: The dataclass type.
+        data: The parsed YAML value.
+        path: File name used in error messages.
+        key: Dotted key of ``data`` inside the file, used in error messages.
+
+    Returns:
+        An instance of ``cls``.
+
+    Raises:
+        ParameterError: On the first invalid key or value.
+    """
+    return typing.cast(T, _convert(cls, data, path, key))
+
+
+def _where(path: str, key: str) -> str:
+    return f"{path}:{key}" if key else path
+
+
+def _fail(path: str, key: str, message: str) -> ParameterError:
+    return ParameterError(f"{_where(path, key)}: {message}", path=path, key=key or None)
+
+
+def _type_name(tp: Any) -> str:
+    if tp is float:
+        return "a number"
+    if tp is int:
+        return "an integer"
+    if tp is str:
+        return "a string"
+    if tp is bool:
+        return "true or false"
+    if dataclasses.is_dataclass(tp):
+        return "a mapping"
+    origin = typing.get_origin(tp)
+    if origin in (list, tuple):
+        return "a list"
+    if origin is dict:
+        return "a mapping"
+    return str(tp)
+
+
+def _convert(tp: Any, value: Any, path: str, key: str) -> Any:
+    if tp is Any:
+        return value
+    origin = typing.get_origin(tp)
+    args = typing.get_args(tp)
+    if origin in (typing.Union, types.UnionType):
+        if value is None and type(None) in args:
+            return None
+        options = [a for a in args if a is not type(None)]
+        errors: list[ParameterError] = []
+        for option in options:
+            try:
+                return _convert(option, value, path, key)
+            except ParameterError as err:
+                errors.append(err)
+        if len(options) == 1:
+            raise errors[0]
+        names = " or ".join(_type_name(o) for o in options)
+        raise _fail(path, key, f"expected {names}, got {value!r}")
+    if origin is typing.Literal:
+        if value not in args:
+            choices = ", ".join(repr(a) for a in args)
+            raise _fail(path, key, f"{value!r} is not one of {choices}")
+        return value
+    if dataclasses.is_dataclass(tp) and isinstance(tp, type):
+        return _convert_dataclass(tp, value, path, key)
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise _fail(path, key, f"expected a number, got {value!r}")
+        if not math.isfinite(value):
+            raise _fail(path, key, f"expected a finite number, got {value!r}")
+        return float(value)
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise _fail(path, key, f"expected an integer, got {value!r}")
+        return value
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise _fail(path, key, f"expected true or false, got {value!r}")
+        return value
+    if tp is str:
+        if not isinstance(value, str):
+            raise _fail(path, key, f"expected a string, got {value!r}")
+        return value
+    if origin in (list, tuple):
+        if not isinstance(value, list | tuple):
+            raise _fail(path, key, f"expected a list, got {value!r}")
+        if origin is tuple and not (len(args) == 2 and args[1] is Ellipsis):
+            if len(value) != len(args):
+                raise _fail(path, key, f"expected a list of {len(args)} items, got {len(value)}")
+            return tuple(
+                _convert(a, v, path, f"{key}[{i}]")
+                for i, (a, v) in enumerate(zip(args, value, strict=True))
+            )
+        item = args[0] if args else Any
+        items = [_convert(item, v, path, f"{key}[{i}]") for i, v in enumerate(value)]
+        return tuple(items) if origin is tuple else items
+    if origin is dict:
+        if not isinstance(value, Mapping):
+            raise _fail(path, key, f"expected a mapping, got {value!r}")
+        item = args[1] if len(args) == 2 else Any
+        out = {}
+        for k, v in value.items():
+            sub = f"{key}.{k}" if key else str(k)
+            if not isinstance(k, str):
+                raise _fail(path, sub, f"keys must be strings, got {k!r}")
+            out[k] = _convert(item, v, path, sub)
+        return out
+    raise TypeError(f"unsupported field type {tp!r} at {key}")  # a programming error
+
+
+def _convert_dataclass(cls: type[Any], value: Any, path: str, key: str) -> Any:
+    if not isinstance(value, Mapping):
+        raise _fail(path, key, f"expected a mapping, got {value!r}")
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+    for k in value:
+        if k not in fields:
+            sub = f"{key}.{k}" if key else str(k)
+            known = ", ".join(sorted(fields))
+            raise _fail(path, sub, f"unknown key; expected one of: {known}")
+    kwargs = {}
+    for name, field in fields.items():
+        sub = f"{key}.{name}" if key else name
+        if name not in value:
+            required = (
+                field.default is dataclasses.MISSING
+                and field.default_factory is dataclasses.MISSING
+            )
+            if required:
+                raise _fail(path, sub, f"missing; add it ({_type_name(hints[name])})")
+            continue
+        kwargs[name] = _convert(hints[name], value[name], path, sub)
+    try:
+        return cls(**kwargs)
+    except ParameterError as err:
+        sub = f"{key}.{err.key}" if key and err.key else (err.key or key)
+        raise _fail(path, sub, str(err)) from err
+    except (ValueError, TypeError) as err:
+        raise _fail(path, key, str(err)) from err
+
+
+def _plain(value: Any) -> Any:
+    """Turn numpy scalars/arrays, tuples and dataclasses into plain YAML types."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    if isinstance(value, Mapping):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    if hasattr(value, "tolist"):  # numpy scalar or array
+        return _plain(value.tolist())
+    if isinstance(value, float) and not math.isfinite(value):
+        return None if math.isnan(value) else value
+    return value
+
+
+def dump_yaml(data: Mapping[str, Any]) -> str:
+    """Serialise a mapping (numpy values and dataclasses allowed) as block YAML."""
+    return yaml.safe_dump(_plain(data), sort_keys=False, default_flow_style=False, width=100)
+
+
+def write_yaml(path: str | os.PathLike[str], data: Mapping[str, Any]) -> Path:
+    """Write a mapping as YAML atomically.
+
+    Args:
+        path: Destination file.
+        data: Content; put ``schema`` first.
+
+    Returns:
+        The destination path.
+    """
+    return atomic_write_text(path, dump_yaml(data))
