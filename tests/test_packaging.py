@@ -22,11 +22,11 @@ def test_every_all_name_resolves():
             assert hasattr(module, attr), f"{name}.__all__ lists missing {attr}"
 
 
-def test_every_all_is_sorted():
+def test_every_all_has_no_duplicates():
+    # Order is enforced by ruff (RUF022); here only that nothing is listed twice.
     for name in _all_modules():
-        module = importlib.import_module(name)
-        exported = list(getattr(module, "__all__", []))
-        assert exported == sorted(exported), f"{name}.__all__ is not sorted"
+        exported = list(getattr(importlib.import_module(name), "__all__", []))
+        assert len(exported) == len(set(exported)), f"{name}.__all__ lists a name twice"
 
 
 def test_cli_import_stays_light():

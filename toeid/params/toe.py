@@ -1,0 +1,117 @@
+"""``toe.yaml`` (schema ``toeid/toe/1``): a passive toe joint's spring and damper.
+
+Written by ``toeid video``, read by ``toeid gait`` and ``toeid predict``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from typing import Any
+
+from toeid.errors import ParameterError
+from toeid.io.paramfile import read_param_file
+
+__all__ = ["TOE_SCHEMA", "ToeFile", "ToeJointParams", "read_toe_file"]
+
+TOE_SCHEMA = "toeid/toe/1"
+
+
+def _positive(name: str, value: float) -> None:
+    if not value > 0:
+        raise ParameterError(f"must be > 0, got {value}", key=name)
+
+
+def _non_negative(name: str, value: float | None) -> None:
+    if value is not None and not value >= 0:
+        raise ParameterError(f"must be >= 0, got {value}", key=name)
+
+
+@dataclass(frozen=True)
+class ToeJointParams:
+    """A passive toe joint identified from free vibration (paper §2, Eq. 1).
+
+    Attributes:
+        stiffness: K in [N·m/rad].
+        damping: C in [N·m·s/rad].
+        inertia: J, the toe link's moment of inertia about the joint, in [kg·m²].
+        natural_frequency: ωn in [rad/s].
+        damping_ratio: ζ, dimensionless.
+        r_squared: Coefficient of determination of the decay fit.
+        stiffness_sd: Standard uncertainty of K in [N·m/rad].
+        damping_sd: Standard uncertainty of C in [N·m·s/rad].
+        inertia_sd: Standard uncertainty of J in [kg·m²] (as given by the user).
+        natural_frequency_sd: Standard uncertainty of ωn in [rad/s].
+        damping_ratio_sd: Standard uncertainty of ζ.
+        rest_angle: Equilibrium angle of the toe in the clip's frame, in [rad].
+        method: Identification method of the headline values (e.g. ``nls``).
+        cramer_rao: Cramér–Rao bounds and the noise they assume.
+        log_decrement: The paper's Eq. 1 block (n, T, δ, ωn, ζ).
+        damping_model: Viscous/Coulomb verdict and the Coulomb friction estimate.
+        cycles: Per-cycle amplitude and frequency.
+        warnings: Warnings raised during identification.
+    """
+
+    stiffness: float
+    damping: float
+    inertia: float
+    natural_frequency: float
+    damping_ratio: float
+    r_squared: float | None = None
+    stiffness_sd: float | None = None
+    damping_sd: float | None = None
+    inertia_sd: float | None = None
+    natural_frequency_sd: float | None = None
+    damping_ratio_sd: float | None = None
+    rest_angle: float | None = None
+    method: str = "nls"
+    cramer_rao: dict[str, Any] = field(default_factory=dict)
+    log_decrement: dict[str, Any] = field(default_factory=dict)
+    damping_model: dict[str, Any] = field(default_factory=dict)
+    cycles: list[dict[str, Any]] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        _positive("stiffness", self.stiffness)
+        _positive("inertia", self.inertia)
+        _positive("natural_frequency", self.natural_frequency)
+        _non_negative("damping", self.damping)
+        _non_negative("damping_ratio", self.damping_ratio)
+        for name in ("stiffness_sd", "damping_sd", "inertia_sd", "natural_frequency_sd"):
+            _non_negative(name, getattr(self, name))
+        expected = self.inertia * self.natural_frequency**2
+        if not math.isclose(self.stiffness, expected, rel_tol=0.02):
+            raise ParameterError(
+                f"stiffness {self.stiffness:.6g} disagrees with inertia·natural_frequency² "
+                f"= {expected:.6g} (K = J·ωn²); fix one of the three",
+                key="stiffness",
+            )
+
+
+@dataclass(frozen=True)
+class ToeFile:
+    """Content of a ``toe.yaml`` file.
+
+    Attributes:
+        toe_joint: The identified joint.
+        provenance: Input file, its SHA-256, frame count, time base, toeid version.
+    """
+
+    toe_joint: ToeJointParams
+    provenance: dict[str, Any] = field(default_factory=dict)
+
+
+def read_toe_file(path: str | os.PathLike[str]) -> ToeFile:
+    """Read and validate a ``toe.yaml`` file.
+
+    Args:
+        path: The file.
+
+    Returns:
+        The validated content.
+
+    Raises:
+        ParameterError: Wrong schema, unknown or missing key, wrong type or value.
+    """
+    return read_param_file(path, ToeFile, schema=TOE_SCHEMA)

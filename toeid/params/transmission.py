@@ -1,0 +1,140 @@
+"""``transmission.yaml`` (schema ``toeid/transmission/1``): per-joint drive models.
+
+Each joint's transmission follows the paper's Eq. 12, I = J·θ̈ + C·θ̇ + B·sgn(θ̇)
+and τ = Ki·I. Written by ``toeid bench-fit``, read by ``toeid predict``.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+from toeid.errors import ParameterError
+from toeid.io.paramfile import read_param_file
+
+__all__ = ["TRANSMISSION_SCHEMA", "JointTransmission", "TransmissionFile", "read_transmission_file"]
+
+TRANSMISSION_SCHEMA = "toeid/transmission/1"
+
+
+@dataclass(frozen=True)
+class TransmissionUnits:
+    """Units of a joint entry; ``current`` is ``A`` unless the log was in raw driver units.
+
+    Attributes:
+        current: ``A`` or ``raw``.
+        torque_constant: Unit of Ki, e.g. ``N·m/A``.
+        inertia: Unit of J, e.g. ``A·s²/rad``.
+        viscous: Unit of C, e.g. ``A·s/rad``.
+        coulomb: Unit of B, e.g. ``A``.
+    """
+
+    current: Literal["A", "raw"] = "A"
+    torque_constant: str = "N·m/A"
+    inertia: str = "A·s²/rad"
+    viscous: str = "A·s/rad"
+    coulomb: str = "A"
+
+
+@dataclass(frozen=True)
+class JointTransmission:
+    """One joint's identified transmission (Eq. 12).
+
+    Attributes:
+        torque_constant: Ki in [N·m per current unit].
+        inertia: J in [current unit·s²/rad].
+        viscous: C in [current unit·s/rad].
+        coulomb: B in [current unit] (symmetric, or the mean of B+ and B−).
+        coulomb_positive: B+ for θ̇ > 0 when fitted asymmetrically.
+        coulomb_negative: B− for θ̇ < 0 when fitted asymmetrically (a magnitude).
+        offset: Constant current offset when fitted, in [current unit].
+        units: Units of the numbers above.
+        trials: Per-trial fits.
+        spread: Across-trial statistics (mean, sd, consistency %).
+        fit: Pooled-fit diagnostics (covariance sd, condition number, NRMSE, ...).
+        sensitivity: How J, C, B move with filter cutoff and dead zone.
+        warnings: Warnings raised during the fit.
+    """
+
+    torque_constant: float
+    inertia: float
+    viscous: float
+    coulomb: float
+    coulomb_positive: float | None = None
+    coulomb_negative: float | None = None
+    offset: float | None = None
+    units: TransmissionUnits = field(default_factory=TransmissionUnits)
+    trials: list[dict[str, Any]] = field(default_factory=list)
+    spread: dict[str, Any] = field(default_factory=dict)
+    fit: dict[str, Any] = field(default_factory=dict)
+    sensitivity: list[dict[str, Any]] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        if not self.torque_constant > 0:
+            raise ParameterError(f"must be > 0, got {self.torque_constant}", key="torque_constant")
+        if self.units.current != "A" and self.units.torque_constant == "N·m/A":
+            raise ParameterError(
+                f"current is in '{self.units.current}' units but torque_constant is in N·m/A; "
+                "give Ki per raw current unit and set units.torque_constant accordingly",
+                key="units.torque_constant",
+            )
+
+    def current(self, qd: Any, qdd: Any) -> Any:
+        """Model current I = J·θ̈ + C·θ̇ + B·sgn(θ̇) (+ offset) for arrays of rate and acceleration.
+
+        Args:
+            qd: Joint velocity in [rad/s].
+            qdd: Joint acceleration in [rad/s²].
+
+        Returns:
+            Current in the file's current unit, same shape as ``qd``.
+        """
+        import numpy as np
+
+        qd = np.asarray(qd, dtype=float)
+        sign = np.sign(qd)
+        if self.coulomb_positive is not None and self.coulomb_negative is not None:
+            friction = np.where(qd > 0, self.coulomb_positive, 0.0) - np.where(
+                qd < 0, self.coulomb_negative, 0.0
+            )
+        else:
+            friction = self.coulomb * sign
+        return self.inertia * np.asarray(qdd) + self.viscous * qd + friction + (self.offset or 0.0)
+
+    def torque(self, qd: Any, qdd: Any) -> Any:
+        """Transmission torque τ_tr = Ki·I in [N·m] (Eq. 12)."""
+        return self.torque_constant * self.current(qd, qdd)
+
+
+@dataclass(frozen=True)
+class TransmissionFile:
+    """Content of a ``transmission.yaml`` file.
+
+    Attributes:
+        joints: Joint name → its transmission.
+        provenance: Input files with SHA-256, options, toeid version.
+    """
+
+    joints: dict[str, JointTransmission]
+    provenance: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not self.joints:
+            raise ParameterError("no joint entries; run toeid bench-fit --joint NAME", key="joints")
+
+
+def read_transmission_file(path: str | os.PathLike[str]) -> TransmissionFile:
+    """Read and validate a ``transmission.yaml`` file.
+
+    Args:
+        path: The file.
+
+    Returns:
+        The validated content.
+
+    Raises:
+        ParameterError: Wrong schema, unknown or missing key, wrong type or value.
+    """
+    return read_param_file(path, TransmissionFile, schema=TRANSMISSION_SCHEMA)
