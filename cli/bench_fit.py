@@ -1,0 +1,165 @@
+"""``toeid bench-fit``: transmission inertia, viscous and Coulomb friction from bench logs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from toeid_cli.common import handle_errors
+
+
+def _col(value: str | None) -> str | int | None:
+    if value is None:
+        return None
+    return int(value) if value.strip().isdigit() else value
+
+
+@handle_errors
+def bench_fit(
+    logs: Annotated[
+        list[Path], typer.Argument(help="Bench logs, one trial each (or use --trial-col).")
+    ],
+    ki: Annotated[
+        float,
+        typer.Option(
+            "--ki",
+            help="Torque constant Ki = motor torque constant × gear ratio [N·m per current "
+            "unit]; with --current-unit raw, per raw unit.",
+        ),
+    ],
+    joint: Annotated[
+        str, typer.Option("--joint", help="Joint name; its entry is added or replaced.")
+    ] = "joint",
+    output: Annotated[
+        Path, typer.Option("-o", "--output", help="transmission.yaml to write or update.")
+    ] = Path("transmission.yaml"),
+    time_col: Annotated[
+        str | None, typer.Option("--time-col", help="Time column name or 0-based index.")
+    ] = None,
+    current_col: Annotated[
+        str | None, typer.Option("--current-col", help="Current column name or index.")
+    ] = None,
+    angle_col: Annotated[
+        str | None, typer.Option("--angle-col", help="Angle column name or index.")
+    ] = None,
+    velocity_col: Annotated[
+        str | None,
+        typer.Option("--velocity-col", help="Use this logged velocity for θ̇ (name or index)."),
+    ] = None,
+    trial_col: Annotated[
+        str | None, typer.Option("--trial-col", help="Column that splits one file into trials.")
+    ] = None,
+    time_unit: Annotated[
+        str | None, typer.Option("--time-unit", help="s | ms | us (default: from name, else s).")
+    ] = None,
+    angle_unit: Annotated[
+        str | None,
+        typer.Option("--angle-unit", help="rad | deg | counts (default: from name, else rad)."),
+    ] = None,
+    counts_per_rev: Annotated[
+        float | None, typer.Option("--counts-per-rev", help="Encoder counts per revolution.")
+    ] = None,
+    current_unit: Annotated[
+        str | None,
+        typer.Option("--current-unit", help="A | mA | raw (default: from name, else A)."),
+    ] = None,
+    cutoff: Annotated[
+        float | None,
+        typer.Option("--cutoff", help="Low-pass cut-off [Hz] (default: from the motion)."),
+    ] = None,
+    filter_kind: Annotated[
+        str, typer.Option("--filter", help="butter (zero-phase Butterworth) | savgol.")
+    ] = "butter",
+    dead_zone: Annotated[
+        float | None,
+        typer.Option("--dead-zone", help="Leave out |θ̇| below this [rad/s] (default: auto)."),
+    ] = None,
+    asymmetric: Annotated[
+        bool, typer.Option("--asymmetric", help="Fit B+ and B− separately.")
+    ] = False,
+    offset: Annotated[
+        bool, typer.Option("--offset", help="Fit a constant current offset.")
+    ] = False,
+    headline: Annotated[
+        str, typer.Option("--headline", help="pooled | mean: which values the file carries.")
+    ] = "pooled",
+    no_sensitivity: Annotated[
+        bool, typer.Option("--no-sensitivity", help="Skip the cut-off / dead-zone table.")
+    ] = False,
+    plot: Annotated[
+        Path | None, typer.Option("--plot", help="Folder for current and parameter plots.")
+    ] = None,
+) -> None:
+    """Fit I = J·θ̈ + C·θ̇ + B·sgn(θ̇) (Eq. 12) to bench logs and write transmission.yaml."""
+    import toeid
+    from toeid.bench import (
+        ColumnSpec,
+        FitOptions,
+        fit_transmission,
+        merge_transmission,
+        plot_transmission_fit,
+        read_bench_log,
+        write_transmission_file,
+    )
+    from toeid.errors import ParameterError
+
+    choices: dict[str, tuple[str | None, tuple[str, ...]]] = {
+        "--time-unit": (time_unit, ("s", "ms", "us")),
+        "--angle-unit": (angle_unit, ("rad", "deg", "counts")),
+        "--current-unit": (current_unit, ("A", "mA", "raw")),
+    }
+    for flag, (value, allowed) in choices.items():
+        if value is not None and value not in allowed:
+            raise ParameterError(f"{flag} {value!r} is not one of {', '.join(allowed)}")
+    if output.resolve() in {p.resolve() for p in logs}:
+        raise ParameterError(f"-o {output} is one of the input logs; choose another file")
+    spec = ColumnSpec(
+        time=_col(time_col),
+        current=_col(current_col),
+        angle=_col(angle_col),
+        velocity=_col(velocity_col),
+        trial=_col(trial_col),
+        time_unit=time_unit,  # type: ignore[arg-type]
+        angle_unit=angle_unit,  # type: ignore[arg-type]
+        counts_per_rev=counts_per_rev,
+        current_unit=current_unit,  # type: ignore[arg-type]
+    )
+    options = FitOptions(
+        cutoff=cutoff,
+        filter=filter_kind,  # type: ignore[arg-type]
+        dead_zone=dead_zone,
+        asymmetric=asymmetric,
+        offset=offset,
+        headline=headline,  # type: ignore[arg-type]
+        sensitivity=not no_sensitivity,
+    )
+    trials = [trial for path in logs for trial in read_bench_log(path, spec)]
+    fit = fit_transmission(trials, ki=ki, joint=joint, options=options)
+    provenance: dict[str, Any] = {
+        "toeid_version": toeid.__version__,
+        "files": [{"path": str(p), "sha256": t.sha256} for p, t in _first_trials(logs, trials)],
+        "options": {
+            "columns": {k: v for k, v in vars(spec).items() if v is not None},
+            "cutoff_hz": fit.cutoff,
+            "filter": fit.filter,
+            "dead_zone_rad_s": fit.dead_zone,
+            "asymmetric": asymmetric,
+            "offset": offset,
+            "headline": fit.headline,
+            "ki": ki,
+        },
+    }
+    merge_transmission(output, fit, provenance=provenance)  # validate before any output
+    plots = plot_transmission_fit(plot, fit, trials, options) if plot is not None else []
+    write_transmission_file(output, fit, provenance=provenance)
+    typer.echo(fit.summary())
+    typer.echo(f"wrote {output} (joint '{joint}')")
+    for p in plots:
+        typer.echo(f"wrote {p}")
+
+
+def _first_trials(logs: list[Path], trials: list[Any]) -> list[tuple[Path, Any]]:
+    by_path = {t.path: t for t in reversed(trials)}
+    return [(p, by_path[str(p)]) for p in logs if str(p) in by_path]

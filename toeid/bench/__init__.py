@@ -1,0 +1,34 @@
+"""Transmission identification from test-bench logs (Eq. 12, Table III): toeid bench-fit."""
+
+from toeid.bench.fit import FitOptions, fit_transmission
+from toeid.bench.logs import BenchTrial, ColumnSpec, bench_trial, read_bench_log
+from toeid.bench.plots import plot_transmission_fit
+from toeid.bench.results import (
+    ParameterSpread,
+    SensitivityRow,
+    TransmissionFit,
+    TrialFit,
+    consistency,
+)
+from toeid.bench.synthetic import SyntheticTrial, make_bench_trial, sample_times
+from toeid.bench.writer import merge_transmission, write_transmission_file
+
+__all__ = [
+    "BenchTrial",
+    "ColumnSpec",
+    "FitOptions",
+    "ParameterSpread",
+    "SensitivityRow",
+    "SyntheticTrial",
+    "TransmissionFit",
+    "TrialFit",
+    "bench_trial",
+    "consistency",
+    "fit_transmission",
+    "make_bench_trial",
+    "merge_transmission",
+    "plot_transmission_fit",
+    "read_bench_log",
+    "sample_times",
+    "write_transmission_file",
+]

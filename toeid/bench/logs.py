@@ -1,0 +1,535 @@
+"""Reading test-bench logs: column auto-detection, unit conversion, validation.
+
+A bench log is a delimited text file with a time, a joint angle (or velocity) and a
+motor current column, in whatever names and units the bench writes. Column names
+that carry units (``Time (sec)``, ``Current (A)``, ``joint_deg``, ``t_ms``) are
+recognised, an unnamed index column is ignored, and headerless logs are read with
+explicit zero-based column indices. Everything is converted to SI here and nowhere
+else: time in [s], angle in [rad], velocity in [rad/s], current in [A] (or raw
+driver units when the log has no amperes).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from toeid.errors import DataError, ParameterError
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+__all__ = ["BenchTrial", "ColumnSpec", "bench_trial", "read_bench_log"]
+
+log = logging.getLogger(__name__)
+
+TimeUnit = Literal["s", "ms", "us"]
+AngleUnit = Literal["rad", "deg", "counts"]
+CurrentUnit = Literal["A", "mA", "raw"]
+
+_TIME_SCALE = {"s": 1.0, "ms": 1e-3, "us": 1e-6}
+_CURRENT_SCALE = {"A": 1.0, "mA": 1e-3, "raw": 1.0}
+
+# Unit words as they appear in column names, mapped to toeid's unit names.
+_UNIT_WORDS: dict[str, tuple[str, str]] = {
+    "s": ("time", "s"),
+    "sec": ("time", "s"),
+    "secs": ("time", "s"),
+    "second": ("time", "s"),
+    "seconds": ("time", "s"),
+    "ms": ("time", "ms"),
+    "msec": ("time", "ms"),
+    "millis": ("time", "ms"),
+    "us": ("time", "us"),
+    "usec": ("time", "us"),
+    "µs": ("time", "us"),
+    "micros": ("time", "us"),
+    "rad": ("angle", "rad"),
+    "radian": ("angle", "rad"),
+    "radians": ("angle", "rad"),
+    "deg": ("angle", "deg"),
+    "degree": ("angle", "deg"),
+    "degrees": ("angle", "deg"),
+    "counts": ("angle", "counts"),
+    "count": ("angle", "counts"),
+    "cnt": ("angle", "counts"),
+    "ticks": ("angle", "counts"),
+    "enc": ("angle", "counts"),
+    "rad/s": ("velocity", "rad/s"),
+    "rad/sec": ("velocity", "rad/s"),
+    "rads": ("velocity", "rad/s"),
+    "deg/s": ("velocity", "deg/s"),
+    "deg/sec": ("velocity", "deg/s"),
+    "rpm": ("velocity", "rpm"),
+    "a": ("current", "A"),
+    "amp": ("current", "A"),
+    "amps": ("current", "A"),
+    "ampere": ("current", "A"),
+    "ma": ("current", "mA"),
+    "milliamp": ("current", "mA"),
+    "units": ("current", "raw"),
+    "raw": ("current", "raw"),
+    "digits": ("current", "raw"),
+}
+_VELOCITY_SCALE = {"rad/s": 1.0, "deg/s": math.pi / 180.0, "rpm": 2.0 * math.pi / 60.0}
+
+# Base words (unit removed, lower case) that name each quantity.
+_NAMES: dict[str, tuple[str, ...]] = {
+    "time": ("t", "time", "timestamp", "stamp", "times", "elapsed", "sec", "seconds"),
+    "angle": ("theta", "angle", "pos", "position", "q", "joint", "joint_pos", "encoder", "enc"),
+    "velocity": ("speed", "velocity", "vel", "omega", "qd", "dq", "theta_dot", "joint_vel"),
+    "current": ("i", "current", "cur", "amps", "iq", "i_q", "motor_current", "curr"),
+    "trial": ("trial", "run", "experiment", "trial_id"),
+}
+
+
+@dataclass(frozen=True)
+class ColumnSpec:
+    """Which log columns to use and in what units; ``None`` means auto-detect.
+
+    Attributes:
+        time: Time column name or zero-based index.
+        current: Current column name or index.
+        angle: Angle column name or index.
+        velocity: Optional velocity column name or index; used for θ̇ when given.
+        trial: Optional trial-id column; one file then holds several trials.
+        time_unit: Unit of the time column; overrides the unit in its name.
+        angle_unit: Unit of the angle column; overrides the unit in its name.
+        counts_per_rev: Encoder counts per joint revolution, for ``angle_unit="counts"``.
+        current_unit: Unit of the current column; ``raw`` keeps driver units.
+    """
+
+    time: str | int | None = None
+    current: str | int | None = None
+    angle: str | int | None = None
+    velocity: str | int | None = None
+    trial: str | int | None = None
+    time_unit: TimeUnit | None = None
+    angle_unit: AngleUnit | None = None
+    counts_per_rev: float | None = None
+    current_unit: CurrentUnit | None = None
+
+    def __post_init__(self) -> None:
+        if self.counts_per_rev is not None and not self.counts_per_rev > 0:
+            raise ParameterError(f"--counts-per-rev must be > 0, got {self.counts_per_rev}")
+        if self.angle_unit == "counts" and self.counts_per_rev is None:
+            raise ParameterError("--angle-unit counts needs --counts-per-rev N (counts per rev)")
+
+
+@dataclass(frozen=True)
+class BenchTrial:
+    """One bench trial in SI units, rows in time order.
+
+    Attributes:
+        name: Trial label (file stem, plus the trial id for multi-trial files).
+        t: (N,) time in [s], strictly increasing.
+        current: (N,) motor current in [A] or raw driver units (see ``current_unit``).
+        angle: (N,) joint angle in [rad], or ``None`` when only velocity was logged.
+        velocity: (N,) joint velocity in [rad/s] if a velocity column was used.
+        current_unit: ``A`` or ``raw``.
+        path: Source file.
+        sha256: SHA-256 of the source file.
+        columns: Quantity → the column used (name or ``#index``) and the unit read.
+        dropped_rows: Rows dropped because a used value was missing (NaN).
+        warnings: Warnings raised while reading.
+    """
+
+    name: str
+    t: NDArray[np.float64]
+    current: NDArray[np.float64]
+    angle: NDArray[np.float64] | None
+    velocity: NDArray[np.float64] | None
+    current_unit: Literal["A", "raw"]
+    path: str
+    sha256: str
+    columns: dict[str, str] = field(default_factory=dict)
+    dropped_rows: int = 0
+    warnings: tuple[str, ...] = ()
+
+    @property
+    def duration(self) -> float:
+        """Time span in [s]."""
+        return float(self.t[-1] - self.t[0])
+
+
+def _split_unit(name: str) -> tuple[str, str | None]:
+    """Split ``"Time (sec)"`` → ``("time", "sec")``, ``"joint_deg"`` → ``("joint", "deg")``."""
+    text = name.strip().lower()
+    m = re.match(r"^(.*?)\s*[\(\[\{]\s*([^\)\]\}]*)\s*[\)\]\}]\s*$", text)
+    if m:
+        return m.group(1).strip(" _-"), m.group(2).strip()
+    m = re.match(r"^(.*?)[\s_\-\.]+([a-zµ/]+)$", text)
+    if m and m.group(2) in _UNIT_WORDS:
+        return m.group(1).strip(" _-"), m.group(2)
+    return text, None
+
+
+def _classify(name: str) -> tuple[str | None, str | None]:
+    """Return (quantity, unit) a column name stands for, or (None, None)."""
+    base, unit_word = _split_unit(name)
+    unit = _UNIT_WORDS.get(unit_word) if unit_word else None
+    for quantity, words in _NAMES.items():
+        if base in words:
+            if unit is not None and unit[0] != quantity:
+                # "pos (rad/s)" is a velocity; "speed (rad/s)" agrees. Trust the unit.
+                if quantity in ("angle", "velocity") and unit[0] in ("angle", "velocity"):
+                    return unit[0], unit[1]
+                return quantity, None
+            return quantity, unit[1] if unit else None
+    if base == "" and unit is not None:  # a bare unit as the name, e.g. "ms"
+        return unit[0], unit[1]
+    if unit is not None and unit[0] in ("time", "current") and base in ("", "value"):
+        return unit[0], unit[1]
+    return None, None
+
+
+def _is_index_column(name: str, values: pd.Series) -> bool:
+    low = name.strip().lower()
+    return low == "" or low.startswith("unnamed:") or low in ("index", "idx", "row", "sample")
+
+
+def _looks_numeric(cells: list[str]) -> bool:
+    try:
+        for c in cells:
+            if c.strip():
+                float(c)
+    except ValueError:
+        return False
+    return True
+
+
+def _read_table(path: Path) -> tuple[pd.DataFrame, bool]:
+    """Read a delimited file; return the table and whether it had a header row."""
+    import pandas as pd
+
+    try:
+        with path.open("r", encoding="utf-8", errors="replace") as fh:
+            first = ""
+            for line in fh:
+                if line.strip() and not line.lstrip().startswith("#"):
+                    first = line
+                    break
+    except OSError as err:
+        raise DataError(f"{path}: cannot read ({err.strerror}); check the path") from err
+    if not first:
+        raise DataError(f"{path}: the file is empty; pass a bench log with data rows")
+    sep = max((",", ";", "\t", " "), key=first.count)
+    if first.count(sep) == 0:
+        sep = ","
+    cells = re.split(r"\s+", first.strip()) if sep == " " else first.rstrip("\r\n").split(sep)
+    header = not _looks_numeric(cells)
+    try:
+        frame = pd.read_csv(
+            path,
+            sep=r"\s+" if sep == " " else sep,
+            header=0 if header else None,
+            comment="#",
+            skipinitialspace=True,
+            dtype=str,
+            keep_default_na=False,
+        )
+    except (pd.errors.ParserError, UnicodeDecodeError) as err:
+        raise DataError(f"{path}: not a readable delimited table ({err})") from err
+    return frame, header
+
+
+def _pick(
+    frame: pd.DataFrame, header: bool, wanted: str | int | None, quantity: str, path: Path
+) -> tuple[str | None, str | None]:
+    """Resolve a column: explicit name/index, else auto-detection; returns (column, unit)."""
+    names = [str(c) for c in frame.columns]
+    if wanted is not None:
+        if isinstance(wanted, int) or (isinstance(wanted, str) and wanted.isdigit()):
+            index = int(wanted)
+            if not 0 <= index < len(names):
+                raise ParameterError(
+                    f"{path}: {quantity} column index {index} is out of range; the log has "
+                    f"{len(names)} columns (0–{len(names) - 1})"
+                )
+            col = frame.columns[index]
+        else:
+            matches = [c for c in frame.columns if str(c).strip() == wanted.strip()]
+            if not matches:
+                raise DataError(
+                    f"{path}: no column named '{wanted}' for {quantity}; columns are: "
+                    + ", ".join(repr(n) for n in names)
+                )
+            col = matches[0]
+        unit = _classify(str(col))[1] if header else None
+        return str(col), unit
+    if not header:
+        return None, None
+    found = [
+        (str(c), u)
+        for c in frame.columns
+        if not _is_index_column(str(c), frame[c])
+        for q, u in [_classify(str(c))]
+        if q == quantity
+    ]
+    if len(found) > 1:
+        raise DataError(
+            f"{path}: several columns could be the {quantity}: "
+            + ", ".join(repr(f[0]) for f in found)
+            + f"; pass --{quantity}-col NAME"
+        )
+    return found[0] if found else (None, None)
+
+
+def _numeric(frame: pd.DataFrame, col: str, path: Path, header: bool) -> NDArray[np.float64]:
+    import pandas as pd
+
+    raw = frame[col] if col in frame.columns else frame[frame.columns[int(col)]]
+    text = raw.astype(str).str.strip()
+    values = pd.to_numeric(text.where(text != "", None), errors="coerce")
+    bad = values.isna() & (text != "") & ~text.str.lower().isin(("nan", "na", "null", "none"))
+    if bad.any():
+        row = int(np.flatnonzero(bad.to_numpy())[0])
+        line = row + (2 if header else 1)
+        raise DataError(
+            f"{path}: column '{col}' row {row} (line {line}) holds {text.iloc[row]!r}, not a "
+            "number; fix the log or choose another column"
+        )
+    return values.to_numpy(dtype=float)
+
+
+def _label(col: str | int, header: bool) -> str:
+    return str(col) if header else f"#{col}"
+
+
+def read_bench_log(
+    path: str | os.PathLike[str], columns: ColumnSpec | None = None
+) -> list[BenchTrial]:
+    """Read one bench log into one or more trials in SI units.
+
+    Args:
+        path: A CSV/TSV/whitespace-delimited log, with or without a header row.
+        columns: Which columns to use and their units; auto-detected where ``None``.
+
+    Returns:
+        The trials in the file (one unless ``columns.trial`` names a trial column,
+        or a column named ``trial`` exists).
+
+    Raises:
+        DataError: Missing or ambiguous column, text in a numeric column, time not
+            strictly increasing (with the row), fewer than 3 samples, all-zero current.
+        ParameterError: A column index out of range, or inconsistent unit options.
+    """
+    from toeid.io import sha256_file
+
+    spec = columns or ColumnSpec()
+    p = Path(path)
+    if not p.is_file():
+        raise DataError(f"{p}: file not found; check the path")
+    frame, header = _read_table(p)
+    frame.columns = [str(c) for c in frame.columns]
+
+    picked: dict[str, tuple[str | None, str | None]] = {}
+    for quantity, wanted in (
+        ("time", spec.time),
+        ("current", spec.current),
+        ("angle", spec.angle),
+        ("velocity", spec.velocity),
+        ("trial", spec.trial),
+    ):
+        if quantity == "velocity" and wanted is None:
+            picked[quantity] = (None, None)  # a logged velocity is used only on request
+            continue
+        picked[quantity] = _pick(frame, header, wanted, quantity, p)
+
+    hint = "" if header else " (the log has no header row: give zero-based column indices)"
+    for quantity in ("time", "current"):
+        if picked[quantity][0] is None:
+            raise DataError(
+                f"{p}: no {quantity} column found{hint}; pass --{quantity}-col NAME|INDEX "
+                "(columns: " + ", ".join(repr(c) for c in frame.columns) + ")"
+            )
+    if picked["angle"][0] is None and picked["velocity"][0] is None:
+        raise DataError(
+            f"{p}: no angle column found{hint}; pass --angle-col NAME|INDEX or --velocity-col "
+            "(columns: " + ", ".join(repr(c) for c in frame.columns) + ")"
+        )
+
+    time_unit = spec.time_unit or picked["time"][1] or "s"
+    angle_unit = spec.angle_unit or picked["angle"][1] or "rad"
+    current_unit = spec.current_unit or picked["current"][1] or "A"
+    velocity_unit = picked["velocity"][1] or ("deg/s" if spec.angle_unit == "deg" else "rad/s")
+    if time_unit not in _TIME_SCALE:
+        raise DataError(f"{p}: time column unit '{time_unit}' is not a time; pass --time-unit")
+    if angle_unit == "counts" and spec.counts_per_rev is None:
+        raise ParameterError(f"{p}: the angle column is in encoder counts; pass --counts-per-rev N")
+
+    used = {q: c for q, (c, _) in picked.items() if c is not None}
+    data = {q: _numeric(frame, c, p, header) for q, c in used.items() if q != "trial"}
+    n_rows = len(frame)
+    keep = np.ones(n_rows, dtype=bool)
+    for values in data.values():
+        keep &= np.isfinite(values)
+    dropped = int(n_rows - keep.sum())
+    notes: list[str] = []
+    if dropped:
+        msg = f"{p.name}: dropped {dropped} of {n_rows} rows with a missing value"
+        notes.append(msg)
+        log.info(msg)  # carried into the fit's warnings
+
+    t = data["time"] * _TIME_SCALE[time_unit]
+    current = data["current"] * _CURRENT_SCALE[current_unit]
+    angle = None
+    if "angle" in data:
+        scale = {"rad": 1.0, "deg": math.pi / 180.0}.get(angle_unit)
+        if scale is None:
+            scale = 2.0 * math.pi / float(spec.counts_per_rev or 1.0)
+        angle = data["angle"] * scale
+    velocity = None
+    if "velocity" in data:
+        velocity = data["velocity"] * _VELOCITY_SCALE.get(velocity_unit, 1.0)
+
+    trial_ids: NDArray[Any]
+    if "trial" in used:
+        trial_ids = frame[used["trial"]].astype(str).str.strip().to_numpy()
+    else:
+        trial_ids = np.zeros(n_rows, dtype=int)
+    sha = sha256_file(p)
+    column_labels = {
+        "time": f"{_label(used['time'], header)} [{time_unit}]",
+        "current": f"{_label(used['current'], header)} [{current_unit}]",
+    }
+    if "angle" in used:
+        column_labels["angle"] = f"{_label(used['angle'], header)} [{angle_unit}]"
+    if "velocity" in used:
+        column_labels["velocity"] = f"{_label(used['velocity'], header)} [{velocity_unit}]"
+    if "trial" in used:
+        column_labels["trial"] = _label(used["trial"], header)
+
+    trials: list[BenchTrial] = []
+    for tid in dict.fromkeys(trial_ids[keep].tolist()):
+        rows = np.flatnonzero(keep & (trial_ids == tid))
+        name = p.stem if "trial" not in used else f"{p.stem}[{tid}]"
+        trials.append(
+            _make_trial(
+                name=name,
+                rows=rows,
+                t=t,
+                current=current,
+                angle=angle,
+                velocity=velocity,
+                current_unit="raw" if current_unit == "raw" else "A",
+                path=p,
+                sha=sha,
+                columns=column_labels,
+                dropped=dropped,
+                notes=tuple(notes),
+                header=header,
+            )
+        )
+    if not trials:
+        raise DataError(f"{p}: no complete rows (every row has a missing value)")
+    return trials
+
+
+def _make_trial(
+    *,
+    name: str,
+    rows: NDArray[np.intp],
+    t: NDArray[np.float64],
+    current: NDArray[np.float64],
+    angle: NDArray[np.float64] | None,
+    velocity: NDArray[np.float64] | None,
+    current_unit: Literal["A", "raw"],
+    path: Path | str,
+    sha: str,
+    columns: dict[str, str],
+    dropped: int,
+    notes: tuple[str, ...],
+    header: bool,
+) -> BenchTrial:
+    if rows.size < 3:
+        raise DataError(
+            f"{path}: trial '{name}' has {rows.size} sample(s); a fit needs a log of many "
+            "samples covering several motions"
+        )
+    tt = t[rows]
+    steps = np.diff(tt)
+    if np.any(steps <= 0):
+        k = int(np.flatnonzero(steps <= 0)[0])
+        row = int(rows[k + 1])
+        what = "repeats" if steps[k] == 0 else "goes backwards"
+        raise DataError(
+            f"{path}: time {what} at data row {row} (line {row + (2 if header else 1)}): "
+            f"{tt[k + 1]:.6g} s after {tt[k]:.6g} s; sort the log or split it into trials"
+        )
+    cur = current[rows]
+    if not np.any(cur != 0):
+        raise DataError(
+            f"{path}: trial '{name}': the current column ({columns['current']}) is zero "
+            "everywhere; is it the right column, or was the driver disabled?"
+        )
+    return BenchTrial(
+        name=name,
+        t=tt,
+        current=cur,
+        angle=None if angle is None else angle[rows],
+        velocity=None if velocity is None else velocity[rows],
+        current_unit=current_unit,
+        path=str(path),
+        sha256=sha,
+        columns=dict(columns),
+        dropped_rows=dropped,
+        warnings=notes,
+    )
+
+
+def bench_trial(
+    name: str,
+    t: NDArray[np.float64],
+    current: NDArray[np.float64],
+    *,
+    angle: NDArray[np.float64] | None = None,
+    velocity: NDArray[np.float64] | None = None,
+    current_unit: Literal["A", "raw"] = "A",
+) -> BenchTrial:
+    """Build a validated trial from arrays already in SI units (no file).
+
+    Args:
+        name: Trial label.
+        t: (N,) strictly increasing time in [s].
+        current: (N,) current in [A] or raw units.
+        angle: (N,) joint angle in [rad].
+        velocity: (N,) joint velocity in [rad/s].
+        current_unit: ``A`` or ``raw``.
+
+    Returns:
+        The trial.
+
+    Raises:
+        DataError: Same checks as :func:`read_bench_log`.
+    """
+    t = np.asarray(t, dtype=float)
+    arrays = [np.asarray(x, dtype=float) for x in (current, angle, velocity) if x is not None]
+    if any(a.shape != t.shape for a in arrays):
+        raise DataError(f"trial '{name}': time, current, angle and velocity differ in length")
+    if angle is None and velocity is None:
+        raise DataError(f"trial '{name}': give an angle or a velocity")
+    columns = {"time": "t [s]", "current": f"current [{current_unit}]"}
+    return _make_trial(
+        name=name,
+        rows=np.arange(t.size),
+        t=t,
+        current=np.asarray(current, dtype=float),
+        angle=None if angle is None else np.asarray(angle, dtype=float),
+        velocity=None if velocity is None else np.asarray(velocity, dtype=float),
+        current_unit=current_unit,
+        path=f"<{name}>",
+        sha="",
+        columns=columns,
+        dropped=0,
+        notes=(),
+        header=True,
+    )

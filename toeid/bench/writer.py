@@ -1,0 +1,98 @@
+"""Writing ``transmission.yaml``: one joint added or replaced, the others kept, atomically."""
+
+from __future__ import annotations
+
+import datetime as _dt
+import os
+from pathlib import Path
+from typing import Any
+
+from toeid.bench.results import TransmissionFit
+from toeid.errors import ParameterError
+from toeid.io import dump_yaml, write_yaml
+from toeid.params.transmission import (
+    TRANSMISSION_SCHEMA,
+    JointTransmission,
+    TransmissionFile,
+    read_transmission_file,
+)
+
+__all__ = ["merge_transmission", "write_transmission_file"]
+
+
+def merge_transmission(
+    path: str | os.PathLike[str],
+    fit: TransmissionFit,
+    *,
+    provenance: dict[str, Any] | None = None,
+) -> TransmissionFile:
+    """The content ``path`` will hold once ``fit``'s joint is added or replaced.
+
+    Args:
+        path: An existing ``transmission.yaml`` (its other joints are kept) or a new file.
+        fit: The joint's fit.
+        provenance: Input files, options and version for this joint.
+
+    Returns:
+        The validated new content.
+
+    Raises:
+        ParameterError: The existing file is not a valid transmission file (it is
+            then left untouched; pass another ``-o``).
+    """
+    p = Path(path)
+    joints: dict[str, JointTransmission] = {}
+    file_prov: dict[str, Any] = {}
+    if p.exists():
+        try:
+            existing = read_transmission_file(p)
+        except ParameterError as err:
+            raise ParameterError(
+                f"{err}; not merging into it — fix it or write to another file with -o"
+            ) from err
+        joints = dict(existing.joints)
+        file_prov = dict(existing.provenance)
+    entry = fit.to_joint()
+    joints[fit.joint] = entry
+    per_joint = dict(file_prov.get("joints") or {})
+    per_joint[fit.joint] = {
+        **(provenance or {}),
+        "written": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+    }
+    file_prov["joints"] = per_joint
+    file_prov["generator"] = "toeid bench-fit"
+    content = TransmissionFile(joints=joints, provenance=file_prov)
+    # Round-trip through the validating loader before anything touches the disk.
+    from toeid.io import from_mapping
+
+    text = dump_yaml({"joints": content.joints, "provenance": content.provenance})
+    import yaml
+
+    from_mapping(TransmissionFile, yaml.safe_load(text), path=str(p))
+    return content
+
+
+def write_transmission_file(
+    path: str | os.PathLike[str],
+    fit: TransmissionFit,
+    *,
+    provenance: dict[str, Any] | None = None,
+) -> Path:
+    """Add or replace ``fit``'s joint in ``path`` (schema ``toeid/transmission/1``).
+
+    The file is validated in memory and replaced atomically: a failure leaves the old
+    file (or no file) in place.
+
+    Args:
+        path: Destination; created if missing, other joints kept if present.
+        fit: The joint's fit.
+        provenance: Input files, options and version for this joint.
+
+    Returns:
+        The destination path.
+    """
+    content = merge_transmission(path, fit, provenance=provenance)
+    return write_yaml(
+        path,
+        {"schema": TRANSMISSION_SCHEMA, "joints": content.joints, "provenance": content.provenance},
+    )
