@@ -7,6 +7,7 @@ from typing import Annotated
 import typer
 
 import toeid
+from toeid_cli import bench_fit as _bench_fit
 
 app = typer.Typer(
     name="toeid",
@@ -31,6 +32,9 @@ def _root(
     ] = False,
 ) -> None:
     """Identify passive toes and transmissions of legged robots; predict what a gait costs."""
+
+
+app.command("bench-fit")(_bench_fit.bench_fit)
 
 
 def main() -> None:
