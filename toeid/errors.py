@@ -70,8 +70,25 @@ class KinematicsError(ToeidError, ValueError):
 
     Attributes:
         time: Time of the offending sample in [s], if known.
+        leg: ``"r"`` or ``"l"``, if known.
+        joint: Name of the offending joint, if known.
+        value: The offending value (angle in [rad], distance in [m]), if known.
+        limit: The limit it broke, in the same unit, if known.
     """
 
-    def __init__(self, message: str, *, time: float | None = None):
+    def __init__(
+        self,
+        message: str,
+        *,
+        time: float | None = None,
+        leg: str | None = None,
+        joint: str | None = None,
+        value: float | None = None,
+        limit: float | None = None,
+    ):
         super().__init__(message)
         self.time = time
+        self.leg = leg
+        self.joint = joint
+        self.value = value
+        self.limit = limit
