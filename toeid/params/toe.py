@@ -51,6 +51,10 @@ class ToeJointParams:
         damping_model: Viscous/Coulomb verdict and the Coulomb friction estimate.
         cycles: Per-cycle amplitude and frequency.
         warnings: Warnings raised during identification.
+        coulomb_friction: Dry-friction torque F in [N·m] when the decay is amplitude-dependent
+            (then ``damping`` is the viscous part of a viscous + Coulomb fit).
+        coulomb_friction_sd: Standard uncertainty of F in [N·m].
+        fit: The decay fit behind the values: segment, signal unit, residual noise.
     """
 
     stiffness: float
@@ -71,6 +75,9 @@ class ToeJointParams:
     damping_model: dict[str, Any] = field(default_factory=dict)
     cycles: list[dict[str, Any]] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
+    coulomb_friction: float | None = None
+    coulomb_friction_sd: float | None = None
+    fit: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         _positive("stiffness", self.stiffness)
@@ -78,7 +85,15 @@ class ToeJointParams:
         _positive("natural_frequency", self.natural_frequency)
         _non_negative("damping", self.damping)
         _non_negative("damping_ratio", self.damping_ratio)
-        for name in ("stiffness_sd", "damping_sd", "inertia_sd", "natural_frequency_sd"):
+        for name in (
+            "stiffness_sd",
+            "damping_sd",
+            "inertia_sd",
+            "natural_frequency_sd",
+            "damping_ratio_sd",
+            "coulomb_friction",
+            "coulomb_friction_sd",
+        ):
             _non_negative(name, getattr(self, name))
         expected = self.inertia * self.natural_frequency**2
         if not math.isclose(self.stiffness, expected, rel_tol=0.02):

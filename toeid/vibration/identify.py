@@ -1,0 +1,585 @@
+"""Toe stiffness and damping from a free decay: the pipeline behind ``toeid video``.
+
+θ(t) → free-decay segment (release, end in the noise) → nonlinear least-squares fit with
+standard errors and the Cramér–Rao bound → the paper's log decrement (Eq. 1) beside it →
+damping diagnosis (viscous or Coulomb) → K = J·ωn², C = 2ζ·√(K·J) with uncertainty.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from toeid.errors import IdentificationError, ParameterError
+from toeid.vibration.damping import (
+    CoulombFit,
+    DampingDiagnosis,
+    diagnose_damping,
+    fit_coulomb_viscous,
+)
+from toeid.vibration.decay import DecayFit, cramer_rao_long_decay, fit_free_decay
+from toeid.vibration.decrement import Extrema, LogDecrement, find_extrema, log_decrement
+from toeid.vibration.segment import Release, decay_end, find_release
+
+__all__ = ["ToeIdentification", "identify_toe", "stiffness_and_damping"]
+
+FloatArray = NDArray[np.float64]
+Quantity = Literal["angle", "displacement"]
+
+log = logging.getLogger(__name__)
+
+#: Fewest samples per cycle before the fit and the decrement lose accuracy.
+MIN_SAMPLES_PER_CYCLE = 8
+#: Highest frequency, as a fraction of the frame rate, before aliasing is a risk.
+MAX_FREQUENCY_RATIO = 0.4
+#: Motion blur length [px] above which centroids smear noticeably.
+MAX_BLUR_PX = 3.0
+#: Fewest cycles above the noise for a trustworthy decrement and damping diagnosis.
+MIN_CYCLES = 3
+
+
+def stiffness_and_damping(
+    omega_n: float,
+    zeta: float,
+    inertia: float,
+    *,
+    omega_n_sd: float = 0.0,
+    zeta_sd: float = 0.0,
+    cov_zeta_omega_n: float = 0.0,
+    inertia_sd: float = 0.0,
+) -> tuple[float, float, float, float]:
+    """K = J·ωn² and C = 2ζ·√(K·J) = 2ζ·J·ωn (paper Eq. 1), with first-order uncertainty.
+
+    (sd_K/K)² = (sd_J/J)² + 4·(sd_ωn/ωn)²;
+    (sd_C/C)² = (sd_J/J)² + (sd_ζ/ζ)² + (sd_ωn/ωn)² + 2·cov(ζ, ωn)/(ζ·ωn).
+
+    Args:
+        omega_n: Natural frequency ωn in [rad/s].
+        zeta: Damping ratio ζ.
+        inertia: J about the joint in [kg·m²].
+        omega_n_sd: Standard uncertainty of ωn in [rad/s].
+        zeta_sd: Standard uncertainty of ζ.
+        cov_zeta_omega_n: Covariance of ζ and ωn in [rad/s].
+        inertia_sd: Standard uncertainty of J in [kg·m²].
+
+    Returns:
+        (K [N·m/rad], sd of K, C [N·m·s/rad], sd of C).
+
+    Raises:
+        ParameterError: J ≤ 0 or a negative uncertainty.
+    """
+    if not inertia > 0:
+        raise ParameterError(
+            f"inertia must be > 0 kg·m², got {inertia}; pass the toe link's moment of inertia "
+            "about the joint, e.g. --inertia 1.906e-4"
+        )
+    if inertia_sd < 0:
+        raise ParameterError(f"inertia uncertainty must be >= 0, got {inertia_sd}")
+    stiffness = inertia * omega_n**2
+    damping = 2.0 * zeta * inertia * omega_n
+    rel_j = inertia_sd / inertia
+    rel_w = omega_n_sd / omega_n
+    stiffness_sd = stiffness * math.sqrt(rel_j**2 + 4 * rel_w**2)
+    if zeta > 0:
+        rel_c2 = rel_j**2 + (zeta_sd / zeta) ** 2 + rel_w**2
+        rel_c2 += 2 * cov_zeta_omega_n / (zeta * omega_n)
+        damping_sd = damping * math.sqrt(max(rel_c2, 0.0))
+    else:
+        damping_sd = 2.0 * inertia * omega_n * zeta_sd
+    return stiffness, stiffness_sd, damping, damping_sd
+
+
+@dataclass(frozen=True)
+class ToeIdentification:
+    """Everything ``toeid video`` identifies from one free decay.
+
+    Headline values (``omega_n``, ``zeta``, ``stiffness``, ``damping``) come from the
+    viscous NLS fit, or from the viscous + Coulomb fit when the damping diagnosis finds an
+    amplitude-dependent decay (``method`` says which).
+
+    Attributes:
+        quantity: ``angle`` (signal in [rad]) or ``displacement`` (signal in [px]).
+        t: All input times in [s], shape (N,).
+        theta: All input samples (signal unit), shape (N,).
+        start_index: First sample of the free decay.
+        end_index: One past the last sample of the free decay.
+        release: The detected release, or None when ``start`` was given.
+        fit: The viscous NLS fit.
+        decrement: The paper's Eq. 1 block, or None if fewer than two peaks.
+        extrema: Refined extrema of the decay (relative to the rest value).
+        diagnosis: Per-cycle amplitudes and the ΔA-on-A regression.
+        coulomb: The viscous + Coulomb fit, when the decay is amplitude-dependent.
+        method: ``nls`` or ``nls-coulomb-viscous``.
+        omega_n: ωn in [rad/s].
+        omega_n_sd: Its standard error in [rad/s].
+        zeta: ζ.
+        zeta_sd: Its standard error.
+        inertia: J in [kg·m²].
+        inertia_sd: Its uncertainty in [kg·m²] (as given; 0 if not).
+        stiffness: K in [N·m/rad].
+        stiffness_sd: Its uncertainty.
+        damping: C in [N·m·s/rad] (viscous part).
+        damping_sd: Its uncertainty.
+        coulomb_friction: Dry-friction torque F in [N·m] (angle signals only), or None.
+        coulomb_friction_sd: Its uncertainty in [N·m], or None.
+        cramer_rao: Relative Cramér–Rao bounds of ζ and ωn and the noise they assume.
+        sampling_rate: Median sampling rate in [Hz].
+        warnings: Human-readable warnings about the data.
+    """
+
+    quantity: Quantity
+    t: FloatArray
+    theta: FloatArray
+    start_index: int
+    end_index: int
+    release: Release | None
+    fit: DecayFit
+    decrement: LogDecrement | None
+    extrema: Extrema
+    diagnosis: DampingDiagnosis
+    coulomb: CoulombFit | None
+    method: str
+    omega_n: float
+    omega_n_sd: float
+    zeta: float
+    zeta_sd: float
+    inertia: float
+    inertia_sd: float
+    stiffness: float
+    stiffness_sd: float
+    damping: float
+    damping_sd: float
+    coulomb_friction: float | None
+    coulomb_friction_sd: float | None
+    cramer_rao: dict[str, float]
+    sampling_rate: float
+    warnings: tuple[str, ...] = field(default_factory=tuple)
+
+    @property
+    def t_start(self) -> float:
+        """First time of the free decay in [s]."""
+        return float(self.t[self.start_index])
+
+    @property
+    def t_end(self) -> float:
+        """Last time of the free decay in [s]."""
+        return float(self.t[self.end_index - 1])
+
+    @property
+    def unit(self) -> str:
+        """Unit of the signal: ``rad`` or ``px``."""
+        return "rad" if self.quantity == "angle" else "px"
+
+    def _fmt_amp(self, value: float) -> str:
+        if self.quantity == "angle":
+            return f"{math.degrees(value):.3g}°"
+        return f"{value:.3g} px"
+
+    def summary(self) -> str:
+        """A short report a person can read."""
+        fit = self.fit
+        how = "after the detected release" if self.release and self.release.held else "given"
+        if self.release is not None and not self.release.held:
+            how = "from the first sample (no hold found)"
+        lines = [
+            f"free decay: {self.t_start:.3f}–{self.t_end:.3f} s ({how}), "
+            f"{self.end_index - self.start_index} samples at {self.sampling_rate:.4g} fps, "
+            f"{self.quantity} signal",
+            f"  natural frequency ωn = {self.omega_n:.4f} ± {self.omega_n_sd:.2g} rad/s "
+            f"({self.omega_n / (2 * math.pi):.4f} Hz)   [Cramér–Rao ±"
+            f"{self.cramer_rao['omega_n_rel'] * self.omega_n:.2g}]",
+            f"  damping ratio     ζ  = {self.zeta:.5f} ± {self.zeta_sd:.2g}   "
+            f"[Cramér–Rao ±{self.cramer_rao['zeta_rel'] * self.zeta:.2g}]",
+            f"  stiffness         K  = {self.stiffness:.4g} ± {self.stiffness_sd:.2g} N·m/rad "
+            f"(J = {self.inertia:.4g} kg·m²)",
+            f"  damping           C  = {self.damping:.4g} ± {self.damping_sd:.2g} N·m·s/rad",
+        ]
+        if self.coulomb is not None:
+            if self.coulomb_friction is not None:
+                assert self.coulomb_friction_sd is not None
+                lines.append(
+                    f"  Coulomb friction  F  = {self.coulomb_friction:.3g} ± "
+                    f"{self.coulomb_friction_sd:.2g} N·m "
+                    f"(F/K = {self._fmt_amp(self.coulomb.friction)})"
+                )
+            else:
+                lines.append(
+                    f"  Coulomb friction  F/K = {self._fmt_amp(self.coulomb.friction)} "
+                    "(pass --lever to turn it into a torque)"
+                )
+        if self.quantity == "angle":
+            lines.append(
+                f"  rest angle {math.degrees(fit.theta_eq):.3f}° (removed), "
+                f"swing {self._fmt_amp(fit.amplitude)} at the start"
+            )
+        d = self.decrement
+        if d is not None:
+            lines.append(
+                f"  log decrement (Eq. 1): n = {d.n_cycles} cycles, T = {d.period:.5f} s, "
+                f"δ = {d.delta:.4f} → ωn = {d.omega_n:.4f} rad/s, ζ = {d.zeta:.5f}"
+            )
+        else:
+            lines.append("  log decrement (Eq. 1): not available (fewer than two clean peaks)")
+        lines.append(
+            f"  R² = {fit.r_squared:.4f}, residual sd {self._fmt_amp(fit.residual_sd)} "
+            "(R² ≈ 0.97 is what noise alone leaves on a perfect model with 0.5° on a 10° "
+            "decay; it cannot tell viscous from Coulomb damping)"
+        )
+        diag = self.diagnosis
+        if self.coulomb is not None:
+            lines.append(
+                f"  damping model: {diag.verdict.upper()}, amplitude-dependent decay — "
+                f"{diag.reason}; the headline ζ and C are the viscous part of a viscous + "
+                f"Coulomb fit (a pure viscous fit gives ζ = {fit.zeta:.5f})"
+            )
+        else:
+            lines.append(f"  damping model: {diag.verdict} — {diag.reason}")
+        lines.extend(f"warning: {w}" for w in self.warnings)
+        return "\n".join(lines)
+
+    def to_toe_yaml(self) -> dict[str, Any]:
+        """The ``toe_joint`` mapping of ``toe.yaml`` (schema ``toeid/toe/1``), SI units."""
+        fit = self.fit
+        diag = self.diagnosis
+        damping_model: dict[str, Any] = {
+            "verdict": diag.verdict,
+            "amplitude_dependent": diag.amplitude_dependent,
+            "reason": diag.reason,
+            "regression": {
+                "slope": diag.slope,
+                "slope_sd": diag.slope_sd,
+                "intercept": diag.intercept,
+                "intercept_sd": diag.intercept_sd,
+                "unit": self.unit,
+                "model": "loss_per_cycle = slope * amplitude + intercept",
+            },
+            "viscous_fit_damping_ratio": fit.zeta,
+        }
+        if self.coulomb is not None:
+            damping_model["coulomb_viscous_fit"] = {**self.coulomb.to_dict(), "unit": self.unit}
+        out: dict[str, Any] = {
+            "stiffness": self.stiffness,
+            "damping": self.damping,
+            "inertia": self.inertia,
+            "natural_frequency": self.omega_n,
+            "damping_ratio": self.zeta,
+            "r_squared": fit.r_squared,
+            "stiffness_sd": self.stiffness_sd,
+            "damping_sd": self.damping_sd,
+            "inertia_sd": self.inertia_sd,
+            "natural_frequency_sd": self.omega_n_sd,
+            "damping_ratio_sd": self.zeta_sd,
+            "rest_angle": fit.theta_eq if self.quantity == "angle" else None,
+            "method": self.method,
+            "coulomb_friction": self.coulomb_friction,
+            "coulomb_friction_sd": self.coulomb_friction_sd,
+            "fit": {
+                "quantity": self.quantity,
+                "unit": self.unit,
+                "t_start": self.t_start,
+                "t_end": self.t_end,
+                "n_samples": fit.n_samples,
+                "sampling_rate": self.sampling_rate,
+                "release_detected": bool(self.release and self.release.held),
+                "amplitude": fit.amplitude,
+                "theta_eq": fit.theta_eq,
+                "residual_sd": fit.residual_sd,
+                "residual_lag1_autocorrelation": fit.residual_lag1,
+            },
+            "cramer_rao": dict(self.cramer_rao),
+            "log_decrement": self.decrement.to_dict() if self.decrement else {},
+            "damping_model": damping_model,
+            "cycles": diag.cycles(),
+            "warnings": list(self.warnings),
+        }
+        return out
+
+
+def _validate(t: FloatArray, theta: FloatArray) -> tuple[FloatArray, FloatArray]:
+    if t.ndim != 1 or theta.shape != t.shape:
+        raise IdentificationError(
+            f"time and signal must be 1-D of equal length, got {t.shape} and {theta.shape}"
+        )
+    good = np.isfinite(t) & np.isfinite(theta)
+    lost = int(t.size - good.sum())
+    if lost:
+        if lost > 0.2 * t.size:
+            raise IdentificationError(
+                f"{lost} of {t.size} samples are missing (markers lost); "
+                "pass --roi or --marker to track them, or --start/--end to skip the gap"
+            )
+        log.warning("%d samples without a signal (markers lost) are left out", lost)
+        t, theta = t[good], theta[good]
+    if t.size < 20:
+        raise IdentificationError(
+            f"only {t.size} samples; a free decay needs at least 20 (film longer or faster)"
+        )
+    dt = np.diff(t)
+    if np.any(dt <= 0):
+        i = int(np.argmax(dt <= 0))
+        raise IdentificationError(
+            f"time must increase; sample {i + 1} at {t[i + 1]:.6g} s does not follow "
+            f"{t[i]:.6g} s (check the time column / time base)"
+        )
+    return t, theta
+
+
+def _window(t: FloatArray, start: float | None, end: float | None) -> tuple[int, int]:
+    lo, hi = 0, t.size
+    if start is not None and end is not None and not end > start:
+        raise ParameterError(f"--end ({end} s) must be after --start ({start} s)")
+    if start is not None:
+        lo = int(np.searchsorted(t, start, side="left"))
+    if end is not None:
+        hi = int(np.searchsorted(t, end, side="right"))
+    if hi - lo < 20:
+        raise ParameterError(
+            f"--start/--end keep {max(hi - lo, 0)} samples of the {t[0]:.3f}–{t[-1]:.3f} s "
+            "record; widen the window"
+        )
+    return lo, hi
+
+
+def _sampling_warnings(fit: DecayFit, cycles: float, blur_px: float | None) -> list[str]:
+    out = []
+    freq = fit.omega_d / (2 * math.pi)
+    fs = fit.sampling_rate
+    per_cycle = fs / freq
+    if per_cycle < MIN_SAMPLES_PER_CYCLE:
+        out.append(
+            f"only {per_cycle:.1f} samples per cycle ({freq:.3g} Hz at {fs:.4g} fps); the log "
+            f"decrement is unreliable below {MIN_SAMPLES_PER_CYCLE}, film at "
+            f"≥ {MIN_SAMPLES_PER_CYCLE * freq:.0f} fps (or pass --fps if the clip is slow motion)"
+        )
+    if freq > MAX_FREQUENCY_RATIO * fs:
+        out.append(
+            f"frequency {freq:.3g} Hz is above {MAX_FREQUENCY_RATIO} × frame rate "
+            f"({fs:.4g} fps): it may be an alias of {fs - freq:.3g} Hz or higher; film faster"
+        )
+    if blur_px is not None and blur_px > MAX_BLUR_PX:
+        out.append(
+            f"motion blur of {blur_px:.1f} px at the fastest frames smears the markers; "
+            "use a shorter exposure (more light, higher shutter speed)"
+        )
+    if cycles < MIN_CYCLES:
+        out.append(
+            f"only {cycles:.1f} cycles above the noise (need ≥ {MIN_CYCLES}); ζ and the "
+            "damping diagnosis are poorly determined, release from a larger angle"
+        )
+    if fit.residual_lag1 > 0.5:
+        out.append(
+            f"fit residuals are correlated (lag-1 autocorrelation {fit.residual_lag1:.2f}): the "
+            "model misses part of the motion, so the standard errors are optimistic"
+        )
+    return out
+
+
+def identify_toe(
+    t: FloatArray,
+    theta: FloatArray,
+    *,
+    inertia: float,
+    inertia_sd: float | None = None,
+    start: float | None = None,
+    end: float | None = None,
+    quantity: Quantity = "angle",
+    blur_px: float | None = None,
+) -> ToeIdentification:
+    """Identify the toe's ωn, ζ, K and C from a free decay θ(t).
+
+    Args:
+        t: Sample times in [s], shape (N,), increasing.
+        theta: Absolute angle of the toe in [rad] (``quantity="angle"``) or a displacement
+            in [px] (``quantity="displacement"``), shape (N,). The rest value is fitted and
+            removed; NaN samples (lost markers) are left out.
+        inertia: J, the toe link's moment of inertia about the joint, in [kg·m²].
+        inertia_sd: Standard uncertainty of J in [kg·m²], propagated into K and C.
+        start: First time of the free decay in [s]; default: detected release.
+        end: Last time of the free decay in [s]; default: where it sinks into the noise.
+        quantity: What ``theta`` is.
+        blur_px: Motion blur length at the fastest frames in [px], for a warning.
+
+    Returns:
+        The identification.
+
+    Raises:
+        ParameterError: J ≤ 0, a negative uncertainty, or an empty --start/--end window.
+        IdentificationError: No usable free oscillation in the signal.
+    """
+    if not (isinstance(inertia, int | float) and math.isfinite(inertia) and inertia > 0):
+        raise ParameterError(
+            f"--inertia must be > 0 kg·m², got {inertia}; give the toe link's moment of "
+            "inertia about the joint, e.g. 1.906e-4"
+        )
+    j_sd = 0.0 if inertia_sd is None else float(inertia_sd)
+    if not j_sd >= 0:
+        raise ParameterError(f"--inertia-sd must be >= 0 kg·m², got {inertia_sd}")
+    t_all = np.asarray(t, dtype=float)
+    x_all = np.asarray(theta, dtype=float)
+    t_all, x_all = _validate(t_all, x_all)
+    lo, hi = _window(t_all, start, end)
+    release: Release | None = None
+    if start is None:
+        sub = find_release(t_all[lo:hi], x_all[lo:hi])
+        release = Release(sub.index + lo, sub.time, sub.held, sub.hold_level)
+        lo = release.index
+        if hi - lo < 20:
+            raise IdentificationError(
+                f"the release was found at {release.time:.3f} s, leaving {hi - lo} samples; "
+                "the clip ends too soon after release, or pass --start"
+            )
+    fit = fit_free_decay(t_all[lo:hi], x_all[lo:hi])
+    period = 2 * math.pi / fit.omega_d
+    extrema = find_extrema(t_all[lo:hi], x_all[lo:hi] - fit.theta_eq, period=period)
+    if end is None:
+        t_stop = decay_end(extrema.t, extrema.value, noise_sd=fit.residual_sd, period=period)
+        if t_stop is not None:
+            new_hi = int(np.searchsorted(t_all, t_stop, side="right"))
+            if new_hi < hi - 2 and new_hi - lo >= 20:
+                hi = new_hi
+                fit = fit_free_decay(t_all[lo:hi], x_all[lo:hi])
+                period = 2 * math.pi / fit.omega_d
+                extrema = find_extrema(t_all[lo:hi], x_all[lo:hi] - fit.theta_eq, period=period)
+    noise_floor = 3.0 * fit.residual_sd
+    diagnosis = diagnose_damping(extrema, min_amplitude=noise_floor)
+    x0 = x_all[lo] - fit.theta_eq
+    side = 1 if x0 >= 0 else -1
+    try:
+        decrement: LogDecrement | None = log_decrement(
+            extrema, side=side, min_amplitude=noise_floor
+        )
+    except IdentificationError as err:
+        log.warning("%s", err)
+        decrement = None
+    cycles = diagnosis.amplitude.size / 2.0
+    if diagnosis.amplitude.size < 2:
+        raise IdentificationError(
+            f"no oscillation: fewer than one full cycle rises above the noise "
+            f"({3 * fit.residual_sd:.3g} {'rad' if quantity == 'angle' else 'px'}) between "
+            f"{t_all[lo]:.3f} and {t_all[hi - 1]:.3f} s; check the markers move with the toe "
+            "or pass --start/--end"
+        )
+    warnings = _sampling_warnings(fit, cycles, blur_px)
+
+    omega_n, zeta = fit.omega_n, fit.zeta
+    omega_n_sd, zeta_sd = fit.sd("omega_n"), fit.sd("zeta")
+    cov_zw = fit.cov("zeta", "omega_n")
+    method = "nls"
+    coulomb: CoulombFit | None = None
+    if diagnosis.amplitude_dependent and diagnosis.verdict != "amplitude-dependent":
+        coulomb = _fit_coulomb(
+            t_all[lo:hi],
+            x_all[lo:hi],
+            fit,
+            extrema,
+            diagnosis,
+            from_rest=bool(release and release.held),
+        )
+        omega_n, zeta = coulomb.omega_n, coulomb.zeta
+        omega_n_sd, zeta_sd = coulomb.sd["omega_n"], coulomb.sd["zeta"]
+        cov_zw = 0.0
+        method = "nls-coulomb-viscous"
+    if diagnosis.amplitude_dependent:
+        warnings.append(
+            f"the decay is amplitude-dependent ({diagnosis.verdict}): {diagnosis.reason}; "
+            "one viscous ζ does not describe this toe"
+        )
+
+    stiffness, stiffness_sd, damping, damping_sd = stiffness_and_damping(
+        omega_n,
+        zeta,
+        inertia,
+        omega_n_sd=omega_n_sd,
+        zeta_sd=zeta_sd,
+        cov_zeta_omega_n=cov_zw,
+        inertia_sd=j_sd,
+    )
+    friction: float | None = None
+    friction_sd: float | None = None
+    if coulomb is not None and quantity == "angle":
+        friction = stiffness * coulomb.friction
+        rel = math.hypot(
+            stiffness_sd / stiffness, coulomb.sd["friction"] / max(coulomb.friction, 1e-300)
+        )
+        friction_sd = friction * rel
+    rel_zeta, rel_omega = cramer_rao_long_decay(
+        noise_sd=fit.residual_sd,
+        amplitude=fit.amplitude,
+        zeta=max(fit.zeta, 1e-6),
+        omega_n=fit.omega_n,
+        sampling_rate=fit.sampling_rate,
+    )
+    cramer_rao = {
+        "zeta_rel": rel_zeta,
+        "omega_n_rel": rel_omega,
+        "noise_sd": fit.residual_sd,
+        "amplitude": fit.amplitude,
+        "sampling_rate": fit.sampling_rate,
+    }
+    for w in warnings:
+        log.warning("%s", w)
+    return ToeIdentification(
+        quantity=quantity,
+        t=t_all,
+        theta=x_all,
+        start_index=lo,
+        end_index=hi,
+        release=release,
+        fit=fit,
+        decrement=decrement,
+        extrema=extrema,
+        diagnosis=diagnosis,
+        coulomb=coulomb,
+        method=method,
+        omega_n=omega_n,
+        omega_n_sd=omega_n_sd,
+        zeta=zeta,
+        zeta_sd=zeta_sd,
+        inertia=float(inertia),
+        inertia_sd=j_sd,
+        stiffness=stiffness,
+        stiffness_sd=stiffness_sd,
+        damping=damping,
+        damping_sd=damping_sd,
+        coulomb_friction=friction,
+        coulomb_friction_sd=friction_sd,
+        cramer_rao=cramer_rao,
+        sampling_rate=fit.sampling_rate,
+        warnings=tuple(warnings),
+    )
+
+
+def _fit_coulomb(
+    t: FloatArray,
+    x: FloatArray,
+    fit: DecayFit,
+    extrema: Extrema,
+    diagnosis: DampingDiagnosis,
+    *,
+    from_rest: bool,
+) -> CoulombFit:
+    """Fit the viscous + Coulomb model from a turning point: the release, else the first peak."""
+    if from_rest or extrema.t.size == 0:
+        t0, x0 = float(t[0]), float(x[0] - fit.theta_eq)
+        keep = np.ones(t.size, dtype=bool)
+    else:
+        t0, x0 = float(extrema.t[0]), float(extrema.value[0])
+        keep = t >= t0
+    intercept = diagnosis.intercept if math.isfinite(diagnosis.intercept) else 0.0
+    slope = diagnosis.slope if math.isfinite(diagnosis.slope) else 0.0
+    delta = -math.log(1.0 - slope) if 0 < slope < 1 else 1e-4
+    return fit_coulomb_viscous(
+        t[keep],
+        x[keep],
+        theta_eq=fit.theta_eq,
+        x0=x0,
+        t0=t0,
+        omega_n=fit.omega_n,
+        zeta=delta / math.sqrt(4 * math.pi**2 + delta**2),
+        friction=max(intercept / 4.0, 0.0),
+    )
