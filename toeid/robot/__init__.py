@@ -1,5 +1,16 @@
 """Robot model: a toed biped from a robot file + URDF, leg inverse kinematics, foot poses."""
 
+from toeid.robot.kinematics import (
+    KNEE_SINGULAR_MARGIN,
+    FrameMotion,
+    check_joint_ranges,
+    configuration,
+    frame_motion,
+    frame_poses,
+    leg_angles,
+    sole_to_ankle,
+    solve_leg_ik,
+)
 from toeid.robot.model import (
     DEFAULT_ROBOT,
     LEG_JOINTS,
@@ -22,10 +33,12 @@ from toeid.robot.params import (
 
 __all__ = [
     "DEFAULT_ROBOT",
+    "KNEE_SINGULAR_MARGIN",
     "LEG_JOINTS",
     "ROBOT_SCHEMA",
     "SIDES",
     "FootGeometry",
+    "FrameMotion",
     "FrameNames",
     "JointLimits",
     "JointLimitsEntry",
@@ -34,6 +47,13 @@ __all__ = [
     "RobotFile",
     "ToeLink",
     "ToeSpring",
+    "check_joint_ranges",
+    "configuration",
+    "frame_motion",
+    "frame_poses",
+    "leg_angles",
     "load_robot",
     "read_robot_file",
+    "sole_to_ankle",
+    "solve_leg_ik",
 ]
