@@ -7,7 +7,7 @@ from typing import Annotated, Any
 
 import typer
 
-from toeid_cli.common import handle_errors
+from .common import handle_errors
 
 
 def _col(value: str | None) -> str | int | None:

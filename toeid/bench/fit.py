@@ -39,6 +39,7 @@ DEAD_ZONE_FACTORS = (0.0, 0.5, 2.0, 4.0)
 SPREAD_RATIO_WARN = 3.0
 CONDITION_WARN = 100.0
 SEPARATION_WARN = 0.95
+CB_SEPARATION_WARN = 0.99
 
 
 @dataclass(frozen=True)
@@ -270,6 +271,7 @@ def fit_transmission(
                 sha256=trial.sha256,
                 columns=dict(trial.columns),
                 dropped_rows=trial.dropped_rows,
+                correlation=_correlations(sol.cov, param_names),
             )
         )
 
@@ -478,15 +480,12 @@ def _warnings(
     for n in ("C", "B", "B+", "B-"):
         if n in pooled_params and pooled_params[n] < 0:
             out.append(f"{n} = {pooled_params[n]:.3g} < 0 is not physical; check the signs")
-    cb = [
-        t.name
-        for t in trials
-        if abs(t.params.get("C", 0.0)) > 0 and "B" in t.params and t.sd["C"] > abs(t.params["C"])
-    ]
-    if cb and len(cb) == len(trials):
+    cb = [t.name for t in trials if abs(t.correlation.get("C~B", 0.0)) > CB_SEPARATION_WARN]
+    if len(trials) > 1 and len(cb) == len(trials):
         out.append(
-            "no single trial separates C from B (each holds too narrow a speed range); "
-            "the pooled fit does, so use the pooled headline values"
+            "no single trial separates C from B (each holds too narrow a speed range, "
+            f"|C~B estimate correlation| > {CB_SEPARATION_WARN}); the pooled fit does, so "
+            "use the pooled headline values"
         )
     moves = [(n, max(abs(r.change[n]) for r in sensitivity)) for n in pooled_params if sensitivity]
     fragile = [(n, v) for n, v in moves if v > 10.0]

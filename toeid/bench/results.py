@@ -45,6 +45,7 @@ class TrialFit:
         sha256: SHA-256 of the source log.
         columns: Columns used and their units.
         dropped_rows: Rows dropped for missing values.
+        correlation: Correlation of this trial's estimates, e.g. ``C~B``.
     """
 
     name: str
@@ -60,6 +61,7 @@ class TrialFit:
     sha256: str
     columns: dict[str, str] = field(default_factory=dict)
     dropped_rows: int = 0
+    correlation: dict[str, float] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain mapping for the YAML file."""
@@ -72,6 +74,7 @@ class TrialFit:
             "duration_s": self.duration,
             **{_KEY[k]: v for k, v in self.params.items()},
             "covariance_sd": {_KEY[k]: v for k, v in self.sd.items()},
+            "estimate_correlation": dict(self.correlation),
             "nrmse": self.nrmse,
             "residual_lag1_autocorrelation": self.rho1,
             "samples_used": self.samples,

@@ -91,17 +91,20 @@ def savgol_window(cutoff: float, fs: float, polyorder: int = SAVGOL_POLYORDER) -
     """Odd Savitzky–Golay window whose −3 dB frequency is about ``cutoff``.
 
     Uses Schafer's approximation f_c ≈ (N+1)/(3.2·M − 4.6)·fs/2 for half-width M
-    and polynomial order N (R. W. Schafer, "What is a Savitzky–Golay filter?", 2011).
+    and even polynomial order N (R. W. Schafer, "What is a Savitzky–Golay filter?",
+    IEEE Signal Processing Magazine, 2011); an odd order has the response of the
+    even order below it.
 
     Args:
         cutoff: Wanted −3 dB frequency in [Hz].
         fs: Sampling rate in [Hz].
-        polyorder: Polynomial order N.
+        polyorder: Polynomial order.
 
     Returns:
         The window length 2M+1 in samples.
     """
-    half = ((polyorder + 1) * fs / (2.0 * cutoff) + 4.6) / 3.2
+    even = polyorder - polyorder % 2
+    half = ((even + 1) * fs / (2.0 * cutoff) + 4.6) / 3.2
     return 2 * max(round(half), polyorder // 2 + 2) + 1
 
 

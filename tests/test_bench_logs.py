@@ -1,0 +1,117 @@
+"""Reading bench logs: column auto-detection, units, headerless logs, bad input."""
+
+import math
+
+import numpy as np
+import pytest
+
+from toeid.bench import ColumnSpec, read_bench_log
+from toeid.errors import DataError, ParameterError
+
+
+def _write(path, text):
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def _rows(n=50):
+    t = 0.001 * np.arange(n)
+    return t, np.sin(t * 10), 1.0 + np.cos(t * 10)
+
+
+def test_unit_carrying_names_and_unnamed_index_column_are_understood(tmp_path):
+    t, q, i = _rows()
+    lines = [",Time (sec),Angle (rad),Speed (rad/sec),Current (units)"]
+    lines += [f"{k},{t[k]},{q[k]},0.0,{round(i[k] * 10)}" for k in range(t.size)]
+    (trial,) = read_bench_log(_write(tmp_path / "log.csv", "\n".join(lines)))
+    assert trial.current_unit == "raw"
+    assert trial.velocity is None  # a logged speed is used only when asked for
+    np.testing.assert_allclose(trial.t, t)
+    np.testing.assert_allclose(trial.angle, q)
+    assert trial.columns["time"] == "Time (sec) [s]"
+    assert trial.columns["current"].endswith("[raw]")
+
+
+def test_suffix_units_are_converted_to_si(tmp_path):
+    t, q, i = _rows()
+    lines = ["t_ms,joint_deg,current_mA"]
+    lines += [f"{1e3 * t[k]},{math.degrees(q[k])},{1e3 * i[k]}" for k in range(t.size)]
+    (trial,) = read_bench_log(_write(tmp_path / "log.csv", "\n".join(lines)))
+    np.testing.assert_allclose(trial.t, t, atol=1e-12)
+    np.testing.assert_allclose(trial.angle, q, atol=1e-12)
+    np.testing.assert_allclose(trial.current, i, atol=1e-12)
+    assert trial.current_unit == "A"
+
+
+def test_headerless_log_with_many_columns_reads_by_index_and_counts(tmp_path):
+    t, q, i = _rows()
+    counts = np.round(q / (2 * math.pi) * 4096)
+    rows = [
+        " ".join(str(v) for v in [7.0] * 5 + [t[k] * 1e6, counts[k], 0.0, i[k]] + [3.0] * 20)
+        for k in range(t.size)
+    ]
+    path = _write(tmp_path / "robot.log", "\n".join(rows))
+    with pytest.raises(DataError, match="no header row"):
+        read_bench_log(path)
+    spec = ColumnSpec(
+        time=5, angle=6, current=8, time_unit="us", angle_unit="counts", counts_per_rev=4096
+    )
+    (trial,) = read_bench_log(path, spec)
+    np.testing.assert_allclose(trial.t, t, atol=1e-12)
+    np.testing.assert_allclose(trial.angle, counts * 2 * math.pi / 4096)
+    assert trial.columns["angle"] == "#6 [counts]"
+
+
+def test_trial_column_splits_one_file(tmp_path):
+    t, q, i = _rows(40)
+    lines = ["trial,time,theta,current"]
+    lines += [f"{k // 20},{t[k % 20]},{q[k]},{i[k]}" for k in range(40)]
+    trials = read_bench_log(_write(tmp_path / "two.csv", "\n".join(lines)))
+    assert [tr.name for tr in trials] == ["two[0]", "two[1]"]
+    assert all(tr.t.size == 20 for tr in trials)
+
+
+def test_nan_rows_are_dropped_and_counted(tmp_path):
+    t, q, i = _rows()
+    lines = ["time,angle,current"] + [f"{t[k]},{q[k]},{i[k]}" for k in range(t.size)]
+    lines[5] = f"{t[4]},,{i[4]}"
+    lines[9] = f"{t[8]},{q[8]},nan"
+    (trial,) = read_bench_log(_write(tmp_path / "gaps.csv", "\n".join(lines)))
+    assert trial.dropped_rows == 2
+    assert trial.t.size == t.size - 2
+    assert "dropped 2 of 50 rows" in trial.warnings[0]
+
+
+def test_explicit_unit_overrides_the_name(tmp_path):
+    lines = ["time (s),angle,current"] + [f"{k},{k * 0.01},{1.0}" for k in range(10)]
+    (trial,) = read_bench_log(
+        _write(tmp_path / "x.csv", "\n".join(lines)), ColumnSpec(time_unit="ms")
+    )
+    assert trial.t[-1] == pytest.approx(0.009)
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("time,angle,amps_x\n0,0,1\n1,1,1\n2,2,1\n", r"no current column found"),
+        ("time,angle,current\n0,0,1\n0.1,0.1,abc\n0.2,0.2,1\n", r"row 1 \(line 3\) holds 'abc'"),
+        ("time,angle,current\n0,0,1\n0.2,0.1,1\n0.1,0.2,1\n", r"time goes backwards at data row 2"),
+        ("time,angle,current\n0,0,1\n", r"has 1 sample"),
+        ("time,angle,current\n0,0,0\n0.1,0.1,0\n0.2,0.2,0\n", r"zero everywhere"),
+        ("time,angle,current,position\n0,0,1,0\n", r"several columns could be the angle"),
+    ],
+)
+def test_bad_logs_raise_one_clear_error(tmp_path, text, message):
+    with pytest.raises(DataError, match=message):
+        read_bench_log(_write(tmp_path / "bad.csv", text))
+
+
+def test_column_index_out_of_range_names_the_column_count(tmp_path):
+    path = _write(tmp_path / "h.csv", "0 0 1\n1 1 1\n2 2 1\n")
+    with pytest.raises(ParameterError, match=r"index 7 is out of range; the log has 3 columns"):
+        read_bench_log(path, ColumnSpec(time=0, angle=1, current=7))
+
+
+def test_counts_need_counts_per_rev():
+    with pytest.raises(ParameterError, match="--counts-per-rev"):
+        ColumnSpec(angle_unit="counts")
