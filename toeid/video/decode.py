@@ -1,0 +1,338 @@
+"""Frames with their own presentation timestamps, and the time base they imply.
+
+Decoding goes through PyAV (FFmpeg): every decoded frame carries its presentation
+timestamp (PTS), so time comes from the container, not from a nominal frame rate.
+Grey frames are zero-copy views of the luma plane; colour frames are converted on
+demand.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from toeid.errors import ParameterError, VideoError
+
+__all__ = ["DecodedFrame", "TimeBase", "VideoInfo", "build_timebase", "iter_frames", "probe_video"]
+
+log = logging.getLogger(__name__)
+
+# Pixel formats whose first plane is 8-bit luma, read without conversion.
+_LUMA_FORMATS = frozenset(
+    {"yuv420p", "yuvj420p", "yuv422p", "yuvj422p", "yuv444p", "yuvj444p", "nv12", "nv21", "gray"}
+)
+
+
+@dataclass(frozen=True)
+class TimeBase:
+    """Where the frame times came from and what they say about the recording.
+
+    Attributes:
+        source: ``"pts"`` (container presentation times), ``"fps-override"`` (times
+            rescaled to a user-given capture rate) or ``"nominal-fps"`` (no usable
+            timestamps: frame index over the container's rate).
+        nominal_fps: Frame rate the container claims [1/s].
+        median_fps: Frame rate from the median interval of the times used [1/s].
+        variable_frame_rate: True when intervals vary beyond timestamp jitter.
+        duplicated_frames: Decoded frame indices dropped as exact repeats of the
+            previous frame while the markers were moving.
+        dropped_frames: Number of frames missing from gaps in the timestamps.
+        n_frames: Frames decoded and used.
+        container_frames: Frame count the container declares (0 if it does not say).
+        decoded_frames: Frames decoded from the start of the clip up to the last one used.
+        interval_spread: (95th − 5th percentile) / median of the used intervals.
+    """
+
+    source: str
+    nominal_fps: float
+    median_fps: float
+    variable_frame_rate: bool
+    duplicated_frames: tuple[int, ...]
+    dropped_frames: int
+    n_frames: int
+    container_frames: int = 0
+    decoded_frames: int = 0
+    interval_spread: float = 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return the time base as plain YAML-ready values."""
+        return {
+            "source": self.source,
+            "nominal_fps": float(self.nominal_fps),
+            "median_fps": float(self.median_fps),
+            "variable_frame_rate": bool(self.variable_frame_rate),
+            "duplicated_frames": list(self.duplicated_frames),
+            "dropped_frames": int(self.dropped_frames),
+            "n_frames": int(self.n_frames),
+            "container_frames": int(self.container_frames),
+            "decoded_frames": int(self.decoded_frames),
+            "interval_spread": float(self.interval_spread),
+        }
+
+
+@dataclass(frozen=True)
+class VideoInfo:
+    """What the container says about its video stream."""
+
+    path: Path
+    width: int
+    height: int
+    codec: str
+    pix_fmt: str
+    nominal_fps: float
+    container_frames: int
+    duration_s: float | None
+
+
+@dataclass
+class DecodedFrame:
+    """One decoded frame.
+
+    Attributes:
+        index: Position in decode (presentation) order, 0-based.
+        time: Presentation time [s] relative to the first frame, or None if absent.
+        gray: (H, W) uint8 luma image (a view; valid until the next frame).
+        bgr: (H, W, 3) uint8 colour image, only when requested.
+    """
+
+    index: int
+    time: float | None
+    gray: NDArray[np.uint8]
+    bgr: NDArray[np.uint8] | None = field(default=None)
+
+
+def _open(path: Path) -> Any:
+    import av
+
+    if not path.exists():
+        raise VideoError(f"video {str(path)!r} does not exist; check the path")
+    if path.is_dir():
+        raise VideoError(f"video {str(path)!r} is a folder; pass a video file")
+    if path.stat().st_size == 0:
+        raise VideoError(f"video {str(path)!r} is empty (0 bytes); record or copy it again")
+    try:
+        container = av.open(os.fspath(path), "r")
+    except (av.error.FFmpegError, UnicodeDecodeError) as err:
+        raise VideoError(
+            f"{str(path)!r} is not a readable video ({err.__class__.__name__}); "
+            "pass an MP4/MOV/AVI/MKV file, or a track CSV with --from-track"
+        ) from err
+    if not container.streams.video:
+        container.close()
+        raise VideoError(
+            f"{str(path)!r} has no video stream; pass the video file itself, not an audio file"
+        )
+    return container
+
+
+def probe_video(path: str | os.PathLike[str]) -> VideoInfo:
+    """Read the stream header of a video without decoding frames.
+
+    Args:
+        path: Video file.
+
+    Returns:
+        The stream's size, codec, nominal rate and declared frame count.
+
+    Raises:
+        VideoError: Missing file, not a video, or no video stream.
+    """
+    p = Path(path)
+    container = _open(p)
+    try:
+        return _info(p, container)
+    finally:
+        container.close()
+
+
+def _info(path: Path, container: Any) -> VideoInfo:
+    stream = container.streams.video[0]
+    ctx = stream.codec_context
+    rate = stream.average_rate or stream.guessed_rate or stream.base_rate
+    duration = None
+    if stream.duration is not None and stream.time_base is not None:
+        duration = float(stream.duration * stream.time_base)
+    return VideoInfo(
+        path=path,
+        width=int(ctx.width),
+        height=int(ctx.height),
+        codec=str(ctx.name),
+        pix_fmt=str(ctx.pix_fmt or ""),
+        nominal_fps=float(rate) if rate else 0.0,
+        container_frames=int(stream.frames or 0),
+        duration_s=duration,
+    )
+
+
+def iter_frames(
+    path: str | os.PathLike[str], *, color: bool = False, threads: bool = True
+) -> Iterator[tuple[VideoInfo, DecodedFrame]]:
+    """Decode a video frame by frame with presentation times.
+
+    Args:
+        path: Video file.
+        color: Also convert every frame to BGR (slower; for coloured markers).
+        threads: Let FFmpeg decode with frame threads.
+
+    Yields:
+        The stream information (same object each time) and the decoded frame.
+
+    Raises:
+        VideoError: Missing file, not a video, or a decoding failure.
+    """
+    import av
+
+    p = Path(path)
+    container = _open(p)
+    try:
+        info = _info(p, container)
+        stream = container.streams.video[0]
+        if threads:
+            stream.thread_type = "AUTO"
+        t0: float | None = None
+        index = 0
+        try:
+            for frame in container.decode(stream):
+                t = frame.time
+                if t is not None:
+                    if t0 is None:
+                        t0 = float(t)
+                    t = float(t) - t0
+                fmt = frame.format.name
+                if fmt in _LUMA_FORMATS:
+                    plane = frame.planes[0]
+                    buf = np.frombuffer(plane, np.uint8)
+                    gray = buf.reshape(frame.height, plane.line_size)[:, : frame.width]
+                else:
+                    gray = frame.to_ndarray(format="gray")
+                bgr = frame.to_ndarray(format="bgr24") if color else None
+                yield info, DecodedFrame(index=index, time=t, gray=gray, bgr=bgr)
+                index += 1
+        except av.error.FFmpegError as err:
+            raise VideoError(
+                f"decoding {str(p)!r} failed at frame {index} ({err}); "
+                "re-encode the clip (e.g. ffmpeg -i in.mov -c:v libx264 out.mp4)"
+            ) from err
+    finally:
+        container.close()
+
+
+def build_timebase(
+    pts: NDArray[np.float64] | None,
+    *,
+    indices: NDArray[np.int64],
+    nominal_fps: float,
+    fps: float | None,
+    duplicated: tuple[int, ...],
+    container_frames: int,
+    decoded_frames: int,
+) -> tuple[TimeBase, NDArray[np.float64], list[str]]:
+    """Choose the frame times and describe them.
+
+    Args:
+        pts: (N,) presentation times [s] of the frames kept (duplicates removed),
+            relative to the clip's first frame, or None when the container has none.
+        indices: (N,) decoded frame indices of the frames kept.
+        nominal_fps: Rate the container claims [1/s].
+        fps: User override of the capture rate [1/s] (slow-motion clips), or None.
+        duplicated: Decoded indices removed as duplicates.
+        container_frames: Frame count the container declares.
+        decoded_frames: Frames decoded.
+
+    Returns:
+        The time base, the (N,) frame times [s] (clip time: the first decoded
+        frame is at 0), and warnings.
+
+    Raises:
+        ParameterError: ``fps`` is not positive.
+        VideoError: No timestamps and no rate to fall back on.
+    """
+    warnings: list[str] = []
+    if fps is not None and not (np.isfinite(fps) and fps > 0):
+        raise ParameterError(f"--fps must be a positive frame rate, got {fps}; e.g. --fps 240")
+    usable = pts is not None and pts.size >= 2 and bool(np.all(np.isfinite(pts)))
+    if usable and pts is not None:
+        steps = np.diff(pts)
+        if np.any(steps <= 0):
+            warnings.append(
+                f"{int(np.sum(steps <= 0))} frame timestamps do not increase; "
+                "ignoring the timestamps and using the frame rate"
+            )
+            usable = False
+    n = int(indices.size)
+    if usable and pts is not None:
+        t = pts.astype(np.float64)
+        source = "pts"
+        if fps is not None:
+            pts_fps = 1.0 / float(np.median(np.diff(t)))
+            t = t * (pts_fps / fps)
+            source = "fps-override"
+    else:
+        rate = fps if fps is not None else nominal_fps
+        if not rate or rate <= 0:
+            raise VideoError(
+                "the video has neither timestamps nor a frame rate; "
+                "pass the capture rate with --fps"
+            )
+        t = indices.astype(np.float64) / rate
+        source = "fps-override" if fps is not None else "nominal-fps"
+    dt = np.diff(t)
+    if dt.size:
+        median_dt = float(np.median(dt))
+        rel = dt / median_dt
+        multiple = np.rint(rel)
+        gaps = rel > 1.5
+        dropped = int(np.sum(multiple[gaps] - 1))
+        irregular = (np.abs(rel - multiple) > 0.1) | (multiple < 1)
+        vfr = int(np.sum(irregular)) >= max(2, int(0.01 * dt.size))
+        regular = dt[~gaps]
+        spread = float((np.percentile(regular, 95) - np.percentile(regular, 5)) / median_dt)
+        median_fps = 1.0 / median_dt
+    else:
+        dropped, vfr, spread, median_fps = 0, False, 0.0, float(fps or nominal_fps)
+    if nominal_fps > 0 and source == "pts" and abs(median_fps / nominal_fps - 1) > 0.02:
+        warnings.append(
+            f"container claims {nominal_fps:.3f} fps but the timestamps give {median_fps:.3f} fps; "
+            "using the timestamps"
+        )
+    if vfr:
+        warnings.append(
+            f"variable frame rate: frame intervals spread {100 * spread:.0f} % around "
+            f"{1e3 / median_fps:.2f} ms; using each frame's own timestamp"
+        )
+    if dropped:
+        warnings.append(
+            f"{dropped} frame(s) missing (gaps in the timestamps); the fit uses the true times"
+        )
+    if duplicated:
+        warnings.append(
+            f"{len(duplicated)} duplicated frame(s) dropped (first at frame {duplicated[0]}); "
+            "the camera repeated frames it did not capture"
+        )
+    if container_frames and decoded_frames and container_frames != decoded_frames:
+        warnings.append(
+            f"container declares {container_frames} frames but {decoded_frames} decoded "
+            "(edit list or truncated file); using the decoded frames"
+        )
+    if fps is not None and source == "fps-override" and nominal_fps > 0:
+        log.info("time base rescaled from %.3f to %.3f fps", nominal_fps, fps)
+    tb = TimeBase(
+        source=source,
+        nominal_fps=float(nominal_fps),
+        median_fps=float(median_fps),
+        variable_frame_rate=bool(vfr),
+        duplicated_frames=tuple(int(i) for i in duplicated),
+        dropped_frames=dropped,
+        n_frames=n,
+        container_frames=int(container_frames),
+        decoded_frames=int(decoded_frames),
+        interval_spread=spread,
+    )
+    return tb, t.astype(np.float64), warnings

@@ -1,0 +1,166 @@
+"""From marker positions to the signal: dropouts, angle or displacement, motion blur."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from toeid.errors import TrackingError
+
+__all__ = ["bridge_gaps", "estimate_blur", "marker_signal"]
+
+
+def _runs(lost: NDArray[np.bool_]) -> list[tuple[int, int]]:
+    """(first, last) index of each run of True."""
+    d = np.diff(np.concatenate([[0], lost.astype(np.int8), [0]]))
+    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1) - 1, strict=True))
+
+
+def bridge_gaps(
+    positions: NDArray[np.float64],
+    t: NDArray[np.float64],
+    frames: NDArray[np.int64],
+    *,
+    max_gap: int,
+    hint: str,
+) -> tuple[NDArray[np.float64], NDArray[np.bool_], slice, list[str]]:
+    """Fill short dropouts by a local cubic in time; fail on long ones.
+
+    Losses at the very start or end of the track are trimmed rather than
+    extrapolated.
+
+    Args:
+        positions: (N, M, 2) centroids [px], NaN where lost.
+        t: (N,) times [s].
+        frames: (N,) decoded frame indices (for messages).
+        max_gap: Longest run of lost frames filled [frames].
+        hint: How to fix a long loss, appended to the error.
+
+    Returns:
+        Filled positions, (N,) bridged flags, the slice of samples kept, warnings.
+
+    Raises:
+        TrackingError: A marker lost for more than ``max_gap`` frames inside the
+            track, or for most of it.
+    """
+    pos = positions.copy()
+    n = pos.shape[0]
+    lost_any = np.isnan(pos).any(axis=(1, 2))
+    good = np.flatnonzero(~lost_any)
+    if good.size < max(8, n // 2):
+        raise TrackingError(
+            f"markers tracked in only {good.size} of {n} frames; {hint}",
+            frame_range=(int(frames[0]), int(frames[-1])),
+        )
+    sl = slice(int(good[0]), int(good[-1]) + 1)
+    warns = []
+    if sl.start > 0 or sl.stop < n:
+        warns.append(
+            f"markers not found in the first {sl.start} and last {n - sl.stop} frame(s); "
+            "those frames are left out"
+        )
+    bridged = np.zeros(n, dtype=bool)
+    for m in range(pos.shape[1]):
+        lost = np.isnan(pos[:, m, 0])
+        lost[: sl.start] = False
+        lost[sl.stop :] = False
+        for a, b in _runs(lost):
+            if b - a + 1 > max_gap:
+                dur = float(t[min(b + 1, n - 1)] - t[max(a - 1, 0)])
+                raise TrackingError(
+                    f"marker {m + 1} lost from frame {int(frames[a])} to {int(frames[b])} "
+                    f"({dur:.2f} s, more than {max_gap} frames); {hint}",
+                    frame_range=(int(frames[a]), int(frames[b])),
+                )
+            ok = ~np.isnan(pos[:, m, 0])
+            before = np.flatnonzero(ok[:a])[-4:]
+            after = a + np.flatnonzero(ok[a:])[:4]
+            nb = np.concatenate([before, after])
+            deg = min(3, nb.size - 1)
+            tt = t[nb] - t[a]
+            for k in (0, 1):
+                coef = np.polyfit(tt, pos[nb, m, k], deg)
+                pos[a : b + 1, m, k] = np.polyval(coef, t[a : b + 1] - t[a])
+            bridged[a : b + 1] = True
+    if bridged.any():
+        warns.append(f"{int(bridged.sum())} frame(s) with a marker briefly lost were interpolated")
+    return pos, bridged, sl, warns
+
+
+def marker_signal(
+    positions: NDArray[np.float64], pivot: tuple[float, float] | None
+) -> tuple[NDArray[np.float64], Literal["angle", "displacement"]]:
+    """The vibration signal from marker positions.
+
+    Two markers: θ = unwrap(atan2(−(y2 − y1), x2 − x1)), counter-clockwise as seen
+    (image y points down). One marker with a pivot: the same angle of the line
+    pivot → marker. One marker without: displacement along the principal axis of
+    its motion [px] about its mean position, the axis pointing right (or up when
+    vertical).
+
+    Args:
+        positions: (N, M, 2) centroids [px].
+        pivot: Hinge (x, y) [px] for one-marker mode, or None.
+
+    Returns:
+        (N,) signal and its quantity.
+    """
+    if positions.shape[1] == 2:
+        d = positions[:, 1] - positions[:, 0]
+        return np.unwrap(np.arctan2(-d[:, 1], d[:, 0])), "angle"
+    p = positions[:, 0]
+    if pivot is not None:
+        d = p - np.asarray(pivot, dtype=np.float64)
+        return np.unwrap(np.arctan2(-d[:, 1], d[:, 0])), "angle"
+    c = p - p.mean(axis=0)
+    _, _, vt = np.linalg.svd(c, full_matrices=False)
+    axis = vt[0]
+    if axis[0] < -1e-9 or (abs(axis[0]) <= 1e-9 and axis[1] > 0):
+        axis = -axis
+    disp: NDArray[np.float64] = c @ axis
+    return disp, "displacement"
+
+
+def estimate_blur(
+    positions: NDArray[np.float64], covs: list[NDArray[np.float64]]
+) -> tuple[float | None, float | None]:
+    """Motion-blur length at the fastest frames, from the markers' elongation.
+
+    A disk of radius r smeared over a length L has variance r²/4 + L²/12 along the
+    motion and r²/4 across it, so L = √(12·(λ1 − λ2)) of the weighted second
+    moments. The still frames' elongation (pixel grid, noise) is removed in
+    quadrature.
+
+    Args:
+        positions: (N, M, 2) centroids [px].
+        covs: Per marker, (N, 3) second moments (xx, yy, xy) [px²].
+
+    Returns:
+        Blur length [px] and blur over the distance moved per frame interval
+        (≈ exposure fraction), each None when there are too few frames.
+    """
+    m = int(
+        np.argmax([np.nanstd(positions[:, k], axis=0).sum() for k in range(positions.shape[1])])
+    )
+    p = positions[:, m]
+    cov = covs[m]
+    if p.shape[0] < 20:
+        return None, None
+    speed = np.full(p.shape[0], np.nan)
+    speed[1:-1] = np.hypot(*(p[2:] - p[:-2]).T) / 2.0
+    tr = cov[:, 0] + cov[:, 1]
+    det = cov[:, 0] * cov[:, 1] - cov[:, 2] ** 2
+    lam = 2 * np.sqrt(np.maximum(tr * tr / 4 - det, 0.0))
+    ok = np.isfinite(speed) & np.isfinite(lam)
+    if ok.sum() < 20:
+        return None, None
+    s, lam = speed[ok], lam[ok]
+    fast = s >= np.percentile(s, 90)
+    slow = s <= np.percentile(s, 10)
+    l2 = 12.0 * (float(np.median(lam[fast])) - float(np.median(lam[slow])))
+    blur = float(np.sqrt(max(l2, 0.0)))
+    v = float(np.median(s[fast]))
+    frac = blur / v if v > 0.5 else None
+    return blur, frac

@@ -1,0 +1,469 @@
+"""Synthetic free-vibration clips with known answers, for tests, samples and benchmarks.
+
+A toe link hinged on a fixed foot is held deflected, released at ``hold_s`` and
+rings down as a viscously damped oscillator about a nonzero rest angle. Two round
+markers on the link are rendered by supersampling (exact pixel coverage to 1/ss²),
+so centroids can be checked to a few hundredths of a pixel; motion blur is the
+average over sub-exposures. Clips are encoded with PyAV (libx264 as phones write
+it, or lossless codecs), with optional variable frame rate, repeated (duplicated)
+and missing (dropped) frames, slow-motion playback rates and occlusions.
+
+Image coordinates: pixel centres at integer (x, y), x to the right, y down. The
+ground-truth angle is counter-clockwise as seen, of the line from marker 1 (near
+the hinge) to marker 2 (near the tip).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from fractions import Fraction
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from toeid.errors import ParameterError
+
+__all__ = ["free_decay_angle", "make_vibration_clip"]
+
+_CODECS = ("h264", "h264-lossless", "ffv1")
+_RGB = {
+    "red": (220, 40, 40),
+    "green": (40, 190, 60),
+    "blue": (40, 70, 220),
+    "yellow": (230, 210, 40),
+    "orange": (240, 130, 30),
+    "magenta": (210, 50, 200),
+    "cyan": (40, 200, 210),
+}
+
+
+def free_decay_angle(
+    t: NDArray[np.float64],
+    *,
+    omega_n: float,
+    zeta: float,
+    rest_angle: float,
+    release_angle: float,
+    hold_s: float,
+) -> NDArray[np.float64]:
+    """Angle of a viscously damped link held still and released from rest.
+
+    θ(t) = θ_eq + θ0 for t < t_r, and for τ = t − t_r ≥ 0
+    θ = θ_eq + θ0·e^(−ζωn τ)·(cos ωd τ + ζ/√(1−ζ²)·sin ωd τ), ωd = ωn√(1−ζ²)
+    (zero velocity at release).
+
+    Args:
+        t: (N,) times [s].
+        omega_n: Natural frequency ωn [rad/s].
+        zeta: Damping ratio ζ, 0 ≤ ζ < 1.
+        rest_angle: Equilibrium angle θ_eq [rad].
+        release_angle: Initial deflection θ0 from equilibrium [rad].
+        hold_s: Release time t_r [s].
+
+    Returns:
+        (N,) angle [rad].
+    """
+    wd = omega_n * math.sqrt(1.0 - zeta * zeta)
+    tau = np.maximum(np.asarray(t, dtype=np.float64) - hold_s, 0.0)
+    decay = np.exp(-zeta * omega_n * tau) * (
+        np.cos(wd * tau) + zeta / math.sqrt(1.0 - zeta * zeta) * np.sin(wd * tau)
+    )
+    out: NDArray[np.float64] = rest_angle + release_angle * decay
+    return out
+
+
+def _ramp(d: NDArray[np.float32]) -> NDArray[np.float32]:
+    """Coverage of a straight edge at signed distance ``d`` [px] (positive inside)."""
+    out: NDArray[np.float32] = np.clip(d + 0.5, 0.0, 1.0).astype(np.float32)
+    return out
+
+
+def _disk_coverage(
+    cx: NDArray[np.float64],
+    cy: NDArray[np.float64],
+    r: float,
+    x0: int,
+    y0: int,
+    w: int,
+    h: int,
+    ss: int,
+) -> NDArray[np.float32]:
+    """Mean supersampled coverage of disks centred at (cx[k], cy[k]) on a w×h patch."""
+    off = (np.arange(ss, dtype=np.float64) + 0.5) / ss - 0.5
+    fx = (np.arange(w)[:, None] + x0 + off[None, :]).ravel()
+    fy = (np.arange(h)[:, None] + y0 + off[None, :]).ravel()
+    acc = np.zeros((h * ss, w * ss), dtype=np.float32)
+    for x, y in zip(cx, cy, strict=True):
+        inside = ((fx[None, :] - x) ** 2 + (fy[:, None] - y) ** 2) <= r * r
+        acc += inside
+    cov: NDArray[np.float32] = (acc.reshape(h, ss, w, ss).mean(axis=(1, 3)) / len(cx)).astype(
+        np.float32
+    )
+    return cov
+
+
+class _Scene:
+    """Static layers and per-frame drawing of link and markers."""
+
+    def __init__(
+        self,
+        size: tuple[int, int],
+        polarity: str,
+        color: str,
+        radius: float,
+        distractors: bool,
+    ) -> None:
+        w, h = size
+        self.w, self.h, self.r = w, h, radius
+        self.pivot = (0.3 * w, 0.55 * h)
+        self.link_len, self.link_width, self.link_back = (
+            0.62 * w,
+            max(4 * radius, 0.17 * h),
+            0.04 * w,
+        )
+        self.dist = (0.2 * w, 0.52 * w)
+        if polarity == "dark":
+            bg, link, mark, foot = (70,) * 3, (215,) * 3, (25,) * 3, (150,) * 3
+        elif polarity == "light":
+            bg, link, mark, foot = (170,) * 3, (45,) * 3, (245,) * 3, (95,) * 3
+        elif polarity == "color":
+            if color not in _RGB:
+                raise ParameterError(f"unknown colour {color!r}; use one of {', '.join(_RGB)}")
+            bg, link, mark, foot = (90,) * 3, (200,) * 3, _RGB[color], (140,) * 3
+        else:
+            raise ParameterError(f"polarity must be dark, light or color, got {polarity!r}")
+        self.link_rgb = np.array(link, np.float32)
+        self.mark_rgb = np.array(mark, np.float32)
+        ys, xs = np.mgrid[0:h, 0:w].astype(np.float32)
+        base = np.empty((h, w, 3), np.float32)
+        base[:] = np.array(bg, np.float32)
+        self.base = base
+        # The fixed foot: a block left of the hinge, drawn over the link's root.
+        px, py = self.pivot
+        fh = 0.28 * h
+        a = _ramp(
+            np.minimum.reduce(
+                [xs - 0.03 * w, px + 0.01 * w - xs, ys - (py - fh / 2), py + fh / 2 - ys]
+            )
+        )
+        self.foot_alpha = a
+        self.foot_rgb = np.empty((h, w, 3), np.float32)
+        self.foot_rgb[:] = np.array(foot, np.float32)
+        self.distractors: list[tuple[float, float, str]] = []
+        if distractors:
+            # Screw heads and a sticker on the foot (static, round, marker-like),
+            # a rectangular label, and a round blob on the background.
+            spots = [
+                (0.09 * w, py - 0.07 * h),
+                (0.21 * w, py + 0.07 * h),
+                (0.16 * w, py - 0.07 * h),
+            ]
+            kinds = ["screw", "screw", "sticker"]
+            for (sx, sy), kind in zip(spots, kinds, strict=True):
+                rgb = (
+                    self.mark_rgb
+                    if kind == "sticker" or polarity != "color"
+                    else np.array((25.0,) * 3, np.float32)
+                )
+                self._stamp(sx, sy, radius, rgb)
+                self.distractors.append((float(sx), float(sy), kind))
+            lx0, ly0 = 0.05 * w, py + 0.02 * h
+            la = _ramp(
+                np.minimum.reduce([xs - lx0, lx0 + 0.09 * w - xs, ys - ly0, ly0 + 0.06 * h - ys])
+            )
+            lab = (250.0,) * 3 if polarity != "light" else (20.0,) * 3
+            self.foot_rgb = (
+                self.foot_rgb * (1 - la[..., None]) + np.array(lab, np.float32) * la[..., None]
+            )
+            self.distractors.append((float(lx0 + 0.045 * w), float(ly0 + 0.03 * h), "label"))
+            bx, by = 0.85 * w, 0.12 * h
+            bcov = _disk_coverage(np.array([bx]), np.array([by]), radius, 0, 0, w, h, 2)
+            self.base = self.base * (1 - bcov[..., None]) + self.mark_rgb * bcov[..., None]
+            self.distractors.append((float(bx), float(by), "blob"))
+        # Rows the link can reach: everything else is static and drawn once.
+        reach = self.link_len + self.link_width
+        self.band = (max(0, int(py - reach)), min(h, int(py + reach) + 1))
+
+    def _stamp(self, x: float, y: float, r: float, rgb: NDArray[np.float32]) -> None:
+        x0, y0 = int(x - r - 2), int(y - r - 2)
+        n = int(2 * r + 5)
+        cov = _disk_coverage(np.array([x]), np.array([y]), r, x0, y0, n, n, 8)
+        sl = (slice(y0, y0 + n), slice(x0, x0 + n))
+        self.foot_alpha[sl] = np.maximum(self.foot_alpha[sl], cov)
+        self.foot_rgb[sl] = self.foot_rgb[sl] * (1 - cov[..., None]) + rgb * cov[..., None]
+
+    def marker_xy(
+        self, theta: NDArray[np.float64], k: int
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        px, py = self.pivot
+        d = self.dist[k]
+        return px + d * np.cos(theta), py - d * np.sin(theta)
+
+    def render(self, thetas: NDArray[np.float64], hidden: set[int], ss: int) -> NDArray[np.float32]:
+        """Draw one frame averaged over the sub-exposure angles ``thetas`` [rad]."""
+        y0, y1 = self.band
+        img = self.base.copy()
+        region = img[y0:y1]
+        ys, xs = np.mgrid[y0:y1, 0 : self.w].astype(np.float32)
+        px, py = self.pivot
+        alpha = np.zeros(xs.shape, np.float32)
+        for th in thetas[:: max(1, len(thetas) // 4)]:
+            c, s = math.cos(th), -math.sin(th)
+            u = (xs - px) * c + (ys - py) * s
+            v = -(xs - px) * s + (ys - py) * c
+            a = _ramp(
+                np.minimum(
+                    np.minimum(u + self.link_back, self.link_len - u),
+                    self.link_width / 2 - np.abs(v),
+                )
+            )
+            alpha += a
+        alpha /= len(thetas[:: max(1, len(thetas) // 4)])
+        region[:] = region * (1 - alpha[..., None]) + self.link_rgb * alpha[..., None]
+        for k in (0, 1):
+            if k in hidden:
+                continue
+            mx, my = self.marker_xy(thetas, k)
+            x0, x1 = math.floor(mx.min() - self.r - 2), math.ceil(mx.max() + self.r + 2)
+            yy0, yy1 = math.floor(my.min() - self.r - 2), math.ceil(my.max() + self.r + 2)
+            cov = _disk_coverage(mx, my, self.r, x0, yy0, x1 - x0 + 1, yy1 - yy0 + 1, ss)
+            sl = img[yy0 : yy1 + 1, x0 : x1 + 1]
+            sl[:] = sl * (1 - cov[..., None]) + self.mark_rgb * cov[..., None]
+        fa = self.foot_alpha[y0:y1, :, None]
+        region[:] = region * (1 - fa) + self.foot_rgb[y0:y1] * fa
+        return img
+
+
+def _encoder(
+    path: Path, codec: str, size: tuple[int, int], rate: float, crf: int
+) -> tuple[Any, Any]:
+    import av
+
+    container = av.open(os.fspath(path), "w")
+    fr = Fraction(rate).limit_denominator(1001)
+    if codec == "ffv1":
+        stream = container.add_stream("ffv1", rate=fr)
+        stream.pix_fmt = "yuv444p"
+    else:
+        stream = container.add_stream("libx264", rate=fr)
+        stream.pix_fmt = "yuv420p"
+        if codec == "h264-lossless":
+            stream.options = {"qp": "0", "preset": "ultrafast"}
+        else:
+            # Phone-like: High profile, B-frames, CRF rate control, 1 s GOP.
+            stream.options = {"crf": str(crf), "preset": "veryfast", "bf": "2", "g": str(int(rate))}
+    stream.width, stream.height = size
+    stream.time_base = Fraction(1, 90000)
+    stream.codec_context.time_base = Fraction(1, 90000)
+    return container, stream
+
+
+def make_vibration_clip(
+    path: str | os.PathLike[str],
+    *,
+    omega_n: float = 60.3324,
+    zeta: float = 0.0181,
+    fps: float = 240.0,
+    duration: float = 2.0,
+    rest_angle_deg: float = 4.0,
+    release_deg: float = 10.0,
+    hold_s: float = 0.25,
+    noise: float = 0.0,
+    blur: float = 0.0,
+    polarity: str = "dark",
+    codec: str = "h264",
+    distractors: bool = False,
+    rng: np.random.Generator | int | None = None,
+    size: tuple[int, int] = (320, 240),
+    marker_radius: float | None = None,
+    color: str = "red",
+    vfr: float = 0.0,
+    stored_fps: float | None = None,
+    duplicates: tuple[int, ...] = (),
+    dropped: tuple[int, ...] = (),
+    occlusions: tuple[tuple[int, int, int], ...] = (),
+    crf: int = 18,
+    supersample: int = 6,
+) -> dict[str, Any]:
+    """Render and encode a free-vibration clip; return its ground truth.
+
+    Args:
+        path: Output video (.mp4 for H.264, .mkv for ffv1).
+        omega_n: Natural frequency ωn [rad/s].
+        zeta: Damping ratio ζ.
+        fps: Capture rate [1/s] (30, 60, 120, 240 ...).
+        duration: Clip length [s].
+        rest_angle_deg: Equilibrium angle of the marker line [deg].
+        release_deg: Deflection held before release [deg].
+        hold_s: Time the link is held before release [s].
+        noise: Sensor noise standard deviation [grey levels, 0..255].
+        blur: Exposure time as a fraction of the frame interval (0 = instantaneous).
+        polarity: ``dark`` dots on a light link, ``light`` dots on a dark link, or
+            ``color`` stickers (see ``color``).
+        codec: ``h264`` (yuv420p, CRF, B-frames, as phones write it),
+            ``h264-lossless`` (qp 0: lossless luma) or ``ffv1`` (lossless, .mkv).
+        distractors: Add static look-alikes: screw heads and a sticker on the foot,
+            a rectangular label, a round blob on the background.
+        rng: Seed or generator for noise and timing jitter.
+        size: (width, height) [px].
+        marker_radius: Marker radius [px]; default 1/40 of the shorter side, ≥ 3.
+        color: Sticker colour for ``polarity="color"``.
+        vfr: Relative jitter of frame intervals (0.2 → each interval 0.8–1.2 × 1/fps).
+        stored_fps: Playback rate written in the file (slow motion), default ``fps``.
+        duplicates: Frame indices (in file order) that repeat the previous image.
+        dropped: Capture indices that are never written (missing frames).
+        occlusions: (marker 0|1, first, last) file-order frame ranges where a marker
+            is hidden.
+        crf: x264 constant rate factor for ``h264``.
+        supersample: Marker supersampling per axis.
+
+    Returns:
+        Ground truth: scalars (``omega_n``, ``zeta``, ``omega_d``, ``fps``, ``stored_fps``,
+        ``rest_angle_rad``, ``release_angle_rad``, ``hold_s``, ``marker_radius_px``,
+        ``pivot_px``, ``blur_px`` = largest blur length of marker 2 [px], ...) and per
+        file frame arrays: ``t`` (capture time [s], 0 at the first frame), ``angle_rad``,
+        ``positions_px`` (N, 2, 2) blurred-marker centroids, ``frame_index`` (capture
+        index), plus ``duplicated_frames``, ``dropped_frames``, ``distractors``.
+
+    Raises:
+        ParameterError: A value out of range.
+    """
+    if not (omega_n > 0 and 0 <= zeta < 1 and fps > 0 and duration > 0):
+        raise ParameterError(
+            f"need omega_n > 0, 0 <= zeta < 1, fps > 0, duration > 0; got "
+            f"{omega_n}, {zeta}, {fps}, {duration}"
+        )
+    if codec not in _CODECS:
+        raise ParameterError(f"codec must be one of {', '.join(_CODECS)}, got {codec!r}")
+    if not 0 <= blur <= 1:
+        raise ParameterError(f"blur is the exposure fraction of a frame interval, 0..1; got {blur}")
+    gen = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
+    w, h = size
+    if w % 2 or h % 2:
+        raise ParameterError(f"size must be even for yuv420p, got {w}x{h}")
+    radius = float(marker_radius) if marker_radius is not None else max(3.0, min(w, h) / 40.0)
+    scene = _Scene(size, polarity, color, radius, distractors)
+    rest, theta0 = math.radians(rest_angle_deg), math.radians(release_deg)
+
+    n_cap = round(duration * fps)
+    steps = np.full(n_cap, 1.0 / fps)
+    if vfr > 0:
+        steps *= gen.uniform(1 - vfr, 1 + vfr, n_cap)
+    t_cap = np.concatenate([[0.0], np.cumsum(steps[:-1])])
+    drop = set(dropped)
+    keep = np.array([i for i in range(n_cap) if i not in drop], dtype=np.int64)
+    t_file = t_cap[keep] - t_cap[keep[0]]
+    rate_file = stored_fps if stored_fps is not None else fps
+    pts_scale = fps / rate_file  # playback time = capture time × fps / stored_fps
+
+    def angle(tt: NDArray[np.float64]) -> NDArray[np.float64]:
+        return free_decay_angle(
+            tt, omega_n=omega_n, zeta=zeta, rest_angle=rest, release_angle=theta0, hold_s=hold_s
+        )
+
+    exposure = blur / fps
+    peak_rate = theta0 * omega_n  # largest angular speed [rad/s]
+    n_sub = (
+        1
+        if exposure == 0
+        else int(np.clip(math.ceil(peak_rate * exposure * scene.dist[1] / 0.4) + 1, 2, 48))
+    )
+    sub = (np.arange(n_sub) + 0.5) / n_sub - 0.5 if n_sub > 1 else np.zeros(1)
+
+    bank = (
+        [gen.normal(0.0, noise, (h, w, 3)).astype(np.float32) for _ in range(12)]
+        if noise > 0
+        else []
+    )
+    import av
+
+    out = Path(path)
+    container, stream = _encoder(out, codec, size, rate_file, crf)
+    positions = np.zeros((keep.size, 2, 2))
+    dup = set(duplicates)
+    hidden_at: dict[int, set[int]] = {}
+    for k, a, b in occlusions:
+        for i in range(a, b + 1):
+            hidden_at.setdefault(i, set()).add(k)
+    last_img: NDArray[np.uint8] | None = None
+    last_pos = np.zeros((2, 2))
+    shown = t_cap[keep].copy()  # capture time of the image each file frame shows
+    blur_px = 0.0
+    prev_bank = -1
+    try:
+        for j, tc in enumerate(t_cap[keep]):
+            if j in dup and last_img is not None:
+                img8, pos = last_img, last_pos
+                shown[j] = shown[j - 1]
+            else:
+                thetas = angle(tc + sub * exposure)
+                img = scene.render(thetas, hidden_at.get(j, set()), supersample)
+                if bank:
+                    b = int(gen.integers(len(bank) - 1))
+                    b = b + 1 if b >= prev_bank else b
+                    prev_bank = b
+                    img += bank[b]
+                img8 = np.clip(np.rint(img), 0, 255).astype(np.uint8)
+                pos = np.array([np.mean(scene.marker_xy(thetas, k), axis=1) for k in (0, 1)])
+                mx, my = scene.marker_xy(thetas, 1)
+                blur_px = max(
+                    blur_px,
+                    float(math.hypot(mx[-1] - mx[0], my[-1] - my[0])) * n_sub / max(n_sub - 1, 1)
+                    if n_sub > 1
+                    else 0.0,
+                )
+            positions[j] = pos
+            last_img, last_pos = img8, pos
+            frame = av.VideoFrame.from_ndarray(img8, format="rgb24")
+            frame.pts = round((tc - t_cap[keep[0]]) * pts_scale * 90000)
+            frame.time_base = Fraction(1, 90000)
+            for packet in stream.encode(frame):
+                container.mux(packet)
+        for packet in stream.encode():
+            container.mux(packet)
+    except BaseException:
+        container.close()
+        out.unlink(missing_ok=True)
+        raise
+    container.close()
+
+    # Repeated frames show the previous capture: their true time is the earlier one.
+    t_truth = shown - t_cap[keep[0]]
+    return {
+        "path": str(out),
+        "omega_n": float(omega_n),
+        "zeta": float(zeta),
+        "omega_d": float(omega_n * math.sqrt(1 - zeta * zeta)),
+        "fps": float(fps),
+        "stored_fps": float(rate_file),
+        "duration": float(duration),
+        "rest_angle_deg": float(rest_angle_deg),
+        "rest_angle_rad": rest,
+        "release_deg": float(release_deg),
+        "release_angle_rad": theta0,
+        "hold_s": float(hold_s),
+        "release_time": float(hold_s - t_cap[keep[0]]),
+        "noise": float(noise),
+        "blur": float(blur),
+        "blur_px": float(blur_px),
+        "polarity": polarity,
+        "color": color if polarity == "color" else None,
+        "codec": codec,
+        "size": (int(w), int(h)),
+        "marker_radius_px": radius,
+        "pivot_px": (float(scene.pivot[0]), float(scene.pivot[1])),
+        "marker_distance_px": (float(scene.dist[0]), float(scene.dist[1])),
+        "n_frames": int(keep.size),
+        "frame_index": keep,
+        "t": t_file,
+        "t_true": t_truth,
+        "angle_rad": angle(shown),
+        "positions_px": positions,
+        "duplicated_frames": tuple(sorted(j for j in dup if j > 0)),
+        "dropped_frames": len(drop),
+        "occlusions": tuple(occlusions),
+        "distractors": tuple(scene.distractors),
+    }

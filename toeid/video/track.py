@@ -1,0 +1,411 @@
+"""Track the markers of a free-vibration clip and form the angle signal.
+
+``track_video`` decodes the clip once, finds round candidate markers in the first
+used frame, follows all of them with small windows, keeps the ones that move (static
+look-alikes such as screw heads or a sticker on the fixed foot are dropped as soon as
+the toe moves), bridges short dropouts and builds the time base from the frames'
+own timestamps.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from toeid.errors import ParameterError, TrackingError, VideoError
+from toeid.video.decode import TimeBase, build_timebase, iter_frames
+from toeid.video.follow import Follower
+from toeid.video.markers import Blob, MarkerSpec, find_blobs, parse_marker
+from toeid.video.signal import bridge_gaps, estimate_blur, marker_signal
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+__all__ = ["MarkerTrack", "TimeBase", "track_video"]
+
+log = logging.getLogger(__name__)
+
+_MAX_CANDIDATES = 12
+_MOVING_PX = 1.0  # a marker moving less than this over the clip counts as static [px]
+
+
+@dataclass(frozen=True)
+class MarkerTrack:
+    """Marker positions and the angle (or displacement) signal of a clip.
+
+    Attributes:
+        t: (N,) frame times [s] from the time base; clip time, so ``t[0]`` is the
+            first used frame's time (0 unless ``start`` skipped frames).
+        positions: (N, M, 2) centroids (x right, y down) [px]; M = 2, or 1 in
+            one-marker mode; NaN where lost.
+        bridged: (N,) True where a short dropout was bridged by interpolation.
+        signal: (N,) absolute unwrapped angle of the line marker 1 → marker 2,
+            counter-clockwise as seen [rad]; in one-marker mode the angle about the
+            pivot [rad] or the displacement along the principal axis [px].
+        quantity: ``"angle"`` or ``"displacement"``.
+        timebase: Where ``t`` came from.
+        exposure_blur_px: Motion blur length at the fastest frames [px], if measurable.
+        warnings: Time-base and tracking warnings (also logged).
+        source: Path, sha256, width, height, codec, roi, marker mode and more.
+        frame_index: (N,) decoded frame index of each sample.
+        exposure_fraction: Blur length over the distance moved in one frame interval
+            at the fastest frames (≈ exposure time / frame interval), if measurable.
+        marker_radius_px: Radius of each marker [px].
+    """
+
+    t: NDArray[np.float64]
+    positions: NDArray[np.float64]
+    bridged: NDArray[np.bool_]
+    signal: NDArray[np.float64]
+    quantity: Literal["angle", "displacement"]
+    timebase: TimeBase
+    exposure_blur_px: float | None
+    warnings: tuple[str, ...]
+    source: dict[str, Any]
+    frame_index: NDArray[np.int64] | None = None
+    exposure_fraction: float | None = None
+    marker_radius_px: tuple[float, ...] = ()
+
+    def to_frame(self) -> pd.DataFrame:
+        """Per-frame table: frame, t_s, x1_px, y1_px[, x2_px, y2_px], angle_rad|disp_px, bridged."""
+        import pandas as pd
+
+        idx = self.frame_index if self.frame_index is not None else np.arange(self.t.size)
+        cols: dict[str, Any] = {"frame": idx, "t_s": self.t}
+        for m in range(self.positions.shape[1]):
+            cols[f"x{m + 1}_px"] = self.positions[:, m, 0]
+            cols[f"y{m + 1}_px"] = self.positions[:, m, 1]
+        cols["angle_rad" if self.quantity == "angle" else "disp_px"] = self.signal
+        cols["bridged"] = self.bridged
+        return pd.DataFrame(cols)
+
+    def summary(self) -> str:
+        """A few lines for people: frames, rate, time base, markers, warnings."""
+        tb = self.timebase
+        span = float(self.t[-1] - self.t[0]) if self.t.size else 0.0
+        lines = [
+            f"tracked {tb.n_frames} frames over {span:.3f} s at {tb.median_fps:.2f} fps "
+            f"(time base: {tb.source}{', variable frame rate' if tb.variable_frame_rate else ''})",
+            f"markers: {self.positions.shape[1]} ({self.source.get('marker_polarity', '?')}), "
+            f"{int(self.bridged.sum())} frame(s) bridged",
+        ]
+        if self.exposure_blur_px is not None:
+            lines.append(f"motion blur at the fastest frames: {self.exposure_blur_px:.1f} px")
+        lines += [f"warning: {w}" for w in self.warnings]
+        return "\n".join(lines)
+
+
+def _validate(
+    roi: tuple[int, int, int, int] | None,
+    start: float | None,
+    end: float | None,
+    markers: int,
+    pivot: tuple[float, float] | None,
+    width: int,
+    height: int,
+) -> tuple[int, int, int, int]:
+    if markers not in (1, 2):
+        raise ParameterError(f"markers must be 1 or 2, got {markers}")
+    if pivot is not None and markers != 1:
+        raise ParameterError(
+            "a pivot is only used in one-marker mode; pass markers=1 (--markers 1)"
+        )
+    if start is not None and end is not None and end <= start:
+        raise ParameterError(f"--end ({end} s) must be after --start ({start} s)")
+    if start is not None and start < 0:
+        raise ParameterError(f"--start must be >= 0 s, got {start}")
+    if roi is None:
+        return 0, 0, width, height
+    x, y, w, h = (int(v) for v in roi)
+    if w < 8 or h < 8 or x < 0 or y < 0 or x + w > width or y + h > height:
+        raise ParameterError(
+            f"roi {x},{y},{w},{h} is not inside the {width}x{height} frame "
+            "(x,y,w,h with w,h >= 8); "
+            f"e.g. --roi 0,0,{width},{height}"
+        )
+    return x, y, x + w, y + h
+
+
+def _detect(
+    gray: NDArray[np.uint8],
+    bgr: NDArray[np.uint8] | None,
+    spec: MarkerSpec,
+    bounds: tuple[int, int, int, int],
+) -> list[Blob]:
+    x0, y0, x1, y1 = bounds
+    sub_bgr = bgr[y0:y1, x0:x1] if bgr is not None else None
+    blobs: list[Blob] = []
+    for pol in spec.polarities:
+        for b in find_blobs(gray[y0:y1, x0:x1], polarity=pol, bgr=sub_bgr, hsv=spec.hsv):
+            blobs.append(Blob(b.x + x0, b.y + y0, b.radius, b.extent, b.contrast, b.roundness, pol))
+    blobs.sort(key=lambda b: -b.contrast * b.roundness)
+    return blobs[:_MAX_CANDIDATES]
+
+
+def _hint(spec: MarkerSpec) -> str:
+    if spec.mode == "auto":
+        return (
+            "pass --roi around the toe link, "
+            "or name the markers with --marker dark|light|color:<name>"
+        )
+    return "pass --roi around the toe link, or check --marker (dark, light or color:<name>)"
+
+
+def track_video(
+    path: str | os.PathLike[str],
+    *,
+    roi: tuple[int, int, int, int] | None = None,
+    marker: str = "auto",
+    start: float | None = None,
+    end: float | None = None,
+    fps: float | None = None,
+    markers: int = 2,
+    pivot: tuple[float, float] | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    max_gap: int = 4,
+) -> MarkerTrack:
+    """Track two markers on a vibrating toe link (or one) and return their signal.
+
+    Args:
+        path: Video file (anything FFmpeg reads: MP4/MOV from phones, AVI, MKV).
+        roi: (x, y, w, h) region to search [px]; default the whole frame.
+        marker: ``auto``, ``dark``, ``light``, ``color:<name>`` or
+            ``color:H1-H2,S1-S2,V1-V2`` (OpenCV HSV, H in 0..179).
+        start: Ignore frames before this clip time [s].
+        end: Ignore frames after this clip time [s].
+        fps: True capture rate [1/s] when the file is stored at another playback rate
+            (slow motion); the timestamps are rescaled to it.
+        markers: 2 (marker-line angle) or 1 (one-marker mode).
+        pivot: One-marker mode: hinge position (x, y) [px]; the signal is then the
+            angle about it, else the displacement along the motion's principal axis.
+        progress: Called as ``progress(frames_done, frames_expected)`` (expected may
+            be 0 when unknown).
+        max_gap: Longest dropout bridged by interpolation [frames]; longer losses
+            raise :class:`TrackingError`.
+
+    Returns:
+        The marker track.
+
+    Raises:
+        VideoError: Missing file, not a video, no frames.
+        TrackingError: Markers not found, only one visible, or lost for long.
+        ParameterError: Bad option values.
+    """
+    spec = parse_marker(marker)
+    p = Path(path)
+    color = spec.mode == "color"
+    followers: list[Follower] = []
+    bounds = (0, 0, 0, 0)
+    kept_idx: list[int] = []
+    kept_pts: list[float | None] = []
+    dup_flags: list[bool] = []
+    prev_gray: NDArray[np.uint8] | None = None
+    info = None
+    n_decoded = 0
+    expected = 0
+    scale = 1.0
+    locked = False
+    detect_tries = 0
+    first_index = 0
+    for info, fr in iter_frames(p, color=color):
+        n_decoded = fr.index + 1
+        if fr.index == 0:
+            bounds = _validate(roi, start, end, markers, pivot, info.width, info.height)
+            rate = info.nominal_fps or 30.0
+            scale = rate / fps if fps is not None else 1.0
+            expected = info.container_frames
+            if expected and end is not None and rate:
+                expected = min(expected, int(end * (fps or rate)) + 1)
+        t_frame = (
+            fr.time * scale
+            if fr.time is not None
+            else fr.index / ((fps or info.nominal_fps) or 30.0)
+        )
+        if start is not None and t_frame < start:
+            continue
+        if end is not None and t_frame > end:
+            n_decoded -= 1
+            break
+        if not followers:
+            blobs = _detect(fr.gray, fr.bgr, spec, bounds)
+            if len(blobs) < markers:
+                detect_tries += 1
+                if detect_tries >= 5 or fr.index > 4 * (info.nominal_fps or 30):
+                    _raise_not_found(blobs, markers, fr.index, spec)
+                continue
+            followers = [Follower(blob=b, x=b.x, y=b.y, radius=b.radius) for b in blobs]
+            first_index = fr.index
+        dup = prev_gray is not None and bool(np.array_equal(fr.gray[::4], prev_gray[::4]))
+        for f in followers:
+            f.step(fr.gray, fr.bgr, spec.hsv, bounds)
+        prev_gray = fr.gray
+        kept_idx.append(fr.index)
+        kept_pts.append(fr.time)
+        dup_flags.append(dup)
+        n_kept = len(kept_idx)
+        if not locked and n_kept % 32 == 0 and len(followers) > markers:
+            followers, locked = _prune(followers, markers)
+        if progress is not None and n_kept % 64 == 0:
+            progress(n_decoded, expected)
+    if info is None:
+        raise VideoError(f"{str(p)!r} has no decodable frames; record or export the clip again")
+    if not kept_idx:
+        raise VideoError(
+            f"no frames of {str(p)!r} fall between --start {start} and --end {end}; "
+            "check the times (seconds from the clip's first frame)"
+        )
+    if progress is not None:
+        progress(n_decoded, max(expected, n_decoded))
+    chosen, warns = _choose(followers, markers, spec, first_index)
+    pos = np.stack([np.stack([np.asarray(f.xs), np.asarray(f.ys)], axis=1) for f in chosen], axis=1)
+    idx = np.asarray(kept_idx, dtype=np.int64)
+    # A repeated frame while the markers move is a duplicate the camera inserted.
+    dflag = np.asarray(dup_flags)
+    dups = _duplicates(pos, dflag)
+    keep = ~dups
+    pos, idx = pos[keep], idx[keep]
+    covs = [np.asarray(f.covs)[keep] for f in chosen]
+    has_pts = all(v is not None for v in kept_pts)
+    pts = (
+        np.asarray([v for v, k in zip(kept_pts, keep, strict=True) if k], dtype=np.float64)
+        if has_pts
+        else None
+    )
+    tb, t, tb_warns = build_timebase(
+        pts,
+        indices=idx,
+        nominal_fps=info.nominal_fps,
+        fps=fps,
+        duplicated=tuple(int(i) for i in np.asarray(kept_idx)[dups]),
+        container_frames=info.container_frames,
+        decoded_frames=n_decoded if end is None else 0,
+    )
+    warns = tb_warns + warns
+    pos, bridged, sl, gap_warns = bridge_gaps(pos, t, idx, max_gap=max_gap, hint=_hint(spec))
+    warns += gap_warns
+    t, idx, pos, bridged = t[sl], idx[sl], pos[sl], bridged[sl]
+    covs = [c[sl] for c in covs]
+    signal, quantity = marker_signal(pos, pivot)
+    blur_px, frac = estimate_blur(pos, covs)
+    radius = float(np.mean([f.radius for f in chosen]))
+    if blur_px is not None and blur_px > 2 * radius:
+        warns.append(
+            f"motion blur of {blur_px:.1f} px at the fastest frames (exposure ≈ "
+            f"{100 * (frac or 0):.0f} % of the frame interval); use more light or a shorter shutter"
+        )
+    for w in warns:
+        log.warning("%s", w)
+    from toeid.io import sha256_file
+
+    tb = TimeBase(**{**tb.__dict__, "n_frames": int(t.size)})
+    source = {
+        "path": str(p),
+        "sha256": sha256_file(p),
+        "width": info.width,
+        "height": info.height,
+        "codec": info.codec,
+        "pix_fmt": info.pix_fmt,
+        "roi": list(roi) if roi is not None else None,
+        "marker": spec.text,
+        "marker_polarity": "/".join(sorted({f.blob.polarity for f in chosen})),
+        "start_s": start,
+        "end_s": end,
+        "fps_override": fps,
+        "pivot_px": list(pivot) if pivot is not None else None,
+        "candidates": len(followers),
+    }
+    return MarkerTrack(
+        t=t,
+        positions=pos,
+        bridged=bridged,
+        signal=signal,
+        quantity=quantity,
+        timebase=tb,
+        exposure_blur_px=blur_px,
+        warnings=tuple(warns),
+        source=source,
+        frame_index=idx,
+        exposure_fraction=frac,
+        marker_radius_px=tuple(float(f.radius) for f in chosen),
+    )
+
+
+def _raise_not_found(blobs: list[Blob], markers: int, frame: int, spec: MarkerSpec) -> None:
+    if not blobs:
+        raise TrackingError(
+            f"no round {spec.mode if spec.mode != 'auto' else 'dark or light'} markers found "
+            f"near frame {frame}; {_hint(spec)}",
+            frame_range=(0, frame),
+        )
+    b = blobs[0]
+    raise TrackingError(
+        f"only one marker visible (at x={b.x:.0f}, y={b.y:.0f} px, frames 0-{frame}); "
+        "put two markers "
+        "on the toe link, or use one-marker mode (--markers 1, optionally --pivot x,y)",
+        frame_range=(0, frame),
+    )
+
+
+def _prune(followers: list[Follower], markers: int) -> tuple[list[Follower], bool]:
+    """Drop static look-alikes once enough candidates clearly move."""
+    motion = [f.motion() for f in followers]
+    movers = [f for f, m in zip(followers, motion, strict=True) if m > 3.0]
+    still = [m for m in motion if m <= 3.0]
+    if len(movers) >= markers and all(m < _MOVING_PX for m in still):
+        return movers, len(movers) == markers
+    return followers, False
+
+
+def _choose(
+    followers: list[Follower], markers: int, spec: MarkerSpec, first: int
+) -> tuple[list[Follower], list[str]]:
+    """Pick the markers that move most; order them hinge-side first."""
+    warns: list[str] = []
+    motion = np.array([f.motion() for f in followers])
+    order = np.argsort(-motion, kind="stable")
+    moving = [followers[i] for i in order if motion[i] > _MOVING_PX]
+    if len(moving) < markers:
+        if len(followers) < markers:
+            _raise_not_found([f.blob for f in followers], markers, first, spec)
+        warns.append(
+            f"only {len(moving)} of the {len(followers)} candidate markers move; "
+            "using the most contrasted ones (is the toe released within the clip?)"
+        )
+        rest = [followers[i] for i in order if motion[i] <= _MOVING_PX]
+        moving = moving + rest
+    chosen = moving[:markers]
+    if markers == 2:
+        a, b = chosen
+        ma, mb = a.motion(), b.motion()
+        if abs(ma - mb) <= 0.1 * max(ma, mb, 1e-9):
+            chosen = sorted(chosen, key=lambda f: f.blob.x)  # translation: left to right
+        else:
+            chosen = sorted(chosen, key=lambda f: f.motion())  # hinge side moves less
+    return chosen, warns
+
+
+def _duplicates(pos: NDArray[np.float64], flags: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """Frames flagged as pixel repeats while a marker moves across them."""
+    dups = np.zeros(flags.size, dtype=bool)
+    n = flags.size
+    i = 1
+    while i < n:
+        if not flags[i]:
+            i += 1
+            continue
+        j = i
+        while j < n and flags[j]:
+            j += 1
+        if j < n:
+            step = np.abs(pos[j] - pos[i - 1])
+            if np.nanmax(step) > 0.1 if np.isfinite(step).any() else False:
+                dups[i:j] = True
+        i = j
+    return dups
