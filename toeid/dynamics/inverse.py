@@ -1,0 +1,538 @@
+"""Floating-base inverse dynamics with phase-dependent contacts (paper §5.1, Eqs. 10–11).
+
+For each sample, Pinocchio's RNEA gives ``b = M(q)q̈ + V(q, q̇) + G(q)``. The generalized
+force is ``Q = B·τ + Σ Jcᵀ·S·λ + τ_passive``; the passive toe rows carry the known
+``−K(q − q0) − C·q̇`` and move to the right-hand side, so the unknowns are
+``X = [τ; λ]`` and ``A·X = b − τ_passive`` (Eq. 11). Rows of ``A`` that no unknown
+touches (a swinging toe) are checked, not solved: their residual says how well the
+swing-toe angle satisfies the multibody equations (Eq. 9 is exact in the sagittal plane).
+
+- square ``A`` (single support): direct solve;
+- more unknowns than equations (double support): ``ds_split``
+  ``pinv`` — minimum-norm ``X = A⁺·b`` (the paper),
+  ``zmp`` — each foot takes the share of the load given by the ZMP's position between
+  the feet, its centre of pressure offset like the ZMP's (CAST's SURENA V split),
+  ``qp`` — the paper's norm ``‖[τ; λ]‖²`` minimised subject to unilateral normal
+  force, friction pyramid and centre of pressure inside each contact;
+- fewer unknowns than equations: least squares, the residual is reported.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, Literal, NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from toeid.dynamics.contacts import ContactPatch, FootContacts, wrench_basis
+from toeid.errors import ModelError, ParameterError
+
+__all__ = [
+    "DS_SPLITS",
+    "ContactDynamics",
+    "PassiveJoint",
+    "SampleSolution",
+]
+
+DsSplit = Literal["pinv", "zmp", "qp"]
+DS_SPLITS: tuple[str, ...] = ("pinv", "zmp", "qp")
+
+_ZERO_ROW = 1e-12
+
+
+@dataclass(frozen=True)
+class PassiveJoint:
+    """A passive spring–damper joint (the toe): τ = −K·(q − q0) − C·q̇.
+
+    Attributes:
+        name: Joint name in the model.
+        stiffness: K in [N·m/rad].
+        damping: C in [N·m·s/rad].
+        rest_angle: q0 in [rad].
+    """
+
+    name: str
+    stiffness: float
+    damping: float
+    rest_angle: float = 0.0
+
+    def torque(self, q: Any, qd: Any) -> Any:
+        """Spring–damper torque in [N·m] for angle [rad] and rate [rad/s]."""
+        return -self.stiffness * (np.asarray(q) - self.rest_angle) - self.damping * np.asarray(qd)
+
+
+class SampleSolution(NamedTuple):
+    """Solution of Eq. 11 at one sample.
+
+    Attributes:
+        tau: Actuated joint torques in [N·m], in ``ContactDynamics.actuated`` order.
+        tau_passive: Passive joint torques in [N·m], in ``ContactDynamics.passive`` order.
+        wrenches: Patch name → world-axes wrench [Fx, Fy, Fz, Mx, My, Mz] at its frame
+            origin in [N, N·m], for the patches in contact.
+        zmp: ZMP of the solved ground reactions on the ground plane, [x, y] in [m]
+            (NaN when no vertical load).
+        residual: Largest absolute residual of the equations in [N or N·m]
+            (unsolved passive rows, or an overdetermined phase).
+        pull: A normal force pulls on the ground.
+        cop_outside: A centre of pressure lies outside its contact.
+        friction: A contact force lies outside the friction cone.
+        method: ``solve``, ``pinv``, ``zmp``, ``qp``, ``lstsq`` or ``pinv (qp failed)``.
+    """
+
+    tau: NDArray[np.float64]
+    tau_passive: NDArray[np.float64]
+    wrenches: dict[str, NDArray[np.float64]]
+    zmp: NDArray[np.float64]
+    residual: float
+    pull: bool
+    cop_outside: bool
+    friction: bool
+    method: str
+
+    @property
+    def feasible(self) -> bool:
+        """True when no contact pulls, slips or tips."""
+        return not (self.pull or self.cop_outside or self.friction)
+
+
+class _Active(NamedTuple):
+    patch: ContactPatch
+    frame_id: int
+    rotation: NDArray[np.float64]
+    origin: NDArray[np.float64]
+    basis: NDArray[np.float64]
+    side: str
+
+
+def _skew(p: NDArray[np.float64]) -> NDArray[np.float64]:
+    return np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
+
+
+def _cross(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """3-vector cross product (``np.cross`` costs ~40 µs per call at this size)."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
+
+
+def _ground_axes(rotation: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Columns x, y, z of the ground frame under a patch: z up, x along the patch's x."""
+    cx, cy = float(rotation[0, 0]), float(rotation[1, 0])
+    norm = (cx * cx + cy * cy) ** 0.5
+    if norm < 1e-9:
+        cx, cy, norm = 1.0, 0.0, 1.0
+    cx, cy = cx / norm, cy / norm
+    return np.array([[cx, -cy, 0.0], [cy, cx, 0.0], [0.0, 0.0, 1.0]])
+
+
+class ContactDynamics:
+    """A robot model prepared for Eq. 11 with the contact models of Table II.
+
+    Args:
+        model: Pinocchio model with a free-flyer root.
+        actuated: Names of the actuated joints (the columns of B), in output order.
+        passive: The passive spring–damper joints (toes); may be empty.
+        feet: Side (``r``/``l``) → its contact models.
+        ds_split: ``pinv``, ``zmp`` or ``qp`` (see the module docstring).
+        friction: Friction coefficient μ used by the ``qp`` split (as the inner
+            pyramid μ/√2) and by the friction-cone check.
+        ground_height: Height of the ground plane in [m].
+
+    Raises:
+        ModelError: A joint or frame is missing from the model, or the root is fixed.
+        ParameterError: Unknown ``ds_split`` or a non-positive friction coefficient.
+    """
+
+    def __init__(
+        self,
+        model: Any,
+        *,
+        actuated: Sequence[str],
+        passive: Sequence[PassiveJoint] = (),
+        feet: Mapping[str, FootContacts],
+        ds_split: str = "pinv",
+        friction: float = 0.6,
+        ground_height: float = 0.0,
+    ) -> None:
+        import pinocchio as pin
+
+        if ds_split not in DS_SPLITS:
+            raise ParameterError(
+                f"ds_split {ds_split!r} is not one of {', '.join(DS_SPLITS)}", key="ds_split"
+            )
+        if not friction > 0:
+            raise ParameterError(f"friction must be > 0, got {friction}", key="friction")
+        if model.joints[1].shortname() != "JointModelFreeFlyer":
+            raise ModelError("the model needs a free-flyer root joint (load with a floating base)")
+        self.pin = pin
+        self.model = model
+        self.data = model.createData()
+        self.actuated = tuple(actuated)
+        self.passive = tuple(passive)
+        self.feet = dict(feet)
+        self.ds_split = ds_split
+        self.friction = float(friction)
+        self.ground_height = float(ground_height)
+        self.weight = float(pin.computeTotalMass(model)) * float(
+            np.linalg.norm(model.gravity.linear)
+        )
+        self.force_tol = 1e-6 * max(self.weight, 1.0)
+        self.cop_tol = 1e-6
+        self.act_v = np.array([self._v_index(n) for n in self.actuated], dtype=int)
+        self.passive_v = np.array([self._v_index(p.name) for p in self.passive], dtype=int)
+        self.passive_q = np.array([self._q_index(p.name) for p in self.passive], dtype=int)
+        self._frame_ids: dict[str, int] = {}
+        for foot in self.feet.values():
+            for patches in foot.states.values():
+                for patch in patches:
+                    if not model.existFrame(patch.frame):
+                        raise ModelError(
+                            f"contact {patch.name}: frame {patch.frame!r} is not in the model"
+                        )
+                    self._frame_ids[patch.name] = model.getFrameId(patch.frame)
+        nv = model.nv
+        self._base_a = np.zeros((nv, len(self.actuated)))
+        self._base_a[self.act_v, np.arange(len(self.actuated))] = 1.0
+        self._is_act = np.zeros(nv, dtype=bool)
+        self._is_act[self.act_v] = True
+
+    def _v_index(self, name: str) -> int:
+        if not self.model.existJointName(name):
+            raise ModelError(f"joint {name!r} is not in the model; has {self.joint_names()}")
+        return int(self.model.joints[self.model.getJointId(name)].idx_v)
+
+    def _q_index(self, name: str) -> int:
+        return int(self.model.joints[self.model.getJointId(name)].idx_q)
+
+    def joint_names(self) -> str:
+        """Comma-separated joint names of the model (without the root)."""
+        return ", ".join(list(self.model.names)[2:])
+
+    def with_passive(self, passive: Sequence[PassiveJoint]) -> ContactDynamics:
+        """The same model with other spring–damper parameters (for K–C sweeps)."""
+        return ContactDynamics(
+            self.model,
+            actuated=self.actuated,
+            passive=passive,
+            feet=self.feet,
+            ds_split=self.ds_split,
+            friction=self.friction,
+            ground_height=self.ground_height,
+        )
+
+    def _active(self, contact: Mapping[str, str]) -> list[_Active]:
+        out = []
+        for side, label in contact.items():
+            foot = self.feet.get(side)
+            if foot is None:
+                if label == "swing":
+                    continue
+                raise ModelError(f"no contact model for side {side!r}; have {sorted(self.feet)}")
+            for patch in foot.patches(label):
+                fid = self._frame_ids[patch.name]
+                placement = self.data.oMf[fid]
+                rot = np.array(placement.rotation)
+                out.append(
+                    _Active(
+                        patch,
+                        fid,
+                        rot,
+                        np.array(placement.translation),
+                        wrench_basis(patch.kind, rot),
+                        side,
+                    )
+                )
+        return out
+
+    def solve(
+        self,
+        q: NDArray[np.float64],
+        v: NDArray[np.float64],
+        a: NDArray[np.float64],
+        contact: Mapping[str, str],
+    ) -> SampleSolution:
+        """Solve Eq. 11 at one sample.
+
+        Args:
+            q: Configuration (nq,), Pinocchio order.
+            v: Velocity (nv,).
+            a: Acceleration (nv,).
+            contact: Side → contact label (``sole``, ``toe``, ``heel``, ``tip``, ``swing``).
+
+        Returns:
+            The torques, contact wrenches, ZMP and feasibility flags.
+        """
+        pin = self.pin
+        model, data = self.model, self.data
+        b = np.array(pin.rnea(model, data, q, v, a))
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        tau_p = np.array(
+            [
+                p.torque(q[iq], v[iv])
+                for p, iq, iv in zip(self.passive, self.passive_q, self.passive_v, strict=True)
+            ],
+            dtype=float,
+        )
+        rhs = b.copy()
+        if len(self.passive):
+            rhs[self.passive_v] -= tau_p
+        active = self._active(contact)
+        if active:
+            ac = np.hstack(
+                [
+                    np.array(
+                        pin.getFrameJacobian(model, data, c.frame_id, pin.LOCAL_WORLD_ALIGNED)
+                    ).T
+                    @ c.basis
+                    for c in active
+                ]
+            )
+        else:
+            ac = np.zeros((model.nv, 0))
+        lam, tau, residual, method = self._distribute(ac, rhs, active, contact)
+        wrenches: dict[str, NDArray[np.float64]] = {}
+        k = 0
+        for c in active:
+            wrenches[c.patch.name] = c.basis @ lam[k : k + c.patch.dim]
+            k += c.patch.dim
+        pull, cop, fric = self._check(active, wrenches)
+        return SampleSolution(
+            tau, tau_p, wrenches, self._zmp(active, wrenches), residual, pull, cop, fric, method
+        )
+
+    # -- distribution ---------------------------------------------------------------------
+
+    def _distribute(
+        self,
+        ac: NDArray[np.float64],
+        rhs: NDArray[np.float64],
+        active: list[_Active],
+        contact: Mapping[str, str],
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], float, str]:
+        n_act = len(self.actuated)
+        full = np.hstack((self._base_a, ac))
+        used = np.abs(full).max(axis=1) > _ZERO_ROW
+        a_mat, b_vec = full[used], rhs[used]
+        skipped = np.abs(rhs[~used]).max() if (~used).any() else 0.0
+        n_rows, n_x = a_mat.shape
+        method = "solve"
+        if n_x == n_rows:
+            try:
+                x = np.linalg.solve(a_mat, b_vec)
+            except np.linalg.LinAlgError:
+                x = np.linalg.lstsq(a_mat, b_vec, rcond=None)[0]
+                method = "lstsq"
+        elif n_x < n_rows:
+            x = np.linalg.lstsq(a_mat, b_vec, rcond=None)[0]
+            method = "lstsq"
+        else:
+            x = self._min_norm(a_mat, b_vec)
+            method = "pinv"
+            loaded = {c.side for c in active}
+            if self.ds_split != "pinv" and len(loaded) > 1:
+                lam0 = x[n_act:]
+                split = self._split_zmp if self.ds_split == "zmp" else self._split_qp
+                lam = split(
+                    ac[~self._is_act & used], rhs[~self._is_act & used], ac, rhs, active, lam0
+                )
+                if lam is None:
+                    method = "pinv (qp failed)"
+                else:
+                    tau = rhs[self.act_v] - ac[self.act_v] @ lam
+                    x = np.concatenate((tau, lam))
+                    method = self.ds_split
+        residual = max(float(skipped), float(np.abs(a_mat @ x - b_vec).max(initial=0.0)))
+        return x[n_act:], x[:n_act], residual, method
+
+    @staticmethod
+    def _min_norm(a_mat: NDArray[np.float64], b_vec: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Minimum-norm solution A⁺·b of an underdetermined system (Eq. 11, k = 0)."""
+        try:
+            gram = a_mat @ a_mat.T
+            y = np.linalg.solve(gram, b_vec)
+            x = a_mat.T @ y
+            if np.abs(a_mat @ x - b_vec).max() <= 1e-9 * max(1.0, np.abs(b_vec).max()):
+                return np.asarray(x)
+        except np.linalg.LinAlgError:
+            pass
+        return np.asarray(np.linalg.pinv(a_mat) @ b_vec)
+
+    def _foot_rows(
+        self, active: list[_Active], side: str, point: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """6 × nλ map from λ to one foot's resultant wrench about a world point."""
+        cols = []
+        for c in active:
+            sf, sm = c.basis[:3], c.basis[3:]
+            if c.side == side:
+                cols.append(np.vstack((sf, sm + _skew(c.origin - point) @ sf)))
+            else:
+                cols.append(np.zeros((6, c.patch.dim)))
+        return np.hstack(cols)
+
+    def _totals(
+        self, active: list[_Active], lam: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        force = np.zeros(3)
+        moment = np.zeros(3)
+        k = 0
+        for c in active:
+            w = c.basis @ lam[k : k + c.patch.dim]
+            force += w[:3]
+            moment += w[3:] + _cross(c.origin, w[:3])
+            k += c.patch.dim
+        return force, moment
+
+    def _centre(self, c: _Active) -> NDArray[np.float64]:
+        x = 0.5 * sum(c.patch.x_range)
+        y = 0.5 * sum(c.patch.y_range)
+        p = np.asarray(c.origin + c.rotation @ np.array([x, y, 0.0]), dtype=float)
+        p[2] = self.ground_height
+        return p
+
+    def _split_zmp(
+        self,
+        a_u: NDArray[np.float64],
+        b_u: NDArray[np.float64],
+        ac: NDArray[np.float64],
+        rhs: NDArray[np.float64],
+        active: list[_Active],
+        lam0: NDArray[np.float64],
+    ) -> NDArray[np.float64] | None:
+        force, moment = self._totals(active, lam0)
+        if force[2] <= self.force_tol:
+            return lam0
+        h = self.ground_height
+        zmp = np.array(
+            [(h * force[0] - moment[1]) / force[2], (moment[0] + h * force[1]) / force[2], h]
+        )
+        tau_n = (moment - _cross(zmp, force))[2]
+        primary: dict[str, _Active] = {}
+        for c in active:
+            primary.setdefault(c.side, c)
+        sides = sorted(primary)
+        c_a, c_b = self._centre(primary[sides[0]]), self._centre(primary[sides[1]])
+        d = c_b - c_a
+        t_raw = float((zmp - c_a) @ d) / max(float(d @ d), 1e-12)
+        t = min(max(t_raw, 0.0), 1.0)
+        offset = zmp - (c_a + t_raw * d)
+        shares = {sides[0]: 1.0 - t, sides[1]: t}
+        rows, target = [], []
+        for side in sides:
+            c = primary[side]
+            want = self._centre(c) + offset
+            if c.patch.kind == "line":
+                axis = c.rotation[:, 1].copy()
+                axis[2] = 0.0
+                axis /= max(float(np.linalg.norm(axis)), 1e-12)
+                want = c.origin + axis * float((want - c.origin) @ axis)
+                want[2] = h
+            rows.append(self._foot_rows(active, side, want))
+            share = shares[side]
+            target.append(np.concatenate((share * force, [0.0, 0.0, share * tau_n])))
+        g_mat, g_vec = np.vstack(rows), np.concatenate(target)
+        # Least squares on the split, exact on the dynamics: λ = λ0 + N·z.
+        _, s, vt = np.linalg.svd(a_u)
+        rank = int((s > 1e-10 * s.max()).sum())
+        null = vt[rank:].T
+        if null.shape[1] == 0:
+            return lam0
+        z = np.linalg.lstsq(g_mat @ null, g_vec - g_mat @ lam0, rcond=None)[0]
+        return np.asarray(lam0 + null @ z)
+
+    def _inequalities(
+        self, active: list[_Active]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        mu = self.friction / np.sqrt(2.0)
+        blocks = []
+        n_lam = sum(c.patch.dim for c in active)
+        k = 0
+        for c in active:
+            gax = _ground_axes(c.rotation)
+            sf = gax.T @ c.basis[:3]
+            sm = gax.T @ c.basis[3:]
+            fx, fy, fz = sf
+            mx, my = sm[0], sm[1]
+            rows = [-fz]
+            if c.patch.kind != "point":
+                rows += [fx - mu * fz, -fx - mu * fz, fy - mu * fz, -fy - mu * fz]
+            (x0, x1), (y0, y1) = c.patch.x_range, c.patch.y_range
+            if c.patch.kind == "surface":
+                rows += [-my - x1 * fz, my + x0 * fz, mx - y1 * fz, -mx + y0 * fz]
+            elif c.patch.kind == "line":
+                rows += [mx - y1 * fz, -mx + y0 * fz]
+            block = np.zeros((len(rows), n_lam))
+            block[:, k : k + c.patch.dim] = np.array(rows)
+            blocks.append(block)
+            k += c.patch.dim
+        g_mat = np.vstack(blocks)
+        return g_mat, np.zeros(len(g_mat))
+
+    def _split_qp(
+        self,
+        a_u: NDArray[np.float64],
+        b_u: NDArray[np.float64],
+        ac: NDArray[np.float64],
+        rhs: NDArray[np.float64],
+        active: list[_Active],
+        lam0: NDArray[np.float64],
+    ) -> NDArray[np.float64] | None:
+        from qpsolvers import solve_qp
+
+        a_act = ac[self.act_v]
+        b_act = rhs[self.act_v]
+        n_lam = a_act.shape[1]
+        p_mat = 2.0 * (a_act.T @ a_act + np.eye(n_lam))
+        q_vec = -2.0 * a_act.T @ b_act
+        g_mat, h_vec = self._inequalities(active)
+        try:
+            lam = solve_qp(p_mat, q_vec, g_mat, h_vec, a_u, b_u, solver="quadprog")
+        except ValueError:  # quadprog reports an infeasible problem as ValueError
+            return None
+        return None if lam is None else np.asarray(lam, dtype=float)
+
+    # -- checks ---------------------------------------------------------------------------
+
+    def _check(
+        self, active: list[_Active], wrenches: Mapping[str, NDArray[np.float64]]
+    ) -> tuple[bool, bool, bool]:
+        pull = cop = fric = False
+        for c in active:
+            w = wrenches[c.patch.name]
+            gax = _ground_axes(c.rotation)
+            f = gax.T @ w[:3]
+            m = gax.T @ w[3:]
+            fz = f[2]
+            if fz < -self.force_tol:
+                pull = True
+            if c.patch.kind == "point":
+                continue
+            if np.hypot(f[0], f[1]) > self.friction * max(fz, 0.0) + self.force_tol:
+                fric = True
+            tol = self.cop_tol * abs(fz) + 1e-3 * self.force_tol
+            (x0, x1), (y0, y1) = c.patch.x_range, c.patch.y_range
+            fzp = max(fz, 0.0)
+            if m[0] > y1 * fzp + tol or -m[0] > -y0 * fzp + tol:
+                cop = True
+            if c.patch.kind == "surface" and (-m[1] > x1 * fzp + tol or m[1] > -x0 * fzp + tol):
+                cop = True
+        return pull, cop, fric
+
+    def _zmp(
+        self, active: list[_Active], wrenches: Mapping[str, NDArray[np.float64]]
+    ) -> NDArray[np.float64]:
+        force = np.zeros(3)
+        moment = np.zeros(3)
+        for c in active:
+            w = wrenches[c.patch.name]
+            force += w[:3]
+            moment += w[3:] + _cross(c.origin, w[:3])
+        if force[2] <= self.force_tol:
+            return np.array([np.nan, np.nan])
+        h = self.ground_height
+        return np.array(
+            [(h * force[0] - moment[1]) / force[2], (moment[0] + h * force[1]) / force[2]]
+        )

@@ -1,0 +1,275 @@
+"""The motion to analyse: from the gait planner, or from a joint-angle CSV file.
+
+A CSV trajectory (``--trajectory joints.csv``) has one row per sample and the columns
+
+- ``t_s``: time [s], strictly increasing (need not be uniform);
+- ``base_x_m, base_y_m, base_z_m, base_roll_rad, base_pitch_rad, base_yaw_rad``: pelvis pose;
+- one column per joint of the robot, ``<joint>_rad`` (e.g. ``r_knee_rad``);
+- ``r_contact, l_contact``: ``sole``, ``toe``, ``heel``, ``tip`` or ``swing``.
+
+Velocities and accelerations come from a C² cubic spline through each column
+(optionally after a Savitzky–Golay smoothing of noisy, uniformly sampled data); the
+pelvis angular rates use the roll–pitch–yaw Jacobian and its time derivative, so the
+Pinocchio ``v`` and ``a`` are consistent with ``q`` (no finite-difference lag).
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from toeid.dynamics.contacts import CONTACT_LABELS
+from toeid.errors import DataError
+
+__all__ = [
+    "BASE_COLUMNS",
+    "Trajectory",
+    "read_joint_trajectory",
+    "trajectory_frame",
+]
+
+logger = logging.getLogger(__name__)
+
+BASE_COLUMNS = (
+    "base_x_m",
+    "base_y_m",
+    "base_z_m",
+    "base_roll_rad",
+    "base_pitch_rad",
+    "base_yaw_rad",
+)
+
+F64 = NDArray[np.float64]
+
+
+def phase_labels(contact: dict[str, NDArray[np.str_]]) -> NDArray[np.str_]:
+    """Table II phase per sample from the two feet's contact labels.
+
+    Args:
+        contact: ``r``/``l`` → (N,) contact labels.
+
+    Returns:
+        (N,) labels ``SS_<label>`` (the stance foot's label) or ``DS_<right>_<left>``,
+        or ``flight`` when no foot touches the ground.
+    """
+    r, lft = contact["r"], contact["l"]
+    out = np.empty(len(r), dtype="<U16")
+    for i, (a, b) in enumerate(zip(r, lft, strict=True)):
+        if a == "swing" and b == "swing":
+            out[i] = "flight"
+        elif a == "swing":
+            out[i] = f"SS_{b}"
+        elif b == "swing":
+            out[i] = f"SS_{a}"
+        else:
+            out[i] = f"DS_{a}_{b}"
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class Trajectory:
+    """A sampled motion in Pinocchio order, with the contact state of each foot.
+
+    Attributes:
+        t: Time (N,) [s].
+        q: Configurations (N, nq).
+        v: Velocities (N, nv).
+        a: Accelerations (N, nv).
+        contact: ``r``/``l`` → (N,) contact label.
+        phase: (N,) phase label (the gait's Table II labels, or derived).
+        zmp: Eq. 8 ZMP from kinematics (N, 2) [m], if known.
+        stability_margin: Distance of the ZMP inside the support polygon (N,) [m]
+            (negative outside), if known.
+        source: Where the motion came from.
+    """
+
+    t: F64
+    q: F64
+    v: F64
+    a: F64
+    contact: dict[str, NDArray[np.str_]]
+    phase: NDArray[np.str_]
+    zmp: F64 | None = None
+    stability_margin: F64 | None = None
+    source: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        n = len(self.t)
+        for name in ("q", "v", "a"):
+            if len(getattr(self, name)) != n:
+                raise DataError(f"trajectory {name} has {len(getattr(self, name))} rows, t has {n}")
+        for side in ("r", "l"):
+            if side not in self.contact or len(self.contact[side]) != n:
+                raise DataError(f"trajectory needs {n} contact labels for side {side!r}")
+            bad = sorted(set(self.contact[side].tolist()) - set(CONTACT_LABELS))
+            if bad:
+                raise DataError(
+                    f"unknown contact label(s) {bad} for side {side!r}; "
+                    f"use {', '.join(CONTACT_LABELS)}"
+                )
+        if n < 2 or not np.all(np.diff(self.t) > 0):
+            raise DataError("trajectory time must hold at least 2 strictly increasing samples")
+
+    @classmethod
+    def from_gait(cls, result: Any) -> Trajectory:
+        """Wrap a :class:`toeid.gait.GaitResult` (``plan_walk``).
+
+        Args:
+            result: The planner's output.
+
+        Returns:
+            The trajectory.
+        """
+        margin = getattr(result, "stability_margin", None)
+        if margin is None:
+            margin = getattr(result, "margin", None)
+        contact = {s: np.asarray(result.contact[s]).astype(str) for s in ("r", "l")}
+        phase = getattr(result, "phase", None)
+        return cls(
+            t=np.asarray(result.t, dtype=float),
+            q=np.asarray(result.q, dtype=float),
+            v=np.asarray(result.v, dtype=float),
+            a=np.asarray(result.a, dtype=float),
+            contact=contact,
+            phase=np.asarray(phase).astype(str) if phase is not None else phase_labels(contact),
+            zmp=None
+            if getattr(result, "zmp", None) is None
+            else np.asarray(result.zmp, dtype=float),
+            stability_margin=None if margin is None else np.asarray(margin, dtype=float),
+            source={"kind": "planner"},
+        )
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+
+def _smooth(values: F64, t: F64, window: float | None) -> F64:
+    if not window:
+        return values
+    from scipy.signal import savgol_filter
+
+    dt = np.diff(t)
+    if np.ptp(dt) > 0.01 * np.median(dt):
+        raise DataError(
+            "smoothing needs uniformly sampled data; the time steps vary from "
+            f"{dt.min():.6g} to {dt.max():.6g} s; drop --smooth or resample"
+        )
+    n = round(window / float(np.median(dt))) | 1
+    if n < 5:
+        return values
+    return np.asarray(savgol_filter(values, n, 3, axis=0))
+
+
+def read_joint_trajectory(
+    path: str | os.PathLike[str], robot: Any, *, smooth: float | None = None
+) -> Trajectory:
+    """Read a joint-angle CSV file (see the module docstring) for a robot.
+
+    Args:
+        path: The CSV file.
+        robot: The :class:`toeid.robot.Robot` the angles belong to.
+        smooth: Savitzky–Golay window in [s] applied before differentiation (noisy,
+            uniformly sampled logs); ``None`` for none.
+
+    Returns:
+        The trajectory with spline-derived velocities and accelerations.
+
+    Raises:
+        DataError: Missing columns, bad times, unknown contact labels, non-finite values.
+    """
+    import pandas as pd
+    import pinocchio as pin
+    from scipy.interpolate import CubicSpline
+
+    p = Path(path)
+    if not p.is_file():
+        raise DataError(f"{p}: file not found; check the path")
+    try:
+        frame = pd.read_csv(p)
+    except (ValueError, pd.errors.ParserError) as err:
+        raise DataError(f"{p}: not a readable CSV file ({err})") from err
+    joints = list(robot.joint_names)
+    needed = ["t_s", *BASE_COLUMNS, *(f"{j}_rad" for j in joints), "r_contact", "l_contact"]
+    missing = [c for c in needed if c not in frame.columns]
+    if missing:
+        raise DataError(
+            f"{p}: missing column(s) {', '.join(missing)}; a joints file needs {', '.join(needed)}"
+        )
+    t = frame["t_s"].to_numpy(dtype=float)
+    numeric = frame[[*BASE_COLUMNS, *(f"{j}_rad" for j in joints)]].to_numpy(dtype=float)
+    if not np.isfinite(t).all() or not np.isfinite(numeric).all():
+        raise DataError(f"{p}: non-finite values; fill or drop the gaps before predicting")
+    if len(t) < 4 or not np.all(np.diff(t) > 0):
+        raise DataError(f"{p}: t_s must hold at least 4 strictly increasing times")
+    numeric = _smooth(numeric, t, smooth)
+    spline = CubicSpline(t, numeric, axis=0)
+    pos, vel, acc = spline(t), spline(t, 1), spline(t, 2)
+    model = robot.model
+    n = len(t)
+    q = np.zeros((n, model.nq))
+    v = np.zeros((n, model.nv))
+    a = np.zeros((n, model.nv))
+    for i in range(n):
+        rpy, rpyd, rpydd = pos[i, 3:6], vel[i, 3:6], acc[i, 3:6]
+        rot = pin.rpy.rpyToMatrix(rpy)
+        jac = pin.rpy.computeRpyJacobian(rpy, pin.LOCAL)
+        jac_dot = pin.rpy.computeRpyJacobianTimeDerivative(rpy, rpyd, pin.LOCAL)
+        omega = jac @ rpyd
+        v_lin = rot.T @ vel[i, :3]
+        q[i, :3] = pos[i, :3]
+        q[i, 3:7] = pin.Quaternion(rot).coeffs()
+        v[i, :3], v[i, 3:6] = v_lin, omega
+        a[i, :3] = rot.T @ acc[i, :3] - np.cross(omega, v_lin)
+        a[i, 3:6] = jac_dot @ rpyd + jac @ rpydd
+    for k, name in enumerate(joints):
+        q[:, robot.q_index(name)] = pos[:, 6 + k]
+        v[:, robot.v_index(name)] = vel[:, 6 + k]
+        a[:, robot.v_index(name)] = acc[:, 6 + k]
+    contact = {
+        s: np.asarray(frame[f"{s}_contact"].astype(str).str.strip().to_numpy(), dtype=str)
+        for s in ("r", "l")
+    }
+    from toeid.io import sha256_file
+
+    return Trajectory(
+        t=t,
+        q=q,
+        v=v,
+        a=a,
+        contact=contact,
+        phase=phase_labels(contact),
+        source={"kind": "csv", "path": str(p), "sha256": sha256_file(p), "smooth_s": smooth},
+    )
+
+
+def trajectory_frame(traj: Trajectory, robot: Any) -> Any:
+    """The trajectory as a joints-file table (the format :func:`read_joint_trajectory` reads).
+
+    Args:
+        traj: The trajectory.
+        robot: Its robot.
+
+    Returns:
+        A ``pandas.DataFrame``.
+    """
+    import pandas as pd
+    import pinocchio as pin
+
+    cols: dict[str, Any] = {"t_s": traj.t}
+    rpy = np.array(
+        [pin.rpy.matrixToRpy(pin.Quaternion(qi[3:7]).toRotationMatrix()) for qi in traj.q]
+    )
+    rpy = np.unwrap(rpy, axis=0)
+    for k, name in enumerate(BASE_COLUMNS):
+        cols[name] = traj.q[:, k] if k < 3 else rpy[:, k - 3]
+    for name in robot.joint_names:
+        cols[f"{name}_rad"] = traj.q[:, robot.q_index(name)]
+    cols["r_contact"] = traj.contact["r"]
+    cols["l_contact"] = traj.contact["l"]
+    return pd.DataFrame(cols)
