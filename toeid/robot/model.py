@@ -290,10 +290,11 @@ def load_robot(
 
     toe_names = tuple(f"{s}_{TOE_JOINT}" for s in SIDES)
     has_toes = _check_joints(model, urdf_path, rigid_feet)
+    if has_toes:
+        _check_toe_placement(model, spec.foot, urdf_path)
     frames = _contact_frames(model, spec, urdf_path, has_toes)
     legs = {side: _leg_geometry(model, side, spec.foot, frames[side], urdf_path) for side in SIDES}
     if has_toes:
-        _check_toe_placement(model, spec.foot, urdf_path)
         toe_link = _toe_link(model, "r_toe")
     else:
         toe_link = ToeLink(0.0, np.zeros(3), 0.0, 0.0)
@@ -565,7 +566,8 @@ def _check_frame_placements(
                 raise ModelError(
                     f"{urdf_path}: frame {names[key]!r} sits at ({x:.4f}, {y:.4f}, {z:.4f}) m "
                     f"from the ankle; the robot file's foot geometry puts the {key} at "
-                    f"({ex:.4f}, 0, {ez:.4f}) m, aligned with the foot; make them agree"
+                    f"({ex:.4f}, 0, {ez:.4f}) m, aligned with the foot; "
+                    "make the URDF and foot.* agree"
                 )
             parent = model.names[model.frames[fid].parentJoint]
             allowed = {f"{side}_ankle_roll", f"{side}_toe"}
