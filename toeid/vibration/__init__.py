@@ -4,13 +4,22 @@ from toeid.vibration.damping import DampingDiagnosis, diagnose_damping, fit_coul
 from toeid.vibration.decay import DecayFit, cramer_rao_long_decay, fit_free_decay
 from toeid.vibration.decrement import LogDecrement, find_extrema, log_decrement
 from toeid.vibration.identify import ToeIdentification, identify_toe, stiffness_and_damping
+from toeid.vibration.pipeline import (
+    identify_track,
+    track_provenance,
+    write_toe_file,
+    write_track_csv,
+)
+from toeid.vibration.plot import plot_identification
 from toeid.vibration.segment import find_release
+from toeid.vibration.trackcsv import TrackSeries, read_track_csv
 
 __all__ = [
     "DampingDiagnosis",
     "DecayFit",
     "LogDecrement",
     "ToeIdentification",
+    "TrackSeries",
     "cramer_rao_long_decay",
     "diagnose_damping",
     "find_extrema",
@@ -18,6 +27,12 @@ __all__ = [
     "fit_coulomb_viscous",
     "fit_free_decay",
     "identify_toe",
+    "identify_track",
     "log_decrement",
+    "plot_identification",
+    "read_track_csv",
     "stiffness_and_damping",
+    "track_provenance",
+    "write_toe_file",
+    "write_track_csv",
 ]

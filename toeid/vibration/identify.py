@@ -26,7 +26,7 @@ from toeid.vibration.decay import DecayFit, cramer_rao_long_decay, fit_free_deca
 from toeid.vibration.decrement import Extrema, LogDecrement, find_extrema, log_decrement
 from toeid.vibration.segment import Release, decay_end, find_release
 
-__all__ = ["ToeIdentification", "identify_toe", "stiffness_and_damping"]
+__all__ = ["ToeIdentification", "check_inertia", "identify_toe", "stiffness_and_damping"]
 
 FloatArray = NDArray[np.float64]
 Quantity = Literal["angle", "displacement"]
@@ -41,6 +41,25 @@ MAX_FREQUENCY_RATIO = 0.4
 MAX_BLUR_PX = 3.0
 #: Fewest cycles above the noise for a trustworthy decrement and damping diagnosis.
 MIN_CYCLES = 3
+
+
+def check_inertia(inertia: float, inertia_sd: float | None = None) -> None:
+    """Reject a moment of inertia that is not > 0, or a negative uncertainty.
+
+    Args:
+        inertia: J in [kg·m²].
+        inertia_sd: Its standard uncertainty in [kg·m²], if given.
+
+    Raises:
+        ParameterError: With the value and what to pass instead.
+    """
+    if not (isinstance(inertia, int | float) and math.isfinite(inertia) and inertia > 0):
+        raise ParameterError(
+            f"--inertia must be > 0 kg·m², got {inertia}; give the toe link's moment of "
+            "inertia about the joint, e.g. 1.906e-4"
+        )
+    if inertia_sd is not None and not (math.isfinite(inertia_sd) and inertia_sd >= 0):
+        raise ParameterError(f"--inertia-sd must be >= 0 kg·m², got {inertia_sd}")
 
 
 def stiffness_and_damping(
@@ -73,13 +92,7 @@ def stiffness_and_damping(
     Raises:
         ParameterError: J ≤ 0 or a negative uncertainty.
     """
-    if not inertia > 0:
-        raise ParameterError(
-            f"inertia must be > 0 kg·m², got {inertia}; pass the toe link's moment of inertia "
-            "about the joint, e.g. --inertia 1.906e-4"
-        )
-    if inertia_sd < 0:
-        raise ParameterError(f"inertia uncertainty must be >= 0, got {inertia_sd}")
+    check_inertia(inertia, inertia_sd)
     stiffness = inertia * omega_n**2
     damping = 2.0 * zeta * inertia * omega_n
     rel_j = inertia_sd / inertia
@@ -130,6 +143,9 @@ class ToeIdentification:
         cramer_rao: Relative Cramér–Rao bounds of ζ and ωn and the noise they assume.
         sampling_rate: Median sampling rate in [Hz].
         warnings: Human-readable warnings about the data.
+        input_warnings: Warnings of the tracking or the track file (already logged there).
+        rest_angle_known: False when the angle was derived from a displacement (a lever
+            arm), so that its offset is not the toe's absolute rest angle.
     """
 
     quantity: Quantity
@@ -159,6 +175,8 @@ class ToeIdentification:
     cramer_rao: dict[str, float]
     sampling_rate: float
     warnings: tuple[str, ...] = field(default_factory=tuple)
+    rest_angle_known: bool = True
+    input_warnings: tuple[str, ...] = ()
 
     @property
     def t_start(self) -> float:
@@ -212,7 +230,7 @@ class ToeIdentification:
                     f"  Coulomb friction  F/K = {self._fmt_amp(self.coulomb.friction)} "
                     "(pass --lever to turn it into a torque)"
                 )
-        if self.quantity == "angle":
+        if self.quantity == "angle" and self.rest_angle_known:
             lines.append(
                 f"  rest angle {math.degrees(fit.theta_eq):.3f}° (removed), "
                 f"swing {self._fmt_amp(fit.amplitude)} at the start"
@@ -274,7 +292,9 @@ class ToeIdentification:
             "inertia_sd": self.inertia_sd,
             "natural_frequency_sd": self.omega_n_sd,
             "damping_ratio_sd": self.zeta_sd,
-            "rest_angle": fit.theta_eq if self.quantity == "angle" else None,
+            "rest_angle": fit.theta_eq
+            if self.quantity == "angle" and self.rest_angle_known
+            else None,
             "method": self.method,
             "coulomb_friction": self.coulomb_friction,
             "coulomb_friction_sd": self.coulomb_friction_sd,
@@ -295,7 +315,7 @@ class ToeIdentification:
             "log_decrement": self.decrement.to_dict() if self.decrement else {},
             "damping_model": damping_model,
             "cycles": diag.cycles(),
-            "warnings": list(self.warnings),
+            "warnings": [*self.input_warnings, *self.warnings],
         }
         return out
 
@@ -345,7 +365,9 @@ def _window(t: FloatArray, start: float | None, end: float | None) -> tuple[int,
     return lo, hi
 
 
-def _sampling_warnings(fit: DecayFit, cycles: float, blur_px: float | None) -> list[str]:
+def _sampling_warnings(
+    fit: DecayFit, cycles: float, blur_px: float | None, *, amplitude_dependent: bool
+) -> list[str]:
     out = []
     freq = fit.omega_d / (2 * math.pi)
     fs = fit.sampling_rate
@@ -371,7 +393,7 @@ def _sampling_warnings(fit: DecayFit, cycles: float, blur_px: float | None) -> l
             f"only {cycles:.1f} cycles above the noise (need ≥ {MIN_CYCLES}); ζ and the "
             "damping diagnosis are poorly determined, release from a larger angle"
         )
-    if fit.residual_lag1 > 0.5:
+    if fit.residual_lag1 > 0.5 and not amplitude_dependent:
         out.append(
             f"fit residuals are correlated (lag-1 autocorrelation {fit.residual_lag1:.2f}): the "
             "model misses part of the motion, so the standard errors are optimistic"
@@ -411,14 +433,8 @@ def identify_toe(
         ParameterError: J ≤ 0, a negative uncertainty, or an empty --start/--end window.
         IdentificationError: No usable free oscillation in the signal.
     """
-    if not (isinstance(inertia, int | float) and math.isfinite(inertia) and inertia > 0):
-        raise ParameterError(
-            f"--inertia must be > 0 kg·m², got {inertia}; give the toe link's moment of "
-            "inertia about the joint, e.g. 1.906e-4"
-        )
+    check_inertia(inertia, inertia_sd)
     j_sd = 0.0 if inertia_sd is None else float(inertia_sd)
-    if not j_sd >= 0:
-        raise ParameterError(f"--inertia-sd must be >= 0 kg·m², got {inertia_sd}")
     t_all = np.asarray(t, dtype=float)
     x_all = np.asarray(theta, dtype=float)
     t_all, x_all = _validate(t_all, x_all)
@@ -454,8 +470,10 @@ def identify_toe(
             extrema, side=side, min_amplitude=noise_floor
         )
     except IdentificationError as err:
-        log.warning("%s", err)
+        decrement_problem: str | None = str(err)
         decrement = None
+    else:
+        decrement_problem = None
     cycles = diagnosis.amplitude.size / 2.0
     if diagnosis.amplitude.size < 2:
         raise IdentificationError(
@@ -464,7 +482,11 @@ def identify_toe(
             f"{t_all[lo]:.3f} and {t_all[hi - 1]:.3f} s; check the markers move with the toe "
             "or pass --start/--end"
         )
-    warnings = _sampling_warnings(fit, cycles, blur_px)
+    warnings = _sampling_warnings(
+        fit, cycles, blur_px, amplitude_dependent=diagnosis.amplitude_dependent
+    )
+    if decrement_problem is not None:
+        warnings.append(decrement_problem)
 
     omega_n, zeta = fit.omega_n, fit.zeta
     omega_n_sd, zeta_sd = fit.sd("omega_n"), fit.sd("zeta")
@@ -521,8 +543,6 @@ def identify_toe(
         "amplitude": fit.amplitude,
         "sampling_rate": fit.sampling_rate,
     }
-    for w in warnings:
-        log.warning("%s", w)
     return ToeIdentification(
         quantity=quantity,
         t=t_all,

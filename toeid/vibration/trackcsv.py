@@ -1,0 +1,316 @@
+"""Read a marker track exported by another tool (Tracker, Kinovea, toeid's own --track-csv).
+
+Accepted layouts, comma, semicolon or tab separated:
+
+- time plus an angle column (``t,θ`` as Tracker writes it, ``angle_rad``, ``θ (deg)``);
+- time plus two marker positions (``t,x1,y1,x2,y2``; Tracker's multi-track export with a
+  ``#multi:`` line and a row of track names above ``t,x,y,x,y``);
+- time plus one marker position: displacement along the principal axis of its motion, or
+  its angle about a pivot given in the file's coordinates;
+- toeid's ``--track-csv`` (``frame,t_s,x1_px,…,angle_rad|disp_px,bridged``).
+
+Title rows above the header (Tracker writes the track name, e.g. ``mass A``) are skipped.
+Units come from the header (``t (ms)``, ``θ (deg)``, ``x1_px``); a unit that has to be
+guessed is announced as a warning. Pixel coordinates (a ``px`` unit) have y pointing down
+and are flipped so that angles are counter-clockwise as seen, like toeid's own tracks;
+other coordinates (Tracker's world units) are taken with y up.
+"""
+
+from __future__ import annotations
+
+import csv
+import logging
+import math
+import os
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from toeid.errors import DataError
+from toeid.io.atomic import sha256_file
+
+__all__ = ["TrackSeries", "read_track_csv"]
+
+FloatArray = NDArray[np.float64]
+AngleUnit = Literal["auto", "deg", "rad"]
+
+log = logging.getLogger(__name__)
+
+_UNIT = re.compile(r"[\(\[]\s*([^\)\]]*)\s*[\)\]]")
+
+
+@dataclass(frozen=True)
+class TrackSeries:
+    """A time series read from a track file, ready for :func:`toeid.vibration.identify_track`.
+
+    Attributes:
+        t: Time in [s], shape (N,).
+        signal: Angle in [rad] or displacement (file unit), shape (N,); NaN where missing.
+        quantity: ``angle`` or ``displacement``.
+        positions: Marker positions (file unit), shape (N, M, 2), or None for an angle column.
+        exposure_blur_px: Always None (a track file does not say).
+        warnings: What had to be guessed.
+        source: Path, SHA-256, format, columns used and their units.
+    """
+
+    t: FloatArray
+    signal: FloatArray
+    quantity: Literal["angle", "displacement"]
+    positions: FloatArray | None
+    exposure_blur_px: float | None = None
+    warnings: tuple[str, ...] = ()
+    source: dict[str, Any] = field(default_factory=dict)
+
+
+def _tokens(name: str) -> list[str]:
+    core = _UNIT.sub(" ", name.lower())
+    return [tok for tok in re.split(r"[\s_/\-.:]+", core) if tok]
+
+
+def _unit(name: str) -> str:
+    m = _UNIT.search(name)
+    if m:
+        return m.group(1).strip().lower()
+    toks = re.split(r"[\s_/\-.:]+", name.lower())
+    for tok in reversed(toks[1:]):
+        if tok in ("s", "ms", "us", "deg", "degrees", "rad", "radians", "px", "m", "mm", "cm"):
+            return tok
+    return ""
+
+
+def _role(name: str) -> str | None:
+    toks = _tokens(name)
+    if not toks:
+        return None
+    raw = name.strip().lower()
+    if toks[0] in ("t", "time", "timestamp") or raw in ("t", "time"):
+        return "time"
+    if toks[0] in ("frame", "frames", "bridged", "index"):
+        return "skip"
+    if any(tok.startswith(("θ", "theta", "angle", "ang")) for tok in toks):
+        return "angle"
+    if any(tok in ("disp", "displacement") for tok in toks):
+        return "displacement"
+    if any(re.fullmatch(r"x\d*", tok) for tok in toks):
+        return "x"
+    if any(re.fullmatch(r"y\d*", tok) for tok in toks):
+        return "y"
+    return None
+
+
+def _number(cell: str, decimal_comma: bool) -> float:
+    cell = cell.strip()
+    if not cell:
+        return math.nan
+    if decimal_comma:
+        cell = cell.replace(",", ".")
+    try:
+        return float(cell)
+    except ValueError:
+        low = cell.lower()
+        if low in ("nan", "na", "n/a", "-", "none", "null"):
+            return math.nan
+        raise
+
+
+def _read_rows(path: Path) -> tuple[list[list[str]], str]:
+    try:
+        raw = path.read_bytes()
+    except OSError as err:
+        raise DataError(
+            f"{path}: cannot read the track file ({err.strerror}); check the path"
+        ) from err
+    if b"\x00" in raw[:4096]:
+        raise DataError(f"{path}: not a text file; pass a CSV exported from Tracker or Kinovea")
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        text = raw.decode("latin-1")
+    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
+    if not lines:
+        raise DataError(f"{path}: the track file is empty")
+    sample = "\n".join(lines[:20])
+    counts = {d: sample.count(d) for d in ("\t", ";", ",")}
+    delim = max(counts, key=lambda d: counts[d])
+    if counts[delim] == 0:
+        rows = [ln.split() for ln in lines]
+        delim = " "
+    else:
+        rows = [[c.strip() for c in row] for row in csv.reader(lines, delimiter=delim)]
+    return rows, delim
+
+
+def read_track_csv(
+    path: str | os.PathLike[str],
+    *,
+    pivot: tuple[float, float] | None = None,
+    angle_unit: AngleUnit = "auto",
+) -> TrackSeries:
+    """Read a track file into a time series of the toe angle (or a displacement).
+
+    Args:
+        path: The CSV file.
+        pivot: Pivot (x, y) in the file's coordinates, for a one-marker track: the signal
+            becomes the marker's angle about it. Without it one marker gives its
+            displacement along the principal axis of motion.
+        angle_unit: Unit of an angle column whose header does not say (``auto`` guesses
+            degrees when values exceed 2π, and warns).
+
+    Returns:
+        The series.
+
+    Raises:
+        DataError: Missing file, no header, no time column, no angle or positions,
+            non-numeric cells, fewer than 20 samples, or time not increasing.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise DataError(f"{p}: track file not found; check the path")
+    rows, delim = _read_rows(p)
+    decimal_comma = delim == ";"
+
+    def numeric(row: list[str]) -> bool:
+        ok = bad = 0
+        for c in row:
+            try:
+                if not math.isnan(_number(c, decimal_comma)):
+                    ok += 1
+            except ValueError:
+                bad += 1
+        return ok >= 2 and ok > bad
+
+    first_data = next((i for i, row in enumerate(rows) if numeric(row)), None)
+    if first_data is None or first_data == 0:
+        raise DataError(
+            f"{p}: no header row above numeric data; expected e.g. 't,x1,y1,x2,y2' or 't,θ'"
+        )
+    header = rows[first_data - 1]
+    roles = [_role(h) for h in header]
+    warnings: list[str] = []
+    if "time" not in roles:
+        raise DataError(
+            f"{p}: no time column in header {header}; name it t, time, t_s or 'Time (ms)'"
+        )
+    width = len(header)
+    table = []
+    for lineno, row in enumerate(rows[first_data:], start=first_data + 1):
+        cells = (row + [""] * width)[:width]
+        try:
+            table.append(
+                [
+                    _number(c, decimal_comma) if roles[k] not in (None, "skip") else math.nan
+                    for k, c in enumerate(cells)
+                ]
+            )
+        except ValueError as err:
+            raise DataError(
+                f"{p}: row {lineno} holds a non-numeric cell ({err}); export plain numbers "
+                "(times in seconds or milliseconds, not timecodes)"
+            ) from err
+    data = np.array(table, dtype=float)
+    i_time = roles.index("time")
+    t_unit = _unit(header[i_time])
+    scale = {"ms": 1e-3, "us": 1e-6, "µs": 1e-6, "s": 1.0, "sec": 1.0, "": 1.0}.get(t_unit)
+    if scale is None:
+        raise DataError(f"{p}: time unit '{t_unit}' not understood; use s or ms")
+    t = data[:, i_time] * scale
+    keep = np.isfinite(t)
+    data, t = data[keep], t[keep]
+    if t.size < 20:
+        raise DataError(f"{p}: only {t.size} rows with a time; a free decay needs at least 20")
+    if np.any(np.diff(t) <= 0):
+        i = int(np.argmax(np.diff(t) <= 0))
+        raise DataError(f"{p}: time does not increase at row {i + 2} ({t[i]:.6g} → {t[i + 1]:.6g})")
+
+    xs = [i for i, r in enumerate(roles) if r == "x"]
+    ys = [i for i, r in enumerate(roles) if r == "y"]
+    pairs = list(zip(xs, ys, strict=False))
+    pos_unit = _unit(header[xs[0]]) if xs else ""
+    pixels = "px" in pos_unit or any("px" in h.lower() for h in header)
+    flip = -1.0 if pixels else 1.0
+    positions = None
+    if pairs:
+        positions = np.stack([np.column_stack([data[:, a], data[:, b]]) for a, b in pairs], axis=1)
+    source: dict[str, Any] = {
+        "path": str(p),
+        "name": p.name,
+        "sha256": sha256_file(p),
+        "format": "track-csv",
+        "rows": int(t.size),
+        "time_unit": t_unit or "s (assumed)",
+        "columns": header,
+    }
+    quantity: Literal["angle", "displacement"]
+    if "angle" in roles:
+        col = roles.index("angle")
+        unit = _unit(header[col])
+        values = data[:, col]
+        if unit in ("deg", "degrees", "°") or "°" in header[col] or "deg" in header[col].lower():
+            chosen = "deg"
+        elif unit in ("rad", "radians") or "rad" in header[col].lower():
+            chosen = "rad"
+        elif angle_unit != "auto":
+            chosen = angle_unit
+        else:
+            big = float(np.nanmax(np.abs(values))) > 2 * math.pi
+            chosen = "deg" if big else "rad"
+            warnings.append(
+                f"angle column '{header[col]}' has no unit; read as "
+                f"{'degrees (values exceed 2π)' if big else 'radians'}; put the unit in the "
+                "header, e.g. 'θ (deg)', if that is wrong"
+            )
+        signal = np.radians(values) if chosen == "deg" else values.copy()
+        quantity = "angle"
+        source.update(signal=f"angle column '{header[col]}'", angle_unit=chosen)
+    elif len(pairs) >= 2:
+        (x1, y1), (x2, y2) = positions[:, 0].T, positions[:, 1].T  # type: ignore[index]
+        signal = np.unwrap(np.arctan2(flip * (y2 - y1), x2 - x1))
+        quantity = "angle"
+        source.update(signal="marker-line angle atan2(Δy, Δx)", y_axis="down" if pixels else "up")
+    elif len(pairs) == 1:
+        x, y = positions[:, 0].T  # type: ignore[index]
+        if pivot is not None:
+            signal = np.unwrap(np.arctan2(flip * (y - pivot[1]), x - pivot[0]))
+            quantity = "angle"
+            source.update(signal=f"angle about pivot {pivot}", y_axis="down" if pixels else "up")
+        else:
+            signal = _principal_displacement(x, y)
+            quantity = "displacement"
+            source.update(signal="displacement along the principal axis", unit=pos_unit or "?")
+    elif "displacement" in roles:
+        signal = data[:, roles.index("displacement")].copy()
+        quantity = "displacement"
+        source.update(signal=f"displacement column '{header[roles.index('displacement')]}'")
+    else:
+        raise DataError(
+            f"{p}: no angle column and no marker positions in header {header}; expected "
+            "'t,θ', 't,x,y' (one marker) or 't,x1,y1,x2,y2' (two markers)"
+        )
+    if not np.any(np.isfinite(signal)):
+        raise DataError(f"{p}: the signal columns are empty")
+    for w in warnings:
+        log.warning("%s", w)
+    return TrackSeries(
+        t=t,
+        signal=signal,
+        quantity=quantity,
+        positions=positions,
+        warnings=tuple(warnings),
+        source=source,
+    )
+
+
+def _principal_displacement(x: FloatArray, y: FloatArray) -> FloatArray:
+    """Project one marker's positions on the principal axis of its motion."""
+    good = np.isfinite(x) & np.isfinite(y)
+    xy = np.column_stack([x[good], y[good]])
+    centre = xy.mean(axis=0)
+    _, _, vt = np.linalg.svd(xy - centre, full_matrices=False)
+    axis = vt[0]
+    out = np.full(x.size, np.nan)
+    out[good] = (xy - centre) @ axis
+    return out
