@@ -8,6 +8,7 @@ import typer
 
 import toeid
 from toeid_cli import bench_fit as _bench_fit
+from toeid_cli import video as _video
 
 app = typer.Typer(
     name="toeid",
@@ -35,6 +36,7 @@ def _root(
 
 
 app.command("bench-fit")(_bench_fit.bench_fit)
+app.command("video")(_video.video)
 
 
 def main() -> None:
