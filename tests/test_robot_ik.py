@@ -186,3 +186,26 @@ def test_bad_ik_arguments_raise_value_errors(robot):
 
 def test_leg_joint_order_is_hip_to_ankle(robot):
     assert LEG_JOINTS == ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
+
+
+def test_ik_inverts_mujoco_forward_kinematics_of_the_same_urdf(robot):
+    # An independent engine: MuJoCo compiles the URDF with the pelvis fixed to the world.
+    mujoco = pytest.importorskip("mujoco")
+    model = mujoco.MjModel.from_xml_path(robot.source["urdf"])
+    data = mujoco.MjData(model)
+    rng = np.random.default_rng(7)
+    for _ in range(50):
+        truth = {}
+        for name in robot.actuated_joints:
+            lim = robot.limits[name]
+            lo = max(lim.lower, 0.02) if name.endswith("knee") else lim.lower
+            truth[name] = rng.uniform(lo, lim.upper)
+            data.qpos[model.jnt_qposadr[model.joint(name).id]] = truth[name]
+        mujoco.mj_kinematics(model, data)
+        for side in "rl":
+            foot = model.body(f"{side}_foot").id
+            angles = solve_leg_ik(
+                robot, side, np.zeros(3), np.eye(3), data.xpos[foot], data.xmat[foot].reshape(3, 3)
+            )
+            expected = [truth[f"{side}_{j}"] for j in LEG_JOINTS]
+            np.testing.assert_allclose(angles, expected, atol=1e-10)

@@ -200,3 +200,17 @@ def test_summary_and_to_dict_describe_the_robot(robot, rigid):
     assert "rigid feet" in rigid.summary()
     d = robot.to_dict()
     assert d["toe_joints"] == ["r_toe", "l_toe"] and len(d["source"]["urdf_sha256"]) == 64
+
+
+def test_shipped_urdf_is_what_the_documented_generator_writes():
+    import importlib.util
+
+    from conftest import DATA
+
+    spec = importlib.util.spec_from_file_location(
+        "make_urdf", DATA / "robots" / "make_surena3_like.py"
+    )
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert module.urdf() == (DATA / "robots" / "surena3_like.urdf").read_text(encoding="utf-8")
+    assert module.TOE_J == pytest.approx(PAPER_J, rel=1e-3)
