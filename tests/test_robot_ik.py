@@ -13,6 +13,7 @@ from toeid.robot import (
     LEG_JOINTS,
     check_joint_ranges,
     configuration,
+    foot_poses,
     frame_motion,
     frame_poses,
     leg_angles,
@@ -209,3 +210,11 @@ def test_ik_inverts_mujoco_forward_kinematics_of_the_same_urdf(robot):
             )
             expected = [truth[f"{side}_{j}"] for j in LEG_JOINTS]
             np.testing.assert_allclose(angles, expected, atol=1e-10)
+
+
+def test_foot_poses_gives_every_contact_frame_of_one_foot(robot):
+    q = robot.standing()
+    poses = foot_poses(robot, q, "l")
+    assert set(poses) == set(robot.frames["l"])
+    np.testing.assert_allclose(poses["tip"][0][0], [0.15, 0.115, 0.0], atol=1e-12)
+    np.testing.assert_allclose(poses["heel"][1][0], np.eye(3), atol=1e-12)

@@ -214,3 +214,27 @@ def test_shipped_urdf_is_what_the_documented_generator_writes():
     spec.loader.exec_module(module)
     assert module.urdf() == (DATA / "robots" / "surena3_like.urdf").read_text(encoding="utf-8")
     assert module.TOE_J == pytest.approx(PAPER_J, rel=1e-3)
+
+
+def test_a_toe_yaml_file_overrides_the_spring_through_read_toe_file(tmp_path):
+    from toeid.io import write_yaml
+    from toeid.params import read_toe_file
+
+    k = 1.2
+    path = tmp_path / "toe.yaml"
+    write_yaml(
+        path,
+        {
+            "schema": "toeid/toe/1",
+            "toe_joint": {
+                "stiffness": k,
+                "damping": 0.001,
+                "inertia": PAPER_J,
+                "natural_frequency": math.sqrt(k / PAPER_J),
+                "damping_ratio": 0.02,
+            },
+        },
+    )
+    robot = load_robot(toe=read_toe_file(path).toe_joint)
+    assert robot.toe_stiffness == k and robot.toe_damping == 0.001
+    assert robot.toe_rest_angle == 0.0

@@ -25,6 +25,7 @@ __all__ = [
     "FrameMotion",
     "check_joint_ranges",
     "configuration",
+    "foot_poses",
     "frame_motion",
     "frame_poses",
     "leg_angles",
@@ -126,11 +127,11 @@ def solve_leg_ik(
     r = np.einsum("nji,nj->ni", r_a, hip - p_a)
     dist = np.linalg.norm(r, axis=1)
     far = dist - (a_len + b_len)
-    near = abs(a_len - b_len) - dist
+    near = max(abs(a_len - b_len), 1e-6) - dist  # keeps the ankle off the hip centre
     bad = np.flatnonzero((far > _REACH_TOL) | (near > _REACH_TOL))
     if bad.size:
         i = int(bad[0])
-        limit = a_len + b_len if far[i] > 0 else abs(a_len - b_len)
+        limit = a_len + b_len if far[i] > 0 else max(abs(a_len - b_len), 1e-6)
         kind = "beyond the leg length" if far[i] > 0 else "closer than the leg can fold"
         raise KinematicsError(
             f"{_where(times, i)}: {side} leg: ankle out of reach, hip–ankle distance "
@@ -326,6 +327,23 @@ def frame_poses(robot: Robot, q: ArrayLike, names: Sequence[str]) -> dict[str, t
             pos[n][i] = m.translation
             rot[n][i] = m.rotation
     return {n: (pos[n], rot[n]) for n in names}
+
+
+def foot_poses(robot: Robot, q: ArrayLike, side: str) -> dict[str, tuple[F64, F64]]:
+    """World poses of one foot's frames (sole, toe, heel, tip, toe_joint, ankle).
+
+    Args:
+        robot: The robot.
+        q: Configurations, shape (nq,) or (N, nq).
+        side: ``"r"`` or ``"l"``.
+
+    Returns:
+        ``key -> (position (N, 3) [m], rotation (N, 3, 3))`` with the keys of
+        ``robot.frames[side]``.
+    """
+    names = robot.frames[side]
+    poses = frame_poses(robot, q, list(names.values()))
+    return {key: poses[name] for key, name in names.items()}
 
 
 class FrameMotion(NamedTuple):
