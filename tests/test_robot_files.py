@@ -131,3 +131,12 @@ def test_a_missing_urdf_is_reported_with_its_path(tmp_path):
     path.write_text(YAML, encoding="utf-8")
     with pytest.raises(ModelError, match=r"urdf: .*surena3_like.urdf not found"):
         load_robot(path)
+
+
+def test_without_a_frames_section_the_urdf_frames_of_the_default_names_are_used(tmp_path):
+    path = _write(tmp_path, yaml=_no_frames(YAML))
+    robot = load_robot(path)
+    assert robot.frames["r"]["toe"] == "r_toe_contact"
+    parent = robot.model.frames[robot.model.getFrameId("r_toe_contact")].parentJoint
+    assert robot.model.names[parent] == "r_toe"
+    assert sum(f.name == "r_toe_contact" for f in robot.model.frames) == 1

@@ -218,3 +218,24 @@ def test_foot_poses_gives_every_contact_frame_of_one_foot(robot):
     assert set(poses) == set(robot.frames["l"])
     np.testing.assert_allclose(poses["tip"][0][0], [0.15, 0.115, 0.0], atol=1e-12)
     np.testing.assert_allclose(poses["heel"][1][0], np.eye(3), atol=1e-12)
+
+
+def test_mirrored_poses_give_mirrored_angles(robot):
+    rng = np.random.default_rng(3)
+    q = _random_configurations(robot, rng, 200)
+    pos, rot = _fk_poses(robot, q)
+    mirror = np.diag([1.0, -1.0, 1.0])
+    right = solve_leg_ik(
+        robot, "r", pos["pp"], rot["base"], pos["pr"], rot["r"], check_limits=False
+    )
+    left = solve_leg_ik(
+        robot,
+        "l",
+        pos["pp"] @ mirror,
+        mirror @ rot["base"] @ mirror,
+        pos["pr"] @ mirror,
+        mirror @ rot["r"] @ mirror,
+        check_limits=False,
+    )
+    # yaw and roll change sign in the mirror, pitch angles do not
+    np.testing.assert_allclose(left, right * [-1, -1, 1, 1, 1, -1], atol=1e-10)
