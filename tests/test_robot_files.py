@@ -140,3 +140,14 @@ def test_without_a_frames_section_the_urdf_frames_of_the_default_names_are_used(
     parent = robot.model.frames[robot.model.getFrameId("r_toe_contact")].parentJoint
     assert robot.model.names[parent] == "r_toe"
     assert sum(f.name == "r_toe_contact" for f in robot.model.frames) == 1
+
+
+def test_a_link_cut_off_the_tree_is_reported_before_pinocchio_reads_the_file(tmp_path):
+    bad = re.sub(r'  <joint name="l_toe".*?</joint>\n', "", URDF, flags=re.S)
+    path = _write(tmp_path, urdf=bad)
+    with pytest.raises(ModelError, match=r"exactly one root link, found 2: .*l_toe_link"):
+        load_robot(path)
+    bad = URDF.replace('<parent link="r_shank"/>', '<parent link="r_shin"/>')
+    path = _write(tmp_path, urdf=bad)
+    with pytest.raises(ModelError, match=r"joint 'r_ankle_pitch' names parent link 'r_shin'"):
+        load_robot(path)

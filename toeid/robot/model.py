@@ -282,7 +282,7 @@ def load_robot(
         urdf_path = yaml_path.parent / urdf_path
     if not urdf_path.is_file():
         raise ModelError(f"{yaml_path}:urdf: {urdf_path} not found; check the path")
-    _check_urdf_inertials(urdf_path)
+    _check_urdf_file(urdf_path)
     try:
         model = pin.buildModelFromUrdf(str(urdf_path), pin.JointModelFreeFlyer())
     except (RuntimeError, ValueError) as err:
@@ -362,11 +362,32 @@ def _inertia_problem(inertia: NDArray[np.float64]) -> str | None:
     return None
 
 
-def _check_urdf_inertials(urdf_path: Path) -> None:
+def _check_urdf_file(urdf_path: Path) -> None:
     try:
         root = ET.parse(urdf_path).getroot()
     except ET.ParseError as err:
         raise ModelError(f"{urdf_path}: not valid XML ({err}); fix the URDF") from err
+    if root.tag != "robot":
+        raise ModelError(f"{urdf_path}: top element is <{root.tag}>, not <robot>; pass a URDF")
+    links = [link.get("name") for link in root.findall("link")]
+    children = set()
+    for joint in root.findall("joint"):
+        for tag in ("parent", "child"):
+            el = joint.find(tag)
+            ref = el.get("link") if el is not None else None
+            if ref not in links:
+                raise ModelError(
+                    f"{urdf_path}: joint {joint.get('name')!r} names {tag} link {ref!r}, "
+                    "which the file does not define; fix the joint or add the link"
+                )
+        child = joint.find("child")
+        children.add(child.get("link") if child is not None else None)
+    roots = [name for name in links if name not in children]
+    if len(roots) != 1:
+        raise ModelError(
+            f"{urdf_path}: a URDF needs exactly one root link, found {len(roots)}: "
+            f"{', '.join(map(str, roots))}; a link without a parent joint is cut off the tree"
+        )
     for link in root.iter("link"):
         inertial = link.find("inertial")
         if inertial is None:
