@@ -101,7 +101,7 @@ def test_parallel_filtering_keeps_coulomb_unbiased_where_a_sharp_sign_column_doe
     assert abs(p_sharp[2] / TRUTH["B"] - 1) > 0.03
 
 
-def test_asymmetric_coulomb_and_offset_are_recovered():
+def test_offset_with_symmetric_coulomb_is_recovered():
     rng = np.random.default_rng(3)
     trials = []
     for k in range(3):
@@ -110,17 +110,27 @@ def test_asymmetric_coulomb_and_offset_are_recovered():
             t, inertia=0.5, viscous=3.0, coulomb=2.5, coulomb_negative=1.5, offset=0.3, rng=rng
         )
         trials.append(bench_trial(f"a{k}", s.t, s.current, angle=s.angle))
-    fit = fit_transmission(trials, ki=2.0, options=_quiet(asymmetric=True, offset=True))
-    # With an offset, B+ and B− are only defined up to a shared shift: check the sums.
+    fit = fit_transmission(trials, ki=2.0, options=_quiet(offset=True))
+    # I = 2.8 A of friction for θ̇ > 0 and −1.2 A for θ̇ < 0: B = 2.0 A, I0 = 0.8 A.
     p = fit.pooled
     assert p["J"] == pytest.approx(0.5, rel=0.01)
     assert p["C"] == pytest.approx(3.0, rel=0.01)
-    assert p["B+"] + p["I0"] == pytest.approx(2.8, rel=0.01)
-    assert p["B-"] - p["I0"] == pytest.approx(1.2, rel=0.01)
+    assert p["B"] == pytest.approx(2.0, rel=0.01)
+    assert p["I0"] == pytest.approx(0.8, rel=0.01)
     entry = fit.to_joint()
-    assert entry.coulomb == pytest.approx(0.5 * (p["B+"] + p["B-"]))
     qd = np.array([1.0, -1.0])
     assert entry.current(qd, np.zeros(2)) == pytest.approx([3.0 + 2.8, -3.0 - 1.2], rel=0.01)
+
+
+def test_asymmetric_coulomb_and_offset_together_are_rejected():
+    with pytest.raises(ParameterError, match="not identifiable"):
+        FitOptions(asymmetric=True, offset=True)
+
+
+def test_dependent_regressor_columns_are_an_identification_error():
+    a = np.column_stack([np.arange(10.0), 2 * np.arange(10.0), np.ones(10)])
+    with pytest.raises(IdentificationError, match="linearly dependent"):
+        solve_rows(a, np.ones(10), ["J", "C", "B"])
 
 
 def test_asymmetric_coulomb_without_offset():
@@ -132,6 +142,10 @@ def test_asymmetric_coulomb_without_offset():
     )
     assert fit.pooled["B+"] == pytest.approx(2.5, rel=0.01)
     assert fit.pooled["B-"] == pytest.approx(1.5, rel=0.01)
+    entry = fit.to_joint()
+    assert entry.coulomb == pytest.approx(2.0, rel=0.01)
+    qd = np.array([1.0, -1.0])
+    assert entry.current(qd, np.zeros(2)) == pytest.approx([3.0 + 2.5, -3.0 - 1.5], rel=0.01)
 
 
 def test_savgol_derivatives_recover_the_parameters():

@@ -9,7 +9,6 @@ trial-to-trial spread; both are reported and compared.
 
 from __future__ import annotations
 
-import itertools
 import logging
 import math
 from collections.abc import Sequence
@@ -40,6 +39,7 @@ SPREAD_RATIO_WARN = 3.0
 CONDITION_WARN = 100.0
 SEPARATION_WARN = 0.95
 CB_SEPARATION_WARN = 0.99
+DEPENDENT_CONDITION = 1e7
 
 
 @dataclass(frozen=True)
@@ -73,6 +73,12 @@ class FitOptions:
             raise ParameterError(f"--dead-zone must be ≥ 0 rad/s, got {self.dead_zone}")
         if self.filter not in ("butter", "savgol"):
             raise ParameterError(f"--filter must be butter or savgol, got {self.filter!r}")
+        if self.asymmetric and self.offset:
+            raise ParameterError(
+                "--asymmetric and --offset together are not identifiable: B+, B− and a "
+                "current offset I0 give only two currents (I0 + B+ for θ̇ > 0, I0 − B− for "
+                "θ̇ < 0); choose one (B± = B ± I0)"
+            )
         if self.headline not in ("pooled", "mean"):
             raise ParameterError(f"--headline must be pooled or mean, got {self.headline!r}")
 
@@ -87,9 +93,30 @@ class _Solution:
     params: NDArray[np.float64]
     sd: NDArray[np.float64]
     cov: NDArray[np.float64]
-    residual: NDArray[np.float64]
+    residuals: tuple[NDArray[np.float64], ...]  # one array per part (trial)
     rms_current: float
     condition: float
+
+    @property
+    def nrmse(self) -> float:
+        """RMS(residual) / RMS(filtered current) over all rows used."""
+        r = np.concatenate(self.residuals)
+        rms = float(np.sqrt(np.mean(r**2)))
+        return rms / self.rms_current if self.rms_current > 0 else math.nan
+
+
+@dataclass(frozen=True)
+class _Part:
+    """One trial's rows kept by the dead zone, with their normal-equation sums."""
+
+    a: NDArray[np.float64]
+    y: NDArray[np.float64]
+    gram: NDArray[np.float64]
+    rhs: NDArray[np.float64]
+
+
+def _part_of(a: NDArray[np.float64], y: NDArray[np.float64]) -> _Part:
+    return _Part(a=a, y=y, gram=a.T @ a, rhs=a.T @ y)
 
 
 def _design(rows: TrialRows, options: FitOptions) -> NDArray[np.float64]:
@@ -104,6 +131,64 @@ def _mask(rows: TrialRows, dead_zone: float) -> NDArray[np.bool_]:
     return (np.abs(rows.qd) >= dead_zone) & ~rows.edge
 
 
+def _parts(
+    rows: Sequence[TrialRows], dead_zone: float, options: FitOptions
+) -> tuple[list[_Part], list[NDArray[np.bool_]]]:
+    masks = [_mask(r, dead_zone) for r in rows]
+    parts = [
+        _part_of(_design(r, options)[m], r.current[m]) for r, m in zip(rows, masks, strict=True)
+    ]
+    return parts, masks
+
+
+def _solve_parts(parts: Sequence[_Part], names: Sequence[str]) -> _Solution:
+    """Least squares over the stacked parts via column-scaled normal equations.
+
+    Summing per-trial AᵀA and Aᵀy makes the pooled, per-trial and leave-one-out fits
+    cheap; scaling the columns to unit norm keeps the normal equations well conditioned
+    (the squared condition number of the scaled regressor stays small for any
+    informative bench motion, and is reported).
+    """
+    n = sum(p.y.size for p in parts)
+    k = len(names)
+    if n <= k:
+        raise IdentificationError(
+            f"only {n} usable samples for {k} parameters; log more motion or lower --dead-zone"
+        )
+    gram = np.sum([p.gram for p in parts], axis=0)
+    rhs = np.sum([p.rhs for p in parts], axis=0)
+    diag = np.diag(gram).copy()
+    if np.any(diag <= 0):
+        bad = names[int(np.flatnonzero(diag <= 0)[0])]
+        raise IdentificationError(
+            f"the regressor column of {bad} is zero: the motion does not excite it"
+        )
+    norms = np.sqrt(diag)
+    scaled = gram / np.outer(norms, norms)
+    eig = np.linalg.eigvalsh(scaled)
+    condition = float(np.sqrt(eig[-1] / eig[0])) if eig[0] > 0 else math.inf
+    if not condition < DEPENDENT_CONDITION:
+        raise IdentificationError(
+            f"the regressor columns {', '.join(names)} are linearly dependent (condition "
+            f"number {condition:.3g}); the motion cannot identify them all: excite more, or "
+            "drop --offset / --asymmetric"
+        )
+    inv = np.linalg.inv(scaled)
+    params = (inv @ (rhs / norms)) / norms
+    residuals = tuple(p.y - p.a @ params for p in parts)
+    rss = float(sum(r @ r for r in residuals))
+    cov = rss / (n - k) * inv / np.outer(norms, norms)
+    yy = float(sum(p.y @ p.y for p in parts))
+    return _Solution(
+        params=params,
+        sd=np.sqrt(np.clip(np.diag(cov), 0, None)),
+        cov=cov,
+        residuals=residuals,
+        rms_current=math.sqrt(yy / n),
+        condition=condition,
+    )
+
+
 def solve_rows(
     a: NDArray[np.float64], y: NDArray[np.float64], names: Sequence[str]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], float]:
@@ -116,50 +201,13 @@ def solve_rows(
 
     Returns:
         Parameters (p,), their covariance σ²(AᵀA)⁻¹ (p, p) with σ² = RSS/(n − p),
-        residuals (n,), and the condition number of ``a`` with unit-norm columns.
+        residuals (n,), and the 2-norm condition number of ``a`` with unit-norm columns.
 
     Raises:
-        IdentificationError: Fewer rows than parameters, or an all-zero column.
+        IdentificationError: Fewer rows than parameters, a zero or dependent column.
     """
-    n, p = a.shape
-    if n <= p:
-        raise IdentificationError(
-            f"only {n} usable samples for {p} parameters; log more motion or lower --dead-zone"
-        )
-    norms = np.linalg.norm(a, axis=0)
-    if np.any(norms == 0):
-        bad = names[int(np.flatnonzero(norms == 0)[0])]
-        raise IdentificationError(
-            f"the regressor column of {bad} is zero: the motion does not excite it"
-        )
-    scaled = a / norms
-    x, *_ = np.linalg.lstsq(scaled, y, rcond=None)
-    params = x / norms
-    residual = y - a @ params
-    sigma2 = float(residual @ residual) / (n - p)
-    try:
-        inv = np.linalg.inv(scaled.T @ scaled)
-    except np.linalg.LinAlgError:
-        inv = np.full((p, p), np.inf)
-    cov = sigma2 * inv / np.outer(norms, norms)
-    condition = float(np.linalg.cond(scaled))
-    return params, cov, residual, condition
-
-
-def _solve(
-    rows: Sequence[TrialRows], masks: Sequence[NDArray[np.bool_]], options: FitOptions
-) -> _Solution:
-    a = np.concatenate([_design(r, options)[m] for r, m in zip(rows, masks, strict=True)])
-    y = np.concatenate([r.current[m] for r, m in zip(rows, masks, strict=True)])
-    params, cov, residual, condition = solve_rows(a, y, options.param_names())
-    return _Solution(
-        params=params,
-        sd=np.sqrt(np.clip(np.diag(cov), 0, None)),
-        cov=cov,
-        residual=residual,
-        rms_current=float(np.sqrt(np.mean(y**2))),
-        condition=condition,
-    )
+    sol = _solve_parts([_part_of(a, y)], names)
+    return sol.params, sol.cov, sol.residuals[0], sol.condition
 
 
 def _lag1(r: NDArray[np.float64]) -> float:
@@ -236,7 +284,7 @@ def fit_transmission(
     cutoff = opts.cutoff if opts.cutoff is not None else auto_cutoff(list(trials))
     rows = [build_rows(t, cutoff=cutoff, kind=opts.filter) for t in trials]
     dead_zone = opts.dead_zone if opts.dead_zone is not None else _pooled_dead_zone(rows)
-    masks = [_mask(r, dead_zone) for r in rows]
+    parts, masks = _parts(rows, dead_zone, opts)
     param_names = opts.param_names()
     warnings: list[str] = []
 
@@ -249,20 +297,18 @@ def fit_transmission(
             )
 
     trial_fits: list[TrialFit] = []
-    trial_solutions: list[_Solution] = []
-    for trial, r, m in zip(trials, rows, masks, strict=True):
+    for trial, r, m, part in zip(trials, rows, masks, parts, strict=True):
         try:
-            sol = _solve([r], [m], opts)
+            sol = _solve_parts([part], param_names)
         except IdentificationError as err:
             raise IdentificationError(f"trial '{trial.name}': {err}") from err
-        trial_solutions.append(sol)
         trial_fits.append(
             TrialFit(
                 name=trial.name,
                 params=dict(zip(param_names, sol.params.tolist(), strict=True)),
                 sd=dict(zip(param_names, sol.sd.tolist(), strict=True)),
-                nrmse=_nrmse(sol),
-                rho1=_lag1(sol.residual),
+                nrmse=sol.nrmse,
+                rho1=_lag1(sol.residuals[0]),
                 samples=int(m.sum()),
                 kept=float(m.sum() / max(1, (~r.edge).sum())),
                 reversals=_reversals(r, m),
@@ -275,14 +321,11 @@ def fit_transmission(
             )
         )
 
-    pooled = _solve(rows, masks, opts)
+    pooled = _solve_parts(parts, param_names)
     pooled_params = dict(zip(param_names, pooled.params.tolist(), strict=True))
     pooled_sd = dict(zip(param_names, pooled.sd.tolist(), strict=True))
     correlation = _correlations(pooled.cov, param_names)
-    offsets = np.cumsum([0] + [int(m.sum()) for m in masks])
-    rho_pooled = float(
-        np.nanmedian([_lag1(pooled.residual[a:b]) for a, b in itertools.pairwise(offsets)])
-    )
+    rho_pooled = float(np.nanmedian([_lag1(r) for r in pooled.residuals]))
 
     spread: dict[str, ParameterSpread] = {}
     if len(trials) >= 2:
@@ -302,12 +345,10 @@ def fit_transmission(
 
     loto: dict[str, float] = {}
     if len(trials) >= 2:
-        for k, (r, m) in enumerate(zip(rows, masks, strict=True)):
-            others = [i for i in range(len(rows)) if i != k]
-            sol = _solve([rows[i] for i in others], [masks[i] for i in others], opts)
-            a = _design(r, opts)[m]
-            resid = r.current[m] - a @ sol.params
-            rms = float(np.sqrt(np.mean(r.current[m] ** 2)))
+        for k, held_out in enumerate(parts):
+            sol = _solve_parts([p for i, p in enumerate(parts) if i != k], param_names)
+            resid = held_out.y - held_out.a @ sol.params
+            rms = float(np.sqrt(np.mean(held_out.y**2)))
             loto[trials[k].name] = float(np.sqrt(np.mean(resid**2))) / rms if rms > 0 else math.nan
 
     if opts.headline == "mean" and spread:
@@ -347,7 +388,7 @@ def fit_transmission(
         params=headline_params,
         pooled=pooled_params,
         pooled_sd=pooled_sd,
-        pooled_nrmse=_nrmse(pooled),
+        pooled_nrmse=pooled.nrmse,
         pooled_rho1=rho_pooled,
         correlation=correlation,
         condition_number=pooled.condition,
@@ -363,11 +404,6 @@ def fit_transmission(
         kept=kept,
         warnings=tuple(warnings),
     )
-
-
-def _nrmse(sol: _Solution) -> float:
-    rms = float(np.sqrt(np.mean(sol.residual**2)))
-    return rms / sol.rms_current if sol.rms_current > 0 else math.nan
 
 
 def _correlations(cov: NDArray[np.float64], names: Sequence[str]) -> dict[str, float]:
@@ -391,41 +427,34 @@ def _sensitivity(
 ) -> list[SensitivityRow]:
     names = opts.param_names()
     nyquist = min(0.5 / r.dt for r in rows)
-    settings: list[tuple[float, float, Sequence[TrialRows]]] = []
-    for f in CUTOFF_FACTORS:
-        fc = cutoff * f
-        if fc >= 0.8 * nyquist:
-            continue
+
+    def row(fc: float, dz: float, rr: Sequence[TrialRows]) -> SensitivityRow | None:
         try:
-            settings.append(
-                (fc, dead_zone, [build_rows(t, cutoff=fc, kind=opts.filter) for t in trials])
-            )
-        except (DataError, ParameterError):
-            continue
-    settings.insert(
-        sum(1 for f in CUTOFF_FACTORS if f < 1 and cutoff * f < 0.8 * nyquist),
-        (cutoff, dead_zone, rows),
-    )
-    settings += [
-        (cutoff, dead_zone * f, rows) for f in DEAD_ZONE_FACTORS if dead_zone > 0 or f == 0.0
-    ]
-    out: list[SensitivityRow] = []
-    seen: set[tuple[float, float]] = set()
-    for fc, dz, rr in settings:
-        if (fc, dz) in seen:
-            continue
-        seen.add((fc, dz))
-        try:
-            sol = _solve(rr, [_mask(r, dz) for r in rr], opts)
+            sol = _solve_parts(_parts(rr, dz, opts)[0], names)
         except IdentificationError:
-            continue
+            return None
         params = dict(zip(names, sol.params.tolist(), strict=True))
         change = {
             n: 100.0 * (params[n] - base[n]) / abs(base[n]) if base[n] != 0 else math.nan
             for n in names
         }
-        out.append(SensitivityRow(cutoff=fc, dead_zone=dz, params=params, change=change))
-    return out
+        return SensitivityRow(cutoff=fc, dead_zone=dz, params=params, change=change)
+
+    out: list[SensitivityRow | None] = [row(cutoff, dead_zone, rows)]
+    for f in CUTOFF_FACTORS:
+        fc = cutoff * f
+        if fc >= 0.8 * nyquist:
+            continue
+        try:
+            # One cut-off at a time, so only one extra set of filtered rows is alive.
+            refiltered = [build_rows(t, cutoff=fc, kind=opts.filter) for t in trials]
+        except (DataError, ParameterError):
+            continue
+        out.append(row(fc, dead_zone, refiltered))
+        del refiltered
+    by_cutoff = sorted((r for r in out if r is not None), key=lambda r: r.cutoff)
+    zones = [row(cutoff, dead_zone * f, rows) for f in DEAD_ZONE_FACTORS if dead_zone > 0 or f == 0]
+    return by_cutoff + [r for r in zones if r is not None]
 
 
 def _warnings(

@@ -1,0 +1,107 @@
+"""Speed, memory and accuracy of the transmission fit (toeid bench-fit).
+
+    python benchmarks/bench_bench_fit.py            # full: 10 trials x 60 s at 1 kHz
+    python benchmarks/bench_bench_fit.py --quick    # smaller, for a smoke run
+
+Prints two tables: (1) wall time and peak traced memory of `fit_transmission` on
+10 trials of 60 s at 1 kHz (target < 2 s), with and without the sensitivity table;
+(2) accuracy of J, C, B against the current noise level (5 trials of 20 s at 1 kHz,
+14-bit encoder, 0.1 ms timestamp jitter, Table III parameters), as the error of the
+pooled fit and the trial-to-trial consistency.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+import tracemalloc
+
+import numpy as np
+
+from toeid.bench import FitOptions, bench_trial, fit_transmission, make_bench_trial, sample_times
+
+TRUTH = {"J": 0.787, "C": 5.375, "B": 2.852}
+
+
+def _trials(n: int, duration: float, *, noise: float, drift: float, seed: int) -> list:
+    rng = np.random.default_rng(seed)
+    out = []
+    for k in range(n):
+        t = sample_times(duration, dt=1e-3, jitter=1e-4, rng=rng)
+        s = make_bench_trial(
+            t,
+            inertia=TRUTH["J"],
+            viscous=TRUTH["C"],
+            coulomb=TRUTH["B"],
+            noise=noise,
+            drift=drift,
+            current_lsb=0.01,
+            counts_per_rev=2**14,
+            rng=rng,
+        )
+        out.append(bench_trial(f"trial{k + 1}", s.t, s.current, angle=s.angle))
+    return out
+
+
+def _timed(trials: list, options: FitOptions, repeats: int) -> tuple[float, float]:
+    fit_transmission(trials[:1], ki=1.0, options=FitOptions(sensitivity=False))  # warm imports
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fit_transmission(trials, ki=1.0, options=options)
+        best = min(best, time.perf_counter() - t0)
+    tracemalloc.start()
+    fit_transmission(trials, ki=1.0, options=options)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    return best, peak / 2**20
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args()
+    n, duration = (3, 20.0) if args.quick else (10, 60.0)
+
+    trials = _trials(n, duration, noise=0.15, drift=0.1, seed=1)
+    samples = sum(t.t.size for t in trials)
+    input_mb = sum(t.t.nbytes + t.current.nbytes + t.angle.nbytes for t in trials) / 2**20
+    print(f"fit of {n} trials x {duration:g} s at 1 kHz ({samples} samples, {input_mb:.1f} MiB in)")
+    print(f"{'options':<34}{'best of ' + str(args.repeats) + ' [s]':>14}{'peak traced [MiB]':>20}")
+    for label, options in (
+        ("pooled + per trial + LOTO", FitOptions(sensitivity=False)),
+        ("... + sensitivity table (default)", FitOptions()),
+        ("... savgol filter", FitOptions(filter="savgol")),
+    ):
+        seconds, peak = _timed(trials, options, args.repeats)
+        print(f"{label:<34}{seconds:>14.3f}{peak:>20.1f}")
+
+    print()
+    print("accuracy vs current noise (5 trials x 20 s at 1 kHz; error of the pooled fit,")
+    print("consistency = sd/mean over trials with n - 1)")
+    print(
+        f"{'white sd [A]':>12}{'drift sd [A]':>13}"
+        + "".join(f"{'err ' + k:>9}" for k in TRUTH)
+        + "".join(f"{'cons ' + k:>9}" for k in TRUTH)
+        + f"{'cov sd J':>10}"
+    )
+    for noise, drift in ((0.0, 0.0), (0.05, 0.0), (0.15, 0.1), (0.5, 0.2), (1.0, 0.5)):
+        fit = fit_transmission(
+            _trials(5, 20.0, noise=noise, drift=drift, seed=2),
+            ki=1.0,
+            options=FitOptions(sensitivity=False),
+        )
+        errors = [100 * (fit.pooled[k] / v - 1) for k, v in TRUTH.items()]
+        cons = [fit.spread[k].consistency for k in TRUTH]
+        cov_j = 100 * fit.pooled_sd["J"] / fit.pooled["J"]
+        print(
+            f"{noise:>12.2f}{drift:>13.2f}"
+            + "".join(f"{e:>+8.2f}%" for e in errors)
+            + "".join(f"{c:>8.2f}%" for c in cons)
+            + f"{cov_j:>9.3f}%"
+        )
+
+
+if __name__ == "__main__":
+    main()
