@@ -79,12 +79,22 @@ class FootContacts:
     Attributes:
         side: ``r`` or ``l``.
         states: Contact label (``sole``, ``toe``, ``heel``, ``tip``) → its patches;
-            the first patch is the primary one (its centre is the foot's centre for
-            the ZMP split). ``swing`` needs no entry.
+            the first patch is the primary one. ``swing`` needs no entry.
+        centres: Contact label → centre (x, y) of the foot's whole support area in the
+            primary patch's frame [m], used by the ZMP split; default: the centre of
+            the primary patch.
     """
 
     side: str
     states: Mapping[str, tuple[ContactPatch, ...]] = field(default_factory=dict)
+    centres: Mapping[str, tuple[float, float]] = field(default_factory=dict)
+
+    def centre(self, label: str) -> tuple[float, float]:
+        """Centre of the support area for a label, in the primary patch frame [m]."""
+        if label in self.centres:
+            return self.centres[label]
+        patch = self.patches(label)[0]
+        return 0.5 * sum(patch.x_range), 0.5 * sum(patch.y_range)
 
     def patches(self, label: str) -> tuple[ContactPatch, ...]:
         """Patches in contact for a label.

@@ -335,9 +335,8 @@ class ContactDynamics:
             if self.ds_split != "pinv" and len(loaded) > 1:
                 lam0 = x[n_act:]
                 split = self._split_zmp if self.ds_split == "zmp" else self._split_qp
-                lam = split(
-                    ac[~self._is_act & used], rhs[~self._is_act & used], ac, rhs, active, lam0
-                )
+                unact = ~self._is_act & used
+                lam = split(ac[unact], rhs[unact], ac, rhs, active, lam0, contact)
                 if lam is None:
                     method = "pinv (qp failed)"
                 else:
@@ -386,9 +385,8 @@ class ContactDynamics:
             k += c.patch.dim
         return force, moment
 
-    def _centre(self, c: _Active) -> NDArray[np.float64]:
-        x = 0.5 * sum(c.patch.x_range)
-        y = 0.5 * sum(c.patch.y_range)
+    def _centre(self, c: _Active, label: str) -> NDArray[np.float64]:
+        x, y = self.feet[c.side].centre(label)
         p = np.asarray(c.origin + c.rotation @ np.array([x, y, 0.0]), dtype=float)
         p[2] = self.ground_height
         return p
@@ -401,6 +399,7 @@ class ContactDynamics:
         rhs: NDArray[np.float64],
         active: list[_Active],
         lam0: NDArray[np.float64],
+        contact: Mapping[str, str],
     ) -> NDArray[np.float64] | None:
         force, moment = self._totals(active, lam0)
         if force[2] <= self.force_tol:
@@ -414,7 +413,8 @@ class ContactDynamics:
         for c in active:
             primary.setdefault(c.side, c)
         sides = sorted(primary)
-        c_a, c_b = self._centre(primary[sides[0]]), self._centre(primary[sides[1]])
+        c_a = self._centre(primary[sides[0]], contact[sides[0]])
+        c_b = self._centre(primary[sides[1]], contact[sides[1]])
         d = c_b - c_a
         t_raw = float((zmp - c_a) @ d) / max(float(d @ d), 1e-12)
         t = min(max(t_raw, 0.0), 1.0)
@@ -423,7 +423,7 @@ class ContactDynamics:
         rows, target = [], []
         for side in sides:
             c = primary[side]
-            want = self._centre(c) + offset
+            want = self._centre(c, contact[side]) + offset
             if c.patch.kind == "line":
                 axis = c.rotation[:, 1].copy()
                 axis[2] = 0.0
@@ -479,6 +479,7 @@ class ContactDynamics:
         rhs: NDArray[np.float64],
         active: list[_Active],
         lam0: NDArray[np.float64],
+        contact: Mapping[str, str],
     ) -> NDArray[np.float64] | None:
         from qpsolvers import solve_qp
 

@@ -61,7 +61,9 @@ def foot_contacts(robot: Any) -> dict[str, FootContacts]:
                 width,
             )
             states = {"sole": (sole, toe_point), "toe": (toe,), "heel": (heel,), "tip": (tip,)}
-        out[side] = FootContacts(side, states)
+        # With the toe flat the whole foot supports, as a rigid foot of the same size.
+        centre = 0.5 * (foot.ankle_to_toe_joint + foot.toe_length - foot.ankle_to_heel)
+        out[side] = FootContacts(side, states, {"sole": (centre, 0.0)})
     return out
 
 

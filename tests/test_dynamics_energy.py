@@ -1,0 +1,228 @@
+"""ZMP two ways, energy bookkeeping, rigid limit of a stiff toe, transmission mapping."""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from toeid.dynamics.energy import PHASES
+from toeid.dynamics.prediction import predict
+from toeid.dynamics.trajectory import Trajectory, phase_labels
+from toeid.errors import ParameterError
+from toeid.params import read_transmission_file
+from toeid.robot import load_robot
+
+
+def _walk(robot, dt=0.01):
+    from toeid.gait.params import read_gait_file
+    from toeid.gait.walk import solve_walk
+
+    gait = dataclasses.replace(read_gait_file(None), steps=2, start_time=0.3, stop_time=0.3, dt=dt)
+    w = solve_walk(robot, gait)
+    contact = {s: np.asarray(w.feet[s].contact).astype(str) for s in "rl"}
+    return Trajectory(w.t, w.q, w.v, w.a, contact, phase_labels(contact))
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return load_robot()
+
+
+@pytest.fixture(scope="module")
+def walk(robot):
+    return _walk(robot)
+
+
+@pytest.mark.parametrize("split", ["pinv", "zmp", "qp"])
+def test_zmp_of_the_solved_reactions_equals_eq_8_on_every_sample(robot, walk, split):
+    from toeid.gait.zmp import link_motion, zmp_eq8
+
+    ref = zmp_eq8(link_motion(robot, walk.q, walk.v, walk.a), 9.81)
+    pred = predict(robot, dataclasses.replace(walk, zmp=ref), ds_split=split)
+    diff = np.abs(pred.multibody.zmp - ref).max()
+    assert diff < 1e-6
+    assert pred.feasibility()["zmp_max_difference_m"] == pytest.approx(diff, abs=1e-12)
+
+
+def _write_transmission(path, joints, *, units=None):
+    lines = ["schema: toeid/transmission/1", "joints:"]
+    for name, (ki, j, c, b) in joints.items():
+        lines += [
+            f"  {name}:",
+            f"    torque_constant: {ki}",
+            f"    inertia: {j}",
+            f"    viscous: {c}",
+            f"    coulomb: {b}",
+        ]
+        if units:
+            lines += ["    units:"] + [f"      {k}: '{v}'" for k, v in units.items()]
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return read_transmission_file(path)
+
+
+def _energy_deviation(robot, walk, pred):
+    """Largest gap between the joints' cumulative work and ΔKE + ΔPE [J]."""
+    model, data = robot.model, robot.model.createData()
+    energy = np.array(
+        [
+            pin.computeKineticEnergy(model, data, q, v) + pin.computePotentialEnergy(model, data, q)
+            for q, v in zip(walk.q, walk.v, strict=True)
+        ]
+    )
+    power = pred.power.sum(axis=1)
+    if robot.toe_joints:
+        rate = np.column_stack([walk.v[:, robot.v_index(j)] for j in robot.toe_joints])
+        power = power + (pred.toe_torque * rate).sum(axis=1)
+    work = np.concatenate([[0.0], np.cumsum(0.5 * (power[1:] + power[:-1]) * np.diff(walk.t))])
+    return np.abs(work - (energy - energy[0])).max(), np.ptp(energy)
+
+
+def test_joint_work_equals_the_change_of_kinetic_plus_potential_energy():
+    # Contacts do no work (the pivots do not slip), so at every instant the joints'
+    # cumulative work is ΔKE + ΔPE, up to the trapezoidal rule's O(dt²).
+    rigid = load_robot(rigid_feet=True)
+    gaps = []
+    for dt in (0.008, 0.004):
+        walk = _walk(rigid, dt=dt)
+        gap, swing = _energy_deviation(rigid, walk, predict(rigid, walk))
+        gaps.append(gap)
+        assert swing > 10.0  # the balance is tested over a real exchange of energy
+    assert gaps[1] < 0.01
+    assert gaps[1] < 0.35 * gaps[0]  # converges like dt²
+
+
+def test_energy_balance_with_passive_toes_within_the_toe_landing_jumps(robot):
+    # The swinging toe lands with a velocity jump (Eq. 9 ends at touch-down), which the
+    # trapezoidal rule cannot integrate; the gap stays a fraction of a percent.
+    walk = _walk(robot, dt=0.004)
+    pred = predict(robot, walk)
+    gap, _ = _energy_deviation(robot, walk, pred)
+    assert gap < 1e-3 * pred.totals()["energy"]
+
+
+def test_phase_split_and_energy_measures_are_consistent(robot, walk):
+    pred = predict(robot, walk)
+    table = pred.joint_table()
+    phases = pred.phase_energy()
+    for joint, row in table.items():
+        assert sum(phases[joint][p] for p in PHASES) == pytest.approx(row["energy"], rel=1e-12)
+        assert row["energy"] >= row["positive_work"] >= max(row["net_work"], 0.0) - 1e-12
+    tot = pred.totals()
+    assert tot["bus_energy_regenerative"] <= tot["positive_work"] + 1e-9
+    assert sum(tot[f"energy_{p}"] for p in PHASES) == pytest.approx(tot["energy"], rel=1e-12)
+    # In single support the swing leg's joints move, in double support both legs do.
+    assert all(tot[f"energy_{p}"] > 0 for p in PHASES)
+
+
+def test_zero_transmission_gives_pure_multibody_torques(robot, walk, tmp_path):
+    tfile = _write_transmission(
+        tmp_path / "t.yaml",
+        {
+            j: (0.1, 0.0, 0.0, 0.0)
+            for j in ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
+        },
+    )
+    with_tr = predict(robot, walk, transmission=tfile)
+    without = predict(robot, walk)
+    np.testing.assert_array_equal(with_tr.tau_transmission, 0.0)
+    np.testing.assert_array_equal(with_tr.tau, without.tau_multibody)
+
+
+def test_transmission_torque_is_eq_12_mapped_exact_name_first(robot, walk, tmp_path, caplog):
+    tfile = _write_transmission(
+        tmp_path / "t.yaml", {"knee": (0.2, 0.8, 5.4, 2.9), "r_knee": (0.1, 1.0, 2.0, 3.0)}
+    )
+    with caplog.at_level(logging.WARNING, logger="toeid"):
+        pred = predict(robot, walk, transmission=tfile)
+    assert "no entry for r_hip_yaw" in caplog.text
+    k_r, k_l = pred.joints.index("r_knee"), pred.joints.index("l_knee")
+    qd, qdd = pred.qd, pred.qdd
+    np.testing.assert_allclose(
+        pred.tau_transmission[:, k_r],
+        0.1 * (1.0 * qdd[:, k_r] + 2.0 * qd[:, k_r] + 3.0 * np.sign(qd[:, k_r])),
+    )
+    np.testing.assert_allclose(
+        pred.tau_transmission[:, k_l],
+        0.2 * (0.8 * qdd[:, k_l] + 5.4 * qd[:, k_l] + 2.9 * np.sign(qd[:, k_l])),
+    )
+    others = [k for k in range(12) if k not in (k_r, k_l)]
+    np.testing.assert_array_equal(pred.tau_transmission[:, others], 0.0)
+    np.testing.assert_allclose(pred.tau, pred.tau_multibody + pred.tau_transmission)
+    assert pred.transmission_joints["r_knee"] and not pred.transmission_joints["r_hip_yaw"]
+
+
+def test_per_degree_units_are_converted(robot, walk, tmp_path):
+    rad = _write_transmission(tmp_path / "a.yaml", {"knee": (0.2, 0.5, 3.0, 1.0)})
+    deg = _write_transmission(
+        tmp_path / "b.yaml",
+        {"knee": (0.2, 0.5 * np.pi / 180, 3.0 * np.pi / 180, 1.0)},
+        units={"inertia": "A·s²/deg", "viscous": "A·s/deg"},
+    )
+    np.testing.assert_allclose(
+        predict(robot, walk, transmission=deg).tau,
+        predict(robot, walk, transmission=rad).tau,
+        rtol=1e-12,
+    )
+
+
+@pytest.mark.parametrize(
+    ("joints", "units", "match"),
+    [
+        (
+            {"elbow": (0.1, 1, 1, 1)},
+            None,
+            r"no such joint; its joints are r_hip_yaw, .*l_ankle_roll",
+        ),
+        ({"toe": (0.1, 1, 1, 1)}, None, "is a passive joint"),
+        ({"knee": (0.1, 1, 1, 1)}, {"inertia": "A·s²"}, r"units.inertia: 'A·s²' does not match"),
+        ({"knee": (0.1, 1, 1, 1)}, {"torque_constant": "N·m/mA"}, "units.torque_constant"),
+    ],
+)
+def test_bad_transmission_entries_raise_clear_errors(robot, walk, tmp_path, joints, units, match):
+    tfile = _write_transmission(tmp_path / "t.yaml", joints, units=units)
+    with pytest.raises(ParameterError, match=match):
+        predict(robot, walk, transmission=tfile)
+
+
+def test_limit_violations_are_reported(robot, walk):
+    low = {
+        j: dataclasses.replace(lim, peak_torque=5.0, max_speed=0.1)
+        for j, lim in robot.limits.items()
+    }
+    pred = predict(dataclasses.replace(robot, limits=low), walk)
+    kinds = {(v["joint"], v["kind"]) for v in pred.violations()}
+    assert ("r_knee", "torque") in kinds and ("r_knee", "speed") in kinds
+    assert "LIMIT r_knee torque" in pred.summary()
+    assert not any(
+        v["joint"] == "r_knee" for v in predict(robot, walk).violations() if v["kind"] == "speed"
+    )
+
+
+def test_a_locked_stiff_toe_reproduces_rigid_foot_torques():
+    """The toe robot walking the rigid-foot gait with its toe held at rest (K → ∞)."""
+    rigid = load_robot(rigid_feet=True)
+    toed = dataclasses.replace(load_robot(), toe_stiffness=1e9, toe_damping=1e3)
+    walk = _walk(rigid)
+    q = np.tile(toed.neutral(), (len(walk), 1))
+    v = np.zeros((len(walk), toed.model.nv))
+    a = np.zeros_like(v)
+    q[:, :7] = walk.q[:, :7]
+    v[:, :6], a[:, :6] = walk.v[:, :6], walk.a[:, :6]
+    for j in rigid.joint_names:
+        q[:, toed.q_index(j)] = walk.q[:, rigid.q_index(j)]
+        v[:, toed.v_index(j)] = walk.v[:, rigid.v_index(j)]
+        a[:, toed.v_index(j)] = walk.a[:, rigid.v_index(j)]
+    locked = dataclasses.replace(walk, q=q, v=v, a=a)
+    want = predict(rigid, walk, ds_split="zmp")
+    got = predict(toed, locked, ds_split="zmp")
+    ok = ~want.multibody.infeasible & ~got.multibody.infeasible
+    assert ok.sum() > 0.5 * len(walk)
+    scale = np.abs(want.tau[ok]).max()
+    np.testing.assert_allclose(got.tau[ok], want.tau[ok], atol=1e-6 * scale)
+    # Single support is square in both models: equal on every such sample.
+    ss = np.char.startswith(walk.phase.astype(str), "SS")
+    np.testing.assert_allclose(got.tau[ss], want.tau[ss], atol=1e-6 * scale)
