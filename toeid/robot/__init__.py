@@ -12,6 +12,7 @@ from toeid.robot.kinematics import (
     sole_to_ankle,
     solve_leg_ik,
 )
+from toeid.robot.load import load_robot
 from toeid.robot.model import (
     DEFAULT_ROBOT,
     LEG_JOINTS,
@@ -20,7 +21,6 @@ from toeid.robot.model import (
     LegGeometry,
     Robot,
     ToeLink,
-    load_robot,
 )
 from toeid.robot.params import (
     ROBOT_SCHEMA,

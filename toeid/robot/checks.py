@@ -1,0 +1,263 @@
+"""Checks of a URDF and its Pinocchio model: tree, masses, inertias, joints, limits."""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from toeid.errors import ModelError
+from toeid.robot.model import (
+    AXIS_TOL,
+    JOINT_AXES,
+    LEG_JOINTS,
+    PARENT_JOINT,
+    SIDES,
+    TOE_JOINT,
+    JointLimits,
+)
+from toeid.robot.params import RobotFile
+
+__all__ = [
+    "apply_limits",
+    "check_joints",
+    "check_model_inertias",
+    "check_urdf_file",
+    "inertia_problem",
+    "joint_limits",
+]
+
+
+def inertia_problem(inertia: NDArray[np.float64]) -> str | None:
+    """Why a 3×3 rotational inertia is not physical, or None."""
+    if not np.allclose(inertia, inertia.T, atol=1e-12):
+        return "is not symmetric"
+    eig = np.linalg.eigvalsh(inertia)
+    if eig[0] <= 0:
+        return f"is not positive definite (principal moments {eig.tolist()})"
+    a, b, c = eig
+    if a + b < c * (1 - 1e-9):
+        return f"breaks the triangle inequality (principal moments {a:.6g} + {b:.6g} < {c:.6g})"
+    return None
+
+
+def check_urdf_file(urdf_path: Path) -> None:
+    """Check a URDF's tree and every link's mass and inertia before Pinocchio reads it.
+
+    Raises:
+        ModelError: Not XML or not a URDF, a joint naming an undefined link, not exactly
+            one root link, or a link with a non-positive mass or an unphysical inertia.
+    """
+    try:
+        root = ET.parse(urdf_path).getroot()
+    except ET.ParseError as err:
+        raise ModelError(f"{urdf_path}: not valid XML ({err}); fix the URDF") from err
+    if root.tag != "robot":
+        raise ModelError(f"{urdf_path}: top element is <{root.tag}>, not <robot>; pass a URDF")
+    links = [link.get("name") for link in root.findall("link")]
+    children = set()
+    for joint in root.findall("joint"):
+        for tag in ("parent", "child"):
+            el = joint.find(tag)
+            ref = el.get("link") if el is not None else None
+            if ref not in links:
+                raise ModelError(
+                    f"{urdf_path}: joint {joint.get('name')!r} names {tag} link {ref!r}, "
+                    "which the file does not define; fix the joint or add the link"
+                )
+        child = joint.find("child")
+        children.add(child.get("link") if child is not None else None)
+    roots = [name for name in links if name not in children]
+    if len(roots) != 1:
+        raise ModelError(
+            f"{urdf_path}: a URDF needs exactly one root link, found {len(roots)}: "
+            f"{', '.join(map(str, roots))}; a link without a parent joint is cut off the tree"
+        )
+    for link in root.iter("link"):
+        inertial = link.find("inertial")
+        if inertial is None:
+            continue
+        name = link.get("name")
+        mass_el = inertial.find("mass")
+        in_el = inertial.find("inertia")
+        try:
+            mass = float(mass_el.get("value", "nan")) if mass_el is not None else math.nan
+            keys = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+            v = {k: float(in_el.get(k, "0")) for k in keys} if in_el is not None else None
+        except ValueError as err:
+            raise ModelError(f"{urdf_path}: link {name!r} has a non-numeric inertial") from err
+        if not mass > 0:
+            raise ModelError(
+                f"{urdf_path}: link {name!r} has mass {mass}; masses must be > 0 "
+                "(remove the <inertial> of a massless frame link)"
+            )
+        if v is None:
+            raise ModelError(f"{urdf_path}: link {name!r} has a mass but no <inertia>")
+        tensor = np.array(
+            [
+                [v["ixx"], v["ixy"], v["ixz"]],
+                [v["ixy"], v["iyy"], v["iyz"]],
+                [v["ixz"], v["iyz"], v["izz"]],
+            ]
+        )
+        problem = inertia_problem(tensor)
+        if problem:
+            raise ModelError(f"{urdf_path}: inertia of link {name!r} {problem}; fix the URDF")
+
+
+def check_model_inertias(model: Any, urdf_path: Path) -> None:
+    """Check every moving body of a model (fixed links merged) has a physical inertia.
+
+    Raises:
+        ModelError: A body with a non-positive mass or an unphysical inertia.
+    """
+    for jid in range(1, model.njoints):
+        inertia = model.inertias[jid]
+        name = model.names[jid]
+        if not inertia.mass > 0:
+            raise ModelError(
+                f"{urdf_path}: the body moved by joint {name!r} has mass {inertia.mass}; "
+                "give its link a positive mass"
+            )
+        problem = inertia_problem(np.asarray(inertia.inertia))
+        if problem:
+            raise ModelError(f"{urdf_path}: inertia of the body of joint {name!r} {problem}")
+
+
+def check_joints(model: Any, urdf_path: Path, rigid_feet: bool) -> bool:
+    """Check names, types, axes and the chain; return whether toe joints exist."""
+    import pinocchio as pin
+
+    present = list(model.names[1:])
+    needed = [f"{s}_{j}" for s in SIDES for j in LEG_JOINTS]
+    toes = [f"{s}_{TOE_JOINT}" for s in SIDES]
+    missing = [n for n in needed if not model.existJointName(n)]
+    toe_missing = [n for n in toes if not model.existJointName(n)]
+    if toe_missing and not rigid_feet and len(toe_missing) == 2:
+        missing += toe_missing
+    if missing or len(toe_missing) == 1:
+        hint = (
+            "; a robot without toe joints loads with rigid_feet=True (--rigid-feet)"
+            if set(missing) <= set(toes) and missing
+            else ""
+        )
+        raise ModelError(
+            f"{urdf_path}: missing joint(s) {', '.join(missing or toe_missing)}; "
+            f"the URDF has: {', '.join(present)}{hint}"
+        )
+    has_toes = not toe_missing
+    data = model.createData()
+    pin.forwardKinematics(model, data, pin.neutral(model))
+    for side in SIDES:
+        for j in (*LEG_JOINTS, TOE_JOINT) if has_toes else LEG_JOINTS:
+            name = f"{side}_{j}"
+            jid = model.getJointId(name)
+            jm = model.joints[jid]
+            short = jm.shortname()
+            local = {
+                "JointModelRX": np.array([1.0, 0.0, 0.0]),
+                "JointModelRY": np.array([0.0, 1.0, 0.0]),
+                "JointModelRZ": np.array([0.0, 0.0, 1.0]),
+            }.get(short)
+            if local is None and short == "JointModelRevoluteUnaligned":
+                local = np.asarray(jm.extract().axis, dtype=np.float64)
+            if local is None:
+                raise ModelError(
+                    f"{urdf_path}: joint {name!r} is {short}; it must be a 'revolute' joint "
+                    "with <limit> (continuous joints are not supported)"
+                )
+            axis = np.asarray(data.oMi[jid].rotation) @ local
+            want = np.array(JOINT_AXES[j])
+            if not np.allclose(axis, want, atol=AXIS_TOL):
+                raise ModelError(
+                    f"{urdf_path}: joint {name!r} turns about {np.round(axis, 6).tolist()} at "
+                    f"the neutral pose; toeid expects {want.tolist()} (pitch +y, roll +x, yaw +z)"
+                )
+            if not np.allclose(
+                np.asarray(model.jointPlacements[jid].rotation), np.eye(3), atol=AXIS_TOL
+            ):
+                raise ModelError(
+                    f"{urdf_path}: joint {name!r} has a rotated <origin rpy>; toeid needs all "
+                    "leg joint frames aligned with the pelvis at the neutral pose (rpy='0 0 0')"
+                )
+            parent = model.names[model.parents[jid]]
+            expected = f"{side}_{PARENT_JOINT[j]}" if j in PARENT_JOINT else "root_joint"
+            if parent != expected:
+                shown = "the root link" if expected == "root_joint" else repr(expected)
+                raise ModelError(
+                    f"{urdf_path}: joint {name!r} hangs from {parent!r}; it must hang from {shown}"
+                    " (leg chain hip_yaw, hip_roll, hip_pitch, knee, ankle_pitch, ankle_roll, toe)"
+                )
+    return has_toes
+
+
+def joint_limits(
+    model: Any, spec: RobotFile, yaml_path: Path, has_toes: bool
+) -> dict[str, JointLimits]:
+    """Joint ranges and actuator limits from the robot file, else from the URDF.
+
+    Raises:
+        ModelError: An unknown joint in ``limits``, an empty range, or an actuated joint
+            without a peak torque or speed.
+    """
+    known = set(LEG_JOINTS) | {TOE_JOINT}
+    exact = {f"{s}_{j}" for s in SIDES for j in known}
+    for key in spec.limits:
+        if key not in known and key not in exact:
+            raise ModelError(
+                f"{yaml_path}:limits.{key}: unknown joint; use a generic name "
+                f"({', '.join(sorted(known))}) or an exact one like r_knee"
+            )
+    out: dict[str, JointLimits] = {}
+    for side in SIDES:
+        for j in (*LEG_JOINTS, TOE_JOINT) if has_toes else LEG_JOINTS:
+            name = f"{side}_{j}"
+            entry = spec.limits.get(name) or spec.limits.get(j)
+            jm = model.joints[model.getJointId(name)]
+            if entry is None:
+                lo = float(model.lowerPositionLimit[jm.idx_q])
+                hi = float(model.upperPositionLimit[jm.idx_q])
+                eff = float(model.effortLimit[jm.idx_v])
+                vel = float(model.velocityLimit[jm.idx_v])
+                if j == TOE_JOINT:
+                    eff = vel = math.inf
+                if not lo < hi:
+                    raise ModelError(
+                        f"{yaml_path}: joint {name} has no usable range (URDF lower {lo}, upper "
+                        f"{hi}); add limits.{j} to the robot file"
+                    )
+                out[name] = JointLimits(
+                    lo, hi, eff if eff > 0 else math.inf, vel if vel > 0 else math.inf
+                )
+            else:
+                out[name] = JointLimits(
+                    entry.lower,
+                    entry.upper,
+                    entry.peak_torque if entry.peak_torque is not None else math.inf,
+                    entry.max_speed if entry.max_speed is not None else math.inf,
+                )
+            lim = out[name]
+            if j != TOE_JOINT and not (
+                math.isfinite(lim.peak_torque) and math.isfinite(lim.max_speed)
+            ):
+                raise ModelError(
+                    f"{yaml_path}: actuated joint {name} has no peak torque or speed limit; "
+                    f"add limits.{j}: {{lower, upper, peak_torque, max_speed}}"
+                )
+    return out
+
+
+def apply_limits(model: Any, limits: dict[str, JointLimits]) -> None:
+    """Write the limits into the model's position, effort and velocity limits."""
+    for name, lim in limits.items():
+        if not model.existJointName(name):
+            continue
+        jm = model.joints[model.getJointId(name)]
+        model.lowerPositionLimit[jm.idx_q] = lim.lower
+        model.upperPositionLimit[jm.idx_q] = lim.upper
+        model.effortLimit[jm.idx_v] = lim.peak_torque if math.isfinite(lim.peak_torque) else 0.0
+        model.velocityLimit[jm.idx_v] = lim.max_speed if math.isfinite(lim.max_speed) else 0.0
