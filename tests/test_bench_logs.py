@@ -51,7 +51,7 @@ def test_headerless_log_with_many_columns_reads_by_index_and_counts(tmp_path):
         for k in range(t.size)
     ]
     path = _write(tmp_path / "robot.log", "\n".join(rows))
-    with pytest.raises(DataError, match="no header row"):
+    with pytest.raises(DataError, match="29 columns and no header row"):
         read_bench_log(path)
     spec = ColumnSpec(
         time=5, angle=6, current=8, time_unit="us", angle_unit="counts", counts_per_rev=4096

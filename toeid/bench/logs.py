@@ -344,17 +344,19 @@ def read_bench_log(
             continue
         picked[quantity] = _pick(frame, header, wanted, quantity, p)
 
-    hint = "" if header else " (the log has no header row: give zero-based column indices)"
+    if header:
+        listing = "columns: " + ", ".join(repr(c) for c in frame.columns)
+    else:
+        listing = f"the log has {len(frame.columns)} columns and no header row: give 0-based indices"
     for quantity in ("time", "current"):
         if picked[quantity][0] is None:
             raise DataError(
-                f"{p}: no {quantity} column found{hint}; pass --{quantity}-col NAME|INDEX "
-                "(columns: " + ", ".join(repr(c) for c in frame.columns) + ")"
+                f"{p}: no {quantity} column found; pass --{quantity}-col NAME|INDEX ({listing})"
             )
     if picked["angle"][0] is None and picked["velocity"][0] is None:
         raise DataError(
-            f"{p}: no angle column found{hint}; pass --angle-col NAME|INDEX or --velocity-col "
-            "(columns: " + ", ".join(repr(c) for c in frame.columns) + ")"
+            f"{p}: no angle column found; pass --angle-col NAME|INDEX or --velocity-col "
+            f"({listing})"
         )
 
     time_unit = spec.time_unit or picked["time"][1] or "s"

@@ -74,6 +74,12 @@ class JointTransmission:
     def __post_init__(self) -> None:
         if not self.torque_constant > 0:
             raise ParameterError(f"must be > 0, got {self.torque_constant}", key="torque_constant")
+        if (self.coulomb_positive is None) != (self.coulomb_negative is None):
+            missing = "coulomb_negative" if self.coulomb_negative is None else "coulomb_positive"
+            raise ParameterError(
+                "asymmetric Coulomb friction needs both coulomb_positive and coulomb_negative",
+                key=missing,
+            )
         if self.units.current != "A" and self.units.torque_constant == "N·m/A":
             raise ParameterError(
                 f"current is in '{self.units.current}' units but torque_constant is in N·m/A; "
