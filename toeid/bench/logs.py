@@ -347,7 +347,8 @@ def read_bench_log(
     if header:
         listing = "columns: " + ", ".join(repr(c) for c in frame.columns)
     else:
-        listing = f"the log has {len(frame.columns)} columns and no header row: give 0-based indices"
+        n_cols = len(frame.columns)
+        listing = f"the log has {n_cols} columns and no header row: give 0-based indices"
     for quantity in ("time", "current"):
         if picked[quantity][0] is None:
             raise DataError(
@@ -355,8 +356,7 @@ def read_bench_log(
             )
     if picked["angle"][0] is None and picked["velocity"][0] is None:
         raise DataError(
-            f"{p}: no angle column found; pass --angle-col NAME|INDEX or --velocity-col "
-            f"({listing})"
+            f"{p}: no angle column found; pass --angle-col NAME|INDEX or --velocity-col ({listing})"
         )
 
     time_unit = spec.time_unit or picked["time"][1] or "s"
