@@ -1,0 +1,202 @@
+"""Gait file (schema ``toeid/gait/1``): the paper's Table I parameters plus sampling.
+
+Angles are written in degrees in the file (``*_deg`` keys) and exposed in radians;
+everything else is SI. Times ``heel_rotation_end`` (T_dm1), ``toe_rotation_start``
+(T_dm2) are measured from the start of a double support, ``swing_peak_time`` (T_sm)
+from the start of the single support, as in Eqs. 2–7.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from toeid.errors import ParameterError
+from toeid.io.paramfile import read_param_file
+
+__all__ = ["DEFAULT_GAIT", "GAIT_SCHEMA", "GaitParams", "read_gait_file"]
+
+GAIT_SCHEMA = "toeid/gait/1"
+DEFAULT_GAIT = Path(__file__).resolve().parents[2] / "data" / "gaits" / "paper_experiment.yaml"
+
+
+def _check(ok: bool, key: str, message: str) -> None:
+    if not ok:
+        raise ParameterError(message, key=key)
+
+
+@dataclass(frozen=True)
+class GaitParams:
+    """Gait parameters of Table I (sagittal Fig. 5, coronal Fig. 6) and sampling.
+
+    Attributes:
+        name: A label for summaries.
+        stride_length: D_c, the distance between successive footholds [m]; a foot
+            travels 2·D_c in a steady step (Eq. 3).
+        cycle_time: T_c, the time of one step (DS + SS) [s].
+        double_support_time: T_d [s].
+        swing_peak_time: T_sm, time after the start of SS at which the swing ankle is
+            highest [s].
+        heel_rotation_end: T_dm1, time after the start of DS at which the leading
+            foot's rotation about its heel ends [s].
+        toe_rotation_start: T_dm2, time after the start of DS at which the trailing
+            foot's rotation about its toe (heel-off) starts [s].
+        ankle_lift: Z_am, swing ankle height above its standing height at T_sm [m].
+        swing_pitch_deg: Q_fm, swing foot pitch at T_sm [deg] (positive toe down).
+        heel_off_deg: Q_fb, heel-off angle at the end of DS [deg] (positive heel up).
+        heel_strike_deg: Q_ff, heel-strike angle at the start of DS [deg] (positive
+            toe up; applied as a pitch of −Q_ff, see Eq. 2–4 notes in the README).
+        pelvis_behind_at_ss_start: X_sd, pelvis behind the stance ankle at the start of
+            SS [m].
+        pelvis_ahead_at_ss_end: X_ed, pelvis ahead of the stance ankle at the end of
+            SS [m].
+        pelvis_sway_max: Y_pl,max, lateral pelvis offset from the walking line at the
+            middle of SS [m].
+        pelvis_sway_ds: Y_pl,d, lateral pelvis offset at the start/end of DS [m].
+        pelvis_height_max: Z_pl,max, pelvis height at the middle of SS [m].
+        pelvis_height_min: Z_pl,min, pelvis height at the middle of DS [m].
+        ankle_spacing: L_pl, constant lateral distance between the ankles [m].
+        steps: Number of swing phases of the walk (start and stop steps included).
+        start_time: Initial double support from standing still [s].
+        stop_time: Final double support back to standing still [s].
+        dt: Sampling step of the output [s].
+    """
+
+    stride_length: float
+    cycle_time: float
+    double_support_time: float
+    swing_peak_time: float
+    heel_rotation_end: float
+    toe_rotation_start: float
+    ankle_lift: float
+    swing_pitch_deg: float
+    heel_off_deg: float
+    heel_strike_deg: float
+    pelvis_behind_at_ss_start: float
+    pelvis_ahead_at_ss_end: float
+    pelvis_sway_max: float
+    pelvis_sway_ds: float
+    pelvis_height_max: float
+    pelvis_height_min: float
+    ankle_spacing: float
+    steps: int = 4
+    start_time: float = 1.0
+    stop_time: float = 1.0
+    dt: float = 1e-3
+    name: str = "gait"
+
+    def __post_init__(self) -> None:
+        for key in (
+            "stride_length",
+            "cycle_time",
+            "double_support_time",
+            "pelvis_height_max",
+            "pelvis_height_min",
+            "ankle_spacing",
+            "start_time",
+            "stop_time",
+            "dt",
+        ):
+            value = getattr(self, key)
+            _check(value > 0, key, f"must be > 0, got {value}")
+        ts = self.single_support_time
+        _check(
+            ts > 0,
+            "double_support_time",
+            f"{self.double_support_time} s must be shorter than cycle_time "
+            f"{self.cycle_time} s (single support would be {ts:.3g} s)",
+        )
+        _check(
+            0 < self.swing_peak_time < ts,
+            "swing_peak_time",
+            f"must lie inside the single support (0, {ts:.6g}) s, got {self.swing_peak_time}",
+        )
+        td = self.double_support_time
+        _check(
+            0 < self.heel_rotation_end <= td,
+            "heel_rotation_end",
+            f"must lie in (0, double_support_time = {td}] s, got {self.heel_rotation_end}",
+        )
+        _check(
+            0 <= self.toe_rotation_start < td,
+            "toe_rotation_start",
+            f"must lie in [0, double_support_time = {td}) s, got {self.toe_rotation_start}",
+        )
+        for key in ("heel_off_deg", "heel_strike_deg"):
+            value = getattr(self, key)
+            _check(0 <= value < 60, key, f"must lie in [0, 60) deg, got {value}")
+        _check(
+            abs(self.swing_pitch_deg) < 60,
+            "swing_pitch_deg",
+            f"must lie in (-60, 60) deg, got {self.swing_pitch_deg}",
+        )
+        _check(self.ankle_lift >= 0, "ankle_lift", f"must be >= 0, got {self.ankle_lift}")
+        _check(
+            self.pelvis_height_max >= self.pelvis_height_min,
+            "pelvis_height_max",
+            f"{self.pelvis_height_max} m must be >= pelvis_height_min {self.pelvis_height_min} m",
+        )
+        _check(
+            self.steps >= 2, "steps", f"must be >= 2 (a start and a stop step), got {self.steps}"
+        )
+        _check(
+            self.dt <= self.cycle_time / 20,
+            "dt",
+            f"{self.dt} s is too coarse for cycle_time {self.cycle_time} s; use <= "
+            f"{self.cycle_time / 20:.3g} s",
+        )
+
+    @property
+    def single_support_time(self) -> float:
+        """T_s = T_c − T_d [s]."""
+        return self.cycle_time - self.double_support_time
+
+    @property
+    def heel_off(self) -> float:
+        """Q_fb [rad]."""
+        return math.radians(self.heel_off_deg)
+
+    @property
+    def heel_strike(self) -> float:
+        """Q_ff [rad] (magnitude; the foot pitches toe up)."""
+        return math.radians(self.heel_strike_deg)
+
+    @property
+    def swing_pitch(self) -> float:
+        """Q_fm [rad]."""
+        return math.radians(self.swing_pitch_deg)
+
+    @property
+    def duration(self) -> float:
+        """Whole walk: start, ``steps`` cycles, final DS, stop [s]."""
+        return (
+            self.start_time
+            + self.steps * self.cycle_time
+            + self.double_support_time
+            + self.stop_time
+        )
+
+    def summary(self) -> str:
+        """One line describing the gait."""
+        return (
+            f"gait {self.name}: {self.steps} steps, D_c {self.stride_length:.3g} m, "
+            f"T_c {self.cycle_time:.3g} s, T_d {self.double_support_time:.3g} s, "
+            f"heel-off {self.heel_off_deg:.3g} deg, heel-strike {self.heel_strike_deg:.3g} deg"
+        )
+
+
+def read_gait_file(path: str | os.PathLike[str] | None = None) -> GaitParams:
+    """Read a gait file (schema ``toeid/gait/1``).
+
+    Args:
+        path: The YAML file; ``None`` reads the shipped ``paper_experiment.yaml``.
+
+    Returns:
+        The validated parameters.
+
+    Raises:
+        ParameterError: Wrong schema, unknown or missing key, wrong type or value.
+    """
+    return read_param_file(DEFAULT_GAIT if path is None else path, GaitParams, schema=GAIT_SCHEMA)
