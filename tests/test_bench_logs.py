@@ -115,3 +115,9 @@ def test_column_index_out_of_range_names_the_column_count(tmp_path):
 def test_counts_need_counts_per_rev():
     with pytest.raises(ParameterError, match="--counts-per-rev"):
         ColumnSpec(angle_unit="counts")
+
+
+def test_implausible_time_step_warns_about_the_unit(tmp_path):
+    lines = ["time,angle,current"] + [f"{k * 10},{k * 0.01},1.0" for k in range(10)]
+    (trial,) = read_bench_log(_write(tmp_path / "ms.csv", "\n".join(lines)))
+    assert any("is the time unit right" in w for w in trial.warnings)

@@ -467,6 +467,13 @@ def _make_trial(
             f"{path}: time {what} at data row {row} (line {row + (2 if header else 1)}): "
             f"{tt[k + 1]:.6g} s after {tt[k]:.6g} s; sort the log or split it into trials"
         )
+    step = float(np.median(steps))
+    if not 1e-6 <= step <= 0.5:
+        note = (
+            f"{Path(path).name}: median time step {step:.3g} s is implausible for a bench log; "
+            "is the time unit right? (pass --time-unit s|ms|us)"
+        )
+        notes = (*notes, note)
     cur = current[rows]
     if not np.any(cur != 0):
         raise DataError(
