@@ -151,6 +151,8 @@ def video(
             path,
             roi=box,
             marker=marker,
+            start=start,
+            end=end,
             fps=fps,
             markers=markers,
             pivot=None if pivot_xy is None else (pivot_xy[0], pivot_xy[1]),

@@ -12,6 +12,7 @@ from toeid.vibration.pipeline import (
 )
 from toeid.vibration.plot import plot_identification
 from toeid.vibration.segment import find_release
+from toeid.vibration.synth import free_decay_signal
 from toeid.vibration.trackcsv import TrackSeries, read_track_csv
 
 __all__ = [
@@ -26,6 +27,7 @@ __all__ = [
     "find_release",
     "fit_coulomb_viscous",
     "fit_free_decay",
+    "free_decay_signal",
     "identify_toe",
     "identify_track",
     "log_decrement",

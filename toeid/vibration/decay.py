@@ -94,7 +94,8 @@ def dominant_frequency(t: FloatArray, x: FloatArray) -> float:
     uniform = np.interp(t[0] + dt * np.arange(n), t, x)
     uniform = uniform - uniform.mean()
     nfft = 16 * (1 << math.ceil(math.log2(n)))
-    spectrum = np.abs(np.fft.rfft(uniform * np.hanning(n), nfft))
+    # No taper: a decay is strongest at the start, where a taper would hide it.
+    spectrum = np.abs(np.fft.rfft(uniform, nfft))
     freqs = np.fft.rfftfreq(nfft, dt)
     # Ignore the slow drift band: at least ~1.5 cycles must fit in the record.
     low = freqs < 1.5 / (n * dt)

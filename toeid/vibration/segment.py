@@ -62,7 +62,11 @@ def find_release(t: FloatArray, x: FloatArray) -> Release:
     """
     n = x.size
     fs = 1.0 / float(np.median(np.diff(t)))
-    per = 2 * math.pi / dominant_frequency(t, x) * fs  # samples per period
+    # The frequency from the fastest sample on: a hold before it is a step whose
+    # low-frequency content would otherwise outweigh a strongly damped swing.
+    i_peak = int(np.argmax(np.abs(np.diff(x))))
+    tail = slice(i_peak, None) if n - i_peak >= 16 else slice(None)
+    per = 2 * math.pi / dominant_frequency(t[tail], x[tail]) * fs  # samples per period
     smooth = _moving_average(x, max(1, int(per / 6)))
     speed = np.abs(np.diff(smooth))
     i_fast = int(np.argmax(speed > 0.5 * float(speed.max())))
@@ -79,7 +83,10 @@ def find_release(t: FloatArray, x: FloatArray) -> Release:
     if k < 1 or not quiet[k - 1]:
         log.info("no hold before the first swing; the free decay starts at the first sample")
         return Release(0, float(t[0]), False, math.nan)
-    hold = x[k : k + w]
+    k0 = k
+    while k0 > 0 and quiet[k0 - 1] and k - k0 < 4 * w:  # the last few periods of the hold
+        k0 -= 1
+    hold = x[k0 : k + w]
     level = float(np.median(hold))
     noise = float(np.median(np.abs(np.diff(hold)))) / (0.6745 * math.sqrt(2))
     tol = 4.0 * max(noise, 1e-12 * max(abs(level), 1.0))

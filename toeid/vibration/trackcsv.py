@@ -134,9 +134,10 @@ def _read_rows(path: Path) -> tuple[list[list[str]], str]:
     if not lines:
         raise DataError(f"{path}: the track file is empty")
     sample = "\n".join(lines[:20])
-    counts = {d: sample.count(d) for d in ("\t", ";", ",")}
-    delim = max(counts, key=lambda d: counts[d])
-    if counts[delim] == 0:
+    n_lines = min(len(lines), 20)
+    # Tab, then semicolon (which implies decimal commas), then comma.
+    delim = next((d for d in ("\t", ";", ",") if sample.count(d) >= n_lines / 2), "")
+    if not delim:
         rows = [ln.split() for ln in lines]
         delim = " "
     else:
@@ -183,18 +184,22 @@ def read_track_csv(
                 bad += 1
         return ok >= 2 and ok > bad
 
-    first_data = next((i for i, row in enumerate(rows) if numeric(row)), None)
-    if first_data is None or first_data == 0:
+    # The header is the first non-numeric row naming a time column; title rows above it
+    # (Tracker's track names) are skipped.
+    i_header = next(
+        (i for i, row in enumerate(rows) if not numeric(row) and "time" in [_role(c) for c in row]),
+        None,
+    )
+    if i_header is None:
+        first = next((row for row in rows if not numeric(row)), rows[0])
         raise DataError(
-            f"{p}: no header row above numeric data; expected e.g. 't,x1,y1,x2,y2' or 't,θ'"
+            f"{p}: no time column in header {first}; name it t, time, t_s or 'Time (ms)' "
+            "(expected e.g. 't,x1,y1,x2,y2' or 't,θ')"
         )
-    header = rows[first_data - 1]
+    first_data = i_header + 1
+    header = rows[i_header]
     roles = [_role(h) for h in header]
     warnings: list[str] = []
-    if "time" not in roles:
-        raise DataError(
-            f"{p}: no time column in header {header}; name it t, time, t_s or 'Time (ms)'"
-        )
     width = len(header)
     table = []
     for lineno, row in enumerate(rows[first_data:], start=first_data + 1):
@@ -268,13 +273,13 @@ def read_track_csv(
         source.update(signal=f"angle column '{header[col]}'", angle_unit=chosen)
     elif len(pairs) >= 2:
         (x1, y1), (x2, y2) = positions[:, 0].T, positions[:, 1].T  # type: ignore[index]
-        signal = np.unwrap(np.arctan2(flip * (y2 - y1), x2 - x1))
+        signal = _unwrap(np.arctan2(flip * (y2 - y1), x2 - x1))
         quantity = "angle"
         source.update(signal="marker-line angle atan2(Δy, Δx)", y_axis="down" if pixels else "up")
     elif len(pairs) == 1:
         x, y = positions[:, 0].T  # type: ignore[index]
         if pivot is not None:
-            signal = np.unwrap(np.arctan2(flip * (y - pivot[1]), x - pivot[0]))
+            signal = _unwrap(np.arctan2(flip * (y - pivot[1]), x - pivot[0]))
             quantity = "angle"
             source.update(signal=f"angle about pivot {pivot}", y_axis="down" if pixels else "up")
         else:
@@ -302,6 +307,14 @@ def read_track_csv(
         warnings=tuple(warnings),
         source=source,
     )
+
+
+def _unwrap(angle: FloatArray) -> FloatArray:
+    """Unwrap the finite samples only (np.unwrap spreads a NaN to everything after it)."""
+    out = angle.copy()
+    good = np.isfinite(angle)
+    out[good] = np.unwrap(angle[good])
+    return out
 
 
 def _principal_displacement(x: FloatArray, y: FloatArray) -> FloatArray:

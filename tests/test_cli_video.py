@@ -1,0 +1,203 @@
+import math
+
+import numpy as np
+import pytest
+import yaml
+from conftest import DATA
+from typer.testing import CliRunner
+
+from toeid.params import read_toe_file
+from toeid.vibration import free_decay_signal
+from toeid_cli.main import app
+
+J = "1.906e-4"
+runner = CliRunner()
+
+
+def _tracker_csv(path, *, fs=120, noise_deg=0.05):
+    t, theta = free_decay_signal(fs, noise=math.radians(noise_deg), rng=21)
+    lines = ["mass A", "t,θ (deg)"] + [
+        f"{a:.6f},{math.degrees(b):.5f}" for a, b in zip(t, theta, strict=True)
+    ]
+    path.write_text("\n".join(lines), encoding="utf-8")
+    return path
+
+
+def _fails(args, tmp_path, message):
+    out = tmp_path / "toe.yaml"
+    res = runner.invoke(app, ["video", *args, "-o", str(out)])
+    assert res.exit_code == 2, res.output
+    lines = [ln for ln in res.stderr.splitlines() if ln.startswith("error:")]
+    assert len(lines) == 1 and message in lines[0], res.stderr
+    assert "Traceback" not in res.output
+    assert not out.exists()
+    assert list(tmp_path.glob(".toe.yaml.*")) == []
+    return res
+
+
+def test_from_track_on_a_tracker_csv_writes_a_readable_toe_yaml(tmp_path):
+    csv = _tracker_csv(tmp_path / "tracker.csv")
+    out, png = tmp_path / "toe.yaml", tmp_path / "fit.png"
+    res = runner.invoke(
+        app,
+        [
+            "video",
+            "--from-track",
+            str(csv),
+            "--inertia",
+            J,
+            "--inertia-sd",
+            "1e-5",
+            "-o",
+            str(out),
+            "--plot",
+            str(png),
+        ],
+    )
+    assert res.exit_code == 0, res.output
+    assert "natural frequency ωn = 60.3" in res.stdout
+    assert "log decrement (Eq. 1)" in res.stdout
+    toe = read_toe_file(out)
+    assert toe.toe_joint.stiffness == pytest.approx(0.6938, rel=2e-3)
+    assert toe.toe_joint.damping_ratio == pytest.approx(0.0181, rel=0.03)
+    assert toe.toe_joint.inertia_sd == 1e-5
+    assert toe.provenance["input"] == "tracker.csv"
+    assert len(toe.provenance["input_sha256"]) == 64
+    assert toe.provenance["frames"] > 400
+    assert toe.provenance["toeid_version"]
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize("inertia", ["0", "-2e-4"])
+def test_non_positive_inertia_fails_before_any_work(tmp_path, inertia):
+    csv = _tracker_csv(tmp_path / "tracker.csv")
+    _fails(["--from-track", str(csv), "--inertia", inertia], tmp_path, "--inertia must be > 0")
+
+
+def test_missing_video(tmp_path):
+    _fails([str(tmp_path / "nope.mp4"), "--inertia", J], tmp_path, "does not exist")
+
+
+def test_missing_track_file(tmp_path):
+    _fails(["--from-track", str(tmp_path / "nope.csv"), "--inertia", J], tmp_path, "not found")
+
+
+def test_not_a_video(tmp_path):
+    fake = tmp_path / "clip.mp4"
+    fake.write_text("this is not a video\n" * 50)
+    _fails([str(fake), "--inertia", J], tmp_path, "clip.mp4")
+
+
+def test_zero_frames(tmp_path):
+    import av
+
+    empty = tmp_path / "empty.mp4"
+    with av.open(str(empty), "w") as container:
+        stream = container.add_stream("libx264", rate=30)
+        stream.width, stream.height = 64, 48
+        stream.pix_fmt = "yuv420p"
+    res = _fails([str(empty), "--inertia", J], tmp_path, "empty.mp4")
+    assert "frame" in res.stderr
+
+
+def test_no_oscillation_in_a_track_file(tmp_path):
+    rng = np.random.default_rng(1)
+    t = np.arange(0, 3, 1 / 120)
+    flat = tmp_path / "flat.csv"
+    flat.write_text(
+        "t,angle_rad\n"
+        + "\n".join(f"{a},{0.1 + b}" for a, b in zip(t, rng.normal(0, 1e-3, t.size), strict=True))
+    )
+    _fails(["--from-track", str(flat), "--inertia", J], tmp_path, "no oscillation")
+
+
+def test_neither_video_nor_track(tmp_path):
+    _fails(["--inertia", J], tmp_path, "missing VIDEO")
+
+
+def test_bad_roi_and_missing_output_folder(tmp_path):
+    csv = _tracker_csv(tmp_path / "tracker.csv")
+    _fails(["x.mp4", "--inertia", J, "--roi", "1,2,3"], tmp_path, "--roi expects 4")
+    res = runner.invoke(
+        app,
+        ["video", "--from-track", str(csv), "--inertia", J, "-o", str(tmp_path / "no" / "t.yaml")],
+    )
+    assert res.exit_code == 2 and "does not exist" in res.stderr
+
+
+@pytest.fixture(scope="module")
+def one_marker_clip(tmp_path_factory):
+    from toeid.video import make_vibration_clip
+
+    path = tmp_path_factory.mktemp("clips") / "one.mp4"
+    make_vibration_clip(path, fps=60, duration=1.0, occlusions=((1, 0, 10_000),), rng=3)
+    return path
+
+
+def test_one_marker_visible_in_two_marker_mode(tmp_path, one_marker_clip):
+    res = _fails([str(one_marker_clip), "--inertia", J], tmp_path, "marker")
+    assert "--markers 1" in res.stderr or "--roi" in res.stderr or "--marker" in res.stderr
+
+
+@pytest.fixture(scope="module")
+def generated_clips(tmp_path_factory):
+    from toeid.video import make_vibration_clip
+
+    folder = tmp_path_factory.mktemp("clips")
+    clips = {}
+    for fps in (60, 120, 240):
+        path = folder / f"decay_{fps}.mp4"
+        clips[fps] = (path, make_vibration_clip(path, fps=fps, duration=1.6, rng=fps))
+    return clips
+
+
+@pytest.mark.parametrize("fps", [60, 120, 240])
+def test_nls_on_generated_clips_recovers_omega_n_and_zeta(tmp_path, generated_clips, fps):
+    path, truth = generated_clips[fps]
+    out = tmp_path / "toe.yaml"
+    res = runner.invoke(app, ["video", str(path), "--inertia", J, "-o", str(out)])
+    assert res.exit_code == 0, res.output
+    joint = read_toe_file(out).toe_joint
+    assert joint.natural_frequency == pytest.approx(truth["omega_n"], rel=1e-3)
+    assert joint.damping_ratio == pytest.approx(truth["zeta"], rel=0.02)
+    assert joint.rest_angle == pytest.approx(truth["rest_angle_rad"], abs=math.radians(0.1))
+
+
+def test_track_csv_round_trips_through_from_track(tmp_path, generated_clips):
+    path, _ = generated_clips[120]
+    track, first, second = tmp_path / "track.csv", tmp_path / "a.yaml", tmp_path / "b.yaml"
+    res = runner.invoke(
+        app, ["video", str(path), "--inertia", J, "-o", str(first), "--track-csv", str(track)]
+    )
+    assert res.exit_code == 0, res.output
+    res = runner.invoke(
+        app, ["video", "--from-track", str(track), "--inertia", J, "-o", str(second)]
+    )
+    assert res.exit_code == 0, res.output
+    a, b = read_toe_file(first).toe_joint, read_toe_file(second).toe_joint
+    assert b.natural_frequency == pytest.approx(a.natural_frequency, rel=1e-6)
+    assert b.damping_ratio == pytest.approx(a.damping_ratio, rel=1e-4)
+
+
+def _sample_clip():
+    folder = DATA / "video"
+    clips = sorted(p for p in folder.glob("*") if p.suffix.lower() in (".mp4", ".mov", ".mkv"))
+    truths = sorted(folder.glob("*truth*.yaml"))
+    return (clips[0], truths[0]) if clips and truths else (None, None)
+
+
+@pytest.mark.slow
+def test_end_to_end_on_the_shipped_sample_clip(tmp_path):
+    clip, truth_path = _sample_clip()
+    assert clip is not None, f"no sample clip with a truth file in {DATA / 'video'}"
+    truth = yaml.safe_load(truth_path.read_text(encoding="utf-8"))
+    out = tmp_path / "toe.yaml"
+    res = runner.invoke(
+        app, ["video", str(clip), "--inertia", J, "-o", str(out), "--plot", str(tmp_path / "p.png")]
+    )
+    assert res.exit_code == 0, res.output
+    joint = read_toe_file(out).toe_joint
+    flat = truth.get("truth", truth)
+    assert joint.natural_frequency == pytest.approx(flat["omega_n"], rel=1e-3)
+    assert joint.damping_ratio == pytest.approx(flat["zeta"], rel=0.02)
+    assert joint.stiffness == pytest.approx(float(J) * flat["omega_n"] ** 2, rel=2e-3)

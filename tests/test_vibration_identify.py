@@ -1,0 +1,109 @@
+import math
+
+import numpy as np
+import pytest
+
+from toeid.errors import ParameterError
+from toeid.io import load_yaml, write_yaml
+from toeid.params import read_toe_file
+from toeid.vibration import free_decay_signal, identify_toe, identify_track, write_toe_file
+from toeid.vibration.trackcsv import TrackSeries
+
+J, WN, ZETA = 1.906e-4, 60.3324, 0.0181
+
+
+def _ident(fs=120, **kw):
+    t, theta = free_decay_signal(fs, noise=math.radians(0.05), rng=11)
+    return identify_toe(t, theta, inertia=J, **kw)
+
+
+@pytest.mark.parametrize("inertia", [0.0, -1e-4, float("nan")])
+def test_non_positive_inertia_is_rejected(inertia):
+    t, theta = free_decay_signal(120)
+    with pytest.raises(ParameterError, match="--inertia must be > 0"):
+        identify_toe(t, theta, inertia=inertia)
+
+
+def test_inertia_uncertainty_enters_stiffness_and_damping():
+    a = _ident()
+    b = _ident(inertia_sd=0.05 * J)
+    assert a.stiffness == b.stiffness
+    assert b.stiffness_sd / b.stiffness == pytest.approx(
+        math.hypot(0.05, a.stiffness_sd / a.stiffness), rel=1e-9
+    )
+    assert b.damping_sd > a.damping_sd
+    with pytest.raises(ParameterError, match="--inertia-sd"):
+        _ident(inertia_sd=-1.0)
+
+
+def test_low_frame_rate_warns_about_samples_per_cycle():
+    ident = _ident(fs=30)
+    assert any("samples per cycle" in w for w in ident.warnings)
+    assert not any("samples per cycle" in w for w in _ident(fs=120).warnings)
+
+
+def test_frequency_near_the_frame_rate_warns_about_aliasing():
+    t, theta = free_decay_signal(22.0, zeta=0.01, noise=math.radians(0.02), rng=2, duration=5)
+    ident = identify_toe(t, theta, inertia=J)
+    assert any("alias" in w for w in ident.warnings)
+
+
+def test_motion_blur_and_few_cycles_warn():
+    t, theta = free_decay_signal(120, zeta=0.3, noise=math.radians(0.1), rng=3)
+    ident = identify_toe(t, theta, inertia=J, blur_px=6.0)
+    assert any("motion blur of 6.0 px" in w for w in ident.warnings)
+    assert any("cycles above the noise" in w for w in ident.warnings)
+
+
+def test_summary_reports_both_methods_and_the_r2_caveat():
+    text = _ident().summary()
+    assert "ωn =" in text and "ζ  =" in text and "K  =" in text and "C  =" in text
+    assert "log decrement (Eq. 1): n =" in text
+    assert "Cramér–Rao" in text
+    assert "0.97" in text
+    assert "rest angle 2.0" in text
+
+
+def test_toe_yaml_round_trips_through_the_shared_reader(tmp_path):
+    ident = _ident(inertia_sd=1e-5)
+    prov = {"input": "clip.mp4", "input_sha256": "0" * 64, "frames": 420, "time_base": "pts"}
+    path = write_toe_file(tmp_path / "toe.yaml", ident, prov)
+    toe = read_toe_file(path)
+    joint = toe.toe_joint
+    assert joint.stiffness == pytest.approx(ident.stiffness)
+    assert joint.damping == pytest.approx(ident.damping)
+    assert joint.natural_frequency == pytest.approx(WN, rel=1e-3)
+    assert joint.damping_ratio == pytest.approx(ZETA, rel=0.02)
+    assert joint.inertia_sd == 1e-5
+    assert joint.log_decrement["n_cycles"] >= 3
+    assert joint.damping_model["verdict"] == "viscous"
+    assert joint.cramer_rao["zeta_rel"] > 0
+    assert toe.provenance["frames"] == 420
+
+
+def test_unknown_key_in_toe_yaml_is_rejected_naming_the_key(tmp_path):
+    path = write_toe_file(tmp_path / "toe.yaml", _ident(), {"input": "x"})
+    data = load_yaml(path)
+    data["toe_joint"]["stiffnes"] = 1.0
+    write_yaml(path, data)
+    with pytest.raises(ParameterError, match=r"toe.yaml:toe_joint.stiffnes: unknown key"):
+        read_toe_file(path)
+
+
+def test_displacement_gives_k_and_c_and_a_lever_gives_the_angle():
+    # K = J·ωn² and C = 2ζJωn need only ωn and ζ, which any linear coordinate carries.
+    t, theta = free_decay_signal(120, rest_angle=0.0, noise=math.radians(0.02), rng=4)
+    lever = 150.0  # px
+    disp = lever * np.sin(theta) + 37.0
+    series = TrackSeries(t=t, signal=disp, quantity="displacement", positions=None)
+    plain = identify_track(series, inertia=J)
+    assert plain.quantity == "displacement"
+    assert plain.stiffness == pytest.approx(J * WN**2, rel=2e-3)
+    assert plain.to_toe_yaml()["rest_angle"] is None
+    assert "px" in plain.summary()
+    angled = identify_track(series, inertia=J, lever=lever)
+    assert angled.quantity == "angle"
+    assert angled.fit.amplitude == pytest.approx(math.radians(10), rel=0.02)
+    assert angled.to_toe_yaml()["rest_angle"] is None
+    with pytest.raises(ParameterError, match="--lever must be > 0"):
+        identify_track(series, inertia=J, lever=0.0)

@@ -1,0 +1,62 @@
+import math
+
+import numpy as np
+import pytest
+
+from toeid.errors import ParameterError
+from toeid.vibration import find_release, free_decay_signal, identify_toe
+
+J = 1.906e-4
+
+
+@pytest.mark.parametrize("fs", [30, 60, 120, 240])
+@pytest.mark.parametrize("seed", [0, 1])
+def test_release_is_found_just_after_the_hold(fs, seed):
+    t, theta = free_decay_signal(fs, hold=0.5, noise=math.radians(0.5), rng=seed)
+    rel = find_release(t, theta)
+    assert rel.held
+    true_release = 0.5 + 0.3 / fs
+    # The decay starts after the release, never on a held sample, and loses < 15 ms.
+    assert true_release <= rel.time < true_release + 0.015 + 1 / fs
+    assert rel.hold_level == pytest.approx(math.radians(12.0), abs=math.radians(0.3))
+
+
+def test_clip_starting_mid_swing_has_no_hold():
+    t, theta = free_decay_signal(120, hold=0.0, noise=math.radians(0.1), rng=2)
+    t, theta = t[30:], theta[30:]
+    rel = find_release(t, theta)
+    assert not rel.held
+    assert rel.index == 0
+
+
+def test_decay_ends_where_it_sinks_into_the_noise():
+    t, theta = free_decay_signal(120, duration=8.0, noise=math.radians(0.5), rng=4)
+    ident = identify_toe(t, theta, inertia=J)
+    # 10° → 3σ = 1.5°: e^(-ζωn·τ) = 0.15 → τ ≈ 1.7 s after the release at 0.5 s.
+    assert 1.6 < ident.t_end < 3.5
+    assert ident.t_end < t[-1] - 3.0
+
+
+def test_start_and_end_overrides_are_used():
+    t, theta = free_decay_signal(120, noise=math.radians(0.05), rng=5)
+    ident = identify_toe(t, theta, inertia=J, start=0.8, end=2.0)
+    assert ident.release is None
+    assert ident.t_start == pytest.approx(0.8, abs=1 / 120)
+    assert ident.t_end == pytest.approx(2.0, abs=1 / 120)
+    assert ident.zeta == pytest.approx(0.0181, rel=0.03)
+
+
+def test_empty_window_is_a_parameter_error():
+    t, theta = free_decay_signal(120, rng=5)
+    with pytest.raises(ParameterError, match=r"--end .* must be after --start"):
+        identify_toe(t, theta, inertia=J, start=2.0, end=1.0)
+    with pytest.raises(ParameterError, match="widen the window"):
+        identify_toe(t, theta, inertia=J, start=10.0)
+
+
+def test_lost_samples_are_left_out():
+    t, theta = free_decay_signal(120, noise=math.radians(0.02), rng=6)
+    theta = theta.copy()
+    theta[200:203] = np.nan
+    ident = identify_toe(t, theta, inertia=J)
+    assert ident.zeta == pytest.approx(0.0181, rel=0.02)

@@ -1,0 +1,111 @@
+import math
+
+import numpy as np
+import pytest
+
+from toeid.errors import DataError
+from toeid.vibration import free_decay_signal, read_track_csv
+
+WN, ZETA = 60.3324, 0.0181
+
+
+def _signal(fs=120):
+    return free_decay_signal(fs, noise=math.radians(0.05), rng=9)
+
+
+def test_tracker_single_track_angle_in_degrees(tmp_path):
+    t, theta = _signal()
+    rows = ["mass A", "t,θ (deg)"] + [
+        f"{a:.6f},{math.degrees(b):.5f}" for a, b in zip(t, theta, strict=True)
+    ]
+    path = tmp_path / "tracker.csv"
+    path.write_text("\n".join(rows), encoding="utf-8")
+    series = read_track_csv(path)
+    assert series.quantity == "angle"
+    assert np.allclose(series.signal, theta, atol=1e-6)
+    assert series.source["angle_unit"] == "deg"
+    assert not series.warnings
+
+
+def test_tracker_multi_track_positions_with_y_up(tmp_path):
+    t, theta = _signal()
+    r1, r2 = 0.04, 0.11  # metres, world coordinates, y up
+    lines = ["#multi:", "\tmass A\t\tmass B\t", "t\tx\ty\tx\ty"]
+    for a, b in zip(t, theta, strict=True):
+        lines.append(
+            f"{a:.6E}\t{r1 * math.cos(b):.6E}\t{r1 * math.sin(b):.6E}"
+            f"\t{r2 * math.cos(b):.6E}\t{r2 * math.sin(b):.6E}"
+        )
+    lines[10] = f"{t[7]:.6E}\t\t\t\t"  # a frame without steps
+    path = tmp_path / "multi.txt"
+    path.write_text("\n".join(lines), encoding="utf-8")
+    series = read_track_csv(path)
+    assert series.quantity == "angle"
+    assert series.positions is not None and series.positions.shape[1:] == (2, 2)
+    good = np.isfinite(series.signal)
+    assert np.count_nonzero(~good) == 1
+    assert np.allclose(series.signal[good], np.delete(theta, 7), atol=1e-5)
+
+
+def test_kinovea_style_milliseconds_semicolons_and_decimal_commas(tmp_path):
+    t, theta = _signal()
+    lines = ["Time (ms);X1 (px);Y1 (px);X2 (px);Y2 (px)"]
+    for a, b in zip(t, theta, strict=True):
+        x2, y2 = 300 + 180 * math.cos(b), 200 - 180 * math.sin(b)  # pixels: y down
+        lines.append(f"{a * 1000:.3f};300,0;200,0;{x2:.4f};{y2:.4f}".replace(".", ","))
+    path = tmp_path / "kinovea.csv"
+    path.write_text("\n".join(lines), encoding="utf-8")
+    series = read_track_csv(path)
+    assert series.t[1] == pytest.approx(t[1], abs=1e-6)
+    assert np.allclose(series.signal, theta, atol=1e-5)  # y flipped back: counter-clockwise
+
+
+def test_unitless_angle_is_guessed_and_said(tmp_path):
+    t, theta = _signal()
+    path = tmp_path / "a.csv"
+    path.write_text("t,theta\n" + "\n".join(f"{a},{b}" for a, b in zip(t, theta, strict=True)))
+    series = read_track_csv(path)
+    assert np.allclose(series.signal, theta)
+    assert any("no unit" in w and "radians" in w for w in series.warnings)
+
+
+def test_one_marker_gives_a_displacement_or_an_angle_about_the_pivot(tmp_path):
+    t, theta = _signal()
+    xs, ys = 320 + 150 * np.cos(theta), 240 - 150 * np.sin(theta)
+    path = tmp_path / "one.csv"
+    path.write_text(
+        "t_s,x1_px,y1_px\n" + "\n".join(f"{a},{b},{c}" for a, b, c in zip(t, xs, ys, strict=True))
+    )
+    disp = read_track_csv(path)
+    assert disp.quantity == "displacement"
+    assert np.ptp(disp.signal) == pytest.approx(150 * np.ptp(np.sin(theta)), rel=1e-3)
+    pivoted = read_track_csv(path, pivot=(320.0, 240.0))
+    assert pivoted.quantity == "angle"
+    assert np.allclose(pivoted.signal, theta, atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        ("", "empty"),
+        ("x,y\n1,2\n3,4\n", "no time column"),
+        ("t,foo\n" + "\n".join(f"{i},{i}" for i in range(30)), "no angle column and no marker"),
+        ("t,θ\n" + "\n".join(f"{i},{i}" for i in range(5)), "only 5 rows"),
+        ("t,θ\n" + "\n".join(f"{i % 3},{i}" for i in range(30)), "time does not increase"),
+        ("t,θ\n0:00:01,1\n" + "\n".join(f"{i},{i}" for i in range(30)), "non-numeric"),
+    ],
+)
+def test_bad_track_files_raise_clear_errors(tmp_path, content, message):
+    path = tmp_path / "bad.csv"
+    path.write_text(content, encoding="utf-8")
+    with pytest.raises(DataError, match=message):
+        read_track_csv(path)
+
+
+def test_missing_and_binary_files(tmp_path):
+    with pytest.raises(DataError, match="not found"):
+        read_track_csv(tmp_path / "nope.csv")
+    path = tmp_path / "clip.mp4"
+    path.write_bytes(b"\x00\x00\x00\x18ftypmp42" + bytes(100))
+    with pytest.raises(DataError, match="not a text file"):
+        read_track_csv(path)
