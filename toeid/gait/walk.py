@@ -134,6 +134,23 @@ def _pivot_scalar(plan: TaskPlan, side: str, off: F64) -> Callable[[float], tupl
     return at
 
 
+def _check_heel_off(robot: Robot, gait: GaitParams) -> None:
+    """A heel-off bends the toe by −Q_fb; refuse before planning if it cannot."""
+    for name in robot.toe_joints:
+        lim = robot.limits[name]
+        bend = -gait.heel_off
+        if bend < lim.lower:
+            raise KinematicsError(
+                f"heel_off_deg = {gait.heel_off_deg:g}° bends {name} to {math.degrees(bend):.1f}°, "
+                f"below its lower limit {math.degrees(lim.lower):.1f}°; lower heel_off_deg or "
+                "widen the toe range in the robot file",
+                leg=name.split("_", 1)[0],
+                joint=name,
+                value=bend,
+                limit=lim.lower,
+            )
+
+
 def solve_walk(robot: Robot, gait: GaitParams, *, dt: float | None = None) -> JointTrajectory:
     """Plan the walk and solve it in joint space (IK, toe angles, q̇, q̈).
 
@@ -155,6 +172,7 @@ def solve_walk(robot: Robot, gait: GaitParams, *, dt: float | None = None) -> Jo
     step = gait.dt if dt is None else dt
     if not 0 < step <= gait.cycle_time / 20:
         raise KinematicsError(f"dt must lie in (0, {gait.cycle_time / 20:.3g}] s, got {step}")
+    _check_heel_off(robot, gait)
     plan = plan_task_space(gait, foot_points(robot))
     n = int(round(plan.duration / step)) + 1
     t = np.arange(n) * step
