@@ -14,7 +14,7 @@ from toeid.bench import (
     make_bench_trial,
     sample_times,
 )
-from toeid.bench.fit import solve_rows
+from toeid.bench.lsq import solve_rows
 from toeid.bench.signals import build_rows, lowpass, savgol_window
 from toeid.errors import DataError, IdentificationError, ParameterError
 

@@ -121,3 +121,27 @@ def test_implausible_time_step_warns_about_the_unit(tmp_path):
     lines = ["time,angle,current"] + [f"{k * 10},{k * 0.01},1.0" for k in range(10)]
     (trial,) = read_bench_log(_write(tmp_path / "ms.csv", "\n".join(lines)))
     assert any("is the time unit right" in w for w in trial.warnings)
+
+
+@pytest.mark.parametrize(
+    ("name", "expected"),
+    [
+        ("Time (sec)", ("time", "s")),
+        ("t_ms", ("time", "ms")),
+        ("timestamp [us]", ("time", "us")),
+        ("Current (A)", ("current", "A")),
+        ("current_mA", ("current", "mA")),
+        ("Current (units)", ("current", "raw")),
+        ("Angle (rad)", ("angle", "rad")),
+        ("joint_deg", ("angle", "deg")),
+        ("encoder_counts", ("angle", "counts")),
+        ("Speed (rad/sec)", ("velocity", "rad/s")),
+        ("pos (rad/s)", ("velocity", "rad/s")),
+        ("theta", ("angle", None)),
+        ("temperature", (None, None)),
+    ],
+)
+def test_column_names_map_to_quantity_and_unit(name, expected):
+    from toeid.bench.columns import classify_column
+
+    assert classify_column(name) == expected

@@ -18,7 +18,9 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from toeid.bench.diagnostics import fit_warnings
 from toeid.bench.logs import BenchTrial
+from toeid.bench.lsq import Part, correlations, lag1, part_of, solve_parts
 from toeid.bench.results import (
     ParameterSpread,
     SensitivityRow,
@@ -29,17 +31,12 @@ from toeid.bench.results import (
 from toeid.bench.signals import FilterKind, TrialRows, auto_cutoff, build_rows
 from toeid.errors import DataError, IdentificationError, ParameterError
 
-__all__ = ["FitOptions", "fit_transmission", "solve_rows"]
+__all__ = ["FitOptions", "fit_transmission"]
 
 log = logging.getLogger(__name__)
 
 CUTOFF_FACTORS = (0.5, 0.7, 1.4, 2.0)
 DEAD_ZONE_FACTORS = (0.0, 0.5, 2.0, 4.0)
-SPREAD_RATIO_WARN = 3.0
-CONDITION_WARN = 100.0
-SEPARATION_WARN = 0.95
-CB_SEPARATION_WARN = 0.99
-DEPENDENT_CONDITION = 1e7
 
 
 @dataclass(frozen=True)
@@ -88,37 +85,6 @@ class FitOptions:
         return names + (["I0"] if self.offset else [])
 
 
-@dataclass(frozen=True)
-class _Solution:
-    params: NDArray[np.float64]
-    sd: NDArray[np.float64]
-    cov: NDArray[np.float64]
-    residuals: tuple[NDArray[np.float64], ...]  # one array per part (trial)
-    rms_current: float
-    condition: float
-
-    @property
-    def nrmse(self) -> float:
-        """RMS(residual) / RMS(filtered current) over all rows used."""
-        r = np.concatenate(self.residuals)
-        rms = float(np.sqrt(np.mean(r**2)))
-        return rms / self.rms_current if self.rms_current > 0 else math.nan
-
-
-@dataclass(frozen=True)
-class _Part:
-    """One trial's rows kept by the dead zone, with their normal-equation sums."""
-
-    a: NDArray[np.float64]
-    y: NDArray[np.float64]
-    gram: NDArray[np.float64]
-    rhs: NDArray[np.float64]
-
-
-def _part_of(a: NDArray[np.float64], y: NDArray[np.float64]) -> _Part:
-    return _Part(a=a, y=y, gram=a.T @ a, rhs=a.T @ y)
-
-
 def _design(rows: TrialRows, options: FitOptions) -> NDArray[np.float64]:
     cols = [rows.qdd, rows.qd]
     cols += [rows.sign_pos, -rows.sign_neg] if options.asymmetric else [rows.sign]
@@ -133,89 +99,12 @@ def _mask(rows: TrialRows, dead_zone: float) -> NDArray[np.bool_]:
 
 def _parts(
     rows: Sequence[TrialRows], dead_zone: float, options: FitOptions
-) -> tuple[list[_Part], list[NDArray[np.bool_]]]:
+) -> tuple[list[Part], list[NDArray[np.bool_]]]:
     masks = [_mask(r, dead_zone) for r in rows]
     parts = [
-        _part_of(_design(r, options)[m], r.current[m]) for r, m in zip(rows, masks, strict=True)
+        part_of(_design(r, options)[m], r.current[m]) for r, m in zip(rows, masks, strict=True)
     ]
     return parts, masks
-
-
-def _solve_parts(parts: Sequence[_Part], names: Sequence[str]) -> _Solution:
-    """Least squares over the stacked parts via column-scaled normal equations.
-
-    Summing per-trial AᵀA and Aᵀy makes the pooled, per-trial and leave-one-out fits
-    cheap; scaling the columns to unit norm keeps the normal equations well conditioned
-    (the squared condition number of the scaled regressor stays small for any
-    informative bench motion, and is reported).
-    """
-    n = sum(p.y.size for p in parts)
-    k = len(names)
-    if n <= k:
-        raise IdentificationError(
-            f"only {n} usable samples for {k} parameters; log more motion or lower --dead-zone"
-        )
-    gram = np.sum([p.gram for p in parts], axis=0)
-    rhs = np.sum([p.rhs for p in parts], axis=0)
-    diag = np.diag(gram).copy()
-    if np.any(diag <= 0):
-        bad = names[int(np.flatnonzero(diag <= 0)[0])]
-        raise IdentificationError(
-            f"the regressor column of {bad} is zero: the motion does not excite it"
-        )
-    norms = np.sqrt(diag)
-    scaled = gram / np.outer(norms, norms)
-    eig = np.linalg.eigvalsh(scaled)
-    condition = float(np.sqrt(eig[-1] / eig[0])) if eig[0] > 0 else math.inf
-    if not condition < DEPENDENT_CONDITION:
-        raise IdentificationError(
-            f"the regressor columns {', '.join(names)} are linearly dependent (condition "
-            f"number {condition:.3g}); the motion cannot identify them all: excite more, or "
-            "drop --offset / --asymmetric"
-        )
-    inv = np.linalg.inv(scaled)
-    params = (inv @ (rhs / norms)) / norms
-    residuals = tuple(p.y - p.a @ params for p in parts)
-    rss = float(sum(r @ r for r in residuals))
-    cov = rss / (n - k) * inv / np.outer(norms, norms)
-    yy = float(sum(p.y @ p.y for p in parts))
-    return _Solution(
-        params=params,
-        sd=np.sqrt(np.clip(np.diag(cov), 0, None)),
-        cov=cov,
-        residuals=residuals,
-        rms_current=math.sqrt(yy / n),
-        condition=condition,
-    )
-
-
-def solve_rows(
-    a: NDArray[np.float64], y: NDArray[np.float64], names: Sequence[str]
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], float]:
-    """Ordinary least squares with covariance and a scale-free condition number.
-
-    Args:
-        a: (n, p) regressor.
-        y: (n,) measured (filtered) current.
-        names: The p parameter names, for error messages.
-
-    Returns:
-        Parameters (p,), their covariance σ²(AᵀA)⁻¹ (p, p) with σ² = RSS/(n − p),
-        residuals (n,), and the 2-norm condition number of ``a`` with unit-norm columns.
-
-    Raises:
-        IdentificationError: Fewer rows than parameters, a zero or dependent column.
-    """
-    sol = _solve_parts([_part_of(a, y)], names)
-    return sol.params, sol.cov, sol.residuals[0], sol.condition
-
-
-def _lag1(r: NDArray[np.float64]) -> float:
-    if r.size < 3:
-        return math.nan
-    r = r - r.mean()
-    den = float(r @ r)
-    return float(r[:-1] @ r[1:]) / den if den > 0 else math.nan
 
 
 def _reversals(rows: TrialRows, mask: NDArray[np.bool_]) -> int:
@@ -299,7 +188,7 @@ def fit_transmission(
     trial_fits: list[TrialFit] = []
     for trial, r, m, part in zip(trials, rows, masks, parts, strict=True):
         try:
-            sol = _solve_parts([part], param_names)
+            sol = solve_parts([part], param_names)
         except IdentificationError as err:
             raise IdentificationError(f"trial '{trial.name}': {err}") from err
         trial_fits.append(
@@ -308,7 +197,7 @@ def fit_transmission(
                 params=dict(zip(param_names, sol.params.tolist(), strict=True)),
                 sd=dict(zip(param_names, sol.sd.tolist(), strict=True)),
                 nrmse=sol.nrmse,
-                rho1=_lag1(sol.residuals[0]),
+                rho1=lag1(sol.residuals[0]),
                 samples=int(m.sum()),
                 kept=float(m.sum() / max(1, (~r.edge).sum())),
                 reversals=_reversals(r, m),
@@ -317,15 +206,15 @@ def fit_transmission(
                 sha256=trial.sha256,
                 columns=dict(trial.columns),
                 dropped_rows=trial.dropped_rows,
-                correlation=_correlations(sol.cov, param_names),
+                correlation=correlations(sol.cov, param_names),
             )
         )
 
-    pooled = _solve_parts(parts, param_names)
+    pooled = solve_parts(parts, param_names)
     pooled_params = dict(zip(param_names, pooled.params.tolist(), strict=True))
     pooled_sd = dict(zip(param_names, pooled.sd.tolist(), strict=True))
-    correlation = _correlations(pooled.cov, param_names)
-    rho_pooled = float(np.nanmedian([_lag1(r) for r in pooled.residuals]))
+    correlation = correlations(pooled.cov, param_names)
+    rho_pooled = float(np.nanmedian([lag1(r) for r in pooled.residuals]))
 
     spread: dict[str, ParameterSpread] = {}
     if len(trials) >= 2:
@@ -346,7 +235,7 @@ def fit_transmission(
     loto: dict[str, float] = {}
     if len(trials) >= 2:
         for k, held_out in enumerate(parts):
-            sol = _solve_parts([p for i, p in enumerate(parts) if i != k], param_names)
+            sol = solve_parts([p for i, p in enumerate(parts) if i != k], param_names)
             resid = held_out.y - held_out.a @ sol.params
             rms = float(np.sqrt(np.mean(held_out.y**2)))
             loto[trials[k].name] = float(np.sqrt(np.mean(resid**2))) / rms if rms > 0 else math.nan
@@ -364,7 +253,7 @@ def fit_transmission(
         )
 
     kept = float(sum(int(m.sum()) for m in masks) / sum(int((~r.edge).sum()) for r in rows))
-    warnings += _warnings(
+    warnings += fit_warnings(
         trials=trial_fits,
         spread=spread,
         pooled=pooled,
@@ -406,16 +295,6 @@ def fit_transmission(
     )
 
 
-def _correlations(cov: NDArray[np.float64], names: Sequence[str]) -> dict[str, float]:
-    d = np.sqrt(np.clip(np.diag(cov), 1e-300, None))
-    corr = cov / np.outer(d, d)
-    out: dict[str, float] = {}
-    for i in range(len(names)):
-        for j in range(i + 1, len(names)):
-            out[f"{names[i]}~{names[j]}"] = float(corr[i, j])
-    return out
-
-
 def _sensitivity(
     trials: Sequence[BenchTrial],
     rows: Sequence[TrialRows],
@@ -430,7 +309,7 @@ def _sensitivity(
 
     def row(fc: float, dz: float, rr: Sequence[TrialRows]) -> SensitivityRow | None:
         try:
-            sol = _solve_parts(_parts(rr, dz, opts)[0], names)
+            sol = solve_parts(_parts(rr, dz, opts)[0], names)
         except IdentificationError:
             return None
         params = dict(zip(names, sol.params.tolist(), strict=True))
@@ -455,73 +334,3 @@ def _sensitivity(
     by_cutoff = sorted((r for r in out if r is not None), key=lambda r: r.cutoff)
     zones = [row(cutoff, dead_zone * f, rows) for f in DEAD_ZONE_FACTORS if dead_zone > 0 or f == 0]
     return by_cutoff + [r for r in zones if r is not None]
-
-
-def _warnings(
-    *,
-    trials: Sequence[TrialFit],
-    spread: dict[str, ParameterSpread],
-    pooled: _Solution,
-    pooled_params: dict[str, float],
-    correlation: dict[str, float],
-    rows: Sequence[TrialRows],
-    dead_zone: float,
-    kept: float,
-    sensitivity: Sequence[SensitivityRow],
-) -> list[str]:
-    out: list[str] = []
-    big = {n: s.ratio for n, s in spread.items() if s.ratio > SPREAD_RATIO_WARN}
-    if big:
-        rho = float(np.nanmedian([t.rho1 for t in trials]))
-        out.append(
-            "trial-to-trial sd is "
-            + ", ".join(f"{r:.0f}× ({n})" for n, r in big.items())
-            + f" the covariance sd of one fit; residuals are correlated (lag-1 "
-            f"autocorrelation {rho:.2f}), so the covariance sd understates the uncertainty: "
-            "quote the spread over trials"
-        )
-    if pooled.condition > CONDITION_WARN:
-        out.append(
-            f"poor excitation: regressor condition number {pooled.condition:.3g} "
-            f"(> {CONDITION_WARN:g}); add motion with more acceleration and speed variety"
-        )
-    few = [t.name for t in trials if t.reversals < 2]
-    if few:
-        out.append(
-            f"poor excitation: fewer than 2 velocity reversals in {len(few)} trial(s) "
-            f"({', '.join(few[:3])}{', …' if len(few) > 3 else ''}); B is then hard to "
-            "tell from an offset"
-        )
-    p95 = float(np.percentile(np.concatenate([np.abs(r.qd[~r.edge]) for r in rows]), 95))
-    if dead_zone > 0 and (p95 < 3.0 * dead_zone or kept < 0.3):
-        out.append(
-            f"poor excitation: velocity barely leaves the {dead_zone:.3g} rad/s dead zone "
-            f"(95th percentile speed {p95:.3g} rad/s, {100 * kept:.0f} % of samples kept)"
-        )
-    jc = correlation.get("J~C", 0.0)
-    rel_j = pooled.sd[0] / abs(pooled.params[0]) if pooled.params[0] != 0 else math.inf
-    if abs(jc) > SEPARATION_WARN or rel_j > 0.3 or pooled_params["J"] <= 0:
-        out.append(
-            f"the data cannot separate J from C (estimate correlation {jc:+.3f}, J = "
-            f"{pooled_params['J']:.3g} ± {pooled.sd[0]:.2g}); excite with changing "
-            "accelerations (e.g. sine sweeps), not constant-acceleration ramps"
-        )
-    for n in ("C", "B", "B+", "B-"):
-        if n in pooled_params and pooled_params[n] < 0:
-            out.append(f"{n} = {pooled_params[n]:.3g} < 0 is not physical; check the signs")
-    cb = [t.name for t in trials if abs(t.correlation.get("C~B", 0.0)) > CB_SEPARATION_WARN]
-    if len(trials) > 1 and len(cb) == len(trials):
-        out.append(
-            "no single trial separates C from B (each holds too narrow a speed range, "
-            f"|C~B estimate correlation| > {CB_SEPARATION_WARN}); the pooled fit does, so "
-            "use the pooled headline values"
-        )
-    moves = [(n, max(abs(r.change[n]) for r in sensitivity)) for n in pooled_params if sensitivity]
-    fragile = [(n, v) for n, v in moves if v > 10.0]
-    if fragile:
-        out.append(
-            "the result depends on the filter / dead-zone choice: "
-            + ", ".join(f"{n} moves up to {v:.0f} %" for n, v in fragile)
-            + " over the sensitivity table"
-        )
-    return out

@@ -22,6 +22,14 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from toeid.bench.columns import (
+    CURRENT_SCALE,
+    TIME_SCALE,
+    VELOCITY_SCALE,
+    classify_column,
+    is_index_column,
+    looks_numeric,
+)
 from toeid.errors import DataError, ParameterError
 
 if TYPE_CHECKING:
@@ -34,61 +42,6 @@ log = logging.getLogger(__name__)
 TimeUnit = Literal["s", "ms", "us"]
 AngleUnit = Literal["rad", "deg", "counts"]
 CurrentUnit = Literal["A", "mA", "raw"]
-
-_TIME_SCALE = {"s": 1.0, "ms": 1e-3, "us": 1e-6}
-_CURRENT_SCALE = {"A": 1.0, "mA": 1e-3, "raw": 1.0}
-
-# Unit words as they appear in column names, mapped to toeid's unit names.
-_UNIT_WORDS: dict[str, tuple[str, str]] = {
-    "s": ("time", "s"),
-    "sec": ("time", "s"),
-    "secs": ("time", "s"),
-    "second": ("time", "s"),
-    "seconds": ("time", "s"),
-    "ms": ("time", "ms"),
-    "msec": ("time", "ms"),
-    "millis": ("time", "ms"),
-    "us": ("time", "us"),
-    "usec": ("time", "us"),
-    "µs": ("time", "us"),
-    "micros": ("time", "us"),
-    "rad": ("angle", "rad"),
-    "radian": ("angle", "rad"),
-    "radians": ("angle", "rad"),
-    "deg": ("angle", "deg"),
-    "degree": ("angle", "deg"),
-    "degrees": ("angle", "deg"),
-    "counts": ("angle", "counts"),
-    "count": ("angle", "counts"),
-    "cnt": ("angle", "counts"),
-    "ticks": ("angle", "counts"),
-    "enc": ("angle", "counts"),
-    "rad/s": ("velocity", "rad/s"),
-    "rad/sec": ("velocity", "rad/s"),
-    "rads": ("velocity", "rad/s"),
-    "deg/s": ("velocity", "deg/s"),
-    "deg/sec": ("velocity", "deg/s"),
-    "rpm": ("velocity", "rpm"),
-    "a": ("current", "A"),
-    "amp": ("current", "A"),
-    "amps": ("current", "A"),
-    "ampere": ("current", "A"),
-    "ma": ("current", "mA"),
-    "milliamp": ("current", "mA"),
-    "units": ("current", "raw"),
-    "raw": ("current", "raw"),
-    "digits": ("current", "raw"),
-}
-_VELOCITY_SCALE = {"rad/s": 1.0, "deg/s": math.pi / 180.0, "rpm": 2.0 * math.pi / 60.0}
-
-# Base words (unit removed, lower case) that name each quantity.
-_NAMES: dict[str, tuple[str, ...]] = {
-    "time": ("t", "time", "timestamp", "stamp", "times", "elapsed", "sec", "seconds"),
-    "angle": ("theta", "angle", "pos", "position", "q", "joint", "joint_pos", "encoder", "enc"),
-    "velocity": ("speed", "velocity", "vel", "omega", "qd", "dq", "theta_dot", "joint_vel"),
-    "current": ("i", "current", "cur", "amps", "iq", "i_q", "motor_current", "curr"),
-    "trial": ("trial", "run", "experiment", "trial_id"),
-}
 
 
 @dataclass(frozen=True)
@@ -160,52 +113,6 @@ class BenchTrial:
         return float(self.t[-1] - self.t[0])
 
 
-def _split_unit(name: str) -> tuple[str, str | None]:
-    """Split ``"Time (sec)"`` → ``("time", "sec")``, ``"joint_deg"`` → ``("joint", "deg")``."""
-    text = name.strip().lower()
-    m = re.match(r"^(.*?)\s*[\(\[\{]\s*([^\)\]\}]*)\s*[\)\]\}]\s*$", text)
-    if m:
-        return m.group(1).strip(" _-"), m.group(2).strip()
-    m = re.match(r"^(.*?)[\s_\-\.]+([a-zµ/]+)$", text)
-    if m and m.group(2) in _UNIT_WORDS:
-        return m.group(1).strip(" _-"), m.group(2)
-    return text, None
-
-
-def _classify(name: str) -> tuple[str | None, str | None]:
-    """Return (quantity, unit) a column name stands for, or (None, None)."""
-    base, unit_word = _split_unit(name)
-    unit = _UNIT_WORDS.get(unit_word) if unit_word else None
-    for quantity, words in _NAMES.items():
-        if base in words:
-            if unit is not None and unit[0] != quantity:
-                # "pos (rad/s)" is a velocity; "speed (rad/s)" agrees. Trust the unit.
-                if quantity in ("angle", "velocity") and unit[0] in ("angle", "velocity"):
-                    return unit[0], unit[1]
-                return quantity, None
-            return quantity, unit[1] if unit else None
-    if base == "" and unit is not None:  # a bare unit as the name, e.g. "ms"
-        return unit[0], unit[1]
-    if unit is not None and unit[0] in ("time", "current") and base in ("", "value"):
-        return unit[0], unit[1]
-    return None, None
-
-
-def _is_index_column(name: str, values: pd.Series) -> bool:
-    low = name.strip().lower()
-    return low == "" or low.startswith("unnamed:") or low in ("index", "idx", "row", "sample")
-
-
-def _looks_numeric(cells: list[str]) -> bool:
-    try:
-        for c in cells:
-            if c.strip():
-                float(c)
-    except ValueError:
-        return False
-    return True
-
-
 def _read_table(path: Path) -> tuple[pd.DataFrame, bool]:
     """Read a delimited file; return the table and whether it had a header row."""
     import pandas as pd
@@ -225,7 +132,7 @@ def _read_table(path: Path) -> tuple[pd.DataFrame, bool]:
     if first.count(sep) == 0:
         sep = ","
     cells = re.split(r"\s+", first.strip()) if sep == " " else first.rstrip("\r\n").split(sep)
-    header = not _looks_numeric(cells)
+    header = not looks_numeric(cells)
     try:
         frame = pd.read_csv(
             path,
@@ -263,15 +170,15 @@ def _pick(
                     + ", ".join(repr(n) for n in names)
                 )
             col = matches[0]
-        unit = _classify(str(col))[1] if header else None
+        unit = classify_column(str(col))[1] if header else None
         return str(col), unit
     if not header:
         return None, None
     found = [
         (str(c), u)
         for c in frame.columns
-        if not _is_index_column(str(c), frame[c])
-        for q, u in [_classify(str(c))]
+        if not is_index_column(str(c))
+        for q, u in [classify_column(str(c))]
         if q == quantity
     ]
     if len(found) > 1:
@@ -363,7 +270,7 @@ def read_bench_log(
     angle_unit = spec.angle_unit or picked["angle"][1] or "rad"
     current_unit = spec.current_unit or picked["current"][1] or "A"
     velocity_unit = picked["velocity"][1] or ("deg/s" if spec.angle_unit == "deg" else "rad/s")
-    if time_unit not in _TIME_SCALE:
+    if time_unit not in TIME_SCALE:
         raise DataError(f"{p}: time column unit '{time_unit}' is not a time; pass --time-unit")
     if angle_unit == "counts" and spec.counts_per_rev is None:
         raise ParameterError(f"{p}: the angle column is in encoder counts; pass --counts-per-rev N")
@@ -381,8 +288,8 @@ def read_bench_log(
         notes.append(msg)
         log.info(msg)  # carried into the fit's warnings
 
-    t = data["time"] * _TIME_SCALE[time_unit]
-    current = data["current"] * _CURRENT_SCALE[current_unit]
+    t = data["time"] * TIME_SCALE[time_unit]
+    current = data["current"] * CURRENT_SCALE[current_unit]
     angle = None
     if "angle" in data:
         scale = {"rad": 1.0, "deg": math.pi / 180.0}.get(angle_unit)
@@ -391,7 +298,7 @@ def read_bench_log(
         angle = data["angle"] * scale
     velocity = None
     if "velocity" in data:
-        velocity = data["velocity"] * _VELOCITY_SCALE.get(velocity_unit, 1.0)
+        velocity = data["velocity"] * VELOCITY_SCALE.get(velocity_unit, 1.0)
 
     trial_ids: NDArray[Any]
     if "trial" in used:

@@ -1,0 +1,153 @@
+"""Ordinary least squares for Eq. 12 via per-trial normal-equation sums.
+
+Summing each trial's AᵀA and Aᵀy once makes the per-trial, pooled and leave-one-out
+fits cheap. Columns are scaled to unit norm before solving, which keeps the normal
+equations well conditioned and makes the reported condition number scale-free.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from toeid.errors import IdentificationError
+
+__all__ = ["Part", "Solution", "correlations", "lag1", "part_of", "solve_parts", "solve_rows"]
+
+DEPENDENT_CONDITION = 1e7
+
+
+@dataclass(frozen=True)
+class Solution:
+    """A least-squares solution over one or more parts.
+
+    Attributes:
+        params: (p,) parameters.
+        sd: (p,) covariance-based sd, σ²(AᵀA)⁻¹ with σ² = RSS/(n − p).
+        cov: (p, p) covariance.
+        residuals: One residual array per part (trial).
+        rms_current: RMS of the fitted current over all rows.
+        condition: 2-norm condition number of the regressor with unit-norm columns.
+    """
+
+    params: NDArray[np.float64]
+    sd: NDArray[np.float64]
+    cov: NDArray[np.float64]
+    residuals: tuple[NDArray[np.float64], ...]  # one array per part (trial)
+    rms_current: float
+    condition: float
+
+    @property
+    def nrmse(self) -> float:
+        """RMS(residual) / RMS(filtered current) over all rows used."""
+        r = np.concatenate(self.residuals)
+        rms = float(np.sqrt(np.mean(r**2)))
+        return rms / self.rms_current if self.rms_current > 0 else math.nan
+
+
+@dataclass(frozen=True)
+class Part:
+    """One trial's rows kept by the dead zone, with their normal-equation sums."""
+
+    a: NDArray[np.float64]
+    y: NDArray[np.float64]
+    gram: NDArray[np.float64]
+    rhs: NDArray[np.float64]
+
+
+def part_of(a: NDArray[np.float64], y: NDArray[np.float64]) -> Part:
+    """Rows (n, p) and current (n,) with their sums AᵀA and Aᵀy."""
+    return Part(a=a, y=y, gram=a.T @ a, rhs=a.T @ y)
+
+
+def solve_parts(parts: Sequence[Part], names: Sequence[str]) -> Solution:
+    """Least squares over the stacked parts via column-scaled normal equations.
+
+    Summing per-trial AᵀA and Aᵀy makes the pooled, per-trial and leave-one-out fits
+    cheap; scaling the columns to unit norm keeps the normal equations well conditioned
+    (the squared condition number of the scaled regressor stays small for any
+    informative bench motion, and is reported).
+    """
+    n = sum(p.y.size for p in parts)
+    k = len(names)
+    if n <= k:
+        raise IdentificationError(
+            f"only {n} usable samples for {k} parameters; log more motion or lower --dead-zone"
+        )
+    gram = np.sum([p.gram for p in parts], axis=0)
+    rhs = np.sum([p.rhs for p in parts], axis=0)
+    diag = np.diag(gram).copy()
+    if np.any(diag <= 0):
+        bad = names[int(np.flatnonzero(diag <= 0)[0])]
+        raise IdentificationError(
+            f"the regressor column of {bad} is zero: the motion does not excite it"
+        )
+    norms = np.sqrt(diag)
+    scaled = gram / np.outer(norms, norms)
+    eig = np.linalg.eigvalsh(scaled)
+    condition = float(np.sqrt(eig[-1] / eig[0])) if eig[0] > 0 else math.inf
+    if not condition < DEPENDENT_CONDITION:
+        raise IdentificationError(
+            f"the regressor columns {', '.join(names)} are linearly dependent (condition "
+            f"number {condition:.3g}); the motion cannot identify them all: excite more, or "
+            "drop --offset / --asymmetric"
+        )
+    inv = np.linalg.inv(scaled)
+    params = (inv @ (rhs / norms)) / norms
+    residuals = tuple(p.y - p.a @ params for p in parts)
+    rss = float(sum(r @ r for r in residuals))
+    cov = rss / (n - k) * inv / np.outer(norms, norms)
+    yy = float(sum(p.y @ p.y for p in parts))
+    return Solution(
+        params=params,
+        sd=np.sqrt(np.clip(np.diag(cov), 0, None)),
+        cov=cov,
+        residuals=residuals,
+        rms_current=math.sqrt(yy / n),
+        condition=condition,
+    )
+
+
+def solve_rows(
+    a: NDArray[np.float64], y: NDArray[np.float64], names: Sequence[str]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], float]:
+    """Ordinary least squares with covariance and a scale-free condition number.
+
+    Args:
+        a: (n, p) regressor.
+        y: (n,) measured (filtered) current.
+        names: The p parameter names, for error messages.
+
+    Returns:
+        Parameters (p,), their covariance σ²(AᵀA)⁻¹ (p, p) with σ² = RSS/(n − p),
+        residuals (n,), and the 2-norm condition number of ``a`` with unit-norm columns.
+
+    Raises:
+        IdentificationError: Fewer rows than parameters, a zero or dependent column.
+    """
+    sol = solve_parts([part_of(a, y)], names)
+    return sol.params, sol.cov, sol.residuals[0], sol.condition
+
+
+def lag1(r: NDArray[np.float64]) -> float:
+    """Lag-1 autocorrelation of a residual series (NaN if undefined)."""
+    if r.size < 3:
+        return math.nan
+    r = r - r.mean()
+    den = float(r @ r)
+    return float(r[:-1] @ r[1:]) / den if den > 0 else math.nan
+
+
+def correlations(cov: NDArray[np.float64], names: Sequence[str]) -> dict[str, float]:
+    """Pairwise correlations of the estimates, keyed ``"J~C"`` etc."""
+    d = np.sqrt(np.clip(np.diag(cov), 1e-300, None))
+    corr = cov / np.outer(d, d)
+    out: dict[str, float] = {}
+    for i in range(len(names)):
+        for j in range(i + 1, len(names)):
+            out[f"{names[i]}~{names[j]}"] = float(corr[i, j])
+    return out
