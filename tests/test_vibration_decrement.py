@@ -31,7 +31,7 @@ def test_eq1_on_exact_peaks_returns_the_paper_values():
     t = period * np.arange(n + 1)
     value = 0.17 * np.exp(-delta * np.arange(n + 1))
     ext = Extrema(t, value, np.ones(n + 1, dtype=np.int64))
-    d = log_decrement(ext, side=1, stop_ratio=0.0)
+    d = log_decrement(ext, side=1, n_cycles=5)
     assert d.n_cycles == n
     assert d.omega_n == pytest.approx(WN, rel=1e-12)
     assert d.zeta == pytest.approx(ZETA, rel=1e-12)
@@ -73,8 +73,8 @@ def test_absolute_angle_biases_the_decrement_but_identify_removes_the_rest_angle
     rest = math.radians(2.0)
     t, theta = free_decay_signal(240, rest_angle=rest, hold=0.0, phase_offset=0.0)
     period = 2 * math.pi / WN
-    wrong = log_decrement(find_extrema(t, theta, period=period), side=1, stop_ratio=0.0)
-    right = log_decrement(find_extrema(t, theta - rest, period=period), side=1, stop_ratio=0.0)
+    wrong = log_decrement(find_extrema(t, theta, period=period), side=1, n_cycles=10)
+    right = log_decrement(find_extrema(t, theta - rest, period=period), side=1, n_cycles=10)
     assert wrong.zeta < 0.85 * ZETA
     assert right.zeta == pytest.approx(ZETA, rel=0.01)
     ident = identify_toe(*free_decay_signal(240, rest_angle=rest, noise=1e-4, rng=1), inertia=J)

@@ -119,28 +119,30 @@ class LogDecrement:
         return asdict(self)
 
 
-#: Stop the decrement at the first peak below this fraction of the first one: with noise
-#: on both end peaks, var(δ) ∝ (1 + e^(2nδ))/n² is smallest near n·δ ≈ 1.1.
-STOP_RATIO = math.exp(-1.1)
+#: Target n·δ of the automatic choice of n: with noise on both end peaks,
+#: var(δ) ∝ (1 + e^(2nδ))/n² is smallest near n·δ ≈ 1.1 (last peak ≈ first/3).
+TARGET_DECAY = 1.1
 
 
 def log_decrement(
-    extrema: Extrema, *, side: int, min_amplitude: float = 0.0, stop_ratio: float = STOP_RATIO
+    extrema: Extrema, *, side: int, min_amplitude: float = 0.0, n_cycles: int | None = None
 ) -> LogDecrement:
     """Evaluate Eq. 1 of the paper on the peaks of one side.
 
         T = (tn − t0)/n,  δ = ln(θ(t0)/θ(tn))/n,
         ωn = √(4π² + δ²)/T,  ζ = δ/√(4π² + δ²)
 
-    The peaks are taken from the first one on ``side`` to the last one that is still
-    above ``min_amplitude`` and above ``stop_ratio`` times the first (peaks lower down are
-    biased upwards by noise); θ must already be relative to the rest angle.
+    θ must already be relative to the rest angle. Only peaks above ``min_amplitude``
+    count. By default n is chosen so that n·δ ≈ 1.1, where the decrement is least noisy,
+    with δ from a weighted straight-line fit of ln(peak) over all usable peaks; choosing
+    n from that fit rather than stopping at the first peak below a threshold avoids
+    picking end peaks that noise happened to lift.
 
     Args:
         extrema: Refined extrema from :func:`find_extrema`.
         side: +1 to use maxima, −1 to use minima.
         min_amplitude: Peaks at or below this (signal unit) are noise and not used.
-        stop_ratio: Last peak used is the last one above this fraction of the first.
+        n_cycles: Use exactly this many cycles (capped by the usable peaks).
 
     Returns:
         The decrement block.
@@ -152,8 +154,7 @@ def log_decrement(
     tp = extrema.t[mask]
     xp = side * extrema.value[mask]
     keep = 0
-    floor = max(min_amplitude, stop_ratio * xp[0]) if xp.size else min_amplitude
-    while keep < xp.size and (xp[keep] > floor or (keep < 2 and xp[keep] > min_amplitude)):
+    while keep < xp.size and xp[keep] > min_amplitude:
         keep += 1
     tp, xp = tp[:keep], xp[:keep]
     if xp.size < 2:
@@ -161,6 +162,12 @@ def log_decrement(
             f"log decrement needs two peaks above the noise ({min_amplitude:.3g}); found "
             f"{xp.size}; the clip holds less than one full cycle of free decay"
         )
+    if n_cycles is None:
+        k = np.arange(xp.size)
+        slope = -np.polyfit(k, np.log(xp), 1, w=xp)[0] if xp.size > 2 else 0.0
+        n_cycles = round(TARGET_DECAY / slope) if slope > 0 else xp.size - 1
+    n_cycles = int(min(max(n_cycles, 1), xp.size - 1))
+    tp, xp = tp[: n_cycles + 1], xp[: n_cycles + 1]
     n = xp.size - 1
     period = float(tp[-1] - tp[0]) / n
     delta = math.log(xp[0] / xp[-1]) / n

@@ -230,6 +230,11 @@ class ToeIdentification:
                     f"  Coulomb friction  F/K = {self._fmt_amp(self.coulomb.friction)} "
                     "(pass --lever to turn it into a torque)"
                 )
+        if self.quantity == "displacement":
+            lines.append(
+                "  displacement signal: ωn, ζ, K and C need no angle; amplitudes and friction "
+                "are in px (pass --lever, or --pivot, for an angle)"
+            )
         if self.quantity == "angle" and self.rest_angle_known:
             lines.append(
                 f"  rest angle {math.degrees(fit.theta_eq):.3f}° (removed), "
@@ -245,8 +250,8 @@ class ToeIdentification:
             lines.append("  log decrement (Eq. 1): not available (fewer than two clean peaks)")
         lines.append(
             f"  R² = {fit.r_squared:.4f}, residual sd {self._fmt_amp(fit.residual_sd)} "
-            "(R² ≈ 0.97 is what noise alone leaves on a perfect model with 0.5° on a 10° "
-            "decay; it cannot tell viscous from Coulomb damping)"
+            "(a perfect model scores only ≈ 0.97 with 0.5° noise on a 10° decay, and R² "
+            "cannot tell viscous from Coulomb damping)"
         )
         diag = self.diagnosis
         if self.coulomb is not None:
