@@ -127,7 +127,8 @@ def _open(path: Path) -> Any:
     if not container.streams.video:
         container.close()
         raise VideoError(
-            f"{str(path)!r} has no video stream; pass the video file itself, not an audio file"
+            f"{str(path)!r} has no video stream (or not a single frame); "
+            "pass the video file itself, not an audio file or an empty recording"
         )
     return container
 
@@ -228,6 +229,7 @@ def build_timebase(
     pts: NDArray[np.float64] | None,
     *,
     indices: NDArray[np.int64],
+    keep: NDArray[np.bool_] | None = None,
     nominal_fps: float,
     fps: float | None,
     duplicated: tuple[int, ...],
@@ -237,9 +239,11 @@ def build_timebase(
     """Choose the frame times and describe them.
 
     Args:
-        pts: (N,) presentation times [s] of the frames kept (duplicates removed),
-            relative to the clip's first frame, or None when the container has none.
-        indices: (N,) decoded frame indices of the frames kept.
+        pts: (N,) presentation times [s] of the frames used, relative to the clip's
+            first frame, or None when the container has none.
+        indices: (N,) decoded frame indices of the frames used.
+        keep: (N,) False for duplicates to leave out of the returned times (their
+            slots still count as frames when looking for gaps).
         nominal_fps: Rate the container claims [1/s].
         fps: User override of the capture rate [1/s] (slow-motion clips), or None.
         duplicated: Decoded indices removed as duplicates.
@@ -247,8 +251,8 @@ def build_timebase(
         decoded_frames: Frames decoded.
 
     Returns:
-        The time base, the (N,) frame times [s] (clip time: the first decoded
-        frame is at 0), and warnings.
+        The time base, the frame times [s] of the kept frames (clip time: the first
+        decoded frame is at 0), and warnings.
 
     Raises:
         ParameterError: ``fps`` is not positive.
@@ -266,7 +270,7 @@ def build_timebase(
                 "ignoring the timestamps and using the frame rate"
             )
             usable = False
-    n = int(indices.size)
+    n = int(indices.size) if keep is None else int(np.sum(keep))
     if usable and pts is not None:
         t = pts.astype(np.float64)
         source = "pts"
@@ -335,4 +339,5 @@ def build_timebase(
         decoded_frames=int(decoded_frames),
         interval_spread=spread,
     )
-    return tb, t.astype(np.float64), warnings
+    out = t if keep is None else t[keep]
+    return tb, out.astype(np.float64), warnings

@@ -48,7 +48,9 @@ class Follower:
     blur: float = 0.0
     mass_ref: float = 0.0
     peak_ref: float = 0.0
+    bg_ref: float | None = None
     missed: int = 0
+    _saved: tuple[float, ...] = ()
     xs: list[float] = field(default_factory=list)
     ys: list[float] = field(default_factory=list)
     covs: list[tuple[float, float, float]] = field(default_factory=list)
@@ -61,8 +63,11 @@ class Follower:
     def window(self) -> tuple[float, float, int]:
         """Predicted centre [px] and the search half-size [px]."""
         gap = self.missed + 1
-        px = self.x + self.vx * gap
-        py = self.y + self.vy * gap
+        # Quadratic extrapolation while followed; constant velocity across a loss.
+        acc = 1.0 if self.missed == 0 else 0.0
+        reach = min(gap, 2)  # a hidden marker does not keep flying off: search around it
+        px = self.x + self.vx * reach + self.ax * acc
+        py = self.y + self.vy * reach + self.ay * acc
         speed = math.hypot(self.vx, self.vy)
         acc = math.hypot(self.ax, self.ay)
         half = 2.0 * (self.radius + self.blur / 2) + 4 + 0.75 * speed + 1.5 * acc
@@ -123,7 +128,9 @@ class Follower:
         import cv2
 
         arr = crop.astype(np.float32)
-        bg = float(np.median(arr))
+        # The link's own level next to the marker, not the window median: the
+        # window may hold more background than link.
+        bg = self.bg_ref if self.bg_ref is not None else float(np.median(arr))
         con = (arr - bg) * self.sign
         thr = 0.5 * (self.peak_ref if self.peak_ref > 0 else self.blob.contrast)
         mask = (con > thr).astype(np.uint8)
@@ -147,7 +154,23 @@ class Follower:
                 best, best_d = cand, d
         return best
 
+    def reject_last(self) -> None:
+        """Undo the last location (it was another follower's marker): count a miss."""
+        if not self._saved or not self.xs or math.isnan(self.xs[-1]):
+            return
+        self.x, self.y, self.vx, self.vy, self.ax, self.ay, self.blur, m = self._saved
+        self.missed = int(m) + 1
+        self.xs[-1] = math.nan
+        self.ys[-1] = math.nan
+        self.covs[-1] = (math.nan, math.nan, math.nan)
+
+    @property
+    def reacquired(self) -> bool:
+        """True when the last frame ended a loss."""
+        return bool(self._saved) and self._saved[-1] > 0 and self.missed == 0
+
     def _record(self, c: Centroid | None) -> None:
+        self._saved = (self.x, self.y, self.vx, self.vy, self.ax, self.ay, self.blur, self.missed)
         if c is None:
             self.missed += 1
             self.xs.append(math.nan)
@@ -164,6 +187,7 @@ class Follower:
         a = 0.1 if self.mass_ref > 0 else 1.0
         self.mass_ref += a * (c.mass - self.mass_ref)
         self.peak_ref += a * (c.peak - self.peak_ref)
+        self.bg_ref = c.background
         cxx, cyy, cxy = c.cov
         tr, det = cxx + cyy, cxx * cyy - cxy * cxy
         lam_diff = math.sqrt(max(tr * tr / 4 - det, 0.0)) * 2
@@ -171,6 +195,10 @@ class Follower:
         self.xs.append(c.x)
         self.ys.append(c.y)
         self.covs.append(c.cov)
+
+    def coverage(self) -> float:
+        """Fraction of processed frames where the marker was located."""
+        return float(np.isfinite(np.asarray(self.xs)).mean()) if self.xs else 0.0
 
     def motion(self) -> float:
         """Robust motion range so far [px] (2nd to 98th percentile, larger axis)."""

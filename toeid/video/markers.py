@@ -153,7 +153,8 @@ class Blob:
 def _contrast_image(gray: NDArray[np.uint8], polarity: str, kernel: int) -> NDArray[np.uint8]:
     import cv2
 
-    se = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (kernel, kernel))
+    # A square element: separable, so the cost does not grow with its size.
+    se = cv2.getStructuringElement(cv2.MORPH_RECT, (kernel, kernel))
     op = cv2.MORPH_BLACKHAT if polarity == "dark" else cv2.MORPH_TOPHAT
     out = cv2.morphologyEx(gray, op, se)
     return np.asarray(out, dtype=np.uint8)
@@ -210,7 +211,8 @@ def find_blobs(
             continue
         aspect = max(bw, bh) / max(1, min(bw, bh))
         fill = area / float(bw * bh)
-        if aspect > 2.5 or fill < 0.45 or (fill > 0.92 and area > 30):
+        roundness = area / (np.pi * (max(bw, bh) / 2.0) ** 2)
+        if aspect > 2.5 or fill < 0.45 or roundness < 0.6 or (fill > 0.92 and area > 30):
             continue  # elongated, ragged, or a filled rectangle (label, screw slot)
         sub = con[y0 : y0 + bh, x0 : x0 + bw]
         contrast = float(sub[labels[y0 : y0 + bh, x0 : x0 + bw] == k].max())
@@ -227,7 +229,7 @@ def find_blobs(
                 radius=float(np.sqrt(area_half / np.pi)),
                 extent=side / 2.0,
                 contrast=contrast,
-                roundness=float(min(1.0, area / (np.pi * (side / 2.0) ** 2))),
+                roundness=float(min(1.0, roundness)),
                 polarity=polarity,
             )
         )
@@ -307,6 +309,7 @@ def locate(
     h = int(np.ceil(r_out))
     gx, gy = _grid(h)
     result: Centroid | None = None
+    bg: float | None = None
     for _ in range(iterations):
         ix, iy = round(x), round(y)
         if ix - h < x0b or iy - h < y0b or ix + h + 1 > x1b or iy + h + 1 > y1b:
@@ -316,8 +319,10 @@ def locate(
         dy = gy - np.float32(y - iy)
         d2 = dx * dx + dy * dy
         inner = d2 <= r_in * r_in
-        ring = ~inner & (d2 <= r_out * r_out)
-        bg = float(np.median(patch[ring]))
+        if bg is None:  # the background hardly changes between passes
+            ring = patch[~inner & (d2 <= r_out * r_out)]
+            k = ring.size // 2
+            bg = float(np.partition(ring, k)[k])
         wgt = (patch - np.float32(bg)) * np.float32(sign)
         wgt[~inner] = 0.0
         np.maximum(wgt, 0.0, out=wgt)

@@ -26,7 +26,7 @@ def bridge_gaps(
     max_gap: int,
     hint: str,
 ) -> tuple[NDArray[np.float64], NDArray[np.bool_], slice, list[str]]:
-    """Fill short dropouts by a local cubic in time; fail on long ones.
+    """Fill short dropouts by a cubic through two samples each side; fail on long ones.
 
     Losses at the very start or end of the track are trimmed rather than
     extrapolated.
@@ -75,8 +75,8 @@ def bridge_gaps(
                     frame_range=(int(frames[a]), int(frames[b])),
                 )
             ok = ~np.isnan(pos[:, m, 0])
-            before = np.flatnonzero(ok[:a])[-4:]
-            after = a + np.flatnonzero(ok[a:])[:4]
+            before = np.flatnonzero(ok[:a])[-2:]
+            after = a + np.flatnonzero(ok[a:])[:2]
             nb = np.concatenate([before, after])
             deg = min(3, nb.size - 1)
             tt = t[nb] - t[a]

@@ -5,8 +5,9 @@ rings down as a viscously damped oscillator about a nonzero rest angle. Two roun
 markers on the link are rendered by supersampling (exact pixel coverage to 1/ss²),
 so centroids can be checked to a few hundredths of a pixel; motion blur is the
 average over sub-exposures. Clips are encoded with PyAV (libx264 as phones write
-it, or lossless codecs), with optional variable frame rate, repeated (duplicated)
-and missing (dropped) frames, slow-motion playback rates and occlusions.
+it, or with lossless luma), with optional variable frame rate, repeated (duplicated)
+and missing (dropped) frames, slow-motion playback rates and occlusions. Time
+stamps are written on a 1/90000 s clock.
 
 Image coordinates: pixel centres at integer (x, y), x to the right, y down. The
 ground-truth angle is counter-clockwise as seen, of the line from marker 1 (near
@@ -28,7 +29,7 @@ from toeid.errors import ParameterError
 
 __all__ = ["free_decay_angle", "make_vibration_clip"]
 
-_CODECS = ("h264", "h264-lossless", "ffv1")
+_CODECS = ("h264", "h264-lossless")
 _RGB = {
     "red": (220, 40, 40),
     "green": (40, 190, 60),
@@ -183,9 +184,8 @@ class _Scene:
             bcov = _disk_coverage(np.array([bx]), np.array([by]), radius, 0, 0, w, h, 2)
             self.base = self.base * (1 - bcov[..., None]) + self.mark_rgb * bcov[..., None]
             self.distractors.append((float(bx), float(by), "blob"))
-        # Rows the link can reach: everything else is static and drawn once.
-        reach = self.link_len + self.link_width
-        self.band = (max(0, int(py - reach)), min(h, int(py + reach) + 1))
+        fa = self.foot_alpha[..., None]
+        self.still = self.base * (1 - fa) + self.foot_rgb * fa  # the scene without the link
 
     def _stamp(self, x: float, y: float, r: float, rgb: NDArray[np.float32]) -> None:
         x0, y0 = int(x - r - 2), int(y - r - 2)
@@ -202,38 +202,55 @@ class _Scene:
         d = self.dist[k]
         return px + d * np.cos(theta), py - d * np.sin(theta)
 
+    def _link_box(self, thetas: NDArray[np.float64]) -> tuple[int, int, int, int]:
+        """Pixel box (x0, y0, x1, y1) holding the link at all ``thetas``."""
+        px, py = self.pivot
+        xs, ys = [], []
+        for th in (thetas.min(), thetas.max()):
+            c, s = math.cos(th), -math.sin(th)
+            for u in (-self.link_back, self.link_len):
+                for v in (-self.link_width / 2, self.link_width / 2):
+                    xs.append(px + u * c - v * s)
+                    ys.append(py + u * s + v * c)
+        x0, y0 = max(0, math.floor(min(xs)) - 2), max(0, math.floor(min(ys)) - 2)
+        x1, y1 = min(self.w, math.ceil(max(xs)) + 3), min(self.h, math.ceil(max(ys)) + 3)
+        return x0, y0, x1, y1
+
     def render(self, thetas: NDArray[np.float64], hidden: set[int], ss: int) -> NDArray[np.float32]:
-        """Draw one frame averaged over the sub-exposure angles ``thetas`` [rad]."""
-        y0, y1 = self.band
-        img = self.base.copy()
-        region = img[y0:y1]
-        ys, xs = np.mgrid[y0:y1, 0 : self.w].astype(np.float32)
+        """Draw one frame averaged over the sub-exposure angles ``thetas`` [rad].
+
+        Only the box the link sweeps is redrawn; the rest is the static scene.
+        """
+        x0, y0, x1, y1 = self._link_box(thetas)
+        img = self.still.copy()
+        region = self.base[y0:y1, x0:x1].copy()
+        ys, xs = np.mgrid[y0:y1, x0:x1].astype(np.float32)
         px, py = self.pivot
         alpha = np.zeros(xs.shape, np.float32)
-        for th in thetas[:: max(1, len(thetas) // 4)]:
+        steps = thetas[:: max(1, len(thetas) // 4)]
+        for th in steps:
             c, s = math.cos(th), -math.sin(th)
             u = (xs - px) * c + (ys - py) * s
             v = -(xs - px) * s + (ys - py) * c
-            a = _ramp(
+            alpha += _ramp(
                 np.minimum(
                     np.minimum(u + self.link_back, self.link_len - u),
                     self.link_width / 2 - np.abs(v),
                 )
             )
-            alpha += a
-        alpha /= len(thetas[:: max(1, len(thetas) // 4)])
+        alpha /= len(steps)
         region[:] = region * (1 - alpha[..., None]) + self.link_rgb * alpha[..., None]
         for k in (0, 1):
             if k in hidden:
                 continue
             mx, my = self.marker_xy(thetas, k)
-            x0, x1 = math.floor(mx.min() - self.r - 2), math.ceil(mx.max() + self.r + 2)
-            yy0, yy1 = math.floor(my.min() - self.r - 2), math.ceil(my.max() + self.r + 2)
-            cov = _disk_coverage(mx, my, self.r, x0, yy0, x1 - x0 + 1, yy1 - yy0 + 1, ss)
-            sl = img[yy0 : yy1 + 1, x0 : x1 + 1]
+            mx0, mx1 = math.floor(mx.min() - self.r - 2), math.ceil(mx.max() + self.r + 2)
+            my0, my1 = math.floor(my.min() - self.r - 2), math.ceil(my.max() + self.r + 2)
+            cov = _disk_coverage(mx, my, self.r, mx0, my0, mx1 - mx0 + 1, my1 - my0 + 1, ss)
+            sl = region[my0 - y0 : my1 + 1 - y0, mx0 - x0 : mx1 + 1 - x0]
             sl[:] = sl * (1 - cov[..., None]) + self.mark_rgb * cov[..., None]
-        fa = self.foot_alpha[y0:y1, :, None]
-        region[:] = region * (1 - fa) + self.foot_rgb[y0:y1] * fa
+        fa = self.foot_alpha[y0:y1, x0:x1, None]
+        img[y0:y1, x0:x1] = region * (1 - fa) + self.foot_rgb[y0:y1, x0:x1] * fa
         return img
 
 
@@ -244,17 +261,13 @@ def _encoder(
 
     container = av.open(os.fspath(path), "w")
     fr = Fraction(rate).limit_denominator(1001)
-    if codec == "ffv1":
-        stream = container.add_stream("ffv1", rate=fr)
-        stream.pix_fmt = "yuv444p"
+    stream = container.add_stream("libx264", rate=fr)
+    stream.pix_fmt = "yuv420p"
+    if codec == "h264-lossless":
+        stream.options = {"qp": "0", "preset": "ultrafast"}
     else:
-        stream = container.add_stream("libx264", rate=fr)
-        stream.pix_fmt = "yuv420p"
-        if codec == "h264-lossless":
-            stream.options = {"qp": "0", "preset": "ultrafast"}
-        else:
-            # Phone-like: High profile, B-frames, CRF rate control, 1 s GOP.
-            stream.options = {"crf": str(crf), "preset": "veryfast", "bf": "2", "g": str(int(rate))}
+        # Phone-like: High profile, B-frames, CRF rate control, 1 s GOP.
+        stream.options = {"crf": str(crf), "preset": "veryfast", "bf": "2", "g": str(int(rate))}
     stream.width, stream.height = size
     stream.time_base = Fraction(1, 90000)
     stream.codec_context.time_base = Fraction(1, 90000)
@@ -291,7 +304,7 @@ def make_vibration_clip(
     """Render and encode a free-vibration clip; return its ground truth.
 
     Args:
-        path: Output video (.mp4 for H.264, .mkv for ffv1).
+        path: Output video (.mp4 or .mov).
         omega_n: Natural frequency ωn [rad/s].
         zeta: Damping ratio ζ.
         fps: Capture rate [1/s] (30, 60, 120, 240 ...).
@@ -304,7 +317,7 @@ def make_vibration_clip(
         polarity: ``dark`` dots on a light link, ``light`` dots on a dark link, or
             ``color`` stickers (see ``color``).
         codec: ``h264`` (yuv420p, CRF, B-frames, as phones write it),
-            ``h264-lossless`` (qp 0: lossless luma) or ``ffv1`` (lossless, .mkv).
+            or ``h264-lossless`` (qp 0: lossless luma, chroma still 4:2:0).
         distractors: Add static look-alikes: screw heads and a sticker on the foot,
             a rectangular label, a round blob on the background.
         rng: Seed or generator for noise and timing jitter.

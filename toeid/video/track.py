@@ -199,14 +199,16 @@ def track_video(
         ParameterError: Bad option values.
     """
     spec = parse_marker(marker)
+    if fps is not None and not (np.isfinite(fps) and fps > 0):
+        raise ParameterError(f"--fps must be a positive frame rate, got {fps}; e.g. --fps 240")
+    if max_gap < 0:
+        raise ParameterError(f"max_gap must be >= 0 frames, got {max_gap}")
     p = Path(path)
     color = spec.mode == "color"
     followers: list[Follower] = []
     bounds = (0, 0, 0, 0)
     kept_idx: list[int] = []
     kept_pts: list[float | None] = []
-    dup_flags: list[bool] = []
-    prev_gray: NDArray[np.uint8] | None = None
     info = None
     n_decoded = 0
     expected = 0
@@ -242,13 +244,11 @@ def track_video(
                 continue
             followers = [Follower(blob=b, x=b.x, y=b.y, radius=b.radius) for b in blobs]
             first_index = fr.index
-        dup = prev_gray is not None and bool(np.array_equal(fr.gray[::4], prev_gray[::4]))
         for f in followers:
             f.step(fr.gray, fr.bgr, spec.hsv, bounds)
-        prev_gray = fr.gray
+        _resolve_conflicts(followers)
         kept_idx.append(fr.index)
         kept_pts.append(fr.time)
-        dup_flags.append(dup)
         n_kept = len(kept_idx)
         if not locked and n_kept % 32 == 0 and len(followers) > markers:
             followers, locked = _prune(followers, markers)
@@ -267,20 +267,14 @@ def track_video(
     pos = np.stack([np.stack([np.asarray(f.xs), np.asarray(f.ys)], axis=1) for f in chosen], axis=1)
     idx = np.asarray(kept_idx, dtype=np.int64)
     # A repeated frame while the markers move is a duplicate the camera inserted.
-    dflag = np.asarray(dup_flags)
-    dups = _duplicates(pos, dflag)
+    dups = _duplicates(pos)
     keep = ~dups
-    pos, idx = pos[keep], idx[keep]
-    covs = [np.asarray(f.covs)[keep] for f in chosen]
     has_pts = all(v is not None for v in kept_pts)
-    pts = (
-        np.asarray([v for v, k in zip(kept_pts, keep, strict=True) if k], dtype=np.float64)
-        if has_pts
-        else None
-    )
+    pts = np.asarray(kept_pts, dtype=np.float64) if has_pts else None
     tb, t, tb_warns = build_timebase(
         pts,
         indices=idx,
+        keep=keep,
         nominal_fps=info.nominal_fps,
         fps=fps,
         duplicated=tuple(int(i) for i in np.asarray(kept_idx)[dups]),
@@ -288,6 +282,8 @@ def track_video(
         decoded_frames=n_decoded if end is None else 0,
     )
     warns = tb_warns + warns
+    pos, idx = pos[keep], idx[keep]
+    covs = [np.asarray(f.covs)[keep] for f in chosen]
     pos, bridged, sl, gap_warns = bridge_gaps(pos, t, idx, max_gap=max_gap, hint=_hint(spec))
     warns += gap_warns
     t, idx, pos, bridged = t[sl], idx[sl], pos[sl], bridged[sl]
@@ -353,6 +349,23 @@ def _raise_not_found(blobs: list[Blob], markers: int, frame: int, spec: MarkerSp
     )
 
 
+def _resolve_conflicts(followers: list[Follower]) -> None:
+    """Two followers on one marker: the one that was lost (or predicted worse) lets go."""
+    n = len(followers)
+    for i in range(n):
+        a = followers[i]
+        if a.missed:
+            continue
+        for j in range(i + 1, n):
+            b = followers[j]
+            if b.missed or abs(a.x - b.x) + abs(a.y - b.y) > 2 * (a.radius + b.radius) + 2:
+                continue
+            if a.reacquired and not b.reacquired:
+                a.reject_last()
+                break
+            b.reject_last()
+
+
 def _prune(followers: list[Follower], markers: int) -> tuple[list[Follower], bool]:
     """Drop static look-alikes once enough candidates clearly move."""
     motion = [f.motion() for f in followers]
@@ -368,7 +381,8 @@ def _choose(
 ) -> tuple[list[Follower], list[str]]:
     """Pick the markers that move most; order them hinge-side first."""
     warns: list[str] = []
-    motion = np.array([f.motion() for f in followers])
+    # A follower that was mostly lost is not a marker, however far it wandered.
+    motion = np.array([f.motion() if f.coverage() >= 0.8 else 0.0 for f in followers])
     order = np.argsort(-motion, kind="stable")
     moving = [followers[i] for i in order if motion[i] > _MOVING_PX]
     if len(moving) < markers:
@@ -391,21 +405,44 @@ def _choose(
     return chosen, warns
 
 
-def _duplicates(pos: NDArray[np.float64], flags: NDArray[np.bool_]) -> NDArray[np.bool_]:
-    """Frames flagged as pixel repeats while a marker moves across them."""
-    dups = np.zeros(flags.size, dtype=bool)
-    n = flags.size
-    i = 1
-    while i < n:
-        if not flags[i]:
-            i += 1
-            continue
-        j = i
-        while j < n and flags[j]:
+def _duplicates(pos: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """Frames that repeat the previous image while the markers move.
+
+    A camera that misses a capture re-sends the last image with a new timestamp;
+    after lossy coding it is not bit-identical, but the markers stand still for one
+    frame in the middle of a motion and then jump twice as far in the same
+    direction. A turning point also stands still, but the motion reverses there.
+
+    Args:
+        pos: (N, M, 2) centroids [px].
+
+    Returns:
+        (N,) True for duplicated frames.
+    """
+    n = pos.shape[0]
+    flat = pos.reshape(n, -1)
+    dups = np.zeros(n, dtype=bool)
+    k_prev, k = 0, 1  # the last two kept frames before i
+    if n < 4:
+        return dups
+    for i in range(2, n - 1):
+        before = flat[k] - flat[k_prev]
+        here = flat[i] - flat[k]
+        nb = float(np.linalg.norm(before))
+        j = i + 1  # the next frame that moved (a run of repeats stands still)
+        while j < n - 1 and j - i < 4:
+            step = float(np.linalg.norm(flat[j] - flat[i]))
+            if np.isfinite(step) and step >= 0.15 * nb:
+                break
             j += 1
-        if j < n:
-            step = np.abs(pos[j] - pos[i - 1])
-            if np.nanmax(step) > 0.1 if np.isfinite(step).any() else False:
-                dups[i:j] = True
-        i = j
+        after = flat[j] - flat[i]
+        if (
+            np.isfinite(nb)
+            and nb > 0.3
+            and float(np.linalg.norm(here)) < 0.15 * nb
+            and float(np.dot(after, before)) > 0.5 * nb * nb
+        ):
+            dups[i] = True
+            continue
+        k_prev, k = k, i
     return dups

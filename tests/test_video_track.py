@@ -1,0 +1,164 @@
+"""Marker tracking on generated clips with known centroids and angles."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from toeid.errors import TrackingError
+from toeid.video import make_vibration_clip, track_video
+from toeid.video.markers import locate
+from toeid.video.synth import _disk_coverage
+
+FAST = dict(fps=120.0, duration=0.8, hold_s=0.15, rng=1)
+
+
+@pytest.fixture(scope="module")
+def clips(tmp_path_factory):
+    root = tmp_path_factory.mktemp("clips")
+    made = {}
+
+    def make(name, **kw):
+        if name not in made:
+            path = root / f"{name}.mp4"
+            made[name] = (path, make_vibration_clip(path, **{**FAST, **kw}))
+        return made[name]
+
+    return make
+
+
+def _err_px(track, truth):
+    return track.positions - truth["positions_px"][track.frame_index]
+
+
+@pytest.mark.parametrize("sign,level,marker", [(-1, 25.0, 215.0), (1, 245.0, 45.0)])
+def test_moment_centroid_is_sub_pixel_on_clean_renders(sign, level, marker):
+    # Supersampled disks at random sub-pixel centres on a flat link, no codec.
+    rng = np.random.default_rng(3)
+    errs = []
+    for _ in range(40):
+        cx, cy = 20 + rng.uniform(-0.5, 0.5), 20 + rng.uniform(-0.5, 0.5)
+        cov = _disk_coverage(np.array([cx]), np.array([cy]), 4.5, 0, 0, 41, 41, 8)
+        img = np.rint(marker * (1 - cov) + level * cov).astype(np.uint8)
+        c = locate(img, 20.0 + rng.uniform(-1, 1), 20.0 + rng.uniform(-1, 1), 4.5, sign=sign)
+        errs.append(math.hypot(c.x - cx, c.y - cy))
+    assert max(errs) <= 0.05
+    assert float(np.mean(errs)) <= 0.02
+
+
+def test_tracked_centroids_within_005_px_on_lossless_clip(clips):
+    path, truth = clips("lossless", codec="h264-lossless")
+    track = track_video(path)
+    err = _err_px(track, truth)
+    assert track.positions.shape == (truth["n_frames"], 2, 2)
+    assert float(np.sqrt(np.mean(err**2))) <= 0.05
+
+
+def test_angle_signal_follows_ground_truth_on_phone_h264(clips):
+    path, truth = clips("dark", noise=2.0)
+    track = track_video(path)
+    assert track.quantity == "angle"
+    err = track.signal - truth["angle_rad"][track.frame_index]
+    assert float(np.sqrt(np.mean(err**2))) < math.radians(0.06)
+    assert float(np.sqrt(np.mean(_err_px(track, truth) ** 2))) < 0.1
+    # The absolute angle is kept: while held it reads rest + release.
+    held = track.t < truth["hold_s"] - 0.01
+    expected = math.radians(truth["rest_angle_deg"] + truth["release_deg"])
+    assert abs(float(np.median(track.signal[held])) - expected) < math.radians(0.05)
+    # Marker 1 is the one near the hinge.
+    hinge = np.asarray(truth["pivot_px"])
+    d = np.linalg.norm(track.positions[0] - hinge, axis=1)
+    assert d[0] < d[1]
+
+
+def test_light_markers_on_dark_link_found_automatically(clips):
+    path, truth = clips("light", polarity="light", noise=2.0)
+    track = track_video(path)
+    assert track.source["marker_polarity"] == "light"
+    assert float(np.sqrt(np.mean(_err_px(track, truth) ** 2))) < 0.1
+
+
+@pytest.mark.parametrize("polarity,marker", [("dark", "auto"), ("color", "color:red")])
+def test_static_look_alikes_are_rejected(clips, polarity, marker):
+    path, truth = clips(f"distract_{polarity}", polarity=polarity, distractors=True, noise=2.0)
+    track = track_video(path, marker=marker)
+    assert track.source["candidates"] >= 2
+    assert float(np.max(np.abs(_err_px(track, truth)))) < 0.5
+    for x, y, _kind in truth["distractors"]:
+        assert np.min(np.hypot(track.positions[..., 0] - x, track.positions[..., 1] - y)) > 5
+
+
+def test_colour_given_as_hsv_range(clips):
+    path, truth = clips("green", polarity="color", color="green", distractors=True, noise=2.0)
+    track = track_video(path, marker="color:40-85,70-255,40-255")
+    assert float(np.max(np.abs(_err_px(track, truth)))) < 0.5
+
+
+def test_short_dropout_is_bridged(clips):
+    path, truth = clips("occluded", occlusions=((1, 50, 52),), noise=2.0)
+    track = track_video(path)
+    assert set(np.flatnonzero(track.bridged)) == {50, 51, 52}
+    err = track.signal - truth["angle_rad"][track.frame_index]
+    assert float(np.max(np.abs(err[track.bridged]))) < math.radians(1.0)
+    assert any("interpolated" in w for w in track.warnings)
+
+
+def test_long_loss_raises_with_frame_range(clips):
+    path, _ = clips("lost", occlusions=((1, 40, 60),), noise=2.0)
+    with pytest.raises(TrackingError, match="marker 2 lost from frame 40 to 60") as info:
+        track_video(path)
+    assert info.value.frame_range == (40, 60)
+    assert "--roi" in str(info.value)
+
+
+def test_one_marker_angle_about_pivot_and_displacement(clips):
+    path, truth = clips("one", occlusions=((0, 0, 95),), noise=2.0)
+    track = track_video(path, markers=1, pivot=truth["pivot_px"])
+    assert track.positions.shape[1] == 1 and track.quantity == "angle"
+    err = track.signal - truth["angle_rad"][track.frame_index]
+    assert float(np.sqrt(np.mean(err**2))) < math.radians(0.1)
+    disp = track_video(path, markers=1)
+    assert disp.quantity == "displacement"
+    # Displacement along the arc's chord direction: amplitude ≈ radius × angle swing.
+    swing = np.ptp(truth["angle_rad"]) * truth["marker_distance_px"][1]
+    assert abs(np.ptp(disp.signal) / swing - 1) < 0.05
+    assert "disp_px" in disp.to_frame().columns
+
+
+def test_motion_blur_is_estimated(clips):
+    path, truth = clips("blur", blur=0.8, noise=2.0)
+    track = track_video(path)
+    assert track.exposure_fraction == pytest.approx(0.8, abs=0.15)
+    assert track.exposure_blur_px == pytest.approx(0.82 * truth["blur_px"], rel=0.25)
+    sharp = track_video(clips("dark", noise=2.0)[0])
+    assert sharp.exposure_fraction is not None and sharp.exposure_fraction < 0.25
+
+
+def test_start_end_roi_and_progress(clips):
+    path, truth = clips("dark", noise=2.0)
+    calls = []
+    w, h = truth["size"]
+    track = track_video(
+        path,
+        start=0.2,
+        end=0.6,
+        roi=(w // 4, 0, 3 * w // 4, h),
+        progress=lambda d, n: calls.append((d, n)),
+    )
+    assert track.t[0] >= 0.2 - 1e-9 and track.t[-1] <= 0.6 + 1e-9
+    assert track.t.size == pytest.approx(0.4 * 120, abs=2)
+    assert calls and calls[-1][0] == calls[-1][1]
+    frame = track.to_frame()
+    assert list(frame.columns) == [
+        "frame",
+        "t_s",
+        "x1_px",
+        "y1_px",
+        "x2_px",
+        "y2_px",
+        "angle_rad",
+        "bridged",
+    ]
+    assert "tracked" in track.summary()
