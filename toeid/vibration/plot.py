@@ -78,13 +78,16 @@ def plot_identification(ident: ToeIdentification, path: str | os.PathLike[str]) 
 
     ax = axes[1]
     model = ident.coulomb.evaluate(ts) if ident.coulomb is not None else fit.evaluate(ts)
-    ax.plot(ts, (x[lo:hi] - model) * scale, ".", ms=3, color="C2")
+    resid = x[lo:hi] - model
+    lag1 = float(resid[1:] @ resid[:-1] / (resid @ resid)) if resid.size > 2 else 0.0
+    ax.plot(ts, resid * scale, ".", ms=3, color="C2")
     ax.axhline(0, color="k", lw=0.5)
     ax.set_xlabel("time [s]")
     ax.set_ylabel(f"residual [{unit}]")
+    which = "viscous + Coulomb" if ident.coulomb is not None else "viscous NLS"
     ax.set_title(
-        f"residual sd {fit.residual_sd * scale:.3g} {unit}, "
-        f"lag-1 autocorrelation {fit.residual_lag1:.2f}"
+        f"{which} residuals: sd {float(np.std(resid)) * scale:.3g} {unit}, "
+        f"lag-1 autocorrelation {lag1:.2f}"
     )
 
     ax = axes[2]
