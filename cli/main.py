@@ -8,6 +8,8 @@ import typer
 
 import toeid
 from toeid_cli import bench_fit as _bench_fit
+from toeid_cli import gait as _gait
+from toeid_cli import predict as _predict
 from toeid_cli import video as _video
 
 app = typer.Typer(
@@ -37,6 +39,8 @@ def _root(
 
 app.command("bench-fit")(_bench_fit.bench_fit)
 app.command("video")(_video.video)
+app.command("gait")(_gait.gait)
+app.command("predict")(_predict.predict)
 
 
 def main() -> None:

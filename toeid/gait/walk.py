@@ -22,7 +22,7 @@ from toeid.gait.plan import FootMotion, FootPoints, TaskPlan, plan_task_space
 from toeid.gait.toe import PivotMotion, ToeModel, ToeTrajectory, simulate_toe
 from toeid.robot import LEG_JOINTS, SIDES, Robot
 
-__all__ = ["JointTrajectory", "foot_points", "solve_walk"]
+__all__ = ["JointTrajectory", "foot_points", "solve_walk", "sweep_toe"]
 
 F64 = NDArray[np.float64]
 
@@ -267,3 +267,50 @@ def _joint_rates(
         i = int(np.flatnonzero(~np.isfinite(v).all(axis=1) | ~np.isfinite(a).all(axis=1))[0])
         raise KinematicsError(f"t = {t[i]:.4f} s: singular leg Jacobian", time=float(t[i]))
     return v, a
+
+
+def sweep_toe(
+    robot: Robot,
+    gait: GaitParams,
+    cases: list[tuple[float, float]],
+    *,
+    side: str = "r",
+    dt: float | None = None,
+) -> tuple[F64, dict[tuple[float, float], F64]]:
+    """Toe angle over a walk for several springs and dampers (the paper's Fig. 10).
+
+    Only the toe depends on K and C (the legs follow the plan), so this integrates
+    Eq. 9 for each case without re-solving the legs.
+
+    Args:
+        robot: A robot with toes.
+        gait: Gait parameters.
+        cases: (K [N·m/rad], C [N·m·s/rad]) pairs.
+        side: The foot.
+        dt: Sampling step [s]; ``None`` takes the gait file's.
+
+    Returns:
+        Times (N,) [s] and, per case, the URDF toe angle (N,) [rad].
+
+    Raises:
+        ModelError: The robot has rigid feet.
+    """
+    if not robot.toe_joints:
+        raise ModelError(f"robot {robot.name!r} has rigid feet; a toe sweep needs toe joints")
+    step = gait.dt if dt is None else dt
+    plan = plan_task_space(gait, foot_points(robot))
+    n = int(round(plan.duration / step)) + 1
+    t = np.arange(n) * step
+    f = plan.foot_motion(side, t)
+    jid = robot.model.getJointId(f"{side}_toe")
+    off = np.asarray(robot.model.jointPlacements[jid].translation)
+    pivot = _pivot_function(plan, side, (float(off[0]), float(off[2])))
+    at = _pivot_scalar(plan, side, off)
+    ground = np.isin(f.contact, ("sole", "toe"))
+    base = _toe_model(robot)
+    out: dict[tuple[float, float], F64] = {}
+    for k, c in cases:
+        model = ToeModel(**{**base.__dict__, "stiffness": k, "damping": c})
+        traj = simulate_toe(model, t, ground, pivot, at)
+        out[(k, c)] = -(traj.qt + f.pitch)
+    return t, out

@@ -1,0 +1,47 @@
+"""``toeid gait``: plan a walk, solve IK and toe angles, check ZMP stability."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from toeid_cli.common import handle_errors
+
+
+@handle_errors
+def gait(
+    out: Annotated[Path, typer.Option("-o", "--out", help="Output folder.")],
+    robot: Annotated[
+        Path | None, typer.Option("--robot", help="Robot file (toeid/robot/1); default: shipped.")
+    ] = None,
+    gait_file: Annotated[
+        Path | None, typer.Option("--gait", help="Gait file (toeid/gait/1); default: shipped.")
+    ] = None,
+    toe: Annotated[
+        Path | None, typer.Option("--toe", help="toe.yaml from `toeid video` (K, C).")
+    ] = None,
+    rigid_feet: Annotated[
+        bool, typer.Option("--rigid-feet", help="Lock the toe joints (no passive toes).")
+    ] = False,
+    dt: Annotated[
+        float | None, typer.Option("--dt", help="Sampling step [s]; default: the gait file's.")
+    ] = None,
+    no_plots: Annotated[bool, typer.Option("--no-plots", help="Write tables only.")] = False,
+) -> None:
+    """Plan a walk (Eqs. 2–7), solve IK and the toe angle (Eq. 9), check the ZMP (Eq. 8)."""
+    from toeid.gait import plan_walk, read_gait_file
+    from toeid.gait.output import write_gait_outputs
+    from toeid.io import atomic_output_dir
+    from toeid.params import read_toe_file
+    from toeid.robot import load_robot
+
+    toe_params = read_toe_file(toe).toe_joint if toe is not None else None
+    model = load_robot(robot, rigid_feet=rigid_feet, toe=toe_params)
+    params = read_gait_file(gait_file)
+    result = plan_walk(model, params, dt=dt)
+    with atomic_output_dir(out) as tmp:
+        write_gait_outputs(result, model, tmp, plots=not no_plots)
+    typer.echo(result.summary())
+    typer.echo(f"wrote {out}")
