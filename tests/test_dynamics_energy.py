@@ -86,7 +86,7 @@ def test_joint_work_equals_the_change_of_kinetic_plus_potential_energy():
     # cumulative work is ΔKE + ΔPE, up to the trapezoidal rule's O(dt²).
     rigid = load_robot(rigid_feet=True)
     gaps = []
-    for dt in (0.008, 0.004):
+    for dt in (0.004, 0.002):
         walk = _walk(rigid, dt=dt)
         gap, swing = _energy_deviation(rigid, walk, predict(rigid, walk))
         gaps.append(gap)

@@ -328,3 +328,22 @@ def test_rigid_feet_have_no_toe_state_and_options_are_checked(rigid, robot):
     with pytest.raises(ModelError, match="trajectory has nq"):
         solve_trajectory(dyn, _walk(robot))
     assert isinstance(dyn, ContactDynamics)
+
+
+@pytest.mark.parametrize("split", ["pinv", "zmp", "qp"])
+def test_batch_solve_equals_the_per_sample_solve(robot, walk, split):
+    dyn = robot_dynamics(robot, ds_split=split)
+    batch = dyn.solve_batch(walk.q, walk.v, walk.a, walk.contact)
+    for i in range(0, len(walk), 3):
+        one = dyn.solve(walk.q[i], walk.v[i], walk.a[i], {s: str(walk.contact[s][i]) for s in "rl"})
+        np.testing.assert_allclose(batch.tau[i], one.tau, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(batch.zmp[i], one.zmp, rtol=1e-9, atol=1e-12)
+        for name, w in one.wrenches.items():
+            np.testing.assert_allclose(batch.wrenches[name][i], w, rtol=1e-9, atol=1e-8)
+        assert (batch.pull[i], batch.cop_outside[i], batch.friction[i]) == (
+            one.pull,
+            one.cop_outside,
+            one.friction,
+        )
+        assert batch.method[i] == one.method
+        assert batch.residual[i] == pytest.approx(one.residual, rel=1e-6, abs=1e-9)

@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toeid.dynamics.energy import PHASES, phase_masks, sample_weights
-from toeid.dynamics.inverse import ContactDynamics, _cross
+from toeid.dynamics.inverse import ContactDynamics
 from toeid.dynamics.robot_contacts import robot_dynamics
 from toeid.dynamics.trajectory import Trajectory
 from toeid.dynamics.transmission import map_transmission, transmission_torques
@@ -76,51 +76,36 @@ def solve_trajectory(dyn: ContactDynamics, traj: Trajectory) -> MultibodySolutio
             f"trajectory has nq={traj.q.shape[1]}, nv={traj.v.shape[1]}; the robot model has "
             f"nq={model.nq}, nv={model.nv} (rigid feet vs passive toes?)"
         )
+    sol = dyn.solve_batch(traj.q, traj.v, traj.a, traj.contact)
     n = len(traj)
-    patches = sorted(
-        {p.name for foot in dyn.feet.values() for ps in foot.states.values() for p in ps}
-    )
-    tau = np.zeros((n, len(dyn.actuated)))
-    tau_p = np.zeros((n, len(dyn.passive)))
-    patch_w = {name: np.zeros((n, 6)) for name in patches}
-    foot_w = {s: np.full((n, 6), np.nan) for s in dyn.feet}
-    zmp = np.zeros((n, 2))
-    residual = np.zeros(n)
-    pull = np.zeros(n, dtype=bool)
-    cop = np.zeros(n, dtype=bool)
-    fric = np.zeros(n, dtype=bool)
-    method = np.empty(n, dtype="<U20")
-    origins: dict[str, F64] = {}
-    for i in range(n):
-        contact = {s: str(traj.contact[s][i]) for s in ("r", "l")}
-        sol = dyn.solve(traj.q[i], traj.v[i], traj.a[i], contact)
-        tau[i], tau_p[i], zmp[i] = sol.tau, sol.tau_passive, sol.zmp
-        residual[i], pull[i], cop[i], fric[i], method[i] = (
-            sol.residual,
-            sol.pull,
-            sol.cop_outside,
-            sol.friction,
-            sol.method,
-        )
+    foot_w: dict[str, F64] = {}
+    h = dyn.ground_height
+    for side in dyn.feet:
+        force = np.zeros((n, 3))
+        moment = np.zeros((n, 3))
         for name, w in sol.wrenches.items():
-            patch_w[name][i] = w
-            origins[name] = np.asarray(dyn.data.oMf[dyn._frame_ids[name]].translation)
-        for side in dyn.feet:
-            force = np.zeros(3)
-            moment = np.zeros(3)
-            for name, w in sol.wrenches.items():
-                if name.startswith(f"{side}_"):
-                    force += w[:3]
-                    moment += w[3:] + _cross(origins[name], w[:3])
-            if force[2] > dyn.force_tol:
-                h = dyn.ground_height
-                cx = (h * force[0] - moment[1]) / force[2]
-                cy = (moment[0] + h * force[1]) / force[2]
-                mz = moment[2] - (cx * force[1] - cy * force[0])
-                foot_w[side][i] = [*force, cx, cy, mz]
-            else:
-                foot_w[side][i] = [*force, np.nan, np.nan, 0.0]
-    return MultibodySolution(tau, tau_p, foot_w, patch_w, zmp, residual, pull, cop, fric, method)
+            if name.startswith(f"{side}_"):
+                o = np.nan_to_num(sol.origins[name])
+                force += w[:, :3]
+                moment += w[:, 3:] + np.cross(o, w[:, :3])
+        loaded = force[:, 2] > dyn.force_tol
+        fz = np.where(loaded, force[:, 2], 1.0)
+        cx = np.where(loaded, (h * force[:, 0] - moment[:, 1]) / fz, np.nan)
+        cy = np.where(loaded, (moment[:, 0] + h * force[:, 1]) / fz, np.nan)
+        mz = np.where(loaded, moment[:, 2] - (cx * force[:, 1] - cy * force[:, 0]), 0.0)
+        foot_w[side] = np.column_stack((force, cx, cy, mz))
+    return MultibodySolution(
+        sol.tau,
+        sol.tau_passive,
+        foot_w,
+        sol.wrenches,
+        sol.zmp,
+        sol.residual,
+        sol.pull,
+        sol.cop_outside,
+        sol.friction,
+        sol.method,
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -396,6 +381,7 @@ def predict(
     ds_split: str = "pinv",
     friction: float = 0.6,
     dynamics: ContactDynamics | None = None,
+    transmission_map: dict[str, Any] | None = None,
 ) -> Prediction:
     """Predict joint torques, powers and energy of a motion (paper §5–6).
 
@@ -407,6 +393,8 @@ def predict(
         ds_split: ``pinv`` (paper), ``zmp`` or ``qp``.
         friction: Friction coefficient μ for the cone check and the ``qp`` split.
         dynamics: A prepared model to reuse (must match ``robot``).
+        transmission_map: An already checked joint → entry map
+            (:func:`~toeid.dynamics.transmission.map_transmission`); replaces ``transmission``.
 
     Returns:
         The prediction.
@@ -417,9 +405,11 @@ def predict(
     """
     dyn = dynamics or robot_dynamics(robot, ds_split=ds_split, friction=friction)
     joints = tuple(robot.actuated_joints)
-    mapping = map_transmission(
-        transmission, joints, passive=robot.toe_joints, path=transmission_path
-    )
+    mapping = transmission_map
+    if mapping is None:
+        mapping = map_transmission(
+            transmission, joints, passive=robot.toe_joints, path=transmission_path
+        )
     mb = solve_trajectory(dyn, traj)
     vi = [robot.v_index(j) for j in joints]
     qd, qdd = traj.v[:, vi], traj.a[:, vi]
@@ -463,6 +453,6 @@ def predict(
         zmp_kinematics=traj.zmp,
         stability_margin=traj.stability_margin,
         limits=limits,
-        transmission_joints={j: mapping[j] is not None for j in joints},
+        transmission_joints={j: mapping.get(j) is not None for j in joints},
         source=dict(traj.source),
     )

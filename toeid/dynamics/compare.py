@@ -1,0 +1,154 @@
+"""With vs without passive toes: % change of peak torque, peak power and energy (§6.4, Fig. 14).
+
+The paper's figures are printed beside ours for reference only: our robot is not
+SURENA III, and the paper does not say whether its per-joint numbers are one leg or both.
+Here a joint group (``knee``, ``ankle_pitch``, ...) sums the energy of both legs and takes
+the larger peak of the two.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from toeid.dynamics.energy import PHASES
+from toeid.dynamics.prediction import Prediction
+
+__all__ = ["PAPER_CHANGES", "Comparison", "compare_predictions"]
+
+#: The paper's reported changes with passive toes [%] (§6.4).
+PAPER_CHANGES: dict[str, dict[str, float]] = {
+    "ankle_pitch": {"energy": -15.3, "peak_power": -16.6},
+    "knee": {"energy": -9.0, "peak_power": -11.4},
+}
+#: The paper's reported energy changes by phase [%] (§6.4: SS swing −10.8 %, DS −4.9 %).
+PAPER_PHASE_CHANGES: dict[str, float] = {"SS_swing": -10.8, "DS": -4.9}
+
+_MEASURES = ("peak_torque", "peak_power", "energy")
+
+
+def _pct(new: float, old: float) -> float | None:
+    return None if old == 0 else 100.0 * (new - old) / old
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """Passive toes vs rigid feet on the same gait parameters.
+
+    Attributes:
+        joints: Joint → measure → {``toes``, ``rigid``, ``change_pct``}.
+        groups: Generic joint (both legs) → measure → {``toes``, ``rigid``,
+            ``change_pct``, ``paper_pct``}.
+        phases: Phase → {``toes``, ``rigid``, ``change_pct``, ``paper_pct``} of the
+            whole-robot energy ∫|P| dt [J].
+        totals: Whole-robot energy measures → {``toes``, ``rigid``, ``change_pct``}.
+    """
+
+    joints: dict[str, dict[str, dict[str, float | None]]]
+    groups: dict[str, dict[str, dict[str, float | None]]]
+    phases: dict[str, dict[str, float | None]]
+    totals: dict[str, dict[str, float | None]]
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain content for ``summary.yaml``."""
+        return {
+            "joints": self.joints,
+            "groups": self.groups,
+            "phases": self.phases,
+            "totals": self.totals,
+            "paper_note": "paper figures are SURENA III's (§6.4), shown for reference only",
+        }
+
+    def summary(self) -> str:
+        """Table: per joint group the % change of peak torque, peak power, energy vs paper."""
+
+        def fmt(v: float | None) -> str:
+            return "     –" if v is None else f"{v:+6.1f}"
+
+        lines = [
+            "passive toes vs rigid feet (% change; paper's SURENA III figures for reference)",
+            f"{'joint (both legs)':<18}{'peak τ':>8}{'peak P':>8}{'paper':>7}"
+            f"{'energy':>8}{'paper':>7}{'E toes [J]':>12}{'E rigid [J]':>12}",
+        ]
+        for group, row in self.groups.items():
+            lines.append(
+                f"{group:<18}{fmt(row['peak_torque']['change_pct']):>8}"
+                f"{fmt(row['peak_power']['change_pct']):>8}"
+                f"{fmt(row['peak_power']['paper_pct']):>7}"
+                f"{fmt(row['energy']['change_pct']):>8}{fmt(row['energy']['paper_pct']):>7}"
+                f"{row['energy']['toes'] or 0.0:>12.2f}{row['energy']['rigid'] or 0.0:>12.2f}"
+            )
+        for phase, prow in self.phases.items():
+            lines.append(
+                f"phase {phase:<12}{'':>16}{'':>7}{fmt(prow['change_pct']):>8}"
+                f"{fmt(prow['paper_pct']):>7}{prow['toes'] or 0.0:>12.2f}"
+                f"{prow['rigid'] or 0.0:>12.2f}"
+            )
+        tot = self.totals["energy"]
+        lines.append(
+            f"{'total':<18}{'':>16}{'':>7}{fmt(tot['change_pct']):>8}{'':>7}"
+            f"{tot['toes'] or 0.0:>12.2f}{tot['rigid'] or 0.0:>12.2f}"
+        )
+        return "\n".join(lines)
+
+
+def compare_predictions(toes: Prediction, rigid: Prediction) -> Comparison:
+    """Compare a passive-toe prediction with a rigid-foot one.
+
+    Args:
+        toes: Prediction with passive toes.
+        rigid: Prediction with rigid feet, same gait parameters.
+
+    Returns:
+        The comparison.
+    """
+    a, b = toes.joint_table(), rigid.joint_table()
+    joints = {
+        j: {
+            m: {"toes": a[j][m], "rigid": b[j][m], "change_pct": _pct(a[j][m], b[j][m])}
+            for m in _MEASURES
+        }
+        for j in toes.joints
+        if j in b
+    }
+    groups: dict[str, dict[str, dict[str, float | None]]] = {}
+    generic = sorted({j.split("_", 1)[1] for j in joints}, key=lambda g: _order(toes, g))
+    for g in generic:
+        members = [j for j in joints if j.split("_", 1)[1] == g]
+        row: dict[str, dict[str, float | None]] = {}
+        for m in _MEASURES:
+            if m == "energy":
+                va = sum(a[j][m] for j in members)
+                vb = sum(b[j][m] for j in members)
+            else:
+                va = max(a[j][m] for j in members)
+                vb = max(b[j][m] for j in members)
+            row[m] = {
+                "toes": va,
+                "rigid": vb,
+                "change_pct": _pct(va, vb),
+                "paper_pct": PAPER_CHANGES.get(g, {}).get(m),
+            }
+        groups[g] = row
+    ta, tb = toes.totals(), rigid.totals()
+    phases = {
+        ph: {
+            "toes": ta[f"energy_{ph}"],
+            "rigid": tb[f"energy_{ph}"],
+            "change_pct": _pct(ta[f"energy_{ph}"], tb[f"energy_{ph}"]),
+            "paper_pct": PAPER_PHASE_CHANGES.get(ph),
+        }
+        for ph in PHASES
+    }
+    totals = {
+        k: {"toes": ta[k], "rigid": tb[k], "change_pct": _pct(ta[k], tb[k])}
+        for k in ("energy", "positive_work", "net_work", "bus_energy_regenerative")
+    }
+    return Comparison(joints, groups, phases, totals)
+
+
+def _order(pred: Prediction, generic: str) -> int:
+    for k, j in enumerate(pred.joints):
+        if j.endswith(generic):
+            return k
+    return len(pred.joints)

@@ -1,0 +1,148 @@
+"""Predicted vs measured joint energy (paper §6.3: 3.5 % total error).
+
+``currents.csv`` holds ``t_s`` and, per joint, the motor current ``<joint>_A`` (converted
+with the joint's Ki from ``transmission.yaml``) or the joint torque ``<joint>_Nm``. The
+measured power is τ_measured·θ̇ with θ̇ from the trajectory, both on the log's time base.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from toeid.dynamics.energy import sample_weights
+from toeid.dynamics.prediction import Prediction
+from toeid.errors import DataError
+
+__all__ = ["MeasuredComparison", "compare_measured"]
+
+
+@dataclass(frozen=True)
+class MeasuredComparison:
+    """Energy ∫|P| dt per joint, predicted and measured, over the log's time span.
+
+    Attributes:
+        joints: Joint → ``predicted`` [J], ``measured`` [J], ``error_pct``.
+        total: Sum over the logged joints, same keys.
+        window: (start, end) of the compared span [s].
+        source: The log's path and SHA-256.
+    """
+
+    joints: dict[str, dict[str, float | None]]
+    total: dict[str, float | None]
+    window: tuple[float, float]
+    source: dict[str, str]
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain content for ``summary.yaml``."""
+        return {
+            "joints": self.joints,
+            "total": self.total,
+            "window_s": list(self.window),
+            "paper_total_error_pct": 3.5,
+            "source": self.source,
+        }
+
+    def summary(self) -> str:
+        """Per joint predicted vs measured energy."""
+        lines = [
+            f"predicted vs measured energy over {self.window[0]:.3f}–{self.window[1]:.3f} s "
+            "(paper: 3.5 % total error)",
+        ]
+        for j, row in {**self.joints, "total": self.total}.items():
+            err = row["error_pct"]
+            lines.append(
+                f"  {j:<14} predicted {row['predicted']:8.2f} J  measured {row['measured']:8.2f} J"
+                f"  error {'–' if err is None else f'{err:+.1f} %'}"
+            )
+        return "\n".join(lines)
+
+
+def compare_measured(
+    pred: Prediction,
+    path: str | os.PathLike[str],
+    torque_constants: dict[str, float | None],
+) -> MeasuredComparison:
+    """Compare the prediction's joint energy with a current (or torque) log.
+
+    Args:
+        pred: The prediction (its motion must be the logged one).
+        path: ``currents.csv``.
+        torque_constants: Joint → Ki [N·m/A] (from ``transmission.yaml``), or ``None``.
+
+    Returns:
+        The comparison.
+
+    Raises:
+        DataError: Unreadable file, no usable column, no time overlap, or a current
+            column for a joint without Ki.
+    """
+    import pandas as pd
+
+    from toeid.io import sha256_file
+
+    p = Path(path)
+    if not p.is_file():
+        raise DataError(f"{p}: file not found; check the path")
+    try:
+        frame = pd.read_csv(p)
+    except (ValueError, pd.errors.ParserError) as err:
+        raise DataError(f"{p}: not a readable CSV file ({err})") from err
+    if "t_s" not in frame.columns:
+        raise DataError(f"{p}: needs a t_s column (time [s])")
+    t = frame["t_s"].to_numpy(dtype=float)
+    if len(t) < 2 or not np.all(np.diff(t) > 0):
+        raise DataError(f"{p}: t_s must be strictly increasing")
+    lo, hi = max(t[0], pred.t[0]), min(t[-1], pred.t[-1])
+    inside = (t >= lo) & (t <= hi)
+    if inside.sum() < 2:
+        raise DataError(
+            f"{p}: its times {t[0]:.3f}–{t[-1]:.3f} s do not overlap the prediction "
+            f"{pred.t[0]:.3f}–{pred.t[-1]:.3f} s"
+        )
+    t = t[inside]
+    w_meas = sample_weights(t)
+    w_pred = sample_weights(pred.t) * ((pred.t >= lo) & (pred.t <= hi))
+    power = pred.power
+    joints: dict[str, dict[str, float | None]] = {}
+    for k, joint in enumerate(pred.joints):
+        if f"{joint}_Nm" in frame.columns:
+            tau = frame[f"{joint}_Nm"].to_numpy(dtype=float)[inside]
+        elif f"{joint}_A" in frame.columns:
+            ki = torque_constants.get(joint)
+            if ki is None:
+                raise DataError(
+                    f"{p}: column {joint}_A needs the joint's torque constant; add {joint} "
+                    "to transmission.yaml or log torque as {joint}_Nm"
+                )
+            tau = ki * frame[f"{joint}_A"].to_numpy(dtype=float)[inside]
+        else:
+            continue
+        if not np.isfinite(tau).all():
+            raise DataError(f"{p}: non-finite values for {joint}; fill or drop the gaps")
+        qd = np.interp(t, pred.t, pred.qd[:, k])
+        measured = float(w_meas @ np.abs(tau * qd))
+        predicted = float(w_pred @ np.abs(power[:, k]))
+        joints[joint] = {
+            "predicted": predicted,
+            "measured": measured,
+            "error_pct": None if measured == 0 else 100.0 * (predicted - measured) / measured,
+        }
+    if not joints:
+        raise DataError(
+            f"{p}: no <joint>_A or <joint>_Nm column for any of {', '.join(pred.joints)}"
+        )
+    tp = sum(float(v["predicted"] or 0.0) for v in joints.values())
+    tm = sum(float(v["measured"] or 0.0) for v in joints.values())
+    total: dict[str, float | None] = {
+        "predicted": tp,
+        "measured": tm,
+        "error_pct": None if tm == 0 else 100.0 * (tp - tm) / tm,
+    }
+    return MeasuredComparison(
+        joints, total, (float(lo), float(hi)), {"path": str(p), "sha256": sha256_file(p)}
+    )
