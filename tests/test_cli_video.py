@@ -179,25 +179,40 @@ def test_track_csv_round_trips_through_from_track(tmp_path, generated_clips):
     assert b.damping_ratio == pytest.approx(a.damping_ratio, rel=1e-4)
 
 
-def _sample_clip():
-    folder = DATA / "video"
-    clips = sorted(p for p in folder.glob("*") if p.suffix.lower() in (".mp4", ".mov", ".mkv"))
-    truths = sorted(folder.glob("*truth*.yaml"))
-    return (clips[0], truths[0]) if clips and truths else (None, None)
+SAMPLE = DATA / "video" / "toe_vibration_240fps.mp4"
+SAMPLE_TRUTH = DATA / "video" / "toe_vibration_truth.yaml"
 
 
 @pytest.mark.slow
 def test_end_to_end_on_the_shipped_sample_clip(tmp_path):
-    clip, truth_path = _sample_clip()
-    assert clip is not None, f"no sample clip with a truth file in {DATA / 'video'}"
-    truth = yaml.safe_load(truth_path.read_text(encoding="utf-8"))
-    out = tmp_path / "toe.yaml"
+    truth = yaml.safe_load(SAMPLE_TRUTH.read_text(encoding="utf-8"))["truth"]
+    out, png, track = tmp_path / "toe.yaml", tmp_path / "fit.png", tmp_path / "track.csv"
     res = runner.invoke(
-        app, ["video", str(clip), "--inertia", J, "-o", str(out), "--plot", str(tmp_path / "p.png")]
+        app,
+        [
+            "video",
+            str(SAMPLE),
+            "--inertia",
+            J,
+            "-o",
+            str(out),
+            "--plot",
+            str(png),
+            "--track-csv",
+            str(track),
+        ],
     )
     assert res.exit_code == 0, res.output
-    joint = read_toe_file(out).toe_joint
-    flat = truth.get("truth", truth)
-    assert joint.natural_frequency == pytest.approx(flat["omega_n"], rel=1e-3)
-    assert joint.damping_ratio == pytest.approx(flat["zeta"], rel=0.02)
-    assert joint.stiffness == pytest.approx(float(J) * flat["omega_n"] ** 2, rel=2e-3)
+    toe = read_toe_file(out)
+    joint = toe.toe_joint
+    assert joint.natural_frequency == pytest.approx(truth["natural_frequency"], rel=1e-3)
+    assert joint.damping_ratio == pytest.approx(truth["damping_ratio"], rel=0.02)
+    assert joint.stiffness == pytest.approx(float(J) * truth["natural_frequency"] ** 2, rel=2e-3)
+    assert joint.rest_angle == pytest.approx(truth["rest_angle_rad"], abs=math.radians(0.05))
+    assert joint.fit["release_detected"]
+    assert joint.fit["t_start"] == pytest.approx(truth["release_time_s"], abs=0.02)
+    assert joint.damping_model["verdict"] == "viscous"
+    assert toe.provenance["input"] == SAMPLE.name
+    assert toe.provenance["frames"] == truth["n_frames"]
+    assert toe.provenance["time_base"] == "pts"
+    assert png.stat().st_size > 10_000 and track.stat().st_size > 10_000

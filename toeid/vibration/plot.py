@@ -102,7 +102,7 @@ def plot_identification(ident: ToeIdentification, path: str | os.PathLike[str]) 
                 (d.intercept + d.slope * grid / scale) * scale,
                 "-",
                 color="C1",
-                label=f"ΔA = {d.slope:.3f}·A + {d.intercept * scale:.3g} {unit}",
+                label=f"ΔA = {d.slope:.3f}·A {d.intercept * scale:+.3g} {unit}",
             )
         ax.legend(fontsize=8)
     ax.set_xlabel(f"amplitude A [{unit}]")
