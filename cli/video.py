@@ -130,9 +130,14 @@ def video(
     if from_track is not None:
         if path is not None:
             raise ParameterError("give either VIDEO or --from-track, not both")
-        if track_csv is not None:
+        video_only = [
+            name
+            for name, given in (("--fps", fps), ("--roi", roi), ("--track-csv", track_csv))
+            if given is not None
+        ] + (["--marker"] if marker != "auto" else [])
+        if video_only:
             raise ParameterError(
-                "--track-csv writes the video's track; with --from-track you have it"
+                f"{', '.join(video_only)} apply to a video; with --from-track drop them"
             )
         track = read_track_csv(
             from_track, pivot=None if pivot_xy is None else (pivot_xy[0], pivot_xy[1])

@@ -216,3 +216,12 @@ def test_end_to_end_on_the_shipped_sample_clip(tmp_path):
     assert toe.provenance["frames"] == truth["n_frames"]
     assert toe.provenance["time_base"] == "pts"
     assert png.stat().st_size > 10_000 and track.stat().st_size > 10_000
+
+
+def test_video_options_with_a_track_file_are_refused(tmp_path):
+    csv = _tracker_csv(tmp_path / "tracker.csv")
+    _fails(
+        ["--from-track", str(csv), "--inertia", J, "--fps", "240"],
+        tmp_path,
+        "--fps apply to a video",
+    )

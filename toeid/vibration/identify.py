@@ -172,7 +172,7 @@ class ToeIdentification:
     damping_sd: float
     coulomb_friction: float | None
     coulomb_friction_sd: float | None
-    cramer_rao: dict[str, float]
+    cramer_rao: dict[str, Any]
     sampling_rate: float
     warnings: tuple[str, ...] = field(default_factory=tuple)
     rest_angle_known: bool = True
@@ -541,9 +541,12 @@ def identify_toe(
         omega_n=fit.omega_n,
         sampling_rate=fit.sampling_rate,
     )
-    cramer_rao = {
+    cramer_rao: dict[str, Any] = {
+        "formula": "sd(zeta)/zeta = 4 (noise_sd/amplitude) sqrt(zeta omega_n / sampling_rate)",
         "zeta_rel": rel_zeta,
         "omega_n_rel": rel_omega,
+        "zeta_sd": rel_zeta * fit.zeta,
+        "omega_n_sd": rel_omega * fit.omega_n,
         "noise_sd": fit.residual_sd,
         "amplitude": fit.amplitude,
         "sampling_rate": fit.sampling_rate,
