@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from toeid_cli.common import handle_errors
+from .common import handle_errors
 
 
 @handle_errors

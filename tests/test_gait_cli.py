@@ -4,12 +4,11 @@ import shutil
 import pandas as pd
 import pytest
 import yaml
+from conftest import DATA
 from typer.testing import CliRunner
 
 from toeid.robot import DEFAULT_ROBOT
 from toeid_cli.main import app
-
-from conftest import DATA
 
 runner = CliRunner()
 

@@ -260,7 +260,7 @@ def plan_task_space(gait: GaitParams, foot: FootPoints) -> TaskPlan:
         The task-space plan.
     """
     g = gait
-    td, tc, ts = g.double_support_time, g.cycle_time, g.single_support_time
+    td, tc = g.double_support_time, g.cycle_time
     starts = [g.start_time + k * tc for k in range(g.steps)]
     end_ds = g.start_time + g.steps * tc  # start of the final DS
     duration = g.duration

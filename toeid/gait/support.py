@@ -129,7 +129,8 @@ def phase_labels(
     """Table II phase label per sample.
 
     Args:
-        contact_r: (N,) right foot contact. contact_l: (N,) left foot contact.
+        contact_r: (N,) right foot contact.
+        contact_l: (N,) left foot contact.
         trailing: (N,) "r" or "l", the foot behind (or the next to swing when level).
 
     Returns:

@@ -164,7 +164,6 @@ def simulate_toe(
     from scipy.optimize import brentq
 
     n = t.size
-    pm = pivot(t)
     qt = np.zeros(n)
     qtd = np.zeros(n)
     qtdd = np.zeros(n)

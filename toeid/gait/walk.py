@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from toeid.errors import KinematicsError
+from toeid.errors import KinematicsError, ModelError
 from toeid.gait.params import GaitParams
 from toeid.gait.plan import FootMotion, FootPoints, TaskPlan, plan_task_space
 from toeid.gait.toe import PivotMotion, ToeModel, ToeTrajectory, simulate_toe
@@ -174,8 +174,8 @@ def solve_walk(robot: Robot, gait: GaitParams, *, dt: float | None = None) -> Jo
         raise KinematicsError(f"dt must lie in (0, {gait.cycle_time / 20:.3g}] s, got {step}")
     _check_heel_off(robot, gait)
     plan = plan_task_space(gait, foot_points(robot))
-    n = int(round(plan.duration / step)) + 1
-    t = np.arange(n) * step
+    n = round(plan.duration / step) + 1
+    t = np.arange(n, dtype=np.float64) * step
     pelvis = plan.pelvis(t)
     eye = np.broadcast_to(np.eye(3), (n, 3, 3))
     feet = {s: plan.foot_motion(s, t) for s in SIDES}
@@ -299,8 +299,8 @@ def sweep_toe(
         raise ModelError(f"robot {robot.name!r} has rigid feet; a toe sweep needs toe joints")
     step = gait.dt if dt is None else dt
     plan = plan_task_space(gait, foot_points(robot))
-    n = int(round(plan.duration / step)) + 1
-    t = np.arange(n) * step
+    n = round(plan.duration / step) + 1
+    t = np.arange(n, dtype=np.float64) * step
     f = plan.foot_motion(side, t)
     jid = robot.model.getJointId(f"{side}_toe")
     off = np.asarray(robot.model.jointPlacements[jid].translation)

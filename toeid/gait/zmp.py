@@ -47,7 +47,9 @@ def link_motion(robot: Robot, q: F64, v: F64, a: F64) -> LinkMotion:
 
     Args:
         robot: The robot.
-        q: (N, nq). v: (N, nv). a: (N, nv).
+        q: Configurations (N, nq).
+        v: Velocities (N, nv).
+        a: Accelerations (N, nv).
 
     Returns:
         The per-link motion.
