@@ -7,7 +7,8 @@ Prints two tables: (1) wall time and peak traced memory of `fit_transmission` on
 10 trials of 60 s at 1 kHz (target < 2 s), with and without the sensitivity table;
 (2) accuracy of J, C, B against the current noise level (5 trials of 20 s at 1 kHz,
 14-bit encoder, 0.1 ms timestamp jitter, Table III parameters), as the error of the
-pooled fit and the trial-to-trial consistency.
+pooled fit and the trial-to-trial consistency; (3) a logger mixing 10 and 12 ms steps,
+fitted with its real timestamps and, for comparison, as if it sampled at a fixed rate.
 """
 
 from __future__ import annotations
@@ -100,6 +101,32 @@ def main() -> None:
             + "".join(f"{e:>+8.2f}%" for e in errors)
             + "".join(f"{c:>8.2f}%" for c in cons)
             + f"{cov_j:>9.3f}%"
+        )
+    _fixed_rate_table()
+
+
+def _fixed_rate_table() -> None:
+    print()
+    print("mixed 10/12 ms steps (3 trials x 40 s): real timestamps vs an assumed fixed rate")
+    rng = np.random.default_rng(3)
+    real, assumed = [], {0.010: [], 0.011: [], 0.012: []}
+    for k in range(3):
+        t = sample_times(40.0, dt=(0.010, 0.012), rng=rng)
+        s = make_bench_trial(
+            t, inertia=TRUTH["J"], viscous=TRUTH["C"], coulomb=TRUTH["B"], noise=0.05, rng=rng
+        )
+        real.append(bench_trial(f"r{k}", s.t, s.current, angle=s.angle))
+        for dt, group in assumed.items():
+            group.append(bench_trial(f"f{k}", dt * np.arange(t.size), s.current, angle=s.angle))
+    options = FitOptions(sensitivity=False, cutoff=8.0)
+    print(f"{'time base':<28}" + "".join(f"{k:>10}" for k in TRUTH))
+    for label, trials in [("real timestamps", real)] + [
+        (f"fixed {1e3 * dt:g} ms steps", group) for dt, group in assumed.items()
+    ]:
+        fit = fit_transmission(trials, ki=1.0, options=options)
+        print(
+            f"{label:<28}"
+            + "".join(f"{100 * (fit.pooled[k] / v - 1):>+9.1f}%" for k, v in TRUTH.items())
         )
 
 

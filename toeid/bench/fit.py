@@ -28,7 +28,14 @@ from toeid.bench.results import (
     TrialFit,
     consistency,
 )
-from toeid.bench.signals import FilterKind, TrialRows, auto_cutoff, build_rows
+from toeid.bench.signals import (
+    FilterKind,
+    TrialRows,
+    UniformTrial,
+    auto_cutoff,
+    build_rows,
+    resample_trial,
+)
 from toeid.errors import DataError, IdentificationError, ParameterError
 
 __all__ = ["FitOptions", "fit_transmission"]
@@ -85,12 +92,13 @@ class FitOptions:
         return names + (["I0"] if self.offset else [])
 
 
-def _design(rows: TrialRows, options: FitOptions) -> NDArray[np.float64]:
+def _columns(rows: TrialRows, options: FitOptions) -> list[NDArray[np.float64]]:
+    """Regressor columns of Eq. 12 in parameter order (see FitOptions.param_names)."""
     cols = [rows.qdd, rows.qd]
     cols += [rows.sign_pos, -rows.sign_neg] if options.asymmetric else [rows.sign]
     if options.offset:
         cols.append(np.ones_like(rows.qd))
-    return np.column_stack(cols)
+    return cols
 
 
 def _mask(rows: TrialRows, dead_zone: float) -> NDArray[np.bool_]:
@@ -102,7 +110,8 @@ def _parts(
 ) -> tuple[list[Part], list[NDArray[np.bool_]]]:
     masks = [_mask(r, dead_zone) for r in rows]
     parts = [
-        part_of(_design(r, options)[m], r.current[m]) for r, m in zip(rows, masks, strict=True)
+        part_of(np.stack([c[m] for c in _columns(r, options)]), r.current[m])
+        for r, m in zip(rows, masks, strict=True)
     ]
     return parts, masks
 
@@ -170,8 +179,9 @@ def fit_transmission(
     for trial in trials:
         _check_motion(trial)
 
-    cutoff = opts.cutoff if opts.cutoff is not None else auto_cutoff(list(trials))
-    rows = [build_rows(t, cutoff=cutoff, kind=opts.filter) for t in trials]
+    uniform = [resample_trial(t) for t in trials]
+    cutoff = opts.cutoff if opts.cutoff is not None else auto_cutoff(uniform)
+    rows = [build_rows(u, cutoff=cutoff, kind=opts.filter) for u in uniform]
     dead_zone = opts.dead_zone if opts.dead_zone is not None else _pooled_dead_zone(rows)
     parts, masks = _parts(rows, dead_zone, opts)
     param_names = opts.param_names()
@@ -236,7 +246,7 @@ def fit_transmission(
     if len(trials) >= 2:
         for k, held_out in enumerate(parts):
             sol = solve_parts([p for i, p in enumerate(parts) if i != k], param_names)
-            resid = held_out.y - held_out.a @ sol.params
+            resid = held_out.y - held_out.predict(sol.params)
             rms = float(np.sqrt(np.mean(held_out.y**2)))
             loto[trials[k].name] = float(np.sqrt(np.mean(resid**2))) / rms if rms > 0 else math.nan
 
@@ -249,7 +259,7 @@ def fit_transmission(
     sensitivity: list[SensitivityRow] = []
     if opts.sensitivity:
         sensitivity = _sensitivity(
-            trials, rows, opts, cutoff=cutoff, dead_zone=dead_zone, base=pooled_params
+            uniform, rows, opts, cutoff=cutoff, dead_zone=dead_zone, base=pooled_params
         )
 
     kept = float(sum(int(m.sum()) for m in masks) / sum(int((~r.edge).sum()) for r in rows))
@@ -296,7 +306,7 @@ def fit_transmission(
 
 
 def _sensitivity(
-    trials: Sequence[BenchTrial],
+    trials: Sequence[UniformTrial],
     rows: Sequence[TrialRows],
     opts: FitOptions,
     *,

@@ -49,19 +49,46 @@ class Solution:
         return rms / self.rms_current if self.rms_current > 0 else math.nan
 
 
+def _dot(x: NDArray[np.float64], y: NDArray[np.float64]) -> float:
+    # einsum instead of BLAS: threaded BLAS dots on a busy machine cost milliseconds
+    # each, einsum's plain loop microseconds.
+    return float(np.einsum("i,i->", x, y))
+
+
 @dataclass(frozen=True)
 class Part:
-    """One trial's rows kept by the dead zone, with their normal-equation sums."""
+    """One trial's rows kept by the dead zone, with their normal-equation sums.
 
-    a: NDArray[np.float64]
+    Attributes:
+        cols: (p, n) regressor, one contiguous row per column of A.
+        y: (n,) current.
+        gram: (p, p) AᵀA.
+        rhs: (p,) Aᵀy.
+    """
+
+    cols: NDArray[np.float64]
     y: NDArray[np.float64]
     gram: NDArray[np.float64]
     rhs: NDArray[np.float64]
 
+    def predict(self, params: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Model current A·params, (n,)."""
+        out: NDArray[np.float64] = np.multiply(params[0], self.cols[0])
+        for k in range(1, len(params)):
+            out += params[k] * self.cols[k]
+        return out
 
-def part_of(a: NDArray[np.float64], y: NDArray[np.float64]) -> Part:
-    """Rows (n, p) and current (n,) with their sums AᵀA and Aᵀy."""
-    return Part(a=a, y=y, gram=a.T @ a, rhs=a.T @ y)
+
+def part_of(cols: NDArray[np.float64], y: NDArray[np.float64]) -> Part:
+    """Regressor columns (p, n) and current (n,) with their sums AᵀA and Aᵀy."""
+    cols = np.ascontiguousarray(cols, dtype=float)
+    p = cols.shape[0]
+    gram = np.empty((p, p))
+    for i in range(p):
+        for j in range(i, p):
+            gram[i, j] = gram[j, i] = _dot(cols[i], cols[j])
+    rhs = np.array([_dot(c, y) for c in cols])
+    return Part(cols=cols, y=y, gram=gram, rhs=rhs)
 
 
 def solve_parts(parts: Sequence[Part], names: Sequence[str]) -> Solution:
@@ -98,10 +125,10 @@ def solve_parts(parts: Sequence[Part], names: Sequence[str]) -> Solution:
         )
     inv = np.linalg.inv(scaled)
     params = (inv @ (rhs / norms)) / norms
-    residuals = tuple(p.y - p.a @ params for p in parts)
-    rss = float(sum(r @ r for r in residuals))
+    residuals = tuple(p.y - p.predict(params) for p in parts)
+    rss = sum(_dot(r, r) for r in residuals)
     cov = rss / (n - k) * inv / np.outer(norms, norms)
-    yy = float(sum(p.y @ p.y for p in parts))
+    yy = sum(_dot(p.y, p.y) for p in parts)
     return Solution(
         params=params,
         sd=np.sqrt(np.clip(np.diag(cov), 0, None)),
@@ -129,7 +156,7 @@ def solve_rows(
     Raises:
         IdentificationError: Fewer rows than parameters, a zero or dependent column.
     """
-    sol = solve_parts([part_of(a, y)], names)
+    sol = solve_parts([part_of(np.asarray(a, dtype=float).T, y)], names)
     return sol.params, sol.cov, sol.residuals[0], sol.condition
 
 
@@ -138,8 +165,8 @@ def lag1(r: NDArray[np.float64]) -> float:
     if r.size < 3:
         return math.nan
     r = r - r.mean()
-    den = float(r @ r)
-    return float(r[:-1] @ r[1:]) / den if den > 0 else math.nan
+    den = _dot(r, r)
+    return _dot(r[:-1], r[1:]) / den if den > 0 else math.nan
 
 
 def correlations(cov: NDArray[np.float64], names: Sequence[str]) -> dict[str, float]:

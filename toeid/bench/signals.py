@@ -12,7 +12,9 @@ Coulomb steps into the viscous term.
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -25,9 +27,11 @@ from toeid.errors import DataError, ParameterError
 __all__ = [
     "FilterKind",
     "TrialRows",
+    "UniformTrial",
     "auto_cutoff",
     "build_rows",
     "lowpass",
+    "resample_trial",
     "resample_uniform",
     "savgol_window",
 ]
@@ -108,6 +112,13 @@ def savgol_window(cutoff: float, fs: float, polyorder: int = SAVGOL_POLYORDER) -
     return 2 * max(round(half), polyorder // 2 + 2) + 1
 
 
+@functools.lru_cache(maxsize=64)
+def _butter_sos(cutoff: float, fs: float) -> NDArray[np.float64]:
+    from scipy import signal
+
+    return np.asarray(signal.butter(BUTTER_ORDER, cutoff, fs=fs, output="sos"), dtype=float)
+
+
 def lowpass(
     x: NDArray[np.float64],
     fs: float,
@@ -116,10 +127,10 @@ def lowpass(
     *,
     deriv: int = 0,
 ) -> NDArray[np.float64]:
-    """Zero-phase low-pass, optionally returning a time derivative.
+    """Zero-phase low-pass along the last axis, optionally returning a time derivative.
 
     Args:
-        x: (M,) uniformly sampled signal.
+        x: (..., M) uniformly sampled signal(s).
         fs: Sampling rate in [Hz].
         cutoff: Cut-off frequency in [Hz] (−6 dB for the forward-backward
             Butterworth, about −3 dB for Savitzky–Golay).
@@ -127,27 +138,37 @@ def lowpass(
         deriv: 0, 1 or 2: derivative order of the output, in [unit/s^deriv].
 
     Returns:
-        (M,) filtered signal or its derivative.
+        (..., M) filtered signal(s) or their derivative.
     """
+    return _smooth(x, fs, cutoff, kind, deriv)[deriv]
+
+
+def _smooth(
+    x: NDArray[np.float64], fs: float, cutoff: float, kind: FilterKind, max_deriv: int
+) -> list[NDArray[np.float64]]:
+    """Filtered signal and its derivatives up to ``max_deriv`` (one filter pass for butter)."""
     from scipy import signal
 
     dt = 1.0 / fs
+    n = x.shape[-1]
     if kind == "savgol":
-        window = min(savgol_window(cutoff, fs), x.size - (1 - x.size % 2))
+        window = min(savgol_window(cutoff, fs), n - (1 - n % 2))
         if window <= SAVGOL_POLYORDER:
-            raise DataError(f"trial too short ({x.size} samples) for the Savitzky–Golay window")
-        out = signal.savgol_filter(
-            x, window, SAVGOL_POLYORDER, deriv=deriv, delta=dt, mode="interp"
-        )
-        return np.asarray(out, dtype=float)
-    sos = signal.butter(BUTTER_ORDER, cutoff, fs=fs, output="sos")
-    y = np.asarray(signal.sosfiltfilt(sos, x), dtype=float)
-    for _ in range(deriv):
-        y = np.gradient(y, dt)
-    return y
+            raise DataError(f"trial too short ({n} samples) for the Savitzky–Golay window")
+        return [
+            np.asarray(
+                signal.savgol_filter(x, window, SAVGOL_POLYORDER, deriv=d, delta=dt, mode="interp"),
+                dtype=float,
+            )
+            for d in range(max_deriv + 1)
+        ]
+    out = [np.asarray(signal.sosfiltfilt(_butter_sos(float(cutoff), float(fs)), x), dtype=float)]
+    for _ in range(max_deriv):
+        out.append(np.gradient(out[-1], dt, axis=-1))
+    return out
 
 
-def auto_cutoff(trials: list[BenchTrial]) -> float:
+def auto_cutoff(trials: Sequence[UniformTrial]) -> float:
     """Default cut-off [Hz]: 15× the frequency holding 99 % of the velocity's power.
 
     The motion of a bench trial lives at a few hertz at most; a cut-off an order of
@@ -156,7 +177,7 @@ def auto_cutoff(trials: list[BenchTrial]) -> float:
     quantisation and current noise. Clamped to [0.5 Hz, fs/8] of the slowest trial.
 
     Args:
-        trials: The trials to fit.
+        trials: The resampled trials to fit (:func:`resample_trial`).
 
     Returns:
         The cut-off frequency in [Hz].
@@ -166,12 +187,10 @@ def auto_cutoff(trials: list[BenchTrial]) -> float:
     f99: list[float] = []
     fs_min = math.inf
     for trial in trials:
-        grid, (q,) = resample_uniform(trial.t, _angle_or_integral(trial))
-        dt = float(grid[1] - grid[0])
-        fs = 1.0 / dt
+        fs = 1.0 / trial.dt
         fs_min = min(fs_min, fs)
-        v = np.gradient(q, dt)
-        nper = min(v.size, max(256, int(2 ** math.ceil(math.log2(20.0 * fs)))))
+        v = trial.motion if trial.is_velocity else np.gradient(trial.motion, trial.dt)
+        nper = min(v.size, max(256, 2 ** math.ceil(math.log2(20.0 * fs))))
         f, p = signal.welch(v - v.mean(), fs=fs, nperseg=nper)
         total = float(p.sum())
         if total > 0:
@@ -180,19 +199,55 @@ def auto_cutoff(trials: list[BenchTrial]) -> float:
     return float(np.clip(15.0 * base, 0.5, fs_min / 8.0))
 
 
-def _angle_or_integral(trial: BenchTrial) -> NDArray[np.float64]:
-    if trial.angle is not None:
-        return trial.angle
-    assert trial.velocity is not None
-    steps = np.diff(trial.t) * 0.5 * (trial.velocity[1:] + trial.velocity[:-1])
-    return np.concatenate([[0.0], np.cumsum(steps)])
+@dataclass(frozen=True)
+class UniformTrial:
+    """A trial interpolated onto a uniform grid (the step is the median logged step).
+
+    Attributes:
+        name: Trial label.
+        t: (M,) uniform grid in [s].
+        current: (M,) current [A or raw].
+        motion: (M,) angle [rad], or velocity [rad/s] when ``is_velocity``.
+        is_velocity: Whether ``motion`` is the logged velocity.
+        duration: Logged time span in [s].
+    """
+
+    name: str
+    t: NDArray[np.float64]
+    current: NDArray[np.float64]
+    motion: NDArray[np.float64]
+    is_velocity: bool
+    duration: float
+
+    @property
+    def dt(self) -> float:
+        """Grid step in [s]."""
+        return float(self.t[1] - self.t[0])
 
 
-def build_rows(trial: BenchTrial, *, cutoff: float, kind: FilterKind = "butter") -> TrialRows:
+def resample_trial(trial: BenchTrial) -> UniformTrial:
+    """Interpolate a trial's current and angle (or velocity) onto its uniform grid."""
+    is_velocity = trial.velocity is not None
+    motion = trial.velocity if trial.velocity is not None else trial.angle
+    assert motion is not None
+    grid, (current, moved) = resample_uniform(trial.t, trial.current, motion)
+    return UniformTrial(
+        name=trial.name,
+        t=grid,
+        current=current,
+        motion=moved,
+        is_velocity=is_velocity,
+        duration=trial.duration,
+    )
+
+
+def build_rows(
+    trial: BenchTrial | UniformTrial, *, cutoff: float, kind: FilterKind = "butter"
+) -> TrialRows:
     """Resample a trial, filter it in parallel and differentiate (Eq. 12 regressors).
 
     Args:
-        trial: The trial in SI units.
+        trial: The trial in SI units, or already resampled (:func:`resample_trial`).
         cutoff: Low-pass cut-off in [Hz].
         kind: ``butter`` or ``savgol``.
 
@@ -203,8 +258,9 @@ def build_rows(trial: BenchTrial, *, cutoff: float, kind: FilterKind = "butter")
         ParameterError: The cut-off is not below the Nyquist frequency.
         DataError: The trial is shorter than the filter needs.
     """
-    grid, (current,) = resample_uniform(trial.t, trial.current)
-    dt = float(grid[1] - grid[0])
+    uniform = trial if isinstance(trial, UniformTrial) else resample_trial(trial)
+    grid, current, motion = uniform.t, uniform.current, uniform.motion
+    dt = uniform.dt
     fs = 1.0 / dt
     if not 0 < cutoff < 0.5 * fs:
         raise ParameterError(
@@ -217,25 +273,25 @@ def build_rows(trial: BenchTrial, *, cutoff: float, kind: FilterKind = "butter")
             f"trial '{trial.name}' lasts {trial.duration:.3g} s, too short for a {cutoff:g} Hz "
             f"filter (needs ≥ {4 * edge_n * dt:.3g} s); raise --cutoff or log longer"
         )
-    if trial.velocity is not None:
-        _, (v,) = resample_uniform(trial.t, trial.velocity)
-        qd = lowpass(v, fs, cutoff, kind)
-        qdd = lowpass(v, fs, cutoff, kind, deriv=1)
+    first = 0 if uniform.is_velocity else 1  # derivative order of θ̇ from the motion
+    if kind == "butter":
+        # One pass over current and motion together; derivatives of the filtered motion.
+        both = _smooth(np.stack([current, motion]), fs, cutoff, kind, first + 1)
+        current_f = both[0][0]
+        qd, qdd = both[first][1], both[first + 1][1]
     else:
-        assert trial.angle is not None
-        _, (q,) = resample_uniform(trial.t, trial.angle)
-        qd = lowpass(q, fs, cutoff, kind, deriv=1)
-        qdd = lowpass(q, fs, cutoff, kind, deriv=2)
+        current_f = lowpass(current, fs, cutoff, kind)
+        derivs = _smooth(motion, fs, cutoff, kind, first + 1)
+        qd, qdd = derivs[first], derivs[first + 1]
     # The sign columns come from the filtered velocity and then pass the same filter.
-    pos = lowpass((qd > 0).astype(float), fs, cutoff, kind)
-    neg = lowpass((qd < 0).astype(float), fs, cutoff, kind)
+    pos, neg = lowpass(np.stack([qd > 0, qd < 0]).astype(float), fs, cutoff, kind)
     edge = np.zeros(grid.size, dtype=bool)
     edge[:edge_n] = True
     edge[-edge_n:] = True
     return TrialRows(
         name=trial.name,
         t=grid,
-        current=lowpass(current, fs, cutoff, kind),
+        current=current_f,
         qd=qd,
         qdd=qdd,
         sign_pos=pos,
