@@ -1,0 +1,213 @@
+"""``toeid predict``: end-to-end runs on the shipped robot, bad input, round trips."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+from conftest import DATA
+from typer.testing import CliRunner
+
+from toeid_cli.main import app
+
+TOE = """schema: toeid/toe/1
+toe_joint:
+  stiffness: 0.6938
+  damping: 0.0004
+  inertia: 1.906e-4
+  natural_frequency: 60.3324
+  damping_ratio: 0.0181
+"""
+
+TRANSMISSION = """schema: toeid/transmission/1
+joints:
+  knee: {torque_constant: 2.5, inertia: 0.787, viscous: 5.375, coulomb: 2.852}
+  ankle_pitch: {torque_constant: 2.5, inertia: 0.787, viscous: 5.375, coulomb: 2.852}
+  hip_pitch: {torque_constant: 2.5, inertia: 0.787, viscous: 5.375, coulomb: 2.852}
+"""
+
+
+@pytest.fixture
+def files(tmp_path):
+    toe = tmp_path / "toe.yaml"
+    toe.write_text(TOE, encoding="utf-8")
+    tr = tmp_path / "transmission.yaml"
+    tr.write_text(TRANSMISSION, encoding="utf-8")
+    gait = yaml.safe_load((DATA / "gaits" / "paper_experiment.yaml").read_text(encoding="utf-8"))
+    gait.update(steps=2, start_time=0.3, stop_time=0.3, dt=0.01)
+    gfile = tmp_path / "gait.yaml"
+    gfile.write_text(yaml.safe_dump(gait), encoding="utf-8")
+    return {"toe": toe, "tr": tr, "gait": gfile, "dir": tmp_path}
+
+
+def _run(args):
+    return CliRunner().invoke(app, ["predict", *map(str, args)])
+
+
+def _base(files, out):
+    return [
+        "--toe",
+        files["toe"],
+        "--transmission",
+        files["tr"],
+        "--gait",
+        files["gait"],
+        "-o",
+        out,
+    ]
+
+
+def test_predict_writes_summary_series_and_plots_with_the_rigid_comparison(files):
+    out = files["dir"] / "out"
+    res = _run([*_base(files, out), "--compare-rigid", "--ds-split", "qp"])
+    assert res.exit_code == 0, res.output
+    summary = yaml.safe_load((out / "summary.yaml").read_text(encoding="utf-8"))
+    assert summary["schema"] == "toeid/prediction/1"
+    assert summary["ds_split"] == "qp"
+    for joint in ("r_knee", "l_ankle_pitch", "r_hip_yaw"):
+        row = summary["joints"][joint]
+        assert row["peak_torque"] > 0 and row["peak_power"] >= 0 and row["energy"] >= 0
+        assert set(row["energy_by_phase"]) == {"DS", "SS_stance", "SS_swing"}
+        assert row["energy"] >= row["positive_work"]
+    assert summary["feasibility"]["zmp_max_difference_m"] < 1e-6
+    assert "stable" in summary["stability"]
+    knee = summary["comparison"]["groups"]["knee"]["energy"]
+    assert knee["paper_pct"] == -9.0
+    assert knee["change_pct"] == pytest.approx(100 * (knee["toes"] - knee["rigid"]) / knee["rigid"])
+    assert summary["provenance"]["toe_file"]["sha256"]
+    for name in (
+        "timeseries.csv",
+        "timeseries_rigid.csv",
+        "joints.csv",
+        "zmp.png",
+        "torque_power.png",
+        "energy.png",
+    ):
+        assert (out / name).stat().st_size > 0, name
+    series = pd.read_csv(out / "timeseries.csv")
+    k = "r_knee"
+    np.testing.assert_allclose(
+        series[f"{k}_tau_Nm"],
+        series[f"{k}_tau_multibody_Nm"] + series[f"{k}_tau_transmission_Nm"],
+        atol=1e-9,
+    )
+    assert {"zmp_reactions_x_m", "zmp_kinematics_x_m", "r_foot_fz_N", "l_foot_cop_x_m"} <= set(
+        series.columns
+    )
+    assert "passive toes vs rigid feet" in res.output and "paper" in res.output
+
+
+def test_trajectory_file_round_trip_reproduces_the_planned_prediction(files):
+    planned = files["dir"] / "planned"
+    assert _run([*_base(files, planned), "--no-plots"]).exit_code == 0
+    again = files["dir"] / "again"
+    res = _run([*_base(files, again), "--no-plots", "--trajectory", planned / "joints.csv"])
+    assert res.exit_code == 0, res.output
+    a = yaml.safe_load((planned / "summary.yaml").read_text(encoding="utf-8"))
+    b = yaml.safe_load((again / "summary.yaml").read_text(encoding="utf-8"))
+    assert b["provenance"]["trajectory_file"]["path"].endswith("joints.csv")
+    for joint in ("r_knee", "r_ankle_pitch", "l_hip_pitch"):
+        # Spline derivatives of 10 ms samples vs the planner's analytic ones.
+        assert b["joints"][joint]["energy"] == pytest.approx(a["joints"][joint]["energy"], rel=0.03)
+        assert b["joints"][joint]["peak_torque"] == pytest.approx(
+            a["joints"][joint]["peak_torque"], rel=0.05
+        )
+
+
+def test_measured_currents_of_the_predicted_torques_give_zero_energy_error(files):
+    out = files["dir"] / "pred"
+    assert _run([*_base(files, out), "--no-plots"]).exit_code == 0
+    series = pd.read_csv(out / "timeseries.csv")
+    log = pd.DataFrame(
+        {
+            "t_s": series["t_s"],
+            "r_knee_A": series["r_knee_tau_Nm"] / 2.5,
+            "l_knee_Nm": series["l_knee_tau_Nm"],
+        }
+    )
+    log.to_csv(files["dir"] / "currents.csv", index=False)
+    out2 = files["dir"] / "meas"
+    res = _run([*_base(files, out2), "--no-plots", "--measured", files["dir"] / "currents.csv"])
+    assert res.exit_code == 0, res.output
+    measured = yaml.safe_load((out2 / "summary.yaml").read_text(encoding="utf-8"))["measured"]
+    assert set(measured["joints"]) == {"r_knee", "l_knee"}
+    assert abs(measured["total"]["error_pct"]) < 1e-6
+
+
+def test_sweep_runs_in_parallel_and_summarises_table_iv(files):
+    out = files["dir"] / "sweep"
+    res = _run(
+        [
+            *_base(files, out),
+            "--sweep-stiffness",
+            "0.7,70",
+            "--sweep-damping",
+            "0.0004,0.04",
+            "--workers",
+            "2",
+        ]
+    )
+    assert res.exit_code == 0, res.output
+    sweep = yaml.safe_load((out / "summary.yaml").read_text(encoding="utf-8"))["sweep"]
+    assert sweep["stiffness"] == [0.7, 70.0] and len(sweep["points"]) == 4
+    assert set(sweep["table_iv"]["r_knee"]["torque"].values()) <= {"↑", "↓", "–"}
+    assert (out / "sweep_stiffness.png").exists() and (out / "sweep_damping.png").exists()
+    table = pd.read_csv(out / "sweep.csv")
+    assert len(table) == 4 * 12
+    assert "K–C sweep over the right heel-off" in res.output
+
+
+def _bad_toe(files):
+    (files["dir"] / "toe.yaml").write_text(
+        TOE.replace("toeid/toe/1", "toeid/transmission/1"), encoding="utf-8"
+    )
+    return "schema: 'toeid/transmission/1' is not supported"
+
+
+def _missing_key(files):
+    (files["dir"] / "toe.yaml").write_text(
+        TOE.replace("  stiffness: 0.6938\n", ""), encoding="utf-8"
+    )
+    return "toe_joint.stiffness: missing"
+
+
+def _unit_mismatch(files):
+    text = TRANSMISSION.replace(
+        "knee: {torque_constant: 2.5,", "knee: {units: {inertia: 'A·s'}, torque_constant: 2.5,"
+    )
+    (files["dir"] / "transmission.yaml").write_text(text, encoding="utf-8")
+    return "units.inertia: 'A·s' does not match"
+
+
+def _unknown_joint(files):
+    (files["dir"] / "transmission.yaml").write_text(
+        TRANSMISSION.replace("hip_pitch:", "elbow:"), encoding="utf-8"
+    )
+    return "joints.elbow: the robot has no such joint; its joints are r_hip_yaw"
+
+
+def _unwalkable(files):
+    gait = yaml.safe_load(files["gait"].read_text(encoding="utf-8"))
+    gait["stride_length"] = 1.5
+    files["gait"].write_text(yaml.safe_dump(gait), encoding="utf-8")
+    return "error:"
+
+
+def _bad_split(files):
+    return "--ds-split 'equal' is not one of pinv, zmp, qp"
+
+
+@pytest.mark.parametrize(
+    "breaker", [_bad_toe, _missing_key, _unit_mismatch, _unknown_joint, _unwalkable, _bad_split]
+)
+def test_bad_input_is_one_line_error_nonzero_exit_and_nothing_written(files, breaker):
+    expect = breaker(files)
+    out = files["dir"] / "out"
+    extra = ["--ds-split", "equal"] if breaker is _bad_split else []
+    res = _run([*_base(files, out), "--no-plots", *extra])
+    assert res.exit_code == 2, res.output
+    assert expect in res.output
+    errors = [line for line in res.output.splitlines() if line.startswith("error:")]
+    assert len(errors) == 1
+    assert not out.exists()
