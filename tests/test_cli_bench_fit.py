@@ -145,3 +145,24 @@ def test_output_may_not_overwrite_an_input(tmp_path):
 def test_bad_unit_option_is_rejected(tmp_path):
     result = _run(_log(tmp_path / "a.csv"), "--ki", 1.0, "--time-unit", "min")
     assert result.exit_code == 2 and "--time-unit 'min' is not one of s, ms, us" in result.output
+
+
+def test_headerless_multi_joint_log_with_index_columns(tmp_path):
+    t = 4e-3 * np.arange(5000)
+    s = make_bench_trial(t, inertia=0.5, viscous=3.0, coulomb=1.2, noise=0.02)
+    table = np.zeros((t.size, 19))
+    table[:, 0] = 1e3 * t
+    table[:, 7] = np.round(s.angle / (2 * np.pi) * 409600)
+    table[:, 9] = 1e3 * s.current
+    log = tmp_path / "six_joints.log"
+    np.savetxt(log, table, fmt="%.6f")
+    out = tmp_path / "t.yaml"
+    args = ["--time-col", 0, "--angle-col", 7, "--current-col", 9, "--time-unit", "ms"]
+    args += ["--angle-unit", "counts", "--counts-per-rev", 409600, "--current-unit", "mA"]
+    result = _run(log, "--ki", 3.0, "--joint", "knee", "-o", out, "--no-sensitivity", *args)
+    assert result.exit_code == 0, result.output
+    entry = read_transmission_file(out).joints["knee"]
+    assert entry.inertia == pytest.approx(0.5, rel=0.01)
+    assert entry.viscous == pytest.approx(3.0, rel=0.01)
+    assert entry.coulomb == pytest.approx(1.2, rel=0.01)
+    assert entry.trials[0]["columns"]["angle"] == "#7 [counts]"

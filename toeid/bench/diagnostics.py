@@ -47,7 +47,7 @@ def fit_warnings(
             "trial-to-trial sd is "
             + ", ".join(f"{r:.0f}× ({n})" for n, r in big.items())
             + f" the covariance sd of one fit; residuals are correlated (lag-1 "
-            f"autocorrelation {rho:.2f}), so the covariance sd understates the uncertainty: "
+            f"autocorrelation {rho:.3f}), so the covariance sd understates the uncertainty: "
             "quote the spread over trials"
         )
     if pooled.condition > CONDITION_WARN:
