@@ -119,7 +119,7 @@ def track_provenance(track: TrackLike, *, lever: float | None = None) -> dict[st
         out["timing"] = timebase.to_dict() if hasattr(timebase, "to_dict") else {}
     else:
         out["time_base"] = f"file time column ({src.get('time_unit', 's')})"
-    out["signal"] = {k: v for k, v in src.items() if k not in ("path", "name", "sha256", "columns")}
+    out["source"] = {k: v for k, v in src.items() if k not in ("path", "name", "sha256", "columns")}
     if lever is not None:
         out["lever"] = lever
     out["toeid_version"] = toeid.__version__
