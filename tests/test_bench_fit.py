@@ -212,6 +212,7 @@ def test_constant_acceleration_ramps_cannot_separate_j_from_c():
     text = " ".join(fit.warnings)
     assert "poor excitation" in text
     assert "fewer than 2 velocity reversals" in text
+    assert "cannot separate J from C and B (J is not positive" in text
 
 
 def test_leave_one_trial_out_and_sensitivity_are_reported():

@@ -71,10 +71,11 @@ def fit_warnings(
     jc = correlation.get("J~C", 0.0)
     rel_j = pooled.sd[0] / abs(pooled.params[0]) if pooled.params[0] != 0 else math.inf
     if abs(jc) > SEPARATION_WARN or rel_j > 0.3 or pooled_params["J"] <= 0:
+        what = "J is not positive" if pooled_params["J"] <= 0 else f"J~C correlation {jc:+.3f}"
         out.append(
-            f"the data cannot separate J from C (estimate correlation {jc:+.3f}, J = "
+            f"the data cannot separate J from C and B ({what}, J = "
             f"{pooled_params['J']:.3g} ± {pooled.sd[0]:.2g}); excite with changing "
-            "accelerations (e.g. sine sweeps), not constant-acceleration ramps"
+            "accelerations (e.g. sine sweeps), not constant-speed or constant-acceleration moves"
         )
     for n in ("C", "B", "B+", "B-"):
         if n in pooled_params and pooled_params[n] < 0:
