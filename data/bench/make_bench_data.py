@@ -15,6 +15,7 @@ exercised. The script is deterministic (fixed seeds) and writes truth.yaml.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -27,34 +28,31 @@ HERE = Path(__file__).resolve().parent
 COUNTS_PER_REV = 2**14  # 14-bit absolute joint encoder
 KT = 0.0369  # motor torque constant [N·m/A], a 150-250 W brushless servo motor
 
+
+@dataclass(frozen=True)
+class JointSpec:
+    """Ground truth and logging conditions of one joint's trials."""
+
+    inertia: float  # J [A·s²/rad]
+    viscous: float  # C [A·s/rad]
+    coulomb: float  # B [A]
+    gear_ratio: float
+    dt: float | tuple[float, ...]  # sample step(s) [s]
+    jitter: float  # sampling-instant jitter sd [s]
+    duration: float  # [s]
+    speed: float  # peak joint speed [rad/s]
+    noise: float  # white current noise sd [A]
+    drift: float  # slow current disturbance sd [A]
+    lsb: float  # current quantisation [A]
+    seed: int
+
+
 JOINTS = {
-    "knee": {
-        # Table III means.
-        "inertia": 0.787,
-        "viscous": 5.375,
-        "coulomb": 2.852,
-        "gear_ratio": 160,
-        "sampling": {"dt_s": 0.002, "jitter_s": 1e-4},
-        "duration_s": 10.0,
-        "speed_rad_s": 2.0,
-        "noise_a": 0.15,
-        "drift_a": 0.10,
-        "lsb_a": 0.01,
-        "seed": 301,
-    },
-    "ankle_pitch": {
-        "inertia": 0.52,
-        "viscous": 3.9,
-        "coulomb": 2.1,
-        "gear_ratio": 120,
-        "sampling": {"dt_s": [0.010, 0.012], "jitter_s": 0.0},
-        "duration_s": 40.0,
-        "speed_rad_s": 1.5,
-        "noise_a": 0.10,
-        "drift_a": 0.08,
-        "lsb_a": 0.001,
-        "seed": 302,
-    },
+    # Table III means.
+    "knee": JointSpec(0.787, 5.375, 2.852, 160, 0.002, 1e-4, 10.0, 2.0, 0.15, 0.10, 0.01, 301),
+    "ankle_pitch": JointSpec(
+        0.52, 3.9, 2.1, 120, (0.010, 0.012), 0.0, 40.0, 1.5, 0.10, 0.08, 0.001, 302
+    ),
 }
 TRIALS = 5
 
@@ -81,30 +79,22 @@ def main() -> None:
         "generator": "data/bench/make_bench_data.py",
         "encoder_counts_per_rev": COUNTS_PER_REV,
         "motor_torque_constant_n_m_per_a": KT,
-        "joints": {},
     }
+    joints: dict[str, object] = {}
     for joint, spec in JOINTS.items():
-        rng = np.random.default_rng(int(spec["seed"]))  # type: ignore[call-overload]
-        sampling = spec["sampling"]
-        assert isinstance(sampling, dict)
-        dt = sampling["dt_s"]
+        rng = np.random.default_rng(spec.seed)
         files = []
         for k in range(1, TRIALS + 1):
-            t = sample_times(
-                float(spec["duration_s"]),  # type: ignore[arg-type]
-                dt=tuple(dt) if isinstance(dt, list) else float(dt),
-                jitter=float(sampling["jitter_s"]),
-                rng=rng,
-            )
+            t = sample_times(spec.duration, dt=spec.dt, jitter=spec.jitter, rng=rng)
             trial = make_bench_trial(
                 t,
-                inertia=float(spec["inertia"]),  # type: ignore[arg-type]
-                viscous=float(spec["viscous"]),  # type: ignore[arg-type]
-                coulomb=float(spec["coulomb"]),  # type: ignore[arg-type]
-                speed=float(spec["speed_rad_s"]),  # type: ignore[arg-type]
-                noise=float(spec["noise_a"]),  # type: ignore[arg-type]
-                drift=float(spec["drift_a"]),  # type: ignore[arg-type]
-                current_lsb=float(spec["lsb_a"]),  # type: ignore[arg-type]
+                inertia=spec.inertia,
+                viscous=spec.viscous,
+                coulomb=spec.coulomb,
+                speed=spec.speed,
+                noise=spec.noise,
+                drift=spec.drift,
+                current_lsb=spec.lsb,
                 counts_per_rev=COUNTS_PER_REV,
                 rng=rng,
             )
@@ -112,23 +102,26 @@ def main() -> None:
             writer = _write_knee if joint == "knee" else _write_ankle
             writer(path, trial.t, trial.angle, trial.current)
             files.append({"file": path.name, "sha256": sha256_file(path), "samples": t.size})
-        ki = KT * float(spec["gear_ratio"])  # type: ignore[arg-type]
-        truth["joints"][joint] = {  # type: ignore[index]
-            "inertia": spec["inertia"],
-            "viscous": spec["viscous"],
-            "coulomb": spec["coulomb"],
-            "torque_constant": round(ki, 6),
-            "gear_ratio": spec["gear_ratio"],
-            "sampling": sampling,
-            "duration_s": spec["duration_s"],
-            "peak_speed_rad_s": spec["speed_rad_s"],
-            "current_noise_sd_a": spec["noise_a"],
-            "current_drift_sd_a": spec["drift_a"],
-            "current_lsb_a": spec["lsb_a"],
+        joints[joint] = {
+            "inertia": spec.inertia,
+            "viscous": spec.viscous,
+            "coulomb": spec.coulomb,
+            "torque_constant": round(KT * spec.gear_ratio, 6),
+            "gear_ratio": spec.gear_ratio,
+            "sampling": {
+                "dt_s": list(spec.dt) if isinstance(spec.dt, tuple) else spec.dt,
+                "jitter_s": spec.jitter,
+            },
+            "duration_s": spec.duration,
+            "peak_speed_rad_s": spec.speed,
+            "current_noise_sd_a": spec.noise,
+            "current_drift_sd_a": spec.drift,
+            "current_lsb_a": spec.lsb,
             "angle_lsb_rad": 2 * math.pi / COUNTS_PER_REV,
-            "seed": spec["seed"],
+            "seed": spec.seed,
             "files": files,
         }
+    truth["joints"] = joints
     write_yaml(HERE / "truth.yaml", truth)
 
 
