@@ -6,8 +6,9 @@ Usage:
 Clips (free vibration at the paper's ωn and ζ, H.264 as phones write it, 2 grey
 levels of noise) are generated once into the cache folder. For each clip the table
 gives the decode-only rate (PyAV, luma plane, the same decoder settings
-``track_video`` uses), the full ``track_video`` rate, and their time ratio. Best of
-``--repeat`` runs, since the machine is shared.
+``track_video`` uses), the full ``track_video`` rate (decode, find, follow, time base,
+signal, file hash), and their time ratio, wall clock and process CPU. Best of
+``--repeat`` interleaved runs, since the machine is shared.
 """
 
 from __future__ import annotations
@@ -23,19 +24,19 @@ from toeid.video.decode import iter_frames
 CLIPS = {"640x480": (640, 480), "1280x720": (1280, 720)}
 
 
-def _decode(path: Path) -> tuple[int, float]:
-    t0 = time.perf_counter()
+def _decode(path: Path) -> tuple[int, float, float]:
+    t0, c0 = time.perf_counter(), time.process_time()
     n = 0
     for _info, frame in iter_frames(path):
         frame.gray[0, 0]  # touch the frame as the tracker does
         n += 1
-    return n, time.perf_counter() - t0
+    return n, time.perf_counter() - t0, time.process_time() - c0
 
 
-def _track(path: Path) -> tuple[int, float]:
-    t0 = time.perf_counter()
+def _track(path: Path) -> tuple[int, float, float]:
+    t0, c0 = time.perf_counter(), time.process_time()
     track = track_video(path)
-    return track.timebase.n_frames, time.perf_counter() - t0
+    return track.timebase.n_frames, time.perf_counter() - t0, time.process_time() - c0
 
 
 def main() -> None:
@@ -62,15 +63,28 @@ def main() -> None:
                 rng=0,
             )
             print(f"generated {path.name} in {time.perf_counter() - t0:.0f} s")
-        dec = min((_decode(path) for _ in range(args.repeat)), key=lambda r: r[1])
-        trk = min((_track(path) for _ in range(args.repeat)), key=lambda r: r[1])
-        rows.append((name, dec[0], dec[0] / dec[1], trk[0] / trk[1], trk[1] / dec[1]))
+        # Interleaved, so a burst of load from elsewhere hits both alike.
+        decs, trks = [], []
+        for _ in range(args.repeat):
+            decs.append(_decode(path))
+            trks.append(_track(path))
+        dec = min(decs, key=lambda r: r[1])
+        trk = min(trks, key=lambda r: r[1])
+        dec_cpu = min(r[2] for r in decs)
+        trk_cpu = min(r[2] for r in trks)
+        rows.append(
+            (name, dec[0], dec[0] / dec[1], trk[0] / trk[1], trk[1] / dec[1], trk_cpu / dec_cpu)
+        )
 
     print()
-    print(f"{'clip':>10} {'frames':>7} {'decode fps':>11} {'track fps':>10} {'track/decode':>13}")
-    for name, n, fd, ft, ratio in rows:
-        print(f"{name:>10} {n:7d} {fd:11.0f} {ft:10.0f} {ratio:13.2f}")
-    print("\ntargets: track >= 200 frames/s at 1280x720; track/decode <= 1.5")
+    print(
+        f"{'clip':>10} {'frames':>7} {'decode fps':>11} {'track fps':>10} "
+        f"{'track/decode':>13} {'cpu ratio':>10}"
+    )
+    for name, n, fd, ft, ratio, cpu in rows:
+        print(f"{name:>10} {n:7d} {fd:11.0f} {ft:10.0f} {ratio:13.2f} {cpu:10.2f}")
+    print("\nwall-clock rates, best of --repeat; cpu ratio = process CPU time track / decode")
+    print("targets: track >= 200 frames/s at 1280x720; track/decode <= 1.5")
 
 
 if __name__ == "__main__":

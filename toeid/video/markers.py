@@ -9,6 +9,7 @@ the marker.
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass
 
@@ -257,19 +258,55 @@ class Centroid:
     cov: tuple[float, float, float]
 
 
-_GRIDS: dict[int, tuple[NDArray[np.float32], NDArray[np.float32]]] = {}
+@dataclass(frozen=True)
+class _Grid:
+    """Flattened pixel offsets of a (2h+1)² window and their products."""
+
+    x: NDArray[np.float32]
+    y: NDArray[np.float32]
+    xx: NDArray[np.float32]
+    yy: NDArray[np.float32]
+    xy: NDArray[np.float32]
 
 
-def _grid(h: int) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
+_GRIDS: dict[int, _Grid] = {}
+_MASKS: dict[tuple[int, int, int, int], tuple[NDArray[np.float32], NDArray[np.bool_]]] = {}
+_MASK_STEPS = 8  # sub-pixel offsets of the window masks, per pixel
+
+
+def _grids(h: int) -> _Grid:
     g = _GRIDS.get(h)
     if g is None:
         r = np.arange(-h, h + 1, dtype=np.float32)
-        g = (
-            np.broadcast_to(r[None, :], (2 * h + 1, 2 * h + 1)).copy(),
-            np.broadcast_to(r[:, None], (2 * h + 1, 2 * h + 1)).copy(),
-        )
+        gx = np.broadcast_to(r[None, :], (2 * h + 1, 2 * h + 1)).ravel().copy()
+        gy = np.broadcast_to(r[:, None], (2 * h + 1, 2 * h + 1)).ravel().copy()
+        g = _Grid(gx, gy, gx * gx, gy * gy, gx * gy)
         _GRIDS[h] = g
     return g
+
+
+def _masks(
+    h: int, radius: float, ox: float, oy: float
+) -> tuple[NDArray[np.float32], NDArray[np.bool_]]:
+    """Inner disk (radius + 1.5) and background ring (to radius + 3.5) about an offset.
+
+    The offset is rounded to 1/8 px: the disk edge lies over background pixels, so
+    where it falls exactly does not move the centroid.
+    """
+    qx, qy = round(ox * _MASK_STEPS), round(oy * _MASK_STEPS)
+    key = (h, round(radius * _MASK_STEPS), qx, qy)
+    m = _MASKS.get(key)
+    if m is None:
+        g = _grids(h)
+        dx, dy = g.x - qx / _MASK_STEPS, g.y - qy / _MASK_STEPS
+        d2 = dx * dx + dy * dy
+        r_in, r_out = radius + 1.5, radius + 3.5
+        inner = d2 <= r_in * r_in
+        m = (inner.astype(np.float32), ~inner & (d2 <= r_out * r_out))
+        if len(_MASKS) > 20000:
+            _MASKS.clear()
+        _MASKS[key] = m
+    return m
 
 
 def locate(
@@ -304,42 +341,39 @@ def locate(
         The centroid, or None when the window leaves the bounds or holds no marker.
     """
     x0b, y0b, x1b, y1b = bounds if bounds is not None else (0, 0, image.shape[1], image.shape[0])
-    r_in = radius + 1.5
-    r_out = radius + 3.5
-    h = int(np.ceil(r_out))
-    gx, gy = _grid(h)
-    result: Centroid | None = None
+    h = int(np.ceil(radius + 3.5))
+    g = _grids(h)
     bg: float | None = None
-    for _ in range(iterations):
+    wgt = g.x  # placeholder until the first pass
+    m00 = mx = my = 0.0
+    ix = iy = 0
+    for it in range(max(1, iterations)):
         ix, iy = round(x), round(y)
         if ix - h < x0b or iy - h < y0b or ix + h + 1 > x1b or iy + h + 1 > y1b:
             return None
-        patch = image[iy - h : iy + h + 1, ix - h : ix + h + 1].astype(np.float32)
-        dx = gx - np.float32(x - ix)
-        dy = gy - np.float32(y - iy)
-        d2 = dx * dx + dy * dy
-        inner = d2 <= r_in * r_in
+        inner, ring = _masks(h, radius, x - ix, y - iy)
+        patch = image[iy - h : iy + h + 1, ix - h : ix + h + 1].astype(np.float32).ravel()
         if bg is None:  # the background hardly changes between passes
-            ring = patch[~inner & (d2 <= r_out * r_out)]
-            k = ring.size // 2
-            bg = float(np.partition(ring, k)[k])
-        wgt = (patch - np.float32(bg)) * np.float32(sign)
-        wgt[~inner] = 0.0
+            vals = patch[ring]
+            k = vals.size // 2
+            bg = float(np.partition(vals, k)[k])
+        wgt = patch - np.float32(bg)
+        if sign < 0:
+            np.negative(wgt, out=wgt)
         np.maximum(wgt, 0.0, out=wgt)
+        wgt *= inner
         m00 = float(wgt.sum())
         if m00 <= 0.0:
             return None
-        mx = float((wgt * gx).sum()) / m00
-        my = float((wgt * gy).sum()) / m00
+        mx = float(wgt @ g.x) / m00
+        my = float(wgt @ g.y) / m00
+        shift = math.hypot(ix + mx - x, iy + my - y)
         x, y = ix + mx, iy + my
-        result = Centroid(x, y, m00, bg, float(wgt.max()), (0.0, 0.0, 0.0))
-    assert result is not None
-    # Second moments about the final centroid, from the last window.
-    ex = gx - np.float32(mx)
-    ey = gy - np.float32(my)
-    cxx = float((wgt * ex * ex).sum()) / m00
-    cyy = float((wgt * ey * ey).sum()) / m00
-    cxy = float((wgt * ex * ey).sum()) / m00
-    return Centroid(
-        result.x, result.y, result.mass, result.background, result.peak, (cxx, cyy, cxy)
-    )
+        # Once the window holds the whole marker, another pass changes nothing.
+        if it > 0 or shift < 0.3:
+            break
+    assert bg is not None
+    cxx = float(wgt @ g.xx) / m00 - mx * mx
+    cyy = float(wgt @ g.yy) / m00 - my * my
+    cxy = float(wgt @ g.xy) / m00 - mx * my
+    return Centroid(x, y, m00, bg, float(wgt.max()), (cxx, cyy, cxy))
