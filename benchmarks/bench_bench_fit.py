@@ -14,6 +14,7 @@ fitted with its real timestamps and, for comparison, as if it sampled at a fixed
 from __future__ import annotations
 
 import argparse
+import resource
 import time
 import tracemalloc
 
@@ -44,18 +45,19 @@ def _trials(n: int, duration: float, *, noise: float, drift: float, seed: int) -
     return out
 
 
-def _timed(trials: list, options: FitOptions, repeats: int) -> tuple[float, float]:
+def _timed(trials: list, options: FitOptions, repeats: int) -> tuple[float, float, float]:
     fit_transmission(trials[:1], ki=1.0, options=FitOptions(sensitivity=False))  # warm imports
-    best = np.inf
+    best, best_cpu = np.inf, np.inf
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fit_transmission(trials, ki=1.0, options=options)
         best = min(best, time.perf_counter() - t0)
+        best_cpu = min(best_cpu, time.process_time() - c0)
     tracemalloc.start()
     fit_transmission(trials, ki=1.0, options=options)
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
-    return best, peak / 2**20
+    return best, best_cpu, peak / 2**20
 
 
 def main() -> None:
@@ -69,14 +71,19 @@ def main() -> None:
     samples = sum(t.t.size for t in trials)
     input_mb = sum(t.t.nbytes + t.current.nbytes + t.angle.nbytes for t in trials) / 2**20
     print(f"fit of {n} trials x {duration:g} s at 1 kHz ({samples} samples, {input_mb:.1f} MiB in)")
-    print(f"{'options':<34}{'best of ' + str(args.repeats) + ' [s]':>14}{'peak traced [MiB]':>20}")
+    print(
+        f"{'options':<34}{'wall, best of ' + str(args.repeats) + ' [s]':>22}{'CPU [s]':>9}"
+        f"{'peak traced [MiB]':>19}"
+    )
     for label, options in (
         ("pooled + per trial + LOTO", FitOptions(sensitivity=False)),
         ("... + sensitivity table (default)", FitOptions()),
         ("... savgol filter", FitOptions(filter="savgol")),
     ):
-        seconds, peak = _timed(trials, options, args.repeats)
-        print(f"{label:<34}{seconds:>14.3f}{peak:>20.1f}")
+        seconds, cpu, peak = _timed(trials, options, args.repeats)
+        print(f"{label:<34}{seconds:>22.3f}{cpu:>9.3f}{peak:>19.1f}")
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(f"process peak RSS so far (inputs, imports, all runs): {rss:.0f} MiB")
 
     print()
     print("accuracy vs current noise (5 trials x 20 s at 1 kHz; error of the pooled fit,")
