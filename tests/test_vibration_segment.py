@@ -9,7 +9,7 @@ from toeid.vibration import find_release, free_decay_signal, identify_toe
 J = 1.906e-4
 
 
-@pytest.mark.parametrize("fs", [30, 60, 120, 240])
+@pytest.mark.parametrize("fs", [30, 60, 120, 240, 960])
 @pytest.mark.parametrize("seed", [0, 1])
 def test_release_is_found_just_after_the_hold(fs, seed):
     t, theta = free_decay_signal(fs, hold=0.5, noise=math.radians(0.5), rng=seed)
@@ -19,6 +19,15 @@ def test_release_is_found_just_after_the_hold(fs, seed):
     # The decay starts after the release, never on a held sample, and loses < 15 ms.
     assert true_release <= rel.time < true_release + 0.015 + 1 / fs
     assert rel.hold_level == pytest.approx(math.radians(12.0), abs=math.radians(0.3))
+
+
+@pytest.mark.parametrize("fs", [60, 240, 960])
+def test_release_of_a_strongly_damped_toe_is_found(fs):
+    # ζ = 0.3: the hold's step outweighs the short swing in the spectrum of the whole clip.
+    t, theta = free_decay_signal(fs, zeta=0.3, hold=0.5, noise=math.radians(0.1), rng=fs)
+    rel = find_release(t, theta)
+    assert rel.held
+    assert 0.5 < rel.time < 0.52
 
 
 def test_clip_starting_mid_swing_has_no_hold():

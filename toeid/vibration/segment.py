@@ -62,9 +62,11 @@ def find_release(t: FloatArray, x: FloatArray) -> Release:
     """
     n = x.size
     fs = 1.0 / float(np.median(np.diff(t)))
-    # The frequency from the fastest sample on: a hold before it is a step whose
-    # low-frequency content would otherwise outweigh a strongly damped swing.
-    i_peak = int(np.argmax(np.abs(np.diff(x))))
+    # The frequency from the fastest motion on: a hold before it is a step whose
+    # low-frequency content can outweigh a strongly damped swing. Changes over 10 ms
+    # rather than one frame keep sensor noise at high frame rates from being "fastest".
+    lag = max(1, round(fs / 100))
+    i_peak = int(np.argmax(np.abs(x[lag:] - x[:-lag])))
     tail = slice(i_peak, None) if n - i_peak >= 16 else slice(None)
     per = 2 * math.pi / dominant_frequency(t[tail], x[tail]) * fs  # samples per period
     smooth = _moving_average(x, max(1, int(per / 6)))
