@@ -217,11 +217,15 @@ def _joint_rates(
     toe_a: dict[str, F64],
     t: F64,
 ) -> tuple[F64, F64]:
-    """Leg joint rates from the task-space rates through the leg Jacobians."""
-    import pinocchio as pin
+    """Leg joint rates from the task-space rates through the leg Jacobians.
+
+    ``J_leg·q̇_leg = V_ankle − V_ankle(q̇_leg = 0)`` and
+    ``J_leg·q̈_leg = A_ankle − A_ankle(q̈_leg = 0)`` (the drift J̇·q̇ and base terms), with
+    the ankle's twist and classical acceleration from the plan.
+    """
+    from toeid.gait.batch import batch_kinematics, point_motion, supports_batch
 
     model = robot.model
-    data = model.createData()
     n = q.shape[0]
     v = np.zeros((n, model.nv))
     a = np.zeros((n, model.nv))
@@ -231,19 +235,66 @@ def _joint_rates(
     for s in toe_v:
         v[:, robot.v_index(f"{s}_toe")] = toe_v[s]
         a[:, robot.v_index(f"{s}_toe")] = toe_a[s]
-    ref = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-    ankle = {s: model.getFrameId(robot.frames[s]["ankle"]) for s in SIDES}
     cols = {s: [robot.v_index(f"{s}_{j}") for j in LEG_JOINTS] for s in SIDES}
-    twist = {}
-    accel = {}
+    target_v, target_a = {}, {}
     for s in SIDES:
         f = feet[s]
         w = np.zeros((n, 3))
         w[:, 1] = f.pitch_rate
         wd = np.zeros((n, 3))
         wd[:, 1] = f.pitch_acc
-        twist[s] = np.concatenate([f.vel, w], axis=1)
-        accel[s] = np.concatenate([f.acc, wd], axis=1)
+        target_v[s] = np.concatenate([f.vel, w], axis=1)
+        target_a[s] = np.concatenate([f.acc, wd], axis=1)
+    if not supports_batch(model):
+        _joint_rates_pinocchio(robot, q, v, a, cols, target_v, target_a)
+    else:
+        frames = {s: model.frames[model.getFrameId(robot.frames[s]["ankle"])] for s in SIDES}
+        kin = batch_kinematics(model, q, v, a)  # legs at rest: base-induced motion
+        jacs = {}
+        for s in SIDES:
+            fr = frames[s]
+            joint, off = int(fr.parentJoint), np.asarray(fr.placement.translation)
+            pos, vel, _, w, _ = point_motion(kin, joint, off)
+            jac = np.empty((n, 6, 6))
+            for k, name in enumerate(LEG_JOINTS):
+                jid = model.getJointId(f"{s}_{name}")
+                ax = kin.axis[:, jid]
+                jac[:, 0:3, k] = np.cross(ax, pos - kin.pos[:, jid])
+                jac[:, 3:6, k] = ax
+            jacs[s] = jac
+            rhs = target_v[s] - np.concatenate([vel, w], axis=1)
+            v[:, cols[s]] = np.linalg.solve(jac, rhs[..., None])[..., 0]
+        kin = batch_kinematics(model, q, v, a, poses=kin)  # leg q̈ = 0: the drift
+        for s in SIDES:
+            fr = frames[s]
+            _, _, acc, _, wd = point_motion(
+                kin, int(fr.parentJoint), np.asarray(fr.placement.translation)
+            )
+            rhs = target_a[s] - np.concatenate([acc, wd], axis=1)
+            a[:, cols[s]] = np.linalg.solve(jacs[s], rhs[..., None])[..., 0]
+    if not np.all(np.isfinite(v)) or not np.all(np.isfinite(a)):
+        i = int(np.flatnonzero(~np.isfinite(v).all(axis=1) | ~np.isfinite(a).all(axis=1))[0])
+        raise KinematicsError(f"t = {t[i]:.4f} s: singular leg Jacobian", time=float(t[i]))
+    return v, a
+
+
+def _joint_rates_pinocchio(
+    robot: Robot,
+    q: F64,
+    v: F64,
+    a: F64,
+    cols: dict[str, list[int]],
+    target_v: dict[str, F64],
+    target_a: dict[str, F64],
+) -> None:
+    """Per-sample Pinocchio version of the Jacobian solves (any joint type), in place."""
+    import pinocchio as pin
+
+    model = robot.model
+    data = model.createData()
+    n = q.shape[0]
+    ref = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    ankle = {s: model.getFrameId(robot.frames[s]["ankle"]) for s in SIDES}
     jacs = {s: np.empty((n, 6, 6)) for s in SIDES}
     base = {s: np.empty((n, 6, 6)) for s in SIDES}
     for i in range(n):
@@ -253,20 +304,15 @@ def _joint_rates(
             jacs[s][i] = jac[:, cols[s]]
             base[s][i] = jac[:, 0:6]
     for s in SIDES:
-        rhs = twist[s] - np.einsum("nij,nj->ni", base[s], v[:, 0:6])
+        rhs = target_v[s] - np.einsum("nij,nj->ni", base[s], v[:, 0:6])
         v[:, cols[s]] = np.linalg.solve(jacs[s], rhs[..., None])[..., 0]
     drift = {s: np.empty((n, 6)) for s in SIDES}
     for i in range(n):
-        # accelerations with the leg joints' q̈ = 0 give the drift J̇·q̇ (+ base terms)
         pin.forwardKinematics(model, data, q[i], v[i], a[i])
         for s in SIDES:
             drift[s][i] = pin.getFrameClassicalAcceleration(model, data, ankle[s], ref).vector
     for s in SIDES:
-        a[:, cols[s]] = np.linalg.solve(jacs[s], (accel[s] - drift[s])[..., None])[..., 0]
-    if not np.all(np.isfinite(v)) or not np.all(np.isfinite(a)):
-        i = int(np.flatnonzero(~np.isfinite(v).all(axis=1) | ~np.isfinite(a).all(axis=1))[0])
-        raise KinematicsError(f"t = {t[i]:.4f} s: singular leg Jacobian", time=float(t[i]))
-    return v, a
+        a[:, cols[s]] = np.linalg.solve(jacs[s], (target_a[s] - drift[s])[..., None])[..., 0]
 
 
 def sweep_toe(

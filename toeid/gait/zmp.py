@@ -42,7 +42,7 @@ class LinkMotion:
     spin_rate: F64
 
 
-def link_motion(robot: Robot, q: F64, v: F64, a: F64) -> LinkMotion:
+def link_motion(robot: Robot, q: F64, v: F64, a: F64, *, method: str = "auto") -> LinkMotion:
     """COM positions, accelerations and angular-momentum rates of every link.
 
     Args:
@@ -50,15 +50,34 @@ def link_motion(robot: Robot, q: F64, v: F64, a: F64) -> LinkMotion:
         q: Configurations (N, nq).
         v: Velocities (N, nv).
         a: Accelerations (N, nv).
+        method: ``"batch"`` (vectorised recursion, :mod:`toeid.gait.batch`),
+            ``"pinocchio"`` (per-sample ``forwardKinematics``) or ``"auto"`` (batch
+            when the model allows it).
 
     Returns:
         The per-link motion.
     """
     import pinocchio as pin
 
+    from toeid.gait.batch import batch_kinematics, supports_batch
+
     model = robot.model
+    nb = model.njoints
+    mass = np.array([model.inertias[j].mass for j in range(1, nb)])
+    lever = np.array([model.inertias[j].lever for j in range(1, nb)])
+    inertia = np.array([model.inertias[j].inertia for j in range(1, nb)])
+    if method == "batch" or (method == "auto" and supports_batch(model)):
+        kin = batch_kinematics(model, q, v, a)
+        rot = kin.rot[:, 1:]
+        w, wd = kin.omega[:, 1:], kin.alpha[:, 1:]
+        r = np.einsum("nbij,bj->nbi", rot, lever)
+        com = kin.pos[:, 1:] + r
+        com_acc = kin.acc[:, 1:] + np.cross(wd, r) + np.cross(w, np.cross(w, r))
+        i_w = rot @ inertia[None] @ np.swapaxes(rot, -1, -2)
+        spin = np.einsum("nbij,nbj->nbi", i_w, wd) + np.cross(w, np.einsum("nbij,nbj->nbi", i_w, w))
+        return LinkMotion(mass=mass, com=com, com_acc=com_acc, spin_rate=spin)
     data = model.createData()
-    n, nb = q.shape[0], model.njoints
+    n = q.shape[0]
     rot = np.empty((n, nb, 3, 3))
     pos = np.empty((n, nb, 3))
     vel = np.empty((n, nb, 6))
@@ -71,9 +90,6 @@ def link_motion(robot: Robot, q: F64, v: F64, a: F64) -> LinkMotion:
         acc[i] = [x.vector for x in data.a]
     # body 0 is the universe: no inertia
     sl = slice(1, nb)
-    mass = np.array([model.inertias[j].mass for j in range(1, nb)])
-    lever = np.array([model.inertias[j].lever for j in range(1, nb)])
-    inertia = np.array([model.inertias[j].inertia for j in range(1, nb)])
     rot, pos, vel, acc = rot[:, sl], pos[:, sl], vel[:, sl], acc[:, sl]
     v_lin, w = vel[..., :3], vel[..., 3:]
     a_lin, wd = acc[..., :3], acc[..., 3:]

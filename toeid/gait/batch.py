@@ -1,0 +1,224 @@
+"""Forward kinematics of a whole trajectory at once (NumPy, vectorised over samples).
+
+Per-sample Pinocchio calls from Python cost ~50 µs of interpreter overhead each once
+every link's pose, velocity and acceleration are read back. For the models toeid builds
+(free-flyer root, revolute joints about x, y, z or a fixed unit axis) the recursion is
+short enough to run over all samples at once, with the joint placements, axes and
+inertias taken from the Pinocchio model. Everything is in world-aligned axes at each
+joint's origin; the tests check it against Pinocchio's own per-sample results.
+
+Recursion for joint j with parent p, placement (R_pl, t_pl) and unit axis u:
+
+    R_j = R_p·R_pl·Rot(u, q_j)            p_j = p_p + R_p·t_pl       a_j = R_p·R_pl·u
+    ω_j = ω_p + a_j·q̇_j                   v_j = v_p + ω_p × (p_j − p_p)
+    ω̇_j = ω̇_p + a_j·q̈_j + ω_p × a_j·q̇_j   v̇_j = v̇_p + ω̇_p × r + ω_p × (ω_p × r)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["BatchKinematics", "batch_kinematics", "point_motion", "supports_batch"]
+
+F64 = NDArray[np.float64]
+
+_AXES = {
+    "JointModelRX": (1.0, 0.0, 0.0),
+    "JointModelRY": (0.0, 1.0, 0.0),
+    "JointModelRZ": (0.0, 0.0, 1.0),
+}
+
+
+@dataclass(frozen=True)
+class BatchKinematics:
+    """Joint frames along a trajectory; index 0 (the universe) is the world.
+
+    Attributes:
+        rot: (N, J, 3, 3) orientation. pos: (N, J, 3) origin [m].
+        omega: (N, J, 3) angular velocity [rad/s]. vel: (N, J, 3) origin velocity [m/s].
+        alpha: (N, J, 3) angular acceleration [rad/s²].
+        acc: (N, J, 3) classical acceleration of the origin [m/s²].
+        axis: (N, J, 3) world joint axis (zero for the root).
+    """
+
+    rot: F64
+    pos: F64
+    omega: F64
+    vel: F64
+    alpha: F64
+    acc: F64
+    axis: F64
+
+
+def _joint_axis(joint: Any) -> tuple[float, float, float] | None:
+    name = joint.shortname()
+    if name in _AXES:
+        return _AXES[name]
+    if name == "JointModelRevoluteUnaligned":
+        axis = np.asarray(joint.extract().axis, dtype=float)
+        return (float(axis[0]), float(axis[1]), float(axis[2]))
+    return None
+
+
+def supports_batch(model: Any) -> bool:
+    """Whether :func:`batch_kinematics` handles every joint of ``model``."""
+    for j in range(1, model.njoints):
+        name = model.joints[j].shortname()
+        if j == 1 and name == "JointModelFreeFlyer":
+            continue
+        if model.parents[j] == 0 or _joint_axis(model.joints[j]) is None:
+            return False
+    return bool(model.njoints > 1 and model.joints[1].shortname() == "JointModelFreeFlyer")
+
+
+def _rodrigues(axis: F64, angle: F64) -> F64:
+    """(N, 3, 3) rotations about one unit axis by (N,) angles."""
+    c, s = np.cos(angle), np.sin(angle)
+    for k in range(3):
+        if axis[k] == 1.0:
+            i, j = (k + 1) % 3, (k + 2) % 3
+            out = np.zeros((angle.size, 3, 3))
+            out[:, k, k] = 1.0
+            out[:, i, i], out[:, i, j], out[:, j, i], out[:, j, j] = c, -s, s, c
+            return out
+    x, y, z = axis
+    skew = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    s3, c3 = s[:, None, None], c[:, None, None]
+    return np.asarray(np.eye(3) + s3 * skew + (1.0 - c3) * (skew @ skew), dtype=np.float64)
+
+
+def _rotate(r: F64, axis: F64, angle: F64) -> F64:
+    """``r · Rot(axis, angle)`` for (N, 3, 3) ``r``; column arithmetic for x, y, z axes."""
+    for k in range(3):
+        if axis[k] == 1.0:
+            i, j = (k + 1) % 3, (k + 2) % 3
+            c, s = np.cos(angle)[:, None], np.sin(angle)[:, None]
+            out = np.empty_like(r) if r.flags.writeable else np.empty(r.shape)
+            ci, cj = r[:, :, i], r[:, :, j]
+            out[:, :, k] = r[:, :, k]
+            out[:, :, i] = c * ci + s * cj
+            out[:, :, j] = c * cj - s * ci
+            return out
+    return np.asarray(r @ _rodrigues(axis, angle), dtype=np.float64)
+
+
+def _quat_to_rot(quat: F64) -> F64:
+    x, y, z, w = quat[:, 0], quat[:, 1], quat[:, 2], quat[:, 3]
+    r = np.empty((quat.shape[0], 3, 3))
+    r[:, 0, 0] = 1 - 2 * (y * y + z * z)
+    r[:, 0, 1] = 2 * (x * y - z * w)
+    r[:, 0, 2] = 2 * (x * z + y * w)
+    r[:, 1, 0] = 2 * (x * y + z * w)
+    r[:, 1, 1] = 1 - 2 * (x * x + z * z)
+    r[:, 1, 2] = 2 * (y * z - x * w)
+    r[:, 2, 0] = 2 * (x * z - y * w)
+    r[:, 2, 1] = 2 * (y * z + x * w)
+    r[:, 2, 2] = 1 - 2 * (x * x + y * y)
+    return r
+
+
+def batch_kinematics(
+    model: Any, q: F64, v: F64, a: F64, *, poses: BatchKinematics | None = None
+) -> BatchKinematics:
+    """Poses, velocities and classical accelerations of every joint frame.
+
+    Args:
+        model: A Pinocchio model accepted by :func:`supports_batch`.
+        q: (N, nq) configurations.
+        v: (N, nv) velocities (free-flyer twist in the base frame, Pinocchio's).
+        a: (N, nv) accelerations (free-flyer spatial acceleration in the base frame).
+        poses: An earlier result for the same ``q``: its orientations, origins and axes
+            are reused, only the rates are computed.
+
+    Returns:
+        The joint frames.
+
+    Raises:
+        ValueError: A joint type this recursion does not handle.
+    """
+    if not supports_batch(model):
+        raise ValueError("batch kinematics needs a free-flyer root and revolute joints")
+    n, nj = q.shape[0], model.njoints
+    zero = np.zeros((n, 3))
+    rot: list[F64] = [np.broadcast_to(np.eye(3), (n, 3, 3))]
+    pos, omega, vel, alpha, acc, axis_w = ([zero] for _ in range(6))
+    # root: free flyer
+    r_b = _quat_to_rot(q[:, 3:7]) if poses is None else poses.rot[:, 1]
+    w_l = v[:, 3:6]
+    rot.append(r_b)
+    pos.append(q[:, 0:3])
+    omega.append(_apply(r_b, w_l))
+    vel.append(_apply(r_b, v[:, 0:3]))
+    alpha.append(_apply(r_b, a[:, 3:6]))
+    acc.append(_apply(r_b, a[:, 0:3] + _cross(w_l, v[:, 0:3])))
+    axis_w.append(zero)
+    for j in range(2, nj):
+        p = model.parents[j]
+        joint = model.joints[j]
+        u = np.asarray(_joint_axis(joint))
+        placement = model.jointPlacements[j]
+        r_pl = np.asarray(placement.rotation)
+        t_pl = np.asarray(placement.translation)
+        iq, iv = joint.idx_q, joint.idx_v
+        if poses is None:
+            r_parent = rot[p] if np.array_equal(r_pl, np.eye(3)) else rot[p] @ r_pl
+            rot.append(_rotate(r_parent, u, q[:, iq]))
+            r = rot[p] @ t_pl
+            pos.append(pos[p] + r)
+            aw = r_parent @ u
+            axis_w.append(aw)
+        else:
+            r = poses.pos[:, j] - poses.pos[:, p]
+            aw = poses.axis[:, j]
+        qd, qdd = v[:, iv, None], a[:, iv, None]
+        wp, ap = omega[p], alpha[p]
+        omega.append(wp + aw * qd)
+        vel.append(vel[p] + _cross(wp, r))
+        alpha.append(ap + aw * qdd + _cross(wp, aw * qd))
+        acc.append(acc[p] + _cross(ap, r) + _cross(wp, _cross(wp, r)))
+    w_s, v_s, al_s, ac_s = (np.stack(x, axis=1) for x in (omega, vel, alpha, acc))
+    if poses is not None:
+        return BatchKinematics(poses.rot, poses.pos, w_s, v_s, al_s, ac_s, poses.axis)
+    return BatchKinematics(
+        np.stack(rot, axis=1),
+        np.stack(pos, axis=1),
+        w_s,
+        v_s,
+        al_s,
+        ac_s,
+        np.stack(axis_w, axis=1),
+    )
+
+
+def _apply(r: F64, x: F64) -> F64:
+    return np.asarray((r @ x[..., None])[..., 0], dtype=np.float64)
+
+
+def _cross(a: F64, b: F64) -> F64:
+    """Row-wise cross product of (N, 3) arrays (faster than np.cross for small rows)."""
+    a0, a1, a2 = a[:, 0], a[:, 1], a[:, 2]
+    b0, b1, b2 = b[:, 0], b[:, 1], b[:, 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=1)
+
+
+def point_motion(kin: BatchKinematics, joint: int, offset: F64) -> tuple[F64, F64, F64, F64, F64]:
+    """A point fixed to a joint's body: position, velocity, classical acceleration.
+
+    Args:
+        kin: Joint frames.
+        joint: Joint index.
+        offset: (3,) the point in the joint frame [m].
+
+    Returns:
+        position, velocity, acceleration (N, 3) and the body's ω, ω̇ (N, 3).
+    """
+    r = kin.rot[:, joint] @ offset
+    w, wd = kin.omega[:, joint], kin.alpha[:, joint]
+    pos = kin.pos[:, joint] + r
+    vel = kin.vel[:, joint] + _cross(w, r)
+    acc = kin.acc[:, joint] + _cross(wd, r) + _cross(w, _cross(w, r))
+    return pos, vel, acc, w, wd
