@@ -276,3 +276,16 @@ def test_cutoff_above_nyquist_is_rejected():
 def test_too_few_samples_outside_the_dead_zone_is_an_identification_error():
     with pytest.raises(IdentificationError, match="usable samples"):
         solve_rows(np.ones((2, 3)), np.ones(2), ["J", "C", "B"])
+
+
+def test_a_long_logging_gap_is_left_out_and_reported():
+    rng = np.random.default_rng(9)
+    t = sample_times(12.0, dt=2e-3)
+    s = make_bench_trial(t, inertia=TRUTH["J"], viscous=TRUTH["C"], coulomb=TRUTH["B"], rng=rng)
+    keep = (s.t < 5.0) | (s.t > 6.5)  # the logger stalled for 1.5 s
+    trial = bench_trial("stall", s.t[keep], s.current[keep], angle=s.angle[keep])
+    fit = fit_transmission([trial], ki=1.0, options=_quiet())
+    for name, value in TRUTH.items():
+        assert fit.pooled[name] == pytest.approx(value, rel=0.01)
+    (w,) = [w for w in fit.warnings if "gap" in w]
+    assert "1 gap(s) in the timestamps (longest 1.5 s from t = 4.998 s)" in w

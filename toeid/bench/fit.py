@@ -182,6 +182,16 @@ def fit_transmission(
     uniform = [resample_trial(t) for t in trials]
     cutoff = opts.cutoff if opts.cutoff is not None else auto_cutoff(uniform)
     rows = [build_rows(u, cutoff=cutoff, kind=opts.filter) for u in uniform]
+    gap_notes = []
+    for u in uniform:
+        gaps = u.long_gaps(cutoff)
+        if gaps:
+            start, end = max(gaps, key=lambda g: g[1] - g[0])
+            gap_notes.append(
+                f"trial '{u.name}': {len(gaps)} gap(s) in the timestamps (longest "
+                f"{end - start:.3g} s from t = {start:.6g} s); the samples across them are "
+                "left out of the fit"
+            )
     dead_zone = opts.dead_zone if opts.dead_zone is not None else _pooled_dead_zone(rows)
     parts, masks = _parts(rows, dead_zone, opts)
     param_names = opts.param_names()
@@ -274,6 +284,7 @@ def fit_transmission(
         kept=kept,
         sensitivity=sensitivity,
     )
+    warnings += gap_notes
     for trial in trials:
         warnings += [w for w in trial.warnings if w not in warnings]
     for w in warnings:

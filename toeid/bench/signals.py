@@ -53,7 +53,8 @@ class TrialRows:
         qdd: (M,) filtered acceleration θ̈ in [rad/s²].
         sign_pos: (M,) filtered indicator of θ̇ > 0 (0…1).
         sign_neg: (M,) filtered indicator of θ̇ < 0 (0…1).
-        edge: (M,) True on samples spoiled by filter start-up at either end.
+        edge: (M,) True on samples spoiled by filter start-up at either end, or
+            interpolated across a long logging gap.
         dt: Grid step in [s] (median of the logged steps).
     """
 
@@ -210,6 +211,7 @@ class UniformTrial:
         motion: (M,) angle [rad], or velocity [rad/s] when ``is_velocity``.
         is_velocity: Whether ``motion`` is the logged velocity.
         duration: Logged time span in [s].
+        gaps: (start, end) times in [s] of logged steps longer than 5 median steps.
     """
 
     name: str
@@ -218,6 +220,11 @@ class UniformTrial:
     motion: NDArray[np.float64]
     is_velocity: bool
     duration: float
+    gaps: tuple[tuple[float, float], ...] = ()
+
+    def long_gaps(self, cutoff: float) -> list[tuple[float, float]]:
+        """Gaps long enough to matter at ``cutoff`` [Hz]: longer than 0.1/cutoff too."""
+        return [(a, b) for a, b in self.gaps if b - a > 0.1 / cutoff]
 
     @property
     def dt(self) -> float:
@@ -231,6 +238,9 @@ def resample_trial(trial: BenchTrial) -> UniformTrial:
     motion = trial.velocity if trial.velocity is not None else trial.angle
     assert motion is not None
     grid, (current, moved) = resample_uniform(trial.t, trial.current, motion)
+    steps = np.diff(trial.t)
+    long = np.flatnonzero(steps > 5.0 * float(np.median(steps)))
+    gaps = tuple((float(trial.t[k]), float(trial.t[k + 1])) for k in long)
     return UniformTrial(
         name=trial.name,
         t=grid,
@@ -238,6 +248,7 @@ def resample_trial(trial: BenchTrial) -> UniformTrial:
         motion=moved,
         is_velocity=is_velocity,
         duration=trial.duration,
+        gaps=gaps,
     )
 
 
@@ -288,6 +299,11 @@ def build_rows(
     edge = np.zeros(grid.size, dtype=bool)
     edge[:edge_n] = True
     edge[-edge_n:] = True
+    # Interpolation across a long logging gap invents data; leave it and the filter's
+    # transient on either side out of the fit.
+    margin = edge_n * dt
+    for start, end in uniform.long_gaps(cutoff):
+        edge |= (grid > start - margin) & (grid < end + margin)
     return TrialRows(
         name=trial.name,
         t=grid,
