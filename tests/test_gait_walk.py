@@ -175,3 +175,53 @@ def test_inconsistent_timing_is_rejected(key, value, match):
     with pytest.raises(ParameterError, match=match) as info:
         dataclasses.replace(read_gait_file(), **{key: value})
     assert info.value.key == key
+
+
+def test_grounded_toe_lies_flat_and_a_touching_tip_sits_on_the_ground(robot, walk):
+    model, data = robot.model, robot.model.createData()
+    for side in ("r", "l"):
+        toe_f = model.getFrameId(robot.frames[side]["toe"])
+        tip_f = model.getFrameId(robot.frames[side]["tip"])
+        state = walk.toe_state[side]
+        heel_off = np.flatnonzero(walk.contact[side] == "toe")
+        tip = np.flatnonzero(state == "tip")
+        assert heel_off.size and tip.size
+        for i in heel_off[::20]:
+            pin.framesForwardKinematics(model, data, walk.q[i])
+            assert np.allclose(data.oMf[toe_f].rotation, np.eye(3), atol=1e-10)
+            assert abs(data.oMf[toe_f].translation[2]) < 1e-10
+        for i in tip[::10]:
+            pin.framesForwardKinematics(model, data, walk.q[i])
+            assert abs(data.oMf[tip_f].translation[2]) < 1e-10
+
+
+def test_overlapping_heel_and_toe_rotations_give_ds_toe_heel(robot):
+    g = dataclasses.replace(
+        read_gait_file(), steps=2, dt=4e-3, heel_rotation_end=0.4, toe_rotation_start=0.2
+    )
+    res = plan_walk(robot, g)
+    assert "DS_toe_heel" in set(res.phase)
+    i = int(np.flatnonzero(res.phase == "DS_toe_heel")[0])
+    trailing = "r" if res.contact["r"][i] == "toe" else "l"
+    assert res.contact[trailing][i] == "toe"
+    assert res.contact["l" if trailing == "r" else "r"][i] == "heel"
+
+
+def test_zmp_under_a_passive_toe_is_flagged_while_rigid_feet_stay_stable(robot):
+    # pelvis far ahead of the stance ankle: the ZMP goes past the toe joint line
+    g = dataclasses.replace(
+        read_gait_file(),
+        steps=2,
+        dt=4e-3,
+        pelvis_ahead_at_ss_end=0.14,
+        pelvis_behind_at_ss_start=0.0,
+    )
+    toes = plan_walk(robot, g)
+    assert not toes.stable
+    assert toes.stability.under_passive_toe.any()
+    t0, t1, why = toes.stability.intervals[0]
+    assert t0 < t1 and "passive toe" in why
+    worst = int(np.argmin(toes.margin))
+    assert any(a <= toes.t[worst] <= b for a, b, _ in toes.stability.intervals)
+    rigid = plan_walk(load_robot(rigid_feet=True), g)
+    assert rigid.stable and rigid.margin.min() > 0
