@@ -211,3 +211,22 @@ def test_bad_input_is_one_line_error_nonzero_exit_and_nothing_written(files, bre
     errors = [line for line in res.output.splitlines() if line.startswith("error:")]
     assert len(errors) == 1
     assert not out.exists()
+
+
+def test_toeid_gait_output_is_read_exactly_as_a_trajectory(files):
+    gait_dir = files["dir"] / "gait"
+    res = CliRunner().invoke(
+        app, ["gait", "--gait", str(files["gait"]), "--toe", str(files["toe"]), "-o", str(gait_dir)]
+    )
+    assert res.exit_code == 0, res.output
+    planned = files["dir"] / "planned"
+    assert _run([*_base(files, planned), "--no-plots"]).exit_code == 0
+    again = files["dir"] / "again"
+    res = _run([*_base(files, again), "--no-plots", "--trajectory", gait_dir / "joints.csv"])
+    assert res.exit_code == 0, res.output
+    a = yaml.safe_load((planned / "summary.yaml").read_text(encoding="utf-8"))
+    b = yaml.safe_load((again / "summary.yaml").read_text(encoding="utf-8"))
+    for joint, row in a["joints"].items():
+        assert b["joints"][joint]["energy"] == pytest.approx(row["energy"], rel=1e-6)
+        assert b["joints"][joint]["peak_torque"] == pytest.approx(row["peak_torque"], rel=1e-6)
+    assert b["feasibility"]["zmp_max_difference_m"] < 1e-6

@@ -174,11 +174,14 @@ def _load(robot_file: str | None) -> Any:
 def _point(args: tuple[Any, ...]) -> SweepPoint:
     robot_file, stiffness, damping, gait, mapping, ds_split, friction = args
     from toeid.dynamics.prediction import predict
-    from toeid.dynamics.trajectory import Trajectory
-    from toeid.gait import plan_walk
+    from toeid.dynamics.trajectory import Trajectory, phase_labels
+    from toeid.gait.walk import solve_walk
 
     robot = dataclasses.replace(_load(robot_file), toe_stiffness=stiffness, toe_damping=damping)
-    traj = Trajectory.from_gait(plan_walk(robot, gait))
+    # The walk without its ZMP/stability pass: the sweep needs q, v, a and the contacts.
+    walk = solve_walk(robot, gait)
+    contact = {s: np.asarray(walk.feet[s].contact).astype(str) for s in ("r", "l")}
+    traj = Trajectory(walk.t, walk.q, walk.v, walk.a, contact, phase_labels(contact))
     pred = predict(
         robot,
         traj,

@@ -11,6 +11,11 @@ Velocities and accelerations come from a C² cubic spline through each column
 (optionally after a Savitzky–Golay smoothing of noisy, uniformly sampled data); the
 pelvis angular rates use the roll–pitch–yaw Jacobian and its time derivative, so the
 Pinocchio ``v`` and ``a`` are consistent with ``q`` (no finite-difference lag).
+
+The ``joints.csv`` that ``toeid gait`` writes (``base_x_m … base_qw``, base twist and
+acceleration, ``<joint>_q_rad``, ``_v_rad_s``, ``_a_rad_s2``) is read as is, without
+differentiation; its contacts (and the Eq. 8 ZMP and stability margin) come from the
+``zmp.csv`` beside it when the file itself has no ``r_contact``/``l_contact`` columns.
 """
 
 from __future__ import annotations
@@ -195,6 +200,8 @@ def read_joint_trajectory(
     except (ValueError, pd.errors.ParserError) as err:
         raise DataError(f"{p}: not a readable CSV file ({err})") from err
     joints = list(robot.joint_names)
+    if "base_qw" in frame.columns and f"{joints[0]}_q_rad" in frame.columns:
+        return _read_gait_table(p, frame, robot)
     needed = ["t_s", *BASE_COLUMNS, *(f"{j}_rad" for j in joints), "r_contact", "l_contact"]
     missing = [c for c in needed if c not in frame.columns]
     if missing:
@@ -246,6 +253,78 @@ def read_joint_trajectory(
         phase=phase_labels(contact),
         source={"kind": "csv", "path": str(p), "sha256": sha256_file(p), "smooth_s": smooth},
     )
+
+
+_GAIT_BASE = (
+    ("q", ("x_m", "y_m", "z_m", "qx", "qy", "qz", "qw")),
+    ("v", ("vx_m_s", "vy_m_s", "vz_m_s", "wx_rad_s", "wy_rad_s", "wz_rad_s")),
+    ("a", ("ax_m_s2", "ay_m_s2", "az_m_s2", "dwx_rad_s2", "dwy_rad_s2", "dwz_rad_s2")),
+)
+_GAIT_JOINT = {"q": "q_rad", "v": "v_rad_s", "a": "a_rad_s2"}
+
+
+def _read_gait_table(p: Path, frame: Any, robot: Any) -> Trajectory:
+    """A ``toeid gait`` joints.csv: q, v, a as written, contacts from zmp.csv beside it."""
+    import pandas as pd
+
+    from toeid.io import sha256_file
+
+    needed = ["t_s"]
+    for kind, names in _GAIT_BASE:
+        needed += [f"base_{n}" for n in names]
+        needed += [f"{j}_{_GAIT_JOINT[kind]}" for j in robot.joint_names]
+    missing = [c for c in needed if c not in frame.columns]
+    if missing:
+        raise DataError(
+            f"{p}: missing column(s) {', '.join(missing[:6])}{' …' if len(missing) > 6 else ''}"
+            f"; is it from toeid gait for robot {robot.name!r} (rigid feet vs passive toes)?"
+        )
+    t = frame["t_s"].to_numpy(dtype=float)
+    arrays = {}
+    for kind, names in _GAIT_BASE:
+        cols = [f"base_{n}" for n in names]
+        cols += [f"{j}_{_GAIT_JOINT[kind]}" for j in robot.joint_names]
+        arrays[kind] = frame[cols].to_numpy(dtype=float)
+    q, v, a = arrays["q"], arrays["v"], arrays["a"]
+    # Column order above is the robot's joint order; put it in Pinocchio index order.
+    for kind, arr in (("q", q), ("v", v), ("a", a)):
+        ordered = arr.copy()
+        offset = 7 if kind == "q" else 6
+        for k, j in enumerate(robot.joint_names):
+            idx = robot.q_index(j) if kind == "q" else robot.v_index(j)
+            ordered[:, idx] = arr[:, offset + k]
+        arr[:] = ordered
+    if not (np.isfinite(q).all() and np.isfinite(v).all() and np.isfinite(a).all()):
+        raise DataError(f"{p}: non-finite values; fill or drop the gaps before predicting")
+    source = {"kind": "toeid gait joints.csv", "path": str(p), "sha256": sha256_file(p)}
+    zmp = margin = None
+    if {"r_contact", "l_contact"} <= set(frame.columns):
+        side_table = frame
+    else:
+        beside = p.parent / "zmp.csv"
+        if not beside.is_file():
+            raise DataError(
+                f"{p}: no r_contact/l_contact columns and no zmp.csv beside it; add the "
+                "contact columns (sole, toe, heel, tip, swing)"
+            )
+        side_table = pd.read_csv(beside)
+        if len(side_table) != len(frame) or not np.allclose(side_table["t_s"], t):
+            raise DataError(f"{beside}: its times do not match {p}; use files of one run")
+        source["contacts_file"] = str(beside)
+        if {"zmp_x_m", "zmp_y_m"} <= set(side_table.columns):
+            zmp = side_table[["zmp_x_m", "zmp_y_m"]].to_numpy(dtype=float)
+        if "margin_m" in side_table.columns:
+            margin = side_table["margin_m"].to_numpy(dtype=float)
+    contact = {
+        s: np.asarray(side_table[f"{s}_contact"].astype(str).str.strip().to_numpy(), dtype=str)
+        for s in ("r", "l")
+    }
+    phase = (
+        np.asarray(side_table["phase"].astype(str).to_numpy(), dtype=str)
+        if "phase" in side_table.columns
+        else phase_labels(contact)
+    )
+    return Trajectory(t, q, v, a, contact, phase, zmp, margin, source)
 
 
 def trajectory_frame(traj: Trajectory, robot: Any) -> Any:
