@@ -69,3 +69,11 @@ def test_lost_samples_are_left_out():
     theta[200:203] = np.nan
     ident = identify_toe(t, theta, inertia=J)
     assert ident.zeta == pytest.approx(0.0181, rel=0.02)
+
+
+def test_release_after_a_noise_free_hold_starts_on_the_first_moving_sample():
+    # Repeated identical frames make the hold's noise estimate zero.
+    t, theta = free_decay_signal(240, hold=0.5, noise=0.0)
+    rel = find_release(t, theta)
+    assert rel.held
+    assert rel.index == 121  # release at 0.5 s + 0.3 frame: sample 121 is the first after it

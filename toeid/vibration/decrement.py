@@ -39,7 +39,7 @@ def _refine(t: FloatArray, x: FloatArray, i: int, half: int) -> tuple[float, flo
     if a == 0 or (a > 0) == (x[i] > np.mean(x[lo:hi])):
         return float(t[i]), float(x[i])
     tv = -b / (2 * a)
-    if not abs(tv) <= tt[-1] - tt[0]:
+    if not abs(tv) <= 0.5 * (tt[-1] - tt[0]):
         return float(t[i]), float(x[i])
     return float(t[i] + tv), float(c - b * b / (4 * a))
 

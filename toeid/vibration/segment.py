@@ -90,8 +90,15 @@ def find_release(t: FloatArray, x: FloatArray) -> Release:
         k0 -= 1
     hold = x[k0 : k + w]
     level = float(np.median(hold))
-    noise = float(np.median(np.abs(np.diff(hold)))) / (0.6745 * math.sqrt(2))
-    tol = 4.0 * max(noise, 1e-12 * max(abs(level), 1.0))
+    # Noise of the hold: robust sd of the differences, or of the values when most
+    # differences are exactly zero (an encoder repeating still pixels). A held sample
+    # taken for a moving one would sit ½·ωn²·A·τ² off the model, so err on the wide
+    # side: at least 0.5 % of the swing (which skips under 3 ms of true decay).
+    noise = max(
+        float(np.median(np.abs(np.diff(hold)))) / (0.6745 * math.sqrt(2)),
+        float(np.median(np.abs(hold - level))) / 0.6745,
+    )
+    tol = max(4.0 * noise, 0.005 * float(spread.max()))
     inside = np.abs(x[k : i_fast + 1] - level) <= tol
     last_held = k + int(np.nonzero(inside)[0].max()) if np.any(inside) else k + w - 1
     start = min(last_held + 1, n - 1)
