@@ -54,14 +54,17 @@ def predict(
     ] = None,
     smooth: Annotated[
         float | None,
-        typer.Option("--smooth", help="Savitzky–Golay window [s] for --trajectory (noisy logs)."),
+        typer.Option(
+            "--smooth", help="Savitzky–Golay window in seconds for --trajectory (noisy logs)."
+        ),
     ] = None,
     measured: Annotated[
         Path | None,
         typer.Option("--measured", help="currents.csv: compare predicted with measured energy."),
     ] = None,
     dt: Annotated[
-        float | None, typer.Option("--dt", help="Planner step [s] (default: gait file's).")
+        float | None,
+        typer.Option("--dt", help="Planner step in seconds (default: the gait file's)."),
     ] = None,
     workers: Annotated[
         int | None, typer.Option("--workers", help="Processes for the sweep (default: all cores).")
