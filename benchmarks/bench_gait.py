@@ -19,13 +19,15 @@ from toeid.robot import SIDES, load_robot
 from toeid.robot.kinematics import solve_leg_ik
 
 
-def _best(fn, repeat: int) -> float:
-    times = []
+def _best(fn, repeat: int) -> tuple[float, float]:
+    """Best wall-clock and best CPU time of the calling process [s]."""
+    wall, cpu = [], []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    return min(wall), min(cpu)
 
 
 def main() -> None:
@@ -75,10 +77,11 @@ def main() -> None:
         f"shipped gait: {gait.steps} steps, {n} samples at {1 / dt:.0f} Hz "
         f"({plan.duration:.2f} s of walking); best of {args.repeat}"
     )
-    print(f"{'stage':48s} {'time [s]':>9s} {'µs/sample':>10s}")
+    print("(CPU time is less sensitive than wall time to other jobs on the machine)")
+    print(f"{'stage':48s} {'wall [s]':>9s} {'CPU [s]':>9s} {'µs/sample':>10s}")
     for name, fn in rows:
-        best = _best(fn, args.repeat)
-        print(f"{name:48s} {best:9.3f} {best / n * 1e6:10.1f}")
+        wall, cpu = _best(fn, args.repeat)
+        print(f"{name:48s} {wall:9.3f} {cpu:9.3f} {wall / n * 1e6:10.1f}")
     del links
 
 

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["BatchKinematics", "batch_kinematics", "point_motion", "supports_batch"]
+__all__ = ["BatchKinematics", "batch_kinematics", "cross_rows", "point_motion", "supports_batch"]
 
 F64 = NDArray[np.float64]
 
@@ -154,7 +154,7 @@ def batch_kinematics(
     omega.append(_apply(r_b, w_l))
     vel.append(_apply(r_b, v[:, 0:3]))
     alpha.append(_apply(r_b, a[:, 3:6]))
-    acc.append(_apply(r_b, a[:, 0:3] + _cross(w_l, v[:, 0:3])))
+    acc.append(_apply(r_b, a[:, 0:3] + cross_rows(w_l, v[:, 0:3])))
     axis_w.append(zero)
     for j in range(2, nj):
         p = model.parents[j]
@@ -177,9 +177,9 @@ def batch_kinematics(
         qd, qdd = v[:, iv, None], a[:, iv, None]
         wp, ap = omega[p], alpha[p]
         omega.append(wp + aw * qd)
-        vel.append(vel[p] + _cross(wp, r))
-        alpha.append(ap + aw * qdd + _cross(wp, aw * qd))
-        acc.append(acc[p] + _cross(ap, r) + _cross(wp, _cross(wp, r)))
+        vel.append(vel[p] + cross_rows(wp, r))
+        alpha.append(ap + aw * qdd + cross_rows(wp, aw * qd))
+        acc.append(acc[p] + cross_rows(ap, r) + cross_rows(wp, cross_rows(wp, r)))
     w_s, v_s, al_s, ac_s = (np.stack(x, axis=1) for x in (omega, vel, alpha, acc))
     if poses is not None:
         return BatchKinematics(poses.rot, poses.pos, w_s, v_s, al_s, ac_s, poses.axis)
@@ -198,11 +198,15 @@ def _apply(r: F64, x: F64) -> F64:
     return np.asarray((r @ x[..., None])[..., 0], dtype=np.float64)
 
 
-def _cross(a: F64, b: F64) -> F64:
+def cross_rows(a: F64, b: F64) -> F64:
     """Row-wise cross product of (N, 3) arrays (faster than np.cross for small rows)."""
     a0, a1, a2 = a[:, 0], a[:, 1], a[:, 2]
     b0, b1, b2 = b[:, 0], b[:, 1], b[:, 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=1)
+    out = np.empty(a.shape)
+    out[:, 0] = a1 * b2 - a2 * b1
+    out[:, 1] = a2 * b0 - a0 * b2
+    out[:, 2] = a0 * b1 - a1 * b0
+    return out
 
 
 def point_motion(kin: BatchKinematics, joint: int, offset: F64) -> tuple[F64, F64, F64, F64, F64]:
@@ -219,6 +223,6 @@ def point_motion(kin: BatchKinematics, joint: int, offset: F64) -> tuple[F64, F6
     r = kin.rot[:, joint] @ offset
     w, wd = kin.omega[:, joint], kin.alpha[:, joint]
     pos = kin.pos[:, joint] + r
-    vel = kin.vel[:, joint] + _cross(w, r)
-    acc = kin.acc[:, joint] + _cross(wd, r) + _cross(w, _cross(w, r))
+    vel = kin.vel[:, joint] + cross_rows(w, r)
+    acc = kin.acc[:, joint] + cross_rows(wd, r) + cross_rows(w, cross_rows(w, r))
     return pos, vel, acc, w, wd

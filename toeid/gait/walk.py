@@ -223,7 +223,7 @@ def _joint_rates(
     ``J_leg·q̈_leg = A_ankle − A_ankle(q̈_leg = 0)`` (the drift J̇·q̇ and base terms), with
     the ankle's twist and classical acceleration from the plan.
     """
-    from toeid.gait.batch import batch_kinematics, point_motion, supports_batch
+    from toeid.gait.batch import batch_kinematics, cross_rows, point_motion, supports_batch
 
     model = robot.model
     n = q.shape[0]
@@ -259,7 +259,7 @@ def _joint_rates(
             for k, name in enumerate(LEG_JOINTS):
                 jid = model.getJointId(f"{s}_{name}")
                 ax = kin.axis[:, jid]
-                jac[:, 0:3, k] = np.cross(ax, pos - kin.pos[:, jid])
+                jac[:, 0:3, k] = cross_rows(ax, pos - kin.pos[:, jid])
                 jac[:, 3:6, k] = ax
             jacs[s] = jac
             rhs = target_v[s] - np.concatenate([vel, w], axis=1)

@@ -70,11 +70,16 @@ def link_motion(robot: Robot, q: F64, v: F64, a: F64, *, method: str = "auto") -
         kin = batch_kinematics(model, q, v, a)
         rot = kin.rot[:, 1:]
         w, wd = kin.omega[:, 1:], kin.alpha[:, 1:]
-        r = np.einsum("nbij,bj->nbi", rot, lever)
+        r = (rot @ lever[None, :, :, None])[..., 0]
         com = kin.pos[:, 1:] + r
         com_acc = kin.acc[:, 1:] + np.cross(wd, r) + np.cross(w, np.cross(w, r))
-        i_w = rot @ inertia[None] @ np.swapaxes(rot, -1, -2)
-        spin = np.einsum("nbij,nbj->nbi", i_w, wd) + np.cross(w, np.einsum("nbij,nbj->nbi", i_w, w))
+        # Euler's equation in body axes, rotated back: R·(Ī·ω̇_b + ω_b × Ī·ω_b)
+        rt = np.swapaxes(rot, -1, -2)
+        w_b = (rt @ w[..., None])[..., 0]
+        wd_b = (rt @ wd[..., None])[..., 0]
+        iw = (inertia[None] @ w_b[..., None])[..., 0]
+        spin_b = (inertia[None] @ wd_b[..., None])[..., 0] + np.cross(w_b, iw)
+        spin = (rot @ spin_b[..., None])[..., 0]
         return LinkMotion(mass=mass, com=com, com_acc=com_acc, spin_rate=spin)
     data = model.createData()
     n = q.shape[0]
