@@ -26,7 +26,8 @@ def gait(
         bool, typer.Option("--rigid-feet", help="Lock the toe joints (no passive toes).")
     ] = False,
     dt: Annotated[
-        float | None, typer.Option("--dt", help="Sampling step [s]; default: the gait file's.")
+        float | None,
+        typer.Option("--dt", help="Sampling step in seconds; default: the gait file's."),
     ] = None,
     no_plots: Annotated[bool, typer.Option("--no-plots", help="Write tables only.")] = False,
 ) -> None:

@@ -118,3 +118,30 @@ def test_urdf_without_toe_joints_needs_rigid_feet(tmp_path):
     )
     assert res.exit_code == 2, res.output
     assert "toe" in res.output
+
+
+def test_toe_file_overrides_the_robot_spring(tmp_path):
+    toe = tmp_path / "toe.yaml"
+    toe.write_text(
+        "schema: toeid/toe/1\n"
+        "toe_joint:\n  stiffness: 2.0\n  damping: 0.001\n  inertia: 1.906e-4\n"
+        f"  natural_frequency: {(2.0 / 1.906e-4) ** 0.5}\n  damping_ratio: 0.0008\n"
+    )
+    out = tmp_path / "o"
+    res = runner.invoke(
+        app,
+        [
+            "gait",
+            "--gait",
+            str(_short_gait(tmp_path)),
+            "--toe",
+            str(toe),
+            "--no-plots",
+            "-o",
+            str(out),
+        ],
+    )
+    assert res.exit_code == 0, res.output
+    assert "K 2 N·m/rad" in res.output and "C 0.001 N·m·s/rad" in res.output
+    summary = yaml.safe_load((out / "summary.yaml").read_text())
+    assert summary["toe"]["stiffness"] == 2.0

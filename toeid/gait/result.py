@@ -119,6 +119,11 @@ class GaitResult:
             lines.append(f"  … {len(self.stability.intervals) - 8} more unstable stretches")
         speeds = ", ".join(f"{k} {v:.2f}" for k, v in self.max_speed.items())
         lines.append(f"max joint speed [rad/s]: {speeds}")
+        if self.toe_state:
+            lines.append(
+                f"toe spring K {self.toe_params['stiffness']:.6g} N·m/rad, damper C "
+                f"{self.toe_params['damping']:.6g} N·m·s/rad"
+            )
         for s in SIDES:
             if s in self.toe_state and self.toe_state[s].size:
                 qi = 7 + self.joint_names.index(f"{s}_toe")
