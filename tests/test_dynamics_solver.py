@@ -291,15 +291,16 @@ def test_qp_split_equals_pinv_when_pinv_is_feasible_and_keeps_the_total_wrench(r
     assert equal > 0
 
 
-def test_qp_removes_the_cop_violations_of_the_paper_split(robot, walk):
+def test_qp_and_zmp_splits_remove_the_cop_violations_of_the_paper_split(robot, walk):
     flagged = {}
-    for split in ("pinv", "qp"):
+    for split in ("pinv", "zmp", "qp"):
         mb = solve_trajectory(robot_dynamics(robot, ds_split=split), walk)
         ds = np.char.startswith(walk.phase.astype(str), "DS")
         flagged[split] = int((mb.infeasible & ds & (mb.method != "pinv (qp failed)")).sum())
         if split == "qp":
             assert (mb.method[ds] != "pinv").all()
     assert flagged["qp"] == 0
+    assert flagged["zmp"] == 0  # on a stable walk the ZMP split keeps every CoP inside
     assert flagged["pinv"] > 0  # REFERENCES.md: min-norm puts a CoP outside near the DS ends
 
 

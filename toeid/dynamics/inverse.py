@@ -418,7 +418,7 @@ class ContactDynamics:
         d = c_b - c_a
         t_raw = float((zmp - c_a) @ d) / max(float(d @ d), 1e-12)
         t = min(max(t_raw, 0.0), 1.0)
-        offset = zmp - (c_a + t_raw * d)
+        offset = zmp - (c_a + t * d)  # shares·(centre + offset) sum to the ZMP
         shares = {sides[0]: 1.0 - t, sides[1]: t}
         rows, target = [], []
         for side in sides:
