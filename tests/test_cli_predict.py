@@ -165,6 +165,13 @@ def _bad_toe(files):
     return "schema: 'toeid/transmission/1' is not supported"
 
 
+def _transmission_schema(files):
+    (files["dir"] / "transmission.yaml").write_text(
+        TRANSMISSION.replace("schema: toeid/transmission/1\n", ""), encoding="utf-8"
+    )
+    return "transmission.yaml:schema: missing; add 'schema: toeid/transmission/1'"
+
+
 def _missing_key(files):
     (files["dir"] / "toe.yaml").write_text(
         TOE.replace("  stiffness: 0.6938\n", ""), encoding="utf-8"
@@ -199,7 +206,16 @@ def _bad_split(files):
 
 
 @pytest.mark.parametrize(
-    "breaker", [_bad_toe, _missing_key, _unit_mismatch, _unknown_joint, _unwalkable, _bad_split]
+    "breaker",
+    [
+        _bad_toe,
+        _transmission_schema,
+        _missing_key,
+        _unit_mismatch,
+        _unknown_joint,
+        _unwalkable,
+        _bad_split,
+    ],
 )
 def test_bad_input_is_one_line_error_nonzero_exit_and_nothing_written(files, breaker):
     expect = breaker(files)
