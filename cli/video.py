@@ -42,7 +42,10 @@ def video(
         typer.Option("--inertia", help="Toe link moment of inertia J about the joint, in kg·m²."),
     ],
     path: Annotated[
-        Path | None, typer.Argument(help="The free-vibration clip (not needed with --from-track).")
+        Path | None,
+        typer.Argument(
+            metavar="VIDEO", help="The free-vibration clip (not needed with --from-track)."
+        ),
     ] = None,
     inertia_sd: Annotated[
         float | None, typer.Option("--inertia-sd", help="Standard uncertainty of J, in kg·m².")
