@@ -85,3 +85,13 @@ def test_failed_output_dir_leaves_nothing(tmp_path):
     with atomic_output_dir(dest) as tmp:
         (tmp / "whole.csv").write_text("1,2\n")
     assert (dest / "whole.csv").read_text() == "1,2\n"
+
+
+def test_written_yaml_is_readable_text_with_normal_permissions(tmp_path):
+    import os
+
+    p = write_yaml(tmp_path / "u.yaml", {"schema": "toeid/x/1", "unit": "N·m/rad"})
+    assert "N·m/rad" in p.read_text(encoding="utf-8")
+    umask = os.umask(0)
+    os.umask(umask)
+    assert (p.stat().st_mode & 0o777) == (0o666 & ~umask)

@@ -261,7 +261,9 @@ def _plain(value: Any) -> Any:
 
 def dump_yaml(data: Mapping[str, Any]) -> str:
     """Serialise a mapping (numpy values and dataclasses allowed) as block YAML."""
-    return yaml.safe_dump(_plain(data), sort_keys=False, default_flow_style=False, width=100)
+    return yaml.safe_dump(
+        _plain(data), sort_keys=False, default_flow_style=False, width=100, allow_unicode=True
+    )
 
 
 def write_yaml(path: str | os.PathLike[str], data: Mapping[str, Any]) -> Path:
