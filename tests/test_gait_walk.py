@@ -225,3 +225,14 @@ def test_zmp_under_a_passive_toe_is_flagged_while_rigid_feet_stay_stable(robot):
     assert any(a <= toes.t[worst] <= b for a, b, _ in toes.stability.intervals)
     rigid = plan_walk(load_robot(rigid_feet=True), g)
     assert rigid.stable and rigid.margin.min() > 0
+
+
+def test_joint_range_error_carries_time_leg_joint_value_and_limit(robot):
+    g = dataclasses.replace(read_gait_file(), steps=2, dt=4e-3, heel_strike_deg=45.0)
+    with pytest.raises(KinematicsError, match="ankle_pitch") as info:
+        plan_walk(robot, g)
+    err = info.value
+    assert err.joint is not None and err.joint.endswith("ankle_pitch")
+    assert err.leg == err.joint[0] and err.time is not None and 0 < err.time < g.duration
+    assert err.value is not None and err.limit == pytest.approx(robot.limits[err.joint].lower)
+    assert err.value < err.limit

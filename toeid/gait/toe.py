@@ -193,7 +193,12 @@ def simulate_toe(
         # the pivot leaves the ground at the last grounded sample
         tc = float(t[i0 - 1])
         y: tuple[float, float] | None = None  # None: tip on the ground
-        events.append((tc, "toe on tip"))
+        if abs(float(pivot(np.array([tc])).z[0])) > 1e-9:
+            # the pivot is not on the ground: the flat toe starts free, at rest
+            y = (0.0, 0.0)
+            events.append((tc, "toe lifts off"))
+        else:
+            events.append((tc, "toe on tip"))
         while tc < t_end:
             if y is None:
                 # Tip contact until the ground would pull or the pivot is too high.

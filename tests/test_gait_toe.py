@@ -1,0 +1,79 @@
+import math
+
+import numpy as np
+import pytest
+
+from toeid.gait.toe import PivotMotion, ToeModel, simulate_toe
+
+
+def _still_pivot(height: float):
+    def pivot(t):
+        z = np.zeros_like(t)
+        return PivotMotion(z, z + height, z, z, z, z, z, z, z)
+
+    def at(t):
+        return (0.0, height, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+    return pivot, at
+
+
+def test_eq9_without_gravity_is_a_damped_free_vibration():
+    # Lifted toe released from the ground (toe flat, sole flat): no base motion, no gravity,
+    # a pre-bent spring: q(t) follows the damped oscillator of J_O·q̈ + C·q̇ + K·(q − q_r) = 0.
+    j_o, k, c, rest = 3.0e-4, 0.6938, 0.0004, 0.1
+    model = ToeModel(j_o, 0.1, (0.038, 0.0), (0.07, 0.0), k, c, rest, 0.0)
+    t = np.linspace(0.0, 0.5, 2001)
+    ground = np.zeros(t.size, dtype=bool)
+    ground[0] = True  # the toe starts flat, at rest, then the foot is in the air
+    pivot, at = _still_pivot(0.5)
+    traj = simulate_toe(model, t, ground, pivot, at)
+    wn = math.sqrt(k / j_o)
+    zeta = c / (2 * math.sqrt(k * j_o))
+    wd = wn * math.sqrt(1 - zeta**2)
+    tau = t - t[0]
+    # Eq. 9's angle is counter-clockwise: equilibrium at q_t = −rest (URDF rest about +y)
+    a0 = 0.0 - (-rest)
+    expected = -rest + a0 * np.exp(-zeta * wn * tau) * (
+        np.cos(wd * tau) + zeta * wn / wd * np.sin(wd * tau)
+    )
+    free = traj.state == "free"
+    assert free[1:].all()
+    assert np.abs(traj.qt[free] - expected[free]).max() < 1e-8
+
+
+def test_toe_pressed_into_the_ground_stays_on_its_tip_until_the_ground_would_pull():
+    # Pivot rises slowly from the ground while the spring pushes the toe down: the tip stays
+    # on the ground (q_t = −asin(z/ℓ)) until the contact torque would change sign.
+    model = ToeModel(3.0e-4, 0.1, (0.038, 0.0), (0.07, 0.0), 0.6938, 0.0004, 0.0, 9.81)
+    t = np.linspace(0.0, 0.4, 801)
+    ground = t <= 0.0
+
+    def z_of(tt):
+        return 0.05 * np.asarray(tt) ** 2
+
+    def pivot(tt):
+        tt = np.asarray(tt, dtype=float)
+        zero = np.zeros_like(tt)
+        qf = zero - 0.17  # the sole stays pitched nose-down by ~10°
+        return PivotMotion(zero, z_of(tt), zero, 0.1 * tt, zero, zero + 0.1, qf, zero, zero)
+
+    def at(tt):
+        return (0.0, 0.05 * tt**2, 0.0, 0.1 * tt, 0.0, 0.1, -0.17, 0.0, 0.0)
+
+    traj = simulate_toe(model, t, ground, pivot, at)
+    tip = traj.state == "tip"
+    assert tip[1:50].all()
+    assert np.allclose(z_of(t[tip]) + 0.07 * np.sin(traj.qt[tip]), 0.0, atol=1e-12)
+    assert traj.events[0][1] == "toe on tip"
+    assert any(e == "toe lifts off" for _, e in traj.events) == bool((traj.state == "free").any())
+
+
+def test_toe_on_a_still_pivot_droops_tip_down_by_the_static_sag():
+    # A toe on a static pivot with gravity droops clockwise (tip down): q_t < 0.
+    model = ToeModel(3.0e-4, 0.1, (0.038, 0.0), (0.07, 0.0), 0.6938, 0.05, 0.0, 9.81)
+    t = np.linspace(0.0, 1.0, 501)
+    ground = t <= 0.0
+    pivot, at = _still_pivot(0.5)
+    traj = simulate_toe(model, t, ground, pivot, at)
+    sag = -0.1 * 9.81 * 0.038 / 0.6938  # small-angle static droop
+    assert traj.qt[-1] == pytest.approx(sag, rel=0.02)
