@@ -687,7 +687,7 @@ class ContactDynamics:
                 ]
             )
             method = "lstsq"
-        elif self.ds_split != "pinv" and len(loaded) > 1:
+        elif self.ds_split == "qp" and len(loaded) > 1:
             for i in idx:
                 contact = {s: str(labels[i, k]) for k, s in enumerate(sides)}
                 sol = self.solve(q[i], v[i], a[i], contact)
@@ -716,6 +716,14 @@ class ContactDynamics:
             bad = err > 1e-9 * np.maximum(1.0, np.abs(b_vec).max(axis=1))
             for j in np.flatnonzero(bad):
                 x[j] = np.linalg.pinv(a_mat[j]) @ b_vec[j]
+            if self.ds_split == "zmp" and len(loaded) > 1:
+                unact = ~self._is_act & used
+                lam = self._split_zmp_batch(
+                    x[:, n_act:], ac[:, unact, :], pats, bases, col, rot, org, idx, labels, sides
+                )
+                tau = rhs[:, self.act_v] - np.einsum("mvx,mx->mv", ac[:, self.act_v, :], lam)
+                x = np.concatenate((tau, lam), axis=1)
+                method = "zmp"
         res = np.abs(np.einsum("mrx,mx->mr", a_mat, x) - b_vec).max(axis=1, initial=0.0)
         out.residual[idx] = np.maximum(skipped, res)
         out.tau[idx] = x[:, :n_act]
@@ -747,6 +755,97 @@ class ContactDynamics:
         zx = np.where(ok, (h * force[:, 0] - moment[:, 1]) / np.where(ok, fz, 1.0), np.nan)
         zy = np.where(ok, (moment[:, 0] + h * force[:, 1]) / np.where(ok, fz, 1.0), np.nan)
         out.zmp[idx] = np.column_stack((zx, zy))
+
+    def _split_zmp_batch(
+        self,
+        lam0: NDArray[np.float64],
+        a_u: NDArray[np.float64],
+        pats: list[tuple[ContactPatch, str]],
+        bases: list[NDArray[np.float64]],
+        col: dict[int, int],
+        rot: NDArray[np.float64],
+        org: NDArray[np.float64],
+        idx: NDArray[np.intp],
+        labels: NDArray[np.str_],
+        sides: list[str],
+    ) -> NDArray[np.float64]:
+        """Vectorised :meth:`_split_zmp` over the samples of one contact state."""
+        m = lam0.shape[0]
+        h = self.ground_height
+        origins = [org[col[self._frame_ids[p.name]], idx] for p, _ in pats]
+        rots = [rot[col[self._frame_ids[p.name]], idx] for p, _ in pats]
+        force = np.zeros((m, 3))
+        moment = np.zeros((m, 3))
+        k0 = 0
+        for (patch, _), basis, o in zip(pats, bases, origins, strict=True):
+            w = np.einsum("mkd,md->mk", basis, lam0[:, k0 : k0 + patch.dim])
+            force += w[:, :3]
+            moment += w[:, 3:] + np.cross(o, w[:, :3])
+            k0 += patch.dim
+        loaded = force[:, 2] > self.force_tol
+        fz = np.where(loaded, force[:, 2], 1.0)
+        zmp = np.column_stack(
+            (
+                (h * force[:, 0] - moment[:, 1]) / fz,
+                (moment[:, 0] + h * force[:, 1]) / fz,
+                np.full(m, h),
+            )
+        )
+        tau_n = (moment - np.cross(zmp, force))[:, 2]
+        label = {s: str(labels[idx[0], k]) for k, s in enumerate(sides)}
+        first: dict[str, int] = {}
+        for k, (_, side) in enumerate(pats):
+            first.setdefault(side, k)
+        order = sorted(first)
+        centres = []
+        for side in order:
+            k = first[side]
+            cx, cy = self.feet[side].centre(label[side])
+            c = origins[k] + np.einsum("mij,j->mi", rots[k], np.array([cx, cy, 0.0]))
+            c[:, 2] = h
+            centres.append(c)
+        d = centres[1] - centres[0]
+        t = np.clip(
+            np.einsum("mi,mi->m", zmp - centres[0], d)
+            / np.maximum(np.einsum("mi,mi->m", d, d), 1e-12),
+            0.0,
+            1.0,
+        )
+        offset = zmp - (centres[0] + t[:, None] * d)
+        shares = {order[0]: 1.0 - t, order[1]: t}
+        rows, target = [], []
+        for side, centre in zip(order, centres, strict=True):
+            k = first[side]
+            want = centre + offset
+            if pats[k][0].kind == "line":
+                axis = rots[k][:, :, 1].copy()
+                axis[:, 2] = 0.0
+                axis /= np.maximum(np.linalg.norm(axis, axis=1), 1e-12)[:, None]
+                along = np.einsum("mi,mi->m", want - origins[k], axis)
+                want = origins[k] + axis * along[:, None]
+                want[:, 2] = h
+            blocks = []
+            for (patch, s), basis, o in zip(pats, bases, origins, strict=True):
+                if s != side:
+                    blocks.append(np.zeros((m, 6, patch.dim)))
+                    continue
+                sf, sm = basis[:, :3, :], basis[:, 3:, :]
+                arm = np.cross((o - want)[:, None, :], np.swapaxes(sf, 1, 2))
+                blocks.append(np.concatenate((sf, sm + np.swapaxes(arm, 1, 2)), axis=1))
+            rows.append(np.concatenate(blocks, axis=2))
+            share = shares[side][:, None]
+            target.append(np.column_stack((share * force, np.zeros((m, 2)), share[:, 0] * tau_n)))
+        g_mat = np.concatenate(rows, axis=1)
+        g_vec = np.concatenate(target, axis=1)
+        _, sv, vt = np.linalg.svd(a_u)
+        rank = int((sv[0] > 1e-10 * sv[0].max()).sum())
+        null = np.swapaxes(vt[:, rank:, :], 1, 2)
+        gn = g_mat @ null
+        z = np.einsum(
+            "mkr,mr->mk", np.linalg.pinv(gn), g_vec - np.einsum("mrx,mx->mr", g_mat, lam0)
+        )
+        lam = lam0 + np.einsum("mxk,mk->mx", null, z)
+        return np.where(loaded[:, None], lam, lam0)
 
     def _check_batch(
         self, patch: ContactPatch, rot: NDArray[np.float64], w: NDArray[np.float64]
