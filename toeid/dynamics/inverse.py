@@ -687,23 +687,6 @@ class ContactDynamics:
                 ]
             )
             method = "lstsq"
-        elif self.ds_split == "qp" and len(loaded) > 1:
-            for i in idx:
-                contact = {s: str(labels[i, k]) for k, s in enumerate(sides)}
-                sol = self.solve(q[i], v[i], a[i], contact)
-                out.tau[i] = sol.tau
-                out.zmp[i] = sol.zmp
-                out.residual[i] = sol.residual
-                out.pull[i], out.cop_outside[i], out.friction[i] = (
-                    sol.pull,
-                    sol.cop_outside,
-                    sol.friction,
-                )
-                out.method[i] = sol.method
-                for name, w in sol.wrenches.items():
-                    out.wrenches[name][i] = w
-                    out.origins[name][i] = self.data.oMf[self._frame_ids[name]].translation
-            return
         else:
             method = "pinv"
             try:
@@ -716,6 +699,37 @@ class ContactDynamics:
             bad = err > 1e-9 * np.maximum(1.0, np.abs(b_vec).max(axis=1))
             for j in np.flatnonzero(bad):
                 x[j] = np.linalg.pinv(a_mat[j]) @ b_vec[j]
+            if self.ds_split == "qp" and len(loaded) > 1:
+                unact = ~self._is_act & used
+                methods = np.full(m, "qp", dtype="<U20")
+                for jj, i in enumerate(idx.tolist()):
+                    active = [
+                        _Active(
+                            patch,
+                            self._frame_ids[patch.name],
+                            rot[col[self._frame_ids[patch.name]], i],
+                            org[col[self._frame_ids[patch.name]], i],
+                            basis[jj],
+                            side,
+                        )
+                        for (patch, side), basis in zip(pats, bases, strict=True)
+                    ]
+                    contact = {s: str(labels[i, k]) for k, s in enumerate(sides)}
+                    lam_j = self._split_qp(
+                        ac[jj][unact],
+                        rhs[jj][unact],
+                        ac[jj],
+                        rhs[jj],
+                        active,
+                        x[jj, n_act:],
+                        contact,
+                    )
+                    if lam_j is None:
+                        methods[jj] = "pinv (qp failed)"
+                        continue
+                    tau_j = rhs[jj][self.act_v] - ac[jj][self.act_v] @ lam_j
+                    x[jj] = np.concatenate((tau_j, lam_j))
+                method = methods  # type: ignore[assignment]
             if self.ds_split == "zmp" and len(loaded) > 1:
                 unact = ~self._is_act & used
                 lam = self._split_zmp_batch(
