@@ -119,27 +119,7 @@ def write_gait_outputs(
         path = out / name
         frame.to_csv(path, index=False, float_format="%.10g")
         files.append(path)
-    i = int(np.argmin(result.margin))
-    summary = {
-        "schema": "toeid/gait-result/1",
-        "robot": robot.to_dict()["name"],
-        "rigid_feet": result.rigid_feet,
-        "gait": result.gait,
-        "samples": int(result.t.size),
-        "stable": result.stable,
-        "min_margin_m": float(result.margin[i]),
-        "min_margin_t_s": float(result.t[i]),
-        "unstable_intervals": [
-            {"t_start_s": a, "t_end_s": b, "reason": why}
-            for a, b, why in result.stability.intervals
-        ],
-        "max_joint_speed_rad_s": result.max_speed,
-        "toe_events": {
-            s: [{"t_s": t, "event": e} for t, e in ev] for s, ev in result.toe_events.items()
-        },
-        "toe": result.toe_params,
-        "robot_source": robot.source,
-    }
+    summary = {"schema": "toeid/gait-result/1", **result.to_dict(), "robot_source": robot.source}
     files.append(write_yaml(out / "summary.yaml", summary))
     if plots:
         if robot.toe_joints:

@@ -78,6 +78,36 @@ class GaitResult:
         """True when the ZMP never leaves the support polygon nor sits under a passive toe."""
         return not bool(self.stability.unstable.any())
 
+    def to_frame(self) -> Any:
+        """q, q̇, q̈ per sample as a pandas table (see ``joints.csv``)."""
+        from toeid.gait.output import joint_frame
+
+        return joint_frame(self)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The headline numbers (no per-sample arrays) for writers."""
+        i = int(np.argmin(self.margin))
+        return {
+            "robot": self.robot_name,
+            "rigid_feet": self.rigid_feet,
+            "gait": self.gait,
+            "samples": int(self.t.size),
+            "dt_s": float(self.t[1] - self.t[0]),
+            "stable": self.stable,
+            "min_margin_m": float(self.margin[i]),
+            "min_margin_t_s": float(self.t[i]),
+            "min_margin_phase": str(self.phase[i]),
+            "unstable_intervals": [
+                {"t_start_s": a, "t_end_s": b, "reason": why}
+                for a, b, why in self.stability.intervals
+            ],
+            "max_joint_speed_rad_s": dict(self.max_speed),
+            "toe_events": {
+                s: [{"t_s": t, "event": e} for t, e in ev] for s, ev in self.toe_events.items()
+            },
+            "toe": dict(self.toe_params),
+        }
+
     def phase_table(self) -> list[dict[str, Any]]:
         """Stretches of constant phase: start, end [s], phase, right and left contact."""
         rows: list[dict[str, Any]] = []
