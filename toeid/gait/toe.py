@@ -192,6 +192,7 @@ def simulate_toe(
         t_end = float(t[i1 - 1]) if i1 == n else float(t[i1])
         # the pivot leaves the ground at the last grounded sample
         tc = float(t[i0 - 1])
+        touched = -math.inf
         y: tuple[float, float] | None = None  # None: tip on the ground
         if abs(float(pivot(np.array([tc])).z[0])) > 1e-9:
             # the pivot is not on the ground: the flat toe starts free, at rest
@@ -219,6 +220,13 @@ def simulate_toe(
                     t_rel = brentq(contact_torque, lo, hi, xtol=1e-13)
                 else:
                     t_rel = lo
+                if t_rel <= touched + 1e-12:
+                    # Right after a touch-down the toe would leave at once: keep it on the
+                    # ground until the next sample so the contact cannot chatter in place.
+                    t_rel = hi
+                    if t_rel >= t_end:
+                        tc = t_end
+                        break
                 p = one(t_rel)
                 q0, qd0, _ = _tip_contact(model, p)
                 y = (float(q0[0]), float(qd0[0]))
@@ -269,6 +277,7 @@ def simulate_toe(
                 y = None
                 if sol.status == 1:
                     events.append((tc, "toe touches down"))
+                    touched = tc
                     continue
                 break
         # Tip-contact samples are whatever is not free in the window.
