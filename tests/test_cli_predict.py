@@ -141,16 +141,16 @@ def test_sweep_runs_in_parallel_and_summarises_table_iv(files):
         [
             *_base(files, out),
             "--sweep-stiffness",
-            "0.7,70",
+            "0.7,3",
             "--sweep-damping",
-            "0.0004,0.04",
+            "0.0004,0.004",
             "--workers",
             "2",
         ]
     )
     assert res.exit_code == 0, res.output
     sweep = yaml.safe_load((out / "summary.yaml").read_text(encoding="utf-8"))["sweep"]
-    assert sweep["stiffness"] == [0.7, 70.0] and len(sweep["points"]) == 4
+    assert sweep["stiffness"] == [0.7, 3.0] and len(sweep["points"]) == 4
     assert set(sweep["table_iv"]["r_knee"]["torque"].values()) <= {"↑", "↓", "–"}
     assert (out / "sweep_stiffness.png").exists() and (out / "sweep_damping.png").exists()
     table = pd.read_csv(out / "sweep.csv")
