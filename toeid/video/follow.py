@@ -20,6 +20,13 @@ from toeid.video.markers import Blob, Centroid, color_score, locate
 __all__ = ["Follower"]
 
 
+def _blur_length(cov: tuple[float, float, float]) -> float:
+    """Streak length L [px] from second moments: λ1 − λ2 = L²/12 for a smeared disk."""
+    cxx, cyy, cxy = cov
+    half_diff = math.sqrt(max((cxx - cyy) ** 2 / 4 + cxy * cxy, 0.0))
+    return math.sqrt(12 * 2 * half_diff)
+
+
 @dataclass
 class Follower:
     """One candidate marker being followed.
@@ -51,6 +58,10 @@ class Follower:
     bg_ref: float | None = None
     missed: int = 0
     _saved: tuple[float, ...] = ()
+    x_lo: float = math.inf
+    x_hi: float = -math.inf
+    y_lo: float = math.inf
+    y_hi: float = -math.inf
     xs: list[float] = field(default_factory=list)
     ys: list[float] = field(default_factory=list)
     covs: list[tuple[float, float, float]] = field(default_factory=list)
@@ -80,30 +91,94 @@ class Follower:
         bgr: NDArray[np.uint8] | None,
         hsv: tuple[int, int, int, int, int, int] | None,
         bounds: tuple[int, int, int, int],
+        taken: list[tuple[float, float, float]] | None = None,
     ) -> Centroid | None:
-        """Locate the marker in a new frame and record the result."""
+        """Locate the marker in a new frame and record the result.
+
+        Args:
+            gray: (H, W) luma image.
+            bgr: (H, W, 3) colour image (colour markers only).
+            hsv: Colour range (colour markers only).
+            bounds: (x0, y0, x1, y1) region of interest [px].
+            taken: (x, y, radius) of markers other followers located in this frame.
+        """
+        found = self.find_near(gray, bgr, hsv, bounds, taken or [])
+        if found is None:
+            found = self.find_wide(gray, bgr, hsv, bounds, taken or [])
+        self.record(found)
+        return found
+
+    def find_near(
+        self,
+        gray: NDArray[np.uint8],
+        bgr: NDArray[np.uint8] | None,
+        hsv: tuple[int, int, int, int, int, int] | None,
+        bounds: tuple[int, int, int, int],
+        taken: list[tuple[float, float, float]],
+    ) -> Centroid | None:
+        """Look in a window around the predicted position (arguments as :meth:`step`)."""
         px, py, half = self.window()
+        if self.missed >= 2:
+            self.blur = 0.0  # look for the marker as it looks when still
         r_eff = self.radius + self.blur / 2
+        box = (px - half, py - half, px + half, py + half)
+        return self._search(gray, bgr, hsv, bounds, box, px, py, r_eff, True, taken)
+
+    def find_wide(
+        self,
+        gray: NDArray[np.uint8],
+        bgr: NDArray[np.uint8] | None,
+        hsv: tuple[int, int, int, int, int, int] | None,
+        bounds: tuple[int, int, int, int],
+        taken: list[tuple[float, float, float]],
+    ) -> Centroid | None:
+        """Search the whole area swept so far, and more (low frame rate, a jump, a loss)."""
+        if not self.xs:
+            return None
+        px, py, _ = self.window()
+        r_eff = self.radius + self.blur / 2
+        bw, bh = bounds[2] - bounds[0], bounds[3] - bounds[1]
+        m = max(6 * self.radius, 0.3 * min(bw, bh)) * min(1 + self.missed, 3)
+        box = (self.x_lo - m, self.y_lo - m, self.x_hi + m, self.y_hi + m)
+        return self._search(gray, bgr, hsv, bounds, box, px, py, r_eff, False, taken)
+
+    def _search(
+        self,
+        gray: NDArray[np.uint8],
+        bgr: NDArray[np.uint8] | None,
+        hsv: tuple[int, int, int, int, int, int] | None,
+        bounds: tuple[int, int, int, int],
+        box: tuple[float, float, float, float],
+        px: float,
+        py: float,
+        r_eff: float,
+        direct: bool,
+        taken: list[tuple[float, float, float]],
+    ) -> Centroid | None:
         pad = math.ceil(r_eff + 3.5) + 1
         bx0, by0, bx1, by1 = bounds
-        x0 = max(bx0, int(px) - half - pad)
-        y0 = max(by0, int(py) - half - pad)
-        x1 = min(bx1, int(px) + half + pad + 1)
-        y1 = min(by1, int(py) + half + pad + 1)
-        found: Centroid | None = None
-        if x1 - x0 > 2 * pad and y1 - y0 > 2 * pad:
-            if self.blob.polarity == "color":
-                assert bgr is not None and hsv is not None
-                crop: NDArray[np.generic] = color_score(bgr[y0:y1, x0:x1], hsv)
-            else:
-                crop = gray[y0:y1, x0:x1]
-            found = self._find(crop, px - x0, py - y0, r_eff)
-            if found is not None:
-                found = Centroid(
-                    found.x + x0, found.y + y0, found.mass, found.background, found.peak, found.cov
-                )
-        self._record(found)
-        return found
+        x0 = max(bx0, int(box[0]) - pad)
+        y0 = max(by0, int(box[1]) - pad)
+        x1 = min(bx1, int(box[2]) + pad + 1)
+        y1 = min(by1, int(box[3]) + pad + 1)
+        if x1 - x0 <= 2 * pad or y1 - y0 <= 2 * pad:
+            return None
+        if self.blob.polarity == "color":
+            assert bgr is not None and hsv is not None
+            crop: NDArray[np.generic] = color_score(bgr[y0:y1, x0:x1], hsv)
+        else:
+            crop = gray[y0:y1, x0:x1]
+        near = [(x - x0, y - y0, r) for x, y, r in taken]
+        found = self._find(crop, px - x0, py - y0, r_eff, direct, near)
+        if found is None:
+            return None
+        return Centroid(
+            found.x + x0, found.y + y0, found.mass, found.background, found.peak, found.cov
+        )
+
+    def _free(self, x: float, y: float, taken: list[tuple[float, float, float]]) -> bool:
+        """True when (x, y) is not on a marker another follower already holds."""
+        return all(math.hypot(x - tx, y - ty) > tr + self.radius + 1 for tx, ty, tr in taken)
 
     def _plausible(self, c: Centroid | None) -> bool:
         if c is None:
@@ -113,17 +188,27 @@ class Follower:
         return 0.5 * self.mass_ref <= c.mass <= 2.0 * self.mass_ref
 
     def _find(
-        self, crop: NDArray[np.generic], px: float, py: float, r_eff: float
+        self,
+        crop: NDArray[np.generic],
+        px: float,
+        py: float,
+        r_eff: float,
+        direct: bool,
+        taken: list[tuple[float, float, float]],
     ) -> Centroid | None:
-        c = locate(crop, px, py, r_eff, sign=self.sign, iterations=2)
-        if (
-            c is not None
-            and self._plausible(c)
-            and math.hypot(c.x - px, c.y - py) < 0.5 * r_eff + 1
-        ):
-            if math.hypot(c.x - px, c.y - py) > 0.25:
-                c = locate(crop, c.x, c.y, r_eff, sign=self.sign, iterations=2) or c
-            return c
+        if direct:
+            c = locate(crop, px, py, r_eff, sign=self.sign, iterations=2)
+            if (
+                c is not None
+                and self._plausible(c)
+                and math.hypot(c.x - px, c.y - py) < 0.5 * r_eff + 1
+                and self._free(c.x, c.y, taken)
+            ):
+                if math.hypot(c.x - px, c.y - py) > 0.25:
+                    again = locate(crop, c.x, c.y, r_eff, sign=self.sign, iterations=2)
+                    if again is not None and self._plausible(again):
+                        c = again
+                return self._widen(crop, c, r_eff)
         # The marker moved further than predicted, or reappears: search the window.
         import cv2
 
@@ -145,14 +230,32 @@ class Follower:
             if area < 0.25 * area_ref or area > 6 * area_ref + 20:
                 continue
             d = math.hypot(cents[k][0] - px, cents[k][1] - py)
-            if d >= best_d:
+            if d >= best_d or not self._free(float(cents[k][0]), float(cents[k][1]), taken):
                 continue
             cand = locate(
                 crop, float(cents[k][0]), float(cents[k][1]), r_eff, sign=self.sign, iterations=3
             )
-            if self._plausible(cand):
-                best, best_d = cand, d
+            if cand is not None and self._plausible(cand):
+                best, best_d = self._widen(crop, cand, r_eff), d
         return best
+
+    def _widen(self, crop: NDArray[np.generic], c: Centroid, r_eff: float) -> Centroid:
+        """Re-locate with a window that holds the whole blur streak.
+
+        A streak longer than the window is cut, which pulls the centroid toward
+        the window centre and understates the streak; grow until it fits.
+        """
+        for _ in range(2):
+            # Capped: past a few radii the window reaches the link's edges.
+            need = min(self.radius + _blur_length(c.cov) / 2, 3 * self.radius)
+            if need <= r_eff - 0.75:
+                break
+            r_eff = need + 1.5
+            wider = locate(crop, c.x, c.y, r_eff, sign=self.sign, iterations=2)
+            if wider is None or not self._plausible(wider):
+                break
+            c = wider
+        return c
 
     def reject_last(self) -> None:
         """Undo the last location (it was another follower's marker): count a miss."""
@@ -169,7 +272,8 @@ class Follower:
         """True when the last frame ended a loss."""
         return bool(self._saved) and self._saved[-1] > 0 and self.missed == 0
 
-    def _record(self, c: Centroid | None) -> None:
+    def record(self, c: Centroid | None) -> None:
+        """Store this frame's location (None: lost) and update the motion model."""
         self._saved = (self.x, self.y, self.vx, self.vy, self.ax, self.ay, self.blur, self.missed)
         if c is None:
             self.missed += 1
@@ -183,18 +287,23 @@ class Follower:
             self.ax, self.ay = vx - self.vx, vy - self.vy
         self.vx, self.vy = vx, vy
         self.x, self.y = c.x, c.y
+        self.x_lo, self.x_hi = min(self.x_lo, c.x), max(self.x_hi, c.x)
+        self.y_lo, self.y_hi = min(self.y_lo, c.y), max(self.y_hi, c.y)
         self.missed = 0
         a = 0.1 if self.mass_ref > 0 else 1.0
         self.mass_ref += a * (c.mass - self.mass_ref)
         self.peak_ref += a * (c.peak - self.peak_ref)
         self.bg_ref = c.background
-        cxx, cyy, cxy = c.cov
-        tr, det = cxx + cyy, cxx * cyy - cxy * cxy
-        lam_diff = math.sqrt(max(tr * tr / 4 - det, 0.0)) * 2
-        self.blur = min(math.sqrt(12 * lam_diff), 20 * self.radius)
+        # Bounded: one bad frame must not blow the window up for good.
+        self.blur = min(_blur_length(c.cov), 4 * self.radius + 4)
         self.xs.append(c.x)
         self.ys.append(c.y)
         self.covs.append(c.cov)
+
+    @property
+    def is_still(self) -> bool:
+        """True while every location so far lies within 1 px."""
+        return self.x_hi - self.x_lo < 1.0 and self.y_hi - self.y_lo < 1.0
 
     def coverage(self) -> float:
         """Fraction of processed frames where the marker was located."""

@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 from toeid.errors import ParameterError, TrackingError, VideoError
 from toeid.video.decode import TimeBase, build_timebase, iter_frames
 from toeid.video.follow import Follower
-from toeid.video.markers import Blob, MarkerSpec, find_blobs, parse_marker
+from toeid.video.markers import Blob, Centroid, MarkerSpec, find_blobs, parse_marker
 from toeid.video.signal import bridge_gaps, estimate_blur, marker_signal
 
 if TYPE_CHECKING:
@@ -214,6 +214,7 @@ def track_video(
     expected = 0
     scale = 1.0
     locked = False
+    dropped: list[tuple[float, float, float]] = []
     detect_tries = 0
     first_index = 0
     for info, fr in iter_frames(p, color=color):
@@ -244,14 +245,42 @@ def track_video(
                 continue
             followers = [Follower(blob=b, x=b.x, y=b.y, radius=b.radius) for b in blobs]
             first_index = fr.index
-        for f in followers:
-            f.step(fr.gray, fr.bgr, spec.hsv, bounds)
+        # Markers located this frame, and look-alikes that have never moved, are
+        # off limits to a follower searching wide.
+        # Followers on track look near their prediction first; only then do the
+        # lost ones search (wider), so they cannot take a marker another one holds.
+        taken: list[tuple[float, float, float]] = []
+        still = [(f, (f.x, f.y, f.radius)) for f in followers if f.missed == 0 and f.is_still]
+        found: list[Centroid | None] = [None] * len(followers)
+        for k, f in enumerate(followers):
+            if f.missed == 0:
+                others = taken + dropped + [s for g, s in still if g is not f]
+                found[k] = c = f.find_near(fr.gray, fr.bgr, spec.hsv, bounds, others)
+                if c is not None:
+                    taken.append((c.x, c.y, f.radius + f.blur / 2))
+        for k, f in enumerate(followers):
+            if found[k] is None:
+                others = taken + dropped + [s for g, s in still if g is not f]
+                c = (
+                    None
+                    if f.missed == 0
+                    else f.find_near(fr.gray, fr.bgr, spec.hsv, bounds, others)
+                )
+                if c is None:
+                    c = f.find_wide(fr.gray, fr.bgr, spec.hsv, bounds, others)
+                found[k] = c
+                if c is not None:
+                    taken.append((c.x, c.y, f.radius + f.blur / 2))
+            f.record(found[k])
         _resolve_conflicts(followers)
         kept_idx.append(fr.index)
         kept_pts.append(fr.time)
         n_kept = len(kept_idx)
         if not locked and n_kept % 32 == 0 and len(followers) > markers:
-            followers, locked = _prune(followers, markers)
+            kept, locked = _prune(followers, markers)
+            # Dropped look-alikes stay where they are: keep them off limits.
+            dropped += [(f.x, f.y, f.radius) for f in followers if f not in kept]
+            followers = kept
         if progress is not None and n_kept % 64 == 0:
             progress(n_decoded, expected)
     if info is None:
