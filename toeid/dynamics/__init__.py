@@ -1,15 +1,54 @@
 """Joint torque, power and energy of a gait with passive toes (paper §5–6)."""
 
+from toeid.dynamics.compare import PAPER_CHANGES, Comparison, compare_predictions
 from toeid.dynamics.contacts import CONTACT_LABELS, ContactPatch, FootContacts, wrench_basis
 from toeid.dynamics.inverse import DS_SPLITS, ContactDynamics, PassiveJoint, SampleSolution
+from toeid.dynamics.measured import MeasuredComparison, compare_measured
+from toeid.dynamics.multibody import MultibodySolution, solve_trajectory
+from toeid.dynamics.prediction import Prediction, predict
+from toeid.dynamics.report import (
+    PREDICTION_SCHEMA,
+    PredictionReport,
+    PredictOptions,
+    run_prediction,
+    write_prediction,
+)
+from toeid.dynamics.robot_contacts import foot_contacts, robot_dynamics
+from toeid.dynamics.sweep import SweepPoint, SweepResult, sweep_toe
+from toeid.dynamics.trajectory import Trajectory, read_joint_trajectory, trajectory_frame
+from toeid.dynamics.transmission import map_transmission, transmission_torques
 
 __all__ = [
     "CONTACT_LABELS",
     "DS_SPLITS",
+    "PAPER_CHANGES",
+    "PREDICTION_SCHEMA",
+    "Comparison",
     "ContactDynamics",
     "ContactPatch",
     "FootContacts",
+    "MeasuredComparison",
+    "MultibodySolution",
     "PassiveJoint",
+    "PredictOptions",
+    "Prediction",
+    "PredictionReport",
     "SampleSolution",
+    "SweepPoint",
+    "SweepResult",
+    "Trajectory",
+    "compare_measured",
+    "compare_predictions",
+    "foot_contacts",
+    "map_transmission",
+    "predict",
+    "read_joint_trajectory",
+    "robot_dynamics",
+    "run_prediction",
+    "solve_trajectory",
+    "sweep_toe",
+    "trajectory_frame",
+    "transmission_torques",
     "wrench_basis",
+    "write_prediction",
 ]
