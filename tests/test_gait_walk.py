@@ -213,7 +213,7 @@ def test_zmp_under_a_passive_toe_is_flagged_while_rigid_feet_stay_stable(robot):
         read_gait_file(),
         steps=2,
         dt=4e-3,
-        pelvis_ahead_at_ss_end=0.14,
+        pelvis_ahead_at_ss_end=0.08,
         pelvis_behind_at_ss_start=0.0,
     )
     toes = plan_walk(robot, g)

@@ -373,10 +373,14 @@ def _plan_pelvis(
         x_st = holds[stance][count[stance]]
         count[swing] += 1
         sign = 1.0 if stance == "l" else -1.0
-        # The first step starts from standing over both feet: no step back.
-        behind = -0.5 * g.pelvis_ahead_at_ss_end if k == 0 else g.pelvis_behind_at_ss_start
-        # The last step lands beside the stance foot: stop over it.
-        ahead = 0.0 if k == n - 1 else g.pelvis_ahead_at_ss_end
+        behind, ahead = g.pelvis_behind_at_ss_start, g.pelvis_ahead_at_ss_end
+        if k == 0:
+            # The start step begins over both feet (no step back) and ends a fifth of a
+            # steady DS advance further ahead, so the pelvis is up to speed for step 2.
+            behind = 0.0
+            ahead += (g.stride_length - g.pelvis_behind_at_ss_start - ahead) / 5
+        if k == n - 1:
+            ahead = 0.0  # the last step lands beside the stance foot: stop over it
         x_knots += [Knot(t0 + td, x_st - behind), Knot(t0 + td + ts, x_st + ahead)]
         y_knots += [
             Knot(t0 + td, sign * g.pelvis_sway_ds),
@@ -396,8 +400,11 @@ def _plan_pelvis(
     ]
     # x and y: a C² cubic's knot rates keep the pelvis speed even across DS and SS
     # (the ZMP follows the pelvis acceleration); z: no overshoot of the heights.
+    xs = fit_quintic_spline(x_knots, shape="cubic")
+    # The pelvis never walks backwards at a keypoint (the cubic's estimate can dip).
+    xs = QuinticSpline(xs.t, xs.y, np.maximum(xs.v, 0.0), xs.a)
     return (
-        fit_quintic_spline(x_knots, shape="cubic"),
+        xs,
         fit_quintic_spline(y_knots, shape="cubic"),
         fit_quintic_spline(z_knots, shape="monotone"),
     )
