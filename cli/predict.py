@@ -33,6 +33,10 @@ def predict(
     friction: Annotated[
         float, typer.Option("--friction", help="Friction coefficient μ (cone check, qp).")
     ] = 0.6,
+    rigid_feet: Annotated[
+        bool,
+        typer.Option("--rigid-feet", help="Predict with the toes locked into the feet."),
+    ] = False,
     compare_rigid: Annotated[
         bool, typer.Option("--compare-rigid", help="Also predict the gait with rigid feet.")
     ] = False,
@@ -92,6 +96,7 @@ def predict(
         smooth=smooth,
         workers=workers,
         plots=plots,
+        rigid_feet=rigid_feet,
     )
     report = run_prediction(
         robot_file=robot,

@@ -246,3 +246,15 @@ def test_toeid_gait_output_is_read_exactly_as_a_trajectory(files):
         assert b["joints"][joint]["energy"] == pytest.approx(row["energy"], rel=1e-6)
         assert b["joints"][joint]["peak_torque"] == pytest.approx(row["peak_torque"], rel=1e-6)
     assert b["feasibility"]["zmp_max_difference_m"] < 1e-6
+
+
+def test_rigid_feet_prediction_has_no_toe_and_refuses_a_comparison(files):
+    out = files["dir"] / "rigid"
+    res = _run([*_base(files, out), "--no-plots", "--rigid-feet"])
+    assert res.exit_code == 0, res.output
+    summary = yaml.safe_load((out / "summary.yaml").read_text(encoding="utf-8"))
+    assert summary["rigid_feet"] is True and summary["toe"] == {}
+    assert "warning: --rigid-feet: the toe file's K and C are not used" in res.output
+    res = _run([*_base(files, files["dir"] / "x"), "--rigid-feet", "--compare-rigid"])
+    assert res.exit_code == 2 and "cannot be combined" in res.output
+    assert not (files["dir"] / "x").exists()

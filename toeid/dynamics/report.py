@@ -13,6 +13,7 @@ a :class:`PredictionReport`; :func:`write_prediction` writes its output folder a
 
 from __future__ import annotations
 
+import logging
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -39,6 +40,8 @@ __all__ = [
 
 PREDICTION_SCHEMA = "toeid/prediction/1"
 
+logger = logging.getLogger(__name__)
+
 
 @dataclass(frozen=True)
 class PredictOptions:
@@ -54,6 +57,7 @@ class PredictOptions:
         smooth: Savitzky–Golay window for ``--trajectory`` [s].
         workers: Processes for the sweep (``None``: all cores).
         plots: Write the PNG plots.
+        rigid_feet: Predict with the toes locked into the feet (``toe.yaml`` unused).
     """
 
     ds_split: str = "pinv"
@@ -65,6 +69,7 @@ class PredictOptions:
     smooth: float | None = None
     workers: int | None = None
     plots: bool = True
+    rigid_feet: bool = False
 
     def __post_init__(self) -> None:
         if self.ds_split not in DS_SPLITS:
@@ -74,6 +79,11 @@ class PredictOptions:
             )
         if not self.friction > 0:
             raise ParameterError(f"--friction must be > 0, got {self.friction}", key="friction")
+        if self.rigid_feet and (self.compare_rigid or self.sweep_stiffness or self.sweep_damping):
+            raise ParameterError(
+                "--rigid-feet cannot be combined with --compare-rigid or a toe sweep",
+                key="rigid_feet",
+            )
         if self.dt is not None and not self.dt > 0:
             raise ParameterError(f"--dt must be > 0, got {self.dt}", key="dt")
 
@@ -201,7 +211,12 @@ def run_prediction(
             "(drop one of them)"
         )
     tpath = str(transmission_path or "transmission.yaml")
-    robot = load_robot(_path(robot_file), toe=toe.toe_joint if toe is not None else None)
+    if opts.rigid_feet:
+        robot = load_robot(_path(robot_file), rigid_feet=True)
+        if toe is not None:
+            logger.warning("--rigid-feet: the toe file's K and C are not used")
+    else:
+        robot = load_robot(_path(robot_file), toe=toe.toe_joint if toe is not None else None)
     # Check the transmission file against the robot before any long computation.
     mapping = map_transmission(
         transmission, robot.actuated_joints, passive=robot.toe_joints, path=tpath
@@ -276,6 +291,7 @@ def run_prediction(
             "sweep_damping": list(opts.sweep_damping),
             "dt": opts.dt,
             "smooth": opts.smooth,
+            "rigid_feet": opts.rigid_feet,
         },
     }
     return PredictionReport(
