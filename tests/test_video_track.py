@@ -10,7 +10,7 @@ import pytest
 from toeid.errors import TrackingError
 from toeid.video import make_vibration_clip, track_video
 from toeid.video.markers import locate
-from toeid.video.synth import _disk_coverage
+from toeid.video.scene import disk_coverage
 
 FAST = dict(fps=120.0, duration=0.8, hold_s=0.15, rng=1)
 
@@ -40,7 +40,7 @@ def test_moment_centroid_is_sub_pixel_on_clean_renders(sign, level, marker):
     errs = []
     for _ in range(40):
         cx, cy = 20 + rng.uniform(-0.5, 0.5), 20 + rng.uniform(-0.5, 0.5)
-        cov = _disk_coverage(np.array([cx]), np.array([cy]), 4.5, 0, 0, 41, 41, 8)
+        cov = disk_coverage(np.array([cx]), np.array([cy]), 4.5, 0, 0, 41, 41, 8)
         img = np.rint(marker * (1 - cov) + level * cov).astype(np.uint8)
         c = locate(img, 20.0 + rng.uniform(-1, 1), 20.0 + rng.uniform(-1, 1), 4.5, sign=sign)
         errs.append(math.hypot(c.x - cx, c.y - cy))

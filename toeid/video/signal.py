@@ -9,7 +9,7 @@ from numpy.typing import NDArray
 
 from toeid.errors import TrackingError
 
-__all__ = ["bridge_gaps", "estimate_blur", "marker_signal"]
+__all__ = ["bridge_gaps", "estimate_blur", "find_duplicates", "marker_signal"]
 
 
 def _runs(lost: NDArray[np.bool_]) -> list[tuple[int, int]]:
@@ -164,3 +164,46 @@ def estimate_blur(
     v = float(np.median(s[fast]))
     frac = blur / v if v > 0.5 else None
     return blur, frac
+
+
+def find_duplicates(pos: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """Frames that repeat the previous image while the markers move.
+
+    A camera that misses a capture re-sends the last image with a new timestamp;
+    after lossy coding it is not bit-identical, but the markers stand still for one
+    frame in the middle of a motion and then jump twice as far in the same
+    direction. A turning point also stands still, but the motion reverses there.
+
+    Args:
+        pos: (N, M, 2) centroids [px].
+
+    Returns:
+        (N,) True for duplicated frames.
+    """
+    n = pos.shape[0]
+    flat = pos.reshape(n, -1)
+    dups = np.zeros(n, dtype=bool)
+    k_prev, k = 0, 1  # the last two kept frames before i
+    if n < 4:
+        return dups
+    for i in range(2, n - 1):
+        before = flat[k] - flat[k_prev]
+        here = flat[i] - flat[k]
+        nb = float(np.linalg.norm(before))
+        j = i + 1  # the next frame that moved (a run of repeats stands still)
+        while j < n - 1 and j - i < 4:
+            step = float(np.linalg.norm(flat[j] - flat[i]))
+            if np.isfinite(step) and step >= 0.15 * nb:
+                break
+            j += 1
+        after = flat[j] - flat[i]
+        if (
+            np.isfinite(nb)
+            and nb > 0.3
+            and float(np.linalg.norm(here)) < 0.15 * nb
+            and float(np.dot(after, before)) > 0.5 * nb * nb
+        ):
+            dups[i] = True
+            continue
+        k_prev, k = k, i
+    return dups

@@ -19,11 +19,20 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from toeid.errors import ParameterError, TrackingError, VideoError
+from toeid.errors import ParameterError, VideoError
+from toeid.video.candidates import (
+    choose_markers,
+    detect_candidates,
+    hint,
+    prune_static,
+    raise_not_found,
+    resolve_conflicts,
+    step_all,
+)
 from toeid.video.decode import TimeBase, build_timebase, iter_frames
 from toeid.video.follow import Follower
-from toeid.video.markers import Blob, Centroid, MarkerSpec, find_blobs, parse_marker
-from toeid.video.signal import bridge_gaps, estimate_blur, marker_signal
+from toeid.video.markers import parse_marker
+from toeid.video.signal import bridge_gaps, estimate_blur, find_duplicates, marker_signal
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -31,9 +40,6 @@ if TYPE_CHECKING:
 __all__ = ["MarkerTrack", "TimeBase", "track_video"]
 
 log = logging.getLogger(__name__)
-
-_MAX_CANDIDATES = 12
-_MOVING_PX = 1.0  # a marker moving less than this over the clip counts as static [px]
 
 
 @dataclass(frozen=True)
@@ -133,31 +139,6 @@ def _validate(
     return x, y, x + w, y + h
 
 
-def _detect(
-    gray: NDArray[np.uint8],
-    bgr: NDArray[np.uint8] | None,
-    spec: MarkerSpec,
-    bounds: tuple[int, int, int, int],
-) -> list[Blob]:
-    x0, y0, x1, y1 = bounds
-    sub_bgr = bgr[y0:y1, x0:x1] if bgr is not None else None
-    blobs: list[Blob] = []
-    for pol in spec.polarities:
-        for b in find_blobs(gray[y0:y1, x0:x1], polarity=pol, bgr=sub_bgr, hsv=spec.hsv):
-            blobs.append(Blob(b.x + x0, b.y + y0, b.radius, b.extent, b.contrast, b.roundness, pol))
-    blobs.sort(key=lambda b: -b.contrast * b.roundness)
-    return blobs[:_MAX_CANDIDATES]
-
-
-def _hint(spec: MarkerSpec) -> str:
-    if spec.mode == "auto":
-        return (
-            "pass --roi around the toe link, "
-            "or name the markers with --marker dark|light|color:<name>"
-        )
-    return "pass --roi around the toe link, or check --marker (dark, light or color:<name>)"
-
-
 def track_video(
     path: str | os.PathLike[str],
     *,
@@ -237,47 +218,23 @@ def track_video(
             n_decoded -= 1
             break
         if not followers:
-            blobs = _detect(fr.gray, fr.bgr, spec, bounds)
+            blobs = detect_candidates(fr.gray, fr.bgr, spec, bounds)
             if len(blobs) < markers:
                 detect_tries += 1
                 if detect_tries >= 5 or fr.index > 4 * (info.nominal_fps or 30):
-                    _raise_not_found(blobs, markers, fr.index, spec)
+                    raise_not_found(blobs, markers, fr.index, spec)
                 continue
             followers = [Follower(blob=b, x=b.x, y=b.y, radius=b.radius) for b in blobs]
             first_index = fr.index
         # Markers located this frame, and look-alikes that have never moved, are
         # off limits to a follower searching wide.
-        # Followers on track look near their prediction first; only then do the
-        # lost ones search (wider), so they cannot take a marker another one holds.
-        taken: list[tuple[float, float, float]] = []
-        still = [(f, (f.x, f.y, f.radius)) for f in followers if f.missed == 0 and f.is_still]
-        found: list[Centroid | None] = [None] * len(followers)
-        for k, f in enumerate(followers):
-            if f.missed == 0:
-                others = taken + dropped + [s for g, s in still if g is not f]
-                found[k] = c = f.find_near(fr.gray, fr.bgr, spec.hsv, bounds, others)
-                if c is not None:
-                    taken.append((c.x, c.y, f.radius + f.blur / 2))
-        for k, f in enumerate(followers):
-            if found[k] is None:
-                others = taken + dropped + [s for g, s in still if g is not f]
-                c = (
-                    None
-                    if f.missed == 0
-                    else f.find_near(fr.gray, fr.bgr, spec.hsv, bounds, others)
-                )
-                if c is None:
-                    c = f.find_wide(fr.gray, fr.bgr, spec.hsv, bounds, others)
-                found[k] = c
-                if c is not None:
-                    taken.append((c.x, c.y, f.radius + f.blur / 2))
-            f.record(found[k])
-        _resolve_conflicts(followers)
+        step_all(followers, fr.gray, fr.bgr, spec.hsv, bounds, dropped)
+        resolve_conflicts(followers)
         kept_idx.append(fr.index)
         kept_pts.append(fr.time)
         n_kept = len(kept_idx)
         if not locked and n_kept % 32 == 0 and len(followers) > markers:
-            kept, locked = _prune(followers, markers)
+            kept, locked = prune_static(followers, markers)
             # Dropped look-alikes stay where they are: keep them off limits.
             dropped += [(f.x, f.y, f.radius) for f in followers if f not in kept]
             followers = kept
@@ -292,11 +249,11 @@ def track_video(
         )
     if progress is not None:
         progress(n_decoded, max(expected, n_decoded))
-    chosen, warns = _choose(followers, markers, spec, first_index)
+    chosen, warns = choose_markers(followers, markers, spec, first_index)
     pos = np.stack([np.stack([np.asarray(f.xs), np.asarray(f.ys)], axis=1) for f in chosen], axis=1)
     idx = np.asarray(kept_idx, dtype=np.int64)
     # A repeated frame while the markers move is a duplicate the camera inserted.
-    dups = _duplicates(pos)
+    dups = find_duplicates(pos)
     keep = ~dups
     has_pts = all(v is not None for v in kept_pts)
     pts = np.asarray(kept_pts, dtype=np.float64) if has_pts else None
@@ -313,7 +270,7 @@ def track_video(
     warns = tb_warns + warns
     pos, idx = pos[keep], idx[keep]
     covs = [np.asarray(f.covs)[keep] for f in chosen]
-    pos, bridged, sl, gap_warns = bridge_gaps(pos, t, idx, max_gap=max_gap, hint=_hint(spec))
+    pos, bridged, sl, gap_warns = bridge_gaps(pos, t, idx, max_gap=max_gap, hint=hint(spec))
     warns += gap_warns
     t, idx, pos, bridged = t[sl], idx[sl], pos[sl], bridged[sl]
     covs = [c[sl] for c in covs]
@@ -360,118 +317,3 @@ def track_video(
         exposure_fraction=frac,
         marker_radius_px=tuple(float(f.radius) for f in chosen),
     )
-
-
-def _raise_not_found(blobs: list[Blob], markers: int, frame: int, spec: MarkerSpec) -> None:
-    if not blobs:
-        raise TrackingError(
-            f"no round {spec.mode if spec.mode != 'auto' else 'dark or light'} markers found "
-            f"near frame {frame}; {_hint(spec)}",
-            frame_range=(0, frame),
-        )
-    b = blobs[0]
-    raise TrackingError(
-        f"only one marker visible (at x={b.x:.0f}, y={b.y:.0f} px, frames 0-{frame}); "
-        "put two markers "
-        "on the toe link, or use one-marker mode (--markers 1, optionally --pivot x,y)",
-        frame_range=(0, frame),
-    )
-
-
-def _resolve_conflicts(followers: list[Follower]) -> None:
-    """Two followers on one marker: the one that was lost (or predicted worse) lets go."""
-    n = len(followers)
-    for i in range(n):
-        a = followers[i]
-        if a.missed:
-            continue
-        for j in range(i + 1, n):
-            b = followers[j]
-            if b.missed or abs(a.x - b.x) + abs(a.y - b.y) > 2 * (a.radius + b.radius) + 2:
-                continue
-            if a.reacquired and not b.reacquired:
-                a.reject_last()
-                break
-            b.reject_last()
-
-
-def _prune(followers: list[Follower], markers: int) -> tuple[list[Follower], bool]:
-    """Drop static look-alikes once enough candidates clearly move."""
-    motion = [f.motion() for f in followers]
-    movers = [f for f, m in zip(followers, motion, strict=True) if m > 3.0]
-    still = [m for m in motion if m <= 3.0]
-    if len(movers) >= markers and all(m < _MOVING_PX for m in still):
-        return movers, len(movers) == markers
-    return followers, False
-
-
-def _choose(
-    followers: list[Follower], markers: int, spec: MarkerSpec, first: int
-) -> tuple[list[Follower], list[str]]:
-    """Pick the markers that move most; order them hinge-side first."""
-    warns: list[str] = []
-    # A follower that was mostly lost is not a marker, however far it wandered.
-    motion = np.array([f.motion() if f.coverage() >= 0.8 else 0.0 for f in followers])
-    order = np.argsort(-motion, kind="stable")
-    moving = [followers[i] for i in order if motion[i] > _MOVING_PX]
-    if len(moving) < markers:
-        if len(followers) < markers:
-            _raise_not_found([f.blob for f in followers], markers, first, spec)
-        warns.append(
-            f"only {len(moving)} of the {len(followers)} candidate markers move; "
-            "using the most contrasted ones (is the toe released within the clip?)"
-        )
-        rest = [followers[i] for i in order if motion[i] <= _MOVING_PX]
-        moving = moving + rest
-    chosen = moving[:markers]
-    if markers == 2:
-        a, b = chosen
-        ma, mb = a.motion(), b.motion()
-        if abs(ma - mb) <= 0.1 * max(ma, mb, 1e-9):
-            chosen = sorted(chosen, key=lambda f: f.blob.x)  # translation: left to right
-        else:
-            chosen = sorted(chosen, key=lambda f: f.motion())  # hinge side moves less
-    return chosen, warns
-
-
-def _duplicates(pos: NDArray[np.float64]) -> NDArray[np.bool_]:
-    """Frames that repeat the previous image while the markers move.
-
-    A camera that misses a capture re-sends the last image with a new timestamp;
-    after lossy coding it is not bit-identical, but the markers stand still for one
-    frame in the middle of a motion and then jump twice as far in the same
-    direction. A turning point also stands still, but the motion reverses there.
-
-    Args:
-        pos: (N, M, 2) centroids [px].
-
-    Returns:
-        (N,) True for duplicated frames.
-    """
-    n = pos.shape[0]
-    flat = pos.reshape(n, -1)
-    dups = np.zeros(n, dtype=bool)
-    k_prev, k = 0, 1  # the last two kept frames before i
-    if n < 4:
-        return dups
-    for i in range(2, n - 1):
-        before = flat[k] - flat[k_prev]
-        here = flat[i] - flat[k]
-        nb = float(np.linalg.norm(before))
-        j = i + 1  # the next frame that moved (a run of repeats stands still)
-        while j < n - 1 and j - i < 4:
-            step = float(np.linalg.norm(flat[j] - flat[i]))
-            if np.isfinite(step) and step >= 0.15 * nb:
-                break
-            j += 1
-        after = flat[j] - flat[i]
-        if (
-            np.isfinite(nb)
-            and nb > 0.3
-            and float(np.linalg.norm(here)) < 0.15 * nb
-            and float(np.dot(after, before)) > 0.5 * nb * nb
-        ):
-            dups[i] = True
-            continue
-        k_prev, k = k, i
-    return dups

@@ -1,0 +1,170 @@
+"""Choosing which round blobs are the toe's markers.
+
+All round blobs of the first used frame are followed; the ones that move are the
+markers, the ones that never move (screw heads, a sticker on the fixed foot) are
+dropped as soon as the toe clearly moves, and stay off limits afterwards.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from toeid.errors import TrackingError
+from toeid.video.follow import Follower
+from toeid.video.markers import Blob, Centroid, MarkerSpec, find_blobs
+
+__all__ = [
+    "choose_markers",
+    "detect_candidates",
+    "hint",
+    "prune_static",
+    "raise_not_found",
+    "resolve_conflicts",
+    "step_all",
+]
+
+MAX_CANDIDATES = 12
+MOVING_PX = 1.0  # a marker moving less than this over the clip counts as static [px]
+
+
+def detect_candidates(
+    gray: NDArray[np.uint8],
+    bgr: NDArray[np.uint8] | None,
+    spec: MarkerSpec,
+    bounds: tuple[int, int, int, int],
+) -> list[Blob]:
+    """Round blobs of every polarity the marker option allows, strongest first."""
+    x0, y0, x1, y1 = bounds
+    sub_bgr = bgr[y0:y1, x0:x1] if bgr is not None else None
+    blobs: list[Blob] = []
+    for pol in spec.polarities:
+        for b in find_blobs(gray[y0:y1, x0:x1], polarity=pol, bgr=sub_bgr, hsv=spec.hsv):
+            blobs.append(Blob(b.x + x0, b.y + y0, b.radius, b.extent, b.contrast, b.roundness, pol))
+    blobs.sort(key=lambda b: -b.contrast * b.roundness)
+    return blobs[:MAX_CANDIDATES]
+
+
+def hint(spec: MarkerSpec) -> str:
+    """How to fix a marker search that failed."""
+    if spec.mode == "auto":
+        return (
+            "pass --roi around the toe link, "
+            "or name the markers with --marker dark|light|color:<name>"
+        )
+    return "pass --roi around the toe link, or check --marker (dark, light or color:<name>)"
+
+
+def raise_not_found(blobs: list[Blob], markers: int, frame: int, spec: MarkerSpec) -> None:
+    """Raise the TrackingError for too few markers found up to ``frame``."""
+    if not blobs:
+        raise TrackingError(
+            f"no round {spec.mode if spec.mode != 'auto' else 'dark or light'} markers found "
+            f"near frame {frame}; {hint(spec)}",
+            frame_range=(0, frame),
+        )
+    b = blobs[0]
+    raise TrackingError(
+        f"only one marker visible (at x={b.x:.0f}, y={b.y:.0f} px, frames 0-{frame}); "
+        "put two markers "
+        "on the toe link, or use one-marker mode (--markers 1, optionally --pivot x,y)",
+        frame_range=(0, frame),
+    )
+
+
+def resolve_conflicts(followers: list[Follower]) -> None:
+    """Two followers on one marker: the one that was lost (or predicted worse) lets go."""
+    n = len(followers)
+    for i in range(n):
+        a = followers[i]
+        if a.missed:
+            continue
+        for j in range(i + 1, n):
+            b = followers[j]
+            if b.missed or abs(a.x - b.x) + abs(a.y - b.y) > 2 * (a.radius + b.radius) + 2:
+                continue
+            if a.reacquired and not b.reacquired:
+                a.reject_last()
+                break
+            b.reject_last()
+
+
+def prune_static(followers: list[Follower], markers: int) -> tuple[list[Follower], bool]:
+    """Drop static look-alikes once enough candidates clearly move."""
+    motion = [f.motion() for f in followers]
+    movers = [f for f, m in zip(followers, motion, strict=True) if m > 3.0]
+    still = [m for m in motion if m <= 3.0]
+    if len(movers) >= markers and all(m < MOVING_PX for m in still):
+        return movers, len(movers) == markers
+    return followers, False
+
+
+def choose_markers(
+    followers: list[Follower], markers: int, spec: MarkerSpec, first: int
+) -> tuple[list[Follower], list[str]]:
+    """Pick the markers that move most; order them hinge-side first."""
+    warns: list[str] = []
+    # A follower that was mostly lost is not a marker, however far it wandered.
+    motion = np.array([f.motion() if f.coverage() >= 0.8 else 0.0 for f in followers])
+    order = np.argsort(-motion, kind="stable")
+    moving = [followers[i] for i in order if motion[i] > MOVING_PX]
+    if len(moving) < markers:
+        if len(followers) < markers:
+            raise_not_found([f.blob for f in followers], markers, first, spec)
+        warns.append(
+            f"only {len(moving)} of the {len(followers)} candidate markers move; "
+            "using the most contrasted ones (is the toe released within the clip?)"
+        )
+        rest = [followers[i] for i in order if motion[i] <= MOVING_PX]
+        moving = moving + rest
+    chosen = moving[:markers]
+    if markers == 2:
+        a, b = chosen
+        ma, mb = a.motion(), b.motion()
+        if abs(ma - mb) <= 0.1 * max(ma, mb, 1e-9):
+            chosen = sorted(chosen, key=lambda f: f.blob.x)  # translation: left to right
+        else:
+            chosen = sorted(chosen, key=lambda f: f.motion())  # hinge side moves less
+    return chosen, warns
+
+
+def step_all(
+    followers: list[Follower],
+    gray: NDArray[np.uint8],
+    bgr: NDArray[np.uint8] | None,
+    hsv: tuple[int, int, int, int, int, int] | None,
+    bounds: tuple[int, int, int, int],
+    dropped: list[tuple[float, float, float]],
+) -> None:
+    """Locate every follower's marker in one frame and record it.
+
+    Args:
+        followers: The candidates being followed.
+        gray: (H, W) luma image.
+        bgr: (H, W, 3) colour image, for colour markers.
+        hsv: Colour range, for colour markers.
+        bounds: (x0, y0, x1, y1) region of interest [px].
+        dropped: (x, y, radius) of look-alikes already rejected.
+    """
+    # Followers on track look near their prediction first; only then do the
+    # lost ones search (wider), so they cannot take a marker another one holds.
+    taken: list[tuple[float, float, float]] = []
+    still = [(f, (f.x, f.y, f.radius)) for f in followers if f.missed == 0 and f.is_still]
+    found: list[Centroid | None] = [None] * len(followers)
+    for k, f in enumerate(followers):
+        if f.missed == 0:
+            others = taken + dropped + [s for g, s in still if g is not f]
+            found[k] = c = f.find_near(gray, bgr, hsv, bounds, others)
+            if c is not None:
+                taken.append((c.x, c.y, f.radius + f.blur / 2))
+    for k, f in enumerate(followers):
+        if found[k] is None:
+            others = taken + dropped + [s for g, s in still if g is not f]
+            c = None if f.missed == 0 else f.find_near(gray, bgr, hsv, bounds, others)
+            if c is None:
+                c = f.find_wide(gray, bgr, hsv, bounds, others)
+            found[k] = c
+            if c is not None:
+                taken.append((c.x, c.y, f.radius + f.blur / 2))
+        f.record(found[k])
+    resolve_conflicts(followers)
