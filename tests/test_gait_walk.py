@@ -1,4 +1,5 @@
 import dataclasses
+import logging
 import math
 
 import numpy as np
@@ -236,3 +237,14 @@ def test_joint_range_error_carries_time_leg_joint_value_and_limit(robot):
     assert err.leg == err.joint[0] and err.time is not None and 0 < err.time < g.duration
     assert err.value is not None and err.limit == pytest.approx(robot.limits[err.joint].lower)
     assert err.value < err.limit
+
+
+def test_joint_speed_above_the_actuator_limit_is_warned(robot, caplog, monkeypatch):
+    # the CLI's logging setup (other tests) stops propagation to the root logger
+    monkeypatch.setattr(logging.getLogger("toeid"), "propagate", True)
+    slow = dataclasses.replace(robot.limits["r_knee"], max_speed=1.0)
+    limited = dataclasses.replace(robot, limits={**robot.limits, "r_knee": slow})
+    g = dataclasses.replace(read_gait_file(), steps=2, dt=4e-3)
+    with caplog.at_level("WARNING", logger="toeid.gait.result"):
+        plan_walk(limited, g)
+    assert any("r_knee reaches" in r.getMessage() for r in caplog.records)

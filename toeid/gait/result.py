@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -15,6 +16,8 @@ from toeid.gait.zmp import link_motion, zmp_eq8
 from toeid.robot import SIDES, Robot
 
 __all__ = ["GaitResult", "plan_walk"]
+
+logger = logging.getLogger(__name__)
 
 F64 = NDArray[np.float64]
 
@@ -202,6 +205,15 @@ def plan_walk(robot: Robot, gait: GaitParams, *, dt: float | None = None) -> Gai
     phase = phase_labels(contact["r"], contact["l"], _trailing(walk.t, walk.plan))
     names = robot.joint_names
     max_speed = {n: float(np.abs(walk.v[:, robot.v_index(n)]).max()) for n in robot.actuated_joints}
+    for name, speed in max_speed.items():
+        limit = robot.limits[name].max_speed
+        if speed > limit:
+            logger.warning(
+                "%s reaches %.3g rad/s, above its actuator's %.3g rad/s; slow the gait",
+                name,
+                speed,
+                limit,
+            )
     return GaitResult(
         t=walk.t,
         q=walk.q,
