@@ -77,3 +77,28 @@ def test_release_after_a_noise_free_hold_starts_on_the_first_moving_sample():
     rel = find_release(t, theta)
     assert rel.held
     assert rel.index == 121  # release at 0.5 s + 0.3 frame: sample 121 is the first after it
+
+
+@pytest.mark.parametrize("kind", ["grab", "shake"])
+@pytest.mark.parametrize("fs", [120, 240])
+def test_a_disturbance_after_the_decay_ends_the_segment(kind, fs):
+    t, theta = free_decay_signal(fs, noise=math.radians(0.1), duration=4.0, rng=fs)
+    theta = theta.copy()
+    after = t > 2.5
+    ramp = np.minimum((t[after] - 2.5) / 0.2, 1.0)
+    if kind == "grab":  # the toe is grabbed and pushed to 12° off
+        theta[after] += math.radians(12) * ramp
+    else:  # the rig is knocked: a new swing at another frequency
+        theta[after] += math.radians(6) * ramp * np.sin(40 * (t[after] - 2.5))
+    ident = identify_toe(t, theta, inertia=J)
+    assert 2.3 < ident.t_end <= 2.5
+    assert any("disturbed at" in w for w in ident.warnings)
+    assert ident.zeta == pytest.approx(0.0181, rel=0.02)
+
+
+@pytest.mark.parametrize("fs", [30, 120, 960])
+def test_an_undisturbed_decay_is_not_cut(fs):
+    for seed in range(5):
+        t, theta = free_decay_signal(fs, noise=math.radians(0.5), duration=4.0, rng=seed)
+        ident = identify_toe(t, theta, inertia=J)
+        assert not any("disturbed" in w for w in ident.warnings)

@@ -24,7 +24,13 @@ from toeid.vibration.damping import (
 )
 from toeid.vibration.decay import DecayFit, cramer_rao_long_decay, fit_free_decay
 from toeid.vibration.decrement import Extrema, LogDecrement, find_extrema, log_decrement
-from toeid.vibration.segment import Release, decay_end, find_release
+from toeid.vibration.segment import (
+    Release,
+    decay_end,
+    early_period,
+    find_disturbance,
+    find_release,
+)
 
 __all__ = ["ToeIdentification", "check_inertia", "identify_toe", "stiffness_and_damping"]
 
@@ -454,6 +460,13 @@ def identify_toe(
                 f"the release was found at {release.time:.3f} s, leaving {hi - lo} samples; "
                 "the clip ends too soon after release, or pass --start"
             )
+    disturbed_at: float | None = None
+    if end is None:
+        cut = find_disturbance(
+            t_all[:hi], x_all[:hi], start=lo, period=early_period(t_all[:hi], x_all[:hi], lo)
+        )
+        if cut is not None and cut - lo >= 20:
+            hi, disturbed_at = cut, float(t_all[cut])
     fit = fit_free_decay(t_all[lo:hi], x_all[lo:hi])
     period = 2 * math.pi / fit.omega_d
     extrema = find_extrema(t_all[lo:hi], x_all[lo:hi] - fit.theta_eq, period=period)
@@ -480,9 +493,12 @@ def identify_toe(
     else:
         decrement_problem = None
     cycles = diagnosis.amplitude.size / 2.0
-    if diagnosis.amplitude.size < 2:
+    # Turning points above the noise; the release after a hold is one.
+    turning = int(np.count_nonzero(np.abs(extrema.value) > noise_floor))
+    turning += int(bool(release and release.held))
+    if turning < 2:
         raise IdentificationError(
-            f"no oscillation: fewer than one full cycle rises above the noise "
+            f"no oscillation: fewer than two turning points rise above the noise "
             f"({3 * fit.residual_sd:.3g} {'rad' if quantity == 'angle' else 'px'}) between "
             f"{t_all[lo]:.3f} and {t_all[hi - 1]:.3f} s; check the markers move with the toe "
             "or pass --start/--end"
@@ -492,6 +508,12 @@ def identify_toe(
     )
     if decrement_problem is not None:
         warnings.append(decrement_problem)
+    if disturbed_at is not None:
+        warnings.append(
+            f"the free decay is disturbed at {disturbed_at:.3f} s (the mean angle shifts or the "
+            "swing grows: toe touched or rig moved?); only the samples before are used, "
+            "pass --end to choose"
+        )
 
     omega_n, zeta = fit.omega_n, fit.zeta
     omega_n_sd, zeta_sd = fit.sd("omega_n"), fit.sd("zeta")

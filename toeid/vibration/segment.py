@@ -11,7 +11,7 @@ from numpy.typing import NDArray
 
 from toeid.vibration.decay import dominant_frequency
 
-__all__ = ["Release", "decay_end", "find_release"]
+__all__ = ["Release", "decay_end", "early_period", "find_disturbance", "find_release"]
 
 FloatArray = NDArray[np.float64]
 
@@ -47,8 +47,8 @@ def find_release(t: FloatArray, x: FloatArray) -> Release:
     """Find the instant the held toe is let go.
 
     The first swing after release is the fastest motion of the clip. Walking back from
-    the first sample moving at more than half that speed, the hold is the last stretch
-    whose range over one period stays below 30 % of the largest swing. The free decay
+    the first sample moving at more than 60 % of that speed, the hold is the last stretch
+    whose standard deviation over one period stays below 30 % of the largest. The free decay
     starts after the last sample still within 4 noise sd of the hold level, so that no
     held sample enters the fit. Without a hold (the clip starts mid-swing) the decay
     starts at the first sample.
@@ -67,18 +67,22 @@ def find_release(t: FloatArray, x: FloatArray) -> Release:
     # rather than one frame keep sensor noise at high frame rates from being "fastest".
     lag = max(1, round(fs / 100))
     i_peak = int(np.argmax(np.abs(x[lag:] - x[:-lag])))
-    tail = slice(i_peak, None) if n - i_peak >= 16 else slice(None)
-    per = 2 * math.pi / dominant_frequency(t[tail], x[tail]) * fs  # samples per period
+    per = early_period(t, x, i_peak) * fs  # samples per period
+    # Change over 1/8 period of the smoothed signal: the first swing moves ~0.7 A in that
+    # time while the noise of a smoothed difference stays far below.
     smooth = _moving_average(x, max(1, int(per / 6)))
-    speed = np.abs(np.diff(smooth))
-    i_fast = int(np.argmax(speed > 0.5 * float(speed.max())))
+    step = max(1, round(per / 8))
+    change = np.abs(smooth[step:] - smooth[:-step])
+    i_fast = min(int(np.argmax(change > 0.6 * float(change.max()))) + step, n - 1)
     w = max(3, round(per))
     if i_fast + 1 < w + 1:
         log.info("no hold before the first swing; the free decay starts at the first sample")
         return Release(0, float(t[0]), False, math.nan)
     windows = np.lib.stride_tricks.sliding_window_view(x, w)
     spread = windows.max(axis=1) - windows.min(axis=1)  # spread[k] covers x[k : k + w]
-    quiet = spread < 0.3 * float(spread.max())
+    # Quiet: a small standard deviation over the window (less noise-driven than the range).
+    sd = windows.std(axis=1)
+    quiet = sd < 0.3 * float(sd.max())
     k = i_fast - w + 1  # window ending at i_fast
     while k >= 0 and not quiet[k]:
         k -= 1
@@ -103,6 +107,76 @@ def find_release(t: FloatArray, x: FloatArray) -> Release:
     last_held = k + int(np.nonzero(inside)[0].max()) if np.any(inside) else k + w - 1
     start = min(last_held + 1, n - 1)
     return Release(start, float(t[start]), True, level)
+
+
+def early_period(t: FloatArray, x: FloatArray, start: int) -> float:
+    """Oscillation period from the first third of the record after ``start``.
+
+    The large early swings dominate there; a later disturbance (the toe grabbed or the
+    rig moved at the end of the clip) would otherwise pull the spectral peak.
+
+    Args:
+        t: Sample times in [s], shape (N,).
+        x: Signal, shape (N,).
+        start: First sample to look at.
+
+    Returns:
+        The period in [s].
+    """
+    n = x.size - start
+    if n < 16:
+        return 2 * math.pi / dominant_frequency(t, x)
+    m = min(n, max(64, n // 3))
+    return 2 * math.pi / dominant_frequency(t[start : start + m], x[start : start + m])
+
+
+def find_disturbance(t: FloatArray, x: FloatArray, *, start: int, period: float) -> int | None:
+    """First sample where the free decay is disturbed (toe touched, rig moved).
+
+    A free decay keeps a constant mean over any one-period window and never grows.
+    The decay is declared over at the first one-period window whose mean leaves the
+    rest level by more than a quarter of the initial swing, or at the first window of
+    two periods (at least 8 samples) whose RMS about its mean exceeds 1.3 × the RMS two
+    periods earlier plus a tenth of the initial RMS (RMS rather than range: noise
+    barely moves it). Both thresholds add a margin for the noise, taken as the RMS of
+    the quietest window.
+
+    Args:
+        t: Sample times in [s], shape (N,).
+        x: Signal, shape (N,).
+        start: First sample of the free decay.
+        period: Oscillation period in [s].
+
+    Returns:
+        The first sample of the disturbed window (exclusive end of the free decay),
+        or None if the decay is undisturbed.
+    """
+    fs = 1.0 / float(np.median(np.diff(t)))
+    w = max(3, round(period * fs))
+    seg = x[start:]
+    if seg.size < 3 * w:
+        return None
+    windows = np.lib.stride_tricks.sliding_window_view(seg, w)
+    mean = windows.mean(axis=1)
+    half = w // 2
+    # Rest level: median window mean over the first half (a late disturbance is a minority).
+    rest = float(np.median(mean[half : max(half + w, mean.size // 2)]))
+    a0 = 0.5 * float(np.ptp(windows[0]))
+    big = max(8, 2 * w)
+    long = np.lib.stride_tricks.sliding_window_view(seg, min(big, seg.size))
+    rms = long.std(axis=1)
+    noise = float(rms.min())  # the quietest stretch: noise, or the end of the decay
+    shifted = np.abs(mean - rest) > 0.25 * a0 + 4.0 * noise / math.sqrt(w)
+    shifted[:half] = False  # windows that still hold the release
+    if seg.size >= 2 * big:
+        grown = np.zeros(mean.size, dtype=bool)
+        grows = rms[big:] > 1.3 * rms[:-big] + 0.1 * rms[0] + noise
+        grown[big : big + grows.size] = grows[: max(mean.size - big, 0)]
+        shifted |= grown
+    bad = np.nonzero(shifted)[0]
+    if bad.size == 0:
+        return None
+    return start + int(bad[0])
 
 
 def decay_end(
