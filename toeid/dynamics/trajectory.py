@@ -154,21 +154,35 @@ class Trajectory:
         return len(self.t)
 
 
-def _smooth(values: F64, t: F64, window: float | None) -> F64:
+def _derivatives(values: F64, t: F64, window: float | None) -> tuple[F64, F64, F64]:
+    """Position, rate and acceleration of each column.
+
+    Without a window: a C² cubic spline (exact for smooth planned data, any sampling).
+    With one: a cubic Savitzky–Golay fit over ``window`` seconds and its own derivatives
+    (uniform sampling only), so noise is not re-amplified by a spline through it.
+    """
     if not window:
-        return values
+        from scipy.interpolate import CubicSpline
+
+        spline = CubicSpline(t, values, axis=0)
+        return spline(t), spline(t, 1), spline(t, 2)
     from scipy.signal import savgol_filter
 
     dt = np.diff(t)
-    if np.ptp(dt) > 0.01 * np.median(dt):
+    step = float(np.median(dt))
+    if np.ptp(dt) > 0.01 * step:
         raise DataError(
             "smoothing needs uniformly sampled data; the time steps vary from "
             f"{dt.min():.6g} to {dt.max():.6g} s; drop --smooth or resample"
         )
-    n = round(window / float(np.median(dt))) | 1
-    if n < 5:
-        return values
-    return np.asarray(savgol_filter(values, n, 3, axis=0))
+    n = round(window / step) | 1
+    if n < 5 or n > len(t):
+        raise DataError(
+            f"--smooth {window} s spans {n} samples at {step:.6g} s; use a window of 5 "
+            f"samples ({5 * step:.3g} s) up to the record length"
+        )
+    out = [np.asarray(savgol_filter(values, n, 3, deriv=k, delta=step, axis=0)) for k in range(3)]
+    return out[0], out[1], out[2]
 
 
 def read_joint_trajectory(
@@ -190,7 +204,6 @@ def read_joint_trajectory(
     """
     import pandas as pd
     import pinocchio as pin
-    from scipy.interpolate import CubicSpline
 
     p = Path(path)
     if not p.is_file():
@@ -214,9 +227,7 @@ def read_joint_trajectory(
         raise DataError(f"{p}: non-finite values; fill or drop the gaps before predicting")
     if len(t) < 4 or not np.all(np.diff(t) > 0):
         raise DataError(f"{p}: t_s must hold at least 4 strictly increasing times")
-    numeric = _smooth(numeric, t, smooth)
-    spline = CubicSpline(t, numeric, axis=0)
-    pos, vel, acc = spline(t), spline(t, 1), spline(t, 2)
+    pos, vel, acc = _derivatives(numeric, t, smooth)
     model = robot.model
     n = len(t)
     q = np.zeros((n, model.nq))
