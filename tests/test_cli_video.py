@@ -147,7 +147,8 @@ def generated_clips(tmp_path_factory):
     clips = {}
     for fps in (60, 120, 240):
         path = folder / f"decay_{fps}.mp4"
-        clips[fps] = (path, make_vibration_clip(path, fps=fps, duration=1.6, rng=fps))
+        truth = make_vibration_clip(path, fps=fps, duration=1.6, noise=4.0, blur=0.3, rng=fps)
+        clips[fps] = (path, truth)
     return clips
 
 
