@@ -204,10 +204,6 @@ class Follower:
                 and math.hypot(c.x - px, c.y - py) < 0.5 * r_eff + 1
                 and self._free(c.x, c.y, taken)
             ):
-                if math.hypot(c.x - px, c.y - py) > 0.25:
-                    again = locate(crop, c.x, c.y, r_eff, sign=self.sign, iterations=2)
-                    if again is not None and self._plausible(again):
-                        c = again
                 return self._widen(crop, c, r_eff)
         # The marker moved further than predicted, or reappears: search the window.
         import cv2
@@ -248,7 +244,7 @@ class Follower:
         for _ in range(2):
             # Capped: past a few radii the window reaches the link's edges.
             need = min(self.radius + _blur_length(c.cov) / 2, 3 * self.radius)
-            if need <= r_eff - 0.75:
+            if need <= r_eff + 0.75:  # the window (r_eff + 1.5) holds the streak
                 break
             r_eff = need + 1.5
             wider = locate(crop, c.x, c.y, r_eff, sign=self.sign, iterations=2)

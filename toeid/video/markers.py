@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -260,17 +261,14 @@ class Centroid:
 
 @dataclass(frozen=True)
 class _Grid:
-    """Flattened pixel offsets of a (2h+1)² window and their products."""
+    """Flattened pixel offsets of a (2h+1)² window."""
 
     x: NDArray[np.float32]
     y: NDArray[np.float32]
-    xx: NDArray[np.float32]
-    yy: NDArray[np.float32]
-    xy: NDArray[np.float32]
 
 
 _GRIDS: dict[int, _Grid] = {}
-_MASKS: dict[tuple[int, int, int, int], tuple[NDArray[np.float32], NDArray[np.bool_]]] = {}
+_MASKS: dict[tuple[int, int, int, int], tuple[NDArray[np.uint8], NDArray[np.bool_]]] = {}
 _MASK_STEPS = 8  # sub-pixel offsets of the window masks, per pixel
 
 
@@ -280,14 +278,14 @@ def _grids(h: int) -> _Grid:
         r = np.arange(-h, h + 1, dtype=np.float32)
         gx = np.broadcast_to(r[None, :], (2 * h + 1, 2 * h + 1)).ravel().copy()
         gy = np.broadcast_to(r[:, None], (2 * h + 1, 2 * h + 1)).ravel().copy()
-        g = _Grid(gx, gy, gx * gx, gy * gy, gx * gy)
+        g = _Grid(gx, gy)
         _GRIDS[h] = g
     return g
 
 
 def _masks(
     h: int, radius: float, ox: float, oy: float
-) -> tuple[NDArray[np.float32], NDArray[np.bool_]]:
+) -> tuple[NDArray[np.uint8], NDArray[np.bool_]]:
     """Inner disk (radius + 1.5) and background ring (to radius + 3.5) about an offset.
 
     The offset is rounded to 1/8 px: the disk edge lies over background pixels, so
@@ -302,7 +300,11 @@ def _masks(
         d2 = dx * dx + dy * dy
         r_in, r_out = radius + 1.5, radius + 3.5
         inner = d2 <= r_in * r_in
-        m = (inner.astype(np.float32), ~inner & (d2 <= r_out * r_out))
+        side = 2 * h + 1
+        m = (
+            inner.astype(np.uint8).reshape(side, side),
+            (~inner & (d2 <= r_out * r_out)).reshape(side, side),
+        )
         if len(_MASKS) > 20000:
             _MASKS.clear()
         _MASKS[key] = m
@@ -340,40 +342,48 @@ def locate(
     Returns:
         The centroid, or None when the window leaves the bounds or holds no marker.
     """
+    import cv2 as _cv2
+
+    cv2: Any = _cv2  # OpenCV's stubs do not know its scalar operands
     x0b, y0b, x1b, y1b = bounds if bounds is not None else (0, 0, image.shape[1], image.shape[0])
     h = int(np.ceil(radius + 3.5))
-    g = _grids(h)
+    integer = image.dtype == np.uint8
     bg: float | None = None
-    wgt = g.x  # placeholder until the first pass
-    m00 = mx = my = 0.0
-    ix = iy = 0
+    mom: dict[str, float] = {}
+    wgt: Any = None
     for it in range(max(1, iterations)):
         ix, iy = round(x), round(y)
         if ix - h < x0b or iy - h < y0b or ix + h + 1 > x1b or iy + h + 1 > y1b:
             return None
         inner, ring = _masks(h, radius, x - ix, y - iy)
-        patch = image[iy - h : iy + h + 1, ix - h : ix + h + 1].astype(np.float32).ravel()
+        patch = image[iy - h : iy + h + 1, ix - h : ix + h + 1]
         if bg is None:  # the background hardly changes between passes
             vals = patch[ring]
             k = vals.size // 2
             bg = float(np.partition(vals, k)[k])
-        wgt = patch - np.float32(bg)
-        if sign < 0:
-            np.negative(wgt, out=wgt)
-        np.maximum(wgt, 0.0, out=wgt)
-        wgt *= inner
-        m00 = float(wgt.sum())
+        if integer:
+            # Saturating uint8 arithmetic is the clipped background subtraction
+            # (the ring median of integers is an integer, so nothing is rounded).
+            b = int(bg)
+            if sign < 0:
+                wgt = cv2.subtract(cv2.bitwise_not(patch), 255 - b, mask=inner)
+            else:
+                wgt = cv2.subtract(patch, b, mask=inner)
+        else:
+            wgt = np.maximum((patch.astype(np.float32) - np.float32(bg)) * np.float32(sign), 0)
+            wgt *= inner
+        mom = cv2.moments(wgt)
+        m00 = mom["m00"]
         if m00 <= 0.0:
             return None
-        mx = float(wgt @ g.x) / m00
-        my = float(wgt @ g.y) / m00
-        shift = math.hypot(ix + mx - x, iy + my - y)
-        x, y = ix + mx, iy + my
+        nx = ix - h + mom["m10"] / m00
+        ny = iy - h + mom["m01"] / m00
+        shift = math.hypot(nx - x, ny - y)
+        x, y = nx, ny
         # Once the window holds the whole marker, another pass changes nothing.
         if it > 0 or shift < 0.3:
             break
     assert bg is not None
-    cxx = float(wgt @ g.xx) / m00 - mx * mx
-    cyy = float(wgt @ g.yy) / m00 - my * my
-    cxy = float(wgt @ g.xy) / m00 - mx * my
-    return Centroid(x, y, m00, bg, float(wgt.max()), (cxx, cyy, cxy))
+    m00 = mom["m00"]
+    cov = (mom["mu20"] / m00, mom["mu02"] / m00, mom["mu11"] / m00)
+    return Centroid(x, y, m00, bg, float(cv2.minMaxLoc(wgt)[1]), cov)
