@@ -9,6 +9,7 @@ own timestamps.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import os
 from collections.abc import Callable
@@ -26,7 +27,6 @@ from toeid.video.candidates import (
     hint,
     prune_static,
     raise_not_found,
-    resolve_conflicts,
     step_all,
 )
 from toeid.video.decode import TimeBase, build_timebase, iter_frames
@@ -226,10 +226,7 @@ def track_video(
                 continue
             followers = [Follower(blob=b, x=b.x, y=b.y, radius=b.radius) for b in blobs]
             first_index = fr.index
-        # Markers located this frame, and look-alikes that have never moved, are
-        # off limits to a follower searching wide.
         step_all(followers, fr.gray, fr.bgr, spec.hsv, bounds, dropped)
-        resolve_conflicts(followers)
         kept_idx.append(fr.index)
         kept_pts.append(fr.time)
         n_kept = len(kept_idx)
@@ -286,7 +283,7 @@ def track_video(
         log.warning("%s", w)
     from toeid.io import sha256_file
 
-    tb = TimeBase(**{**tb.__dict__, "n_frames": int(t.size)})
+    tb = dataclasses.replace(tb, n_frames=int(t.size))
     source = {
         "path": str(p),
         "sha256": sha256_file(p),
