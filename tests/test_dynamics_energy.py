@@ -226,3 +226,25 @@ def test_a_locked_stiff_toe_reproduces_rigid_foot_torques():
     # Single support is square in both models: equal on every such sample.
     ss = np.char.startswith(walk.phase.astype(str), "SS")
     np.testing.assert_allclose(got.tau[ss], want.tau[ss], atol=1e-6 * scale)
+
+
+def test_sweep_from_one_plan_equals_re_planning_every_point():
+    from toeid.dynamics.sweep import sweep_toe
+    from toeid.gait.params import read_gait_file
+
+    gait = dataclasses.replace(
+        read_gait_file(None), steps=2, start_time=0.3, stop_time=0.3, dt=0.01
+    )
+    kw = dict(base_stiffness=0.6938, base_damping=0.0004, workers=1)
+    fast = sweep_toe(None, gait, [0.7, 20.0], [0.0004, 0.01], **kw)
+    slow = sweep_toe(None, gait, [0.7, 20.0], [0.0004, 0.01], replan=True, **kw)
+    for a, b in zip(fast.points, slow.points, strict=True):
+        assert (a.stiffness, a.damping) == (b.stiffness, b.damping)
+        for joint, row in a.joints.items():
+            for key, value in row.items():
+                assert value == pytest.approx(b.joints[joint][key], rel=1e-9, abs=1e-9)
+    # K acts in heel-off through the bent toe's spring: the right ankle feels it.
+    lo, hi = fast.point(0.7, 0.0004), fast.point(20.0, 0.0004)
+    assert hi.joints["r_ankle_pitch"]["peak_torque"] != pytest.approx(
+        lo.joints["r_ankle_pitch"]["peak_torque"], rel=1e-3
+    )

@@ -1,15 +1,16 @@
 """Parametric K–C sweep over the heel-off phase (paper §6.5, Figs. 15–18, Table IV).
 
-Each (K, C) point re-plans the walk (the swinging toe's Eq. 9 angle depends on K and C),
-predicts it, and keeps the right leg's heel-off samples (right foot on its toe link):
-peak torque, peak power and energy per joint, and the first heel-off window's time series
-for the plots. Points run in parallel on the local cores.
+For each (K, C) point the right leg's heel-off samples (right foot on its toe link) are
+predicted: peak torque, peak power and energy per joint, and the first heel-off window's
+time series for the plots. See :func:`sweep_toe` for when the walk is re-planned per
+point (in parallel on the local cores) and when one plan serves every point.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
+import logging
 import os
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -24,6 +25,8 @@ from toeid.errors import ParameterError
 __all__ = ["SweepPoint", "SweepResult", "sweep_toe"]
 
 F64 = NDArray[np.float64]
+
+logger = logging.getLogger(__name__)
 
 #: Relative change below which Table IV shows "–".
 TREND_THRESHOLD = 0.02
@@ -171,45 +174,96 @@ def _load(robot_file: str | None) -> Any:
     return load_robot(robot_file)
 
 
-def _point(args: tuple[Any, ...]) -> SweepPoint:
-    robot_file, stiffness, damping, gait, mapping, ds_split, friction = args
-    from toeid.dynamics.prediction import predict
+def _walk(robot: Any, gait: Any) -> Any:
+    """The walk without the planner's ZMP/stability pass (the sweep needs q, v, a, contacts)."""
     from toeid.dynamics.trajectory import Trajectory, phase_labels
     from toeid.gait.walk import solve_walk
 
-    robot = dataclasses.replace(_load(robot_file), toe_stiffness=stiffness, toe_damping=damping)
-    # The walk without its ZMP/stability pass: the sweep needs q, v, a and the contacts.
     walk = solve_walk(robot, gait)
     contact = {s: np.asarray(walk.feet[s].contact).astype(str) for s in ("r", "l")}
-    traj = Trajectory(walk.t, walk.q, walk.v, walk.a, contact, phase_labels(contact))
-    pred = predict(
-        robot,
-        traj,
-        transmission_map=mapping,
-        ds_split=ds_split,
-        friction=friction,
-    )
-    mask = np.asarray(traj.contact["r"]) == "toe"
+    return Trajectory(walk.t, walk.q, walk.v, walk.a, contact, phase_labels(contact))
+
+
+def _heel_off_mask(traj: Any) -> NDArray[np.bool_]:
+    mask: NDArray[np.bool_] = np.asarray(traj.contact["r"]) == "toe"
     if not mask.any():
         raise ParameterError(
             "the gait has no right heel-off (right foot on its toe link); the sweep needs "
             "heel_off_deg > 0 and a robot with passive toes"
         )
-    table = pred.joint_table(mask)
+    return mask
+
+
+def _evaluate(
+    robot: Any,
+    traj: Any,
+    mask: NDArray[np.bool_],
+    mapping: dict[str, Any],
+    ds_split: str,
+    friction: float,
+) -> SweepPoint:
+    """Heel-off measures of one (K, C) point: only the heel-off samples are solved."""
+    from toeid.dynamics.energy import sample_weights
+    from toeid.dynamics.prediction import predict
+
+    idx = np.flatnonzero(mask)
+    sub = dataclasses.replace(
+        traj,
+        t=traj.t[idx],
+        q=traj.q[idx],
+        v=traj.v[idx],
+        a=traj.a[idx],
+        contact={s: traj.contact[s][idx] for s in ("r", "l")},
+        phase=traj.phase[idx],
+        zmp=None,
+        stability_margin=None,
+    )
+    pred = predict(robot, sub, transmission_map=mapping, ds_split=ds_split, friction=friction)
+    # Weights of the whole walk's time base, so the gaps between heel-offs add nothing.
+    w = sample_weights(traj.t)[idx]
+    tau, power = pred.tau, pred.power
     joints = {
-        j: {k: row[k] for k in ("peak_torque", "peak_power", "energy")} for j, row in table.items()
+        j: {
+            "peak_torque": float(np.abs(tau[:, k]).max()),
+            "peak_power": float(np.abs(power[:, k]).max()),
+            "energy": float(w @ np.abs(power[:, k])),
+        }
+        for k, j in enumerate(pred.joints)
     }
-    start = int(np.argmax(mask))
-    stop = start + int(np.argmin(mask[start:])) if not mask[start:].all() else len(mask)
-    window = slice(start, stop)
+    breaks = np.flatnonzero(np.diff(idx) > 1)
+    stop = int(breaks[0]) + 1 if len(breaks) else len(idx)
     return SweepPoint(
-        stiffness=float(stiffness),
-        damping=float(damping),
+        stiffness=float(robot.toe_stiffness),
+        damping=float(robot.toe_damping),
         joints=joints,
-        t=traj.t[window] - traj.t[start],
-        tau=pred.tau[window],
-        power=pred.power[window],
-        infeasible_samples=int(pred.multibody.infeasible[mask].sum()),
+        t=sub.t[:stop] - sub.t[0],
+        tau=tau[:stop],
+        power=power[:stop],
+        infeasible_samples=int(pred.multibody.infeasible.sum()),
+    )
+
+
+def _point(args: tuple[Any, ...]) -> SweepPoint:
+    """One point with its own plan (the planner's toe angles depend on K and C)."""
+    robot_file, stiffness, damping, gait, mapping, ds_split, friction = args
+    robot = dataclasses.replace(_load(robot_file), toe_stiffness=stiffness, toe_damping=damping)
+    traj = _walk(robot, gait)
+    return _evaluate(robot, traj, _heel_off_mask(traj), mapping, ds_split, friction)
+
+
+def _plan(args: tuple[Any, ...]) -> Any:
+    robot_file, stiffness, damping, gait = args
+    robot = dataclasses.replace(_load(robot_file), toe_stiffness=stiffness, toe_damping=damping)
+    return _walk(robot, gait)
+
+
+def _same_heel_off(a: Any, b: Any) -> bool:
+    ma, mb = _heel_off_mask(a), _heel_off_mask(b)
+    if not np.array_equal(ma, mb):
+        return False
+    return all(
+        np.allclose(getattr(a, k)[ma], getattr(b, k)[mb], rtol=0.0, atol=1e-12)
+        for k in ("q", "v", "a")
     )
 
 
@@ -225,8 +279,16 @@ def sweep_toe(
     ds_split: str = "pinv",
     friction: float = 0.6,
     workers: int | None = None,
+    replan: bool | None = None,
 ) -> SweepResult:
-    """Sweep the toe's K and C over a grid and summarise the heel-off phase.
+    """Sweep the toe's K and C over a grid and summarise the right leg's heel-off.
+
+    In heel-off both toe links lie flat, so the planned motion there does not depend on
+    K and C (only the swinging toe's Eq. 9 angle does); K and C then act through the bent
+    toe's −K(q − q0) − C·q̇. With ``replan=None`` the walk is planned at the base (K, C)
+    and at the largest swept (K, C), in parallel; if their heel-offs agree to 1e-12 every
+    point re-solves that one plan's heel-off samples, otherwise (or with ``replan=True``)
+    every point re-plans its walk, the points running in parallel.
 
     Args:
         robot_file: Robot file (``None`` for the shipped robot); each worker loads it.
@@ -239,7 +301,9 @@ def sweep_toe(
             (:func:`~toeid.dynamics.transmission.map_transmission`); ``None`` for none.
         ds_split: Double-support split.
         friction: Friction coefficient μ.
-        workers: Processes; ``None`` uses every local core (at most one per point).
+        workers: Processes; ``None`` uses every local core.
+        replan: ``True`` re-plans every point; ``False`` reuses the base plan unchecked;
+            ``None`` checks as above.
 
     Returns:
         The sweep.
@@ -256,12 +320,36 @@ def sweep_toe(
             f"sweep values must be K > 0 and C >= 0, got K {ks} and C {cs}", key="sweep"
         )
     path = None if robot_file is None else str(robot_file)
-    jobs = [(path, k, c, gait, transmission_map or {}, ds_split, friction) for k in ks for c in cs]
-    n_workers = min(workers or os.cpu_count() or 1, len(jobs))
-    if n_workers <= 1:
-        points = [_point(job) for job in jobs]
-    else:
-        with ProcessPoolExecutor(max_workers=n_workers) as pool:
-            points = list(pool.map(_point, jobs))
+    mapping = transmission_map or {}
+    n_cores = workers or os.cpu_count() or 1
+    points: list[SweepPoint] = []
+    if replan is not True:
+        plans = [(path, base_stiffness, base_damping, gait), (path, ks[-1], cs[-1], gait)]
+        if replan is False:
+            trajs = [_plan(plans[0])]
+        elif n_cores > 1:
+            with ProcessPoolExecutor(max_workers=2) as pool:
+                trajs = list(pool.map(_plan, plans))
+        else:
+            trajs = [_plan(job) for job in plans]
+        if replan is False or _same_heel_off(trajs[0], trajs[1]):
+            base = _load(path)
+            mask = _heel_off_mask(trajs[0])
+            for k in ks:
+                for c in cs:
+                    robot = dataclasses.replace(base, toe_stiffness=k, toe_damping=c)
+                    points.append(_evaluate(robot, trajs[0], mask, mapping, ds_split, friction))
+        else:
+            logger.warning(
+                "the planned heel-off changes with K and C; re-planning every sweep point"
+            )
+    if not points:
+        jobs = [(path, k, c, gait, mapping, ds_split, friction) for k in ks for c in cs]
+        n_workers = min(n_cores, len(jobs))
+        if n_workers <= 1:
+            points = [_point(job) for job in jobs]
+        else:
+            with ProcessPoolExecutor(max_workers=n_workers) as pool:
+                points = list(pool.map(_point, jobs))
     names = tuple(points[0].joints)
     return SweepResult(names, tuple(points), float(base_stiffness), float(base_damping))
