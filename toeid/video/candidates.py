@@ -11,6 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toeid.errors import TrackingError
+from toeid.video.decode import ColorWindow
 from toeid.video.follow import Follower
 from toeid.video.markers import Blob, Centroid, MarkerSpec, find_blobs
 
@@ -30,7 +31,7 @@ MOVING_PX = 1.0  # a marker moving less than this over the clip counts as static
 
 def detect_candidates(
     gray: NDArray[np.uint8],
-    bgr: NDArray[np.uint8] | None,
+    bgr: ColorWindow | NDArray[np.uint8] | None,
     spec: MarkerSpec,
     bounds: tuple[int, int, int, int],
 ) -> list[Blob]:
@@ -131,7 +132,7 @@ def choose_markers(
 def step_all(
     followers: list[Follower],
     gray: NDArray[np.uint8],
-    bgr: NDArray[np.uint8] | None,
+    bgr: ColorWindow | NDArray[np.uint8] | None,
     hsv: tuple[int, int, int, int, int, int] | None,
     bounds: tuple[int, int, int, int],
     dropped: list[tuple[float, float, float]],

@@ -20,7 +20,15 @@ from numpy.typing import NDArray
 
 from toeid.errors import ParameterError, VideoError
 
-__all__ = ["DecodedFrame", "TimeBase", "VideoInfo", "build_timebase", "iter_frames", "probe_video"]
+__all__ = [
+    "ColorWindow",
+    "DecodedFrame",
+    "TimeBase",
+    "VideoInfo",
+    "build_timebase",
+    "iter_frames",
+    "probe_video",
+]
 
 log = logging.getLogger(__name__)
 
@@ -41,7 +49,7 @@ class TimeBase:
         nominal_fps: Frame rate the container claims [1/s].
         median_fps: Frame rate from the median interval of the times used [1/s].
         variable_frame_rate: True when intervals vary beyond timestamp jitter.
-        duplicated_frames: Decoded frame indices dropped as exact repeats of the
+        duplicated_frames: Decoded frame indices dropped as repeats of the
             previous frame while the markers were moving.
         dropped_frames: Number of frames missing from gaps in the timestamps.
         n_frames: Frames decoded and used.
@@ -91,6 +99,70 @@ class VideoInfo:
     duration_s: float | None
 
 
+class ColorWindow:
+    """BGR pixels of a YUV 4:2:0 frame, converted only where it is sliced.
+
+    ``frame[y0:y1, x0:x1]`` returns the (h, w, 3) uint8 BGR window, as FFmpeg would
+    convert it (BT.601 or BT.709 matrix, limited or full range), so colour markers
+    cost a few small windows per frame instead of a whole-frame conversion.
+
+    Args:
+        y: (H, W) luma plane.
+        u: (H/2, W/2) Cb plane.
+        v: (H/2, W/2) Cr plane.
+        bt709: Use the BT.709 matrix (else BT.601).
+        full_range: Samples span 0..255 (else 16..235 / 16..240).
+    """
+
+    def __init__(
+        self,
+        y: NDArray[np.uint8],
+        u: NDArray[np.uint8],
+        v: NDArray[np.uint8],
+        *,
+        bt709: bool,
+        full_range: bool,
+    ) -> None:
+        self.y, self.u, self.v = y, u, v
+        self.shape = (y.shape[0], y.shape[1], 3)
+        kr, kb = (0.2126, 0.0722) if bt709 else (0.299, 0.114)
+        ys, cs = (1.0, 1.0) if full_range else (255 / 219, 255 / 224)
+        self._y0 = 0.0 if full_range else 16.0
+        self._ys = ys
+        # R = Y + a·Cr, G = Y − b·Cb − c·Cr, B = Y + d·Cb
+        self._a = 2 * (1 - kr) * cs
+        self._d = 2 * (1 - kb) * cs
+        self._b = 2 * (1 - kb) * kb / (1 - kr - kb) * cs
+        self._c = 2 * (1 - kr) * kr / (1 - kr - kb) * cs
+
+    def __getitem__(self, key: tuple[slice, slice]) -> NDArray[np.uint8]:
+        rows, cols = key
+        h, w = self.y.shape
+        y0, y1, _ = rows.indices(h)
+        x0, x1, _ = cols.indices(w)
+        cy0, cx0 = y0 // 2, x0 // 2
+        cy1, cx1 = (y1 + 1) // 2, (x1 + 1) // 2
+        oy, ox = y0 - 2 * cy0, x0 - 2 * cx0
+
+        def up(c: NDArray[np.uint8]) -> NDArray[np.float32]:
+            big = np.repeat(np.repeat(c[cy0:cy1, cx0:cx1], 2, axis=0), 2, axis=1)
+            out: NDArray[np.float32] = big[oy : oy + y1 - y0, ox : ox + x1 - x0].astype(
+                np.float32
+            ) - np.float32(128)
+            return out
+
+        lum = (self.y[y0:y1, x0:x1].astype(np.float32) - np.float32(self._y0)) * np.float32(
+            self._ys
+        )
+        cb, cr = up(self.u), up(self.v)
+        bgr = np.empty((y1 - y0, x1 - x0, 3), np.float32)
+        bgr[..., 0] = lum + np.float32(self._d) * cb
+        bgr[..., 1] = lum - np.float32(self._b) * cb - np.float32(self._c) * cr
+        bgr[..., 2] = lum + np.float32(self._a) * cr
+        out: NDArray[np.uint8] = np.clip(np.rint(bgr), 0, 255).astype(np.uint8)
+        return out
+
+
 @dataclass
 class DecodedFrame:
     """One decoded frame.
@@ -99,13 +171,15 @@ class DecodedFrame:
         index: Position in decode (presentation) order, 0-based.
         time: Presentation time [s] relative to the first frame, or None if absent.
         gray: (H, W) uint8 luma image (a view; valid until the next frame).
-        bgr: (H, W, 3) uint8 colour image, only when requested.
+        bgr: Colour image, only when requested: sliced as ``bgr[y0:y1, x0:x1]`` it
+            gives a (h, w, 3) uint8 BGR window (a :class:`ColorWindow` for 4:2:0
+            video, converted lazily; an array otherwise).
     """
 
     index: int
     time: float | None
     gray: NDArray[np.uint8]
-    bgr: NDArray[np.uint8] | None = field(default=None)
+    bgr: ColorWindow | NDArray[np.uint8] | None = field(default=None)
 
 
 def _open(path: Path) -> Any:
@@ -179,7 +253,7 @@ def iter_frames(
 
     Args:
         path: Video file.
-        color: Also convert every frame to BGR (slower; for coloured markers).
+        color: Also give a colour view of every frame (for coloured markers).
         threads: Let FFmpeg decode with frame threads.
 
     Yields:
@@ -213,7 +287,9 @@ def iter_frames(
                     gray = buf.reshape(frame.height, plane.line_size)[:, : frame.width]
                 else:
                     gray = frame.to_ndarray(format="gray")
-                bgr = frame.to_ndarray(format="bgr24") if color else None
+                bgr: ColorWindow | NDArray[np.uint8] | None = None
+                if color:
+                    bgr = _color(frame, gray)
                 yield info, DecodedFrame(index=index, time=t, gray=gray, bgr=bgr)
                 index += 1
         except av.error.FFmpegError as err:
@@ -223,6 +299,24 @@ def iter_frames(
             ) from err
     finally:
         container.close()
+
+
+def _color(frame: Any, gray: NDArray[np.uint8]) -> ColorWindow | NDArray[np.uint8]:
+    """A lazily converted colour view of a 4:2:0 frame, or a whole BGR array."""
+    fmt = frame.format.name
+    if fmt not in ("yuv420p", "yuvj420p"):
+        out: NDArray[np.uint8] = frame.to_ndarray(format="bgr24")
+        return out
+    planes = []
+    for k in (1, 2):
+        plane = frame.planes[k]
+        buf = np.frombuffer(plane, np.uint8)
+        planes.append(buf.reshape(plane.height, plane.line_size)[:, : plane.width])
+    spc = int(getattr(frame, "colorspace", 2) or 2)
+    rng = int(getattr(frame, "color_range", 0) or 0)
+    return ColorWindow(
+        gray, planes[0], planes[1], bt709=spc == 1, full_range=fmt == "yuvj420p" or rng == 2
+    )
 
 
 def build_timebase(

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from toeid.video.decode import ColorWindow
 from toeid.video.markers import Blob, Centroid, color_score, locate
 
 __all__ = ["Follower"]
@@ -88,7 +89,7 @@ class Follower:
     def step(
         self,
         gray: NDArray[np.uint8],
-        bgr: NDArray[np.uint8] | None,
+        bgr: ColorWindow | NDArray[np.uint8] | None,
         hsv: tuple[int, int, int, int, int, int] | None,
         bounds: tuple[int, int, int, int],
         taken: list[tuple[float, float, float]] | None = None,
@@ -111,7 +112,7 @@ class Follower:
     def find_near(
         self,
         gray: NDArray[np.uint8],
-        bgr: NDArray[np.uint8] | None,
+        bgr: ColorWindow | NDArray[np.uint8] | None,
         hsv: tuple[int, int, int, int, int, int] | None,
         bounds: tuple[int, int, int, int],
         taken: list[tuple[float, float, float]],
@@ -127,7 +128,7 @@ class Follower:
     def find_wide(
         self,
         gray: NDArray[np.uint8],
-        bgr: NDArray[np.uint8] | None,
+        bgr: ColorWindow | NDArray[np.uint8] | None,
         hsv: tuple[int, int, int, int, int, int] | None,
         bounds: tuple[int, int, int, int],
         taken: list[tuple[float, float, float]],
@@ -145,7 +146,7 @@ class Follower:
     def _search(
         self,
         gray: NDArray[np.uint8],
-        bgr: NDArray[np.uint8] | None,
+        bgr: ColorWindow | NDArray[np.uint8] | None,
         hsv: tuple[int, int, int, int, int, int] | None,
         bounds: tuple[int, int, int, int],
         box: tuple[float, float, float, float],
