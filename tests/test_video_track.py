@@ -178,3 +178,20 @@ def test_tracking_holds_from_30_to_240_fps_with_look_alikes(tmp_path, fps):
     assert track.timebase.n_frames == truth["n_frames"]
     err = track.signal - truth["angle_rad"][track.frame_index]
     assert float(np.sqrt(np.mean(err**2))) < math.radians(0.06)
+
+
+def test_colour_windows_match_ffmpegs_conversion(clips):
+    import av
+
+    from toeid.video.decode import iter_frames
+
+    path, _ = clips("distract_color", polarity="color", distractors=True, noise=2.0)
+    with av.open(str(path)) as container:
+        ref = next(container.decode(video=0)).to_ndarray(format="bgr24")
+    frames = iter_frames(path, color=True)
+    _info, frame = next(frames)
+    window = frame.bgr[37:101, 51:190]
+    frames.close()
+    diff = np.abs(window.astype(int) - ref[37:101, 51:190].astype(int))
+    assert window.shape == (64, 139, 3)
+    assert diff.max() <= 4 and diff.mean() < 1.5
