@@ -267,7 +267,8 @@ def track_video(
     warns = tb_warns + warns
     pos, idx = pos[keep], idx[keep]
     covs = [np.asarray(f.covs)[keep] for f in chosen]
-    pos, bridged, sl, gap_warns = bridge_gaps(pos, t, idx, max_gap=max_gap, hint=hint(spec))
+    lost_hint = hint(spec) + ", or --start/--end to leave out the part where it is hidden"
+    pos, bridged, sl, gap_warns = bridge_gaps(pos, t, idx, max_gap=max_gap, hint=lost_hint)
     warns += gap_warns
     t, idx, pos, bridged = t[sl], idx[sl], pos[sl], bridged[sl]
     covs = [c[sl] for c in covs]
