@@ -82,7 +82,10 @@ def main() -> None:
     k = 3 if args.quick else 5
     ks = np.geomspace(0.7, 70.0, k).tolist()
     cs = np.geomspace(0.0004, 0.04, k).tolist()
-    for workers in (1, 2) if args.quick else (2,):
+    modes = [("one plan, checked (default)", None)]
+    if not args.quick:
+        modes.append(("re-plan every point", True))
+    for label, replan in modes:
         t0 = time.perf_counter()
         sweep = sweep_toe(
             None,
@@ -91,13 +94,11 @@ def main() -> None:
             cs,
             base_stiffness=robot.toe_stiffness,
             base_damping=robot.toe_damping,
-            workers=workers,
+            workers=2,
+            replan=replan,
         )
         dt = time.perf_counter() - t0
-        print(
-            f"\n{k} × {k} K–C sweep, {workers} worker(s): {dt:.1f} s "
-            f"({len(sweep.points)} walks re-planned and predicted; target < 30 s on 2 cores)"
-        )
+        print(f"\n{k} × {k} K–C sweep on 2 cores, {label}: {dt:.1f} s (target < 30 s)")
     print(sweep.summary())
 
 

@@ -27,7 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toeid.dynamics import batch, splits
-from toeid.dynamics._geometry import ZERO_ROW, Active, cross3, ground_axes
+from toeid.dynamics._geometry import ZERO_ROW, Active, cross3
 from toeid.dynamics.batch import BatchSolution
 from toeid.dynamics.contacts import FootContacts, wrench_basis
 from toeid.errors import ModelError, ParameterError
@@ -252,15 +252,16 @@ class ContactDynamics:
             rhs[self.passive_v] -= tau_p
         active = self._active(contact)
         if active:
-            ac = np.hstack(
-                [
-                    np.array(
-                        pin.getFrameJacobian(model, data, c.frame_id, pin.LOCAL_WORLD_ALIGNED)
-                    ).T
-                    @ c.basis
-                    for c in active
-                ]
-            )
+            blocks = []
+            for c in active:
+                jac_t = pin.getFrameJacobian(model, data, c.frame_id, pin.LOCAL_WORLD_ALIGNED).T
+                if c.patch.kind == "surface":
+                    blocks.append(jac_t)
+                elif c.patch.kind == "point":
+                    blocks.append(jac_t[:, 2:3])
+                else:
+                    blocks.append(jac_t @ c.basis)
+            ac = np.hstack(blocks)
         else:
             ac = np.zeros((model.nv, 0))
         lam, tau, residual, method = self._distribute(ac, rhs, active, contact)
@@ -334,24 +335,27 @@ class ContactDynamics:
         self, active: list[Active], wrenches: Mapping[str, NDArray[np.float64]]
     ) -> tuple[bool, bool, bool]:
         pull = cop = fric = False
+        ftol = self.force_tol
         for c in active:
-            w = wrenches[c.patch.name]
-            gax = ground_axes(c.rotation)
-            f = gax.T @ w[:3]
-            m = gax.T @ w[3:]
-            fz = f[2]
-            if fz < -self.force_tol:
+            fx, fy, fz, mx, my, _ = (float(x) for x in wrenches[c.patch.name])
+            if fz < -ftol:
                 pull = True
             if c.patch.kind == "point":
                 continue
-            if np.hypot(f[0], f[1]) > self.friction * max(fz, 0.0) + self.force_tol:
-                fric = True
-            tol = self.cop_tol * abs(fz) + 1e-3 * self.force_tol
-            (x0, x1), (y0, y1) = c.patch.x_range, c.patch.y_range
+            # Forces and moments in the ground frame under the patch (z up, x along it).
+            ux, uy = float(c.rotation[0, 0]), float(c.rotation[1, 0])
+            norm = (ux * ux + uy * uy) ** 0.5
+            ux, uy = (ux / norm, uy / norm) if norm > 1e-9 else (1.0, 0.0)
+            gfx, gfy = ux * fx + uy * fy, -uy * fx + ux * fy
+            gmx, gmy = ux * mx + uy * my, -uy * mx + ux * my
             fzp = max(fz, 0.0)
-            if m[0] > y1 * fzp + tol or -m[0] > -y0 * fzp + tol:
+            if (gfx * gfx + gfy * gfy) ** 0.5 > self.friction * fzp + ftol:
+                fric = True
+            tol = self.cop_tol * abs(fz) + 1e-3 * ftol
+            (x0, x1), (y0, y1) = c.patch.x_range, c.patch.y_range
+            if gmx > y1 * fzp + tol or -gmx > -y0 * fzp + tol:
                 cop = True
-            if c.patch.kind == "surface" and (-m[1] > x1 * fzp + tol or m[1] > -x0 * fzp + tol):
+            if c.patch.kind == "surface" and (-gmy > x1 * fzp + tol or gmy > -x0 * fzp + tol):
                 cop = True
         return pull, cop, fric
 
