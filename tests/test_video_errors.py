@@ -103,3 +103,12 @@ def test_static_clip_warns_that_nothing_moves(tmp_path):
     track = track_video(p)
     assert np.ptp(track.signal) < 1e-3
     assert any("move" in w for w in track.warnings)
+
+
+def test_one_moving_marker_among_look_alikes(tmp_path):
+    p = tmp_path / "one_moving.mp4"
+    make_vibration_clip(
+        p, fps=60.0, duration=0.6, hold_s=0.1, distractors=True, occlusions=((0, 0, 35),), rng=0
+    )
+    with pytest.raises(TrackingError, match=r"only one moving marker found .*--markers 1"):
+        track_video(p)

@@ -106,12 +106,21 @@ def choose_markers(
     """Pick the markers that move most; order them hinge-side first."""
     warns: list[str] = []
     # A follower that was mostly lost is not a marker, however far it wandered.
-    motion = np.array([f.motion() if f.coverage() >= 0.8 else 0.0 for f in followers])
+    motion = np.array([f.motion() if f.coverage() >= 0.5 else 0.0 for f in followers])
     order = np.argsort(-motion, kind="stable")
     moving = [followers[i] for i in order if motion[i] > MOVING_PX]
     if len(moving) < markers:
         if len(followers) < markers:
             raise_not_found([f.blob for f in followers], markers, first, spec)
+        if moving:
+            m = moving[0]
+            raise TrackingError(
+                f"only one moving marker found (at x={m.blob.x:.0f}, y={m.blob.y:.0f} px); the "
+                f"other {len(followers) - 1} round blob(s) stay still (screw heads, stickers on "
+                "the foot); put two markers on the toe link, or use one-marker mode "
+                "(--markers 1, optionally --pivot x,y)",
+                frame_range=(first, first + len(m.xs) - 1),
+            )
         warns.append(
             f"only {len(moving)} of the {len(followers)} candidate markers move; "
             "using the most contrasted ones (is the toe released within the clip?)"
