@@ -248,3 +248,26 @@ def test_sweep_from_one_plan_equals_re_planning_every_point():
     assert hi.joints["r_ankle_pitch"]["peak_torque"] != pytest.approx(
         lo.joints["r_ankle_pitch"]["peak_torque"], rel=1e-3
     )
+
+
+def test_with_the_planners_toe_states_every_equation_balances(robot):
+    from toeid.gait import plan_walk
+    from toeid.gait.params import read_gait_file
+
+    gait = dataclasses.replace(
+        read_gait_file(None), steps=2, start_time=0.3, stop_time=0.3, dt=0.01
+    )
+    traj = Trajectory.from_gait(plan_walk(robot, gait))
+    on_tip = np.isin(traj.solver_contact()["r"], ["swing+tip", "heel+tip"])
+    assert on_tip.any()  # the plan rests a free toe on its tip after heel-off
+    pred = predict(robot, traj)
+    # The swinging toe obeys Eq. 9 and a resting tip carries its normal force: nothing is left.
+    assert pred.multibody.residual.max() < 1e-9
+    tip_force = pred.multibody.patch_wrench["r_tip_fz"][on_tip, 2]
+    # The tip pushes, except at the lift-off sample of the planar lift-off test, which the
+    # 3-D model sees pulling slightly: those samples are flagged, nothing else is.
+    assert (tip_force > 0).mean() > 0.9 and tip_force.min() > -1.0
+    np.testing.assert_array_equal(
+        pred.multibody.pull[on_tip],
+        tip_force < -pred.multibody.residual.max() - 1e-6 * 9.81 * robot.mass,
+    )

@@ -70,7 +70,7 @@ def solve_trajectory(dyn: ContactDynamics, traj: Trajectory) -> MultibodySolutio
             f"trajectory has nq={traj.q.shape[1]}, nv={traj.v.shape[1]}; the robot model has "
             f"nq={model.nq}, nv={model.nv} (rigid feet vs passive toes?)"
         )
-    sol = dyn.solve_batch(traj.q, traj.v, traj.a, traj.contact)
+    sol = dyn.solve_batch(traj.q, traj.v, traj.a, traj.solver_contact())
     n = len(traj)
     foot_w: dict[str, F64] = {}
     h = dyn.ground_height

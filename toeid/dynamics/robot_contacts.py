@@ -15,8 +15,9 @@ def foot_contacts(robot: Any) -> dict[str, FootContacts]:
 
     With passive toes (Table II): ``sole`` = sole 6-D wrench + toe link normal force,
     ``toe`` = toe link 6-D wrench (heel-off), ``heel`` = heel line 5-D (heel strike),
-    ``tip`` = toe-tip line 5-D. With rigid feet: ``sole`` = 6-D over the whole foot,
-    ``heel`` and ``tip`` lines; no ``toe`` state.
+    ``tip`` = toe-tip line 5-D, and ``swing+tip`` / ``heel+tip`` add a normal force at the
+    toe tip when the plan rests a free toe on it. With rigid feet: ``sole`` = 6-D over the
+    whole foot, ``heel`` and ``tip`` lines; no ``toe`` state.
 
     Args:
         robot: A :class:`toeid.robot.Robot`.
@@ -60,7 +61,17 @@ def foot_contacts(robot: Any) -> dict[str, FootContacts]:
                 (-0.5 * foot.toe_length, 0.5 * foot.toe_length),
                 width,
             )
-            states = {"sole": (sole, toe_point), "toe": (toe,), "heel": (heel,), "tip": (tip,)}
+            tip_point = ContactPatch(f"{side}_tip_fz", frames["tip"], "point")
+            states = {
+                "sole": (sole, toe_point),
+                "toe": (toe,),
+                "heel": (heel,),
+                "tip": (tip,),
+                # The passive toe's tip resting on the ground (toe_state "tip" in the plan)
+                # while the foot swings or lands on its heel: a frictionless normal force.
+                "swing+tip": (tip_point,),
+                "heel+tip": (heel, tip_point),
+            }
         # With the toe flat the whole foot supports, as a rigid foot of the same size.
         centre = 0.5 * (foot.ankle_to_toe_joint + foot.toe_length - foot.ankle_to_heel)
         out[side] = FootContacts(side, states, {"sole": (centre, 0.0)})

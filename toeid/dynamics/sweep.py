@@ -217,6 +217,7 @@ def _evaluate(
         phase=traj.phase[idx],
         zmp=None,
         stability_margin=None,
+        toe_state={s: v[idx] for s, v in traj.toe_state.items()},
     )
     pred = predict(robot, sub, transmission_map=mapping, ds_split=ds_split, friction=friction)
     # Weights of the whole walk's time base, so the gaps between heel-offs add nothing.

@@ -5,7 +5,9 @@ A CSV trajectory (``--trajectory joints.csv``) has one row per sample and the co
 - ``t_s``: time [s], strictly increasing (need not be uniform);
 - ``base_x_m, base_y_m, base_z_m, base_roll_rad, base_pitch_rad, base_yaw_rad``: pelvis pose;
 - one column per joint of the robot, ``<joint>_rad`` (e.g. ``r_knee_rad``);
-- ``r_contact, l_contact``: ``sole``, ``toe``, ``heel``, ``tip`` or ``swing``.
+- ``r_contact, l_contact``: ``sole``, ``toe``, ``heel``, ``tip`` or ``swing``;
+- optionally ``r_toe_state, l_toe_state``: ``ground``, ``tip`` or ``free`` (a passive toe
+  resting on its tip adds a normal force there).
 
 Velocities and accelerations come from a C² cubic spline through each column
 (optionally after a Savitzky–Golay smoothing of noisy, uniformly sampled data); the
@@ -92,6 +94,8 @@ class Trajectory:
         stability_margin: Distance of the ZMP inside the support polygon (N,) [m]
             (negative outside), if known.
         source: Where the motion came from.
+        toe_state: ``r``/``l`` → (N,) passive toe state from the planner: ``ground``,
+            ``tip`` (toe tip resting on the ground) or ``free``; empty when unknown.
     """
 
     t: F64
@@ -103,6 +107,7 @@ class Trajectory:
     zmp: F64 | None = None
     stability_margin: F64 | None = None
     source: dict[str, Any] = field(default_factory=dict)
+    toe_state: dict[str, NDArray[np.str_]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         n = len(self.t)
@@ -148,10 +153,30 @@ class Trajectory:
             else np.asarray(result.zmp, dtype=float),
             stability_margin=None if margin is None else np.asarray(margin, dtype=float),
             source={"kind": "planner"},
+            toe_state={
+                s: np.asarray(v).astype(str)
+                for s, v in (getattr(result, "toe_state", None) or {}).items()
+            },
         )
 
     def __len__(self) -> int:
         return len(self.t)
+
+    def solver_contact(self) -> dict[str, NDArray[np.str_]]:
+        """Contact labels for Eq. 11: ``swing``/``heel`` + ``+tip`` where a toe rests on its tip.
+
+        Returns:
+            Side → (N,) labels (the energy phases keep :attr:`contact`).
+        """
+        out = {}
+        for side in ("r", "l"):
+            labels = np.asarray(self.contact[side]).astype("<U16")
+            state = self.toe_state.get(side)
+            if state is not None and len(state) == len(labels):
+                on_tip = (np.asarray(state) == "tip") & np.isin(labels, ("swing", "heel"))
+                labels = np.where(on_tip, np.char.add(labels, "+tip"), labels)
+            out[side] = labels
+        return out
 
 
 def _derivatives(values: F64, t: F64, window: float | None) -> tuple[F64, F64, F64]:
@@ -263,6 +288,7 @@ def read_joint_trajectory(
         contact=contact,
         phase=phase_labels(contact),
         source={"kind": "csv", "path": str(p), "sha256": sha256_file(p), "smooth_s": smooth},
+        toe_state=_toe_states(frame),
     )
 
 
@@ -335,7 +361,16 @@ def _read_gait_table(p: Path, frame: Any, robot: Any) -> Trajectory:
         if "phase" in side_table.columns
         else phase_labels(contact)
     )
-    return Trajectory(t, q, v, a, contact, phase, zmp, margin, source)
+    toe_state = _toe_states(side_table)
+    return Trajectory(t, q, v, a, contact, phase, zmp, margin, source, toe_state)
+
+
+def _toe_states(table: Any) -> dict[str, NDArray[np.str_]]:
+    return {
+        s: np.asarray(table[f"{s}_toe_state"].astype(str).str.strip().to_numpy(), dtype=str)
+        for s in ("r", "l")
+        if f"{s}_toe_state" in table.columns
+    }
 
 
 def trajectory_frame(traj: Trajectory, robot: Any) -> Any:
@@ -362,4 +397,6 @@ def trajectory_frame(traj: Trajectory, robot: Any) -> Any:
         cols[f"{name}_rad"] = traj.q[:, robot.q_index(name)]
     cols["r_contact"] = traj.contact["r"]
     cols["l_contact"] = traj.contact["l"]
+    for side, state in traj.toe_state.items():
+        cols[f"{side}_toe_state"] = state
     return pd.DataFrame(cols)
