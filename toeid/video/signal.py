@@ -139,7 +139,8 @@ def estimate_blur(
 
     Returns:
         Blur length [px] and blur over the distance moved per frame interval
-        (≈ exposure fraction), each None when there are too few frames.
+        (≈ exposure fraction); None when there are too few frames, and the fraction
+        None when the frame rate is too low to know the speed.
     """
     m = int(
         np.argmax([np.nanstd(positions[:, k], axis=0).sum() for k in range(positions.shape[1])])
@@ -150,19 +151,24 @@ def estimate_blur(
         return None, None
     speed = np.full(p.shape[0], np.nan)
     speed[1:-1] = np.hypot(*(p[2:] - p[:-2]).T) / 2.0
+    step = np.full(p.shape[0], np.nan)
+    step[1:-1] = np.hypot(*(p[1:-1] - p[:-2]).T)
     tr = cov[:, 0] + cov[:, 1]
     det = cov[:, 0] * cov[:, 1] - cov[:, 2] ** 2
     lam = 2 * np.sqrt(np.maximum(tr * tr / 4 - det, 0.0))
     ok = np.isfinite(speed) & np.isfinite(lam)
     if ok.sum() < 20:
         return None, None
-    s, lam = speed[ok], lam[ok]
+    s, lam, one = speed[ok], lam[ok], step[ok]
     fast = s >= np.percentile(s, 90)
     slow = s <= np.percentile(s, 10)
     l2 = 12.0 * (float(np.median(lam[fast])) - float(np.median(lam[slow])))
     blur = float(np.sqrt(max(l2, 0.0)))
     v = float(np.median(s[fast]))
-    frac = blur / v if v > 0.5 else None
+    # The speed per frame interval is only known when the motion is smooth on the
+    # frame grid (one-frame and two-frame differences agree), not at a few frames a cycle.
+    smooth = abs(float(np.median(one[fast])) / v - 1.0) < 0.15 if v > 0 else False
+    frac = blur / v if v > 0.5 and smooth else None
     return blur, frac
 
 

@@ -276,9 +276,14 @@ def track_video(
     blur_px, frac = estimate_blur(pos, covs)
     radius = float(np.mean([f.radius for f in chosen]))
     if blur_px is not None and blur_px > 2 * radius:
+        share = (
+            f" (exposure ≈ {100 * min(frac, 1.0):.0f} % of the frame interval)"
+            if frac is not None
+            else ""
+        )
         warns.append(
-            f"motion blur of {blur_px:.1f} px at the fastest frames (exposure ≈ "
-            f"{100 * (frac or 0):.0f} % of the frame interval); use more light or a shorter shutter"
+            f"motion blur of {blur_px:.1f} px at the fastest frames{share}; centroids of long "
+            "streaks are biased, use more light or a shorter shutter"
         )
     for w in warns:
         log.warning("%s", w)
