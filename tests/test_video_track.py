@@ -195,3 +195,13 @@ def test_colour_windows_match_ffmpegs_conversion(clips):
     diff = np.abs(window.astype(int) - ref[37:101, 51:190].astype(int))
     assert window.shape == (64, 139, 3)
     assert diff.max() <= 4 and diff.mean() < 1.5
+
+
+def test_long_exposure_streaks_at_30_fps_keep_their_centroid(tmp_path):
+    # 1/100 s shutter at 30 fps: the tip marker smears over ~17 px, more than its size.
+    path = tmp_path / "streak.mp4"
+    truth = make_vibration_clip(path, fps=30.0, duration=2.0, noise=2.0, blur=0.3, rng=30)
+    track = track_video(path)
+    err = track.signal - truth["angle_rad"][track.frame_index]
+    assert float(np.sqrt(np.mean(err**2))) < math.radians(0.1)
+    assert any("motion blur" in w for w in track.warnings)

@@ -174,7 +174,13 @@ class Follower:
         if found is None:
             return None
         return Centroid(
-            found.x + x0, found.y + y0, found.mass, found.background, found.peak, found.cov
+            found.x + x0,
+            found.y + y0,
+            found.mass,
+            found.background,
+            found.peak,
+            found.cov,
+            found.full_cov,
         )
 
     def _free(self, x: float, y: float, taken: list[tuple[float, float, float]]) -> bool:
@@ -248,7 +254,8 @@ class Follower:
             if need <= r_eff + 0.75:  # the window (r_eff + 1.5) holds the streak
                 break
             r_eff = need + 1.5
-            wider = locate(crop, c.x, c.y, r_eff, sign=self.sign, iterations=2)
+            floor = round(0.25 * c.peak)
+            wider = locate(crop, c.x, c.y, r_eff, sign=self.sign, iterations=2, floor=floor)
             if wider is None or not self._plausible(wider):
                 break
             c = wider
@@ -295,7 +302,7 @@ class Follower:
         self.blur = min(_blur_length(c.cov), 4 * self.radius + 4)
         self.xs.append(c.x)
         self.ys.append(c.y)
-        self.covs.append(c.cov)
+        self.covs.append(c.full_cov or c.cov)
 
     @property
     def is_still(self) -> bool:

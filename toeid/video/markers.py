@@ -249,6 +249,8 @@ class Centroid:
         background: Background level used [grey levels or score].
         peak: Largest weight in the window.
         cov: (xx, yy, xy) weighted second central moments [px²].
+        full_cov: The same without a weight floor (the whole blur streak), if one
+            was used; else equal to ``cov``.
     """
 
     x: float
@@ -257,6 +259,7 @@ class Centroid:
     background: float
     peak: float
     cov: tuple[float, float, float]
+    full_cov: tuple[float, float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -320,6 +323,7 @@ def locate(
     sign: float,
     iterations: int = 2,
     bounds: tuple[int, int, int, int] | None = None,
+    floor: float = 0.0,
 ) -> Centroid | None:
     """Intensity-weighted centroid of one marker near (x, y).
 
@@ -338,6 +342,8 @@ def locate(
         iterations: Re-centring passes.
         bounds: (x0, y0, x1, y1) region the window must stay inside (exclusive
             upper bounds); default the image.
+        floor: Weight subtracted after the background (keeps the faint, blurred
+            edges of the link out of a wide window) [grey levels or score].
 
     Returns:
         The centroid, or None when the window leaves the bounds or holds no marker.
@@ -351,6 +357,7 @@ def locate(
     bg: float | None = None
     mom: dict[str, float] = {}
     wgt: Any = None
+    raw: Any = None
     for it in range(max(1, iterations)):
         ix, iy = round(x), round(y)
         if ix - h < x0b or iy - h < y0b or ix + h + 1 > x1b or iy + h + 1 > y1b:
@@ -372,6 +379,9 @@ def locate(
         else:
             wgt = np.maximum((patch.astype(np.float32) - np.float32(bg)) * np.float32(sign), 0)
             wgt *= inner
+        raw = wgt
+        if floor > 0:
+            wgt = cv2.subtract(wgt, floor) if integer else np.maximum(wgt - np.float32(floor), 0)
         mom = cv2.moments(wgt)
         m00 = mom["m00"]
         if m00 <= 0.0:
@@ -386,4 +396,9 @@ def locate(
     assert bg is not None
     m00 = mom["m00"]
     cov = (mom["mu20"] / m00, mom["mu02"] / m00, mom["mu11"] / m00)
-    return Centroid(x, y, m00, bg, float(cv2.minMaxLoc(wgt)[1]), cov)
+    full = cov
+    if floor > 0:  # the streak's whole length is in the weights without the floor
+        mr = cv2.moments(raw)
+        full = (mr["mu20"] / mr["m00"], mr["mu02"] / mr["m00"], mr["mu11"] / mr["m00"])
+        m00 = mr["m00"]
+    return Centroid(x, y, m00, bg, float(cv2.minMaxLoc(raw)[1]), cov, full)
