@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Literal
 
 import numpy as np
@@ -187,28 +188,32 @@ def find_duplicates(pos: NDArray[np.float64]) -> NDArray[np.bool_]:
         (N,) True for duplicated frames.
     """
     n = pos.shape[0]
-    flat = pos.reshape(n, -1)
     dups = np.zeros(n, dtype=bool)
-    k_prev, k = 0, 1  # the last two kept frames before i
     if n < 4:
         return dups
+    flat = [tuple(row) for row in pos.reshape(n, -1).tolist()]
+
+    def diff(a: int, b: int) -> list[float]:
+        return [p - q for p, q in zip(flat[a], flat[b], strict=True)]
+
+    def norm(v: list[float]) -> float:
+        return math.sqrt(sum(c * c for c in v))
+
+    k_prev, k = 0, 1  # the last two kept frames before i
     for i in range(2, n - 1):
-        before = flat[k] - flat[k_prev]
-        here = flat[i] - flat[k]
-        nb = float(np.linalg.norm(before))
+        before = diff(k, k_prev)
+        nb = norm(before)
+        # NaN (lost) fails every comparison below, so such frames are kept.
+        if not nb > 0.3 or not norm(diff(i, k)) < 0.15 * nb:
+            k_prev, k = k, i
+            continue
         j = i + 1  # the next frame that moved (a run of repeats stands still)
         while j < n - 1 and j - i < 4:
-            step = float(np.linalg.norm(flat[j] - flat[i]))
-            if np.isfinite(step) and step >= 0.15 * nb:
+            if norm(diff(j, i)) >= 0.15 * nb:
                 break
             j += 1
-        after = flat[j] - flat[i]
-        if (
-            np.isfinite(nb)
-            and nb > 0.3
-            and float(np.linalg.norm(here)) < 0.15 * nb
-            and float(np.dot(after, before)) > 0.5 * nb * nb
-        ):
+        after = diff(j, i)
+        if sum(a * b for a, b in zip(after, before, strict=True)) > 0.5 * nb * nb:
             dups[i] = True
             continue
         k_prev, k = k, i
