@@ -373,7 +373,7 @@ def locate(
             # (the ring median of integers is an integer, so nothing is rounded).
             b = int(bg)
             if sign < 0:
-                wgt = cv2.subtract(cv2.bitwise_not(patch), 255 - b, mask=inner)
+                wgt = cv2.subtract(b, patch, mask=inner)
             else:
                 wgt = cv2.subtract(patch, b, mask=inner)
         else:
