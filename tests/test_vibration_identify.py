@@ -107,3 +107,19 @@ def test_displacement_gives_k_and_c_and_a_lever_gives_the_angle():
     assert angled.to_toe_yaml()["rest_angle"] is None
     with pytest.raises(ParameterError, match="--lever must be > 0"):
         identify_track(series, inertia=J, lever=0.0)
+
+
+def test_correlated_residuals_widen_and_a_tracking_floor_adds_in_quadrature():
+    from toeid.vibration.identify import correlation_inflation
+
+    assert correlation_inflation(0.6) == pytest.approx(2.0)
+    assert correlation_inflation(-0.3) == 1.0
+    t, theta = free_decay_signal(120, noise=math.radians(0.05), rng=4)
+    bare = identify_toe(t, theta, inertia=J)
+    floored = identify_toe(t, theta, inertia=J, tracking_floor={"zeta": 0.01, "omega_n": 1e-4})
+    inflate = bare.uncertainty["correlation_inflation"]
+    assert bare.zeta_sd == pytest.approx(inflate * bare.fit.sd("zeta"))
+    assert floored.zeta_sd == pytest.approx(math.hypot(bare.zeta_sd, 0.01 * bare.zeta))
+    assert floored.omega_n_sd == pytest.approx(math.hypot(bare.omega_n_sd, 1e-4 * bare.omega_n))
+    assert floored.damping_sd > bare.damping_sd
+    assert "tracking floor of 1 % on ζ" in floored.summary()

@@ -32,7 +32,14 @@ from toeid.vibration.segment import (
     find_release,
 )
 
-__all__ = ["ToeIdentification", "check_inertia", "identify_toe", "stiffness_and_damping"]
+__all__ = [
+    "TRACKING_FLOOR",
+    "ToeIdentification",
+    "check_inertia",
+    "correlation_inflation",
+    "identify_toe",
+    "stiffness_and_damping",
+]
 
 FloatArray = NDArray[np.float64]
 Quantity = Literal["angle", "displacement"]
@@ -47,6 +54,29 @@ MAX_FREQUENCY_RATIO = 0.4
 MAX_BLUR_PX = 3.0
 #: Fewest cycles above the noise for a trustworthy decrement and damping diagnosis.
 MIN_CYCLES = 3
+#: Systematic standard uncertainty of an angle tracked from video, relative to ζ and ωn.
+#: Lossy coding (H.264) moves centroids by a few hundredths of a pixel in step with the
+#: motion. On 13 generated clips with a known answer (30–240 fps, 320×240 and 640×480,
+#: noise 0–6 grey levels) this biased ζ by −0.8…+0.3 % (rms 0.4 %) and ωn by up to 7e-5
+#: (relative), several times the white-noise standard errors (0.05–0.2 % and 1–3e-5).
+#: The total uncertainty adds this floor (≈ the rms bias) in quadrature.
+TRACKING_FLOOR = {"zeta": 0.005, "omega_n": 5e-5}
+
+
+def correlation_inflation(lag1: float) -> float:
+    """Factor on white-noise standard errors for AR(1) residuals: √((1 + ρ)/(1 − ρ)), ρ ≥ 0.
+
+    Correlated residuals carry less information than their count suggests; the
+    effective number of samples of an AR(1) series is N·(1 − ρ)/(1 + ρ).
+
+    Args:
+        lag1: Lag-1 autocorrelation ρ of the fit residuals.
+
+    Returns:
+        The factor (1 for ρ ≤ 0).
+    """
+    rho = min(max(lag1, 0.0), 0.95)
+    return math.sqrt((1 + rho) / (1 - rho))
 
 
 def check_inertia(inertia: float, inertia_sd: float | None = None) -> None:
@@ -135,9 +165,10 @@ class ToeIdentification:
         coulomb: The viscous + Coulomb fit, when the decay is amplitude-dependent.
         method: ``nls`` or ``nls-coulomb-viscous``.
         omega_n: ωn in [rad/s].
-        omega_n_sd: Its standard error in [rad/s].
+        omega_n_sd: Its total standard uncertainty in [rad/s]: the fit's standard error
+            (inflated for correlated residuals) and the tracking floor in quadrature.
         zeta: ζ.
-        zeta_sd: Its standard error.
+        zeta_sd: Its total standard uncertainty (as ``omega_n_sd``).
         inertia: J in [kg·m²].
         inertia_sd: Its uncertainty in [kg·m²] (as given; 0 if not).
         stiffness: K in [N·m/rad].
@@ -152,6 +183,9 @@ class ToeIdentification:
         input_warnings: Warnings of the tracking or the track file (already logged there).
         rest_angle_known: False when the angle was derived from a displacement (a lever
             arm), so that its offset is not the toe's absolute rest angle.
+        uncertainty: How ``omega_n_sd`` and ``zeta_sd`` are made up: ``omega_n_sd_fit``,
+            ``zeta_sd_fit`` (white-noise standard errors), ``correlation_inflation``,
+            ``tracking_floor_rel`` ({} when no floor applies).
     """
 
     quantity: Quantity
@@ -183,6 +217,29 @@ class ToeIdentification:
     warnings: tuple[str, ...] = field(default_factory=tuple)
     rest_angle_known: bool = True
     input_warnings: tuple[str, ...] = ()
+    uncertainty: dict[str, Any] = field(default_factory=dict)
+
+    def _uncertainty_line(self) -> str | None:
+        """How the ± values are made up, when they are more than the fit's standard errors."""
+        u = self.uncertainty
+        if "zeta_sd_fit" not in u:
+            return None
+        floor = u.get("tracking_floor_rel", {})
+        inflate = float(u.get("correlation_inflation", 1.0))
+        parts = []
+        if inflate > 1.005:
+            parts.append(f"fit standard errors ×{inflate:.2f} for correlated residuals")
+        if floor:
+            parts.append(
+                f"a tracking floor of {100 * floor.get('zeta', 0.0):.2g} % on ζ and "
+                f"{floor.get('omega_n', 0.0):.2g} on ωn (video centroid bias) in quadrature"
+            )
+        if not parts:
+            return None
+        return (
+            f"  uncertainty: {'; '.join(parts)}; the fit alone gives ωn ±"
+            f"{u['omega_n_sd_fit']:.2g}, ζ ±{u['zeta_sd_fit']:.2g}"
+        )
 
     @property
     def t_start(self) -> float:
@@ -223,6 +280,9 @@ class ToeIdentification:
             f"(J = {self.inertia:.4g} kg·m²)",
             f"  damping           C  = {self.damping:.4g} ± {self.damping_sd:.2g} N·m·s/rad",
         ]
+        note = self._uncertainty_line()
+        if note is not None:
+            lines.append(note)
         if self.coulomb is not None:
             if self.coulomb_friction is not None:
                 assert self.coulomb_friction_sd is not None
@@ -321,6 +381,7 @@ class ToeIdentification:
                 "theta_eq": fit.theta_eq,
                 "residual_sd": fit.residual_sd,
                 "residual_lag1_autocorrelation": fit.residual_lag1,
+                "uncertainty": dict(self.uncertainty),
             },
             "cramer_rao": dict(self.cramer_rao),
             "log_decrement": self.decrement.to_dict() if self.decrement else {},
@@ -422,6 +483,7 @@ def identify_toe(
     end: float | None = None,
     quantity: Quantity = "angle",
     blur_px: float | None = None,
+    tracking_floor: dict[str, float] | None = None,
 ) -> ToeIdentification:
     """Identify the toe's ωn, ζ, K and C from a free decay θ(t).
 
@@ -436,6 +498,10 @@ def identify_toe(
         end: Last time of the free decay in [s]; default: where it sinks into the noise.
         quantity: What ``theta`` is.
         blur_px: Motion blur length at the fastest frames in [px], for a warning.
+        tracking_floor: Systematic relative standard uncertainty of ``zeta`` and
+            ``omega_n`` from the tracking (e.g. :data:`TRACKING_FLOOR` for a video), added
+            in quadrature to the fit's standard errors; None: the signal is exact but for
+            its white noise.
 
     Returns:
         The identification.
@@ -516,8 +582,9 @@ def identify_toe(
         )
 
     omega_n, zeta = fit.omega_n, fit.zeta
-    omega_n_sd, zeta_sd = fit.sd("omega_n"), fit.sd("zeta")
-    cov_zw = fit.cov("zeta", "omega_n")
+    inflate = correlation_inflation(fit.residual_lag1)
+    omega_n_sd, zeta_sd = inflate * fit.sd("omega_n"), inflate * fit.sd("zeta")
+    cov_zw = inflate**2 * fit.cov("zeta", "omega_n")
     method = "nls"
     coulomb: CoulombFit | None = None
     if diagnosis.amplitude_dependent and diagnosis.verdict != "amplitude-dependent":
@@ -532,6 +599,7 @@ def identify_toe(
         omega_n, zeta = coulomb.omega_n, coulomb.zeta
         omega_n_sd, zeta_sd = coulomb.sd["omega_n"], coulomb.sd["zeta"]
         cov_zw = 0.0
+        inflate = 1.0  # the Coulomb fit models what made the viscous residuals correlated
         method = "nls-coulomb-viscous"
     if diagnosis.amplitude_dependent:
         warnings.append(
@@ -539,6 +607,19 @@ def identify_toe(
             "one viscous ζ does not describe this toe"
         )
 
+    floor = {k: float(v) for k, v in (tracking_floor or {}).items()}
+    uncertainty: dict[str, Any] = {
+        "omega_n_sd_fit": omega_n_sd,
+        "zeta_sd_fit": zeta_sd,
+        "correlation_inflation": inflate,
+        "tracking_floor_rel": floor,
+        "model": "sd = hypot(inflation * fit standard error, floor * value)",
+    }
+    if inflate != 1.0:
+        uncertainty["omega_n_sd_fit"] = omega_n_sd / inflate
+        uncertainty["zeta_sd_fit"] = zeta_sd / inflate
+    omega_n_sd = math.hypot(omega_n_sd, floor.get("omega_n", 0.0) * omega_n)
+    zeta_sd = math.hypot(zeta_sd, floor.get("zeta", 0.0) * zeta)
     stiffness, stiffness_sd, damping, damping_sd = stiffness_and_damping(
         omega_n,
         zeta,
@@ -601,6 +682,7 @@ def identify_toe(
         cramer_rao=cramer_rao,
         sampling_rate=fit.sampling_rate,
         warnings=tuple(warnings),
+        uncertainty=uncertainty,
     )
 
 

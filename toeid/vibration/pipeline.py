@@ -16,7 +16,7 @@ from toeid.errors import ParameterError
 from toeid.io.atomic import atomic_write_text
 from toeid.io.paramfile import dump_yaml, from_mapping
 from toeid.params.toe import TOE_SCHEMA, ToeFile
-from toeid.vibration.identify import ToeIdentification, identify_toe
+from toeid.vibration.identify import TRACKING_FLOOR, ToeIdentification, identify_toe
 
 __all__ = ["identify_track", "track_provenance", "write_toe_file", "write_track_csv"]
 
@@ -60,7 +60,9 @@ def identify_track(
             (small-angle, 0.5 % at 10°).
 
     Returns:
-        The identification; its warnings include the track's own.
+        The identification; its warnings include the track's own. Its uncertainties
+        include :data:`toeid.vibration.identify.TRACKING_FLOOR`: a tracked angle (from
+        this tracker or another) carries systematic errors the white-noise fit cannot see.
 
     Raises:
         ParameterError: A bad option (J ≤ 0, lever ≤ 0, lever with an angle signal).
@@ -89,6 +91,7 @@ def identify_track(
         end=end,
         quantity=quantity,
         blur_px=track.exposure_blur_px,
+        tracking_floor=TRACKING_FLOOR,
     )
     return dataclasses.replace(
         ident,
