@@ -24,7 +24,9 @@ def _walk(robot, dt=0.01):
     gait = dataclasses.replace(read_gait_file(None), steps=2, start_time=0.3, stop_time=0.3, dt=dt)
     w = solve_walk(robot, gait)
     contact = {s: np.asarray(w.feet[s].contact).astype(str) for s in "rl"}
-    return Trajectory(w.t, w.q, w.v, w.a, contact, phase_labels(contact))
+    # the planner's toe states: a toe resting on its tip carries a normal force
+    toes = {s: np.asarray(w.toes[s].state).astype(str) for s in w.toes}
+    return Trajectory(w.t, w.q, w.v, w.a, contact, phase_labels(contact), toe_state=toes)
 
 
 @pytest.fixture(scope="module")
@@ -95,13 +97,55 @@ def test_joint_work_equals_the_change_of_kinetic_plus_potential_energy():
     assert gaps[1] < 0.35 * gaps[0]  # converges like dt²
 
 
-def test_energy_balance_with_passive_toes_within_the_toe_landing_jumps(robot):
-    # The swinging toe lands with a velocity jump (Eq. 9 ends at touch-down), which the
-    # trapezoidal rule cannot integrate; the gap stays a fraction of a percent.
-    walk = _walk(robot, dt=0.004)
-    pred = predict(robot, walk)
-    gap, _ = _energy_deviation(robot, walk, pred)
-    assert gap < 1e-3 * pred.totals()["energy"]
+def test_energy_balance_with_passive_toes_closes_to_integration_tolerance(robot):
+    # W_act = ΔKE + ΔPE + ΔPE_spring + D_damper + L_impact, every term computed on its
+    # own (the impact loss from the toe's velocity jump at each plastic touch-down), so
+    # what is left is the quadrature error and shrinks like dt².
+    from toeid.dynamics.balance import energy_balance
+    from toeid.gait.params import read_gait_file
+    from toeid.gait.walk import solve_walk
+
+    residuals = []
+    for dt in (0.004, 0.002):
+        walk = _walk(robot, dt=dt)
+        pred = predict(robot, walk)
+        bal = energy_balance(robot, walk, pred)
+        residuals.append(np.abs(bal.residual).max())
+        # the old one-line balance (joints' and toes' work vs ΔKE + ΔPE) is now only
+        # the impact loss away from closing
+        gap, swing = _energy_deviation(robot, walk, pred)
+        assert swing > 10.0
+        assert gap < 1e-3 * pred.totals()["energy"]
+        assert gap == pytest.approx(bal.impact[-1], abs=2 * residuals[-1])
+        # the touch-downs found are the planner's Eq. 9 events, each losing energy
+        gait = dataclasses.replace(
+            read_gait_file(None), steps=2, start_time=0.3, stop_time=0.3, dt=dt
+        )
+        events = [
+            tt
+            for s in "rl"
+            for tt, what in solve_walk(robot, gait).toes[s].events
+            if what == "toe touches down"
+        ]
+        found = sorted(i.time for i in bal.impacts)
+        np.testing.assert_allclose(found, sorted(events), atol=2e-5)
+        assert all(i.loss > 0 and i.rate_before > i.rate_after for i in bal.impacts)
+        assert bal.damper[-1] > 0 and np.all(np.diff(bal.damper) >= 0)
+        assert abs(bal.spring[-1]) < 1e-9  # toes flat at both ends
+    assert residuals[1] < 1.5e-3
+    assert residuals[1] < 0.3 * residuals[0]
+
+
+def test_energy_balance_terms_on_a_rigid_robot_reduce_to_kinetic_and_potential():
+    from toeid.dynamics.balance import energy_balance
+
+    rigid = load_robot(rigid_feet=True)
+    walk = _walk(rigid, dt=0.004)
+    pred = predict(rigid, walk)
+    bal = energy_balance(rigid, walk, pred)
+    assert bal.impacts == () and not bal.spring.any() and not bal.damper.any()
+    gap, _ = _energy_deviation(rigid, walk, pred)
+    assert np.abs(bal.residual).max() == pytest.approx(gap, rel=1e-9)
 
 
 def test_phase_split_and_energy_measures_are_consistent(robot, walk):

@@ -1,5 +1,6 @@
 """Joint torque, power and energy of a gait with passive toes (paper §5–6)."""
 
+from toeid.dynamics.balance import EnergyBalance, Impact, energy_balance
 from toeid.dynamics.compare import PAPER_CHANGES, Comparison, compare_predictions
 from toeid.dynamics.contacts import CONTACT_LABELS, ContactPatch, FootContacts, wrench_basis
 from toeid.dynamics.inverse import DS_SPLITS, ContactDynamics, PassiveJoint, SampleSolution
@@ -26,7 +27,9 @@ __all__ = [
     "Comparison",
     "ContactDynamics",
     "ContactPatch",
+    "EnergyBalance",
     "FootContacts",
+    "Impact",
     "MeasuredComparison",
     "MultibodySolution",
     "PassiveJoint",
@@ -39,6 +42,7 @@ __all__ = [
     "Trajectory",
     "compare_measured",
     "compare_predictions",
+    "energy_balance",
     "foot_contacts",
     "map_transmission",
     "predict",

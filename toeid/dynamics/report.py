@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from toeid.dynamics.balance import EnergyBalance, energy_balance
 from toeid.dynamics.compare import Comparison, compare_predictions
 from toeid.dynamics.inverse import DS_SPLITS
 from toeid.dynamics.measured import MeasuredComparison, compare_measured
@@ -103,6 +104,7 @@ class PredictionReport:
         gait_summary: The planner's summary lines (stability), if planned.
         stability: Stability block (stable, minimum margin, unstable stretches).
         provenance: Input files with SHA-256, options, toeid version.
+        balance: Mechanical energy bookkeeping of the main prediction (multibody part).
     """
 
     prediction: Prediction
@@ -116,11 +118,14 @@ class PredictionReport:
     gait_summary: str = ""
     stability: dict[str, Any] = field(default_factory=dict)
     provenance: dict[str, Any] = field(default_factory=dict)
+    balance: EnergyBalance | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """Content of ``summary.yaml`` (schema ``toeid/prediction/1``)."""
         out: dict[str, Any] = {"schema": PREDICTION_SCHEMA, **self.prediction.to_dict()}
         out["stability"] = self.stability
+        if self.balance is not None:
+            out["energy_balance"] = self.balance.to_dict()
         if self.comparison is not None and self.rigid is not None:
             out["rigid"] = {
                 "joints": self.rigid.joint_table(),
@@ -139,6 +144,8 @@ class PredictionReport:
     def summary(self) -> str:
         """Terminal summary."""
         parts = [self.prediction.summary()]
+        if self.balance is not None:
+            parts[0] += "\n" + self.balance.summary()
         if self.comparison is not None:
             parts.append(self.comparison.summary())
         if self.sweep is not None:
@@ -306,6 +313,7 @@ def run_prediction(
         gait_summary=gait_summary,
         stability=stability,
         provenance=provenance,
+        balance=energy_balance(robot, traj, pred),
     )
 
 
