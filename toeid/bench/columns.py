@@ -68,10 +68,16 @@ VELOCITY_SCALE = {"rad/s": 1.0, "deg/s": math.pi / 180.0, "rpm": 2.0 * math.pi /
 
 # Base words (unit removed, lower case) that name each quantity.
 _NAMES: dict[str, tuple[str, ...]] = {
-    "time": ("t", "time", "timestamp", "stamp", "times", "elapsed", "sec", "seconds"),
-    "angle": ("theta", "angle", "pos", "position", "q", "joint", "joint_pos", "encoder", "enc"),
-    "velocity": ("speed", "velocity", "vel", "omega", "qd", "dq", "theta_dot", "joint_vel"),
-    "current": ("i", "current", "cur", "amps", "iq", "i_q", "motor_current", "curr"),
+    "time": ("t", "time", "timestamp", "stamp", "times", "elapsed", "sec", "seconds", "zeit"),
+    "angle": (
+        *("theta", "angle", "pos", "position", "q", "joint", "joint_pos", "encoder", "enc"),
+        "winkel",
+    ),
+    "velocity": (
+        *("speed", "velocity", "vel", "omega", "qd", "dq", "theta_dot", "joint_vel"),
+        "geschwindigkeit",
+    ),
+    "current": ("i", "current", "cur", "amps", "iq", "i_q", "motor_current", "curr", "strom"),
     "trial": ("trial", "run", "experiment", "trial_id"),
 }
 

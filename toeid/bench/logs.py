@@ -14,8 +14,7 @@ from __future__ import annotations
 import logging
 import math
 import os
-import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
@@ -28,14 +27,16 @@ from toeid.bench.columns import (
     VELOCITY_SCALE,
     classify_column,
     is_index_column,
-    looks_numeric,
 )
+from toeid.bench.table import LogTable, read_table
+from toeid.bench.timebase import clean_time, resolve_time_unit
+from toeid.bench.trial import BenchTrial, bench_trial, make_trial
 from toeid.errors import DataError, ParameterError
 
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["BenchTrial", "ColumnSpec", "bench_trial", "read_bench_log"]
+__all__ = ["BenchTrial", "ColumnSpec", "bench_trial", "read_bench_log"]  # trial.py re-exported
 
 log = logging.getLogger(__name__)
 
@@ -75,77 +76,6 @@ class ColumnSpec:
             raise ParameterError(f"--counts-per-rev must be > 0, got {self.counts_per_rev}")
         if self.angle_unit == "counts" and self.counts_per_rev is None:
             raise ParameterError("--angle-unit counts needs --counts-per-rev N (counts per rev)")
-
-
-@dataclass(frozen=True)
-class BenchTrial:
-    """One bench trial in SI units, rows in time order.
-
-    Attributes:
-        name: Trial label (file stem, plus the trial id for multi-trial files).
-        t: (N,) time in [s], strictly increasing.
-        current: (N,) motor current in [A] or raw driver units (see ``current_unit``).
-        angle: (N,) joint angle in [rad], or ``None`` when only velocity was logged.
-        velocity: (N,) joint velocity in [rad/s] if a velocity column was used.
-        current_unit: ``A`` or ``raw``.
-        path: Source file.
-        sha256: SHA-256 of the source file.
-        columns: Quantity → the column used (name or ``#index``) and the unit read.
-        dropped_rows: Rows dropped because a used value was missing (NaN).
-        warnings: Warnings raised while reading.
-    """
-
-    name: str
-    t: NDArray[np.float64]
-    current: NDArray[np.float64]
-    angle: NDArray[np.float64] | None
-    velocity: NDArray[np.float64] | None
-    current_unit: Literal["A", "raw"]
-    path: str
-    sha256: str
-    columns: dict[str, str] = field(default_factory=dict)
-    dropped_rows: int = 0
-    warnings: tuple[str, ...] = ()
-
-    @property
-    def duration(self) -> float:
-        """Time span in [s]."""
-        return float(self.t[-1] - self.t[0])
-
-
-def _read_table(path: Path) -> tuple[pd.DataFrame, bool]:
-    """Read a delimited file; return the table and whether it had a header row."""
-    import pandas as pd
-
-    try:
-        with path.open("r", encoding="utf-8", errors="replace") as fh:
-            first = ""
-            for line in fh:
-                if line.strip() and not line.lstrip().startswith("#"):
-                    first = line
-                    break
-    except OSError as err:
-        raise DataError(f"{path}: cannot read ({err.strerror}); check the path") from err
-    if not first:
-        raise DataError(f"{path}: the file is empty; pass a bench log with data rows")
-    sep = max((",", ";", "\t", " "), key=first.count)
-    if first.count(sep) == 0:
-        sep = ","
-    cells = re.split(r"\s+", first.strip()) if sep == " " else first.rstrip("\r\n").split(sep)
-    header = not looks_numeric(cells)
-    try:
-        frame = pd.read_csv(
-            path,
-            sep=r"\s+" if sep == " " else sep,
-            header=0 if header else None,
-            comment="#",
-            skipinitialspace=True,
-            dtype=str,
-            keep_default_na=False,
-        )
-    except (pd.errors.ParserError, UnicodeDecodeError) as err:
-        raise DataError(f"{path}: not a readable delimited table ({err})") from err
-    return frame, header
 
 
 def _pick(
@@ -190,19 +120,21 @@ def _pick(
     return found[0] if found else (None, None)
 
 
-def _numeric(frame: pd.DataFrame, col: str, path: Path, header: bool) -> NDArray[np.float64]:
+def _numeric(table: LogTable, col: str, path: Path) -> NDArray[np.float64]:
     import pandas as pd
 
+    frame = table.frame
     raw = frame[col] if col in frame.columns else frame[frame.columns[int(col)]]
     text = raw.astype(str).str.strip()
+    if table.decimal == ",":
+        text = text.str.replace(",", ".", regex=False)
     values = pd.to_numeric(text.where(text != "", None), errors="coerce")
     bad = values.isna() & (text != "") & ~text.str.lower().isin(("nan", "na", "null", "none"))
     if bad.any():
         row = int(np.flatnonzero(bad.to_numpy())[0])
-        line = row + (2 if header else 1)
         raise DataError(
-            f"{path}: column '{col}' row {row} (line {line}) holds {text.iloc[row]!r}, not a "
-            "number; fix the log or choose another column"
+            f"{path}: column '{col}' row {row} (line {table.line_of(row)}) holds "
+            f"{raw.iloc[row].strip()!r}, not a number; fix the log or choose another column"
         )
     return values.to_numpy(dtype=float)
 
@@ -235,8 +167,10 @@ def read_bench_log(
     p = Path(path)
     if not p.is_file():
         raise DataError(f"{p}: file not found; check the path")
-    frame, header = _read_table(p)
+    table = read_table(p)
+    frame = table.frame
     frame.columns = [str(c) for c in frame.columns]
+    header = table.header
 
     picked: dict[str, tuple[str | None, str | None]] = {}
     for quantity, wanted in (
@@ -266,29 +200,44 @@ def read_bench_log(
             f"{p}: no angle column found; pass --angle-col NAME|INDEX or --velocity-col ({listing})"
         )
 
-    time_unit = spec.time_unit or picked["time"][1] or "s"
     angle_unit = spec.angle_unit or picked["angle"][1] or "rad"
     current_unit = spec.current_unit or picked["current"][1] or "A"
     velocity_unit = picked["velocity"][1] or ("deg/s" if spec.angle_unit == "deg" else "rad/s")
-    if time_unit not in TIME_SCALE:
-        raise DataError(f"{p}: time column unit '{time_unit}' is not a time; pass --time-unit")
+    named_time_unit = spec.time_unit or picked["time"][1]
+    if named_time_unit is not None and named_time_unit not in TIME_SCALE:
+        raise DataError(
+            f"{p}: time column unit '{named_time_unit}' is not a time; pass --time-unit s|ms|us"
+        )
     if angle_unit == "counts" and spec.counts_per_rev is None:
         raise ParameterError(f"{p}: the angle column is in encoder counts; pass --counts-per-rev N")
 
     used = {q: c for q, (c, _) in picked.items() if c is not None}
-    data = {q: _numeric(frame, c, p, header) for q, c in used.items() if q != "trial"}
+    data = {q: _numeric(table, c, p) for q, c in used.items() if q != "trial"}
     n_rows = len(frame)
     keep = np.ones(n_rows, dtype=bool)
     for values in data.values():
         keep &= np.isfinite(values)
     dropped = int(n_rows - keep.sum())
-    notes: list[str] = []
+    notes: list[str] = list(table.notes)
     if dropped:
-        msg = f"{p.name}: dropped {dropped} of {n_rows} rows with a missing value"
-        notes.append(msg)
+        notes.append(f"{p.name}: dropped {dropped} of {n_rows} rows with a missing value")
+
+    trial_ids: NDArray[Any]
+    if "trial" in used:
+        trial_ids = frame[used["trial"]].astype(str).str.strip().to_numpy()
+    else:
+        trial_ids = np.zeros(n_rows, dtype=int)
+    time_raw, trial_ids, time_notes = clean_time(p, data, keep, trial_ids, "trial" in used)
+    notes += time_notes
+    time_unit, time_note = resolve_time_unit(
+        p, named_time_unit, time_raw[keep], _label(used["time"], header)
+    )
+    if time_note:
+        notes.append(time_note)
+    for msg in notes:
         log.info(msg)  # carried into the fit's warnings
 
-    t = data["time"] * TIME_SCALE[time_unit]
+    t = time_raw * TIME_SCALE[time_unit]
     current = data["current"] * CURRENT_SCALE[current_unit]
     angle = None
     if "angle" in data:
@@ -300,11 +249,6 @@ def read_bench_log(
     if "velocity" in data:
         velocity = data["velocity"] * VELOCITY_SCALE.get(velocity_unit, 1.0)
 
-    trial_ids: NDArray[Any]
-    if "trial" in used:
-        trial_ids = frame[used["trial"]].astype(str).str.strip().to_numpy()
-    else:
-        trial_ids = np.zeros(n_rows, dtype=int)
     sha = sha256_file(p)
     column_labels = {
         "time": f"{_label(used['time'], header)} [{time_unit}]",
@@ -320,9 +264,10 @@ def read_bench_log(
     trials: list[BenchTrial] = []
     for tid in dict.fromkeys(trial_ids[keep].tolist()):
         rows = np.flatnonzero(keep & (trial_ids == tid))
-        name = p.stem if "trial" not in used else f"{p.stem}[{tid}]"
+        split = "trial" in used or len(set(trial_ids[keep].tolist())) > 1
+        name = f"{p.stem}[{tid}]" if split else p.stem
         trials.append(
-            _make_trial(
+            make_trial(
                 name=name,
                 rows=rows,
                 t=t,
@@ -335,117 +280,9 @@ def read_bench_log(
                 columns=column_labels,
                 dropped=dropped,
                 notes=tuple(notes),
-                header=header,
+                line_of=table.line_of,
             )
         )
     if not trials:
         raise DataError(f"{p}: no complete rows (every row has a missing value)")
     return trials
-
-
-def _make_trial(
-    *,
-    name: str,
-    rows: NDArray[np.intp],
-    t: NDArray[np.float64],
-    current: NDArray[np.float64],
-    angle: NDArray[np.float64] | None,
-    velocity: NDArray[np.float64] | None,
-    current_unit: Literal["A", "raw"],
-    path: Path | str,
-    sha: str,
-    columns: dict[str, str],
-    dropped: int,
-    notes: tuple[str, ...],
-    header: bool,
-) -> BenchTrial:
-    if rows.size < 3:
-        raise DataError(
-            f"{path}: trial '{name}' has {rows.size} sample(s); a fit needs a log of many "
-            "samples covering several motions"
-        )
-    tt = t[rows]
-    steps = np.diff(tt)
-    if np.any(steps <= 0):
-        k = int(np.flatnonzero(steps <= 0)[0])
-        row = int(rows[k + 1])
-        what = "repeats" if steps[k] == 0 else "goes backwards"
-        raise DataError(
-            f"{path}: time {what} at data row {row} (line {row + (2 if header else 1)}): "
-            f"{tt[k + 1]:.6g} s after {tt[k]:.6g} s; sort the log or split it into trials"
-        )
-    step = float(np.median(steps))
-    if not 1e-6 <= step <= 0.5:
-        note = (
-            f"{Path(path).name}: median time step {step:.3g} s is implausible for a bench log; "
-            "is the time unit right? (pass --time-unit s|ms|us)"
-        )
-        notes = (*notes, note)
-    cur = current[rows]
-    if not np.any(cur != 0):
-        raise DataError(
-            f"{path}: trial '{name}': the current column ({columns['current']}) is zero "
-            "everywhere; is it the right column, or was the driver disabled?"
-        )
-    return BenchTrial(
-        name=name,
-        t=tt,
-        current=cur,
-        angle=None if angle is None else angle[rows],
-        velocity=None if velocity is None else velocity[rows],
-        current_unit=current_unit,
-        path=str(path),
-        sha256=sha,
-        columns=dict(columns),
-        dropped_rows=dropped,
-        warnings=notes,
-    )
-
-
-def bench_trial(
-    name: str,
-    t: NDArray[np.float64],
-    current: NDArray[np.float64],
-    *,
-    angle: NDArray[np.float64] | None = None,
-    velocity: NDArray[np.float64] | None = None,
-    current_unit: Literal["A", "raw"] = "A",
-) -> BenchTrial:
-    """Build a validated trial from arrays already in SI units (no file).
-
-    Args:
-        name: Trial label.
-        t: (N,) strictly increasing time in [s].
-        current: (N,) current in [A] or raw units.
-        angle: (N,) joint angle in [rad].
-        velocity: (N,) joint velocity in [rad/s].
-        current_unit: ``A`` or ``raw``.
-
-    Returns:
-        The trial.
-
-    Raises:
-        DataError: Same checks as :func:`read_bench_log`.
-    """
-    t = np.asarray(t, dtype=float)
-    arrays = [np.asarray(x, dtype=float) for x in (current, angle, velocity) if x is not None]
-    if any(a.shape != t.shape for a in arrays):
-        raise DataError(f"trial '{name}': time, current, angle and velocity differ in length")
-    if angle is None and velocity is None:
-        raise DataError(f"trial '{name}': give an angle or a velocity")
-    columns = {"time": "t [s]", "current": f"current [{current_unit}]"}
-    return _make_trial(
-        name=name,
-        rows=np.arange(t.size),
-        t=t,
-        current=np.asarray(current, dtype=float),
-        angle=None if angle is None else np.asarray(angle, dtype=float),
-        velocity=None if velocity is None else np.asarray(velocity, dtype=float),
-        current_unit=current_unit,
-        path=f"<{name}>",
-        sha="",
-        columns=columns,
-        dropped=0,
-        notes=(),
-        header=True,
-    )

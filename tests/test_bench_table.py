@@ -1,0 +1,71 @@
+"""Log layouts real loggers write: delimiters, decimal commas, preambles, numeric headers."""
+
+import numpy as np
+import pytest
+
+from toeid.bench import ColumnSpec, read_bench_log
+from toeid.bench.table import read_table
+from toeid.errors import DataError
+
+T = 0.002 * np.arange(40)
+Q = np.sin(3.0 * T)
+CUR = 1.0 + np.cos(3.0 * T)
+
+
+def _rows(fmt, sep=","):
+    return [sep.join(fmt % v for v in row) for row in zip(T, Q, CUR, strict=True)]
+
+
+def _check(trial):
+    np.testing.assert_allclose(trial.t, T, atol=1e-9)
+    np.testing.assert_allclose(trial.angle, Q, atol=1e-6)
+    np.testing.assert_allclose(trial.current, CUR, atol=1e-6)
+
+
+def test_semicolons_with_decimal_commas_and_spaces_in_names(tmp_path):
+    lines = ["Zeit [s];Winkel [rad];Strom [A]"] + [r.replace(".", ",") for r in _rows("%.7f", ";")]
+    path = tmp_path / "excel.csv"
+    path.write_text("\n".join(lines))
+    (trial,) = read_bench_log(path)
+    _check(trial)
+    assert any("decimal commas" in w for w in trial.warnings)
+
+
+def test_metadata_lines_before_the_column_names_are_skipped_and_reported(tmp_path):
+    lines = ["Logger v2.3, date 2024-03-01, rate 500 Hz", "Operator;A. B.", ""]
+    lines += ["time,angle,current", *_rows("%.7f")]
+    path = tmp_path / "meta.csv"
+    path.write_text("\n".join(lines))
+    (trial,) = read_bench_log(path)
+    _check(trial)
+    assert any("skipped 2 line(s) before the column names" in w for w in trial.warnings)
+    bad = [*lines[:10], "0.5,oops,1", *lines[10:]]
+    path.write_text("\n".join(bad))
+    with pytest.raises(DataError, match=r"row 6 \(line 11\) holds 'oops'"):
+        read_bench_log(path)
+
+
+def test_tabs_trailing_empty_columns_bom_and_crlf(tmp_path):
+    tab = tmp_path / "tab.tsv"
+    tab.write_text("\n".join(["time\tangle\tcurrent", *_rows("%.7f", "\t")]))
+    _check(read_bench_log(tab)[0])
+    trailing = tmp_path / "trailing.csv"
+    text = "\r\n".join(r + ",," for r in ["time,angle,current", *_rows("%.7f")])
+    trailing.write_bytes(b"\xef\xbb\xbf" + text.encode())
+    table = read_table(trailing)
+    assert list(table.frame.columns) == ["time", "angle", "current"]
+    _check(read_bench_log(trailing)[0])
+
+
+def test_headerless_numeric_first_line_is_data_and_column_number_header_is_not(tmp_path):
+    spec = ColumnSpec(time=0, angle=1, current=2)
+    plain = tmp_path / "plain.csv"
+    plain.write_text("\n".join(_rows("%.7f")))
+    table = read_table(plain)
+    assert not table.header and len(table.frame) == T.size
+    _check(read_bench_log(plain, spec)[0])
+    numbered = tmp_path / "numbered.csv"
+    numbered.write_text("\n".join(["0,1,2", *_rows("%.7f")]))
+    table = read_table(numbered)
+    assert table.header and len(table.frame) == T.size
+    _check(read_bench_log(numbered, spec)[0])
