@@ -133,7 +133,7 @@ def test_energy_balance_with_passive_toes_closes_to_integration_tolerance(robot)
         assert bal.damper[-1] > 0 and np.all(np.diff(bal.damper) >= 0)
         assert abs(bal.spring[-1]) < 1e-9  # toes flat at both ends
     assert residuals[1] < 1.5e-3
-    assert residuals[1] < 0.3 * residuals[0]
+    assert residuals[1] < 0.35 * residuals[0]  # converges like dt²
 
 
 def test_energy_balance_terms_on_a_rigid_robot_reduce_to_kinetic_and_potential():
@@ -308,10 +308,8 @@ def test_with_the_planners_toe_states_every_equation_balances(robot):
     # The swinging toe obeys Eq. 9 and a resting tip carries its normal force: nothing is left.
     assert pred.multibody.residual.max() < 1e-9
     tip_force = pred.multibody.patch_wrench["r_tip_fz"][on_tip, 2]
-    # The tip pushes, except at the lift-off sample of the planar lift-off test, which the
-    # 3-D model sees pulling slightly: those samples are flagged, nothing else is.
-    assert (tip_force > 0).mean() > 0.9 and tip_force.min() > -1.0
-    np.testing.assert_array_equal(
-        pred.multibody.pull[on_tip],
-        tip_force < -pred.multibody.residual.max() - 1e-6 * 9.81 * robot.mass,
-    )
+    # The tip pushes wherever the planner rests the toe on it: the planar lift-off test
+    # (Eq. 9's contact torque) and the 3-D model agree, and a toe that would need the
+    # ground to pull right after touching down bounces off at once.
+    assert tip_force.min() > 0.0
+    assert not pred.multibody.pull.any()

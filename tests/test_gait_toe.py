@@ -77,3 +77,27 @@ def test_toe_on_a_still_pivot_droops_tip_down_by_the_static_sag():
     traj = simulate_toe(model, t, ground, pivot, at)
     sag = -0.1 * 9.81 * 0.038 / 0.6938  # small-angle static droop
     assert traj.qt[-1] == pytest.approx(sag, rel=0.02)
+
+
+def test_toe_bounces_after_heel_strike_do_not_depend_on_the_sample_spacing():
+    # After the heel-strike touch-down the ground would have to pull, so the toe bounces
+    # off at once with its post-impact rate; the lift-offs and touch-downs are physical
+    # instants (Eq. 9 events), the same whatever the planner's step.
+    import dataclasses
+
+    from toeid.gait.params import read_gait_file
+    from toeid.gait.walk import solve_walk
+    from toeid.robot import load_robot
+
+    robot = load_robot()
+    base = dataclasses.replace(read_gait_file(None), steps=2, start_time=0.3, stop_time=0.3)
+    events = {}
+    for dt in (0.004, 0.001):
+        walk = solve_walk(robot, dataclasses.replace(base, dt=dt))
+        events[dt] = [
+            (tt, what) for tt, what in walk.toes["r"].events if what == "toe touches down"
+        ]
+    assert len(events[0.004]) == len(events[0.001]) >= 2  # lands, bounces, lands again
+    np.testing.assert_allclose(
+        [tt for tt, _ in events[0.004]], [tt for tt, _ in events[0.001]], atol=1e-6
+    )

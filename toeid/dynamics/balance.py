@@ -123,7 +123,8 @@ def energy_balance(robot: Any, traj: Trajectory, pred: Prediction) -> EnergyBala
 
     Args:
         robot: The :class:`toeid.robot.Robot` the prediction used.
-        traj: The motion (with the planner's toe states, so touch-downs can be found).
+        traj: The motion; toe touch-downs are found from the jumps of the toe rates and,
+            when known, the planner's toe states (free flight ends by a touch-down).
         pred: Its prediction.
 
     Returns:
@@ -151,12 +152,21 @@ def energy_balance(robot: Any, traj: Trajectory, pred: Prediction) -> EnergyBala
         iq, iv = robot.q_index(j), robot.v_index(j)
         spring += 0.5 * k_toe * ((q[:, iq] - rest) ** 2 - (q[0, iq] - rest) ** 2)
         rate = v[:, iv]
+        # A touch-down shows as a jump of the toe's rate that the accelerations on
+        # either side cannot explain (an acceleration step inside an interval changes
+        # the trapezoid by at most |Δa|·dt/2).
+        dt = np.diff(t)
+        mismatch = np.abs(rate[1:] - rate[:-1] - 0.5 * (a[1:, iv] + a[:-1, iv]) * dt)
+        jumps = mismatch > 10.0 * np.abs(a[1:, iv] - a[:-1, iv]) * dt + 1e-3
         state = traj.toe_state.get(j[0])
-        cuts_damp: dict[int, tuple[float, float, float]] = {}
         if state is not None and len(state) == n:
+            # the planner's free flight ends only by a touch-down
             st = np.asarray(state)
+            jumps |= (st[:-1] == "free") & (st[1:] != "free")
+        cuts_damp: dict[int, tuple[float, float, float]] = {}
+        if jumps.any():
             tip = model.getFrameId(robot.frames[j[0]]["tip"])
-            for k in map(int, np.flatnonzero((st[:-1] == "free") & (st[1:] != "free"))):
+            for k in map(int, np.flatnonzero(jumps)):
                 # touch-down instant: first root of the free side's tip height, to
                 # second order in time from its height, speed and acceleration
                 pin.forwardKinematics(model, data, q[k], v[k], a[k])
@@ -179,9 +189,11 @@ def energy_balance(robot: Any, traj: Trajectory, pred: Prediction) -> EnergyBala
                 impacts.append(Impact(j, tc, float(vm[iv]), float(vp[iv]), loss))
                 loss_cum[k + 1 :] += loss
                 cuts_damp[k] = (tc, c_toe * vm[iv] ** 2, c_toe * vp[iv] ** 2)
-                pm = power[k] + (power[k] - power[k - 1]) / (t[k] - t[k - 1]) * (tc - t[k])
+                pm = power[k]
+                if k > 0 and not jumps[k - 1]:
+                    pm += (power[k] - power[k - 1]) / (t[k] - t[k - 1]) * (tc - t[k])
                 pp = power[k + 1]
-                if k + 2 < n and st[k + 2] == st[k + 1]:
+                if k + 2 < n and not jumps[min(k + 1, n - 2)]:
                     pp = power[k + 1] - (power[k + 2] - power[k + 1]) / (t[k + 2] - t[k + 1]) * (
                         t[k + 1] - tc
                     )

@@ -193,6 +193,7 @@ def simulate_toe(
         # the pivot leaves the ground at the last grounded sample
         tc = float(t[i0 - 1])
         touched = -math.inf
+        short_flight = False
         y: tuple[float, float] | None = None  # None: tip on the ground
         if abs(float(pivot(np.array([tc])).z[0])) > 1e-9:
             # the pivot is not on the ground: the flat toe starts free, at rest
@@ -221,12 +222,16 @@ def simulate_toe(
                 else:
                     t_rel = lo
                 if t_rel <= touched + 1e-12:
-                    # Right after a touch-down the toe would leave at once: keep it on the
-                    # ground until the next sample so the contact cannot chatter in place.
-                    t_rel = hi
-                    if t_rel >= t_end:
-                        tc = t_end
-                        break
+                    # Right after a plastic touch-down the ground would have to pull: the
+                    # toe bounces off at once with its post-impact rate. Only if its last
+                    # flight was vanishingly short (chatter in place) is it kept on the
+                    # ground until the next sample.
+                    t_rel = touched
+                    if short_flight:
+                        t_rel = hi
+                        if t_rel >= t_end:
+                            tc = t_end
+                            break
                 p = one(t_rel)
                 q0, qd0, _ = _tip_contact(model, p)
                 y = (float(q0[0]), float(qd0[0]))
@@ -267,6 +272,7 @@ def simulate_toe(
                         time=tc,
                     )
                 t_stop = float(sol.t[-1])
+                short_flight = t_stop - tc < 1e-9
                 m = (t > tc) & (t <= t_stop)
                 if np.any(m):
                     s = sol.sol(t[m])
