@@ -108,6 +108,27 @@ def test_short_dropout_is_bridged(clips):
     assert any("interpolated" in w for w in track.warnings)
 
 
+@pytest.mark.parametrize("distractors", [False, True])
+def test_marker_hidden_in_the_first_frames_is_found_when_it_appears(clips, distractors):
+    # A finger covers marker 2 for the first 12 frames; with look-alikes on the foot the
+    # first frames already hold two round blobs, so the search must go on while tracking.
+    path, truth = clips(
+        f"late{int(distractors)}", occlusions=((1, 0, 11),), noise=2.0, distractors=distractors
+    )
+    track = track_video(path)
+    assert 12 <= track.frame_index[0] <= 12 + 6  # searched again ~20 times a second
+    err = track.signal - truth["angle_rad"][track.frame_index]
+    assert float(np.sqrt(np.mean(err**2))) < math.radians(0.05)
+    assert any("frame" in w and "left out" in w for w in track.warnings)
+
+
+def test_one_marker_only_is_reported_after_looking_beyond_the_first_frames(clips):
+    path, _ = clips("never", occlusions=((1, 0, 10_000),), noise=2.0)
+    with pytest.raises(TrackingError, match=r"only one (moving )?marker") as info:
+        track_video(path)
+    assert info.value.frame_range[1] > 5
+
+
 def test_long_loss_raises_with_frame_range(clips):
     path, _ = clips("lost", occlusions=((1, 40, 60),), noise=2.0)
     with pytest.raises(TrackingError, match="marker 2 lost from frame 40 to 60") as info:

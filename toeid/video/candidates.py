@@ -18,6 +18,7 @@ from toeid.video.markers import Blob, Centroid, MarkerSpec, find_blobs
 __all__ = [
     "choose_markers",
     "detect_candidates",
+    "fresh_candidates",
     "hint",
     "prune_static",
     "raise_not_found",
@@ -44,6 +45,44 @@ def detect_candidates(
             blobs.append(Blob(b.x + x0, b.y + y0, b.radius, b.extent, b.contrast, b.roundness, pol))
     blobs.sort(key=lambda b: -b.contrast * b.roundness)
     return blobs[:MAX_CANDIDATES]
+
+
+def fresh_candidates(
+    blobs: list[Blob],
+    followers: list[Follower],
+    dropped: list[tuple[float, float, float]],
+    n_frames: int,
+) -> list[Follower]:
+    """Followers for blobs that appeared after tracking began (a marker hidden at first).
+
+    Blobs on a followed marker or on a rejected look-alike are skipped; the new
+    followers count as lost in the ``n_frames`` frames already processed.
+
+    Args:
+        blobs: Candidates detected in the current frame.
+        followers: The candidates already followed.
+        dropped: (x, y, radius) of look-alikes already rejected.
+        n_frames: Frames processed so far.
+
+    Returns:
+        New followers (at most MAX_CANDIDATES in all).
+    """
+    held = [(f.x, f.y, f.radius + f.blur / 2) for f in followers] + dropped
+    out: list[Follower] = []
+    for b in blobs:
+        if len(followers) + len(out) >= MAX_CANDIDATES:
+            break
+        if any(abs(b.x - x) + abs(b.y - y) <= 2 * (b.radius + r) + 2 for x, y, r in held):
+            continue
+        f = Follower(blob=b, x=b.x, y=b.y, radius=b.radius)
+        f.x_lo = f.x_hi = b.x
+        f.y_lo = f.y_hi = b.y
+        f.xs = [np.nan] * n_frames
+        f.ys = [np.nan] * n_frames
+        f.covs = [(np.nan, np.nan, np.nan)] * n_frames
+        out.append(f)
+        held.append((b.x, b.y, b.radius))
+    return out
 
 
 def hint(spec: MarkerSpec) -> str:

@@ -140,7 +140,10 @@ class Follower:
         r_eff = self.radius + self.blur / 2
         bw, bh = bounds[2] - bounds[0], bounds[3] - bounds[1]
         m = max(6 * self.radius, 0.3 * min(bw, bh)) * min(1 + self.missed, 3)
-        box = (self.x_lo - m, self.y_lo - m, self.x_hi + m, self.y_hi + m)
+        if math.isfinite(self.x_lo):
+            box = (self.x_lo - m, self.y_lo - m, self.x_hi + m, self.y_hi + m)
+        else:  # never located yet: around where it was detected
+            box = (self.x - m, self.y - m, self.x + m, self.y + m)
         return self._search(gray, bgr, hsv, bounds, box, px, py, r_eff, False, taken)
 
     def _search(

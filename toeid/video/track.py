@@ -24,6 +24,7 @@ from toeid.errors import ParameterError, VideoError
 from toeid.video.candidates import (
     choose_markers,
     detect_candidates,
+    fresh_candidates,
     hint,
     prune_static,
     raise_not_found,
@@ -31,7 +32,7 @@ from toeid.video.candidates import (
 )
 from toeid.video.decode import TimeBase, build_timebase, iter_frames
 from toeid.video.follow import Follower
-from toeid.video.markers import parse_marker
+from toeid.video.markers import Blob, parse_marker
 from toeid.video.signal import bridge_gaps, estimate_blur, find_duplicates, marker_signal
 
 if TYPE_CHECKING:
@@ -40,6 +41,9 @@ if TYPE_CHECKING:
 __all__ = ["MarkerTrack", "TimeBase", "track_video"]
 
 log = logging.getLogger(__name__)
+
+#: How long into the clip the markers are looked for before giving up [s].
+DETECT_S = 4.0
 
 
 @dataclass(frozen=True)
@@ -198,6 +202,10 @@ def track_video(
     dropped: list[tuple[float, float, float]] = []
     detect_tries = 0
     first_index = 0
+    best_blobs: list[Blob] = []
+    best_frame = 0
+    late_start: tuple[int, float] | None = None
+    redetect_every = 8
     for info, fr in iter_frames(p, color=color):
         n_decoded = fr.index + 1
         if fr.index == 0:
@@ -205,6 +213,7 @@ def track_video(
             rate = info.nominal_fps or 30.0
             scale = rate / fps if fps is not None else 1.0
             expected = info.container_frames
+            redetect_every = max(2, round((fps or rate) / 20))
             if expected and end is not None and rate:
                 expected = min(expected, int(end * (fps or rate)) + 1)
         t_frame = (
@@ -218,14 +227,32 @@ def track_video(
             n_decoded -= 1
             break
         if not followers:
+            # A marker may be hidden at first (a finger holding the toe): keep looking, in
+            # every frame at first, then ~20 times a second, for up to DETECT_S of clip.
+            detect_tries += 1
+            rate_now = info.nominal_fps or 30.0
+            if detect_tries > 5 and detect_tries % max(1, round(rate_now / 20)):
+                continue
             blobs = detect_candidates(fr.gray, fr.bgr, spec, bounds)
             if len(blobs) < markers:
-                detect_tries += 1
-                if detect_tries >= 5 or fr.index > 4 * (info.nominal_fps or 30):
-                    raise_not_found(blobs, markers, fr.index, spec)
+                if len(blobs) >= len(best_blobs):
+                    best_blobs, best_frame = blobs, fr.index
+                if fr.index > DETECT_S * rate_now:
+                    raise_not_found(best_blobs, markers, fr.index, spec)
                 continue
             followers = [Follower(blob=b, x=b.x, y=b.y, radius=b.radius) for b in blobs]
             first_index = fr.index
+            if detect_tries > 1:
+                late_start = (fr.index, t_frame)
+        elif (
+            not locked
+            and len(kept_idx) % redetect_every == 0
+            and fr.index <= DETECT_S * (info.nominal_fps or 30.0)
+            and sum(f.motion() > 3.0 for f in followers) < markers
+        ):
+            # Fewer markers move than needed: one may have been hidden until now.
+            blobs = detect_candidates(fr.gray, fr.bgr, spec, bounds)
+            followers += fresh_candidates(blobs, followers, dropped, len(kept_idx))
         step_all(followers, fr.gray, fr.bgr, spec.hsv, bounds, dropped)
         kept_idx.append(fr.index)
         kept_pts.append(fr.time)
@@ -239,6 +266,8 @@ def track_video(
             progress(n_decoded, expected)
     if info is None:
         raise VideoError(f"{str(p)!r} has no decodable frames; record or export the clip again")
+    if not followers and detect_tries:
+        raise_not_found(best_blobs, markers, max(n_decoded - 1, best_frame), spec)
     if not kept_idx:
         raise VideoError(
             f"no frames of {str(p)!r} fall between --start {start} and --end {end}; "
@@ -247,6 +276,12 @@ def track_video(
     if progress is not None:
         progress(n_decoded, max(expected, n_decoded))
     chosen, warns = choose_markers(followers, markers, spec, first_index)
+    if late_start is not None:
+        warns.insert(
+            0,
+            f"{'markers' if markers > 1 else 'marker'} first seen in frame {late_start[0]} "
+            f"({late_start[1]:.3f} s); the frames before are left out",
+        )
     pos = np.stack([np.stack([np.asarray(f.xs), np.asarray(f.ys)], axis=1) for f in chosen], axis=1)
     idx = np.asarray(kept_idx, dtype=np.int64)
     # A repeated frame while the markers move is a duplicate the camera inserted.
