@@ -129,12 +129,25 @@ def test_one_marker_only_is_reported_after_looking_beyond_the_first_frames(clips
     assert info.value.frame_range[1] > 5
 
 
+def test_long_loss_at_the_release_cuts_only_the_start(clips):
+    # A finger leaves marker 2 hidden for 9 frames around the release (frame 18).
+    path, truth = clips("finger", occlusions=((1, 14, 22),), noise=2.0)
+    track = track_video(path)
+    assert track.frame_index[0] == 23
+    err = track.signal - truth["angle_rad"][track.frame_index]
+    assert float(np.sqrt(np.mean(err**2))) < math.radians(0.05)
+    assert any("lost from frame 14 to 22 near the start" in w for w in track.warnings)
+
+
 def test_long_loss_raises_with_frame_range(clips):
     path, _ = clips("lost", occlusions=((1, 40, 60),), noise=2.0)
     with pytest.raises(TrackingError, match="marker 2 lost from frame 40 to 60") as info:
         track_video(path)
     assert info.value.frame_range == (40, 60)
     assert "--roi" in str(info.value)
+    # Concrete times to cut at: the last frame before the loss, the first after it.
+    t = 1 / 120.0
+    assert f"--end {39 * t:.3f}" in str(info.value) and f"--start {61 * t:.3f}" in str(info.value)
 
 
 def test_one_marker_angle_about_pivot_and_displacement(clips):

@@ -30,7 +30,8 @@ def bridge_gaps(
     """Fill short dropouts by a cubic through two samples each side; fail on long ones.
 
     Losses at the very start or end of the track are trimmed rather than
-    extrapolated.
+    extrapolated, and so is everything up to a long loss in the first third of the
+    track (a finger on the toe at the release), with a warning.
 
     Args:
         positions: (N, M, 2) centroids [px], NaN where lost.
@@ -48,7 +49,7 @@ def bridge_gaps(
     """
     pos = positions.copy()
     n = pos.shape[0]
-    lost_any = np.isnan(pos).any(axis=(1, 2))
+    lost_any: NDArray[np.bool_] = np.isnan(pos).any(axis=(1, 2))
     good = np.flatnonzero(~lost_any)
     if good.size < max(8, n // 2):
         raise TrackingError(
@@ -62,6 +63,23 @@ def bridge_gaps(
             f"markers not found in the first {sl.start} and last {n - sl.stop} frame(s); "
             "those frames are left out"
         )
+    # A long loss early on (a finger on the toe at the release) only cuts the start.
+    early = [
+        (m, a, b)
+        for m in range(pos.shape[1])
+        for a, b in _runs(np.isnan(pos[sl, m, 0]))
+        if b - a + 1 > max_gap and sl.start + b < n // 3
+    ]
+    if early:
+        m, a, b = max(early, key=lambda r: r[2])
+        a, b = a + sl.start, b + sl.start
+        resume = b + 1 + int(np.argmax(~lost_any[b + 1 :]))
+        warns.append(
+            f"marker {m + 1} lost from frame {int(frames[a])} to {int(frames[b])} near the start; "
+            f"using the frames from {int(frames[resume])} ({t[resume]:.3f} s) on, pass --start "
+            "to choose"
+        )
+        sl = slice(resume, sl.stop)
     bridged = np.zeros(n, dtype=bool)
     for m in range(pos.shape[1]):
         lost = np.isnan(pos[:, m, 0])
@@ -72,7 +90,9 @@ def bridge_gaps(
                 dur = float(t[min(b + 1, n - 1)] - t[max(a - 1, 0)])
                 raise TrackingError(
                     f"marker {m + 1} lost from frame {int(frames[a])} to {int(frames[b])} "
-                    f"({dur:.2f} s, more than {max_gap} frames); {hint}",
+                    f"({t[a]:.3f}–{t[b]:.3f} s: {dur:.2f} s, more than {max_gap} frames); "
+                    f"{hint} (e.g. --end {t[max(a - 1, 0)]:.3f} or --start "
+                    f"{t[min(b + 1, n - 1)]:.3f})",
                     frame_range=(int(frames[a]), int(frames[b])),
                 )
             ok = ~np.isnan(pos[:, m, 0])
