@@ -49,7 +49,7 @@ def bridge_gaps(
     """
     pos = positions.copy()
     n = pos.shape[0]
-    lost_any: NDArray[np.bool_] = np.isnan(pos).any(axis=(1, 2))
+    lost_any = np.asarray(np.isnan(pos).any(axis=(1, 2)), dtype=bool)
     good = np.flatnonzero(~lost_any)
     if good.size < max(8, n // 2):
         raise TrackingError(
