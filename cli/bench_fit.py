@@ -91,6 +91,10 @@ def bench_fit(
     plot: Annotated[
         Path | None, typer.Option("--plot", help="Folder for current and parameter plots.")
     ] = None,
+    force: Annotated[
+        bool,
+        typer.Option("--force", help="Write the joint even when J, C, B are not identifiable."),
+    ] = False,
 ) -> None:
     """Fit I = J·θ̈ + C·θ̇ + B·sgn(θ̇) (Eq. 12) to bench logs and write transmission.yaml."""
     import toeid
@@ -151,9 +155,10 @@ def bench_fit(
             "ki": ki,
         },
     }
-    merge_transmission(output, fit, provenance=provenance)  # validate before any output
+    # Validate (and refuse an unidentified fit) before any output.
+    merge_transmission(output, fit, provenance=provenance, force=force)
     plots = plot_transmission_fit(plot, fit, trials, options) if plot is not None else []
-    write_transmission_file(output, fit, provenance=provenance)
+    write_transmission_file(output, fit, provenance=provenance, force=force)
     typer.echo(fit.summary())
     typer.echo(f"wrote {output} (joint '{joint}')")
     for p in plots:

@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 
 from toeid.bench.diagnostics import fit_warnings
 from toeid.bench.logs import BenchTrial
-from toeid.bench.lsq import Part, correlations, lag1, part_of, solve_parts
+from toeid.bench.lsq import Part, Solution, correlations, lag1, part_of, solve_parts
 from toeid.bench.results import (
     ParameterSpread,
     SensitivityRow,
@@ -43,6 +43,12 @@ __all__ = ["FitOptions", "fit_transmission"]
 log = logging.getLogger(__name__)
 
 CUTOFF_FACTORS = (0.5, 0.7, 1.4, 2.0)
+# An angle whose whole span is at most this many of its smallest steps is jitter.
+JITTER_STEPS = 10
+# Beyond these the fit is not written (see TransmissionFit.problems).
+NRMSE_FAIL = 0.9
+J_RELATIVE_SD_FAIL = 0.5
+CONDITION_FAIL = 1e4
 DEAD_ZONE_FACTORS = (0.0, 0.5, 2.0, 4.0)
 
 
@@ -128,6 +134,15 @@ def _check_motion(trial: BenchTrial) -> None:
             raise DataError(
                 f"trial '{trial.name}' ({trial.path}): no motion, the angle "
                 f"({trial.columns.get('angle')}) is constant; is it the right column?"
+            )
+        steps = np.abs(np.diff(trial.angle))
+        resolution = float(np.min(steps[steps > 0]))
+        if span <= JITTER_STEPS * resolution:
+            raise DataError(
+                f"trial '{trial.name}' ({trial.path}): no motion, the angle "
+                f"({trial.columns.get('angle')}) only jitters over {span / resolution:.0f} "
+                f"encoder step(s) ({span:.3g} rad); that joint does not move: choose the "
+                "angle column of the joint that moves"
             )
     elif trial.velocity is not None and not np.any(trial.velocity != 0):
         raise DataError(f"trial '{trial.name}' ({trial.path}): no motion, velocity is zero")
@@ -289,6 +304,7 @@ def fit_transmission(
         warnings += [w for w in trial.warnings if w not in warnings]
     for w in warnings:
         log.info(w)  # also in the result and its summary; logged for library callers
+    problems = _problems(trials, pooled, pooled_params, correlation)
 
     return TransmissionFit(
         joint=joint,
@@ -313,7 +329,41 @@ def fit_transmission(
         dead_zone_auto=opts.dead_zone is None,
         kept=kept,
         warnings=tuple(warnings),
+        problems=tuple(problems),
     )
+
+
+def _problems(
+    trials: Sequence[BenchTrial],
+    pooled: Solution,
+    params: dict[str, float],
+    correlation: dict[str, float],
+) -> list[str]:
+    """Reasons the pooled fit identifies nothing trustworthy (then it is not written)."""
+    out: list[str] = []
+    if pooled.nrmse > NRMSE_FAIL:
+        cols = trials[0].columns
+        motion = cols.get("angle") or cols.get("velocity")
+        out.append(
+            f"the model explains almost none of the current (pooled NRMSE "
+            f"{100 * pooled.nrmse:.1f} %): is the current column ({cols.get('current')}) the "
+            f"current of the joint whose motion is {motion}?"
+        )
+    j, sd_j = params["J"], float(pooled.sd[0])
+    if j <= 0 or sd_j > J_RELATIVE_SD_FAIL * abs(j):
+        out.append(
+            f"J is not identifiable from these logs (J = {j:.3g} ± {sd_j:.2g}, covariance "
+            "sd): the motion has too little acceleration that speed does not explain "
+            "(constant-speed or constant-acceleration moves); log sine sweeps or speed steps"
+        )
+    if pooled.condition > CONDITION_FAIL:
+        pair, r = max(correlation.items(), key=lambda kv: abs(kv[1]))
+        out.append(
+            f"the regressor columns are nearly collinear (condition number "
+            f"{pooled.condition:.3g}, {pair} correlation {r:+.4f}): the motion cannot tell "
+            "these parameters apart; log a wider range of speeds and accelerations"
+        )
+    return out
 
 
 def _sensitivity(

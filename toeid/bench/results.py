@@ -155,6 +155,8 @@ class TransmissionFit:
         dead_zone_auto: Whether the dead zone was chosen automatically.
         kept: Fraction of samples kept over all trials.
         warnings: Warnings about the data or the fit.
+        problems: Why the fit identifies nothing trustworthy (empty when it does); a
+            fit with problems is not written unless forced.
     """
 
     joint: str
@@ -179,6 +181,7 @@ class TransmissionFit:
     dead_zone_auto: bool
     kept: float
     warnings: tuple[str, ...] = ()
+    problems: tuple[str, ...] = ()
 
     def _units(self) -> dict[str, str]:
         u = "raw" if self.current_unit == "raw" else "A"
@@ -262,6 +265,7 @@ class TransmissionFit:
             ),
         ]
         lines += [f"warning: {w}" for w in self.warnings]
+        lines += [f"not identified: {w}" for w in self.problems]
         return "\n".join(lines)
 
     def to_joint(self) -> JointTransmission:
@@ -334,7 +338,7 @@ class TransmissionFit:
             spread=_finite(spread),
             fit=_finite(fit),
             sensitivity=_finite(sensitivity),
-            warnings=list(self.warnings),
+            warnings=[*self.warnings, *(f"not identified: {w}" for w in self.problems)],
         )
 
 

@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from toeid.bench.results import TransmissionFit
-from toeid.errors import ParameterError
+from toeid.errors import IdentificationError, ParameterError
 from toeid.io import dump_yaml, write_yaml
 from toeid.params.transmission import (
     TRANSMISSION_SCHEMA,
@@ -25,6 +25,7 @@ def merge_transmission(
     fit: TransmissionFit,
     *,
     provenance: dict[str, Any] | None = None,
+    force: bool = False,
 ) -> TransmissionFile:
     """The content ``path`` will hold once ``fit``'s joint is added or replaced.
 
@@ -32,14 +33,23 @@ def merge_transmission(
         path: An existing ``transmission.yaml`` (its other joints are kept) or a new file.
         fit: The joint's fit.
         provenance: Input files, options and version for this joint.
+        force: Merge even a fit that identifies nothing trustworthy
+            (``fit.problems``); its problems are then kept in the entry's warnings.
 
     Returns:
         The validated new content.
 
     Raises:
+        IdentificationError: ``fit.problems`` is not empty and ``force`` is not set.
         ParameterError: The existing file is not a valid transmission file (it is
             then left untouched; pass another ``-o``).
     """
+    if fit.problems and not force:
+        raise IdentificationError(
+            f"joint '{fit.joint}' not written: {fit.problems[0]}"
+            + (f" (and {len(fit.problems) - 1} more problem(s))" if len(fit.problems) > 1 else "")
+            + " (pass --force to write it anyway)"
+        )
     p = Path(path)
     joints: dict[str, JointTransmission] = {}
     file_prov: dict[str, Any] = {}
@@ -77,6 +87,7 @@ def write_transmission_file(
     fit: TransmissionFit,
     *,
     provenance: dict[str, Any] | None = None,
+    force: bool = False,
 ) -> Path:
     """Add or replace ``fit``'s joint in ``path`` (schema ``toeid/transmission/1``).
 
@@ -87,11 +98,12 @@ def write_transmission_file(
         path: Destination; created if missing, other joints kept if present.
         fit: The joint's fit.
         provenance: Input files, options and version for this joint.
+        force: Write even a fit with ``problems`` (see :func:`merge_transmission`).
 
     Returns:
         The destination path.
     """
-    content = merge_transmission(path, fit, provenance=provenance)
+    content = merge_transmission(path, fit, provenance=provenance, force=force)
     return write_yaml(
         path,
         {"schema": TRANSMISSION_SCHEMA, "joints": content.joints, "provenance": content.provenance},
