@@ -348,3 +348,10 @@ def test_batch_solve_equals_the_per_sample_solve(robot, walk, split):
         )
         assert batch.method[i] == one.method
         assert batch.residual[i] == pytest.approx(one.residual, rel=1e-6, abs=1e-9)
+        # the toes carry −K(q − q0) − C·q̇ (PassiveJoint.torque) in both paths
+        expect = [
+            p.torque(walk.q[i, iq], walk.v[i, iv])
+            for p, iq, iv in zip(dyn.passive, dyn.passive_q, dyn.passive_v, strict=True)
+        ]
+        np.testing.assert_allclose(one.tau_passive, expect, rtol=1e-14, atol=1e-15)
+        np.testing.assert_allclose(batch.tau_passive[i], expect, rtol=1e-14, atol=1e-15)

@@ -120,6 +120,10 @@ class FootContacts:
             ) from None
 
 
+_EYE6 = np.eye(6)
+_EYE6.flags.writeable = False
+
+
 def wrench_basis(kind: PatchKind, rotation: NDArray[np.float64]) -> NDArray[np.float64]:
     """Basis S (6 × k) mapping a patch's unknowns λ to its world-axes wrench [F; M].
 
@@ -133,7 +137,7 @@ def wrench_basis(kind: PatchKind, rotation: NDArray[np.float64]) -> NDArray[np.f
         the world vertical force for a point.
     """
     if kind == "surface":
-        return np.eye(6)
+        return _EYE6
     if kind == "line":
         basis = np.zeros((6, 5))
         basis[:3, :3] = np.eye(3)

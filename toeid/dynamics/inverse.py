@@ -154,6 +154,9 @@ class ContactDynamics:
         self.act_v = np.array([self._v_index(n) for n in self.actuated], dtype=int)
         self.passive_v = np.array([self._v_index(p.name) for p in self.passive], dtype=int)
         self.passive_q = np.array([self._q_index(p.name) for p in self.passive], dtype=int)
+        self._passive_k = np.array([p.stiffness for p in self.passive], dtype=float)
+        self._passive_c = np.array([p.damping for p in self.passive], dtype=float)
+        self._passive_q0 = np.array([p.rest_angle for p in self.passive], dtype=float)
         self._frame_ids: dict[str, int] = {}
         for foot in self.feet.values():
             for patches in foot.states.values():
@@ -240,14 +243,11 @@ class ContactDynamics:
         b = np.array(pin.rnea(model, data, q, v, a))
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
-        tau_p = np.array(
-            [
-                p.torque(q[iq], v[iv])
-                for p, iq, iv in zip(self.passive, self.passive_q, self.passive_v, strict=True)
-            ],
-            dtype=float,
+        # τ_p = −K·(q − q0) − C·q̇ of every passive joint (PassiveJoint.torque, vectorised)
+        tau_p = -self._passive_k * (q[self.passive_q] - self._passive_q0) - (
+            self._passive_c * v[self.passive_v]
         )
-        rhs = b.copy()
+        rhs = b
         if len(self.passive):
             rhs[self.passive_v] -= tau_p
         active = self._active(contact)
@@ -321,14 +321,15 @@ class ContactDynamics:
     @staticmethod
     def _min_norm(a_mat: NDArray[np.float64], b_vec: NDArray[np.float64]) -> NDArray[np.float64]:
         """Minimum-norm solution A⁺·b of an underdetermined system (Eq. 11, k = 0)."""
-        try:
-            gram = a_mat @ a_mat.T
-            y = np.linalg.solve(gram, b_vec)
+        from scipy.linalg.lapack import dposv
+
+        # A·Aᵀ is symmetric positive definite when A has full row rank: one Cholesky
+        # solve (LAPACK dposv, a few µs) instead of a general solve plus checks.
+        _, y, info = dposv(a_mat @ a_mat.T, b_vec)
+        if info == 0:
             x = a_mat.T @ y
             if np.abs(a_mat @ x - b_vec).max() <= 1e-9 * max(1.0, np.abs(b_vec).max()):
                 return np.asarray(x)
-        except np.linalg.LinAlgError:
-            pass
         return np.asarray(np.linalg.pinv(a_mat) @ b_vec)
 
     def _check(
@@ -337,7 +338,7 @@ class ContactDynamics:
         pull = cop = fric = False
         ftol = self.force_tol
         for c in active:
-            fx, fy, fz, mx, my, _ = (float(x) for x in wrenches[c.patch.name])
+            fx, fy, fz, mx, my, _ = wrenches[c.patch.name].tolist()
             if fz < -ftol:
                 pull = True
             if c.patch.kind == "point":
