@@ -65,8 +65,18 @@ def find_release(t: FloatArray, x: FloatArray) -> Release:
     # The frequency from the fastest motion on: a hold before it is a step whose
     # low-frequency content can outweigh a strongly damped swing. Changes over 10 ms
     # rather than one frame keep sensor noise at high frame rates from being "fastest".
+    # Noise sd of one sample from the differences (robust to the swing itself).
+    noise1 = float(np.median(np.abs(np.diff(x)))) / (0.6745 * math.sqrt(2))
     lag = max(1, round(fs / 100))
-    i_peak = int(np.argmax(np.abs(x[lag:] - x[:-lag])))
+    raw = np.abs(x[lag:] - x[:-lag])
+    # In heavy noise (or heavy damping: a short swing) single samples are not enough:
+    # the release is also a step of the mean from the hold to the rest level, so use
+    # the change of a 25 ms average when noise could mimic the raw 10 ms change.
+    if float(raw.max()) < 8 * noise1:
+        lag = max(1, round(fs / 40))
+        avg = _moving_average(x, lag)
+        raw = np.abs(avg[lag:] - avg[:-lag])
+    i_peak = int(np.argmax(raw))
     per = early_period(t, x, i_peak) * fs  # samples per period
     # Change over 1/8 period of the smoothed signal: the first swing moves ~0.7 A in that
     # time while the noise of a smoothed difference stays far below.
