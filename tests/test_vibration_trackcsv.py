@@ -109,3 +109,18 @@ def test_missing_and_binary_files(tmp_path):
     path.write_bytes(b"\x00\x00\x00\x18ftypmp42" + bytes(100))
     with pytest.raises(DataError, match="not a text file"):
         read_track_csv(path)
+
+
+def test_kinovea_time_without_a_unit_is_read_as_milliseconds_and_said(tmp_path):
+    # Kinovea's trajectory export: a title block, 'Time;X;Y', integer milliseconds.
+    t, theta = _signal()
+    lines = ["Key frames", "", "Trajectory 1", "Time;X;Y"]
+    for a, b in zip(t, theta, strict=True):
+        x, y = 300 + 150 * math.cos(b), 200 - 150 * math.sin(b)
+        lines.append(f"{a * 1000:.0f};{x:.2f};{y:.2f}".replace(".", ","))
+    path = tmp_path / "kinovea.csv"
+    path.write_text("\n".join(lines), encoding="utf-8")
+    series = read_track_csv(path)
+    assert series.t[-1] == pytest.approx(t[-1], abs=1e-3)
+    assert series.source["time_unit"] == "ms"
+    assert any("read as milliseconds" in w for w in series.warnings)

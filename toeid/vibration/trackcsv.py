@@ -225,6 +225,15 @@ def read_track_csv(
     t = data[:, i_time] * scale
     keep = np.isfinite(t)
     data, t = data[keep], t[keep]
+    steps = np.diff(t)
+    if not t_unit and steps.size and float(np.median(steps)) >= 0.5:
+        # No camera films a vibration at 2 frames/s: these are milliseconds (Kinovea).
+        t, t_unit = t * 1e-3, "ms"
+        warnings.append(
+            f"time column '{header[i_time]}' has no unit and steps of "
+            f"{float(np.median(steps)):.4g}; read as milliseconds, put the unit in the header "
+            "(e.g. 'Time (ms)') if that is wrong"
+        )
     if t.size < 20:
         raise DataError(f"{p}: only {t.size} rows with a time; a free decay needs at least 20")
     if np.any(np.diff(t) <= 0):
