@@ -67,3 +67,29 @@ def test_viscous_decay_is_diagnosed_viscous(seed):
     delta = 2 * math.pi * 0.0181 / math.sqrt(1 - 0.0181**2)
     assert ident.diagnosis.slope == pytest.approx(1 - math.exp(-delta), abs=0.03)
     assert len(ident.to_toe_yaml()["cycles"]) == ident.diagnosis.amplitude.size
+
+
+def test_coulomb_decay_is_used_until_the_joint_sticks():
+    # Dry friction F/K = 0.3°: 1.2° lost per cycle from 10°, the toe sticks after ~8 cycles.
+    # The viscous fit's residuals (model error, ~0.4°) must not end the decay early.
+    import math
+
+    from toeid.vibration import identify_toe
+    from toeid.vibration.damping import coulomb_decay
+
+    fs, wn, c, noise = 240.0, 60.3324, math.radians(0.3), math.radians(0.05)
+    t = np.arange(0.0, 4.0, 1 / fs)
+    t0 = 0.5 + 0.3 / fs
+    clean = coulomb_decay(
+        t, theta_eq=0.05, x0=math.radians(10), t0=t0, omega_n=wn, zeta=0.0, friction=c
+    )
+    clean[t < t0] = 0.05 + math.radians(10)
+    stuck = float(t[np.flatnonzero(np.abs(np.diff(clean)) > 1e-12)[-1] + 1])
+    x = clean + np.random.default_rng(1).normal(0.0, noise, t.size)
+    ident = identify_toe(t, x, inertia=1.906e-4)
+    assert ident.method == "nls-coulomb-viscous"
+    assert stuck - 0.01 < ident.t_end < stuck + 2 * math.pi / wn
+    assert ident.coulomb is not None
+    assert abs(ident.coulomb.residual_sd / noise - 1) < 0.15
+    assert abs(ident.coulomb.friction - c) < 3 * ident.coulomb.sd["friction"]
+    assert abs(ident.omega_n - wn) < 3 * ident.omega_n_sd

@@ -533,6 +533,7 @@ def identify_toe(
         )
         if cut is not None and cut - lo >= 20:
             hi, disturbed_at = cut, float(t_all[cut])
+    hi_free = hi  # the end of the free decay before it sinks into the noise
     fit = fit_free_decay(t_all[lo:hi], x_all[lo:hi])
     period = 2 * math.pi / fit.omega_d
     extrema = find_extrema(t_all[lo:hi], x_all[lo:hi] - fit.theta_eq, period=period)
@@ -596,6 +597,12 @@ def identify_toe(
             diagnosis,
             from_rest=bool(release and release.held),
         )
+        if end is None and hi < hi_free and coulomb.residual_sd < 0.8 * fit.residual_sd:
+            # The viscous fit's residuals hold the model error of a dry-friction decay,
+            # so "sunk into the noise" came too early: look again with the Coulomb noise.
+            hi, extrema, diagnosis, coulomb = _extend_coulomb(
+                t_all, x_all, lo, hi, hi_free, fit, extrema, diagnosis, coulomb, release
+            )
         omega_n, zeta = coulomb.omega_n, coulomb.zeta
         omega_n_sd, zeta_sd = coulomb.sd["omega_n"], coulomb.sd["zeta"]
         cov_zw = 0.0
@@ -715,3 +722,44 @@ def _fit_coulomb(
         zeta=delta / math.sqrt(4 * math.pi**2 + delta**2),
         friction=max(intercept / 4.0, 0.0),
     )
+
+
+def _extend_coulomb(
+    t: FloatArray,
+    x: FloatArray,
+    lo: int,
+    hi: int,
+    hi_free: int,
+    fit: DecayFit,
+    extrema: Extrema,
+    diagnosis: DampingDiagnosis,
+    coulomb: CoulombFit,
+    release: Release | None,
+) -> tuple[int, Extrema, DampingDiagnosis, CoulombFit]:
+    """Move the decay's end to where the Coulomb model says the joint sticks.
+
+    The viscous fit's residuals hold the model error of a dry-friction decay, so its
+    noise estimate ends the decay too early; the last swings are the ones that tell
+    dry friction from viscous damping. The joint sticks off its rest angle (within F/K),
+    so "the swing sinks below the noise" is no test either: the model's own stop is.
+
+    Returns the new (end index, extrema, diagnosis, Coulomb fit), or the old ones when
+    the longer segment does not hold more amplitude-dependent cycles.
+    """
+    period = 2 * math.pi / coulomb.omega_n
+    model = coulomb.evaluate(t[lo:hi_free])
+    moving = np.flatnonzero(np.abs(np.diff(model)) > 1e-9 * max(abs(coulomb.x0), 1e-300))
+    if moving.size == 0:
+        return hi, extrema, diagnosis, coulomb
+    t_stop = float(t[lo + int(moving[-1]) + 1]) + 0.5 * period
+    new_hi = min(int(np.searchsorted(t, t_stop, side="right")), hi_free)
+    if new_hi <= hi + 2:
+        return hi, extrema, diagnosis, coulomb
+    ext = find_extrema(t[lo:new_hi], x[lo:new_hi] - coulomb.theta_eq, period=period)
+    diag = diagnose_damping(ext, min_amplitude=3.0 * coulomb.residual_sd)
+    if not diag.amplitude_dependent or diag.amplitude.size <= diagnosis.amplitude.size:
+        return hi, extrema, diagnosis, coulomb
+    longer = _fit_coulomb(
+        t[lo:new_hi], x[lo:new_hi], fit, ext, diag, from_rest=bool(release and release.held)
+    )
+    return new_hi, ext, diag, longer
