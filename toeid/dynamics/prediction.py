@@ -265,6 +265,12 @@ class Prediction:
             f"{feas['pull_samples']}, CoP outside {feas['cop_outside_samples']}, friction "
             f"{feas['friction_samples']}){zmp_txt}"
         )
+        if feas["infeasible_samples"] and self.ds_split != "qp":
+            lines.append(
+                f"  the {self.ds_split} split is not constrained to be physical in double "
+                "support; --ds-split qp keeps every contact unilateral, in its friction cone "
+                "and its CoP inside"
+            )
         if "stable" in feas:
             lines.append(
                 f"ZMP stability: {'stable' if feas['stable'] else 'UNSTABLE'} "
