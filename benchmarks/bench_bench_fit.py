@@ -8,19 +8,31 @@ Prints two tables: (1) wall time and peak traced memory of `fit_transmission` on
 (2) accuracy of J, C, B against the current noise level (5 trials of 20 s at 1 kHz,
 14-bit encoder, 0.1 ms timestamp jitter, Table III parameters), as the error of the
 pooled fit and the trial-to-trial consistency; (3) a logger mixing 10 and 12 ms steps,
-fitted with its real timestamps and, for comparison, as if it sampled at a fixed rate.
+fitted with its real timestamps and, for comparison, as if it sampled at a fixed rate;
+(4) when the real DC-motor logs are present (../shared/data/real/dc_motor or
+$TOEID_REAL_DATA/dc_motor), pooled J, C, B and their consistency over cut-offs, with
+least squares and with instrumental variables.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import resource
 import time
 import tracemalloc
+from pathlib import Path
 
 import numpy as np
 
-from toeid.bench import FitOptions, bench_trial, fit_transmission, make_bench_trial, sample_times
+from toeid.bench import (
+    FitOptions,
+    bench_trial,
+    fit_transmission,
+    make_bench_trial,
+    read_bench_log,
+    sample_times,
+)
 
 TRUTH = {"J": 0.787, "C": 5.375, "B": 2.852}
 
@@ -79,6 +91,7 @@ def main() -> None:
         ("pooled + per trial + LOTO", FitOptions(sensitivity=False)),
         ("... + sensitivity table (default)", FitOptions()),
         ("... savgol filter", FitOptions(filter="savgol")),
+        ("... least squares (--estimator ols)", FitOptions(estimator="ols")),
     ):
         seconds, cpu, peak = _timed(trials, options, args.repeats)
         print(f"{label:<34}{seconds:>22.3f}{cpu:>9.3f}{peak:>19.1f}")
@@ -110,6 +123,31 @@ def main() -> None:
             + f"{cov_j:>9.3f}%"
         )
     _fixed_rate_table()
+    _real_table()
+
+
+def _real_table() -> None:
+    root = Path(os.environ.get("TOEID_REAL_DATA", Path(__file__).parents[2] / "shared/data/real"))
+    logs = sorted((root / "dc_motor").glob("Identification_traj_*.csv"))
+    if not logs:
+        print(f"\nreal DC-motor logs not found under {root}; table (4) skipped")
+        return
+    trials = [t for p in logs for t in read_bench_log(p)]
+    auto = fit_transmission(trials, ki=1.0, options=FitOptions(sensitivity=False)).cutoff
+    print()
+    print(f"real DC-motor logs ({len(trials)} trials, raw units): pooled fit and consistency")
+    print(f"over cut-offs (auto cut-off {auto:.3g} Hz; iv instruments at half the cut-off)")
+    head = "".join(f"{k:>11}" for k in TRUTH) + "".join(f"{'cons ' + k:>9}" for k in TRUTH)
+    print(f"{'estimator':<10}{'cut-off':>9}" + head)
+    for estimator in ("ols", "iv"):
+        for factor in (0.5, 0.7, 1.0, 1.4, 2.0):
+            options = FitOptions(sensitivity=False, cutoff=auto * factor, estimator=estimator)
+            fit = fit_transmission(trials, ki=1.0, options=options)
+            print(
+                f"{estimator:<10}{fit.cutoff:>9.3g}"
+                + "".join(f"{fit.pooled[k]:>11.5g}" for k in TRUTH)
+                + "".join(f"{fit.spread[k].consistency:>8.2f}%" for k in TRUTH)
+            )
 
 
 def _fixed_rate_table() -> None:

@@ -76,6 +76,14 @@ def bench_fit(
         float | None,
         typer.Option("--dead-zone", help="Leave out |θ̇| below this [rad/s] (default: auto)."),
     ] = None,
+    estimator: Annotated[
+        str,
+        typer.Option(
+            "--estimator",
+            help="iv (instrumental variables: the regressor filtered at half the cut-off as "
+            "instruments; J is not biased low by noise in θ̈) | ols (least squares).",
+        ),
+    ] = "iv",
     asymmetric: Annotated[
         bool, typer.Option("--asymmetric", help="Fit B+ and B− separately.")
     ] = False,
@@ -138,6 +146,7 @@ def bench_fit(
         offset=offset,
         headline=headline,  # type: ignore[arg-type]
         sensitivity=not no_sensitivity,
+        estimator=estimator,  # type: ignore[arg-type]
     )
     trials = [trial for path in logs for trial in read_bench_log(path, spec)]
     fit = fit_transmission(trials, ki=ki, joint=joint, options=options)
@@ -148,6 +157,7 @@ def bench_fit(
             "columns": {k: v for k, v in vars(spec).items() if v is not None},
             "cutoff_hz": fit.cutoff,
             "filter": fit.filter,
+            "estimator": fit.estimator,
             "dead_zone_rad_s": fit.dead_zone,
             "asymmetric": asymmetric,
             "offset": offset,

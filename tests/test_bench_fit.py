@@ -289,3 +289,19 @@ def test_a_long_logging_gap_is_left_out_and_reported():
         assert fit.pooled[name] == pytest.approx(value, rel=0.01)
     (w,) = [w for w in fit.warnings if "gap" in w]
     assert "1 gap(s) in the timestamps (longest 1.5 s from t = 4.998 s)" in w
+
+
+def test_instrumental_variables_remove_most_of_the_coarse_encoder_bias_of_j():
+    # 2048 counts/rev at 1 kHz: at a 20 Hz cut-off the quantisation noise of θ̈ biases the
+    # least-squares J about 12 % low; instruments filtered at 10 Hz remove most of it.
+    t = 1e-3 * np.arange(20000)
+    truth = {"inertia": TRUTH["J"], "viscous": TRUTH["C"], "coulomb": TRUTH["B"]}
+    s = make_bench_trial(t, **truth, noise=0.05, counts_per_rev=2048, rng=np.random.default_rng(2))
+    trial = [bench_trial("coarse", t, s.current, angle=s.angle)]
+    ols = fit_transmission(trial, ki=1.0, options=_quiet(cutoff=20.0, estimator="ols"))
+    iv = fit_transmission(trial, ki=1.0, options=_quiet(cutoff=20.0, estimator="iv"))
+    assert ols.pooled["J"] < 0.9 * TRUTH["J"]
+    assert iv.pooled["J"] == pytest.approx(TRUTH["J"], rel=0.04)
+    assert iv.pooled["C"] == pytest.approx(TRUTH["C"], rel=0.01)
+    assert iv.pooled["B"] == pytest.approx(TRUTH["B"], rel=0.01)
+    assert iv.instrument_cutoff == pytest.approx(10.0)

@@ -17,6 +17,7 @@ from toeid.params import read_transmission_file
 from toeid_cli.main import app
 
 QUIET = FitOptions(sensitivity=False)
+OLS = FitOptions(sensitivity=False, estimator="ols")
 
 
 def _constant_speed(seed=0):
@@ -27,7 +28,9 @@ def _constant_speed(seed=0):
 
 
 def test_constant_speed_only_is_not_identifiable_and_not_written(tmp_path):
-    fit = fit_transmission([_constant_speed()], ki=1.0, options=QUIET)
+    with pytest.raises(IdentificationError, match=r"'plateau': the regressor columns J, C, B"):
+        fit_transmission([_constant_speed()], ki=1.0, options=QUIET)  # iv: exactly dependent
+    fit = fit_transmission([_constant_speed()], ki=1.0, options=OLS)
     assert any(p.startswith("J is not identifiable") for p in fit.problems)
     assert any("C~B correlation" in p for p in fit.problems)  # one speed: C and B collinear
     assert "not identified: J is not identifiable" in fit.summary()
@@ -68,11 +71,16 @@ def test_cli_refuses_an_unidentifiable_log_in_one_line_and_writes_nothing(tmp_pa
     rows = [f"{a:.6f},{b:.6f},{c:.5f}" for a, b, c in zip(tr.t, tr.angle, tr.current, strict=True)]
     log.write_text("\n".join(["time,angle,current", *rows]))
     out = tmp_path / "t.yaml"
-    result = CliRunner().invoke(app, ["bench-fit", str(log), "--ki", "1", "-o", str(out)])
-    assert result.exit_code == 2
-    lines = result.output.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error: joint 'joint' not written: J is not")
-    assert not out.exists()
-    forced = ["bench-fit", str(log), "--ki", "1", "-o", str(out), "--force", "--no-sensitivity"]
+    base = ["bench-fit", str(log), "--ki", "1", "-o", str(out)]
+    for extra, start in [
+        (["--estimator", "ols"], "error: joint 'joint' not written: J is not identifiable"),
+        ([], "error: trial 'plateau': the regressor columns J, C, B are linearly dependent"),
+    ]:
+        result = CliRunner().invoke(app, base + extra)
+        assert result.exit_code == 2
+        lines = result.output.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith(start), lines
+        assert not out.exists()
+    forced = [*base, "--estimator", "ols", "--force", "--no-sensitivity"]
     result = CliRunner().invoke(app, forced)
     assert result.exit_code == 0 and out.exists()

@@ -3,7 +3,7 @@
 import pytest
 from conftest import SHARED_REAL
 
-from toeid.bench import fit_transmission, read_bench_log
+from toeid.bench import FitOptions, fit_transmission, read_bench_log
 
 DC_MOTOR = SHARED_REAL / "dc_motor"
 LOGS = sorted(DC_MOTOR.glob("Identification_traj_*.csv")) if DC_MOTOR.is_dir() else []
@@ -12,9 +12,18 @@ pytestmark = pytest.mark.skipif(not LOGS, reason=f"real logs not present in {DC_
 
 
 @pytest.fixture(scope="module")
-def fit():
-    trials = [t for p in LOGS for t in read_bench_log(p)]
+def trials():
+    return [t for p in LOGS for t in read_bench_log(p)]
+
+
+@pytest.fixture(scope="module")
+def fit(trials):
     return fit_transmission(trials, ki=1.0, joint="dc_motor")
+
+
+@pytest.fixture(scope="module")
+def ols_fit(trials):
+    return fit_transmission(trials, ki=1.0, joint="dc_motor", options=FitOptions(estimator="ols"))
 
 
 def test_real_logs_are_read_as_they_are(fit):
@@ -41,9 +50,23 @@ def test_real_covariance_sd_understates_the_spread_and_says_so(fit):
     assert fit.pooled_rho1 > 0.9
 
 
-def test_real_inertia_falls_as_the_filter_widens(fit):
-    rows = sorted(
-        (r for r in fit.sensitivity if r.dead_zone == fit.dead_zone), key=lambda r: r.cutoff
-    )
+def _by_cutoff(fit):
+    rows = [r for r in fit.sensitivity if r.dead_zone == fit.dead_zone]
+    return sorted(rows, key=lambda r: r.cutoff)
+
+
+def test_real_inertia_falls_as_the_filter_widens(ols_fit):
+    fit = ols_fit
+    rows = _by_cutoff(fit)
     assert rows[-1].cutoff > fit.cutoff
     assert rows[-1].params["J"] < fit.pooled["J"] < rows[0].params["J"]
+    assert rows[-1].params["J"] < 0.8 * fit.pooled["J"]  # -33 % at twice the cut-off
+    assert "biases J low" in fit.summary()
+
+
+def test_real_instrumental_variables_keep_j_over_the_cutoffs(fit, ols_fit):
+    assert fit.estimator == "iv" and fit.instrument_cutoff == pytest.approx(fit.cutoff / 2)
+    j = [r.params["J"] for r in _by_cutoff(fit) if r.cutoff > fit.instrument_cutoff]
+    assert len(j) >= 3 and (max(j) - min(j)) < 0.02 * fit.pooled["J"]
+    # The least-squares J at the same cut-off is biased low.
+    assert ols_fit.pooled["J"] < fit.pooled["J"] < 1.05 * ols_fit.pooled["J"]

@@ -50,6 +50,8 @@ NRMSE_FAIL = 0.9
 J_RELATIVE_SD_FAIL = 0.5
 CONDITION_FAIL = 1e4
 DEAD_ZONE_FACTORS = (0.0, 0.5, 2.0, 4.0)
+# Instrumental variables: the instruments are the regressor filtered at this × cut-off.
+IV_CUTOFF_RATIO = 0.5
 
 
 @dataclass(frozen=True)
@@ -66,6 +68,9 @@ class FitOptions:
         headline: ``pooled`` or ``mean`` (of the per-trial fits): which values the
             joint entry carries.
         sensitivity: Refit over a range of cut-offs and dead zones.
+        estimator: ``iv`` (instrumental variables: the regressor filtered at half the
+            cut-off as instruments, which removes the downward bias of J from noise in θ̈
+            at higher cut-offs) or ``ols`` (least squares).
     """
 
     cutoff: float | None = None
@@ -75,6 +80,7 @@ class FitOptions:
     offset: bool = False
     headline: Literal["pooled", "mean"] = "pooled"
     sensitivity: bool = True
+    estimator: Literal["ols", "iv"] = "iv"
 
     def __post_init__(self) -> None:
         if self.cutoff is not None and not self.cutoff > 0:
@@ -89,6 +95,8 @@ class FitOptions:
                 "current offset I0 give only two currents (I0 + B+ for θ̇ > 0, I0 − B− for "
                 "θ̇ < 0); choose one (B± = B ± I0)"
             )
+        if self.estimator not in ("ols", "iv"):
+            raise ParameterError(f"--estimator must be ols or iv, got {self.estimator!r}")
         if self.headline not in ("pooled", "mean"):
             raise ParameterError(f"--headline must be pooled or mean, got {self.headline!r}")
 
@@ -112,12 +120,26 @@ def _mask(rows: TrialRows, dead_zone: float) -> NDArray[np.bool_]:
 
 
 def _parts(
-    rows: Sequence[TrialRows], dead_zone: float, options: FitOptions
+    rows: Sequence[TrialRows],
+    dead_zone: float,
+    options: FitOptions,
+    instruments: Sequence[TrialRows] | None = None,
 ) -> tuple[list[Part], list[NDArray[np.bool_]]]:
     masks = [_mask(r, dead_zone) for r in rows]
+    if instruments is None:
+        parts = [
+            part_of(np.stack([c[m] for c in _columns(r, options)]), r.current[m])
+            for r, m in zip(rows, masks, strict=True)
+        ]
+        return parts, masks
+    masks = [m & ~z.edge for m, z in zip(masks, instruments, strict=True)]
     parts = [
-        part_of(np.stack([c[m] for c in _columns(r, options)]), r.current[m])
-        for r, m in zip(rows, masks, strict=True)
+        part_of(
+            np.stack([c[m] for c in _columns(r, options)]),
+            r.current[m],
+            np.stack([c[m] for c in _columns(z, options)]),
+        )
+        for r, z, m in zip(rows, instruments, masks, strict=True)
     ]
     return parts, masks
 
@@ -197,6 +219,10 @@ def fit_transmission(
     uniform = [resample_trial(t) for t in trials]
     cutoff = opts.cutoff if opts.cutoff is not None else auto_cutoff(uniform)
     rows = [build_rows(u, cutoff=cutoff, kind=opts.filter) for u in uniform]
+    zrows = None
+    if opts.estimator == "iv":
+        zcut = IV_CUTOFF_RATIO * cutoff
+        zrows = [build_rows(u, cutoff=zcut, kind=opts.filter) for u in uniform]
     gap_notes = []
     for u in uniform:
         gaps = u.long_gaps(cutoff)
@@ -208,7 +234,7 @@ def fit_transmission(
                 "left out of the fit"
             )
     dead_zone = opts.dead_zone if opts.dead_zone is not None else _pooled_dead_zone(rows)
-    parts, masks = _parts(rows, dead_zone, opts)
+    parts, masks = _parts(rows, dead_zone, opts, zrows)
     param_names = opts.param_names()
     warnings: list[str] = []
 
@@ -284,7 +310,7 @@ def fit_transmission(
     sensitivity: list[SensitivityRow] = []
     if opts.sensitivity:
         sensitivity = _sensitivity(
-            uniform, rows, opts, cutoff=cutoff, dead_zone=dead_zone, base=pooled_params
+            uniform, rows, opts, cutoff=cutoff, dead_zone=dead_zone, base=pooled_params, zrows=zrows
         )
 
     kept = float(sum(int(m.sum()) for m in masks) / sum(int((~r.edge).sum()) for r in rows))
@@ -324,6 +350,8 @@ def fit_transmission(
         sensitivity=tuple(sensitivity),
         cutoff=float(cutoff),
         cutoff_auto=opts.cutoff is None,
+        estimator=opts.estimator,
+        instrument_cutoff=IV_CUTOFF_RATIO * float(cutoff) if zrows is not None else None,
         filter=opts.filter,
         dead_zone=float(dead_zone),
         dead_zone_auto=opts.dead_zone is None,
@@ -374,13 +402,14 @@ def _sensitivity(
     cutoff: float,
     dead_zone: float,
     base: dict[str, float],
+    zrows: Sequence[TrialRows] | None,
 ) -> list[SensitivityRow]:
     names = opts.param_names()
     nyquist = min(0.5 / r.dt for r in rows)
 
     def row(fc: float, dz: float, rr: Sequence[TrialRows]) -> SensitivityRow | None:
         try:
-            sol = solve_parts(_parts(rr, dz, opts)[0], names)
+            sol = solve_parts(_parts(rr, dz, opts, zrows)[0], names)
         except IdentificationError:
             return None
         params = dict(zip(names, sol.params.tolist(), strict=True))

@@ -1,8 +1,13 @@
-"""Ordinary least squares for Eq. 12 via per-trial normal-equation sums.
+"""Least squares (or instrumental variables) for Eq. 12 via per-trial normal-equation sums.
 
 Summing each trial's AᵀA and Aᵀy once makes the per-trial, pooled and leave-one-out
 fits cheap. Columns are scaled to unit norm before solving, which keeps the normal
 equations well conditioned and makes the reported condition number scale-free.
+
+With instruments Z (the same regressor filtered at a lower cut-off), the estimate is
+β = (ZᵀA)⁻¹ Zᵀy: noise and unmodelled motion in the high band of θ̈ (encoder
+quantisation, speed ripple the current does not drive) are uncorrelated with Z, so
+they no longer pull J towards zero as ordinary least squares does (errors in variables).
 """
 
 from __future__ import annotations
@@ -64,12 +69,18 @@ class Part:
         y: (n,) current.
         gram: (p, p) AᵀA.
         rhs: (p,) Aᵀy.
+        za: (p, p) ZᵀA with instruments Z, or ``None`` for least squares.
+        zz: (p, p) ZᵀZ, or ``None``.
+        zy: (p,) Zᵀy, or ``None``.
     """
 
     cols: NDArray[np.float64]
     y: NDArray[np.float64]
     gram: NDArray[np.float64]
     rhs: NDArray[np.float64]
+    za: NDArray[np.float64] | None = None
+    zz: NDArray[np.float64] | None = None
+    zy: NDArray[np.float64] | None = None
 
     def predict(self, params: NDArray[np.float64]) -> NDArray[np.float64]:
         """Model current A·params, (n,)."""
@@ -79,8 +90,21 @@ class Part:
         return out
 
 
-def part_of(cols: NDArray[np.float64], y: NDArray[np.float64]) -> Part:
-    """Regressor columns (p, n) and current (n,) with their sums AᵀA and Aᵀy."""
+def part_of(
+    cols: NDArray[np.float64],
+    y: NDArray[np.float64],
+    instruments: NDArray[np.float64] | None = None,
+) -> Part:
+    """Regressor columns (p, n) and current (n,) with their sums AᵀA and Aᵀy.
+
+    Args:
+        cols: (p, n) regressor columns.
+        y: (n,) current.
+        instruments: (p, n) instrument columns Z, for an instrumental-variable fit.
+
+    Returns:
+        The part with its sums (and ZᵀA, ZᵀZ, Zᵀy with instruments).
+    """
     cols = np.ascontiguousarray(cols, dtype=float)
     p = cols.shape[0]
     gram = np.empty((p, p))
@@ -88,7 +112,13 @@ def part_of(cols: NDArray[np.float64], y: NDArray[np.float64]) -> Part:
         for j in range(i, p):
             gram[i, j] = gram[j, i] = _dot(cols[i], cols[j])
     rhs = np.array([_dot(c, y) for c in cols])
-    return Part(cols=cols, y=y, gram=gram, rhs=rhs)
+    if instruments is None:
+        return Part(cols=cols, y=y, gram=gram, rhs=rhs)
+    z = np.ascontiguousarray(instruments, dtype=float)
+    za = np.array([[_dot(z[i], cols[j]) for j in range(p)] for i in range(p)])
+    zz = np.array([[_dot(z[i], z[j]) for j in range(p)] for i in range(p)])
+    zy = np.array([_dot(c, y) for c in z])
+    return Part(cols=cols, y=y, gram=gram, rhs=rhs, za=za, zz=zz, zy=zy)
 
 
 def solve_parts(parts: Sequence[Part], names: Sequence[str]) -> Solution:
@@ -124,7 +154,24 @@ def solve_parts(parts: Sequence[Part], names: Sequence[str]) -> Solution:
             "drop --offset / --asymmetric"
         )
     inv = np.linalg.inv(scaled)
-    params = (inv @ (rhs / norms)) / norms
+    sums = [(p.za, p.zz, p.zy) for p in parts]
+    iv = [(a, b, c) for a, b, c in sums if a is not None and b is not None and c is not None]
+    if iv and len(iv) == len(parts):
+        # Instrumental variables, same column scaling: β = (ZᵀA)⁻¹Zᵀy and
+        # cov = σ² (ZᵀA)⁻¹ ZᵀZ (ZᵀA)⁻ᵀ.
+        za = np.sum([a for a, _, _ in iv], axis=0) / np.outer(norms, norms)
+        zz = np.sum([b for _, b, _ in iv], axis=0) / np.outer(norms, norms)
+        zy = np.sum([c for _, _, c in iv], axis=0) / norms
+        try:
+            za_inv = np.linalg.inv(za)
+        except np.linalg.LinAlgError as err:
+            raise IdentificationError(
+                "the instruments do not correlate with the regressor; use --estimator ols"
+            ) from err
+        params = (za_inv @ zy) / norms
+        inv = za_inv @ zz @ za_inv.T
+    else:
+        params = (inv @ (rhs / norms)) / norms
     residuals = tuple(p.y - p.predict(params) for p in parts)
     rss = sum(_dot(r, r) for r in residuals)
     cov = rss / (n - k) * inv / np.outer(norms, norms)

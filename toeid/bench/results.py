@@ -150,6 +150,8 @@ class TransmissionFit:
         sensitivity: Pooled parameters over a range of cut-offs and dead zones.
         cutoff: Filter cut-off used in [Hz].
         cutoff_auto: Whether the cut-off was chosen automatically.
+        estimator: ``ols`` or ``iv`` (instrumental variables).
+        instrument_cutoff: Cut-off of the instruments in [Hz] (``iv`` only).
         filter: ``butter`` or ``savgol``.
         dead_zone: Velocity dead zone in [rad/s].
         dead_zone_auto: Whether the dead zone was chosen automatically.
@@ -182,6 +184,8 @@ class TransmissionFit:
     kept: float
     warnings: tuple[str, ...] = ()
     problems: tuple[str, ...] = ()
+    estimator: Literal["ols", "iv"] = "ols"
+    instrument_cutoff: float | None = None
 
     def _units(self) -> dict[str, str]:
         u = "raw" if self.current_unit == "raw" else "A"
@@ -200,6 +204,7 @@ class TransmissionFit:
             f"{' (auto)' if self.cutoff_auto else ''}, applied in parallel to current and "
             f"regressors; dead zone |θ̇| < {self.dead_zone:.3g} rad/s"
             f"{' (auto)' if self.dead_zone_auto else ''}, {100 * self.kept:.1f} % of samples kept",
+            self._estimator_line(),
             "",
             f"{'Per trial':<24}"
             + "".join(f"{n + ' [' + units[n] + ']':>17}" for n in names)
@@ -268,6 +273,17 @@ class TransmissionFit:
         lines += [f"not identified: {w}" for w in self.problems]
         return "\n".join(lines)
 
+    def _estimator_line(self) -> str:
+        if self.estimator == "iv":
+            return (
+                "estimator: instrumental variables (instruments: the regressor filtered at "
+                f"{self.instrument_cutoff:.3g} Hz): noise in θ̈ above that no longer biases J low"
+            )
+        return (
+            "estimator: least squares; noise in θ̈ biases J low, more so at higher cut-offs "
+            "(the default --estimator iv removes that bias)"
+        )
+
     def to_joint(self) -> JointTransmission:
         """The joint's entry of ``transmission.yaml`` (schema ``toeid/transmission/1``)."""
         p = self.params
@@ -309,6 +325,8 @@ class TransmissionFit:
             "condition_number": self.condition_number,
             "condition_number_note": "2-norm, regressor columns scaled to unit norm",
             "leave_one_trial_out_nrmse": dict(self.loto_nrmse),
+            "estimator": self.estimator,
+            "instrument_cutoff_hz": self.instrument_cutoff,
             "filter": self.filter,
             "cutoff_hz": self.cutoff,
             "cutoff_auto": self.cutoff_auto,
