@@ -41,6 +41,7 @@ def test_gait_command_writes_every_output_on_shipped_data(tmp_path):
     ):
         assert (out / name).stat().st_size > 0, name
     joints = pd.read_csv(out / "joints.csv")
+    assert ",-0," not in (out / "joints.csv").read_text()  # no negative zeros printed
     assert {"r_toe_q_rad", "r_toe_v_rad_s", "r_toe_a_rad_s2", "l_knee_q_rad"} <= set(joints)
     zmp = pd.read_csv(out / "zmp.csv")
     assert len(zmp) == len(joints) and zmp["margin_m"].min() > 0

@@ -117,6 +117,8 @@ def write_gait_outputs(
         ("support_polygons.csv", polygon_frame(result)),
     ):
         path = out / name
+        floats = frame.select_dtypes("float").columns
+        frame[floats] = frame[floats] + 0.0  # −0.0 → 0.0 (prints as "0", not "-0")
         frame.to_csv(path, index=False, float_format="%.10g")
         files.append(path)
     summary = {"schema": "toeid/gait-result/1", **result.to_dict(), "robot_source": robot.source}
