@@ -69,3 +69,12 @@ def test_headerless_numeric_first_line_is_data_and_column_number_header_is_not(t
     table = read_table(numbered)
     assert table.header and len(table.frame) == T.size
     _check(read_bench_log(numbered, spec)[0])
+
+
+def test_header_with_numeric_names_and_a_text_status_column(tmp_path):
+    lines = ["time,1,current,state"] + [r + ",OK" for r in _rows("%.7f")]
+    path = tmp_path / "status.csv"
+    path.write_text("\n".join(lines))
+    table = read_table(path)
+    assert table.header and list(table.frame.columns) == ["time", "1", "current", "state"]
+    _check(read_bench_log(path, ColumnSpec(angle="1"))[0])

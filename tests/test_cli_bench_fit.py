@@ -166,3 +166,35 @@ def test_headerless_multi_joint_log_with_index_columns(tmp_path):
     assert entry.viscous == pytest.approx(3.0, rel=0.01)
     assert entry.coulomb == pytest.approx(1.2, rel=0.01)
     assert entry.trials[0]["columns"]["angle"] == "#7 [counts]"
+
+
+def test_six_joint_headerless_log_names_the_moving_columns_and_fits_the_chosen_joint(tmp_path):
+    # 30 columns: time, then per joint angle, velocity, current, command; 5 status columns.
+    t = 2e-3 * np.arange(4000)
+    s = make_bench_trial(t, inertia=0.787, viscous=5.375, coulomb=2.852, noise=0.05)
+    rng = np.random.default_rng(4)
+    cols = [t]
+    for j in range(6):
+        if j == 2:
+            cols += [s.angle, s.velocity, s.current, np.zeros_like(t)]
+        else:
+            still = np.full_like(t, 0.1 * j)
+            cols += [still, 0 * t, np.round(0.01 * rng.standard_normal(t.size), 3), 0 * t]
+    cols += [np.full_like(t, 48.0), np.full_like(t, 30.0), 0 * t, 0 * t, 0 * t + 1]
+    log = tmp_path / "robot.csv"
+    np.savetxt(log, np.column_stack(cols), delimiter=",", fmt="%.7g")
+    out = tmp_path / "t.yaml"
+    moving = "columns that change: 0, 3, 7, 9, 10, 11, 15, 19, 23 (of 30)"
+    result = _run(log, "--ki", 1, "-o", out)
+    assert result.exit_code == 2 and "30 columns and no header row" in result.output
+    assert moving in result.output
+    idle = _run(log, "--ki", 1, "-o", out, "--time-col", 0, "--angle-col", 5, "--current-col", 7)
+    assert idle.exit_code == 2 and not out.exists()
+    assert "no motion, the angle column #5 spans 0 rad" in idle.output and moving in idle.output
+    args = ["--time-col", 0, "--angle-col", 9, "--current-col", 11, "--no-sensitivity"]
+    result = _run(log, "--ki", 1, "-o", out, *args)
+    assert result.exit_code == 0, result.output
+    entry = read_transmission_file(out).joints["joint"]
+    assert entry.inertia == pytest.approx(0.787, rel=0.01)
+    assert entry.viscous == pytest.approx(5.375, rel=0.01)
+    assert entry.coulomb == pytest.approx(2.852, rel=0.01)

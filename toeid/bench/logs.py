@@ -139,6 +139,36 @@ def _numeric(table: LogTable, col: str, path: Path) -> NDArray[np.float64]:
     return values.to_numpy(dtype=float)
 
 
+def _only_jitters(values: NDArray[np.float64]) -> bool:
+    """Whether a column spans at most 10 of its smallest steps (a joint at rest)."""
+    v = values[np.isfinite(values)]
+    steps = np.abs(np.diff(v))
+    steps = steps[steps > 0]
+    return v.size > 2 and (steps.size == 0 or float(np.ptp(v)) <= 10.0 * float(steps.min()))
+
+
+def _changing(table: LogTable) -> str:
+    """Which columns change over the log (to find the joint that moves)."""
+    moving = []
+    for k, col in enumerate(table.frame.columns):
+        text = table.frame[col].astype(str).str.strip()
+        if table.decimal == ",":
+            text = text.str.replace(",", ".", regex=False)
+        values = np.asarray(_to_numeric(text), dtype=float)
+        if np.any(np.isfinite(values)) and not _only_jitters(values):
+            moving.append(str(k) if not table.header else f"{k} {str(col)!r}")
+    if not moving:
+        return "no column changes"
+    return f"columns that change: {', '.join(moving)} (of {len(table.frame.columns)})"
+
+
+def _to_numeric(text: Any) -> Any:
+    """``pandas.to_numeric`` with text coerced to NaN (lazy pandas import)."""
+    import pandas as pd
+
+    return pd.to_numeric(text, errors="coerce")
+
+
 def _label(col: str | int, header: bool) -> str:
     return str(col) if header else f"#{col}"
 
@@ -189,7 +219,10 @@ def read_bench_log(
         listing = "columns: " + ", ".join(repr(c) for c in frame.columns)
     else:
         n_cols = len(frame.columns)
-        listing = f"the log has {n_cols} columns and no header row: give 0-based indices"
+        listing = (
+            f"the log has {n_cols} columns and no header row: give 0-based indices; "
+            f"{_changing(table)}"
+        )
     for quantity in ("time", "current"):
         if picked[quantity][0] is None:
             raise DataError(
@@ -213,6 +246,13 @@ def read_bench_log(
 
     used = {q: c for q, (c, _) in picked.items() if c is not None}
     data = {q: _numeric(table, c, p) for q, c in used.items() if q != "trial"}
+    if "angle" in data and data["angle"].size >= 100 and _only_jitters(data["angle"]):
+        span = float(np.nanmax(data["angle"]) - np.nanmin(data["angle"]))
+        raise DataError(
+            f"{p}: no motion, the angle column {_label(used['angle'], header)} spans "
+            f"{span:.4g} {angle_unit}, a few encoder steps at most; pick the joint that "
+            f"moves: {_changing(table)}"
+        )
     n_rows = len(frame)
     keep = np.ones(n_rows, dtype=bool)
     for values in data.values():

@@ -4,9 +4,10 @@ Loggers write what they like: comma, semicolon, tab or space separated; decimal 
 from European spreadsheets (``0,002;1,57``); a few lines of metadata before the column
 names; trailing empty columns; a byte-order mark. The layout is sniffed from the first
 lines: the delimiter is the one that splits the data lines into the same number (> 1)
-of fields, data lines are those whose fields are mostly numbers, the line just before
-the first data line is the header when it has as many fields and is not numbers, and
-anything above is preamble, skipped and reported.
+of fields; the data lines have numbers in the same fields (text columns such as a
+status word may sit beside them); the line just before the first data line is the
+header when it has as many fields and text where the data has numbers; anything above
+is preamble, skipped and reported.
 """
 
 from __future__ import annotations
@@ -75,11 +76,16 @@ def _is_number(cell: str, decimal: str) -> bool:
     return True
 
 
-def _numeric_share(cells: list[str], decimal: str) -> float:
-    filled = [c for c in cells if c.strip()]
-    if not filled:
-        return 0.0
-    return sum(_is_number(c, decimal) for c in filled) / len(filled)
+def _pattern(cells: list[str], decimal: str) -> tuple[int, ...]:
+    """Per field: 1 a number, 0 text, -1 empty."""
+    return tuple(-1 if not c.strip() else int(_is_number(c, decimal)) for c in cells)
+
+
+def _matches(line: tuple[int, ...], data: tuple[int, ...]) -> bool:
+    """A line of the data's layout: numbers where the data has numbers (or empty)."""
+    if len(line) != len(data) or not any(v == 1 for v in line):
+        return False
+    return all(v != 0 for v, d in zip(line, data, strict=True) if d == 1)
 
 
 def _column_numbers(cells: list[str]) -> bool:
@@ -135,21 +141,27 @@ def read_table(path: Path) -> LogTable:
     tail_cells = [c for _, text in lines[len(lines) // 2 :] for c in _split(text, sep)]
     decimal = "." if sep == "," else _decimal_mark(tail_cells)
 
+    # Which fields hold numbers in the data lines (the majority of the sniffed tail);
+    # the first line with numbers there starts the data, a line above it with text
+    # there is the header. Empty cells (missing values) match either.
+    patterns = [_pattern(_split(text, sep), decimal) for _, text in lines]
+    tail = [p for p in patterns[len(patterns) // 2 :] if len(p) == width]
+    data_pattern = Counter(tail).most_common(1)[0][0] if tail else None
     start = None
-    for pos, (_, text) in enumerate(lines):
-        cells = _split(text, sep)
-        if len(cells) == width and _numeric_share(cells, decimal) >= 0.5:
-            start = pos
-            break
+    if data_pattern is not None and any(v == 1 for v in data_pattern):
+        for pos, pat in enumerate(patterns):
+            if _matches(pat, data_pattern):
+                start = pos
+                break
     if start is None:
         raise DataError(
             f"{path}: no line of numbers in the first {len(head)} lines (delimiter "
             f"{_sep_name(sep)}); is it a bench log?"
         )
     header_pos: int | None = None
-    if start > 0:
-        cells = _split(lines[start - 1][1], sep)
-        if len(cells) == width and _numeric_share(cells, decimal) < 0.5:
+    if start > 0 and len(patterns[start - 1]) == width:
+        above = patterns[start - 1]
+        if any(d == 1 and a == 0 for a, d in zip(above, data_pattern or (), strict=True)):
             header_pos = start - 1
     first_cells = _split(lines[start][1], sep)
     if header_pos is None and start + 1 < len(lines) and _column_numbers(first_cells):
