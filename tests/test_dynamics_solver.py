@@ -182,7 +182,7 @@ def test_torques_agree_with_mujoco_inverse_dynamics_in_every_phase(robot, walk, 
             assert mj[j] == pytest.approx(
                 sol.tau_passive[k], abs=max(1e-6 * scale, 1.01 * sol.residual)
             )
-    assert {"SS_sole", "DS_sole_sole", "DS_toe_sole", "DS_heel_sole"} <= set(seen)
+    assert {"SS_sole", "DS_soles", "DS_toe_sole", "DS_sole_heel"} <= set(seen)
 
 
 def _reroot_at(robot, q, side):
@@ -355,3 +355,38 @@ def test_batch_solve_equals_the_per_sample_solve(robot, walk, split):
         ]
         np.testing.assert_allclose(one.tau_passive, expect, rtol=1e-14, atol=1e-15)
         np.testing.assert_allclose(batch.tau_passive[i], expect, rtol=1e-14, atol=1e-15)
+
+
+@pytest.mark.parametrize("split", ["pinv", "qp"])
+def test_heel_off_centre_of_pressure_sits_on_the_pivot_whatever_the_split(robot, rigid, split):
+    # In heel-off the trailing foot can pass no moment about its pivot beyond what the
+    # pivot carries: the passive toe's spring–damper torque (plus the light toe link's own
+    # weight and inertia) with toes, nothing on a rigid foot's sole-tip line. So its centre
+    # of pressure lies on the toe joint axis (0.08 m ahead of the ankle) with toes and on
+    # the sole tip (0.15 m) without; this shift is what moves heel-off torque from the
+    # trailing ankle to the knee and hip in the rigid-foot comparison.
+    from toeid.dynamics.prediction import predict
+    from toeid.robot.kinematics import frame_poses
+
+    for model, pivot in ((robot, "toe_joint"), (rigid, "tip")):
+        walk = _walk(model)
+        pred = predict(model, walk, ds_split=split)
+        for side in "rl":
+            on = (walk.contact[side] == ("toe" if pivot == "toe_joint" else "tip")) & (
+                walk.phase == "DS_toe_sole"
+            )
+            assert on.sum() > 5
+            wrench = pred.multibody.foot_wrench[side][on]
+            axis_x = frame_poses(model, walk.q[on], [model.frames[side][pivot]])[
+                model.frames[side][pivot]
+            ][0][:, 0]
+            if pivot == "toe_joint":
+                k = pred.toe_joints.index(f"{side}_toe")
+                link = model.toe_link
+                bound = (np.abs(pred.toe_torque[on, k]) + link.mass * 9.81 * 0.05 + 0.01) / (
+                    wrench[:, 2]
+                )
+            else:
+                bound = np.full(on.sum(), 1e-9)
+            assert np.all(np.abs(wrench[:, 3] - axis_x) < bound)
+            assert bound.max() < 2e-3  # i.e. within 2 mm of the pivot under body weight

@@ -58,24 +58,31 @@ F64 = NDArray[np.float64]
 def phase_labels(contact: dict[str, NDArray[np.str_]]) -> NDArray[np.str_]:
     """Table II phase per sample from the two feet's contact labels.
 
+    The labels are the planner's (:func:`toeid.gait.support.phase_labels`): trailing foot
+    first. Without the plan, the trailing foot in double support is the one on its toe
+    (``toe``, or a rigid foot's sole ``tip``, labelled ``toe`` as in Table II) and the
+    leading one the one on its heel; two flat soles are ``DS_soles``.
+
     Args:
         contact: ``r``/``l`` → (N,) contact labels.
 
     Returns:
-        (N,) labels ``SS_<label>`` (the stance foot's label) or ``DS_<right>_<left>``,
+        (N,) labels ``SS_<label>`` (the stance foot's label), ``DS_soles``,
+        ``DS_<trailing>_<leading>`` (``DS_sole_heel``, ``DS_toe_sole``, ``DS_toe_heel``),
         or ``flight`` when no foot touches the ground.
     """
+    names = {"sole": "sole", "toe": "toe", "tip": "toe", "heel": "heel"}
+    rank = {"toe": 0, "sole": 1, "heel": 2}
     r, lft = contact["r"], contact["l"]
     out = np.empty(len(r), dtype="<U16")
     for i, (a, b) in enumerate(zip(r, lft, strict=True)):
         if a == "swing" and b == "swing":
             out[i] = "flight"
-        elif a == "swing":
-            out[i] = f"SS_{b}"
-        elif b == "swing":
-            out[i] = f"SS_{a}"
+        elif a == "swing" or b == "swing":
+            out[i] = f"SS_{names.get(b if a == 'swing' else a, b if a == 'swing' else a)}"
         else:
-            out[i] = f"DS_{a}_{b}"
+            back, front = sorted((names.get(a, a), names.get(b, b)), key=lambda x: rank.get(x, 1))
+            out[i] = "DS_soles" if back == front == "sole" else f"DS_{back}_{front}"
     return out
 
 
