@@ -156,6 +156,7 @@ def test_sweep_runs_in_parallel_and_summarises_table_iv(files):
     table = pd.read_csv(out / "sweep.csv")
     assert len(table) == 4 * 12
     assert "K–C sweep over the right heel-off" in res.output
+    assert "l_ = the stance leg" in res.output and "Table IV, for reference" in res.output
 
 
 def _bad_toe(files):

@@ -156,6 +156,8 @@ class SweepResult:
         lines = [
             f"K–C sweep over the right heel-off: K {list(self.stiffness)} N·m/rad, "
             f"C {list(self.damping)} N·m·s/rad ({len(self.points)} points)",
+            "heel-off peaks, largest vs smallest swept value (– under 2 %); r_ = the leg in "
+            "heel-off, l_ = the stance leg",
             f"{'joint':<14}{'torque K':>9}{'torque C':>9}{'power K':>9}{'power C':>9}",
         ]
         for j in self.joint_names:
@@ -164,6 +166,11 @@ class SweepResult:
                 f"{j:<14}{row['torque']['K']:>9}{row['torque']['C']:>9}"
                 f"{row['power']['K']:>9}{row['power']['C']:>9}"
             )
+        lines.append(
+            "paper (SURENA III, Table IV, for reference): large K lowers the heel-off knee's "
+            "and the stance hip's torque and power and raises both ankles'; large C lowers "
+            "the stance hip's and slightly raises the heel-off ankle's"
+        )
         return "\n".join(lines)
 
 
