@@ -239,3 +239,20 @@ def test_long_exposure_streaks_at_30_fps_keep_their_centroid(tmp_path):
     err = track.signal - truth["angle_rad"][track.frame_index]
     assert float(np.sqrt(np.mean(err**2))) < math.radians(0.1)
     assert any("motion blur" in w for w in track.warnings)
+
+
+def test_marker_cut_by_the_frame_edge_is_bridged_but_left_out_of_the_fit(clips):
+    # The tip marker leaves the top edge at every upper turning point: those frames are
+    # bridged for the track, but a cubic across a turning point misses it by degrees,
+    # so the fit must only use frames where the marker was seen (ζ was 9 % low).
+    from toeid.vibration import identify_track
+
+    path, truth = clips("edge", rest_angle_deg=42.0, duration=1.5, noise=2.0)
+    assert truth["positions_px"][:, 1, 1].min() < truth["marker_radius_px"]
+    track = track_video(path)
+    assert track.bridged.sum() >= 5
+    ident = identify_track(track, inertia=1.906e-4)
+    fitted = ident.t[ident.start_index : ident.end_index]
+    assert not np.isin(fitted, track.t[track.bridged]).any()
+    assert abs(ident.zeta / truth["zeta"] - 1) < 0.02
+    assert abs(ident.zeta - truth["zeta"]) < 3 * ident.zeta_sd

@@ -69,6 +69,12 @@ def identify_track(
         IdentificationError: No usable free decay.
     """
     signal = np.asarray(track.signal, dtype=float)
+    bridged = getattr(track, "bridged", None)
+    if bridged is not None and np.any(bridged):
+        # Interpolated frames are guesses, not measurements (a cubic across a turning
+        # point misses it by degrees): the fit uses only the frames where both markers
+        # were seen.
+        signal = np.where(np.asarray(bridged, dtype=bool), np.nan, signal)
     quantity = track.quantity
     from_lever = False
     if lever is not None:

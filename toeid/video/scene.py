@@ -223,6 +223,11 @@ class Scene:
             mx, my = self.marker_xy(thetas, k)
             mx0, mx1 = math.floor(mx.min() - self.r - 2), math.ceil(mx.max() + self.r + 2)
             my0, my1 = math.floor(my.min() - self.r - 2), math.ceil(my.max() + self.r + 2)
+            # Clip to the drawn box: a marker may hang over the frame's edge.
+            mx0, my0 = max(mx0, x0), max(my0, y0)
+            mx1, my1 = min(mx1, x1 - 1), min(my1, y1 - 1)
+            if mx1 < mx0 or my1 < my0:
+                continue
             cov = disk_coverage(mx, my, self.r, mx0, my0, mx1 - mx0 + 1, my1 - my0 + 1, ss)
             sl = region[my0 - y0 : my1 + 1 - y0, mx0 - x0 : mx1 + 1 - x0]
             sl[:] = sl * (1 - cov[..., None]) + self.mark_rgb * cov[..., None]
