@@ -305,3 +305,23 @@ def test_instrumental_variables_remove_most_of_the_coarse_encoder_bias_of_j():
     assert iv.pooled["C"] == pytest.approx(TRUTH["C"], rel=0.01)
     assert iv.pooled["B"] == pytest.approx(TRUTH["B"], rel=0.01)
     assert iv.instrument_cutoff == pytest.approx(10.0)
+
+
+def test_asymmetric_friction_fitted_symmetrically_is_reported_with_its_size():
+    # B+ = 3.0, B- = 2.0: a symmetric fit leaves (B+ - B-)/2 = 0.5 A in both directions.
+    rng = np.random.default_rng(5)
+    t = sample_times(10.0, dt=2e-3, rng=rng)
+    s = make_bench_trial(
+        t, inertia=0.787, viscous=5.375, coulomb=3.0, coulomb_negative=2.0, noise=0.05, rng=rng
+    )
+    trial = [bench_trial("asym", s.t, s.current, angle=s.angle)]
+    fit = fit_transmission(trial, ki=1.0, options=_quiet())
+    (w,) = [w for w in fit.warnings if "asymmetric" in w]
+    i0 = float(re.search(r"B\+ − B− ≈ ([\d.]+) A", w).group(1))
+    assert i0 == pytest.approx(1.0, rel=0.1)
+    both = fit_transmission(trial, ki=1.0, options=_quiet(asymmetric=True))
+    assert both.pooled["B+"] == pytest.approx(3.0, rel=0.01)
+    assert both.pooled["B-"] == pytest.approx(2.0, rel=0.01)
+    assert not any("asymmetric" in w for w in both.warnings)
+    symmetric = fit_transmission(_trials(1, noise=0.05), ki=1.0, options=_quiet())
+    assert not any("asymmetric" in w for w in symmetric.warnings)

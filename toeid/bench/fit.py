@@ -49,6 +49,8 @@ JITTER_STEPS = 10
 NRMSE_FAIL = 0.9
 J_RELATIVE_SD_FAIL = 0.5
 CONDITION_FAIL = 1e4
+# A same-sign residual in both directions above this fraction of B is reported.
+OFFSET_WARN = 0.05
 DEAD_ZONE_FACTORS = (0.0, 0.5, 2.0, 4.0)
 # Instrumental variables: the instruments are the regressor filtered at this × cut-off.
 IV_CUTOFF_RATIO = 0.5
@@ -325,6 +327,7 @@ def fit_transmission(
         kept=kept,
         sensitivity=sensitivity,
     )
+    warnings += _offset_warning(parts, pooled, pooled_params, opts, trials[0].current_unit)
     warnings += gap_notes
     for trial in trials:
         warnings += [w for w in trial.warnings if w not in warnings]
@@ -359,6 +362,37 @@ def fit_transmission(
         warnings=tuple(warnings),
         problems=tuple(problems),
     )
+
+
+def _offset_warning(
+    parts: Sequence[Part],
+    pooled: Solution,
+    params: dict[str, float],
+    opts: FitOptions,
+    unit: str,
+) -> list[str]:
+    """A residual of one sign in both directions: asymmetric Coulomb friction or an offset.
+
+    With B+ ≠ B− (or a current offset I0) the symmetric model leaves
+    I0 = (B+ − B−)/2 in the residual whichever way the joint turns.
+    """
+    if opts.asymmetric or opts.offset:
+        return []
+    res = np.concatenate(pooled.residuals)
+    sign = np.concatenate([p.cols[2] for p in parts])
+    pos, neg = res[sign > 0.5], res[sign < -0.5]
+    if pos.size == 0 or neg.size == 0:
+        return []
+    mp, mn, b = float(pos.mean()), float(neg.mean()), abs(params["B"])
+    if mp * mn <= 0 or min(abs(mp), abs(mn)) < OFFSET_WARN * b:
+        return []
+    i0 = 0.5 * (mp + mn)
+    return [
+        f"the residual current averages {mp:+.3g} {unit} for θ̇ > 0 and {mn:+.3g} {unit} for "
+        f"θ̇ < 0 ({100 * abs(i0) / b:.0f} % of B): the Coulomb friction is asymmetric "
+        f"(B+ − B− ≈ {2 * i0:.3g} {unit}) or the current has an offset; refit with "
+        "--asymmetric (or --offset)"
+    ]
 
 
 def _problems(
