@@ -124,3 +124,24 @@ def test_kinovea_time_without_a_unit_is_read_as_milliseconds_and_said(tmp_path):
     assert series.t[-1] == pytest.approx(t[-1], abs=1e-3)
     assert series.source["time_unit"] == "ms"
     assert any("read as milliseconds" in w for w in series.warnings)
+
+
+def test_own_track_csv_keeps_bridged_frames_out_of_the_fit_after_a_round_trip(tmp_path):
+    from toeid.vibration import identify_track, write_track_csv
+    from toeid.video import make_vibration_clip, track_video
+
+    clip = tmp_path / "c.mp4"
+    make_vibration_clip(
+        clip, fps=120.0, duration=1.0, hold_s=0.15, noise=2.0, occlusions=((1, 50, 53),), rng=2
+    )
+    track = track_video(clip)
+    assert track.bridged.sum() == 4
+    csv = write_track_csv(tmp_path / "track.csv", track)
+    series = read_track_csv(csv)
+    assert series.bridged is not None
+    assert np.array_equal(series.bridged, track.bridged)
+    a = identify_track(track, inertia=1.906e-4)
+    b = identify_track(series, inertia=1.906e-4)
+    assert b.fit.n_samples == a.fit.n_samples
+    assert b.zeta == pytest.approx(a.zeta, rel=1e-6)
+    assert b.omega_n == pytest.approx(a.omega_n, rel=1e-8)

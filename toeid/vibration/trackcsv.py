@@ -55,6 +55,8 @@ class TrackSeries:
         exposure_blur_px: Always None (a track file does not say).
         warnings: What had to be guessed.
         source: Path, SHA-256, format, columns used and their units.
+        bridged: (N,) True where the file's ``bridged`` column flags an interpolated
+            frame (``toeid video --track-csv``); None without that column.
     """
 
     t: FloatArray
@@ -64,6 +66,7 @@ class TrackSeries:
     exposure_blur_px: float | None = None
     warnings: tuple[str, ...] = ()
     source: dict[str, Any] = field(default_factory=dict)
+    bridged: NDArray[np.bool_] | None = None
 
 
 def _tokens(name: str) -> list[str]:
@@ -202,8 +205,13 @@ def read_track_csv(
     warnings: list[str] = []
     width = len(header)
     table = []
+    # This command's own --track-csv flags the frames it interpolated.
+    i_bridged = next((k for k, h in enumerate(header) if h.strip().lower() == "bridged"), None)
+    flags: list[bool] = []
     for lineno, row in enumerate(rows[first_data:], start=first_data + 1):
         cells = (row + [""] * width)[:width]
+        if i_bridged is not None:
+            flags.append(cells[i_bridged].strip().lower() in ("true", "1"))
         try:
             table.append(
                 [
@@ -217,6 +225,7 @@ def read_track_csv(
                 "(times in seconds or milliseconds, not timecodes)"
             ) from err
     data = np.array(table, dtype=float)
+    bridged = np.array(flags, dtype=bool) if i_bridged is not None else None
     i_time = roles.index("time")
     t_unit = _unit(header[i_time])
     scale = {"ms": 1e-3, "us": 1e-6, "µs": 1e-6, "s": 1.0, "sec": 1.0, "": 1.0}.get(t_unit)
@@ -225,6 +234,8 @@ def read_track_csv(
     t = data[:, i_time] * scale
     keep = np.isfinite(t)
     data, t = data[keep], t[keep]
+    if bridged is not None:
+        bridged = bridged[keep]
     steps = np.diff(t)
     if not t_unit and steps.size and float(np.median(steps)) >= 0.5:
         # No camera films a vibration at 2 frames/s: these are milliseconds (Kinovea).
@@ -315,6 +326,7 @@ def read_track_csv(
         positions=positions,
         warnings=tuple(warnings),
         source=source,
+        bridged=bridged,
     )
 
 
