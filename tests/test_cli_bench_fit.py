@@ -198,3 +198,18 @@ def test_six_joint_headerless_log_names_the_moving_columns_and_fits_the_chosen_j
     assert entry.inertia == pytest.approx(0.787, rel=0.01)
     assert entry.viscous == pytest.approx(5.375, rel=0.01)
     assert entry.coulomb == pytest.approx(2.852, rel=0.01)
+
+
+def test_logs_of_the_same_name_in_two_folders_are_told_apart_and_a_repeat_is_refused(tmp_path):
+    for run in ("run1", "run2"):
+        (tmp_path / run).mkdir()
+        _log(tmp_path / run / "log.csv")
+    out = tmp_path / "t.yaml"
+    a, b = tmp_path / "run1" / "log.csv", tmp_path / "run2" / "log.csv"
+    result = _run(a, b, "--ki", 1, "-o", out, "--no-sensitivity")
+    assert result.exit_code == 0, result.output
+    names = [t["name"] for t in read_transmission_file(out).joints["joint"].trials]
+    assert names == ["run1/log", "run2/log"]
+    again = _run(a, a, "--ki", 1, "-o", tmp_path / "u.yaml")
+    assert again.exit_code == 2 and "the same log is given twice" in again.output
+    assert not (tmp_path / "u.yaml").exists()

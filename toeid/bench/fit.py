@@ -9,10 +9,12 @@ trial-to-trial spread; both are reported and compared.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Literal
 
 import numpy as np
@@ -172,6 +174,27 @@ def _check_motion(trial: BenchTrial) -> None:
         raise DataError(f"trial '{trial.name}' ({trial.path}): no motion, velocity is zero")
 
 
+def _unique_names(trials: Sequence[BenchTrial]) -> list[BenchTrial]:
+    """Trials named by file stem; logs of the same name in other folders get the folder."""
+    out = list(trials)
+    seen: dict[tuple[str, str], str] = {}
+    for t in out:
+        key = (t.name, t.path)
+        if key in seen:
+            raise DataError(f"the same log is given twice: {t.path} (trial '{t.name}')")
+        seen[key] = t.path
+    names = [t.name for t in out]
+    for k, t in enumerate(out):
+        if names.count(t.name) > 1:
+            out[k] = dataclasses.replace(t, name=f"{Path(t.path).parent.name}/{t.name}")
+    names = [t.name for t in out]
+    clash = sorted({n for n in names if names.count(n) > 1})
+    if clash:
+        paths = ", ".join(t.path for t in out if t.name == clash[0])
+        raise DataError(f"several trials are named {clash[0]!r} (from {paths}); rename the logs")
+    return out
+
+
 def _pooled_dead_zone(rows: Sequence[TrialRows]) -> float:
     speeds = np.concatenate([np.abs(r.qd[~r.edge]) for r in rows])
     return 0.02 * float(np.percentile(speeds, 99))
@@ -209,12 +232,13 @@ def fit_transmission(
         raise DataError("no trials to fit; pass at least one bench log")
     units = {t.current_unit for t in trials}
     if len(units) > 1:
+        raw = [t.name for t in trials if t.current_unit == "raw"]
+        amps = [t.name for t in trials if t.current_unit == "A"]
         raise ParameterError(
-            "trials mix currents in amperes and raw driver units; pass --current-unit"
+            f"trials mix currents in raw driver units ({', '.join(raw[:3])}) and amperes "
+            f"({', '.join(amps[:3])}); pass --current-unit raw or A for all of them"
         )
-    names = [t.name for t in trials]
-    if len(set(names)) != len(names):
-        raise DataError(f"two trials have the same name: {names}; rename a log")
+    trials = _unique_names(trials)
     for trial in trials:
         _check_motion(trial)
 

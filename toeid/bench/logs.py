@@ -324,5 +324,12 @@ def read_bench_log(
             )
         )
     if not trials:
-        raise DataError(f"{p}: no complete rows (every row has a missing value)")
+        empty = [
+            f"{q} ({_label(used[q], header)})" for q, v in data.items() if not np.isfinite(v).any()
+        ]
+        raise DataError(
+            f"{p}: no complete rows (every row has a missing value"
+            + (f"; empty: {', '.join(empty)}" if empty else "")
+            + "); check the column choice"
+        )
     return trials

@@ -141,7 +141,8 @@ def solve_parts(parts: Sequence[Part], names: Sequence[str]) -> Solution:
     if np.any(diag <= 0):
         bad = names[int(np.flatnonzero(diag <= 0)[0])]
         raise IdentificationError(
-            f"the regressor column of {bad} is zero: the motion does not excite it"
+            f"the regressor column of {bad} is zero: the motion does not excite it (B+ and "
+            "B- need motion both ways); log such motion or drop --asymmetric / --offset"
         )
     norms = np.sqrt(diag)
     scaled = gram / np.outer(norms, norms)

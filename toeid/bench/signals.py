@@ -155,7 +155,10 @@ def _smooth(
     if kind == "savgol":
         window = min(savgol_window(cutoff, fs), n - (1 - n % 2))
         if window <= SAVGOL_POLYORDER:
-            raise DataError(f"trial too short ({n} samples) for the Savitzky–Golay window")
+            raise DataError(
+                f"trial too short ({n} samples) for the Savitzky–Golay window; raise "
+                "--cutoff or use --filter butter"
+            )
         return [
             np.asarray(
                 signal.savgol_filter(x, window, SAVGOL_POLYORDER, deriv=d, delta=dt, mode="interp"),
