@@ -144,6 +144,7 @@ def test_energy_balance_terms_on_a_rigid_robot_reduce_to_kinetic_and_potential()
     pred = predict(rigid, walk)
     bal = energy_balance(rigid, walk, pred)
     assert bal.impacts == () and not bal.spring.any() and not bal.damper.any()
+    assert "toe" not in bal.summary() and "residual" in bal.summary()
     gap, _ = _energy_deviation(rigid, walk, pred)
     assert np.abs(bal.residual).max() == pytest.approx(gap, rel=1e-9)
 

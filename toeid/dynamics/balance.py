@@ -91,14 +91,18 @@ class EnergyBalance:
         }
 
     def summary(self) -> str:
-        """One line per term."""
+        """One line: each term's total and the largest residual."""
         d = self.to_dict()
+        toes = (
+            f" + toe springs {d['spring']:.4f} + toe dampers {d['damper']:.4f}"
+            f" + {d['impacts']} toe impacts {d['impact']:.4f}"
+            if self.impacts or self.damper.any() or self.spring.any()
+            else ""
+        )
         return (
             f"energy balance, multibody [J]: joint work {d['work_actuated']:.4f}"
-            f" = ΔKE {d['kinetic']:.4f} + ΔPE {d['gravity']:.4f}"
-            f" + toe springs {d['spring']:.4f} + toe dampers "
-            f"{d['damper']:.4f} + {d['impacts']} toe impacts {d['impact']:.4f}; "
-            f"residual {d['residual_max']:.2e}"
+            f" = ΔKE {d['kinetic']:.4f} + ΔPE {d['gravity']:.4f}{toes};"
+            f" residual {d['residual_max']:.2e} (largest over the walk)"
         )
 
 
