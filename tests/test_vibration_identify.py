@@ -123,3 +123,17 @@ def test_correlated_residuals_widen_and_a_tracking_floor_adds_in_quadrature():
     assert floored.omega_n_sd == pytest.approx(math.hypot(bare.omega_n_sd, 1e-4 * bare.omega_n))
     assert floored.damping_sd > bare.damping_sd
     assert "tracking floor of 1 % on ζ" in floored.summary()
+
+
+def test_too_few_cycles_says_why_clip_too_short_or_toe_heavily_damped():
+    # 0.2 s of free decay at ζ = 0.0181: the record, not the swing, is too short.
+    t, theta = free_decay_signal(240, hold=0.3, duration=0.2, noise=math.radians(0.05), rng=1)
+    short = identify_toe(t, theta, inertia=J)
+    (msg,) = [w for w in short.warnings if "cycles above the noise" in w]
+    assert "the clip ends 0.19 s after the release" in msg and "film at least 0.31 s" in msg
+    # ζ = 0.3: gone in two cycles whatever the clip length.
+    t, theta = free_decay_signal(240, zeta=0.3, duration=1.5, noise=math.radians(0.3), rng=1)
+    damped = identify_toe(t, theta, inertia=J)
+    (msg,) = [w for w in damped.warnings if "cycles above the noise" in w]
+    assert f"heavily damped toe (ζ = {damped.fit.zeta:.2f})" in msg
+    assert abs(damped.fit.zeta - 0.3) < 0.03

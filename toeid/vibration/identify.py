@@ -438,7 +438,12 @@ def _window(t: FloatArray, start: float | None, end: float | None) -> tuple[int,
 
 
 def _sampling_warnings(
-    fit: DecayFit, cycles: float, blur_px: float | None, *, amplitude_dependent: bool
+    fit: DecayFit,
+    cycles: float,
+    blur_px: float | None,
+    *,
+    amplitude_dependent: bool,
+    record_s: float | None = None,
 ) -> list[str]:
     out = []
     freq = fit.omega_d / (2 * math.pi)
@@ -460,7 +465,22 @@ def _sampling_warnings(
             f"motion blur of {blur_px:.1f} px at the fastest frames smears the markers; "
             "use a shorter exposure (more light, higher shutter speed)"
         )
-    if cycles < MIN_CYCLES:
+    if cycles < MIN_CYCLES and record_s is not None:
+        period = 2 * math.pi / fit.omega_d
+        out.append(
+            f"only {cycles:.1f} cycles above the noise (need ≥ {MIN_CYCLES}): the clip ends "
+            f"{record_s:.2f} s after the release while the toe still swings; ζ and the damping "
+            f"diagnosis are poorly determined, film at least {MIN_CYCLES * period:.2f} s "
+            "of free decay"
+        )
+    elif cycles < MIN_CYCLES and fit.zeta > 0.1:
+        out.append(
+            f"only {cycles:.1f} cycles above the noise (need ≥ {MIN_CYCLES}): a heavily damped "
+            f"toe (ζ = {fit.zeta:.2f}) rings only a few cycles; the fit uses them all, but the "
+            "log decrement and the damping diagnosis are poorly determined (a larger release "
+            "angle or less tracking noise adds cycles)"
+        )
+    elif cycles < MIN_CYCLES:
         out.append(
             f"only {cycles:.1f} cycles above the noise (need ≥ {MIN_CYCLES}); ζ and the "
             "damping diagnosis are poorly determined, release from a larger angle"
@@ -537,8 +557,10 @@ def identify_toe(
     fit = fit_free_decay(t_all[lo:hi], x_all[lo:hi])
     period = 2 * math.pi / fit.omega_d
     extrema = find_extrema(t_all[lo:hi], x_all[lo:hi] - fit.theta_eq, period=period)
+    t_stop_found: float | None = None
     if end is None:
         t_stop = decay_end(extrema.t, extrema.value, noise_sd=fit.residual_sd, period=period)
+        t_stop_found = t_stop
         if t_stop is not None:
             new_hi = int(np.searchsorted(t_all, t_stop, side="right"))
             if new_hi < hi - 2 and new_hi - lo >= 20:
@@ -570,8 +592,16 @@ def identify_toe(
             f"{t_all[lo]:.3f} and {t_all[hi - 1]:.3f} s; check the markers move with the toe "
             "or pass --start/--end"
         )
+    # The decay still rings when the record ends: more clip, not a larger swing, helps.
+    cut_short = hi >= t_all.size and end is None and disturbed_at is None
+    if cut_short and t_stop_found is not None:
+        cut_short = False
     warnings = _sampling_warnings(
-        fit, cycles, blur_px, amplitude_dependent=diagnosis.amplitude_dependent
+        fit,
+        cycles,
+        blur_px,
+        amplitude_dependent=diagnosis.amplitude_dependent,
+        record_s=float(t_all[hi - 1] - t_all[lo]) if cut_short else None,
     )
     if decrement_problem is not None:
         warnings.append(decrement_problem)
