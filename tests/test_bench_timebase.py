@@ -83,3 +83,9 @@ def test_a_small_step_back_is_still_an_error(tmp_path):
     t[[100, 101]] = t[[101, 100]]
     with pytest.raises(DataError, match=r"time goes backwards at data row 101 \(line 103\)"):
         read_bench_log(_log(tmp_path / "swap.csv", t))
+
+
+def test_seconds_in_a_column_named_ms_are_caught(tmp_path):
+    path = _log(tmp_path / "named.csv", 0.001 * np.arange(300), header="t_ms,angle,current")
+    with pytest.raises(DataError, match=r"median time step 1e-06 s .* \(pass --time-unit s\)"):
+        read_bench_log(path)

@@ -167,7 +167,7 @@ def resolve_time_unit(
         The unit and a note when it was guessed.
 
     Raises:
-        DataError: The given unit makes the median step implausible (below 1 µs or
+        DataError: The given unit makes the median step implausible (below 10 µs or
             above 1 s).
     """
     guess, step = guess_time_unit(t)
@@ -180,7 +180,7 @@ def resolve_time_unit(
             f"steps); is the time unit right? pass --time-unit s|ms|us to set it"
         )
     seconds = step * TIME_SCALE[named]
-    if step > 0 and not 1e-6 <= seconds <= 1.0:
+    if step > 0 and not 1e-5 <= seconds <= 1.0:
         hint = f"; it reads as {guess} (pass --time-unit {guess})" if guess != named else ""
         raise DataError(
             f"{path}: median time step {seconds:.3g} s ({1 / seconds:.3g} Hz) with time in "
