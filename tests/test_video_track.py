@@ -256,3 +256,11 @@ def test_marker_cut_by_the_frame_edge_is_bridged_but_left_out_of_the_fit(clips):
     assert not np.isin(fitted, track.t[track.bridged]).any()
     assert abs(ident.zeta / truth["zeta"] - 1) < 0.02
     assert abs(ident.zeta - truth["zeta"]) < 3 * ident.zeta_sd
+
+
+def test_blur_estimate_of_a_sharp_clip_is_reported_as_below_the_floor(clips):
+    track = track_video(clips("dark", noise=2.0)[0])
+    assert track.exposure_blur_px is not None and track.exposure_blur_px < 2.0
+    assert "no blur measurable" in track.summary()
+    blurred = track_video(clips("blur", blur=0.8, noise=2.0)[0])
+    assert "no blur measurable" not in blurred.summary()

@@ -44,6 +44,9 @@ log = logging.getLogger(__name__)
 
 #: How long into the clip the markers are looked for before giving up [s].
 DETECT_S = 4.0
+#: Blur estimates below this [px] are what H.264 coding of a sharp moving marker gives
+#: (0.5–1.5 px on generated clips without blur).
+BLUR_FLOOR_PX = 2.0
 
 
 @dataclass(frozen=True)
@@ -107,7 +110,14 @@ class MarkerTrack:
             f"{int(self.bridged.sum())} frame(s) bridged",
         ]
         if self.exposure_blur_px is not None:
-            lines.append(f"motion blur at the fastest frames: {self.exposure_blur_px:.1f} px")
+            floor = (
+                " (within the ~1.5 px that coding noise alone gives: no blur measurable)"
+                if self.exposure_blur_px < BLUR_FLOOR_PX
+                else ""
+            )
+            lines.append(
+                f"motion blur at the fastest frames: {self.exposure_blur_px:.1f} px{floor}"
+            )
         lines += [f"warning: {w}" for w in self.warnings]
         return "\n".join(lines)
 
