@@ -89,3 +89,25 @@ def test_seconds_in_a_column_named_ms_are_caught(tmp_path):
     path = _log(tmp_path / "named.csv", 0.001 * np.arange(300), header="t_ms,angle,current")
     with pytest.raises(DataError, match=r"median time step 1e-06 s .* \(pass --time-unit s\)"):
         read_bench_log(path)
+
+
+def test_clock_times_are_read_as_seconds_from_the_first_row(tmp_path):
+    import pandas as pd
+
+    from toeid.bench.timebase import clock_seconds
+
+    iso = pd.Series(
+        ["2024-03-01T12:00:00.000", "2024-03-01 12:00:00,002", "", "2024-03-01T12:00:00.010"]
+    )
+    np.testing.assert_allclose(clock_seconds(iso), [0.0, 0.002, np.nan, 0.010], atol=1e-9)
+    day = pd.Series(["23:59:59.998", "23:59:59.999", "00:00:00.000", "00:00:00.001"])
+    np.testing.assert_allclose(clock_seconds(day), [0.0, 0.001, 0.002, 0.003], atol=1e-9)
+    assert clock_seconds(pd.Series(["0.0", "0.002"])) is None
+    lines = ["Time,Position (deg),Current (mA)"]
+    lines += [f"12:00:{k * 0.002:06.3f},{k * 0.01:.2f},{1000 + k}" for k in range(400)]
+    path = tmp_path / "clock.csv"
+    path.write_text("\n".join(lines))
+    (trial,) = read_bench_log(path)
+    np.testing.assert_allclose(trial.t, 0.002 * np.arange(400), atol=1e-9)
+    assert trial.current[1] == pytest.approx(1.001)
+    assert any("holds clock times (e.g. '12:00:00.000')" in w for w in trial.warnings)

@@ -29,7 +29,7 @@ from toeid.bench.columns import (
     is_index_column,
 )
 from toeid.bench.table import LogTable, read_table
-from toeid.bench.timebase import clean_time, resolve_time_unit
+from toeid.bench.timebase import clean_time, clock_seconds, resolve_time_unit
 from toeid.bench.trial import BenchTrial, bench_trial, make_trial
 from toeid.errors import DataError, ParameterError
 
@@ -245,7 +245,14 @@ def read_bench_log(
         raise ParameterError(f"{p}: the angle column is in encoder counts; pass --counts-per-rev N")
 
     used = {q: c for q, (c, _) in picked.items() if c is not None}
-    data = {q: _numeric(table, c, p) for q, c in used.items() if q != "trial"}
+    clock = clock_seconds(frame[used["time"]])
+    if clock is not None:
+        named_time_unit = "s"
+    data = {
+        q: clock if q == "time" and clock is not None else _numeric(table, c, p)
+        for q, c in used.items()
+        if q != "trial"
+    }
     if "angle" in data and data["angle"].size >= 100 and _only_jitters(data["angle"]):
         span = float(np.nanmax(data["angle"]) - np.nanmin(data["angle"]))
         raise DataError(
@@ -259,6 +266,12 @@ def read_bench_log(
         keep &= np.isfinite(values)
     dropped = int(n_rows - keep.sum())
     notes: list[str] = list(table.notes)
+    if clock is not None:
+        notes.append(
+            f"{p.name}: time column {_label(used['time'], header)!r} holds clock times "
+            f"(e.g. {str(frame[used['time']].iloc[0]).strip()!r}): read as seconds from the "
+            "first row"
+        )
     if dropped:
         notes.append(f"{p.name}: dropped {dropped} of {n_rows} rows with a missing value")
 

@@ -19,6 +19,7 @@ from toeid.errors import DataError
 
 __all__ = [
     "clean_time",
+    "clock_seconds",
     "guess_time_unit",
     "repeated_rows",
     "resolve_time_unit",
@@ -29,6 +30,50 @@ __all__ = [
 WRAP_MODULI = (2.0**16, 2.0**24, 2.0**32)
 # A backward jump longer than this many median steps is a restart of the clock.
 RESET_STEPS = 100
+
+
+_TIME_OF_DAY = r"^\d{1,2}:\d{2}:\d{2}(?:[.,]\d+)?$"
+_DATE_TIME = r"^\d{4}-\d{2}-\d{2}[T ]\d{1,2}:\d{2}:\d{2}(?:[.,]\d+)?(?:Z|[+-]\d{2}:?\d{2})?$"
+
+
+def clock_seconds(column: Any) -> NDArray[np.float64] | None:
+    """Seconds from the first row of a column of clock times, or ``None`` if it holds none.
+
+    Reads ISO date-times (``2024-03-01T12:00:00.002``, ``2024-03-01 12:00:00,002``) and
+    times of day (``12:00:00.002``, rolled over at midnight). Empty cells become NaN.
+
+    Args:
+        column: The time column's cells as text (a pandas Series).
+
+    Returns:
+        (N,) seconds from the first clock time, or ``None`` when the cells are not
+        clock times (e.g. plain numbers).
+    """
+    import pandas as pd
+
+    text = column.astype(str).str.strip().str.replace(",", ".", regex=False)
+    filled = text[text != ""]
+    if filled.empty:
+        return None
+    if filled.str.match(_TIME_OF_DAY).all():
+        seconds = pd.to_timedelta(text.where(text != "", None), errors="coerce").dt.total_seconds()
+        values = seconds.to_numpy(dtype=float)
+        day = np.zeros_like(values)
+        finite = np.flatnonzero(np.isfinite(values))
+        back = np.flatnonzero(np.diff(values[finite]) < -43200.0)  # past midnight
+        for k in back:
+            day[finite[k + 1] :] += 86400.0
+        values = values + day
+    elif filled.str.match(_DATE_TIME).all():
+        stamps = pd.to_datetime(text.where(text != "", None), errors="coerce", format="ISO8601")
+        if getattr(stamps.dt, "tz", None) is not None:
+            stamps = stamps.dt.tz_convert(None)
+        values = (stamps - stamps.dropna().iloc[0]).dt.total_seconds().to_numpy(dtype=float)
+    else:
+        return None
+    out: NDArray[np.float64] = np.asarray(values, dtype=float)
+    first = out[np.isfinite(out)]
+    return out - first[0] if first.size else out
 
 
 def _median_step(t: NDArray[np.float64]) -> float:
