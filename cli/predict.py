@@ -40,6 +40,15 @@ def predict(
     compare_rigid: Annotated[
         bool, typer.Option("--compare-rigid", help="Also predict the gait with rigid feet.")
     ] = False,
+    rigid_heel_off: Annotated[
+        str | None,
+        typer.Option(
+            "--rigid-heel-off",
+            help="Heel-off of the --compare-rigid walk: degrees, or same-lift (the angle that "
+            "lifts the ankle as much as the toed foot's; default: the gait file's, as the "
+            "paper).",
+        ),
+    ] = None,
     sweep_stiffness: Annotated[
         str | None,
         typer.Option(
@@ -97,6 +106,7 @@ def predict(
         workers=workers,
         plots=plots,
         rigid_feet=rigid_feet,
+        rigid_heel_off=_heel_off(rigid_heel_off),
     )
     report = run_prediction(
         robot_file=robot,
@@ -112,3 +122,13 @@ def predict(
     written = write_prediction(output, report, plots=plots)
     typer.echo(report.summary())
     typer.echo(f"\nwrote {', '.join(p.name for p in written)} to {output}")
+
+
+def _heel_off(text: str | None) -> float | str | None:
+    """``--rigid-heel-off``: None, ``same-lift`` or an angle [deg]."""
+    if text is None or text.strip() == "same-lift":
+        return None if text is None else "same-lift"
+    try:
+        return float(text)
+    except ValueError:
+        return text  # PredictOptions names the value and the accepted forms

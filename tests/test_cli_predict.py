@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -259,3 +261,48 @@ def test_rigid_feet_prediction_has_no_toe_and_refuses_a_comparison(files):
     res = _run([*_base(files, files["dir"] / "x"), "--rigid-feet", "--compare-rigid"])
     assert res.exit_code == 2 and "cannot be combined" in res.output
     assert not (files["dir"] / "x").exists()
+
+
+def test_same_lift_heel_off_lifts_the_rigid_ankle_as_high_as_the_toed_one():
+    import math
+
+    from toeid.dynamics.compare import same_lift_heel_off
+    from toeid.robot import load_robot
+
+    foot = load_robot().foot
+    q = math.radians(10.0)
+    qr = same_lift_heel_off(foot, q)
+
+    def height(angle, lever):
+        return foot.ankle_height * math.cos(angle) + lever * math.sin(angle)
+
+    assert height(qr, foot.ankle_to_tip) == pytest.approx(height(q, foot.ankle_to_toe_joint))
+    assert math.degrees(qr) == pytest.approx(4.81, abs=0.01)  # shipped foot: 0.08 vs 0.15 m
+    # a toe axis at the sole tip changes nothing
+    same = SimpleNamespace(
+        ankle_height=foot.ankle_height,
+        ankle_to_toe_joint=foot.ankle_to_tip,
+        ankle_to_tip=foot.ankle_to_tip,
+    )
+    assert same_lift_heel_off(same, q) == pytest.approx(q, abs=1e-12)
+
+
+def test_rigid_heel_off_option_sets_the_rigid_walk_and_is_checked(files):
+    out = files["dir"] / "out"
+    res = _run(
+        [*_base(files, out), "--no-plots", "--compare-rigid", "--rigid-heel-off", "same-lift"]
+    )
+    assert res.exit_code == 0, res.output
+    summary = yaml.safe_load((out / "summary.yaml").read_text(encoding="utf-8"))
+    angles = summary["comparison"]["heel_off_deg"]
+    assert angles["toes"] == 10.0 and angles["rigid"] == pytest.approx(4.81, abs=0.01)
+    assert "vs 4.81° about the sole tip" in res.output
+    for extra, message in (
+        (["--rigid-heel-off", "6"], "--rigid-heel-off needs --compare-rigid"),
+        (["--compare-rigid", "--rigid-heel-off", "flat"], "give an angle in degrees or same-lift"),
+        (["--compare-rigid", "--rigid-heel-off", "75"], "must lie in [0, 60) deg, got 75.0"),
+    ):
+        bad = files["dir"] / "bad"
+        res = _run([*_base(files, bad), "--no-plots", *extra])
+        assert res.exit_code == 2 and message in res.output, res.output
+        assert not bad.exists()

@@ -14,7 +14,7 @@ from typing import Any
 from toeid.dynamics.energy import PHASES
 from toeid.dynamics.prediction import Prediction
 
-__all__ = ["PAPER_CHANGES", "Comparison", "compare_predictions"]
+__all__ = ["PAPER_CHANGES", "Comparison", "compare_predictions", "same_lift_heel_off"]
 
 #: The paper's reported changes with passive toes [%] (§6.4).
 PAPER_CHANGES: dict[str, dict[str, float]] = {
@@ -42,12 +42,14 @@ class Comparison:
         phases: Phase → {``toes``, ``rigid``, ``change_pct``, ``paper_pct``} of the
             whole-robot energy ∫|P| dt [J].
         totals: Whole-robot energy measures → {``toes``, ``rigid``, ``change_pct``}.
+        heel_off_deg: Heel-off angle Q_fb of the toed and of the rigid-foot walk [deg].
     """
 
     joints: dict[str, dict[str, dict[str, float | None]]]
     groups: dict[str, dict[str, dict[str, float | None]]]
     phases: dict[str, dict[str, float | None]]
     totals: dict[str, dict[str, float | None]]
+    heel_off_deg: tuple[float, float] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """Plain content for ``summary.yaml``."""
@@ -57,6 +59,9 @@ class Comparison:
             "phases": self.phases,
             "totals": self.totals,
             "paper_note": "paper figures are SURENA III's (§6.4), shown for reference only",
+            "heel_off_deg": None
+            if self.heel_off_deg is None
+            else {"toes": self.heel_off_deg[0], "rigid": self.heel_off_deg[1]},
         }
 
     def summary(self) -> str:
@@ -67,6 +72,19 @@ class Comparison:
 
         lines = [
             "passive toes vs rigid feet (% change; paper's SURENA III figures for reference)",
+            *(
+                []
+                if self.heel_off_deg is None
+                else [
+                    f"heel-off {self.heel_off_deg[0]:g}° about the toe axis vs "
+                    f"{self.heel_off_deg[1]:.3g}° about the sole tip"
+                    + (
+                        " (the paper's comparison: same angle)"
+                        if self.heel_off_deg[0] == self.heel_off_deg[1]
+                        else ""
+                    )
+                ]
+            ),
             f"{'joint (both legs)':<18}{'peak τ':>8}{'peak P':>8}{'paper':>7}"
             f"{'energy':>8}{'paper':>7}{'E toes [J]':>12}{'E rigid [J]':>12}",
         ]
@@ -92,12 +110,43 @@ class Comparison:
         return "\n".join(lines)
 
 
-def compare_predictions(toes: Prediction, rigid: Prediction) -> Comparison:
+def same_lift_heel_off(foot: Any, heel_off: float) -> float:
+    """Rigid-foot heel-off angle that lifts the ankle as much as a toed foot's [rad].
+
+    A toed foot pivots on its toe axis (L_af ahead of the ankle), a rigid one on its sole
+    tip (``ankle_to_tip`` ahead), both on the ground plane L_an below the ankle; the ankle
+    height after a heel-off q is L_an·cos q + L·sin q. The paper compares equal angles,
+    which lift the rigid foot's ankle higher.
+
+    Args:
+        foot: :class:`toeid.robot.FootGeometry` (``ankle_height``, ``ankle_to_toe_joint``,
+            ``ankle_to_tip``) [m].
+        heel_off: The toed foot's heel-off angle Q_fb [rad].
+
+    Returns:
+        The rigid foot's angle [rad] (≤ ``heel_off``).
+    """
+    import math
+
+    h, l_toe, l_tip = foot.ankle_height, foot.ankle_to_toe_joint, foot.ankle_to_tip
+    target = h * math.cos(heel_off) + l_toe * math.sin(heel_off)
+    # h·cos q + l·sin q = R·cos(q − φ), R = √(h² + l²), φ = atan2(l, h): rising for q < φ
+    r, phi = math.hypot(h, l_tip), math.atan2(l_tip, h)
+    return phi - math.acos(min(target / r, 1.0))
+
+
+def compare_predictions(
+    toes: Prediction,
+    rigid: Prediction,
+    *,
+    heel_off_deg: tuple[float, float] | None = None,
+) -> Comparison:
     """Compare a passive-toe prediction with a rigid-foot one.
 
     Args:
         toes: Prediction with passive toes.
         rigid: Prediction with rigid feet, same gait parameters.
+        heel_off_deg: Heel-off angles of the two walks [deg], for the summary.
 
     Returns:
         The comparison.
@@ -144,7 +193,7 @@ def compare_predictions(toes: Prediction, rigid: Prediction) -> Comparison:
         k: {"toes": ta[k], "rigid": tb[k], "change_pct": _pct(ta[k], tb[k])}
         for k in ("energy", "positive_work", "net_work", "bus_energy_regenerative")
     }
-    return Comparison(joints, groups, phases, totals)
+    return Comparison(joints, groups, phases, totals, heel_off_deg)
 
 
 def _order(pred: Prediction, generic: str) -> int:

@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from toeid.dynamics.balance import EnergyBalance, energy_balance
-from toeid.dynamics.compare import Comparison, compare_predictions
+from toeid.dynamics.compare import Comparison, compare_predictions, same_lift_heel_off
 from toeid.dynamics.inverse import DS_SPLITS
 from toeid.dynamics.measured import MeasuredComparison, compare_measured
 from toeid.dynamics.prediction import Prediction, predict
@@ -59,6 +59,10 @@ class PredictOptions:
         workers: Processes for the sweep (``None``: all cores).
         plots: Write the PNG plots.
         rigid_feet: Predict with the toes locked into the feet (``toe.yaml`` unused).
+        rigid_heel_off: Heel-off angle of the rigid-foot walk of ``compare_rigid``:
+            ``None`` the gait file's (the paper's comparison), a number [deg], or
+            ``"same-lift"`` (the angle that lifts the ankle as much as the toed foot's
+            heel-off, see :func:`toeid.dynamics.compare.same_lift_heel_off`).
     """
 
     ds_split: str = "pinv"
@@ -71,6 +75,7 @@ class PredictOptions:
     workers: int | None = None
     plots: bool = True
     rigid_feet: bool = False
+    rigid_heel_off: float | str | None = None
 
     def __post_init__(self) -> None:
         if self.ds_split not in DS_SPLITS:
@@ -85,6 +90,20 @@ class PredictOptions:
                 "--rigid-feet cannot be combined with --compare-rigid or a toe sweep",
                 key="rigid_feet",
             )
+        if self.rigid_heel_off is not None:
+            if not self.compare_rigid:
+                raise ParameterError("--rigid-heel-off needs --compare-rigid", key="rigid_heel_off")
+            if isinstance(self.rigid_heel_off, str) and self.rigid_heel_off != "same-lift":
+                raise ParameterError(
+                    f"--rigid-heel-off {self.rigid_heel_off!r}: give an angle in degrees "
+                    "or same-lift",
+                    key="rigid_heel_off",
+                )
+            if not isinstance(self.rigid_heel_off, str) and not 0 <= self.rigid_heel_off < 60:
+                raise ParameterError(
+                    f"--rigid-heel-off must lie in [0, 60) deg, got {self.rigid_heel_off}",
+                    key="rigid_heel_off",
+                )
         if self.dt is not None and not self.dt > 0:
             raise ParameterError(f"--dt must be > 0, got {self.dt}", key="dt")
 
@@ -246,7 +265,18 @@ def run_prediction(
         if robot.rigid_feet:
             raise ParameterError("--compare-rigid needs a robot with passive toes")
         rigid_robot = load_robot(_path(robot_file), rigid_feet=True)
-        rtraj, _, _ = _plan(rigid_robot, gait, opts.dt)
+        rigid_gait = gait
+        if opts.rigid_heel_off is not None:
+            import dataclasses
+            import math
+
+            deg = (
+                math.degrees(same_lift_heel_off(robot.foot, math.radians(gait.heel_off_deg)))
+                if opts.rigid_heel_off == "same-lift"
+                else float(opts.rigid_heel_off)
+            )
+            rigid_gait = dataclasses.replace(gait, heel_off_deg=deg)
+        rtraj, _, _ = _plan(rigid_robot, rigid_gait, opts.dt)
         rigid = predict(
             rigid_robot,
             rtraj,
@@ -254,7 +284,9 @@ def run_prediction(
             ds_split=opts.ds_split,
             friction=opts.friction,
         )
-        comparison = compare_predictions(pred, rigid)
+        comparison = compare_predictions(
+            pred, rigid, heel_off_deg=(gait.heel_off_deg, rigid_gait.heel_off_deg)
+        )
     sweep = None
     if sweeping:
         if robot.rigid_feet:
@@ -299,6 +331,7 @@ def run_prediction(
             "dt": opts.dt,
             "smooth": opts.smooth,
             "rigid_feet": opts.rigid_feet,
+            "rigid_heel_off": opts.rigid_heel_off,
         },
     }
     return PredictionReport(
