@@ -49,12 +49,16 @@ def clock_seconds(column: Any) -> NDArray[np.float64] | None:
         (N,) seconds from the first clock time, or ``None`` when the cells are not
         clock times (e.g. plain numbers).
     """
+    import re
+
     import pandas as pd
 
+    head = column.iloc[: min(len(column), 50)].astype(str).str.strip()
+    sample = next((c.replace(",", ".") for c in head if c), "")
+    if not (re.match(_TIME_OF_DAY, sample) or re.match(_DATE_TIME, sample)):
+        return None  # plain numbers, the usual case: no parsing of the whole column
     text = column.astype(str).str.strip().str.replace(",", ".", regex=False)
     filled = text[text != ""]
-    if filled.empty:
-        return None
     if filled.str.match(_TIME_OF_DAY).all():
         seconds = pd.to_timedelta(text.where(text != "", None), errors="coerce").dt.total_seconds()
         values = seconds.to_numpy(dtype=float)
