@@ -145,3 +145,15 @@ def test_column_names_map_to_quantity_and_unit(name, expected):
     from toeid.bench.columns import classify_column
 
     assert classify_column(name) == expected
+
+
+def test_a_log_with_velocity_and_no_angle_uses_the_velocity(tmp_path):
+    t, _q, i = _rows()
+    w = 10 * np.cos(t * 10)  # dθ/dt of sin(10 t) in rad/s
+    lines = ["t  vel_rpm  I"] + [
+        f"{t[k]:.4f}  {w[k] * 60 / (2 * math.pi):.6f}  {i[k]:.5f}" for k in range(t.size)
+    ]
+    (trial,) = read_bench_log(_write(tmp_path / "vel.txt", "\n".join(lines)))
+    assert trial.angle is None
+    np.testing.assert_allclose(trial.velocity, w, atol=1e-5)
+    assert trial.columns["velocity"] == "vel_rpm [rpm]"

@@ -210,8 +210,8 @@ def read_bench_log(
         ("velocity", spec.velocity),
         ("trial", spec.trial),
     ):
-        if quantity == "velocity" and wanted is None:
-            picked[quantity] = (None, None)  # a logged velocity is used only on request
+        if quantity == "velocity" and wanted is None and picked["angle"][0] is not None:
+            picked[quantity] = (None, None)  # beside an angle, a velocity only on request
             continue
         picked[quantity] = _pick(frame, header, wanted, quantity, p)
 
