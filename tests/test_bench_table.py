@@ -78,3 +78,15 @@ def test_header_with_numeric_names_and_a_text_status_column(tmp_path):
     table = read_table(path)
     assert table.header and list(table.frame.columns) == ["time", "1", "current", "state"]
     _check(read_bench_log(path, ColumnSpec(angle="1"))[0])
+
+
+def test_space_aligned_columns_with_spaces_in_their_names(tmp_path):
+    lines = ["Time (s)      Angle (rad)    Current (A)"]
+    lines += [f"{a:<14.7f}{b:<15.7f}{c:.7f}" for a, b, c in zip(T, Q, CUR, strict=True)]
+    path = tmp_path / "aligned.txt"
+    path.write_text("\n".join(lines))
+    table = read_table(path)
+    assert list(table.frame.columns) == ["Time (s)", "Angle (rad)", "Current (A)"]
+    (trial,) = read_bench_log(path)
+    _check(trial)
+    assert trial.columns["time"] == "Time (s) [s]"

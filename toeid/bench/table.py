@@ -76,6 +76,11 @@ def _is_number(cell: str, decimal: str) -> bool:
     return True
 
 
+def _numeric_share(cells: list[str], decimal: str) -> float:
+    filled = [c for c in cells if c.strip()]
+    return sum(_is_number(c, decimal) for c in filled) / len(filled) if filled else 0.0
+
+
 def _pattern(cells: list[str], decimal: str) -> tuple[int, ...]:
     """Per field: 1 a number, 0 text, -1 empty."""
     return tuple(-1 if not c.strip() else int(_is_number(c, decimal)) for c in cells)
@@ -163,6 +168,12 @@ def read_table(path: Path) -> LogTable:
         above = patterns[start - 1]
         if any(d == 1 and a == 0 for a, d in zip(above, data_pattern or (), strict=True)):
             header_pos = start - 1
+    names: list[str] | None = None
+    if header_pos is None and start > 0 and sep == " ":
+        # Space-aligned columns whose names hold spaces ("Time (s)   Current (A)").
+        spaced = [c for c in re.split(r"\s{2,}|\t", lines[start - 1][1].strip()) if c]
+        if len(spaced) == width and _numeric_share(spaced, decimal) < 0.5:
+            header_pos, names = start - 1, spaced
     first_cells = _split(lines[start][1], sep)
     if header_pos is None and start + 1 < len(lines) and _column_numbers(first_cells):
         header_pos, start = start, start + 1
@@ -182,8 +193,8 @@ def read_table(path: Path) -> LogTable:
         frame = pd.read_csv(
             path,
             sep=r"\s+" if sep == " " else sep,
-            header=0 if header_pos is not None else None,
-            skiprows=top,
+            header=0 if header_pos is not None and names is None else None,
+            skiprows=top + (1 if names is not None else 0),
             comment="#",
             skipinitialspace=True,
             dtype=str,
@@ -194,6 +205,8 @@ def read_table(path: Path) -> LogTable:
         )
     except (pd.errors.ParserError, UnicodeDecodeError, ValueError) as err:
         raise DataError(f"{path}: not a readable delimited table ({err})") from err
+    if names is not None and len(frame.columns) == len(names):
+        frame.columns = names
     frame = _drop_empty_trailing(frame)
     data_lines = _data_lines(path, top + (1 if header_pos is not None else 0), len(frame))
     return LogTable(
