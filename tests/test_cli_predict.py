@@ -66,6 +66,7 @@ def test_predict_writes_summary_series_and_plots_with_the_rigid_comparison(files
     assert res.exit_code == 0, res.output
     summary = yaml.safe_load((out / "summary.yaml").read_text(encoding="utf-8"))
     assert summary["schema"] == "toeid/prediction/1"
+    assert summary["units"]["peak_torque"] == "N·m" and summary["units"]["peak_power"] == "W"
     assert summary["ds_split"] == "qp"
     for joint in ("r_knee", "l_ankle_pitch", "r_hip_yaw"):
         row = summary["joints"][joint]

@@ -41,6 +41,26 @@ __all__ = [
 
 PREDICTION_SCHEMA = "toeid/prediction/1"
 
+#: Units of the unsuffixed numbers in ``summary.yaml`` (keys ending in _s, _m are in s, m).
+SUMMARY_UNITS: dict[str, str] = {
+    "peak_torque": "N·m",
+    "peak_torque_multibody": "N·m",
+    "peak_torque_transmission": "N·m",
+    "peak_power": "W",
+    "peak_speed": "rad/s",
+    "energy": "J (∫|P| dt)",
+    "positive_work": "J (∫max(P, 0) dt)",
+    "net_work": "J (∫P dt)",
+    "energy_by_phase": "J (∫|P| dt)",
+    "bus_energy_regenerative": "J (∫max(ΣP, 0) dt)",
+    "energy_balance": "J",
+    "change_pct": "%",
+    "toe.stiffness": "N·m/rad",
+    "toe.damping": "N·m·s/rad",
+    "toe.rest_angle": "rad",
+    "heel_off_deg": "deg",
+}
+
 logger = logging.getLogger(__name__)
 
 
@@ -141,7 +161,11 @@ class PredictionReport:
 
     def to_dict(self) -> dict[str, Any]:
         """Content of ``summary.yaml`` (schema ``toeid/prediction/1``)."""
-        out: dict[str, Any] = {"schema": PREDICTION_SCHEMA, **self.prediction.to_dict()}
+        out: dict[str, Any] = {
+            "schema": PREDICTION_SCHEMA,
+            "units": SUMMARY_UNITS,
+            **self.prediction.to_dict(),
+        }
         out["stability"] = self.stability
         if self.balance is not None:
             out["energy_balance"] = self.balance.to_dict()
