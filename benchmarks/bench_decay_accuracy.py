@@ -9,7 +9,12 @@ and standard deviation of the relative errors in percent for
 - Eq. 1 (raw, 5 cycles): the paper's recipe on raw sample peaks over five cycles;
 - CRB: the Cramér–Rao bound, exact for the fitted samples and the long-decay formula.
 
-Usage: python benchmarks/bench_decay_accuracy.py [--seeds 100] [--noise-deg 0.5]
+With ``--video N`` it also renders N H.264 clips (30–240 fps, 320×240 and 640×480, sensor
+noise 0–6 grey levels, some motion blur), runs ``track_video`` + ``identify_track`` and prints
+the errors of ζ and ωn against the fit's own standard error and the reported (total)
+uncertainty, which adds ``TRACKING_FLOOR``: the evidence for that floor.
+
+Usage: python benchmarks/bench_decay_accuracy.py [--seeds 100] [--noise-deg 0.5] [--video 12]
 """
 
 from __future__ import annotations
@@ -92,11 +97,70 @@ def run(fs, seeds, noise):
     return out, failures
 
 
+def video_coverage(n_clips):
+    """Errors of clips tracked from H.264 video against the fit's and the total uncertainty."""
+    import logging
+    import tempfile
+    from pathlib import Path
+
+    from toeid.vibration import identify_track
+    from toeid.video import make_vibration_clip, track_video
+
+    logging.disable(logging.WARNING)
+    rng = np.random.default_rng(2026)
+    header = (
+        f"{'fps':>4} {'size':>8} {'noise':>5} {'blur':>4} {'ζ err %':>8} {'fit sd %':>8} "
+        f"{'total %':>8} {'ωn err':>9} {'fit sd':>8} {'total':>8}"
+    )
+    print(header)
+    print("-" * len(header))
+    pulls_fit, pulls_total = [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        for k in range(n_clips):
+            fps = (30, 60, 120, 240)[k % 4]
+            size = ((320, 240), (640, 480))[(k // 4) % 2]
+            noise = float(rng.choice([0.0, 2.0, 4.0, 6.0]))
+            blur = float(rng.choice([0.0, 0.25, 0.5]))
+            wn = WN if fps >= 60 else 20.0
+            path = Path(tmp) / f"c{k}.mp4"
+            make_vibration_clip(
+                path,
+                fps=fps,
+                omega_n=wn,
+                duration=2.5,
+                hold_s=0.3,
+                noise=noise,
+                blur=blur,
+                size=size,
+                rng=k,
+            )
+            ident = identify_track(track_video(path), inertia=J)
+            u = ident.uncertainty
+            fit_z = u["zeta_sd_fit"] * u["correlation_inflation"]
+            fit_w = u["omega_n_sd_fit"] * u["correlation_inflation"]
+            ez, ew = ident.zeta / ZETA - 1, ident.omega_n / wn - 1
+            pulls_fit.append((ez * ZETA / fit_z, ew * wn / fit_w))
+            pulls_total.append((ez * ZETA / ident.zeta_sd, ew * wn / ident.omega_n_sd))
+            print(
+                f"{fps:>4} {size[0]:>4}x{size[1]:<3} {noise:>5.0f} {blur:>4.2f} {100 * ez:+8.2f} "
+                f"{100 * fit_z / ZETA:8.2f} {100 * ident.zeta_sd / ZETA:8.2f} {ew:+9.1e} "
+                f"{fit_w / wn:8.1e} {ident.omega_n_sd / wn:8.1e}"
+            )
+    pf, pt = np.array(pulls_fit), np.array(pulls_total)
+    print(
+        f"rms error/sd — fit alone: ζ {np.sqrt(np.mean(pf[:, 0] ** 2)):.2f}, "
+        f"ωn {np.sqrt(np.mean(pf[:, 1] ** 2)):.2f}; "
+        f"reported: ζ {np.sqrt(np.mean(pt[:, 0] ** 2)):.2f}, "
+        f"ωn {np.sqrt(np.mean(pt[:, 1] ** 2)):.2f} (≈ 1 when the uncertainty is honest)"
+    )
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=100)
     parser.add_argument("--noise-deg", type=float, default=0.5)
     parser.add_argument("--fps", type=float, nargs="+", default=[30, 60, 120, 240])
+    parser.add_argument("--video", type=int, default=0, help="H.264 clips for the coverage table")
     args = parser.parse_args()
     noise = math.radians(args.noise_deg)
     print(
@@ -118,6 +182,12 @@ def main():
         if failures:
             print(f"{'':>5} ({failures} runs rejected as no oscillation)")
     print(f"({time.perf_counter() - start:.1f} s)")
+    if args.video:
+        print()
+        print(f"H.264 clips tracked from video (ζ = {ZETA}; ωn = {WN}, 20 rad/s at 30 fps)")
+        start = time.perf_counter()
+        video_coverage(args.video)
+        print(f"({time.perf_counter() - start:.1f} s)")
 
 
 if __name__ == "__main__":

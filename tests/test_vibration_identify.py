@@ -122,7 +122,7 @@ def test_correlated_residuals_widen_and_a_tracking_floor_adds_in_quadrature():
     assert floored.zeta_sd == pytest.approx(math.hypot(bare.zeta_sd, 0.01 * bare.zeta))
     assert floored.omega_n_sd == pytest.approx(math.hypot(bare.omega_n_sd, 1e-4 * bare.omega_n))
     assert floored.damping_sd > bare.damping_sd
-    assert "tracking floor of 1 % on ζ" in floored.summary()
+    assert "tracking floor 1 % on ζ" in floored.summary()
 
 
 def test_too_few_cycles_says_why_clip_too_short_or_toe_heavily_damped():

@@ -49,8 +49,8 @@ def test_reported_uncertainty_covers_the_coding_bias_the_fit_cannot_see(sample_t
     assert zeta_err < 2 * ident.zeta_sd
     assert abs(ident.omega_n - 60.3324) < 2 * ident.omega_n_sd
     assert ident.zeta_sd == pytest.approx(
-        np.hypot(u["zeta_sd_fit"] * u["correlation_inflation"], 0.005 * ident.zeta)
+        np.hypot(u["zeta_sd_fit"] * u["correlation_inflation"], 0.004 * ident.zeta)
     )
-    assert "tracking floor of 0.5 % on ζ" in ident.summary()
+    assert "tracking floor 0.4 % on ζ" in ident.summary()
     k_rel = ident.stiffness_sd / ident.stiffness
     assert k_rel == pytest.approx(2 * ident.omega_n_sd / ident.omega_n)

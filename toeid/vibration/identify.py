@@ -56,11 +56,12 @@ MAX_BLUR_PX = 3.0
 MIN_CYCLES = 3
 #: Systematic standard uncertainty of an angle tracked from video, relative to ζ and ωn.
 #: Lossy coding (H.264) moves centroids by a few hundredths of a pixel in step with the
-#: motion. On 13 generated clips with a known answer (30–240 fps, 320×240 and 640×480,
-#: noise 0–6 grey levels) this biased ζ by −0.8…+0.3 % (rms 0.4 %) and ωn by up to 7e-5
-#: (relative), several times the white-noise standard errors (0.05–0.2 % and 1–3e-5).
-#: The total uncertainty adds this floor (≈ the rms bias) in quadrature.
-TRACKING_FLOOR = {"zeta": 0.005, "omega_n": 5e-5}
+#: motion. On 16 generated clips with a known answer (30–240 fps, 320×240 and 640×480,
+#: noise 0–6 grey levels, blur 0–50 %; ``bench_decay_accuracy.py --video 16``) ζ was off
+#: by −0.8…+0.2 % (rms 0.3 %), 2.4 times its white-noise standard error on average; ωn's
+#: errors matched its standard error except on the sample clip (2.5e-5, 3 sd). The total
+#: uncertainty adds this floor (about the rms bias) in quadrature.
+TRACKING_FLOOR = {"zeta": 0.004, "omega_n": 3e-5}
 
 
 def correlation_inflation(lag1: float) -> float:
@@ -226,20 +227,17 @@ class ToeIdentification:
             return None
         floor = u.get("tracking_floor_rel", {})
         inflate = float(u.get("correlation_inflation", 1.0))
-        parts = []
-        if inflate > 1.005:
-            parts.append(f"fit standard errors ×{inflate:.2f} for correlated residuals")
-        if floor:
-            parts.append(
-                f"a tracking floor of {100 * floor.get('zeta', 0.0):.2g} % on ζ and "
-                f"{floor.get('omega_n', 0.0):.2g} on ωn (video centroid bias) in quadrature"
-            )
-        if not parts:
+        if inflate <= 1.005 and not floor:
             return None
-        return (
-            f"  uncertainty: {'; '.join(parts)}; the fit alone gives ωn ±"
-            f"{u['omega_n_sd_fit']:.2g}, ζ ±{u['zeta_sd_fit']:.2g}"
-        )
+        text = f"  ± = fit (ωn ±{u['omega_n_sd_fit']:.2g}, ζ ±{u['zeta_sd_fit']:.2g})"
+        if inflate > 1.005:
+            text += f" ×{inflate:.2f} for correlated residuals"
+        if floor:
+            text += (
+                f", ⊕ tracking floor {100 * floor.get('zeta', 0.0):.2g} % on ζ, "
+                f"{floor.get('omega_n', 0.0):.2g} on ωn (coded-video centroid bias)"
+            )
+        return text
 
     @property
     def t_start(self) -> float:
