@@ -324,7 +324,8 @@ class ContactDynamics:
         from scipy.linalg.lapack import dposv
 
         # A·Aᵀ is symmetric positive definite when A has full row rank: one Cholesky
-        # solve (LAPACK dposv, a few µs) instead of a general solve plus checks.
+        # solve (LAPACK dposv, a few µs, less call overhead than numpy's general solve);
+        # a rank-deficient A falls back to the SVD pseudo-inverse.
         _, y, info = dposv(a_mat @ a_mat.T, b_vec)
         if info == 0:
             x = a_mat.T @ y
