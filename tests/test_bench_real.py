@@ -70,3 +70,14 @@ def test_real_instrumental_variables_keep_j_over_the_cutoffs(fit, ols_fit):
     assert len(j) >= 3 and (max(j) - min(j)) < 0.02 * fit.pooled["J"]
     # The least-squares J at the same cut-off is biased low.
     assert ols_fit.pooled["J"] < fit.pooled["J"] < 1.05 * ols_fit.pooled["J"]
+
+
+def test_real_coulomb_asymmetry_is_reported_and_matches_the_asymmetric_fit(fit, trials):
+    import re
+
+    (w,) = [w for w in fit.warnings if "asymmetric" in w]
+    reported = float(re.search(r"B\+ − B− ≈ (-?[\d.]+) raw", w).group(1))
+    options = FitOptions(asymmetric=True, sensitivity=False)
+    both = fit_transmission(trials, ki=1.0, options=options)
+    difference = both.pooled["B+"] - both.pooled["B-"]
+    assert difference < 0 and reported == pytest.approx(difference, rel=0.1)

@@ -408,9 +408,9 @@ def _offset_warning(
     if pos.size == 0 or neg.size == 0:
         return []
     mp, mn, b = float(pos.mean()), float(neg.mean()), abs(params["B"])
-    if mp * mn <= 0 or min(abs(mp), abs(mn)) < OFFSET_WARN * b:
-        return []
     i0 = 0.5 * (mp + mn)
+    if mp * mn <= 0 or abs(i0) < OFFSET_WARN * b:
+        return []
     return [
         f"the residual current averages {mp:+.3g} {unit} for θ̇ > 0 and {mn:+.3g} {unit} for "
         f"θ̇ < 0 ({100 * abs(i0) / b:.0f} % of B): the Coulomb friction is asymmetric "
