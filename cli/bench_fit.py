@@ -80,8 +80,9 @@ def bench_fit(
         str,
         typer.Option(
             "--estimator",
-            help="iv (instrumental variables: the regressor filtered at half the cut-off as "
-            "instruments; J is not biased low by noise in θ̈) | ols (least squares).",
+            help="iv (default; instrumental variables: the regressor filtered at half the "
+            "cut-off as instruments, so noise in θ̈ above that does not bias J low) | ols "
+            "(least squares).",
         ),
     ] = "iv",
     asymmetric: Annotated[
