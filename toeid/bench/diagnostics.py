@@ -7,17 +7,25 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from toeid.bench.lsq import Solution
+from toeid.bench.lsq import Part, Solution
+from toeid.bench.options import FitOptions
 from toeid.bench.results import ParameterSpread, SensitivityRow, TrialFit
 from toeid.bench.signals import TrialRows
+from toeid.bench.trial import BenchTrial
 
-__all__ = ["fit_warnings"]
+__all__ = ["fit_problems", "fit_warnings", "offset_warning"]
 
 SPREAD_RATIO_WARN = 3.0
 CONDITION_WARN = 100.0
 SEPARATION_WARN = 0.95
 CB_SEPARATION_WARN = 0.99
 FRAGILE_PERCENT = 10.0
+# Beyond these the fit is not written (see TransmissionFit.problems).
+NRMSE_FAIL = 0.9
+J_RELATIVE_SD_FAIL = 0.5
+CONDITION_FAIL = 1e4
+# A same-sign residual in both directions above this fraction of B is reported.
+OFFSET_WARN = 0.05
 
 
 def fit_warnings(
@@ -94,5 +102,90 @@ def fit_warnings(
             "the result depends on the filter / dead-zone choice: "
             + ", ".join(f"{n} moves up to {v:.0f} %" for n, v in fragile)
             + " over the sensitivity table"
+        )
+    return out
+
+
+def offset_warning(
+    parts: Sequence[Part],
+    pooled: Solution,
+    params: dict[str, float],
+    opts: FitOptions,
+    unit: str,
+) -> list[str]:
+    """A residual of one sign in both directions: asymmetric Coulomb friction or an offset.
+
+    With B+ ≠ B− (or a current offset I0) the symmetric model leaves
+    I0 = (B+ − B−)/2 in the residual whichever way the joint turns.
+
+    Args:
+        parts: The pooled fit's parts (the third column is the filtered sgn(θ̇)).
+        pooled: The pooled solution.
+        params: Its parameters by name.
+        opts: Fit options (nothing to say when B± or I0 are fitted).
+        unit: Current unit, for the message.
+
+    Returns:
+        The warning, or nothing.
+    """
+    if opts.asymmetric or opts.offset:
+        return []
+    res = np.concatenate(pooled.residuals)
+    sign = np.concatenate([p.cols[2] for p in parts])
+    pos, neg = res[sign > 0.5], res[sign < -0.5]
+    if pos.size == 0 or neg.size == 0:
+        return []
+    mp, mn, b = float(pos.mean()), float(neg.mean()), abs(params["B"])
+    i0 = 0.5 * (mp + mn)
+    if mp * mn <= 0 or abs(i0) < OFFSET_WARN * b:
+        return []
+    return [
+        f"the residual current averages {mp:+.3g} {unit} for θ̇ > 0 and {mn:+.3g} {unit} for "
+        f"θ̇ < 0 ({100 * abs(i0) / b:.0f} % of B): the Coulomb friction is asymmetric "
+        f"(B+ − B− ≈ {2 * i0:.3g} {unit}) or the current has an offset; refit with "
+        "--asymmetric (or --offset)"
+    ]
+
+
+def fit_problems(
+    trials: Sequence[BenchTrial],
+    pooled: Solution,
+    params: dict[str, float],
+    correlation: dict[str, float],
+) -> list[str]:
+    """Reasons the pooled fit identifies nothing trustworthy (then it is not written).
+
+    Args:
+        trials: The trials (for the column names).
+        pooled: The pooled solution.
+        params: Its parameters by name.
+        correlation: Its estimate correlations.
+
+    Returns:
+        One line per reason: pooled NRMSE over 90 %, J ≤ 0 or its covariance sd over
+        50 % of J, condition number over 1e4.
+    """
+    out: list[str] = []
+    if pooled.nrmse > NRMSE_FAIL:
+        cols = trials[0].columns
+        motion = cols.get("angle") or cols.get("velocity")
+        out.append(
+            f"the model explains almost none of the current (pooled NRMSE "
+            f"{100 * pooled.nrmse:.1f} %): is the current column ({cols.get('current')}) the "
+            f"current of the joint whose motion is {motion}?"
+        )
+    j, sd_j = params["J"], float(pooled.sd[0])
+    if j <= 0 or sd_j > J_RELATIVE_SD_FAIL * abs(j):
+        out.append(
+            f"J is not identifiable from these logs (J = {j:.3g} ± {sd_j:.2g}, covariance "
+            "sd): the motion has too little acceleration that speed does not explain "
+            "(constant-speed or constant-acceleration moves); log sine sweeps or speed steps"
+        )
+    if pooled.condition > CONDITION_FAIL:
+        pair, r = max(correlation.items(), key=lambda kv: abs(kv[1]))
+        out.append(
+            f"the regressor columns are nearly collinear (condition number "
+            f"{pooled.condition:.3g}, {pair} correlation {r:+.4f}): the motion cannot tell "
+            "these parameters apart; log a wider range of speeds and accelerations"
         )
     return out
