@@ -67,6 +67,8 @@ def test_predict_writes_summary_series_and_plots_with_the_rigid_comparison(files
     summary = yaml.safe_load((out / "summary.yaml").read_text(encoding="utf-8"))
     assert summary["schema"] == "toeid/prediction/1"
     assert summary["units"]["peak_torque"] == "N·m" and summary["units"]["peak_power"] == "W"
+    knee_row = summary["joints"]["r_knee"]
+    assert knee_row["energy_transmission"] > 0 and "|P| tr [J]" in res.output
     assert summary["ds_split"] == "qp"
     for joint in ("r_knee", "l_ankle_pitch", "r_hip_yaw"):
         row = summary["joints"][joint]

@@ -175,6 +175,18 @@ def test_zero_transmission_gives_pure_multibody_torques(robot, walk, tmp_path):
     without = predict(robot, walk)
     np.testing.assert_array_equal(with_tr.tau_transmission, 0.0)
     np.testing.assert_array_equal(with_tr.tau, without.tau_multibody)
+    for row in with_tr.joint_table().values():
+        assert row["energy_transmission"] == 0.0
+        assert row["energy_multibody"] == pytest.approx(row["energy"], rel=1e-12)
+
+
+def test_energy_by_part_bounds_the_total_by_the_triangle_inequality(robot, walk, tmp_path):
+    tfile = _write_transmission(tmp_path / "t.yaml", {"knee": (2.0, 0.8, 5.4, 2.9)})
+    pred = predict(robot, walk, transmission=tfile)
+    for joint, row in pred.joint_table().items():
+        # |τ_mb θ̇ + τ_tr θ̇| ≤ |τ_mb θ̇| + |τ_tr θ̇| sample by sample
+        assert row["energy"] <= row["energy_multibody"] + row["energy_transmission"] + 1e-9
+        assert (row["energy_transmission"] > 0) == joint.endswith("knee")
 
 
 def test_transmission_torque_is_eq_12_mapped_exact_name_first(robot, walk, tmp_path, caplog):

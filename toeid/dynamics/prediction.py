@@ -102,6 +102,11 @@ class Prediction:
                 "peak_power": _peak(p[sel]),
                 "peak_speed": _peak(self.qd[sel, k]),
                 "energy": float(w @ np.abs(p)),
+                # ∫|τ_part·θ̇| dt of each part alone (they need not add up to energy)
+                "energy_multibody": float(w @ np.abs(self.tau_multibody[:, k] * self.qd[:, k])),
+                "energy_transmission": float(
+                    w @ np.abs(self.tau_transmission[:, k] * self.qd[:, k])
+                ),
                 "positive_work": float(w @ np.maximum(p, 0.0)),
                 "net_work": float(w @ p),
             }
@@ -244,12 +249,13 @@ class Prediction:
             f"{self.robot} ({feet}), ds_split={self.ds_split}, "
             f"{len(self.t)} samples over {self.t[-1] - self.t[0]:.3f} s",
             f"{'joint':<14}{'peak τ [N·m]':>14}{'peak P [W]':>12}{'E |P| [J]':>11}"
-            f"{'E+ [J]':>9}{'net [J]':>9}",
+            f"{'E+ [J]':>9}{'net [J]':>9}{'|P| mb [J]':>11}{'|P| tr [J]':>11}",
         ]
         for joint, row in table.items():
             lines.append(
                 f"{joint:<14}{row['peak_torque']:>14.2f}{row['peak_power']:>12.2f}"
                 f"{row['energy']:>11.2f}{row['positive_work']:>9.2f}{row['net_work']:>9.2f}"
+                f"{row['energy_multibody']:>11.2f}{row['energy_transmission']:>11.2f}"
             )
         tot = self.totals()
         lines.append(

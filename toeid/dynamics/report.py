@@ -52,6 +52,8 @@ SUMMARY_UNITS: dict[str, str] = {
     "positive_work": "J (∫max(P, 0) dt)",
     "net_work": "J (∫P dt)",
     "energy_by_phase": "J (∫|P| dt)",
+    "energy_multibody": "J (∫|τ_multibody·θ̇| dt)",
+    "energy_transmission": "J (∫|τ_transmission·θ̇| dt)",
     "bus_energy_regenerative": "J (∫max(ΣP, 0) dt)",
     "energy_balance": "J",
     "change_pct": "%",
