@@ -137,3 +137,15 @@ def test_too_few_cycles_says_why_clip_too_short_or_toe_heavily_damped():
     (msg,) = [w for w in damped.warnings if "cycles above the noise" in w]
     assert f"heavily damped toe (ζ = {damped.fit.zeta:.2f})" in msg
     assert abs(damped.fit.zeta - 0.3) < 0.03
+
+
+def test_long_decay_cramer_rao_bound_is_not_quoted_for_a_short_record():
+    t, theta = free_decay_signal(240, noise=math.radians(0.05), rng=3)
+    full = identify_toe(t, theta, inertia=J)
+    assert full.cramer_rao["applies"] and "[Cramér–Rao ±" in full.summary()
+    # 0.15 s of a decay whose time constant is 0.9 s: the bound (for the whole decay)
+    # claims ζ to ±7e-5 while these samples only tell it to ±1.3e-3.
+    part = identify_toe(t, theta, inertia=J, start=1.5, end=1.65)
+    assert not part.cramer_rao["applies"]
+    assert part.cramer_rao["zeta_sd"] < 0.1 * part.zeta_sd
+    assert "Cramér–Rao n/a" in part.summary()

@@ -220,6 +220,15 @@ class ToeIdentification:
     input_warnings: tuple[str, ...] = ()
     uncertainty: dict[str, Any] = field(default_factory=dict)
 
+    def _bound(self, value: float) -> str:
+        """The long-decay Cramér–Rao bound, or why it does not apply."""
+        if self.cramer_rao.get("applies", True):
+            return f"[Cramér–Rao ±{value:.2g}]"
+        return (
+            f"[Cramér–Rao n/a: the decay spans {self.cramer_rao['time_constants']:.2g} of the "
+            "≥ 3 time constants the bound assumes]"
+        )
+
     def _uncertainty_line(self) -> str | None:
         """How the ± values are made up, when they are more than the fit's standard errors."""
         u = self.uncertainty
@@ -270,10 +279,10 @@ class ToeIdentification:
             f"{self.end_index - self.start_index} samples at {self.sampling_rate:.4g} fps, "
             f"{self.quantity} signal",
             f"  natural frequency ωn = {self.omega_n:.4f} ± {self.omega_n_sd:.2g} rad/s "
-            f"({self.omega_n / (2 * math.pi):.4f} Hz)   [Cramér–Rao ±"
-            f"{self.cramer_rao['omega_n_rel'] * self.omega_n:.2g}]",
+            f"({self.omega_n / (2 * math.pi):.4f} Hz)   "
+            f"{self._bound(self.cramer_rao['omega_n_rel'] * self.omega_n)}",
             f"  damping ratio     ζ  = {self.zeta:.5f} ± {self.zeta_sd:.2g}   "
-            f"[Cramér–Rao ±{self.cramer_rao['zeta_rel'] * self.zeta:.2g}]",
+            f"{self._bound(self.cramer_rao['zeta_rel'] * self.zeta)}",
             f"  stiffness         K  = {self.stiffness:.4g} ± {self.stiffness_sd:.2g} N·m/rad "
             f"(J = {self.inertia:.4g} kg·m²)",
             f"  damping           C  = {self.damping:.4g} ± {self.damping_sd:.2g} N·m·s/rad",
@@ -688,7 +697,10 @@ def identify_toe(
         "noise_sd": fit.residual_sd,
         "amplitude": fit.amplitude,
         "sampling_rate": fit.sampling_rate,
+        # The formula assumes the record spans the whole decay (≥ 3 envelope time constants).
+        "time_constants": float(fit.decay_rate * (t_all[hi - 1] - t_all[lo])),
     }
+    cramer_rao["applies"] = cramer_rao["time_constants"] >= 3.0
     return ToeIdentification(
         quantity=quantity,
         t=t_all,
