@@ -87,8 +87,10 @@ def test_bad_options(clip, kw, match):
 
 
 def test_start_after_the_clip(clip):
-    with pytest.raises(VideoError, match=r"no frames .* fall between --start 5"):
+    with pytest.raises(VideoError, match=r"no frames .* fall between --start 5") as info:
         track_video(clip[0], start=5.0)
+    last = clip[1]["t"][-1]
+    assert f"the clip runs from 0 to {last:.3f} s" in str(info.value)
 
 
 def test_marker_option_parses_names_and_ranges():

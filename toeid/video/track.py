@@ -212,6 +212,7 @@ def track_video(
     dropped: list[tuple[float, float, float]] = []
     detect_tries = 0
     first_index = 0
+    last_time = 0.0
     best_blobs: list[Blob] = []
     best_frame = 0
     late_start: tuple[int, float] | None = None
@@ -231,6 +232,7 @@ def track_video(
             if fr.time is not None
             else fr.index / ((fps or info.nominal_fps) or 30.0)
         )
+        last_time = t_frame
         if start is not None and t_frame < start:
             continue
         if end is not None and t_frame > end:
@@ -280,8 +282,8 @@ def track_video(
         raise_not_found(best_blobs, markers, max(n_decoded - 1, best_frame), spec)
     if not kept_idx:
         raise VideoError(
-            f"no frames of {str(p)!r} fall between --start {start} and --end {end}; "
-            "check the times (seconds from the clip's first frame)"
+            f"no frames of {str(p)!r} fall between --start {start} and --end {end}: the clip "
+            f"runs from 0 to {last_time:.3f} s; check the times (seconds from its first frame)"
         )
     if progress is not None:
         progress(n_decoded, max(expected, n_decoded))
