@@ -9,6 +9,7 @@ names ``file:dotted.key`` and the expected type. Raw dicts stop here.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
 import os
 import types
@@ -221,8 +222,10 @@ def _convert_dataclass(cls: type[Any], value: Any, path: str, key: str) -> Any:
     for k in value:
         if k not in fields:
             sub = f"{key}.{k}" if key else str(k)
+            close = difflib.get_close_matches(str(k), list(fields), n=1)
+            hint = f"did you mean '{close[0]}'? " if close else ""
             known = ", ".join(sorted(fields))
-            raise _fail(path, sub, f"unknown key; expected one of: {known}")
+            raise _fail(path, sub, f"unknown key; {hint}expected one of: {known}")
     kwargs = {}
     for name, field in fields.items():
         sub = f"{key}.{name}" if key else name
