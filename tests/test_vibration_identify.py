@@ -131,6 +131,10 @@ def test_too_few_cycles_says_why_clip_too_short_or_toe_heavily_damped():
     short = identify_toe(t, theta, inertia=J)
     (msg,) = [w for w in short.warnings if "cycles above the noise" in w]
     assert "the clip ends 0.19 s after the release" in msg and "film at least 0.31 s" in msg
+    assert any(
+        "log decrement needs two peaks above the noise (" in w and " rad)" in w
+        for w in short.warnings
+    )
     # ζ = 0.3: gone in two cycles whatever the clip length.
     t, theta = free_decay_signal(240, zeta=0.3, duration=1.5, noise=math.radians(0.3), rng=1)
     damped = identify_toe(t, theta, inertia=J)

@@ -125,7 +125,12 @@ TARGET_DECAY = 1.1
 
 
 def log_decrement(
-    extrema: Extrema, *, side: int, min_amplitude: float = 0.0, n_cycles: int | None = None
+    extrema: Extrema,
+    *,
+    side: int,
+    min_amplitude: float = 0.0,
+    n_cycles: int | None = None,
+    unit: str = "",
 ) -> LogDecrement:
     """Evaluate Eq. 1 of the paper on the peaks of one side.
 
@@ -143,6 +148,7 @@ def log_decrement(
         side: +1 to use maxima, −1 to use minima.
         min_amplitude: Peaks at or below this (signal unit) are noise and not used.
         n_cycles: Use exactly this many cycles (capped by the usable peaks).
+        unit: Unit of the signal, for messages (``rad`` or ``px``).
 
     Returns:
         The decrement block.
@@ -159,7 +165,8 @@ def log_decrement(
     tp, xp = tp[:keep], xp[:keep]
     if xp.size < 2:
         raise IdentificationError(
-            f"log decrement needs two peaks above the noise ({min_amplitude:.3g}); found "
+            f"log decrement needs two peaks above the noise ({min_amplitude:.3g}"
+            f"{' ' + unit if unit else ''}); found "
             f"{xp.size}; the clip holds less than one full cycle of free decay"
         )
     if n_cycles is None:

@@ -581,7 +581,10 @@ def identify_toe(
     side = 1 if x0 >= 0 else -1
     try:
         decrement: LogDecrement | None = log_decrement(
-            extrema, side=side, min_amplitude=noise_floor
+            extrema,
+            side=side,
+            min_amplitude=noise_floor,
+            unit="rad" if quantity == "angle" else "px",
         )
     except IdentificationError as err:
         decrement_problem: str | None = str(err)
