@@ -64,8 +64,9 @@ def test_no_markers_at_all(tmp_path):
     make_vibration_clip(
         p, fps=60.0, duration=0.3, hold_s=0.1, occlusions=((0, 0, 17), (1, 0, 17)), rng=0
     )
-    with pytest.raises(TrackingError, match="no round dark or light markers"):
+    with pytest.raises(TrackingError, match="no round dark or light markers") as info:
         track_video(p, roi=(200, 0, 100, 40))
+    assert "in frames 0–17" in str(info.value)  # looked at every frame of the short clip
 
 
 @pytest.mark.parametrize(

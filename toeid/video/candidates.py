@@ -100,7 +100,8 @@ def raise_not_found(blobs: list[Blob], markers: int, frame: int, spec: MarkerSpe
     if not blobs:
         raise TrackingError(
             f"no round {spec.mode if spec.mode != 'auto' else 'dark or light'} markers found "
-            f"near frame {frame}; {hint(spec)}",
+            f"in frames 0–{frame} (too little contrast, out of focus, or smaller than ~3 px "
+            f"across); {hint(spec)}",
             frame_range=(0, frame),
         )
     b = blobs[0]
