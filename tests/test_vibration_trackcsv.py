@@ -145,3 +145,17 @@ def test_own_track_csv_keeps_bridged_frames_out_of_the_fit_after_a_round_trip(tm
     assert b.fit.n_samples == a.fit.n_samples
     assert b.zeta == pytest.approx(a.zeta, rel=1e-6)
     assert b.omega_n == pytest.approx(a.omega_n, rel=1e-8)
+
+
+def test_unitless_small_angles_in_degrees_are_not_taken_for_radians(tmp_path):
+    # Tracker writes θ in degrees by default, without a unit; a 5° swing about 0° never
+    # exceeds 2π, but a 10-"radian" peak-to-peak swing is no toe.
+    t, theta = free_decay_signal(120, rest_angle=0.0, release=math.radians(5.0), rng=2)
+    path = tmp_path / "tracker.csv"
+    rows = ["protractor A", "t,θ"] + [
+        f"{a:.6f},{math.degrees(b):.4f}" for a, b in zip(t, theta, strict=True)
+    ]
+    path.write_text("\n".join(rows), encoding="utf-8")
+    series = read_track_csv(path)
+    assert np.allclose(series.signal, theta, atol=1e-5)
+    assert any("read as degrees (they span more than 1" in w for w in series.warnings)

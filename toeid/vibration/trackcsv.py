@@ -282,11 +282,19 @@ def read_track_csv(
             chosen = angle_unit
         else:
             big = float(np.nanmax(np.abs(values))) > 2 * math.pi
-            chosen = "deg" if big else "rad"
+            # A toe does not swing over a radian (57°): a wider range is in degrees.
+            wide = float(np.nanmax(values) - np.nanmin(values)) > 1.0
+            chosen = "deg" if big or wide else "rad"
+            why = (
+                "degrees (values exceed 2π)"
+                if big
+                else "degrees (they span more than 1, too wide a swing in radians)"
+                if wide
+                else "radians"
+            )
             warnings.append(
-                f"angle column '{header[col]}' has no unit; read as "
-                f"{'degrees (values exceed 2π)' if big else 'radians'}; put the unit in the "
-                "header, e.g. 'θ (deg)', if that is wrong"
+                f"angle column '{header[col]}' has no unit; read as {why}; put the unit in "
+                "the header, e.g. 'θ (deg)', if that is wrong"
             )
         signal = np.radians(values) if chosen == "deg" else values.copy()
         quantity = "angle"
