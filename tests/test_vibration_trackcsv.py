@@ -159,3 +159,25 @@ def test_unitless_small_angles_in_degrees_are_not_taken_for_radians(tmp_path):
     series = read_track_csv(path)
     assert np.allclose(series.signal, theta, atol=1e-5)
     assert any("read as degrees (they span more than 1" in w for w in series.warnings)
+
+
+def test_tracker_point_mass_table_uses_positions_not_polar_angles(tmp_path):
+    # A full Tracker point-mass export: θr is the angle about Tracker's origin (here not
+    # the joint), θv the velocity's direction; neither is the toe angle.
+    t, theta = _signal()
+    lines = ["mass A", "t\tx\ty\tr\tθr\tvx\tvy\tθv\tstep\tframe"]
+    for i, (a, b) in enumerate(zip(t, theta, strict=True)):
+        x, y = 0.3 + 0.11 * math.cos(b), -0.2 + 0.11 * math.sin(b)
+        lines.append(
+            f"{a:.6E}\t{x:.6E}\t{y:.6E}\t{math.hypot(x, y):.6E}\t"
+            f"{math.degrees(math.atan2(y, x)):.3f}\t\t\t\t{i}\t{i}"
+        )
+    path = tmp_path / "tracker_full.txt"
+    path.write_text("\n".join(lines), encoding="utf-8")
+    series = read_track_csv(path)
+    assert series.quantity == "displacement"
+    assert series.source["signal"] == "displacement along the principal axis"
+    # Displacement along the chord ∝ the angle: correlation with the true swing.
+    good = np.isfinite(series.signal)
+    r = np.corrcoef(series.signal[good], theta[good])[0, 1]
+    assert abs(r) > 0.999

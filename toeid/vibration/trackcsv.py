@@ -94,6 +94,12 @@ def _role(name: str) -> str | None:
         return "time"
     if toks[0] in ("frame", "frames", "bridged", "index"):
         return "skip"
+    # Tracker's point-mass table: polar angles of the velocity, acceleration, momentum
+    # (never the toe's), and θr of the position about the coordinate origin.
+    if toks[0] in ("θv", "θa", "θp", "pθ"):
+        return "skip"
+    if toks[0] == "θr":
+        return "polar"
     if any(tok.startswith(("θ", "theta", "angle", "ang")) for tok in toks):
         return "angle"
     if any(tok in ("disp", "displacement") for tok in toks):
@@ -202,6 +208,11 @@ def read_track_csv(
     first_data = i_header + 1
     header = rows[i_header]
     roles = [_role(h) for h in header]
+    # θr is the angle about Tracker's origin, not the joint: positions are better, if any.
+    has_xy = "x" in roles and "y" in roles
+    roles = [
+        ("skip" if has_xy or "angle" in roles else "angle") if r == "polar" else r for r in roles
+    ]
     warnings: list[str] = []
     width = len(header)
     table = []
