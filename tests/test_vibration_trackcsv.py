@@ -181,3 +181,19 @@ def test_tracker_point_mass_table_uses_positions_not_polar_angles(tmp_path):
     good = np.isfinite(series.signal)
     r = np.corrcoef(series.signal[good], theta[good])[0, 1]
     assert abs(r) > 0.999
+
+
+def test_displacement_from_a_file_keeps_the_files_unit_in_the_summary(tmp_path):
+    from toeid.vibration import identify_track
+
+    t, theta = _signal()
+    lines = ["mass A", "t,x,y"] + [
+        f"{a:.6f},{0.11 * math.cos(b):.7f},{0.11 * math.sin(b):.7f}"
+        for a, b in zip(t, theta, strict=True)
+    ]
+    path = tmp_path / "one.csv"
+    path.write_text("\n".join(lines), encoding="utf-8")
+    ident = identify_track(read_track_csv(path), inertia=1.906e-4)
+    assert ident.unit == "file units"
+    assert " px" not in ident.summary()
+    assert "amplitudes and friction are in file units" in ident.summary()

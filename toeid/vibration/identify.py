@@ -184,6 +184,8 @@ class ToeIdentification:
         input_warnings: Warnings of the tracking or the track file (already logged there).
         rest_angle_known: False when the angle was derived from a displacement (a lever
             arm), so that its offset is not the toe's absolute rest angle.
+        displacement_unit: Unit of a displacement signal (``px`` from a video, the track
+            file's position unit otherwise).
         uncertainty: How ``omega_n_sd`` and ``zeta_sd`` are made up: ``omega_n_sd_fit``,
             ``zeta_sd_fit`` (white-noise standard errors), ``correlation_inflation``,
             ``tracking_floor_rel`` ({} when no floor applies).
@@ -219,6 +221,7 @@ class ToeIdentification:
     rest_angle_known: bool = True
     input_warnings: tuple[str, ...] = ()
     uncertainty: dict[str, Any] = field(default_factory=dict)
+    displacement_unit: str = "px"
 
     def _bound(self, value: float) -> str:
         """The long-decay Cramér–Rao bound, or why it does not apply."""
@@ -260,13 +263,13 @@ class ToeIdentification:
 
     @property
     def unit(self) -> str:
-        """Unit of the signal: ``rad`` or ``px``."""
-        return "rad" if self.quantity == "angle" else "px"
+        """Unit of the signal: ``rad``, or the displacement's (``px`` from a video)."""
+        return "rad" if self.quantity == "angle" else self.displacement_unit
 
     def _fmt_amp(self, value: float) -> str:
         if self.quantity == "angle":
             return f"{math.degrees(value):.3g}°"
-        return f"{value:.3g} px"
+        return f"{value:.3g} {self.displacement_unit}"
 
     def summary(self) -> str:
         """A short report a person can read."""
@@ -306,7 +309,7 @@ class ToeIdentification:
         if self.quantity == "displacement":
             lines.append(
                 "  displacement signal: ωn, ζ, K and C need no angle; amplitudes and friction "
-                "are in px (pass --lever, or --pivot, for an angle)"
+                f"are in {self.displacement_unit} (pass --lever, or --pivot, for an angle)"
             )
         if self.quantity == "angle" and self.rest_angle_known:
             lines.append(

@@ -99,10 +99,12 @@ def identify_track(
         blur_px=track.exposure_blur_px,
         tracking_floor=TRACKING_FLOOR,
     )
+    unit = str(track.source.get("unit", "px"))
     return dataclasses.replace(
         ident,
         input_warnings=tuple(track.warnings),
         rest_angle_known=not from_lever,
+        displacement_unit="file units" if unit in ("", "?") else unit,
     )
 
 
