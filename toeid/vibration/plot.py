@@ -36,7 +36,7 @@ def plot_identification(ident: ToeIdentification, path: str | os.PathLike[str]) 
 
     angle = ident.quantity == "angle"
     scale = math.degrees(1.0) if angle else 1.0
-    unit = "deg" if angle else "px"
+    unit = "deg" if angle else ident.displacement_unit
     fit = ident.fit
     lo, hi = ident.start_index, ident.end_index
     t, x = ident.t, ident.theta
