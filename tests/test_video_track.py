@@ -116,7 +116,8 @@ def test_marker_hidden_in_the_first_frames_is_found_when_it_appears(clips, distr
         f"late{int(distractors)}", occlusions=((1, 0, 11),), noise=2.0, distractors=distractors
     )
     track = track_video(path)
-    assert 12 <= track.frame_index[0] <= 12 + 6  # searched again ~20 times a second
+    # Searched ~4 times a second while the toe is held, ~20 once it moves (release: 18).
+    assert 12 <= track.frame_index[0] <= 18 + 6
     err = track.signal - truth["angle_rad"][track.frame_index]
     assert float(np.sqrt(np.mean(err**2))) < math.radians(0.05)
     assert any("frame" in w and "left out" in w for w in track.warnings)

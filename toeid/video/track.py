@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 
 from toeid.errors import ParameterError, VideoError
 from toeid.video.candidates import (
+    MOVING_PX,
     choose_markers,
     detect_candidates,
     fresh_candidates,
@@ -120,6 +121,14 @@ class MarkerTrack:
             )
         lines += [f"warning: {w}" for w in self.warnings]
         return "\n".join(lines)
+
+
+def _one_short(followers: list[Follower], markers: int, still_too: bool) -> bool:
+    """True when fewer than ``markers`` followers move, and (unless ``still_too``) one does."""
+    motion = [f.motion() for f in followers]
+    if sum(m > 3.0 for m in motion) >= markers:
+        return False
+    return still_too or max(motion, default=0.0) > MOVING_PX
 
 
 def _validate(
@@ -260,9 +269,10 @@ def track_video(
             not locked
             and len(kept_idx) % redetect_every == 0
             and fr.index <= DETECT_S * (info.nominal_fps or 30.0)
-            and sum(f.motion() > 3.0 for f in followers) < markers
+            and _one_short(followers, markers, len(kept_idx) % (5 * redetect_every) == 0)
         ):
-            # Fewer markers move than needed: one may have been hidden until now.
+            # Fewer markers move than needed: one may have been hidden until now. Looked
+            # for ~20 times a second once the toe moves, ~4 times a second before.
             blobs = detect_candidates(fr.gray, fr.bgr, spec, bounds)
             followers += fresh_candidates(blobs, followers, dropped, len(kept_idx))
         step_all(followers, fr.gray, fr.bgr, spec.hsv, bounds, dropped)
