@@ -415,7 +415,10 @@ def _validate(t: FloatArray, theta: FloatArray) -> tuple[FloatArray, FloatArray]
                 f"{lost} of {t.size} samples are missing (markers lost); "
                 "pass --roi or --marker to track them, or --start/--end to skip the gap"
             )
-        log.warning("%d samples without a signal (markers lost) are left out", lost)
+        log.warning(
+            "%d samples without a measurement (markers lost or bridged) are left out of the fit",
+            lost,
+        )
         t, theta = t[good], theta[good]
     if t.size < 20:
         raise IdentificationError(
