@@ -152,4 +152,6 @@ def test_long_decay_cramer_rao_bound_is_not_quoted_for_a_short_record():
     part = identify_toe(t, theta, inertia=J, start=1.5, end=1.65)
     assert not part.cramer_rao["applies"]
     assert part.cramer_rao["zeta_sd"] < 0.1 * part.zeta_sd
-    assert "Cramér–Rao n/a" in part.summary()
+    bound = part.cramer_rao["samples_zeta_sd"]
+    assert bound == pytest.approx(part.fit.sd("zeta"))
+    assert f"[Cramér–Rao ±{bound:.2g} for these samples" in part.summary()

@@ -223,13 +223,14 @@ class ToeIdentification:
     uncertainty: dict[str, Any] = field(default_factory=dict)
     displacement_unit: str = "px"
 
-    def _bound(self, value: float) -> str:
-        """The long-decay Cramér–Rao bound, or why it does not apply."""
-        if self.cramer_rao.get("applies", True):
+    def _bound(self, name: str, value: float) -> str:
+        """The long-decay Cramér–Rao bound, or for a short record the one of its samples."""
+        cr = self.cramer_rao
+        if cr.get("applies", True):
             return f"[Cramér–Rao ±{value:.2g}]"
         return (
-            f"[Cramér–Rao n/a: the decay spans {self.cramer_rao['time_constants']:.2g} of the "
-            "≥ 3 time constants the bound assumes]"
+            f"[Cramér–Rao ±{cr[f'samples_{name}_sd']:.2g} for these samples, only "
+            f"{cr['time_constants']:.2g} decay time constants]"
         )
 
     def _uncertainty_line(self) -> str | None:
@@ -283,9 +284,9 @@ class ToeIdentification:
             f"{self.quantity} signal",
             f"  natural frequency ωn = {self.omega_n:.4f} ± {self.omega_n_sd:.2g} rad/s "
             f"({self.omega_n / (2 * math.pi):.4f} Hz)   "
-            f"{self._bound(self.cramer_rao['omega_n_rel'] * self.omega_n)}",
+            f"{self._bound('omega_n', self.cramer_rao['omega_n_rel'] * self.omega_n)}",
             f"  damping ratio     ζ  = {self.zeta:.5f} ± {self.zeta_sd:.2g}   "
-            f"{self._bound(self.cramer_rao['zeta_rel'] * self.zeta)}",
+            f"{self._bound('zeta', self.cramer_rao['zeta_rel'] * self.zeta)}",
             f"  stiffness         K  = {self.stiffness:.4g} ± {self.stiffness_sd:.2g} N·m/rad "
             f"(J = {self.inertia:.4g} kg·m²)",
             f"  damping           C  = {self.damping:.4g} ± {self.damping_sd:.2g} N·m·s/rad",
@@ -706,10 +707,14 @@ def identify_toe(
         "noise_sd": fit.residual_sd,
         "amplitude": fit.amplitude,
         "sampling_rate": fit.sampling_rate,
-        # The formula assumes the record spans the whole decay (≥ 3 envelope time constants).
+        # The formula assumes the record spans the whole decay; at 2 envelope time
+        # constants it is 20 % low, at 1 twice too low. For shorter records the bound for
+        # the fitted samples (white noise of the residual sd, at the fitted values) is used.
         "time_constants": float(fit.decay_rate * (t_all[hi - 1] - t_all[lo])),
+        "samples_zeta_sd": fit.sd("zeta"),
+        "samples_omega_n_sd": fit.sd("omega_n"),
     }
-    cramer_rao["applies"] = cramer_rao["time_constants"] >= 3.0
+    cramer_rao["applies"] = cramer_rao["time_constants"] >= 2.0
     return ToeIdentification(
         quantity=quantity,
         t=t_all,
