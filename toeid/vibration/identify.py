@@ -320,7 +320,8 @@ class ToeIdentification:
         d = self.decrement
         if d is not None:
             lines.append(
-                f"  log decrement (Eq. 1): n = {d.n_cycles} cycles, T = {d.period:.5f} s, "
+                f"  log decrement (Eq. 1): n = {d.n_cycles} cycle{'s' if d.n_cycles != 1 else ''}, "
+                f"T = {d.period:.5f} s, "
                 f"δ = {d.delta:.4f} → ωn = {d.omega_n:.4f} rad/s, ζ = {d.zeta:.5f}"
             )
         else:
