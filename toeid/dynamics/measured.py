@@ -17,6 +17,7 @@ import numpy as np
 from toeid.dynamics.energy import sample_weights
 from toeid.dynamics.prediction import Prediction
 from toeid.errors import DataError
+from toeid.io.table import read_csv_table
 
 __all__ = ["MeasuredComparison", "compare_measured"]
 
@@ -81,17 +82,10 @@ def compare_measured(
         DataError: Unreadable file, no usable column, no time overlap, or a current
             column for a joint without Ki.
     """
-    import pandas as pd
-
     from toeid.io import sha256_file
 
     p = Path(path)
-    if not p.is_file():
-        raise DataError(f"{p}: file not found; check the path")
-    try:
-        frame = pd.read_csv(p)
-    except (ValueError, pd.errors.ParserError) as err:
-        raise DataError(f"{p}: not a readable CSV file ({err})") from err
+    frame = read_csv_table(p)
     if "t_s" not in frame.columns:
         raise DataError(f"{p}: needs a t_s column (time [s])")
     t = frame["t_s"].to_numpy(dtype=float)

@@ -33,6 +33,7 @@ from numpy.typing import NDArray
 
 from toeid.dynamics.contacts import CONTACT_LABELS
 from toeid.errors import DataError
+from toeid.io.table import read_csv_table
 
 __all__ = [
     "BASE_COLUMNS",
@@ -234,16 +235,10 @@ def read_joint_trajectory(
     Raises:
         DataError: Missing columns, bad times, unknown contact labels, non-finite values.
     """
-    import pandas as pd
     import pinocchio as pin
 
     p = Path(path)
-    if not p.is_file():
-        raise DataError(f"{p}: file not found; check the path")
-    try:
-        frame = pd.read_csv(p)
-    except (ValueError, pd.errors.ParserError) as err:
-        raise DataError(f"{p}: not a readable CSV file ({err})") from err
+    frame = read_csv_table(p)
     joints = list(robot.joint_names)
     if "base_qw" in frame.columns and f"{joints[0]}_q_rad" in frame.columns:
         return _read_gait_table(p, frame, robot)

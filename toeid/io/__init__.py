@@ -2,6 +2,7 @@
 
 from toeid.io.atomic import atomic_output_dir, atomic_write_bytes, atomic_write_text, sha256_file
 from toeid.io.paramfile import dump_yaml, from_mapping, load_yaml, read_param_file, write_yaml
+from toeid.io.table import read_csv_table
 
 __all__ = [
     "atomic_output_dir",
@@ -10,6 +11,7 @@ __all__ = [
     "dump_yaml",
     "from_mapping",
     "load_yaml",
+    "read_csv_table",
     "read_param_file",
     "sha256_file",
     "write_yaml",
