@@ -3,7 +3,7 @@
 from toeid.vibration.damping import DampingDiagnosis, diagnose_damping, fit_coulomb_viscous
 from toeid.vibration.decay import DecayFit, cramer_rao_long_decay, fit_free_decay
 from toeid.vibration.decrement import LogDecrement, find_extrema, log_decrement
-from toeid.vibration.identify import ToeIdentification, identify_toe, stiffness_and_damping
+from toeid.vibration.identify import identify_toe
 from toeid.vibration.pipeline import (
     identify_track,
     track_provenance,
@@ -11,9 +11,11 @@ from toeid.vibration.pipeline import (
     write_track_csv,
 )
 from toeid.vibration.plot import plot_identification
+from toeid.vibration.result import ToeIdentification
 from toeid.vibration.segment import find_release
 from toeid.vibration.synth import free_decay_signal
 from toeid.vibration.trackcsv import TrackSeries, read_track_csv
+from toeid.vibration.uncertainty import stiffness_and_damping
 
 __all__ = [
     "DampingDiagnosis",

@@ -16,7 +16,9 @@ from toeid.errors import ParameterError
 from toeid.io.atomic import atomic_write_text
 from toeid.io.paramfile import dump_yaml, from_mapping
 from toeid.params.toe import TOE_SCHEMA, ToeFile
-from toeid.vibration.identify import TRACKING_FLOOR, ToeIdentification, identify_toe
+from toeid.vibration.identify import identify_toe
+from toeid.vibration.result import ToeIdentification
+from toeid.vibration.uncertainty import TRACKING_FLOOR
 
 __all__ = ["identify_track", "track_provenance", "write_toe_file", "write_track_csv"]
 
@@ -61,7 +63,7 @@ def identify_track(
 
     Returns:
         The identification; its warnings include the track's own. Its uncertainties
-        include :data:`toeid.vibration.identify.TRACKING_FLOOR`: a tracked angle (from
+        include :data:`toeid.vibration.uncertainty.TRACKING_FLOOR`: a tracked angle (from
         this tracker or another) carries systematic errors the white-noise fit cannot see.
 
     Raises:

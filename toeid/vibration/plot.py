@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from toeid.io.atomic import atomic_write_bytes
-from toeid.vibration.identify import ToeIdentification
+from toeid.vibration.result import ToeIdentification
 
 __all__ = ["plot_identification"]
 
