@@ -91,6 +91,24 @@ def bench_fit(
     offset: Annotated[
         bool, typer.Option("--offset", help="Fit a constant current offset.")
     ] = False,
+    inertia: Annotated[
+        float | None,
+        typer.Option(
+            "--inertia",
+            help="Fix J to this value [current unit·s²/rad, e.g. A·s²/rad] (datasheet or an "
+            "earlier dynamic test; 0 allowed) and fit only C and B (and B± / offset): for "
+            "constant-speed friction tests, where J is not identifiable; the pooled fit "
+            "separates C from B across trials at different plateau speeds.",
+        ),
+    ] = None,
+    inertia_source: Annotated[
+        str | None,
+        typer.Option(
+            "--inertia-source",
+            help="Where the --inertia value comes from (e.g. 'motor datasheet', "
+            "'sweep fit 2026-12-01'); written to the output.",
+        ),
+    ] = None,
     headline: Annotated[
         str, typer.Option("--headline", help="pooled | mean: which values the file carries.")
     ] = "pooled",
@@ -148,6 +166,8 @@ def bench_fit(
         headline=headline,  # type: ignore[arg-type]
         sensitivity=not no_sensitivity,
         estimator=estimator,  # type: ignore[arg-type]
+        inertia=inertia,
+        inertia_source=inertia_source,
     )
     trials = [trial for path in logs for trial in read_bench_log(path, spec)]
     fit = fit_transmission(trials, ki=ki, joint=joint, options=options)
@@ -162,6 +182,8 @@ def bench_fit(
             "dead_zone_rad_s": fit.dead_zone,
             "asymmetric": asymmetric,
             "offset": offset,
+            "inertia_fixed": fit.inertia_fixed,
+            "inertia_source": fit.inertia_source,
             "headline": fit.headline,
             "ki": ki,
         },

@@ -10,7 +10,12 @@ from toeid.bench.results import (
     TrialFit,
     consistency,
 )
-from toeid.bench.synthetic import SyntheticTrial, make_bench_trial, sample_times
+from toeid.bench.synthetic import (
+    SyntheticTrial,
+    make_bench_trial,
+    make_plateau_trial,
+    sample_times,
+)
 from toeid.bench.writer import merge_transmission, write_transmission_file
 
 __all__ = [
@@ -26,6 +31,7 @@ __all__ = [
     "consistency",
     "fit_transmission",
     "make_bench_trial",
+    "make_plateau_trial",
     "merge_transmission",
     "plot_transmission_fit",
     "read_bench_log",

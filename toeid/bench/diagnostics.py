@@ -78,12 +78,14 @@ def fit_warnings(
         )
     jc = correlation.get("J~C", 0.0)
     rel_j = pooled.sd[0] / abs(pooled.params[0]) if pooled.params[0] != 0 else math.inf
-    if abs(jc) > SEPARATION_WARN or rel_j > 0.3 or pooled_params["J"] <= 0:
+    poor_j = abs(jc) > SEPARATION_WARN or rel_j > 0.3 or pooled_params.get("J", 1.0) <= 0
+    if "J" in pooled_params and poor_j:  # nothing to separate when J is fixed (--inertia)
         what = "J is not positive" if pooled_params["J"] <= 0 else f"J~C correlation {jc:+.3f}"
         out.append(
             f"the data cannot separate J from C and B ({what}, J = "
             f"{pooled_params['J']:.3g} ± {pooled.sd[0]:.2g}); excite with changing "
-            "accelerations (e.g. sine sweeps), not constant-speed or constant-acceleration moves"
+            "accelerations (e.g. sine sweeps), not constant-speed or constant-acceleration "
+            "moves; or fix J with --inertia VALUE"
         )
     for n in ("C", "B", "B+", "B-"):
         if n in pooled_params and pooled_params[n] < 0:
@@ -119,7 +121,7 @@ def offset_warning(
     I0 = (B+ − B−)/2 in the residual whichever way the joint turns.
 
     Args:
-        parts: The pooled fit's parts (the third column is the filtered sgn(θ̇)).
+        parts: The pooled fit's parts (the column of B is the filtered sgn(θ̇)).
         pooled: The pooled solution.
         params: Its parameters by name.
         opts: Fit options (nothing to say when B± or I0 are fitted).
@@ -131,7 +133,8 @@ def offset_warning(
     if opts.asymmetric or opts.offset:
         return []
     res = np.concatenate(pooled.residuals)
-    sign = np.concatenate([p.cols[2] for p in parts])
+    column = opts.param_names().index("B")  # filtered sgn(θ̇)
+    sign = np.concatenate([p.cols[column] for p in parts])
     pos, neg = res[sign > 0.5], res[sign < -0.5]
     if pos.size == 0 or neg.size == 0:
         return []
@@ -163,7 +166,7 @@ def fit_problems(
 
     Returns:
         One line per reason: pooled NRMSE over 90 %, J ≤ 0 or its covariance sd over
-        50 % of J, condition number over 1e4.
+        50 % of J (when J is fitted), condition number over 1e4.
     """
     out: list[str] = []
     if pooled.nrmse > NRMSE_FAIL:
@@ -174,18 +177,25 @@ def fit_problems(
             f"{100 * pooled.nrmse:.1f} %): is the current column ({cols.get('current')}) the "
             f"current of the joint whose motion is {motion}?"
         )
-    j, sd_j = params["J"], float(pooled.sd[0])
-    if j <= 0 or sd_j > J_RELATIVE_SD_FAIL * abs(j):
+    j, sd_j = params.get("J"), float(pooled.sd[0])
+    if j is not None and (j <= 0 or sd_j > J_RELATIVE_SD_FAIL * abs(j)):
         out.append(
             f"J is not identifiable from these logs (J = {j:.3g} ± {sd_j:.2g}, covariance "
             "sd): the motion has too little acceleration that speed does not explain "
-            "(constant-speed or constant-acceleration moves); log sine sweeps or speed steps"
+            "(constant-speed or constant-acceleration moves); log sine sweeps or speed steps, "
+            "or, for constant-speed friction tests, fix J with --inertia VALUE (from a "
+            "datasheet or an earlier dynamic test) so only C and B are fitted"
         )
     if pooled.condition > CONDITION_FAIL:
         pair, r = max(correlation.items(), key=lambda kv: abs(kv[1]))
+        more = (
+            "log a wider range of speeds and accelerations"
+            if j is not None
+            else "log plateau trials at several clearly different speeds"
+        )
         out.append(
             f"the regressor columns are nearly collinear (condition number "
             f"{pooled.condition:.3g}, {pair} correlation {r:+.4f}): the motion cannot tell "
-            "these parameters apart; log a wider range of speeds and accelerations"
+            f"these parameters apart; {more}"
         )
     return out

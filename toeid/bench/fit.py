@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
+from numpy.typing import NDArray
 
 from toeid.bench.diagnostics import fit_problems, fit_warnings, offset_warning
 from toeid.bench.logs import BenchTrial
@@ -31,7 +32,7 @@ from toeid.bench.results import (
     consistency,
 )
 from toeid.bench.sensitivity import sensitivity_table
-from toeid.bench.signals import auto_cutoff, build_rows, resample_trial
+from toeid.bench.signals import TrialRows, auto_cutoff, build_rows, resample_trial
 from toeid.errors import DataError, IdentificationError, ParameterError
 
 __all__ = ["FitOptions", "fit_transmission"]  # FitOptions re-exported from options.py
@@ -84,6 +85,28 @@ def _unique_names(trials: Sequence[BenchTrial]) -> list[BenchTrial]:
     return out
 
 
+def _unseparated_trial(
+    trial: BenchTrial, r: TrialRows, m: NDArray[np.bool_], names: list[str]
+) -> TrialFit:
+    """A trial whose own C and B are not separable: its parameters are NaN."""
+    nan = dict.fromkeys(names, math.nan)
+    return TrialFit(
+        name=trial.name,
+        params=dict(nan),
+        sd=dict(nan),
+        nrmse=math.nan,
+        rho1=math.nan,
+        samples=int(m.sum()),
+        kept=float(m.sum() / max(1, (~r.edge).sum())),
+        reversals=count_reversals(r, m),
+        duration=trial.duration,
+        path=trial.path,
+        sha256=trial.sha256,
+        columns=dict(trial.columns),
+        dropped_rows=trial.dropped_rows,
+    )
+
+
 def fit_transmission(
     trials: Sequence[BenchTrial],
     *,
@@ -99,7 +122,9 @@ def fit_transmission(
         ki: Torque constant Ki = motor torque constant × gear ratio, in
             [N·m per current unit] (τ = Ki·I).
         joint: Joint name for the result.
-        options: Filter, dead zone and model options.
+        options: Filter, dead zone and model options; ``options.inertia`` fixes J so
+            only the friction is fitted (constant-speed tests: the pooled fit separates
+            C from B across trials at different plateau speeds).
 
     Returns:
         Per-trial and pooled fits with statistics, validation and warnings.
@@ -157,11 +182,17 @@ def fit_transmission(
             )
 
     trial_fits: list[TrialFit] = []
+    single_speed: list[str] = []
     for trial, r, m, part in zip(trials, rows, masks, parts, strict=True):
         try:
             sol = solve_parts([part], param_names)
         except IdentificationError as err:
-            raise IdentificationError(f"trial '{trial.name}': {err}") from err
+            if opts.inertia is None or len(trials) < 2:
+                raise IdentificationError(f"trial '{trial.name}': {err}") from err
+            # J fixed, one plateau speed in this trial: C and B only separate across trials.
+            single_speed.append(trial.name)
+            trial_fits.append(_unseparated_trial(trial, r, m, param_names))
+            continue
         trial_fits.append(
             TrialFit(
                 name=trial.name,
@@ -188,9 +219,10 @@ def fit_transmission(
     rho_pooled = float(np.nanmedian([lag1(r) for r in pooled.residuals]))
 
     spread: dict[str, ParameterSpread] = {}
-    if len(trials) >= 2:
-        values = np.array([[tf.params[n] for n in param_names] for tf in trial_fits])
-        sds = np.array([[tf.sd[n] for n in param_names] for tf in trial_fits])
+    separated = [tf for tf in trial_fits if tf.name not in single_speed]
+    if len(separated) >= 2:
+        values = np.array([[tf.params[n] for n in param_names] for tf in separated])
+        sds = np.array([[tf.sd[n] for n in param_names] for tf in separated])
         for k, n in enumerate(param_names):
             sd = float(np.std(values[:, k], ddof=1))
             cov_sd = float(np.median(sds[:, k]))
@@ -206,7 +238,11 @@ def fit_transmission(
     loto: dict[str, float] = {}
     if len(trials) >= 2:
         for k, held_out in enumerate(parts):
-            sol = solve_parts([p for i, p in enumerate(parts) if i != k], param_names)
+            try:
+                sol = solve_parts([p for i, p in enumerate(parts) if i != k], param_names)
+            except IdentificationError:
+                loto[trials[k].name] = math.nan  # the other trials alone identify nothing
+                continue
             resid = held_out.y - held_out.predict(sol.params)
             rms = float(np.sqrt(np.mean(held_out.y**2)))
             loto[trials[k].name] = float(np.sqrt(np.mean(resid**2))) / rms if rms > 0 else math.nan
@@ -215,6 +251,8 @@ def fit_transmission(
         headline_params = {n: spread[n].mean for n in param_names}
     else:
         headline_params = dict(pooled_params)
+    if opts.inertia is not None:
+        headline_params = {"J": float(opts.inertia), **headline_params}
     headline: Literal["pooled", "mean"] = "mean" if opts.headline == "mean" and spread else "pooled"
 
     sensitivity: list[SensitivityRow] = []
@@ -236,6 +274,13 @@ def fit_transmission(
         sensitivity=sensitivity,
     )
     warnings += offset_warning(parts, pooled, pooled_params, opts, trials[0].current_unit)
+    if single_speed:
+        warnings.append(
+            f"{len(single_speed)} of {len(trials)} trial(s) hold a single speed "
+            f"({', '.join(single_speed[:3])}{', …' if len(single_speed) > 3 else ''}): with J "
+            "fixed their C and B are not separable on their own (left empty per trial, and "
+            "out of the spread); the pooled fit separates them across the plateau speeds"
+        )
     warnings += gap_notes
     for trial in trials:
         warnings += [w for w in trial.warnings if w not in warnings]
@@ -269,4 +314,6 @@ def fit_transmission(
         kept=kept,
         warnings=tuple(warnings),
         problems=tuple(problems),
+        inertia_fixed=None if opts.inertia is None else float(opts.inertia),
+        inertia_source=opts.inertia_source,
     )

@@ -149,10 +149,16 @@ def solve_parts(parts: Sequence[Part], names: Sequence[str]) -> Solution:
     eig = np.linalg.eigvalsh(scaled)
     condition = float(np.sqrt(eig[-1] / eig[0])) if eig[0] > 0 else math.inf
     if not condition < DEPENDENT_CONDITION:
+        hint = (
+            "; for constant-speed friction tests fix J with --inertia VALUE (datasheet or "
+            "an earlier dynamic test) so only the friction is fitted"
+            if "J" in names
+            else "; C and B need trials at two or more different speeds"
+        )
         raise IdentificationError(
             f"the regressor columns {', '.join(names)} are linearly dependent (condition "
             f"number {condition:.3g}); the motion cannot identify them all: excite more, or "
-            "drop --offset / --asymmetric"
+            f"drop --offset / --asymmetric{hint}"
         )
     inv = np.linalg.inv(scaled)
     sums = [(p.za, p.zz, p.zy) for p in parts]

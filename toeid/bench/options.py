@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -31,6 +32,11 @@ class FitOptions:
         estimator: ``iv`` (instrumental variables: the regressor filtered at half the
             cut-off as instruments, which removes the downward bias of J from noise in θ̈
             at higher cut-offs) or ``ols`` (least squares).
+        inertia: J fixed to this value in [current unit·s²/rad] (e.g. from a datasheet
+            or an earlier dynamic test; 0 allowed) so only C and B (and B± / I0) are
+            fitted: what constant-speed friction tests need, where J is not
+            identifiable. ``None`` fits J.
+        inertia_source: Where the fixed J comes from, for the output (free text).
     """
 
     cutoff: float | None = None
@@ -41,6 +47,8 @@ class FitOptions:
     headline: Literal["pooled", "mean"] = "pooled"
     sensitivity: bool = True
     estimator: Literal["ols", "iv"] = "iv"
+    inertia: float | None = None
+    inertia_source: str | None = None
 
     def __post_init__(self) -> None:
         if self.cutoff is not None and not self.cutoff > 0:
@@ -59,8 +67,17 @@ class FitOptions:
             raise ParameterError(f"--estimator must be ols or iv, got {self.estimator!r}")
         if self.headline not in ("pooled", "mean"):
             raise ParameterError(f"--headline must be pooled or mean, got {self.headline!r}")
+        if self.inertia is not None and not (math.isfinite(self.inertia) and self.inertia >= 0):
+            raise ParameterError(
+                f"--inertia must be a finite J ≥ 0 [current unit·s²/rad], got {self.inertia}"
+            )
+        if self.inertia_source is not None and self.inertia is None:
+            raise ParameterError(
+                f"--inertia-source {self.inertia_source!r} needs --inertia VALUE (the fixed J)"
+            )
 
     def param_names(self) -> list[str]:
-        """Parameter names in regressor-column order."""
-        names = ["J", "C"] + (["B+", "B-"] if self.asymmetric else ["B"])
+        """Fitted parameter names in regressor-column order (no ``J`` when it is fixed)."""
+        names = [] if self.inertia is not None else ["J"]
+        names += ["C"] + (["B+", "B-"] if self.asymmetric else ["B"])
         return names + (["I0"] if self.offset else [])

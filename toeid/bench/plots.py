@@ -49,7 +49,7 @@ def plot_transmission_fit(
         for ax, trial, tf in zip(axes[:, 0], trials, fit.trials, strict=True):
             rows = build_rows(trial, cutoff=fit.cutoff, kind=opts.filter)
             p = tf.params
-            model = p["J"] * rows.qdd + p["C"] * rows.qd
+            model = p.get("J", fit.params["J"]) * rows.qdd + p["C"] * rows.qd  # J may be fixed
             if "B+" in p:
                 model = model + p["B+"] * rows.sign_pos - p["B-"] * rows.sign_neg
             else:

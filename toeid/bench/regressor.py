@@ -11,16 +11,30 @@ from toeid.bench.lsq import Part, part_of
 from toeid.bench.options import FitOptions
 from toeid.bench.signals import TrialRows
 
-__all__ = ["auto_dead_zone", "count_reversals", "make_parts", "regressor_columns", "usable"]
+__all__ = [
+    "auto_dead_zone",
+    "count_reversals",
+    "fitted_current",
+    "make_parts",
+    "regressor_columns",
+    "usable",
+]
 
 
 def regressor_columns(rows: TrialRows, options: FitOptions) -> list[NDArray[np.float64]]:
     """Regressor columns of Eq. 12 in parameter order (see FitOptions.param_names)."""
-    cols = [rows.qdd, rows.qd]
+    cols = ([] if options.inertia is not None else [rows.qdd]) + [rows.qd]
     cols += [rows.sign_pos, -rows.sign_neg] if options.asymmetric else [rows.sign]
     if options.offset:
         cols.append(np.ones_like(rows.qd))
     return cols
+
+
+def fitted_current(rows: TrialRows, options: FitOptions) -> NDArray[np.float64]:
+    """The current the fitted columns explain: I − J·θ̈ when J is fixed, else I."""
+    if options.inertia is None:
+        return rows.current
+    return rows.current - options.inertia * rows.qdd
 
 
 def usable(rows: TrialRows, dead_zone: float) -> NDArray[np.bool_]:
@@ -48,7 +62,10 @@ def make_parts(
     masks = [usable(r, dead_zone) for r in rows]
     if instruments is None:
         parts = [
-            part_of(np.stack([c[m] for c in regressor_columns(r, options)]), r.current[m])
+            part_of(
+                np.stack([c[m] for c in regressor_columns(r, options)]),
+                fitted_current(r, options)[m],
+            )
             for r, m in zip(rows, masks, strict=True)
         ]
         return parts, masks
@@ -56,7 +73,7 @@ def make_parts(
     parts = [
         part_of(
             np.stack([c[m] for c in regressor_columns(r, options)]),
-            r.current[m],
+            fitted_current(r, options)[m],
             np.stack([c[m] for c in regressor_columns(z, options)]),
         )
         for r, z, m in zip(rows, instruments, masks, strict=True)

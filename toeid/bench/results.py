@@ -135,8 +135,8 @@ class TransmissionFit:
         current_unit: ``A`` or ``raw``.
         headline: ``pooled`` (one fit over all trials) or ``mean`` (mean of trials):
             where ``params`` come from.
-        params: Headline parameters.
-        pooled: Pooled-fit parameters.
+        params: Headline parameters (with the fixed J when ``inertia_fixed`` is set).
+        pooled: Pooled-fit parameters (fitted ones only; no ``J`` when it is fixed).
         pooled_sd: Covariance-based sd of the pooled fit.
         pooled_nrmse: NRMSE of the pooled fit over all trials.
         pooled_rho1: Lag-1 residual autocorrelation of the pooled fit (median of trials).
@@ -152,6 +152,9 @@ class TransmissionFit:
         cutoff_auto: Whether the cut-off was chosen automatically.
         estimator: ``ols`` or ``iv`` (instrumental variables).
         instrument_cutoff: Cut-off of the instruments in [Hz] (``iv`` only).
+        inertia_fixed: J given by the user in [current unit·s²/rad] and not fitted
+            (``None``: J was fitted).
+        inertia_source: Where the fixed J comes from, as the user stated it.
         filter: ``butter`` or ``savgol``.
         dead_zone: Velocity dead zone in [rad/s].
         dead_zone_auto: Whether the dead zone was chosen automatically.
@@ -186,6 +189,8 @@ class TransmissionFit:
     problems: tuple[str, ...] = ()
     estimator: Literal["ols", "iv"] = "ols"
     instrument_cutoff: float | None = None
+    inertia_fixed: float | None = None
+    inertia_source: str | None = None
 
     def _units(self) -> dict[str, str]:
         u = "raw" if self.current_unit == "raw" else "A"
@@ -205,6 +210,7 @@ class TransmissionFit:
             f"regressors; dead zone |θ̇| < {self.dead_zone:.3g} rad/s"
             f"{' (auto)' if self.dead_zone_auto else ''}, {100 * self.kept:.1f} % of samples kept",
             self._estimator_line(),
+            *self._inertia_lines(units["J"]),
             "",
             f"{'Per trial':<24}"
             + "".join(f"{n + ' [' + units[n] + ']':>17}" for n in names)
@@ -214,15 +220,16 @@ class TransmissionFit:
             loto = self.loto_nrmse.get(tr.name)
             lines.append(
                 f"  {_cut(tr.name, 21):<22}"
-                + "".join(f"{tr.params[n]:>17.5g}" for n in names)
-                + f"{100 * tr.nrmse:>7.2f}%{tr.rho1:>7.3f}{100 * tr.kept:>5.0f}%"
+                + "".join(_num(tr.params[n], 17, ".5g") for n in names)
+                + (_num(100 * tr.nrmse, 7, ".2f") + "%" if math.isfinite(tr.nrmse) else f"{'–':>8}")
+                + f"{_num(tr.rho1, 7, '.3f')}{100 * tr.kept:>5.0f}%"
                 + f"{tr.reversals:>5d}"
                 + (f"{100 * loto:>7.2f}%" if loto is not None else f"{'–':>8}")
             )
         if self.spread:
             lines += [
                 "",
-                f"Across trials (n = {len(self.trials)}; sd with n − 1)",
+                f"Across trials (n = {self._n_spread()}; sd with n − 1)",
                 f"  {'parameter':<16}{'average':>12}{'sd':>12}{'consistency':>13}"
                 f"{'cov. sd':>12}{'sd/cov':>8}",
             ]
@@ -261,12 +268,12 @@ class TransmissionFit:
         head = "pooled fit over all trials" if self.headline == "pooled" else "mean of trials"
         lines += [
             "",
-            f"Headline ({head}): "
-            + ", ".join(f"{n} = {self.params[n]:.5g} {units[n]}" for n in names),
+            f"Headline ({head}{'; J fixed' if self.inertia_fixed is not None else ''}): "
+            + ", ".join(f"{n} = {self.params[n]:.5g} {units[n]}" for n in self.params),
             "Torque τ = Ki·I: "
             + ", ".join(
                 f"{n} = {self.torque_constant * self.params[n]:.5g} {_torque_unit(n)}"
-                for n in names
+                for n in self.params
             ),
         ]
         lines += [f"warning: {w}" for w in self.warnings]
@@ -284,6 +291,20 @@ class TransmissionFit:
             "(the default --estimator iv removes that bias)"
         )
 
+    def _n_spread(self) -> int:
+        """Trials in the spread: those whose own fit identified every parameter."""
+        return sum(all(math.isfinite(v) for v in t.params.values()) for t in self.trials)
+
+    def _inertia_lines(self, unit: str) -> list[str]:
+        if self.inertia_fixed is None:
+            return []
+        return [
+            f"inertia: J = {self.inertia_fixed:.5g} {unit} fixed, not fitted (source: "
+            f"{self.inertia_source or 'not stated; pass --inertia-source'}); only "
+            + ", ".join(self.pooled)
+            + " are fitted, to the current less J·θ̈ (NRMSE relative to that current)"
+        ]
+
     def to_joint(self) -> JointTransmission:
         """The joint's entry of ``transmission.yaml`` (schema ``toeid/transmission/1``)."""
         p = self.params
@@ -299,7 +320,7 @@ class TransmissionFit:
         coulomb = 0.5 * (p["B+"] + p["B-"]) if asym else p["B"]
         spread = {
             "statistic": "sample sd over trials (n - 1 denominator); consistency = sd/|mean|",
-            "n_trials": len(self.trials),
+            "n_trials": self._n_spread(),
             **{
                 _KEY[k]: {
                     "mean": s.mean,
@@ -316,7 +337,12 @@ class TransmissionFit:
             "headline": self.headline,
             "model": "I = J*qdd + C*qd + B*sgn(qd)"
             + (" with B+ / B- " if asym else "")
-            + (" + I0" if "I0" in p else ""),
+            + (" + I0" if "I0" in p else "")
+            + (" with J fixed (not fitted)" if self.inertia_fixed is not None else ""),
+            "inertia_fixed": self.inertia_fixed is not None,
+            "inertia_source": (self.inertia_source or "not stated")
+            if self.inertia_fixed is not None
+            else None,
             "pooled": {_KEY[k]: v for k, v in self.pooled.items()},
             "pooled_covariance_sd": {_KEY[k]: v for k, v in self.pooled_sd.items()},
             "pooled_nrmse": self.pooled_nrmse,
@@ -352,7 +378,7 @@ class TransmissionFit:
             coulomb_negative=p.get("B-"),
             offset=p.get("I0"),
             units=units,
-            trials=[t.to_dict() for t in self.trials],
+            trials=[_finite(t.to_dict()) for t in self.trials],
             spread=_finite(spread),
             fit=_finite(fit),
             sensitivity=_finite(sensitivity),
@@ -362,6 +388,11 @@ class TransmissionFit:
 
 def _torque_unit(name: str) -> str:
     return {"J": "kg·m²", "C": "N·m·s/rad"}.get(name, "N·m")
+
+
+def _num(value: float, width: int, spec: str) -> str:
+    """A number right-aligned in ``width``, or a dash when it is NaN (not identified)."""
+    return f"{value:>{width}{spec}}" if math.isfinite(value) else f"{'–':>{width}}"
 
 
 def _cut(text: str, width: int) -> str:

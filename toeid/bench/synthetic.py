@@ -1,8 +1,9 @@
 """Synthetic bench trials with known J, C, B (Eq. 12): the reference problem of the tests.
 
-The joint follows a smooth multi-sine trajectory, known analytically, so θ̇ and θ̈ are
-exact. The logged samples carry what real benches add: sampling-time jitter or mixed
-step sizes, encoder quantisation, white and slowly varying current noise and current
+The joint follows a smooth multi-sine trajectory (or, for constant-speed friction
+tests, ramps between speed plateaus), known analytically, so θ̇ and θ̈ are exact.
+The logged samples carry what real benches add: sampling-time jitter or mixed step
+sizes, encoder quantisation, white and slowly varying current noise and current
 quantisation.
 """
 
@@ -14,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["SyntheticTrial", "make_bench_trial", "sample_times"]
+__all__ = ["SyntheticTrial", "make_bench_trial", "make_plateau_trial", "sample_times"]
 
 
 @dataclass(frozen=True)
@@ -139,6 +140,61 @@ def make_bench_trial(
         current = current + drift * d
     if current_lsb > 0:
         current = current_lsb * np.round(current / current_lsb)
+    logged_angle = angle
+    if counts_per_rev:
+        q = 2 * math.pi / counts_per_rev
+        logged_angle = q * np.round(angle / q)
+    return SyntheticTrial(
+        t=np.asarray(t, dtype=float),
+        angle=logged_angle,
+        current=current,
+        velocity=velocity,
+        acceleration=acceleration,
+        true_current=true_current,
+    )
+
+
+def make_plateau_trial(
+    t: NDArray[np.float64],
+    *,
+    knots: tuple[tuple[float, float], ...],
+    inertia: float,
+    viscous: float,
+    coulomb: float,
+    noise: float = 0.0,
+    counts_per_rev: int | None = None,
+    rng: np.random.Generator | None = None,
+) -> SyntheticTrial:
+    """A constant-speed friction trial: speed ramps linearly between plateaus (Eq. 12).
+
+    Args:
+        t: (N,) sample times in [s].
+        knots: (time [s], speed [rad/s]) corners of the piecewise-linear speed profile,
+            times increasing; the speed is held at the last value after the last knot,
+            e.g. ``((0, 0), (0.5, 0), (1.0, 4), (5, 4), (6, -4), (10, -4), (10.5, 0))``.
+        inertia: J in [A·s²/rad].
+        viscous: C in [A·s/rad].
+        coulomb: B in [A].
+        noise: Sd of white current noise in [A].
+        counts_per_rev: Encoder counts per revolution (``None`` = no quantisation).
+        rng: Random generator (noise).
+
+    Returns:
+        The trial with exact and logged signals.
+    """
+    gen = rng or np.random.default_rng(0)
+    kt = np.array([k[0] for k in knots] + [math.inf], dtype=float)
+    kv = np.array([k[1] for k in knots] + [knots[-1][1]], dtype=float)
+    slopes = np.diff(kv) / np.diff(kt)  # the last (held) segment has slope 0
+    # Angle at each knot: exact integral of the piecewise-linear speed.
+    q_knot = np.concatenate([[0.0], np.cumsum(0.5 * (kv[1:-1] + kv[:-2]) * np.diff(kt[:-1]))])
+    seg = np.clip(np.searchsorted(kt, t, side="right") - 1, 0, len(knots) - 1)
+    tau = t - kt[seg]
+    velocity = kv[seg] + slopes[seg] * tau
+    acceleration = slopes[seg].astype(float)
+    angle = q_knot[seg] + kv[seg] * tau + 0.5 * slopes[seg] * tau**2
+    true_current = inertia * acceleration + viscous * velocity + coulomb * np.sign(velocity)
+    current = true_current + gen.normal(0.0, noise, t.size) if noise > 0 else true_current.copy()
     logged_angle = angle
     if counts_per_rev:
         q = 2 * math.pi / counts_per_rev
