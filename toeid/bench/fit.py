@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 
 from toeid.bench.diagnostics import fit_problems, fit_warnings, offset_warning
 from toeid.bench.logs import BenchTrial
-from toeid.bench.lsq import correlations, lag1, solve_parts
+from toeid.bench.lsq import Solution, correlations, lag1, solve_parts
 from toeid.bench.options import IV_CUTOFF_RATIO, FitOptions
 from toeid.bench.regressor import auto_dead_zone, count_reversals, make_parts
 from toeid.bench.results import (
@@ -85,17 +85,29 @@ def _unique_names(trials: Sequence[BenchTrial]) -> list[BenchTrial]:
     return out
 
 
-def _unseparated_trial(
-    trial: BenchTrial, r: TrialRows, m: NDArray[np.bool_], names: list[str]
+def _trial_fit(
+    trial: BenchTrial,
+    r: TrialRows,
+    m: NDArray[np.bool_],
+    names: list[str],
+    sol: Solution | None,
 ) -> TrialFit:
-    """A trial whose own C and B are not separable: its parameters are NaN."""
-    nan = dict.fromkeys(names, math.nan)
+    """One trial's fit; ``sol=None`` when its own C and B are not separable (NaN values)."""
+    if sol is None:
+        params = sd = dict.fromkeys(names, math.nan)
+        nrmse = rho1 = math.nan
+        corr: dict[str, float] = {}
+    else:
+        params = dict(zip(names, sol.params.tolist(), strict=True))
+        sd = dict(zip(names, sol.sd.tolist(), strict=True))
+        nrmse, rho1 = sol.nrmse, lag1(sol.residuals[0])
+        corr = correlations(sol.cov, names)
     return TrialFit(
         name=trial.name,
-        params=dict(nan),
-        sd=dict(nan),
-        nrmse=math.nan,
-        rho1=math.nan,
+        params=dict(params),
+        sd=dict(sd),
+        nrmse=nrmse,
+        rho1=rho1,
         samples=int(m.sum()),
         kept=float(m.sum() / max(1, (~r.edge).sum())),
         reversals=count_reversals(r, m),
@@ -104,6 +116,7 @@ def _unseparated_trial(
         sha256=trial.sha256,
         columns=dict(trial.columns),
         dropped_rows=trial.dropped_rows,
+        correlation=corr,
     )
 
 
@@ -191,26 +204,9 @@ def fit_transmission(
                 raise IdentificationError(f"trial '{trial.name}': {err}") from err
             # J fixed, one plateau speed in this trial: C and B only separate across trials.
             single_speed.append(trial.name)
-            trial_fits.append(_unseparated_trial(trial, r, m, param_names))
+            trial_fits.append(_trial_fit(trial, r, m, param_names, None))
             continue
-        trial_fits.append(
-            TrialFit(
-                name=trial.name,
-                params=dict(zip(param_names, sol.params.tolist(), strict=True)),
-                sd=dict(zip(param_names, sol.sd.tolist(), strict=True)),
-                nrmse=sol.nrmse,
-                rho1=lag1(sol.residuals[0]),
-                samples=int(m.sum()),
-                kept=float(m.sum() / max(1, (~r.edge).sum())),
-                reversals=count_reversals(r, m),
-                duration=trial.duration,
-                path=trial.path,
-                sha256=trial.sha256,
-                columns=dict(trial.columns),
-                dropped_rows=trial.dropped_rows,
-                correlation=correlations(sol.cov, param_names),
-            )
-        )
+        trial_fits.append(_trial_fit(trial, r, m, param_names, sol))
 
     pooled = solve_parts(parts, param_names)
     pooled_params = dict(zip(param_names, pooled.params.tolist(), strict=True))
