@@ -140,18 +140,7 @@ def make_bench_trial(
         current = current + drift * d
     if current_lsb > 0:
         current = current_lsb * np.round(current / current_lsb)
-    logged_angle = angle
-    if counts_per_rev:
-        q = 2 * math.pi / counts_per_rev
-        logged_angle = q * np.round(angle / q)
-    return SyntheticTrial(
-        t=np.asarray(t, dtype=float),
-        angle=logged_angle,
-        current=current,
-        velocity=velocity,
-        acceleration=acceleration,
-        true_current=true_current,
-    )
+    return _logged_trial(t, angle, current, velocity, acceleration, true_current, counts_per_rev)
 
 
 def make_plateau_trial(
@@ -195,6 +184,19 @@ def make_plateau_trial(
     angle = q_knot[seg] + kv[seg] * tau + 0.5 * slopes[seg] * tau**2
     true_current = inertia * acceleration + viscous * velocity + coulomb * np.sign(velocity)
     current = true_current + gen.normal(0.0, noise, t.size) if noise > 0 else true_current.copy()
+    return _logged_trial(t, angle, current, velocity, acceleration, true_current, counts_per_rev)
+
+
+def _logged_trial(
+    t: NDArray[np.float64],
+    angle: NDArray[np.float64],
+    current: NDArray[np.float64],
+    velocity: NDArray[np.float64],
+    acceleration: NDArray[np.float64],
+    true_current: NDArray[np.float64],
+    counts_per_rev: int | None,
+) -> SyntheticTrial:
+    """Bundle a trial, quantising the logged angle to the encoder's counts when given."""
     logged_angle = angle
     if counts_per_rev:
         q = 2 * math.pi / counts_per_rev
