@@ -171,15 +171,7 @@ def split_qp(
 ) -> NDArray[np.float64] | None:
     """Contact unknowns of the QP split (see the module docstring).
 
-    Args:
-        dyn: The prepared model.
-        a_u: Rows of Jcᵀ·S of the unactuated equations (base, loaded passive toes).
-        b_u: Their right-hand side.
-        ac: All rows of Jcᵀ·S (nv × nλ).
-        rhs: b − τ_passive (nv,).
-        active: The patches in contact.
-        lam0: The minimum-norm contact unknowns.
-        contact: Side → contact label.
+    Args are those of :func:`split_zmp`.
 
     Returns:
         λ, or ``None`` when the QP is infeasible.
@@ -215,7 +207,7 @@ def split_zmp_batch(
     labels: NDArray[np.str_],
     sides: list[str],
 ) -> NDArray[np.float64]:
-    """Vectorised :meth:`_split_zmp` over the samples of one contact state."""
+    """Vectorised :func:`split_zmp` over the samples of one contact state."""
     m = lam0.shape[0]
     h = dyn.ground_height
     origins = [org[col[dyn._frame_ids[p.name]], idx] for p, _ in pats]
