@@ -95,3 +95,14 @@ def test_written_yaml_is_readable_text_with_normal_permissions(tmp_path):
     umask = os.umask(0)
     os.umask(umask)
     assert (p.stat().st_mode & 0o777) == (0o666 & ~umask)
+
+
+def test_write_param_file_refuses_content_that_would_not_read_back(tmp_path):
+    from toeid.io import write_param_file
+
+    dest = tmp_path / "p.yaml"
+    with pytest.raises(ParameterError, match=r"p.yaml:toe_joint.stiffness: stiffness must be > 0"):
+        write_param_file(dest, Outer, {"toe_joint": {"stiffness": -1.0}}, schema="toeid/x/1")
+    assert list(tmp_path.iterdir()) == []
+    write_param_file(dest, Outer, {"toe_joint": {"stiffness": 2.0}}, schema="toeid/x/1")
+    assert read_param_file(dest, Outer, schema="toeid/x/1").toe_joint.stiffness == 2.0

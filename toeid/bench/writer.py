@@ -9,7 +9,7 @@ from typing import Any
 
 from toeid.bench.results import TransmissionFit
 from toeid.errors import IdentificationError, ParameterError
-from toeid.io import dump_yaml, write_yaml
+from toeid.io import check_param_body, write_param_file
 from toeid.params.transmission import (
     TRANSMISSION_SCHEMA,
     JointTransmission,
@@ -73,13 +73,12 @@ def merge_transmission(
     file_prov["generator"] = "toeid bench-fit"
     content = TransmissionFile(joints=joints, provenance=file_prov)
     # Round-trip through the validating loader before anything touches the disk.
-    from toeid.io import from_mapping
-
-    text = dump_yaml({"joints": content.joints, "provenance": content.provenance})
-    import yaml
-
-    from_mapping(TransmissionFile, yaml.safe_load(text), path=str(p))
+    check_param_body(TransmissionFile, _body(content), path=p)
     return content
+
+
+def _body(content: TransmissionFile) -> dict[str, Any]:
+    return {"joints": content.joints, "provenance": content.provenance}
 
 
 def write_transmission_file(
@@ -104,7 +103,4 @@ def write_transmission_file(
         The destination path.
     """
     content = merge_transmission(path, fit, provenance=provenance, force=force)
-    return write_yaml(
-        path,
-        {"schema": TRANSMISSION_SCHEMA, "joints": content.joints, "provenance": content.provenance},
-    )
+    return write_param_file(path, TransmissionFile, _body(content), schema=TRANSMISSION_SCHEMA)

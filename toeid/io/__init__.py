@@ -1,18 +1,28 @@
 """Reading and writing toeid's files: validated YAML parameter files, atomic outputs."""
 
 from toeid.io.atomic import atomic_output_dir, atomic_write_bytes, atomic_write_text, sha256_file
-from toeid.io.paramfile import dump_yaml, from_mapping, load_yaml, read_param_file, write_yaml
+from toeid.io.paramfile import (
+    check_param_body,
+    dump_yaml,
+    from_mapping,
+    load_yaml,
+    read_param_file,
+    write_param_file,
+    write_yaml,
+)
 from toeid.io.table import read_csv_table
 
 __all__ = [
     "atomic_output_dir",
     "atomic_write_bytes",
     "atomic_write_text",
+    "check_param_body",
     "dump_yaml",
     "from_mapping",
     "load_yaml",
     "read_csv_table",
     "read_param_file",
     "sha256_file",
+    "write_param_file",
     "write_yaml",
 ]

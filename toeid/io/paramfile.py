@@ -23,7 +23,15 @@ import yaml
 from toeid.errors import ParameterError
 from toeid.io.atomic import atomic_write_text
 
-__all__ = ["dump_yaml", "from_mapping", "load_yaml", "read_param_file", "write_yaml"]
+__all__ = [
+    "check_param_body",
+    "dump_yaml",
+    "from_mapping",
+    "load_yaml",
+    "read_param_file",
+    "write_param_file",
+    "write_yaml",
+]
 
 T = TypeVar("T")
 
@@ -280,3 +288,43 @@ def write_yaml(path: str | os.PathLike[str], data: Mapping[str, Any]) -> Path:
         The destination path.
     """
     return atomic_write_text(path, dump_yaml(data))
+
+
+def check_param_body(
+    cls: type[Any], body: Mapping[str, Any], *, path: str | os.PathLike[str]
+) -> None:
+    """Validate a parameter file's content exactly as :func:`read_param_file` will see it.
+
+    The content goes through YAML and back first, so anything the writer would turn
+    into something else (numpy values, tuples, non-finite numbers) is checked as written.
+
+    Args:
+        cls: The dataclass the file's keys (``schema`` aside) must fit.
+        body: The content without ``schema``.
+        path: File name used in error messages.
+
+    Raises:
+        ParameterError: The content would not read back.
+    """
+    from_mapping(cls, yaml.safe_load(dump_yaml(body)), path=str(path))
+
+
+def write_param_file(
+    path: str | os.PathLike[str], cls: type[Any], body: Mapping[str, Any], *, schema: str
+) -> Path:
+    """Validate (see :func:`check_param_body`), then write a versioned parameter file atomically.
+
+    Args:
+        path: Destination file.
+        cls: The dataclass :func:`read_param_file` will build from it.
+        body: The content without ``schema``.
+        schema: The schema written first, e.g. ``"toeid/toe/1"``.
+
+    Returns:
+        The destination path.
+
+    Raises:
+        ParameterError: The content would not read back; nothing is written.
+    """
+    check_param_body(cls, body, path=path)
+    return write_yaml(path, {"schema": schema, **body})

@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 import toeid
 from toeid.errors import ParameterError
 from toeid.io.atomic import atomic_write_text
-from toeid.io.paramfile import dump_yaml, from_mapping
+from toeid.io.paramfile import write_param_file
 from toeid.params.toe import TOE_SCHEMA, ToeFile
 from toeid.vibration.identify import identify_toe
 from toeid.vibration.result import ToeIdentification
@@ -156,11 +156,7 @@ def write_toe_file(
         The destination path.
     """
     body = {"toe_joint": identification.to_toe_yaml(), "provenance": provenance}
-    import yaml
-
-    plain = yaml.safe_load(dump_yaml(body))  # exactly what a reader will see
-    from_mapping(ToeFile, plain, path=str(path))
-    return atomic_write_text(path, dump_yaml({"schema": TOE_SCHEMA, **body}))
+    return write_param_file(path, ToeFile, body, schema=TOE_SCHEMA)
 
 
 def write_track_csv(path: str | os.PathLike[str], track: Any) -> Path:
