@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated
 
 import typer
 
@@ -124,10 +124,10 @@ def bench_fit(
     ] = False,
 ) -> None:
     """Fit I = J·θ̈ + C·θ̇ + B·sgn(θ̇) (Eq. 12) to bench logs and write transmission.yaml."""
-    import toeid
     from toeid.bench import (
         ColumnSpec,
         FitOptions,
+        bench_provenance,
         fit_transmission,
         merge_transmission,
         plot_transmission_fit,
@@ -171,23 +171,7 @@ def bench_fit(
     )
     trials = [trial for path in logs for trial in read_bench_log(path, spec)]
     fit = fit_transmission(trials, ki=ki, joint=joint, options=options)
-    provenance: dict[str, Any] = {
-        "toeid_version": toeid.__version__,
-        "files": [{"path": str(p), "sha256": t.sha256} for p, t in _first_trials(logs, trials)],
-        "options": {
-            "columns": {k: v for k, v in vars(spec).items() if v is not None},
-            "cutoff_hz": fit.cutoff,
-            "filter": fit.filter,
-            "estimator": fit.estimator,
-            "dead_zone_rad_s": fit.dead_zone,
-            "asymmetric": asymmetric,
-            "offset": offset,
-            "inertia_fixed": fit.inertia_fixed,
-            "inertia_source": fit.inertia_source,
-            "headline": fit.headline,
-            "ki": ki,
-        },
-    }
+    provenance = bench_provenance(fit, logs, trials, spec, options)
     # Validate (and refuse an unidentified fit) before any output.
     merge_transmission(output, fit, provenance=provenance, force=force)
     plots = plot_transmission_fit(plot, fit, trials, options) if plot is not None else []
@@ -196,8 +180,3 @@ def bench_fit(
     typer.echo(f"wrote {output} (joint '{joint}')")
     for p in plots:
         typer.echo(f"wrote {p}")
-
-
-def _first_trials(logs: list[Path], trials: list[Any]) -> list[tuple[Path, Any]]:
-    by_path = {t.path: t for t in reversed(trials)}
-    return [(p, by_path[str(p)]) for p in logs if str(p) in by_path]

@@ -16,7 +16,7 @@ from toeid.bench.synthetic import (
     make_plateau_trial,
     sample_times,
 )
-from toeid.bench.writer import merge_transmission, write_transmission_file
+from toeid.bench.writer import bench_provenance, merge_transmission, write_transmission_file
 
 __all__ = [
     "BenchTrial",
@@ -27,6 +27,7 @@ __all__ = [
     "SyntheticTrial",
     "TransmissionFit",
     "TrialFit",
+    "bench_provenance",
     "bench_trial",
     "consistency",
     "fit_transmission",

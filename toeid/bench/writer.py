@@ -4,9 +4,13 @@ from __future__ import annotations
 
 import datetime as _dt
 import os
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import toeid
+from toeid.bench.logs import BenchTrial, ColumnSpec
+from toeid.bench.options import FitOptions
 from toeid.bench.results import TransmissionFit
 from toeid.errors import IdentificationError, ParameterError
 from toeid.io import check_param_body, write_param_file
@@ -18,6 +22,45 @@ from toeid.params.transmission import (
 )
 
 __all__ = ["merge_transmission", "write_transmission_file"]
+
+
+def bench_provenance(
+    fit: TransmissionFit,
+    logs: Sequence[str | os.PathLike[str]],
+    trials: Sequence[BenchTrial],
+    spec: ColumnSpec,
+    options: FitOptions,
+) -> dict[str, Any]:
+    """Where a joint's fit came from: the logs with their SHA-256, the options, the version.
+
+    Args:
+        fit: The joint's fit (it carries the options actually used, auto values resolved).
+        logs: The log files as given, in order.
+        trials: The trials read from them.
+        spec: The column and unit choices.
+        options: The fit options as given.
+
+    Returns:
+        A plain mapping for ``provenance.joints.<joint>``.
+    """
+    sha = {t.path: t.sha256 for t in reversed(trials)}
+    return {
+        "toeid_version": toeid.__version__,
+        "files": [{"path": str(p), "sha256": sha[str(p)]} for p in logs if str(p) in sha],
+        "options": {
+            "columns": {k: v for k, v in vars(spec).items() if v is not None},
+            "cutoff_hz": fit.cutoff,
+            "filter": fit.filter,
+            "estimator": fit.estimator,
+            "dead_zone_rad_s": fit.dead_zone,
+            "asymmetric": options.asymmetric,
+            "offset": options.offset,
+            "inertia_fixed": fit.inertia_fixed,
+            "inertia_source": fit.inertia_source,
+            "headline": fit.headline,
+            "ki": fit.torque_constant,
+        },
+    }
 
 
 def merge_transmission(
