@@ -106,3 +106,15 @@ def test_write_param_file_refuses_content_that_would_not_read_back(tmp_path):
     assert list(tmp_path.iterdir()) == []
     write_param_file(dest, Outer, {"toe_joint": {"stiffness": 2.0}}, schema="toeid/x/1")
     assert read_param_file(dest, Outer, schema="toeid/x/1").toe_joint.stiffness == 2.0
+
+
+def test_unwritable_destinations_are_one_line_output_errors(tmp_path):
+    from toeid.errors import OutputError
+
+    with pytest.raises(OutputError, match=r"nope/p.yaml: cannot write here .*choose a writable"):
+        write_yaml(tmp_path / "nope" / "p.yaml", {"schema": "toeid/x/1"})
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    with pytest.raises(OutputError, match="cannot write here"), atomic_output_dir(blocker / "run"):
+        pass
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]

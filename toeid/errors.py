@@ -12,6 +12,7 @@ __all__ = [
     "IdentificationError",
     "KinematicsError",
     "ModelError",
+    "OutputError",
     "ParameterError",
     "ToeidError",
     "TrackingError",
@@ -43,6 +44,10 @@ class DataError(ToeidError, ValueError):
 
 class VideoError(ToeidError, OSError):
     """A video cannot be opened or decoded."""
+
+
+class OutputError(ToeidError, OSError):
+    """An output file or folder cannot be written where the user asked."""
 
 
 class TrackingError(ToeidError, RuntimeError):

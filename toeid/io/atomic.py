@@ -10,6 +10,8 @@ import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
+from toeid.errors import OutputError
+
 __all__ = ["atomic_output_dir", "atomic_write_bytes", "atomic_write_text", "sha256_file"]
 
 
@@ -24,7 +26,10 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
         The destination path.
     """
     dest = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent or ".")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent or ".")
+    except OSError as err:
+        raise _cannot_write(dest, err) from err
     try:
         # mkstemp creates 0600; give the file the permissions a plain open() would.
         umask = os.umask(0)
@@ -35,9 +40,11 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, dest)
-    except BaseException:
+    except BaseException as err:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
+        if isinstance(err, OSError):
+            raise _cannot_write(dest, err) from err
         raise
     return dest
 
@@ -62,18 +69,29 @@ def atomic_output_dir(path: str | os.PathLike[str]) -> Iterator[Path]:
         The temporary folder to write into.
     """
     dest = Path(path)
-    dest.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name}.", dir=dest.parent))
+    try:
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name}.", dir=dest.parent))
+    except OSError as err:
+        raise _cannot_write(dest, err) from err
     try:
         yield tmp
-        dest.mkdir(exist_ok=True)
-        for item in tmp.iterdir():
-            target = dest / item.name
-            if target.is_dir() and not target.is_symlink():
-                shutil.rmtree(target)
-            os.replace(item, target)
+        try:
+            dest.mkdir(exist_ok=True)
+            for item in tmp.iterdir():
+                target = dest / item.name
+                if target.is_dir() and not target.is_symlink():
+                    shutil.rmtree(target)
+                os.replace(item, target)
+        except OSError as err:
+            raise _cannot_write(dest, err) from err
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _cannot_write(dest: Path, err: OSError) -> OutputError:
+    reason = err.strerror or str(err)
+    return OutputError(f"{dest}: cannot write here ({reason}); choose a writable folder with -o")
 
 
 def sha256_file(path: str | os.PathLike[str]) -> str:
