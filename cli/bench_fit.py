@@ -135,6 +135,7 @@ def bench_fit(
         write_transmission_file,
     )
     from toeid.errors import ParameterError
+    from toeid.io import check_output_paths
 
     choices: dict[str, tuple[str | None, tuple[str, ...]]] = {
         "--time-unit": (time_unit, ("s", "ms", "us")),
@@ -144,8 +145,7 @@ def bench_fit(
     for flag, (value, allowed) in choices.items():
         if value is not None and value not in allowed:
             raise ParameterError(f"{flag} {value!r} is not one of {', '.join(allowed)}")
-    if output.resolve() in {p.resolve() for p in logs}:
-        raise ParameterError(f"-o {output} is one of the input logs; choose another file")
+    check_output_paths({"-o": output}, list(logs), inputs_are="logs")
     spec = ColumnSpec(
         time=_col(time_col),
         current=_col(current_col),

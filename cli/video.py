@@ -103,6 +103,7 @@ def video(
     ] = None,
 ) -> None:
     """Identify a passive toe's stiffness K and damping C from its free vibration."""
+    from toeid.io import check_output_paths
     from toeid.vibration import (
         identify_track,
         plot_identification,
@@ -121,13 +122,7 @@ def video(
         raise ParameterError(f"--markers must be 1 or 2, got {markers}")
     if pivot_xy is not None and markers != 1 and from_track is None:
         raise ParameterError("--pivot is for one-marker mode; add --markers 1")
-    for name, out in (("-o", output), ("--plot", plot), ("--track-csv", track_csv)):
-        if out is not None and not out.parent.is_dir():
-            raise ParameterError(f"{name} {out}: folder {out.parent} does not exist; create it")
-    inputs = [p.resolve() for p in (path, from_track) if p is not None]
-    for out in (output, plot, track_csv):
-        if out is not None and out.resolve() in inputs:
-            raise ParameterError(f"output {out} would overwrite an input; choose another name")
+    check_output_paths({"-o": output, "--plot": plot, "--track-csv": track_csv}, [path, from_track])
 
     track: TrackLike
     if from_track is not None:

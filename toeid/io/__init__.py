@@ -1,6 +1,12 @@
 """Reading and writing toeid's files: validated YAML parameter files, atomic outputs."""
 
-from toeid.io.atomic import atomic_output_dir, atomic_write_bytes, atomic_write_text, sha256_file
+from toeid.io.atomic import (
+    atomic_output_dir,
+    atomic_write_bytes,
+    atomic_write_text,
+    check_output_paths,
+    sha256_file,
+)
 from toeid.io.paramfile import (
     check_param_body,
     dump_yaml,
@@ -16,6 +22,7 @@ __all__ = [
     "atomic_output_dir",
     "atomic_write_bytes",
     "atomic_write_text",
+    "check_output_paths",
     "check_param_body",
     "dump_yaml",
     "from_mapping",

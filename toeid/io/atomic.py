@@ -10,9 +10,15 @@ import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
-from toeid.errors import OutputError
+from toeid.errors import OutputError, ParameterError
 
-__all__ = ["atomic_output_dir", "atomic_write_bytes", "atomic_write_text", "sha256_file"]
+__all__ = [
+    "atomic_output_dir",
+    "atomic_write_bytes",
+    "atomic_write_text",
+    "check_output_paths",
+    "sha256_file",
+]
 
 
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
@@ -87,6 +93,31 @@ def atomic_output_dir(path: str | os.PathLike[str]) -> Iterator[Path]:
             raise _cannot_write(dest, err) from err
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+
+
+def check_output_paths(
+    outputs: dict[str, Path | None], inputs: list[Path | None], *, inputs_are: str = "files"
+) -> None:
+    """Fail before any work when an output cannot be written or would replace an input.
+
+    Args:
+        outputs: Option name (e.g. ``"-o"``) → the file it names, or ``None`` when unused.
+        inputs: The input files (``None`` entries ignored).
+        inputs_are: What the inputs are called in the message (``files``, ``logs``).
+
+    Raises:
+        ParameterError: An output's folder is missing, or an output is one of the inputs.
+    """
+    given = {p.resolve() for p in inputs if p is not None}
+    for name, out in outputs.items():
+        if out is None:
+            continue
+        if not out.parent.is_dir():
+            raise ParameterError(f"{name} {out}: folder {out.parent} does not exist; create it")
+        if out.resolve() in given:
+            raise ParameterError(
+                f"{name} {out} is one of the input {inputs_are}; choose another name"
+            )
 
 
 def _cannot_write(dest: Path, err: OSError) -> OutputError:
