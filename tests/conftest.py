@@ -5,6 +5,9 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+import pytest
+from hypothesis import settings
+
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 REPO = Path(__file__).resolve().parents[1]
@@ -12,3 +15,23 @@ DATA = REPO / "data"
 # Real logs recorded by others live beside the checkout, never inside it; TOEID_REAL_DATA
 # points elsewhere (tests that need them skip when the folder is absent).
 SHARED_REAL = Path(os.environ.get("TOEID_REAL_DATA", REPO.parent / "shared" / "data" / "real"))
+
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    parser.addoption("--long", action="store_true", help="also run tests marked long")
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    if config.getoption("--long"):
+        return
+    skip = pytest.mark.skip(reason="long: run with --long")
+    for item in items:
+        if "long" in item.keywords:
+            item.add_marker(skip)
+
+
+# Property tests: a fixed seed and a small budget by default (CI); HYPOTHESIS_PROFILE=long
+# explores further.
+settings.register_profile("ci", derandomize=True, max_examples=40, deadline=None)
+settings.register_profile("long", max_examples=2000, deadline=None)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
