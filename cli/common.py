@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import logging
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any, TypeVar
 
 import typer
@@ -25,15 +26,30 @@ class _StderrFormatter(logging.Formatter):
         return f"{level}: {record.getMessage()}"
 
 
-def _configure_logging(verbose: bool) -> None:
+@contextlib.contextmanager
+def _stderr_logging(verbose: bool) -> Iterator[None]:
+    """Library log records as ``warning:`` lines on stderr while a command runs.
+
+    The logger's previous state is restored afterwards, so a command run in-process (tests,
+    a notebook) leaves no handler on a stream that may since have been closed.
+    """
     root = logging.getLogger("toeid")
-    for h in list(root.handlers):
+    saved = (list(root.handlers), root.level, root.propagate)
+    for h in saved[0]:
         root.removeHandler(h)
     handler = logging.StreamHandler(sys.stderr)
     handler.setFormatter(_StderrFormatter())
     root.addHandler(handler)
     root.setLevel(logging.INFO if verbose else logging.WARNING)
     root.propagate = False
+    try:
+        yield
+    finally:
+        root.removeHandler(handler)
+        for h in saved[0]:
+            root.addHandler(h)
+        root.setLevel(saved[1])
+        root.propagate = saved[2]
 
 
 def handle_errors(func: F) -> F:
@@ -41,11 +57,11 @@ def handle_errors(func: F) -> F:
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
-        _configure_logging(verbose=False)
-        try:
-            return func(*args, **kwargs)
-        except ToeidError as err:
-            typer.echo(f"error: {err}", err=True)
-            raise typer.Exit(code=EXIT_USER_ERROR) from None
+        with _stderr_logging(verbose=False):
+            try:
+                return func(*args, **kwargs)
+            except ToeidError as err:
+                typer.echo(f"error: {err}", err=True)
+                raise typer.Exit(code=EXIT_USER_ERROR) from None
 
     return wrapper  # type: ignore[return-value]
