@@ -118,3 +118,54 @@ def test_unwritable_destinations_are_one_line_output_errors(tmp_path):
     with pytest.raises(OutputError, match="cannot write here"), atomic_output_dir(blocker / "run"):
         pass
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
+
+
+@pytest.mark.parametrize(
+    ("text", "needle"),
+    [
+        # A "billion laughs" alias bomb is refused before anything expands.
+        (
+            "schema: toeid/x/1\na: &a [lol, lol, lol, lol, lol, lol, lol, lol, lol]\n"
+            + "".join(f"{c}: &{c} [{', '.join(['*' + p] * 9)}]\n" for p, c in zip("abcdefgh", "bcdefghi"))
+            + "toe_joint: {stiffness: *i}\n",
+            "alias *a is not allowed",
+        ),
+        ("schema: toeid/x/1\ntoe_joint: " + "[" * 10000 + "]" * 10000 + "\n", "nested deeper"),
+        (
+            "schema: toeid/x/1\ntoe_joint: !!python/object/apply:os.system [echo]\n",
+            "tags are not allowed",
+        ),
+        ("schema: toeid/x/1\ntoe_joint: !custom {stiffness: 1}\n", "tags are not allowed"),
+    ],
+)
+def test_yaml_constructs_that_blow_up_or_run_code_are_refused_at_once(tmp_path, text, needle):
+    import time
+
+    start = time.perf_counter()
+    with pytest.raises(ParameterError) as info:
+        read_param_file(_write(tmp_path, text), Outer, schema="toeid/x/1")
+    assert needle in str(info.value) and "p.yaml" in str(info.value)
+    assert time.perf_counter() - start < 2.0
+
+
+def test_exponent_without_a_dot_is_a_number(tmp_path):
+    text = "schema: toeid/x/1\ntoe_joint: {stiffness: 1e-7}\nvalues: [2E3, -1e+2, 5]\n"
+    got = read_param_file(_write(tmp_path, text), Outer, schema="toeid/x/1")
+    assert got.toe_joint.stiffness == 1e-7 and got.values == [2000.0, -100.0, 5.0]
+    quoted = "schema: toeid/x/1\ntoe_joint: {stiffness: 1, note: '1e-7'}\n"
+    assert read_param_file(_write(tmp_path, quoted), Outer, schema="toeid/x/1").toe_joint.note == (
+        "1e-7"
+    )
+
+
+def test_values_quoted_in_messages_are_cut_to_80_characters(tmp_path):
+    big = "x" * 100_000
+    for text in (
+        f"schema: toeid/x/1\ntoe_joint: {{stiffness: {big}}}\n",
+        f"schema: toeid/x/1\ntoe_joint: {{stiffness: [{', '.join(['1'] * 50_000)}]}}\n",
+        f"schema: toeid/x/1\ntoe_joint: {{stiffness: 1, {big}: 2}}\n",
+        f"schema: {big}\n",
+    ):
+        with pytest.raises(ParameterError) as info:
+            read_param_file(_write(tmp_path, text), Outer, schema="toeid/x/1")
+        assert len(str(info.value)) < 300, str(info.value)[:400]

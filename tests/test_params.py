@@ -44,3 +44,25 @@ def test_transmission_raw_current_needs_matching_ki_unit(tmp_path):
     )
     with pytest.raises(ParameterError, match=r"joints.knee.units.torque_constant"):
         read_transmission_file(path)
+
+
+@pytest.mark.parametrize(
+    ("key", "value"),
+    [
+        ("inertia", -50.0),
+        ("viscous", -1e-3),
+        ("coulomb", -2.0),
+        ("torque_constant", 0.0),
+        ("torque_constant", -1.0),
+    ],
+)
+def test_non_physical_transmission_values_are_loader_errors(tmp_path, key, value):
+    entry = {"torque_constant": 2.0, "inertia": 0.787, "viscous": 5.375, "coulomb": 2.852}
+    entry[key] = value
+    path = write_yaml(
+        tmp_path / "t.yaml", {"schema": "toeid/transmission/1", "joints": {"knee": entry}}
+    )
+    with pytest.raises(ParameterError) as info:
+        read_transmission_file(path)
+    assert f"t.yaml:joints.knee.{key}: " in str(info.value)
+    assert str(value) in str(info.value)

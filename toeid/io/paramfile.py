@@ -4,6 +4,11 @@ Every parameter file is a YAML mapping with a ``schema:`` key such as
 ``toeid/toe/1``. :func:`read_param_file` checks the schema, then builds a frozen
 dataclass from the rest, rejecting unknown keys and wrong types with an error that
 names ``file:dotted.key`` and the expected type. Raw dicts stop here.
+
+The YAML is read by a restricted safe loader: no aliases (a "billion laughs" file
+expands a few hundred bytes into gigabytes), no tags beyond YAML's own, at most
+:data:`MAX_DEPTH` levels of nesting and :data:`MAX_BYTES` of text, and ``1e-7`` is a
+number (YAML 1.1 would read it as a string because it has no dot).
 """
 
 from __future__ import annotations
@@ -12,6 +17,7 @@ import dataclasses
 import difflib
 import math
 import os
+import re
 import types
 import typing
 from collections.abc import Mapping
@@ -24,6 +30,8 @@ from toeid.errors import ParameterError
 from toeid.io.atomic import atomic_write_text
 
 __all__ = [
+    "MAX_BYTES",
+    "MAX_DEPTH",
     "check_param_body",
     "dump_yaml",
     "from_mapping",
@@ -34,6 +42,121 @@ __all__ = [
 ]
 
 T = TypeVar("T")
+
+MAX_DEPTH = 64
+"""Deepest nesting of mappings and lists a parameter file may have."""
+MAX_BYTES = 8 * 1024 * 1024
+"""Largest parameter file read [bytes]; the shipped ones are a few kB."""
+_SHOWN = 80  # characters of a value quoted in a message
+
+
+class _Refused(yaml.YAMLError):
+    """A YAML construct parameter files do not allow (alias, tag, depth)."""
+
+    def __init__(self, message: str, mark: Any) -> None:
+        super().__init__(message)
+        self.message = message
+        self.problem_mark = mark
+
+
+_PLAIN_TAGS = frozenset(
+    f"tag:yaml.org,2002:{name}" for name in ("str", "int", "float", "bool", "null", "map", "seq")
+)
+
+
+class _ParamLoader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` without aliases or foreign tags, with a nesting limit."""
+
+    _depth = 0
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        if self.check_event(yaml.AliasEvent):
+            event = self.peek_event()
+            raise _Refused(
+                f"alias *{event.anchor} is not allowed in parameter files; write the value out",
+                event.start_mark,
+            )
+        event = self.peek_event()
+        tag = getattr(event, "tag", None)
+        if tag is not None and tag != "!" and tag not in _PLAIN_TAGS:
+            raise _Refused(
+                f"tag {_cut(tag.replace('tag:yaml.org,2002:', '!!'))}: tags are not allowed "
+                "in parameter files; remove it",
+                event.start_mark,
+            )
+        self._depth += 1
+        try:
+            if self._depth > MAX_DEPTH:
+                raise _Refused(
+                    f"nested deeper than {MAX_DEPTH} levels; a parameter file is a shallow "
+                    "mapping",
+                    event.start_mark,
+                )
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+
+# YAML 1.1 floats need a dot ("1.0e-7"); people write "1e-7" and mean a number.
+_ParamLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?[0-9][0-9_]*(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
+)
+
+
+def _cut(value: Any) -> str:
+    """``repr(value)`` cut to about 80 characters, for messages."""
+    if isinstance(value, str | bytes) and len(value) > 4 * _SHOWN:
+        value = value[: 4 * _SHOWN]  # no need to repr a huge string in full
+    text = repr(value) if not isinstance(value, list | dict | tuple) else _short_repr(value)
+    return text if len(text) <= _SHOWN else text[: _SHOWN - 1] + "…"
+
+
+def _short_repr(value: Any) -> str:
+    """repr of a container that stops after about 80 characters (never builds a huge string)."""
+    out: list[str] = []
+    size = 0
+    stack: list[Any] = [value]
+    while stack and size <= _SHOWN:
+        item = stack.pop()
+        if isinstance(item, str) and item in ("[", "]", "{", "}", ", ", ": "):
+            piece = item
+        elif isinstance(item, list | tuple):
+            stack.append("]")
+            for k, v in enumerate(reversed(item)):
+                if k:
+                    stack.append(", ")
+                stack.append(v)
+            piece = "["
+        elif isinstance(item, dict):
+            stack.append("}")
+            entries = list(item.items())
+            for k, (key, v) in enumerate(reversed(entries)):
+                if k:
+                    stack.append(", ")
+                stack.extend([v, ": ", key])
+            piece = "{"
+        else:
+            piece = repr(item[: 4 * _SHOWN] if isinstance(item, str) else item)
+        out.append(piece)
+        size += len(piece)
+    return "".join(out)
+
+
+def parse_yaml(text: str) -> Any:
+    """Parse YAML text with the parameter-file loader (no aliases, no tags, bounded depth).
+
+    Args:
+        text: The YAML document.
+
+    Returns:
+        The parsed value.
+
+    Raises:
+        yaml.YAMLError: Invalid YAML, or a construct parameter files refuse.
+    """
+    return yaml.load(text, Loader=_ParamLoader)  # noqa: S506 - a SafeLoader subclass
 
 
 def load_yaml(path: str | os.PathLike[str]) -> dict[str, Any]:
@@ -51,12 +174,28 @@ def load_yaml(path: str | os.PathLike[str]) -> dict[str, Any]:
     p = Path(path)
     if not p.is_file():
         raise ParameterError(f"{p}: file not found; check the path", path=str(p))
+    size = p.stat().st_size
+    if size > MAX_BYTES:
+        raise ParameterError(
+            f"{p}: {size} bytes is too large for a parameter file (at most {MAX_BYTES}); "
+            "is it the right file?",
+            path=str(p),
+        )
     try:
-        data = yaml.safe_load(p.read_text(encoding="utf-8"))
+        data = parse_yaml(p.read_text(encoding="utf-8"))
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        if isinstance(err, _Refused):
+            raise ParameterError(f"{p}{where}: {err.message}", path=str(p)) from err
+        problem = str(getattr(err, "problem", "") or "")
+        if isinstance(err, yaml.constructor.ConstructorError) and "tag" in problem:
+            raise ParameterError(
+                f"{p}{where}: tags are not allowed in parameter files; remove it", path=str(p)
+            ) from err
         raise ParameterError(f"{p}: not valid YAML{where}; fix the syntax", path=str(p)) from err
+    except RecursionError as err:  # a last resort: the depth limit stops this first
+        raise ParameterError(f"{p}: nested too deeply; fix the file", path=str(p)) from err
     except UnicodeDecodeError as err:
         raise ParameterError(f"{p}: not a text file; pass a YAML file", path=str(p)) from err
     if not isinstance(data, dict):
@@ -97,7 +236,7 @@ def read_param_file(path: str | os.PathLike[str], cls: type[T], *, schema: str) 
         else:
             hint = f"expected '{schema}'; is this the right file?"
         raise ParameterError(
-            f"{path}:schema: '{found}' is not supported; {hint}", path=str(path), key="schema"
+            f"{path}:schema: {_cut(found)} is not supported; {hint}", path=str(path), key="schema"
         )
     return from_mapping(cls, data, path=str(path))
 
@@ -125,6 +264,8 @@ def from_mapping(cls: type[T], data: Any, *, path: str = "<input>", key: str = "
 
 
 def _where(path: str, key: str) -> str:
+    if len(key) > _SHOWN:
+        key = key[: _SHOWN - 1] + "…"
     return f"{path}:{key}" if key else path
 
 
@@ -169,35 +310,35 @@ def _convert(tp: Any, value: Any, path: str, key: str) -> Any:
         if len(options) == 1:
             raise errors[0]
         names = " or ".join(_type_name(o) for o in options)
-        raise _fail(path, key, f"expected {names}, got {value!r}")
+        raise _fail(path, key, f"expected {names}, got {_cut(value)}")
     if origin is typing.Literal:
         if value not in args:
             choices = ", ".join(repr(a) for a in args)
-            raise _fail(path, key, f"{value!r} is not one of {choices}")
+            raise _fail(path, key, f"{_cut(value)} is not one of {choices}")
         return value
     if dataclasses.is_dataclass(tp) and isinstance(tp, type):
         return _convert_dataclass(tp, value, path, key)
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise _fail(path, key, f"expected a number, got {value!r}")
+            raise _fail(path, key, f"expected a number, got {_cut(value)}")
         if not math.isfinite(value):
-            raise _fail(path, key, f"expected a finite number, got {value!r}")
+            raise _fail(path, key, f"expected a finite number, got {_cut(value)}")
         return float(value)
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
-            raise _fail(path, key, f"expected an integer, got {value!r}")
+            raise _fail(path, key, f"expected an integer, got {_cut(value)}")
         return value
     if tp is bool:
         if not isinstance(value, bool):
-            raise _fail(path, key, f"expected true or false, got {value!r}")
+            raise _fail(path, key, f"expected true or false, got {_cut(value)}")
         return value
     if tp is str:
         if not isinstance(value, str):
-            raise _fail(path, key, f"expected a string, got {value!r}")
+            raise _fail(path, key, f"expected a string, got {_cut(value)}")
         return value
     if origin in (list, tuple):
         if not isinstance(value, list | tuple):
-            raise _fail(path, key, f"expected a list, got {value!r}")
+            raise _fail(path, key, f"expected a list, got {_cut(value)}")
         if origin is tuple and not (len(args) == 2 and args[1] is Ellipsis):
             if len(value) != len(args):
                 raise _fail(path, key, f"expected a list of {len(args)} items, got {len(value)}")
@@ -210,13 +351,13 @@ def _convert(tp: Any, value: Any, path: str, key: str) -> Any:
         return tuple(items) if origin is tuple else items
     if origin is dict:
         if not isinstance(value, Mapping):
-            raise _fail(path, key, f"expected a mapping, got {value!r}")
+            raise _fail(path, key, f"expected a mapping, got {_cut(value)}")
         item = args[1] if len(args) == 2 else Any
         out = {}
         for k, v in value.items():
             sub = f"{key}.{k}" if key else str(k)
             if not isinstance(k, str):
-                raise _fail(path, sub, f"keys must be strings, got {k!r}")
+                raise _fail(path, sub, f"keys must be strings, got {_cut(k)}")
             out[k] = _convert(item, v, path, sub)
         return out
     raise TypeError(f"unsupported field type {tp!r} at {key}")  # a programming error
@@ -224,13 +365,15 @@ def _convert(tp: Any, value: Any, path: str, key: str) -> Any:
 
 def _convert_dataclass(cls: type[Any], value: Any, path: str, key: str) -> Any:
     if not isinstance(value, Mapping):
-        raise _fail(path, key, f"expected a mapping, got {value!r}")
+        raise _fail(path, key, f"expected a mapping, got {_cut(value)}")
     hints = typing.get_type_hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
     for k in value:
         if k not in fields:
             sub = f"{key}.{k}" if key else str(k)
-            close = difflib.get_close_matches(str(k), list(fields), n=1)
+            close = (
+                difflib.get_close_matches(str(k), list(fields), n=1) if len(str(k)) < 64 else []
+            )
             hint = f"did you mean '{close[0]}'? " if close else ""
             known = ", ".join(sorted(fields))
             raise _fail(path, sub, f"unknown key; {hint}expected one of: {known}")
@@ -306,7 +449,7 @@ def check_param_body(
     Raises:
         ParameterError: The content would not read back.
     """
-    from_mapping(cls, yaml.safe_load(dump_yaml(body)), path=str(path))
+    from_mapping(cls, parse_yaml(dump_yaml(body)), path=str(path))
 
 
 def write_param_file(

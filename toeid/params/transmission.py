@@ -73,7 +73,19 @@ class JointTransmission:
 
     def __post_init__(self) -> None:
         if not self.torque_constant > 0:
-            raise ParameterError(f"must be > 0, got {self.torque_constant}", key="torque_constant")
+            raise ParameterError(
+                f"Ki must be > 0 [N·m per current unit], got {self.torque_constant}",
+                key="torque_constant",
+            )
+        # Eq. 12's J, C and B are an inertia and two friction magnitudes: never negative.
+        for name, symbol in (("inertia", "J"), ("viscous", "C"), ("coulomb", "B")):
+            value = getattr(self, name)
+            if not value >= 0:
+                raise ParameterError(
+                    f"{symbol} must be >= 0 (a negative {name} is not physical), got {value}; "
+                    "refit the joint",
+                    key=name,
+                )
         if (self.coulomb_positive is None) != (self.coulomb_negative is None):
             missing = "coulomb_negative" if self.coulomb_negative is None else "coulomb_positive"
             raise ParameterError(
