@@ -2,12 +2,58 @@
 
 from __future__ import annotations
 
+from enum import Enum
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from .common import handle_errors
+
+
+class TimeUnit(str, Enum):
+    """Unit of the time column."""
+
+    s = "s"
+    ms = "ms"
+    us = "us"
+
+
+class AngleUnit(str, Enum):
+    """Unit of the angle column."""
+
+    rad = "rad"
+    deg = "deg"
+    counts = "counts"
+
+
+class CurrentUnit(str, Enum):
+    """Unit of the current column."""
+
+    A = "A"
+    mA = "mA"
+    raw = "raw"
+
+
+class FilterKind(str, Enum):
+    """Low-pass filter of the signals."""
+
+    butter = "butter"
+    savgol = "savgol"
+
+
+class Estimator(str, Enum):
+    """Estimator of Eq. 12's parameters."""
+
+    iv = "iv"
+    ols = "ols"
+
+
+class Headline(str, Enum):
+    """Which values the joint entry carries."""
+
+    pooled = "pooled"
+    mean = "mean"
 
 
 def _col(value: str | None) -> str | int | None:
@@ -52,39 +98,41 @@ def bench_fit(
         str | None, typer.Option("--trial-col", help="Column that splits one file into trials.")
     ] = None,
     time_unit: Annotated[
-        str | None, typer.Option("--time-unit", help="s | ms | us (default: from name, else s).")
+        TimeUnit | None,
+        typer.Option("--time-unit", help="Time unit (default: from name, else s)."),
     ] = None,
     angle_unit: Annotated[
-        str | None,
-        typer.Option("--angle-unit", help="rad | deg | counts (default: from name, else rad)."),
+        AngleUnit | None,
+        typer.Option("--angle-unit", help="Angle unit (default: from name, else rad)."),
     ] = None,
     counts_per_rev: Annotated[
         float | None, typer.Option("--counts-per-rev", help="Encoder counts per revolution.")
     ] = None,
     current_unit: Annotated[
-        str | None,
-        typer.Option("--current-unit", help="A | mA | raw (default: from name, else A)."),
+        CurrentUnit | None,
+        typer.Option("--current-unit", help="Current unit (default: from name, else A)."),
     ] = None,
     cutoff: Annotated[
         float | None,
         typer.Option("--cutoff", help="Low-pass cut-off [Hz] (default: from the motion)."),
     ] = None,
     filter_kind: Annotated[
-        str, typer.Option("--filter", help="butter (zero-phase Butterworth) | savgol.")
-    ] = "butter",
+        FilterKind,
+        typer.Option("--filter", help="butter (zero-phase Butterworth) or savgol."),
+    ] = FilterKind.butter,
     dead_zone: Annotated[
         float | None,
         typer.Option("--dead-zone", help="Leave out |θ̇| below this [rad/s] (default: auto)."),
     ] = None,
     estimator: Annotated[
-        str,
+        Estimator,
         typer.Option(
             "--estimator",
             help="iv (default; instrumental variables: the regressor filtered at half the "
-            "cut-off as instruments, so noise in θ̈ above that does not bias J low) | ols "
+            "cut-off as instruments, so noise in θ̈ above that does not bias J low) or ols "
             "(least squares).",
         ),
-    ] = "iv",
+    ] = Estimator.iv,
     asymmetric: Annotated[
         bool, typer.Option("--asymmetric", help="Fit B+ and B− separately.")
     ] = False,
@@ -110,8 +158,8 @@ def bench_fit(
         ),
     ] = None,
     headline: Annotated[
-        str, typer.Option("--headline", help="pooled | mean: which values the file carries.")
-    ] = "pooled",
+        Headline, typer.Option("--headline", help="Which values the file carries.")
+    ] = Headline.pooled,
     no_sensitivity: Annotated[
         bool, typer.Option("--no-sensitivity", help="Skip the cut-off / dead-zone table.")
     ] = False,
@@ -128,52 +176,47 @@ def bench_fit(
         ColumnSpec,
         FitOptions,
         bench_provenance,
+        check_transmission_output,
         fit_transmission,
-        merge_transmission,
         plot_transmission_fit,
         read_bench_log,
         write_transmission_file,
     )
-    from toeid.errors import ParameterError
     from toeid.io import check_output_paths
+    from toeid.params.transmission import check_joint_name
 
-    choices: dict[str, tuple[str | None, tuple[str, ...]]] = {
-        "--time-unit": (time_unit, ("s", "ms", "us")),
-        "--angle-unit": (angle_unit, ("rad", "deg", "counts")),
-        "--current-unit": (current_unit, ("A", "mA", "raw")),
-    }
-    for flag, (value, allowed) in choices.items():
-        if value is not None and value not in allowed:
-            raise ParameterError(f"{flag} {value!r} is not one of {', '.join(allowed)}")
-    check_output_paths({"-o": output}, list(logs), inputs_are="logs")
+    check_joint_name(joint)
+    check_output_paths(
+        {"-o": output, "--plot": plot}, list(logs), inputs_are="logs", folders=("--plot",)
+    )
     spec = ColumnSpec(
         time=_col(time_col),
         current=_col(current_col),
         angle=_col(angle_col),
         velocity=_col(velocity_col),
         trial=_col(trial_col),
-        time_unit=time_unit,  # type: ignore[arg-type]
-        angle_unit=angle_unit,  # type: ignore[arg-type]
+        time_unit=time_unit.value if time_unit else None,
+        angle_unit=angle_unit.value if angle_unit else None,
         counts_per_rev=counts_per_rev,
-        current_unit=current_unit,  # type: ignore[arg-type]
+        current_unit=current_unit.value if current_unit else None,
     )
     options = FitOptions(
         cutoff=cutoff,
-        filter=filter_kind,  # type: ignore[arg-type]
+        filter=filter_kind.value,
         dead_zone=dead_zone,
         asymmetric=asymmetric,
         offset=offset,
-        headline=headline,  # type: ignore[arg-type]
+        headline=headline.value,
         sensitivity=not no_sensitivity,
-        estimator=estimator,  # type: ignore[arg-type]
+        estimator=estimator.value,
         inertia=inertia,
         inertia_source=inertia_source,
     )
     trials = [trial for path in logs for trial in read_bench_log(path, spec)]
     fit = fit_transmission(trials, ki=ki, joint=joint, options=options)
     provenance = bench_provenance(fit, logs, trials, spec, options)
-    # Validate (and refuse an unidentified fit) before any output.
-    merge_transmission(output, fit, provenance=provenance, force=force)
+    # Refuse an unidentified fit or a broken existing file before any output.
+    check_transmission_output(output, fit, force=force)
     plots = plot_transmission_fit(plot, fit, trials, options) if plot is not None else []
     write_transmission_file(output, fit, provenance=provenance, force=force)
     typer.echo(fit.summary())

@@ -5,15 +5,21 @@ from __future__ import annotations
 import contextlib
 import functools
 import logging
+import math
 import sys
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any, TypeVar
 
 import typer
 
+# Typer vendors its own click; its exceptions and context live in typer._click.
+from typer._click import exceptions as click_errors
+from typer._click.globals import get_current_context
+from typer.core import TyperGroup
+
 from toeid.errors import ToeidError
 
-__all__ = ["handle_errors"]
+__all__ = ["OneLineErrors", "handle_errors"]
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -52,16 +58,82 @@ def _stderr_logging(verbose: bool) -> Iterator[None]:
         root.propagate = saved[2]
 
 
+def _error_line(message: str) -> str:
+    return "error: " + " ".join(message.split())
+
+
+class OneLineErrors(TyperGroup):
+    """The command group, with click's usage errors as one ``error:`` line and exit 2.
+
+    Typer draws a bad option value or a missing option as a framed box of several
+    lines; every other refusal of toeid is one ``error:`` line, and so are these.
+    """
+
+    def main(  # type: ignore[override]
+        self,
+        args: Sequence[str] | None = None,
+        prog_name: str | None = None,
+        complete_var: str | None = None,
+        standalone_mode: bool = True,
+        **extra: Any,
+    ) -> Any:
+        """Run the group like click does, reporting usage errors in one line."""
+        try:
+            rv = super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+        except click_errors.NoArgsIsHelpError as err:
+            if not standalone_mode:
+                raise
+            typer.echo(err.ctx.get_help() if err.ctx else str(err))
+            sys.exit(0)
+        except click_errors.ClickException as err:
+            if not standalone_mode:
+                raise
+            hint = ""
+            ctx = getattr(err, "ctx", None)
+            if ctx is not None:
+                hint = f"; see '{ctx.command_path} --help'"
+            message = err.format_message().replace("Value error, ", "").rstrip(".")
+            typer.echo(_error_line(message + hint), err=True)
+            sys.exit(EXIT_USER_ERROR)
+        except typer.Abort:
+            if not standalone_mode:
+                raise
+            sys.exit(130)
+        if not standalone_mode:
+            return rv
+        sys.exit(rv if isinstance(rv, int) else 0)
+
+
+def _check_finite(kwargs: dict[str, Any]) -> None:
+    """Refuse a nan or infinite value given to any number option."""
+    ctx = get_current_context(silent=True)
+    flags = {p.name: p.opts[0] for p in ctx.command.params} if ctx is not None else {}
+    for name, value in kwargs.items():
+        values = value if isinstance(value, list | tuple) else [value]
+        for v in values:
+            if isinstance(v, float) and not math.isfinite(v):
+                flag = flags.get(name, name)
+                raise typer.BadParameter(f"{flag} {v}: expected a finite number")
+
+
 def handle_errors(func: F) -> F:
-    """Turn a :class:`ToeidError` into one line on stderr and exit status 2."""
+    """Turn a :class:`ToeidError` into one line on stderr and exit status 2.
+
+    Number options are checked as finite first (``--dt nan`` is refused at once).
+    """
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         with _stderr_logging(verbose=False):
             try:
+                try:
+                    _check_finite(kwargs)
+                except typer.BadParameter as err:
+                    typer.echo(_error_line(err.message), err=True)
+                    raise typer.Exit(code=EXIT_USER_ERROR) from None
                 return func(*args, **kwargs)
             except ToeidError as err:
-                typer.echo(f"error: {err}", err=True)
+                typer.echo(_error_line(str(err)), err=True)
                 raise typer.Exit(code=EXIT_USER_ERROR) from None
 
     return wrapper  # type: ignore[return-value]

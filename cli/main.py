@@ -11,9 +11,11 @@ from toeid_cli import bench_fit as _bench_fit
 from toeid_cli import gait as _gait
 from toeid_cli import predict as _predict
 from toeid_cli import video as _video
+from toeid_cli.common import OneLineErrors
 
 app = typer.Typer(
     name="toeid",
+    cls=OneLineErrors,
     help="Identify passive toes and transmissions of legged robots; predict what a gait costs.",
     no_args_is_help=True,
     add_completion=False,

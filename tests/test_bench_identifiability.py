@@ -1,5 +1,7 @@
 """Logs that cannot identify J, C, B are refused, not written: known-bad motions and columns."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from typer.testing import CliRunner
@@ -12,7 +14,7 @@ from toeid.bench import (
     merge_transmission,
     write_transmission_file,
 )
-from toeid.errors import DataError, IdentificationError
+from toeid.errors import DataError, IdentificationError, ParameterError
 from toeid.params import read_transmission_file
 from toeid_cli.main import app
 
@@ -40,7 +42,18 @@ def test_constant_speed_only_is_not_identifiable_and_not_written(tmp_path):
     with pytest.raises(IdentificationError, match=r"pass --force"):
         write_transmission_file(out, fit)
     assert not out.exists()
-    write_transmission_file(out, fit, force=True)
+    # Even --force does not write what no reader accepts: this fit's J is negative.
+    with pytest.raises(ParameterError, match=r"not written: J must be >= 0"):
+        write_transmission_file(out, fit, force=True)
+    assert not out.exists()
+    # A flagged fit whose values are physical is written with --force, its problems kept.
+    t = 2e-3 * np.arange(5000)
+    s = make_bench_trial(t, inertia=0.787, viscous=5.375, coulomb=2.852, noise=0.05)
+    good = fit_transmission([bench_trial("good", t, s.current, angle=s.angle)], ki=1, options=OLS)
+    flagged = dataclasses.replace(good, problems=("J is not identifiable (test)",))
+    with pytest.raises(IdentificationError, match=r"pass --force"):
+        write_transmission_file(out, flagged)
+    write_transmission_file(out, flagged, force=True)
     entry = read_transmission_file(out).joints["joint"]
     assert any(w.startswith("not identified: J") for w in entry.warnings)
 
@@ -82,5 +95,6 @@ def test_cli_refuses_an_unidentifiable_log_in_one_line_and_writes_nothing(tmp_pa
         assert len(lines) == 1 and lines[0].startswith(start), lines
         assert not out.exists()
     forced = [*base, "--estimator", "ols", "--force", "--no-sensitivity"]
-    result = CliRunner().invoke(app, forced)
-    assert result.exit_code == 0 and out.exists()
+    result = CliRunner().invoke(app, forced)  # its J is negative: no reader could use it
+    assert result.exit_code == 2 and not out.exists()
+    assert result.output.startswith("error: joint 'joint' not written: J must be >= 0")

@@ -7,6 +7,7 @@ from conftest import DATA
 from typer.testing import CliRunner
 
 from toeid.bench import make_bench_trial
+from toeid.io import OUTPUT_MARKER
 from toeid.params import read_transmission_file
 from toeid_cli.main import app
 
@@ -50,9 +51,9 @@ def test_shipped_knee_and_ankle_logs_fit_and_merge_into_one_file(tmp_path):
         assert entry.fit["headline"] == "pooled"
     prov = file.provenance["joints"]["knee"]
     assert len(prov["files"]) == 5 and len(prov["files"][0]["sha256"]) == 64
+    # The plot folder is written whole: the second run's plots replace the first run's.
     assert {p.name for p in (tmp_path / "p").iterdir()} == {
-        "knee_current.png",
-        "knee_parameters.png",
+        OUTPUT_MARKER,
         "ankle_pitch_current.png",
         "ankle_pitch_parameters.png",
     }
@@ -144,7 +145,10 @@ def test_output_may_not_overwrite_an_input(tmp_path):
 
 def test_bad_unit_option_is_rejected(tmp_path):
     result = _run(_log(tmp_path / "a.csv"), "--ki", 1.0, "--time-unit", "min")
-    assert result.exit_code == 2 and "--time-unit 'min' is not one of s, ms, us" in result.output
+    assert (
+        result.exit_code == 2
+        and "'--time-unit': 'min' is not one of 's', 'ms', 'us'" in result.output
+    )
 
 
 def test_headerless_multi_joint_log_with_index_columns(tmp_path):

@@ -126,7 +126,10 @@ def test_unwritable_destinations_are_one_line_output_errors(tmp_path):
         # A "billion laughs" alias bomb is refused before anything expands.
         (
             "schema: toeid/x/1\na: &a [lol, lol, lol, lol, lol, lol, lol, lol, lol]\n"
-            + "".join(f"{c}: &{c} [{', '.join(['*' + p] * 9)}]\n" for p, c in zip("abcdefgh", "bcdefghi"))
+            + "".join(
+                f"{c}: &{c} [{', '.join(['*' + p] * 9)}]\n"
+                for p, c in zip("abcdefgh", "bcdefghi", strict=True)
+            )
             + "toe_joint: {stiffness: *i}\n",
             "alias *a is not allowed",
         ),

@@ -16,7 +16,12 @@ from toeid.bench.synthetic import (
     make_plateau_trial,
     sample_times,
 )
-from toeid.bench.writer import bench_provenance, merge_transmission, write_transmission_file
+from toeid.bench.writer import (
+    bench_provenance,
+    check_transmission_output,
+    merge_transmission,
+    write_transmission_file,
+)
 
 __all__ = [
     "BenchTrial",
@@ -29,6 +34,7 @@ __all__ = [
     "TrialFit",
     "bench_provenance",
     "bench_trial",
+    "check_transmission_output",
     "consistency",
     "fit_transmission",
     "make_bench_trial",

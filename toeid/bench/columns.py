@@ -16,7 +16,6 @@ __all__ = [
     "VELOCITY_SCALE",
     "classify_column",
     "is_index_column",
-    "looks_numeric",
     "split_unit",
 ]
 
@@ -125,14 +124,3 @@ def is_index_column(name: str) -> bool:
     """Whether a header names a row-index column (``Unnamed: 0``, ``index``, empty)."""
     low = name.strip().lower()
     return low == "" or low.startswith("unnamed:") or low in ("index", "idx", "row", "sample")
-
-
-def looks_numeric(cells: list[str]) -> bool:
-    """Whether every non-empty cell parses as a number (a data row, not a header)."""
-    try:
-        for c in cells:
-            if c.strip():
-                float(c)
-    except ValueError:
-        return False
-    return True

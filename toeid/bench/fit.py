@@ -34,6 +34,7 @@ from toeid.bench.results import (
 from toeid.bench.sensitivity import sensitivity_table
 from toeid.bench.signals import TrialRows, auto_cutoff, build_rows, resample_trial
 from toeid.errors import DataError, IdentificationError, ParameterError
+from toeid.params.transmission import check_joint_name
 
 __all__ = ["FitOptions", "fit_transmission"]  # FitOptions re-exported from options.py
 
@@ -148,6 +149,7 @@ def fit_transmission(
         IdentificationError: Too few usable samples, or a regressor column is zero.
     """
     opts = options or FitOptions()
+    check_joint_name(joint)
     if not ki > 0 or not math.isfinite(ki):
         raise ParameterError(f"--ki must be a positive number [N·m per current unit], got {ki}")
     if not trials:

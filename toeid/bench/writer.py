@@ -1,4 +1,9 @@
-"""Writing ``transmission.yaml``: one joint added or replaced, the others kept, atomically."""
+"""Writing ``transmission.yaml``: one joint added or replaced, the others kept, atomically.
+
+Several ``toeid bench-fit`` runs may write one file at once (one per joint): the
+read–merge–rename is done under an exclusive lock on a sidecar file
+``.<name>.lock`` beside it, so no run's joint is lost.
+"""
 
 from __future__ import annotations
 
@@ -12,7 +17,7 @@ import toeid
 from toeid.bench.logs import BenchTrial, ColumnSpec
 from toeid.bench.options import FitOptions
 from toeid.bench.results import TransmissionFit
-from toeid.errors import IdentificationError, ParameterError
+from toeid.errors import IdentificationError, OutputError, ParameterError
 from toeid.io import check_param_body, write_param_file
 from toeid.params.transmission import (
     TRANSMISSION_SCHEMA,
@@ -21,7 +26,16 @@ from toeid.params.transmission import (
     read_transmission_file,
 )
 
-__all__ = ["merge_transmission", "write_transmission_file"]
+__all__ = [
+    "LOCK_TIMEOUT",
+    "bench_provenance",
+    "check_transmission_output",
+    "merge_transmission",
+    "write_transmission_file",
+]
+
+LOCK_TIMEOUT = 60.0
+"""Longest wait for another run's lock on the same ``transmission.yaml`` [s]."""
 
 
 def bench_provenance(
@@ -87,26 +101,15 @@ def merge_transmission(
         ParameterError: The existing file is not a valid transmission file (it is
             then left untouched; pass another ``-o``).
     """
-    if fit.problems and not force:
-        raise IdentificationError(
-            f"joint '{fit.joint}' not written: {fit.problems[0]}"
-            + (f" (and {len(fit.problems) - 1} more problem(s))" if len(fit.problems) > 1 else "")
-            + " (pass --force to write it anyway)"
-        )
+    _refuse_problems(fit, force)
     p = Path(path)
     joints: dict[str, JointTransmission] = {}
     file_prov: dict[str, Any] = {}
     if p.exists():
-        try:
-            existing = read_transmission_file(p)
-        except ParameterError as err:
-            raise ParameterError(
-                f"{err}; not merging into it — fix it or write to another file with -o"
-            ) from err
+        existing = _read_existing(p)
         joints = dict(existing.joints)
         file_prov = dict(existing.provenance)
-    entry = fit.to_joint()
-    joints[fit.joint] = entry
+    joints[fit.joint] = _entry(fit)
     per_joint = dict(file_prov.get("joints") or {})
     per_joint[fit.joint] = {
         **(provenance or {}),
@@ -118,6 +121,55 @@ def merge_transmission(
     # Round-trip through the validating loader before anything touches the disk.
     check_param_body(TransmissionFile, _body(content), path=p)
     return content
+
+
+def _refuse_problems(fit: TransmissionFit, force: bool) -> None:
+    if fit.problems and not force:
+        raise IdentificationError(
+            f"joint '{fit.joint}' not written: {fit.problems[0]}"
+            + (f" (and {len(fit.problems) - 1} more problem(s))" if len(fit.problems) > 1 else "")
+            + " (pass --force to write it anyway)"
+        )
+
+
+def check_transmission_output(
+    path: str | os.PathLike[str], fit: TransmissionFit, *, force: bool = False
+) -> None:
+    """Fail early, before plots or other outputs, when :func:`write_transmission_file` would.
+
+    Args:
+        path: The ``transmission.yaml`` to be written or updated.
+        fit: The joint's fit.
+        force: As for :func:`merge_transmission`.
+
+    Raises:
+        IdentificationError: ``fit.problems`` is not empty and ``force`` is not set.
+        ParameterError: The existing file is not a valid transmission file, or the fit's
+            entry would not read back.
+    """
+    _refuse_problems(fit, force)
+    p = Path(path)
+    if p.exists():
+        _read_existing(p)
+    check_param_body(TransmissionFile, {"joints": {fit.joint: _entry(fit)}}, path=p)
+
+
+def _entry(fit: TransmissionFit) -> JointTransmission:
+    try:
+        return fit.to_joint()
+    except ParameterError as err:
+        raise ParameterError(
+            f"joint '{fit.joint}' not written: {err}", key=f"joints.{fit.joint}.{err.key}"
+        ) from err
+
+
+def _read_existing(p: Path) -> TransmissionFile:
+    try:
+        return read_transmission_file(p)
+    except ParameterError as err:
+        raise ParameterError(
+            f"{err}; not merging into it — fix it or write to another file with -o"
+        ) from err
 
 
 def _body(content: TransmissionFile) -> dict[str, Any]:
@@ -133,8 +185,9 @@ def write_transmission_file(
 ) -> Path:
     """Add or replace ``fit``'s joint in ``path`` (schema ``toeid/transmission/1``).
 
-    The file is validated in memory and replaced atomically: a failure leaves the old
-    file (or no file) in place.
+    The file is read, merged, validated in memory and replaced atomically, all under an
+    exclusive lock on ``.<name>.lock`` beside it, so concurrent writers of other joints
+    are not lost; a failure leaves the old file (or no file) in place.
 
     Args:
         path: Destination; created if missing, other joints kept if present.
@@ -144,6 +197,27 @@ def write_transmission_file(
 
     Returns:
         The destination path.
+
+    Raises:
+        IdentificationError: See :func:`merge_transmission`.
+        ParameterError: See :func:`merge_transmission`.
+        OutputError: The lock could not be taken within :data:`LOCK_TIMEOUT` seconds.
     """
-    content = merge_transmission(path, fit, provenance=provenance, force=force)
-    return write_param_file(path, TransmissionFile, _body(content), schema=TRANSMISSION_SCHEMA)
+    import filelock
+
+    p = Path(path)
+    _refuse_problems(fit, force)
+    lock = filelock.FileLock(str(p.with_name(f".{p.name}.lock")), timeout=LOCK_TIMEOUT)
+    try:
+        with lock:
+            content = merge_transmission(p, fit, provenance=provenance, force=force)
+            return write_param_file(p, TransmissionFile, _body(content), schema=TRANSMISSION_SCHEMA)
+    except filelock.Timeout as err:
+        raise OutputError(
+            f"{p}: another toeid run has held its lock {err.lock_file} for {LOCK_TIMEOUT:.0f} s; "
+            "wait for it, or delete the lock file if no run is writing"
+        ) from err
+    except PermissionError as err:  # the lock file itself cannot be created
+        raise OutputError(
+            f"{p}: cannot write here ({err.strerror}); choose a writable folder with -o"
+        ) from err

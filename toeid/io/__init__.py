@@ -1,9 +1,11 @@
 """Reading and writing toeid's files: validated YAML parameter files, atomic outputs."""
 
 from toeid.io.atomic import (
+    OUTPUT_MARKER,
     atomic_output_dir,
     atomic_write_bytes,
     atomic_write_text,
+    check_inputs_outside,
     check_output_paths,
     sha256_file,
 )
@@ -12,6 +14,7 @@ from toeid.io.paramfile import (
     dump_yaml,
     from_mapping,
     load_yaml,
+    parse_yaml,
     read_param_file,
     write_param_file,
     write_yaml,
@@ -19,14 +22,17 @@ from toeid.io.paramfile import (
 from toeid.io.table import read_csv_table
 
 __all__ = [
+    "OUTPUT_MARKER",
     "atomic_output_dir",
     "atomic_write_bytes",
     "atomic_write_text",
+    "check_inputs_outside",
     "check_output_paths",
     "check_param_body",
     "dump_yaml",
     "from_mapping",
     "load_yaml",
+    "parse_yaml",
     "read_csv_table",
     "read_param_file",
     "sha256_file",

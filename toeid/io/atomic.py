@@ -7,15 +7,17 @@ import hashlib
 import os
 import shutil
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Collection, Iterable, Iterator
 from pathlib import Path
 
 from toeid.errors import OutputError, ParameterError
 
 __all__ = [
+    "OUTPUT_MARKER",
     "atomic_output_dir",
     "atomic_write_bytes",
     "atomic_write_text",
+    "check_inputs_outside",
     "check_output_paths",
     "sha256_file",
 ]
@@ -60,64 +62,175 @@ def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
     return atomic_write_bytes(path, text.encode("utf-8"))
 
 
+OUTPUT_MARKER = ".toeid-output"
+"""Empty file in every folder :func:`atomic_output_dir` writes: it may be replaced whole."""
+
+
 @contextlib.contextmanager
 def atomic_output_dir(path: str | os.PathLike[str]) -> Iterator[Path]:
-    """Fill an output folder that appears only if the block succeeds.
+    """Fill an output folder that appears, whole, only if the block succeeds.
 
-    Files are written into a temporary sibling folder; on success its content is
-    moved into ``path`` (created if needed, existing files of the same name
-    replaced). On failure the temporary folder is removed and ``path`` is untouched.
+    Files are written into a temporary sibling folder. On success an existing ``path``
+    is renamed aside, the new folder renamed in, and the old one deleted: the result
+    holds exactly what this run wrote (nothing stale from an earlier run). On failure
+    the temporary folder is removed and ``path`` is untouched. Only a folder toeid
+    wrote (it holds :data:`OUTPUT_MARKER`) or an empty one is replaced; any other
+    existing folder is refused, so user files are never deleted.
 
     Args:
         path: The output folder.
 
     Yields:
         The temporary folder to write into.
+
+    Raises:
+        OutputError: ``path`` cannot be written, or is a file, or a folder of other files.
     """
     dest = Path(path)
+    _check_replaceable(dest, "-o")
     try:
         dest.parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name}.", dir=dest.parent))
+        tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name}.", suffix=".new", dir=dest.parent))
     except OSError as err:
         raise _cannot_write(dest, err) from err
     try:
         yield tmp
         try:
-            dest.mkdir(exist_ok=True)
-            for item in tmp.iterdir():
-                target = dest / item.name
-                if target.is_dir() and not target.is_symlink():
-                    shutil.rmtree(target)
-                os.replace(item, target)
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp, 0o777 & ~umask)  # mkdtemp makes 0700; an output folder is plain
+            (tmp / OUTPUT_MARKER).touch()
+            _swap_in(tmp, dest)
         except OSError as err:
             raise _cannot_write(dest, err) from err
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
 
+def _swap_in(new: Path, dest: Path) -> None:
+    """Rename ``new`` to ``dest``; an existing ``dest`` is renamed aside, then deleted."""
+    if not (dest.exists() or dest.is_symlink()):
+        os.rename(new, dest)
+        return
+    _check_replaceable(dest, "-o")
+    aside = Path(tempfile.mkdtemp(prefix=f".{dest.name}.", suffix=".old", dir=dest.parent))
+    os.rmdir(aside)  # a unique free name for the old folder
+    os.rename(dest, aside)
+    try:
+        os.rename(new, dest)
+    except OSError:
+        os.rename(aside, dest)  # put the old folder back
+        raise
+    shutil.rmtree(aside, ignore_errors=True)
+
+
+def _check_replaceable(folder: Path, option: str) -> None:
+    """Refuse an output folder that exists as something toeid may not replace whole."""
+    if folder.is_symlink():
+        raise OutputError(
+            f"{option} {folder} is a symbolic link; name the folder itself or a new folder"
+        )
+    if not folder.exists():
+        return
+    if not folder.is_dir():
+        raise OutputError(f"{option} {folder} is a file, not a folder; name a folder")
+    if (folder / OUTPUT_MARKER).is_file():
+        return
+    entries = sorted(p.name for p in folder.iterdir())
+    if entries:
+        raise OutputError(
+            f"{option} {folder} already holds files toeid did not write ({_names(entries)}) "
+            "and an output folder is replaced whole; choose a new folder or empty it"
+        )
+
+
+def _names(entries: list[str]) -> str:
+    shown = ", ".join(entries[:3])
+    return shown + (f" and {len(entries) - 3} more" if len(entries) > 3 else "")
+
+
+def check_inputs_outside(
+    folder: Path, inputs: Iterable[Path | None], *, option: str = "-o"
+) -> None:
+    """Refuse inputs that lie inside an output folder (it is replaced whole).
+
+    Args:
+        folder: The output folder.
+        inputs: Input files (``None`` entries ignored).
+        option: The option that names ``folder``, for the message.
+
+    Raises:
+        ParameterError: An input is ``folder`` or lies below it.
+    """
+    root = folder.resolve()
+    for inp in inputs:
+        if inp is None:
+            continue
+        real = inp.resolve()
+        if real == root or root in real.parents:
+            raise ParameterError(
+                f"{option} {folder} holds the input {inp}, and an output folder is replaced "
+                "whole; write to another folder or move the input out"
+            )
+
+
 def check_output_paths(
-    outputs: dict[str, Path | None], inputs: list[Path | None], *, inputs_are: str = "files"
+    outputs: dict[str, Path | None],
+    inputs: list[Path | None],
+    *,
+    inputs_are: str = "files",
+    folders: Collection[str] = (),
 ) -> None:
     """Fail before any work when an output cannot be written or would replace an input.
 
     Args:
-        outputs: Option name (e.g. ``"-o"``) → the file it names, or ``None`` when unused.
+        outputs: Option name (e.g. ``"-o"``) → the file (or folder) it names, or ``None``
+            when unused.
         inputs: The input files (``None`` entries ignored).
         inputs_are: What the inputs are called in the message (``files``, ``logs``).
+        folders: The options of ``outputs`` that name a folder (written with
+            :func:`atomic_output_dir`); the others name files.
 
     Raises:
-        ParameterError: An output's folder is missing, or an output is one of the inputs.
+        ParameterError: An output's folder is missing, an output is one of the inputs
+            (or, for a folder, holds one), two outputs name the same path or one lies
+            inside an output folder, or an existing output is a folder where a file is
+            meant (or a file, or a folder of other files, where a folder is meant).
     """
     given = {p.resolve() for p in inputs if p is not None}
-    for name, out in outputs.items():
-        if out is None:
+    used = {name: out for name, out in outputs.items() if out is not None}
+    for name, out in used.items():
+        if name in folders:
+            try:
+                _check_replaceable(out, name)
+            except OutputError as err:
+                raise ParameterError(str(err)) from err
+            check_inputs_outside(out, inputs, option=name)
             continue
         if not out.parent.is_dir():
             raise ParameterError(f"{name} {out}: folder {out.parent} does not exist; create it")
+        if out.is_dir():
+            raise ParameterError(f"{name} {out} is a folder, not a file; name a file")
+        if out.exists() and not out.is_file():
+            raise ParameterError(f"{name} {out} is not a regular file; name a file")
         if out.resolve() in given:
             raise ParameterError(
                 f"{name} {out} is one of the input {inputs_are}; choose another name"
             )
+    names = list(used)
+    for i, a in enumerate(names):
+        for b in names[i + 1 :]:
+            pa, pb = used[a].resolve(), used[b].resolve()
+            if pa == pb:
+                raise ParameterError(
+                    f"{a} and {b} both name {used[b]}; give each output its own name"
+                )
+            for f, d, pf, pd in ((a, b, pa, pb), (b, a, pb, pa)):
+                if d in folders and pd in pf.parents:
+                    raise ParameterError(
+                        f"{f} {used[f]} lies inside {d} {used[d]}, which is replaced whole; "
+                        "put it elsewhere"
+                    )
 
 
 def _cannot_write(dest: Path, err: OSError) -> OutputError:

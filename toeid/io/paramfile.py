@@ -36,6 +36,7 @@ __all__ = [
     "dump_yaml",
     "from_mapping",
     "load_yaml",
+    "parse_yaml",
     "read_param_file",
     "write_param_file",
     "write_yaml",
@@ -71,12 +72,12 @@ class _ParamLoader(yaml.SafeLoader):
 
     def compose_node(self, parent: Any, index: Any) -> Any:
         if self.check_event(yaml.AliasEvent):
-            event = self.peek_event()
+            event = self.peek_event()  # type: ignore[no-untyped-call]
             raise _Refused(
                 f"alias *{event.anchor} is not allowed in parameter files; write the value out",
                 event.start_mark,
             )
-        event = self.peek_event()
+        event = self.peek_event()  # type: ignore[no-untyped-call]
         tag = getattr(event, "tag", None)
         if tag is not None and tag != "!" and tag not in _PLAIN_TAGS:
             raise _Refused(
@@ -88,8 +89,7 @@ class _ParamLoader(yaml.SafeLoader):
         try:
             if self._depth > MAX_DEPTH:
                 raise _Refused(
-                    f"nested deeper than {MAX_DEPTH} levels; a parameter file is a shallow "
-                    "mapping",
+                    f"nested deeper than {MAX_DEPTH} levels; a parameter file is a shallow mapping",
                     event.start_mark,
                 )
             return super().compose_node(parent, index)
@@ -114,7 +114,7 @@ def _cut(value: Any) -> str:
 
 
 def _short_repr(value: Any) -> str:
-    """repr of a container that stops after about 80 characters (never builds a huge string)."""
+    """The repr of a container that stops after about 80 characters (never builds a huge string)."""
     out: list[str] = []
     size = 0
     stack: list[Any] = [value]
@@ -156,7 +156,7 @@ def parse_yaml(text: str) -> Any:
     Raises:
         yaml.YAMLError: Invalid YAML, or a construct parameter files refuse.
     """
-    return yaml.load(text, Loader=_ParamLoader)  # noqa: S506 - a SafeLoader subclass
+    return yaml.load(text, Loader=_ParamLoader)  # a SafeLoader subclass
 
 
 def load_yaml(path: str | os.PathLike[str]) -> dict[str, Any]:
@@ -371,9 +371,7 @@ def _convert_dataclass(cls: type[Any], value: Any, path: str, key: str) -> Any:
     for k in value:
         if k not in fields:
             sub = f"{key}.{k}" if key else str(k)
-            close = (
-                difflib.get_close_matches(str(k), list(fields), n=1) if len(str(k)) < 64 else []
-            )
+            close = difflib.get_close_matches(str(k), list(fields), n=1) if len(str(k)) < 64 else []
             hint = f"did you mean '{close[0]}'? " if close else ""
             known = ", ".join(sorted(fields))
             raise _fail(path, sub, f"unknown key; {hint}expected one of: {known}")

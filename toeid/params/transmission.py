@@ -7,15 +7,40 @@ and τ = Ki·I. Written by ``toeid bench-fit``, read by ``toeid predict``.
 from __future__ import annotations
 
 import os
+import re
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
 from toeid.errors import ParameterError
 from toeid.io.paramfile import read_param_file
 
-__all__ = ["TRANSMISSION_SCHEMA", "JointTransmission", "TransmissionFile", "read_transmission_file"]
+__all__ = [
+    "TRANSMISSION_SCHEMA",
+    "JointTransmission",
+    "TransmissionFile",
+    "check_joint_name",
+    "read_transmission_file",
+]
 
 TRANSMISSION_SCHEMA = "toeid/transmission/1"
+_JOINT_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+
+
+def check_joint_name(name: str) -> None:
+    """Refuse a joint name that is not an identifier ``[A-Za-z_][A-Za-z0-9_]*``.
+
+    Joint names become YAML keys and CSV column prefixes (``<joint>_A``), so they must
+    be plain identifiers like ``knee`` or ``r_hip_yaw``.
+
+    Raises:
+        ParameterError: ``name`` is empty or holds other characters.
+    """
+    if not _JOINT_NAME.fullmatch(name):
+        shown = repr(name) if len(name) <= 40 else repr(name[:40]) + "…"
+        raise ParameterError(
+            f"joint name {shown} is not an identifier; use letters, digits and '_', "
+            "not starting with a digit (e.g. knee, r_hip_yaw)"
+        )
 
 
 @dataclass(frozen=True)
@@ -141,6 +166,11 @@ class TransmissionFile:
     def __post_init__(self) -> None:
         if not self.joints:
             raise ParameterError("no joint entries; run toeid bench-fit --joint NAME", key="joints")
+        for name in self.joints:
+            try:
+                check_joint_name(name)
+            except ParameterError as err:
+                raise ParameterError(str(err), key="joints") from err
 
 
 def read_transmission_file(path: str | os.PathLike[str]) -> TransmissionFile:
