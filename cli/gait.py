@@ -32,16 +32,24 @@ def gait(
     no_plots: Annotated[bool, typer.Option("--no-plots", help="Write tables only.")] = False,
 ) -> None:
     """Plan a walk (Eqs. 2–7), solve IK and the toe angle (Eq. 9), check the ZMP (Eq. 8)."""
+    from toeid.errors import ParameterError
     from toeid.gait import plan_walk, read_gait_file
     from toeid.gait.output import write_gait_outputs
-    from toeid.io import atomic_output_dir
+    from toeid.io import atomic_output_dir, check_output_paths
     from toeid.params import read_toe_file
     from toeid.robot import load_robot
 
+    check_output_paths({"-o": out}, [robot, gait_file, toe], folders=("-o",))
     toe_params = read_toe_file(toe).toe_joint if toe is not None else None
-    model = load_robot(robot, rigid_feet=rigid_feet, toe=toe_params)
     params = read_gait_file(gait_file)
-    result = plan_walk(model, params, dt=dt)
+    try:
+        params = params.sampled(dt)
+    except ParameterError as err:
+        where = f"--dt {dt}" if dt is not None else f"{gait_file or 'the shipped gait'}:dt"
+        raise ParameterError(f"{where}: {err}") from err
+    model = load_robot(robot, rigid_feet=rigid_feet, toe=toe_params)
+    check_output_paths({"-o": out}, [Path(model.source["urdf"])], folders=("-o",))
+    result = plan_walk(model, params)
     with atomic_output_dir(out) as tmp:
         write_gait_outputs(result, model, tmp, plots=not no_plots)
     typer.echo(result.summary())

@@ -101,3 +101,46 @@ def test_toe_bounces_after_heel_strike_do_not_depend_on_the_sample_spacing():
     np.testing.assert_allclose(
         [tt for tt, _ in events[0.004]], [tt for tt, _ in events[0.001]], atol=1e-6
     )
+
+
+def test_a_hugely_overdamped_toe_is_integrated_implicitly_and_matches_the_exact_decay():
+    # ζ = 1e9 makes Eq. 9 stiff (fast mode 2ζ·ωn ≈ 1e11 /s): an explicit method would take
+    # minutes. The exact overdamped response from rest is q − q_eq =
+    # a0·(λ1·e^(−λ2·t) − λ2·e^(−λ1·t))/(λ1 − λ2).
+    import time
+
+    j_o, k, rest, zeta = 3.0e-4, 0.6938, 0.1, 1e9
+    c = 2 * zeta * math.sqrt(k * j_o)
+    model = ToeModel(j_o, 0.1, (0.038, 0.0), (0.07, 0.0), k, c, rest, 0.0)
+    t = np.linspace(0.0, 0.5, 2001)
+    ground = np.zeros(t.size, dtype=bool)
+    ground[0] = True
+    pivot, at = _still_pivot(0.5)
+    start = time.perf_counter()
+    traj = simulate_toe(model, t, ground, pivot, at)
+    assert time.perf_counter() - start < 5.0
+    wn = math.sqrt(k / j_o)
+    lam1 = wn * (zeta + math.sqrt(zeta**2 - 1))
+    lam2 = wn**2 / lam1
+    a0 = rest
+    expected = -rest + a0 * (lam1 * np.exp(-lam2 * t) - lam2 * np.exp(-lam1 * t)) / (lam1 - lam2)
+    free = traj.state == "free"
+    assert free[1:].all()
+    assert np.abs(traj.qt[free] - expected[free]).max() < 1e-8
+
+
+@pytest.mark.parametrize("stiffness", [1.9e12, 5e3])
+def test_a_toe_ringing_above_the_sampling_nyquist_rate_is_refused_at_once(stiffness):
+    import time
+
+    from toeid.errors import ParameterError
+
+    model = ToeModel(3.0e-4, 0.1, (0.038, 0.0), (0.07, 0.0), stiffness, 0.0004, 0.0, 9.81)
+    t = np.linspace(0.0, 0.5, 501)  # dt = 1 ms: Nyquist rate 3,142 rad/s
+    ground = np.zeros(t.size, dtype=bool)
+    ground[0] = True
+    pivot, at = _still_pivot(0.5)
+    start = time.perf_counter()
+    with pytest.raises(ParameterError, match=r"above the sampling's Nyquist rate π/dt = 3142"):
+        simulate_toe(model, t, ground, pivot, at)
+    assert time.perf_counter() - start < 1.0

@@ -114,7 +114,9 @@ def test_eq9_toe_makes_the_swinging_toe_row_the_spring_damper_torque(robot, walk
 
 
 def test_a_very_stiff_toe_follows_the_sole():
-    stiff = load_robot(toe=_toe_params(2000.0, 0.5, 1.906e-4))
+    # K = 300 N·m/rad: ωn ≈ 1,250 rad/s, still below the 2 ms sampling's Nyquist rate
+    # (a stiffer toe is refused; see test_gait_toe).
+    stiff = load_robot(toe=_toe_params(300.0, 0.2, 1.906e-4))
     g = dataclasses.replace(read_gait_file(), steps=2, dt=2e-3)
     res = plan_walk(stiff, g)
     q = res.q[:, stiff.q_index("r_toe")]
@@ -168,7 +170,7 @@ def test_unknown_gait_key_names_the_file_and_key(tmp_path):
     ("key", "value", "match"),
     [
         ("double_support_time", 2.0, "shorter than cycle_time"),
-        ("steps", 1, "must be >= 2"),
+        ("steps", 1, r"must lie in \[2, 1000\]"),
         ("heel_rotation_end", 0.0, "must lie in"),
     ],
 )

@@ -8,6 +8,7 @@ from the start of the single support, as in Eqs. 2–7.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from dataclasses import dataclass
@@ -16,10 +17,43 @@ from pathlib import Path
 from toeid.errors import ParameterError
 from toeid.io.paramfile import read_param_file
 
-__all__ = ["DEFAULT_GAIT", "GAIT_SCHEMA", "GaitParams", "read_gait_file"]
+__all__ = [
+    "BYTES_PER_SAMPLE",
+    "DEFAULT_GAIT",
+    "GAIT_SCHEMA",
+    "MAX_SAMPLES",
+    "GaitParams",
+    "available_memory",
+    "read_gait_file",
+]
 
 GAIT_SCHEMA = "toeid/gait/1"
 DEFAULT_GAIT = Path(__file__).resolve().parents[2] / "data" / "gaits" / "paper_experiment.yaml"
+
+MAX_SAMPLES = 10_000_000
+"""Most samples of one walk (duration / dt)."""
+BYTES_PER_SAMPLE = 8_000
+"""Memory one sample of a planned walk takes, in [bytes] (measured: ``toeid gait`` peaks
+at 250 MB for 9,041 samples and 530 MB for 45,201, i.e. ~7.7 kB a sample)."""
+
+# What a walk can mean: (key, lower, upper, unit); lower bounds are exclusive for 0.
+_RANGES: tuple[tuple[str, float, float, str], ...] = (
+    ("stride_length", 0.0, 5.0, "m"),
+    ("cycle_time", 0.0, 20.0, "s"),
+    ("double_support_time", 0.0, 20.0, "s"),
+    ("ankle_lift", 0.0, 2.0, "m"),
+    ("pelvis_behind_at_ss_start", -2.0, 2.0, "m"),
+    ("pelvis_ahead_at_ss_end", -2.0, 2.0, "m"),
+    ("pelvis_sway_max", -2.0, 2.0, "m"),
+    ("pelvis_sway_ds", -2.0, 2.0, "m"),
+    ("pelvis_height_max", 0.0, 5.0, "m"),
+    ("pelvis_height_min", 0.0, 5.0, "m"),
+    ("ankle_spacing", 0.0, 2.0, "m"),
+    ("start_time", 0.0, 60.0, "s"),
+    ("stop_time", 0.0, 60.0, "s"),
+)
+_MIN_DT = 1e-5  # [s]: 100 kHz, far finer than any joint log
+_MAX_STEPS = 1000
 
 
 def _check(ok: bool, key: str, message: str) -> None:
@@ -88,6 +122,19 @@ class GaitParams:
     name: str = "gait"
 
     def __post_init__(self) -> None:
+        for key, lo, hi, unit in _RANGES:
+            value = getattr(self, key)
+            _check(lo <= value <= hi, key, f"must lie in [{lo:g}, {hi:g}] {unit}, got {value:.6g}")
+        _check(
+            2 <= self.steps <= _MAX_STEPS,
+            "steps",
+            f"must lie in [2, {_MAX_STEPS}] (a start and a stop step at least), got {self.steps}",
+        )
+        _check(
+            self.dt >= _MIN_DT,
+            "dt",
+            f"must lie in [{_MIN_DT:g}, cycle_time / 20] s, got {self.dt:.6g}",
+        )
         for key in (
             "stride_length",
             "cycle_time",
@@ -139,14 +186,48 @@ class GaitParams:
             f"{self.pelvis_height_max} m must be >= pelvis_height_min {self.pelvis_height_min} m",
         )
         _check(
-            self.steps >= 2, "steps", f"must be >= 2 (a start and a stop step), got {self.steps}"
-        )
-        _check(
             self.dt <= self.cycle_time / 20,
             "dt",
             f"{self.dt} s is too coarse for cycle_time {self.cycle_time} s; use <= "
             f"{self.cycle_time / 20:.3g} s",
         )
+        n = self.samples()
+        _check(
+            n <= MAX_SAMPLES,
+            "dt",
+            f"{self.dt:.6g} s over the {self.duration:.6g} s walk gives {n:,} samples, more "
+            f"than {MAX_SAMPLES:,}; use a dt of at least {self.duration / MAX_SAMPLES:.3g} s "
+            "or fewer steps",
+        )
+
+    def samples(self) -> int:
+        """Number of samples of the walk at :attr:`dt`."""
+        return round(self.duration / self.dt) + 1
+
+    def sampled(self, dt: float | None) -> GaitParams:
+        """These parameters at another sampling step, checked, with their memory estimated.
+
+        Args:
+            dt: Sampling step [s]; ``None`` keeps :attr:`dt`.
+
+        Returns:
+            The parameters with ``dt`` replaced.
+
+        Raises:
+            ParameterError: ``dt`` is outside its range, or the walk would not fit in the
+                memory available (``key`` is ``dt``).
+        """
+        out = self if dt is None else dataclasses.replace(self, dt=dt)
+        need = out.samples() * BYTES_PER_SAMPLE
+        have = available_memory()
+        if have is not None and need > 0.8 * have:
+            raise ParameterError(
+                f"{out.samples():,} samples (dt {out.dt:.6g} s over {out.duration:.6g} s) need "
+                f"about {need / 1e9:.3g} GB, more than the {have / 1e9:.3g} GB available; "
+                "use a coarser dt or fewer steps",
+                key="dt",
+            )
+        return out
 
     @property
     def single_support_time(self) -> float:
@@ -185,6 +266,21 @@ class GaitParams:
             f"T_c {self.cycle_time:.3g} s, T_d {self.double_support_time:.3g} s, "
             f"heel-off {self.heel_off_deg:.3g} deg, heel-strike {self.heel_strike_deg:.3g} deg"
         )
+
+
+def available_memory() -> int | None:
+    """Memory the system can still give [bytes] (``MemAvailable``), or ``None`` if unknown."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return int(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return None
 
 
 def read_gait_file(path: str | os.PathLike[str] | None = None) -> GaitParams:

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from toeid.errors import KinematicsError
+from toeid.errors import KinematicsError, ParameterError
 
 __all__ = ["PivotMotion", "ToeModel", "ToeTrajectory", "simulate_toe"]
 
@@ -131,6 +131,56 @@ def _tip_contact(m: ToeModel, p: PivotMotion) -> tuple[F64, F64, F64]:
     return u - psi, ud, udd
 
 
+MIN_DT = 1e-5
+"""Finest sampling step a gait file allows [s] (``toeid.gait.params``)."""
+STIFF_STEPS = 20.0
+"""Above this fastest-mode rate × sample step the toe ODE counts as stiff (implicit solver)."""
+
+
+def fastest_rate(model: ToeModel) -> float:
+    """Magnitude of the fastest eigenvalue of the free toe's linearised Eq. 9 [1/s].
+
+    With ωn = √(K/I) and ζ = C/(2√(K·I)) it is ωn for ζ ≤ 1 and ωn·(ζ + √(ζ² − 1))
+    (≈ C/I) for an overdamped toe.
+    """
+    k, c, i = model.stiffness, model.damping, model.inertia_about_joint
+    if k <= 0:
+        return c / i
+    wn = math.sqrt(k / i)
+    zeta = c / (2.0 * math.sqrt(k * i))
+    return wn * (zeta + math.sqrt(zeta * zeta - 1.0)) if zeta > 1 else wn
+
+
+def _ode_method(model: ToeModel, dt: float) -> str:
+    """DOP853 for an ordinary toe; Radau (L-stable, implicit) when Eq. 9 is stiff.
+
+    An explicit method's step is bounded by ~3/λ_max however smooth the motion is, so an
+    overdamped toe with 2ζ·ωn·dt ≫ 1 (ζ = 1e9) would take minutes; Radau steps over
+    its decayed fast mode. A toe whose natural frequency is above the sampling's Nyquist
+    rate (ωn·dt > π, e.g. K = 1.9e12 N·m/rad) cannot be shown at the samples, and
+    resolving it takes millions of steps with either method: it is refused.
+
+    Raises:
+        ParameterError: ωn·dt > π.
+    """
+    k, c, i = model.stiffness, model.damping, model.inertia_about_joint
+    wn = math.sqrt(max(k, 0.0) / i)
+    if wn * dt > math.pi:
+        zeta = c / (2.0 * math.sqrt(k * i))
+        finer = math.pi / wn
+        fix = (
+            f"use --rigid-feet, or sample with dt <= {finer:.3g} s"
+            if finer >= MIN_DT
+            else "use --rigid-feet (a toe this stiff is rigid)"
+        )
+        raise ParameterError(
+            f"toe ωn = {wn:.4g} rad/s (K {k:.4g} N·m/rad, ζ {zeta:.3g}) is above the "
+            f"sampling's Nyquist rate π/dt = {math.pi / dt:.4g} rad/s; {fix}",
+            key="stiffness",
+        )
+    return "Radau" if fastest_rate(model) * dt > STIFF_STEPS else "DOP853"
+
+
 def simulate_toe(
     model: ToeModel,
     t: F64,
@@ -159,6 +209,8 @@ def simulate_toe(
 
     Raises:
         KinematicsError: The integration fails.
+        ParameterError: The toe rings faster than the samples can show (ζ < 1 and
+            ωn·dt > π); an overdamped stiff toe is integrated with Radau instead.
     """
     from scipy.integrate import solve_ivp
     from scipy.optimize import brentq
@@ -177,6 +229,7 @@ def simulate_toe(
     ml, phi = model.lever
     inertia, damping, stiffness = model.inertia_about_joint, model.damping, model.stiffness
     rest, gravity = model.rest_angle, model.gravity
+    method = _ode_method(model, float(np.median(np.diff(t))) if n > 1 else 1e-3)
 
     def one(tt: float) -> PivotMotion:
         return pivot(np.array([tt]))
@@ -253,18 +306,27 @@ def simulate_toe(
                     z = pivot_at(tt)[1]
                     return z + model.tip[0] * math.sin(s[0]) + model.tip[1] * math.cos(s[0])
 
+                def jac(tt: float, s: F64) -> list[list[float]]:
+                    _, _, _, _, xdd, zdd, _, _, _ = pivot_at(tt)
+                    u = float(s[0]) + phi
+                    dq = stiffness - ml * ((zdd + gravity) * math.sin(u) + xdd * math.cos(u))
+                    return [[0.0, 1.0], [-dq / inertia, -damping / inertia]]
+
                 tip_height.terminal = True  # type: ignore[attr-defined]
                 tip_height.direction = -1  # type: ignore[attr-defined]
                 sol = solve_ivp(
                     rhs,
                     (tc, t_end),
                     list(y),
-                    method="DOP853",
-                    rtol=rtol,
-                    atol=atol,
+                    # Radau's error estimate is of lower order; 1e-7 rad is far below what
+                    # any toe angle needs and keeps its step count bounded.
+                    rtol=rtol if method == "DOP853" else max(rtol, 1e-7),
+                    atol=atol if method == "DOP853" else max(atol, 1e-9),
                     dense_output=True,
                     events=tip_height,
-                    first_step=1e-5,
+                    first_step=1e-5 if method == "DOP853" else None,
+                    method=method,
+                    **({} if method == "DOP853" else {"jac": jac}),
                 )
                 if sol.status < 0:
                     raise KinematicsError(
