@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import re
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -151,3 +152,62 @@ def test_a_link_cut_off_the_tree_is_reported_before_pinocchio_reads_the_file(tmp
     path = _write(tmp_path, urdf=bad)
     with pytest.raises(ModelError, match=r"joint 'r_ankle_pitch' names parent link 'r_shin'"):
         load_robot(path)
+
+
+@pytest.mark.parametrize(
+    ("change", "needle"),
+    [
+        # The segfault case: a joint whose child is its own parent.
+        (
+            (
+                '<parent link="r_foot"/>\n    <child link="r_toe_link"/>',
+                '<parent link="r_toe_link"/>\n    <child link="r_toe_link"/>',
+            ),
+            "joint 'r_toe' makes link 'r_toe_link' its own parent",
+        ),
+        # A cycle: the toe link becomes the foot's parent as well as its child.
+        (
+            (
+                '<parent link="r_foot"/>\n    <child link="r_toe_link"/>',
+                '<parent link="r_toe_link"/>\n    <child link="r_foot"/>',
+            ),
+            "link 'r_foot' is the child of two joints",
+        ),
+        (
+            ('<link name="r_toe_link">', '<link name="r_foot">'),
+            "link 'r_foot' is defined twice",
+        ),
+        (
+            ('<joint name="r_toe" type="revolute">', '<joint name="l_toe" type="revolute">'),
+            "joint 'l_toe' is defined twice",
+        ),
+    ],
+)
+def test_a_urdf_that_is_not_one_tree_is_refused_before_pinocchio_reads_it(tmp_path, change, needle):
+    old, new = change
+    assert old in URDF
+    path = _write(tmp_path, urdf=URDF.replace(old, new, 1))
+    with pytest.raises(ModelError) as info:
+        load_robot(path)
+    assert needle in str(info.value) and "surena3_like.urdf" in str(info.value)
+
+
+def test_a_cycle_cut_off_from_the_root_is_reported():
+    from xml.etree import ElementTree as ET
+
+    from toeid.robot.checks import _check_tree
+
+    root = ET.fromstring(
+        '<robot name="x"><link name="a"/><link name="b"/><link name="c"/>'
+        '<joint name="j1"><parent link="b"/><child link="c"/></joint>'
+        '<joint name="j2"><parent link="c"/><child link="b"/></joint></robot>'
+    )
+    with pytest.raises(ModelError, match=r"links 'b', 'c' form a cycle of joints"):
+        _check_tree(root, Path("x.urdf"))
+
+
+@pytest.mark.parametrize("pattern", ["{side}_{0}_{foo}", "{0}", "{foo}", "{side", "}"])
+def test_a_frame_pattern_with_other_placeholders_names_the_key(tmp_path, pattern):
+    yaml = YAML.replace('sole: "{side}_sole"', f'sole: "{pattern}"')
+    with pytest.raises(ParameterError, match=r"robot.yaml:frames.sole: .* is not a frame name"):
+        load_robot(_write(tmp_path, yaml=yaml))

@@ -45,38 +45,94 @@ def inertia_problem(inertia: NDArray[np.float64]) -> str | None:
     return None
 
 
+def _check_tree(root: ET.Element, urdf_path: Path) -> None:
+    """Check the links and joints form one tree: Pinocchio crashes (no exception) on a cycle.
+
+    Raises:
+        ModelError: A duplicate link or joint name, a joint naming an undefined link or
+            its own parent as child, a link with two parent joints, not exactly one
+            root link, or links cut off the tree by a cycle.
+    """
+    links: list[str] = []
+    for link in root.findall("link"):
+        name = link.get("name")
+        if not name:
+            raise ModelError(f"{urdf_path}: a <link> has no name; name it")
+        if name in links:
+            raise ModelError(f"{urdf_path}: link {name!r} is defined twice; rename one")
+        links.append(name)
+    known = set(links)
+    parent_of: dict[str, str] = {}
+    children: dict[str, list[str]] = {}
+    joints: set[str] = set()
+    for joint in root.findall("joint"):
+        jname = joint.get("name")
+        if jname in joints:
+            raise ModelError(f"{urdf_path}: joint {jname!r} is defined twice; rename one")
+        joints.add(str(jname))
+        ends: dict[str, str] = {}
+        for tag in ("parent", "child"):
+            el = joint.find(tag)
+            ref = el.get("link") if el is not None else None
+            if ref not in known:
+                raise ModelError(
+                    f"{urdf_path}: joint {jname!r} names {tag} link {ref!r}, "
+                    "which the file does not define; fix the joint or add the link"
+                )
+            ends[tag] = str(ref)
+        parent, child = ends["parent"], ends["child"]
+        if parent == child:
+            raise ModelError(
+                f"{urdf_path}: joint {jname!r} makes link {child!r} its own parent; fix the joint"
+            )
+        if child in parent_of:
+            raise ModelError(
+                f"{urdf_path}: link {child!r} is the child of two joints (parents "
+                f"{parent_of[child]!r} and {parent!r}); a URDF is a tree"
+            )
+        parent_of[child] = parent
+        children.setdefault(parent, []).append(child)
+    roots = [name for name in links if name not in parent_of]
+    if len(roots) != 1:
+        raise ModelError(
+            f"{urdf_path}: a URDF needs exactly one root link, found {len(roots)}: "
+            f"{', '.join(roots[:5]) or 'none (the joints form a cycle)'}; "
+            "a link without a parent joint is cut off the tree"
+        )
+    seen = {roots[0]}
+    todo = [roots[0]]
+    while todo:
+        for child in children.get(todo.pop(), []):
+            if child not in seen:
+                seen.add(child)
+                todo.append(child)
+    cut = [name for name in links if name not in seen]
+    if cut:
+        raise ModelError(
+            f"{urdf_path}: links {', '.join(map(repr, cut[:5]))} form a cycle of joints, "
+            f"cut off from the root {roots[0]!r}; a URDF is a tree"
+        )
+
+
 def check_urdf_file(urdf_path: Path) -> None:
     """Check a URDF's tree and every link's mass and inertia before Pinocchio reads it.
 
+    The tree is checked with the standard library's XML parser first, since Pinocchio
+    crashes the process on a cycle or a link that is its own parent.
+
     Raises:
-        ModelError: Not XML or not a URDF, a joint naming an undefined link, not exactly
-            one root link, or a link with a non-positive mass or an unphysical inertia.
+        ModelError: Not XML or not a URDF, not one tree (see :func:`_check_tree`), or a
+            link with a non-positive mass or an unphysical inertia.
     """
     try:
         root = ET.parse(urdf_path).getroot()
     except ET.ParseError as err:
         raise ModelError(f"{urdf_path}: not valid XML ({err}); fix the URDF") from err
+    except RecursionError as err:
+        raise ModelError(f"{urdf_path}: nested too deeply to be a URDF") from err
     if root.tag != "robot":
         raise ModelError(f"{urdf_path}: top element is <{root.tag}>, not <robot>; pass a URDF")
-    links = [link.get("name") for link in root.findall("link")]
-    children = set()
-    for joint in root.findall("joint"):
-        for tag in ("parent", "child"):
-            el = joint.find(tag)
-            ref = el.get("link") if el is not None else None
-            if ref not in links:
-                raise ModelError(
-                    f"{urdf_path}: joint {joint.get('name')!r} names {tag} link {ref!r}, "
-                    "which the file does not define; fix the joint or add the link"
-                )
-        child = joint.find("child")
-        children.add(child.get("link") if child is not None else None)
-    roots = [name for name in links if name not in children]
-    if len(roots) != 1:
-        raise ModelError(
-            f"{urdf_path}: a URDF needs exactly one root link, found {len(roots)}: "
-            f"{', '.join(map(str, roots))}; a link without a parent joint is cut off the tree"
-        )
+    _check_tree(root, urdf_path)
     for link in root.iter("link"):
         inertial = link.find("inertial")
         if inertial is None:

@@ -103,6 +103,22 @@ class FrameNames:
     heel: str = "{side}_heel"
     tip: str = "{side}_tip"
 
+    def __post_init__(self) -> None:
+        for key in ("sole", "toe", "heel", "tip"):
+            value = getattr(self, key)
+            try:
+                name = value.format(side="r")
+            except (IndexError, KeyError, ValueError, AttributeError) as err:
+                shown = repr(value) if len(value) <= 60 else repr(value[:60]) + "…"
+                raise ParameterError(
+                    f"{shown} is not a frame name pattern ({type(err).__name__}: {err}); "
+                    "the only placeholder is {side} (e.g. '{side}_sole'); write a literal "
+                    "brace as {{ or }}",
+                    key=key,
+                ) from err
+            if not name.strip():
+                raise ParameterError("must not be empty (e.g. '{side}_sole')", key=key)
+
 
 @dataclass(frozen=True)
 class JointLimitsEntry:
