@@ -87,3 +87,56 @@ def test_phase_labels_from_contacts_equal_the_planners_table_ii_labels(rigid_fee
     labels = phase_labels(res.contact)
     np.testing.assert_array_equal(labels, res.phase)
     assert {"DS_soles", "DS_toe_sole", "DS_sole_heel", "SS_sole"} <= set(labels)
+
+
+def test_text_in_a_column_names_file_column_and_line(planned, tmp_path):
+    robot, traj = planned
+    frame = trajectory_frame(traj, robot).astype({"r_knee_rad": object})
+    frame.loc[7, "r_knee_rad"] = "oops"
+    frame.to_csv(tmp_path / "t.csv", index=False)
+    with pytest.raises(DataError) as info:
+        read_joint_trajectory(tmp_path / "t.csv", robot)
+    assert "t.csv: column 'r_knee_rad', line 9 (data row 8): 'oops' is not a number" in str(
+        info.value
+    )
+
+
+def test_a_knee_at_50_rad_is_outside_its_range(planned, tmp_path):
+    robot, traj = planned
+    frame = trajectory_frame(traj, robot)
+    frame.loc[12, "r_knee_rad"] = 50.0
+    frame.to_csv(tmp_path / "k.csv", index=False)
+    lim = robot.limits["r_knee"]
+    with pytest.raises(DataError) as info:
+        read_joint_trajectory(tmp_path / "k.csv", robot)
+    text = str(info.value)
+    assert "k.csv: r_knee = 50 rad at sample 12" in text
+    assert f"[{lim.lower:.4f}, {lim.upper:.4f}] rad" in text
+
+
+def test_time_going_backwards_in_a_gait_joints_file_is_blamed_on_that_file(tmp_path):
+    from toeid.gait import plan_walk, read_gait_file
+    from toeid.gait.output import joint_frame, zmp_frame
+
+    robot = load_robot()
+    gait = dataclasses.replace(read_gait_file(None), steps=2, start_time=0.2, stop_time=0.2)
+    result = plan_walk(robot, dataclasses.replace(gait, dt=0.01))
+    joints, zmp = joint_frame(result), zmp_frame(result)
+    zmp.to_csv(tmp_path / "zmp.csv", index=False)
+    joints.to_csv(tmp_path / "joints.csv", index=False)
+    assert len(read_joint_trajectory(tmp_path / "joints.csv", robot)) == len(joints)
+    joints.loc[20, "t_s"] = joints.loc[18, "t_s"]
+    joints.to_csv(tmp_path / "joints.csv", index=False)
+    with pytest.raises(DataError) as info:
+        read_joint_trajectory(tmp_path / "joints.csv", robot)
+    assert str(info.value).startswith(f"{tmp_path / 'joints.csv'}: t_s must increase strictly")
+    assert "line 22" in str(info.value)
+
+
+def test_a_yaml_file_as_trajectory_is_one_clear_line(planned, tmp_path):
+    robot, _ = planned
+    toe = tmp_path / "toe.yaml"
+    toe.write_text("schema: toeid/toe/1\ntoe_joint:\n  stiffness: 0.69\n  damping: 0.0004\n")
+    with pytest.raises(DataError) as info:
+        read_joint_trajectory(toe, robot)
+    assert "toe.yaml: not a CSV table" in str(info.value) and "\n" not in str(info.value)

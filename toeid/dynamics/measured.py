@@ -17,7 +17,7 @@ import numpy as np
 from toeid.dynamics.energy import sample_weights
 from toeid.dynamics.prediction import Prediction
 from toeid.errors import DataError
-from toeid.io.table import read_csv_table
+from toeid.io.table import numeric_columns, read_csv_table
 
 __all__ = ["MeasuredComparison", "compare_measured"]
 
@@ -88,9 +88,11 @@ def compare_measured(
     frame = read_csv_table(p)
     if "t_s" not in frame.columns:
         raise DataError(f"{p}: needs a t_s column (time [s])")
-    t = frame["t_s"].to_numpy(dtype=float)
-    if len(t) < 2 or not np.all(np.diff(t) > 0):
-        raise DataError(f"{p}: t_s must be strictly increasing")
+    t = numeric_columns(frame, ["t_s"], p)[:, 0]
+    back = np.flatnonzero(~(np.diff(t) > 0))
+    if len(t) < 2 or back.size:
+        where = f"; line {int(back[0]) + 3} does not" if back.size else ""
+        raise DataError(f"{p}: t_s must be strictly increasing (at least 2 rows){where}")
     lo, hi = max(t[0], pred.t[0]), min(t[-1], pred.t[-1])
     inside = (t >= lo) & (t <= hi)
     if inside.sum() < 2:
@@ -105,15 +107,15 @@ def compare_measured(
     joints: dict[str, dict[str, float | None]] = {}
     for k, joint in enumerate(pred.joints):
         if f"{joint}_Nm" in frame.columns:
-            tau = frame[f"{joint}_Nm"].to_numpy(dtype=float)[inside]
+            tau = numeric_columns(frame, [f"{joint}_Nm"], p)[inside, 0]
         elif f"{joint}_A" in frame.columns:
             ki = torque_constants.get(joint)
             if ki is None:
                 raise DataError(
                     f"{p}: column {joint}_A needs the joint's torque constant; add {joint} "
-                    "to transmission.yaml or log torque as {joint}_Nm"
+                    f"to transmission.yaml or log torque as {joint}_Nm"
                 )
-            tau = ki * frame[f"{joint}_A"].to_numpy(dtype=float)[inside]
+            tau = ki * numeric_columns(frame, [f"{joint}_A"], p)[inside, 0]
         else:
             continue
         if not np.isfinite(tau).all():

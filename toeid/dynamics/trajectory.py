@@ -33,7 +33,7 @@ from numpy.typing import NDArray
 
 from toeid.dynamics.contacts import CONTACT_LABELS
 from toeid.errors import DataError
-from toeid.io.table import read_csv_table
+from toeid.io.table import numeric_columns, read_csv_table
 
 __all__ = [
     "BASE_COLUMNS",
@@ -248,12 +248,11 @@ def read_joint_trajectory(
         raise DataError(
             f"{p}: missing column(s) {', '.join(missing)}; a joints file needs {', '.join(needed)}"
         )
-    t = frame["t_s"].to_numpy(dtype=float)
-    numeric = frame[[*BASE_COLUMNS, *(f"{j}_rad" for j in joints)]].to_numpy(dtype=float)
-    if not np.isfinite(t).all() or not np.isfinite(numeric).all():
-        raise DataError(f"{p}: non-finite values; fill or drop the gaps before predicting")
-    if len(t) < 4 or not np.all(np.diff(t) > 0):
-        raise DataError(f"{p}: t_s must hold at least 4 strictly increasing times")
+    t = _times(p, frame, at_least=4)
+    columns = [*BASE_COLUMNS, *(f"{j}_rad" for j in joints)]
+    numeric = numeric_columns(frame, columns, p)
+    _check_finite(p, numeric, columns)
+    _check_ranges(p, robot, joints, numeric[:, 6:], t)
     pos, vel, acc = _derivatives(numeric, t, smooth)
     model = robot.model
     n = len(t)
@@ -304,8 +303,6 @@ _GAIT_JOINT = {"q": "q_rad", "v": "v_rad_s", "a": "a_rad_s2"}
 
 def _read_gait_table(p: Path, frame: Any, robot: Any) -> Trajectory:
     """A ``toeid gait`` joints.csv: q, v, a as written, contacts from zmp.csv beside it."""
-    import pandas as pd
-
     from toeid.io import sha256_file
 
     needed = ["t_s"]
@@ -318,12 +315,14 @@ def _read_gait_table(p: Path, frame: Any, robot: Any) -> Trajectory:
             f"{p}: missing column(s) {', '.join(missing[:6])}{' …' if len(missing) > 6 else ''}"
             f"; is it from toeid gait for robot {robot.name!r} (rigid feet vs passive toes)?"
         )
-    t = frame["t_s"].to_numpy(dtype=float)
+    t = _times(p, frame, at_least=2)
     arrays = {}
     for kind, names in _GAIT_BASE:
         cols = [f"base_{n}" for n in names]
         cols += [f"{j}_{_GAIT_JOINT[kind]}" for j in robot.joint_names]
-        arrays[kind] = frame[cols].to_numpy(dtype=float)
+        arrays[kind] = numeric_columns(frame, cols, p)
+        _check_finite(p, arrays[kind], cols)
+    _check_ranges(p, robot, list(robot.joint_names), arrays["q"][:, 7:], t)
     q, v, a = arrays["q"], arrays["v"], arrays["a"]
     # Column order above is the robot's joint order; put it in Pinocchio index order.
     for kind, arr in (("q", q), ("v", v), ("a", a)):
@@ -333,8 +332,6 @@ def _read_gait_table(p: Path, frame: Any, robot: Any) -> Trajectory:
             idx = robot.q_index(j) if kind == "q" else robot.v_index(j)
             ordered[:, idx] = arr[:, offset + k]
         arr[:] = ordered
-    if not (np.isfinite(q).all() and np.isfinite(v).all() and np.isfinite(a).all()):
-        raise DataError(f"{p}: non-finite values; fill or drop the gaps before predicting")
     source = {"kind": "toeid gait joints.csv", "path": str(p), "sha256": sha256_file(p)}
     zmp = margin = None
     if {"r_contact", "l_contact"} <= set(frame.columns):
@@ -346,14 +343,21 @@ def _read_gait_table(p: Path, frame: Any, robot: Any) -> Trajectory:
                 f"{p}: no r_contact/l_contact columns and no zmp.csv beside it; add the "
                 "contact columns (sole, toe, heel, tip, swing)"
             )
-        side_table = pd.read_csv(beside)
-        if len(side_table) != len(frame) or not np.allclose(side_table["t_s"], t):
+        side_table = read_csv_table(beside)
+        lacking = [c for c in ("t_s", "r_contact", "l_contact") if c not in side_table.columns]
+        if lacking:
+            raise DataError(
+                f"{beside}: missing column(s) {', '.join(lacking)}; is it the zmp.csv of the "
+                f"toeid gait run that wrote {p.name}?"
+            )
+        t_side = numeric_columns(side_table, ["t_s"], beside)[:, 0]
+        if len(side_table) != len(frame) or not np.allclose(t_side, t):
             raise DataError(f"{beside}: its times do not match {p}; use files of one run")
         source["contacts_file"] = str(beside)
         if {"zmp_x_m", "zmp_y_m"} <= set(side_table.columns):
-            zmp = side_table[["zmp_x_m", "zmp_y_m"]].to_numpy(dtype=float)
+            zmp = numeric_columns(side_table, ["zmp_x_m", "zmp_y_m"], beside)
         if "margin_m" in side_table.columns:
-            margin = side_table["margin_m"].to_numpy(dtype=float)
+            margin = numeric_columns(side_table, ["margin_m"], beside)[:, 0]
     contact = {
         s: np.asarray(side_table[f"{s}_contact"].astype(str).str.strip().to_numpy(), dtype=str)
         for s in ("r", "l")
@@ -365,6 +369,52 @@ def _read_gait_table(p: Path, frame: Any, robot: Any) -> Trajectory:
     )
     toe_state = _toe_states(side_table)
     return Trajectory(t, q, v, a, contact, phase, zmp, margin, source, toe_state)
+
+
+def _times(p: Path, frame: Any, *, at_least: int) -> F64:
+    """The ``t_s`` column: numbers, finite, strictly increasing (else the row is named)."""
+    t = numeric_columns(frame, ["t_s"], p)[:, 0]
+    if len(t) < at_least:
+        raise DataError(f"{p}: {len(t)} rows; a trajectory needs at least {at_least} samples")
+    if not np.isfinite(t).all():
+        i = int(np.flatnonzero(~np.isfinite(t))[0])
+        raise DataError(f"{p}: t_s is empty or not finite at line {i + 2}; fill or drop the row")
+    back = np.flatnonzero(np.diff(t) <= 0)
+    if back.size:
+        i = int(back[0]) + 1
+        raise DataError(
+            f"{p}: t_s must increase strictly; line {i + 2} has t = {t[i]:.6g} s after "
+            f"{t[i - 1]:.6g} s ({back.size} such step(s)); sort or drop the rows"
+        )
+    return np.asarray(t, dtype=np.float64)
+
+
+def _check_finite(p: Path, values: F64, columns: list[str]) -> None:
+    bad = ~np.isfinite(values)
+    if bad.any():
+        i, k = (int(x[0]) for x in np.nonzero(bad))
+        raise DataError(
+            f"{p}: column {columns[k]!r} is empty or not finite at line {i + 2} "
+            f"({int(bad.sum())} such cell(s)); fill or drop the gaps before predicting"
+        )
+
+
+def _check_ranges(p: Path, robot: Any, joints: list[str], angles: F64, t: F64) -> None:
+    """Refuse joint angles outside the robot's ranges, as the planner's own angles are."""
+    limits = getattr(robot, "limits", {}) or {}
+    for k, name in enumerate(joints):
+        lim = limits.get(name)
+        if lim is None:
+            continue
+        col = angles[:, k]
+        bad = np.flatnonzero((col < lim.lower - 1e-9) | (col > lim.upper + 1e-9))
+        if bad.size:
+            i = int(bad[0])
+            raise DataError(
+                f"{p}: {name} = {col[i]:.4g} rad at sample {i} (t = {t[i]:.4f} s, line "
+                f"{i + 2}) is outside its range [{lim.lower:.4f}, {lim.upper:.4f}] rad "
+                f"({bad.size} sample(s) outside); fix the trajectory or the robot file's limits"
+            )
 
 
 def _toe_states(table: Any) -> dict[str, NDArray[np.str_]]:

@@ -19,7 +19,7 @@ from toeid.io.paramfile import (
     write_param_file,
     write_yaml,
 )
-from toeid.io.table import read_csv_table
+from toeid.io.table import numeric_columns, read_csv_table
 
 __all__ = [
     "OUTPUT_MARKER",
@@ -32,6 +32,7 @@ __all__ = [
     "dump_yaml",
     "from_mapping",
     "load_yaml",
+    "numeric_columns",
     "parse_yaml",
     "read_csv_table",
     "read_param_file",

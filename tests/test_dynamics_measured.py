@@ -1,0 +1,61 @@
+"""Measured current logs: energy against the prediction, and clear refusals."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from toeid.dynamics import Trajectory, predict
+from toeid.dynamics.measured import compare_measured
+from toeid.errors import DataError
+from toeid.robot import load_robot
+
+
+@pytest.fixture(scope="module")
+def prediction():
+    from toeid.gait import plan_walk, read_gait_file
+
+    robot = load_robot()
+    gait = dataclasses.replace(
+        read_gait_file(None), steps=2, start_time=0.3, stop_time=0.3, dt=0.01
+    )
+    return predict(robot, Trajectory.from_gait(plan_walk(robot, gait)))
+
+
+def _log(pred, path, **columns):
+    frame = pd.DataFrame({"t_s": pred.t, **columns})
+    frame.to_csv(path, index=False)
+    return path
+
+
+def test_measured_torque_equal_to_the_prediction_gives_zero_error(prediction, tmp_path):
+    k = prediction.joints.index("r_knee")
+    tau = prediction.power[:, k] / np.where(prediction.qd[:, k] == 0, 1, prediction.qd[:, k])
+    log = _log(prediction, tmp_path / "m.csv", r_knee_Nm=tau)
+    got = compare_measured(prediction, log, {})
+    assert abs(got.joints["r_knee"]["error_pct"]) < 1e-6
+
+
+def test_a_current_column_without_ki_names_the_real_joint(prediction, tmp_path):
+    log = _log(prediction, tmp_path / "m.csv", r_hip_yaw_A=np.zeros(len(prediction.t)))
+    with pytest.raises(DataError) as info:
+        compare_measured(prediction, log, {})
+    text = str(info.value)
+    assert "log torque as r_hip_yaw_Nm" in text and "{joint}" not in text
+
+
+def test_text_in_a_measured_column_names_column_and_line(prediction, tmp_path):
+    values = np.zeros(len(prediction.t)).astype(object)
+    values[4] = "twelve"
+    log = _log(prediction, tmp_path / "m.csv", r_knee_Nm=values)
+    with pytest.raises(DataError, match=r"column 'r_knee_Nm', line 6 \(data row 5\): 'twelve'"):
+        compare_measured(prediction, log, {})
+    times = np.array(prediction.t).astype(object)
+    times[2] = "later"
+    bad = pd.DataFrame({"t_s": times, "r_knee_Nm": np.zeros(len(times))})
+    bad.to_csv(tmp_path / "t.csv", index=False)
+    with pytest.raises(DataError, match=r"column 't_s', line 4"):
+        compare_measured(prediction, tmp_path / "t.csv", {})
