@@ -204,7 +204,11 @@ def read_table(path: Path) -> LogTable:
             skip_blank_lines=True,
         )
     except (pd.errors.ParserError, UnicodeDecodeError, ValueError) as err:
-        raise DataError(f"{path}: not a readable delimited table ({err})") from err
+        reason = " ".join(str(err).split())[:120]
+        raise DataError(
+            f"{path}: not a readable delimited table ({reason}); every row needs the header's "
+            "number of columns"
+        ) from err
     if names is not None and len(frame.columns) == len(names):
         frame.columns = names
     frame = _drop_empty_trailing(frame)
