@@ -140,3 +140,12 @@ def test_a_yaml_file_as_trajectory_is_one_clear_line(planned, tmp_path):
     with pytest.raises(DataError) as info:
         read_joint_trajectory(toe, robot)
     assert "toe.yaml: not a CSV table" in str(info.value) and "\n" not in str(info.value)
+
+
+def test_pelvis_poses_no_walk_reaches_are_refused_before_differentiating(planned, tmp_path):
+    robot, traj = planned
+    frame = trajectory_frame(traj, robot)
+    frame.loc[3, "base_x_m"] = 1e308
+    frame.to_csv(tmp_path / "p.csv", index=False)
+    with pytest.raises(DataError, match=r"p.csv: base_x_m = 1e\+308 m at line 5"):
+        read_joint_trajectory(tmp_path / "p.csv", robot)

@@ -172,3 +172,10 @@ def test_values_quoted_in_messages_are_cut_to_80_characters(tmp_path):
         with pytest.raises(ParameterError) as info:
             read_param_file(_write(tmp_path, text), Outer, schema="toeid/x/1")
         assert len(str(info.value)) < 300, str(info.value)[:400]
+
+
+def test_a_key_with_line_breaks_is_quoted_so_the_message_stays_one_line(tmp_path):
+    text = "schema: toeid/x/1\n? '\n\n  '\n: 1\ntoe_joint: {stiffness: 1}\n"
+    with pytest.raises(ParameterError) as info:
+        read_param_file(_write(tmp_path, text), Outer, schema="toeid/x/1")
+    assert "\n" not in str(info.value) and "unknown key" in str(info.value)

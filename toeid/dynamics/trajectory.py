@@ -252,8 +252,15 @@ def read_joint_trajectory(
     columns = [*BASE_COLUMNS, *(f"{j}_rad" for j in joints)]
     numeric = numeric_columns(frame, columns, p)
     _check_finite(p, numeric, columns)
+    _check_base(p, numeric[:, :6], t)
     _check_ranges(p, robot, joints, numeric[:, 6:], t)
-    pos, vel, acc = _derivatives(numeric, t, smooth)
+    with np.errstate(all="ignore"):
+        pos, vel, acc = _derivatives(numeric, t, smooth)
+    if not (np.isfinite(vel).all() and np.isfinite(acc).all()):
+        raise DataError(
+            f"{p}: the rates or accelerations of its columns are not finite (a jump over a "
+            "tiny time step?); check t_s and the values"
+        )
     model = robot.model
     n = len(t)
     q = np.zeros((n, model.nq))
@@ -379,14 +386,34 @@ def _times(p: Path, frame: Any, *, at_least: int) -> F64:
     if not np.isfinite(t).all():
         i = int(np.flatnonzero(~np.isfinite(t))[0])
         raise DataError(f"{p}: t_s is empty or not finite at line {i + 2}; fill or drop the row")
-    back = np.flatnonzero(np.diff(t) <= 0)
+    if np.abs(t).max() > 1e7:
+        i = int(np.argmax(np.abs(t)))
+        raise DataError(f"{p}: t_s = {t[i]:.4g} s at line {i + 2} is beyond ±1e7 s; times in s")
+    back = np.flatnonzero(np.diff(t) < 1e-9)
     if back.size:
         i = int(back[0]) + 1
         raise DataError(
-            f"{p}: t_s must increase strictly; line {i + 2} has t = {t[i]:.6g} s after "
-            f"{t[i - 1]:.6g} s ({back.size} such step(s)); sort or drop the rows"
+            f"{p}: t_s must increase strictly (by at least 1 ns); line {i + 2} has "
+            f"t = {t[i]:.9g} s after {t[i - 1]:.9g} s ({back.size} such step(s)); sort or drop "
+            "the rows"
         )
     return np.asarray(t, dtype=np.float64)
+
+
+_MAX_BASE = (1e4, 1e4, 1e4, 100.0, 100.0, 100.0)  # [m] and [rad]: far beyond any walk
+
+
+def _check_base(p: Path, base: F64, t: F64) -> None:
+    """Refuse pelvis poses no walk reaches (they overflow the derivatives)."""
+    for k, name in enumerate(BASE_COLUMNS):
+        bad = np.flatnonzero(np.abs(base[:, k]) > _MAX_BASE[k])
+        if bad.size:
+            i = int(bad[0])
+            unit = "m" if k < 3 else "rad"
+            raise DataError(
+                f"{p}: {name} = {base[i, k]:.4g} {unit} at line {i + 2} (t = {t[i]:.4g} s) is "
+                f"beyond ±{_MAX_BASE[k]:g} {unit}; check the column's unit"
+            )
 
 
 def _check_finite(p: Path, values: F64, columns: list[str]) -> None:

@@ -263,6 +263,15 @@ def from_mapping(cls: type[T], data: Any, *, path: str = "<input>", key: str = "
     return typing.cast(T, _convert(cls, data, path, key))
 
 
+_PLAIN_KEY = re.compile(r"[A-Za-z0-9_.\-\[\]]+")
+
+
+def _key_text(k: Any) -> str:
+    """A key as shown in a dotted key: plain names as is, anything else quoted."""
+    text = str(k)
+    return text if _PLAIN_KEY.fullmatch(text) else _cut(text)
+
+
 def _where(path: str, key: str) -> str:
     if len(key) > _SHOWN:
         key = key[: _SHOWN - 1] + "…"
@@ -355,7 +364,7 @@ def _convert(tp: Any, value: Any, path: str, key: str) -> Any:
         item = args[1] if len(args) == 2 else Any
         out = {}
         for k, v in value.items():
-            sub = f"{key}.{k}" if key else str(k)
+            sub = f"{key}.{_key_text(k)}" if key else _key_text(k)
             if not isinstance(k, str):
                 raise _fail(path, sub, f"keys must be strings, got {_cut(k)}")
             out[k] = _convert(item, v, path, sub)
@@ -370,7 +379,7 @@ def _convert_dataclass(cls: type[Any], value: Any, path: str, key: str) -> Any:
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
     for k in value:
         if k not in fields:
-            sub = f"{key}.{k}" if key else str(k)
+            sub = f"{key}.{_key_text(k)}" if key else _key_text(k)
             close = difflib.get_close_matches(str(k), list(fields), n=1) if len(str(k)) < 64 else []
             hint = f"did you mean '{close[0]}'? " if close else ""
             known = ", ".join(sorted(fields))
