@@ -179,3 +179,14 @@ def test_a_key_with_line_breaks_is_quoted_so_the_message_stays_one_line(tmp_path
     with pytest.raises(ParameterError) as info:
         read_param_file(_write(tmp_path, text), Outer, schema="toeid/x/1")
     assert "\n" not in str(info.value) and "unknown key" in str(info.value)
+
+
+def test_a_value_that_overflows_a_dataclass_check_is_a_parameter_error(tmp_path):
+    from toeid.params import read_toe_file
+
+    text = (
+        "schema: toeid/toe/1\ntoe_joint:\n  damping: 0.000416\n  damping_ratio: 0.0181\n"
+        "  inertia: 0.0001906\n  natural_frequency: 1.0e+308\n  stiffness: 0.6938\n"
+    )
+    with pytest.raises(ParameterError, match=r"p.yaml:toe_joint: a value is too large"):
+        read_toe_file(_write(tmp_path, text))

@@ -403,6 +403,10 @@ def _convert_dataclass(cls: type[Any], value: Any, path: str, key: str) -> Any:
         raise _fail(path, sub, str(err)) from err
     except (ValueError, TypeError) as err:
         raise _fail(path, key, str(err)) from err
+    except ArithmeticError as err:  # e.g. J·ωn² overflowing for ωn = 1e308
+        raise _fail(
+            path, key, f"a value is too large to compute with ({type(err).__name__}); fix it"
+        ) from err
 
 
 def _plain(value: Any) -> Any:
