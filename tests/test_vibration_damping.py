@@ -52,7 +52,7 @@ def test_coulomb_decay_is_flagged_amplitude_dependent_with_the_right_friction(fs
 def test_mixed_decay_separates_viscous_and_dry_friction():
     t, theta = _coulomb_clip(240, zeta=0.01, friction=0.002, noise_deg=0.03, seed=7)
     ident = identify_toe(t, theta, inertia=J)
-    assert ident.diagnosis.verdict == "mixed"
+    assert ident.diagnosis.verdict == "viscous+coulomb"
     assert ident.zeta == pytest.approx(0.01, rel=0.1)
     assert ident.coulomb_friction == pytest.approx(0.002, rel=0.1)
 

@@ -60,8 +60,23 @@ def test_summary_reports_both_methods_and_the_r2_caveat():
     assert "ωn =" in text and "ζ  =" in text and "K  =" in text and "C  =" in text
     assert "log decrement (Eq. 1): n =" in text
     assert "Cramér–Rao" in text
-    assert "0.97" in text
     assert "rest angle 2.0" in text
+
+
+def test_r2_caveat_is_worded_for_the_signal_and_its_own_noise():
+    # 0.5° of white noise on a 10° decay: a perfect model scores 1 − σ²/var(θ).
+    t, theta = free_decay_signal(120, noise=math.radians(0.5), rng=11)
+    ident = identify_toe(t, theta, inertia=J)
+    seg = theta[ident.start_index : ident.end_index]
+    cap = 1 - math.radians(0.5) ** 2 / float(np.var(seg))
+    line = next(ln for ln in ident.summary().splitlines() if "R² =" in ln)
+    assert "this angle's spread" in line and "°" in line
+    printed = float(line.split("R² ≈ ")[1].split(";")[0])
+    assert printed == pytest.approx(cap, abs=0.01)
+    # A displacement (one marker, no pivot) is described as one, in its own unit.
+    ident = identify_toe(t, theta * 100, inertia=J, quantity="displacement")
+    line = next(ln for ln in ident.summary().splitlines() if "R² =" in ln)
+    assert "this displacement's spread" in line and "px" in line and "°" not in line
 
 
 def test_toe_yaml_round_trips_through_the_shared_reader(tmp_path):

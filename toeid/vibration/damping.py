@@ -1,8 +1,11 @@
-"""Damping diagnosis: viscous or dry (Coulomb) friction, from the per-cycle amplitude loss.
+"""Damping diagnosis: viscous, dry (Coulomb) or quadratic, from the per-cycle amplitudes.
 
 Viscous damping removes a constant *ratio* of the amplitude per cycle, Coulomb friction a
-constant *amount* (4·F/K per cycle). Regressing the loss per cycle ΔA on the amplitude A
-separates them: intercept ≈ 4·F/K, slope ≈ 1 − e^(−δ) (REFERENCES.md).
+constant *amount* (4·F/K per cycle), quadratic (air) drag an amount growing as A². The
+model is chosen among their combinations by BIC (:mod:`toeid.vibration.dampmodel`); the
+straight line ΔA = slope·A + intercept (intercept ≈ 4·F/K, slope ≈ 1 − e^(−δ)) is kept as
+the start of the viscous + Coulomb time-domain fit (Den Hartog, *Mechanical Vibrations*,
+§2.8).
 """
 
 from __future__ import annotations
@@ -14,7 +17,8 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from toeid.vibration.decrement import Extrema
+from toeid.vibration.dampmodel import MECHANISM, DampingModel, select_damping_model
+from toeid.vibration.decrement import Extrema, leading_swings
 
 __all__ = [
     "CoulombFit",
@@ -25,7 +29,18 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
-Verdict = Literal["viscous", "coulomb", "mixed", "amplitude-dependent", "undetermined"]
+Verdict = Literal[
+    "viscous",
+    "coulomb",
+    "quadratic",
+    "viscous+coulomb",
+    "viscous+quadratic",
+    "coulomb+quadratic",
+    "viscous+coulomb+quadratic",
+    "undetermined",
+]
+#: Verdicts whose headline comes from the viscous + Coulomb time-domain fit.
+COULOMB_VERDICTS = ("coulomb", "viscous+coulomb")
 
 
 @dataclass(frozen=True)
@@ -41,9 +56,11 @@ class DampingDiagnosis:
         slope_sd: Standard error of the slope.
         intercept: Regression intercept (Coulomb part, 4·F/K) in the signal unit.
         intercept_sd: Standard error of the intercept.
-        verdict: ``viscous``, ``coulomb``, ``mixed``, ``amplitude-dependent`` (loss grows
-            faster than A, e.g. air drag) or ``undetermined`` (too few cycles).
+        verdict: The terms of the model chosen by BIC joined by ``+`` (``viscous``,
+            ``coulomb``, ``quadratic``, ``viscous+coulomb``, …), or ``undetermined``
+            (too few cycles).
         reason: One sentence explaining the verdict.
+        model: The model selection behind the verdict (None when undetermined).
     """
 
     t: FloatArray
@@ -56,11 +73,12 @@ class DampingDiagnosis:
     intercept_sd: float
     verdict: Verdict
     reason: str
+    model: DampingModel | None = None
 
     @property
     def amplitude_dependent(self) -> bool:
         """True when the decay is not a constant ratio per cycle."""
-        return self.verdict in ("coulomb", "mixed", "amplitude-dependent")
+        return self.verdict not in ("viscous", "undetermined")
 
     def cycles(self) -> list[dict[str, float]]:
         """Per-half-cycle rows for YAML: time [s], amplitude, angular frequency [rad/s]."""
@@ -88,9 +106,8 @@ def diagnose_damping(extrema: Extrema, *, min_amplitude: float) -> DampingDiagno
     t_mid = 0.5 * (extrema.t[1:] + extrema.t[:-1])
     amp = 0.5 * np.abs(np.diff(extrema.value))
     freq = math.pi / np.diff(extrema.t) if extrema.t.size > 1 else np.empty(0)
-    keep = 0
-    while keep < amp.size and amp[keep] > min_amplitude:
-        keep += 1
+    period = 2 * float(np.median(np.diff(extrema.t[:8]))) if extrema.t.size > 1 else 1.0
+    keep = leading_swings(extrema.t, extrema.value, threshold=min_amplitude, period=period)
     t_mid, amp, freq = t_mid[:keep], amp[:keep], np.asarray(freq[:keep], dtype=float)
     loss = amp[:-2] - amp[2:] if amp.size > 2 else np.empty(0)
     if loss.size < 4:
@@ -105,7 +122,7 @@ def diagnose_damping(extrema: Extrema, *, min_amplitude: float) -> DampingDiagno
             math.nan,
             "undetermined",
             f"only {amp.size} half-cycles above the noise; at least 6 are needed to tell "
-            "viscous from Coulomb damping",
+            "viscous, Coulomb and quadratic damping apart",
         )
     a = amp[:-2]
     design = np.column_stack([np.ones_like(a), a])
@@ -116,37 +133,20 @@ def diagnose_damping(extrema: Extrema, *, min_amplitude: float) -> DampingDiagno
     cov = s2 * np.linalg.pinv(design.T @ design)
     intercept, slope = float(coef[0]), float(coef[1])
     intercept_sd, slope_sd = (float(math.sqrt(max(v, 0.0))) for v in np.diag(cov))
-    mean_loss = float(np.mean(loss))
-    significant = 3.0 * intercept_sd
-    share = intercept / mean_loss if mean_loss > 0 else 0.0
-    verdict: Verdict
-    if intercept > significant and share > 0.15:
-        if slope > 3.0 * slope_sd and slope > 0:
-            verdict = "mixed"
-            reason = (
-                f"the loss per cycle has a constant part ({share:.0%} of the mean loss) "
-                "besides the part proportional to amplitude: viscous plus dry friction"
-            )
-        else:
-            verdict = "coulomb"
-            reason = (
-                "the loss per cycle is constant, not proportional to amplitude: "
-                "dry (Coulomb) friction"
-            )
-    elif intercept < -significant and share < -0.15:
-        verdict = "amplitude-dependent"
-        reason = (
-            "the loss per cycle grows faster than the amplitude (negative intercept): "
-            "damping rises with amplitude (e.g. air drag or a loose joint)"
-        )
+    model = select_damping_model(np.asarray(extrema.value[: keep + 1], dtype=float))
+    if model is None:
+        verdict: Verdict = "undetermined"
+        reason = "too few turning points above the noise to compare damping models"
     else:
-        verdict = "viscous"
-        reason = (
-            "the loss per cycle is proportional to amplitude (no significant constant part): "
-            "a constant ratio per cycle"
-        )
+        verdict = model.chosen.name  # type: ignore[assignment]
+        runner = model.runner_up()
+        how = f"BIC weight {model.chosen.weight:.2f}"
+        if runner is not None:
+            how += f"; next {runner.name.replace('+', ' + ')} {runner.weight:.2f}"
+        terms = " + ".join(MECHANISM[k] for k in model.chosen.terms)
+        reason = f"{terms} ({how})"
     return DampingDiagnosis(
-        t_mid, amp, freq, loss, slope, slope_sd, intercept, intercept_sd, verdict, reason
+        t_mid, amp, freq, loss, slope, slope_sd, intercept, intercept_sd, verdict, reason, model
     )
 
 

@@ -11,7 +11,7 @@ from numpy.typing import NDArray
 
 from toeid.errors import IdentificationError
 
-__all__ = ["Extrema", "LogDecrement", "find_extrema", "log_decrement"]
+__all__ = ["Extrema", "LogDecrement", "find_extrema", "leading_swings", "log_decrement"]
 
 FloatArray = NDArray[np.float64]
 
@@ -86,6 +86,29 @@ def find_extrema(t: FloatArray, x: FloatArray, *, period: float) -> Extrema:
         return Extrema(np.empty(0), np.empty(0), np.empty(0, dtype=np.int64))
     arr = np.array(merged)
     return Extrema(arr[:, 0].copy(), arr[:, 1].copy(), arr[:, 2].astype(np.int64))
+
+
+def leading_swings(t: FloatArray, values: FloatArray, *, threshold: float, period: float) -> int:
+    """How many half-cycles from the start swing clearly, before the first that does not.
+
+    A half-cycle (extremum j to j+1) counts while its swing, half the peak-to-peak change
+    (independent of the rest value), is above ``threshold`` and it lasts under 0.75 of a
+    period: a longer gap means the joint stopped (dry friction holds it off the rest
+    value, where noise maxima would pass for turning points).
+
+    Args:
+        t: Times of successive, alternating extrema in [s], shape (M,).
+        values: Their values (signal unit), shape (M,).
+        threshold: Smallest swing that counts (signal unit).
+        period: Oscillation period in [s].
+
+    Returns:
+        The number of leading half-cycles, 0 … M − 1.
+    """
+    swing = 0.5 * np.abs(np.diff(values))
+    ok = (swing > threshold) & (np.diff(t) < 0.75 * period)
+    bad = np.nonzero(~ok)[0]
+    return int(bad[0]) if bad.size else int(swing.size)
 
 
 @dataclass(frozen=True)

@@ -15,9 +15,10 @@ from numpy.typing import NDArray
 
 from toeid.errors import IdentificationError, ParameterError
 from toeid.vibration.coulomb import extend_coulomb, fit_coulomb
-from toeid.vibration.damping import CoulombFit, diagnose_damping
+from toeid.vibration.damping import COULOMB_VERDICTS, CoulombFit, diagnose_damping
 from toeid.vibration.decay import DecayFit, fit_free_decay
 from toeid.vibration.decrement import Extrema, LogDecrement, find_extrema, log_decrement
+from toeid.vibration.noise import NoiseFloor, measure_noise_floor
 from toeid.vibration.quality import decay_warnings
 from toeid.vibration.result import Quantity, ToeIdentification
 from toeid.vibration.segment import (
@@ -106,6 +107,42 @@ def _fit_segment(t: FloatArray, x: FloatArray) -> tuple[DecayFit, Extrema]:
     return fit, find_extrema(t, x - fit.theta_eq, period=2 * math.pi / fit.omega_d)
 
 
+def _check_frequency(fit: DecayFit) -> None:
+    """A fitted frequency at or above the Nyquist limit is noise (or an alias), not a toe."""
+    nyquist = 0.5 * fit.sampling_rate
+    freq = fit.omega_d / (2 * math.pi)
+    if not freq < nyquist:
+        raise IdentificationError(
+            f"no oscillation: the fit lands at {freq:.4g} Hz, at or above the Nyquist limit "
+            f"({nyquist:.4g} Hz at {fit.sampling_rate:.4g} fps), so it fits noise; check "
+            "that the markers move with the toe, or film faster than twice its frequency"
+        )
+
+
+def _noise_floor(
+    t: FloatArray, x: FloatArray, lo: int, hi: int, fit: DecayFit, release: Release | None
+) -> NoiseFloor:
+    """The noise where the motion has died out (tail, else hold, else the fit residual)."""
+    hold = None
+    if release is not None and release.held:
+        hold = (release.hold_sd, float(t[0]), release.time)
+    floor = measure_noise_floor(t[lo:hi], x[lo:hi], omega=fit.omega_d, hold=hold)
+    if floor is None:
+        return NoiseFloor(fit.residual_sd, "fit residual", float(t[lo]), float(t[hi - 1]), hi - lo)
+    return floor
+
+
+def _check_motion(fit: DecayFit, floor: NoiseFloor, unit: str) -> None:
+    """Refuse a decay whose swing does not rise clearly above the measured noise."""
+    if fit.amplitude < 4.0 * floor.sd:
+        raise IdentificationError(
+            f"no oscillation above the noise: fitted amplitude {fit.amplitude:.3g} {unit} is "
+            f"{fit.amplitude / max(floor.sd, 1e-300):.2g}× the noise sd {floor.sd:.3g} {unit} "
+            f"measured in the {floor.source} ({floor.t_start:.3f}–{floor.t_end:.3f} s); check "
+            "the markers move with the toe or pass --start/--end"
+        )
+
+
 def identify_toe(
     t: FloatArray,
     theta: FloatArray,
@@ -168,17 +205,25 @@ def identify_toe(
             hi, disturbed_at = cut, float(t_all[cut])
     hi_free = hi  # the end of the free decay before it sinks into the noise
     fit, extrema = _fit_segment(t_all[lo:hi], x_all[lo:hi])
+    _check_frequency(fit)
+    floor = _noise_floor(t_all, x_all, lo, hi, fit, release)
     t_stop: float | None = None
     if end is None:
         t_stop = decay_end(
-            extrema.t, extrema.value, noise_sd=fit.residual_sd, period=2 * math.pi / fit.omega_d
+            extrema.t,
+            extrema.value,
+            noise_sd=floor.sd,
+            period=2 * math.pi / fit.omega_d,
+            t_last=float(t_all[hi - 1]),
         )
         if t_stop is not None:
             new_hi = int(np.searchsorted(t_all, t_stop, side="right"))
             if new_hi < hi - 2 and new_hi - lo >= 20:
                 hi = new_hi
                 fit, extrema = _fit_segment(t_all[lo:hi], x_all[lo:hi])
-    noise_floor = 3.0 * fit.residual_sd
+                _check_frequency(fit)
+    noise_floor = 3.0 * floor.sd
+    _check_motion(fit, floor, unit)
     diagnosis = diagnose_damping(extrema, min_amplitude=noise_floor)
     side = 1 if x_all[lo] - fit.theta_eq >= 0 else -1
     try:
@@ -208,7 +253,7 @@ def identify_toe(
     cov_zw = inflate**2 * fit.cov("zeta", "omega_n")
     method = "nls"
     coulomb: CoulombFit | None = None
-    if diagnosis.amplitude_dependent and diagnosis.verdict != "amplitude-dependent":
+    if diagnosis.verdict in COULOMB_VERDICTS:
         coulomb = fit_coulomb(
             t_all[lo:hi], x_all[lo:hi], fit, extrema, diagnosis, from_rest=from_rest
         )
@@ -290,4 +335,5 @@ def identify_toe(
         sampling_rate=fit.sampling_rate,
         warnings=tuple(warnings),
         uncertainty=uncertainty,
+        noise=floor,
     )

@@ -10,8 +10,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toeid.vibration.damping import CoulombFit, DampingDiagnosis
+from toeid.vibration.dampreport import damping_model_block, damping_model_lines
 from toeid.vibration.decay import DecayFit
 from toeid.vibration.decrement import Extrema, LogDecrement
+from toeid.vibration.noise import NoiseFloor
 from toeid.vibration.segment import Release
 
 __all__ = ["Quantity", "ToeIdentification"]
@@ -65,6 +67,7 @@ class ToeIdentification:
         uncertainty: How ``omega_n_sd`` and ``zeta_sd`` are made up: ``omega_n_sd_fit``,
             ``zeta_sd_fit`` (white-noise standard errors), ``correlation_inflation``,
             ``tracking_floor_rel`` ({} when no floor applies).
+        noise: The noise floor the decay window and the cycles were judged against.
     """
 
     quantity: Quantity
@@ -98,6 +101,7 @@ class ToeIdentification:
     input_warnings: tuple[str, ...] = ()
     uncertainty: dict[str, Any] = field(default_factory=dict)
     displacement_unit: str = "px"
+    noise: NoiseFloor | None = None
 
     def _bound(self, name: str, value: float) -> str:
         """The long-decay Cramér–Rao bound, or for a short record the one of its samples."""
@@ -147,6 +151,28 @@ class ToeIdentification:
         if self.quantity == "angle":
             return f"{math.degrees(value):.3g}°"
         return f"{value:.3g} {self.displacement_unit}"
+
+    @property
+    def _coef_unit(self) -> str:
+        return "rad" if self.quantity == "angle" else self.displacement_unit
+
+    def _r_squared_line(self) -> str:
+        """R² with what a perfect model would score on this signal's own noise."""
+        fit = self.fit
+        seg = self.theta[self.start_index : self.end_index]
+        seg = seg[np.isfinite(seg)]
+        var = float(np.var(seg)) if seg.size else 0.0
+        sd = self.noise.sd if self.noise is not None else fit.residual_sd
+        text = f"  R² = {fit.r_squared:.4f}, residual sd {self._fmt_amp(fit.residual_sd)}"
+        if var > 0:
+            cap = 1.0 - sd**2 / var
+            what = "angle" if self.quantity == "angle" else "displacement"
+            text += (
+                f" (noise of {self._fmt_amp(sd)} on this {what}'s spread of "
+                f"{self._fmt_amp(var**0.5)} caps a perfect model at R² ≈ {cap:.4f}; R² cannot "
+                "tell viscous, Coulomb and quadratic damping apart)"
+            )
+        return text
 
     def summary(self) -> str:
         """A short report a person can read."""
@@ -202,20 +228,26 @@ class ToeIdentification:
             )
         else:
             lines.append("  log decrement (Eq. 1): not available (fewer than two clean peaks)")
-        lines.append(
-            f"  R² = {fit.r_squared:.4f}, residual sd {self._fmt_amp(fit.residual_sd)} "
-            "(a perfect model scores only ≈ 0.97 with 0.5° noise on a 10° decay, and R² "
-            "cannot tell viscous from Coulomb damping)"
-        )
+        lines.append(self._r_squared_line())
+        if self.noise is not None:
+            nf = self.noise
+            lines.append(
+                f"  noise floor sd {self._fmt_amp(nf.sd)} ({nf.source}, "
+                f"{nf.t_start:.3f}–{nf.t_end:.3f} s): the window keeps the cycles above "
+                f"{self._fmt_amp(3 * nf.sd)}"
+            )
         diag = self.diagnosis
         if self.coulomb is not None:
             lines.append(
-                f"  damping model: {diag.verdict.upper()}, amplitude-dependent decay — "
+                f"  damping model: {diag.verdict}, amplitude-dependent decay — "
                 f"{diag.reason}; the headline ζ and C are the viscous part of a viscous + "
                 f"Coulomb fit (a pure viscous fit gives ζ = {fit.zeta:.5f})"
             )
         else:
             lines.append(f"  damping model: {diag.verdict} — {diag.reason}")
+        lines.extend(
+            damping_model_lines(diag, unit=self._coef_unit, fmt=self._fmt_amp, zeta=self.zeta)
+        )
         lines.extend(f"warning: {w}" for w in self.warnings)
         return "\n".join(lines)
 
@@ -239,6 +271,14 @@ class ToeIdentification:
         }
         if self.coulomb is not None:
             damping_model["coulomb_viscous_fit"] = {**self.coulomb.to_dict(), "unit": self.unit}
+        damping_model.update(
+            damping_model_block(
+                diag,
+                unit=self.unit,
+                inertia=self.inertia if self.quantity == "angle" else None,
+                fmt=self._fmt_amp,
+            )
+        )
         return {
             "stiffness": self.stiffness,
             "damping": self.damping,
@@ -270,6 +310,7 @@ class ToeIdentification:
                 "residual_sd": fit.residual_sd,
                 "residual_lag1_autocorrelation": fit.residual_lag1,
                 "uncertainty": dict(self.uncertainty),
+                "noise_floor": self.noise.to_dict() if self.noise is not None else {},
             },
             "cramer_rao": dict(self.cramer_rao),
             "log_decrement": self.decrement.to_dict() if self.decrement else {},

@@ -10,6 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toeid.vibration.decay import dominant_frequency
+from toeid.vibration.decrement import leading_swings
 
 __all__ = ["Release", "decay_end", "early_period", "find_disturbance", "find_release"]
 
@@ -27,20 +28,59 @@ class Release:
         time: Its time in [s].
         held: True when a hold (toe kept deflected, then let go) was found before it.
         hold_level: Mean signal during the hold (signal unit), NaN without a hold.
+        hold_sd: Noise standard deviation of the held samples (signal unit), NaN without
+            a hold.
     """
 
     index: int
     time: float
     held: bool
     hold_level: float
+    hold_sd: float = math.nan
 
 
 def _moving_average(x: FloatArray, width: int) -> FloatArray:
+    """Centred moving average of ``width`` samples (edges padded), O(N) via a cumulative sum."""
     if width <= 1:
         return x.copy()
-    kernel = np.ones(width) / width
-    padded = np.pad(x, (width // 2, width - 1 - width // 2), mode="edge")
-    return np.convolve(padded, kernel, mode="valid")
+    padded = np.pad(x - x[0], (width // 2, width - 1 - width // 2), mode="edge")
+    c = np.concatenate(([0.0], np.cumsum(padded)))
+    return np.asarray((c[width:] - c[:-width]) / width + x[0], dtype=float)
+
+
+def window_stats(x: FloatArray, width: int) -> tuple[FloatArray, FloatArray]:
+    """Mean and standard deviation of every window ``x[k : k + width]``, O(N).
+
+    Cumulative sums of the signal and its square about the median (which keeps the
+    cancellation error far below the noise); a sliding-window view would cost
+    O(N·width) time and, for ``std``, memory.
+
+    Args:
+        x: Signal, shape (N,).
+        width: Window length in samples (≤ N).
+
+    Returns:
+        (mean, sd), each shape (N − width + 1,).
+    """
+    centre = float(np.median(x))
+    y = x - centre
+    c1 = np.concatenate(([0.0], np.cumsum(y)))
+    c2 = np.concatenate(([0.0], np.cumsum(y * y)))
+    mean = (c1[width:] - c1[:-width]) / width
+    var = (c2[width:] - c2[:-width]) / width - mean**2
+    return mean + centre, np.sqrt(np.maximum(var, 0.0))
+
+
+def _window_range(x: FloatArray, width: int) -> FloatArray:
+    """Range (max − min) of every window ``x[k : k + width]``, O(N) (van Herk filters)."""
+    from scipy.ndimage import maximum_filter1d, minimum_filter1d
+
+    # A centred filter's output i covers x[i − width//2 : i − width//2 + width].
+    k0 = width // 2
+    n = x.size - width + 1
+    hi = maximum_filter1d(x, width, mode="nearest")[k0 : k0 + n]
+    lo = minimum_filter1d(x, width, mode="nearest")[k0 : k0 + n]
+    return np.asarray(hi - lo, dtype=float)
 
 
 def find_release(t: FloatArray, x: FloatArray) -> Release:
@@ -67,13 +107,13 @@ def find_release(t: FloatArray, x: FloatArray) -> Release:
     # rather than one frame keep sensor noise at high frame rates from being "fastest".
     # Noise sd of one sample from the differences (robust to the swing itself).
     noise1 = float(np.median(np.abs(np.diff(x)))) / (0.6745 * math.sqrt(2))
-    lag = max(1, round(fs / 100))
+    lag = max(1, min(round(fs / 100), n // 8))
     raw = np.abs(x[lag:] - x[:-lag])
     # In heavy noise (or heavy damping: a short swing) single samples are not enough:
     # the release is also a step of the mean from the hold to the rest level, so use
     # the change of a 25 ms average when noise could mimic the raw 10 ms change.
     if float(raw.max()) < 8 * noise1:
-        lag = max(1, round(fs / 40))
+        lag = max(1, min(round(fs / 40), n // 8))
         avg = _moving_average(x, lag)
         raw = np.abs(avg[lag:] - avg[:-lag])
     i_peak = int(np.argmax(raw))
@@ -85,13 +125,12 @@ def find_release(t: FloatArray, x: FloatArray) -> Release:
     change = np.abs(smooth[step:] - smooth[:-step])
     i_fast = min(int(np.argmax(change > 0.6 * float(change.max()))) + step, n - 1)
     w = max(3, round(per))
-    if i_fast + 1 < w + 1:
+    if i_fast + 1 < w + 1 or w >= n:
         log.info("no hold before the first swing; the free decay starts at the first sample")
         return Release(0, float(t[0]), False, math.nan)
-    windows = np.lib.stride_tricks.sliding_window_view(x, w)
-    spread = windows.max(axis=1) - windows.min(axis=1)  # spread[k] covers x[k : k + w]
+    spread = _window_range(x, w)  # spread[k] covers x[k : k + w]
     # Quiet: a small standard deviation over the window (less noise-driven than the range).
-    sd = windows.std(axis=1)
+    _, sd = window_stats(x, w)
     quiet = sd < 0.3 * float(sd.max())
     k = i_fast - w + 1  # window ending at i_fast
     while k >= 0 and not quiet[k]:
@@ -116,7 +155,7 @@ def find_release(t: FloatArray, x: FloatArray) -> Release:
     inside = np.abs(x[k : i_fast + 1] - level) <= tol
     last_held = k + int(np.nonzero(inside)[0].max()) if np.any(inside) else k + w - 1
     start = min(last_held + 1, n - 1)
-    return Release(start, float(t[start]), True, level)
+    return Release(start, float(t[start]), True, level, noise)
 
 
 def early_period(t: FloatArray, x: FloatArray, start: int) -> float:
@@ -166,15 +205,13 @@ def find_disturbance(t: FloatArray, x: FloatArray, *, start: int, period: float)
     seg = x[start:]
     if seg.size < 3 * w:
         return None
-    windows = np.lib.stride_tricks.sliding_window_view(seg, w)
-    mean = windows.mean(axis=1)
+    mean, _ = window_stats(seg, w)
     half = w // 2
     # Rest level: median window mean over the first half (a late disturbance is a minority).
     rest = float(np.median(mean[half : max(half + w, mean.size // 2)]))
-    a0 = 0.5 * float(np.ptp(windows[0]))
+    a0 = 0.5 * float(np.ptp(seg[:w]))
     big = max(8, 2 * w)
-    long = np.lib.stride_tricks.sliding_window_view(seg, min(big, seg.size))
-    rms = long.std(axis=1)
+    _, rms = window_stats(seg, min(big, seg.size))
     noise = float(rms.min())  # the quietest stretch: noise, or the end of the decay
     shifted = np.abs(mean - rest) > 0.25 * a0 + 4.0 * noise / math.sqrt(w)
     shifted[:half] = False  # windows that still hold the release
@@ -190,24 +227,38 @@ def find_disturbance(t: FloatArray, x: FloatArray, *, start: int, period: float)
 
 
 def decay_end(
-    t_extrema: FloatArray, amplitude: FloatArray, *, noise_sd: float, period: float
+    t_extrema: FloatArray,
+    values: FloatArray,
+    *,
+    noise_sd: float,
+    period: float,
+    t_last: float | None = None,
 ) -> float | None:
     """Time where the swing sinks into the noise.
 
+    The swing of each half-cycle is half the peak-to-peak change between successive
+    extrema, which does not depend on the rest value (a joint stopped by dry friction
+    rests off it). The decay ends at the first half-cycle whose swing is at most 3 noise
+    sd or that lasts too long (:func:`toeid.vibration.decrement.leading_swings`), or
+    where the extrema stop while the record goes on (the joint at rest).
+
     Args:
-        t_extrema: Times of successive extrema in [s], shape (M,).
-        amplitude: Their distance from the rest value (signal unit), shape (M,).
-        noise_sd: Noise standard deviation (signal unit).
+        t_extrema: Times of successive, alternating extrema in [s], shape (M,).
+        values: Their values relative to the rest value (signal unit), shape (M,).
+        noise_sd: Noise standard deviation (signal unit), measured where the motion has
+            died out.
         period: Oscillation period in [s].
+        t_last: Last time of the record in [s], if known.
 
     Returns:
-        Half a period after the last extremum still above 3 noise sd before the first one
-        below it, or None if the decay never sinks into the noise.
+        Half a period after the last extremum that closes a swing above 3 noise sd, or
+        None if the decay never sinks into the noise.
     """
-    below = np.nonzero(np.abs(amplitude) <= 3.0 * noise_sd)[0]
-    if below.size == 0:
+    if t_extrema.size == 0:
         return None
-    first = int(below[0])
-    if first == 0:
-        return float(t_extrema[0]) + 0.5 * period
-    return float(t_extrema[first - 1]) + 0.5 * period
+    run = leading_swings(t_extrema, values, threshold=3.0 * noise_sd, period=period)
+    if run < t_extrema.size - 1:
+        return float(t_extrema[run]) + 0.5 * period
+    if t_last is not None and t_last - float(t_extrema[-1]) > 1.5 * period:
+        return float(t_extrema[-1]) + 0.5 * period
+    return None
