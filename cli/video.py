@@ -15,20 +15,6 @@ from .common import handle_errors
 __all__ = ["video"]
 
 
-def _numbers(text: str | None, count: int, option: str, example: str) -> tuple[float, ...] | None:
-    if text is None:
-        return None
-    try:
-        values = tuple(float(v) for v in text.split(","))
-    except ValueError:
-        values = ()
-    if len(values) != count:
-        raise ParameterError(
-            f"{option} expects {count} comma-separated numbers like {example}, got '{text}'"
-        )
-    return values
-
-
 def _progress(done: int, total: int) -> None:
     end = "\n" if done >= total else ""
     sys.stderr.write(f"\rtracking frame {done}/{total or '?'}{end}")
@@ -113,16 +99,20 @@ def video(
         write_track_csv,
     )
     from toeid.vibration.identify import check_inertia
+    from toeid.vibration.options import check_outputs, check_video_options, parse_numbers
     from toeid.vibration.pipeline import TrackLike
 
     check_inertia(inertia, inertia_sd)
-    roi_box = _numbers(roi, 4, "--roi", "100,50,400,300")
-    pivot_xy = _numbers(pivot, 2, "--pivot", "320,240")
+    roi_box = parse_numbers(roi, 4, "--roi", "100,50,400,300")
+    pivot_xy = parse_numbers(pivot, 2, "--pivot", "320,240")
+    check_video_options(fps=fps, start=start, end=end, lever=lever, roi=roi_box)
     if markers not in (1, 2):
         raise ParameterError(f"--markers must be 1 or 2, got {markers}")
     if pivot_xy is not None and markers != 1 and from_track is None:
         raise ParameterError("--pivot is for one-marker mode; add --markers 1")
-    check_output_paths({"-o": output, "--plot": plot, "--track-csv": track_csv}, [path, from_track])
+    outputs = {"-o": output, "--plot": plot, "--track-csv": track_csv}
+    check_output_paths(outputs, [path, from_track])
+    check_outputs(outputs)
 
     track: TrackLike
     if from_track is not None:

@@ -93,7 +93,9 @@ def dominant_frequency(t: FloatArray, x: FloatArray) -> float:
     dt = float(t[-1] - t[0]) / (n - 1)
     uniform = np.interp(t[0] + dt * np.arange(n), t, x)
     uniform = uniform - uniform.mean()
-    nfft = 16 * (1 << math.ceil(math.log2(n)))
+    # Zero-padding 16× for short records (sub-bin peaks), less for long ones (a million
+    # samples already resolve the peak; 16× would cost seconds).
+    nfft = max(16 * (1 << math.ceil(math.log2(min(n, 1 << 16)))), 1 << math.ceil(math.log2(n)))
     # No taper: a decay is strongest at the start, where a taper would hide it.
     spectrum = np.abs(np.fft.rfft(uniform, nfft))
     freqs = np.fft.rfftfreq(nfft, dt)
@@ -112,9 +114,24 @@ def dominant_frequency(t: FloatArray, x: FloatArray) -> float:
     return float(2 * math.pi * (freqs[k] + shift * (freqs[1] - freqs[0])))
 
 
+#: Samples the initial-guess grid looks at, at most (the start of a long record).
+GUESS_SAMPLES = 20_000
+
+
 def _initial_guess(tau: FloatArray, x: FloatArray) -> FloatArray:
-    """Grid over (ωd, ζ) with the linear parameters solved exactly (variable projection)."""
+    """Grid over (ωd, ζ) with the linear parameters solved exactly (variable projection).
+
+    A long record is cut to its first :data:`GUESS_SAMPLES` samples (the decay is at
+    the start), thinned to ~32 samples per period: a start value needs no more, and the
+    grid then costs the same for a million samples as for a thousand.
+    """
+    if tau.size > GUESS_SAMPLES:
+        tau, x = tau[:GUESS_SAMPLES], x[:GUESS_SAMPLES]
     omega0 = dominant_frequency(tau, x)
+    per_period = 2 * math.pi / omega0 / (float(tau[-1] - tau[0]) / (tau.size - 1))
+    stride = max(1, int(per_period // 32))
+    if stride > 1:
+        tau, x = tau[::stride], x[::stride]
     span = float(tau[-1] - tau[0])
     half_bin = math.pi / span
     best: tuple[float, FloatArray] | None = None

@@ -31,17 +31,41 @@ class Extrema:
     sign: NDArray[np.int64]
 
 
-def _refine(t: FloatArray, x: FloatArray, i: int, half: int) -> tuple[float, float]:
-    """Vertex of a least-squares parabola through the samples i−half … i+half."""
-    lo, hi = i - half, i + half + 1
-    tt = t[lo:hi] - t[i]
-    a, b, c = np.polyfit(tt, x[lo:hi], 2)
-    if a == 0 or (a > 0) == (x[i] > np.mean(x[lo:hi])):
-        return float(t[i]), float(x[i])
-    tv = -b / (2 * a)
-    if not abs(tv) <= 0.5 * (tt[-1] - tt[0]):
-        return float(t[i]), float(x[i])
-    return float(t[i] + tv), float(c - b * b / (4 * a))
+def _refine_all(
+    t: FloatArray, x: FloatArray, idx: NDArray[np.int64], half: int
+) -> tuple[FloatArray, FloatArray]:
+    """Vertices of least-squares parabolas through the samples i−half … i+half, all at once.
+
+    The normal equations of each window are summed in one array operation; a window
+    whose parabola opens the wrong way, or whose vertex leaves it, keeps its sample.
+    """
+    offsets = np.arange(-half, half + 1)
+    win = idx[:, None] + offsets[None, :]
+    tt = t[win] - t[idx][:, None]
+    xx = x[win]
+    s = [np.sum(tt**k, axis=1) for k in range(5)]
+    sy = [np.sum(xx * tt**k, axis=1) for k in range(3)]
+    normal = np.stack(
+        [
+            np.stack([s[4], s[3], s[2]], axis=-1),
+            np.stack([s[3], s[2], s[1]], axis=-1),
+            np.stack([s[2], s[1], s[0]], axis=-1),
+        ],
+        axis=-2,
+    )
+    rhs = np.stack([sy[2], sy[1], sy[0]], axis=-1)
+    coef = np.linalg.solve(normal, rhs[..., None])[..., 0]
+    a, b, c = coef[:, 0], coef[:, 1], coef[:, 2]
+    t_out, x_out = t[idx].astype(float), x[idx].astype(float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tv = -b / (2 * a)
+        xv = c - b * b / (4 * a)
+    is_max = x[idx] > xx.mean(axis=1)
+    ok = (a != 0) & ((a > 0) != is_max) & (np.abs(tv) <= 0.5 * (tt[:, -1] - tt[:, 0]))
+    ok &= np.isfinite(tv) & np.isfinite(xv)
+    t_out[ok] = t[idx][ok] + tv[ok]
+    x_out[ok] = xv[ok]
+    return t_out, x_out
 
 
 def find_extrema(t: FloatArray, x: FloatArray, *, period: float) -> Extrema:
@@ -69,11 +93,12 @@ def find_extrema(t: FloatArray, x: FloatArray, *, period: float) -> Extrema:
     found: list[tuple[float, float, int]] = []
     for sign in (1, -1):
         idx, _ = find_peaks(sign * x, distance=distance)
-        for i in idx:
-            if i - half < 0 or i + half >= x.size or sign * x[i] <= 0:
-                continue
-            ti, xi = _refine(t, x, int(i), half)
-            found.append((ti, xi, sign))
+        idx = idx[(idx - half >= 0) & (idx + half < x.size)]
+        idx = idx[sign * x[idx] > 0]
+        if idx.size == 0:
+            continue
+        ti, xi = _refine_all(t, x, idx.astype(np.int64), half)
+        found.extend(zip(ti.tolist(), xi.tolist(), [sign] * idx.size, strict=True))
     found.sort()
     merged: list[tuple[float, float, int]] = []
     for item in found:

@@ -27,6 +27,7 @@ from toeid.vibration.segment import (
     early_period,
     find_disturbance,
     find_release,
+    sunk_index,
 )
 from toeid.vibration.uncertainty import (
     TRACKING_FLOOR,
@@ -51,6 +52,10 @@ __all__ = [
 FloatArray = NDArray[np.float64]
 
 log = logging.getLogger(__name__)
+
+#: Samples beyond which the record is cut near where the swing sinks into the noise
+#: before the first fit (a million-sample track is mostly noise after the decay).
+LONG_RECORD = 50_000
 
 
 def _validate(t: FloatArray, theta: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -108,14 +113,20 @@ def _fit_segment(t: FloatArray, x: FloatArray) -> tuple[DecayFit, Extrema]:
 
 
 def _check_frequency(fit: DecayFit) -> None:
-    """A fitted frequency at or above the Nyquist limit is noise (or an alias), not a toe."""
+    """A fitted frequency at the Nyquist limit is frame-to-frame flicker or noise, not a toe.
+
+    Above 0.48 × the sampling rate (2.08 samples per cycle) a sampled oscillation cannot
+    be told from an alternating pattern of the coding or from noise; between 0.4 and 0.48
+    the result is kept with an aliasing warning.
+    """
     nyquist = 0.5 * fit.sampling_rate
     freq = fit.omega_d / (2 * math.pi)
-    if not freq < nyquist:
+    if not freq < 0.96 * nyquist:
         raise IdentificationError(
-            f"no oscillation: the fit lands at {freq:.4g} Hz, at or above the Nyquist limit "
-            f"({nyquist:.4g} Hz at {fit.sampling_rate:.4g} fps), so it fits noise; check "
-            "that the markers move with the toe, or film faster than twice its frequency"
+            f"no oscillation: the fit lands at {freq:.4g} Hz, at the Nyquist limit "
+            f"({nyquist:.4g} Hz at {fit.sampling_rate:.4g} fps), so it fits frame-to-frame "
+            "flicker or noise; check that the markers move with the toe, or film faster "
+            "than twice its frequency"
         )
 
 
@@ -198,11 +209,15 @@ def identify_toe(
     from_rest = bool(release and release.held)
     disturbed_at: float | None = None
     if end is None:
-        cut = find_disturbance(
-            t_all[:hi], x_all[:hi], start=lo, period=early_period(t_all[:hi], x_all[:hi], lo)
-        )
+        period = early_period(t_all[:hi], x_all[:hi], lo)
+        cut = find_disturbance(t_all[:hi], x_all[:hi], start=lo, period=period)
         if cut is not None and cut - lo >= 20:
             hi, disturbed_at = cut, float(t_all[cut])
+        if hi - lo > LONG_RECORD:
+            fs = 1.0 / float(np.median(np.diff(t_all[lo:hi])))
+            sunk = sunk_index(x_all[:hi], start=lo, period_samples=round(period * fs))
+            if sunk is not None and sunk - lo >= 20:
+                hi = sunk
     hi_free = hi  # the end of the free decay before it sinks into the noise
     fit, extrema = _fit_segment(t_all[lo:hi], x_all[lo:hi])
     _check_frequency(fit)

@@ -12,7 +12,15 @@ from numpy.typing import NDArray
 from toeid.vibration.decay import dominant_frequency
 from toeid.vibration.decrement import leading_swings
 
-__all__ = ["Release", "decay_end", "early_period", "find_disturbance", "find_release"]
+__all__ = [
+    "Release",
+    "decay_end",
+    "early_period",
+    "find_disturbance",
+    "find_release",
+    "sunk_index",
+    "window_stats",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -158,6 +166,38 @@ def find_release(t: FloatArray, x: FloatArray) -> Release:
     return Release(start, float(t[start]), True, level, noise)
 
 
+#: Samples the early-period spectrum looks at, at most.
+EARLY_SAMPLES = 20_000
+
+
+def sunk_index(x: FloatArray, *, start: int, period_samples: int) -> int | None:
+    """A cheap end of a long record's swing, so the fit runs on the decay, not the noise.
+
+    The RMS over one-period windows is compared with its median over the last tenth of
+    the record; the cut is four periods after the last window above three times that
+    (a tail of noise is kept for the noise floor).
+
+    Args:
+        x: Signal, shape (N,).
+        start: First sample of the free decay.
+        period_samples: Samples per period.
+
+    Returns:
+        The exclusive end, or None to keep the whole record.
+    """
+    w = max(3, period_samples)
+    seg = x[start:]
+    if seg.size < 20 * w:
+        return None
+    _, rms = window_stats(seg, w)
+    floor = float(np.median(rms[-max(rms.size // 10, 1) :]))
+    above = np.nonzero(rms > 3.0 * floor)[0]
+    if above.size == 0:
+        return None
+    cut = start + int(above[-1]) + w + max(4 * w, 48)
+    return cut if cut < x.size - 4 * w else None
+
+
 def early_period(t: FloatArray, x: FloatArray, start: int) -> float:
     """Oscillation period from the first third of the record after ``start``.
 
@@ -175,7 +215,7 @@ def early_period(t: FloatArray, x: FloatArray, start: int) -> float:
     n = x.size - start
     if n < 16:
         return 2 * math.pi / dominant_frequency(t, x)
-    m = min(n, max(64, n // 3))
+    m = min(n, max(64, n // 3), EARLY_SAMPLES)
     return 2 * math.pi / dominant_frequency(t[start : start + m], x[start : start + m])
 
 

@@ -111,6 +111,11 @@ def _role(name: str) -> str | None:
     return None
 
 
+#: Largest magnitude a cell may hold: beyond any time (ms since 1970 is 1.7e12),
+#: position or angle a tracker exports, and far from float overflow in the fit.
+MAX_VALUE = 1e15
+
+
 def _number(cell: str, decimal_comma: bool) -> float:
     cell = cell.strip()
     if not cell:
@@ -118,15 +123,62 @@ def _number(cell: str, decimal_comma: bool) -> float:
     if decimal_comma:
         cell = cell.replace(",", ".")
     try:
-        return float(cell)
+        value = float(cell)
     except ValueError:
         low = cell.lower()
         if low in ("nan", "na", "n/a", "-", "none", "null"):
             return math.nan
         raise
+    if not abs(value) <= MAX_VALUE and not math.isnan(value):
+        raise ValueError(f"'{cell[:40]}' is not a measurement (|value| > {MAX_VALUE:.0e})")
+    return value
 
 
-def _read_rows(path: Path) -> tuple[list[list[str]], str]:
+#: Lines at the top of a file searched for the header.
+HEAD_LINES = 200
+
+
+def _split(lines: list[str], delim: str) -> list[list[str]]:
+    if delim == " ":
+        return [ln.split() for ln in lines]
+    return [[c.strip() for c in row] for row in csv.reader(lines, delimiter=delim)]
+
+
+def _kept(line: str) -> bool:
+    return bool(line.strip()) and not line.lstrip().startswith("#")
+
+
+class _Lines:
+    """The file's lines: the first :data:`HEAD_LINES` kept ones at once, the rest on demand.
+
+    Blank and ``#`` lines are not kept. Splitting and filtering a million lines in Python
+    costs seconds; the fast parser gets the raw text below the header instead.
+    """
+
+    def __init__(self, text: str):
+        self.text = text
+        self.head: list[str] = []
+        self.ends: list[int] = []  # offset just past each head line
+        pos = 0
+        while pos < len(text) and len(self.head) < HEAD_LINES:
+            nl = text.find("\n", pos)
+            stop = len(text) if nl < 0 else nl + 1
+            line = text[pos:stop].rstrip("\r\n")
+            if _kept(line):
+                self.head.append(line)
+                self.ends.append(stop)
+            pos = stop
+
+    def below(self, k: int) -> str:
+        """The raw text after the k-th kept line (0-based)."""
+        return self.text[self.ends[k] :]
+
+    def after(self, k: int) -> list[str]:
+        """Kept lines after the k-th kept line."""
+        return [ln for ln in self.below(k).splitlines() if _kept(ln)]
+
+
+def _read_rows(path: Path) -> tuple[list[list[str]], _Lines, str]:
     try:
         raw = path.read_bytes()
     except OSError as err:
@@ -139,19 +191,65 @@ def _read_rows(path: Path) -> tuple[list[list[str]], str]:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError:
         text = raw.decode("latin-1")
-    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
-    if not lines:
+    lines = _Lines(text)
+    if not lines.head:
         raise DataError(f"{path}: the track file is empty")
-    sample = "\n".join(lines[:20])
-    n_lines = min(len(lines), 20)
+    sample = "\n".join(lines.head[:20])
+    n_lines = min(len(lines.head), 20)
     # Tab, then semicolon (which implies decimal commas), then comma.
     delim = next((d for d in ("\t", ";", ",") if sample.count(d) >= n_lines / 2), "")
-    if not delim:
-        rows = [ln.split() for ln in lines]
-        delim = " "
-    else:
-        rows = [[c.strip() for c in row] for row in csv.reader(lines, delimiter=delim)]
-    return rows, delim
+    delim = delim or " "
+    return _split(lines.head, delim), lines, delim
+
+
+def _parse_fast(
+    block: str, *, delim: str, decimal_comma: bool, width: int, used: list[int]
+) -> FloatArray | None:
+    """The data block parsed by pandas' C reader, or None when it is not plain numbers.
+
+    None sends the caller to the row-by-row parser, which names the offending row.
+
+    Args:
+        block: Raw text below the header (blank and ``#`` lines included).
+        delim: Cell delimiter (``" "``: any whitespace).
+        decimal_comma: Cells use a decimal comma.
+        width: Number of header cells.
+        used: Columns to parse.
+
+    Returns:
+        (rows, width) values, NaN in unused columns; or None.
+    """
+    import io
+
+    import pandas as pd
+
+    if not any(_kept(ln) for ln in block[:100_000].splitlines()):
+        return None
+    na = ["", "nan", "NaN", "NAN", "na", "NA", "n/a", "N/A", "-", "none", "None", "null", "NULL"]
+    try:
+        frame = pd.read_csv(
+            io.StringIO(block),
+            sep=r"\s+" if delim == " " else delim,
+            header=None,
+            names=list(range(width)),
+            usecols=used,
+            decimal="," if decimal_comma else ".",
+            na_values=na,
+            keep_default_na=False,
+            skipinitialspace=True,
+            comment="#",
+            skip_blank_lines=True,
+            engine="c",
+            dtype=float,
+        )
+    except (ValueError, pd.errors.ParserError):
+        return None
+    data = np.full((len(frame), width), np.nan)
+    for k in used:
+        data[:, k] = frame[k].to_numpy(dtype=float)
+    if not np.all(np.isnan(data) | (np.abs(data) <= MAX_VALUE)):
+        return None
+    return data
 
 
 def read_track_csv(
@@ -180,7 +278,7 @@ def read_track_csv(
     p = Path(path)
     if not p.is_file():
         raise DataError(f"{p}: track file not found; check the path")
-    rows, delim = _read_rows(p)
+    rows, lines, delim = _read_rows(p)
     decimal_comma = delim == ";"
 
     def numeric(row: list[str]) -> bool:
@@ -215,11 +313,22 @@ def read_track_csv(
     ]
     warnings: list[str] = []
     width = len(header)
-    table = []
+    table: list[list[float]] = []
     # This command's own --track-csv flags the frames it interpolated.
     i_bridged = next((k for k, h in enumerate(header) if h.strip().lower() == "bridged"), None)
     flags: list[bool] = []
-    for lineno, row in enumerate(rows[first_data:], start=first_data + 1):
+    used = [k for k, r in enumerate(roles) if r not in (None, "skip")]
+    fast = None
+    if i_bridged is None:
+        fast = _parse_fast(
+            lines.below(i_header),
+            delim=delim,
+            decimal_comma=decimal_comma,
+            width=width,
+            used=used,
+        )
+    data_rows = [] if fast is not None else _split(lines.after(i_header), delim)
+    for lineno, row in enumerate(data_rows, start=first_data + 1):
         cells = (row + [""] * width)[:width]
         if i_bridged is not None:
             flags.append(cells[i_bridged].strip().lower() in ("true", "1"))
@@ -232,10 +341,14 @@ def read_track_csv(
             )
         except ValueError as err:
             raise DataError(
-                f"{p}: row {lineno} holds a non-numeric cell ({err}); export plain numbers "
-                "(times in seconds or milliseconds, not timecodes)"
+                f"{p}: row {lineno} holds a non-numeric or out-of-range cell ({err}); export "
+                "plain numbers (times in seconds or milliseconds, not timecodes)"
             ) from err
-    data = np.array(table, dtype=float)
+    if fast is None and not table:
+        raise DataError(
+            f"{p}: no data rows below the header {header}; export the track with its values"
+        )
+    data = fast if fast is not None else np.array(table, dtype=float)
     bridged = np.array(flags, dtype=bool) if i_bridged is not None else None
     i_time = roles.index("time")
     t_unit = _unit(header[i_time])

@@ -35,6 +35,10 @@ __all__ = [
 TRACKING_FLOOR = {"zeta": 0.004, "omega_n": 3e-5}
 
 
+#: Largest moment of inertia accepted for a toe link [kg·m²] (a whole leg is ~1).
+MAX_INERTIA = 100.0
+
+
 def correlation_inflation(lag1: float) -> float:
     """Factor on white-noise standard errors for AR(1) residuals: √((1 + ρ)/(1 − ρ)), ρ ≥ 0.
 
@@ -66,8 +70,15 @@ def check_inertia(inertia: float, inertia_sd: float | None = None) -> None:
             f"--inertia must be > 0 kg·m², got {inertia}; give the toe link's moment of "
             "inertia about the joint, e.g. 1.906e-4"
         )
-    if inertia_sd is not None and not (math.isfinite(inertia_sd) and inertia_sd >= 0):
-        raise ParameterError(f"--inertia-sd must be >= 0 kg·m², got {inertia_sd}")
+    if inertia > MAX_INERTIA:
+        raise ParameterError(
+            f"--inertia {inertia:g} kg·m² is beyond any toe link (≤ {MAX_INERTIA:g}); give J "
+            "in kg·m² (1 g·cm² = 1e-7 kg·m²), e.g. 1.906e-4"
+        )
+    if inertia_sd is not None and not (math.isfinite(inertia_sd) and 0 <= inertia_sd <= inertia):
+        raise ParameterError(
+            f"--inertia-sd must be between 0 and --inertia ({inertia:g}) kg·m², got {inertia_sd}"
+        )
 
 
 def stiffness_and_damping(
