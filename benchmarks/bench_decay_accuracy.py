@@ -14,7 +14,13 @@ noise 0–6 grey levels, some motion blur), runs ``track_video`` + ``identify_tr
 the errors of ζ and ωn against the fit's own standard error and the reported (total)
 uncertainty, which adds ``TRACKING_FLOOR``: the evidence for that floor.
 
+With ``--damping`` it fits decays of known viscous, Coulomb and quadratic damping
+(integrated by an ODE solver) and prints the model chosen by BIC, its weight and the
+coefficients against the truth. With ``--million`` it times ``--from-track`` on
+million-row track files (200 kHz and 240 fps): reading, and the whole identification.
+
 Usage: python benchmarks/bench_decay_accuracy.py [--seeds 100] [--noise-deg 0.5] [--video 12]
+       [--damping] [--million]
 """
 
 from __future__ import annotations
@@ -155,13 +161,104 @@ def video_coverage(n_clips):
     )
 
 
+DAMPING_CASES = [
+    ("viscous", dict(zeta=0.02)),
+    ("coulomb", dict(friction=math.radians(0.3))),
+    ("quadratic", dict(drag=2.0)),
+    ("viscous+coulomb", dict(zeta=0.01, friction=math.radians(0.1))),
+    ("viscous+quadratic", dict(zeta=0.01, drag=1.5)),
+    ("viscous+coulomb+quadratic", dict(zeta=0.01, friction=math.radians(0.05), drag=1.5)),
+]
+
+
+def damping_table(seeds):
+    """Model selection on decays of known damping: chosen model, weight, coefficients."""
+    from toeid.vibration.synth import nonlinear_decay_signal
+
+    term = {"zeta": "viscous", "friction": "coulomb", "drag": "quadratic"}
+    print(f"{'truth':<27} {'right':>6} {'weight':>7}  coefficients (mean ± sd over seeds; truth)")
+    for name, kw in DAMPING_CASES:
+        right, weights, coefs = 0, [], {k: [] for k in kw}
+        for seed in range(seeds):
+            t, x = nonlinear_decay_signal(
+                240,
+                omega_n=WN,
+                x0=RELEASE,
+                hold=0.3,
+                duration=3.0,
+                noise=math.radians(0.02),
+                rng=seed,
+                **kw,
+            )
+            ident = identify_toe(t, x + REST, inertia=J)
+            model = ident.diagnosis.model
+            if model is None:
+                continue
+            right += model.chosen.name == name
+            weights.append(model.chosen.weight)
+            for k in kw:
+                coefs[k].append(model.chosen.coefficients.get(term[k], 0.0))
+        text = ", ".join(
+            f"{term[k]} {np.mean(v):.4g} ± {np.std(v):.2g} ({kw[k]:.4g})" for k, v in coefs.items()
+        )
+        print(f"{name:<27} {right:>3}/{seeds:<2} {np.mean(weights):7.2f}  {text}")
+
+
+def million_rows():
+    """Time --from-track on a million rows at 200 kHz and at 240 fps."""
+    import resource
+    import tempfile
+    from pathlib import Path
+
+    from toeid.vibration import identify_track, read_track_csv
+
+    print(f"{'track':<22} {'read s':>7} {'identify s':>11} {'CPU s':>6} {'ωn':>10} {'ζ':>8}")
+    with tempfile.TemporaryDirectory() as folder:
+        for fs, wn in ((200_000.0, 600.0), (240.0, WN)):
+            n = 1_000_000
+            hold = 0.05 if fs > 1000 else 0.5
+            t, x = free_decay_signal(
+                fs, omega_n=wn, hold=hold, duration=n / fs - hold, noise=math.radians(0.05), rng=1
+            )
+            path = Path(folder) / "track.csv"
+            np.savetxt(
+                path,
+                np.column_stack([t[:n], np.degrees(x[:n])]),
+                delimiter=",",
+                header="t,θ (deg)",
+                comments="",
+                fmt="%.9g",
+            )
+            cpu0 = resource.getrusage(resource.RUSAGE_SELF)
+            t0 = time.perf_counter()
+            track = read_track_csv(path)
+            t1 = time.perf_counter()
+            ident = identify_track(track, inertia=J)
+            t2 = time.perf_counter()
+            cpu1 = resource.getrusage(resource.RUSAGE_SELF)
+            cpu = (cpu1.ru_utime - cpu0.ru_utime) + (cpu1.ru_stime - cpu0.ru_stime)
+            label = f"1e6 rows at {fs:g} Hz"
+            print(
+                f"{label:<22} {t1 - t0:7.2f} {t2 - t1:11.2f} {cpu:6.2f} "
+                f"{ident.omega_n:10.4f} {ident.zeta:8.5f}"
+            )
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=100)
     parser.add_argument("--noise-deg", type=float, default=0.5)
     parser.add_argument("--fps", type=float, nargs="+", default=[30, 60, 120, 240])
     parser.add_argument("--video", type=int, default=0, help="H.264 clips for the coverage table")
+    parser.add_argument("--damping", action="store_true", help="damping-model selection table")
+    parser.add_argument("--million", action="store_true", help="time million-row track files")
     args = parser.parse_args()
+    if args.damping:
+        damping_table(min(args.seeds, 10))
+        return
+    if args.million:
+        million_rows()
+        return
     noise = math.radians(args.noise_deg)
     print(
         f"ωn = {WN} rad/s, ζ = {ZETA}, release 10°, rest 2°, noise {args.noise_deg}° white, "

@@ -226,3 +226,94 @@ def test_video_options_with_a_track_file_are_refused(tmp_path):
         tmp_path,
         "--fps apply to a video",
     )
+
+
+# Issue 9: every bad input is one error line naming the option or file, nothing written.
+from refusal import assert_refused  # noqa: E402
+
+
+def _flat_csv(path, values, fs=240.0):
+    t = np.arange(values.size) / fs
+    path.write_text(
+        "t,angle_rad\n" + "\n".join(f"{a:.6f},{b:.9g}" for a, b in zip(t, values, strict=True))
+    )
+    return path
+
+
+def test_header_only_track_file_is_refused(tmp_path):
+    csv = tmp_path / "header_only.csv"
+    csv.write_text("t,x,y\n")
+    args = ["video", "--from-track", str(csv), "--inertia", J, "-o", str(tmp_path / "t.yaml")]
+    assert_refused(args, watch=[tmp_path], names=["header_only.csv", "no data rows"])
+
+
+@pytest.mark.parametrize("cell", ["1e300", "inf", "-1e+20"])
+def test_absurd_cells_in_a_track_file_are_refused(tmp_path, cell):
+    rows = [f"{i / 120:.5f},{math.cos(i / 3):.5f}" for i in range(100)]
+    rows[5] = f"{5 / 120:.5f},{cell}"
+    csv = tmp_path / "big.csv"
+    csv.write_text("t,θ (deg)\n" + "\n".join(rows) + "\n")
+    args = ["video", "--from-track", str(csv), "--inertia", J, "-o", str(tmp_path / "t.yaml")]
+    assert_refused(args, watch=[tmp_path], names=["big.csv", "row 7"])
+
+
+@pytest.mark.parametrize(
+    "extra,names",
+    [
+        (["--fps", "1e9"], ["--fps", "1e+09"]),
+        (["--fps", "nan"], ["--fps"]),
+        (["--start", "nan"], ["--start", "nan"]),
+        (["--end", "inf"], ["--end", "inf"]),
+        (["--pivot", "nan,nan", "--markers", "1"], ["--pivot", "nan"]),
+        (["--roi", "nan,0,10,10"], ["--roi"]),
+        (["--lever", "nan", "--markers", "1"], ["--lever"]),
+        (["--inertia", "1e308"], ["--inertia", "1e+308"]),
+        (["--inertia", "inf"], ["--inertia"]),
+        (["--inertia-sd", "nan"], ["--inertia-sd"]),
+    ],
+)
+def test_numeric_options_are_checked_finite_and_named_before_any_work(tmp_path, extra, names):
+    out = tmp_path / "keep.yaml"
+    out.write_text("an earlier result\n")
+    args = ["video", str(SAMPLE), "--inertia", J, "-o", str(out), *extra]
+    if extra[0] == "--inertia":
+        args = ["video", str(SAMPLE), "-o", str(out), *extra]
+    res = assert_refused(args, watch=[tmp_path], names=names)
+    assert "keep.yaml" not in res.stderr  # the option is blamed, not the output file
+
+
+def test_plot_equal_to_output_is_refused_before_any_work(tmp_path):
+    csv = _tracker_csv(tmp_path / "tracker.csv")
+    out = tmp_path / "t.yaml"
+    args = ["video", "--from-track", str(csv), "--inertia", J, "-o", str(out), "--plot", str(out)]
+    assert_refused(args, watch=[tmp_path], names=["--plot"])
+
+
+def test_plot_naming_an_existing_folder_names_plot_before_the_fit(tmp_path):
+    csv = _tracker_csv(tmp_path / "tracker.csv")
+    folder = tmp_path / "figs"
+    folder.mkdir()
+    args = ["video", "--from-track", str(csv), "--inertia", J, "-o", str(tmp_path / "t.yaml")]
+    res = assert_refused([*args, "--plot", str(folder)], watch=[tmp_path], names=["--plot"])
+    assert "with -o" not in res.stderr
+
+
+@pytest.mark.parametrize(
+    "kind",
+    ["white", "quantised", "flicker"],
+)
+def test_a_still_record_at_the_noise_level_is_refused(tmp_path, kind):
+    # What a still video tracks to: centroid noise, pixel-locked values, or a frame-to-frame
+    # flicker of the coding (whose best fit sits at the Nyquist limit).
+    rng = np.random.default_rng(4)
+    n = 720
+    values = {
+        "white": 0.05 + rng.normal(0, 1e-4, n),
+        "quantised": 0.05 + np.round(rng.normal(0, 1e-4, n) / 4e-5) * 4e-5,
+        "flicker": 0.05 + 3e-5 * (-1.0) ** np.arange(n) + rng.normal(0, 1e-5, n),
+    }[kind]
+    csv = _flat_csv(tmp_path / "still.csv", values)
+    args = ["video", "--from-track", str(csv), "--inertia", J, "-o", str(tmp_path / "t.yaml")]
+    res = assert_refused(args, watch=[tmp_path], names=["no oscillation"])
+    if kind == "flicker":
+        assert "Nyquist" in res.stderr

@@ -117,3 +117,24 @@ def test_heavily_damped_toe_in_heavy_noise_is_released_and_identified(seed):
     ident = identify_toe(t, theta, inertia=J)
     assert abs(ident.zeta - 0.2) < 3.5 * ident.zeta_sd
     assert abs(ident.omega_n - 60.3324) < 3.5 * ident.omega_n_sd
+
+
+def test_window_statistics_match_a_sliding_window():
+    from toeid.vibration.segment import _window_range, window_stats
+
+    x = np.random.default_rng(0).normal(size=500) + 1e3  # offset: cancellation-safe
+    for w in (3, 8, 25):
+        view = np.lib.stride_tricks.sliding_window_view(x, w)
+        mean, sd = window_stats(x, w)
+        np.testing.assert_allclose(mean, view.mean(axis=1), rtol=1e-12)
+        np.testing.assert_allclose(sd, view.std(axis=1), rtol=1e-6)
+        np.testing.assert_allclose(_window_range(x, w), np.ptp(view, axis=1))
+
+
+def test_a_track_timed_at_a_billion_frames_per_second_is_identified_not_crashed():
+    # The shipped clip's motion with its time axis read at 1e9 fps (a wrong --fps):
+    # segmentation must not index past the record; ωn scales with the clock.
+    t, theta = free_decay_signal(240, noise=math.radians(0.05), rng=6)
+    scale = 240 / 1e9
+    ident = identify_toe(t * scale, theta, inertia=J)
+    assert ident.omega_n * scale == pytest.approx(60.3324, rel=1e-3)

@@ -80,7 +80,7 @@ def check_video_options(
     _finite("--end", end, "give the end of the free decay in seconds, e.g. 4.0")
     if fps is not None and not (math.isfinite(fps) and 0 < fps <= MAX_FPS):
         raise ParameterError(
-            f"--fps must be a capture rate in (0, {MAX_FPS:.0e}] frames/s, got {fps}; give "
+            f"--fps must be a capture rate in (0, {MAX_FPS:.0e}] frames/s, got {fps:g}; give "
             "the rate the camera recorded at, e.g. 240 or 960 for a phone's slow motion"
         )
     if lever is not None and not (math.isfinite(lever) and 0 < lever <= MAX_PIXELS):

@@ -138,10 +138,15 @@ def _number(cell: str, decimal_comma: bool) -> float:
 HEAD_LINES = 200
 
 
-def _split(lines: list[str], delim: str) -> list[list[str]]:
+def _split(lines: list[str], delim: str, path: Path) -> list[list[str]]:
     if delim == " ":
         return [ln.split() for ln in lines]
-    return [[c.strip() for c in row] for row in csv.reader(lines, delimiter=delim)]
+    try:
+        return [[c.strip() for c in row] for row in csv.reader(lines, delimiter=delim)]
+    except csv.Error as err:
+        raise DataError(
+            f"{path}: not a readable CSV table ({err}); export the track as CSV"
+        ) from err
 
 
 def _kept(line: str) -> bool:
@@ -191,6 +196,8 @@ def _read_rows(path: Path) -> tuple[list[list[str]], _Lines, str]:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError:
         text = raw.decode("latin-1")
+    if "\r" in text:  # Windows and old Mac line ends
+        text = text.replace("\r\n", "\n").replace("\r", "\n")
     lines = _Lines(text)
     if not lines.head:
         raise DataError(f"{path}: the track file is empty")
@@ -199,7 +206,7 @@ def _read_rows(path: Path) -> tuple[list[list[str]], _Lines, str]:
     # Tab, then semicolon (which implies decimal commas), then comma.
     delim = next((d for d in ("\t", ";", ",") if sample.count(d) >= n_lines / 2), "")
     delim = delim or " "
-    return _split(lines.head, delim), lines, delim
+    return _split(lines.head, delim, path), lines, delim
 
 
 def _parse_fast(
@@ -327,7 +334,7 @@ def read_track_csv(
             width=width,
             used=used,
         )
-    data_rows = [] if fast is not None else _split(lines.after(i_header), delim)
+    data_rows = [] if fast is not None else _split(lines.after(i_header), delim, p)
     for lineno, row in enumerate(data_rows, start=first_data + 1):
         cells = (row + [""] * width)[:width]
         if i_bridged is not None:
