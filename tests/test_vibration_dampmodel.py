@@ -135,3 +135,30 @@ def test_viscous_decay_does_not_claim_an_amplitude_trend():
 
 def test_too_few_turning_points_leave_the_model_undetermined():
     assert select_damping_model(np.array([1.0, -0.8, 0.6, -0.5, 0.4])) is None
+
+
+def test_toe_yaml_with_the_model_round_trips_and_older_files_still_read(tmp_path):
+    from toeid.errors import ParameterError
+    from toeid.io import load_yaml, write_yaml
+    from toeid.params import read_toe_file
+    from toeid.vibration import write_toe_file
+
+    t, x = nonlinear_decay_signal(
+        240, omega_n=WN, x0=X0, hold=0.3, duration=3.0, noise=math.radians(0.02), rng=2, drag=2.0
+    )
+    ident = identify_toe(t, x, inertia=J)
+    path = write_toe_file(tmp_path / "toe.yaml", ident, {"input": "x"})
+    joint = read_toe_file(path).toe_joint
+    assert joint.damping_model["model"] == "quadratic"
+    assert joint.damping == pytest.approx(ident.damping)
+    # A file from before the model (verdict and regression only) reads as it did.
+    body = load_yaml(path)
+    body["toe_joint"]["damping_model"] = {"verdict": "viscous", "amplitude_dependent": False}
+    write_yaml(tmp_path / "old.yaml", body)
+    assert read_toe_file(tmp_path / "old.yaml").toe_joint.damping_model["verdict"] == "viscous"
+    # A negative drag is refused with its key.
+    body = load_yaml(path)
+    body["toe_joint"]["damping_model"]["coefficients"]["quadratic"]["drag"] = -1.0
+    write_yaml(tmp_path / "bad.yaml", body)
+    with pytest.raises(ParameterError, match=r"damping_model\.coefficients\.quadratic\.drag"):
+        read_toe_file(tmp_path / "bad.yaml")

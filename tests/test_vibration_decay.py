@@ -43,7 +43,8 @@ def test_analytic_jacobian_matches_finite_differences():
 
 
 def test_cramer_rao_formula_gives_the_reference_numbers():
-    # REFERENCES.md: 0.5° noise on a 10° release: 3.8 % at 30 fps, 1.35 % at 240 fps.
+    # The long-decay bound 4·(σ/A)·√(ζωn/fs): 0.5° noise on a 10° release gives 3.8 % at
+    # 30 fps, 1.35 % at 240 fps.
     for fs, expected in ((30, 0.038), (240, 0.0135)):
         rel_zeta, rel_wn = cramer_rao_long_decay(
             noise_sd=0.5, amplitude=10.0, zeta=ZETA, omega_n=WN, sampling_rate=fs

@@ -69,7 +69,7 @@ def test_extrema_ignore_noise_maxima_at_240_fps():
 
 
 def test_absolute_angle_biases_the_decrement_but_identify_removes_the_rest_angle():
-    # REFERENCES.md: a 2° rest angle left in the formula gives ζ about 21 % low.
+    # Eq. 1 needs θ relative to rest: a 2° rest angle left in gives ζ about 21 % low.
     rest = math.radians(2.0)
     t, theta = free_decay_signal(240, rest_angle=rest, hold=0.0, phase_offset=0.0)
     period = 2 * math.pi / WN

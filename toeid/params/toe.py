@@ -28,6 +28,22 @@ def _non_negative(name: str, value: float | None) -> None:
         raise ParameterError(f"must be >= 0, got {value}", key=name)
 
 
+def _check_damping_model(block: dict[str, Any]) -> None:
+    """Coefficients of an amplitude-dependent damping model are finite and ≥ 0."""
+    coefficients = block.get("coefficients", {})
+    if not isinstance(coefficients, dict):
+        raise ParameterError("must be a mapping of terms", key="damping_model.coefficients")
+    for term, values in coefficients.items():
+        if not isinstance(values, dict):
+            raise ParameterError("must be a mapping", key=f"damping_model.coefficients.{term}")
+        for name, value in values.items():
+            key = f"damping_model.coefficients.{term}.{name}"
+            if not isinstance(value, int | float) or isinstance(value, bool):
+                raise ParameterError(f"expected a number, got {str(value)[:80]!r}", key=key)
+            if not (math.isfinite(value) and value >= 0):
+                raise ParameterError(f"must be a finite number >= 0, got {value}", key=key)
+
+
 @dataclass(frozen=True)
 class ToeJointParams:
     """A passive toe joint identified from free vibration (paper §2, Eq. 1).
@@ -48,7 +64,13 @@ class ToeJointParams:
         method: Identification method of the headline values (e.g. ``nls``).
         cramer_rao: Cramér–Rao bounds and the noise they assume.
         log_decrement: The paper's Eq. 1 block (n, T, δ, ωn, ζ).
-        damping_model: Viscous/Coulomb verdict and the Coulomb friction estimate.
+        damping_model: The damping diagnosis: ``verdict``, and (files written since the
+            amplitude-dependent model) ``model`` (terms chosen by BIC), ``coefficients``
+            (viscous ``damping_ratio``; Coulomb ``friction_over_stiffness`` [signal unit];
+            quadratic ``drag`` [1/signal unit] and ``drag_torque_coefficient``
+            [N·m·s²/rad²]), ``units``, ``amplitude_range``, ``equivalent_damping_ratio``
+            (ζ at several amplitudes) and ``statement``. Older files hold only the
+            verdict and the ΔA-on-A regression; both read alike.
         cycles: Per-cycle amplitude and frequency.
         warnings: Warnings raised during identification.
         coulomb_friction: Dry-friction torque F in [N·m] when the decay is amplitude-dependent
@@ -95,6 +117,7 @@ class ToeJointParams:
             "coulomb_friction_sd",
         ):
             _non_negative(name, getattr(self, name))
+        _check_damping_model(self.damping_model)
         expected = self.inertia * self.natural_frequency**2
         if not math.isclose(self.stiffness, expected, rel_tol=0.02):
             raise ParameterError(

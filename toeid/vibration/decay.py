@@ -311,7 +311,8 @@ def cramer_rao_long_decay(
 
         sd(ζ)/ζ ≈ 4·(σ/A)·√(ζωn/fs),    sd(ωn)/ωn ≈ ζ·sd(ζ)/ζ
 
-    (REFERENCES.md, "Free vibration").
+    (Fisher information of a damped sinusoid in white noise; Yao & Pandit, "Cramér–Rao
+    lower bounds for a damped sinusoidal process", IEEE Trans. Signal Process., 1995).
 
     Args:
         noise_sd: White-noise standard deviation σ (unit of the amplitude).

@@ -16,11 +16,12 @@ __all__ = ["plot_identification"]
 
 
 def plot_identification(ident: ToeIdentification, path: str | os.PathLike[str]) -> Path:
-    """Write a PNG with three panels (matplotlib, Agg backend, imported here).
+    """Write a PNG with four panels (matplotlib, Agg backend, imported here).
 
     Top: the signal relative to the rest value with the fitted decay (and the
-    viscous + Coulomb fit when there is one), the used segment shaded. Middle: residuals.
-    Bottom: per-cycle amplitude loss against amplitude with the regression line.
+    viscous + Coulomb fit when there is one), the used segment shaded. Second: residuals.
+    Third: per-cycle amplitude loss against amplitude with the regression line. Bottom:
+    the equivalent damping ratio ζ(A) of each half-cycle and of the model chosen by BIC.
 
     Args:
         ident: The identification to show.
@@ -43,7 +44,7 @@ def plot_identification(ident: ToeIdentification, path: str | os.PathLike[str]) 
     ts = t[lo:hi]
     dense = np.linspace(ts[0], ts[-1], max(2000, 20 * (hi - lo)))
 
-    fig, axes = plt.subplots(3, 1, figsize=(9, 9), constrained_layout=True)
+    fig, axes = plt.subplots(4, 1, figsize=(9, 12), constrained_layout=True)
     ax = axes[0]
     ax.plot(t, (x - fit.theta_eq) * scale, ".", ms=3, color="0.55", label="measured")
     ax.plot(
@@ -109,6 +110,39 @@ def plot_identification(ident: ToeIdentification, path: str | os.PathLike[str]) 
     ax.set_ylabel(f"loss per cycle ΔA [{unit}]")
     ax.set_title(f"damping model: {d.verdict} (viscous: ΔA ∝ A; Coulomb: ΔA = 4F/K)")
     ax.set_xlim(left=0)
+
+    ax = axes[3]
+    model = d.model
+    if model is not None:
+        mags = np.abs(model.extrema - model.chosen.offset)
+        ratio = mags[1:] / mags[:-1]
+        delta = -2 * np.log(np.clip(ratio, 1e-12, 1.0))
+        ax.plot(
+            mags[:-1] * scale,
+            delta / np.sqrt(4 * np.pi**2 + delta**2),
+            "o",
+            ms=4,
+            color="C1",
+            label="half-cycles",
+        )
+        lo, hi = model.amplitude_range
+        grid = np.geomspace(hi, lo, 40) if 0 < lo < hi else np.array([hi])
+        zetas = np.array([model.chosen.zeta_at(float(a)) for a in grid])
+        ax.plot(grid * scale, zetas[:, 0], "-", color="C0", label=f"{model.chosen.name} (BIC)")
+        ax.fill_between(
+            grid * scale,
+            zetas[:, 0] - 2 * zetas[:, 1],
+            zetas[:, 0] + 2 * zetas[:, 1],
+            color="C0",
+            alpha=0.15,
+            label="±2 sd",
+        )
+        ax.axhline(ident.zeta, color="k", lw=0.6, ls=":", label=f"headline ζ = {ident.zeta:.4g}")
+        ax.set_xscale("log")
+        ax.legend(fontsize=8)
+    ax.set_xlabel(f"amplitude A [{unit}]")
+    ax.set_ylabel("equivalent ζ(A)")
+    ax.set_title("damping ratio against amplitude (viscous: flat)")
 
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
