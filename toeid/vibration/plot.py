@@ -112,9 +112,9 @@ def plot_identification(ident: ToeIdentification, path: str | os.PathLike[str]) 
     ax.set_xlim(left=0)
 
     ax = axes[3]
-    model = d.model
-    if model is not None:
-        mags = np.abs(model.extrema - model.chosen.offset)
+    dmodel = d.model
+    if dmodel is not None:
+        mags = np.abs(dmodel.extrema - dmodel.chosen.offset)
         ratio = mags[1:] / mags[:-1]
         delta = -2 * np.log(np.clip(ratio, 1e-12, 1.0))
         ax.plot(
@@ -125,10 +125,10 @@ def plot_identification(ident: ToeIdentification, path: str | os.PathLike[str]) 
             color="C1",
             label="half-cycles",
         )
-        lo, hi = model.amplitude_range
+        lo, hi = dmodel.amplitude_range
         grid = np.geomspace(hi, lo, 40) if 0 < lo < hi else np.array([hi])
-        zetas = np.array([model.chosen.zeta_at(float(a)) for a in grid])
-        ax.plot(grid * scale, zetas[:, 0], "-", color="C0", label=f"{model.chosen.name} (BIC)")
+        zetas = np.array([dmodel.chosen.zeta_at(float(a)) for a in grid])
+        ax.plot(grid * scale, zetas[:, 0], "-", color="C0", label=f"{dmodel.chosen.name} (BIC)")
         ax.fill_between(
             grid * scale,
             zetas[:, 0] - 2 * zetas[:, 1],
