@@ -405,6 +405,11 @@ def read_track_csv(
         col = roles.index("angle")
         unit = _unit(header[col])
         values = data[:, col]
+        if not np.any(np.isfinite(values)):
+            raise DataError(
+                f"{p}: the angle column '{header[col]}' holds no numbers (header {header}); "
+                "check the delimiter and that every column has a name"
+            )
         if unit in ("deg", "degrees", "°") or "°" in header[col] or "deg" in header[col].lower():
             chosen = "deg"
         elif unit in ("rad", "radians") or "rad" in header[col].lower():
@@ -480,6 +485,8 @@ def _unwrap(angle: FloatArray) -> FloatArray:
 def _principal_displacement(x: FloatArray, y: FloatArray) -> FloatArray:
     """Project one marker's positions on the principal axis of its motion."""
     good = np.isfinite(x) & np.isfinite(y)
+    if np.count_nonzero(good) < 2:
+        return np.full(x.size, np.nan)
     xy = np.column_stack([x[good], y[good]])
     centre = xy.mean(axis=0)
     _, _, vt = np.linalg.svd(xy - centre, full_matrices=False)
