@@ -8,6 +8,7 @@ import typer
 
 import toeid
 from toeid_cli import bench_fit as _bench_fit
+from toeid_cli import export as _export
 from toeid_cli import gait as _gait
 from toeid_cli import predict as _predict
 from toeid_cli import video as _video
@@ -41,6 +42,7 @@ app.command("bench-fit")(_bench_fit.bench_fit)
 app.command("video")(_video.video)
 app.command("gait")(_gait.gait)
 app.command("predict")(_predict.predict)
+app.command("export")(_export.export)
 
 
 def main() -> None:

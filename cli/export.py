@@ -1,0 +1,40 @@
+"""``toeid export``: identified parameters into an MJCF, a URDF or one merged YAML file."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from .common import handle_errors
+
+
+@handle_errors
+def export(
+    transmission: Annotated[
+        Path, typer.Option("--transmission", help="transmission.yaml from toeid bench-fit.")
+    ],
+    output: Annotated[Path, typer.Option("-o", "--output", help="File to write.")],
+    toe: Annotated[
+        Path | None,
+        typer.Option("--toe", help="toe.yaml from toeid video (default: the robot file's toe)."),
+    ] = None,
+    robot: Annotated[
+        Path | None,
+        typer.Option("--robot", help="Robot file (schema toeid/robot/1); default: shipped."),
+    ] = None,
+    fmt: Annotated[
+        str,
+        typer.Option(
+            "--format",
+            help="mjcf (MuJoCo, via its URDF compiler) | urdf (with the Gazebo toe-spring "
+            "extension) | yaml (merged parameter file, schema toeid/model/1).",
+        ),
+    ] = "mjcf",
+) -> None:
+    """Write the toe's K, C and the transmissions' Ki·J, Ki·C, Ki·B into a simulator model."""
+    from toeid.export import export_model
+
+    result = export_model(output, transmission=transmission, toe=toe, robot=robot, fmt=fmt)
+    typer.echo(result.summary())

@@ -1,0 +1,101 @@
+"""``toeid export``: check the inputs, build one format, write it atomically."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+from toeid.errors import ParameterError
+from toeid.export.merged import build_merged
+from toeid.export.mjcf import build_mjcf
+from toeid.export.plan import ExportPlan, plan_export
+from toeid.export.urdf import build_urdf
+from toeid.io import atomic_write_text, check_output_paths
+
+__all__ = ["FORMATS", "ExportResult", "export_model"]
+
+Format = Literal["mjcf", "urdf", "yaml"]
+FORMATS: tuple[Format, ...] = ("mjcf", "urdf", "yaml")
+
+
+@dataclass(frozen=True, eq=False)
+class ExportResult:
+    """What an export wrote.
+
+    Attributes:
+        path: The output file.
+        format: ``mjcf``, ``urdf`` or ``yaml``.
+        plan: The values written.
+    """
+
+    path: Path
+    format: Format
+    plan: ExportPlan
+
+    def summary(self) -> str:
+        """A few lines for the terminal."""
+        plan = self.plan
+        with_tr = [d for d in plan.drives if d.entry is not None]
+        lines = [
+            f"{self.format} export of {plan.robot.name} ({plan.robot.mass:.2f} kg): "
+            f"{len(plan.drives)} actuated joints, {len(with_tr)} with a transmission entry",
+        ]
+        for d in with_tr:
+            lines.append(
+                f"  {d.joint:<14} armature {d.armature:.6g} kg·m², damping {d.damping:.6g} "
+                f"N·m·s/rad, frictionloss {d.frictionloss:.6g} N·m, peak ±{d.peak_torque:g} N·m"
+            )
+        for t in plan.toes:
+            lines.append(
+                f"  {t.joint:<14} stiffness {t.stiffness:.6g} N·m/rad, damping {t.damping:.6g} "
+                f"N·m·s/rad, springref {t.springref:.6g} rad"
+            )
+        if not plan.toes:
+            lines.append("  rigid feet: no passive toe joints")
+        lines.append(f"wrote {self.path}")
+        return "\n".join(lines)
+
+
+def export_model(
+    output: str | os.PathLike[str],
+    *,
+    transmission: str | os.PathLike[str],
+    toe: str | os.PathLike[str] | None = None,
+    robot: str | os.PathLike[str] | None = None,
+    fmt: str = "mjcf",
+) -> ExportResult:
+    """Export toeid's identified parameters into a simulator model file.
+
+    Args:
+        output: The file to write (replaced atomically if it exists).
+        transmission: ``transmission.yaml``.
+        toe: ``toe.yaml``; ``None`` keeps the robot file's toe spring.
+        robot: Robot file; ``None`` for the shipped robot.
+        fmt: ``mjcf`` (MuJoCo), ``urdf`` (with the Gazebo spring extension) or ``yaml``
+            (merged parameter file, schema ``toeid/model/1``).
+
+    Returns:
+        What was written.
+
+    Raises:
+        ParameterError: Bad format, bad input file, or an output that is an input.
+        ModelError: The robot is invalid or lacks the toes ``toe`` asks for.
+        OutputError: The output cannot be written.
+    """
+    if fmt not in FORMATS:
+        raise ParameterError(f"--format {fmt!r} is not one of {', '.join(FORMATS)}")
+    out = Path(output)
+    given = [Path(p) for p in (toe, transmission, robot) if p is not None]
+    check_output_paths({"-o": out}, list(given))
+    plan = plan_export(transmission=transmission, toe=toe, robot=robot)
+    check_output_paths({"-o": out}, [f.path for f in plan.inputs])
+    if fmt == "mjcf":
+        text = build_mjcf(plan)
+    elif fmt == "urdf":
+        text = build_urdf(plan)
+    else:
+        text = build_merged(plan, path=out)
+    atomic_write_text(out, text)
+    return ExportResult(out, fmt, plan)  # type: ignore[arg-type]
