@@ -170,7 +170,8 @@ def _drive(
         if not math.isclose(b_pos, b_neg, rel_tol=1e-9):
             notes.append(
                 f"{path}:joints.{key}: asymmetric Coulomb friction "
-                f"B+ = {entry.coulomb_positive:.6g}, B- = {entry.coulomb_negative:.6g} cannot be expressed in a simulator joint; "
+                f"B+ = {entry.coulomb_positive:.6g}, B- = {entry.coulomb_negative:.6g} "
+                "cannot be expressed in a simulator joint; "
                 f"written as their mean, frictionloss = Ki·{coulomb:.6g} = {ki * coulomb:.6g} N·m "
                 "(both kept in the file's header comment)"
             )
