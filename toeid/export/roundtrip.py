@@ -269,7 +269,8 @@ def drive_joint(
         for _ in range(sub):
             data.ctrl[0] = torque(data.time)
             mujoco.mj_step(model, data)
-    return DriveRecord(*(out[:, k].copy() for k in range(5)), link, armature)
+    cols = [out[:, k].copy() for k in range(5)]
+    return DriveRecord(cols[0], cols[1], cols[2], cols[3], cols[4], link, armature)
 
 
 def mujoco_state(model: Any, robot: Any, q: Any, v: Any, a: Any) -> tuple[F64, F64, F64]:

@@ -21,7 +21,7 @@ __all__ = ["build_urdf"]
 
 
 def _g(value: float) -> str:
-    return f"{value:.12g}"
+    return repr(float(value))
 
 
 def _joint(root: ET.Element, name: str) -> ET.Element:
