@@ -21,12 +21,12 @@ from export_files import KNEE, OMEGA_N, TOE_J, ZETA, write_toe, write_transmissi
 from typer.testing import CliRunner
 
 from toeid.export import build_mjcf, plan_export
+from toeid.export.film import render_toe_clip
+from toeid.export.replay import replay_inverse
 from toeid.export.roundtrip import (
     chirp_sine_torque,
     drive_joint,
     release_toe,
-    render_toe_clip,
-    replay_inverse,
 )
 from toeid.params import read_toe_file, read_transmission_file
 from toeid.vibration import identify_toe

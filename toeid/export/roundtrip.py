@@ -4,7 +4,8 @@ Each function takes an exported MJCF text, reduces it to the experiment (every o
 joint removed so the rest of the robot is welded to the world, gravity and contacts
 off where the experiment says so) and returns what a bench or a camera would record.
 They are the known-answer problems of ``tests/test_export_roundtrip.py`` and
-``benchmarks/bench_export.py``.
+``benchmarks/bench_export.py``; :mod:`toeid.export.replay` replays a whole walk and
+:mod:`toeid.export.film` films a toe release.
 """
 
 from __future__ import annotations
@@ -21,14 +22,11 @@ from toeid.errors import ModelError
 
 __all__ = [
     "DriveRecord",
-    "Replay",
     "ToeRecord",
     "chirp_sine_torque",
     "drive_joint",
     "isolate_joint",
-    "mujoco_state",
     "release_toe",
-    "replay_inverse",
 ]
 
 F64 = NDArray[np.float64]
@@ -271,209 +269,3 @@ def drive_joint(
             mujoco.mj_step(model, data)
     cols = [out[:, k].copy() for k in range(5)]
     return DriveRecord(cols[0], cols[1], cols[2], cols[3], cols[4], link, armature)
-
-
-def mujoco_state(model: Any, robot: Any, q: Any, v: Any, a: Any) -> tuple[F64, F64, F64]:
-    """Pinocchio (q, v, a) of ``robot`` as MuJoCo (qpos, qvel, qacc) of its export.
-
-    Pinocchio's free-flyer velocity is in the base frame with the linear part at the
-    base origin; MuJoCo's free joint has its linear velocity in world axes. The linear
-    acceleration converts with the transport term ω × v.
-    """
-    import pinocchio as pin
-
-    from toeid.export.mjcf import mujoco_qpos
-
-    q, v, a = (np.asarray(x, dtype=float) for x in (q, v, a))
-    rot = np.asarray(pin.Quaternion(q[3:7]).toRotationMatrix())
-    qpos = mujoco_qpos(model, robot, q)
-    qvel = np.zeros(model.nv)
-    qacc = np.zeros(model.nv)
-    omega, v_lin = v[3:6], v[:3]
-    qvel[:3], qvel[3:6] = rot @ v_lin, omega
-    qacc[:3], qacc[3:6] = rot @ (a[:3] + np.cross(omega, v_lin)), a[3:6]
-    for name in robot.joint_names:
-        k = model.joint(name).dofadr[0]
-        qvel[k] = v[robot.v_index(name)]
-        qacc[k] = a[robot.v_index(name)]
-    return qpos, qvel, qacc
-
-
-@dataclass(frozen=True)
-class Replay:
-    """Inverse dynamics of an exported robot along a motion, with given contact wrenches.
-
-    Attributes:
-        tau: Actuated joint torques (N, n) [N·m]: ``qfrc_inverse`` (armature and damping
-            included) minus the contact wrenches, plus frictionloss·sgn(q̇).
-        toe_passive: MuJoCo's own toe spring–damper force ``qfrc_passive`` (N, n_toe) [N·m].
-        toe_net: The toe rows' remaining force (N, n_toe) [N·m] (zero when the contact
-            wrenches balance the toe link).
-        base: The free joint's remaining force (N, 6) [N, N·m].
-    """
-
-    tau: F64
-    toe_passive: F64
-    toe_net: F64
-    base: F64
-
-
-def replay_inverse(
-    xml: str,
-    robot: Any,
-    traj: Any,
-    patch_wrench: dict[str, F64],
-    patch_frame: dict[str, str],
-) -> Replay:
-    """Run ``mj_inverse`` on an export along ``traj`` with toeid's solved contact wrenches.
-
-    MuJoCo's friction loss is a constraint, and ``mj_inverse`` returns whatever force the
-    soft constraint model assigns to the given acceleration, not B·sgn(q̇); constraints
-    are therefore switched off and frictionloss·sgn(q̇) is added, the force MuJoCo's
-    forward dynamics applies while the joint slides (see :func:`drive_joint`).
-
-    Args:
-        xml: Exported MJCF text.
-        robot: The :class:`toeid.robot.Robot` it was exported from.
-        traj: The motion (``t``, ``q``, ``v``, ``a``).
-        patch_wrench: Contact patch → (N, 6) world-axes wrench at its frame (from
-            ``Prediction.multibody.patch_wrench``).
-        patch_frame: Contact patch → the frame (a URDF link, so a body of the export).
-
-    Returns:
-        The replay.
-    """
-    import mujoco
-
-    model = mujoco.MjModel.from_xml_string(xml)
-    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
-    data = mujoco.MjData(model)
-    act = [model.joint(j).dofadr[0] for j in robot.actuated_joints]
-    toes = [model.joint(j).dofadr[0] for j in robot.toe_joints]
-    bodies = {p: model.body(f).id for p, f in patch_frame.items()}
-    n = len(traj.t)
-    tau = np.zeros((n, len(act)))
-    passive = np.zeros((n, len(toes)))
-    net_toe = np.zeros((n, len(toes)))
-    base = np.zeros((n, 6))
-    contact = np.zeros(model.nv)
-    for i in range(n):
-        data.qpos[:], data.qvel[:], data.qacc[:] = mujoco_state(
-            model, robot, traj.q[i], traj.v[i], traj.a[i]
-        )
-        mujoco.mj_inverse(model, data)
-        contact[:] = 0.0
-        for name, w in patch_wrench.items():
-            wi = np.asarray(w[i], dtype=float)
-            if not np.any(wi):
-                continue
-            b = bodies[name]
-            mujoco.mj_applyFT(
-                model, data, wi[:3].copy(), wi[3:].copy(), data.xpos[b].copy(), b, contact
-            )
-        net = data.qfrc_inverse - contact
-        friction = model.dof_frictionloss * np.sign(data.qvel)
-        tau[i] = net[act] + friction[act]
-        passive[i] = data.qfrc_passive[toes]
-        net_toe[i] = net[toes]
-        base[i] = net[:6]
-    return Replay(tau, passive, net_toe, base)
-
-
-def render_toe_clip(
-    xml: str,
-    record: ToeRecord,
-    path: Any,
-    joint: str = "r_toe",
-    *,
-    axis_sign: float = 1.0,
-    size: tuple[int, int] = (320, 240),
-    marker_radius: float = 0.003,
-) -> dict[str, Any]:
-    """Film a simulated toe release with MuJoCo's offscreen renderer, as ``toeid video`` sees it.
-
-    Two white markers are put on the toe link (at 20 mm and 62 mm from the joint, on its
-    side facing the camera); a camera looks along +y at the toe, so the marker line's
-    image angle follows the toe angle. Only the markers are drawn, on a black background.
-    Needs an OpenGL backend (``MUJOCO_GL=egl`` or ``osmesa``).
-
-    Args:
-        xml: Exported MJCF text.
-        record: From :func:`release_toe` on the same export and joint.
-        path: Output ``.mp4`` (H.264, lossless luma, at the record's rate).
-        joint: The toe joint.
-        axis_sign: The toe's joint axis against toeid's +y.
-        size: (width, height) [px].
-        marker_radius: Marker radius [m].
-
-    Returns:
-        ``fps``, ``frames`` and the camera distance [m].
-    """
-    from fractions import Fraction
-
-    import av
-    import mujoco
-
-    spec = isolate_joint(xml, joint)
-    for geom in spec.geoms:
-        geom.group = 0
-    toe = spec.joint(joint).parent
-    group = 5
-    for x in (0.020, 0.062):
-        toe.add_geom(
-            type=mujoco.mjtGeom.mjGEOM_SPHERE,
-            size=[marker_radius, 0.0, 0.0],
-            pos=[x, -0.085, 0.004],
-            rgba=[1.0, 1.0, 1.0, 1.0],
-            contype=0,
-            conaffinity=0,
-            group=group,
-            mass=0.0,
-        )
-    model0 = spec.compile()
-    data0 = mujoco.MjData(model0)
-    mujoco.mj_forward(model0, data0)
-    centre = data0.xpos[model0.body(toe.name).id] + np.array([0.035, 0.0, 0.0])
-    distance = 0.16
-    spec.worldbody.add_camera(
-        name="side", pos=list(centre - [0.0, distance, 0.0]), xyaxes=[1, 0, 0, 0, 0, 1], fovy=45
-    )
-    for light in spec.lights:
-        light.active = False
-    model = spec.compile()
-    model.vis.quality.offsamples = 0  # no multisampling: software GL is slow with it
-    model.vis.headlight.ambient = [1.0, 1.0, 1.0]
-    model.vis.headlight.diffuse = [0.0, 0.0, 0.0]
-    model.vis.headlight.specular = [0.0, 0.0, 0.0]
-    data = mujoco.MjData(model)
-    option = mujoco.MjvOption()
-    option.geomgroup[:] = 0
-    option.geomgroup[group] = 1
-    w, h = size
-    fps = round(1.0 / float(record.t[1] - record.t[0]))
-    renderer = mujoco.Renderer(model, height=h, width=w)
-    flags = mujoco.mjtRndFlag
-    for flag in (flags.mjRND_SHADOW, flags.mjRND_REFLECTION, flags.mjRND_SKYBOX):
-        renderer.scene.flags[flag] = False
-    container = av.open(str(path), mode="w")
-    try:
-        stream = container.add_stream("libx264", rate=fps)
-        stream.width, stream.height = w, h
-        stream.pix_fmt = "yuv444p"
-        stream.options = {"qp": "0"}
-        stream.codec_context.time_base = Fraction(1, fps)
-        for i, angle in enumerate(record.angle):
-            data.qpos[0] = axis_sign * angle
-            mujoco.mj_kinematics(model, data)
-            mujoco.mj_camlight(model, data)
-            renderer.update_scene(data, camera="side", scene_option=option)
-            frame = av.VideoFrame.from_ndarray(renderer.render(), format="rgb24")
-            frame.pts = i
-            for packet in stream.encode(frame):
-                container.mux(packet)
-        for packet in stream.encode():
-            container.mux(packet)
-    finally:
-        container.close()
-        renderer.close()
-    return {"fps": fps, "frames": len(record.angle), "distance_m": distance}
