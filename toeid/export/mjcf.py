@@ -37,11 +37,12 @@ TIMESTEP = 0.001  # [s]; 1 kHz resolves the toe's ~10 Hz vibration and foot impa
 FLOOR_FRICTION = 0.6  # μ, the friction coefficient toeid predict checks the cone with
 # Coulomb friction (frictionloss) is a soft constraint in MuJoCo: below the speed at which
 # the constraint force saturates it acts as a stiff viscous regulariser, not B·sgn(θ̇).
-# MuJoCo's default friction time constant (0.02 s) leaves it unsaturated up to a few
-# tenths of a rad/s, which biases a bench fit of the simulated joint by −2.6 % on B and
-# +1.2 % on J; 2·timestep (the shortest MuJoCo accepts) saturates it above 0.05 rad/s.
-# The noslip pass was measured to change nothing on frictionloss and is left off.
-# Measured by tests/test_export_roundtrip.py and benchmarks/bench_export.py.
+# With MuJoCo's default friction time constant (0.02 s) a driven knee stays unsaturated
+# up to 0.145 rad/s and lags each reversal, and a bench fit of the simulated joint comes
+# back with B −2.6 %, J +1.2 %; with 2·timestep (the shortest MuJoCo accepts) it is
+# B·sgn(θ̇) exactly above 0.013 rad/s and the fit is within 0.6 % (J), 0.1 % (C),
+# 0.35 % (B). The noslip pass changes nothing on frictionloss and is left off.
+# Measured by benchmarks/bench_export.py (tests/test_export_roundtrip.py checks it).
 FRICTIONLOSS_SOLREF = (2 * TIMESTEP, 1.0)  # (time constant [s], damping ratio)
 NOSLIP_ITERATIONS = 0
 SOLE_THICKNESS = 0.01  # [m] contact boxes under the foot and toe link
