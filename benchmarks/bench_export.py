@@ -148,18 +148,14 @@ def main() -> None:
             )
         )
 
-    from toeid.dynamics import predict, robot_dynamics
-    from toeid.dynamics.trajectory import Trajectory, phase_labels
-    from toeid.gait.params import read_gait_file
-    from toeid.gait.walk import solve_walk
+    from toeid.dynamics import Trajectory, predict, robot_dynamics
+    from toeid.gait import plan_walk, read_gait_file
 
     robot = plan.robot
     gait = dataclasses.replace(
         read_gait_file(None), steps=2, start_time=0.3, stop_time=0.3, dt=0.01
     )
-    w = solve_walk(robot, gait)
-    contact = {s: np.asarray(w.feet[s].contact).astype(str) for s in "rl"}
-    traj = Trajectory(w.t, w.q, w.v, w.a, contact, phase_labels(contact))
+    traj = Trajectory.from_gait(plan_walk(robot, gait))
     pred = predict(robot, traj, transmission=plan.transmission_file, ds_split="qp")
     frames = {
         p.name: p.frame

@@ -335,3 +335,21 @@ def test_bad_input_is_refused_with_one_line_and_nothing_written(files, case):
     if "-o" not in extra:
         args += ["-o", str(files["dir"] / "robot.xml")]
     assert_refused([*args, *extra], watch=[files["dir"]], names=names)
+
+
+def test_urdf_export_elsewhere_warns_about_relative_mesh_paths(files, caplog):
+    robot = write_robot(files["dir"], rest_angle=0.0)
+    urdf = files["dir"] / "meshy.urdf"
+    text = (ROBOTS / "surena3_like.urdf").read_text("utf-8")
+    mesh = '<visual><geometry><mesh filename="meshes/toe.stl"/></geometry></visual>'
+    urdf.write_text(text.replace('<link name="r_sole">', f'<link name="r_sole">{mesh}'), "utf-8")
+    robot.write_text(robot.read_text("utf-8").replace(str(ROBOTS / "surena3_like.urdf"), str(urdf)))
+    out = files["dir"] / "sub"
+    out.mkdir()
+    with caplog.at_level(logging.WARNING, logger="toeid"):
+        export_model(out / "x.urdf", transmission=files["tr"], robot=robot, fmt="urdf")
+    assert "meshes by relative path (meshes/toe.stl)" in caplog.text
+    caplog.clear()
+    with caplog.at_level(logging.WARNING, logger="toeid"):
+        export_model(files["dir"] / "x.urdf", transmission=files["tr"], robot=robot, fmt="urdf")
+    assert "relative path" not in caplog.text

@@ -132,18 +132,14 @@ def test_mujocos_default_friction_time_constant_would_bias_the_bench_fit(export)
 
 @pytest.fixture(scope="module")
 def walk(export):
-    from toeid.dynamics import predict
-    from toeid.dynamics.trajectory import Trajectory, phase_labels
-    from toeid.gait.params import read_gait_file
-    from toeid.gait.walk import solve_walk
+    from toeid.dynamics import Trajectory, predict
+    from toeid.gait import plan_walk, read_gait_file
 
     robot = export["plan"].robot
     gait = dataclasses.replace(
         read_gait_file(None), steps=2, start_time=0.3, stop_time=0.3, dt=0.01
     )
-    w = solve_walk(robot, gait)
-    contact = {s: np.asarray(w.feet[s].contact).astype(str) for s in "rl"}
-    traj = Trajectory(w.t, w.q, w.v, w.a, contact, phase_labels(contact))
+    traj = Trajectory.from_gait(plan_walk(robot, gait))
     tfile = read_transmission_file(export["tr"])
     return traj, predict(robot, traj, transmission=tfile, ds_split="qp")
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -11,10 +12,12 @@ from toeid.errors import ParameterError
 from toeid.export.merged import build_merged
 from toeid.export.mjcf import build_mjcf
 from toeid.export.plan import ExportPlan, plan_export
-from toeid.export.urdf import build_urdf
+from toeid.export.urdf import build_urdf, relative_meshes
 from toeid.io import atomic_write_text, check_output_paths
 
 __all__ = ["FORMATS", "ExportResult", "export_model"]
+
+logger = logging.getLogger(__name__)
 
 Format = Literal["mjcf", "urdf", "yaml"]
 FORMATS: tuple[Format, ...] = ("mjcf", "urdf", "yaml")
@@ -95,6 +98,16 @@ def export_model(
         text = build_mjcf(plan)
     elif fmt == "urdf":
         text = build_urdf(plan)
+        meshes = relative_meshes(plan.urdf)
+        if meshes and out.resolve().parent != plan.urdf.resolve().parent:
+            logger.warning(
+                "%s names meshes by relative path (%s); they resolve from %s, so copy them "
+                "beside %s or write the export into that folder",
+                plan.urdf.name,
+                meshes[0],
+                plan.urdf.resolve().parent,
+                out,
+            )
     else:
         text = build_merged(plan, path=out)
     atomic_write_text(out, text)

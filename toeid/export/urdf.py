@@ -12,12 +12,19 @@ an XML comment beside each joint.
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 from toeid.errors import ModelError
 from toeid.export.plan import ExportPlan
 from toeid.export.provenance import header_lines
 
-__all__ = ["build_urdf"]
+__all__ = ["build_urdf", "relative_meshes"]
+
+
+def relative_meshes(urdf: Path) -> list[str]:
+    """Mesh file names of ``urdf`` that are relative paths (they resolve from its folder)."""
+    names = [m.get("filename", "") for m in ET.parse(urdf).getroot().iter("mesh")]
+    return [n for n in names if n and not n.startswith(("package://", "file://", "/"))]
 
 
 def _g(value: float) -> str:
