@@ -9,9 +9,6 @@ wrenches gives ``toeid predict``'s torques.
 from __future__ import annotations
 
 import dataclasses
-import os
-
-os.environ.setdefault("MUJOCO_GL", "egl")  # headless offscreen rendering; read at import
 
 import mujoco
 import numpy as np
