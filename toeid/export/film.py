@@ -31,7 +31,7 @@ def render_toe_clip(
     Args:
         xml: Exported MJCF text.
         record: From :func:`release_toe` on the same export and joint.
-        path: Output ``.mp4`` (H.264, lossless luma, at the record's rate).
+        path: Output ``.mp4`` (H.264 lossless: qp 0, 4:4:4, at the record's rate).
         joint: The toe joint.
         axis_sign: The toe's joint axis against toeid's +y.
         size: (width, height) [px].
