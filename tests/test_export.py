@@ -314,6 +314,11 @@ def _output_is_the_urdf(f):
     return ["--robot", str(robot), "-o", str(urdf), "--format", "urdf"], ["own.urdf", "input"]
 
 
+def _negative_inertia(f):
+    write_transmission(f["dir"], {"knee": {**KNEE, "inertia": -0.1}})
+    return [], ["tr.yaml:joints.knee.inertia", "-0.1", "armature"]
+
+
 def _bad_format(f):
     return ["--format", "sdf"], ["--format", "'sdf'", "mjcf, urdf, yaml"]
 
@@ -326,6 +331,7 @@ def _bad_format(f):
         _rigid_robot_with_toe_file,
         _output_is_an_input,
         _output_is_the_urdf,
+        _negative_inertia,
         _bad_format,
     ],
 )
