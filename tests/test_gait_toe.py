@@ -129,14 +129,15 @@ def test_a_hugely_overdamped_toe_is_integrated_implicitly_and_matches_the_exact_
     assert np.abs(traj.qt[free] - expected[free]).max() < 1e-8
 
 
-@pytest.mark.parametrize("stiffness", [1.9e12, 5e3])
+@pytest.mark.parametrize("stiffness", [1.9e12, 5e7])
 def test_a_toe_ringing_above_the_sampling_nyquist_rate_is_refused_at_once(stiffness):
     import time
 
     from toeid.errors import ParameterError
 
     model = ToeModel(3.0e-4, 0.1, (0.038, 0.0), (0.07, 0.0), stiffness, 0.0004, 0.0, 9.81)
-    t = np.linspace(0.0, 0.5, 501)  # dt = 1 ms: Nyquist rate 3,142 rad/s
+    # dt = 1 ms: Nyquist rate 3,142 rad/s; ωn ≥ 4e5 rad/s rings > 2e5 rad over 0.5 s.
+    t = np.linspace(0.0, 0.5, 501)
     ground = np.zeros(t.size, dtype=bool)
     ground[0] = True
     pivot, at = _still_pivot(0.5)

@@ -114,9 +114,7 @@ def test_eq9_toe_makes_the_swinging_toe_row_the_spring_damper_torque(robot, walk
 
 
 def test_a_very_stiff_toe_follows_the_sole():
-    # K = 300 N·m/rad: ωn ≈ 1,250 rad/s, still below the 2 ms sampling's Nyquist rate
-    # (a stiffer toe is refused; see test_gait_toe).
-    stiff = load_robot(toe=_toe_params(300.0, 0.2, 1.906e-4))
+    stiff = load_robot(toe=_toe_params(2000.0, 0.5, 1.906e-4))
     g = dataclasses.replace(read_gait_file(), steps=2, dt=2e-3)
     res = plan_walk(stiff, g)
     q = res.q[:, stiff.q_index("r_toe")]
