@@ -316,7 +316,7 @@ def _output_is_the_urdf(f):
 
 def _negative_inertia(f):
     write_transmission(f["dir"], {"knee": {**KNEE, "inertia": -0.1}})
-    return [], ["tr.yaml:joints.knee.inertia", "-0.1", "armature"]
+    return [], ["tr.yaml:joints.knee.inertia", "-0.1", "J must be >= 0"]
 
 
 def _bad_format(f):

@@ -131,7 +131,7 @@ def test_unwritable_destinations_are_one_line_output_errors(tmp_path):
                 for p, c in zip("abcdefgh", "bcdefghi", strict=True)
             )
             + "toe_joint: {stiffness: *i}\n",
-            "alias *a is not allowed",
+            "aliases expand it to more than 100,000 values",
         ),
         ("schema: toeid/x/1\ntoe_joint: " + "[" * 10000 + "]" * 10000 + "\n", "nested deeper"),
         (
@@ -190,3 +190,11 @@ def test_a_value_that_overflows_a_dataclass_check_is_a_parameter_error(tmp_path)
     )
     with pytest.raises(ParameterError, match=r"p.yaml:toe_joint: a value is too large"):
         read_toe_file(_write(tmp_path, text))
+
+
+def test_benign_aliases_read_and_a_self_referring_one_is_refused(tmp_path):
+    text = "schema: toeid/x/1\ntoe_joint: &t {stiffness: 2}\nextra: {copy: *t}\n"
+    got = read_param_file(_write(tmp_path, text), Outer, schema="toeid/x/1")
+    assert got.toe_joint.stiffness == 2 and got.extra == {"copy": {"stiffness": 2}}
+    with pytest.raises(ParameterError, match="refers to the value that holds it"):
+        read_param_file(_write(tmp_path, "schema: toeid/x/1\nv: &v [*v]\n"), Outer, schema="x")

@@ -5,10 +5,11 @@ Every parameter file is a YAML mapping with a ``schema:`` key such as
 dataclass from the rest, rejecting unknown keys and wrong types with an error that
 names ``file:dotted.key`` and the expected type. Raw dicts stop here.
 
-The YAML is read by a restricted safe loader: no aliases (a "billion laughs" file
-expands a few hundred bytes into gigabytes), no tags beyond YAML's own, at most
-:data:`MAX_DEPTH` levels of nesting and :data:`MAX_BYTES` of text, and ``1e-7`` is a
-number (YAML 1.1 would read it as a string because it has no dot).
+The YAML is read by a restricted safe loader: aliases may not expand the document
+beyond :data:`MAX_NODES` values (a "billion laughs" file expands a few hundred bytes
+into gigabytes), no tags beyond YAML's own, at most :data:`MAX_DEPTH` levels of
+nesting and :data:`MAX_BYTES` of text, and ``1e-7`` is a number (YAML 1.1 would read
+it as a string because it has no dot).
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from toeid.io.atomic import atomic_write_text
 __all__ = [
     "MAX_BYTES",
     "MAX_DEPTH",
+    "MAX_NODES",
     "check_param_body",
     "dump_yaml",
     "from_mapping",
@@ -52,7 +54,7 @@ _SHOWN = 80  # characters of a value quoted in a message
 
 
 class _Refused(yaml.YAMLError):
-    """A YAML construct parameter files do not allow (alias, tag, depth)."""
+    """A YAML construct parameter files do not allow (alias bomb, tag, depth)."""
 
     def __init__(self, message: str, mark: Any) -> None:
         super().__init__(message)
@@ -66,17 +68,13 @@ _PLAIN_TAGS = frozenset(
 
 
 class _ParamLoader(yaml.SafeLoader):
-    """``yaml.SafeLoader`` without aliases or foreign tags, with a nesting limit."""
+    """``yaml.SafeLoader`` without foreign tags, with a nesting limit."""
 
     _depth = 0
 
     def compose_node(self, parent: Any, index: Any) -> Any:
         if self.check_event(yaml.AliasEvent):
-            event = self.peek_event()  # type: ignore[no-untyped-call]
-            raise _Refused(
-                f"alias *{event.anchor} is not allowed in parameter files; write the value out",
-                event.start_mark,
-            )
+            return super().compose_node(parent, index)  # sized in _check_expanded
         event = self.peek_event()  # type: ignore[no-untyped-call]
         tag = getattr(event, "tag", None)
         if tag is not None and tag != "!" and tag not in _PLAIN_TAGS:
@@ -144,8 +142,56 @@ def _short_repr(value: Any) -> str:
     return "".join(out)
 
 
+MAX_NODES = 100_000
+"""Most values a parameter file may hold once its aliases are expanded."""
+
+
+def _check_expanded(node: yaml.Node) -> None:
+    """Refuse a document whose aliases expand it beyond :data:`MAX_NODES` or :data:`MAX_DEPTH`.
+
+    An alias is the same node object as its anchor, so sizes are memoised per node: a
+    "billion laughs" file is measured in microseconds, never expanded.
+    """
+    size: dict[int, tuple[int, int]] = {}
+    active: set[int] = set()
+
+    def measure(n: yaml.Node) -> tuple[int, int]:
+        key = id(n)
+        if key in size:
+            return size[key]
+        if key in active:
+            raise _Refused("an alias refers to the value that holds it; write it out", n.start_mark)
+        active.add(key)
+        children: list[yaml.Node] = []
+        if isinstance(n, yaml.SequenceNode):
+            children = list(n.value)
+        elif isinstance(n, yaml.MappingNode):
+            children = [x for pair in n.value for x in pair]
+        count, depth = 1, 1
+        for child in children:
+            c, d = measure(child)
+            count += c
+            depth = max(depth, d + 1)
+            if count > MAX_NODES:
+                raise _Refused(
+                    f"its aliases expand it to more than {MAX_NODES:,} values (an alias bomb?); "
+                    "write the values out",
+                    n.start_mark,
+                )
+            if depth > MAX_DEPTH:
+                raise _Refused(
+                    f"its aliases nest it deeper than {MAX_DEPTH} levels; write the values out",
+                    n.start_mark,
+                )
+        active.discard(key)
+        size[key] = (count, depth)
+        return count, depth
+
+    measure(node)
+
+
 def parse_yaml(text: str) -> Any:
-    """Parse YAML text with the parameter-file loader (no aliases, no tags, bounded depth).
+    """Parse YAML text with the parameter-file loader (no foreign tags, bounded size).
 
     Args:
         text: The YAML document.
@@ -156,7 +202,15 @@ def parse_yaml(text: str) -> Any:
     Raises:
         yaml.YAMLError: Invalid YAML, or a construct parameter files refuse.
     """
-    return yaml.load(text, Loader=_ParamLoader)  # a SafeLoader subclass
+    loader = _ParamLoader(text)
+    try:
+        node = loader.get_single_node()  # type: ignore[no-untyped-call]
+        if node is None:
+            return None
+        _check_expanded(node)
+        return loader.construct_document(node)  # type: ignore[no-untyped-call]
+    finally:
+        loader.dispose()  # type: ignore[no-untyped-call]
 
 
 def load_yaml(path: str | os.PathLike[str]) -> dict[str, Any]:
