@@ -9,7 +9,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from toeid.dynamics import ContactDynamics
+from toeid.dynamics import ContactModel, solve, solve_sample
 from toeid.dynamics.prediction import solve_trajectory
 from toeid.dynamics.robot_contacts import robot_dynamics
 from toeid.dynamics.trajectory import Trajectory, phase_labels
@@ -64,7 +64,9 @@ def test_static_double_support_normal_forces_sum_to_weight(robot):
     q = _crouch(robot)
     zero = np.zeros(robot.model.nv)
     for split in ("pinv", "zmp", "qp"):
-        sol = robot_dynamics(robot, ds_split=split).solve(q, zero, zero, {"r": "sole", "l": "sole"})
+        sol = solve_sample(
+            robot_dynamics(robot, ds_split=split), q, zero, zero, {"r": "sole", "l": "sole"}
+        )
         fz = sum(w[2] for w in sol.wrenches.values())
         assert fz == pytest.approx(robot.mass * 9.81, rel=1e-12)
         assert sol.feasible and sol.method == split
@@ -74,7 +76,9 @@ def test_symmetric_pose_gives_mirrored_torques(robot):
     q = _crouch(robot, drop=0.08)
     zero = np.zeros(robot.model.nv)
     for split in ("pinv", "zmp", "qp"):
-        sol = robot_dynamics(robot, ds_split=split).solve(q, zero, zero, {"r": "sole", "l": "sole"})
+        sol = solve_sample(
+            robot_dynamics(robot, ds_split=split), q, zero, zero, {"r": "sole", "l": "sole"}
+        )
         tau = dict(zip(robot.actuated_joints, sol.tau, strict=True))
         for j in ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll"):
             sign = -1.0 if j in ("hip_yaw", "hip_roll", "ankle_roll") else 1.0
@@ -86,7 +90,7 @@ def test_pinv_is_the_minimum_norm_solution_of_eq_11(robot):
     q = _crouch(robot, shift=(0.02, 0.03))
     zero = np.zeros(robot.model.nv)
     dyn = robot_dynamics(robot)
-    sol = dyn.solve(q, zero, zero, {"r": "sole", "l": "sole"})
+    sol = solve_sample(dyn, q, zero, zero, {"r": "sole", "l": "sole"})
     # Rebuild A = [B J^T] independently and compare with numpy's pseudo-inverse.
     model, data = robot.model, robot.model.createData()
     b = pin.rnea(model, data, q, zero, zero)
@@ -144,8 +148,11 @@ def _mujoco_torques(mujoco, m, robot, dyn, q, v, a, wrenches):
     mujoco.mj_inverse(m, d)
     contact = np.zeros(m.nv)
     model = robot.model
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q)
     for name, w in wrenches.items():
-        frame = model.frames[dyn._frame_ids[name]]
+        fid = model.getFrameId(next(p.frame for p in dyn.patches() if p.name == name))
+        frame = model.frames[fid]
         body = next(
             f.name
             for f in model.frames
@@ -153,7 +160,7 @@ def _mujoco_torques(mujoco, m, robot, dyn, q, v, a, wrenches):
             and f.parentJoint == frame.parentJoint
             and f.name != frame.name
         )
-        point = dyn.data.oMf[dyn._frame_ids[name]].translation
+        point = data.oMf[fid].translation
         mujoco.mj_applyFT(m, d, w[:3].copy(), w[3:].copy(), point.copy(), m.body(body).id, contact)
     net = d.qfrc_inverse - contact
     return {j: net[m.joint(j).dofadr[0]] for j in robot.joint_names}, net[:6]
@@ -171,7 +178,7 @@ def test_torques_agree_with_mujoco_inverse_dynamics_in_every_phase(robot, walk, 
         seen[phase] += 1
         contact = {s: str(walk.contact[s][i]) for s in "rl"}
         q, v, a = walk.q[i], walk.v[i], walk.a[i]
-        sol = dyn.solve(q, v, a, contact)
+        sol = solve_sample(dyn, q, v, a, contact)
         mj, base = _mujoco_torques(mujoco, m, robot, dyn, q, v, a, sol.wrenches)
         scale = np.abs(sol.tau).max()
         for k, j in enumerate(robot.actuated_joints):
@@ -254,7 +261,7 @@ def test_single_support_matches_fixed_base_rnea_rooted_at_the_stance_sole(robot,
             continue
         side = "r" if walk.contact["r"][i] == "sole" else "l"
         q, v, a = walk.q[i], walk.v[i], walk.a[i]
-        sol = dyn.solve(q, v, a, {s: str(walk.contact[s][i]) for s in "rl"})
+        sol = solve_sample(dyn, q, v, a, {s: str(walk.contact[s][i]) for s in "rl"})
         fixed = _reroot_at(robot, q, side)
         fdata = fixed.createData()
         qf, vf, af = (np.zeros(fixed.nq) for _ in range(3))
@@ -280,7 +287,7 @@ def test_qp_split_equals_pinv_when_pinv_is_feasible_and_keeps_the_total_wrench(r
             continue
         contact = {s: str(walk.contact[s][i]) for s in "rl"}
         args = (walk.q[i], walk.v[i], walk.a[i], contact)
-        a, b, c = pinv.solve(*args), qp.solve(*args), zmp.solve(*args)
+        a, b, c = solve_sample(pinv, *args), solve_sample(qp, *args), solve_sample(zmp, *args)
         np.testing.assert_allclose(b.zmp, a.zmp, atol=1e-9)
         np.testing.assert_allclose(c.zmp, a.zmp, atol=1e-9)
         if a.feasible:
@@ -301,7 +308,9 @@ def test_qp_and_zmp_splits_remove_the_cop_violations_of_the_paper_split(robot, w
             assert (mb.method[ds] != "pinv").all()
     assert flagged["qp"] == 0
     assert flagged["zmp"] == 0  # on a stable walk the ZMP split keeps every CoP inside
-    assert flagged["pinv"] > 0  # REFERENCES.md: min-norm puts a CoP outside near the DS ends
+    assert (
+        flagged["pinv"] > 0
+    )  # min-norm puts a CoP outside near the DS ends (the pinv split is not unilateral)
 
 
 def test_pull_and_cop_are_flagged_when_the_motion_needs_them(robot):
@@ -310,11 +319,11 @@ def test_pull_and_cop_are_flagged_when_the_motion_needs_them(robot):
     dyn = robot_dynamics(robot)
     a = zero.copy()
     a[2] = -2 * 9.81  # pelvis falling faster than gravity: the feet would have to pull
-    sol = dyn.solve(q, zero, a, {"r": "sole", "l": "swing"})
+    sol = solve_sample(dyn, q, zero, a, {"r": "sole", "l": "swing"})
     assert sol.pull and not sol.feasible
     a = zero.copy()
     a[0] = 8.0  # hard forward push in single support: CoP far behind the heel, sliding
-    sol = dyn.solve(q, zero, a, {"r": "sole", "l": "swing"})
+    sol = solve_sample(dyn, q, zero, a, {"r": "sole", "l": "swing"})
     assert sol.cop_outside and sol.friction
 
 
@@ -323,20 +332,22 @@ def test_rigid_feet_have_no_toe_state_and_options_are_checked(rigid, robot):
     q = rigid.standing()
     zero = np.zeros(rigid.model.nv)
     with pytest.raises(ModelError, match="no contact model for 'toe'"):
-        dyn.solve(q, zero, zero, {"r": "toe", "l": "sole"})
+        solve_sample(dyn, q, zero, zero, {"r": "toe", "l": "sole"})
     with pytest.raises(ParameterError, match="ds_split"):
         robot_dynamics(robot, ds_split="equal")
     with pytest.raises(ModelError, match="trajectory has nq"):
         solve_trajectory(dyn, _walk(robot))
-    assert isinstance(dyn, ContactDynamics)
+    assert isinstance(dyn, ContactModel)
 
 
 @pytest.mark.parametrize("split", ["pinv", "zmp", "qp"])
 def test_batch_solve_equals_the_per_sample_solve(robot, walk, split):
     dyn = robot_dynamics(robot, ds_split=split)
-    batch = dyn.solve_batch(walk.q, walk.v, walk.a, walk.contact)
+    batch = solve(dyn, walk.q, walk.v, walk.a, walk.contact)
     for i in range(0, len(walk), 3):
-        one = dyn.solve(walk.q[i], walk.v[i], walk.a[i], {s: str(walk.contact[s][i]) for s in "rl"})
+        one = solve_sample(
+            dyn, walk.q[i], walk.v[i], walk.a[i], {s: str(walk.contact[s][i]) for s in "rl"}
+        )
         np.testing.assert_allclose(batch.tau[i], one.tau, rtol=1e-9, atol=1e-9)
         np.testing.assert_allclose(batch.zmp[i], one.zmp, rtol=1e-9, atol=1e-12)
         for name, w in one.wrenches.items():
@@ -348,10 +359,11 @@ def test_batch_solve_equals_the_per_sample_solve(robot, walk, split):
         )
         assert batch.method[i] == one.method
         assert batch.residual[i] == pytest.approx(one.residual, rel=1e-6, abs=1e-9)
-        # the toes carry −K(q − q0) − C·q̇ (PassiveJoint.torque) in both paths
+        # the toes carry −K(q − q0) − C·q̇ in both paths
         expect = [
-            p.torque(walk.q[i, iq], walk.v[i, iv])
-            for p, iq, iv in zip(dyn.passive, dyn.passive_q, dyn.passive_v, strict=True)
+            -robot.toe_stiffness * (walk.q[i, robot.q_index(j)] - robot.toe_rest_angle)
+            - robot.toe_damping * walk.v[i, robot.v_index(j)]
+            for j in robot.toe_joints
         ]
         np.testing.assert_allclose(one.tau_passive, expect, rtol=1e-14, atol=1e-15)
         np.testing.assert_allclose(batch.tau_passive[i], expect, rtol=1e-14, atol=1e-15)

@@ -3,8 +3,8 @@
 from toeid.dynamics.balance import EnergyBalance, Impact, energy_balance
 from toeid.dynamics.compare import PAPER_CHANGES, Comparison, compare_predictions
 from toeid.dynamics.contacts import CONTACT_LABELS, ContactPatch, FootContacts, wrench_basis
-from toeid.dynamics.inverse import DS_SPLITS, ContactDynamics, PassiveJoint, SampleSolution
 from toeid.dynamics.measured import MeasuredComparison, compare_measured
+from toeid.dynamics.model import DS_SPLITS, ContactModel
 from toeid.dynamics.multibody import MultibodySolution, solve_trajectory
 from toeid.dynamics.prediction import Prediction, predict
 from toeid.dynamics.report import (
@@ -15,6 +15,7 @@ from toeid.dynamics.report import (
     write_prediction,
 )
 from toeid.dynamics.robot_contacts import foot_contacts, robot_dynamics
+from toeid.dynamics.solver import SampleSolution, Solution, solve, solve_sample
 from toeid.dynamics.sweep import SweepPoint, SweepResult, sweep_toe
 from toeid.dynamics.trajectory import Trajectory, read_joint_trajectory, trajectory_frame
 from toeid.dynamics.transmission import map_transmission, transmission_torques
@@ -25,18 +26,18 @@ __all__ = [
     "PAPER_CHANGES",
     "PREDICTION_SCHEMA",
     "Comparison",
-    "ContactDynamics",
+    "ContactModel",
     "ContactPatch",
     "EnergyBalance",
     "FootContacts",
     "Impact",
     "MeasuredComparison",
     "MultibodySolution",
-    "PassiveJoint",
     "PredictOptions",
     "Prediction",
     "PredictionReport",
     "SampleSolution",
+    "Solution",
     "SweepPoint",
     "SweepResult",
     "Trajectory",
@@ -49,6 +50,8 @@ __all__ = [
     "read_joint_trajectory",
     "robot_dynamics",
     "run_prediction",
+    "solve",
+    "solve_sample",
     "solve_trajectory",
     "sweep_toe",
     "trajectory_frame",

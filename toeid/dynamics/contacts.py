@@ -120,30 +120,27 @@ class FootContacts:
             ) from None
 
 
-_EYE6 = np.eye(6)
-_EYE6.flags.writeable = False
-
-
 def wrench_basis(kind: PatchKind, rotation: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Basis S (6 × k) mapping a patch's unknowns λ to its world-axes wrench [F; M].
+    """Basis S (N, 6, k) mapping a patch's unknowns λ to its world-axes wrench [F; M].
 
     Args:
         kind: Patch kind.
-        rotation: The patch frame's orientation in the world (3 × 3).
+        rotation: The patch frame's orientation in the world, (N, 3, 3).
 
     Returns:
-        ``S`` with ``[F; M] = S·λ``: identity for a surface; forces plus the moments
-        about the frame's local x and z for a line (none about the line, local y);
-        the world vertical force for a point.
+        ``S`` with ``[F; M] = S·λ`` per sample: identity for a surface; forces plus the
+        moments about the frame's local x and z for a line (none about the line, local
+        y); the world vertical force for a point.
     """
+    n = len(rotation)
     if kind == "surface":
-        return _EYE6
+        return np.broadcast_to(np.eye(6), (n, 6, 6))
     if kind == "line":
-        basis = np.zeros((6, 5))
-        basis[:3, :3] = np.eye(3)
-        basis[3:, 3] = rotation[:, 0]
-        basis[3:, 4] = rotation[:, 2]
+        basis = np.zeros((n, 6, 5))
+        basis[:, :3, :3] = np.eye(3)
+        basis[:, 3:, 3] = rotation[:, :, 0]
+        basis[:, 3:, 4] = rotation[:, :, 2]
         return basis
-    basis = np.zeros((6, 1))
-    basis[2, 0] = 1.0
+    basis = np.zeros((n, 6, 1))
+    basis[:, 2, 0] = 1.0
     return basis

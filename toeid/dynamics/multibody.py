@@ -7,11 +7,13 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from toeid.dynamics.inverse import ContactDynamics
+from toeid.dynamics.model import ContactModel
+from toeid.dynamics.solver import solve
 from toeid.dynamics.trajectory import Trajectory
-from toeid.errors import ModelError
+from toeid.dynamics.wrench import resultant, zmp_of
+from toeid.errors import DataError, ModelError
 
-__all__ = ["MultibodySolution", "solve_trajectory"]
+__all__ = ["MultibodySolution", "solve_trajectory", "unsupported_samples"]
 
 F64 = NDArray[np.float64]
 
@@ -51,11 +53,20 @@ class MultibodySolution:
         return self.pull | self.cop_outside | self.friction
 
 
-def solve_trajectory(dyn: ContactDynamics, traj: Trajectory) -> MultibodySolution:
+def unsupported_samples(traj: Trajectory) -> NDArray[np.intp]:
+    """Indices of the samples where nothing touches the ground.
+
+    That is both feet in ``swing`` and no toe resting on its tip.
+    """
+    labels = traj.solver_contact()
+    return np.flatnonzero((labels["r"] == "swing") & (labels["l"] == "swing"))
+
+
+def solve_trajectory(model: ContactModel, traj: Trajectory) -> MultibodySolution:
     """Solve Eq. 11 at every sample.
 
     Args:
-        dyn: The prepared model.
+        model: The prepared model.
         traj: The motion; its ``q`` must match the model.
 
     Returns:
@@ -63,31 +74,34 @@ def solve_trajectory(dyn: ContactDynamics, traj: Trajectory) -> MultibodySolutio
 
     Raises:
         ModelError: The trajectory's dimensions do not match the model.
+        DataError: Samples where the contact labels leave the robot unsupported (a
+            walk has no flight phase; Eq. 11 would need the ground to carry nothing).
     """
-    model = dyn.model
-    if traj.q.shape[1] != model.nq or traj.v.shape[1] != model.nv:
+    pm = model.model
+    if traj.q.shape[1] != pm.nq or traj.v.shape[1] != pm.nv:
         raise ModelError(
             f"trajectory has nq={traj.q.shape[1]}, nv={traj.v.shape[1]}; the robot model has "
-            f"nq={model.nq}, nv={model.nv} (rigid feet vs passive toes?)"
+            f"nq={pm.nq}, nv={pm.nv} (rigid feet vs passive toes?)"
         )
-    sol = dyn.solve_batch(traj.q, traj.v, traj.a, traj.solver_contact())
+    flight = unsupported_samples(traj)
+    if len(flight):
+        raise DataError(
+            f"{len(flight)} of {len(traj)} samples have both feet in swing (first at "
+            f"t = {traj.t[flight[0]]:.6g} s, sample {int(flight[0])}, last at "
+            f"t = {traj.t[flight[-1]]:.6g} s); a walk keeps a foot on the ground: fix the "
+            "r_contact/l_contact labels"
+        )
+    sol = solve(model, traj.q, traj.v, traj.a, traj.solver_contact())
     n = len(traj)
     foot_w: dict[str, F64] = {}
-    h = dyn.ground_height
-    for side in dyn.feet:
-        force = np.zeros((n, 3))
-        moment = np.zeros((n, 3))
-        for name, w in sol.wrenches.items():
-            if name.startswith(f"{side}_"):
-                o = np.nan_to_num(sol.origins[name])
-                force += w[:, :3]
-                moment += w[:, 3:] + np.cross(o, w[:, :3])
-        loaded = force[:, 2] > dyn.force_tol
-        fz = np.where(loaded, force[:, 2], 1.0)
-        cx = np.where(loaded, (h * force[:, 0] - moment[:, 1]) / fz, np.nan)
-        cy = np.where(loaded, (moment[:, 0] + h * force[:, 1]) / fz, np.nan)
-        mz = np.where(loaded, moment[:, 2] - (cx * force[:, 1] - cy * force[:, 0]), 0.0)
-        foot_w[side] = np.column_stack((force, cx, cy, mz))
+    for side in model.feet:
+        names = [p.name for p in model.patches() if p.name.startswith(f"{side}_")]
+        origins = [np.nan_to_num(sol.origins[name]) for name in names]
+        force, moment = resultant(origins, [sol.wrenches[name] for name in names], n)
+        cop = zmp_of(force, moment, model.ground_height, model.force_tol)
+        loaded = np.isfinite(cop[:, 0])
+        free = moment[:, 2] - (cop[:, 0] * force[:, 1] - cop[:, 1] * force[:, 0])
+        foot_w[side] = np.column_stack((force, cop, np.where(loaded, free, 0.0)))
     return MultibodySolution(
         sol.tau,
         sol.tau_passive,

@@ -4,18 +4,23 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from toeid.dynamics.energy import PHASES, phase_masks, sample_weights
-from toeid.dynamics.inverse import ContactDynamics
+from toeid.dynamics.model import ContactModel
 from toeid.dynamics.multibody import MultibodySolution, solve_trajectory
 from toeid.dynamics.robot_contacts import robot_dynamics
 from toeid.dynamics.trajectory import Trajectory
 from toeid.dynamics.transmission import map_transmission, transmission_torques
-from toeid.params.transmission import TransmissionFile
+from toeid.params.transmission import JointTransmission, TransmissionFile
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from toeid.robot import Robot
 
 __all__ = ["MultibodySolution", "Prediction", "predict", "solve_trajectory"]
 
@@ -208,7 +213,7 @@ class Prediction:
             "source": self.source,
         }
 
-    def to_frame(self) -> Any:
+    def to_frame(self) -> pd.DataFrame:
         """Time series: torques by part, power, contact wrenches, ZMP two ways, flags."""
         import pandas as pd
 
@@ -299,15 +304,15 @@ def _peak(values: F64) -> float:
 
 
 def predict(
-    robot: Any,
+    robot: Robot,
     traj: Trajectory,
     *,
     transmission: TransmissionFile | None = None,
     transmission_path: str = "transmission.yaml",
     ds_split: str = "pinv",
     friction: float = 0.6,
-    dynamics: ContactDynamics | None = None,
-    transmission_map: dict[str, Any] | None = None,
+    dynamics: ContactModel | None = None,
+    transmission_map: dict[str, JointTransmission | None] | None = None,
 ) -> Prediction:
     """Predict joint torques, powers and energy of a motion (paper §5–6).
 

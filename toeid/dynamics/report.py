@@ -22,8 +22,8 @@ from typing import Any
 
 from toeid.dynamics.balance import EnergyBalance, energy_balance
 from toeid.dynamics.compare import Comparison, compare_predictions, same_lift_heel_off
-from toeid.dynamics.inverse import DS_SPLITS
 from toeid.dynamics.measured import MeasuredComparison, compare_measured
+from toeid.dynamics.model import DS_SPLITS
 from toeid.dynamics.prediction import Prediction, predict
 from toeid.dynamics.sweep import SweepResult, sweep_toe
 from toeid.dynamics.trajectory import Trajectory, read_joint_trajectory, trajectory_frame

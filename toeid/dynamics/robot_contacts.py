@@ -2,15 +2,19 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
 
 from toeid.dynamics.contacts import ContactPatch, FootContacts
-from toeid.dynamics.inverse import ContactDynamics, PassiveJoint
+from toeid.dynamics.model import ContactModel
+from toeid.robot.params import ToeSpring
+
+if TYPE_CHECKING:
+    from toeid.robot import Robot
 
 __all__ = ["foot_contacts", "robot_dynamics"]
 
 
-def foot_contacts(robot: Any) -> dict[str, FootContacts]:
+def foot_contacts(robot: Robot) -> dict[str, FootContacts]:
     """Contact models of both feet from the robot's foot geometry and frames.
 
     With passive toes (Table II): ``sole`` = sole 6-D wrench + toe link normal force,
@@ -78,7 +82,7 @@ def foot_contacts(robot: Any) -> dict[str, FootContacts]:
     return out
 
 
-def robot_dynamics(robot: Any, *, ds_split: str = "pinv", friction: float = 0.6) -> ContactDynamics:
+def robot_dynamics(robot: Robot, *, ds_split: str = "pinv", friction: float = 0.6) -> ContactModel:
     """Prepare Eq. 11 for a robot: actuated legs, passive toes from its K, C, q0.
 
     Args:
@@ -89,11 +93,11 @@ def robot_dynamics(robot: Any, *, ds_split: str = "pinv", friction: float = 0.6)
     Returns:
         The prepared model.
     """
-    passive = [
-        PassiveJoint(name, robot.toe_stiffness, robot.toe_damping, robot.toe_rest_angle)
+    passive = {
+        name: ToeSpring(robot.toe_stiffness, robot.toe_damping, robot.toe_rest_angle)
         for name in robot.toe_joints
-    ]
-    return ContactDynamics(
+    }
+    return ContactModel.build(
         robot.model,
         actuated=robot.actuated_joints,
         passive=passive,
