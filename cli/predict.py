@@ -49,6 +49,15 @@ def predict(
             "paper).",
         ),
     ] = None,
+    rigid_pivot: Annotated[
+        str | None,
+        typer.Option(
+            "--rigid-pivot",
+            help="Where the --compare-rigid foot rotates in heel-off (its sole's front edge): "
+            "tip (the toed foot's tip, default), toe-axis (the toe joint axis) or a distance "
+            "ahead of the ankle in metres.",
+        ),
+    ] = None,
     sweep_stiffness: Annotated[
         str | None,
         typer.Option(
@@ -82,36 +91,63 @@ def predict(
     workers: Annotated[
         int | None, typer.Option("--workers", help="Processes for the sweep (default: all cores).")
     ] = None,
+    max_points: Annotated[
+        int,
+        typer.Option("--max-points", help="Largest K–C sweep grid run without --force."),
+    ] = 100_000,
+    force: Annotated[
+        bool, typer.Option("--force", help="Run a sweep grid larger than --max-points.")
+    ] = False,
     plots: Annotated[bool, typer.Option("--plots/--no-plots", help="Write PNG plots.")] = True,
 ) -> None:
     """Predict joint torques, powers and energy with passive toes (paper §5–6)."""
-    from toeid.dynamics.report import (
-        PredictOptions,
-        parse_range,
-        run_prediction,
-        write_prediction,
-    )
+    from toeid.dynamics import PredictOptions, parse_range, run_prediction, write_prediction
+    from toeid.errors import ParameterError
+    from toeid.io import check_output_paths
     from toeid.params import read_toe_file, read_transmission_file
 
-    options = PredictOptions(
-        ds_split=ds_split,
-        friction=friction,
-        compare_rigid=compare_rigid,
-        sweep_stiffness=parse_range(sweep_stiffness, name="--sweep-stiffness")
-        if sweep_stiffness
-        else (),
-        sweep_damping=parse_range(sweep_damping, name="--sweep-damping") if sweep_damping else (),
-        dt=dt,
-        smooth=smooth,
-        workers=workers,
-        plots=plots,
-        rigid_feet=rigid_feet,
-        rigid_heel_off=_heel_off(rigid_heel_off),
-    )
+    inputs = {
+        "--toe": toe,
+        "--transmission": transmission,
+        "--robot": robot,
+        "--gait": gait,
+        "--trajectory": trajectory,
+        "--measured": measured,
+    }
+    check_output_paths({"-o": output}, list(inputs.values()))
+    _refuse_inputs_inside(output, inputs)
+    limit = None if force else max_points
+    try:
+        options = PredictOptions(
+            ds_split=ds_split,
+            friction=friction,
+            compare_rigid=compare_rigid,
+            sweep_stiffness=()
+            if sweep_stiffness is None
+            else parse_range(sweep_stiffness, name="sweep_stiffness", max_count=limit),
+            sweep_damping=()
+            if sweep_damping is None
+            else parse_range(sweep_damping, name="sweep_damping", max_count=limit),
+            dt=dt,
+            smooth=smooth,
+            workers=workers,
+            plots=plots,
+            rigid_feet=rigid_feet,
+            rigid_heel_off=_number_or_name(rigid_heel_off),
+            rigid_pivot=_number_or_name(rigid_pivot),
+            max_points=max_points,
+            force=force,
+            trajectory_given=trajectory is not None,
+        )
+    except ParameterError as err:
+        raise ParameterError(_with_flags(str(err)), key=err.key) from None
+    toe_file = read_toe_file(toe)
+    if rigid_feet:
+        typer.echo("warning: --rigid-feet: the toe file's K and C are not used", err=True)
     report = run_prediction(
         robot_file=robot,
         gait_file=gait,
-        toe=read_toe_file(toe),
+        toe=None if rigid_feet else toe_file,
         toe_path=toe,
         transmission=read_transmission_file(transmission),
         transmission_path=transmission,
@@ -124,11 +160,52 @@ def predict(
     typer.echo(f"\nwrote {', '.join(p.name for p in written)} to {output}")
 
 
-def _heel_off(text: str | None) -> float | str | None:
-    """``--rigid-heel-off``: None, ``same-lift`` or an angle [deg]."""
-    if text is None or text.strip() == "same-lift":
-        return None if text is None else "same-lift"
+#: Option field names in library messages → the flags that set them.
+_FLAGS = {
+    "ds_split": "--ds-split",
+    "friction": "--friction",
+    "compare_rigid": "--compare-rigid",
+    "rigid_feet": "--rigid-feet",
+    "rigid_heel_off": "--rigid-heel-off",
+    "rigid_pivot": "--rigid-pivot",
+    "sweep_stiffness": "--sweep-stiffness",
+    "sweep_damping": "--sweep-damping",
+    "max_points": "--max-points",
+    "force": "--force",
+    "smooth": "--smooth",
+    "workers": "--workers",
+    "dt": "--dt",
+    "a trajectory file": "--trajectory",
+}
+
+
+def _with_flags(message: str) -> str:
+    """A library option message with each option's field name replaced by its flag."""
+    import re
+
+    for name in sorted(_FLAGS, key=len, reverse=True):
+        message = re.sub(rf"(?<![\w-]){re.escape(name)}(?![\w-])", _FLAGS[name], message)
+    return message
+
+
+def _refuse_inputs_inside(output: Path, inputs: dict[str, Path | None]) -> None:
+    """An input inside the output folder would be replaced (or left stale) by the run."""
+    from toeid.errors import ParameterError
+
+    folder = output.resolve()
+    for flag, path in inputs.items():
+        if path is not None and folder in path.resolve().parents:
+            raise ParameterError(
+                f"{flag} {path} is inside the output folder -o {output}, which the run "
+                "replaces; write to another folder"
+            )
+
+
+def _number_or_name(text: str | None) -> float | str | None:
+    """An option that takes a number or a name: the number, else the stripped name."""
+    if text is None:
+        return None
     try:
         return float(text)
     except ValueError:
-        return text  # PredictOptions names the value and the accepted forms
+        return text.strip()  # PredictOptions names the value and the accepted forms

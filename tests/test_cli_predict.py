@@ -299,7 +299,7 @@ def test_rigid_heel_off_option_sets_the_rigid_walk_and_is_checked(files):
     summary = yaml.safe_load((out / "summary.yaml").read_text(encoding="utf-8"))
     angles = summary["comparison"]["heel_off_deg"]
     assert angles["toes"] == 10.0 and angles["rigid"] == pytest.approx(4.81, abs=0.01)
-    assert "vs 4.81° about the sole tip" in res.output
+    assert "vs 4.81° about the rigid sole's edge" in res.output
     for extra, message in (
         (["--rigid-heel-off", "6"], "--rigid-heel-off needs --compare-rigid"),
         (["--compare-rigid", "--rigid-heel-off", "flat"], "give an angle in degrees or same-lift"),

@@ -6,19 +6,17 @@ from toeid.dynamics.contacts import CONTACT_LABELS, ContactPatch, FootContacts, 
 from toeid.dynamics.measured import MeasuredComparison, compare_measured
 from toeid.dynamics.model import DS_SPLITS, ContactModel
 from toeid.dynamics.multibody import MultibodySolution, solve_trajectory
+from toeid.dynamics.options import PredictOptions, parse_range
 from toeid.dynamics.prediction import Prediction, predict
-from toeid.dynamics.report import (
-    PREDICTION_SCHEMA,
-    PredictionReport,
-    PredictOptions,
-    run_prediction,
-    write_prediction,
-)
+from toeid.dynamics.report import PREDICTION_SCHEMA, PredictionReport
+from toeid.dynamics.rigid import with_heel_off_pivot
 from toeid.dynamics.robot_contacts import foot_contacts, robot_dynamics
+from toeid.dynamics.run import run_prediction
 from toeid.dynamics.solver import SampleSolution, Solution, solve, solve_sample
 from toeid.dynamics.sweep import SweepPoint, SweepResult, sweep_toe
 from toeid.dynamics.trajectory import Trajectory, read_joint_trajectory, trajectory_frame
 from toeid.dynamics.transmission import map_transmission, transmission_torques
+from toeid.dynamics.writer import write_prediction
 
 __all__ = [
     "CONTACT_LABELS",
@@ -46,6 +44,7 @@ __all__ = [
     "energy_balance",
     "foot_contacts",
     "map_transmission",
+    "parse_range",
     "predict",
     "read_joint_trajectory",
     "robot_dynamics",
@@ -56,6 +55,7 @@ __all__ = [
     "sweep_toe",
     "trajectory_frame",
     "transmission_torques",
+    "with_heel_off_pivot",
     "wrench_basis",
     "write_prediction",
 ]

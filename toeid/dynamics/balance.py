@@ -17,13 +17,17 @@ that instant. What is left (``residual``) is integration error, O(dt²).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
 
+from toeid.dynamics.energy import sample_weights
 from toeid.dynamics.prediction import Prediction
 from toeid.dynamics.trajectory import Trajectory
+
+if TYPE_CHECKING:
+    from toeid.robot import Robot
 
 __all__ = ["EnergyBalance", "Impact", "energy_balance"]
 
@@ -59,6 +63,8 @@ class EnergyBalance:
         damper: Energy dissipated by the toe dampers.
         impact: Kinetic energy lost in toe touch-downs.
         impacts: The touch-downs found.
+        effort: ∫Σ|τ·q̇| dt of the actuated joints over the motion [J] (the scale of the
+            quadrature error).
     """
 
     t: F64
@@ -69,6 +75,21 @@ class EnergyBalance:
     damper: F64
     impact: F64
     impacts: tuple[Impact, ...]
+    effort: float = 0.0
+
+    #: Residual tolerance per unit effort and squared step [1/s²] (trapezoid rule, O(dt²)).
+    TOLERANCE_PER_DT2: ClassVar[float] = 10.0
+
+    @property
+    def tolerance(self) -> float:
+        """Largest residual [J] the trapezoid rule explains: 10/s²·dt²·effort (largest dt)."""
+        dt = float(np.diff(self.t).max()) if len(self.t) > 1 else 0.0
+        return self.TOLERANCE_PER_DT2 * dt * dt * max(self.effort, 1.0)
+
+    @property
+    def closes(self) -> bool:
+        """True when the largest residual is within :attr:`tolerance`."""
+        return float(np.abs(self.residual).max()) <= self.tolerance
 
     @property
     def residual(self) -> F64:
@@ -87,6 +108,7 @@ class EnergyBalance:
             "damper": float(self.damper[-1]),
             "impact": float(self.impact[-1]),
             "residual_max": float(np.abs(self.residual).max()),
+            "residual_tolerance": self.tolerance,
             "impacts": len(self.impacts),
         }
 
@@ -122,7 +144,7 @@ def _first_root(h: float, hd: float, hdd: float, span: float) -> float:
     return min([r for r in real if r <= span], default=span)
 
 
-def energy_balance(robot: Any, traj: Trajectory, pred: Prediction) -> EnergyBalance:
+def energy_balance(robot: Robot, traj: Trajectory, pred: Prediction) -> EnergyBalance:
     """Energy bookkeeping of a multibody prediction.
 
     Args:
@@ -213,4 +235,5 @@ def energy_balance(robot: Any, traj: Trajectory, pred: Prediction) -> EnergyBala
         damper,
         loss_cum,
         tuple(impacts),
+        effort=float(sample_weights(t) @ np.abs(pred.tau_multibody * v[:, act]).sum(axis=1)),
     )

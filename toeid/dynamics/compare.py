@@ -8,11 +8,16 @@ the larger peak of the two.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from toeid.dynamics.energy import PHASES
 from toeid.dynamics.prediction import Prediction
+from toeid.dynamics.rigid import ankle_lift
+
+if TYPE_CHECKING:
+    from toeid.robot import FootGeometry
 
 __all__ = ["PAPER_CHANGES", "Comparison", "compare_predictions", "same_lift_heel_off"]
 
@@ -24,7 +29,7 @@ PAPER_CHANGES: dict[str, dict[str, float]] = {
 #: The paper's reported energy changes by phase [%] (§6.4: SS swing −10.8 %, DS −4.9 %).
 PAPER_PHASE_CHANGES: dict[str, float] = {"SS_swing": -10.8, "DS": -4.9}
 
-_MEASURES = ("peak_torque", "peak_power", "energy")
+_MEASURES = ("peak_torque", "peak_power", "energy", "energy_multibody")
 
 
 def _pct(new: float, old: float) -> float | None:
@@ -43,6 +48,9 @@ class Comparison:
             whole-robot energy ∫|P| dt [J].
         totals: Whole-robot energy measures → {``toes``, ``rigid``, ``change_pct``}.
         heel_off_deg: Heel-off angle Q_fb of the toed and of the rigid-foot walk [deg].
+        pivot_m: Heel-off pivot ahead of the ankle, toed (toe axis) and rigid foot [m]:
+            the centre-of-pressure lever of the trailing foot in heel-off.
+        ankle_lift_m: Ankle rise at the end of heel-off, toed and rigid foot [m].
     """
 
     joints: dict[str, dict[str, dict[str, float | None]]]
@@ -50,6 +58,21 @@ class Comparison:
     phases: dict[str, dict[str, float | None]]
     totals: dict[str, dict[str, float | None]]
     heel_off_deg: tuple[float, float] | None = None
+    pivot_m: tuple[float, float] | None = None
+    ankle_lift_m: tuple[float, float] | None = None
+
+    def difference(self) -> str:
+        """One line: what differs between the two walks (CoP lever, ankle lift)."""
+        if self.pivot_m is None or self.ankle_lift_m is None:
+            return ""
+        (pt, pr), (lt, lr) = self.pivot_m, self.ankle_lift_m
+        return (
+            f"what differs: in heel-off the trailing foot's CoP sits on its pivot, "
+            f"{pt * 1e3:.0f} mm (toe axis) vs {pr * 1e3:.0f} mm (rigid sole edge) ahead of "
+            f"the ankle ({(pr - pt) * 1e3:+.0f} mm lever); the ankle lifts {lt * 1e3:.1f} vs "
+            f"{lr * 1e3:.1f} mm ({(lr - lt) * 1e3:+.1f} mm) — set with --rigid-pivot and "
+            "--rigid-heel-off"
+        )
 
     def to_dict(self) -> dict[str, Any]:
         """Plain content for ``summary.yaml``."""
@@ -59,9 +82,9 @@ class Comparison:
             "phases": self.phases,
             "totals": self.totals,
             "paper_note": "paper figures are SURENA III's (§6.4), shown for reference only",
-            "heel_off_deg": None
-            if self.heel_off_deg is None
-            else {"toes": self.heel_off_deg[0], "rigid": self.heel_off_deg[1]},
+            "heel_off_deg": _pair(self.heel_off_deg),
+            "heel_off_pivot_m": _pair(self.pivot_m),
+            "ankle_lift_m": _pair(self.ankle_lift_m),
         }
 
     def summary(self) -> str:
@@ -77,7 +100,7 @@ class Comparison:
                 if self.heel_off_deg is None
                 else [
                     f"heel-off {self.heel_off_deg[0]:g}° about the toe axis vs "
-                    f"{self.heel_off_deg[1]:.3g}° about the sole tip"
+                    f"{self.heel_off_deg[1]:.3g}° about the rigid sole's edge"
                     + (
                         " (the paper's comparison: same angle)"
                         if self.heel_off_deg[0] == self.heel_off_deg[1]
@@ -86,31 +109,45 @@ class Comparison:
                 ]
             ),
             f"{'joint (both legs)':<18}{'peak τ':>8}{'peak P':>8}{'paper':>7}"
-            f"{'energy':>8}{'paper':>7}{'E toes [J]':>12}{'E rigid [J]':>12}",
+            f"{'energy':>8}{'mb only':>8}{'paper':>7}{'E toes [J]':>12}{'E rigid [J]':>12}",
         ]
         for group, row in self.groups.items():
             lines.append(
                 f"{group:<18}{fmt(row['peak_torque']['change_pct']):>8}"
                 f"{fmt(row['peak_power']['change_pct']):>8}"
                 f"{fmt(row['peak_power']['paper_pct']):>7}"
-                f"{fmt(row['energy']['change_pct']):>8}{fmt(row['energy']['paper_pct']):>7}"
+                f"{fmt(row['energy']['change_pct']):>8}"
+                f"{fmt(row['energy_multibody']['change_pct']):>8}"
+                f"{fmt(row['energy']['paper_pct']):>7}"
                 f"{row['energy']['toes'] or 0.0:>12.2f}{row['energy']['rigid'] or 0.0:>12.2f}"
             )
         for phase, prow in self.phases.items():
             lines.append(
-                f"phase {phase:<12}{'':>16}{'':>7}{fmt(prow['change_pct']):>8}"
+                f"phase {phase:<12}{'':>16}{'':>7}{fmt(prow['change_pct']):>8}{'':>8}"
                 f"{fmt(prow['paper_pct']):>7}{prow['toes'] or 0.0:>12.2f}"
                 f"{prow['rigid'] or 0.0:>12.2f}"
             )
-        tot = self.totals["energy"]
+        tot, mb = self.totals["energy"], self.totals["energy_multibody"]
         lines.append(
-            f"{'total':<18}{'':>16}{'':>7}{fmt(tot['change_pct']):>8}{'':>7}"
+            f"{'total':<18}{'':>16}{'':>7}{fmt(tot['change_pct']):>8}"
+            f"{fmt(mb['change_pct']):>8}{'':>7}"
             f"{tot['toes'] or 0.0:>12.2f}{tot['rigid'] or 0.0:>12.2f}"
         )
+        lines.append(
+            "energy = ∫|P| dt with the transmission (Eq. 12); mb only = the multibody part "
+            "∫|τ_multibody·θ̇| dt alone"
+        )
+        diff = self.difference()
+        if diff:
+            lines.append(diff)
         return "\n".join(lines)
 
 
-def same_lift_heel_off(foot: Any, heel_off: float) -> float:
+def _pair(values: tuple[float, float] | None) -> dict[str, float] | None:
+    return None if values is None else {"toes": values[0], "rigid": values[1]}
+
+
+def same_lift_heel_off(foot: FootGeometry, heel_off: float, *, pivot: float | None = None) -> float:
     """Rigid-foot heel-off angle that lifts the ankle as much as a toed foot's [rad].
 
     A toed foot pivots on its toe axis (L_af ahead of the ankle), a rigid one on its sole
@@ -119,16 +156,16 @@ def same_lift_heel_off(foot: Any, heel_off: float) -> float:
     which lift the rigid foot's ankle higher.
 
     Args:
-        foot: :class:`toeid.robot.FootGeometry` (``ankle_height``, ``ankle_to_toe_joint``,
+        foot: The toed foot's geometry (``ankle_height``, ``ankle_to_toe_joint``,
             ``ankle_to_tip``) [m].
         heel_off: The toed foot's heel-off angle Q_fb [rad].
+        pivot: The rigid foot's pivot ahead of the ankle [m]; ``None``: ``ankle_to_tip``.
 
     Returns:
         The rigid foot's angle [rad] (≤ ``heel_off``).
     """
-    import math
-
-    h, l_toe, l_tip = foot.ankle_height, foot.ankle_to_toe_joint, foot.ankle_to_tip
+    h, l_toe = foot.ankle_height, foot.ankle_to_toe_joint
+    l_tip = foot.ankle_to_tip if pivot is None else pivot
     target = h * math.cos(heel_off) + l_toe * math.sin(heel_off)
     # h·cos q + l·sin q = R·cos(q − φ), R = √(h² + l²), φ = atan2(l, h): rising for q < φ
     r, phi = math.hypot(h, l_tip), math.atan2(l_tip, h)
@@ -140,6 +177,8 @@ def compare_predictions(
     rigid: Prediction,
     *,
     heel_off_deg: tuple[float, float] | None = None,
+    foot: FootGeometry | None = None,
+    pivot_m: float | None = None,
 ) -> Comparison:
     """Compare a passive-toe prediction with a rigid-foot one.
 
@@ -147,6 +186,10 @@ def compare_predictions(
         toes: Prediction with passive toes.
         rigid: Prediction with rigid feet, same gait parameters.
         heel_off_deg: Heel-off angles of the two walks [deg], for the summary.
+        foot: The toed foot's geometry; with ``heel_off_deg``, the summary says how the
+            heel-off levers and ankle lifts differ.
+        pivot_m: The rigid foot's heel-off pivot ahead of the ankle [m] (``None``: the
+            toed foot's tip).
 
     Returns:
         The comparison.
@@ -166,7 +209,7 @@ def compare_predictions(
         members = [j for j in joints if j.split("_", 1)[1] == g]
         row: dict[str, dict[str, float | None]] = {}
         for m in _MEASURES:
-            if m == "energy":
+            if m.startswith("energy"):
                 va = sum(a[j][m] for j in members)
                 vb = sum(b[j][m] for j in members)
             else:
@@ -191,9 +234,23 @@ def compare_predictions(
     }
     totals = {
         k: {"toes": ta[k], "rigid": tb[k], "change_pct": _pct(ta[k], tb[k])}
-        for k in ("energy", "positive_work", "net_work", "bus_energy_regenerative")
+        for k in (
+            "energy",
+            "energy_multibody",
+            "positive_work",
+            "net_work",
+            "bus_energy_regenerative",
+        )
     }
-    return Comparison(joints, groups, phases, totals, heel_off_deg)
+    pivots = lifts = None
+    if foot is not None and heel_off_deg is not None:
+        rigid_pivot = foot.ankle_to_tip if pivot_m is None else pivot_m
+        pivots = (float(foot.ankle_to_toe_joint), float(rigid_pivot))
+        lifts = (
+            ankle_lift(foot, pivots[0], math.radians(heel_off_deg[0])),
+            ankle_lift(foot, pivots[1], math.radians(heel_off_deg[1])),
+        )
+    return Comparison(joints, groups, phases, totals, heel_off_deg, pivots, lifts)
 
 
 def _order(pred: Prediction, generic: str) -> int:

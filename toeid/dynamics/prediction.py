@@ -128,13 +128,14 @@ class Prediction:
         }
 
     def totals(self) -> dict[str, float]:
-        """Whole-robot energy [J]: ∫|P|, positive work, net, shared-bus energy; per phase."""
+        """Whole-robot energy [J]: ∫|P| (and its multibody part), positive, net, bus; by phase."""
         w = sample_weights(self.t)
         power = self.power
         total = power.sum(axis=1)
         phases = self.phase_energy()
         out = {
             "energy": float(w @ np.abs(power).sum(axis=1)),
+            "energy_multibody": float(w @ np.abs(self.tau_multibody * self.qd).sum(axis=1)),
             "positive_work": float(w @ np.maximum(power, 0.0).sum(axis=1)),
             "net_work": float(w @ total),
             "bus_energy_regenerative": float(w @ np.maximum(total, 0.0)),

@@ -1,0 +1,189 @@
+"""Options of a prediction run, validated before any work, and the sweep value grammar.
+
+Messages name the option by its field name (``ds_split``) and carry it as the error's
+``key``; the command line maps keys to its flags.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from toeid.dynamics.model import DS_SPLITS
+from toeid.errors import ParameterError
+
+__all__ = ["MAX_SWEEP_POINTS", "PIVOTS", "PredictOptions", "parse_range"]
+
+#: Sweep grids above this many (K, C) points need ``force=True``.
+MAX_SWEEP_POINTS = 100_000
+#: Named heel-off pivots of the rigid-foot walk (or a distance ahead of the ankle [m]).
+PIVOTS = ("tip", "toe-axis")
+#: Savitzky–Golay windows above this are not smoothing a gait log any more [s].
+MAX_SMOOTH_S = 2.0
+
+
+@dataclass(frozen=True)
+class PredictOptions:
+    """Options of a prediction run.
+
+    Attributes:
+        ds_split: ``pinv`` (paper), ``zmp`` or ``qp``.
+        friction: Friction coefficient μ.
+        compare_rigid: Also predict the same gait with rigid feet.
+        sweep_stiffness: K values [N·m/rad] of a sweep (with ``sweep_damping``).
+        sweep_damping: C values [N·m·s/rad] of a sweep.
+        dt: Sampling step of the planner [s] (``None``: the gait file's).
+        smooth: Savitzky–Golay window for a given trajectory [s].
+        workers: Processes for the sweep (``None``: all cores).
+        plots: Write the PNG plots.
+        rigid_feet: Predict with the toes locked into the feet (``toe.yaml`` unused).
+        rigid_heel_off: Heel-off angle of the rigid-foot walk of ``compare_rigid``:
+            ``None`` the gait file's (the paper's comparison), a number [deg], or
+            ``"same-lift"`` (the angle that lifts the ankle as much as the toed foot's
+            heel-off, see :func:`toeid.dynamics.compare.same_lift_heel_off`).
+        rigid_pivot: Where the rigid foot rotates in heel-off (its sole's front edge):
+            ``"tip"`` (the toed foot's tip, the default), ``"toe-axis"`` (the toe joint
+            axis: a foot as long as the toed foot's sole) or a distance ahead of the
+            ankle [m].
+        max_points: Largest sweep grid run without ``force``.
+        force: Run a sweep grid larger than ``max_points``.
+        trajectory_given: The motion is read from a file (no planner): options that
+            re-plan the walk do not apply, ``smooth`` does.
+    """
+
+    ds_split: str = "pinv"
+    friction: float = 0.6
+    compare_rigid: bool = False
+    sweep_stiffness: tuple[float, ...] = ()
+    sweep_damping: tuple[float, ...] = ()
+    dt: float | None = None
+    smooth: float | None = None
+    workers: int | None = None
+    plots: bool = True
+    rigid_feet: bool = False
+    rigid_heel_off: float | str | None = None
+    rigid_pivot: float | str | None = None
+    max_points: int = MAX_SWEEP_POINTS
+    force: bool = False
+    trajectory_given: bool = False
+
+    @property
+    def sweeping(self) -> bool:
+        """True when a K–C sweep is asked for."""
+        return bool(self.sweep_stiffness or self.sweep_damping)
+
+    def __post_init__(self) -> None:
+        if self.ds_split not in DS_SPLITS:
+            _fail("ds_split", f"{self.ds_split!r} is not one of {', '.join(DS_SPLITS)}")
+        if not (math.isfinite(self.friction) and self.friction > 0):
+            _fail("friction", f"must be a finite number > 0, got {self.friction}")
+        if self.rigid_feet and (self.compare_rigid or self.sweeping):
+            _fail("rigid_feet", "cannot be combined with compare_rigid or a toe sweep")
+        if self.trajectory_given and (self.compare_rigid or self.sweeping):
+            raise ParameterError(
+                "compare_rigid and the sweeps re-plan the walk; they cannot analyse a "
+                "trajectory file (drop one of them)",
+                key="trajectory",
+            )
+        if self.smooth is not None:
+            if not self.trajectory_given:
+                _fail("smooth", "applies to a trajectory file; the planned walk needs none")
+            if not (math.isfinite(self.smooth) and 0 < self.smooth <= MAX_SMOOTH_S):
+                _fail("smooth", f"must lie in (0, {MAX_SMOOTH_S:g}] s, got {self.smooth}")
+        if self.dt is not None and not (math.isfinite(self.dt) and self.dt > 0):
+            _fail("dt", f"must be a finite number > 0, got {self.dt}")
+        if self.workers is not None and self.workers < 1:
+            _fail("workers", f"must be >= 1 (or left out for all cores), got {self.workers}")
+        self._check_rigid()
+        self._check_sweep()
+
+    def _check_rigid(self) -> None:
+        for key in ("rigid_heel_off", "rigid_pivot"):
+            if getattr(self, key) is not None and not self.compare_rigid:
+                _fail(key, "needs compare_rigid")
+        heel = self.rigid_heel_off
+        if isinstance(heel, str) and heel != "same-lift":
+            _fail("rigid_heel_off", f"{heel!r}: give an angle in degrees or same-lift")
+        if heel is not None and not isinstance(heel, str) and not 0 <= heel < 60:
+            _fail("rigid_heel_off", f"must lie in [0, 60) deg, got {heel}")
+        pivot = self.rigid_pivot
+        if isinstance(pivot, str) and pivot not in PIVOTS:
+            _fail(
+                "rigid_pivot",
+                f"{pivot!r}: give {' or '.join(PIVOTS)} or a distance ahead of the ankle in m",
+            )
+        if pivot is not None and not isinstance(pivot, str) and not 0.01 <= pivot <= 0.5:
+            _fail("rigid_pivot", f"must lie in [0.01, 0.5] m ahead of the ankle, got {pivot}")
+
+    def _check_sweep(self) -> None:
+        for key in ("sweep_stiffness", "sweep_damping"):
+            bad = [v for v in getattr(self, key) if not math.isfinite(v)]
+            if bad:
+                _fail(key, f"values must be finite numbers, got {bad[0]}")
+        points = max(len(set(self.sweep_stiffness)), 1) * max(len(set(self.sweep_damping)), 1)
+        if self.sweeping and points > self.max_points and not self.force:
+            _fail(
+                "max_points",
+                f"{self.max_points:,}: a sweep grid of {points:,} (K, C) points is over "
+                "this limit; use fewer values, raise max_points or add force",
+            )
+
+
+def _fail(key: str, message: str) -> None:
+    raise ParameterError(f"{key} {message}", key=key)
+
+
+def parse_range(
+    text: str, *, name: str, max_count: int | None = MAX_SWEEP_POINTS
+) -> tuple[float, ...]:
+    """Parse ``a,b,c`` or ``start:stop:n`` (n values, log-spaced when written ``log:``).
+
+    Args:
+        text: The option value, e.g. ``0.7,7,70`` or ``0.5:50:5`` or ``log:0.5:50:5``.
+        name: Option name for messages.
+        max_count: Largest n accepted (checked before the values are made); ``None``
+            for no limit.
+
+    Returns:
+        The values (finite).
+
+    Raises:
+        ParameterError: Unparsable or empty text, or a value that is not finite.
+    """
+    import numpy as np
+
+    spec = text.strip()
+    try:
+        if ":" in spec:
+            parts = spec.split(":")
+            log = parts[0] == "log"
+            if log:
+                parts = parts[1:]
+            start, stop, count = float(parts[0]), float(parts[1]), int(parts[2])
+            if len(parts) != 3 or count < 1:
+                raise ValueError(spec)
+            if max_count is not None and count > max_count:
+                raise ParameterError(
+                    f"{name} {text!r}: {count:,} values are over the limit of {max_count:,}",
+                    key=name,
+                )
+            if log:
+                if start <= 0 or stop <= 0:
+                    raise ValueError(spec)
+                values: Sequence[float] = np.geomspace(start, stop, count).tolist()
+            else:
+                values = np.linspace(start, stop, count).tolist()
+        else:
+            values = [float(v) for v in spec.split(",") if v.strip()]
+    except (ValueError, IndexError, OverflowError):
+        raise ParameterError(
+            f"{name} {text!r}: give values as a,b,c or start:stop:n or log:start:stop:n",
+            key=name,
+        ) from None
+    if not values:
+        raise ParameterError(f"{name} {text!r}: no value", key=name)
+    bad = [v for v in values if not math.isfinite(v)]
+    if bad:
+        raise ParameterError(f"{name} {text!r}: {bad[0]} is not a finite number", key=name)
+    return tuple(float(v) for v in values)

@@ -1,0 +1,284 @@
+"""``toeid predict`` in one call: plan (or read) the motion, predict, compare, sweep.
+
+:func:`run_prediction` takes the parsed ``toe.yaml`` and ``transmission.yaml`` and returns
+a :class:`~toeid.dynamics.report.PredictionReport`. With a rigid-foot comparison the
+rigid walk is planned and predicted in a child process, beside the toed one.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+import os
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from toeid.dynamics.background import Background
+from toeid.dynamics.balance import EnergyBalance, energy_balance
+from toeid.dynamics.compare import compare_predictions, same_lift_heel_off
+from toeid.dynamics.measured import compare_measured
+from toeid.dynamics.options import PredictOptions
+from toeid.dynamics.prediction import Prediction, predict
+from toeid.dynamics.report import PredictionReport
+from toeid.dynamics.rigid import pivot_distance, with_heel_off_pivot
+from toeid.dynamics.sweep import sweep_toe
+from toeid.dynamics.trajectory import Trajectory, read_joint_trajectory
+from toeid.errors import ParameterError
+from toeid.params.toe import ToeFile
+from toeid.params.transmission import JointTransmission, TransmissionFile
+
+if TYPE_CHECKING:
+    from toeid.gait import GaitParams
+    from toeid.robot import Robot
+
+__all__ = ["run_prediction"]
+
+logger = logging.getLogger(__name__)
+
+Mapping = dict[str, JointTransmission | None]
+PathLike = str | os.PathLike[str]
+
+
+def run_prediction(
+    *,
+    robot_file: PathLike | None = None,
+    gait_file: PathLike | None = None,
+    toe: ToeFile | None = None,
+    toe_path: PathLike | None = None,
+    transmission: TransmissionFile | None = None,
+    transmission_path: PathLike | None = None,
+    trajectory_csv: PathLike | None = None,
+    measured_csv: PathLike | None = None,
+    options: PredictOptions | None = None,
+) -> PredictionReport:
+    """Predict torque, power and energy of a gait with passive toes (paper §5–6).
+
+    Args:
+        robot_file: Robot file (``None``: the shipped SURENA-III-class robot).
+        gait_file: Gait file (``None``: the paper's experiment gait).
+        toe: Parsed ``toe.yaml``: its K and C replace the robot file's.
+        toe_path: Its path (provenance).
+        transmission: Parsed ``transmission.yaml``; ``None`` for multibody torques only.
+        transmission_path: Its path (messages, provenance).
+        trajectory_csv: Joint-angle file to analyse instead of planning.
+        measured_csv: Current/torque log to compare the predicted energy with.
+        options: Run options.
+
+    Returns:
+        The report.
+
+    Raises:
+        ParameterError: Bad files or options; combinations that need the planner.
+        KinematicsError: A gait the robot cannot walk.
+        DataError: Bad trajectory or measurement files, or contacts that leave the robot
+            unsupported.
+    """
+    from toeid.dynamics.transmission import map_transmission
+    from toeid.gait import read_gait_file
+    from toeid.robot import load_robot
+
+    opts = options or PredictOptions()
+    if trajectory_csv is not None and not opts.trajectory_given:
+        opts = dataclasses.replace(opts, trajectory_given=True)
+    tpath = str(transmission_path or "transmission.yaml")
+    if opts.rigid_feet:
+        robot = load_robot(_path(robot_file), rigid_feet=True)
+        if toe is not None:
+            logger.warning("rigid feet: the toe file's K and C are not used")
+    else:
+        robot = load_robot(_path(robot_file), toe=toe.toe_joint if toe is not None else None)
+    if opts.compare_rigid and robot.rigid_feet:
+        raise ParameterError("the rigid comparison needs a robot with passive toes")
+    if opts.sweeping and robot.rigid_feet:
+        raise ParameterError("the K–C sweep needs a robot with passive toes")
+    # Check the transmission file against the robot before any long computation.
+    mapping = map_transmission(
+        transmission, robot.actuated_joints, passive=robot.toe_joints, path=tpath
+    )
+    gait = read_gait_file(gait_file)
+    rigid_job = None
+    if opts.compare_rigid:
+        rigid_gait, pivot = _rigid_walk(robot, gait, opts)
+        rigid_job = Background(
+            lambda: _rigid_prediction(robot_file, rigid_gait, pivot, mapping, opts)
+        )
+    try:
+        pred, traj, balance, gait_summary, stability = _toed_walk(
+            robot, gait, trajectory_csv, mapping, opts
+        )
+    except BaseException:
+        if rigid_job is not None:
+            rigid_job.cancel()
+        raise
+    rigid = comparison = None
+    if rigid_job is not None:
+        rigid = rigid_job.result()
+        comparison = compare_predictions(
+            pred,
+            rigid,
+            heel_off_deg=(gait.heel_off_deg, rigid_gait.heel_off_deg),
+            foot=robot.foot,
+            pivot_m=pivot,
+        )
+    sweep = None
+    if opts.sweeping:
+        sweep = sweep_toe(
+            robot_file,
+            gait if opts.dt is None else dataclasses.replace(gait, dt=opts.dt),
+            opts.sweep_stiffness or (robot.toe_stiffness,),
+            opts.sweep_damping or (robot.toe_damping,),
+            base_stiffness=robot.toe_stiffness,
+            base_damping=robot.toe_damping,
+            transmission_map=mapping,
+            ds_split=opts.ds_split,
+            friction=opts.friction,
+            workers=opts.workers,
+        )
+    measured = None
+    if measured_csv is not None:
+        ki = {j: (None if e is None else e.torque_constant) for j, e in mapping.items()}
+        measured = compare_measured(pred, measured_csv, ki)
+    return PredictionReport(
+        prediction=pred,
+        robot=robot,
+        trajectory=traj,
+        rigid=rigid,
+        comparison=comparison,
+        sweep=sweep,
+        measured=measured,
+        gait_summary=gait_summary,
+        stability=stability,
+        provenance=_provenance(
+            robot,
+            gait,
+            gait_file,
+            opts,
+            toe=toe_path,
+            transmission=transmission_path,
+            trajectory=trajectory_csv,
+            measured=measured_csv,
+        ),
+        balance=balance,
+    )
+
+
+def _toed_walk(
+    robot: Robot,
+    gait: GaitParams,
+    trajectory_csv: PathLike | None,
+    mapping: Mapping,
+    opts: PredictOptions,
+) -> tuple[Prediction, Trajectory, EnergyBalance, str, dict[str, Any]]:
+    """The main prediction: planned (or read) motion, torques, energy bookkeeping."""
+    gait_summary, stability = "", dict[str, Any]()
+    if trajectory_csv is not None:
+        traj = read_joint_trajectory(trajectory_csv, robot, smooth=opts.smooth)
+    else:
+        traj, gait_summary, stability = _plan(robot, gait, opts.dt)
+    pred = predict(
+        robot, traj, transmission_map=mapping, ds_split=opts.ds_split, friction=opts.friction
+    )
+    balance = energy_balance(robot, traj, pred)
+    if not balance.closes:
+        logger.warning(
+            "the energy balance does not close: residual %.3g J is above the %.3g J the "
+            "integration step explains (10/s²·dt²·∫Σ|P| dt); the motion's rates and "
+            "accelerations may not belong to its angles, or the contacts to the motion",
+            float(abs(balance.residual).max()),
+            balance.tolerance,
+        )
+    return pred, traj, balance, gait_summary, stability
+
+
+def _rigid_walk(
+    robot: Robot, gait: GaitParams, opts: PredictOptions
+) -> tuple[GaitParams, float | None]:
+    """The rigid walk's gait (heel-off angle) and heel-off pivot [m] (``None``: the tip)."""
+    pivot = None if opts.rigid_pivot is None else pivot_distance(robot.foot, opts.rigid_pivot)
+    rigid_gait = gait if opts.dt is None else dataclasses.replace(gait, dt=opts.dt)
+    if opts.rigid_heel_off is not None:
+        deg = (
+            math.degrees(
+                same_lift_heel_off(robot.foot, math.radians(gait.heel_off_deg), pivot=pivot)
+            )
+            if opts.rigid_heel_off == "same-lift"
+            else float(opts.rigid_heel_off)
+        )
+        rigid_gait = dataclasses.replace(rigid_gait, heel_off_deg=deg)
+    return rigid_gait, pivot
+
+
+def _rigid_prediction(
+    robot_file: PathLike | None,
+    gait: GaitParams,
+    pivot: float | None,
+    mapping: Mapping,
+    opts: PredictOptions,
+) -> Prediction:
+    from toeid.robot import load_robot
+
+    rigid = load_robot(_path(robot_file), rigid_feet=True)
+    if pivot is not None:
+        rigid = with_heel_off_pivot(rigid, pivot)
+    traj, _, _ = _plan(rigid, gait, None)
+    return predict(
+        rigid, traj, transmission_map=mapping, ds_split=opts.ds_split, friction=opts.friction
+    )
+
+
+def _plan(
+    robot: Robot, gait: GaitParams, dt: float | None
+) -> tuple[Trajectory, str, dict[str, Any]]:
+    from toeid.gait import plan_walk
+
+    result = plan_walk(robot, gait, dt=dt)
+    traj = Trajectory.from_gait(result)
+    stability = {
+        "stable": bool(result.stable),
+        "min_margin_m": float(result.margin.min()),
+        "unstable_intervals": [
+            {"start_s": float(a), "end_s": float(b), "why": str(why)}
+            for a, b, why in result.stability.intervals
+        ],
+    }
+    return traj, result.summary(), stability
+
+
+def _provenance(
+    robot: Robot,
+    gait: GaitParams,
+    gait_file: PathLike | None,
+    opts: PredictOptions,
+    **files: PathLike | None,
+) -> dict[str, Any]:
+    """Input files with SHA-256, options, toeid version."""
+    import toeid
+    from toeid.io import sha256_file
+
+    def info(path: PathLike | None) -> dict[str, str] | None:
+        return None if path is None else {"path": str(path), "sha256": sha256_file(path)}
+
+    return {
+        "toeid_version": toeid.__version__,
+        "robot": robot.source,
+        "gait_file": str(gait_file) if gait_file is not None else "shipped paper_experiment",
+        "gait": gait.name,
+        **{f"{kind}_file": info(path) for kind, path in files.items()},
+        "options": {
+            "ds_split": opts.ds_split,
+            "friction": opts.friction,
+            "compare_rigid": opts.compare_rigid,
+            "sweep_stiffness": list(opts.sweep_stiffness),
+            "sweep_damping": list(opts.sweep_damping),
+            "dt": opts.dt,
+            "smooth": opts.smooth,
+            "rigid_feet": opts.rigid_feet,
+            "rigid_heel_off": opts.rigid_heel_off,
+            "rigid_pivot": opts.rigid_pivot,
+        },
+    }
+
+
+def _path(path: PathLike | None) -> Path | None:
+    return None if path is None else Path(path)

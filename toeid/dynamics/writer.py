@@ -1,0 +1,100 @@
+"""The output folder of ``toeid predict``, written atomically.
+
+- ``summary.yaml`` (schema ``toeid/prediction/1``);
+- ``timeseries.csv`` (and ``timeseries_rigid.csv`` with the rigid comparison);
+- ``joints.csv``: the analysed motion in the ``--trajectory`` format;
+- ``sweep.csv`` with a sweep;
+- plots: ``zmp.png`` (Fig. 11), ``torque_power.png`` (Fig. 13), ``energy.png`` (Fig. 14),
+  ``sweep_stiffness.png`` / ``sweep_damping.png`` (Figs. 15–18).
+
+The plots are drawn in a child process while the tables are written. Numbers are
+written in the shortest form that reads back to the same float.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from toeid.dynamics.background import Background
+from toeid.dynamics.report import PredictionReport
+from toeid.dynamics.trajectory import trajectory_frame
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+__all__ = ["write_csv", "write_prediction"]
+
+
+def write_csv(frame: pd.DataFrame, path: Path) -> None:
+    """Write a table as CSV: a header line, numbers in shortest round-trip form.
+
+    Empty cells stand for NaN; booleans are ``True``/``False`` (as pandas writes them).
+
+    Args:
+        frame: The table (float, bool, integer or text columns).
+        path: Destination file.
+    """
+    import numpy as np
+    import pyarrow as pa
+    import pyarrow.csv as pcsv
+
+    columns = {}
+    for name in frame.columns:
+        values = frame[name].to_numpy()
+        if values.dtype.kind == "b":
+            columns[str(name)] = pa.array(np.where(values, "True", "False"))
+        elif values.dtype.kind in "fiu":
+            columns[str(name)] = pa.array(values, from_pandas=True)
+        else:
+            columns[str(name)] = pa.array(values.astype(str))
+    with open(path, "wb") as fh:
+        fh.write((",".join(map(str, frame.columns)) + "\n").encode("utf-8"))
+        options = pcsv.WriteOptions(include_header=False, quoting_style="none")
+        pcsv.write_csv(pa.table(columns), fh, options)
+
+
+def write_prediction(
+    out_dir: str | os.PathLike[str], report: PredictionReport, *, plots: bool = True
+) -> list[Path]:
+    """Write the output folder atomically (nothing appears if any part fails).
+
+    Args:
+        out_dir: The folder.
+        report: What :func:`toeid.dynamics.run.run_prediction` returned.
+        plots: Also write the PNG plots.
+
+    Returns:
+        The written files (final paths).
+    """
+    from toeid.io import atomic_output_dir, write_yaml
+
+    names: list[str] = []
+    with atomic_output_dir(out_dir) as tmp:
+        drawing = None
+        if plots:
+            from toeid.dynamics.plots import write_plots
+
+            drawing = Background(lambda: write_plots(tmp, report))
+        try:
+            write_yaml(tmp / "summary.yaml", report.to_dict())
+            names.append("summary.yaml")
+            tables = [
+                ("timeseries.csv", report.prediction.to_frame()),
+                ("joints.csv", trajectory_frame(report.trajectory, report.robot)),
+            ]
+            if report.rigid is not None:
+                tables.append(("timeseries_rigid.csv", report.rigid.to_frame()))
+            if report.sweep is not None:
+                tables.append(("sweep.csv", report.sweep.to_frame()))
+            for name, frame in tables:
+                write_csv(frame, tmp / name)
+                names.append(name)
+        except BaseException:
+            if drawing is not None:
+                drawing.cancel()
+            raise
+        if drawing is not None:
+            names += drawing.result()
+    return [Path(out_dir) / n for n in names]
