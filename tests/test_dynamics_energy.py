@@ -11,8 +11,9 @@ import pytest
 
 from toeid.dynamics.energy import PHASES
 from toeid.dynamics.prediction import predict
-from toeid.dynamics.trajectory import Trajectory, phase_labels
+from toeid.dynamics.trajectory import Trajectory
 from toeid.errors import ParameterError
+from toeid.gait.support import phase_labels
 from toeid.params import read_transmission_file
 from toeid.robot import load_robot
 
@@ -26,7 +27,9 @@ def _walk(robot, dt=0.01):
     contact = {s: np.asarray(w.feet[s].contact).astype(str) for s in "rl"}
     # the planner's toe states: a toe resting on its tip carries a normal force
     toes = {s: np.asarray(w.toes[s].state).astype(str) for s in w.toes}
-    return Trajectory(w.t, w.q, w.v, w.a, contact, phase_labels(contact), toe_state=toes)
+    return Trajectory(
+        w.t, w.q, w.v, w.a, contact, phase_labels(contact["r"], contact["l"]), toe_state=toes
+    )
 
 
 @pytest.fixture(scope="module")

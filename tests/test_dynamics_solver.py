@@ -12,8 +12,9 @@ import pytest
 from toeid.dynamics import ContactModel, solve, solve_sample
 from toeid.dynamics.prediction import solve_trajectory
 from toeid.dynamics.robot_contacts import robot_dynamics
-from toeid.dynamics.trajectory import Trajectory, phase_labels
+from toeid.dynamics.trajectory import Trajectory
 from toeid.errors import ModelError, ParameterError
+from toeid.gait.support import phase_labels
 from toeid.robot import load_robot
 
 
@@ -26,7 +27,7 @@ def _walk(robot, **over):
     )
     w = solve_walk(robot, gait)
     contact = {s: np.asarray(w.feet[s].contact).astype(str) for s in "rl"}
-    return Trajectory(w.t, w.q, w.v, w.a, contact, phase_labels(contact))
+    return Trajectory(w.t, w.q, w.v, w.a, contact, phase_labels(contact["r"], contact["l"]))
 
 
 @pytest.fixture(scope="module")

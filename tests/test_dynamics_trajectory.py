@@ -75,8 +75,8 @@ def test_bad_joint_files_are_rejected_with_the_reason(planned, tmp_path):
 def test_phase_labels_from_contacts_equal_the_planners_table_ii_labels(rigid_feet):
     # A trajectory read from a file has only the contacts; its phases must read as the
     # planner's (trailing foot first, DS_soles), so files from either source compare.
-    from toeid.dynamics.trajectory import phase_labels
     from toeid.gait import plan_walk, read_gait_file
+    from toeid.gait.support import phase_labels
     from toeid.robot import load_robot
 
     robot = load_robot(rigid_feet=rigid_feet)
@@ -84,6 +84,6 @@ def test_phase_labels_from_contacts_equal_the_planners_table_ii_labels(rigid_fee
         read_gait_file(None), steps=2, start_time=0.3, stop_time=0.3, dt=0.01
     )
     res = plan_walk(robot, gait)
-    labels = phase_labels(res.contact)
+    labels = phase_labels(res.contact["r"], res.contact["l"])
     np.testing.assert_array_equal(labels, res.phase)
     assert {"DS_soles", "DS_toe_sole", "DS_sole_heel", "SS_sole"} <= set(labels)

@@ -34,10 +34,7 @@ def plot_transmission_fit(
     Returns:
         The written files.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from toeid.figure import Figure
 
     opts = options or FitOptions()
     names = list(fit.pooled)
@@ -45,7 +42,8 @@ def plot_transmission_fit(
     unit = "raw" if fit.current_unit == "raw" else "A"
     written: list[Path] = []
     with atomic_output_dir(folder) as tmp:
-        fig, axes = plt.subplots(n, 1, figsize=(10, 2.2 * n + 0.6), squeeze=False, sharex=False)
+        fig = Figure(10, 2.2 * n + 0.6, rows=n)
+        axes = fig.axes
         for ax, trial, tf in zip(axes[:, 0], trials, fit.trials, strict=True):
             rows = build_rows(trial, cutoff=fit.cutoff, kind=opts.filter)
             p = tf.params
@@ -66,12 +64,11 @@ def plot_transmission_fit(
             ax.set_title(f"{tf.name}: NRMSE {100 * tf.nrmse:.1f} %", fontsize=9, loc="left")
         axes[-1, 0].set_xlabel("t [s]")
         axes[0, 0].legend(loc="upper right", fontsize=8, ncol=3)
-        fig.tight_layout()
-        fig.savefig(tmp / f"{fit.joint}_current.png", dpi=110)
-        plt.close(fig)
+        fig.save(tmp / f"{fit.joint}_current.png")
         written.append(Path(folder) / f"{fit.joint}_current.png")
 
-        fig, axes = plt.subplots(1, len(names), figsize=(3.2 * len(names), 3.2), squeeze=False)
+        fig = Figure(3.2 * len(names), 3.2, cols=len(names))
+        axes = fig.axes
         x = np.arange(n)
         for ax, name in zip(axes[0], names, strict=True):
             vals = [tf.params[name] for tf in fit.trials]
@@ -87,8 +84,6 @@ def plot_transmission_fit(
             ax.set_xticks(x, [str(i + 1) for i in x])
             ax.set_xlabel("trial")
         axes[0, 0].legend(fontsize=7)
-        fig.tight_layout()
-        fig.savefig(tmp / f"{fit.joint}_parameters.png", dpi=110)
-        plt.close(fig)
+        fig.save(tmp / f"{fit.joint}_parameters.png")
         written.append(Path(folder) / f"{fit.joint}_parameters.png")
     return written

@@ -3,32 +3,30 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from toeid.dynamics.energy import PHASES
+from toeid.dynamics.report import PredictionReport
+from toeid.figure import Figure
 
 __all__ = ["write_plots"]
 
-_DPI = 110
+#: Fixed subplot margins (a tight layout pass costs as much as drawing the ticks).
+_MARGINS = {"left": 0.08, "right": 0.98, "bottom": 0.08, "top": 0.93, "hspace": 0.3}
 
 
-def _figure(width: float, height: float) -> Any:
-    from matplotlib.figure import Figure
-
-    return Figure(figsize=(width, height), layout="constrained")
-
-
-def _zmp(path: Path, report: Any) -> None:
+def _zmp(path: Path, report: PredictionReport) -> None:
     pred = report.prediction
-    fig = _figure(10, 6)
-    axes = fig.subplots(2, 1, sharex=True)
+    fig = Figure(10, 6, rows=2, sharex=True, margins=_MARGINS)
+    axes = fig.axes[:, 0]
     bad = pred.multibody.infeasible
     for k, (ax, axis) in enumerate(zip(axes, "xy", strict=True)):
-        ax.plot(pred.t, pred.multibody.zmp[:, k], label="ground reactions (Eq. 11)", lw=2)
+        fig.line(ax, pred.t, pred.multibody.zmp[:, k], label="ground reactions (Eq. 11)", lw=2)
         if pred.zmp_kinematics is not None:
-            ax.plot(pred.t, pred.zmp_kinematics[:, k], "--", label="kinematics (Eq. 8)", lw=1.2)
+            fig.line(
+                ax, pred.t, pred.zmp_kinematics[:, k], "--", label="kinematics (Eq. 8)", lw=1.2
+            )
         if bad.any():
             ax.fill_between(
                 pred.t,
@@ -45,27 +43,33 @@ def _zmp(path: Path, report: Any) -> None:
     axes[0].legend(loc="upper left", fontsize=8)
     axes[0].set_title(f"ZMP two ways ({pred.robot}, ds_split={pred.ds_split}) — cf. Fig. 11")
     axes[1].set_xlabel("time [s]")
-    fig.savefig(path, dpi=_DPI)
+    fig.save(path)
 
 
-def _torque_power(path: Path, report: Any) -> None:
+def _torque_power(path: Path, report: PredictionReport) -> None:
     pred = report.prediction
     joints = [j for j in pred.joints if j.startswith("r_")]
-    fig = _figure(12, 2.0 * len(joints))
-    axes = fig.subplots(len(joints), 2, sharex=True, squeeze=False)
+    fig = Figure(
+        12,
+        2.0 * len(joints),
+        rows=len(joints),
+        cols=2,
+        sharex=True,
+        margins={**_MARGINS, "top": 1 - 0.35 / (2.0 * len(joints)), "wspace": 0.18},
+    )
+    axes = fig.axes
     for row, joint in enumerate(joints):
         k = pred.joints.index(joint)
         ax_t, ax_p = axes[row]
-        ax_t.plot(pred.t, pred.tau[:, k], label="total", lw=1.6)
-        ax_t.plot(pred.t, pred.tau_multibody[:, k], label="multibody", lw=1.0)
-        ax_t.plot(pred.t, pred.tau_transmission[:, k], label="transmission", lw=1.0)
-        ax_p.plot(pred.t, pred.power[:, k], color="tab:purple", lw=1.2)
+        fig.line(ax_t, pred.t, pred.tau[:, k], label="total", lw=1.6)
+        fig.line(ax_t, pred.t, pred.tau_multibody[:, k], label="multibody", lw=1.0)
+        fig.line(ax_t, pred.t, pred.tau_transmission[:, k], label="transmission", lw=1.0)
+        fig.line(ax_p, pred.t, pred.power[:, k], color="tab:purple", lw=1.2)
         if report.rigid is not None and joint in report.rigid.joints:
             kr = report.rigid.joints.index(joint)
-            ax_t.plot(
-                report.rigid.t, report.rigid.tau[:, kr], ":", color="gray", label="rigid feet"
-            )
-            ax_p.plot(report.rigid.t, report.rigid.power[:, kr], ":", color="gray")
+            rt = report.rigid.t
+            fig.line(ax_t, rt, report.rigid.tau[:, kr], ":", color="gray", label="rigid feet")
+            fig.line(ax_p, rt, report.rigid.power[:, kr], ":", color="gray")
         ax_t.set_ylabel(f"{joint}\nτ [N·m]")
         ax_p.set_ylabel("P [W]")
         for ax in (ax_t, ax_p):
@@ -75,10 +79,10 @@ def _torque_power(path: Path, report: Any) -> None:
     axes[0, 1].set_title("right leg joint power")
     axes[-1, 0].set_xlabel("time [s]")
     axes[-1, 1].set_xlabel("time [s]")
-    fig.savefig(path, dpi=_DPI)
+    fig.save(path)
 
 
-def _energy(path: Path, report: Any) -> None:
+def _energy(path: Path, report: PredictionReport) -> None:
     preds = [("passive toes", report.prediction)]
     if report.rigid is not None:
         preds.append(("rigid feet", report.rigid))
@@ -87,8 +91,8 @@ def _energy(path: Path, report: Any) -> None:
         g = j.split("_", 1)[1]
         if g not in groups:
             groups.append(g)
-    fig = _figure(11, 5)
-    ax = fig.subplots()
+    fig = Figure(11, 5, margins=_MARGINS)
+    ax = fig.ax()
     width = 0.8 / len(preds)
     colors = {"DS": "tab:blue", "SS_stance": "tab:green", "SS_swing": "tab:orange"}
     x = np.arange(len(groups))
@@ -115,24 +119,26 @@ def _energy(path: Path, report: Any) -> None:
     ax.set_title("energy by joint and phase — cf. Fig. 14 (faded: rigid feet)")
     ax.legend(fontsize=8, ncol=2)
     ax.grid(axis="y", alpha=0.3)
-    fig.savefig(path, dpi=_DPI)
+    fig.save(path)
 
 
-def _sweep(path: Path, report: Any, vary: str) -> None:
+def _sweep(path: Path, report: PredictionReport, vary: str) -> None:
     sweep = report.sweep
+    if sweep is None:
+        return
     points = sweep.line(vary)
     joints = sweep.joint_names
     legs = [[j for j in joints if j.startswith(s)] for s in ("r_", "l_")]
     ncol = max(len(leg) for leg in legs)
-    fig = _figure(3.0 * ncol, 9)
-    axes = fig.subplots(4, ncol, sharex=True, squeeze=False)
+    fig = Figure(3.0 * ncol, 9, rows=4, cols=ncol, sharex=True, margins={**_MARGINS, "top": 0.93})
+    axes = fig.axes
     for p in points:
         label = f"K={p.stiffness:g}" if vary == "stiffness" else f"C={p.damping:g}"
         for leg_i, leg in enumerate(legs):
             for c, joint in enumerate(leg):
                 k = joints.index(joint)
-                axes[leg_i, c].plot(p.t, p.tau[:, k], label=label)
-                axes[2 + leg_i, c].plot(p.t, p.power[:, k], label=label)
+                fig.line(axes[leg_i, c], p.t, p.tau[:, k], label=label)
+                fig.line(axes[2 + leg_i, c], p.t, p.power[:, k], label=label)
     for leg_i, leg in enumerate(legs):
         for c, joint in enumerate(leg):
             axes[leg_i, c].set_title(joint, fontsize=9)
@@ -145,11 +151,13 @@ def _sweep(path: Path, report: Any, vary: str) -> None:
         axes[-1, c].set_xlabel("time in right heel-off [s]")
     axes[0, 0].legend(fontsize=7)
     what = "K" if vary == "stiffness" else "C"
-    fig.suptitle(f"effect of {what} on torque and power in the right heel-off — cf. Figs. 15–18")
-    fig.savefig(path, dpi=_DPI)
+    fig.figure.suptitle(
+        f"effect of {what} on torque and power in the right heel-off — cf. Figs. 15–18"
+    )
+    fig.save(path)
 
 
-def write_plots(folder: Path, report: Any) -> list[str]:
+def write_plots(folder: Path, report: PredictionReport) -> list[str]:
     """Write the plots of a :class:`~toeid.dynamics.report.PredictionReport`.
 
     Args:

@@ -183,12 +183,15 @@ def _load(robot_file: str | None) -> Any:
 
 def _walk(robot: Any, gait: Any) -> Any:
     """The walk without the planner's ZMP/stability pass (the sweep needs q, v, a, contacts)."""
-    from toeid.dynamics.trajectory import Trajectory, phase_labels
+    from toeid.dynamics.trajectory import Trajectory
+    from toeid.gait.support import phase_labels
     from toeid.gait.walk import solve_walk
 
     walk = solve_walk(robot, gait)
     contact = {s: np.asarray(walk.feet[s].contact).astype(str) for s in ("r", "l")}
-    return Trajectory(walk.t, walk.q, walk.v, walk.a, contact, phase_labels(contact))
+    return Trajectory(
+        walk.t, walk.q, walk.v, walk.a, contact, phase_labels(contact["r"], contact["l"])
+    )
 
 
 def _heel_off_mask(traj: Any) -> NDArray[np.bool_]:

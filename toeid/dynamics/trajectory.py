@@ -33,6 +33,7 @@ from numpy.typing import NDArray
 
 from toeid.dynamics.contacts import CONTACT_LABELS
 from toeid.errors import DataError
+from toeid.gait.support import phase_labels
 from toeid.io.table import read_csv_table
 
 __all__ = [
@@ -54,37 +55,6 @@ BASE_COLUMNS = (
 )
 
 F64 = NDArray[np.float64]
-
-
-def phase_labels(contact: dict[str, NDArray[np.str_]]) -> NDArray[np.str_]:
-    """Table II phase per sample from the two feet's contact labels.
-
-    The labels are the planner's (:func:`toeid.gait.support.phase_labels`): trailing foot
-    first. Without the plan, the trailing foot in double support is the one on its toe
-    (``toe``, or a rigid foot's sole ``tip``, labelled ``toe`` as in Table II) and the
-    leading one the one on its heel; two flat soles are ``DS_soles``.
-
-    Args:
-        contact: ``r``/``l`` → (N,) contact labels.
-
-    Returns:
-        (N,) labels ``SS_<label>`` (the stance foot's label), ``DS_soles``,
-        ``DS_<trailing>_<leading>`` (``DS_sole_heel``, ``DS_toe_sole``, ``DS_toe_heel``),
-        or ``flight`` when no foot touches the ground.
-    """
-    names = {"sole": "sole", "toe": "toe", "tip": "toe", "heel": "heel"}
-    rank = {"toe": 0, "sole": 1, "heel": 2}
-    r, lft = contact["r"], contact["l"]
-    out = np.empty(len(r), dtype="<U16")
-    for i, (a, b) in enumerate(zip(r, lft, strict=True)):
-        if a == "swing" and b == "swing":
-            out[i] = "flight"
-        elif a == "swing" or b == "swing":
-            out[i] = f"SS_{names.get(b if a == 'swing' else a, b if a == 'swing' else a)}"
-        else:
-            back, front = sorted((names.get(a, a), names.get(b, b)), key=lambda x: rank.get(x, 1))
-            out[i] = "DS_soles" if back == front == "sole" else f"DS_{back}_{front}"
-    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -155,7 +125,9 @@ class Trajectory:
             v=np.asarray(result.v, dtype=float),
             a=np.asarray(result.a, dtype=float),
             contact=contact,
-            phase=np.asarray(phase).astype(str) if phase is not None else phase_labels(contact),
+            phase=np.asarray(phase).astype(str)
+            if phase is not None
+            else phase_labels(contact["r"], contact["l"]),
             zmp=None
             if getattr(result, "zmp", None) is None
             else np.asarray(result.zmp, dtype=float),
@@ -288,7 +260,7 @@ def read_joint_trajectory(
         v=v,
         a=a,
         contact=contact,
-        phase=phase_labels(contact),
+        phase=phase_labels(contact["r"], contact["l"]),
         source={"kind": "csv", "path": str(p), "sha256": sha256_file(p), "smooth_s": smooth},
         toe_state=_toe_states(frame),
     )
@@ -361,7 +333,7 @@ def _read_gait_table(p: Path, frame: Any, robot: Any) -> Trajectory:
     phase = (
         np.asarray(side_table["phase"].astype(str).to_numpy(), dtype=str)
         if "phase" in side_table.columns
-        else phase_labels(contact)
+        else phase_labels(contact["r"], contact["l"])
     )
     toe_state = _toe_states(side_table)
     return Trajectory(t, q, v, a, contact, phase, zmp, margin, source, toe_state)

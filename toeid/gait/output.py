@@ -1,15 +1,15 @@
-"""Writers and figures of ``toeid gait``: CSV tables, Fig. 10/11/19-like plots."""
+"""Writers and figures of ``toeid gait``: the GaitResult tables as CSV, Fig. 10/11/19 plots."""
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from toeid.figure import Figure
 from toeid.gait.result import GaitResult
-from toeid.gait.walk import sweep_toe
+from toeid.gait.walk import toe_angle_sweep
 from toeid.io.paramfile import write_yaml
 from toeid.robot import SIDES, Robot
 
@@ -28,65 +28,6 @@ TOE_SWEEP_K = (0.2, 0.6938, 2.0, 10.0)
 """Stiffness values [N·m/rad] of the Fig. 10-like sweep (C = 0.0004 N·m·s/rad)."""
 TOE_SWEEP_C = (0.0001, 0.0004, 0.002, 0.01)
 """Damping values [N·m·s/rad] of the Fig. 10-like sweep (K = 0.6938 N·m/rad)."""
-
-
-def joint_frame(result: GaitResult) -> Any:
-    """q, q̇, q̈ per sample as a table: t_s, base_*, then <joint>_q_rad / _v_rad_s / _a_rad_s2."""
-    import pandas as pd
-
-    cols: dict[str, F64] = {"t_s": result.t}
-    base = ["x_m", "y_m", "z_m", "qx", "qy", "qz", "qw"]
-    for k, name in enumerate(base):
-        cols[f"base_{name}"] = result.q[:, k]
-    for k, name in enumerate(["vx_m_s", "vy_m_s", "vz_m_s", "wx_rad_s", "wy_rad_s", "wz_rad_s"]):
-        cols[f"base_{name}"] = result.v[:, k]
-    for k, name in enumerate(
-        ["ax_m_s2", "ay_m_s2", "az_m_s2", "dwx_rad_s2", "dwy_rad_s2", "dwz_rad_s2"]
-    ):
-        cols[f"base_{name}"] = result.a[:, k]
-    for j, name in enumerate(result.joint_names):
-        cols[f"{name}_q_rad"] = result.q[:, 7 + j]
-        cols[f"{name}_v_rad_s"] = result.v[:, 6 + j]
-        cols[f"{name}_a_rad_s2"] = result.a[:, 6 + j]
-    return pd.DataFrame(cols)
-
-
-def zmp_frame(result: GaitResult) -> Any:
-    """ZMP, COM, margin, phase, contacts and support polygon index per sample."""
-    import pandas as pd
-
-    st = result.stability
-    cols: dict[str, Any] = {
-        "t_s": result.t,
-        "zmp_x_m": result.zmp[:, 0],
-        "zmp_y_m": result.zmp[:, 1],
-        "com_x_m": result.com[:, 0],
-        "com_y_m": result.com[:, 1],
-        "com_z_m": result.com[:, 2],
-        "margin_m": st.margin,
-        "unstable": st.unstable,
-        "under_passive_toe": st.under_passive_toe,
-        "phase": result.phase,
-        "r_contact": result.contact["r"],
-        "l_contact": result.contact["l"],
-        "polygon": st.polygon_index,
-    }
-    for s in SIDES:
-        if s in result.toe_state:
-            cols[f"{s}_toe_state"] = result.toe_state[s]
-    return pd.DataFrame(cols)
-
-
-def polygon_frame(result: GaitResult) -> Any:
-    """Support polygon vertices: polygon, vertex, x_m, y_m (counter-clockwise)."""
-    import pandas as pd
-
-    rows = [
-        {"polygon": k, "vertex": j, "x_m": float(x), "y_m": float(y)}
-        for k, poly in enumerate(result.stability.polygons)
-        for j, (x, y) in enumerate(poly)
-    ]
-    return pd.DataFrame(rows, columns=["polygon", "vertex", "x_m", "y_m"])
 
 
 def write_gait_outputs(
@@ -111,10 +52,10 @@ def write_gait_outputs(
 
     files = []
     for name, frame in (
-        ("joints.csv", joint_frame(result)),
+        ("joints.csv", result.joint_frame()),
         ("phases.csv", pd.DataFrame(result.phase_table())),
-        ("zmp.csv", zmp_frame(result)),
-        ("support_polygons.csv", polygon_frame(result)),
+        ("zmp.csv", result.zmp_frame()),
+        ("support_polygons.csv", result.polygon_frame()),
     ):
         path = out / name
         floats = frame.select_dtypes("float").columns
@@ -131,40 +72,22 @@ def write_gait_outputs(
     return files
 
 
-def _figure(rows: int, cols: int, size: tuple[float, float]) -> tuple[Any, Any]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(rows, cols, figsize=size, squeeze=False)
-    return fig, ax
-
-
-def _save(fig: Any, path: Path) -> Path:
-    import matplotlib.pyplot as plt
-
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
-
-
 def plot_toe_sweep(result: GaitResult, robot: Robot, path: Path) -> Path:
     """Fig. 10-like: the right toe through one steady step for several K and C."""
     gait = result.gait
     cases = [(k, 0.0004) for k in TOE_SWEEP_K] + [(0.6938, c) for c in TOE_SWEEP_C]
-    t, angles = sweep_toe(robot, gait, cases, side="r", dt=float(result.t[1] - result.t[0]))
+    t, angles = toe_angle_sweep(robot, gait, cases, side="r", dt=float(result.t[1] - result.t[0]))
     # the right foot's second swing is a steady one (the first is a start step)
     k = 2 if gait.steps > 2 else 0
     t0 = result.gait.start_time + k * gait.cycle_time + gait.toe_rotation_start - 0.05
     t1 = t0 + gait.cycle_time + 0.25
     m = (t >= t0) & (t <= t1)
-    fig, ax = _figure(2, 1, (8.0, 7.0))
+    fig = Figure(8.0, 7.0, rows=2)
+    ax = fig.axes
     for kk in TOE_SWEEP_K:
-        ax[0, 0].plot(t[m], np.degrees(angles[(kk, 0.0004)][m]), label=f"K = {kk:g} N·m/rad")
+        fig.line(ax[0, 0], t[m], np.degrees(angles[(kk, 0.0004)][m]), label=f"K = {kk:g} N·m/rad")
     for c in TOE_SWEEP_C:
-        ax[1, 0].plot(t[m], np.degrees(angles[(0.6938, c)][m]), label=f"C = {c:g} N·m·s/rad")
+        fig.line(ax[1, 0], t[m], np.degrees(angles[(0.6938, c)][m]), label=f"C = {c:g} N·m·s/rad")
     ax[0, 0].set_title("Right toe through a steady step, C = 0.0004 N·m·s/rad")
     ax[1, 0].set_title("Right toe through a steady step, K = 0.6938 N·m/rad")
     t_lift = gait.start_time + k * gait.cycle_time + gait.double_support_time
@@ -174,7 +97,7 @@ def plot_toe_sweep(result: GaitResult, robot: Robot, path: Path) -> Path:
         a.set_ylabel("toe angle q_toe [deg] (about +y)")
         a.grid(alpha=0.4)
         a.legend(fontsize=8)
-    return _save(fig, path)
+    return fig.save(path)
 
 
 def plot_zmp(result: GaitResult, path: Path) -> Path:
@@ -182,7 +105,8 @@ def plot_zmp(result: GaitResult, path: Path) -> Path:
     from matplotlib.patches import Polygon
 
     st = result.stability
-    fig, ax = _figure(3, 1, (10.0, 10.0))
+    fig = Figure(10.0, 10.0, rows=3)
+    ax = fig.axes
     top = ax[0, 0]
     seen: set[int] = set()
     for i in range(0, result.t.size, max(1, result.t.size // 400)):
@@ -207,8 +131,8 @@ def plot_zmp(result: GaitResult, path: Path) -> Path:
     hi = np.array([st.polygons[k].max(axis=0) for k in st.polygon_index])
     for j, (a, name) in enumerate(((ax[1, 0], "x"), (ax[2, 0], "y"))):
         a.fill_between(result.t, lo[:, j], hi[:, j], color="0.9", label="support polygon extent")
-        a.plot(result.t, result.zmp[:, j], label=f"ZMP {name}")
-        a.plot(result.t, result.com[:, j], ls="--", label=f"COM {name}")
+        fig.line(a, result.t, result.zmp[:, j], label=f"ZMP {name}")
+        fig.line(a, result.t, result.com[:, j], ls="--", label=f"COM {name}")
         a.set_xlabel("t [s]")
         a.set_ylabel(f"{name} [m]")
         a.grid(alpha=0.4)
@@ -218,7 +142,7 @@ def plot_zmp(result: GaitResult, path: Path) -> Path:
         f"{'stable' if result.stable else 'UNSTABLE'}: minimum margin "
         f"{st.margin[i] * 1000:.1f} mm at t = {result.t[i]:.3f} s ({result.phase[i]})"
     )
-    return _save(fig, path)
+    return fig.save(path)
 
 
 def plot_sticks(result: GaitResult, robot: Robot, path: Path, *, snapshots: int = 10) -> Path:
@@ -233,8 +157,8 @@ def plot_sticks(result: GaitResult, robot: Robot, path: Path, *, snapshots: int 
     model = robot.model
     data = model.createData()
     chain = ["hip_pitch", "knee", "ankle_roll"]
-    fig, ax = _figure(1, 1, (14.0, 4.2))
-    a = ax[0, 0]
+    fig = Figure(14.0, 4.2)
+    a = fig.ax()
     colors = {"r": "tab:red", "l": "tab:blue"}
     spacing = 0.75
     for n, i in enumerate(idx):
@@ -270,4 +194,4 @@ def plot_sticks(result: GaitResult, robot: Robot, path: Path, *, snapshots: int 
         "One cycle, sagittal view, each snapshot centred on its pelvis (red right leg, "
         f"blue left, orange toe links, ▲ ZMP); D_c = {gait.stride_length:g} m"
     )
-    return _save(fig, path)
+    return fig.save(path)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -14,6 +14,9 @@ from toeid.gait.support import StabilityReport, assess_stability, phase_labels
 from toeid.gait.walk import foot_points, solve_walk
 from toeid.gait.zmp import link_motion, zmp_eq8
 from toeid.robot import SIDES, Robot
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = ["GaitResult", "plan_walk"]
 
@@ -81,11 +84,67 @@ class GaitResult:
         """True when the ZMP never leaves the support polygon nor sits under a passive toe."""
         return not bool(self.stability.unstable.any())
 
-    def to_frame(self) -> Any:
+    def to_frame(self) -> pd.DataFrame:
         """q, q̇, q̈ per sample as a pandas table (see ``joints.csv``)."""
-        from toeid.gait.output import joint_frame
+        return self.joint_frame()
 
-        return joint_frame(self)
+    def joint_frame(self) -> pd.DataFrame:
+        """q, q̇, q̈ per sample: t_s, base_*, then <joint>_q_rad / _v_rad_s / _a_rad_s2."""
+        import pandas as pd
+
+        cols: dict[str, F64] = {"t_s": self.t}
+        base = ["x_m", "y_m", "z_m", "qx", "qy", "qz", "qw"]
+        for k, name in enumerate(base):
+            cols[f"base_{name}"] = self.q[:, k]
+        for k, name in enumerate(
+            ["vx_m_s", "vy_m_s", "vz_m_s", "wx_rad_s", "wy_rad_s", "wz_rad_s"]
+        ):
+            cols[f"base_{name}"] = self.v[:, k]
+        for k, name in enumerate(
+            ["ax_m_s2", "ay_m_s2", "az_m_s2", "dwx_rad_s2", "dwy_rad_s2", "dwz_rad_s2"]
+        ):
+            cols[f"base_{name}"] = self.a[:, k]
+        for j, name in enumerate(self.joint_names):
+            cols[f"{name}_q_rad"] = self.q[:, 7 + j]
+            cols[f"{name}_v_rad_s"] = self.v[:, 6 + j]
+            cols[f"{name}_a_rad_s2"] = self.a[:, 6 + j]
+        return pd.DataFrame(cols)
+
+    def zmp_frame(self) -> pd.DataFrame:
+        """ZMP, COM, margin, phase, contacts and support polygon index per sample."""
+        import pandas as pd
+
+        st = self.stability
+        cols: dict[str, Any] = {
+            "t_s": self.t,
+            "zmp_x_m": self.zmp[:, 0],
+            "zmp_y_m": self.zmp[:, 1],
+            "com_x_m": self.com[:, 0],
+            "com_y_m": self.com[:, 1],
+            "com_z_m": self.com[:, 2],
+            "margin_m": st.margin,
+            "unstable": st.unstable,
+            "under_passive_toe": st.under_passive_toe,
+            "phase": self.phase,
+            "r_contact": self.contact["r"],
+            "l_contact": self.contact["l"],
+            "polygon": st.polygon_index,
+        }
+        for s in SIDES:
+            if s in self.toe_state:
+                cols[f"{s}_toe_state"] = self.toe_state[s]
+        return pd.DataFrame(cols)
+
+    def polygon_frame(self) -> pd.DataFrame:
+        """Support polygon vertices: polygon, vertex, x_m, y_m (counter-clockwise)."""
+        import pandas as pd
+
+        rows = [
+            {"polygon": k, "vertex": j, "x_m": float(x), "y_m": float(y)}
+            for k, poly in enumerate(self.stability.polygons)
+            for j, (x, y) in enumerate(poly)
+        ]
+        return pd.DataFrame(rows, columns=["polygon", "vertex", "x_m", "y_m"])
 
     def to_dict(self) -> dict[str, Any]:
         """The headline numbers (no per-sample arrays) for writers."""

@@ -124,32 +124,43 @@ def _foot_sets(
 
 
 def phase_labels(
-    contact_r: NDArray[np.str_], contact_l: NDArray[np.str_], trailing: NDArray[np.str_]
+    contact_r: NDArray[np.str_],
+    contact_l: NDArray[np.str_],
+    trailing: NDArray[np.str_] | None = None,
 ) -> NDArray[np.str_]:
-    """Table II phase label per sample.
+    """Table II phase label per sample (see the module docstring).
 
     Args:
         contact_r: (N,) right foot contact.
         contact_l: (N,) left foot contact.
         trailing: (N,) "r" or "l", the foot behind (or the next to swing when level).
+            ``None`` (contacts only, e.g. a joints file): in double support the trailing
+            foot is the one on its toe (``toe``, or a rigid foot's ``tip``) and the
+            leading one the one on its heel; two flat soles are ``DS_soles``.
 
     Returns:
-        (N,) labels.
+        (N,) labels ``SS_<stance contact>``, ``DS_soles``, ``DS_<trailing>_<leading>``
+        (``tip`` reads ``toe``), or ``flight`` when no foot touches the ground.
     """
     names = {"sole": "sole", "toe": "toe", "tip": "toe", "heel": "heel"}
-    out = np.empty(contact_r.size, dtype="<U16")
-    for i, (cr, cl, tr) in enumerate(zip(contact_r, contact_l, trailing, strict=True)):
-        if cr == "swing" and cl == "swing":
-            out[i] = "flight"
-        elif cr == "swing" or cl == "swing":
-            out[i] = "SS_" + names[cl if cr == "swing" else cr]
-        else:
-            back, front = (cr, cl) if tr == "r" else (cl, cr)
-            if back == "sole" and front == "sole":
-                out[i] = "DS_soles"
-            else:
-                out[i] = f"DS_{names[back]}_{names[front]}"
-    return out
+    cr = np.asarray(contact_r).astype(str)
+    cl = np.asarray(contact_l).astype(str)
+    nr = np.array([names.get(c, c) for c in cr.tolist()], dtype="<U16")
+    nl = np.array([names.get(c, c) for c in cl.tolist()], dtype="<U16")
+    if trailing is None:
+        rank = {"toe": 0, "sole": 1, "heel": 2}
+        rr = np.array([rank.get(c, 1) for c in nr.tolist()])
+        rl = np.array([rank.get(c, 1) for c in nl.tolist()])
+        right_back = rr <= rl
+    else:
+        right_back = np.asarray(trailing) == "r"
+    back = np.where(right_back, nr, nl)
+    front = np.where(right_back, nl, nr)
+    swing_r, swing_l = cr == "swing", cl == "swing"
+    ds = np.char.add(np.char.add("DS_", back), np.char.add("_", front))
+    out = np.where((back == "sole") & (front == "sole"), "DS_soles", ds)
+    out = np.where(swing_r ^ swing_l, np.char.add("SS_", np.where(swing_r, nl, nr)), out)
+    return np.asarray(np.where(swing_r & swing_l, "flight", out), dtype="<U16")
 
 
 @dataclass(frozen=True)

@@ -22,7 +22,7 @@ from toeid.gait.plan import FootMotion, FootPoints, TaskPlan, plan_task_space
 from toeid.gait.toe import PivotMotion, ToeModel, ToeTrajectory, simulate_toe
 from toeid.robot import LEG_JOINTS, SIDES, Robot
 
-__all__ = ["JointTrajectory", "foot_points", "solve_walk", "sweep_toe"]
+__all__ = ["JointTrajectory", "foot_points", "solve_walk", "toe_angle_sweep"]
 
 F64 = NDArray[np.float64]
 
@@ -315,7 +315,7 @@ def _joint_rates_pinocchio(
         a[:, cols[s]] = np.linalg.solve(jacs[s], (target_a[s] - drift[s])[..., None])[..., 0]
 
 
-def sweep_toe(
+def toe_angle_sweep(
     robot: Robot,
     gait: GaitParams,
     cases: list[tuple[float, float]],

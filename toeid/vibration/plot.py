@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import io
 import math
 import os
 from pathlib import Path
@@ -29,10 +28,7 @@ def plot_identification(ident: ToeIdentification, path: str | os.PathLike[str]) 
     Returns:
         The destination path.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from toeid.figure import Figure
 
     angle = ident.quantity == "angle"
     scale = math.degrees(1.0) if angle else 1.0
@@ -43,7 +39,8 @@ def plot_identification(ident: ToeIdentification, path: str | os.PathLike[str]) 
     ts = t[lo:hi]
     dense = np.linspace(ts[0], ts[-1], max(2000, 20 * (hi - lo)))
 
-    fig, axes = plt.subplots(3, 1, figsize=(9, 9), constrained_layout=True)
+    fig = Figure(9, 9, rows=3)
+    axes = fig.axes[:, 0]
     ax = axes[0]
     ax.plot(t, (x - fit.theta_eq) * scale, ".", ms=3, color="0.55", label="measured")
     ax.plot(
@@ -110,7 +107,4 @@ def plot_identification(ident: ToeIdentification, path: str | os.PathLike[str]) 
     ax.set_title(f"damping model: {d.verdict} (viscous: ΔA ∝ A; Coulomb: ΔA = 4F/K)")
     ax.set_xlim(left=0)
 
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    return atomic_write_bytes(path, buf.getvalue())
+    return atomic_write_bytes(path, fig.png())
