@@ -1,16 +1,13 @@
-"""Eq. 11 on every sample of a trajectory, with each foot's resultant force and CoP."""
+"""Eq. 11 on every sample of a trajectory, checked against the robot and its contacts."""
 
 from __future__ import annotations
-
-from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from toeid.dynamics.model import ContactModel
-from toeid.dynamics.solver import solve
+from toeid.dynamics.solver import Solution, solve
 from toeid.dynamics.trajectory import Trajectory
-from toeid.dynamics.wrench import resultant, zmp_of
 from toeid.errors import DataError, ModelError
 
 __all__ = ["MultibodySolution", "solve_trajectory", "unsupported_samples"]
@@ -18,39 +15,8 @@ __all__ = ["MultibodySolution", "solve_trajectory", "unsupported_samples"]
 F64 = NDArray[np.float64]
 
 
-@dataclass(frozen=True, eq=False)
-class MultibodySolution:
-    """Eq. 11 solved on every sample of a trajectory.
-
-    Attributes:
-        tau: Actuated torques (N, n) [N·m].
-        tau_passive: Passive (toe) torques (N, n_p) [N·m].
-        foot_wrench: Side → (N, 6): resultant ground force [Fx, Fy, Fz] [N], its
-            centre of pressure [x, y] [m] (NaN unloaded) and the free moment Mz about
-            it [N·m].
-        patch_wrench: Patch name → (N, 6) world-axes wrench at its frame [N, N·m]
-            (zero when not in contact).
-        zmp: ZMP of the solved ground reactions (N, 2) [m].
-        residual: Largest equation residual per sample [N or N·m].
-        pull, cop_outside, friction: (N,) infeasibility flags.
-        method: (N,) how each sample was solved.
-    """
-
-    tau: F64
-    tau_passive: F64
-    foot_wrench: dict[str, F64]
-    patch_wrench: dict[str, F64]
-    zmp: F64
-    residual: F64
-    pull: NDArray[np.bool_]
-    cop_outside: NDArray[np.bool_]
-    friction: NDArray[np.bool_]
-    method: NDArray[np.str_]
-
-    @property
-    def infeasible(self) -> NDArray[np.bool_]:
-        """(N,) samples where some contact pulls, tips or slips."""
-        return self.pull | self.cop_outside | self.friction
+#: Eq. 11 solved on every sample of a trajectory (:class:`~toeid.dynamics.solver.Solution`).
+MultibodySolution = Solution
 
 
 def unsupported_samples(traj: Trajectory) -> NDArray[np.intp]:
@@ -91,26 +57,4 @@ def solve_trajectory(model: ContactModel, traj: Trajectory) -> MultibodySolution
             f"t = {traj.t[flight[-1]]:.6g} s); a walk keeps a foot on the ground: fix the "
             "r_contact/l_contact labels"
         )
-    sol = solve(model, traj.q, traj.v, traj.a, traj.solver_contact())
-    n = len(traj)
-    foot_w: dict[str, F64] = {}
-    for side in model.feet:
-        names = [p.name for p in model.patches() if p.name.startswith(f"{side}_")]
-        origins = [np.nan_to_num(sol.origins[name]) for name in names]
-        force, moment = resultant(origins, [sol.wrenches[name] for name in names], n)
-        cop = zmp_of(force, moment, model.ground_height, model.force_tol)
-        loaded = np.isfinite(cop[:, 0])
-        free = moment[:, 2] - (cop[:, 0] * force[:, 1] - cop[:, 1] * force[:, 0])
-        foot_w[side] = np.column_stack((force, cop, np.where(loaded, free, 0.0)))
-    return MultibodySolution(
-        sol.tau,
-        sol.tau_passive,
-        foot_w,
-        sol.wrenches,
-        sol.zmp,
-        sol.residual,
-        sol.pull,
-        sol.cop_outside,
-        sol.friction,
-        sol.method,
-    )
+    return solve(model, traj.q, traj.v, traj.a, traj.solver_contact())

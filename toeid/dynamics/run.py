@@ -14,7 +14,7 @@ import os
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from toeid.dynamics.background import Background
+from toeid.background import Background
 from toeid.dynamics.balance import EnergyBalance, energy_balance
 from toeid.dynamics.compare import compare_predictions, same_lift_heel_off
 from toeid.dynamics.measured import compare_measured
@@ -175,7 +175,8 @@ def _toed_walk(
     if trajectory_csv is not None:
         traj = read_joint_trajectory(trajectory_csv, robot, smooth=opts.smooth)
     else:
-        traj, gait_summary, stability = _plan(robot, gait, opts.dt)
+        # the second core idles unless the rigid walk runs beside this one
+        traj, gait_summary, stability = _plan(robot, gait, opts.dt, not opts.compare_rigid)
     pred = predict(
         robot, traj, transmission_map=mapping, ds_split=opts.ds_split, friction=opts.friction
     )
@@ -228,11 +229,11 @@ def _rigid_prediction(
 
 
 def _plan(
-    robot: Robot, gait: GaitParams, dt: float | None
+    robot: Robot, gait: GaitParams, dt: float | None, parallel: bool = False
 ) -> tuple[Trajectory, str, dict[str, Any]]:
     from toeid.gait import plan_walk
 
-    result = plan_walk(robot, gait, dt=dt)
+    result = plan_walk(robot, gait, dt=dt, parallel=parallel)
     traj = Trajectory.from_gait(result)
     stability = {
         "stable": bool(result.stable),

@@ -54,6 +54,9 @@ class Solution(NamedTuple):
         cop_outside: (N,) a centre of pressure lies outside its contact.
         friction: (N,) a contact force lies outside the friction cone.
         method: (N,) ``solve``, ``pinv``, ``zmp``, ``qp``, ``lstsq`` or ``pinv (qp failed)``.
+        foot_wrench: Side → (N, 6): the foot's resultant ground force [Fx, Fy, Fz] [N],
+            its centre of pressure [x, y] [m] (NaN unloaded) and the free moment Mz
+            about it [N·m].
     """
 
     tau: F64
@@ -66,11 +69,17 @@ class Solution(NamedTuple):
     cop_outside: Flags
     friction: Flags
     method: NDArray[np.str_]
+    foot_wrench: dict[str, F64]
 
     @property
     def infeasible(self) -> Flags:
         """(N,) samples where some contact pulls, tips or slips."""
         return self.pull | self.cop_outside | self.friction
+
+    @property
+    def patch_wrench(self) -> dict[str, F64]:
+        """Patch name → (N, 6) world-axes wrench at its frame (same as ``wrenches``)."""
+        return self.wrenches
 
 
 class SampleSolution(NamedTuple):
@@ -184,12 +193,25 @@ def solve(
         cop_outside=np.zeros(n, dtype=bool),
         friction=np.zeros(n, dtype=bool),
         method=np.empty(n, dtype="<U20"),
+        foot_wrench={},
     )
     for g, (key, state) in enumerate(zip(keys.tolist(), states, strict=True)):
         idx = np.flatnonzero(inverse == g)
         group = _group(model, idx, dict(zip(sides, key, strict=True)), state, frames)
         _solve_group(model, group, rhs[idx], out)
+    for side in model.feet:
+        out.foot_wrench[side] = _foot_wrench(model, out, side)
     return out
+
+
+def _foot_wrench(model: ContactModel, sol: Solution, side: str) -> F64:
+    """(N, 6) resultant force, centre of pressure and free moment of one foot."""
+    names = [p.name for p in model.patches() if p.name.startswith(f"{side}_")]
+    origins = [np.nan_to_num(sol.origins[name]) for name in names]
+    force, moment = resultant(origins, [sol.wrenches[name] for name in names], len(sol.tau))
+    cop = zmp_of(force, moment, model.ground_height, model.force_tol)
+    free = moment[:, 2] - (cop[:, 0] * force[:, 1] - cop[:, 1] * force[:, 0])
+    return np.column_stack((force, cop, np.where(np.isfinite(cop[:, 0]), free, 0.0)))
 
 
 def _kinematics(

@@ -17,7 +17,7 @@ import os
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from toeid.dynamics.background import Background
+from toeid.background import Background
 from toeid.dynamics.report import PredictionReport
 from toeid.dynamics.trajectory import trajectory_frame
 

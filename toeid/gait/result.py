@@ -239,13 +239,16 @@ def _trailing(t: F64, result_plan: Any) -> NDArray[np.str_]:
     return out
 
 
-def plan_walk(robot: Robot, gait: GaitParams, *, dt: float | None = None) -> GaitResult:
+def plan_walk(
+    robot: Robot, gait: GaitParams, *, dt: float | None = None, parallel: bool = False
+) -> GaitResult:
     """Plan a walk, solve its IK and toe angles, and check ZMP stability.
 
     Args:
         robot: The robot (:func:`toeid.robot.load_robot`).
         gait: Gait parameters (:func:`toeid.gait.read_gait_file`).
         dt: Sampling step [s]; ``None`` takes the gait file's ``dt``.
+        parallel: Integrate the two toes in two processes (see :func:`solve_walk`).
 
     Returns:
         The walk.
@@ -253,7 +256,7 @@ def plan_walk(robot: Robot, gait: GaitParams, *, dt: float | None = None) -> Gai
     Raises:
         KinematicsError: Unreachable pose, singular knee or joint out of range.
     """
-    walk = solve_walk(robot, gait, dt=dt)
+    walk = solve_walk(robot, gait, dt=dt, parallel=parallel)
     g = float(np.linalg.norm(robot.model.gravity.linear))
     links = link_motion(robot, walk.q, walk.v, walk.a)
     zmp = zmp_eq8(links, g)

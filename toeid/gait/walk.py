@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from toeid.background import Background
 from toeid.errors import KinematicsError, ModelError
 from toeid.gait.params import GaitParams
 from toeid.gait.plan import FootMotion, FootPoints, TaskPlan, plan_task_space
@@ -151,13 +152,17 @@ def _check_heel_off(robot: Robot, gait: GaitParams) -> None:
             )
 
 
-def solve_walk(robot: Robot, gait: GaitParams, *, dt: float | None = None) -> JointTrajectory:
+def solve_walk(
+    robot: Robot, gait: GaitParams, *, dt: float | None = None, parallel: bool = False
+) -> JointTrajectory:
     """Plan the walk and solve it in joint space (IK, toe angles, q̇, q̈).
 
     Args:
         robot: The robot.
         gait: Gait parameters.
         dt: Sampling step [s]; ``None`` takes the gait file's.
+        parallel: Integrate the left toe's Eq. 9 in a child process while the right
+            one's runs here (same results; for a single walk on an idle second core).
 
     Returns:
         The joint trajectory.
@@ -189,13 +194,19 @@ def solve_walk(robot: Robot, gait: GaitParams, *, dt: float | None = None) -> Jo
     toe_a: dict[str, F64] = {}
     if robot.toe_joints:
         model_toe = _toe_model(robot)
-        for s in SIDES:
+
+        def toe(s: str) -> ToeTrajectory:
             jid = robot.model.getJointId(f"{s}_toe")
             off = np.asarray(robot.model.jointPlacements[jid].translation)
             pivot = _pivot_function(plan, s, (float(off[0]), float(off[2])))
             ground = np.isin(feet[s].contact, ("sole", "toe"))
-            traj = simulate_toe(model_toe, t, ground, pivot, _pivot_scalar(plan, s, off))
-            toes[s] = traj
+            return simulate_toe(model_toe, t, ground, pivot, _pivot_scalar(plan, s, off))
+
+        later = Background(lambda: toe(SIDES[1]), parallel=parallel)
+        toes[SIDES[0]] = toe(SIDES[0])
+        toes[SIDES[1]] = later.result()
+        for s in SIDES:
+            traj = toes[s]
             f = feet[s]
             toe_q[s] = -(traj.qt + f.pitch)
             toe_v[s] = -(traj.qtd + f.pitch_rate)

@@ -1,8 +1,9 @@
 """Run one job in a forked child process while the caller goes on (the second core).
 
 The child inherits the caller's memory (nothing is pickled on the way in); its result
-comes back pickled through a pipe. Where ``fork`` is unavailable, or with one core, the
-job runs inline when its result is asked for.
+comes back pickled through a pipe. Where ``fork`` is unavailable, with one core, or in a
+daemonic process (a pool worker, which may not have children), the job runs inline when
+its result is asked for.
 """
 
 from __future__ import annotations
@@ -35,7 +36,12 @@ class Background(Generic[T]):
         self._job = job
         self._proc: mp.process.BaseProcess | None = None
         self._conn: mp.connection.Connection | None = None
-        if parallel and (os.cpu_count() or 1) > 1 and "fork" in mp.get_all_start_methods():
+        if (
+            parallel
+            and (os.cpu_count() or 1) > 1
+            and "fork" in mp.get_all_start_methods()
+            and not mp.current_process().daemon
+        ):
             ctx = mp.get_context("fork")
             parent, child = ctx.Pipe(duplex=False)
             self._proc = ctx.Process(target=_child, args=(job, child), daemon=True)
