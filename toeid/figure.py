@@ -49,25 +49,22 @@ def decimate(x: ArrayLike, y: ArrayLike, columns: int) -> tuple[NDArray[Any], ND
     if np.isfinite(finite).any():
         filled_lo = np.where(np.isfinite(finite), finite, np.inf)
         filled_hi = np.where(np.isfinite(finite), finite, -np.inf)
-        keep.append(starts + _argreduce(filled_lo, edges, np.argmin))
-        keep.append(starts + _argreduce(filled_hi, edges, np.argmax))
+        keep.append(starts + _argreduce(filled_lo, edges, lowest=True))
+        keep.append(starts + _argreduce(filled_hi, edges, lowest=False))
     idx = np.unique(np.concatenate(keep))
     # a NaN gap must stay a gap: keep every non-finite sample
     idx = np.union1d(idx, np.flatnonzero(~np.isfinite(ys)))
     return xs[idx], ys[idx]
 
 
-def _argreduce(values: NDArray[Any], edges: NDArray[Any], how: Any) -> NDArray[np.intp]:
-    """Per bin [edges[k], edges[k+1]), the offset of the arg-extremum within the bin."""
+def _argreduce(values: NDArray[Any], edges: NDArray[Any], lowest: bool) -> NDArray[np.intp]:
+    """Per bin [edges[k], edges[k+1]), the offset of its smallest (or largest) value."""
     width = int(np.diff(edges).max())
-    n = len(values)
-    pad = np.full(len(edges) - 1, 0, dtype=np.intp)
     rows = edges[:-1, None] + np.arange(width)[None, :]
     valid = rows < edges[1:, None]
-    fill = np.inf if how is np.argmin else -np.inf
-    block = np.where(valid, values[np.minimum(rows, n - 1)], fill)
-    pad[:] = how(block, axis=1)
-    return pad
+    fill = np.inf if lowest else -np.inf
+    block = np.where(valid, values[np.minimum(rows, len(values) - 1)], fill)
+    return np.asarray(np.argmin(block, axis=1) if lowest else np.argmax(block, axis=1))
 
 
 class Figure:

@@ -10,7 +10,6 @@ import dataclasses
 import logging
 import math
 from collections.abc import Sequence
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -140,7 +139,7 @@ def transmission_torques(
     """
     out = np.zeros_like(qd)
     for k, joint in enumerate(joints):
-        entry: Any = mapping.get(joint)
+        entry = mapping.get(joint)
         if entry is not None:
-            out[:, k] = entry.torque(qd[:, k], qdd[:, k])
+            out[:, k] = np.asarray(entry.torque(qd[:, k], qdd[:, k]), dtype=float)
     return out

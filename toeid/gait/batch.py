@@ -17,10 +17,13 @@ Recursion for joint j with parent p, placement (R_pl, t_pl) and unit axis u:
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    import pinocchio as pin
 
 __all__ = ["BatchKinematics", "batch_kinematics", "cross_rows", "point_motion", "supports_batch"]
 
@@ -54,7 +57,7 @@ class BatchKinematics:
     axis: F64
 
 
-def _joint_axis(joint: Any) -> tuple[float, float, float] | None:
+def _joint_axis(joint: pin.JointModel) -> tuple[float, float, float] | None:
     name = joint.shortname()
     if name in _AXES:
         return _AXES[name]
@@ -64,7 +67,7 @@ def _joint_axis(joint: Any) -> tuple[float, float, float] | None:
     return None
 
 
-def supports_batch(model: Any) -> bool:
+def supports_batch(model: pin.Model) -> bool:
     """Whether :func:`batch_kinematics` handles every joint of ``model``."""
     for j in range(1, model.njoints):
         name = model.joints[j].shortname()
@@ -122,7 +125,7 @@ def _quat_to_rot(quat: F64) -> F64:
 
 
 def batch_kinematics(
-    model: Any, q: F64, v: F64, a: F64, *, poses: BatchKinematics | None = None
+    model: pin.Model, q: F64, v: F64, a: F64, *, poses: BatchKinematics | None = None
 ) -> BatchKinematics:
     """Poses, velocities and classical accelerations of every joint frame.
 

@@ -10,6 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toeid.gait.params import GaitParams
+from toeid.gait.plan import TaskPlan
 from toeid.gait.support import StabilityReport, assess_stability, phase_labels
 from toeid.gait.walk import foot_points, solve_walk
 from toeid.gait.zmp import link_motion, zmp_eq8
@@ -227,8 +228,8 @@ class GaitResult:
         return "\n".join(lines)
 
 
-def _trailing(t: F64, result_plan: Any) -> NDArray[np.str_]:
-    plan = result_plan
+def _trailing(t: F64, plan: TaskPlan) -> NDArray[np.str_]:
+    """(N,) the trailing foot: the one whose step (swing and the DS before it) is on."""
     sides = plan.swing_sides
     out = np.full(t.size, sides[0], dtype="<U1")
     tc = plan.gait.cycle_time
