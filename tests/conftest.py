@@ -1,4 +1,4 @@
-"""Shared test setup: a non-interactive plotting backend and the shared real-data folder."""
+"""Shared test setup: plotting backend, data folders, the shipped robots, Hypothesis profiles."""
 
 from __future__ import annotations
 
@@ -28,6 +28,22 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     for item in items:
         if "long" in item.keywords:
             item.add_marker(skip)
+
+
+@pytest.fixture(scope="session")
+def robot():
+    """The shipped robot with passive toes (read-only: every test shares it)."""
+    from toeid.robot import load_robot
+
+    return load_robot()
+
+
+@pytest.fixture(scope="session")
+def rigid():
+    """The shipped robot with its toes locked into the feet (read-only, shared)."""
+    from toeid.robot import load_robot
+
+    return load_robot(rigid_feet=True)
 
 
 # Property tests: a fixed seed and a small budget by default (CI); HYPOTHESIS_PROFILE=long

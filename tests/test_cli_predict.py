@@ -72,9 +72,13 @@ def test_predict_writes_summary_series_and_plots_with_the_rigid_comparison(files
     assert summary["ds_split"] == "qp"
     for joint in ("r_knee", "l_ankle_pitch", "r_hip_yaw"):
         row = summary["joints"][joint]
-        assert row["peak_torque"] > 0 and row["peak_power"] >= 0 and row["energy"] >= 0
+        # every one of these joints moves under load: nothing may be zero
+        assert row["peak_torque"] > 0 and row["peak_power"] > 0 and row["energy"] > 0
         assert set(row["energy_by_phase"]) == {"DS", "SS_stance", "SS_swing"}
-        assert row["energy"] >= row["positive_work"]
+        # ∫|P| splits exactly into the phases (no flight in a walk)
+        assert sum(row["energy_by_phase"].values()) == pytest.approx(row["energy"], rel=1e-12)
+        # ∫|P| ≥ ∫max(P, 0) ≥ ∫P, strictly: each of these joints does negative work
+        assert row["energy"] > row["positive_work"] > row["net_work"]
     assert summary["feasibility"]["zmp_max_difference_m"] < 1e-6
     assert "stable" in summary["stability"]
     knee = summary["comparison"]["groups"]["knee"]["energy"]
@@ -156,7 +160,11 @@ def test_sweep_runs_in_parallel_and_summarises_table_iv(files):
     assert res.exit_code == 0, res.output
     sweep = yaml.safe_load((out / "summary.yaml").read_text(encoding="utf-8"))["sweep"]
     assert sweep["stiffness"] == [0.7, 3.0] and len(sweep["points"]) == 4
-    assert set(sweep["table_iv"]["r_knee"]["torque"].values()) <= {"↑", "↓", "–"}
+    for joint, row in sweep["table_iv"].items():
+        for what in ("torque", "power"):
+            assert set(row[what]) == {"K", "C"}, (joint, what)
+            assert set(row[what].values()) <= {"↑", "↓", "–"}, (joint, what)
+    assert len(sweep["table_iv"]) == 12
     assert (out / "sweep_stiffness.png").exists() and (out / "sweep_damping.png").exists()
     table = pd.read_csv(out / "sweep.csv")
     assert len(table) == 4 * 12
@@ -204,7 +212,7 @@ def _unwalkable(files):
     gait = yaml.safe_load(files["gait"].read_text(encoding="utf-8"))
     gait["stride_length"] = 1.5
     files["gait"].write_text(yaml.safe_dump(gait), encoding="utf-8")
-    return "error:"
+    return "leg: ankle out of reach, hip–ankle distance"
 
 
 def _bad_split(files):
@@ -309,3 +317,123 @@ def test_rigid_heel_off_option_sets_the_rigid_walk_and_is_checked(files):
         res = _run([*_base(files, bad), "--no-plots", *extra])
         assert res.exit_code == 2 and message in res.output, res.output
         assert not bad.exists()
+
+
+@pytest.mark.parametrize(
+    ("extra", "names"),
+    [
+        (["--sweep-stiffness", ""], ["--sweep-stiffness", "no value"]),
+        (["--sweep-stiffness", "inf,1"], ["--sweep-stiffness", "inf is not a finite number"]),
+        (["--sweep-damping", "0.001,nan"], ["--sweep-damping", "nan is not a finite number"]),
+        (["--sweep-stiffness", "1:2:1000000000"], ["--sweep-stiffness", "over the limit"]),
+        (
+            ["--sweep-stiffness", "1:2:400", "--sweep-damping", "0.1:1:400"],
+            ["--max-points", "160,000", "--force"],
+        ),
+        (
+            ["--sweep-stiffness", "1,2", "--max-points", "1"],
+            ["--max-points", "1: a sweep grid of 2"],
+        ),
+        (["--sweep-stiffness", "1,2", "--workers", "0"], ["--workers", "got 0"]),
+        (["--sweep-stiffness", "1,2", "--workers", "-4"], ["--workers", "got -4"]),
+        (["--smooth", "0.05"], ["--smooth applies to --trajectory"]),
+        (["--compare-rigid", "--rigid-pivot", "heel"], ["--rigid-pivot", "'heel'", "toe-axis"]),
+        (["--compare-rigid", "--rigid-pivot", "2"], ["--rigid-pivot", "[0.01, 0.5] m"]),
+        (["--rigid-pivot", "tip"], ["--rigid-pivot needs --compare-rigid"]),
+        (["--friction", "nan"], ["--friction", "nan"]),
+        (["--dt", "inf"], ["--dt", "inf"]),
+    ],
+)
+def test_bad_options_are_refused_before_any_work(files, extra, names):
+    from refusal import assert_refused
+
+    out = files["dir"] / "out"
+    args = ["predict", *map(str, _base(files, out)), "--no-plots", *extra]
+    assert_refused(args, watch=[files["dir"]], names=names)
+
+
+@pytest.mark.parametrize(
+    ("smooth", "shown"), [("-0.1", "-0.1"), ("1e6", "1000000.0"), ("0", "0.0")]
+)
+def test_smoothing_window_must_be_positive_and_short(files, smooth, shown):
+    from refusal import assert_refused
+
+    joints = files["dir"] / "in" / "joints.csv"
+    joints.parent.mkdir()
+    joints.write_text("t_s\n0\n", encoding="utf-8")
+    out = files["dir"] / "out"
+    args = ["predict", *map(str, _base(files, out)), "--trajectory", str(joints)]
+    names = ["--smooth must lie in (0, 2] s", f"got {shown}"]
+    assert_refused([*args, "--smooth", smooth], watch=[files["dir"]], names=names)
+
+
+def test_an_input_inside_the_output_folder_is_refused(files):
+    from refusal import assert_refused
+
+    gait_dir = files["dir"] / "gait"
+    res = CliRunner().invoke(
+        app, ["gait", "--gait", str(files["gait"]), "--toe", str(files["toe"]), "-o", str(gait_dir)]
+    )
+    assert res.exit_code == 0, res.output
+    args = [*map(str, _base(files, gait_dir)), "--trajectory", str(gait_dir / "joints.csv")]
+    assert_refused(
+        ["predict", *args],
+        watch=[files["dir"]],
+        names=["--trajectory", "joints.csv", "inside the output folder -o"],
+    )
+    # the toe file itself inside the output folder is refused the same way
+    inner = files["dir"] / "o2" / "toe.yaml"
+    inner.parent.mkdir()
+    inner.write_text(TOE, encoding="utf-8")
+    bad = [*map(str, _base(files, inner.parent))]
+    bad[bad.index(str(files["toe"]))] = str(inner)
+    assert_refused(["predict", *bad], watch=[files["dir"]], names=["--toe", "inside"])
+
+
+def test_a_trajectory_with_both_feet_in_swing_is_refused_naming_the_samples(files):
+    from refusal import assert_refused
+
+    planned = files["dir"] / "planned"
+    assert _run([*_base(files, planned), "--no-plots"]).exit_code == 0
+    table = pd.read_csv(planned / "joints.csv")
+    table.loc[10:14, ["r_contact", "l_contact"]] = "swing"
+    flying = files["dir"] / "in" / "flying.csv"
+    flying.parent.mkdir()
+    table.to_csv(flying, index=False)
+    t10 = table["t_s"][10]
+    args = ["predict", *map(str, _base(files, files["dir"] / "o")), "--trajectory", str(flying)]
+    assert_refused(
+        args,
+        watch=[files["dir"]],
+        names=["5 of", "both feet in swing", f"t = {t10:.6g} s, sample 10", "r_contact"],
+    )
+
+
+def test_rigid_pivot_at_the_toe_axis_leaves_only_the_ankle_lift_difference(files):
+    out = files["dir"] / "axis"
+    args = [*_base(files, out), "--no-plots", "--compare-rigid", "--rigid-pivot", "toe-axis"]
+    res = _run(args)
+    assert res.exit_code == 0, res.output
+    cmp = yaml.safe_load((out / "summary.yaml").read_text(encoding="utf-8"))["comparison"]
+    # a rigid foot pivoting on the toe axis has the toed foot's lever and ankle lift
+    assert cmp["heel_off_pivot_m"] == {"toes": 0.08, "rigid": 0.08}
+    assert cmp["ankle_lift_m"]["rigid"] == pytest.approx(cmp["ankle_lift_m"]["toes"], abs=1e-12)
+    assert (
+        "80 mm (toe axis) vs 80 mm (rigid sole edge)" in res.output and "+0 mm lever" in res.output
+    )
+    # the multibody-only column is the sum over the legs of the multibody energies
+    for group, row in cmp["groups"].items():
+        mb = row["energy_multibody"]
+        members = [j for j in cmp["joints"] if j.endswith(f"_{group}")]
+        assert mb["toes"] == pytest.approx(
+            sum(cmp["joints"][j]["energy_multibody"]["toes"] for j in members)
+        )
+        assert mb["change_pct"] == pytest.approx(100 * (mb["toes"] - mb["rigid"]) / mb["rigid"])
+    assert "mb only" in res.output
+    tip = files["dir"] / "tip"
+    res = _run([*_base(files, tip), "--no-plots", "--compare-rigid"])
+    cmp_tip = yaml.safe_load((tip / "summary.yaml").read_text(encoding="utf-8"))["comparison"]
+    assert cmp_tip["heel_off_pivot_m"] == {"toes": 0.08, "rigid": pytest.approx(0.15)}
+    # the same heel-off angle about a pivot 7 cm further ahead lifts the ankle more
+    lift = cmp_tip["ankle_lift_m"]
+    assert lift["rigid"] - lift["toes"] == pytest.approx(0.07 * np.sin(np.radians(10.0)))

@@ -33,11 +33,6 @@ def _walk(robot, dt=0.01):
 
 
 @pytest.fixture(scope="module")
-def robot():
-    return load_robot()
-
-
-@pytest.fixture(scope="module")
 def walk(robot):
     return _walk(robot)
 

@@ -15,7 +15,6 @@ from toeid.dynamics.robot_contacts import robot_dynamics
 from toeid.dynamics.trajectory import Trajectory
 from toeid.errors import ModelError, ParameterError
 from toeid.gait.support import phase_labels
-from toeid.robot import load_robot
 
 
 def _walk(robot, **over):
@@ -28,16 +27,6 @@ def _walk(robot, **over):
     w = solve_walk(robot, gait)
     contact = {s: np.asarray(w.feet[s].contact).astype(str) for s in "rl"}
     return Trajectory(w.t, w.q, w.v, w.a, contact, phase_labels(contact["r"], contact["l"]))
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return load_robot()
-
-
-@pytest.fixture(scope="module")
-def rigid():
-    return load_robot(rigid_feet=True)
 
 
 @pytest.fixture(scope="module")

@@ -118,7 +118,7 @@ def test_urdf_without_toe_joints_needs_rigid_feet(tmp_path):
         ],
     )
     assert res.exit_code == 2, res.output
-    assert "toe" in res.output
+    assert "missing joint(s) r_toe, l_toe" in res.output and "--rigid-feet" in res.output
 
 
 def test_toe_file_overrides_the_robot_spring(tmp_path):

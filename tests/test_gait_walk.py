@@ -14,11 +14,6 @@ from toeid.robot import load_robot
 
 
 @pytest.fixture(scope="module")
-def robot():
-    return load_robot()
-
-
-@pytest.fixture(scope="module")
 def walk(robot) -> GaitResult:
     return plan_walk(robot, read_gait_file())
 

@@ -16,16 +16,6 @@ MIRROR = np.diag([1.0, -1.0, 1.0])
 PAPER_J = 0.6938 / 60.3324**2  # K / ωn², paper §2
 
 
-@pytest.fixture(scope="module")
-def robot():
-    return load_robot()
-
-
-@pytest.fixture(scope="module")
-def rigid():
-    return load_robot(rigid_feet=True)
-
-
 def test_model_has_20_dof_with_the_agreed_joint_names(robot):
     assert robot.model.nv == 20 and robot.model.nq == 21
     names = {f"{s}_{j}" for s in "rl" for j in (*LEG_JOINTS, "toe")}

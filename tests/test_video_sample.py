@@ -28,6 +28,7 @@ def test_sample_clip_is_small_and_hashed():
     assert truth["truth"]["rest_angle_rad"] != 0
 
 
+@pytest.mark.slow  # tracks the whole 1,200-frame clip
 def test_sample_clip_tracks_to_its_truth(sample_track):
     per_frame = np.loadtxt(DATA / "video" / "toe_vibration_truth.csv", delimiter=",", skiprows=1)
     track = sample_track
@@ -39,6 +40,7 @@ def test_sample_clip_tracks_to_its_truth(sample_track):
     assert float(np.sqrt(np.mean(pos**2))) < 0.08
 
 
+@pytest.mark.slow  # tracks the whole 1,200-frame clip
 def test_reported_uncertainty_covers_the_coding_bias_the_fit_cannot_see(sample_track):
     # H.264 coding biases the sample's ζ by about −0.2 %, while the white-noise standard
     # error is 0.04 %: the fit alone would claim the truth is ~5 sd away.

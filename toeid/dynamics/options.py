@@ -154,6 +154,7 @@ def parse_range(
     import numpy as np
 
     spec = text.strip()
+    too_many = 0
     try:
         if ":" in spec:
             parts = spec.split(":")
@@ -164,10 +165,8 @@ def parse_range(
             if len(parts) != 3 or count < 1:
                 raise ValueError(spec)
             if max_count is not None and count > max_count:
-                raise ParameterError(
-                    f"{name} {text!r}: {count:,} values are over the limit of {max_count:,}",
-                    key=name,
-                )
+                too_many = count
+                raise ValueError(spec)
             if log:
                 if start <= 0 or stop <= 0:
                     raise ValueError(spec)
@@ -177,6 +176,11 @@ def parse_range(
         else:
             values = [float(v) for v in spec.split(",") if v.strip()]
     except (ValueError, IndexError, OverflowError):
+        if too_many:
+            raise ParameterError(
+                f"{name} {text!r}: {too_many:,} values are over the limit of {max_count:,}",
+                key=name,
+            ) from None
         raise ParameterError(
             f"{name} {text!r}: give values as a,b,c or start:stop:n or log:start:stop:n",
             key=name,
