@@ -171,8 +171,11 @@ def solve(
             raise ModelError(f"no contact model for side {side!r}; have {sorted(model.feet)}")
     sides = [s for s in model.feet if s in contact]
     table = np.stack([np.asarray(contact[s]).astype(str) for s in sides], axis=1)
-    keys, inverse = np.unique(table, axis=0, return_inverse=True)
-    inverse = np.asarray(inverse).reshape(-1)
+    if n == 1:  # one sample: one state (np.unique over string rows costs ~1 ms)
+        keys, inverse = table, np.zeros(1, dtype=np.intp)
+    else:
+        keys, inverse = np.unique(table, axis=0, return_inverse=True)
+        inverse = np.asarray(inverse).reshape(-1)
     states = [
         [(p, s) for s, label in zip(sides, key, strict=True) for p in model.feet[s].patches(label)]
         for key in keys.tolist()
@@ -207,7 +210,7 @@ def solve(
 def _foot_wrench(model: ContactModel, sol: Solution, side: str) -> F64:
     """(N, 6) resultant force, centre of pressure and free moment of one foot."""
     names = [p.name for p in model.patches() if p.name.startswith(f"{side}_")]
-    origins = [np.nan_to_num(sol.origins[name]) for name in names]
+    origins = [np.where(np.isnan(sol.origins[name]), 0.0, sol.origins[name]) for name in names]
     force, moment = resultant(origins, [sol.wrenches[name] for name in names], len(sol.tau))
     cop = zmp_of(force, moment, model.ground_height, model.force_tol)
     free = moment[:, 2] - (cop[:, 0] * force[:, 1] - cop[:, 1] * force[:, 0])

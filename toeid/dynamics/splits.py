@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 
 from toeid.dynamics.contacts import ContactPatch
 from toeid.dynamics.model import ContactModel
-from toeid.dynamics.wrench import ground_axes, resultant, zmp_of
+from toeid.dynamics.wrench import cross, ground_axes, resultant, zmp_of
 
 __all__ = ["SPLITS", "ContactGroup", "DsSystem", "Split", "split_qp", "split_zmp"]
 
@@ -74,7 +74,7 @@ class ContactGroup:
                 blocks.append(np.zeros((len(self.idx), 6, patch.dim)))
                 continue
             sf, sm = basis[:, :3, :], basis[:, 3:, :]
-            arm = np.cross((origin - point)[:, None, :], np.swapaxes(sf, 1, 2))
+            arm = cross((origin - point)[:, None, :], np.swapaxes(sf, 1, 2))
             blocks.append(np.concatenate((sf, sm + np.swapaxes(arm, 1, 2)), axis=1))
         return np.concatenate(blocks, axis=2)
 
@@ -131,7 +131,7 @@ def split_zmp(model: ContactModel, group: ContactGroup, system: DsSystem) -> tup
     force, moment = resultant(list(group.origin), group.wrenches(lam0), m)
     loaded = force[:, 2] > model.force_tol
     zmp = np.column_stack((np.nan_to_num(zmp_of(force, moment, h, model.force_tol)), np.full(m, h)))
-    tau_n = (moment - np.cross(zmp, force))[:, 2]
+    tau_n = (moment - cross(zmp, force))[:, 2]
     first: dict[str, int] = {}
     for k, side in enumerate(group.sides):
         first.setdefault(side, k)

@@ -15,6 +15,7 @@ from toeid.dynamics.contacts import ContactPatch
 
 __all__ = [
     "ZERO_ROW",
+    "cross",
     "ground_axes",
     "patch_violations",
     "resultant",
@@ -26,6 +27,13 @@ Flags = NDArray[np.bool_]
 
 #: Rows of A below this magnitude are unsolved (a swinging passive toe).
 ZERO_ROW = 1e-12
+
+
+def cross(a: F64, b: F64) -> F64:
+    """Row-wise cross product of (..., 3) arrays (``np.cross`` costs ~20 µs per call)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack((a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0), axis=-1)
 
 
 def ground_axes(rotation: F64) -> F64:
@@ -66,7 +74,7 @@ def resultant(origins: list[F64], wrenches: list[F64], n: int) -> tuple[F64, F64
     moment = np.zeros((n, 3))
     for o, w in zip(origins, wrenches, strict=True):
         force += w[:, :3]
-        moment += w[:, 3:] + np.cross(o, w[:, :3])
+        moment += w[:, 3:] + cross(o, w[:, :3])
     return force, moment
 
 
