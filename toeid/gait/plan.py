@@ -15,6 +15,10 @@ position, velocity and acceleration of those rotations, so everything is C².
 
 Sign conventions: world x forward, y left, z up; pitch β is a rotation about +y
 (positive = toe down), so heel-off has β = +Q_fb and heel strike β = −Q_ff.
+
+The module is a little over 400 lines on purpose: the planner, its vectorised
+:meth:`TaskPlan.foot_motion` and the scalar :meth:`TaskPlan.foot_state` that Eq. 9's
+integrator calls share the private segment types, which a split would have to expose.
 """
 
 from __future__ import annotations
