@@ -156,9 +156,18 @@ def predict(
         options=options,
     )
     written = write_prediction(output, report, plots=plots)
-    typer.echo(report.summary())
+    text = report.summary()
+    for field, flag in _SUMMARY_FLAGS.items():
+        text = text.replace(field, flag)
+    typer.echo(text)
     typer.echo(f"\nwrote {', '.join(p.name for p in written)} to {output}")
 
+
+#: Where the library's summary names an option, the flag that sets it.
+_SUMMARY_FLAGS = {
+    "(ds_split=qp)": "(--ds-split qp)",
+    "(rigid_pivot, rigid_heel_off)": "(--rigid-pivot, --rigid-heel-off)",
+}
 
 #: Option field names in library messages → the flags that set them.
 _FLAGS = {

@@ -429,7 +429,8 @@ def test_rigid_pivot_at_the_toe_axis_leaves_only_the_ankle_lift_difference(files
             sum(cmp["joints"][j]["energy_multibody"]["toes"] for j in members)
         )
         assert mb["change_pct"] == pytest.approx(100 * (mb["toes"] - mb["rigid"]) / mb["rigid"])
-    assert "mb only" in res.output
+    assert "mb only" in res.output and "(--rigid-pivot, --rigid-heel-off)" in res.output
+    assert "(--ds-split qp) keeps every contact unilateral" in res.output  # pinv is not
     tip = files["dir"] / "tip"
     res = _run([*_base(files, tip), "--no-plots", "--compare-rigid"])
     cmp_tip = yaml.safe_load((tip / "summary.yaml").read_text(encoding="utf-8"))["comparison"]

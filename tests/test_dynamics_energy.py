@@ -329,7 +329,7 @@ def test_with_the_planners_toe_states_every_equation_balances(robot):
 def test_summary_points_to_the_qp_split_when_the_split_is_not_physical(robot, walk):
     pinv = predict(robot, walk)
     assert pinv.feasibility()["cop_outside_samples"] > 0  # the paper's split near DS ends
-    assert "--ds-split qp" in pinv.summary()
+    assert "the qp split (ds_split=qp) keeps every contact unilateral" in pinv.summary()
     qp = predict(robot, walk, ds_split="qp")
     assert qp.feasibility()["infeasible_samples"] == 0
-    assert "--ds-split qp" not in qp.summary()
+    assert "ds_split=qp)" not in qp.summary()

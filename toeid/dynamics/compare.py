@@ -70,8 +70,8 @@ class Comparison:
             f"what differs: in heel-off the trailing foot's CoP sits on its pivot, "
             f"{pt * 1e3:.0f} mm (toe axis) vs {pr * 1e3:.0f} mm (rigid sole edge) ahead of "
             f"the ankle ({(pr - pt) * 1e3:+.0f} mm lever); the ankle lifts {lt * 1e3:.1f} vs "
-            f"{lr * 1e3:.1f} mm ({(lr - lt) * 1e3:+.1f} mm) — set with --rigid-pivot and "
-            "--rigid-heel-off"
+            f"{lr * 1e3:.1f} mm ({(lr - lt) * 1e3:+.1f} mm); both follow from the rigid "
+            "foot's pivot and heel-off angle (rigid_pivot, rigid_heel_off)"
         )
 
     def to_dict(self) -> dict[str, Any]:

@@ -280,7 +280,8 @@ class Prediction:
         if feas["infeasible_samples"] and self.ds_split != "qp":
             lines.append(
                 f"  the {self.ds_split} split is not constrained to be physical in double "
-                "support; --ds-split qp keeps every contact unilateral, in its friction cone "
+                "support; the qp split (ds_split=qp) keeps every contact unilateral, in its "
+                "friction cone "
                 "and its CoP inside"
             )
         if "stable" in feas:
