@@ -23,6 +23,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from toeid.dynamics.prediction import predict
 from toeid.dynamics.robot_contacts import robot_dynamics
@@ -32,19 +33,25 @@ from toeid.dynamics.trajectory import Trajectory
 from toeid.gait import plan_walk, read_gait_file
 from toeid.robot import load_robot
 
-TOE = """schema: toeid/toe/1
-toe_joint:
-  stiffness: 0.6938
-  damping: 0.0004
-  inertia: 1.906e-4
-  natural_frequency: 60.3324
-  damping_ratio: 0.0181
-"""
-TRANSMISSION = """schema: toeid/transmission/1
-joints:
-  knee: {torque_constant: 5.904, inertia: 0.787, viscous: 5.375, coulomb: 2.852}
-  ankle_pitch: {torque_constant: 4.428, inertia: 0.787, viscous: 5.375, coulomb: 2.852}
-"""
+#: The paper's toe (§2) and the README's bench fit of knees and ankle pitches (Table III).
+TOE = {
+    "schema": "toeid/toe/1",
+    "toe_joint": {
+        "stiffness": 0.6938,
+        "damping": 0.0004,
+        "inertia": 1.906e-4,
+        "natural_frequency": 60.3324,
+        "damping_ratio": 0.0181,
+    },
+}
+ENTRY = {"inertia": 0.787, "viscous": 5.375, "coulomb": 2.852}
+TRANSMISSION = {
+    "schema": "toeid/transmission/1",
+    "joints": {
+        "knee": {"torque_constant": 5.904, **ENTRY},
+        "ankle_pitch": {"torque_constant": 4.428, **ENTRY},
+    },
+}
 
 
 def whole_process(folder: Path, extra: list[str], repeat: int) -> tuple[float, float]:
@@ -132,8 +139,8 @@ def main() -> None:
     print(f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}")
     with tempfile.TemporaryDirectory() as name:
         folder = Path(name)
-        (folder / "toe.yaml").write_text(TOE, encoding="utf-8")
-        (folder / "transmission.yaml").write_text(TRANSMISSION, encoding="utf-8")
+        (folder / "toe.yaml").write_text(yaml.safe_dump(TOE), encoding="utf-8")
+        (folder / "transmission.yaml").write_text(yaml.safe_dump(TRANSMISSION), encoding="utf-8")
         print("\nwhole process: toeid predict on the shipped 4-step walk (9,041 samples)")
         print(f"{'command':<34}{'wall [s]':>10}{'CPU [s]':>10}{'target':>9}")
         for label, extra, target in (
