@@ -196,22 +196,19 @@ def solve(
         cop_outside=np.zeros(n, dtype=bool),
         friction=np.zeros(n, dtype=bool),
         method=np.empty(n, dtype="<U20"),
-        foot_wrench={},
+        foot_wrench={side: np.zeros((n, 6)) for side in model.feet},  # [F, M about 0]
     )
     for g, (key, state) in enumerate(zip(keys.tolist(), states, strict=True)):
         idx = np.flatnonzero(inverse == g)
         group = _group(model, idx, dict(zip(sides, key, strict=True)), state, frames)
         _solve_group(model, group, rhs[idx], out)
-    for side in model.feet:
-        out.foot_wrench[side] = _foot_wrench(model, out, side)
+    for side, fm in out.foot_wrench.items():
+        out.foot_wrench[side] = _centre_of_pressure(model, fm[:, :3], fm[:, 3:])
     return out
 
 
-def _foot_wrench(model: ContactModel, sol: Solution, side: str) -> F64:
-    """(N, 6) resultant force, centre of pressure and free moment of one foot."""
-    names = [p.name for p in model.patches() if p.name.startswith(f"{side}_")]
-    origins = [np.where(np.isnan(sol.origins[name]), 0.0, sol.origins[name]) for name in names]
-    force, moment = resultant(origins, [sol.wrenches[name] for name in names], len(sol.tau))
+def _centre_of_pressure(model: ContactModel, force: F64, moment: F64) -> F64:
+    """(N, 6) a foot's resultant force, centre of pressure and free moment about it."""
     cop = zmp_of(force, moment, model.ground_height, model.force_tol)
     free = moment[:, 2] - (cop[:, 0] * force[:, 1] - cop[:, 1] * force[:, 0])
     return np.column_stack((force, cop, np.where(np.isfinite(cop[:, 0]), free, 0.0)))
@@ -350,5 +347,10 @@ def _solve_group(model: ContactModel, group: ContactGroup, rhs: F64, out: Soluti
         cop |= c_
         slip |= f_
     out.pull[idx], out.cop_outside[idx], out.friction[idx] = pull, cop, slip
-    force, moment = resultant(list(group.origin), wrenches, m)
-    out.zmp[idx] = zmp_of(force, moment, model.ground_height, model.force_tol)
+    total = np.zeros((m, 6))
+    for side in set(group.sides):
+        mine = [k for k, s in enumerate(group.sides) if s == side]
+        f, mo = resultant([group.origin[k] for k in mine], [wrenches[k] for k in mine], m)
+        out.foot_wrench[side][idx] = np.hstack((f, mo))
+        total += out.foot_wrench[side][idx]
+    out.zmp[idx] = zmp_of(total[:, :3], total[:, 3:], model.ground_height, model.force_tol)
