@@ -438,3 +438,29 @@ def test_rigid_pivot_at_the_toe_axis_leaves_only_the_ankle_lift_difference(files
     # the same heel-off angle about a pivot 7 cm further ahead lifts the ankle more
     lift = cmp_tip["ankle_lift_m"]
     assert lift["rigid"] - lift["toes"] == pytest.approx(0.07 * np.sin(np.radians(10.0)))
+
+
+def test_accelerations_that_do_not_belong_to_the_angles_warn_of_the_energy_balance(files):
+    import shutil
+
+    gait_dir = files["dir"] / "gait"
+    res = CliRunner().invoke(
+        app, ["gait", "--gait", str(files["gait"]), "--toe", str(files["toe"]), "-o", str(gait_dir)]
+    )
+    assert res.exit_code == 0, res.output
+    bad = files["dir"] / "bad"
+    bad.mkdir()
+    shutil.copy(gait_dir / "zmp.csv", bad / "zmp.csv")
+    table = pd.read_csv(gait_dir / "joints.csv")
+    acc = [c for c in table.columns if c.endswith("_a_rad_s2") or c.endswith("_m_s2")]
+    table[acc] *= 1.1
+    table.to_csv(bad / "joints.csv", index=False)
+    good = _run(
+        [*_base(files, files["dir"] / "o1"), "--no-plots", "--trajectory", gait_dir / "joints.csv"]
+    )
+    assert good.exit_code == 0 and "energy balance does not close" not in good.output
+    res = _run(
+        [*_base(files, files["dir"] / "o2"), "--no-plots", "--trajectory", bad / "joints.csv"]
+    )
+    assert res.exit_code == 0, res.output
+    assert "warning: the energy balance does not close: residual" in res.output
