@@ -298,9 +298,8 @@ def test_qp_and_zmp_splits_remove_the_cop_violations_of_the_paper_split(robot, w
             assert (mb.method[ds] != "pinv").all()
     assert flagged["qp"] == 0
     assert flagged["zmp"] == 0  # on a stable walk the ZMP split keeps every CoP inside
-    assert (
-        flagged["pinv"] > 0
-    )  # min-norm puts a CoP outside near the DS ends (the pinv split is not unilateral)
+    # min-norm puts a CoP outside near the DS ends (the pinv split is not unilateral)
+    assert flagged["pinv"] > 0
 
 
 def test_pull_and_cop_are_flagged_when_the_motion_needs_them(robot):
