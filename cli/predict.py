@@ -102,6 +102,7 @@ def predict(
 ) -> None:
     """Predict joint torques, powers and energy with passive toes (paper §5–6)."""
     from toeid.dynamics import PredictOptions, parse_range, run_prediction, write_prediction
+    from toeid.dynamics.writer import start_plotter
     from toeid.errors import ParameterError
     from toeid.io import check_output_paths
     from toeid.params import read_toe_file, read_transmission_file
@@ -144,18 +145,26 @@ def predict(
     toe_file = read_toe_file(toe)
     if rigid_feet:
         typer.echo("warning: --rigid-feet: the toe file's K and C are not used", err=True)
-    report = run_prediction(
-        robot_file=robot,
-        gait_file=gait,
-        toe=None if rigid_feet else toe_file,
-        toe_path=toe,
-        transmission=read_transmission_file(transmission),
-        transmission_path=transmission,
-        trajectory_csv=trajectory,
-        measured_csv=measured,
-        options=options,
-    )
-    written = write_prediction(output, report, plots=plots)
+    tfile = read_transmission_file(transmission)
+    # the plotting child imports matplotlib on the second core while the walk is computed
+    plotter = start_plotter() if plots else None
+    try:
+        report = run_prediction(
+            robot_file=robot,
+            gait_file=gait,
+            toe=None if rigid_feet else toe_file,
+            toe_path=toe,
+            transmission=tfile,
+            transmission_path=transmission,
+            trajectory_csv=trajectory,
+            measured_csv=measured,
+            options=options,
+        )
+        written = write_prediction(output, report, plots=plots, plotter=plotter)
+    except BaseException:
+        if plotter is not None:
+            plotter.cancel()
+        raise
     text = report.summary()
     for field, flag in _SUMMARY_FLAGS.items():
         text = text.replace(field, flag)

@@ -33,3 +33,23 @@ def test_a_cancelled_job_leaves_no_child():
     job = Background(lambda: time.sleep(30))
     job.cancel()
     assert job._proc is None
+
+
+def test_a_waiting_child_warms_up_then_runs_on_the_value_it_is_sent():
+    from toeid.background import Waiting
+
+    values = np.arange(12.0).reshape(3, 4)
+    job = Waiting(lambda x: (x * 2).sum(), warm=lambda: np.linalg.inv(np.eye(3)))
+    job.send(values)
+    assert job.result() == 2 * values.sum()
+    inline = Waiting(lambda x: x + 1, parallel=False)
+    with pytest.raises(RuntimeError, match="send"):
+        inline.result()
+    inline.send(1)
+    assert inline.result() == 2
+    failing = Waiting(lambda x: (_ for _ in ()).throw(DataError(f"bad {x}")))
+    failing.send("row 7")
+    with pytest.raises(DataError, match="bad row 7"):
+        failing.result()
+    idle = Waiting(lambda x: x)
+    idle.cancel()  # never sent: the child is stopped, nothing hangs

@@ -17,9 +17,10 @@ from typing import Generic, TypeVar
 
 from toeid.errors import ToeidError
 
-__all__ = ["Background"]
+__all__ = ["Background", "Waiting"]
 
 T = TypeVar("T")
+A = TypeVar("A")
 
 logger = logging.getLogger(__name__)
 
@@ -36,12 +37,7 @@ class Background(Generic[T]):
         self._job = job
         self._proc: mp.process.BaseProcess | None = None
         self._conn: mp.connection.Connection | None = None
-        if (
-            parallel
-            and (os.cpu_count() or 1) > 1
-            and "fork" in mp.get_all_start_methods()
-            and not mp.current_process().daemon
-        ):
+        if parallel and _can_fork():
             ctx = mp.get_context("fork")
             parent, child = ctx.Pipe(duplex=False)
             self._proc = ctx.Process(target=_child, args=(job, child), daemon=True)
@@ -58,28 +54,46 @@ class Background(Generic[T]):
         """
         if self._proc is None or self._conn is None:
             return self._job()
-        try:
-            ok, value = self._conn.recv()
-        except EOFError:
-            value = None
-            ok = False
-        finally:
-            self._conn.close()
-            self._proc.join()
-        if ok:
-            return value  # type: ignore[no-any-return]
-        if isinstance(value, ToeidError):
-            raise value
-        raise RuntimeError(f"background job failed: {value or 'the child process died'}")
+        return _collect(self._proc, self._conn)  # type: ignore[return-value]
 
     def cancel(self) -> None:
         """Stop the child (when the caller fails and no longer needs the result)."""
-        if self._proc is not None and self._proc.is_alive():
-            self._proc.terminate()
-            self._proc.join()
-        if self._conn is not None:
-            self._conn.close()
+        _stop(self._proc, self._conn)
         self._proc = None
+
+
+def _can_fork() -> bool:
+    """A second core, ``fork``, and not a daemonic process (which may not have children)."""
+    return (
+        (os.cpu_count() or 1) > 1
+        and "fork" in mp.get_all_start_methods()
+        and not mp.current_process().daemon
+    )
+
+
+def _collect(proc: mp.process.BaseProcess, conn: mp.connection.Connection) -> object:
+    """The child's result, or its error raised here."""
+    try:
+        ok, value = conn.recv()
+    except EOFError:
+        value = None
+        ok = False
+    finally:
+        conn.close()
+        proc.join()
+    if ok:
+        return value
+    if isinstance(value, ToeidError):
+        raise value
+    raise RuntimeError(f"background job failed: {value or 'the child process died'}")
+
+
+def _stop(proc: mp.process.BaseProcess | None, conn: mp.connection.Connection | None) -> None:
+    if proc is not None and proc.is_alive():
+        proc.terminate()
+        proc.join()
+    if conn is not None:
+        conn.close()
 
 
 def _child(job: Callable[[], object], conn: mp.connection.Connection) -> None:
@@ -93,3 +107,70 @@ def _child(job: Callable[[], object], conn: mp.connection.Connection) -> None:
         conn.send(out)
     finally:
         conn.close()
+
+
+class Waiting(Generic[A, T]):
+    """A child started now that runs ``job(value)`` once :meth:`send` gives it the value.
+
+    It lets a child do its slow start-up (imports, caches) while the caller computes the
+    value; the value is pickled to the child, the result pickled back.
+
+    Args:
+        job: The function to run on the value.
+        warm: Run in the child before it waits (e.g. imports); ``None`` for nothing.
+        parallel: Use a child process (``False``: run inline in :meth:`result`).
+    """
+
+    def __init__(
+        self,
+        job: Callable[[A], T],
+        *,
+        warm: Callable[[], object] | None = None,
+        parallel: bool = True,
+    ) -> None:
+        self._job = job
+        self._value: tuple[A] | None = None
+        self._proc: mp.process.BaseProcess | None = None
+        self._conn: mp.connection.Connection | None = None
+        if parallel and _can_fork():
+            ctx = mp.get_context("fork")
+            parent, child = ctx.Pipe(duplex=True)
+            self._proc = ctx.Process(target=_waiting_child, args=(job, warm, child), daemon=True)
+            self._proc.start()
+            child.close()
+            self._conn = parent
+
+    def send(self, value: A) -> None:
+        """Hand the value to the job (it starts now in the child)."""
+        if self._conn is None:
+            self._value = (value,)
+        else:
+            self._conn.send(value)
+
+    def result(self) -> T:
+        """The job's result (see :meth:`Background.result`)."""
+        if self._proc is None or self._conn is None:
+            if self._value is None:
+                raise RuntimeError("send() the job's value before asking for its result")
+            return self._job(self._value[0])
+        return _collect(self._proc, self._conn)  # type: ignore[return-value]
+
+    def cancel(self) -> None:
+        """Stop the child (the caller failed or no longer needs the result)."""
+        _stop(self._proc, self._conn)
+        self._proc = None
+
+
+def _waiting_child(
+    job: Callable[[object], object],
+    warm: Callable[[], object] | None,
+    conn: mp.connection.Connection,
+) -> None:
+    try:
+        if warm is not None:
+            warm()
+        value = conn.recv()
+    except (EOFError, KeyboardInterrupt):
+        conn.close()
+        return
+    _child(lambda: job(value), conn)

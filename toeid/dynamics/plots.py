@@ -3,20 +3,37 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
 from toeid.dynamics.energy import PHASES
-from toeid.dynamics.report import PredictionReport
+from toeid.dynamics.prediction import Prediction
+from toeid.dynamics.sweep import SweepResult
 from toeid.figure import Figure
 
-__all__ = ["write_plots"]
+__all__ = ["PlotData", "write_plots"]
+
+
+class PlotData(NamedTuple):
+    """What the plots show (a :class:`~toeid.dynamics.report.PredictionReport` qualifies).
+
+    Attributes:
+        prediction: The main prediction.
+        rigid: The rigid-foot prediction, or ``None``.
+        sweep: The K–C sweep, or ``None``.
+    """
+
+    prediction: Prediction
+    rigid: Prediction | None
+    sweep: SweepResult | None
+
 
 #: Fixed subplot margins (a tight layout pass costs as much as drawing the ticks).
 _MARGINS = {"left": 0.08, "right": 0.98, "bottom": 0.08, "top": 0.93, "hspace": 0.3}
 
 
-def _zmp(path: Path, report: PredictionReport) -> None:
+def _zmp(path: Path, report: PlotData) -> None:
     pred = report.prediction
     fig = Figure(10, 6, rows=2, sharex=True, margins=_MARGINS)
     axes = fig.axes[:, 0]
@@ -46,7 +63,7 @@ def _zmp(path: Path, report: PredictionReport) -> None:
     fig.save(path)
 
 
-def _torque_power(path: Path, report: PredictionReport) -> None:
+def _torque_power(path: Path, report: PlotData) -> None:
     pred = report.prediction
     joints = [j for j in pred.joints if j.startswith("r_")]
     fig = Figure(
@@ -82,7 +99,7 @@ def _torque_power(path: Path, report: PredictionReport) -> None:
     fig.save(path)
 
 
-def _energy(path: Path, report: PredictionReport) -> None:
+def _energy(path: Path, report: PlotData) -> None:
     preds = [("passive toes", report.prediction)]
     if report.rigid is not None:
         preds.append(("rigid feet", report.rigid))
@@ -122,7 +139,7 @@ def _energy(path: Path, report: PredictionReport) -> None:
     fig.save(path)
 
 
-def _sweep(path: Path, report: PredictionReport, vary: str) -> None:
+def _sweep(path: Path, report: PlotData, vary: str) -> None:
     sweep = report.sweep
     if sweep is None:
         return
@@ -157,8 +174,8 @@ def _sweep(path: Path, report: PredictionReport, vary: str) -> None:
     fig.save(path)
 
 
-def write_plots(folder: Path, report: PredictionReport) -> list[str]:
-    """Write the plots of a :class:`~toeid.dynamics.report.PredictionReport`.
+def write_plots(folder: Path, report: PlotData) -> list[str]:
+    """Write the plots of a prediction.
 
     Args:
         folder: Destination folder.

@@ -17,14 +17,45 @@ import os
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from toeid.background import Background
+from toeid.background import Background, Waiting
 from toeid.dynamics.report import PredictionReport
 from toeid.dynamics.trajectory import trajectory_frame
 
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["write_csv", "write_prediction"]
+    from toeid.dynamics.plots import PlotData
+
+__all__ = ["Plotter", "start_plotter", "write_csv", "write_prediction"]
+
+#: A child process that draws the plots into a folder once it gets them.
+Plotter = Waiting[tuple[Path, "PlotData"], list[str]]
+
+
+def start_plotter() -> Plotter:
+    """Start the plotting child now: it imports matplotlib while the prediction runs.
+
+    Returns:
+        The child; hand it to :func:`write_prediction` (or ``cancel()`` it).
+    """
+    return Waiting(_draw, warm=_warm_up)
+
+
+def _draw(job: tuple[Path, PlotData]) -> list[str]:
+    from toeid.dynamics.plots import write_plots
+
+    return write_plots(*job)
+
+
+def _warm_up() -> None:
+    """Imports, font cache and text layout: what the first figure of a process pays for."""
+    import toeid.dynamics.plots  # noqa: F401
+    from toeid.figure import Figure
+
+    fig = Figure(1.0, 1.0)
+    fig.ax().plot([0.0, 1.0], [0.0, 1.0], label="x")
+    fig.ax().set_title("warm-up")
+    fig.png()
 
 
 def write_csv(frame: pd.DataFrame, path: Path) -> None:
@@ -56,7 +87,11 @@ def write_csv(frame: pd.DataFrame, path: Path) -> None:
 
 
 def write_prediction(
-    out_dir: str | os.PathLike[str], report: PredictionReport, *, plots: bool = True
+    out_dir: str | os.PathLike[str],
+    report: PredictionReport,
+    *,
+    plots: bool = True,
+    plotter: Plotter | None = None,
 ) -> list[Path]:
     """Write the output folder atomically (nothing appears if any part fails).
 
@@ -64,6 +99,8 @@ def write_prediction(
         out_dir: The folder.
         report: What :func:`toeid.dynamics.run.run_prediction` returned.
         plots: Also write the PNG plots.
+        plotter: A plotting child from :func:`start_plotter` (``None``: one is started
+            here, after the computation).
 
     Returns:
         The written files (final paths).
@@ -72,11 +109,16 @@ def write_prediction(
 
     names: list[str] = []
     with atomic_output_dir(out_dir) as tmp:
-        drawing = None
+        drawing: Background[list[str]] | Plotter | None = None
         if plots:
-            from toeid.dynamics.plots import write_plots
+            from toeid.dynamics.plots import PlotData
 
-            drawing = Background(lambda: write_plots(tmp, report))
+            data = PlotData(report.prediction, report.rigid, report.sweep)
+            if plotter is None:
+                drawing = Background(lambda: _draw((tmp, data)))
+            else:
+                plotter.send((tmp, data))
+                drawing = plotter
         try:
             write_yaml(tmp / "summary.yaml", report.to_dict())
             names.append("summary.yaml")
