@@ -102,7 +102,6 @@ def _walk() -> tuple[Any, Any, list[str], list[str]]:
     """A short planned walk, its robot, and its joints file in both formats (as lines)."""
     from toeid.dynamics import Trajectory, trajectory_frame
     from toeid.gait import plan_walk, read_gait_file
-    from toeid.gait.output import joint_frame
     from toeid.robot import load_robot
 
     robot = load_robot()
@@ -112,7 +111,7 @@ def _walk() -> tuple[Any, Any, list[str], list[str]]:
     result = plan_walk(robot, gait)
     traj = Trajectory.from_gait(result)
     csv = trajectory_frame(traj, robot).to_csv(index=False).splitlines()
-    frame = joint_frame(result)
+    frame = result.joint_frame()
     frame["r_contact"] = result.contact["r"]
     frame["l_contact"] = result.contact["l"]
     gait_csv = frame.to_csv(index=False).splitlines()

@@ -1,61 +1,38 @@
-"""Eq. 11 on every sample of a trajectory, with each foot's resultant force and CoP."""
+"""Eq. 11 on every sample of a trajectory, checked against the robot and its contacts."""
 
 from __future__ import annotations
-
-from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-from toeid.dynamics.inverse import ContactDynamics
+from toeid.dynamics.model import ContactModel
+from toeid.dynamics.solver import Solution, solve
 from toeid.dynamics.trajectory import Trajectory
-from toeid.errors import ModelError
+from toeid.errors import DataError, ModelError
 
-__all__ = ["MultibodySolution", "solve_trajectory"]
+__all__ = ["MultibodySolution", "solve_trajectory", "unsupported_samples"]
 
 F64 = NDArray[np.float64]
 
 
-@dataclass(frozen=True, eq=False)
-class MultibodySolution:
-    """Eq. 11 solved on every sample of a trajectory.
+#: Eq. 11 solved on every sample of a trajectory (:class:`~toeid.dynamics.solver.Solution`).
+MultibodySolution = Solution
 
-    Attributes:
-        tau: Actuated torques (N, n) [N·m].
-        tau_passive: Passive (toe) torques (N, n_p) [N·m].
-        foot_wrench: Side → (N, 6): resultant ground force [Fx, Fy, Fz] [N], its
-            centre of pressure [x, y] [m] (NaN unloaded) and the free moment Mz about
-            it [N·m].
-        patch_wrench: Patch name → (N, 6) world-axes wrench at its frame [N, N·m]
-            (zero when not in contact).
-        zmp: ZMP of the solved ground reactions (N, 2) [m].
-        residual: Largest equation residual per sample [N or N·m].
-        pull, cop_outside, friction: (N,) infeasibility flags.
-        method: (N,) how each sample was solved.
+
+def unsupported_samples(traj: Trajectory) -> NDArray[np.intp]:
+    """Indices of the samples where nothing touches the ground.
+
+    That is both feet in ``swing`` and no toe resting on its tip.
     """
-
-    tau: F64
-    tau_passive: F64
-    foot_wrench: dict[str, F64]
-    patch_wrench: dict[str, F64]
-    zmp: F64
-    residual: F64
-    pull: NDArray[np.bool_]
-    cop_outside: NDArray[np.bool_]
-    friction: NDArray[np.bool_]
-    method: NDArray[np.str_]
-
-    @property
-    def infeasible(self) -> NDArray[np.bool_]:
-        """(N,) samples where some contact pulls, tips or slips."""
-        return self.pull | self.cop_outside | self.friction
+    labels = traj.solver_contact()
+    return np.flatnonzero((labels["r"] == "swing") & (labels["l"] == "swing"))
 
 
-def solve_trajectory(dyn: ContactDynamics, traj: Trajectory) -> MultibodySolution:
+def solve_trajectory(model: ContactModel, traj: Trajectory) -> MultibodySolution:
     """Solve Eq. 11 at every sample.
 
     Args:
-        dyn: The prepared model.
+        model: The prepared model.
         traj: The motion; its ``q`` must match the model.
 
     Returns:
@@ -63,40 +40,21 @@ def solve_trajectory(dyn: ContactDynamics, traj: Trajectory) -> MultibodySolutio
 
     Raises:
         ModelError: The trajectory's dimensions do not match the model.
+        DataError: Samples where the contact labels leave the robot unsupported (a
+            walk has no flight phase; Eq. 11 would need the ground to carry nothing).
     """
-    model = dyn.model
-    if traj.q.shape[1] != model.nq or traj.v.shape[1] != model.nv:
+    pm = model.model
+    if traj.q.shape[1] != pm.nq or traj.v.shape[1] != pm.nv:
         raise ModelError(
             f"trajectory has nq={traj.q.shape[1]}, nv={traj.v.shape[1]}; the robot model has "
-            f"nq={model.nq}, nv={model.nv} (rigid feet vs passive toes?)"
+            f"nq={pm.nq}, nv={pm.nv} (rigid feet vs passive toes?)"
         )
-    sol = dyn.solve_batch(traj.q, traj.v, traj.a, traj.solver_contact())
-    n = len(traj)
-    foot_w: dict[str, F64] = {}
-    h = dyn.ground_height
-    for side in dyn.feet:
-        force = np.zeros((n, 3))
-        moment = np.zeros((n, 3))
-        for name, w in sol.wrenches.items():
-            if name.startswith(f"{side}_"):
-                o = np.nan_to_num(sol.origins[name])
-                force += w[:, :3]
-                moment += w[:, 3:] + np.cross(o, w[:, :3])
-        loaded = force[:, 2] > dyn.force_tol
-        fz = np.where(loaded, force[:, 2], 1.0)
-        cx = np.where(loaded, (h * force[:, 0] - moment[:, 1]) / fz, np.nan)
-        cy = np.where(loaded, (moment[:, 0] + h * force[:, 1]) / fz, np.nan)
-        mz = np.where(loaded, moment[:, 2] - (cx * force[:, 1] - cy * force[:, 0]), 0.0)
-        foot_w[side] = np.column_stack((force, cx, cy, mz))
-    return MultibodySolution(
-        sol.tau,
-        sol.tau_passive,
-        foot_w,
-        sol.wrenches,
-        sol.zmp,
-        sol.residual,
-        sol.pull,
-        sol.cop_outside,
-        sol.friction,
-        sol.method,
-    )
+    flight = unsupported_samples(traj)
+    if len(flight):
+        raise DataError(
+            f"{len(flight)} of {len(traj)} samples have both feet in swing (first at "
+            f"t = {traj.t[flight[0]]:.6g} s, sample {int(flight[0])}, last at "
+            f"t = {traj.t[flight[-1]]:.6g} s); a walk keeps a foot on the ground: fix the "
+            "r_contact/l_contact labels"
+        )
+    return solve(model, traj.q, traj.v, traj.a, traj.solver_contact())

@@ -4,18 +4,23 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from toeid.dynamics.energy import PHASES, phase_masks, sample_weights
-from toeid.dynamics.inverse import ContactDynamics
+from toeid.dynamics.model import ContactModel
 from toeid.dynamics.multibody import MultibodySolution, solve_trajectory
 from toeid.dynamics.robot_contacts import robot_dynamics
 from toeid.dynamics.trajectory import Trajectory
 from toeid.dynamics.transmission import map_transmission, transmission_torques
-from toeid.params.transmission import TransmissionFile
+from toeid.params.transmission import JointTransmission, TransmissionFile
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from toeid.robot import Robot
 
 __all__ = ["MultibodySolution", "Prediction", "predict", "solve_trajectory"]
 
@@ -123,13 +128,14 @@ class Prediction:
         }
 
     def totals(self) -> dict[str, float]:
-        """Whole-robot energy [J]: ∫|P|, positive work, net, shared-bus energy; per phase."""
+        """Whole-robot energy [J]: ∫|P| (and its multibody part), positive, net, bus; by phase."""
         w = sample_weights(self.t)
         power = self.power
         total = power.sum(axis=1)
         phases = self.phase_energy()
         out = {
             "energy": float(w @ np.abs(power).sum(axis=1)),
+            "energy_multibody": float(w @ np.abs(self.tau_multibody * self.qd).sum(axis=1)),
             "positive_work": float(w @ np.maximum(power, 0.0).sum(axis=1)),
             "net_work": float(w @ total),
             "bus_energy_regenerative": float(w @ np.maximum(total, 0.0)),
@@ -208,7 +214,7 @@ class Prediction:
             "source": self.source,
         }
 
-    def to_frame(self) -> Any:
+    def to_frame(self) -> pd.DataFrame:
         """Time series: torques by part, power, contact wrenches, ZMP two ways, flags."""
         import pandas as pd
 
@@ -274,7 +280,8 @@ class Prediction:
         if feas["infeasible_samples"] and self.ds_split != "qp":
             lines.append(
                 f"  the {self.ds_split} split is not constrained to be physical in double "
-                "support; --ds-split qp keeps every contact unilateral, in its friction cone "
+                "support; the qp split (ds_split=qp) keeps every contact unilateral, in its "
+                "friction cone "
                 "and its CoP inside"
             )
         if "stable" in feas:
@@ -299,15 +306,15 @@ def _peak(values: F64) -> float:
 
 
 def predict(
-    robot: Any,
+    robot: Robot,
     traj: Trajectory,
     *,
     transmission: TransmissionFile | None = None,
     transmission_path: str = "transmission.yaml",
     ds_split: str = "pinv",
     friction: float = 0.6,
-    dynamics: ContactDynamics | None = None,
-    transmission_map: dict[str, Any] | None = None,
+    dynamics: ContactModel | None = None,
+    transmission_map: dict[str, JointTransmission | None] | None = None,
 ) -> Prediction:
     """Predict joint torques, powers and energy of a motion (paper §5–6).
 

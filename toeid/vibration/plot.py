@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import io
 import math
 import os
 from pathlib import Path
@@ -30,10 +29,7 @@ def plot_identification(ident: ToeIdentification, path: str | os.PathLike[str]) 
     Returns:
         The destination path.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from toeid.figure import Figure
 
     angle = ident.quantity == "angle"
     scale = math.degrees(1.0) if angle else 1.0
@@ -44,7 +40,8 @@ def plot_identification(ident: ToeIdentification, path: str | os.PathLike[str]) 
     ts = t[lo:hi]
     dense = np.linspace(ts[0], ts[-1], max(2000, 20 * (hi - lo)))
 
-    fig, axes = plt.subplots(4, 1, figsize=(9, 12), constrained_layout=True)
+    fig = Figure(9, 12, rows=4)
+    axes = fig.axes[:, 0]
     ax = axes[0]
     ax.plot(t, (x - fit.theta_eq) * scale, ".", ms=3, color="0.55", label="measured")
     ax.plot(
@@ -144,7 +141,4 @@ def plot_identification(ident: ToeIdentification, path: str | os.PathLike[str]) 
     ax.set_ylabel("equivalent ζ(A)")
     ax.set_title("damping ratio against amplitude (viscous: flat)")
 
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    return atomic_write_bytes(path, buf.getvalue())
+    return atomic_write_bytes(path, fig.png())
