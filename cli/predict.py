@@ -115,8 +115,8 @@ def predict(
         "--trajectory": trajectory,
         "--measured": measured,
     }
-    check_output_paths({"-o": output}, list(inputs.values()))
     _refuse_inputs_inside(output, inputs)
+    check_output_paths({"-o": output}, list(inputs.values()), folders=("-o",))
     limit = None if force else max_points
     try:
         options = PredictOptions(

@@ -274,10 +274,17 @@ CATALOGUE = [
         g__yaml=GAIT.replace("toeid/gait/1", "toeid/gait/2"),
     ),
     gait(
+        "gait-long-list",
+        "--gait",
+        "{d}/g.yaml",
+        names=("g.yaml:name", "expected a string, got ['x', 'x'"),
+        g__yaml=GAIT.replace("name: paper_experiment", "name: [" + ", ".join(["x"] * 50000) + "]"),
+    ),
+    gait(
         "gait-long-value",
         "--gait",
         "{d}/g.yaml",
-        names=("g.yaml:name",),
+        names=("g.yaml", "more than 100,000 values"),
         g__yaml=GAIT.replace("name: paper_experiment", "name: [" + ", ".join(["x"] * 100000) + "]"),
     ),
     gait("gait-is-toe", "--gait", "{d}/toe.yaml", names=("toe.yaml:schema",), toe__yaml=_toe()),

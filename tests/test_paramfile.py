@@ -131,7 +131,7 @@ def test_unwritable_destinations_are_one_line_output_errors(tmp_path):
                 for p, c in zip("abcdefgh", "bcdefghi", strict=True)
             )
             + "toe_joint: {stiffness: *i}\n",
-            "aliases expand it to more than 100,000 values",
+            "it holds more than 100,000 values (aliases expanded)",
         ),
         ("schema: toeid/x/1\ntoe_joint: " + "[" * 10000 + "]" * 10000 + "\n", "nested deeper"),
         (

@@ -174,8 +174,8 @@ def _check_expanded(node: yaml.Node) -> None:
             depth = max(depth, d + 1)
             if count > MAX_NODES:
                 raise _Refused(
-                    f"its aliases expand it to more than {MAX_NODES:,} values (an alias bomb?); "
-                    "write the values out",
+                    f"it holds more than {MAX_NODES:,} values (aliases expanded); a "
+                    "parameter file is small: is it the right file, or an alias bomb?",
                     n.start_mark,
                 )
             if depth > MAX_DEPTH:
