@@ -18,6 +18,7 @@ __all__ = ["handle_errors"]
 F = TypeVar("F", bound=Callable[..., Any])
 
 EXIT_USER_ERROR = 2
+EXIT_INTERRUPTED = 130
 
 
 class _StderrFormatter(logging.Formatter):
@@ -53,7 +54,7 @@ def _stderr_logging(verbose: bool) -> Iterator[None]:
 
 
 def handle_errors(func: F) -> F:
-    """Turn a :class:`ToeidError` into one line on stderr and exit status 2."""
+    """Turn a :class:`ToeidError` into one line on stderr and exit 2; Ctrl-C into exit 130."""
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
@@ -63,5 +64,8 @@ def handle_errors(func: F) -> F:
             except ToeidError as err:
                 typer.echo(f"error: {err}", err=True)
                 raise typer.Exit(code=EXIT_USER_ERROR) from None
+            except KeyboardInterrupt:  # Ctrl-C: no traceback, the shell's 128 + SIGINT
+                typer.echo("interrupted", err=True)
+                raise typer.Exit(code=EXIT_INTERRUPTED) from None
 
     return wrapper  # type: ignore[return-value]

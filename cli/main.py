@@ -10,6 +10,7 @@ import toeid
 from toeid_cli import bench_fit as _bench_fit
 from toeid_cli import gait as _gait
 from toeid_cli import predict as _predict
+from toeid_cli import sweep as _sweep
 from toeid_cli import video as _video
 
 app = typer.Typer(
@@ -41,6 +42,7 @@ app.command("bench-fit")(_bench_fit.bench_fit)
 app.command("video")(_video.video)
 app.command("gait")(_gait.gait)
 app.command("predict")(_predict.predict)
+app.command("sweep")(_sweep.sweep)
 
 
 def main() -> None:

@@ -1,0 +1,115 @@
+"""``toeid sweep``: every point of a design grid (toe K, C and gait keys), on Dask."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import IO, Annotated, Any
+
+import typer
+
+from .common import handle_errors
+
+EXIT_INTERRUPTED = 130
+
+
+class ProgressBar:
+    """Points done, failed and the ETA on one terminal line; silent off a terminal."""
+
+    def __init__(self, label: str, stream: IO[str] | None = None) -> None:
+        self.stream = stream or sys.stderr
+        self.enabled = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.label = label
+        self._drawn = False
+
+    def __call__(self, p: Any) -> None:
+        """Draw a :class:`toeid.sweep.Progress`."""
+        if not self.enabled:
+            return
+        width = 30
+        filled = int(width * p.done / max(p.total, 1))
+        eta = "" if p.eta is None else f", ETA {_clock(p.eta)}"
+        self.stream.write(
+            f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] {p.done}/{p.total} "
+            f"({p.failed} failed){eta}   "
+        )
+        self.stream.flush()
+        self._drawn = True
+
+    def close(self) -> None:
+        """End the line."""
+        if self._drawn:
+            self.stream.write("\n")
+            self.stream.flush()
+            self._drawn = False
+
+
+def _clock(seconds: float) -> str:
+    s = round(seconds)
+    return (
+        f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}" if s >= 3600 else f"{s // 60}:{s % 60:02d}"
+    )
+
+
+SchedulerOption = Annotated[
+    str | None,
+    typer.Option(
+        "--scheduler",
+        help="Dask scheduler address (tcp://host:8786); default $TOEID_SCHEDULER, else a "
+        "local cluster on every core.",
+    ),
+]
+WorkersOption = Annotated[
+    int | None,
+    typer.Option(
+        "--workers", help="Worker processes of the local cluster (default: all cores; 1: serial)."
+    ),
+]
+BatchOption = Annotated[
+    int | None,
+    typer.Option("--batch", help="Points per task (default: tasks of about 3 s)."),
+]
+MaxPointsOption = Annotated[
+    int,
+    typer.Option("--max-points", help="Refuse larger grids unless --force."),
+]
+
+
+@handle_errors
+def sweep(
+    design: Annotated[Path, typer.Argument(help="Design file (schema toeid/sweep/1).")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Output folder.")],
+    scheduler: SchedulerOption = None,
+    workers: WorkersOption = None,
+    batch: BatchOption = None,
+    resume: Annotated[
+        bool, typer.Option("--resume", help="Continue from the checkpoints in DIR/.partial/.")
+    ] = False,
+    max_points: MaxPointsOption = 100_000,
+    force: Annotated[bool, typer.Option("--force", help="Run a grid over --max-points.")] = False,
+    plots: Annotated[bool, typer.Option("--plots/--no-plots", help="Write PNG plots.")] = True,
+) -> None:
+    """Sweep a design grid: plan, toe ODE, ZMP, inverse dynamics and energy per point."""
+    from toeid.io import check_output_paths
+    from toeid.sweep import EngineOptions, read_design, run_sweep, write_sweep
+    from toeid.sweep.outputs import summary_text
+
+    spec = read_design(design, max_points=max_points, force=force)
+    check_output_paths({"-o": output}, list(spec.inputs()))
+    if output.exists() and not output.is_dir():
+        raise typer.BadParameter(f"{output} is a file; give a folder", param_hint="-o")
+    engine = EngineOptions(scheduler=scheduler, workers=workers, batch=batch)
+    bar = ProgressBar(f"sweep {spec.n_points} points")
+    try:
+        run = run_sweep(spec, output, engine=engine, resume=resume, progress=bar)
+    except KeyboardInterrupt:
+        bar.close()
+        partial = output / ".partial"
+        kept = len(list(partial.glob("task-*.json"))) if partial.is_dir() else 0
+        note = f"; {kept} finished tasks kept in {partial}, rerun with --resume" if kept else ""
+        typer.echo(f"interrupted{note}", err=True)
+        raise typer.Exit(EXIT_INTERRUPTED) from None
+    bar.close()
+    written = write_sweep(output, run, plots=plots)
+    typer.echo(summary_text(run))
+    typer.echo(f"wrote {', '.join(p.name for p in written)} to {output}")

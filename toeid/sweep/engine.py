@@ -1,0 +1,318 @@
+"""Where sweep points run: in this process, on a local Dask cluster, or on the user's cluster.
+
+:class:`Engine` is a context manager around a ``dask.distributed`` client:
+
+- by default it starts an in-process :class:`~distributed.LocalCluster` with one
+  single-threaded worker process per core (nothing for the user to start);
+- ``scheduler="tcp://host:8786"`` (or the ``TOEID_SCHEDULER`` environment variable)
+  connects to a running cluster (``dask scheduler`` + ``dask worker``, dask-jobqueue,
+  Kubernetes…); the cluster is the user's and is left running;
+- ``workers=1`` without a scheduler runs the points here, serially, through the same
+  batching (no Dask at all).
+
+The shared inputs are shipped once (``Client.scatter``, broadcast to every worker), so the
+workers never open the user's files. Points are grouped into tasks of a few seconds each
+(the scheduler's cost is of the order of a millisecond a task, Dask best practices), and
+results are handed to a callback as each task finishes (the checkpoint writer). A worker
+that dies has its tasks re-run elsewhere by the scheduler; a task that still fails (its
+workers died ``distributed.scheduler.allowed-failures`` times) becomes one failure per
+point, never a gap. On ``KeyboardInterrupt`` the futures are cancelled and a cluster the
+engine started is closed with its worker processes before the interrupt propagates.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib
+import logging
+import math
+import os
+import pickle
+import signal
+import time
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+from types import TracebackType
+from typing import Any, Generic, TypeVar
+
+from toeid.errors import ParameterError, ToeidError
+
+__all__ = ["SCHEDULER_ENV", "Engine", "EngineOptions", "Progress", "batch_size"]
+
+SCHEDULER_ENV = "TOEID_SCHEDULER"
+
+logger = logging.getLogger(__name__)
+
+R = TypeVar("R")
+Item = tuple[int, Any]
+
+
+@dataclass(frozen=True)
+class EngineOptions:
+    """How to run the points.
+
+    Attributes:
+        scheduler: Address of a running Dask scheduler (``tcp://host:8786``); ``None``
+            reads ``TOEID_SCHEDULER``, and without it a local cluster is started.
+        workers: Worker processes of the local cluster (``None``: one per core); 1 runs
+            in this process without Dask.
+        task_seconds: Target duration of one task [s].
+        batch: Points per task (``None``: from ``task_seconds``).
+    """
+
+    scheduler: str | None = None
+    workers: int | None = None
+    task_seconds: float = 3.0
+    batch: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.workers is not None and self.workers < 1:
+            raise ParameterError(f"workers must be >= 1, got {self.workers}", key="workers")
+        if self.batch is not None and self.batch < 1:
+            raise ParameterError(f"batch must be >= 1, got {self.batch}", key="batch")
+        if not self.task_seconds > 0:
+            raise ParameterError(
+                f"task_seconds must be > 0, got {self.task_seconds}", key="task_seconds"
+            )
+
+    def address(self) -> str | None:
+        """The scheduler to connect to, if any (option first, then ``TOEID_SCHEDULER``)."""
+        return self.scheduler or os.environ.get(SCHEDULER_ENV) or None
+
+
+@dataclass(frozen=True)
+class Progress:
+    """Where a run stands.
+
+    Attributes:
+        done: Points finished (failed ones included).
+        failed: Points whose row is not ``ok``.
+        total: Points of the run.
+        elapsed: Seconds since the run started [s].
+    """
+
+    done: int
+    failed: int
+    total: int
+    elapsed: float
+
+    @property
+    def eta(self) -> float | None:
+        """Seconds left at the rate so far [s] (``None`` before the first point)."""
+        if self.done == 0:
+            return None
+        return self.elapsed * (self.total - self.done) / self.done
+
+
+def batch_size(n_points: int, n_workers: int, point_seconds: float, task_seconds: float) -> int:
+    """Points per task: tasks of about ``task_seconds``, at least 4 tasks per worker.
+
+    Args:
+        n_points: Points to run.
+        n_workers: Workers that run them.
+        point_seconds: Estimated cost of one point [s].
+        task_seconds: Target task duration [s].
+
+    Returns:
+        The batch size (≥ 1).
+    """
+    by_time = max(1, round(task_seconds / max(point_seconds, 1e-6)))
+    by_balance = max(1, math.ceil(n_points / (4 * max(n_workers, 1))))
+    return int(min(by_time, by_balance))
+
+
+@contextlib.contextmanager
+def _sigint_ignored() -> Iterator[None]:
+    """Start child processes that ignore SIGINT (only the parent handles Ctrl-C).
+
+    A process started while SIGINT is ignored keeps it ignored (Python installs its
+    KeyboardInterrupt handler only where SIGINT was not ignored), so a Ctrl-C sent to
+    the whole process group reaches the parent alone, which then shuts its workers down.
+    """
+    try:
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread: leave signals alone
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+class Engine(Generic[R]):
+    """A place to run batches of points (see the module docstring).
+
+    Use as ``with Engine(options) as engine: engine.run(...)``.
+    """
+
+    def __init__(self, options: EngineOptions | None = None) -> None:
+        self.options = options or EngineOptions()
+        self._client: Any = None
+        self._cluster: Any = None
+        self._workers = 1
+
+    # -- lifecycle -----------------------------------------------------------------------
+    def __enter__(self) -> Engine[R]:
+        address = self.options.address()
+        if address is None and (self.options.workers or os.cpu_count() or 1) == 1:
+            return self  # serial, in this process
+        try:
+            dist: Any = importlib.import_module("distributed")
+        except ImportError as err:  # pragma: no cover - declared dependency
+            raise ToeidError(
+                "dask.distributed is not installed; pip install 'dask[distributed]'"
+            ) from err
+        if address is not None:
+            try:
+                self._client = dist.Client(address, timeout="10s")
+            except (OSError, TimeoutError) as err:
+                raise ToeidError(
+                    f"cannot reach the Dask scheduler at {address} ({err}); start it or fix "
+                    f"--scheduler / {SCHEDULER_ENV}"
+                ) from err
+            self._workers = max(1, len(self._client.scheduler_info()["workers"]))
+            return self
+        n = self.options.workers or os.cpu_count() or 1
+        with _sigint_ignored():
+            self._cluster = dist.LocalCluster(
+                n_workers=n,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+                silence_logs=logging.ERROR,
+            )
+        self._client = dist.Client(self._cluster)
+        self._workers = n
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Close the client, and the cluster if this engine started it (idempotent)."""
+        client, cluster = self._client, self._cluster
+        self._client = self._cluster = None
+        with _sigint_ignored():
+            if client is not None:
+                with contextlib.suppress(Exception):
+                    client.close(timeout=10)
+            if cluster is not None:
+                with contextlib.suppress(Exception):
+                    cluster.close(timeout=10)
+
+    @property
+    def distributed(self) -> bool:
+        """Whether the points run on Dask workers."""
+        return self._client is not None
+
+    @property
+    def n_workers(self) -> int:
+        """Workers available (1 when serial)."""
+        return self._workers
+
+    @property
+    def client(self) -> Any:
+        """The Dask client (``None`` when serial)."""
+        return self._client
+
+    def worker_pids(self) -> list[int]:
+        """Process ids of the workers (empty when serial)."""
+        if self._client is None:
+            return []
+        return sorted(self._client.run(os.getpid).values())
+
+    # -- work ----------------------------------------------------------------------------
+    def share(self, obj: Any) -> Any:
+        """Ship ``obj`` to every worker once; pass the handle to :meth:`run`.
+
+        When serial, the object is copied through pickle, so a serial run sees exactly
+        what a worker would.
+        """
+        if self._client is None:
+            return pickle.loads(pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL))
+        return self._client.scatter(obj, broadcast=True, hash=False)
+
+    def run(
+        self,
+        func: Callable[[Any, Sequence[Item]], list[tuple[int, R]]],
+        shared: Any,
+        items: Sequence[Item],
+        *,
+        point_seconds: float,
+        on_failure: Callable[[Item, str], R],
+        on_task: Callable[[list[tuple[int, R]]], object] | None = None,
+        is_failed: Callable[[R], bool] | None = None,
+        progress: Callable[[Progress], None] | None = None,
+    ) -> dict[int, R]:
+        """Run ``func(shared, batch)`` over ``items`` in batches.
+
+        Args:
+            func: A module-level function (workers import it) returning (index, result)
+                for each item of its batch.
+            shared: Handle from :meth:`share`.
+            items: (index, payload) pairs; indices are unique.
+            point_seconds: Estimated cost of one item [s] (sets the batch size).
+            on_failure: Result for an item whose task failed, from the item and the reason.
+            on_task: Called in this process with each finished task's results.
+            is_failed: Whether a result counts as failed (for progress).
+            progress: Called after each task.
+
+        Returns:
+            Index → result for every item, each exactly once.
+
+        Raises:
+            KeyboardInterrupt: Re-raised after the futures are cancelled.
+        """
+        results: dict[int, R] = {}
+        if not items:
+            return results
+        size = self.options.batch or batch_size(
+            len(items), self._workers, point_seconds, self.options.task_seconds
+        )
+        batches = [list(items[i : i + size]) for i in range(0, len(items), size)]
+        start = time.perf_counter()
+        failed = 0
+
+        def take(task: list[tuple[int, R]]) -> None:
+            nonlocal failed
+            fresh = [(i, r) for i, r in task if i not in results]
+            for i, r in fresh:
+                results[i] = r
+                if is_failed is not None and is_failed(r):
+                    failed += 1
+            if on_task is not None and fresh:
+                on_task(fresh)
+            if progress is not None:
+                progress(Progress(len(results), failed, len(items), time.perf_counter() - start))
+
+        if self._client is None:
+            for batch in batches:
+                take(func(shared, batch))
+            return results
+        as_completed: Any = importlib.import_module("distributed").as_completed
+        futures = {self._client.submit(func, shared, batch, pure=False): batch for batch in batches}
+        try:
+            for future in as_completed(list(futures)):
+                batch = futures[future]
+                try:
+                    task = future.result()
+                except Exception as err:  # a lost task becomes rows, never a gap
+                    reason = f"the task failed on the cluster: {type(err).__name__}: {err}"
+                    logger.warning("%d points: %s", len(batch), reason)
+                    task = [(item[0], on_failure(item, reason)) for item in batch]
+                take(task)
+                future.release()
+        except BaseException:
+            with contextlib.suppress(Exception):
+                self._client.cancel(list(futures), force=True)
+            raise
+        missing = [item for item in items if item[0] not in results]
+        if missing:  # cannot happen with as_completed; kept so a gap is impossible
+            take([(item[0], on_failure(item, "the result never arrived")) for item in missing])
+        return results

@@ -1,0 +1,332 @@
+"""One design point: plan → toe ODE → ZMP check → inverse dynamics → energy, as a table row.
+
+This module is the only place where the sweep calls the planner (:func:`toeid.gait.plan_walk`)
+and the dynamics (:func:`toeid.dynamics.predict` and its :class:`~toeid.dynamics.Prediction`),
+so a change of their names is adapted here alone.
+
+A point never raises: an unreachable stride becomes a row with status ``unreachable``, a
+walk whose ZMP leaves the support polygon a row with status ``unstable`` (its energies are
+still computed, so the trade-off stays visible), and anything else a row with status
+``error`` and the message. Rows are flat mappings of column → number or text:
+
+- the axis values (one column per axis, in the axis' unit);
+- ``status``, ``message``;
+- ``energy`` (∫|P| dt), ``positive_work``, ``net_work``, ``bus_energy`` (∫max(ΣP, 0) dt)
+  and ``energy_DS`` / ``energy_SS_stance`` / ``energy_SS_swing`` of the whole robot [J];
+- per joint group (both legs: ``hip_yaw`` … ``ankle_roll``) ``energy_<group>`` and
+  ``energy_<group>_<phase>`` [J];
+- per joint ``positive_work_<joint>`` [J], ``peak_torque_<joint>`` [N·m],
+  ``peak_power_<joint>`` [W];
+- ``min_zmp_margin_m`` (planner's ZMP, signed distance into the support polygon),
+  ``unstable_samples``, ``infeasible_samples`` (contact forces that pull, leave the
+  friction cone or put a CoP outside its contact), ``samples``, ``limit_violations``
+  (number of joint/kind violations) and ``limit_violation`` (the first, as text).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import pickle
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+from toeid.errors import KinematicsError, ParameterError, ToeidError
+from toeid.sweep.axes import GAIT_AXES
+
+if TYPE_CHECKING:
+    from toeid.gait import GaitParams
+    from toeid.robot import Robot
+    from toeid.sweep.design import Design
+
+__all__ = [
+    "STATUSES",
+    "SweepInputs",
+    "evaluate_batch",
+    "evaluate_point",
+    "prepare_inputs",
+    "row_columns",
+]
+
+#: Possible values of the ``status`` column.
+STATUSES = ("ok", "unstable", "unreachable", "error")
+
+#: Energy phases of the dynamics (``toeid.dynamics.energy.PHASES``).
+PHASES = ("DS", "SS_stance", "SS_swing")
+
+
+@dataclass(frozen=True, eq=False)
+class SweepInputs:
+    """Everything a worker needs, read once by the caller and shipped to the workers.
+
+    Workers never open the user's files: the robot (with its Pinocchio model), the gait
+    and the checked transmission map travel with this object.
+
+    Attributes:
+        robot: The robot with the base toe's K and C.
+        gait: The base gait.
+        transmission_map: Joint → transmission entry (checked against the robot).
+        axes: Axis names of the design, in order.
+        ds_split: Double-support split.
+        friction: Friction coefficient μ.
+        dt: Planner step [s] (``None``: the gait's).
+        rigid_robot: The same robot with its toes locked (for rigid-feet references).
+        sources: Input file → SHA-256 (provenance).
+    """
+
+    robot: Robot
+    gait: GaitParams
+    transmission_map: dict[str, Any]
+    axes: tuple[str, ...]
+    ds_split: str = "pinv"
+    friction: float = 0.6
+    dt: float | None = None
+    rigid_robot: Robot | None = None
+    sources: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def base_values(self) -> dict[str, float]:
+        """Every axis at its base value (the toe file's K, C and the gait file's keys)."""
+        out: dict[str, float] = {}
+        for name in self.axes:
+            if name == "stiffness":
+                out[name] = float(self.robot.toe_stiffness)
+            elif name == "damping":
+                out[name] = float(self.robot.toe_damping)
+            else:
+                out[name] = float(getattr(self.gait, name))
+        return out
+
+    @property
+    def joints(self) -> tuple[str, ...]:
+        """Actuated joints (columns of the per-joint measures)."""
+        return tuple(self.robot.actuated_joints)
+
+    def point_seconds(self) -> float:
+        """Rough cost of one point on one core [s] (for batching): ~0.16 ms per sample."""
+        dt = self.dt if self.dt is not None else self.gait.dt
+        return max(0.05, 1.6e-4 * self.gait.duration / dt)
+
+
+def prepare_inputs(design: Design, *, rigid: bool = False) -> SweepInputs:
+    """Read the design's files once (robot, gait, toe, transmission) for the workers.
+
+    Args:
+        design: The design.
+        rigid: Also load the rigid-foot robot (for the optimiser's reference).
+
+    Returns:
+        The inputs.
+
+    Raises:
+        ParameterError: A bad file, or a transmission that does not fit the robot.
+        ModelError: A robot the dynamics cannot use.
+    """
+    from toeid.dynamics import map_transmission
+    from toeid.gait import read_gait_file
+    from toeid.io import sha256_file
+    from toeid.params import read_toe_file, read_transmission_file
+    from toeid.robot import load_robot
+
+    toe = read_toe_file(design.toe).toe_joint if design.toe is not None else None
+    robot = load_robot(design.robot, toe=toe)
+    if robot.rigid_feet:
+        raise ParameterError(
+            f"{design.path}:robot: {robot.name} has rigid feet; a toe sweep needs passive toes",
+            key="robot",
+        )
+    transmission = (
+        read_transmission_file(design.transmission) if design.transmission is not None else None
+    )
+    mapping = map_transmission(
+        transmission,
+        robot.actuated_joints,
+        passive=robot.toe_joints,
+        path=str(design.transmission or "transmission.yaml"),
+    )
+    gait = read_gait_file(design.gait)
+    if design.dt is not None:
+        gait = dataclasses.replace(gait, dt=design.dt)
+    return SweepInputs(
+        robot=robot,
+        gait=gait,
+        transmission_map=mapping,
+        axes=design.names,
+        ds_split=design.ds_split,
+        friction=design.friction,
+        dt=design.dt,
+        rigid_robot=load_robot(design.robot, rigid_feet=True) if rigid else None,
+        sources={str(p): sha256_file(p) for p in design.inputs()},
+    )
+
+
+def row_columns(inputs: SweepInputs) -> list[str]:
+    """The columns of a row, in table order."""
+    groups = _groups(inputs.joints)
+    cols = [*inputs.axes, "status", "message"]
+    cols += ["energy", "positive_work", "net_work", "bus_energy"]
+    cols += [f"energy_{ph}" for ph in PHASES]
+    for g in groups:
+        cols += [f"energy_{g}", *(f"energy_{g}_{ph}" for ph in PHASES)]
+    for j in inputs.joints:
+        cols += [f"positive_work_{j}", f"peak_torque_{j}", f"peak_power_{j}"]
+    cols += [
+        "min_zmp_margin_m",
+        "unstable_samples",
+        "infeasible_samples",
+        "samples",
+        "limit_violations",
+        "limit_violation",
+    ]
+    return cols
+
+
+def evaluate_point(
+    inputs: SweepInputs, values: dict[str, float], *, rigid: bool = False
+) -> dict[str, Any]:
+    """Evaluate one point: plan, toe ODE, ZMP check, inverse dynamics, energy.
+
+    Args:
+        inputs: The shared inputs.
+        values: Axis → value; axes not given stay at their base value.
+        rigid: Use the rigid-foot robot (``values`` may then hold only gait keys).
+
+    Returns:
+        The row (every column of :func:`row_columns`; NaN where not computed).
+    """
+    row: dict[str, Any] = dict.fromkeys(row_columns(inputs), math.nan)
+    row.update({name: float(values.get(name, math.nan)) for name in inputs.axes})
+    row["message"] = ""
+    try:
+        row.update(_measure(inputs, values, rigid=rigid))
+    except KinematicsError as err:
+        row.update(status="unreachable", message=str(err))
+    except ToeidError as err:
+        row.update(status="error", message=str(err))
+    except Exception as err:  # a point is a row, never a crash of the sweep
+        row.update(status="error", message=f"{type(err).__name__}: {err}")
+    return row
+
+
+def evaluate_batch(
+    inputs: SweepInputs, batch: Sequence[tuple[int, tuple[float, ...]]]
+) -> list[tuple[int, dict[str, Any]]]:
+    """Evaluate a task's points (the function the engine ships to the workers).
+
+    Args:
+        inputs: The shared inputs.
+        batch: (point index, axis values in ``inputs.axes`` order) pairs.
+
+    Returns:
+        (point index, row) pairs, in the order given.
+    """
+    return [
+        (i, evaluate_point(inputs, dict(zip(inputs.axes, vals, strict=True)))) for i, vals in batch
+    ]
+
+
+def copy_inputs(inputs: SweepInputs) -> SweepInputs:
+    """The inputs as a worker receives them (pickled and loaded).
+
+    A serial run evaluates on this copy, so serial and distributed runs use bit-identical
+    inputs whatever the pickling of the robot model does.
+    """
+    out: SweepInputs = pickle.loads(pickle.dumps(inputs, protocol=pickle.HIGHEST_PROTOCOL))
+    return out
+
+
+def _groups(joints: Sequence[str]) -> list[str]:
+    out: list[str] = []
+    for j in joints:
+        g = _group(j)
+        if g not in out:
+            out.append(g)
+    return out
+
+
+def _group(joint: str) -> str:
+    return joint[2:] if joint[:2] in ("r_", "l_") else joint
+
+
+def _measure(inputs: SweepInputs, values: dict[str, float], *, rigid: bool) -> dict[str, Any]:
+    from toeid.dynamics import Trajectory, predict
+    from toeid.gait import plan_walk
+    from toeid.sweep.design import gait_at
+
+    if rigid:
+        if inputs.rigid_robot is None:
+            raise ToeidError("no rigid-foot robot was prepared for this sweep")
+        robot = inputs.rigid_robot
+    else:
+        toe = {k: float(values[k]) for k in ("stiffness", "damping") if k in values}
+        robot = inputs.robot
+        if toe:
+            robot = dataclasses.replace(
+                robot,
+                toe_stiffness=toe.get("stiffness", robot.toe_stiffness),
+                toe_damping=toe.get("damping", robot.toe_damping),
+            )
+    gait = gait_at(inputs.gait, {k: v for k, v in values.items() if k in GAIT_AXES})
+    walk = plan_walk(robot, gait)
+    traj = Trajectory.from_gait(walk)
+    pred = predict(
+        robot,
+        traj,
+        transmission_map=inputs.transmission_map,
+        ds_split=inputs.ds_split,
+        friction=inputs.friction,
+    )
+    totals = pred.totals()
+    table = pred.joint_table()
+    phases = pred.phase_energy()
+    out: dict[str, Any] = {
+        "energy": totals["energy"],
+        "positive_work": totals["positive_work"],
+        "net_work": totals["net_work"],
+        "bus_energy": totals["bus_energy_regenerative"],
+        **{f"energy_{ph}": totals[f"energy_{ph}"] for ph in PHASES},
+    }
+    for g in _groups(pred.joints):
+        members = [j for j in pred.joints if _group(j) == g]
+        out[f"energy_{g}"] = math.fsum(table[j]["energy"] for j in members)
+        for ph in PHASES:
+            out[f"energy_{g}_{ph}"] = math.fsum(phases[j][ph] for j in members)
+    for j in pred.joints:
+        out[f"positive_work_{j}"] = table[j]["positive_work"]
+        out[f"peak_torque_{j}"] = table[j]["peak_torque"]
+        out[f"peak_power_{j}"] = table[j]["peak_power"]
+    margin = walk.margin
+    unstable = walk.stability.unstable
+    feas = pred.feasibility()
+    violations = pred.violations()
+    out.update(
+        min_zmp_margin_m=float(margin.min()),
+        unstable_samples=int(unstable.sum()),
+        infeasible_samples=int(feas["infeasible_samples"]),
+        samples=int(feas["samples"]),
+        limit_violations=len(violations),
+        limit_violation=_violation_text(violations[0]) if violations else "",
+    )
+    if walk.stable:
+        out.update(status="ok", message="")
+    else:
+        first = walk.stability.intervals[0] if walk.stability.intervals else None
+        where = (
+            f"{first[0]:.3f}–{first[1]:.3f} s: {first[2]}"
+            if first is not None
+            else f"{int(unstable.sum())} samples"
+        )
+        out.update(
+            status="unstable",
+            message=f"ZMP outside the support (min margin {margin.min() * 1e3:.1f} mm), "
+            f"first at {where}",
+        )
+    return out
+
+
+def _violation_text(v: dict[str, Any]) -> str:
+    return (
+        f"{v['joint']} {v['kind']} peak {v['peak']:.4g} > {v['limit']:.4g} {v['unit']} "
+        f"from t = {v['first_time_s']:.3f} s"
+    )

@@ -1,0 +1,162 @@
+"""``toeid sweep`` in one call: every grid point of a design, on the engine, checkpointed.
+
+:func:`run_sweep` reads the design's files once, ships them to the workers, runs the
+points not yet checkpointed in ``DIR/.partial/`` and returns a :class:`SweepRun`;
+:func:`toeid.sweep.outputs.write_sweep` writes the output folder atomically and removes
+the checkpoints.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from toeid.sweep.checkpoint import Checkpoint, fingerprint
+from toeid.sweep.design import Design
+from toeid.sweep.engine import Engine, EngineOptions, Progress
+from toeid.sweep.evaluate import SweepInputs, evaluate_batch, prepare_inputs, row_columns
+
+__all__ = ["SweepRun", "failure_row", "run_sweep"]
+
+
+@dataclass(frozen=True, eq=False)
+class SweepRun:
+    """A finished sweep.
+
+    Attributes:
+        design: The design.
+        inputs: The inputs the points ran on (robot, gait, transmission).
+        rows: One row per grid point, in grid order (see :mod:`toeid.sweep.evaluate`).
+        columns: Column order of the table.
+        computed: Points computed by this run.
+        resumed: Points taken from checkpoints.
+        seconds: Wall time of the computation [s].
+        where: ``serial``, ``local cluster (N workers)`` or the scheduler's address.
+        workers: Workers used.
+        checkpoint: The checkpoint folder (removed by the writer).
+    """
+
+    design: Design
+    inputs: SweepInputs
+    rows: tuple[dict[str, Any], ...]
+    columns: tuple[str, ...]
+    computed: int
+    resumed: int
+    seconds: float
+    where: str
+    workers: int
+    checkpoint: Checkpoint | None = field(default=None, repr=False)
+
+    def to_frame(self) -> Any:
+        """The table (pandas), one row per point, a ``point`` index column first."""
+        import pandas as pd
+
+        frame = pd.DataFrame(list(self.rows), columns=list(self.columns))
+        frame.insert(0, "point", range(len(frame)))
+        return frame
+
+    def status_counts(self) -> dict[str, int]:
+        """Status → number of points."""
+        out: dict[str, int] = {}
+        for row in self.rows:
+            out[row["status"]] = out.get(row["status"], 0) + 1
+        return out
+
+
+def failure_row(inputs: SweepInputs, values: dict[str, float], reason: str) -> dict[str, Any]:
+    """The row of a point whose task was lost (status ``error``)."""
+    row: dict[str, Any] = dict.fromkeys(row_columns(inputs), float("nan"))
+    row.update({k: float(values[k]) for k in inputs.axes})
+    row.update(status="error", message=reason, limit_violation="")
+    return row
+
+
+def run_key(design: Design, inputs: SweepInputs) -> str:
+    """Fingerprint of a run: the axes, the options and the input files' hashes."""
+    return fingerprint(
+        {
+            "axes": {a.name: list(a.values) for a in design.axes},
+            "ds_split": design.ds_split,
+            "friction": design.friction,
+            "dt": design.dt,
+            "inputs": sorted(inputs.sources.values()),
+        }
+    )
+
+
+def run_sweep(
+    design: Design,
+    out_dir: str | os.PathLike[str],
+    *,
+    engine: EngineOptions | None = None,
+    resume: bool = False,
+    progress: Callable[[Progress], None] | None = None,
+) -> SweepRun:
+    """Run every grid point of a design (paper §6.5 generalised to any Table I key).
+
+    Args:
+        design: The design (:func:`toeid.sweep.read_design`).
+        out_dir: The output folder; its ``.partial/`` receives one checkpoint per task.
+        engine: Where to run (default: a local cluster on every core).
+        resume: Continue from ``out_dir/.partial/``.
+        progress: Called after each task.
+
+    Returns:
+        The run; write it with :func:`toeid.sweep.outputs.write_sweep`.
+
+    Raises:
+        ParameterError: Bad input files, or checkpoints that cannot be used.
+        KeyboardInterrupt: After the futures are cancelled and the cluster closed; the
+            finished tasks stay in ``.partial/`` (the folder is not left behind when
+            nothing finished).
+    """
+    inputs = prepare_inputs(design)
+    checkpoint = Checkpoint(out_dir, run_key(design, inputs), resume=resume)
+    try:
+        done = checkpoint.done() if resume else {}
+        grid = design.points()
+        todo = [(i, values) for i, values in enumerate(grid) if i not in done]
+        start = time.perf_counter()
+        opts = engine or EngineOptions()
+        with Engine[dict[str, Any]](opts) as eng:
+            shared = eng.share(inputs)
+            where = (
+                "serial"
+                if not eng.distributed
+                else (opts.address() or f"local cluster ({eng.n_workers} workers)")
+            )
+
+            def lost(item: tuple[int, Any], reason: str) -> dict[str, Any]:
+                return failure_row(inputs, dict(zip(inputs.axes, item[1], strict=True)), reason)
+
+            computed = eng.run(
+                evaluate_batch,
+                shared,
+                todo,
+                point_seconds=inputs.point_seconds(),
+                on_failure=lost,
+                on_task=checkpoint.write,
+                is_failed=lambda r: r["status"] != "ok",
+                progress=progress,
+            )
+            workers = eng.n_workers
+        seconds = time.perf_counter() - start
+    except BaseException:
+        checkpoint.abandon()
+        raise
+    rows = {**done, **computed}
+    return SweepRun(
+        design=design,
+        inputs=inputs,
+        rows=tuple(rows[i] for i in range(len(grid))),
+        columns=tuple(row_columns(inputs)),
+        computed=len(computed),
+        resumed=len(done),
+        seconds=seconds,
+        where=where,
+        workers=workers,
+        checkpoint=checkpoint,
+    )
