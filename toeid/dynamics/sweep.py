@@ -9,12 +9,11 @@ point (in parallel on the local cores) and when one plan serves every point.
 from __future__ import annotations
 
 import dataclasses
-import functools
 import logging
 import os
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -174,13 +173,6 @@ class SweepResult:
         return "\n".join(lines)
 
 
-@functools.lru_cache(maxsize=4)
-def _load(robot_file: str | None) -> Any:
-    from toeid.robot import load_robot
-
-    return load_robot(robot_file)
-
-
 def _walk(robot: Any, gait: Any) -> Any:
     """The walk without the planner's ZMP/stability pass (the sweep needs q, v, a, contacts)."""
     from toeid.dynamics.trajectory import Trajectory, phase_labels
@@ -251,18 +243,43 @@ def _evaluate(
     )
 
 
-def _point(args: tuple[Any, ...]) -> SweepPoint:
-    """One point with its own plan (the planner's toe angles depend on K and C)."""
-    robot_file, stiffness, damping, gait, mapping, ds_split, friction = args
-    robot = dataclasses.replace(_load(robot_file), toe_stiffness=stiffness, toe_damping=damping)
-    traj = _walk(robot, gait)
-    return _evaluate(robot, traj, _heel_off_mask(traj), mapping, ds_split, friction)
+@dataclass(frozen=True, eq=False)
+class _Shared:
+    """What the engine ships to its workers once (they never open the robot file)."""
+
+    robot: Any
+    gait: Any
+    mapping: dict[str, Any]
+    ds_split: str
+    friction: float
+    traj: Any = None  # the one plan every point re-solves, when it serves them all
 
 
-def _plan(args: tuple[Any, ...]) -> Any:
-    robot_file, stiffness, damping, gait = args
-    robot = dataclasses.replace(_load(robot_file), toe_stiffness=stiffness, toe_damping=damping)
-    return _walk(robot, gait)
+def _toe(robot: Any, stiffness: float, damping: float) -> Any:
+    return dataclasses.replace(robot, toe_stiffness=stiffness, toe_damping=damping)
+
+
+def _plan_batch(shared: _Shared, batch: Sequence[tuple[int, Any]]) -> list[tuple[int, Any]]:
+    """Engine task: plan the walk at each (K, C)."""
+    return [(i, _walk(_toe(shared.robot, k, c), shared.gait)) for i, (k, c) in batch]
+
+
+def _point_batch(shared: _Shared, batch: Sequence[tuple[int, Any]]) -> list[tuple[int, Any]]:
+    """Engine task: heel-off measures at each (K, C), on the shared plan or re-planned."""
+    out = []
+    for i, (k, c) in batch:
+        robot = _toe(shared.robot, k, c)
+        traj = shared.traj if shared.traj is not None else _walk(robot, shared.gait)
+        point = _evaluate(
+            robot, traj, _heel_off_mask(traj), shared.mapping, shared.ds_split, shared.friction
+        )
+        out.append((i, point))
+    return out
+
+
+def _reraise(item: tuple[int, Any], err: BaseException) -> Any:
+    """A failed point fails the sweep (``toeid predict`` reports the first error)."""
+    raise err
 
 
 def _same_heel_off(a: Any, b: Any) -> bool:
@@ -298,8 +315,12 @@ def sweep_toe(
     point re-solves that one plan's heel-off samples, otherwise (or with ``replan=True``)
     every point re-plans its walk, the points running in parallel.
 
+    The points run on :class:`toeid.sweep.Engine` (the engine of ``toeid sweep``): a
+    local Dask cluster, the cluster named by ``TOEID_SCHEDULER``, or this process with
+    ``workers=1``; the robot is loaded here once and shipped to the workers.
+
     Args:
-        robot_file: Robot file (``None`` for the shipped robot); each worker loads it.
+        robot_file: Robot file (``None`` for the shipped robot), read once here.
         gait: Gait parameters (:class:`toeid.gait.GaitParams`).
         stiffness: K values [N·m/rad].
         damping: C values [N·m·s/rad].
@@ -309,7 +330,7 @@ def sweep_toe(
             (:func:`~toeid.dynamics.transmission.map_transmission`); ``None`` for none.
         ds_split: Double-support split.
         friction: Friction coefficient μ.
-        workers: Processes; ``None`` uses every local core.
+        workers: Worker processes; ``None`` uses every local core, 1 runs here.
         replan: ``True`` re-plans every point; ``False`` reuses the base plan unchecked;
             ``None`` checks as above.
 
@@ -319,6 +340,9 @@ def sweep_toe(
     Raises:
         ParameterError: Empty or non-positive values, or no heel-off in the gait.
     """
+    from toeid.robot import load_robot
+    from toeid.sweep.engine import Engine, EngineOptions
+
     ks = sorted({float(k) for k in stiffness})
     cs = sorted({float(c) for c in damping})
     if not ks or not cs:
@@ -327,37 +351,40 @@ def sweep_toe(
         raise ParameterError(
             f"sweep values must be K > 0 and C >= 0, got K {ks} and C {cs}", key="sweep"
         )
-    path = None if robot_file is None else str(robot_file)
-    mapping = transmission_map or {}
-    n_cores = workers or os.cpu_count() or 1
-    points: list[SweepPoint] = []
-    if replan is not True:
-        plans = [(path, base_stiffness, base_damping, gait), (path, ks[-1], cs[-1], gait)]
-        if replan is False:
-            trajs = [_plan(plans[0])]
-        elif n_cores > 1:
-            with ProcessPoolExecutor(max_workers=2) as pool:
-                trajs = list(pool.map(_plan, plans))
-        else:
-            trajs = [_plan(job) for job in plans]
-        if replan is False or _same_heel_off(trajs[0], trajs[1]):
-            base = _load(path)
-            mask = _heel_off_mask(trajs[0])
-            for k in ks:
-                for c in cs:
-                    robot = dataclasses.replace(base, toe_stiffness=k, toe_damping=c)
-                    points.append(_evaluate(robot, trajs[0], mask, mapping, ds_split, friction))
-        else:
-            logger.warning(
-                "the planned heel-off changes with K and C; re-planning every sweep point"
+    robot = load_robot(None if robot_file is None else Path(robot_file))
+    shared = _Shared(robot, gait, transmission_map or {}, ds_split, friction)
+    grid = list(enumerate((k, c) for k in ks for c in cs))
+    plan_seconds = 1.6e-4 * gait.duration / gait.dt
+    options = EngineOptions(workers=workers, task_seconds=plan_seconds)
+    points: dict[int, SweepPoint] = {}
+    with Engine[Any](options) as engine:
+        handle = engine.share(shared)
+        if replan is not True:
+            jobs = [(0, (base_stiffness, base_damping)), (1, (ks[-1], cs[-1]))]
+            if replan is False:
+                jobs = jobs[:1]
+            trajs = engine.run(
+                _plan_batch, handle, jobs, point_seconds=plan_seconds, on_failure=_reraise
             )
-    if not points:
-        jobs = [(path, k, c, gait, mapping, ds_split, friction) for k in ks for c in cs]
-        n_workers = min(n_cores, len(jobs))
-        if n_workers <= 1:
-            points = [_point(job) for job in jobs]
-        else:
-            with ProcessPoolExecutor(max_workers=n_workers) as pool:
-                points = list(pool.map(_point, jobs))
-    names = tuple(points[0].joints)
-    return SweepResult(names, tuple(points), float(base_stiffness), float(base_damping))
+            if replan is False or _same_heel_off(trajs[0], trajs[1]):
+                one_plan = dataclasses.replace(shared, traj=trajs[0])
+                # Each point re-solves only the heel-off samples: cheap, so one task each
+                # for a few workers at most.
+                points = engine.run(
+                    _point_batch,
+                    engine.share(one_plan),
+                    grid,
+                    point_seconds=0.1 * plan_seconds,
+                    on_failure=_reraise,
+                )
+            else:
+                logger.warning(
+                    "the planned heel-off changes with K and C; re-planning every sweep point"
+                )
+        if not points:
+            points = engine.run(
+                _point_batch, handle, grid, point_seconds=plan_seconds, on_failure=_reraise
+            )
+    ordered = tuple(points[i] for i, _ in grid)
+    names = tuple(ordered[0].joints)
+    return SweepResult(names, ordered, float(base_stiffness), float(base_damping))

@@ -245,7 +245,7 @@ class Engine(Generic[R]):
         items: Sequence[Item],
         *,
         point_seconds: float,
-        on_failure: Callable[[Item, str], R],
+        on_failure: Callable[[Item, BaseException], R],
         on_task: Callable[[list[tuple[int, R]]], object] | None = None,
         is_failed: Callable[[R], bool] | None = None,
         progress: Callable[[Progress], None] | None = None,
@@ -258,7 +258,8 @@ class Engine(Generic[R]):
             shared: Handle from :meth:`share`.
             items: (index, payload) pairs; indices are unique.
             point_seconds: Estimated cost of one item [s] (sets the batch size).
-            on_failure: Result for an item whose task failed, from the item and the reason.
+            on_failure: Result for an item whose task raised (or whose workers died), from
+                the item and the exception; it may re-raise instead.
             on_task: Called in this process with each finished task's results.
             is_failed: Whether a result counts as failed (for progress).
             progress: Called after each task.
@@ -293,7 +294,11 @@ class Engine(Generic[R]):
 
         if self._client is None:
             for batch in batches:
-                take(func(shared, batch))
+                try:
+                    task = func(shared, batch)
+                except Exception as err:
+                    task = [(item[0], on_failure(item, err)) for item in batch]
+                take(task)
             return results
         as_completed: Any = importlib.import_module("distributed").as_completed
         futures = {self._client.submit(func, shared, batch, pure=False): batch for batch in batches}
@@ -302,10 +307,14 @@ class Engine(Generic[R]):
                 batch = futures[future]
                 try:
                     task = future.result()
-                except Exception as err:  # a lost task becomes rows, never a gap
-                    reason = f"the task failed on the cluster: {type(err).__name__}: {err}"
-                    logger.warning("%d points: %s", len(batch), reason)
-                    task = [(item[0], on_failure(item, reason)) for item in batch]
+                except Exception as err:  # a lost task becomes results, never a gap
+                    logger.warning(
+                        "a task of %d points failed on the cluster: %s: %s",
+                        len(batch),
+                        type(err).__name__,
+                        err,
+                    )
+                    task = [(item[0], on_failure(item, err)) for item in batch]
                 take(task)
                 future.release()
         except BaseException:
@@ -314,5 +323,6 @@ class Engine(Generic[R]):
             raise
         missing = [item for item in items if item[0] not in results]
         if missing:  # cannot happen with as_completed; kept so a gap is impossible
-            take([(item[0], on_failure(item, "the result never arrived")) for item in missing])
+            lost = RuntimeError("the result never arrived")
+            take([(item[0], on_failure(item, lost)) for item in missing])
         return results

@@ -129,7 +129,8 @@ def run_sweep(
                 else (opts.address() or f"local cluster ({eng.n_workers} workers)")
             )
 
-            def lost(item: tuple[int, Any], reason: str) -> dict[str, Any]:
+            def lost(item: tuple[int, Any], err: BaseException) -> dict[str, Any]:
+                reason = f"the task failed: {type(err).__name__}: {err}"
                 return failure_row(inputs, dict(zip(inputs.axes, item[1], strict=True)), reason)
 
             computed = eng.run(
