@@ -9,6 +9,7 @@ import typer
 import toeid
 from toeid_cli import bench_fit as _bench_fit
 from toeid_cli import gait as _gait
+from toeid_cli import optimize as _optimize
 from toeid_cli import predict as _predict
 from toeid_cli import sweep as _sweep
 from toeid_cli import video as _video
@@ -43,6 +44,7 @@ app.command("video")(_video.video)
 app.command("gait")(_gait.gait)
 app.command("predict")(_predict.predict)
 app.command("sweep")(_sweep.sweep)
+app.command("optimize")(_optimize.optimize)
 
 
 def main() -> None:

@@ -194,12 +194,12 @@ def write_sweep(
     return [Path(out_dir) / n for n in names]
 
 
-def write_table(frame: Any, folder: Path) -> str:
-    """``points.parquet`` (or ``points.csv`` without pyarrow); returns the file name."""
+def write_table(frame: Any, folder: Path, *, stem: str = "points") -> str:
+    """``<stem>.parquet`` (or ``<stem>.csv`` without pyarrow); returns the file name."""
     try:
         import pyarrow  # noqa: F401
     except ImportError:
-        frame.to_csv(folder / "points.csv", index=False)
-        return "points.csv"
-    frame.to_parquet(folder / "points.parquet", index=False)
-    return "points.parquet"
+        frame.to_csv(folder / f"{stem}.csv", index=False)
+        return f"{stem}.csv"
+    frame.to_parquet(folder / f"{stem}.parquet", index=False)
+    return f"{stem}.parquet"

@@ -1,0 +1,65 @@
+"""``toeid optimize``: the toe K, C (and gait keys) that minimise energy, kept stable."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from .common import handle_errors
+from .sweep import EXIT_INTERRUPTED, BatchOption, ProgressBar, SchedulerOption, WorkersOption
+
+
+@handle_errors
+def optimize(
+    design: Annotated[Path, typer.Argument(help="Design file (schema toeid/sweep/1).")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Output folder.")],
+    objective: Annotated[
+        str,
+        typer.Option(
+            "--objective", help="energy (total ∫|P|), knee-ankle, peak-knee-power or bus."
+        ),
+    ] = "energy",
+    min_margin: Annotated[
+        float, typer.Option("--min-margin", help="Smallest ZMP margin in mm.")
+    ] = 10.0,
+    method: Annotated[
+        str, typer.Option("--method", help="differential-evolution or nelder-mead.")
+    ] = "differential-evolution",
+    maxiter: Annotated[int, typer.Option("--maxiter", help="Generations / iterations.")] = 20,
+    popsize: Annotated[
+        int, typer.Option("--popsize", help="Differential evolution's population per variable.")
+    ] = 8,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of differential evolution.")] = 0,
+    scheduler: SchedulerOption = None,
+    workers: WorkersOption = None,
+    batch: BatchOption = None,
+) -> None:
+    """Minimise an energy objective over the design's box (K, C in log) under constraints."""
+    from toeid.io import check_output_paths
+    from toeid.sweep import EngineOptions, read_design
+    from toeid.sweep.optimize import OptimizeOptions, optimize_design, write_optimization
+
+    spec = read_design(design)
+    check_output_paths({"-o": output}, list(spec.inputs()))
+    options = OptimizeOptions(
+        objective=objective,
+        min_margin=min_margin * 1e-3,
+        method=method,
+        maxiter=maxiter,
+        popsize=popsize,
+        seed=seed,
+    )
+    engine = EngineOptions(scheduler=scheduler, workers=workers, batch=batch)
+    bar = ProgressBar("optimize: batch")
+    try:
+        result = optimize_design(spec, options, engine=engine, progress=bar)
+    except KeyboardInterrupt:
+        bar.close()
+        typer.echo("interrupted", err=True)
+        raise typer.Exit(EXIT_INTERRUPTED) from None
+    bar.close()
+    written = write_optimization(output, result)
+    typer.echo(result.summary())
+    typer.echo(f"wrote {', '.join(p.name for p in written)} to {output}")
