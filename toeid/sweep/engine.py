@@ -179,7 +179,9 @@ class Engine(Generic[R]):
                 n_workers=n,
                 threads_per_worker=1,
                 processes=True,
-                dashboard_address=None,
+                # Any free port: the scheduler's HTTP routes listen even without a
+                # dashboard, and 8787 may belong to another cluster on this machine.
+                dashboard_address=":0",
                 silence_logs=logging.ERROR,
             )
         self._client = dist.Client(self._cluster)
