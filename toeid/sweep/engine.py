@@ -140,6 +140,28 @@ def _sigint_ignored() -> Iterator[None]:
         signal.signal(signal.SIGINT, previous)
 
 
+def _wait_spawned(before: set[int], n: int, timeout: float = 60.0) -> None:
+    """Return once ``n`` new child processes of this process exist (or after ``timeout``).
+
+    The local cluster's nannies run in this process and fork their workers from it, so
+    the workers are our children from the moment they exist.
+    """
+    import psutil  # a dependency of distributed
+
+    me = psutil.Process()
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if len({p.pid for p in me.children()} - before) >= n:
+            return
+        time.sleep(0.01)
+
+
+def _children() -> set[int]:
+    import psutil
+
+    return {p.pid for p in psutil.Process().children()}
+
+
 class Engine(Generic[R]):
     """A place to run batches of points (see the module docstring).
 
@@ -174,17 +196,33 @@ class Engine(Generic[R]):
             self._workers = max(1, len(self._client.scheduler_info()["workers"]))
             return self
         n = self.options.workers or os.cpu_count() or 1
-        with _sigint_ignored():
-            self._cluster = dist.LocalCluster(
-                n_workers=n,
-                threads_per_worker=1,
-                processes=True,
-                # Any free port: the scheduler's HTTP routes listen even without a
-                # dashboard, and 8787 may belong to another cluster on this machine.
-                dashboard_address=":0",
-                silence_logs=logging.ERROR,
-            )
-        self._client = dist.Client(self._cluster)
+        # The scheduler starts here; the worker processes are spawned while SIGINT is
+        # ignored (they inherit that), a window kept to the spawn itself so a Ctrl-C
+        # during the workers' start-up still reaches this process.
+        self._cluster = dist.LocalCluster(
+            n_workers=0,
+            threads_per_worker=1,
+            processes=True,
+            # Any free port: the scheduler's HTTP routes listen even without a
+            # dashboard, and 8787 may belong to another cluster on this machine.
+            dashboard_address=":0",
+            silence_logs=logging.ERROR,
+        )
+        try:
+            with _sigint_ignored():
+                before = _children()
+                self._cluster.scale(n)
+                _wait_spawned(before, n)
+            # Poll rather than block inside Dask, so a Ctrl-C lands here, not mid-call.
+            deadline = time.monotonic() + 300
+            while len(self._cluster.scheduler_info.get("workers", {})) < n:
+                if time.monotonic() > deadline:
+                    raise ToeidError(f"the local cluster's {n} workers did not start in 300 s")
+                time.sleep(0.05)
+            self._client = dist.Client(self._cluster)
+        except BaseException as err:
+            self.__exit__(type(err), err, None)
+            raise
         self._workers = n
         return self
 
@@ -194,6 +232,11 @@ class Engine(Generic[R]):
         exc: BaseException | None,
         tb: TracebackType | None,
     ) -> None:
+        if exc_type is not None and issubclass(exc_type, KeyboardInterrupt):
+            # Operations cut short by the interrupt log their failures while the
+            # cluster closes; the user asked for the stop, so keep the terminal quiet.
+            for name in ("distributed", "asyncio", "tornado"):
+                logging.getLogger(name).setLevel(logging.CRITICAL)
         self.close()
 
     def close(self) -> None:
