@@ -204,12 +204,25 @@ def search(
         iterations = int(res.nit)
     else:
         x0 = space.to_x(start) if start is not None else [0.5 * (lo_ + hi_) for lo_, hi_ in bounds]
+        # A simplex a tenth of the box wide (scipy's default, 5 % of x0, is nothing at
+        # log K = 0), stepping inwards from x0.
+        simplex = [list(x0)]
+        for d, (lo_, hi_) in enumerate(bounds):
+            vertex = list(x0)
+            step = 0.1 * (hi_ - lo_)
+            vertex[d] = x0[d] + step if x0[d] + step <= hi_ else x0[d] - step
+            simplex.append(vertex)
         res = optimize.minimize(
             cost,
             x0,
             method="Nelder-Mead",
             bounds=bounds,
-            options={"maxiter": maxiter * 10, "xatol": 1e-3, "fatol": tol},
+            options={
+                "maxiter": maxiter * 10,
+                "xatol": 1e-4,
+                "fatol": tol,
+                "initial_simplex": np.array(simplex),
+            },
         )
         iterations = int(res.nit)
     best = min(cache, key=lambda k: cache[k])
