@@ -90,6 +90,7 @@ def sweep(
     plots: Annotated[bool, typer.Option("--plots/--no-plots", help="Write PNG plots.")] = True,
 ) -> None:
     """Sweep a design grid: plan, toe ODE, ZMP, inverse dynamics and energy per point."""
+    from toeid.errors import ParameterError
     from toeid.io import check_output_paths
     from toeid.sweep import EngineOptions, read_design, run_sweep, write_sweep
     from toeid.sweep.outputs import summary_text
@@ -97,7 +98,7 @@ def sweep(
     spec = read_design(design, max_points=max_points, force=force)
     check_output_paths({"-o": output}, list(spec.inputs()))
     if output.exists() and not output.is_dir():
-        raise typer.BadParameter(f"{output} is a file; give a folder", param_hint="-o")
+        raise ParameterError(f"-o {output} is a file; give a folder")
     engine = EngineOptions(scheduler=scheduler, workers=workers, batch=batch)
     bar = ProgressBar(f"sweep {spec.n_points} points")
     try:

@@ -147,8 +147,9 @@ def summary_text(run: SweepRun) -> str:
     """Terminal summary: counts, best point, base point, front size."""
     d = summary_dict(run)
     counts = ", ".join(f"{k} {v}" for k, v in sorted(d["status"].items()))
+    where = "run here serially" if run.where == "serial" else f"on {run.where}"
     lines = [
-        f"{d['points']} points ({counts}) on {run.where}: {run.computed} computed, "
+        f"{d['points']} points ({counts}), {where}: {run.computed} computed, "
         f"{run.resumed} resumed, {run.seconds:.1f} s",
     ]
     for label in ("best_ok", "base"):
