@@ -8,6 +8,7 @@ import typer
 
 import toeid
 from toeid_cli import bench_fit as _bench_fit
+from toeid_cli import export as _export
 from toeid_cli import gait as _gait
 from toeid_cli import optimize as _optimize
 from toeid_cli import predict as _predict
@@ -45,6 +46,7 @@ app.command("gait")(_gait.gait)
 app.command("predict")(_predict.predict)
 app.command("sweep")(_sweep.sweep)
 app.command("optimize")(_optimize.optimize)
+app.command("export")(_export.export)
 
 
 def main() -> None:
