@@ -25,6 +25,13 @@ from toeid.sweep.evaluate import evaluate_batch
 REPO = Path(__file__).resolve().parents[1]
 
 
+def _cpu():
+    import psutil
+
+    t = psutil.Process().cpu_times()
+    return t.user + t.system
+
+
 def _noop(shared, batch):
     return [(i, 0) for i, _ in batch]
 
@@ -62,6 +69,7 @@ def main() -> None:
             raise err
 
         t0 = time.perf_counter()
+        c0 = time.process_time()
         with Engine(EngineOptions(workers=1)) as eng:
             serial = eng.run(
                 evaluate_batch,
@@ -71,6 +79,7 @@ def main() -> None:
                 on_failure=fail,
             )
         t_serial = time.perf_counter() - t0
+        cpu_serial = time.process_time() - c0
 
         t0 = time.perf_counter()
         with Engine(EngineOptions(workers=args.workers)) as eng:
@@ -80,10 +89,13 @@ def main() -> None:
             t_scatter = time.perf_counter() - t1
             size = batch_size(n, eng.n_workers, t_serial / n, eng.options.task_seconds)
             t1 = time.perf_counter()
+            w0 = sum(eng.client.run(_cpu).values())
+            c0 = time.process_time()
             parallel = eng.run(
                 evaluate_batch, shared, items, point_seconds=t_serial / n, on_failure=fail
             )
             t_parallel = time.perf_counter() - t1
+            cpu_parallel = sum(eng.client.run(_cpu).values()) - w0 + time.process_time() - c0
             # Scheduler overhead: empty tasks, one item each, through the same client.
             n_noop = 400
             t1 = time.perf_counter()
@@ -110,6 +122,10 @@ def main() -> None:
     print(f"{label:<28}{t_parallel:>10.1f}{n / t_parallel:>10.2f}")
     print(f"cluster start {t_start:.1f} s, scatter of the inputs {t_scatter * 1e3:.0f} ms")
     print(f"parallel efficiency {eff * 100:.0f} % (target >= 85 %); tables equal: {same}")
+    print(
+        f"CPU: serial {cpu_serial:.1f} s, cluster {cpu_parallel:.1f} s (workers + parent): "
+        f"CPU efficiency {100 * cpu_serial / cpu_parallel:.0f} % (independent of other load)"
+    )
     print(
         f"tasks: {tasks} of {size} points (~{task_s:.1f} s); scheduler overhead "
         f"{overhead * 1e3:.1f} ms per task = {100 * overhead / task_s:.2f} % of a task"
