@@ -25,15 +25,21 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from typing import Any
 
-from toeid.errors import ParameterError
-from toeid.sweep.axes import TOE_AXES, axis_unit
+from toeid.sweep.axes import TOE_AXES
 from toeid.sweep.design import Design
 from toeid.sweep.engine import Engine, EngineOptions, Progress
 from toeid.sweep.evaluate import SweepInputs, evaluate_point, prepare_inputs
-from toeid.sweep.search import METHODS, SearchSpace, search
+from toeid.sweep.objectives import (
+    OBJECTIVES,
+    OptimizeOptions,
+    candidate_cost,
+    constraint_violation,
+    objective_value,
+)
+from toeid.sweep.optimum import OptimizeResult, write_optimization
+from toeid.sweep.search import SearchSpace, search
 
 __all__ = [
     "OBJECTIVES",
@@ -42,261 +48,12 @@ __all__ = [
     "constraint_violation",
     "objective_value",
     "optimize_design",
+    "search_space",
+    "write_optimization",
 ]
 
-#: Objective name → description.
-OBJECTIVES: dict[str, str] = {
-    "energy": "total ∫|P| dt of every joint [J]",
-    "knee-ankle": "∫|P| dt of the knees and ankles, both legs [J]",
-    "peak-knee-power": "largest |P| of either knee [W]",
-    "bus": "shared-bus energy ∫max(ΣP, 0) dt [J]",
-}
-
-#: Cost of an infeasible candidate: above any feasible objective, then by violation.
-_INFEASIBLE = 1e9
-#: Cost of a candidate with no numbers (unreachable, error).
-_FAILED = 1e12
-#: Sensitivity step.
+#: Sensitivity step (±20 % in K and C).
 _STEP = 0.2
-
-
-@dataclass(frozen=True)
-class OptimizeOptions:
-    """Settings of ``toeid optimize``.
-
-    Attributes:
-        objective: One of :data:`OBJECTIVES`.
-        min_margin: Smallest acceptable ZMP margin [m].
-        method: ``differential-evolution`` or ``nelder-mead``.
-        maxiter: Generations / iterations.
-        popsize: Differential evolution's population per variable.
-        tol: Convergence tolerance.
-        seed: Seed of differential evolution.
-    """
-
-    objective: str = "energy"
-    min_margin: float = 0.010
-    method: str = "differential-evolution"
-    maxiter: int = 20
-    popsize: int = 8
-    tol: float = 1e-5
-    seed: int = 0
-
-    def __post_init__(self) -> None:
-        if self.objective not in OBJECTIVES:
-            raise ParameterError(
-                f"--objective {self.objective!r} is not one of {', '.join(OBJECTIVES)}",
-                key="objective",
-            )
-        if self.method not in METHODS:
-            raise ParameterError(
-                f"--method {self.method!r} is not one of {', '.join(METHODS)}", key="method"
-            )
-        if not math.isfinite(self.min_margin):
-            raise ParameterError(f"--min-margin must be finite, got {self.min_margin}")
-
-
-def objective_value(row: dict[str, Any], objective: str) -> float:
-    """The objective of a row (NaN when the point has no numbers)."""
-    if objective == "energy":
-        return float(row["energy"])
-    if objective == "bus":
-        return float(row["bus_energy"])
-    if objective == "knee-ankle":
-        keys = [k for k in ("energy_knee", "energy_ankle_pitch", "energy_ankle_roll") if k in row]
-        return math.fsum(float(row[k]) for k in keys)
-    knees = [float(v) for k, v in row.items() if k.startswith("peak_power_") and "knee" in k]
-    return max(knees) if knees else math.nan
-
-
-def constraint_violation(
-    row: dict[str, Any], *, min_margin: float, ds_split: str
-) -> dict[str, float]:
-    """Each constraint's violation (0 when met).
-
-    Returns:
-        ``margin`` [m] below ``min_margin``, ``limits`` (violated joint limits),
-        ``ds_infeasible`` (flagged samples, ``qp`` only), ``failed`` (1 when no numbers).
-    """
-    if row["status"] in ("unreachable", "error"):
-        return {"margin": 0.0, "limits": 0.0, "ds_infeasible": 0.0, "failed": 1.0}
-    return {
-        "margin": max(0.0, min_margin - float(row["min_zmp_margin_m"])),
-        "limits": float(row["limit_violations"]),
-        "ds_infeasible": float(row["infeasible_samples"]) if ds_split == "qp" else 0.0,
-        "failed": 0.0,
-    }
-
-
-def _cost(row: dict[str, Any], options: OptimizeOptions, ds_split: str) -> float:
-    v = constraint_violation(row, min_margin=options.min_margin, ds_split=ds_split)
-    if v["failed"]:
-        return _FAILED
-    if v["margin"] or v["limits"] or v["ds_infeasible"]:
-        return _INFEASIBLE * (1 + 1e3 * v["margin"] + v["limits"] + 1e-3 * v["ds_infeasible"])
-    return objective_value(row, options.objective)
-
-
-@dataclass(frozen=True, eq=False)
-class OptimizeResult:
-    """The optimum and how it compares.
-
-    Attributes:
-        design: The design.
-        options: The settings.
-        space: The free variables and bounds.
-        optimum: The optimum's row.
-        base: The identified toe's row (every axis at its base value).
-        rigid: Rigid feet on the optimum's gait.
-        rigid_base: Rigid feet on the base gait.
-        sensitivity: ``K-20%`` … ``C+20%`` → {objective, change_pct, feasible}.
-        active: The constraints (and bounds) active at the optimum.
-        evaluations: Every evaluated row (the search's and the reports').
-        iterations: Generations or iterations of the search.
-        message: The optimiser's message.
-        seconds: Wall time [s].
-        where: Where the points ran.
-        inputs: The inputs (provenance).
-    """
-
-    design: Design
-    options: OptimizeOptions
-    space: SearchSpace
-    optimum: dict[str, Any]
-    base: dict[str, Any]
-    rigid: dict[str, Any]
-    rigid_base: dict[str, Any]
-    sensitivity: dict[str, dict[str, Any]]
-    active: tuple[str, ...]
-    evaluations: tuple[dict[str, Any], ...]
-    iterations: int
-    message: str
-    seconds: float
-    where: str
-    inputs: SweepInputs
-
-    def objective(self, row: dict[str, Any]) -> float:
-        """The objective of a row."""
-        return objective_value(row, self.options.objective)
-
-    def saving_pct(self, reference: dict[str, Any]) -> float | None:
-        """Objective saving of the optimum against a reference row [%] (positive: lower)."""
-        ref = self.objective(reference)
-        if not math.isfinite(ref) or ref == 0:
-            return None
-        return 100.0 * (ref - self.objective(self.optimum)) / ref
-
-    def feasible(self, row: dict[str, Any]) -> bool:
-        """Whether a row meets every constraint."""
-        v = constraint_violation(
-            row, min_margin=self.options.min_margin, ds_split=self.design.ds_split
-        )
-        return not any(v.values())
-
-    def to_dict(self) -> dict[str, Any]:
-        """Content of ``summary.yaml`` (schema ``toeid/optimize-result/1``)."""
-        import toeid
-
-        def brief(row: dict[str, Any]) -> dict[str, Any]:
-            keys = [*self.design.names, "status", "message", "energy", "bus_energy"]
-            out = {k: row.get(k) for k in keys if k in row}
-            out["objective"] = self.objective(row)
-            out["min_zmp_margin_m"] = row.get("min_zmp_margin_m")
-            out["limit_violations"] = row.get("limit_violations")
-            out["infeasible_samples"] = row.get("infeasible_samples")
-            out["feasible"] = self.feasible(row)
-            return out
-
-        return {
-            "schema": "toeid/optimize-result/1",
-            "objective": {
-                "name": self.options.objective,
-                "what": OBJECTIVES[self.options.objective],
-            },
-            "constraints": {
-                "min_zmp_margin_m": self.options.min_margin,
-                "actuator_limits": "no violation",
-                "ds_infeasible_samples": "0 (qp split)"
-                if self.design.ds_split == "qp"
-                else "not constrained (split is not qp)",
-            },
-            "search": {
-                "method": self.options.method,
-                "variables": {
-                    n: {"lower": lo, "upper": hi, "log": lg}
-                    for n, lo, hi, lg in zip(
-                        self.space.names,
-                        self.space.lower,
-                        self.space.upper,
-                        self.space.log,
-                        strict=True,
-                    )
-                },
-                "fixed": dict(self.space.fixed),
-                "evaluations": len(self.evaluations),
-                "iterations": self.iterations,
-                "message": self.message,
-                "seed": self.options.seed,
-            },
-            "optimum": brief(self.optimum),
-            "identified_toe": brief(self.base),
-            "rigid_feet": brief(self.rigid),
-            "rigid_feet_base_gait": brief(self.rigid_base),
-            "saving_pct": {
-                "vs_identified_toe": self.saving_pct(self.base),
-                "vs_rigid_feet": self.saving_pct(self.rigid),
-            },
-            "sensitivity": self.sensitivity,
-            "active_constraints": list(self.active),
-            "run": {"seconds": self.seconds, "where": self.where},
-            "options": {
-                "ds_split": self.design.ds_split,
-                "friction": self.design.friction,
-                "dt": self.design.dt,
-            },
-            "provenance": {
-                "toeid_version": toeid.__version__,
-                "design": str(self.design.path),
-                "inputs": dict(self.inputs.sources),
-            },
-        }
-
-    def summary(self) -> str:
-        """Terminal summary."""
-        unit = "W" if self.options.objective == "peak-knee-power" else "J"
-        opt = self.optimum
-
-        def where(row: dict[str, Any]) -> str:
-            return ", ".join(
-                f"{n} {row[n]:.4g} {axis_unit(n)}"
-                for n in self.design.names
-                if isinstance(row.get(n), float) and math.isfinite(row[n])
-            )
-
-        def pct(v: float | None) -> str:
-            return "–" if v is None else f"{v:+.2f} %"
-
-        lines = [
-            f"objective: {OBJECTIVES[self.options.objective]}; ZMP margin >= "
-            f"{self.options.min_margin * 1e3:g} mm, no actuator limit"
-            + (", no infeasible DS sample (qp)" if self.design.ds_split == "qp" else ""),
-            f"{self.options.method}: {len(self.evaluations)} points, {self.iterations} "
-            f"iterations, {self.seconds:.0f} s on {self.where} ({self.message})",
-            f"optimum: {where(opt)}: {self.objective(opt):.3f} {unit}, ZMP margin "
-            f"{opt['min_zmp_margin_m'] * 1e3:.1f} mm"
-            + ("" if self.feasible(opt) else " (NO FEASIBLE POINT FOUND)"),
-            f"identified toe ({where(self.base)}): {self.objective(self.base):.3f} {unit}; "
-            f"saving {pct(self.saving_pct(self.base))}",
-            f"rigid feet: {self.objective(self.rigid):.3f} {unit}; saving "
-            f"{pct(self.saving_pct(self.rigid))}",
-            "sensitivity at the optimum: "
-            + ", ".join(
-                f"{k} {pct(v['change_pct'])}{'' if v['feasible'] else ' (infeasible)'}"
-                for k, v in self.sensitivity.items()
-            ),
-            "active: " + (", ".join(self.active) if self.active else "none (interior optimum)"),
-        ]
-        return "\n".join(lines)
 
 
 def search_space(design: Design, inputs: SweepInputs) -> SearchSpace:
@@ -382,7 +139,7 @@ def optimize_design(
             got = rows([(p, False) for p in points])
             for p, r in zip(points, got, strict=True):
                 cache[tuple(sorted(p.items()))] = r
-            return [_cost(r, opts, design.ds_split) for r in got]
+            return [candidate_cost(r, opts, design.ds_split) for r in got]
 
         start_point = {n: base_values[n] for n in space.names}
         start_point = {
@@ -463,22 +220,3 @@ def optimize_design(
         where=where,
         inputs=inputs,
     )
-
-
-def write_optimization(out_dir: Any, result: OptimizeResult) -> list[Any]:
-    """Write ``summary.yaml`` and ``evaluations.parquet`` (or ``.csv``) atomically."""
-    from pathlib import Path
-
-    import pandas as pd
-
-    from toeid.io import atomic_output_dir, write_yaml
-    from toeid.sweep.outputs import write_table
-
-    frame = pd.DataFrame(list(result.evaluations))
-    frame.insert(0, "evaluation", range(len(frame)))
-    frame["objective"] = [result.objective(r) for r in result.evaluations]
-    frame["feasible"] = [result.feasible(r) for r in result.evaluations]
-    with atomic_output_dir(out_dir) as tmp:
-        table = write_table(frame, tmp, stem="evaluations")
-        write_yaml(tmp / "summary.yaml", result.to_dict())
-    return [Path(out_dir) / table, Path(out_dir) / "summary.yaml"]

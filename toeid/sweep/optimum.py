@@ -1,0 +1,203 @@
+"""The result of ``toeid optimize``: the optimum, its references, sensitivity and writer."""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from toeid.sweep.axes import axis_unit
+from toeid.sweep.design import Design
+from toeid.sweep.evaluate import SweepInputs
+from toeid.sweep.objectives import (
+    OBJECTIVES,
+    OptimizeOptions,
+    constraint_violation,
+    objective_value,
+)
+from toeid.sweep.search import SearchSpace
+
+__all__ = ["OPTIMIZE_RESULT_SCHEMA", "OptimizeResult", "write_optimization"]
+
+OPTIMIZE_RESULT_SCHEMA = "toeid/optimize-result/1"
+
+
+@dataclass(frozen=True, eq=False)
+class OptimizeResult:
+    """The optimum and how it compares.
+
+    Attributes:
+        design: The design.
+        options: The settings.
+        space: The free variables and bounds.
+        optimum: The optimum's row.
+        base: The identified toe's row (every axis at its base value).
+        rigid: Rigid feet on the optimum's gait.
+        rigid_base: Rigid feet on the base gait.
+        sensitivity: ``K-20%`` … ``C+20%`` → {objective, change_pct, feasible}.
+        active: The constraints (and bounds) active at the optimum.
+        evaluations: Every evaluated row (the search's and the reports').
+        iterations: Generations or iterations of the search.
+        message: The optimiser's message.
+        seconds: Wall time [s].
+        where: Where the points ran.
+        inputs: The inputs (provenance).
+    """
+
+    design: Design
+    options: OptimizeOptions
+    space: SearchSpace
+    optimum: dict[str, Any]
+    base: dict[str, Any]
+    rigid: dict[str, Any]
+    rigid_base: dict[str, Any]
+    sensitivity: dict[str, dict[str, Any]]
+    active: tuple[str, ...]
+    evaluations: tuple[dict[str, Any], ...]
+    iterations: int
+    message: str
+    seconds: float
+    where: str
+    inputs: SweepInputs
+
+    def objective(self, row: dict[str, Any]) -> float:
+        """The objective of a row."""
+        return objective_value(row, self.options.objective)
+
+    def saving_pct(self, reference: dict[str, Any]) -> float | None:
+        """Objective saving of the optimum against a reference row [%] (positive: lower)."""
+        ref = self.objective(reference)
+        if not math.isfinite(ref) or ref == 0:
+            return None
+        return 100.0 * (ref - self.objective(self.optimum)) / ref
+
+    def feasible(self, row: dict[str, Any]) -> bool:
+        """Whether a row meets every constraint."""
+        v = constraint_violation(
+            row, min_margin=self.options.min_margin, ds_split=self.design.ds_split
+        )
+        return not any(v.values())
+
+    def to_dict(self) -> dict[str, Any]:
+        """Content of ``summary.yaml`` (schema ``toeid/optimize-result/1``)."""
+        import toeid
+
+        def brief(row: dict[str, Any]) -> dict[str, Any]:
+            keys = [*self.design.names, "status", "message", "energy", "bus_energy"]
+            out = {k: row.get(k) for k in keys if k in row}
+            out["objective"] = self.objective(row)
+            out["min_zmp_margin_m"] = row.get("min_zmp_margin_m")
+            out["limit_violations"] = row.get("limit_violations")
+            out["infeasible_samples"] = row.get("infeasible_samples")
+            out["feasible"] = self.feasible(row)
+            return out
+
+        return {
+            "schema": OPTIMIZE_RESULT_SCHEMA,
+            "objective": {
+                "name": self.options.objective,
+                "what": OBJECTIVES[self.options.objective],
+            },
+            "constraints": {
+                "min_zmp_margin_m": self.options.min_margin,
+                "actuator_limits": "no violation",
+                "ds_infeasible_samples": "0 (qp split)"
+                if self.design.ds_split == "qp"
+                else "not constrained (split is not qp)",
+            },
+            "search": {
+                "method": self.options.method,
+                "variables": {
+                    n: {"lower": lo, "upper": hi, "log": lg}
+                    for n, lo, hi, lg in zip(
+                        self.space.names,
+                        self.space.lower,
+                        self.space.upper,
+                        self.space.log,
+                        strict=True,
+                    )
+                },
+                "fixed": dict(self.space.fixed),
+                "evaluations": len(self.evaluations),
+                "iterations": self.iterations,
+                "message": self.message,
+                "seed": self.options.seed,
+            },
+            "optimum": brief(self.optimum),
+            "identified_toe": brief(self.base),
+            "rigid_feet": brief(self.rigid),
+            "rigid_feet_base_gait": brief(self.rigid_base),
+            "saving_pct": {
+                "vs_identified_toe": self.saving_pct(self.base),
+                "vs_rigid_feet": self.saving_pct(self.rigid),
+            },
+            "sensitivity": self.sensitivity,
+            "active_constraints": list(self.active),
+            "run": {"seconds": self.seconds, "where": self.where},
+            "options": {
+                "ds_split": self.design.ds_split,
+                "friction": self.design.friction,
+                "dt": self.design.dt,
+            },
+            "provenance": {
+                "toeid_version": toeid.__version__,
+                "design": str(self.design.path),
+                "inputs": dict(self.inputs.sources),
+            },
+        }
+
+    def summary(self) -> str:
+        """Terminal summary."""
+        unit = "W" if self.options.objective == "peak-knee-power" else "J"
+        opt = self.optimum
+
+        def where(row: dict[str, Any]) -> str:
+            return ", ".join(
+                f"{n} {row[n]:.4g} {axis_unit(n)}"
+                for n in self.design.names
+                if isinstance(row.get(n), float) and math.isfinite(row[n])
+            )
+
+        def pct(v: float | None) -> str:
+            return "–" if v is None else f"{v:+.2f} %"
+
+        lines = [
+            f"objective: {OBJECTIVES[self.options.objective]}; ZMP margin >= "
+            f"{self.options.min_margin * 1e3:g} mm, no actuator limit"
+            + (", no infeasible DS sample (qp)" if self.design.ds_split == "qp" else ""),
+            f"{self.options.method}: {len(self.evaluations)} points, {self.iterations} "
+            f"iterations, {self.seconds:.0f} s on {self.where} ({self.message})",
+            f"optimum: {where(opt)}: {self.objective(opt):.3f} {unit}, ZMP margin "
+            f"{opt['min_zmp_margin_m'] * 1e3:.1f} mm"
+            + ("" if self.feasible(opt) else " (NO FEASIBLE POINT FOUND)"),
+            f"identified toe ({where(self.base)}): {self.objective(self.base):.3f} {unit}; "
+            f"saving {pct(self.saving_pct(self.base))}",
+            f"rigid feet: {self.objective(self.rigid):.3f} {unit}; saving "
+            f"{pct(self.saving_pct(self.rigid))}",
+            "sensitivity at the optimum: "
+            + ", ".join(
+                f"{k} {pct(v['change_pct'])}{'' if v['feasible'] else ' (infeasible)'}"
+                for k, v in self.sensitivity.items()
+            ),
+            "active: " + (", ".join(self.active) if self.active else "none (interior optimum)"),
+        ]
+        return "\n".join(lines)
+
+
+def write_optimization(out_dir: str | os.PathLike[str], result: OptimizeResult) -> list[Path]:
+    """Write ``summary.yaml`` and ``evaluations.parquet`` (or ``.csv``) atomically."""
+    import pandas as pd
+
+    from toeid.io import atomic_output_dir, write_yaml
+    from toeid.sweep.outputs import write_table
+
+    frame = pd.DataFrame(list(result.evaluations))
+    frame.insert(0, "evaluation", range(len(frame)))
+    frame["objective"] = [result.objective(r) for r in result.evaluations]
+    frame["feasible"] = [result.feasible(r) for r in result.evaluations]
+    with atomic_output_dir(out_dir) as tmp:
+        table = write_table(frame, tmp, stem="evaluations")
+        write_yaml(tmp / "summary.yaml", result.to_dict())
+    return [Path(out_dir) / table, Path(out_dir) / "summary.yaml"]
