@@ -11,8 +11,9 @@ import pytest
 
 from toeid.dynamics.energy import PHASES
 from toeid.dynamics.prediction import predict
-from toeid.dynamics.trajectory import Trajectory, phase_labels
+from toeid.dynamics.trajectory import Trajectory
 from toeid.errors import ParameterError
+from toeid.gait.support import phase_labels
 from toeid.params import read_transmission_file
 from toeid.robot import load_robot
 
@@ -26,12 +27,9 @@ def _walk(robot, dt=0.01):
     contact = {s: np.asarray(w.feet[s].contact).astype(str) for s in "rl"}
     # the planner's toe states: a toe resting on its tip carries a normal force
     toes = {s: np.asarray(w.toes[s].state).astype(str) for s in w.toes}
-    return Trajectory(w.t, w.q, w.v, w.a, contact, phase_labels(contact), toe_state=toes)
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return load_robot()
+    return Trajectory(
+        w.t, w.q, w.v, w.a, contact, phase_labels(contact["r"], contact["l"]), toe_state=toes
+    )
 
 
 @pytest.fixture(scope="module")
@@ -331,7 +329,7 @@ def test_with_the_planners_toe_states_every_equation_balances(robot):
 def test_summary_points_to_the_qp_split_when_the_split_is_not_physical(robot, walk):
     pinv = predict(robot, walk)
     assert pinv.feasibility()["cop_outside_samples"] > 0  # the paper's split near DS ends
-    assert "--ds-split qp" in pinv.summary()
+    assert "the qp split (ds_split=qp) keeps every contact unilateral" in pinv.summary()
     qp = predict(robot, walk, ds_split="qp")
     assert qp.feasibility()["infeasible_samples"] == 0
-    assert "--ds-split qp" not in qp.summary()
+    assert "ds_split=qp)" not in qp.summary()
