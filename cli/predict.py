@@ -101,11 +101,12 @@ def predict(
     plots: Annotated[bool, typer.Option("--plots/--no-plots", help="Write PNG plots.")] = True,
 ) -> None:
     """Predict joint torques, powers and energy with passive toes (paper §5–6)."""
-    from toeid.dynamics import PredictOptions, parse_range, run_prediction, write_prediction
+    from toeid.dynamics import PredictOptions, run_prediction, write_prediction
     from toeid.dynamics.writer import start_plotter
     from toeid.errors import ParameterError
     from toeid.io import check_output_paths
     from toeid.params import read_toe_file, read_transmission_file
+    from toeid.sweep.axes import parse_axis_values
 
     inputs = {
         "--toe": toe,
@@ -117,7 +118,6 @@ def predict(
     }
     check_output_paths({"-o": output}, list(inputs.values()))
     _refuse_inputs_inside(output, inputs)
-    limit = None if force else max_points
     try:
         options = PredictOptions(
             ds_split=ds_split,
@@ -125,10 +125,12 @@ def predict(
             compare_rigid=compare_rigid,
             sweep_stiffness=()
             if sweep_stiffness is None
-            else parse_range(sweep_stiffness, name="sweep_stiffness", max_count=limit),
+            else parse_axis_values(
+                sweep_stiffness, name="stiffness", where="--sweep-stiffness"
+            ).values,
             sweep_damping=()
             if sweep_damping is None
-            else parse_range(sweep_damping, name="sweep_damping", max_count=limit),
+            else parse_axis_values(sweep_damping, name="damping", where="--sweep-damping").values,
             dt=dt,
             smooth=smooth,
             workers=workers,

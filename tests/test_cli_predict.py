@@ -322,10 +322,13 @@ def test_rigid_heel_off_option_sets_the_rigid_walk_and_is_checked(files):
 @pytest.mark.parametrize(
     ("extra", "names"),
     [
-        (["--sweep-stiffness", ""], ["--sweep-stiffness", "no value"]),
+        (["--sweep-stiffness", ""], ["--sweep-stiffness", "empty"]),
         (["--sweep-stiffness", "inf,1"], ["--sweep-stiffness", "inf is not a finite number"]),
         (["--sweep-damping", "0.001,nan"], ["--sweep-damping", "nan is not a finite number"]),
-        (["--sweep-stiffness", "1:2:1000000000"], ["--sweep-stiffness", "over the limit"]),
+        (
+            ["--sweep-stiffness", "1:2:1000000000"],
+            ["--sweep-stiffness", "at most 10000"],
+        ),
         (
             ["--sweep-stiffness", "1:2:400", "--sweep-damping", "0.1:1:400"],
             ["--max-points", "160,000", "--force"],

@@ -6,7 +6,7 @@ from toeid.dynamics.contacts import CONTACT_LABELS, ContactPatch, FootContacts, 
 from toeid.dynamics.measured import MeasuredComparison, compare_measured
 from toeid.dynamics.model import DS_SPLITS, ContactModel
 from toeid.dynamics.multibody import MultibodySolution, solve_trajectory
-from toeid.dynamics.options import PredictOptions, parse_range
+from toeid.dynamics.options import PredictOptions
 from toeid.dynamics.prediction import Prediction, predict
 from toeid.dynamics.report import PREDICTION_SCHEMA, PredictionReport
 from toeid.dynamics.rigid import with_heel_off_pivot
@@ -44,7 +44,6 @@ __all__ = [
     "energy_balance",
     "foot_contacts",
     "map_transmission",
-    "parse_range",
     "predict",
     "read_joint_trajectory",
     "robot_dynamics",

@@ -7,13 +7,12 @@ Messages name the option by its field name (``ds_split``) and carry it as the er
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 from toeid.dynamics.model import DS_SPLITS
 from toeid.errors import ParameterError
 
-__all__ = ["MAX_SWEEP_POINTS", "PIVOTS", "PredictOptions", "parse_range"]
+__all__ = ["MAX_SWEEP_POINTS", "PIVOTS", "PredictOptions"]
 
 #: Sweep grids above this many (K, C) points need ``force=True``.
 MAX_SWEEP_POINTS = 100_000
@@ -132,62 +131,3 @@ class PredictOptions:
 
 def _fail(key: str, message: str) -> None:
     raise ParameterError(f"{key} {message}", key=key)
-
-
-def parse_range(
-    text: str, *, name: str, max_count: int | None = MAX_SWEEP_POINTS
-) -> tuple[float, ...]:
-    """Parse ``a,b,c`` or ``start:stop:n`` (n values, log-spaced when written ``log:``).
-
-    Args:
-        text: The option value, e.g. ``0.7,7,70`` or ``0.5:50:5`` or ``log:0.5:50:5``.
-        name: Option name for messages.
-        max_count: Largest n accepted (checked before the values are made); ``None``
-            for no limit.
-
-    Returns:
-        The values (finite).
-
-    Raises:
-        ParameterError: Unparsable or empty text, or a value that is not finite.
-    """
-    import numpy as np
-
-    spec = text.strip()
-    too_many = 0
-    try:
-        if ":" in spec:
-            parts = spec.split(":")
-            log = parts[0] == "log"
-            if log:
-                parts = parts[1:]
-            start, stop, count = float(parts[0]), float(parts[1]), int(parts[2])
-            if len(parts) != 3 or count < 1:
-                raise ValueError(spec)
-            if max_count is not None and count > max_count:
-                too_many = count
-                raise ValueError(spec)
-            if log:
-                if start <= 0 or stop <= 0:
-                    raise ValueError(spec)
-                values: Sequence[float] = np.geomspace(start, stop, count).tolist()
-            else:
-                values = np.linspace(start, stop, count).tolist()
-        else:
-            values = [float(v) for v in spec.split(",") if v.strip()]
-    except (ValueError, IndexError, OverflowError):
-        if too_many:
-            raise ParameterError(
-                f"{name} {text!r}: {too_many:,} values are over the limit of {max_count:,}",
-                key=name,
-            ) from None
-        raise ParameterError(
-            f"{name} {text!r}: give values as a,b,c or start:stop:n or log:start:stop:n",
-            key=name,
-        ) from None
-    if not values:
-        raise ParameterError(f"{name} {text!r}: no value", key=name)
-    bad = [v for v in values if not math.isfinite(v)]
-    if bad:
-        raise ParameterError(f"{name} {text!r}: {bad[0]} is not a finite number", key=name)
-    return tuple(float(v) for v in values)
