@@ -24,6 +24,7 @@ __all__ = ["OneLineErrors", "handle_errors"]
 F = TypeVar("F", bound=Callable[..., Any])
 
 EXIT_USER_ERROR = 2
+EXIT_INTERRUPTED = 130
 
 
 class _StderrFormatter(logging.Formatter):
@@ -98,7 +99,7 @@ class OneLineErrors(TyperGroup):
         except typer.Abort:
             if not standalone_mode:
                 raise
-            sys.exit(130)
+            sys.exit(EXIT_INTERRUPTED)
         if not standalone_mode:
             return rv
         sys.exit(rv if isinstance(rv, int) else 0)
@@ -117,7 +118,7 @@ def _check_finite(kwargs: dict[str, Any]) -> None:
 
 
 def handle_errors(func: F) -> F:
-    """Turn a :class:`ToeidError` into one line on stderr and exit status 2.
+    """Turn a :class:`ToeidError` into one line on stderr and exit 2; Ctrl-C into exit 130.
 
     Number options are checked as finite first (``--dt nan`` is refused at once).
     """
@@ -135,5 +136,8 @@ def handle_errors(func: F) -> F:
             except ToeidError as err:
                 typer.echo(_error_line(str(err)), err=True)
                 raise typer.Exit(code=EXIT_USER_ERROR) from None
+            except KeyboardInterrupt:  # Ctrl-C: no traceback, the shell's 128 + SIGINT
+                typer.echo("interrupted", err=True)
+                raise typer.Exit(code=EXIT_INTERRUPTED) from None
 
     return wrapper  # type: ignore[return-value]

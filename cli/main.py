@@ -10,7 +10,9 @@ import toeid
 from toeid_cli import bench_fit as _bench_fit
 from toeid_cli import export as _export
 from toeid_cli import gait as _gait
+from toeid_cli import optimize as _optimize
 from toeid_cli import predict as _predict
+from toeid_cli import sweep as _sweep
 from toeid_cli import video as _video
 from toeid_cli.common import OneLineErrors
 
@@ -44,6 +46,8 @@ app.command("bench-fit")(_bench_fit.bench_fit)
 app.command("video")(_video.video)
 app.command("gait")(_gait.gait)
 app.command("predict")(_predict.predict)
+app.command("sweep")(_sweep.sweep)
+app.command("optimize")(_optimize.optimize)
 app.command("export")(_export.export)
 
 

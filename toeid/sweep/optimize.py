@@ -1,0 +1,222 @@
+"""``toeid optimize``: the toe (and gait keys) that minimise a gait's energy, kept stable.
+
+The paper's closing question (§7): which K and C minimise the energy of the gait while
+keeping it stable. The free variables are the design's axes with more than one value,
+bounded by their smallest and largest value (K and C searched in log). Each candidate is
+a full point of :mod:`toeid.sweep.evaluate` (plan → toe ODE → ZMP → dynamics → energy),
+a generation's candidates run in parallel on the engine.
+
+Constraints (a candidate that breaks one is ranked after every feasible candidate, by how
+far it is from feasible):
+
+- the planner's minimum ZMP margin ≥ ``min_margin`` (default 10 mm);
+- no actuator limit violated (peak torque, speed);
+- with the ``qp`` double-support split, no infeasible sample (the QP is constrained to be
+  physical, so a flagged sample means no physical split exists);
+- the point is computed at all (not ``unreachable`` or ``error``).
+
+The result is compared with the identified toe (the design's base point) and with rigid
+feet on the optimum's gait, and its sensitivity is the objective's change for K and C
+±20 %.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from typing import Any
+
+from toeid.sweep.axes import TOE_AXES
+from toeid.sweep.design import Design
+from toeid.sweep.engine import Engine, EngineOptions, Progress
+from toeid.sweep.evaluate import SweepInputs, evaluate_point, prepare_inputs
+from toeid.sweep.objectives import (
+    OBJECTIVES,
+    OptimizeOptions,
+    candidate_cost,
+    constraint_violation,
+    objective_value,
+)
+from toeid.sweep.optimum import OptimizeResult, write_optimization
+from toeid.sweep.search import SearchSpace, search
+
+__all__ = [
+    "OBJECTIVES",
+    "OptimizeOptions",
+    "OptimizeResult",
+    "constraint_violation",
+    "objective_value",
+    "optimize_design",
+    "search_space",
+    "write_optimization",
+]
+
+#: Sensitivity step (±20 % in K and C).
+_STEP = 0.2
+
+
+def search_space(design: Design, inputs: SweepInputs) -> SearchSpace:
+    """Free variables (axes with a range) and fixed axes (one value) of a design."""
+    free = [a for a in design.axes if len(a.values) > 1]
+    fixed = tuple((a.name, a.values[0]) for a in design.axes if len(a.values) == 1)
+    return SearchSpace(
+        names=tuple(a.name for a in free),
+        lower=tuple(a.bounds[0] for a in free),
+        upper=tuple(a.bounds[1] for a in free),
+        log=tuple(a.name in TOE_AXES or a.log for a in free),
+        fixed=fixed,
+    )
+
+
+def _rows_batch(
+    inputs: SweepInputs, batch: Sequence[tuple[int, Any]]
+) -> list[tuple[int, dict[str, Any]]]:
+    """Engine task: rows of (values, rigid) candidates."""
+    return [(i, evaluate_point(inputs, values, rigid=rigid)) for i, (values, rigid) in batch]
+
+
+def optimize_design(
+    design: Design,
+    options: OptimizeOptions | None = None,
+    *,
+    engine: EngineOptions | None = None,
+    progress: Callable[[Progress], None] | None = None,
+) -> OptimizeResult:
+    """Find the toe (and gait keys) minimising the objective under the constraints.
+
+    Args:
+        design: The design: axes with a range are free, single values are fixed.
+        options: Objective, constraints, optimiser settings.
+        engine: Where the candidates run (default: a local cluster on every core).
+        progress: Called after each batch of candidates.
+
+    Returns:
+        The optimum, its comparisons and sensitivity.
+
+    Raises:
+        ParameterError: Nothing free, bad bounds, bad files.
+        KeyboardInterrupt: After the futures are cancelled and the cluster closed.
+    """
+    opts = options or OptimizeOptions()
+    inputs = prepare_inputs(design, rigid=True)
+    space = search_space(design, inputs)
+    base_values = inputs.base_values
+    evaluated: list[dict[str, Any]] = []
+    start = time.perf_counter()
+    eng_opts = engine or EngineOptions()
+    with Engine[dict[str, Any]](eng_opts) as eng:
+        shared = eng.share(inputs)
+        where = (
+            "serial"
+            if not eng.distributed
+            else (eng_opts.address() or f"local cluster ({eng.n_workers} workers)")
+        )
+
+        def rows(cands: list[tuple[dict[str, float], bool]]) -> list[dict[str, Any]]:
+            items = list(enumerate(cands))
+
+            def lost(item: tuple[int, Any], err: BaseException) -> dict[str, Any]:
+                from toeid.sweep.run import failure_row
+
+                return failure_row(inputs, item[1][0], f"{type(err).__name__}: {err}")
+
+            got = eng.run(
+                _rows_batch,
+                shared,
+                items,
+                point_seconds=inputs.point_seconds(),
+                on_failure=lost,
+                progress=progress,
+            )
+            out = [got[i] for i, _ in items]
+            evaluated.extend(out)
+            return out
+
+        cache: dict[tuple[tuple[str, float], ...], dict[str, Any]] = {}
+
+        def many(points: list[dict[str, float]]) -> list[float]:
+            got = rows([(p, False) for p in points])
+            for p, r in zip(points, got, strict=True):
+                cache[tuple(sorted(p.items()))] = r
+            return [candidate_cost(r, opts, design.ds_split) for r in got]
+
+        start_point = {n: base_values[n] for n in space.names}
+        start_point = {
+            n: min(max(v, lo), hi)
+            for (n, v), lo, hi in zip(start_point.items(), space.lower, space.upper, strict=True)
+        }
+        found = search(
+            many,
+            space,
+            method=opts.method,
+            maxiter=opts.maxiter,
+            popsize=opts.popsize,
+            tol=opts.tol,
+            seed=opts.seed,
+            start=start_point,
+        )
+        optimum = cache[tuple(sorted(found.values.items()))]
+        # The references and the ±20 % neighbours, in one parallel batch.
+        best = found.values
+        refs: list[tuple[dict[str, float], bool]] = [
+            (dict(base_values), False),
+            ({k: v for k, v in best.items() if k not in TOE_AXES}, True),
+            ({k: v for k, v in base_values.items() if k not in TOE_AXES}, True),
+        ]
+        labels = []
+        base_for_toe = {n: best.get(n, base_values.get(n)) for n in ("stiffness", "damping")}
+        for name, label in (("stiffness", "K"), ("damping", "C")):
+            value = base_for_toe[name]
+            if value is None:
+                continue
+            for sign in (-1, 1):
+                p = dict(best)
+                p.setdefault("stiffness", float(inputs.robot.toe_stiffness))
+                p.setdefault("damping", float(inputs.robot.toe_damping))
+                p[name] = value * (1 + sign * _STEP)
+                refs.append((p, False))
+                labels.append(f"{label}{'+' if sign > 0 else '-'}{int(_STEP * 100)}%")
+        got = rows(refs)
+        base_row, rigid_row, rigid_base_row = got[0], got[1], got[2]
+        f_opt = objective_value(optimum, opts.objective)
+        sensitivity: dict[str, dict[str, Any]] = {}
+        active = list(space.at_bound(best))
+        for label, row in zip(labels, got[3:], strict=True):
+            f = objective_value(row, opts.objective)
+            v = constraint_violation(row, min_margin=opts.min_margin, ds_split=design.ds_split)
+            sensitivity[label] = {
+                "objective": f,
+                "change_pct": 100.0 * (f - f_opt) / f_opt if f_opt and math.isfinite(f) else None,
+                "feasible": not any(v.values()),
+                "min_zmp_margin_m": row["min_zmp_margin_m"],
+            }
+            for key, what in (
+                ("margin", f"ZMP margin >= {opts.min_margin * 1e3:g} mm"),
+                ("limits", "actuator limits"),
+                ("ds_infeasible", "no infeasible DS sample"),
+            ):
+                if v[key] and f < f_opt and f"{what} (blocks {label})" not in active:
+                    active.append(f"{what} (blocks {label})")
+        margin_slack = float(optimum["min_zmp_margin_m"]) - opts.min_margin
+        if 0 <= margin_slack < 1e-3:
+            active.append(
+                f"ZMP margin >= {opts.min_margin * 1e3:g} mm (slack {margin_slack * 1e3:.2f} mm)"
+            )
+    return OptimizeResult(
+        design=design,
+        options=opts,
+        space=space,
+        optimum=optimum,
+        base=base_row,
+        rigid=rigid_row,
+        rigid_base=rigid_base_row,
+        sensitivity=sensitivity,
+        active=tuple(dict.fromkeys(active)),
+        evaluations=tuple(evaluated),
+        iterations=found.iterations,
+        message=found.message,
+        seconds=time.perf_counter() - start,
+        where=where,
+        inputs=inputs,
+    )
