@@ -187,7 +187,11 @@ def bench_fit(
 
     check_joint_name(joint)
     check_output_paths(
-        {"-o": output, "--plot": plot}, list(logs), inputs_are="logs", folders=("--plot",)
+        {"-o": output, "--plot": plot},
+        list(logs),
+        inputs_are="logs",
+        folders=("--plot",),
+        files=("-o",),
     )
     spec = ColumnSpec(
         time=_col(time_col),

@@ -64,7 +64,7 @@ def test_output_paths_are_checked_before_any_work(tmp_path, outputs, folders, ne
     (tmp_path / "afile").write_text("x")
     paths = {k: tmp_path / v for k, v in outputs.items()}
     with pytest.raises(ParameterError) as info:
-        check_output_paths(paths, [], folders=folders)
+        check_output_paths(paths, [], folders=folders, files=("-o",))
     assert needle in str(info.value).replace(str(tmp_path) + "/", "")
 
 

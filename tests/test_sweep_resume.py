@@ -9,6 +9,7 @@ import pytest
 from test_sweep_design import write_design
 from typer.testing import CliRunner
 
+from toeid.io import OUTPUT_MARKER
 from toeid.sweep import EngineOptions, read_design, run_sweep, write_sweep
 from toeid.sweep.checkpoint import Checkpoint
 from toeid_cli.main import app
@@ -108,7 +109,7 @@ def test_the_cli_resumes_and_writes_every_output(tmp_path, uninterrupted):
     )
     assert res.exit_code == 0, res.output
     assert "3 computed, 1 resumed" in res.stdout
-    names = sorted(p.name for p in out.iterdir())
+    names = sorted(p.name for p in out.iterdir() if p.name != OUTPUT_MARKER)
     assert names == [
         "energy_kc.png",
         "energy_vs_damping.png",

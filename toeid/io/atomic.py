@@ -62,6 +62,8 @@ def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
     return atomic_write_bytes(path, text.encode("utf-8"))
 
 
+WORK_ENTRIES = frozenset({".partial"})
+"""Entries toeid itself makes in an output folder while a run goes (sweep checkpoints)."""
 OUTPUT_MARKER = ".toeid-output"
 """Empty file in every folder :func:`atomic_output_dir` writes: it may be replaced whole."""
 
@@ -136,7 +138,7 @@ def _check_replaceable(folder: Path, option: str) -> None:
         raise OutputError(f"{option} {folder} is a file, not a folder; name a folder")
     if (folder / OUTPUT_MARKER).is_file():
         return
-    entries = sorted(p.name for p in folder.iterdir())
+    entries = sorted(p.name for p in folder.iterdir() if p.name not in WORK_ENTRIES)
     if entries:
         raise OutputError(
             f"{option} {folder} already holds files toeid did not write ({_names(entries)}) "
@@ -180,6 +182,7 @@ def check_output_paths(
     *,
     inputs_are: str = "files",
     folders: Collection[str] = (),
+    files: Collection[str] = (),
 ) -> None:
     """Fail before any work when an output cannot be written or would replace an input.
 
@@ -189,7 +192,10 @@ def check_output_paths(
         inputs: The input files (``None`` entries ignored).
         inputs_are: What the inputs are called in the message (``files``, ``logs``).
         folders: The options of ``outputs`` that name a folder (written with
-            :func:`atomic_output_dir`); the others name files.
+            :func:`atomic_output_dir`).
+        files: The options of ``outputs`` that name a file: an existing folder there is
+            refused. Options in neither are only checked for a parent folder and
+            against the inputs.
 
     Raises:
         ParameterError: An output's folder is missing, an output is one of the inputs
@@ -209,9 +215,9 @@ def check_output_paths(
             continue
         if not out.parent.is_dir():
             raise ParameterError(f"{name} {out}: folder {out.parent} does not exist; create it")
-        if out.is_dir():
+        if name in files and out.is_dir():
             raise ParameterError(f"{name} {out} is a folder, not a file; name a file")
-        if out.exists() and not out.is_file():
+        if name in files and out.exists() and not out.is_file():
             raise ParameterError(f"{name} {out} is not a regular file; name a file")
         if out.resolve() in given:
             raise ParameterError(
