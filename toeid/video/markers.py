@@ -1,7 +1,7 @@
 """Finding round markers in a frame and locating them to a fraction of a pixel.
 
-Finding is cheap and coarse: a morphological hat (dark or light) or a colour mask,
-a threshold, connected components, and a roundness test. Locating is the
+Finding is coarse: OpenCV's multi-threshold blob detector on the grey image (or a
+colour score), each detection checked against its own surroundings. Locating is the
 intensity-weighted centroid on a small background-subtracted window (pixel centres
 at integer coordinates, x to the right, y down), iterated so the window centres on
 the marker.
@@ -9,6 +9,7 @@ the marker.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 from dataclasses import dataclass
@@ -152,14 +153,91 @@ class Blob:
     polarity: str
 
 
-def _contrast_image(gray: NDArray[np.uint8], polarity: str, kernel: int) -> NDArray[np.uint8]:
+def _detector(lo: float, hi: float, polarity: str, rmin: float, rmax: float) -> Any:
+    """OpenCV's multi-threshold blob detector for round blobs between two radii."""
     import cv2
 
-    # A square element: separable, so the cost does not grow with its size.
-    se = cv2.getStructuringElement(cv2.MORPH_RECT, (kernel, kernel))
-    op = cv2.MORPH_BLACKHAT if polarity == "dark" else cv2.MORPH_TOPHAT
-    out = cv2.morphologyEx(gray, op, se)
-    return np.asarray(out, dtype=np.uint8)
+    prm = cv2.SimpleBlobDetector_Params()
+    prm.minThreshold = float(lo)
+    prm.maxThreshold = float(hi) + 1.0
+    # ~32 levels over the image's range: a marker 20 grey levels off its
+    # surroundings is still seen at two or more of them.
+    prm.thresholdStep = float(max(2.0, (hi - lo) / 32.0))
+    prm.minRepeatability = 2
+    prm.minDistBetweenBlobs = 2.0
+    prm.filterByColor = True
+    prm.blobColor = 0 if polarity == "dark" else 255
+    prm.filterByArea = True
+    prm.minArea = float(max(6.0, 0.6 * math.pi * rmin * rmin))
+    prm.maxArea = float(1.3 * math.pi * rmax * rmax)
+    prm.filterByCircularity = True
+    prm.minCircularity = 0.55
+    prm.filterByConvexity = True
+    prm.minConvexity = 0.8
+    prm.filterByInertia = True
+    prm.minInertiaRatio = 0.3
+    return cv2.SimpleBlobDetector.create(prm)
+
+
+def _measure(
+    img: NDArray[np.uint8], x: float, y: float, r: float, polarity: str, min_contrast: float
+) -> Blob | None:
+    """Check a detected blob against its own surroundings; None when it is not a marker.
+
+    The background is the median of a ring just outside the blob, the contrast the
+    core's extreme against it, and the shape the connected region beyond 30 % of
+    that contrast (so a two-tone ball or a highlight stays one region); its size is
+    measured at half contrast, unless that covers only part of it (two tones).
+    """
+    import cv2
+
+    h, w = img.shape
+    ring_in, ring_out = 1.3 * r + 2.0, 1.3 * r + 5.0
+    half = math.ceil(ring_out) + 1
+    ix, iy = round(x), round(y)
+    x0, y0 = max(0, ix - half), max(0, iy - half)
+    x1, y1 = min(w, ix + half + 1), min(h, iy + half + 1)
+    patch = img[y0:y1, x0:x1].astype(np.float32)
+    yy, xx = np.mgrid[y0:y1, x0:x1]
+    d2 = (xx - x) ** 2 + (yy - y) ** 2
+    ring = (d2 >= ring_in * ring_in) & (d2 <= ring_out * ring_out)
+    core = d2 <= max(0.6 * r, 1.0) ** 2
+    if ring.sum() < 8 or not core.any():
+        return None
+    sign = -1.0 if polarity == "dark" else 1.0
+    bg = float(np.median(patch[ring]))
+    con = (patch - bg) * sign
+    contrast = float(np.percentile(con[core], 90))
+    if contrast < min_contrast:
+        return None
+    mask = ((con > 0.3 * contrast) & (d2 < ring_in * ring_in)).astype(np.uint8)
+    n, labels, stats, cents = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    if n <= 1:
+        return None
+    cx, cy = round(x) - x0, round(y) - y0
+    k = int(labels[min(max(cy, 0), y1 - y0 - 1), min(max(cx, 0), x1 - x0 - 1)])
+    if k == 0:
+        k = 1 + int(np.argmax(stats[1:, 4]))
+    bx, by, bw, bh, area = (int(v) for v in stats[k])
+    if area < 5:
+        return None
+    aspect = max(bw, bh) / max(1, min(bw, bh))
+    fill = area / float(bw * bh)
+    roundness = area / (np.pi * (max(bw, bh) / 2.0) ** 2)
+    if aspect > 2.5 or fill < 0.45 or roundness < 0.6 or (fill > 0.92 and area > 30):
+        return None  # elongated, ragged, or a filled rectangle (label, screw slot)
+    area_half = int(((con > 0.5 * contrast) & (labels == k)).sum())
+    if area_half < 0.6 * area:  # two tones: the weaker half is part of the marker
+        area_half = area
+    return Blob(
+        x=float(cents[k][0]) + x0,
+        y=float(cents[k][1]) + y0,
+        radius=float(np.sqrt(max(area_half, 1) / np.pi)),
+        extent=max(bw, bh) / 2.0,
+        contrast=contrast,
+        roundness=float(min(1.0, roundness)),
+        polarity=polarity,
+    )
 
 
 def find_blobs(
@@ -168,10 +246,18 @@ def find_blobs(
     polarity: str,
     bgr: NDArray[np.uint8] | None = None,
     hsv: tuple[int, int, int, int, int, int] | None = None,
-    min_contrast: float = 20.0,
+    min_contrast: float = 12.0,
     max_radius: float | None = None,
+    min_radius: float = 2.0,
 ) -> list[Blob]:
     """Find round blobs of one polarity in a whole image (or ROI crop).
+
+    The image is cut at some 32 levels over its range (OpenCV's
+    ``SimpleBlobDetector``: circularity, convexity and inertia filters, a blob kept
+    when it is found at two or more levels), so a marker is found wherever it is the
+    locally darkest (or brightest) round thing, whatever the shading of the link and
+    background around it. Each detection is then checked against its own
+    surroundings (contrast, roundness, not a filled rectangle).
 
     Args:
         gray: (H, W) uint8 image.
@@ -179,62 +265,38 @@ def find_blobs(
         bgr: (H, W, 3) image, needed for ``color``.
         hsv: Colour range, needed for ``color``.
         min_contrast: Weakest blob kept [grey levels or colour score].
-        max_radius: Largest marker radius looked for [px]; default 1/10 of the
+        max_radius: Largest marker radius looked for [px]; default 1/4 of the
             shorter image side.
+        min_radius: Smallest marker radius looked for [px].
 
     Returns:
         Round blobs, strongest first.
     """
-    import cv2
-
     h, w = gray.shape
-    rmax = max_radius if max_radius is not None else max(6.0, min(h, w) / 10.0)
+    rmax = max_radius if max_radius is not None else max(6.0, min(h, w) / 4.0)
     if polarity == "color":
         if bgr is None or hsv is None:
             raise ValueError("colour search needs the BGR image and an HSV range")
-        score = color_score(bgr, hsv)
-        con = np.clip(score, 0, 255).astype(np.uint8)
+        img = np.clip(color_score(bgr, hsv), 0, 255).astype(np.uint8)
+        pol = "light"
     else:
-        kernel = int(2 * rmax + 3) | 1
-        con = _contrast_image(gray, polarity, kernel)
-    peak = float(con.max()) if con.size else 0.0
-    if peak < min_contrast:
+        img = np.ascontiguousarray(gray)
+        pol = polarity
+    step = max(1, round(math.sqrt(img.size / 40000)))
+    lo, hi = (float(v) for v in np.percentile(img[::step, ::step], [0.2, 99.8]))
+    if polarity == "color":
+        lo = 0.0
+    if hi - lo < min_contrast:
         return []
-    # A threshold at a fixed fraction of the strongest feature misses weak
-    # markers next to a strong label; the noise floor keeps it off the grain.
-    noise = 1.4826 * float(np.median(np.abs(con.astype(np.float32) - np.median(con))))
-    thr = max(min_contrast / 2.0, 4.0 * noise, 0.25 * peak)
-    mask = (con > thr).astype(np.uint8)
-    n, labels, stats, cents = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    keypoints = _detector(lo, hi, pol, min_radius, rmax).detect(img)
     blobs: list[Blob] = []
-    for k in range(1, n):
-        x0, y0, bw, bh, area = (int(v) for v in stats[k])
-        if area < 5 or max(bw, bh) > 2 * rmax + 2:
+    for kp in keypoints:
+        b = _measure(img, kp.pt[0], kp.pt[1], max(kp.size / 2.0, 1.5), pol, min_contrast)
+        if b is None or b.radius > rmax:
             continue
-        aspect = max(bw, bh) / max(1, min(bw, bh))
-        fill = area / float(bw * bh)
-        roundness = area / (np.pi * (max(bw, bh) / 2.0) ** 2)
-        if aspect > 2.5 or fill < 0.45 or roundness < 0.6 or (fill > 0.92 and area > 30):
-            continue  # elongated, ragged, or a filled rectangle (label, screw slot)
-        sub = con[y0 : y0 + bh, x0 : x0 + bw]
-        contrast = float(sub[labels[y0 : y0 + bh, x0 : x0 + bw] == k].max())
-        if contrast < min_contrast:
-            continue
-        # Re-measure the size at half of this blob's own contrast.
-        half = (sub > contrast / 2.0) & (labels[y0 : y0 + bh, x0 : x0 + bw] == k)
-        area_half = max(int(half.sum()), 1)
-        side = float(max(bw, bh))
-        blobs.append(
-            Blob(
-                x=float(cents[k][0]),
-                y=float(cents[k][1]),
-                radius=float(np.sqrt(area_half / np.pi)),
-                extent=side / 2.0,
-                contrast=contrast,
-                roundness=float(min(1.0, roundness)),
-                polarity=polarity,
-            )
-        )
+        if any(abs(b.x - o.x) + abs(b.y - o.y) < 0.7 * (b.radius + o.radius) for o in blobs):
+            continue  # the same marker found at two scales
+        blobs.append(dataclasses.replace(b, polarity=polarity))
     blobs.sort(key=lambda b: -b.contrast * b.roundness)
     return blobs
 

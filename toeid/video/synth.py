@@ -7,7 +7,7 @@ so centroids can be checked to a few hundredths of a pixel; motion blur is the
 average over sub-exposures. Clips are encoded with PyAV (libx264 as phones write
 it, or with lossless luma), with optional variable frame rate, repeated (duplicated)
 and missing (dropped) frames, slow-motion playback rates and occlusions. Time
-stamps are written on a 1/90000 s clock.
+stamps are written on a 1/90000 s clock (1/60000 s for MPEG-4 Part 2).
 
 Image coordinates: pixel centres at integer (x, y), x to the right, y down. The
 ground-truth angle is counter-clockwise as seen, of the line from marker 1 (near
@@ -26,11 +26,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toeid.errors import ParameterError
-from toeid.video.scene import Scene
+from toeid.video.scene import Scene, SceneStyle, preset_style
 
 __all__ = ["free_decay_angle", "make_vibration_clip"]
 
-_CODECS = ("h264", "h264-lossless")
+_CODECS = ("h264", "h264-lossless", "mp4v")
 
 
 def free_decay_angle(
@@ -68,6 +68,11 @@ def free_decay_angle(
     return out
 
 
+def _clock(codec: str) -> int:
+    """Time stamp ticks per second (MPEG-4 Part 2 allows at most 65535)."""
+    return 60000 if codec == "mp4v" else 90000
+
+
 def _encoder(
     path: Path, codec: str, size: tuple[int, int], rate: float, crf: int
 ) -> tuple[Any, Any]:
@@ -75,16 +80,20 @@ def _encoder(
 
     container = av.open(os.fspath(path), "w")
     fr = Fraction(rate).limit_denominator(1001)
-    stream = container.add_stream("libx264", rate=fr)
+    stream = container.add_stream("mpeg4" if codec == "mp4v" else "libx264", rate=fr)
     stream.pix_fmt = "yuv420p"
-    if codec == "h264-lossless":
+    if codec == "mp4v":
+        # MPEG-4 Part 2 as OpenCV's VideoWriter('mp4v') writes it: fixed quantiser.
+        stream.options = {"g": str(int(rate))}
+        stream.codec_context.qscale = 3
+    elif codec == "h264-lossless":
         stream.options = {"qp": "0", "preset": "ultrafast"}
     else:
         # Phone-like: High profile, B-frames, CRF rate control, 1 s GOP.
         stream.options = {"crf": str(crf), "preset": "veryfast", "bf": "2", "g": str(int(rate))}
     stream.width, stream.height = size
-    stream.time_base = Fraction(1, 90000)
-    stream.codec_context.time_base = Fraction(1, 90000)
+    stream.time_base = Fraction(1, _clock(codec))
+    stream.codec_context.time_base = Fraction(1, _clock(codec))
     return container, stream
 
 
@@ -114,6 +123,7 @@ def make_vibration_clip(
     occlusions: tuple[tuple[int, int, int], ...] = (),
     crf: int = 18,
     supersample: int = 6,
+    style: SceneStyle | None = None,
 ) -> dict[str, Any]:
     """Render and encode a free-vibration clip; return its ground truth.
 
@@ -131,7 +141,8 @@ def make_vibration_clip(
         polarity: ``dark`` dots on a light link, ``light`` dots on a dark link, or
             ``color`` stickers (see ``color``).
         codec: ``h264`` (yuv420p, CRF, B-frames, as phones write it),
-            or ``h264-lossless`` (qp 0: lossless luma, chroma still 4:2:0).
+            ``h264-lossless`` (qp 0: lossless luma, chroma still 4:2:0), or ``mp4v``
+            (MPEG-4 Part 2, fixed quantiser, as OpenCV writes it).
         distractors: Add static look-alikes: screw heads and a sticker on the foot,
             a rectangular label, a round blob on the background.
         rng: Seed or generator for noise and timing jitter.
@@ -146,13 +157,17 @@ def make_vibration_clip(
             is hidden.
         crf: x264 constant rate factor for ``h264``.
         supersample: Marker supersampling per axis.
+        style: How the scene looks (shades, backdrop, look-alikes, one marker, a
+            two-tone marker, a shadow); when given, ``polarity``, ``color`` and
+            ``distractors`` are not used.
 
     Returns:
         Ground truth: scalars (``omega_n``, ``zeta``, ``omega_d``, ``fps``, ``stored_fps``,
         ``rest_angle_rad``, ``release_angle_rad``, ``hold_s``, ``marker_radius_px``,
         ``pivot_px``, ``blur_px`` = largest blur length of marker 2 [px], ...) and per
         file frame arrays: ``t`` (capture time [s], 0 at the first frame), ``angle_rad``,
-        ``positions_px`` (N, 2, 2) blurred-marker centroids, ``frame_index`` (capture
+        ``positions_px`` (N, M, 2) blurred-marker centroids (M = 2, or 1 for a
+        one-marker style: the marker near the tip), ``frame_index`` (capture
         index), plus ``duplicated_frames``, ``dropped_frames``, ``distractors``.
 
     Raises:
@@ -172,8 +187,10 @@ def make_vibration_clip(
     if w % 2 or h % 2:
         raise ParameterError(f"size must be even for yuv420p, got {w}x{h}")
     radius = float(marker_radius) if marker_radius is not None else max(3.0, min(w, h) / 40.0)
-    scene = Scene(size, polarity, color, radius, distractors)
     rest, theta0 = math.radians(rest_angle_deg), math.radians(release_deg)
+    if style is None:
+        style = preset_style(polarity, color, distractors)
+    scene = Scene(size, style, radius, shadow_angle=rest + 0.6 * theta0)
 
     n_cap = round(duration * fps)
     steps = np.full(n_cap, 1.0 / fps)
@@ -200,23 +217,35 @@ def make_vibration_clip(
     )
     sub = (np.arange(n_sub) + 0.5) / n_sub - 0.5 if n_sub > 1 else np.zeros(1)
 
+    lit = scene.static_frame()
+    # Noise as small integers, and the lit static scene with each noise frame: only
+    # the link's box is redrawn per frame.
     bank = (
-        [gen.normal(0.0, noise, (h, w, 3)).astype(np.float32) for _ in range(12)]
+        [
+            np.rint(gen.normal(0.0, noise, (h, w, 3))).clip(-127, 127).astype(np.int8)
+            for _ in range(12)
+        ]
         if noise > 0
         else []
+    )
+    stills = (
+        [np.clip(np.rint(lit + b), 0, 255).astype(np.uint8) for b in bank]
+        if bank
+        else [np.clip(np.rint(lit), 0, 255).astype(np.uint8)]
     )
     import av
 
     out = Path(path)
     container, stream = _encoder(out, codec, size, rate_file, crf)
-    positions = np.zeros((keep.size, 2, 2))
+    ids = scene.marker_ids
+    positions = np.zeros((keep.size, len(ids), 2))
     dup = set(duplicates)
     hidden_at: dict[int, set[int]] = {}
     for k, a, b in occlusions:
         for i in range(a, b + 1):
             hidden_at.setdefault(i, set()).add(k)
     last_img: NDArray[np.uint8] | None = None
-    last_pos = np.zeros((2, 2))
+    last_pos = np.zeros((len(ids), 2))
     shown = t_cap[keep].copy()  # capture time of the image each file frame shows
     blur_px = 0.0
     prev_bank = -1
@@ -227,14 +256,18 @@ def make_vibration_clip(
                 shown[j] = shown[j - 1]
             else:
                 thetas = angle(tc + sub * exposure)
-                img = scene.render(thetas, hidden_at.get(j, set()), supersample)
+                (x0, y0, x1, y1), region = scene.render_box(
+                    thetas, hidden_at.get(j, set()), supersample
+                )
+                b = 0
                 if bank:
                     b = int(gen.integers(len(bank) - 1))
                     b = b + 1 if b >= prev_bank else b
                     prev_bank = b
-                    img += bank[b]
-                img8 = np.clip(np.rint(img), 0, 255).astype(np.uint8)
-                pos = np.array([np.mean(scene.marker_xy(thetas, k), axis=1) for k in (0, 1)])
+                    region += bank[b][y0:y1, x0:x1]
+                img8 = stills[b].copy()
+                img8[y0:y1, x0:x1] = np.clip(np.rint(region), 0, 255).astype(np.uint8)
+                pos = np.array([np.mean(scene.marker_xy(thetas, k), axis=1) for k in ids])
                 mx, my = scene.marker_xy(thetas, 1)
                 blur_px = max(
                     blur_px,
@@ -245,8 +278,8 @@ def make_vibration_clip(
             positions[j] = pos
             last_img, last_pos = img8, pos
             frame = av.VideoFrame.from_ndarray(img8, format="rgb24")
-            frame.pts = round((tc - t_cap[keep[0]]) * pts_scale * 90000)
-            frame.time_base = Fraction(1, 90000)
+            frame.pts = round((tc - t_cap[keep[0]]) * pts_scale * _clock(codec))
+            frame.time_base = Fraction(1, _clock(codec))
             for packet in stream.encode(frame):
                 container.mux(packet)
         for packet in stream.encode():
@@ -278,6 +311,8 @@ def make_vibration_clip(
         "blur_px": float(blur_px),
         "polarity": polarity,
         "color": color if polarity == "color" else None,
+        "style": style,
+        "markers": len(ids),
         "codec": codec,
         "size": (int(w), int(h)),
         "marker_radius_px": radius,
