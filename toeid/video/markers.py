@@ -157,7 +157,7 @@ def _detector(lo: float, hi: float, polarity: str, rmin: float, rmax: float) -> 
     """OpenCV's multi-threshold blob detector for round blobs between two radii."""
     import cv2
 
-    prm = cv2.SimpleBlobDetector_Params()
+    prm = cv2.SimpleBlobDetector.Params()
     prm.minThreshold = float(lo)
     prm.maxThreshold = float(hi) + 1.0
     # ~32 levels over the image's range: a marker 20 grey levels off its
@@ -218,7 +218,7 @@ def _measure(
     k = int(labels[min(max(cy, 0), y1 - y0 - 1), min(max(cx, 0), x1 - x0 - 1)])
     if k == 0:
         k = 1 + int(np.argmax(stats[1:, 4]))
-    bx, by, bw, bh, area = (int(v) for v in stats[k])
+    _bx, _by, bw, bh, area = (int(v) for v in stats[k])
     if area < 5:
         return None
     aspect = max(bw, bh) / max(1, min(bw, bh))

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -241,7 +242,7 @@ class Scene:
     ) -> None:
         """Screw heads and a sticker on the foot, a label, round blobs on the background."""
         w, h, radius = self.w, self.h, self.r
-        px, py = self.pivot
+        py = self.pivot[1]
         dark_marker = luma(self.mark_rgb) < luma(self.link_rgb)
         colored = float(np.ptp(self.mark_rgb)) > 60
         spots = [(0.09 * w, py - 0.07 * h), (0.21 * w, py + 0.07 * h), (0.16 * w, py - 0.07 * h)]
@@ -277,7 +278,7 @@ class Scene:
     ) -> NDArray[np.float32] | None:
         """Light falling on the scene (multiplies everything), or None when even."""
         st = self.style
-        illum = np.ones_like(xs)
+        illum: NDArray[np.floating[Any]] = np.ones_like(xs)
         if st.backdrop == "gradient":
             illum = 0.7 + 0.5 * (xs / self.w) * (0.6 + 0.4 * ys / self.h)
         elif st.backdrop == "vignette":
@@ -312,9 +313,10 @@ class Scene:
 
     def static_frame(self) -> NDArray[np.float32]:
         """The scene without the link, lit: (H, W, 3) float RGB."""
-        if self.style.backdrop == "flat" and self.illum is None:
+        if self.illum is None:
             return self.still
-        return self.still * (self.illum[..., None] if self.illum is not None else 1.0)
+        lit: NDArray[np.float32] = (self.still * self.illum[..., None]).astype(np.float32)
+        return lit
 
     def link_box(self, thetas: NDArray[np.float64]) -> tuple[int, int, int, int]:
         """Pixel box (x0, y0, x1, y1) holding the link at all ``thetas``."""

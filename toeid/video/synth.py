@@ -85,7 +85,8 @@ def _encoder(
     if codec == "mp4v":
         # MPEG-4 Part 2 as OpenCV's VideoWriter('mp4v') writes it: fixed quantiser.
         stream.options = {"g": str(int(rate))}
-        stream.codec_context.qscale = 3
+        stream.codec_context.qscale = True
+        stream.codec_context.global_quality = 3 * 118  # q 3 (FF_QP2LAMBDA = 118)
     elif codec == "h264-lossless":
         stream.options = {"qp": "0", "preset": "ultrafast"}
     else:
