@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import av
-import numpy as np
 import pytest
 
 from toeid.errors import ParameterError, TrackingError, VideoError
 from toeid.video import make_vibration_clip, track_video
 from toeid.video.markers import parse_marker
+from toeid.video.pairing import MarkerSearchError
 
 
 @pytest.fixture(scope="module")
@@ -100,12 +100,15 @@ def test_marker_option_parses_names_and_ranges():
     assert parse_marker("color:40-85,70-255,40-255").hsv == (40, 85, 70, 255, 40, 255)
 
 
-def test_static_clip_warns_that_nothing_moves(tmp_path):
+def test_still_clip_is_an_error_naming_the_candidates(tmp_path):
+    # Nothing moves: a fit would be at the noise level, so there is no result.
     p = tmp_path / "static.mp4"
-    make_vibration_clip(p, fps=60.0, duration=0.3, release_deg=0.0, rng=0)
-    track = track_video(p)
-    assert np.ptp(track.signal) < 1e-3
-    assert any("move" in w for w in track.warnings)
+    make_vibration_clip(p, fps=60.0, duration=0.3, release_deg=0.0, rng=0, distractors=True)
+    with pytest.raises(MarkerSearchError, match=r"no marker moves in frames 0–17") as err:
+        track_video(p)
+    assert len(err.value.candidates) >= 6
+    assert all(c.verdict == "static" and c.moved < 1.0 for c in err.value.candidates)
+    assert "\n" not in str(err.value)
 
 
 def test_one_moving_marker_among_look_alikes(tmp_path):

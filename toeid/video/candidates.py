@@ -14,9 +14,9 @@ from toeid.errors import TrackingError
 from toeid.video.decode import ColorWindow
 from toeid.video.follow import Follower
 from toeid.video.markers import Blob, Centroid, MarkerSpec, find_blobs
+from toeid.video.pairing import MOVING_PX
 
 __all__ = [
-    "choose_markers",
     "detect_candidates",
     "fresh_candidates",
     "hint",
@@ -26,8 +26,7 @@ __all__ = [
     "step_all",
 ]
 
-MAX_CANDIDATES = 12
-MOVING_PX = 1.0  # a marker moving less than this over the clip counts as static [px]
+MAX_CANDIDATES = 24
 
 
 def detect_candidates(
@@ -95,7 +94,7 @@ def hint(spec: MarkerSpec) -> str:
     return "pass --roi around the toe link, or check --marker (dark, light or color:<name>)"
 
 
-def raise_not_found(blobs: list[Blob], markers: int, frame: int, spec: MarkerSpec) -> None:
+def raise_not_found(blobs: list[Blob], frame: int, spec: MarkerSpec) -> None:
     """Raise the TrackingError for too few markers found up to ``frame``."""
     if not blobs:
         raise TrackingError(
@@ -138,44 +137,6 @@ def prune_static(followers: list[Follower], markers: int) -> tuple[list[Follower
     if len(movers) >= markers and all(m < MOVING_PX for m in still):
         return movers, len(movers) == markers
     return followers, False
-
-
-def choose_markers(
-    followers: list[Follower], markers: int, spec: MarkerSpec, first: int
-) -> tuple[list[Follower], list[str]]:
-    """Pick the markers that move most; order them hinge-side first."""
-    warns: list[str] = []
-    # A follower that was mostly lost is not a marker, however far it wandered.
-    motion = np.array([f.motion() if f.coverage() >= 0.5 else 0.0 for f in followers])
-    order = np.argsort(-motion, kind="stable")
-    moving = [followers[i] for i in order if motion[i] > MOVING_PX]
-    if len(moving) < markers:
-        if len(followers) < markers:
-            raise_not_found([f.blob for f in followers], markers, first, spec)
-        if moving:
-            m = moving[0]
-            raise TrackingError(
-                f"only one moving marker found (at x={m.blob.x:.0f}, y={m.blob.y:.0f} px); the "
-                f"other {len(followers) - 1} round blob(s) stay still (screw heads, stickers on "
-                "the foot); put two markers on the toe link, or use one-marker mode "
-                "(--markers 1, optionally --pivot x,y)",
-                frame_range=(first, first + len(m.xs) - 1),
-            )
-        warns.append(
-            f"only {len(moving)} of the {len(followers)} candidate markers move; "
-            "using the most contrasted ones (is the toe released within the clip?)"
-        )
-        rest = [followers[i] for i in order if motion[i] <= MOVING_PX]
-        moving = moving + rest
-    chosen = moving[:markers]
-    if markers == 2:
-        a, b = chosen
-        ma, mb = a.motion(), b.motion()
-        if abs(ma - mb) <= 0.1 * max(ma, mb, 1e-9):
-            chosen = sorted(chosen, key=lambda f: f.blob.x)  # translation: left to right
-        else:
-            chosen = sorted(chosen, key=lambda f: f.motion())  # hinge side moves less
-    return chosen, warns
 
 
 def step_all(

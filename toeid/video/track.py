@@ -22,8 +22,6 @@ from numpy.typing import NDArray
 
 from toeid.errors import ParameterError, VideoError
 from toeid.video.candidates import (
-    MOVING_PX,
-    choose_markers,
     detect_candidates,
     fresh_candidates,
     hint,
@@ -34,6 +32,7 @@ from toeid.video.candidates import (
 from toeid.video.decode import TimeBase, build_timebase, iter_frames
 from toeid.video.follow import Follower
 from toeid.video.markers import Blob, parse_marker
+from toeid.video.pairing import MOVING_PX, choose_markers
 from toeid.video.signal import bridge_gaps, estimate_blur, find_duplicates, marker_signal
 
 if TYPE_CHECKING:
@@ -219,6 +218,7 @@ def track_video(
     scale = 1.0
     locked = False
     dropped: list[tuple[float, float, float]] = []
+    static: list[Follower] = []
     detect_tries = 0
     first_index = 0
     last_time = 0.0
@@ -259,7 +259,7 @@ def track_video(
                 if len(blobs) >= len(best_blobs):
                     best_blobs, best_frame = blobs, fr.index
                 if fr.index > DETECT_S * rate_now:
-                    raise_not_found(best_blobs, markers, fr.index, spec)
+                    raise_not_found(best_blobs, fr.index, spec)
                 continue
             followers = [Follower(blob=b, x=b.x, y=b.y, radius=b.radius) for b in blobs]
             first_index = fr.index
@@ -282,14 +282,16 @@ def track_video(
         if not locked and n_kept % 32 == 0 and len(followers) > markers:
             kept, locked = prune_static(followers, markers)
             # Dropped look-alikes stay where they are: keep them off limits.
-            dropped += [(f.x, f.y, f.radius) for f in followers if f not in kept]
+            gone = [f for f in followers if f not in kept]
+            static += gone
+            dropped += [(f.x, f.y, f.radius) for f in gone]
             followers = kept
         if progress is not None and n_kept % 64 == 0:
             progress(n_decoded, expected)
     if info is None:
         raise VideoError(f"{str(p)!r} has no decodable frames; record or export the clip again")
     if not followers and detect_tries:
-        raise_not_found(best_blobs, markers, max(n_decoded - 1, best_frame), spec)
+        raise_not_found(best_blobs, max(n_decoded - 1, best_frame), spec)
     if not kept_idx:
         raise VideoError(
             f"no frames of {str(p)!r} fall between --start {start} and --end {end}: the clip "
@@ -297,7 +299,12 @@ def track_video(
         )
     if progress is not None:
         progress(n_decoded, max(expected, n_decoded))
-    chosen, warns = choose_markers(followers, markers, spec, first_index)
+    if len(followers) < markers:
+        raise_not_found([f.blob for f in followers], first_index, spec)
+    chosen, table = choose_markers(
+        followers, markers, spec, (first_index, kept_idx[-1]), static=static
+    )
+    warns: list[str] = []
     if late_start is not None:
         warns.insert(
             0,
@@ -361,7 +368,7 @@ def track_video(
         "end_s": end,
         "fps_override": fps,
         "pivot_px": list(pivot) if pivot is not None else None,
-        "candidates": len(followers),
+        "candidates": len(table),
     }
     return MarkerTrack(
         t=t,

@@ -1,0 +1,320 @@
+"""Choosing the toe's markers among the candidates followed, and saying why.
+
+Both markers sit on one rigid link that turns about a fixed hinge, so while they
+move their distance stays constant and their positions are one rotation about a
+common fixed point. Among the candidates that move, the pair that best fits that
+model is chosen, not the two strongest blobs. Every candidate weighed gets a row in
+a table (position, size, polarity, how far it moved, and why it was or was not
+chosen), which goes to the log and onto the error when the choice fails.
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from toeid.errors import TrackingError
+from toeid.video.follow import Follower
+from toeid.video.markers import MarkerSpec
+
+__all__ = [
+    "MOVING_PX",
+    "Candidate",
+    "MarkerSearchError",
+    "choose_markers",
+    "rigid_fit",
+]
+
+log = logging.getLogger(__name__)
+
+MOVING_PX = 1.0  # a marker moving less than this over the clip counts as static [px]
+#: Shown in a one-line error; the log and the exception hold them all.
+SHOWN = 4
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One round blob weighed as a marker.
+
+    Attributes:
+        x, y: Where it was found [px].
+        radius: Its radius [px].
+        polarity: ``dark``, ``light`` or ``color``.
+        contrast: Contrast against its surroundings [grey levels or colour score].
+        moved: Robust range of its motion [px].
+        coverage: Fraction of the frames in which it was located.
+        verdict: ``chosen``, or why not (``static``, ``mostly lost``,
+            ``not rigid with the others``, ``moves less``).
+    """
+
+    x: float
+    y: float
+    radius: float
+    polarity: str
+    contrast: float
+    moved: float
+    coverage: float
+    verdict: str
+
+    def describe(self) -> str:
+        """One short phrase for a message."""
+        return (
+            f"({self.x:.0f},{self.y:.0f}) r {self.radius:.0f} px {self.polarity}, "
+            f"moved {self.moved:.1f} px: {self.verdict}"
+        )
+
+
+class MarkerSearchError(TrackingError):
+    """Auto mode found no usable markers among the candidates it weighed.
+
+    Attributes:
+        candidates: Every candidate weighed, with the reason it was rejected.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        candidates: tuple[Candidate, ...],
+        frame_range: tuple[int, int] | None = None,
+    ):
+        super().__init__(message, frame_range=frame_range)
+        self.candidates = candidates
+
+
+@dataclass(frozen=True)
+class RigidFit:
+    """How well two tracks fit one link turning about a fixed hinge.
+
+    Attributes:
+        residual_px: RMS distance of the positions from the fitted rotation [px].
+        distance_sd_px: Standard deviation of the markers' distance [px].
+        distance_px: Median distance between the markers [px].
+        pivot: Fitted hinge (x, y) [px] (far away for a translation).
+        frames: Frames in which both were located.
+    """
+
+    residual_px: float
+    distance_sd_px: float
+    distance_px: float
+    pivot: tuple[float, float]
+    frames: int
+
+
+def rigid_fit(a: NDArray[np.float64], b: NDArray[np.float64]) -> RigidFit | None:
+    """Fit p_k(t) = R(Δθ(t))·q_k + (I − R(Δθ(t)))·P to two tracks, P the fixed hinge.
+
+    Δθ is the turn of the line a → b from its median; q_k and P enter linearly, so
+    the fit is one least-squares solve.
+
+    Args:
+        a: (N, 2) positions [px], NaN where lost.
+        b: (N, 2) positions [px].
+
+    Returns:
+        The fit, or None with fewer than 8 frames holding both.
+    """
+    ok = np.isfinite(a).all(axis=1) & np.isfinite(b).all(axis=1)
+    if ok.sum() < 8:
+        return None
+    pa, pb = a[ok], b[ok]
+    if pa.shape[0] > 1500:  # plenty for five unknowns
+        sel = np.linspace(0, pa.shape[0] - 1, 1500).astype(int)
+        pa, pb = pa[sel], pb[sel]
+    d = pb - pa
+    dist = np.hypot(d[:, 0], d[:, 1])
+    th = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
+    dth = th - np.median(th)
+    c, s = np.cos(dth), np.sin(dth)
+    n = pa.shape[0]
+    # Unknowns: qa (2), qb (2), P (2); rows: x and y of a, then of b.
+    rows = np.zeros((4 * n, 6))
+    rhs = np.concatenate([pa[:, 0], pa[:, 1], pb[:, 0], pb[:, 1]])
+    for k, off in ((0, 0), (1, 2 * n)):
+        rows[off : off + n, 2 * k] = c
+        rows[off : off + n, 2 * k + 1] = -s
+        rows[off + n : off + 2 * n, 2 * k] = s
+        rows[off + n : off + 2 * n, 2 * k + 1] = c
+        rows[off : off + n, 4] = 1 - c
+        rows[off : off + n, 5] = s
+        rows[off + n : off + 2 * n, 4] = -s
+        rows[off + n : off + 2 * n, 5] = 1 - c
+    sol, *_ = np.linalg.lstsq(rows, rhs, rcond=None)
+    res = rows @ sol - rhs
+    resid = float(np.sqrt(np.mean(res[: 2 * n] ** 2 + res[2 * n :] ** 2)))
+    return RigidFit(
+        residual_px=resid,
+        distance_sd_px=float(np.std(dist)),
+        distance_px=float(np.median(dist)),
+        pivot=(float(sol[4]), float(sol[5])),
+        frames=int(ok.sum()),
+    )
+
+
+def _track(f: Follower) -> NDArray[np.float64]:
+    return np.stack([np.asarray(f.xs, dtype=np.float64), np.asarray(f.ys, dtype=np.float64)], 1)
+
+
+def _rigid_enough(fit: RigidFit, moved: float) -> bool:
+    """Generous bounds: blur, coding and a wobbly mount, never a pair of unrelated blobs."""
+    return fit.residual_px <= 1.0 + 0.05 * moved and fit.distance_sd_px <= 1.0 + 0.02 * (
+        fit.distance_px
+    )
+
+
+def _table(
+    followers: list[Follower], verdicts: dict[int, str], motion: list[float]
+) -> tuple[Candidate, ...]:
+    rows = [
+        Candidate(
+            x=f.blob.x,
+            y=f.blob.y,
+            radius=f.blob.radius,
+            polarity=f.blob.polarity,
+            contrast=f.blob.contrast,
+            moved=motion[i],
+            coverage=f.coverage(),
+            verdict=verdicts.get(i, "not weighed"),
+        )
+        for i, f in enumerate(followers)
+    ]
+    return tuple(sorted(rows, key=lambda c: (c.verdict != "chosen", -c.moved)))
+
+
+def _fail(
+    what: str, table: tuple[Candidate, ...], spec: MarkerSpec, frames: tuple[int, int]
+) -> MarkerSearchError:
+    _log(table)
+    shown = "; ".join(c.describe() for c in table[:SHOWN])
+    more = f"; and {len(table) - SHOWN} more" if len(table) > SHOWN else ""
+    fix = (
+        "pass --roi around the toe link, or --marker dark|light|color:<name>"
+        if spec.mode == "auto"
+        else "pass --roi around the toe link, or check --marker"
+    )
+    return MarkerSearchError(
+        f"{what} ({len(table)} candidate(s) weighed: {shown}{more}); {fix}",
+        candidates=table,
+        frame_range=frames,
+    )
+
+
+def choose_markers(
+    followers: list[Follower],
+    markers: int,
+    spec: MarkerSpec,
+    frames: tuple[int, int],
+    static: list[Follower] | None = None,
+) -> tuple[list[Follower], tuple[Candidate, ...]]:
+    """Pick the toe's markers among the followed candidates; order them hinge side first.
+
+    Args:
+        followers: The candidates still followed.
+        markers: 2, or 1 in one-marker mode.
+        spec: The marker option (for the hint in errors).
+        frames: First and last frame index tracked.
+        static: Candidates dropped earlier as static look-alikes (for the table).
+
+    Returns:
+        The chosen followers and the table of every candidate weighed.
+
+    Raises:
+        MarkerSearchError: No candidate moves (a still clip), fewer move than
+            ``markers``, or no two moving ones behave as one rigid link.
+    """
+    pool = followers + list(static or [])
+    motion = [f.motion() for f in pool]
+    verdicts: dict[int, str] = {}
+    movers = []
+    for i, f in enumerate(pool):
+        if i >= len(followers) or motion[i] <= MOVING_PX:
+            verdicts[i] = "static"
+        elif f.coverage() < 0.5:
+            verdicts[i] = f"mostly lost ({100 * f.coverage():.0f} % located)"
+        else:
+            movers.append(i)
+    if not movers:
+        table = _table(pool, verdicts, motion)
+        raise _fail(
+            f"no marker moves in frames {frames[0]}–{frames[1]}: none of the round blobs moved "
+            f"more than {MOVING_PX:g} px (a still clip, or the release is outside --start/--end)",
+            table,
+            spec,
+            frames,
+        )
+    movers.sort(key=lambda i: -motion[i])
+    if markers == 1:
+        verdicts[movers[0]] = "chosen"
+        for i in movers[1:]:
+            verdicts[i] = "moves less than the chosen one"
+        table = _table(pool, verdicts, motion)
+        _log(table)
+        return [pool[movers[0]]], table
+    if len(movers) < 2:
+        verdicts[movers[0]] = "the only one moving"
+        table = _table(pool, verdicts, motion)
+        raise _fail(
+            "only one moving marker found among the candidates; put two markers on the toe link, or use one-marker "
+            "mode (--markers 1, optionally --pivot x,y)",
+            table,
+            spec,
+            frames,
+        )
+    best: tuple[float, int, int, RigidFit] | None = None
+    fits: dict[tuple[int, int], RigidFit | None] = {}
+    for i, j in itertools.combinations(movers[:12], 2):
+        fit = rigid_fit(_track(pool[i]), _track(pool[j]))
+        fits[(i, j)] = fit
+        if fit is None or not _rigid_enough(fit, max(motion[i], motion[j])):
+            continue
+        # Scaled by the smaller motion: two blobs that hardly move fit any model.
+        score = (fit.residual_px + fit.distance_sd_px) / min(motion[i], motion[j])
+        if best is None or score < best[0]:
+            best = (score, i, j, fit)
+    if best is None:
+        for i in movers:
+            worst = [f for (a, b), f in fits.items() if i in (a, b) and f is not None]
+            sd = min((f.distance_sd_px for f in worst), default=math.nan)
+            verdicts[i] = f"not rigid with the others (distance varies {sd:.1f} px)"
+        table = _table(pool, verdicts, motion)
+        raise _fail(
+            "no two moving candidates keep a constant distance about a fixed hinge",
+            table,
+            spec,
+            frames,
+        )
+    _, i, j, fit = best
+    for k in movers:
+        if k not in (i, j):
+            verdicts[k] = "not on the link with the chosen pair"
+    verdicts[i] = verdicts[j] = "chosen"
+    table = _table(pool, verdicts, motion)
+    _log(table)
+    a, b = pool[i], pool[j]
+    ma, mb = motion[i], motion[j]
+    if abs(ma - mb) <= 0.1 * max(ma, mb, 1e-9):
+        chosen = sorted([a, b], key=lambda f: f.blob.x)  # translation: left to right
+    else:
+        chosen = sorted([a, b], key=lambda f: f.motion())  # hinge side moves less
+    log.info(
+        "marker pair: distance %.1f px (sd %.2f), rotation residual %.2f px",
+        fit.distance_px,
+        fit.distance_sd_px,
+        fit.residual_px,
+    )
+    return chosen, table
+
+
+def _log(table: tuple[Candidate, ...]) -> None:
+    for c in table:
+        log.info(
+            "marker candidate %s (contrast %.0f, located in %.0f %% of frames)",
+            c.describe(),
+            c.contrast,
+            100 * c.coverage,
+        )
