@@ -7,6 +7,8 @@ dropped as soon as the toe clearly moves, and stay off limits afterwards.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -41,8 +43,8 @@ def detect_candidates(
     blobs: list[Blob] = []
     for pol in spec.polarities:
         for b in find_blobs(gray[y0:y1, x0:x1], polarity=pol, bgr=sub_bgr, hsv=spec.hsv):
-            blobs.append(Blob(b.x + x0, b.y + y0, b.radius, b.extent, b.contrast, b.roundness, pol))
-    blobs.sort(key=lambda b: -b.contrast * b.roundness)
+            blobs.append(dataclasses.replace(b, x=b.x + x0, y=b.y + y0, polarity=pol))
+    blobs.sort(key=lambda b: -b.score)
     return blobs[:MAX_CANDIDATES]
 
 
@@ -130,13 +132,29 @@ def resolve_conflicts(followers: list[Follower]) -> None:
 
 
 def prune_static(followers: list[Follower], markers: int) -> tuple[list[Follower], bool]:
-    """Drop static look-alikes once enough candidates clearly move."""
+    """Drop static look-alikes once enough candidates clearly move.
+
+    Once ``markers`` candidates move by more than 3 px and are seen in most frames,
+    the ones that stay still (screw heads, grain in a textured backdrop) and the ones
+    mostly lost (look-alikes the link passes over) go. With two markers and more
+    movers than that, the pair that moves as one rigid link is kept when no other
+    pair comes close. Returns the followers kept, and whether the choice is final.
+    """
+    from toeid.video.pairing import rigid_pair
+
     motion = [f.motion() for f in followers]
-    movers = [f for f, m in zip(followers, motion, strict=True) if m > 3.0]
-    still = [m for m in motion if m <= 3.0]
-    if len(movers) >= markers and all(m < MOVING_PX for m in still):
-        return movers, len(movers) == markers
-    return followers, False
+    cover = [f.coverage_since_found() for f in followers]
+    movers = [f for f, m, c in zip(followers, motion, cover, strict=True) if m > 3.0 and c >= 0.5]
+    if len(movers) < markers:
+        return followers, False
+    kept = [
+        f for f, m, c in zip(followers, motion, cover, strict=True) if m >= MOVING_PX and c >= 0.5
+    ]
+    if markers == 2 and len(kept) > 2:
+        pair = rigid_pair(kept)
+        if pair is not None:
+            return list(pair), True
+    return kept, len(kept) == markers
 
 
 def step_all(
@@ -172,7 +190,9 @@ def step_all(
         if found[k] is None:
             others = taken + dropped + [s for g, s in still if g is not f]
             c = None if f.missed == 0 else f.find_near(gray, bgr, hsv, bounds, others)
-            if c is None:
+            # A look-alike that never moved and is now covered (the link passes over
+            # it) comes back where it was: the wide search is for markers that moved.
+            if c is None and (not f.is_still or f.missed <= 3 or f.missed % 8 == 0):
                 c = f.find_wide(gray, bgr, hsv, bounds, others)
             found[k] = c
             if c is not None:

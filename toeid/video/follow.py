@@ -316,6 +316,14 @@ class Follower:
         """Fraction of processed frames where the marker was located."""
         return float(np.isfinite(np.asarray(self.xs)).mean()) if self.xs else 0.0
 
+    def coverage_since_found(self) -> float:
+        """Fraction of the frames since it was first located in which it was located."""
+        x = np.asarray(self.xs)
+        ok = np.isfinite(x)
+        if not ok.any():
+            return 0.0
+        return float(ok[int(np.argmax(ok)) :].mean())
+
     def motion(self) -> float:
         """Robust motion range so far [px] (2nd to 98th percentile, larger axis)."""
         x = np.asarray(self.xs)

@@ -142,6 +142,8 @@ class Blob:
         contrast: Peak contrast against the surroundings [grey levels or score].
         roundness: Area over the area of the circle of the larger bbox side, in (0, 1].
         polarity: ``dark``, ``light`` or ``color``.
+        ring_spread: Spread (MAD) of the surroundings just outside it [grey levels or
+            score]: small for a marker on a plain link, large for grain in a texture.
     """
 
     x: float
@@ -151,6 +153,14 @@ class Blob:
     contrast: float
     roundness: float
     polarity: str
+    ring_spread: float = 0.0
+
+    @property
+    def score(self) -> float:
+        """Rank among candidates: contrast and roundness, against plain surroundings."""
+        return (
+            self.contrast * self.roundness * self.contrast / (self.contrast + 3 * self.ring_spread)
+        )
 
 
 def _detector(lo: float, hi: float, polarity: str, rmin: float, rmax: float) -> Any:
@@ -205,7 +215,9 @@ def _measure(
     if ring.sum() < 8 or not core.any():
         return None
     sign = -1.0 if polarity == "dark" else 1.0
-    bg = float(np.median(patch[ring]))
+    ring_vals = patch[ring]
+    bg = float(np.median(ring_vals))
+    spread = float(np.median(np.abs(ring_vals - bg)))
     con = (patch - bg) * sign
     contrast = float(np.percentile(con[core], 90))
     if contrast < min_contrast:
@@ -237,6 +249,7 @@ def _measure(
         contrast=contrast,
         roundness=float(min(1.0, roundness)),
         polarity=polarity,
+        ring_spread=spread,
     )
 
 
@@ -297,7 +310,7 @@ def find_blobs(
         if any(abs(b.x - o.x) + abs(b.y - o.y) < 0.7 * (b.radius + o.radius) for o in blobs):
             continue  # the same marker found at two scales
         blobs.append(dataclasses.replace(b, polarity=polarity))
-    blobs.sort(key=lambda b: -b.contrast * b.roundness)
+    blobs.sort(key=lambda b: -b.score)
     return blobs
 
 

@@ -28,6 +28,7 @@ __all__ = [
     "MarkerSearchError",
     "choose_markers",
     "rigid_fit",
+    "rigid_pair",
 ]
 
 log = logging.getLogger(__name__)
@@ -259,23 +260,14 @@ def choose_markers(
         verdicts[movers[0]] = "the only one moving"
         table = _table(pool, verdicts, motion)
         raise _fail(
-            "only one moving marker found among the candidates; put two markers on the toe link, or use one-marker "
-            "mode (--markers 1, optionally --pivot x,y)",
+            "only one moving marker found among the candidates; put two markers on the toe "
+            "link, or use one-marker mode (--markers 1, optionally --pivot x,y)",
             table,
             spec,
             frames,
         )
-    best: tuple[float, int, int, RigidFit] | None = None
-    fits: dict[tuple[int, int], RigidFit | None] = {}
-    for i, j in itertools.combinations(movers[:12], 2):
-        fit = rigid_fit(_track(pool[i]), _track(pool[j]))
-        fits[(i, j)] = fit
-        if fit is None or not _rigid_enough(fit, max(motion[i], motion[j])):
-            continue
-        # Scaled by the smaller motion: two blobs that hardly move fit any model.
-        score = (fit.residual_px + fit.distance_sd_px) / min(motion[i], motion[j])
-        if best is None or score < best[0]:
-            best = (score, i, j, fit)
+    ranked, fits = _rank_pairs(pool, movers[:12], motion)
+    best = ranked[0] if ranked else None
     if best is None:
         for i in movers:
             worst = [f for (a, b), f in fits.items() if i in (a, b) and f is not None]
@@ -308,6 +300,43 @@ def choose_markers(
         fit.residual_px,
     )
     return chosen, table
+
+
+def _rank_pairs(
+    pool: list[Follower], movers: list[int], motion: list[float]
+) -> tuple[list[tuple[float, int, int, RigidFit]], dict[tuple[int, int], RigidFit | None]]:
+    """Rigid-enough pairs among ``movers``, best first, and every pair's fit."""
+    ranked = []
+    fits: dict[tuple[int, int], RigidFit | None] = {}
+    for i, j in itertools.combinations(movers, 2):
+        fit = rigid_fit(_track(pool[i]), _track(pool[j]))
+        fits[(i, j)] = fit
+        if fit is None or not _rigid_enough(fit, max(motion[i], motion[j])):
+            continue
+        # Scaled by the smaller motion: two blobs that hardly move fit any model.
+        score = (fit.residual_px + fit.distance_sd_px) / min(motion[i], motion[j])
+        ranked.append((score, i, j, fit))
+    ranked.sort(key=lambda r: r[0])
+    return ranked, fits
+
+
+def rigid_pair(followers: list[Follower]) -> tuple[Follower, Follower] | None:
+    """The pair that clearly moves as one rigid link, if one does (during tracking).
+
+    Args:
+        followers: Candidates that move.
+
+    Returns:
+        The pair, when it fits a rigid rotation and every other pair fits at least
+        three times worse; else None (decide at the end).
+    """
+    motion = [f.motion() for f in followers]
+    movers = sorted((i for i, m in enumerate(motion) if m > 3.0), key=lambda i: -motion[i])[:12]
+    ranked, _ = _rank_pairs(followers, movers, motion)
+    if not ranked or (len(ranked) > 1 and ranked[1][0] < 3 * ranked[0][0]):
+        return None
+    _, i, j, _fit = ranked[0]
+    return followers[i], followers[j]
 
 
 def _log(table: tuple[Candidate, ...]) -> None:

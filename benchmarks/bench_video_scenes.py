@@ -1,0 +1,116 @@
+"""Auto-mode marker acquisition and identification over a seeded random scene matrix.
+
+Usage:
+    python benchmarks/bench_video_scenes.py [--clips 200] [--seed 0] [--workers 2]
+
+Each clip of :func:`toeid.video.scenes.scene_matrix` is rendered with its ground
+truth, tracked with ``track_video`` in auto mode (no options) and identified with
+``identify_track``. A clip counts as detected when the chosen markers are the true
+ones (median distance within max(2 px, r/2)); a clear ``ToeidError`` is an error, and
+markers other than the true ones without an error are a wrong answer. Per factor
+level the table gives the detection rate and the distribution of the relative ωn
+and ζ errors (median and largest |error|), and how many clips with fps ≥ 60 meet
+ωn within 0.05 % and ζ within 3 %.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import tempfile
+import time
+from collections.abc import Iterable
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+from toeid.video import make_vibration_clip
+from toeid.video.scenes import FACTORS, ClipOutcome, MatrixClip, run_clip, scene_matrix
+
+
+def _one(clip: MatrixClip) -> tuple[ClipOutcome, float]:
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / f"{clip.name}.mp4"
+        t0 = time.perf_counter()
+        truth = make_vibration_clip(path, **clip.kwargs)
+        render = time.perf_counter() - t0
+        return run_clip(path, truth, clip.name), render
+
+
+def _pct(v: Iterable[float]) -> str:
+    a = np.abs(np.asarray(list(v), dtype=float))
+    a = a[np.isfinite(a)]
+    if a.size == 0:
+        return f"{'-':>8} {'-':>8}"
+    return f"{100 * np.median(a):8.3f} {100 * a.max():8.3f}"
+
+
+def _row(label: str, rows: list[tuple[MatrixClip, ClipOutcome]]) -> str:
+    n = len(rows)
+    ok = [o for _, o in rows if o.status == "ok"]
+    err = sum(o.status == "error" for _, o in rows)
+    wrong = sum(o.status in ("wrong", "crash") for _, o in rows)
+    fast = [(c, o) for c, o in rows if c.fps >= 60 and o.status == "ok"]
+    within = sum(
+        abs(o.omega_n_err) <= 5e-4 and abs(o.zeta_err) <= 0.03
+        for _, o in fast
+        if math.isfinite(o.omega_n_err)
+    )
+    return (
+        f"{label:<22} {n:4d} {100 * len(ok) / max(n, 1):6.1f} {err:4d} {wrong:5d} "
+        f"{_pct(o.omega_n_err for o in ok)} {_pct(o.zeta_err for o in ok)} "
+        f"{within:4d}/{len(fast):<4d}"
+    )
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--clips", type=int, default=200)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--verbose", action="store_true", help="one line per clip")
+    args = ap.parse_args()
+    clips = scene_matrix(args.clips, args.seed)
+    t0 = time.perf_counter()
+    results: list[tuple[MatrixClip, ClipOutcome]] = []
+    render_s = 0.0
+    with ProcessPoolExecutor(max_workers=max(1, args.workers)) as pool:
+        for clip, (out, rs) in zip(clips, pool.map(_one, clips), strict=True):
+            results.append((clip, out))
+            render_s += rs
+            if args.verbose or out.status != "ok" or out.message:
+                f = clip.factors
+                print(
+                    f"{clip.name} {out.status:<5} {f['size']} {f['fps']}fps {f['marker']} "
+                    f"r{f['radius_px']} link {f['link']} foot {f['foot']} {f['backdrop']} "
+                    f"look-alikes {f['lookalikes']} hold {f['hold']} {f['codec']}: "
+                    f"marker err {out.marker_err_px:.2f} px, ωn {100 * out.omega_n_err:+.4f} %, "
+                    f"ζ {100 * out.zeta_err:+.2f} % {out.message[:200]}",
+                    flush=True,
+                )
+    wall = time.perf_counter() - t0
+    head = (
+        f"{'level':<22} {'n':>4} {'det %':>6} {'err':>4} {'wrong':>5} "
+        f"{'ωn med%':>8} {'ωn max%':>8} {'ζ med%':>8} {'ζ max%':>8} {'in target (fps≥60)'}"
+    )
+    print(f"\nscene matrix: {len(results)} clips, seed {args.seed}")
+    print(head)
+    print(_row("all", results))
+    for factor, levels in FACTORS.items():
+        print(f"-- {factor}")
+        for level in levels:
+            sub = [(c, o) for c, o in results if c.factors[factor] == level]
+            print(_row(f"{factor}={level}", sub))
+    fails = [dataclasses.asdict(o) for _, o in results if o.status != "ok"]
+    print(
+        f"\n{len(fails)} clip(s) not detected; wall {wall:.0f} s "
+        f"(rendering {render_s:.0f} s of worker time); tracking "
+        f"{sum(o.seconds for _, o in results):.0f} s of worker time"
+    )
+    print("errors are clear ToeidErrors; 'wrong' counts wrong markers or crashes without one")
+
+
+if __name__ == "__main__":
+    main()
