@@ -8,6 +8,7 @@ dropped as soon as the toe clearly moves, and stay off limits afterwards.
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 from numpy.typing import NDArray
@@ -44,6 +45,16 @@ def detect_candidates(
     for pol in spec.polarities:
         for b in find_blobs(gray[y0:y1, x0:x1], polarity=pol, bgr=sub_bgr, hsv=spec.hsv):
             blobs.append(dataclasses.replace(b, x=b.x + x0, y=b.y + y0, polarity=pol))
+    # A highlight on a ball, or the light half of a two-tone sticker, lies inside a
+    # larger blob of the other polarity: one marker, the larger blob.
+    blobs = [
+        b
+        for b in blobs
+        if not any(
+            o.radius > 1.5 * b.radius and math.hypot(b.x - o.x, b.y - o.y) < o.radius
+            for o in blobs
+        )
+    ]
     blobs.sort(key=lambda b: -b.score)
     return blobs[:MAX_CANDIDATES]
 
@@ -178,7 +189,9 @@ def step_all(
     # Followers on track look near their prediction first; only then do the
     # lost ones search (wider), so they cannot take a marker another one holds.
     taken: list[tuple[float, float, float]] = []
-    still = [(f, (f.x, f.y, f.radius)) for f in followers if f.missed == 0 and f.is_still]
+    # A still look-alike holds only its own centre: a marker passing over a large
+    # one (a shade on the backdrop) must not be pushed off.
+    still = [(f, (f.x, f.y, 0.0)) for f in followers if f.missed == 0 and f.is_still]
     found: list[Centroid | None] = [None] * len(followers)
     for k, f in enumerate(followers):
         if f.missed == 0:

@@ -157,10 +157,13 @@ class Blob:
 
     @property
     def score(self) -> float:
-        """Rank among candidates: contrast and roundness, against plain surroundings."""
-        return (
-            self.contrast * self.roundness * self.contrast / (self.contrast + 3 * self.ring_spread)
-        )
+        """Rank among candidates: contrast and roundness, against plain surroundings.
+
+        A marker on a link sits on an even patch (spread of a few grey levels from
+        noise and coding); grain in a textured backdrop does not.
+        """
+        clean = 1.0 / (1.0 + (self.ring_spread / 4.0) ** 2)
+        return self.contrast * self.roundness * clean
 
 
 def _detector(lo: float, hi: float, polarity: str, rmin: float, rmax: float) -> Any:
@@ -239,6 +242,12 @@ def _measure(
     if aspect > 2.5 or fill < 0.45 or roundness < 0.6 or (fill > 0.92 and area > 30):
         return None  # elongated, ragged, or a filled rectangle (label, screw slot)
     area_half = int(((con > 0.5 * contrast) & (labels == k)).sum())
+    # A marker has an edge; a shade, a soft shadow or grain in a texture fades out.
+    # (Twice the area above 60 % of the contrast is a two-tone marker at most.)
+    area_high = int(((con > 0.6 * contrast) & (labels == k)).sum())
+    low = ((con > 0.2 * contrast) & (d2 < ring_in * ring_in)).sum()
+    if r > 5 and low > 2.7 * max(area_high, 1):
+        return None
     if area_half < 0.6 * area:  # two tones: the weaker half is part of the marker
         area_half = area
     return Blob(
@@ -295,8 +304,8 @@ def find_blobs(
     else:
         img = np.ascontiguousarray(gray)
         pol = polarity
-    step = max(1, round(math.sqrt(img.size / 40000)))
-    lo, hi = (float(v) for v in np.percentile(img[::step, ::step], [0.2, 99.8]))
+    # The whole range: a few small markers may be the only pixels at its ends.
+    lo, hi = float(img.min()), float(img.max())
     if polarity == "color":
         lo = 0.0
     if hi - lo < min_contrast:

@@ -288,7 +288,7 @@ class Scene:
             illum = 1.0 - 0.55 * r2
         if st.shadow > 0:
             mx, my = self.marker_xy(np.array([shadow_angle]), 1)
-            sigma = 1.2 * self.r + 4
+            sigma = 3.0 * self.r + 6  # a broad shade the marker passes through
             d2 = (xs - float(mx[0])) ** 2 + (ys - float(my[0])) ** 2
             illum = illum * (1.0 - st.shadow * np.exp(-d2 / (2 * sigma * sigma)))
         if st.backdrop in ("flat", "textured") and st.shadow == 0:

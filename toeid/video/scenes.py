@@ -228,7 +228,9 @@ NAMED_SCENES: dict[str, dict[str, Any]] = {
     "two-tone-ball-shadow": {
         "size": (640, 360),
         "fps": 60.0,
-        "duration": 3.0,
+        "omega_n": 2 * math.pi * 1.2,  # a ball on a string swings slowly
+        "zeta": 0.01,
+        "duration": 8.0,
         "hold_s": 0.3,
         "marker_radius": 18.0,
         "release_deg": 12.0,

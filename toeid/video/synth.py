@@ -191,7 +191,7 @@ def make_vibration_clip(
     rest, theta0 = math.radians(rest_angle_deg), math.radians(release_deg)
     if style is None:
         style = preset_style(polarity, color, distractors)
-    scene = Scene(size, style, radius, shadow_angle=rest + 0.6 * theta0)
+    scene = Scene(size, style, radius, shadow_angle=rest - 0.5 * theta0)
 
     n_cap = round(duration * fps)
     steps = np.full(n_cap, 1.0 / fps)
