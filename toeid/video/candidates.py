@@ -51,8 +51,7 @@ def detect_candidates(
         b
         for b in blobs
         if not any(
-            o.radius > 1.5 * b.radius and math.hypot(b.x - o.x, b.y - o.y) < o.radius
-            for o in blobs
+            o.radius > 1.5 * b.radius and math.hypot(b.x - o.x, b.y - o.y) < o.radius for o in blobs
         )
     ]
     blobs.sort(key=lambda b: -b.score)
@@ -134,7 +133,9 @@ def resolve_conflicts(followers: list[Follower]) -> None:
             continue
         for j in range(i + 1, n):
             b = followers[j]
-            if b.missed or abs(a.x - b.x) + abs(a.y - b.y) > 2 * (a.radius + b.radius) + 2:
+            # Two followers on one marker converge on one centroid; two markers,
+            # even touching ones, are a sum of radii apart.
+            if b.missed or math.hypot(a.x - b.x, a.y - b.y) > 0.5 * (a.radius + b.radius) + 1:
                 continue
             if a.reacquired and not b.reacquired:
                 a.reject_last()

@@ -41,6 +41,7 @@ class Follower:
         mass_ref: Running reference of the located mass.
         peak_ref: Running reference of the peak contrast.
         missed: Frames since the last successful location.
+        relaxed: True while re-acquiring near the prediction with looser checks.
         xs, ys: Positions per processed frame (NaN where lost).
         covs: Second moments (xx, yy, xy) per processed frame [px²].
     """
@@ -58,6 +59,7 @@ class Follower:
     peak_ref: float = 0.0
     bg_ref: float | None = None
     missed: int = 0
+    relaxed: bool = False
     _saved: tuple[float, ...] = ()
     x_lo: float = math.inf
     x_hi: float = -math.inf
@@ -78,10 +80,15 @@ class Follower:
         # Quadratic extrapolation while followed; constant velocity across a loss.
         acc = 1.0 if self.missed == 0 else 0.0
         reach = min(gap, 2)  # a hidden marker does not keep flying off: search around it
-        px = self.x + self.vx * reach + self.ax * acc
-        py = self.y + self.vy * reach + self.ay * acc
+        # A sampled oscillation changes its velocity by at most ~ω·dt of itself per
+        # frame (about 1 at 6 frames a cycle): a larger step is a bad location, and
+        # extrapolating it would send the window off the swing.
         speed = math.hypot(self.vx, self.vy)
-        acc = math.hypot(self.ax, self.ay)
+        a_mag = math.hypot(self.ax, self.ay)
+        cap = 1.0 if a_mag <= speed + 2.0 else (speed + 2.0) / a_mag
+        px = self.x + self.vx * reach + self.ax * acc * cap
+        py = self.y + self.vy * reach + self.ay * acc * cap
+        acc = a_mag * cap
         half = 2.0 * (self.radius + self.blur / 2) + 4 + 0.75 * speed + 1.5 * acc
         half *= min(1 + self.missed, 6)
         return px, py, math.ceil(min(half, 40 * self.radius + 40))
@@ -123,7 +130,16 @@ class Follower:
             self.blur = 0.0  # look for the marker as it looks when still
         r_eff = self.radius + self.blur / 2
         box = (px - half, py - half, px + half, py + half)
-        return self._search(gray, bgr, hsv, bounds, box, px, py, r_eff, True, taken)
+        found = self._search(gray, bgr, hsv, bounds, box, px, py, r_eff, True, taken)
+        if found is None and self.mass_ref > 0:
+            # A shadow or a contrast drop: before calling the marker lost, look again
+            # near the prediction against the window's own levels, not the old ones.
+            self.relaxed = True
+            try:
+                found = self._search(gray, bgr, hsv, bounds, box, px, py, r_eff, False, taken)
+            finally:
+                self.relaxed = False
+        return found
 
     def find_wide(
         self,
@@ -195,7 +211,8 @@ class Follower:
             return False
         if self.mass_ref <= 0:
             return True
-        return 0.5 * self.mass_ref <= c.mass <= 2.0 * self.mass_ref
+        lo, hi = (0.2, 5.0) if self.relaxed else (0.5, 2.0)
+        return lo * self.mass_ref <= c.mass <= hi * self.mass_ref
 
     def _find(
         self,
@@ -213,6 +230,7 @@ class Follower:
                 and self._plausible(c)
                 and math.hypot(c.x - px, c.y - py) < 0.5 * r_eff + 1
                 and self._free(c.x, c.y, taken)
+                and self._plain(crop, c.x, c.y)
             ):
                 return self._widen(crop, c, r_eff)
         # The marker moved further than predicted, or reappears: search the window.
@@ -221,9 +239,20 @@ class Follower:
         arr = crop.astype(np.float32)
         # The link's own level next to the marker, not the window median: the
         # window may hold more background than link.
-        bg = self.bg_ref if self.bg_ref is not None else float(np.median(arr))
-        con = (arr - bg) * self.sign
         thr = 0.5 * (self.peak_ref if self.peak_ref > 0 else self.blob.contrast)
+        if self.relaxed and crop.dtype == np.uint8:
+            # Contrast against the window's own levels at the marker's scale: a hat
+            # a little wider than the marker keeps it and drops a broad shade.
+            k = int(2 * r_eff + 5) | 1
+            se = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k))
+            op = cv2.MORPH_BLACKHAT if self.sign < 0 else cv2.MORPH_TOPHAT
+            con = cv2.morphologyEx(np.ascontiguousarray(crop), op, se).astype(np.float32)
+            thr = 0.4 * float(con.max())
+        else:
+            bg = self.bg_ref if self.bg_ref is not None else float(np.median(arr))
+            con = (arr - bg) * self.sign
+            if self.relaxed:
+                thr = min(thr, 0.4 * float(con.max()))
         mask = (con > thr).astype(np.uint8)
         n, _lab, stats, cents = cv2.connectedComponentsWithStats(mask, connectivity=8)
         if n <= 1:
@@ -238,12 +267,32 @@ class Follower:
             d = math.hypot(cents[k][0] - px, cents[k][1] - py)
             if d >= best_d or not self._free(float(cents[k][0]), float(cents[k][1]), taken):
                 continue
+            if not direct and not self._plain(crop, float(cents[k][0]), float(cents[k][1])):
+                continue
             cand = locate(
                 crop, float(cents[k][0]), float(cents[k][1]), r_eff, sign=self.sign, iterations=3
             )
             if cand is not None and self._plausible(cand):
                 best, best_d = self._widen(crop, cand, r_eff), d
         return best
+
+    def _plain(self, crop: NDArray[np.generic], x: float, y: float) -> bool:
+        """True unless the surroundings at (x, y) are far busier than the marker's own.
+
+        A marker on a plain link keeps plain surroundings wherever it swings; grain
+        in a textured backdrop that a wide search may land on does not.
+        """
+        r_in, r_out = 1.3 * self.radius + 2.0, 1.3 * self.radius + 5.0
+        h = math.ceil(r_out) + 1
+        ix, iy = round(x), round(y)
+        if ix - h < 0 or iy - h < 0 or ix + h + 1 > crop.shape[1] or iy + h + 1 > crop.shape[0]:
+            return True  # at the window's edge: cannot tell, leave it to the other checks
+        patch = crop[iy - h : iy + h + 1, ix - h : ix + h + 1].astype(np.float32)
+        g = np.arange(-h, h + 1, dtype=np.float32)
+        d2 = (g[None, :] - (x - ix)) ** 2 + (g[:, None] - (y - iy)) ** 2
+        vals = patch[(d2 >= r_in * r_in) & (d2 <= r_out * r_out)]
+        spread = float(np.median(np.abs(vals - np.median(vals))))
+        return spread <= 2.0 * self.blob.ring_spread + 6.0
 
     def _widen(self, crop: NDArray[np.generic], c: Centroid, r_eff: float) -> Centroid:
         """Re-locate with a window that holds the whole blur streak.

@@ -129,7 +129,8 @@ def scene_matrix(n: int, seed: int = 0) -> list[MatrixClip]:
     """Draw ``n`` clips crossing every factor of :data:`FACTORS`.
 
     Clips are 1.5–3 s long (1.5 s at 1280×720 and above), released from 6–14° at
-    ωn 35–80 rad/s (at most 60 rad/s at 30 fps, 3 frames a cycle) and ζ 0.01–0.05,
+    ωn 35–65 rad/s (the paper's toe rings at 60 rad/s; at most 50 rad/s at 30 fps,
+    3.8 frames a cycle) and ζ 0.01–0.05,
     with 1–3 grey levels of sensor noise and an exposure of up to 30 % of the frame
     interval.
 
@@ -159,7 +160,7 @@ def scene_matrix(n: int, seed: int = 0) -> list[MatrixClip]:
         else:
             crf = int(rng.integers(23, 29))
         kwargs: dict[str, Any] = {
-            "omega_n": float(rng.uniform(35.0, 60.0 if fps < 60 else 80.0)),
+            "omega_n": float(rng.uniform(35.0, 50.0 if fps < 60 else 65.0)),
             "zeta": float(rng.uniform(0.01, 0.05)),
             "fps": fps,
             "duration": duration,
