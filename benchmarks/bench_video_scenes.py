@@ -2,6 +2,10 @@
 
 Usage:
     python benchmarks/bench_video_scenes.py [--clips 200] [--seed 0] [--workers 2]
+        [--jsonl results.jsonl] [--report results.jsonl]
+
+``--jsonl`` appends one line per clip as it finishes; ``--report`` prints the tables
+from such a file (also a partial one) without running anything.
 
 Each clip of :func:`toeid.video.scenes.scene_matrix` is rendered with its ground
 truth, tracked with ``track_video`` in auto mode (no options) and identified with
@@ -17,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import math
 import tempfile
 import time
@@ -71,15 +76,27 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--verbose", action="store_true", help="one line per clip")
+    ap.add_argument("--jsonl", type=Path, help="append per-clip results here")
+    ap.add_argument("--report", type=Path, help="only print the tables of a results file")
     args = ap.parse_args()
     clips = scene_matrix(args.clips, args.seed)
     t0 = time.perf_counter()
     results: list[tuple[MatrixClip, ClipOutcome]] = []
     render_s = 0.0
+    if args.report is not None:
+        by_name = {c.name: c for c in clips}
+        for line in args.report.read_text().splitlines():
+            rec = json.loads(line)
+            results.append((by_name[rec["name"]], ClipOutcome(**rec)))
+        _tables(results, args.seed, time.perf_counter() - t0, 0.0)
+        return
     with ProcessPoolExecutor(max_workers=max(1, args.workers)) as pool:
         for clip, (out, rs) in zip(clips, pool.map(_one, clips), strict=True):
             results.append((clip, out))
             render_s += rs
+            if args.jsonl is not None:
+                with args.jsonl.open("a") as fh:
+                    fh.write(json.dumps(dataclasses.asdict(out)) + "\n")
             if args.verbose or out.status != "ok" or out.message:
                 f = clip.factors
                 print(
@@ -90,12 +107,17 @@ def main() -> None:
                     f"ζ {100 * out.zeta_err:+.2f} % {out.message[:200]}",
                     flush=True,
                 )
-    wall = time.perf_counter() - t0
+    _tables(results, args.seed, time.perf_counter() - t0, render_s)
+
+
+def _tables(
+    results: list[tuple[MatrixClip, ClipOutcome]], seed: int, wall: float, render_s: float
+) -> None:
     head = (
         f"{'level':<22} {'n':>4} {'det %':>6} {'err':>4} {'wrong':>5} "
         f"{'ωn med%':>8} {'ωn max%':>8} {'ζ med%':>8} {'ζ max%':>8} {'in target (fps≥60)'}"
     )
-    print(f"\nscene matrix: {len(results)} clips, seed {args.seed}")
+    print(f"\nscene matrix: {len(results)} clips, seed {seed}")
     print(head)
     print(_row("all", results))
     for factor, levels in FACTORS.items():

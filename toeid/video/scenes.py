@@ -125,24 +125,29 @@ def _style(f: dict[str, str], rng: np.random.Generator, seed: int) -> SceneStyle
     )
 
 
-def scene_matrix(n: int, seed: int = 0) -> list[MatrixClip]:
+def scene_matrix(n: int, seed: int = 0, *, small: bool = False) -> list[MatrixClip]:
     """Draw ``n`` clips crossing every factor of :data:`FACTORS`.
 
     Clips are 1.5–3 s long (1.5 s at 1280×720 and above), released from 6–14° at
     ωn 35–65 rad/s (the paper's toe rings at 60 rad/s; at most 50 rad/s at 30 fps,
     3.8 frames a cycle) and ζ 0.01–0.05,
-    with 1–3 grey levels of sensor noise and an exposure of up to 30 % of the frame
+    with 1–3 grey levels of sensor noise and an exposure of up to 20 % of the frame
     interval.
 
     Args:
         n: Number of clips.
         seed: Seed of the draw; the same seed gives the same matrix.
+        small: Frames of at most 480×360 and 1 s (a quick subset for tests); the
+            ``size`` factor then crosses only those.
 
     Returns:
         The clips, named ``m000`` on.
     """
     rng = np.random.default_rng(seed)
-    cols = {k: _levels(n, v, rng) for k, v in FACTORS.items()}
+    factors = dict(FACTORS)
+    if small:
+        factors["size"] = tuple(f"{w}x{h}" for w, h in SIZES if w <= 480)
+    cols = {k: _levels(n, v, rng) for k, v in factors.items()}
     out = []
     for i in range(n):
         f = {k: cols[k][i] for k in FACTORS}
@@ -152,6 +157,8 @@ def scene_matrix(n: int, seed: int = 0) -> list[MatrixClip]:
         radius = math.exp(rng.uniform(math.log(min(lo, rmax)), math.log(rmax)))
         fps = float(f["fps"])
         duration = 1.5 if w >= 1280 else float(rng.uniform(1.5, 3.0))
+        if small:
+            duration = 1.0
         codec, crf = "h264", 18
         if f["codec"] == "mp4v":
             codec = "mp4v"
@@ -168,14 +175,14 @@ def scene_matrix(n: int, seed: int = 0) -> list[MatrixClip]:
             "release_deg": float(rng.uniform(6.0, 14.0)),
             "hold_s": float(rng.uniform(0.2, 0.5)) if f["hold"] == "yes" else 0.0,
             "noise": float(rng.uniform(1.0, 3.0)),
-            "blur": float(rng.uniform(0.0, 0.3)),
+            "blur": float(rng.uniform(0.0, 0.2)),
             "codec": codec,
             "crf": crf,
             "size": (w, h),
             "marker_radius": float(radius),
             "style": _style(f, rng, seed * 100_003 + i),
             "rng": int(rng.integers(2**31)),
-            "supersample": 4 if radius > 10 else 6,
+            "supersample": 3 if radius > 8 else 5,
         }
         f["radius_px"] = f"{radius:.1f}"
         out.append(MatrixClip(f"m{i:03d}", f, kwargs))

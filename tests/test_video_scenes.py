@@ -1,0 +1,152 @@
+"""Marker acquisition on scenes unlike the sample clip: detector, pair choice, matrix, named scenes."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from toeid.params import read_toe_file
+from toeid.video import make_vibration_clip
+from toeid.video.markers import find_blobs
+from toeid.video.pairing import rigid_fit
+from toeid.video.scene import disk_coverage
+from toeid.video.scenes import NAMED_SCENES, run_clip, scene_matrix
+from toeid_cli.main import app
+
+J = 1.906e-4
+runner = CliRunner()
+
+
+def _disk(img, x, y, r, level):
+    h, w = img.shape
+    cov = disk_coverage(np.array([x]), np.array([y]), r, 0, 0, w, h, 4)
+    return img * (1 - cov) + level * cov
+
+
+def test_dark_markers_on_a_darker_link_than_the_background_are_found():
+    # The lab shot the morphological hat missed: grey link, lighter background,
+    # black markers; the link is darker than everything around it but the markers.
+    img = np.full((240, 320), 190.0)
+    img[90:150, 40:300] = 125.0  # the link
+    img[60:180, 0:50] = 80.0  # the foot
+    img = _disk(img, 120.3, 119.6, 9.0, 20.0)
+    img = _disk(img, 250.7, 120.2, 9.0, 20.0)
+    blobs = find_blobs(np.rint(img).astype(np.uint8), polarity="dark")
+    found = sorted((round(b.x), round(b.y)) for b in blobs)
+    assert found == [(120, 120), (251, 120)]
+    assert all(abs(b.radius - 9.0) < 0.6 for b in blobs)
+
+
+@pytest.mark.parametrize("radius", [3.0, 8.0, 30.0])
+def test_markers_from_3_px_to_an_eighth_of_the_frame_are_found(radius):
+    img = np.full((240, 320), 200.0)
+    img = _disk(img, 160.4, 120.3, radius, 40.0)
+    (b,) = find_blobs(np.rint(img).astype(np.uint8), polarity="dark")
+    assert math.hypot(b.x - 160.4, b.y - 120.3) < 0.5
+    assert abs(b.radius - radius) < 0.25 * radius + 0.5
+
+
+def test_a_two_tone_ball_with_a_highlight_is_one_marker():
+    img = np.full((240, 320), 215.0)
+    r, cx, cy = 20.0, 160.0, 120.0
+    full = disk_coverage(np.array([cx]), np.array([cy]), r, 0, 0, 320, 240, 4)
+    right = disk_coverage(
+        np.array([cx]), np.array([cy]), r, 0, 0, 320, 240, 4, half=np.array([[1.0, 0.0]])
+    )
+    img = img * (1 - full) + 78.0 * full + (150.0 - 78.0) * right  # blue and orange lumas
+    img = _disk(img, cx - 8, cy - 8, 4.0, 250.0)  # the highlight
+    from toeid.video.candidates import detect_candidates
+    from toeid.video.markers import parse_marker
+
+    blobs = detect_candidates(
+        np.rint(img).astype(np.uint8), None, parse_marker("auto"), (0, 0, 320, 240)
+    )
+    assert len(blobs) == 1
+    assert blobs[0].polarity == "dark"
+    assert abs(blobs[0].radius - r) < 3.0
+
+
+def test_rigid_fit_finds_the_hinge_and_rejects_unrelated_motion():
+    rng = np.random.default_rng(0)
+    t = np.linspace(0, 2, 400)
+    th = 0.2 * np.exp(-t) * np.cos(40 * t)
+    pivot = np.array([100.0, 150.0])
+    a = pivot + 60 * np.stack([np.cos(th), -np.sin(th)], 1) + rng.normal(0, 0.05, (400, 2))
+    b = pivot + 160 * np.stack([np.cos(th), -np.sin(th)], 1) + rng.normal(0, 0.05, (400, 2))
+    fit = rigid_fit(a, b)
+    assert fit is not None
+    assert fit.residual_px < 0.1 and fit.distance_sd_px < 0.1
+    assert math.hypot(fit.pivot[0] - 100, fit.pivot[1] - 150) < 2.0
+    # A blob moving on its own (another frequency) is no part of the link.
+    c = pivot + 160 * np.stack([np.cos(1.5 * th[::-1]), -np.sin(1.5 * th[::-1])], 1)
+    other = rigid_fit(a, c)
+    assert other is not None and other.residual_px > 2.0
+
+
+def _outcomes(clips, folder):
+    out = []
+    for clip in clips:
+        path = folder / f"{clip.name}.mp4"
+        truth = make_vibration_clip(path, **clip.kwargs)
+        out.append((clip, run_clip(path, truth, clip.name)))
+        path.unlink()
+    return out
+
+
+def _check_matrix(results, min_detected):
+    wrong = [(c.name, c.factors, o) for c, o in results if o.status in ("wrong", "crash")]
+    assert not wrong, wrong  # every failure is a clear error, never a wrong answer
+    ok = [o for _, o in results if o.status == "ok"]
+    assert len(ok) >= min_detected * len(results), [
+        (c.name, o.message[:120]) for c, o in results if o.status != "ok"
+    ]
+    for c, o in results:
+        if o.status == "ok" and c.fps >= 60 and math.isfinite(o.omega_n_err):
+            assert abs(o.omega_n_err) <= 5e-4, (c.name, c.factors, o)
+            assert abs(o.zeta_err) <= 0.03, (c.name, c.factors, o)
+
+
+def test_small_scene_matrix_finds_the_right_markers_or_says_why(tmp_path):
+    # 20 small clips crossing every factor but frame size (320x240, 480x360).
+    results = _outcomes(scene_matrix(20, seed=11, small=True), tmp_path)
+    _check_matrix(results, min_detected=0.9)
+
+
+@pytest.mark.long
+def test_full_scene_matrix(tmp_path):
+    results = _outcomes(scene_matrix(200, seed=0), tmp_path)
+    _check_matrix(results, min_detected=0.99)
+
+
+def _cli_identifies(tmp_path, name):
+    kw = NAMED_SCENES[name]
+    clip = tmp_path / f"{name}.mp4"
+    truth = make_vibration_clip(clip, **kw)
+    out = tmp_path / "toe.yaml"
+    args = ["video", str(clip), "--inertia", str(J), "-o", str(out)]
+    if truth["markers"] == 1:
+        args += ["--markers", "1"]
+    res = runner.invoke(app, args)
+    assert res.exit_code == 0, res.output
+    joint = read_toe_file(out).toe_joint
+    wn, z = truth["omega_n"], truth["zeta"]
+    assert joint.natural_frequency == pytest.approx(wn, rel=5e-4)
+    assert joint.damping_ratio == pytest.approx(z, rel=0.03)
+    assert joint.stiffness == pytest.approx(J * wn * wn, rel=1e-3)
+    assert joint.damping == pytest.approx(2 * z * wn * J, rel=0.035)
+
+
+@pytest.mark.parametrize("name", ["lab-240fps", "lab-30fps-webcam", "lab-800x600-hold"])
+def test_named_lab_scene_identifies_k_and_c_with_no_options(tmp_path, name):
+    _cli_identifies(tmp_path, name)
+
+
+@pytest.mark.long
+@pytest.mark.parametrize(
+    "name", ["lab-36hz-toe", "lab-20s", "red-stickers-textured", "two-tone-ball-shadow"]
+)
+def test_named_scene_identifies_k_and_c_long(tmp_path, name):
+    _cli_identifies(tmp_path, name)
