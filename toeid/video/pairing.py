@@ -163,8 +163,11 @@ def _track(f: Follower) -> NDArray[np.float64]:
 
 def _rigid_enough(fit: RigidFit, moved: float) -> bool:
     """Generous bounds: blur, coding and a wobbly mount, never a pair of unrelated blobs."""
-    return fit.residual_px <= 1.0 + 0.05 * moved and fit.distance_sd_px <= 1.0 + 0.02 * (
-        fit.distance_px
+    # Blur streaks at low frame rates move centroids by a share of the swing; an
+    # unrelated blob's distance varies by a good part of it.
+    return (
+        fit.residual_px <= 1.0 + 0.05 * moved
+        and fit.distance_sd_px <= 1.0 + 0.02 * fit.distance_px + 0.05 * moved
     )
 
 
