@@ -230,7 +230,12 @@ class Follower:
                 and self._plausible(c)
                 and math.hypot(c.x - px, c.y - py) < 0.5 * r_eff + 1
                 and self._free(c.x, c.y, taken)
-                and self._plain(crop, c.x, c.y)
+                and (
+                    # On the prediction: the marker itself; further off, check the
+                    # surroundings (a window on grain finds a centroid anywhere).
+                    math.hypot(c.x - px, c.y - py) < 0.25 * r_eff + 0.5
+                    or self._plain(crop, c.x, c.y)
+                )
             ):
                 return self._widen(crop, c, r_eff)
         # The marker moved further than predicted, or reappears: search the window.
@@ -291,7 +296,9 @@ class Follower:
         g = np.arange(-h, h + 1, dtype=np.float32)
         d2 = (g[None, :] - (x - ix)) ** 2 + (g[:, None] - (y - iy)) ** 2
         vals = patch[(d2 >= r_in * r_in) & (d2 <= r_out * r_out)]
-        spread = float(np.median(np.abs(vals - np.median(vals))))
+        k = vals.size // 2
+        dev = np.abs(vals - np.partition(vals, k)[k])
+        spread = float(np.partition(dev, k)[k])
         return spread <= 2.0 * self.blob.ring_spread + 6.0
 
     def _widen(self, crop: NDArray[np.generic], c: Centroid, r_eff: float) -> Centroid:

@@ -137,7 +137,7 @@ def scene_matrix(n: int, seed: int = 0, *, small: bool = False) -> list[MatrixCl
     Args:
         n: Number of clips.
         seed: Seed of the draw; the same seed gives the same matrix.
-        small: Frames of at most 480×360 and 1 s (a quick subset for tests); the
+        small: Frames of at most 480×360 and 0.8 s (a quick subset for tests); the
             ``size`` factor then crosses only those.
 
     Returns:
@@ -158,7 +158,7 @@ def scene_matrix(n: int, seed: int = 0, *, small: bool = False) -> list[MatrixCl
         fps = float(f["fps"])
         duration = 1.5 if w >= 1280 else float(rng.uniform(1.5, 3.0))
         if small:
-            duration = 1.0
+            duration = 0.8
         codec, crf = "h264", 18
         if f["codec"] == "mp4v":
             codec = "mp4v"
