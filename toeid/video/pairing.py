@@ -244,13 +244,19 @@ def choose_markers(
             movers.append(i)
     if not movers:
         table = _table(pool, verdicts, motion)
-        raise _fail(
-            f"no marker moves in frames {frames[0]}–{frames[1]}: none of the round blobs moved "
-            f"more than {MOVING_PX:g} px (a still clip, or the release is outside --start/--end)",
-            table,
-            spec,
-            frames,
-        )
+        if any(c.verdict.startswith("mostly lost") for c in table):
+            what = (
+                f"no marker could be followed through frames {frames[0]}–{frames[1]}: the "
+                "round blobs that move were lost in most frames (fast motion, a shadow, "
+                "low contrast)"
+            )
+        else:
+            what = (
+                f"no marker moves in frames {frames[0]}–{frames[1]}: none of the round blobs "
+                f"moved more than {MOVING_PX:g} px (a still clip, or the release is outside "
+                "--start/--end)"
+            )
+        raise _fail(what, table, spec, frames)
     movers.sort(key=lambda i: -motion[i])
     if markers == 1:
         verdicts[movers[0]] = "chosen"
