@@ -1,0 +1,55 @@
+"""A job in a forked child gives the inline result, and the inline job's errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from toeid.background import Background
+from toeid.errors import DataError
+
+
+def test_background_result_equals_the_inline_result():
+    values = np.random.default_rng(1).normal(size=(200, 7))
+    job = Background(lambda: np.linalg.svd(values)[1])
+    np.testing.assert_array_equal(job.result(), np.linalg.svd(values)[1])
+    inline = Background(lambda: values.sum(), parallel=False)
+    assert inline.result() == values.sum()
+
+
+def test_a_toeid_error_in_the_child_is_raised_in_the_caller():
+    def fail() -> None:
+        raise DataError("sample 3: bad contact label 'fly'")
+
+    with pytest.raises(DataError, match="sample 3: bad contact label"):
+        Background(fail).result()
+    with pytest.raises(RuntimeError, match="ZeroDivisionError"):
+        Background(lambda: 1 / 0).result()
+
+
+def test_a_cancelled_job_leaves_no_child():
+    import time
+
+    job = Background(lambda: time.sleep(30))
+    job.cancel()
+    assert job._proc is None
+
+
+def test_a_waiting_child_warms_up_then_runs_on_the_value_it_is_sent():
+    from toeid.background import Waiting
+
+    values = np.arange(12.0).reshape(3, 4)
+    job = Waiting(lambda x: (x * 2).sum(), warm=lambda: np.linalg.inv(np.eye(3)))
+    job.send(values)
+    assert job.result() == 2 * values.sum()
+    inline = Waiting(lambda x: x + 1, parallel=False)
+    with pytest.raises(RuntimeError, match="send"):
+        inline.result()
+    inline.send(1)
+    assert inline.result() == 2
+    failing = Waiting(lambda x: (_ for _ in ()).throw(DataError(f"bad {x}")))
+    failing.send("row 7")
+    with pytest.raises(DataError, match="bad row 7"):
+        failing.result()
+    idle = Waiting(lambda x: x)
+    idle.cancel()  # never sent: the child is stopped, nothing hangs
