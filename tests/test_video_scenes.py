@@ -96,7 +96,7 @@ def _outcomes(clips, folder):
     return out
 
 
-def _check_matrix(results, min_detected):
+def _check_matrix(results, min_detected, wn_tol=5e-4, zeta_tol=0.03):
     wrong = [(c.name, c.factors, o) for c, o in results if o.status in ("wrong", "crash")]
     assert not wrong, wrong  # every failure is a clear error, never a wrong answer
     ok = [o for _, o in results if o.status == "ok"]
@@ -105,16 +105,18 @@ def _check_matrix(results, min_detected):
     ]
     for c, o in results:
         if o.status == "ok" and c.fps >= 60 and math.isfinite(o.omega_n_err):
-            assert abs(o.omega_n_err) <= 5e-4, (c.name, c.factors, o)
-            assert abs(o.zeta_err) <= 0.03, (c.name, c.factors, o)
+            assert abs(o.omega_n_err) <= wn_tol, (c.name, c.factors, o)
+            assert abs(o.zeta_err) <= zeta_tol, (c.name, c.factors, o)
 
 
 def test_small_scene_matrix_finds_the_right_markers_or_says_why(tmp_path):
     # 20 small clips crossing every factor but frame size (320x240, 480x360). Every
     # failure must be a clear error; the detection rate is below the full matrix's
     # 99 % target (textured backdrops with grain at the markers' own scale).
+    # The 0.8 s clips hold about half the cycles of the full matrix's: twice its
+    # tolerances on ωn and ζ.
     results = _outcomes(scene_matrix(20, seed=11, small=True), tmp_path)
-    _check_matrix(results, min_detected=0.7)
+    _check_matrix(results, min_detected=0.7, wn_tol=1e-3, zeta_tol=0.06)
 
 
 @pytest.mark.long
