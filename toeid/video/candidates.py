@@ -7,6 +7,9 @@ dropped as soon as the toe clearly moves, and stay off limits afterwards.
 
 from __future__ import annotations
 
+import dataclasses
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -14,9 +17,9 @@ from toeid.errors import TrackingError
 from toeid.video.decode import ColorWindow
 from toeid.video.follow import Follower
 from toeid.video.markers import Blob, Centroid, MarkerSpec, find_blobs
+from toeid.video.pairing import MOVING_PX
 
 __all__ = [
-    "choose_markers",
     "detect_candidates",
     "fresh_candidates",
     "hint",
@@ -26,8 +29,7 @@ __all__ = [
     "step_all",
 ]
 
-MAX_CANDIDATES = 12
-MOVING_PX = 1.0  # a marker moving less than this over the clip counts as static [px]
+MAX_CANDIDATES = 24
 
 
 def detect_candidates(
@@ -42,8 +44,17 @@ def detect_candidates(
     blobs: list[Blob] = []
     for pol in spec.polarities:
         for b in find_blobs(gray[y0:y1, x0:x1], polarity=pol, bgr=sub_bgr, hsv=spec.hsv):
-            blobs.append(Blob(b.x + x0, b.y + y0, b.radius, b.extent, b.contrast, b.roundness, pol))
-    blobs.sort(key=lambda b: -b.contrast * b.roundness)
+            blobs.append(dataclasses.replace(b, x=b.x + x0, y=b.y + y0, polarity=pol))
+    # A highlight on a ball, or the light half of a two-tone sticker, lies inside a
+    # larger blob of the other polarity: one marker, the larger blob.
+    blobs = [
+        b
+        for b in blobs
+        if not any(
+            o.radius > 1.5 * b.radius and math.hypot(b.x - o.x, b.y - o.y) < o.radius for o in blobs
+        )
+    ]
+    blobs.sort(key=lambda b: -b.score)
     return blobs[:MAX_CANDIDATES]
 
 
@@ -95,7 +106,7 @@ def hint(spec: MarkerSpec) -> str:
     return "pass --roi around the toe link, or check --marker (dark, light or color:<name>)"
 
 
-def raise_not_found(blobs: list[Blob], markers: int, frame: int, spec: MarkerSpec) -> None:
+def raise_not_found(blobs: list[Blob], frame: int, spec: MarkerSpec) -> None:
     """Raise the TrackingError for too few markers found up to ``frame``."""
     if not blobs:
         raise TrackingError(
@@ -122,7 +133,9 @@ def resolve_conflicts(followers: list[Follower]) -> None:
             continue
         for j in range(i + 1, n):
             b = followers[j]
-            if b.missed or abs(a.x - b.x) + abs(a.y - b.y) > 2 * (a.radius + b.radius) + 2:
+            # Two followers on one marker converge on one centroid; two markers,
+            # even touching ones, are a sum of radii apart.
+            if b.missed or math.hypot(a.x - b.x, a.y - b.y) > 0.5 * (a.radius + b.radius) + 1:
                 continue
             if a.reacquired and not b.reacquired:
                 a.reject_last()
@@ -131,51 +144,29 @@ def resolve_conflicts(followers: list[Follower]) -> None:
 
 
 def prune_static(followers: list[Follower], markers: int) -> tuple[list[Follower], bool]:
-    """Drop static look-alikes once enough candidates clearly move."""
+    """Drop static look-alikes once enough candidates clearly move.
+
+    Once ``markers`` candidates move by more than 3 px and are seen in most frames,
+    the ones that stay still (screw heads, grain in a textured backdrop) and the ones
+    mostly lost (look-alikes the link passes over) go. With two markers and more
+    movers than that, the pair that moves as one rigid link is kept when no other
+    pair comes close. Returns the followers kept, and whether the choice is final.
+    """
+    from toeid.video.pairing import rigid_pair
+
     motion = [f.motion() for f in followers]
-    movers = [f for f, m in zip(followers, motion, strict=True) if m > 3.0]
-    still = [m for m in motion if m <= 3.0]
-    if len(movers) >= markers and all(m < MOVING_PX for m in still):
-        return movers, len(movers) == markers
-    return followers, False
-
-
-def choose_markers(
-    followers: list[Follower], markers: int, spec: MarkerSpec, first: int
-) -> tuple[list[Follower], list[str]]:
-    """Pick the markers that move most; order them hinge-side first."""
-    warns: list[str] = []
-    # A follower that was mostly lost is not a marker, however far it wandered.
-    motion = np.array([f.motion() if f.coverage() >= 0.5 else 0.0 for f in followers])
-    order = np.argsort(-motion, kind="stable")
-    moving = [followers[i] for i in order if motion[i] > MOVING_PX]
-    if len(moving) < markers:
-        if len(followers) < markers:
-            raise_not_found([f.blob for f in followers], markers, first, spec)
-        if moving:
-            m = moving[0]
-            raise TrackingError(
-                f"only one moving marker found (at x={m.blob.x:.0f}, y={m.blob.y:.0f} px); the "
-                f"other {len(followers) - 1} round blob(s) stay still (screw heads, stickers on "
-                "the foot); put two markers on the toe link, or use one-marker mode "
-                "(--markers 1, optionally --pivot x,y)",
-                frame_range=(first, first + len(m.xs) - 1),
-            )
-        warns.append(
-            f"only {len(moving)} of the {len(followers)} candidate markers move; "
-            "using the most contrasted ones (is the toe released within the clip?)"
-        )
-        rest = [followers[i] for i in order if motion[i] <= MOVING_PX]
-        moving = moving + rest
-    chosen = moving[:markers]
-    if markers == 2:
-        a, b = chosen
-        ma, mb = a.motion(), b.motion()
-        if abs(ma - mb) <= 0.1 * max(ma, mb, 1e-9):
-            chosen = sorted(chosen, key=lambda f: f.blob.x)  # translation: left to right
-        else:
-            chosen = sorted(chosen, key=lambda f: f.motion())  # hinge side moves less
-    return chosen, warns
+    cover = [f.coverage_since_found() for f in followers]
+    movers = [f for f, m, c in zip(followers, motion, cover, strict=True) if m > 3.0 and c >= 0.5]
+    if len(movers) < markers:
+        return followers, False
+    kept = [
+        f for f, m, c in zip(followers, motion, cover, strict=True) if m >= MOVING_PX and c >= 0.5
+    ]
+    if markers == 2 and len(kept) > 2:
+        pair = rigid_pair(kept)
+        if pair is not None:
+            return list(pair), True
+    return kept, len(kept) == markers
 
 
 def step_all(
@@ -199,7 +190,9 @@ def step_all(
     # Followers on track look near their prediction first; only then do the
     # lost ones search (wider), so they cannot take a marker another one holds.
     taken: list[tuple[float, float, float]] = []
-    still = [(f, (f.x, f.y, f.radius)) for f in followers if f.missed == 0 and f.is_still]
+    # A still look-alike holds only its own centre: a marker passing over a large
+    # one (a shade on the backdrop) must not be pushed off.
+    still = [(f, (f.x, f.y, 0.0)) for f in followers if f.missed == 0 and f.is_still]
     found: list[Centroid | None] = [None] * len(followers)
     for k, f in enumerate(followers):
         if f.missed == 0:
@@ -211,7 +204,9 @@ def step_all(
         if found[k] is None:
             others = taken + dropped + [s for g, s in still if g is not f]
             c = None if f.missed == 0 else f.find_near(gray, bgr, hsv, bounds, others)
-            if c is None:
+            # A look-alike that never moved and is now covered (the link passes over
+            # it) comes back where it was: the wide search is for markers that moved.
+            if c is None and (not f.is_still or f.missed <= 3 or f.missed % 8 == 0):
                 c = f.find_wide(gray, bgr, hsv, bounds, others)
             found[k] = c
             if c is not None:
