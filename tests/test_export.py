@@ -361,15 +361,14 @@ def test_urdf_export_elsewhere_warns_about_relative_mesh_paths(files, caplog):
     assert "relative path" not in caplog.text
 
 
-def test_readme_snippet_loads_the_export_and_the_robot_stands(files, monkeypatch, capsys):
+def test_docs_snippet_loads_the_export_and_the_robot_stands(files, monkeypatch, capsys):
     import re
 
-    readme = (ROBOTS.parents[1] / "README.md").read_text("utf-8")
-    section = readme[readme.index("## Using toeid's results in a simulator") :]
-    snippet = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    page = (ROBOTS.parents[1] / "docs" / "export.md").read_text("utf-8")
+    snippet = re.search(r"```python\n(.*?)```", page, re.S).group(1)
     export_model(files["dir"] / "surena.xml", transmission=files["tr"], toe=files["toe"])
     monkeypatch.chdir(files["dir"])
-    exec(compile(snippet, "README snippet", "exec"), {})
+    exec(compile(snippet, "docs/export.md snippet", "exec"), {})
     out = capsys.readouterr().out
     height = float(re.search(r"pelvis height ([0-9.]+) m", out).group(1))
     stand = mujoco.MjModel.from_xml_path(str(files["dir"] / "surena.xml")).key("stand").qpos[2]
