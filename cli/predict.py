@@ -116,8 +116,7 @@ def predict(
         "--trajectory": trajectory,
         "--measured": measured,
     }
-    _refuse_inputs_inside(output, inputs)
-    check_output_paths({"-o": output}, list(inputs.values()), folders=("-o",))
+    check_output_paths({"-o": output}, inputs, folders=("-o",))
     try:
         options = PredictOptions(
             ds_split=ds_split,
@@ -206,19 +205,6 @@ def _with_flags(message: str) -> str:
     for name in sorted(_FLAGS, key=len, reverse=True):
         message = re.sub(rf"(?<![\w-]){re.escape(name)}(?![\w-])", _FLAGS[name], message)
     return message
-
-
-def _refuse_inputs_inside(output: Path, inputs: dict[str, Path | None]) -> None:
-    """An input inside the output folder would be replaced (or left stale) by the run."""
-    from toeid.errors import ParameterError
-
-    folder = output.resolve()
-    for flag, path in inputs.items():
-        if path is not None and folder in path.resolve().parents:
-            raise ParameterError(
-                f"{flag} {path} is inside the output folder -o {output}, which the run "
-                "replaces; write to another folder"
-            )
 
 
 def _number_or_name(text: str | None) -> float | str | None:

@@ -7,7 +7,7 @@ import hashlib
 import os
 import shutil
 import tempfile
-from collections.abc import Collection, Iterable, Iterator
+from collections.abc import Collection, Iterable, Iterator, Mapping
 from pathlib import Path
 
 from toeid.errors import OutputError, ParameterError
@@ -152,33 +152,40 @@ def _names(entries: list[str]) -> str:
 
 
 def check_inputs_outside(
-    folder: Path, inputs: Iterable[Path | None], *, option: str = "-o"
+    folder: Path,
+    inputs: Mapping[str, Path | None] | Iterable[Path | None],
+    *,
+    option: str = "-o",
 ) -> None:
     """Refuse inputs that lie inside an output folder (it is replaced whole).
 
     Args:
         folder: The output folder.
-        inputs: Input files (``None`` entries ignored).
+        inputs: Input files (``None`` entries ignored), or option name → input file, so
+            the message names the option that gave the input.
         option: The option that names ``folder``, for the message.
 
     Raises:
         ParameterError: An input is ``folder`` or lies below it.
     """
+    named = inputs.items() if isinstance(inputs, Mapping) else ((None, p) for p in inputs)
     root = folder.resolve()
-    for inp in inputs:
+    for flag, inp in named:
         if inp is None:
             continue
         real = inp.resolve()
         if real == root or root in real.parents:
+            given = f"{flag} {inp}" if flag else str(inp)
             raise ParameterError(
-                f"{option} {folder} holds the input {inp}, and an output folder is replaced "
-                "whole; write to another folder or move the input out"
+                f"{option} {folder} holds the input {given} (inside the output folder "
+                f"{option}, which is replaced whole); write to another folder or move the "
+                "input out"
             )
 
 
 def check_output_paths(
     outputs: dict[str, Path | None],
-    inputs: list[Path | None],
+    inputs: Mapping[str, Path | None] | list[Path | None],
     *,
     inputs_are: str = "files",
     folders: Collection[str] = (),
@@ -189,7 +196,7 @@ def check_output_paths(
     Args:
         outputs: Option name (e.g. ``"-o"``) → the file (or folder) it names, or ``None``
             when unused.
-        inputs: The input files (``None`` entries ignored).
+        inputs: The input files (``None`` entries ignored), or option name → input file.
         inputs_are: What the inputs are called in the message (``files``, ``logs``).
         folders: The options of ``outputs`` that name a folder (written with
             :func:`atomic_output_dir`).
@@ -203,15 +210,17 @@ def check_output_paths(
             inside an output folder, or an existing output is a folder where a file is
             meant (or a file, or a folder of other files, where a folder is meant).
     """
-    given = {p.resolve() for p in inputs if p is not None}
+    paths = list(inputs.values()) if isinstance(inputs, Mapping) else inputs
+    given = {p.resolve() for p in paths if p is not None}
     used = {name: out for name, out in outputs.items() if out is not None}
     for name, out in used.items():
         if name in folders:
+            # an input inside is named first: it is the reason the folder cannot be replaced
+            check_inputs_outside(out, inputs, option=name)
             try:
                 _check_replaceable(out, name)
             except OutputError as err:
                 raise ParameterError(str(err)) from err
-            check_inputs_outside(out, inputs, option=name)
             continue
         if not out.parent.is_dir():
             raise ParameterError(f"{name} {out}: folder {out.parent} does not exist; create it")
