@@ -99,7 +99,7 @@ def video(
         write_track_csv,
     )
     from toeid.vibration.identify import check_inertia
-    from toeid.vibration.options import check_outputs, check_video_options, parse_numbers
+    from toeid.vibration.options import check_video_options, parse_numbers
     from toeid.vibration.pipeline import TrackLike
 
     check_inertia(inertia, inertia_sd)
@@ -111,8 +111,7 @@ def video(
     if pivot_xy is not None and markers != 1 and from_track is None:
         raise ParameterError("--pivot is for one-marker mode; add --markers 1")
     outputs = {"-o": output, "--plot": plot, "--track-csv": track_csv}
-    check_output_paths(outputs, [path, from_track])
-    check_outputs(outputs)
+    check_output_paths(outputs, [path, from_track], files=tuple(outputs))
 
     track: TrackLike
     if from_track is not None:

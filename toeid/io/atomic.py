@@ -224,6 +224,10 @@ def check_output_paths(
             continue
         if not out.parent.is_dir():
             raise ParameterError(f"{name} {out}: folder {out.parent} does not exist; create it")
+        if not os.access(out.parent, os.W_OK | os.X_OK):
+            raise ParameterError(
+                f"{name} {out}: folder {out.parent} is not writable; choose another {name}"
+            )
         if name in files and out.is_dir():
             raise ParameterError(f"{name} {out} is a folder, not a file; name a file")
         if name in files and out.exists() and not out.is_file():

@@ -3,12 +3,10 @@
 from __future__ import annotations
 
 import math
-import os
-from pathlib import Path
 
 from toeid.errors import ParameterError
 
-__all__ = ["MAX_FPS", "check_outputs", "check_video_options", "parse_numbers"]
+__all__ = ["MAX_FPS", "check_video_options", "parse_numbers"]
 
 #: Highest capture rate accepted [frames/s]: beyond the fastest high-speed cameras.
 MAX_FPS = 1e6
@@ -93,35 +91,3 @@ def check_video_options(
             raise ParameterError(
                 f"--roi {','.join(f'{v:g}' for v in roi)}: x, y must be ≥ 0 and w, h ≥ 1 px"
             )
-
-
-def check_outputs(outputs: dict[str, Path | None]) -> None:
-    """Every output is a file name in a writable folder, and no two outputs are the same.
-
-    Runs after :func:`toeid.io.check_output_paths` (folders exist, no output is an input),
-    before any work, so that a bad ``--plot`` is named as such, not found after the fit.
-
-    Args:
-        outputs: Option name → the file it names (None when unused).
-
-    Raises:
-        ParameterError: An output is an existing folder, its folder is not writable, or
-            two options name the same file.
-    """
-    seen: dict[Path, str] = {}
-    for name, out in outputs.items():
-        if out is None:
-            continue
-        if out.is_dir():
-            raise ParameterError(f"{name} {out} is a folder; give a file name, e.g. {out}/out")
-        folder = out.parent if str(out.parent) else Path(".")
-        if not os.access(folder, os.W_OK | os.X_OK):
-            raise ParameterError(
-                f"{name} {out}: folder {folder} is not writable; choose another {name}"
-            )
-        key = out.resolve()
-        if key in seen:
-            raise ParameterError(
-                f"{name} {out} is the same file as {seen[key]}; give each output its own name"
-            )
-        seen[key] = name
