@@ -257,6 +257,13 @@ class Engine(Generic[R]):
         return self._client is not None
 
     @property
+    def where(self) -> str:
+        """Where the points run: ``serial``, ``local cluster (N workers)`` or an address."""
+        if not self.distributed:
+            return "serial"
+        return self.options.address() or f"local cluster ({self.n_workers} workers)"
+
+    @property
     def n_workers(self) -> int:
         """Workers available (1 when serial)."""
         return self._workers

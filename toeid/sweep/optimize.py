@@ -104,14 +104,9 @@ def optimize_design(
     base_values = inputs.base_values
     evaluated: list[dict[str, Any]] = []
     start = time.perf_counter()
-    eng_opts = engine or EngineOptions()
-    with Engine[dict[str, Any]](eng_opts) as eng:
+    with Engine[dict[str, Any]](engine) as eng:
         shared = eng.share(inputs)
-        where = (
-            "serial"
-            if not eng.distributed
-            else (eng_opts.address() or f"local cluster ({eng.n_workers} workers)")
-        )
+        where = eng.where
 
         def rows(cands: list[tuple[dict[str, float], bool]]) -> list[dict[str, Any]]:
             items = list(enumerate(cands))

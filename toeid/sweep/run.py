@@ -120,14 +120,9 @@ def run_sweep(
         grid = design.points()
         todo = [(i, values) for i, values in enumerate(grid) if i not in done]
         start = time.perf_counter()
-        opts = engine or EngineOptions()
-        with Engine[dict[str, Any]](opts) as eng:
+        with Engine[dict[str, Any]](engine) as eng:
             shared = eng.share(inputs)
-            where = (
-                "serial"
-                if not eng.distributed
-                else (opts.address() or f"local cluster ({eng.n_workers} workers)")
-            )
+            where = eng.where
 
             def lost(item: tuple[int, Any], err: BaseException) -> dict[str, Any]:
                 reason = f"the task failed: {type(err).__name__}: {err}"
