@@ -58,6 +58,14 @@ def _cmdline(p):
         return []
 
 
+def _sigint_shielded(pid):
+    """Whether SIGINT is blocked or ignored in process ``pid`` (Linux /proc)."""
+    with open(f"/proc/{pid}/status") as f:
+        fields = dict(line.split(":\t", 1) for line in f if ":\t" in line)
+    mask = int(fields["SigBlk"], 16) | int(fields["SigIgn"], 16)
+    return bool(mask & (1 << (signal.SIGINT - 1)))
+
+
 def _alive(procs):
     out = []
     for p in procs:
@@ -88,6 +96,11 @@ def test_ctrl_c_during_a_sweep_exits_130_and_leaves_nothing(tmp_path, group):
     out = tmp_path / "out"
     proc = _start(["sweep", design, "-o", out, "--workers", "2", "--batch", "1"], tmp_path)
     kids = _wait_for_workers(proc, 2)
+    if sys.platform == "linux":
+        # Deterministically, not only when the timing is right: a Ctrl-C sent to the
+        # process group cannot reach a worker.
+        workers = [k.pid for k in kids if "spawn_main" in " ".join(_cmdline(k))]
+        assert all(_sigint_shielded(pid) for pid in workers), workers
     code, err, alive = _interrupt(proc, kids, group=group)
     assert code == 130, err
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err

@@ -122,44 +122,28 @@ def batch_size(n_points: int, n_workers: int, point_seconds: float, task_seconds
 
 
 @contextlib.contextmanager
-def _sigint_ignored() -> Iterator[None]:
-    """Start child processes that ignore SIGINT (only the parent handles Ctrl-C).
+def _sigint_held() -> Iterator[None]:
+    """Hold SIGINT back from the threads and processes started inside this block.
 
-    A process started while SIGINT is ignored keeps it ignored (Python installs its
-    KeyboardInterrupt handler only where SIGINT was not ignored), so a Ctrl-C sent to
-    the whole process group reaches the parent alone, which then shuts its workers down.
+    A blocked signal stays blocked in every thread created meanwhile (the cluster's
+    event loop, which later spawns the workers) and across fork and exec, so a Ctrl-C
+    sent to the whole process group never reaches a worker. This thread unblocks it on
+    leaving, and a Ctrl-C that came meanwhile is delivered then: none is lost.
     """
-    try:
-        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
-    except ValueError:  # not the main thread: leave signals alone
+    if not hasattr(signal, "pthread_sigmask"):  # no POSIX signal masks here
         yield
         return
+    # multiprocessing starts its resource tracker with SIGINT blocked and then unblocks
+    # it in the calling thread, which would undo the block in the cluster's loop thread:
+    # start the tracker first, so that later calls find it running and leave masks be.
+    from multiprocessing import resource_tracker
+
+    resource_tracker.ensure_running()
+    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
-
-
-def _wait_spawned(before: set[int], n: int, timeout: float = 60.0) -> None:
-    """Return once ``n`` new child processes of this process exist (or after ``timeout``).
-
-    The local cluster's nannies run in this process and fork their workers from it, so
-    the workers are our children from the moment they exist.
-    """
-    import psutil  # a dependency of distributed
-
-    me = psutil.Process()
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if len({p.pid for p in me.children()} - before) >= n:
-            return
-        time.sleep(0.01)
-
-
-def _children() -> set[int]:
-    import psutil
-
-    return {p.pid for p in psutil.Process().children()}
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
 
 
 class Engine(Generic[R]):
@@ -196,23 +180,20 @@ class Engine(Generic[R]):
             self._workers = max(1, len(self._client.scheduler_info()["workers"]))
             return self
         n = self.options.workers or os.cpu_count() or 1
-        # The scheduler starts here; the worker processes are spawned while SIGINT is
-        # ignored (they inherit that), a window kept to the spawn itself so a Ctrl-C
-        # during the workers' start-up still reaches this process.
-        self._cluster = dist.LocalCluster(
-            n_workers=0,
-            threads_per_worker=1,
-            processes=True,
-            # Any free port: the scheduler's HTTP routes listen even without a
-            # dashboard, and 8787 may belong to another cluster on this machine.
-            dashboard_address=":0",
-            silence_logs=logging.ERROR,
-        )
+        # The cluster's threads start with SIGINT blocked, and so do the worker
+        # processes they spawn: only this process answers Ctrl-C, and shuts them down.
+        with _sigint_held():
+            self._cluster = dist.LocalCluster(
+                n_workers=0,
+                threads_per_worker=1,
+                processes=True,
+                # Any free port: the scheduler's HTTP routes listen even without a
+                # dashboard, and 8787 may belong to another cluster on this machine.
+                dashboard_address=":0",
+                silence_logs=logging.ERROR,
+            )
         try:
-            with _sigint_ignored():
-                before = _children()
-                self._cluster.scale(n)
-                _wait_spawned(before, n)
+            self._cluster.scale(n)
             # Poll rather than block inside Dask, so a Ctrl-C lands here, not mid-call.
             deadline = time.monotonic() + 300
             while len(self._cluster.scheduler_info.get("workers", {})) < n:
@@ -243,7 +224,7 @@ class Engine(Generic[R]):
         """Close the client, and the cluster if this engine started it (idempotent)."""
         client, cluster = self._client, self._cluster
         self._client = self._cluster = None
-        with _sigint_ignored():
+        with _sigint_held():
             if client is not None:
                 with contextlib.suppress(Exception):
                     client.close(timeout=10)
