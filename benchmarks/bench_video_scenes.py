@@ -2,10 +2,12 @@
 
 Usage:
     python benchmarks/bench_video_scenes.py [--clips 200] [--seed 0] [--workers 2]
-        [--jsonl results.jsonl] [--report results.jsonl]
+        [--first K | --only m043,m044] [--jsonl results.jsonl] [--report results.jsonl]
 
 ``--jsonl`` appends one line per clip as it finishes; ``--report`` prints the tables
-from such a file (also a partial one) without running anything.
+from such a file (also a partial one) without running anything. ``--first K`` runs
+only the first K clips of the ``--clips`` matrix (a seeded subset whose clips are the
+same as in the whole matrix), ``--only`` the named ones.
 
 Each clip of :func:`toeid.video.scenes.scene_matrix` is rendered with its ground
 truth, tracked with ``track_video`` in auto mode (no options) and identified with
@@ -75,6 +77,8 @@ def main() -> None:
     ap.add_argument("--clips", type=int, default=200)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--first", type=int, help="run only the first K clips of the matrix")
+    ap.add_argument("--only", help="run only these clips (comma-separated names)")
     ap.add_argument("--verbose", action="store_true", help="one line per clip")
     ap.add_argument("--jsonl", type=Path, help="append per-clip results here")
     ap.add_argument("--report", type=Path, help="only print the tables of a results file")
@@ -90,6 +94,11 @@ def main() -> None:
             results.append((by_name[rec["name"]], ClipOutcome(**rec)))
         _tables(results, args.seed, time.perf_counter() - t0, 0.0)
         return
+    if args.first is not None:
+        clips = clips[: args.first]
+    if args.only:
+        names = set(args.only.split(","))
+        clips = [c for c in clips if c.name in names]
     with ProcessPoolExecutor(max_workers=max(1, args.workers)) as pool:
         for clip, (out, rs) in zip(clips, pool.map(_one, clips), strict=True):
             results.append((clip, out))
