@@ -144,28 +144,32 @@ def resolve_conflicts(followers: list[Follower]) -> None:
 
 
 def prune_static(followers: list[Follower], markers: int) -> tuple[list[Follower], bool]:
-    """Drop static look-alikes once enough candidates clearly move.
+    """Drop static look-alikes once the toe clearly moves.
 
-    Once ``markers`` candidates move by more than 3 px and are seen in most frames,
-    the ones that stay still (screw heads, grain in a textured backdrop) and the ones
-    mostly lost (look-alikes the link passes over) go. With two markers and more
-    movers than that, the pair that moves as one rigid link is kept when no other
-    pair comes close. Returns the followers kept, and whether the choice is final.
+    With two markers the toe moves once two candidates turn together as one rigid
+    link; with one, once a candidate moves by more than 3 px and is seen in most
+    frames. Followers that wander over grain in a textured backdrop move too, but
+    not as one link: counting them would drop the true markers while they are still
+    held before the release. Then the ones that stay still (screw heads, grain) and
+    the ones mostly lost (look-alikes the link passes over) go, and the pair that
+    moves as one rigid link is kept when no other pair comes close. Returns the
+    followers kept, and whether the choice is final.
     """
-    from toeid.video.pairing import rigid_pair
+    from toeid.video.pairing import rigid_pairs
 
     motion = [f.motion() for f in followers]
     cover = [f.coverage_since_found() for f in followers]
     movers = [f for f, m, c in zip(followers, motion, cover, strict=True) if m > 3.0 and c >= 0.5]
     if len(movers) < markers:
         return followers, False
+    ranked = rigid_pairs(movers) if markers == 2 else []
+    if markers == 2 and not ranked:
+        return followers, False
+    if markers == 2 and (len(ranked) == 1 or ranked[1][0] >= 3 * ranked[0][0]):
+        return [ranked[0][1], ranked[0][2]], True
     kept = [
         f for f, m, c in zip(followers, motion, cover, strict=True) if m >= MOVING_PX and c >= 0.5
     ]
-    if markers == 2 and len(kept) > 2:
-        pair = rigid_pair(kept)
-        if pair is not None:
-            return list(pair), True
     return kept, len(kept) == markers
 
 

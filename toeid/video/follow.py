@@ -141,6 +141,21 @@ class Follower:
                 self.relaxed = False
         return found
 
+    def find_at(
+        self,
+        gray: NDArray[np.uint8],
+        bgr: ColorWindow | NDArray[np.uint8] | None,
+        hsv: tuple[int, int, int, int, int, int] | None,
+        bounds: tuple[int, int, int, int],
+        px: float,
+        py: float,
+    ) -> Centroid | None:
+        """Look in a small window around a position predicted by other means [px]."""
+        r_eff = self.radius + self.blur / 2
+        half = 2.0 * r_eff + 4
+        box = (px - half, py - half, px + half, py + half)
+        return self._search(gray, bgr, hsv, bounds, box, px, py, r_eff, True, [])
+
     def find_wide(
         self,
         gray: NDArray[np.uint8],
@@ -329,6 +344,17 @@ class Follower:
         self.xs[-1] = math.nan
         self.ys[-1] = math.nan
         self.covs[-1] = (math.nan, math.nan, math.nan)
+
+    def redo_last(self, c: Centroid | None) -> None:
+        """Replace the last frame's location (it was found off the link) with ``c``."""
+        if not self._saved or not self.xs:
+            return
+        self.x, self.y, self.vx, self.vy, self.ax, self.ay, self.blur, m = self._saved
+        self.missed = int(m)
+        self.xs.pop()
+        self.ys.pop()
+        self.covs.pop()
+        self.record(c)
 
     @property
     def reacquired(self) -> bool:

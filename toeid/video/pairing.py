@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 
 from toeid.errors import TrackingError
 from toeid.video.follow import Follower
+from toeid.video.link import RigidLink
 from toeid.video.markers import MarkerSpec
 
 __all__ = [
@@ -27,8 +28,10 @@ __all__ = [
     "Candidate",
     "MarkerSearchError",
     "choose_markers",
+    "link_of",
     "rigid_fit",
     "rigid_pair",
+    "rigid_pairs",
 ]
 
 log = logging.getLogger(__name__)
@@ -92,12 +95,23 @@ class MarkerSearchError(TrackingError):
 class RigidFit:
     """How well two tracks fit one link turning about a fixed hinge.
 
+    Frames in which the markers' distance strays from its median by more than the
+    tolerance are outliers (one of the two was located on something else); the
+    rotation and every figure below come from the other frames.
+
     Attributes:
         residual_px: RMS distance of the positions from the fitted rotation [px].
         distance_sd_px: Standard deviation of the markers' distance [px].
         distance_px: Median distance between the markers [px].
         pivot: Fitted hinge (x, y) [px] (far away for a translation).
         frames: Frames in which both were located.
+        residual_a_px: RMS residual of the first track alone [px].
+        residual_b_px: RMS residual of the second track alone [px].
+        moved_a_px: Robust motion range of the first track (2nd to 98th
+            percentile, larger axis) [px].
+        moved_b_px: The same for the second track [px].
+        inlier_share: Share of ``frames`` that keep the distance.
+        outliers: Indices (into the tracks) of the frames that break it.
     """
 
     residual_px: float
@@ -105,26 +119,70 @@ class RigidFit:
     distance_px: float
     pivot: tuple[float, float]
     frames: int
+    residual_a_px: float = 0.0
+    residual_b_px: float = 0.0
+    moved_a_px: float = 0.0
+    moved_b_px: float = 0.0
+    inlier_share: float = 1.0
+    outliers: tuple[int, ...] = ()
 
 
-def rigid_fit(a: NDArray[np.float64], b: NDArray[np.float64]) -> RigidFit | None:
+def _moved(p: NDArray[np.float64]) -> float:
+    lo, hi = np.percentile(p, [2, 98], axis=0)
+    return float(np.max(hi - lo))
+
+
+def rigid_fit(
+    a: NDArray[np.float64],
+    b: NDArray[np.float64],
+    *,
+    tol_px: float = 2.0,
+    min_share: float = 0.0,
+) -> RigidFit | None:
     """Fit p_k(t) = R(Δθ(t))·q_k + (I − R(Δθ(t)))·P to two tracks, P the fixed hinge.
 
     Δθ is the turn of the line a → b from its median; q_k and P enter linearly, so
-    the fit is one least-squares solve.
+    the fit is one least-squares solve, over the frames whose a–b distance lies
+    within ``tol_px`` of its median.
 
     Args:
         a: (N, 2) positions [px], NaN where lost.
         b: (N, 2) positions [px].
+        tol_px: Largest departure of a frame's distance from the median [px].
+        min_share: Below this share of frames within ``tol_px`` the rotation is
+            not fitted (residuals and motions are then infinite): a quick
+            rejection of unrelated blobs.
 
     Returns:
-        The fit, or None with fewer than 8 frames holding both.
+        The fit, or None with fewer than 8 frames holding both (within tolerance).
     """
     ok = np.isfinite(a).all(axis=1) & np.isfinite(b).all(axis=1)
     if ok.sum() < 8:
         return None
-    pa, pb = a[ok], b[ok]
-    if pa.shape[0] > 1500:  # plenty for five unknowns
+    both = np.flatnonzero(ok)
+    d_all = np.hypot(*(b[both] - a[both]).T)
+    keep = np.abs(d_all - np.median(d_all)) <= tol_px
+    if keep.sum() < 8:
+        return None
+    outliers = tuple(int(i) for i in both[~keep])
+    if keep.mean() < min_share:
+        inf = math.inf
+        return RigidFit(
+            inf,
+            inf,
+            float(np.median(d_all)),
+            (inf, inf),
+            int(ok.sum()),
+            inf,
+            inf,
+            inf,
+            inf,
+            float(keep.mean()),
+            outliers,
+        )
+    pa, pb = a[both[keep]], b[both[keep]]
+    moved_a, moved_b = _moved(pa), _moved(pb)
+    if pa.shape[0] > 1500:  # plenty for six unknowns
         sel = np.linspace(0, pa.shape[0] - 1, 1500).astype(int)
         pa, pb = pa[sel], pb[sel]
     d = pb - pa
@@ -147,13 +205,20 @@ def rigid_fit(a: NDArray[np.float64], b: NDArray[np.float64]) -> RigidFit | None
         rows[off + n : off + 2 * n, 5] = 1 - c
     sol, *_ = np.linalg.lstsq(rows, rhs, rcond=None)
     res = rows @ sol - rhs
-    resid = float(np.sqrt(np.mean(res[: 2 * n] ** 2 + res[2 * n :] ** 2)))
+    ra = float(np.sqrt(np.mean(res[:n] ** 2 + res[n : 2 * n] ** 2)))
+    rb = float(np.sqrt(np.mean(res[2 * n : 3 * n] ** 2 + res[3 * n :] ** 2)))
     return RigidFit(
-        residual_px=resid,
+        residual_px=float(np.sqrt((ra * ra + rb * rb) / 2)),
         distance_sd_px=float(np.std(dist)),
         distance_px=float(np.median(dist)),
         pivot=(float(sol[4]), float(sol[5])),
         frames=int(ok.sum()),
+        residual_a_px=ra,
+        residual_b_px=rb,
+        moved_a_px=moved_a,
+        moved_b_px=moved_b,
+        inlier_share=float(keep.mean()),
+        outliers=outliers,
     )
 
 
@@ -161,13 +226,46 @@ def _track(f: Follower) -> NDArray[np.float64]:
     return np.stack([np.asarray(f.xs, dtype=np.float64), np.asarray(f.ys, dtype=np.float64)], 1)
 
 
-def _rigid_enough(fit: RigidFit, moved: float) -> bool:
-    """Generous bounds: blur, coding and a wobbly mount, never a pair of unrelated blobs."""
-    # Blur streaks at low frame rates move centroids by a share of the swing; an
-    # unrelated blob's distance varies by a good part of it.
+#: Share of the frames holding both markers that must keep their distance.
+MIN_INLIER_SHARE = 0.85
+
+
+def _tolerance(radius: float, distance: float) -> float:
+    """How far a frame's marker distance may stray from its median [px].
+
+    Markers on one link keep their distance to a few tenths of a pixel even in
+    blur streaks at 30 fps (both centroids are means over the same exposure); a
+    follower on another blob, or on grain, strays by much more.
+    """
+    return 1.5 + 0.05 * radius + 0.003 * distance
+
+
+def _pair_fit(f: Follower, g: Follower) -> RigidFit | None:
+    a, b = _track(f), _track(g)
+    ok = np.isfinite(a).all(axis=1) & np.isfinite(b).all(axis=1)
+    if ok.sum() < 8:
+        return None
+    dist = float(np.median(np.hypot(*(b[ok] - a[ok]).T)))
+    tol = _tolerance(0.5 * (f.radius + g.radius), dist)
+    return rigid_fit(a, b, tol_px=tol, min_share=MIN_INLIER_SHARE)
+
+
+def _rigid_enough(fit: RigidFit, radius: float) -> bool:
+    """Both members turn with one link through nearly all of the track.
+
+    A look-alike that never moves (its centroid nudged by grain or by the link
+    passing over it) does not follow the rotation the other member shows, so its
+    own residual is a large part of its own motion.
+    """
+    slow_res, slow_moved = min(
+        (fit.residual_a_px, fit.moved_a_px), (fit.residual_b_px, fit.moved_b_px), key=lambda v: v[1]
+    )
+    fast = max(fit.moved_a_px, fit.moved_b_px)
     return (
-        fit.residual_px <= 1.0 + 0.05 * moved
-        and fit.distance_sd_px <= 1.0 + 0.02 * fit.distance_px + 0.05 * moved
+        fit.inlier_share >= MIN_INLIER_SHARE
+        and slow_moved > 3.0
+        and fit.residual_px <= 1.0 + 0.05 * radius + 0.02 * fast
+        and slow_res <= 0.5 + 0.15 * slow_moved
     )
 
 
@@ -275,13 +373,12 @@ def choose_markers(
             spec,
             frames,
         )
-    ranked, fits = _rank_pairs(pool, movers[:12], motion)
+    ranked, fits = _rank_pairs(pool, movers, motion)
     best = ranked[0] if ranked else None
     if best is None:
         for i in movers:
             worst = [f for (a, b), f in fits.items() if i in (a, b) and f is not None]
-            sd = min((f.distance_sd_px for f in worst), default=math.nan)
-            verdicts[i] = f"not rigid with the others (distance varies {sd:.1f} px)"
+            verdicts[i] = _why_not(worst)
         table = _table(pool, verdicts, motion)
         raise _fail(
             "no two moving candidates keep a constant distance about a fixed hinge",
@@ -290,6 +387,7 @@ def choose_markers(
             frames,
         )
     _, i, j, fit = best
+    _drop_frames(pool[i], pool[j], fit.outliers)
     for k in movers:
         if k not in (i, j):
             verdicts[k] = "not on the link with the chosen pair"
@@ -303,12 +401,38 @@ def choose_markers(
     else:
         chosen = sorted([a, b], key=lambda f: f.motion())  # hinge side moves less
     log.info(
-        "marker pair: distance %.1f px (sd %.2f), rotation residual %.2f px",
+        "marker pair: distance %.1f px (sd %.2f), rotation residual %.2f px, "
+        "%d frame(s) off the link's distance dropped",
         fit.distance_px,
         fit.distance_sd_px,
         fit.residual_px,
+        len(fit.outliers),
     )
     return chosen, table
+
+
+def _why_not(fits: list[RigidFit]) -> str:
+    """Why a candidate has no rigid partner: its best pair's weakest point."""
+    if not fits:
+        return "not rigid with the others (never located with another)"
+    best = max(fits, key=lambda f: f.inlier_share)
+    if best.inlier_share < MIN_INLIER_SHARE:
+        return (
+            "not rigid with the others (keeps its distance in at most "
+            f"{100 * best.inlier_share:.0f} % of frames)"
+        )
+    sd = min(f.distance_sd_px for f in fits)
+    return f"not rigid with the others (distance varies {sd:.1f} px, or one of them is still)"
+
+
+def _drop_frames(a: Follower, b: Follower, frames: tuple[int, ...]) -> None:
+    """Count the frames in which the pair broke its rigid distance as lost for both."""
+    for k in frames:
+        for f in (a, b):
+            f.xs[k] = math.nan
+            f.ys[k] = math.nan
+            if k < len(f.covs):
+                f.covs[k] = (math.nan, math.nan, math.nan)
 
 
 def _rank_pairs(
@@ -318,15 +442,42 @@ def _rank_pairs(
     ranked = []
     fits: dict[tuple[int, int], RigidFit | None] = {}
     for i, j in itertools.combinations(movers, 2):
-        fit = rigid_fit(_track(pool[i]), _track(pool[j]))
+        fit = _pair_fit(pool[i], pool[j])
         fits[(i, j)] = fit
-        if fit is None or not _rigid_enough(fit, max(motion[i], motion[j])):
+        if fit is None or not _rigid_enough(fit, 0.5 * (pool[i].radius + pool[j].radius)):
             continue
-        # Scaled by the smaller motion: two blobs that hardly move fit any model.
-        score = (fit.residual_px + fit.distance_sd_px) / min(motion[i], motion[j])
+        # Scaled by the smaller motion: two blobs that hardly move fit any model;
+        # frames that break the distance count against the pair.
+        slow = min(fit.moved_a_px, fit.moved_b_px)
+        score = (fit.residual_px + fit.distance_sd_px) / slow / fit.inlier_share**2
         ranked.append((score, i, j, fit))
     ranked.sort(key=lambda r: r[0])
     return ranked, fits
+
+
+def rigid_pairs(followers: list[Follower]) -> list[tuple[float, Follower, Follower]]:
+    """Pairs of followers that move as one rigid link so far, best first (during tracking).
+
+    Args:
+        followers: Candidates being followed.
+
+    Returns:
+        (score, first, second), lowest (best) score first; empty while no two
+        candidates turn together (before the release, or only grain moves).
+    """
+    motion = [f.motion() for f in followers]
+    movers = sorted((i for i, m in enumerate(motion) if m > 3.0), key=lambda i: -motion[i])
+    ranked, _ = _rank_pairs(followers, movers, motion)
+    return [(score, followers[i], followers[j]) for score, i, j, _fit in ranked]
+
+
+def link_of(a: Follower, b: Follower) -> RigidLink | None:
+    """The rigid link two followers sit on, if they turn together about a finite hinge."""
+    fit = _pair_fit(a, b)
+    if fit is None or not _rigid_enough(fit, 0.5 * (a.radius + b.radius)):
+        return None
+    tol = _tolerance(0.5 * (a.radius + b.radius), fit.distance_px)
+    return RigidLink.from_tracks(_track(a), _track(b), fit.pivot, tol)
 
 
 def rigid_pair(followers: list[Follower]) -> tuple[Follower, Follower] | None:
@@ -339,13 +490,10 @@ def rigid_pair(followers: list[Follower]) -> tuple[Follower, Follower] | None:
         The pair, when it fits a rigid rotation and every other pair fits at least
         three times worse; else None (decide at the end).
     """
-    motion = [f.motion() for f in followers]
-    movers = sorted((i for i, m in enumerate(motion) if m > 3.0), key=lambda i: -motion[i])[:12]
-    ranked, _ = _rank_pairs(followers, movers, motion)
+    ranked = rigid_pairs(followers)
     if not ranked or (len(ranked) > 1 and ranked[1][0] < 3 * ranked[0][0]):
         return None
-    _, i, j, _fit = ranked[0]
-    return followers[i], followers[j]
+    return ranked[0][1], ranked[0][2]
 
 
 def _log(table: tuple[Candidate, ...]) -> None:

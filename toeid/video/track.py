@@ -32,7 +32,8 @@ from toeid.video.candidates import (
 from toeid.video.decode import TimeBase, build_timebase, iter_frames
 from toeid.video.follow import Follower
 from toeid.video.markers import Blob, parse_marker
-from toeid.video.pairing import MOVING_PX, choose_markers
+from toeid.video.link import RigidLink, hold_to_link
+from toeid.video.pairing import MOVING_PX, choose_markers, link_of
 from toeid.video.signal import bridge_gaps, estimate_blur, find_duplicates, marker_signal
 
 if TYPE_CHECKING:
@@ -226,6 +227,7 @@ def track_video(
     best_frame = 0
     late_start: tuple[int, float] | None = None
     redetect_every = 8
+    link: RigidLink | None = None
     for info, fr in iter_frames(p, color=color):
         n_decoded = fr.index + 1
         if fr.index == 0:
@@ -279,6 +281,8 @@ def track_video(
         kept_idx.append(fr.index)
         kept_pts.append(fr.time)
         n_kept = len(kept_idx)
+        if link is not None:
+            hold_to_link((followers[0], followers[1]), link, fr.gray, fr.bgr, spec.hsv, bounds)
         if not locked and n_kept % 32 == 0 and len(followers) > markers:
             kept, locked = prune_static(followers, markers)
             # Dropped look-alikes stay where they are: keep them off limits.
@@ -286,6 +290,10 @@ def track_video(
             static += gone
             dropped += [(f.x, f.y, f.radius) for f in gone]
             followers = kept
+        if link is None and markers == 2 and len(followers) == 2 and n_kept % 32 == 0:
+            # The pair is known: from now on each frame's locations must fit its link.
+            link = link_of(followers[0], followers[1])
+            locked = locked or link is not None
         if progress is not None and n_kept % 64 == 0:
             progress(n_decoded, expected)
     if info is None:
