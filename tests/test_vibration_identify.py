@@ -170,3 +170,35 @@ def test_long_decay_cramer_rao_bound_is_not_quoted_for_a_short_record():
     bound = part.cramer_rao["samples_zeta_sd"]
     assert bound == pytest.approx(part.fit.sd("zeta"))
     assert f"[Cramér–Rao ±{bound:.2g} for these samples" in part.summary()
+
+
+@pytest.mark.parametrize(
+    ("fs", "n", "sigma", "seed"),
+    [(240, 480, 6, 0), (240, 480, 6, 3), (60, 120, 3, 9), (33, 129, 2, 6), (240, 2000, 10, 9)],
+)
+def test_a_smooth_random_walk_is_refused_not_fitted_as_a_decay(fs, n, sigma, seed):
+    # Drift of a loose camera or a marker sliding: no free decay, whatever a fit of
+    # one makes of it (it landed at ζ 0.2–0.7 with exit 0).
+    from scipy.ndimage import gaussian_filter1d
+
+    from toeid.errors import IdentificationError
+
+    rng = np.random.default_rng(seed)
+    x = gaussian_filter1d(np.cumsum(rng.normal(0.0, 1e-3, n)), sigma)
+    with pytest.raises(IdentificationError, match="noise|oscillation|decay"):
+        identify_toe(np.arange(n) / fs, x, inertia=J)
+
+
+def test_a_short_record_with_no_still_stretch_is_refused_naming_what_to_record():
+    # 0.8 s at 30 fps, no hold: 24 samples, no tail and no hold to measure the noise on.
+    from toeid.errors import IdentificationError
+
+    t, x = free_decay_signal(30, hold=0.0, duration=0.8, noise=1e-4, rng=1)
+    with pytest.raises(IdentificationError, match="noise") as err:
+        identify_toe(t, x, inertia=J)
+    assert "hold" in str(err.value) and "rest" in str(err.value)
+    # With a hold before the release the same swing is identified.
+    t, x = free_decay_signal(30, hold=0.5, duration=1.3, noise=1e-4, rng=1)
+    ident = identify_toe(t, x, inertia=J)
+    assert ident.noise.source in ("hold", "still tail", "record end")
+    assert ident.omega_n == pytest.approx(WN, rel=2e-3)

@@ -15,10 +15,15 @@ from numpy.typing import NDArray
 
 from toeid.errors import IdentificationError, ParameterError
 from toeid.vibration.coulomb import extend_coulomb, fit_coulomb
-from toeid.vibration.damping import COULOMB_VERDICTS, CoulombFit, diagnose_damping
+from toeid.vibration.damping import (
+    COULOMB_VERDICTS,
+    CoulombFit,
+    DampingDiagnosis,
+    diagnose_damping,
+)
 from toeid.vibration.decay import DecayFit, fit_free_decay
 from toeid.vibration.decrement import Extrema, LogDecrement, find_extrema, log_decrement
-from toeid.vibration.noise import NoiseFloor, measure_noise_floor
+from toeid.vibration.noise import MIN_TAIL_SAMPLES, NoiseFloor, measure_noise_floor
 from toeid.vibration.quality import decay_warnings
 from toeid.vibration.result import Quantity, ToeIdentification
 from toeid.vibration.segment import (
@@ -133,14 +138,47 @@ def _check_frequency(fit: DecayFit) -> None:
 def _noise_floor(
     t: FloatArray, x: FloatArray, lo: int, hi: int, fit: DecayFit, release: Release | None
 ) -> NoiseFloor:
-    """The noise where the motion has died out (tail, else hold, else the fit residual)."""
+    """The noise where the motion has died out: the record's tail, else the hold.
+
+    A fit's residual is no stand-in: it holds the fit's own model error, and a
+    record that is no decay at all (a smooth drift) fits its own residual well.
+
+    Raises:
+        IdentificationError: Neither a tail of 24 samples (a third of the record at
+            most) nor a hold before the release.
+    """
     hold = None
     if release is not None and release.held:
         hold = (release.hold_sd, float(t[0]), release.time)
     floor = measure_noise_floor(t[lo:hi], x[lo:hi], omega=fit.omega_d, hold=hold)
     if floor is None:
-        return NoiseFloor(fit.residual_sd, "fit residual", float(t[lo]), float(t[hi - 1]), hi - lo)
+        raise IdentificationError(
+            f"no stretch to measure the noise on: the free decay has {hi - lo} samples "
+            f"({t[lo]:.3f}–{t[hi - 1]:.3f} s), fewer than the {3 * MIN_TAIL_SAMPLES} that hold "
+            "a still tail, and no hold before the release; record until the toe has come to "
+            "rest, or hold it still for a moment before releasing it"
+        )
     return floor
+
+
+def _check_decay(fit: DecayFit, diagnosis: DampingDiagnosis, unit: str) -> None:
+    """Refuse a record that drifts rather than rings.
+
+    A smooth drift (a loose camera, a sliding marker) fits a heavily damped "decay"
+    of a swing or two, and the fit's residuals are then strongly correlated (lag-1
+    autocorrelation near 1), where a decay's are white however few its swings (a
+    heavily damped toe in heavy noise). Correlated residuals with fewer than four
+    half-cycles above the noise are no decay.
+    """
+    half = int(diagnosis.amplitude.size)
+    if half < 4 and fit.residual_lag1 > 0.5:
+        raise IdentificationError(
+            f"no free decay: {half} half-cycle(s) above the noise and the fit's residuals "
+            f"are correlated (lag-1 autocorrelation {fit.residual_lag1:.2f}), so the signal "
+            f"drifts rather than rings (best fit ζ {fit.zeta:.2f}, amplitude "
+            f"{fit.amplitude:.3g} {unit}); check that the markers move with the toe and "
+            "that the camera stands still, or pass --start/--end around the ringing"
+        )
 
 
 def _check_motion(fit: DecayFit, floor: NoiseFloor, unit: str) -> None:
@@ -199,7 +237,7 @@ def identify_toe(
     release: Release | None = None
     if start is None:
         sub = find_release(t_all[lo:hi], x_all[lo:hi])
-        release = Release(sub.index + lo, sub.time, sub.held, sub.hold_level)
+        release = Release(sub.index + lo, sub.time, sub.held, sub.hold_level, sub.hold_sd)
         lo = release.index
         if hi - lo < 20:
             raise IdentificationError(
@@ -221,7 +259,9 @@ def identify_toe(
     hi_free = hi  # the end of the free decay before it sinks into the noise
     fit, extrema = _fit_segment(t_all[lo:hi], x_all[lo:hi])
     _check_frequency(fit)
-    floor = _noise_floor(t_all, x_all, lo, hi, fit, release)
+    # With --end the still tail may lie after the window: the record's noise is measured
+    # on all of it from the window's start.
+    floor = _noise_floor(t_all, x_all, lo, hi if end is None else t_all.size, fit, release)
     t_stop: float | None = None
     if end is None:
         t_stop = decay_end(
@@ -240,6 +280,7 @@ def identify_toe(
     noise_floor = 3.0 * floor.sd
     _check_motion(fit, floor, unit)
     diagnosis = diagnose_damping(extrema, min_amplitude=noise_floor)
+    _check_decay(fit, diagnosis, unit)
     side = 1 if x_all[lo] - fit.theta_eq >= 0 else -1
     try:
         decrement: LogDecrement | None = log_decrement(
