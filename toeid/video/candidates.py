@@ -162,6 +162,13 @@ def prune_static(followers: list[Follower], markers: int) -> tuple[list[Follower
     movers = [f for f, m, c in zip(followers, motion, cover, strict=True) if m > 3.0 and c >= 0.5]
     if len(movers) < markers:
         return followers, False
+    if markers == 2 and len(movers) > 2:
+        # Followers lost in most frames since found wander over grain or a
+        # look-alike the link covers; every frame they search wide, and they are
+        # no markers: drop them before the pair is known.
+        followers = [f for f, c in zip(followers, cover, strict=True) if c >= 0.5]
+        motion = [f.motion() for f in followers]
+        cover = [f.coverage_since_found() for f in followers]
     ranked = rigid_pairs(movers) if markers == 2 else []
     if markers == 2 and not ranked:
         return followers, False

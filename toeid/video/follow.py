@@ -262,9 +262,11 @@ class Follower:
         thr = 0.5 * (self.peak_ref if self.peak_ref > 0 else self.blob.contrast)
         if self.relaxed and crop.dtype == np.uint8:
             # Contrast against the window's own levels at the marker's scale: a hat
-            # a little wider than the marker keeps it and drops a broad shade.
+            # a little wider than the marker keeps it and drops a broad shade. A square
+            # (separable, constant cost per pixel) does it as well as a disk, which
+            # costs in proportion to its size (0.3 s a frame for a 50 px marker).
             k = int(2 * r_eff + 5) | 1
-            se = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k))
+            se = cv2.getStructuringElement(cv2.MORPH_RECT, (k, k))
             op = cv2.MORPH_BLACKHAT if self.sign < 0 else cv2.MORPH_TOPHAT
             con = cv2.morphologyEx(np.ascontiguousarray(crop), op, se).astype(np.float32)
             thr = 0.4 * float(con.max())

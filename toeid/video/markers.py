@@ -375,17 +375,20 @@ def _masks(
 ) -> tuple[NDArray[np.uint8], NDArray[np.bool_]]:
     """Inner disk (radius + 1.5) and background ring (to radius + 3.5) about an offset.
 
-    The offset is rounded to 1/8 px: the disk edge lies over background pixels, so
-    where it falls exactly does not move the centroid.
+    The offset and the radius are rounded to 1/8 px: the disk edge lies over
+    background pixels, so where it falls exactly does not move the centroid. (The
+    mask is made from the rounded values, so a result never depends on which
+    radius filled the cache first.)
     """
     qx, qy = round(ox * _MASK_STEPS), round(oy * _MASK_STEPS)
-    key = (h, round(radius * _MASK_STEPS), qx, qy)
+    qr = round(radius * _MASK_STEPS)
+    key = (h, qr, qx, qy)
     m = _MASKS.get(key)
     if m is None:
         g = _grids(h)
         dx, dy = g.x - qx / _MASK_STEPS, g.y - qy / _MASK_STEPS
         d2 = dx * dx + dy * dy
-        r_in, r_out = radius + 1.5, radius + 3.5
+        r_in, r_out = qr / _MASK_STEPS + 1.5, qr / _MASK_STEPS + 3.5
         inner = d2 <= r_in * r_in
         side = 2 * h + 1
         m = (

@@ -395,11 +395,15 @@ def choose_markers(
     table = _table(pool, verdicts, motion)
     _log(table)
     a, b = pool[i], pool[j]
-    ma, mb = motion[i], motion[j]
-    if abs(ma - mb) <= 0.1 * max(ma, mb, 1e-9):
+    link = RigidLink.from_tracks(_track(a), _track(b), fit.pivot, 1.0)
+    if link is not None and abs(link.radius_a - link.radius_b) > 0.1 * link.distance:
+        # Hinge side first: nearer the fitted hinge (a motion range can be cut by
+        # frames lost at the swing's ends).
+        chosen = [a, b] if link.radius_a < link.radius_b else [b, a]
+    elif abs(fit.moved_a_px - fit.moved_b_px) <= 0.1 * max(fit.moved_a_px, fit.moved_b_px):
         chosen = sorted([a, b], key=lambda f: f.blob.x)  # translation: left to right
     else:
-        chosen = sorted([a, b], key=lambda f: f.motion())  # hinge side moves less
+        chosen = [a, b] if fit.moved_a_px < fit.moved_b_px else [b, a]  # hinge side moves less
     log.info(
         "marker pair: distance %.1f px (sd %.2f), rotation residual %.2f px, "
         "%d frame(s) off the link's distance dropped",
