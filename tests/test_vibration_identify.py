@@ -185,7 +185,7 @@ def test_a_smooth_random_walk_is_refused_not_fitted_as_a_decay(fs, n, sigma, see
 
     rng = np.random.default_rng(seed)
     x = gaussian_filter1d(np.cumsum(rng.normal(0.0, 1e-3, n)), sigma)
-    with pytest.raises(IdentificationError, match="noise|oscillation|decay"):
+    with pytest.raises(IdentificationError, match=r"noise|oscillation|decay"):
         identify_toe(np.arange(n) / fs, x, inertia=J)
 
 

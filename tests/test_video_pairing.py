@@ -49,9 +49,7 @@ def test_a_static_look_alike_is_no_partner_of_the_moving_marker():
     hinge_side = _on_link(256.0, th, rng)
     look_alike = _jittery_static((293.0, 509.0), th.size, rng)
     with pytest.raises(MarkerSearchError, match="constant distance"):
-        choose_markers(
-            [_follower(hinge_side), _follower(look_alike)], 2, AUTO, (0, th.size - 1)
-        )
+        choose_markers([_follower(hinge_side), _follower(look_alike)], 2, AUTO, (0, th.size - 1))
 
 
 def test_the_true_pair_is_chosen_over_a_jittery_look_alike():

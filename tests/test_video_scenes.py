@@ -130,6 +130,18 @@ def test_full_scene_matrix(tmp_path):
     _check_matrix(results, min_detected=0.99)
 
 
+@pytest.mark.long
+@pytest.mark.parametrize("name", ["m043", "m048"])
+def test_matrix_clips_that_gave_wrong_markers_are_right_or_say_why(tmp_path, name):
+    # 30 fps, textured backdrops with look-alikes: a still look-alike was paired with
+    # the true hinge-side marker (m043), or the pair was taken in the wrong order.
+    (clip,) = [c for c in scene_matrix(200, seed=0) if c.name == name]
+    ((_, outcome),) = _outcomes([clip], tmp_path)
+    assert outcome.status in ("ok", "error"), outcome
+    if outcome.status == "error":
+        assert "candidate(s) weighed" in outcome.message or "lost" in outcome.message
+
+
 def _cli_identifies(tmp_path, name):
     kw = NAMED_SCENES[name]
     clip = tmp_path / f"{name}.mp4"

@@ -23,7 +23,7 @@ from toeid.vibration.damping import (
 )
 from toeid.vibration.decay import DecayFit, fit_free_decay
 from toeid.vibration.decrement import Extrema, LogDecrement, find_extrema, log_decrement
-from toeid.vibration.noise import MIN_TAIL_SAMPLES, NoiseFloor, measure_noise_floor
+from toeid.vibration.noise import SHORTEST_TAIL, NoiseFloor, measure_noise_floor
 from toeid.vibration.quality import decay_warnings
 from toeid.vibration.result import Quantity, ToeIdentification
 from toeid.vibration.segment import (
@@ -144,7 +144,7 @@ def _noise_floor(
     record that is no decay at all (a smooth drift) fits its own residual well.
 
     Raises:
-        IdentificationError: Neither a tail of 24 samples (a third of the record at
+        IdentificationError: Neither a tail of 16 samples (a third of the record at
             most) nor a hold before the release.
     """
     hold = None
@@ -154,7 +154,7 @@ def _noise_floor(
     if floor is None:
         raise IdentificationError(
             f"no stretch to measure the noise on: the free decay has {hi - lo} samples "
-            f"({t[lo]:.3f}–{t[hi - 1]:.3f} s), fewer than the {3 * MIN_TAIL_SAMPLES} that hold "
+            f"({t[lo]:.3f}–{t[hi - 1]:.3f} s), fewer than the {3 * SHORTEST_TAIL} that hold "
             "a still tail, and no hold before the release; record until the toe has come to "
             "rest, or hold it still for a moment before releasing it"
         )

@@ -20,8 +20,10 @@ __all__ = ["NoiseFloor", "measure_noise_floor"]
 FloatArray = NDArray[np.float64]
 Source = Literal["still tail", "record end", "hold", "fit residual"]
 
-#: Fewest samples the tail estimate uses (it fits 6 local terms).
+#: Samples the tail estimate uses at least (it fits 6 local terms).
 MIN_TAIL_SAMPLES = 24
+#: Fewest it makes do with on a short record (10 degrees of freedom: the sd to ~20 %).
+SHORTEST_TAIL = 16
 #: Periods of the record's end the shortest tail covers.
 TAIL_PERIODS = 2.0
 
@@ -79,16 +81,17 @@ def _tail(t: FloatArray, x: FloatArray, omega: float) -> NoiseFloor | None:
     The model θ_eq + a·τ + (b + c·τ)·cos ωτ + (d + e·τ)·sin ωτ absorbs what is left of
     the swing (and its decay over the stretch), so its residual is the noise whether
     the toe has come to rest or still rings a little. Tails of 24 samples (at least two
-    periods), twice and four times that (at most a third of the record) are tried; the
-    longest whose sd is within 30 % of the shortest's is used, so that a long tail does
-    not reach back into swings the local model cannot follow (a joint stopping).
+    periods; a third of a shorter record, down to 16 samples), twice and four times that
+    (at most a third of the record) are tried; the longest whose sd is within 30 % of the
+    shortest's is used, so that a long tail does not reach back into swings the local
+    model cannot follow (a joint stopping).
     """
     n = t.size
     fs = 1.0 / float(np.median(np.diff(t)))
     m0 = max(MIN_TAIL_SAMPLES, round(TAIL_PERIODS * 2 * math.pi / omega * fs))
     if 3 * m0 > n:
         m0 = n // 3
-        if m0 < MIN_TAIL_SAMPLES:
+        if m0 < SHORTEST_TAIL:
             return None
     best: tuple[float, float, int] | None = None
     for m in (m0, 2 * m0, 4 * m0):
@@ -125,7 +128,7 @@ def measure_noise_floor(
             if there was one.
 
     Returns:
-        The floor, or None when the record has neither a tail of 24 samples (a third of
+        The floor, or None when the record has neither a tail of 16 samples (a third of
         the decay at most) nor a hold.
     """
     tail = _tail(np.asarray(t, dtype=float), np.asarray(x, dtype=float), omega)

@@ -45,6 +45,9 @@ log = logging.getLogger(__name__)
 
 #: How long into the clip the markers are looked for before giving up [s].
 DETECT_S = 4.0
+#: Frames between looks for the marker pair (and static look-alikes to drop); one
+#: marker waits 32 frames, as it has no partner to check its motion against.
+PRUNE_EVERY = 8
 #: Blur estimates below this [px] are what H.264 coding of a sharp moving marker gives
 #: (0.5–1.5 px on generated clips without blur).
 BLUR_FLOOR_PX = 2.0
@@ -283,14 +286,17 @@ def track_video(
         n_kept = len(kept_idx)
         if link is not None:
             hold_to_link((followers[0], followers[1]), link, fr.gray, fr.bgr, spec.hsv, bounds)
-        if not locked and n_kept % 32 == 0 and len(followers) > markers:
+        # Every 8 frames until the pair is known: the sooner its link holds each
+        # frame's locations, the fewer jumps onto grain it has to mend.
+        every = PRUNE_EVERY if markers == 2 else 32
+        if not locked and n_kept % every == 0 and len(followers) > markers:
             kept, locked = prune_static(followers, markers)
             # Dropped look-alikes stay where they are: keep them off limits.
             gone = [f for f in followers if f not in kept]
             static += gone
             dropped += [(f.x, f.y, f.radius) for f in gone]
             followers = kept
-        if link is None and markers == 2 and len(followers) == 2 and n_kept % 32 == 0:
+        if link is None and markers == 2 and len(followers) == 2 and n_kept % PRUNE_EVERY == 0:
             # The pair is known: from now on each frame's locations must fit its link.
             link = link_of(followers[0], followers[1])
             locked = locked or link is not None
