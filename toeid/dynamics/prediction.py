@@ -218,6 +218,10 @@ class Prediction:
         """Time series: torques by part, power, contact wrenches, ZMP two ways, flags."""
         import pandas as pd
 
+        return pd.DataFrame(self.to_columns())
+
+    def to_columns(self) -> dict[str, NDArray[Any]]:
+        """The :meth:`to_frame` table as named (N,) columns (no pandas needed)."""
         cols: dict[str, Any] = {"t_s": self.t, "phase": self.phase}
         for s in ("r", "l"):
             cols[f"{s}_contact"] = self.contact[s]
@@ -245,7 +249,7 @@ class Prediction:
         cols["friction"] = self.multibody.friction
         cols["residual"] = self.multibody.residual
         cols["method"] = self.multibody.method
-        return pd.DataFrame(cols)
+        return cols
 
     def summary(self) -> str:
         """Terminal table: per joint peak torque, peak power, energy; totals; flags."""

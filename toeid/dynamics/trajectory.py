@@ -40,6 +40,7 @@ __all__ = [
     "BASE_COLUMNS",
     "Trajectory",
     "read_joint_trajectory",
+    "trajectory_columns",
     "trajectory_frame",
 ]
 
@@ -435,6 +436,12 @@ def trajectory_frame(traj: Trajectory, robot: Any) -> Any:
         A ``pandas.DataFrame``.
     """
     import pandas as pd
+
+    return pd.DataFrame(trajectory_columns(traj, robot))
+
+
+def trajectory_columns(traj: Trajectory, robot: Any) -> dict[str, NDArray[Any]]:
+    """The :func:`trajectory_frame` table as named (N,) columns (no pandas needed)."""
     import pinocchio as pin
 
     cols: dict[str, Any] = {"t_s": traj.t}
@@ -450,4 +457,4 @@ def trajectory_frame(traj: Trajectory, robot: Any) -> Any:
     cols["l_contact"] = traj.contact["l"]
     for side, state in traj.toe_state.items():
         cols[f"{side}_toe_state"] = state
-    return pd.DataFrame(cols)
+    return cols

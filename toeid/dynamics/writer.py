@@ -14,15 +14,18 @@ written in the shortest form that reads back to the same float.
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from toeid.background import Background, Waiting
 from toeid.dynamics.report import PredictionReport
-from toeid.dynamics.trajectory import trajectory_frame
+from toeid.dynamics.trajectory import trajectory_columns
 
 if TYPE_CHECKING:
     import pandas as pd
+    import pyarrow as pa
+    from numpy.typing import ArrayLike, NDArray
 
     from toeid.dynamics.plots import PlotData
 
@@ -58,32 +61,54 @@ def _warm_up() -> None:
     fig.png()
 
 
-def write_csv(frame: pd.DataFrame, path: Path) -> None:
+def write_csv(table: pd.DataFrame | Mapping[str, ArrayLike], path: Path) -> None:
     """Write a table as CSV: a header line, numbers in shortest round-trip form.
 
     Empty cells stand for NaN; booleans are ``True``/``False`` (as pandas writes them).
+    A mapping of named (N,) columns is written without importing pandas.
 
     Args:
-        frame: The table (float, bool, integer or text columns).
+        table: The table (float, bool, integer or text columns), as a ``DataFrame`` or
+            a mapping of column name to (N,) array.
         path: Destination file.
     """
     import numpy as np
     import pyarrow as pa
     import pyarrow.csv as pcsv
 
-    columns = {}
-    for name in frame.columns:
-        values = frame[name].to_numpy()
-        if values.dtype.kind == "b":
-            columns[str(name)] = pa.array(np.where(values, "True", "False"))
-        elif values.dtype.kind in "fiu":
-            columns[str(name)] = pa.array(values, from_pandas=True)
-        else:
-            columns[str(name)] = pa.array(values.astype(str))
+    names = [str(name) for name in table.keys()]
+    columns = [_arrow_column(np.asarray(table[key])) for key in table.keys()]
     with open(path, "wb") as fh:
-        fh.write((",".join(map(str, frame.columns)) + "\n").encode("utf-8"))
+        fh.write((",".join(names) + "\n").encode("utf-8"))
         options = pcsv.WriteOptions(include_header=False, quoting_style="none")
-        pcsv.write_csv(pa.table(columns), fh, options)
+        pcsv.write_csv(pa.table(columns, names=names), fh, options)
+
+
+def _arrow_column(values: NDArray[Any]) -> pa.Array:
+    """One column as an Arrow array, built from buffers.
+
+    ``pyarrow.array`` on a NumPy array or a list imports pandas (~0.5 s) to check
+    whether it was given a pandas object; the buffers say what the column is.
+    """
+    import numpy as np
+    import pyarrow as pa
+
+    if values.dtype.kind == "b":
+        values = np.where(values, "True", "False")
+    if values.dtype.kind in "fiu":
+        data = np.ascontiguousarray(values, dtype=np.float64 if values.dtype.kind == "f" else None)
+        kind = pa.from_numpy_dtype(data.dtype)
+        missing = np.isnan(data) if data.dtype.kind == "f" else np.zeros(len(data), bool)
+        valid = (
+            None if not missing.any() else pa.py_buffer(np.packbits(~missing, bitorder="little"))
+        )
+        return pa.Array.from_buffers(kind, len(data), [valid, pa.py_buffer(data)])
+    text = [str(v).encode("utf-8") for v in values.tolist()]
+    offsets = np.zeros(len(text) + 1, dtype=np.int32)
+    np.cumsum([len(b) for b in text], out=offsets[1:])
+    return pa.Array.from_buffers(
+        pa.string(), len(text), [None, pa.py_buffer(offsets), pa.py_buffer(b"".join(text))]
+    )
 
 
 def write_prediction(
@@ -122,12 +147,12 @@ def write_prediction(
         try:
             write_yaml(tmp / "summary.yaml", report.to_dict())
             names.append("summary.yaml")
-            tables = [
-                ("timeseries.csv", report.prediction.to_frame()),
-                ("joints.csv", trajectory_frame(report.trajectory, report.robot)),
+            tables: list[tuple[str, pd.DataFrame | Mapping[str, ArrayLike]]] = [
+                ("timeseries.csv", report.prediction.to_columns()),
+                ("joints.csv", trajectory_columns(report.trajectory, report.robot)),
             ]
             if report.rigid is not None:
-                tables.append(("timeseries_rigid.csv", report.rigid.to_frame()))
+                tables.append(("timeseries_rigid.csv", report.rigid.to_columns()))
             if report.sweep is not None:
                 tables.append(("sweep.csv", report.sweep.to_frame()))
             for name, frame in tables:
