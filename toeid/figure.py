@@ -21,10 +21,14 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.lines import Line2D
 
-__all__ = ["DPI", "Figure", "decimate"]
+__all__ = ["DPI", "Figure", "MAX_TICKS", "PNG_COMPRESSION", "decimate"]
 
 #: Resolution of every PNG [dots per inch].
 DPI = 110
+#: Most major ticks on an x axis (one fewer on a y axis).
+MAX_TICKS = 5
+#: zlib level of the PNG encoder (0–9).
+PNG_COMPRESSION = 3
 
 
 def decimate(x: ArrayLike, y: ArrayLike, columns: int) -> tuple[NDArray[Any], NDArray[Any]]:
@@ -103,6 +107,14 @@ class Figure:
         self.axes: NDArray[Any] = np.asarray(
             self.figure.subplots(rows, cols, sharex=sharex, squeeze=False)
         )
+        from matplotlib.ticker import MaxNLocator
+
+        # Every tick is a handful of artists (two marks, a label, a grid line) that
+        # matplotlib builds and draws in Python: at most ~5 per axis keeps a 12-axes
+        # figure from spending most of its time on ticks.
+        for ax in self.axes.flat:
+            ax.xaxis.set_major_locator(MaxNLocator(nbins=MAX_TICKS))
+            ax.yaxis.set_major_locator(MaxNLocator(nbins=MAX_TICKS - 1))
 
     def ax(self, row: int = 0, col: int = 0) -> Axes:
         """The axes at (row, col)."""
@@ -124,7 +136,11 @@ class Figure:
         if self.margins is None:
             self.figure.tight_layout()
         buf = io.BytesIO()
-        self.figure.savefig(buf, format="png", dpi=self.dpi)
+        # zlib level 3 instead of 6: the encoder takes ~40 % less time, the file is ~10 %
+        # larger (a plot's flat colours compress well either way)
+        self.figure.savefig(
+            buf, format="png", dpi=self.dpi, pil_kwargs={"compress_level": PNG_COMPRESSION}
+        )
         return buf.getvalue()
 
     def save(self, path: str | os.PathLike[str]) -> Path:
