@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from toeid.gait.toe import PivotMotion, ToeModel, simulate_toe
+from toeid.robot import ToeSpring
 
 
 def _still_pivot(height: float):
@@ -21,7 +22,7 @@ def test_eq9_without_gravity_is_a_damped_free_vibration():
     # Lifted toe released from the ground (toe flat, sole flat): no base motion, no gravity,
     # a pre-bent spring: q(t) follows the damped oscillator of J_O·q̈ + C·q̇ + K·(q − q_r) = 0.
     j_o, k, c, rest = 3.0e-4, 0.6938, 0.0004, 0.1
-    model = ToeModel(j_o, 0.1, (0.038, 0.0), (0.07, 0.0), k, c, rest, 0.0)
+    model = ToeModel(j_o, 0.1, (0.038, 0.0), (0.07, 0.0), ToeSpring(k, c, rest), 0.0)
     t = np.linspace(0.0, 0.5, 2001)
     ground = np.zeros(t.size, dtype=bool)
     ground[0] = True  # the toe starts flat, at rest, then the foot is in the air
@@ -44,7 +45,7 @@ def test_eq9_without_gravity_is_a_damped_free_vibration():
 def test_toe_pressed_into_the_ground_stays_on_its_tip_until_the_ground_would_pull():
     # Pivot rises slowly from the ground while the spring pushes the toe down: the tip stays
     # on the ground (q_t = −asin(z/ℓ)) until the contact torque would change sign.
-    model = ToeModel(3.0e-4, 0.1, (0.038, 0.0), (0.07, 0.0), 0.6938, 0.0004, 0.0, 9.81)
+    model = ToeModel(3.0e-4, 0.1, (0.038, 0.0), (0.07, 0.0), ToeSpring(0.6938, 0.0004, 0.0), 9.81)
     t = np.linspace(0.0, 0.4, 801)
     ground = t <= 0.0
 
@@ -70,7 +71,7 @@ def test_toe_pressed_into_the_ground_stays_on_its_tip_until_the_ground_would_pul
 
 def test_toe_on_a_still_pivot_droops_tip_down_by_the_static_sag():
     # A toe on a static pivot with gravity droops clockwise (tip down): q_t < 0.
-    model = ToeModel(3.0e-4, 0.1, (0.038, 0.0), (0.07, 0.0), 0.6938, 0.05, 0.0, 9.81)
+    model = ToeModel(3.0e-4, 0.1, (0.038, 0.0), (0.07, 0.0), ToeSpring(0.6938, 0.05, 0.0), 9.81)
     t = np.linspace(0.0, 1.0, 501)
     ground = t <= 0.0
     pivot, at = _still_pivot(0.5)
@@ -111,7 +112,7 @@ def test_a_hugely_overdamped_toe_is_integrated_implicitly_and_matches_the_exact_
 
     j_o, k, rest, zeta = 3.0e-4, 0.6938, 0.1, 1e9
     c = 2 * zeta * math.sqrt(k * j_o)
-    model = ToeModel(j_o, 0.1, (0.038, 0.0), (0.07, 0.0), k, c, rest, 0.0)
+    model = ToeModel(j_o, 0.1, (0.038, 0.0), (0.07, 0.0), ToeSpring(k, c, rest), 0.0)
     t = np.linspace(0.0, 0.5, 2001)
     ground = np.zeros(t.size, dtype=bool)
     ground[0] = True
@@ -135,7 +136,9 @@ def test_a_toe_ringing_above_the_sampling_nyquist_rate_is_refused_at_once(stiffn
 
     from toeid.errors import ParameterError
 
-    model = ToeModel(3.0e-4, 0.1, (0.038, 0.0), (0.07, 0.0), stiffness, 0.0004, 0.0, 9.81)
+    model = ToeModel(
+        3.0e-4, 0.1, (0.038, 0.0), (0.07, 0.0), ToeSpring(stiffness, 0.0004, 0.0), 9.81
+    )
     # dt = 1 ms: Nyquist rate 3,142 rad/s; ωn ≥ 4e5 rad/s rings > 2e5 rad over 0.5 s.
     t = np.linspace(0.0, 0.5, 501)
     ground = np.zeros(t.size, dtype=bool)

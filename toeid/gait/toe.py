@@ -22,6 +22,7 @@ tip reaches the ground (a plastic impact: the rate jumps to the contact rate).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -30,6 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toeid.errors import KinematicsError, ParameterError
+from toeid.robot.params import ToeSpring
 
 __all__ = ["PivotMotion", "ToeModel", "ToeTrajectory", "simulate_toe"]
 
@@ -38,15 +40,14 @@ F64 = NDArray[np.float64]
 
 @dataclass(frozen=True)
 class ToeModel:
-    """Sagittal toe link for Eq. 9.
+    """Sagittal toe link for Eq. 9: its mass properties and the passive joint's spring.
 
     Attributes:
         inertia_about_joint: J + M·L² [kg·m²].
         mass: M [kg].
         com: (x, z) of the COM in the toe joint frame [m].
         tip: (x, z) of the toe's front contact edge in the toe joint frame [m].
-        stiffness: K [N·m/rad]. damping: C [N·m·s/rad].
-        rest_angle: URDF toe angle with the spring relaxed [rad].
+        spring: The joint's K, C and rest angle (the robot's passive-joint parameters).
         gravity: g [m/s²].
     """
 
@@ -54,10 +55,36 @@ class ToeModel:
     mass: float
     com: tuple[float, float]
     tip: tuple[float, float]
-    stiffness: float
-    damping: float
-    rest_angle: float
+    spring: ToeSpring
     gravity: float
+
+    @property
+    def stiffness(self) -> float:
+        """K [N·m/rad]."""
+        return self.spring.stiffness
+
+    @property
+    def damping(self) -> float:
+        """C [N·m·s/rad]."""
+        return self.spring.damping
+
+    @property
+    def rest_angle(self) -> float:
+        """URDF toe angle with the spring relaxed [rad]."""
+        return self.spring.rest_angle
+
+    def with_spring(self, stiffness: float, damping: float) -> ToeModel:
+        """The same link on another spring (same rest angle).
+
+        Args:
+            stiffness: K [N·m/rad].
+            damping: C [N·m·s/rad].
+
+        Raises:
+            ParameterError: K not > 0 or C negative.
+        """
+        spring = ToeSpring(stiffness, damping, self.spring.rest_angle)
+        return dataclasses.replace(self, spring=spring)
 
     @property
     def lever(self) -> tuple[float, float]:

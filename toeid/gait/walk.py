@@ -22,6 +22,7 @@ from toeid.gait.params import GaitParams
 from toeid.gait.plan import FootMotion, FootPoints, TaskPlan, plan_task_space
 from toeid.gait.toe import PivotMotion, ToeModel, ToeTrajectory, simulate_toe
 from toeid.robot import LEG_JOINTS, SIDES, Robot
+from toeid.robot.params import ToeSpring
 
 __all__ = ["JointTrajectory", "foot_points", "solve_walk", "toe_angle_sweep"]
 
@@ -79,9 +80,7 @@ def _toe_model(robot: Robot) -> ToeModel:
         mass=link.mass,
         com=(float(link.com[0]), float(link.com[2])),
         tip=(robot.foot.toe_length, 0.0),
-        stiffness=robot.toe_stiffness,
-        damping=robot.toe_damping,
-        rest_angle=robot.toe_rest_angle,
+        spring=ToeSpring(robot.toe_stiffness, robot.toe_damping, robot.toe_rest_angle),
         gravity=g,
     )
 
@@ -367,7 +366,7 @@ def toe_angle_sweep(
     base = _toe_model(robot)
     out: dict[tuple[float, float], F64] = {}
     for k, c in cases:
-        model = ToeModel(**{**base.__dict__, "stiffness": k, "damping": c})
+        model = base.with_spring(k, c)
         traj = simulate_toe(model, t, ground, pivot, at)
         out[(k, c)] = -(traj.qt + f.pitch)
     return t, out
