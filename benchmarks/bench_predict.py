@@ -3,16 +3,21 @@
 Run: python benchmarks/bench_predict.py [--quick] [--process-only]
 
 1. The whole ``toeid predict`` process on the shipped 4-step walk (plain and with
-   ``--compare-rigid``), wall and CPU time, best of a few runs (targets: ≤ 2 s and ≤ 3 s
-   wall on 2 cores), then the same work broken down by stage in this process.
-2. µs per double-support sample (one sample = the N = 1 case of the solver; the whole
+   ``--compare-rigid``): wall time, CPU time (user + sys of the process and its
+   children) and the 1-minute load average around each run, best wall of a few runs
+   (targets: ≤ 2 s and ≤ 3 s wall on 2 cores). On a shared machine the wall time
+   follows the load; the CPU time is the work done.
+2. The same work stage by stage, serially, in a fresh process (its imports are
+   stages too), wall and CPU time of each.
+3. µs per double-support sample (one sample = the N = 1 case of the solver; the whole
    trajectory), per split; target ≤ 100 µs per sample with pinv over a trajectory.
-3. A 5 × 5 K–C sweep on 2 cores (target < 30 s).
+4. A 5 × 5 K–C sweep on 2 cores (target < 30 s).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import resource
 import shutil
@@ -21,17 +26,9 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
-import numpy as np
 import yaml
-
-from toeid.dynamics.prediction import predict
-from toeid.dynamics.robot_contacts import robot_dynamics
-from toeid.dynamics.solver import solve, solve_sample
-from toeid.dynamics.sweep import sweep_toe
-from toeid.dynamics.trajectory import Trajectory
-from toeid.gait import plan_walk, read_gait_file
-from toeid.robot import load_robot
 
 #: The paper's toe (§2) and the README's bench fit of knees and ankle pitches (Table III).
 TOE = {
@@ -54,47 +51,64 @@ TRANSMISSION = {
 }
 
 
-def whole_process(folder: Path, extra: list[str], repeat: int) -> tuple[float, float]:
-    """Best wall time and its CPU time (user + sys, children included) of toeid predict."""
+def whole_process(folder: Path, extra: list[str], repeat: int) -> dict[str, float]:
+    """Best wall time of toeid predict, its CPU time (children included), load averages."""
     toeid = shutil.which("toeid", path=str(Path(sys.executable).parent)) or "toeid"
     args = [toeid, "predict", "--toe", str(folder / "toe.yaml")]
     args += ["--transmission", str(folder / "transmission.yaml"), *extra]
-    best = (float("inf"), 0.0)
+    runs = []
     for k in range(repeat):
+        load0 = os.getloadavg()[0]
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         subprocess.run([*args, "-o", str(folder / f"out{k}")], check=True, capture_output=True)
         wall = time.perf_counter() - t0
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
         cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-        best = min(best, (wall, cpu))
-    return best
+        runs.append({"wall": wall, "cpu": cpu, "load": max(load0, os.getloadavg()[0])})
+        shutil.rmtree(folder / f"out{k}")
+    best = min(runs, key=lambda r: r["wall"])
+    return {**best, "cpu_min": min(r["cpu"] for r in runs)}
 
 
-def stages(folder: Path, compare_rigid: bool) -> list[tuple[str, float]]:
-    """The command's work stage by stage in this process (serial: no child processes)."""
+def stages(folder: Path, compare_rigid: bool) -> list[tuple[str, float, float]]:
+    """The command's work stage by stage in this process: (label, wall [s], CPU [s]).
+
+    Serial (no child processes); meant to run in a fresh process so that the first
+    imports of numpy, Pinocchio, SciPy, pyarrow and matplotlib are stages of their own.
+    """
+    out: list[tuple[str, float, float]] = []
+
+    def timed(label: str, fn: Any) -> Any:
+        t0, c0 = time.perf_counter(), time.process_time()
+        value = fn()
+        out.append((label, time.perf_counter() - t0, time.process_time() - c0))
+        return value
+
+    def imports() -> None:
+        import numpy  # noqa: F401
+        import pinocchio  # noqa: F401
+
+        import toeid.dynamics.run  # noqa: F401
+
+    timed("import numpy, pinocchio, toeid", imports)
     from toeid.dynamics.balance import energy_balance
-    from toeid.dynamics.plots import write_plots
+    from toeid.dynamics.prediction import predict
     from toeid.dynamics.report import PredictionReport
-    from toeid.dynamics.trajectory import trajectory_frame
+    from toeid.dynamics.trajectory import Trajectory, trajectory_columns
     from toeid.dynamics.transmission import map_transmission
     from toeid.dynamics.writer import write_csv
+    from toeid.gait import plan_walk, read_gait_file
     from toeid.io import write_yaml
     from toeid.params import read_toe_file, read_transmission_file
-
-    out: list[tuple[str, float]] = []
-
-    def timed(label, fn):
-        t0 = time.perf_counter()
-        value = fn()
-        out.append((label, time.perf_counter() - t0))
-        return value
+    from toeid.robot import load_robot
 
     toe = timed("read toe.yaml, transmission.yaml", lambda: read_toe_file(folder / "toe.yaml"))
     tfile = read_transmission_file(folder / "transmission.yaml")
     robot = timed("load robot (URDF)", lambda: load_robot(toe=toe.toe_joint))
     mapping = map_transmission(tfile, robot.actuated_joints, passive=robot.toe_joints)
     gait = read_gait_file(None)
+    timed("import scipy (splines, Eq. 9 ODE)", lambda: __import__("scipy.integrate"))
     result = timed("plan walk (IK, toe Eq. 9, Eq. 8 ZMP)", lambda: plan_walk(robot, gait))
     traj = Trajectory.from_gait(result)
     pred = timed(
@@ -111,11 +125,23 @@ def stages(folder: Path, compare_rigid: bool) -> list[tuple[str, float]]:
     tmp = folder / "stages"
     tmp.mkdir(exist_ok=True)
     timed("summary.yaml", lambda: write_yaml(tmp / "summary.yaml", report.to_dict()))
-    timed("timeseries.csv", lambda: write_csv(pred.to_frame(), tmp / "timeseries.csv"))
-    timed("joints.csv", lambda: write_csv(trajectory_frame(traj, robot), tmp / "joints.csv"))
+    timed("import pyarrow", lambda: __import__("pyarrow.csv"))
+    timed("timeseries.csv", lambda: write_csv(pred.to_columns(), tmp / "timeseries.csv"))
+    timed("joints.csv", lambda: write_csv(trajectory_columns(traj, robot), tmp / "joints.csv"))
     if rigid is not None:
-        timed("timeseries_rigid.csv", lambda: write_csv(rigid.to_frame(), tmp / "r.csv"))
-    timed("plots (3 PNG, first imports matplotlib)", lambda: write_plots(tmp, report))
+        timed("timeseries_rigid.csv", lambda: write_csv(rigid.to_columns(), tmp / "r.csv"))
+
+    def mpl() -> None:
+        import matplotlib.backends.backend_agg
+        import matplotlib.figure  # noqa: F401
+
+        import toeid.dynamics.plots  # noqa: F401
+
+    timed("import matplotlib", mpl)
+    from toeid.dynamics.plots import write_plots
+
+    n = 4 if compare_rigid else 3
+    timed(f"plots ({n} PNG; the first pays for fonts)", lambda: write_plots(tmp, report))
     return out
 
 
@@ -133,31 +159,59 @@ def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--quick", action="store_true", help="3 × 3 sweep, fewer repeats")
     parser.add_argument("--process-only", action="store_true", help="only the whole command")
+    parser.add_argument("--stages", metavar="FOLDER", help=argparse.SUPPRESS)
+    parser.add_argument("--compare-rigid", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     repeat = 1 if args.quick else 3
 
-    print(f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}")
+    if args.stages is not None:
+        rows = stages(Path(args.stages), args.compare_rigid)
+        print(json.dumps(rows))
+        return
+    print(f"{os.cpu_count()} cores, load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     with tempfile.TemporaryDirectory() as name:
         folder = Path(name)
         (folder / "toe.yaml").write_text(yaml.safe_dump(TOE), encoding="utf-8")
         (folder / "transmission.yaml").write_text(yaml.safe_dump(TRANSMISSION), encoding="utf-8")
-        print("\nwhole process: toeid predict on the shipped 4-step walk (9,041 samples)")
-        print(f"{'command':<34}{'wall [s]':>10}{'CPU [s]':>10}{'target':>9}")
+        print(f"\nwhole process: toeid predict on the shipped 4-step walk, best of {repeat}")
+        print(f"{'command':<26}{'wall [s]':>9}{'CPU [s]':>9}{'min CPU':>9}{'load':>7}{'target':>8}")
         for label, extra, target in (
             ("predict", [], 2.0),
             ("predict --compare-rigid", ["--compare-rigid"], 3.0),
         ):
-            wall, cpu = whole_process(folder, extra, repeat)
-            print(f"{label:<34}{wall:>10.2f}{cpu:>10.2f}{target:>9.1f}")
+            r = whole_process(folder, extra, repeat)
+            print(
+                f"{label:<26}{r['wall']:>9.2f}{r['cpu']:>9.2f}{r['cpu_min']:>9.2f}"
+                f"{r['load']:>7.2f}{target:>8.1f}"
+            )
         if args.process_only:
             return
         for compare in (False, True):
             title = "with --compare-rigid" if compare else "plain"
-            print(f"\nstages in one process, {title} (serial; the command overlaps some)")
-            rows = stages(folder, compare)
-            for label, sec in rows:
-                print(f"  {label:<44}{sec:>8.3f} s")
-            print(f"  {'sum':<44}{sum(s for _, s in rows):>8.3f} s")
+            cmd = [sys.executable, __file__, "--stages", str(folder)]
+            done = subprocess.run(
+                [*cmd, *(["--compare-rigid"] if compare else [])],
+                check=True,
+                capture_output=True,
+                text=True,
+            )
+            rows = json.loads(done.stdout.strip().splitlines()[-1])
+            print(f"\nstages, {title}: serial, in a fresh process (the command overlaps some)")
+            print(f"  {'stage':<44}{'wall [s]':>9}{'CPU [s]':>9}")
+            for label, wall, cpu in rows:
+                print(f"  {label:<44}{wall:>9.3f}{cpu:>9.3f}")
+            total_w, total_c = sum(r[1] for r in rows), sum(r[2] for r in rows)
+            print(f"  {'sum':<44}{total_w:>9.3f}{total_c:>9.3f}")
+
+    import numpy as np
+
+    from toeid.dynamics.prediction import predict
+    from toeid.dynamics.robot_contacts import robot_dynamics
+    from toeid.dynamics.solver import solve, solve_sample
+    from toeid.dynamics.sweep import sweep_toe
+    from toeid.dynamics.trajectory import Trajectory
+    from toeid.gait import plan_walk, read_gait_file
+    from toeid.robot import load_robot
 
     robot = load_robot()
     rigid = load_robot(rigid_feet=True)
