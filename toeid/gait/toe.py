@@ -24,13 +24,15 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from toeid.errors import KinematicsError, ParameterError
+from toeid.gait.ode import brent_root, dop853
 from toeid.robot.params import ToeSpring
 
 __all__ = ["PivotMotion", "ToeModel", "ToeTrajectory", "simulate_toe"]
@@ -252,9 +254,6 @@ def simulate_toe(
             follow over the walk (ωn·dt > π and ωn·T > 3e4); an overdamped stiff toe
             is integrated with Radau instead.
     """
-    from scipy.integrate import solve_ivp
-    from scipy.optimize import brentq
-
     n = t.size
     qt = np.zeros(n)
     qtd = np.zeros(n)
@@ -313,7 +312,7 @@ def simulate_toe(
                 hi = float(grid[k])
                 lo = float(grid[k - 1]) if k > 0 else tc
                 if torque[k] < 0 and contact_torque(lo) > 0:
-                    t_rel = brentq(contact_torque, lo, hi, xtol=1e-13)
+                    t_rel = brent_root(contact_torque, lo, hi, xtol=1e-13)
                 else:
                     t_rel = lo
                 if t_rel <= touched + 1e-12:
@@ -334,7 +333,7 @@ def simulate_toe(
                 events.append((tc, "toe lifts off"))
             else:
 
-                def rhs(tt: float, s: F64) -> list[float]:
+                def rhs(tt: float, s: Sequence[float]) -> list[float]:
                     _, _, _, _, xdd, zdd, qf, qfd, _ = pivot_at(tt)
                     q, qd = float(s[0]), float(s[1])
                     lhs = (
@@ -344,42 +343,32 @@ def simulate_toe(
                     )
                     return [qd, -lhs / inertia]
 
-                def tip_height(tt: float, s: F64) -> float:
+                def tip_height(tt: float, s: Sequence[float]) -> float:
                     z = pivot_at(tt)[1]
                     return z + model.tip[0] * math.sin(s[0]) + model.tip[1] * math.cos(s[0])
 
-                def jac(tt: float, s: F64) -> list[list[float]]:
+                def jac(tt: float, s: Sequence[float]) -> list[list[float]]:
                     _, _, _, _, xdd, zdd, _, _, _ = pivot_at(tt)
                     u = float(s[0]) + phi
                     dq = stiffness - ml * ((zdd + gravity) * math.sin(u) + xdd * math.cos(u))
                     return [[0.0, 1.0], [-dq / inertia, -damping / inertia]]
 
-                tip_height.terminal = True  # type: ignore[attr-defined]
-                tip_height.direction = -1  # type: ignore[attr-defined]
-                sol = solve_ivp(
-                    rhs,
-                    (tc, t_end),
-                    list(y),
-                    # Radau's error estimate is of lower order; 1e-7 rad is far below what
-                    # any toe angle needs and keeps its step count bounded.
-                    rtol=rtol if method == "DOP853" else max(rtol, 1e-7),
-                    atol=atol if method == "DOP853" else max(atol, 1e-9),
-                    dense_output=True,
-                    events=tip_height,
-                    first_step=1e-5 if method == "DOP853" else None,
-                    method=method,
-                    **({} if method == "DOP853" else {"jac": jac}),
-                )
+                if method == "DOP853":
+                    sol: _Flight = dop853(
+                        rhs, tc, y, t_end, rtol=rtol, atol=atol, first_step=1e-5, event=tip_height
+                    )
+                else:
+                    sol = _radau(rhs, jac, tip_height, tc, y, t_end, rtol=rtol, atol=atol)
                 if sol.status < 0:
                     raise KinematicsError(
                         f"Eq. 9 integration of the toe failed at {tc:.4f} s: {sol.message}",
                         time=tc,
                     )
-                t_stop = float(sol.t[-1])
+                t_stop = float(sol.t)
                 short_flight = t_stop - tc < 1e-9
                 m = (t > tc) & (t <= t_stop)
                 if np.any(m):
-                    s = sol.sol(t[m])
+                    s = sol(t[m])
                     qt[m], qtd[m] = s[0], s[1]
                     qtdd[m] = _eq9_qdd(model, pivot(t[m]), s[0], s[1])
                     state[m] = "free"
@@ -399,3 +388,65 @@ def simulate_toe(
             qt[w], qtd[w], qtdd[w] = q, qd, qdd
             state[w] = "tip"
     return ToeTrajectory(qt, qtd, qtdd, state, tuple(events))
+
+
+class _Flight(Protocol):
+    """An integrated flight: where it stopped and the toe state (2, K) at times (K,)."""
+
+    @property
+    def t(self) -> float:
+        """Where the flight stopped [s]."""
+
+    @property
+    def status(self) -> int:
+        """0 the window's end, 1 the tip touched down, < 0 a failure."""
+
+    @property
+    def message(self) -> str:
+        """Why it stopped."""
+
+    def __call__(self, t: F64) -> F64:
+        """The state (angle, rate) at times ``t``: shape (2, K)."""
+
+
+@dataclass(frozen=True)
+class _RadauFlight:
+    t: float
+    status: int
+    message: str
+    sol: Callable[[F64], F64]
+
+    def __call__(self, t: F64) -> F64:
+        return np.asarray(self.sol(t), dtype=np.float64)
+
+
+def _radau(
+    rhs: Callable[[float, Sequence[float]], list[float]],
+    jac: Callable[[float, Sequence[float]], list[list[float]]],
+    event: Callable[[float, Sequence[float]], float],
+    t0: float,
+    y0: tuple[float, float],
+    t_end: float,
+    *,
+    rtol: float,
+    atol: float,
+) -> _Flight:
+    """A stiff (overdamped) toe's flight with SciPy's Radau IIA (L-stable, implicit)."""
+    from scipy.integrate import solve_ivp
+
+    event.terminal = True  # type: ignore[attr-defined]
+    event.direction = -1  # type: ignore[attr-defined]
+    sol = solve_ivp(
+        rhs,
+        (t0, t_end),
+        list(y0),
+        # Radau's error estimate is of lower order; 1e-7 rad is far below what any toe
+        # angle needs and keeps its step count bounded.
+        rtol=max(rtol, 1e-7),
+        atol=max(atol, 1e-9),
+        dense_output=True,
+        events=event,
+        method="Radau",
+        jac=jac,
+    )
+    return _RadauFlight(float(sol.t[-1]), int(sol.status), str(sol.message), sol.sol)
