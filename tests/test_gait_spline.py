@@ -64,3 +64,43 @@ def test_monotone_shape_does_not_overshoot_a_plateau():
 def test_knots_out_of_order_are_rejected():
     with pytest.raises(ParameterError, match="increase"):
         fit_quintic_spline([Knot(0, 0), Knot(1, 0), Knot(1, 1)])
+
+
+@pytest.mark.parametrize("shape", ["monotone", "cubic"])
+def test_knot_rates_match_scipys_pchip_and_clamped_cubic_spline(shape):
+    """The free knots' velocity and acceleration, against SciPy's interpolators."""
+    from scipy.interpolate import CubicSpline, PchipInterpolator
+
+    rng = np.random.default_rng(11)
+    for trial in range(60):
+        n = int(rng.integers(3, 9))
+        t = np.cumsum(rng.uniform(0.05, 1.0, n))
+        y = rng.normal(size=n)
+        if trial % 3 == 0:
+            y = np.cumsum(np.abs(y))  # monotone runs
+        if trial % 5 == 0:
+            y[1] = y[2]  # a flat chord
+        v0, v1 = (0.0, 0.0) if shape == "monotone" else (rng.normal(), rng.normal())
+        knots = [Knot(float(t[0]), float(y[0]), v0, 0.0)]
+        knots += [Knot(float(a), float(b)) for a, b in zip(t[1:-1], y[1:-1], strict=True)]
+        knots.append(Knot(float(t[-1]), float(y[-1]), v1, 0.0))
+        s = fit_quintic_spline(knots, shape=shape)
+        inner = t[1:-1]
+        if shape == "cubic":
+            ref = CubicSpline(t, y, bc_type=((1, v0), (1, v1)))
+            vel, acc = ref(inner, 1), ref(inner, 2)
+        else:
+            ref = PchipInterpolator(t, y)
+            d2, eps = ref.derivative(2), 1e-9 * (t[-1] - t[0])
+            vel, acc = ref(inner, 1), 0.5 * (d2(inner - eps) + d2(inner + eps))
+        np.testing.assert_allclose(s.v[1:-1], vel, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(s.a[1:-1], acc, rtol=1e-10, atol=1e-10)
+
+
+def test_a_spline_that_ends_at_rest_is_exactly_at_rest_at_its_last_knot():
+    knots = [Knot(0.0, 0.0, 0.0, 0.0), Knot(0.37, 1.3), Knot(1.1, -0.2), Knot(2.9, 0.8, 0.0, 0.0)]
+    s = fit_quintic_spline(knots, shape="cubic")
+    end = np.array([2.9])
+    assert s(end)[0] == 0.8
+    assert s(end, 1)[0] == 0.0
+    assert s(end, 2)[0] == 0.0

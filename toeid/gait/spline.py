@@ -125,6 +125,12 @@ class QuinticSpline:
             out = 6 * c[:, 3] + tau * (24 * c[:, 4] + tau * 60 * c[:, 5])
         else:
             raise ValueError(f"derivative order must be 0..3, got {nu}")
+        # At the last knot the end values themselves, not the last piece's polynomial
+        # at τ = h, which rounds a rest (v = a = 0) to ±1e-17 (a sign for Coulomb
+        # friction); the other knots are τ = 0 of their piece, exact already.
+        if nu < 3:
+            end = (self.y, self.v, self.a)[nu][-1]
+            out = np.where(flat == self.t[-1], end, out)
         if nu > 0:
             out = np.where((flat < self.t[0]) | (flat > self.t[-1]), 0.0, out)
         return np.asarray(out.reshape(tt.shape), dtype=np.float64)
@@ -150,8 +156,6 @@ def fit_quintic_spline(knots: Sequence[Knot], *, shape: str = "monotone") -> Qui
     Raises:
         ParameterError: Fewer than 2 knots or times not increasing.
     """
-    from scipy.interpolate import CubicSpline, PchipInterpolator
-
     if len(knots) < 2:
         raise ParameterError(f"a spline needs at least 2 keypoints, got {len(knots)}")
     t = np.array([k.t for k in knots], dtype=float)
@@ -182,16 +186,11 @@ def fit_quintic_spline(knots: Sequence[Knot], *, shape: str = "monotone") -> Qui
             j += 1
         lo, hi = i - 1, j  # fixed-velocity neighbours (ends are always fixed)
         idx = np.arange(lo, hi + 1)
+        tk, yk = t[idx], y[idx]
         if shape == "cubic":
-            cs = CubicSpline(t[idx], y[idx], bc_type=((1, v[lo]), (1, v[hi])))
-            vel, acc = cs(t[i:j], 1), cs(t[i:j], 2)
+            vel, acc = _clamped_cubic_rates(tk, yk, float(v[lo]), float(v[hi]))
         else:
-            pc = PchipInterpolator(t[idx], y[idx])
-            d2 = pc.derivative(2)
-            eps = 1e-9 * (t[hi] - t[lo])
-            vel = pc(t[i:j], 1)
-            # PCHIP is only C¹: take the mean of the one-sided second derivatives
-            acc = 0.5 * (d2(t[i:j] - eps) + d2(t[i:j] + eps))
+            vel, acc = _pchip_rates(tk, yk, 1e-9 * (t[hi] - t[lo]))
         for k in range(i, j):
             if np.isnan(v[k]):
                 v[k] = float(vel[k - i])
@@ -199,3 +198,72 @@ def fit_quintic_spline(knots: Sequence[Knot], *, shape: str = "monotone") -> Qui
                 a[k] = float(acc[k - i])
         i = j
     return QuinticSpline(t, y, v, a)
+
+
+def _clamped_cubic_rates(
+    t: NDArray[np.float64], y: NDArray[np.float64], v0: float, v1: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Slope and curvature at the interior knots of the C² cubic through (t, y).
+
+    The cubic spline with end slopes ``v0`` and ``v1`` (SciPy's ``CubicSpline`` with
+    ``bc_type=((1, v0), (1, v1))``): its knot slopes s solve
+    ``h_k·s_{k−1} + 2(h_{k−1} + h_k)·s_k + h_{k−1}·s_{k+1} = 3(h_k·m_{k−1} + h_{k−1}·m_k)``
+    (de Boor, *A Practical Guide to Splines*, 1978, ch. IV), m the chord slopes; the
+    curvature at knot k is ``(6·m_k − 4·s_k − 2·s_{k+1}) / h_k``.
+    """
+    h = np.diff(t)
+    m = np.diff(y) / h
+    n = t.size
+    a = np.zeros((n, n))
+    b = np.zeros(n)
+    a[0, 0] = a[-1, -1] = 1.0
+    b[0], b[-1] = v0, v1
+    for k in range(1, n - 1):
+        a[k, k - 1], a[k, k], a[k, k + 1] = h[k], 2.0 * (h[k - 1] + h[k]), h[k - 1]
+        b[k] = 3.0 * (h[k] * m[k - 1] + h[k - 1] * m[k])
+    slope = np.linalg.solve(a, b)
+    inner = slice(1, n - 1)
+    curvature = (6.0 * m[inner] - 4.0 * slope[inner] - 2.0 * slope[2:]) / h[inner]
+    return np.asarray(slope[inner], dtype=np.float64), np.asarray(curvature, dtype=np.float64)
+
+
+def _pchip_rates(
+    t: NDArray[np.float64], y: NDArray[np.float64], eps: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Slope and curvature at the interior knots of the PCHIP through (t, y).
+
+    Fritsch–Carlson slopes as SciPy's ``PchipInterpolator``: zero where the chord slopes
+    change sign or vanish, else their weighted harmonic mean (F. N. Fritsch and J.
+    Butland, SIAM J. Sci. Stat. Comput. 5, 1984). PCHIP is only C¹: the curvature is
+    the mean of the pieces' second derivatives ``eps`` [s] either side of the knot.
+    """
+    h = np.diff(t)
+    m = np.diff(y) / h
+    if t.size < 3:
+        return np.zeros(0), np.zeros(0)
+    w1 = 2.0 * h[1:] + h[:-1]
+    w2 = h[1:] + 2.0 * h[:-1]
+    flat = (np.sign(m[1:]) != np.sign(m[:-1])) | (m[1:] == 0) | (m[:-1] == 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        mean = (w1 / m[:-1] + w2 / m[1:]) / (w1 + w2)
+    d = np.zeros(t.size)
+    d[1:-1] = np.where(flat, 0.0, 1.0 / np.where(flat, 1.0, mean))
+    d[0] = _pchip_end(h[0], h[1], m[0], m[1])
+    d[-1] = _pchip_end(h[-1], h[-2], m[-1], m[-2])
+    # piece k on [t_k, t_k+1]: y'' = 6·c3·s + 2·c2 with s = time − t_k
+    tt = (d[:-1] + d[1:] - 2.0 * m) / h
+    c3, c2 = tt / h, (m - d[:-1]) / h - tt
+    k = np.arange(1, t.size - 1)
+    left = 6.0 * c3[k - 1] * ((t[k] - eps) - t[k - 1]) + 2.0 * c2[k - 1]
+    right = 6.0 * c3[k] * ((t[k] + eps) - t[k]) + 2.0 * c2[k]
+    return d[1:-1], 0.5 * (left + right)
+
+
+def _pchip_end(h0: float, h1: float, m0: float, m1: float) -> float:
+    """PCHIP's end slope: the one-sided three-point estimate, kept shape-preserving."""
+    d = ((2.0 * h0 + h1) * m0 - h0 * m1) / (h0 + h1)
+    if np.sign(d) != np.sign(m0):
+        return 0.0
+    if np.sign(m0) != np.sign(m1) and abs(d) > 3.0 * abs(m0):
+        return 3.0 * m0
+    return float(d)

@@ -283,14 +283,12 @@ def configuration(
     Returns:
         ``q``, shape (N, nq) (N = 1 for single inputs).
     """
-    from scipy.spatial.transform import Rotation
-
     p, _ = _batch(pelvis_pos, (3,), "pelvis_pos")
     r, _ = _batch(pelvis_rot, (3, 3), "pelvis_rot")
     n = max(p.shape[0], r.shape[0], *(np.atleast_2d(np.asarray(v)).shape[0] for v in legs.values()))
     q = np.tile(robot.neutral(), (n, 1))
     q[:, 0:3] = np.broadcast_to(p, (n, 3))
-    q[:, 3:7] = np.broadcast_to(Rotation.from_matrix(r).as_quat(), (n, 4))  # x, y, z, w
+    q[:, 3:7] = np.broadcast_to(_quaternions(r), (n, 4))  # x, y, z, w
     for side, angles in legs.items():
         a = np.atleast_2d(np.asarray(angles, dtype=np.float64))
         for k, j in enumerate(LEG_JOINTS):
@@ -415,3 +413,34 @@ def _frame_id(robot: Robot, name: str) -> int:
         have = ", ".join(sorted(robot.frames[s][k] for s in SIDES for k in robot.frames[s]))
         raise ModelError(f"robot {robot.name!r} has no frame {name!r}; contact frames: {have}")
     return int(robot.model.getFrameId(name))
+
+
+def _quaternions(r: F64) -> F64:
+    """(N, 4) unit quaternions (x, y, z, w) of rotation matrices (N, 3, 3).
+
+    Shepperd's method, as SciPy's ``Rotation.from_matrix`` (the largest of the trace and
+    the diagonal picks the formula), without importing SciPy for the rotations a
+    planner makes; a matrix that is not orthonormal to 1e-12 or is left-handed goes to
+    SciPy, which projects it onto the rotations or refuses it.
+    """
+    gram = r @ np.swapaxes(r, -1, -2)
+    if not (np.all(np.abs(gram - np.eye(3)) <= 1e-12) and np.all(np.linalg.det(r) > 0)):
+        from scipy.spatial.transform import Rotation
+
+        return np.asarray(Rotation.from_matrix(r).as_quat(), dtype=np.float64)
+    trace = r[:, 0, 0] + r[:, 1, 1] + r[:, 2, 2]
+    choice = np.argmax(np.stack([r[:, 0, 0], r[:, 1, 1], r[:, 2, 2], trace], axis=1), axis=1)
+    quat = np.empty((r.shape[0], 4))
+    for i in range(3):
+        m = choice == i
+        j, k = (i + 1) % 3, (i + 2) % 3
+        quat[m, i] = 1.0 - trace[m] + 2.0 * r[m, i, i]
+        quat[m, j] = r[m, j, i] + r[m, i, j]
+        quat[m, k] = r[m, k, i] + r[m, i, k]
+        quat[m, 3] = r[m, k, j] - r[m, j, k]
+    m = choice == 3
+    quat[m, 0] = r[m, 2, 1] - r[m, 1, 2]
+    quat[m, 1] = r[m, 0, 2] - r[m, 2, 0]
+    quat[m, 2] = r[m, 1, 0] - r[m, 0, 1]
+    quat[m, 3] = 1.0 + trace[m]
+    return np.asarray(quat / np.linalg.norm(quat, axis=1, keepdims=True), dtype=np.float64)
