@@ -1,6 +1,6 @@
 """Speed of toeid predict: the whole command by stage, per-sample solves, a K–C sweep.
 
-Run: python benchmarks/bench_predict.py [--quick] [--process-only]
+Run: python benchmarks/bench_predict.py [--quick] [--process-only] [--repeat N]
 
 1. The whole ``toeid predict`` process on the shipped 4-step walk (plain and with
    ``--compare-rigid``): wall time, CPU time (user + sys of the process and its
@@ -51,10 +51,23 @@ TRANSMISSION = {
 }
 
 
-def whole_process(folder: Path, extra: list[str], repeat: int) -> dict[str, float]:
+#: How the command runs its children: as the load decides (toeid.background.spare_core),
+#: always beside the main walk, or never (everything inline).
+MODES = {
+    "as run": None,
+    "overlap": "import os; os.getloadavg = lambda: (0.0, 0.0, 0.0)",
+    "serial": "import os; os.cpu_count = lambda: 1",
+}
+
+
+def whole_process(folder: Path, extra: list[str], repeat: int, mode: str) -> dict[str, float]:
     """Best wall time of toeid predict, its CPU time (children included), load averages."""
     toeid = shutil.which("toeid", path=str(Path(sys.executable).parent)) or "toeid"
-    args = [toeid, "predict", "--toe", str(folder / "toe.yaml")]
+    head = [toeid]
+    if MODES[mode] is not None:
+        code = f"{MODES[mode]}; import sys; from toeid_cli.main import main; sys.exit(main())"
+        head = [sys.executable, "-c", code]
+    args = [*head, "predict", "--toe", str(folder / "toe.yaml")]
     args += ["--transmission", str(folder / "transmission.yaml"), *extra]
     runs = []
     for k in range(repeat):
@@ -75,7 +88,8 @@ def stages(folder: Path, compare_rigid: bool) -> list[tuple[str, float, float]]:
     """The command's work stage by stage in this process: (label, wall [s], CPU [s]).
 
     Serial (no child processes); meant to run in a fresh process so that the first
-    imports of numpy, Pinocchio, SciPy, pyarrow and matplotlib are stages of their own.
+    imports of numpy, Pinocchio, pyarrow and matplotlib are stages of their own (the
+    command imports neither SciPy nor pandas; the last row says whether that held).
     """
     out: list[tuple[str, float, float]] = []
 
@@ -108,7 +122,6 @@ def stages(folder: Path, compare_rigid: bool) -> list[tuple[str, float, float]]:
     robot = timed("load robot (URDF)", lambda: load_robot(toe=toe.toe_joint))
     mapping = map_transmission(tfile, robot.actuated_joints, passive=robot.toe_joints)
     gait = read_gait_file(None)
-    timed("import scipy (splines, Eq. 9 ODE)", lambda: __import__("scipy.integrate"))
     result = timed("plan walk (IK, toe Eq. 9, Eq. 8 ZMP)", lambda: plan_walk(robot, gait))
     traj = Trajectory.from_gait(result)
     pred = timed(
@@ -142,6 +155,8 @@ def stages(folder: Path, compare_rigid: bool) -> list[tuple[str, float, float]]:
 
     n = 4 if compare_rigid else 3
     timed(f"plots ({n} PNG; the first pays for fonts)", lambda: write_plots(tmp, report))
+    heavy = [m for m in ("scipy", "pandas") if m in sys.modules]
+    out.append((f"imported: {', '.join(heavy) or 'no scipy, no pandas'}", 0.0, 0.0))
     return out
 
 
@@ -159,10 +174,11 @@ def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--quick", action="store_true", help="3 × 3 sweep, fewer repeats")
     parser.add_argument("--process-only", action="store_true", help="only the whole command")
+    parser.add_argument("--repeat", type=int, help="runs of each whole command (best wall)")
     parser.add_argument("--stages", metavar="FOLDER", help=argparse.SUPPRESS)
     parser.add_argument("--compare-rigid", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
-    repeat = 1 if args.quick else 3
+    repeat = args.repeat or (1 if args.quick else 3)
 
     if args.stages is not None:
         rows = stages(Path(args.stages), args.compare_rigid)
@@ -174,16 +190,21 @@ def main() -> None:
         (folder / "toe.yaml").write_text(yaml.safe_dump(TOE), encoding="utf-8")
         (folder / "transmission.yaml").write_text(yaml.safe_dump(TRANSMISSION), encoding="utf-8")
         print(f"\nwhole process: toeid predict on the shipped 4-step walk, best of {repeat}")
-        print(f"{'command':<26}{'wall [s]':>9}{'CPU [s]':>9}{'min CPU':>9}{'load':>7}{'target':>8}")
+        print("(children: 'as run' forks when a core is idle; 'overlap' always, 'serial' never)")
+        print(
+            f"{'command':<26}{'children':>9}{'wall [s]':>9}{'CPU [s]':>9}{'min CPU':>9}"
+            f"{'load':>7}{'target':>8}"
+        )
         for label, extra, target in (
             ("predict", [], 2.0),
             ("predict --compare-rigid", ["--compare-rigid"], 3.0),
         ):
-            r = whole_process(folder, extra, repeat)
-            print(
-                f"{label:<26}{r['wall']:>9.2f}{r['cpu']:>9.2f}{r['cpu_min']:>9.2f}"
-                f"{r['load']:>7.2f}{target:>8.1f}"
-            )
+            for mode in MODES:
+                r = whole_process(folder, extra, repeat, mode)
+                print(
+                    f"{label:<26}{mode:>9}{r['wall']:>9.2f}{r['cpu']:>9.2f}{r['cpu_min']:>9.2f}"
+                    f"{r['load']:>7.2f}{target:>8.1f}"
+                )
         if args.process_only:
             return
         for compare in (False, True):

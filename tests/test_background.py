@@ -53,3 +53,15 @@ def test_a_waiting_child_warms_up_then_runs_on_the_value_it_is_sent():
         failing.result()
     idle = Waiting(lambda x: x)
     idle.cancel()  # never sent: the child is stopped, nothing hangs
+
+
+def test_a_child_is_started_only_when_the_load_leaves_a_core_idle(monkeypatch):
+    from toeid.background import spare_core
+
+    monkeypatch.setattr("os.cpu_count", lambda: 2)
+    monkeypatch.setattr("os.getloadavg", lambda: (0.3, 0.3, 0.3))
+    assert spare_core()
+    monkeypatch.setattr("os.getloadavg", lambda: (0.9, 0.3, 0.3))
+    assert not spare_core()
+    monkeypatch.setattr("os.cpu_count", lambda: 8)
+    assert spare_core()

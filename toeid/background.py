@@ -1,5 +1,8 @@
 """Run one job in a forked child process while the caller goes on (the second core).
 
+Callers fork only when :func:`spare_core` says a core is idle; otherwise the job runs
+inline, which costs less CPU in all.
+
 The child inherits the caller's memory (nothing is pickled on the way in); its result
 comes back pickled through a pipe. Where ``fork`` is unavailable, with one core, or in a
 daemonic process (a pool worker, which may not have children), the job runs inline when
@@ -17,7 +20,7 @@ from typing import Generic, TypeVar
 
 from toeid.errors import ToeidError
 
-__all__ = ["Background", "Waiting"]
+__all__ = ["Background", "Waiting", "spare_core"]
 
 T = TypeVar("T")
 A = TypeVar("A")
@@ -60,6 +63,22 @@ class Background(Generic[T]):
         """Stop the child (when the caller fails and no longer needs the result)."""
         _stop(self._proc, self._conn)
         self._proc = None
+
+
+def spare_core() -> bool:
+    """Whether a child process would get a core of its own now.
+
+    A child pays for itself only on an idle core: it duplicates some start-up work and
+    the copy-on-write of the parent's memory (~0.2 s of CPU for ``toeid predict``'s
+    children), which on a machine already busy on every core is time taken from the
+    caller. True when the 1-minute load average leaves at least 1.5 cores besides
+    this process; callers pass it as ``parallel=``.
+    """
+    try:
+        load = os.getloadavg()[0]
+    except OSError:  # no load average on this platform
+        return True
+    return (os.cpu_count() or 1) - load >= 1.5
 
 
 def _can_fork() -> bool:

@@ -21,7 +21,7 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.lines import Line2D
 
-__all__ = ["DPI", "Figure", "MAX_TICKS", "PNG_COMPRESSION", "decimate"]
+__all__ = ["DPI", "MAX_TICKS", "PNG_COMPRESSION", "Figure", "decimate"]
 
 #: Resolution of every PNG [dots per inch].
 DPI = 110

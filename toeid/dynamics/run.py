@@ -2,7 +2,8 @@
 
 :func:`run_prediction` takes the parsed ``toe.yaml`` and ``transmission.yaml`` and returns
 a :class:`~toeid.dynamics.report.PredictionReport`. With a rigid-foot comparison the
-rigid walk is planned and predicted in a child process, beside the toed one.
+rigid walk is planned and predicted in a child process beside the toed one when a core
+is idle (:func:`toeid.background.spare_core`), else after it.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import os
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from toeid.background import Background
+from toeid.background import Background, spare_core
 from toeid.dynamics.balance import EnergyBalance, energy_balance
 from toeid.dynamics.compare import compare_predictions, same_lift_heel_off
 from toeid.dynamics.measured import compare_measured
@@ -101,7 +102,8 @@ def run_prediction(
     if opts.compare_rigid:
         rigid_gait, pivot = _rigid_walk(robot, gait, opts)
         rigid_job = Background(
-            lambda: _rigid_prediction(robot_file, rigid_gait, pivot, mapping, opts)
+            lambda: _rigid_prediction(robot_file, rigid_gait, pivot, mapping, opts),
+            parallel=spare_core(),
         )
     try:
         pred, traj, balance, gait_summary, stability = _toed_walk(
@@ -175,8 +177,7 @@ def _toed_walk(
     if trajectory_csv is not None:
         traj = read_joint_trajectory(trajectory_csv, robot, smooth=opts.smooth)
     else:
-        # the second core idles unless the rigid walk runs beside this one
-        traj, gait_summary, stability = _plan(robot, gait, opts.dt, not opts.compare_rigid)
+        traj, gait_summary, stability = _plan(robot, gait, opts.dt)
     pred = predict(
         robot, traj, transmission_map=mapping, ds_split=opts.ds_split, friction=opts.friction
     )
@@ -229,11 +230,11 @@ def _rigid_prediction(
 
 
 def _plan(
-    robot: Robot, gait: GaitParams, dt: float | None, parallel: bool = False
+    robot: Robot, gait: GaitParams, dt: float | None
 ) -> tuple[Trajectory, str, dict[str, Any]]:
     from toeid.gait import plan_walk
 
-    result = plan_walk(robot, gait, dt=dt, parallel=parallel)
+    result = plan_walk(robot, gait, dt=dt)
     traj = Trajectory.from_gait(result)
     stability = {
         "stable": bool(result.stable),

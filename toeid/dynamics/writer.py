@@ -7,7 +7,8 @@
 - plots: ``zmp.png`` (Fig. 11), ``torque_power.png`` (Fig. 13), ``energy.png`` (Fig. 14),
   ``sweep_stiffness.png`` / ``sweep_damping.png`` (Figs. 15–18).
 
-The plots are drawn in a child process while the tables are written. Numbers are
+The plots are drawn in a child process while the tables are written when a core is
+idle (:func:`toeid.background.spare_core`), else after them. Numbers are
 written in the shortest form that reads back to the same float.
 """
 
@@ -18,7 +19,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from toeid.background import Background, Waiting
+from toeid.background import Background, Waiting, spare_core
 from toeid.dynamics.report import PredictionReport
 from toeid.dynamics.trajectory import trajectory_columns
 
@@ -38,10 +39,13 @@ Plotter = Waiting[tuple[Path, "PlotData"], list[str]]
 def start_plotter() -> Plotter:
     """Start the plotting child now: it imports matplotlib while the prediction runs.
 
+    With no idle core (:func:`toeid.background.spare_core`) no child is started and the
+    plots are drawn in this process after the tables.
+
     Returns:
         The child; hand it to :func:`write_prediction` (or ``cancel()`` it).
     """
-    return Waiting(_draw, warm=_warm_up)
+    return Waiting(_draw, warm=_warm_up, parallel=spare_core())
 
 
 def _draw(job: tuple[Path, PlotData]) -> list[str]:
@@ -140,7 +144,7 @@ def write_prediction(
 
             data = PlotData(report.prediction, report.rigid, report.sweep)
             if plotter is None:
-                drawing = Background(lambda: _draw((tmp, data)))
+                drawing = Background(lambda: _draw((tmp, data)), parallel=spare_core())
             else:
                 plotter.send((tmp, data))
                 drawing = plotter

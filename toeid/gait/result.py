@@ -240,16 +240,13 @@ def _trailing(t: F64, plan: TaskPlan) -> NDArray[np.str_]:
     return out
 
 
-def plan_walk(
-    robot: Robot, gait: GaitParams, *, dt: float | None = None, parallel: bool = False
-) -> GaitResult:
+def plan_walk(robot: Robot, gait: GaitParams, *, dt: float | None = None) -> GaitResult:
     """Plan a walk, solve its IK and toe angles, and check ZMP stability.
 
     Args:
         robot: The robot (:func:`toeid.robot.load_robot`).
         gait: Gait parameters (:func:`toeid.gait.read_gait_file`).
         dt: Sampling step [s]; ``None`` takes the gait file's ``dt``.
-        parallel: Integrate the two toes in two processes (see :func:`solve_walk`).
 
     Returns:
         The walk.
@@ -257,7 +254,7 @@ def plan_walk(
     Raises:
         KinematicsError: Unreachable pose, singular knee or joint out of range.
     """
-    walk = solve_walk(robot, gait, dt=dt, parallel=parallel)
+    walk = solve_walk(robot, gait, dt=dt)
     g = float(np.linalg.norm(robot.model.gravity.linear))
     links = link_motion(robot, walk.q, walk.v, walk.a)
     zmp = zmp_eq8(links, g)

@@ -16,7 +16,6 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from toeid.background import Background
 from toeid.errors import KinematicsError, ModelError
 from toeid.gait.params import GaitParams
 from toeid.gait.plan import FootMotion, FootPoints, TaskPlan, plan_task_space
@@ -151,17 +150,13 @@ def _check_heel_off(robot: Robot, gait: GaitParams) -> None:
             )
 
 
-def solve_walk(
-    robot: Robot, gait: GaitParams, *, dt: float | None = None, parallel: bool = False
-) -> JointTrajectory:
+def solve_walk(robot: Robot, gait: GaitParams, *, dt: float | None = None) -> JointTrajectory:
     """Plan the walk and solve it in joint space (IK, toe angles, q̇, q̈).
 
     Args:
         robot: The robot.
         gait: Gait parameters.
         dt: Sampling step [s]; ``None`` takes the gait file's.
-        parallel: Integrate the left toe's Eq. 9 in a child process while the right
-            one's runs here (same results; for a single walk on an idle second core).
 
     Returns:
         The joint trajectory.
@@ -201,9 +196,8 @@ def solve_walk(
             ground = np.isin(feet[s].contact, ("sole", "toe"))
             return simulate_toe(model_toe, t, ground, pivot, _pivot_scalar(plan, s, off))
 
-        later = Background(lambda: toe(SIDES[1]), parallel=parallel)
-        toes[SIDES[0]] = toe(SIDES[0])
-        toes[SIDES[1]] = later.result()
+        for s in SIDES:
+            toes[s] = toe(s)
         for s in SIDES:
             traj = toes[s]
             f = feet[s]
