@@ -13,6 +13,8 @@ arithmetic; here each stage is a few float operations.
   terminal event located on the dense output.
 - :func:`brent_root`: Brent's method (R. P. Brent, *Algorithms for Minimization without
   Derivatives*, 1973, ch. 4) in the form of SciPy's ``brentq``.
+- :func:`radau`: SciPy's implicit Radau IIA for a stiff system (an overdamped toe),
+  imported only then.
 """
 
 from __future__ import annotations
@@ -21,212 +23,26 @@ import math
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["Dop853Solution", "brent_root", "dop853"]
+from toeid.gait._dop853 import E3 as _E3
+from toeid.gait._dop853 import E5 as _E5
+from toeid.gait._dop853 import A as _A
+from toeid.gait._dop853 import C as _C
+from toeid.gait._dop853 import D as _D
+
+__all__ = ["Dop853Solution", "Flight", "brent_root", "dop853", "radau"]
+
+F64 = NDArray[np.float64]
 
 EPS = sys.float_info.epsilon
 _SAFETY = 0.9
 _MIN_FACTOR = 0.2
 _MAX_FACTOR = 10.0
 _EXPONENT = -1.0 / 8.0  # −1 / (error estimator order 7 + 1)
-
-#: Stage times (fractions of the step) of the 12 stages, the end point and the 3
-#: stages of the dense output.
-_C = (
-    0.0,
-    0.05260015195876773,
-    0.0789002279381516,
-    0.1183503419072274,
-    0.2816496580927726,
-    0.3333333333333333,
-    0.25,
-    0.3076923076923077,
-    0.6512820512820513,
-    0.6,
-    0.8571428571428571,
-    1.0,
-    1.0,
-    0.1,
-    0.2,
-    0.7777777777777778,
-)
-#: Row s of A: (column, coefficient) of the stages that stage s combines (0 ≤ s < 16).
-_A = (
-    (),
-    ((0, 0.05260015195876773),),
-    ((0, 0.0197250569845379), (1, 0.0591751709536137)),
-    ((0, 0.02958758547680685), (2, 0.08876275643042054)),
-    ((0, 0.2413651341592667), (2, -0.8845494793282861), (3, 0.924834003261792)),
-    ((0, 0.037037037037037035), (3, 0.17082860872947386), (4, 0.12546768756682242)),
-    ((0, 0.037109375), (3, 0.17025221101954405), (4, 0.06021653898045596), (5, -0.017578125)),
-    (
-        (0, 0.03709200011850479),
-        (3, 0.17038392571223998),
-        (4, 0.10726203044637328),
-        (5, -0.015319437748624402),
-        (6, 0.008273789163814023),
-    ),
-    (
-        (0, 0.6241109587160757),
-        (3, -3.3608926294469414),
-        (4, -0.868219346841726),
-        (5, 27.59209969944671),
-        (6, 20.154067550477894),
-        (7, -43.48988418106996),
-    ),
-    (
-        (0, 0.47766253643826434),
-        (3, -2.4881146199716677),
-        (4, -0.590290826836843),
-        (5, 21.230051448181193),
-        (6, 15.279233632882423),
-        (7, -33.28821096898486),
-        (8, -0.020331201708508627),
-    ),
-    (
-        (0, -0.9371424300859873),
-        (3, 5.186372428844064),
-        (4, 1.0914373489967295),
-        (5, -8.149787010746927),
-        (6, -18.52006565999696),
-        (7, 22.739487099350505),
-        (8, 2.4936055526796523),
-        (9, -3.0467644718982196),
-    ),
-    (
-        (0, 2.273310147516538),
-        (3, -10.53449546673725),
-        (4, -2.0008720582248625),
-        (5, -17.9589318631188),
-        (6, 27.94888452941996),
-        (7, -2.8589982771350235),
-        (8, -8.87285693353063),
-        (9, 12.360567175794303),
-        (10, 0.6433927460157636),
-    ),
-    (
-        (0, 0.054293734116568765),
-        (5, 4.450312892752409),
-        (6, 1.8915178993145003),
-        (7, -5.801203960010585),
-        (8, 0.3111643669578199),
-        (9, -0.1521609496625161),
-        (10, 0.20136540080403034),
-        (11, 0.04471061572777259),
-    ),
-    (
-        (0, 0.056167502283047954),
-        (6, 0.25350021021662483),
-        (7, -0.2462390374708025),
-        (8, -0.12419142326381637),
-        (9, 0.15329179827876568),
-        (10, 0.00820105229563469),
-        (11, 0.007567897660545699),
-        (12, -0.008298),
-    ),
-    (
-        (0, 0.03183464816350214),
-        (5, 0.028300909672366776),
-        (6, 0.053541988307438566),
-        (7, -0.05492374857139099),
-        (10, -0.00010834732869724932),
-        (11, 0.0003825710908356584),
-        (12, -0.00034046500868740456),
-        (13, 0.1413124436746325),
-    ),
-    (
-        (0, -0.42889630158379194),
-        (5, -4.697621415361164),
-        (6, 7.683421196062599),
-        (7, 4.06898981839711),
-        (8, 0.3567271874552811),
-        (12, -0.0013990241651590145),
-        (13, 2.9475147891527724),
-        (14, -9.15095847217987),
-    ),
-)
-_E3 = (
-    (0, -0.18980075407240762),
-    (5, 4.450312892752409),
-    (6, 1.8915178993145003),
-    (7, -5.801203960010585),
-    (8, -0.4226823213237919),
-    (9, -0.1521609496625161),
-    (10, 0.20136540080403034),
-    (11, 0.02265179219836082),
-)
-_E5 = (
-    (0, 0.01312004499419488),
-    (5, -1.2251564463762044),
-    (6, -0.4957589496572502),
-    (7, 1.6643771824549864),
-    (8, -0.35032884874997366),
-    (9, 0.3341791187130175),
-    (10, 0.08192320648511571),
-    (11, -0.022355307863886294),
-)
-_D = (
-    (
-        (0, -8.428938276109013),
-        (5, 0.5667149535193777),
-        (6, -3.0689499459498917),
-        (7, 2.38466765651207),
-        (8, 2.117034582445028),
-        (9, -0.871391583777973),
-        (10, 2.2404374302607883),
-        (11, 0.6315787787694688),
-        (12, -0.08899033645133331),
-        (13, 18.148505520854727),
-        (14, -9.194632392478356),
-        (15, -4.436036387594894),
-    ),
-    (
-        (0, 10.427508642579134),
-        (5, 242.28349177525817),
-        (6, 165.20045171727028),
-        (7, -374.5467547226902),
-        (8, -22.113666853125306),
-        (9, 7.733432668472264),
-        (10, -30.674084731089398),
-        (11, -9.332130526430229),
-        (12, 15.697238121770845),
-        (13, -31.139403219565178),
-        (14, -9.35292435884448),
-        (15, 35.81684148639408),
-    ),
-    (
-        (0, 19.985053242002433),
-        (5, -387.0373087493518),
-        (6, -189.17813819516758),
-        (7, 527.8081592054236),
-        (8, -11.57390253995963),
-        (9, 6.8812326946963),
-        (10, -1.0006050966910838),
-        (11, 0.7777137798053443),
-        (12, -2.778205752353508),
-        (13, -60.19669523126412),
-        (14, 84.32040550667716),
-        (15, 11.99229113618279),
-    ),
-    (
-        (0, -25.69393346270375),
-        (5, -154.18974869023643),
-        (6, -231.5293791760455),
-        (7, 357.6391179106141),
-        (8, 93.40532418362432),
-        (9, -37.45832313645163),
-        (10, 104.0996495089623),
-        (11, 29.8402934266605),
-        (12, -43.53345659001114),
-        (13, 96.32455395918828),
-        (14, -39.17726167561544),
-        (15, -149.72683625798564),
-    ),
-)
-
 
 Rhs = Callable[[float, Sequence[float]], Sequence[float]]
 
@@ -453,3 +269,82 @@ def brent_root(
         xcur += scur if abs(scur) > delta else (delta if sbis > 0 else -delta)
         fcur = f(xcur)
     raise ValueError(f"no root found in [{a!r}, {b!r}] after {maxiter} iterations")
+
+
+class Flight(Protocol):
+    """An integration to an event: where it stopped and the state (n, K) at times (K,)."""
+
+    @property
+    def t(self) -> float:
+        """Where the integration stopped [s]."""
+
+    @property
+    def status(self) -> int:
+        """0 the end time was reached, 1 the terminal event occurred, < 0 a failure."""
+
+    @property
+    def message(self) -> str:
+        """Why it stopped."""
+
+    def __call__(self, t: F64) -> F64:
+        """The state at times ``t`` (K,) within the integrated span: shape (n, K)."""
+
+
+@dataclass(frozen=True)
+class _RadauFlight:
+    t: float
+    status: int
+    message: str
+    sol: Callable[[F64], F64]
+
+    def __call__(self, t: F64) -> F64:
+        return np.asarray(self.sol(t), dtype=np.float64)
+
+
+def radau(
+    rhs: Callable[[float, Sequence[float]], list[float]],
+    jac: Callable[[float, Sequence[float]], list[list[float]]],
+    event: Callable[[float, Sequence[float]], float],
+    t0: float,
+    y0: Sequence[float],
+    t_end: float,
+    *,
+    rtol: float,
+    atol: float,
+) -> Flight:
+    """Integrate a stiff system with SciPy's Radau IIA (L-stable, implicit) to an event.
+
+    For an overdamped toe, whose fast mode an explicit method must resolve however
+    smooth the motion is; ``event`` ends the integration where it crosses from ≥ 0 to
+    ≤ 0, as in :func:`dop853`.
+
+    Args:
+        rhs: Right-hand side (t, y) → y'.
+        jac: Its Jacobian (t, y) → ∂y'/∂y.
+        event: The terminal event (t, y) → float.
+        t0: Start time [s].
+        y0: Initial state.
+        t_end: End time [s].
+        rtol: Relative tolerance (at least 1e-7: Radau's error estimate is of lower
+            order, and a tighter one only multiplies its steps).
+        atol: Absolute tolerance (at least 1e-9).
+
+    Returns:
+        The solution.
+    """
+    from scipy.integrate import solve_ivp
+
+    event.terminal = True  # type: ignore[attr-defined]
+    event.direction = -1  # type: ignore[attr-defined]
+    sol = solve_ivp(
+        rhs,
+        (t0, t_end),
+        list(y0),
+        rtol=max(rtol, 1e-7),
+        atol=max(atol, 1e-9),
+        dense_output=True,
+        events=event,
+        method="Radau",
+        jac=jac,
+    )
+    return _RadauFlight(float(sol.t[-1]), int(sol.status), str(sol.message), sol.sol)

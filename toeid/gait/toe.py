@@ -26,13 +26,12 @@ import dataclasses
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from toeid.errors import KinematicsError, ParameterError
-from toeid.gait.ode import brent_root, dop853
+from toeid.gait.ode import Flight, brent_root, dop853, radau
 from toeid.robot.params import ToeSpring
 
 __all__ = ["PivotMotion", "ToeModel", "ToeTrajectory", "simulate_toe"]
@@ -354,11 +353,11 @@ def simulate_toe(
                     return [[0.0, 1.0], [-dq / inertia, -damping / inertia]]
 
                 if method == "DOP853":
-                    sol: _Flight = dop853(
+                    sol: Flight = dop853(
                         rhs, tc, y, t_end, rtol=rtol, atol=atol, first_step=1e-5, event=tip_height
                     )
                 else:
-                    sol = _radau(rhs, jac, tip_height, tc, y, t_end, rtol=rtol, atol=atol)
+                    sol = radau(rhs, jac, tip_height, tc, y, t_end, rtol=rtol, atol=atol)
                 if sol.status < 0:
                     raise KinematicsError(
                         f"Eq. 9 integration of the toe failed at {tc:.4f} s: {sol.message}",
@@ -388,65 +387,3 @@ def simulate_toe(
             qt[w], qtd[w], qtdd[w] = q, qd, qdd
             state[w] = "tip"
     return ToeTrajectory(qt, qtd, qtdd, state, tuple(events))
-
-
-class _Flight(Protocol):
-    """An integrated flight: where it stopped and the toe state (2, K) at times (K,)."""
-
-    @property
-    def t(self) -> float:
-        """Where the flight stopped [s]."""
-
-    @property
-    def status(self) -> int:
-        """0 the window's end, 1 the tip touched down, < 0 a failure."""
-
-    @property
-    def message(self) -> str:
-        """Why it stopped."""
-
-    def __call__(self, t: F64) -> F64:
-        """The state (angle, rate) at times ``t``: shape (2, K)."""
-
-
-@dataclass(frozen=True)
-class _RadauFlight:
-    t: float
-    status: int
-    message: str
-    sol: Callable[[F64], F64]
-
-    def __call__(self, t: F64) -> F64:
-        return np.asarray(self.sol(t), dtype=np.float64)
-
-
-def _radau(
-    rhs: Callable[[float, Sequence[float]], list[float]],
-    jac: Callable[[float, Sequence[float]], list[list[float]]],
-    event: Callable[[float, Sequence[float]], float],
-    t0: float,
-    y0: tuple[float, float],
-    t_end: float,
-    *,
-    rtol: float,
-    atol: float,
-) -> _Flight:
-    """A stiff (overdamped) toe's flight with SciPy's Radau IIA (L-stable, implicit)."""
-    from scipy.integrate import solve_ivp
-
-    event.terminal = True  # type: ignore[attr-defined]
-    event.direction = -1  # type: ignore[attr-defined]
-    sol = solve_ivp(
-        rhs,
-        (t0, t_end),
-        list(y0),
-        # Radau's error estimate is of lower order; 1e-7 rad is far below what any toe
-        # angle needs and keeps its step count bounded.
-        rtol=max(rtol, 1e-7),
-        atol=max(atol, 1e-9),
-        dense_output=True,
-        events=event,
-        method="Radau",
-        jac=jac,
-    )
-    return _RadauFlight(float(sol.t[-1]), int(sol.status), str(sol.message), sol.sol)
