@@ -153,8 +153,7 @@ def stages(folder: Path, compare_rigid: bool) -> list[tuple[str, float, float]]:
     timed("import matplotlib", mpl)
     from toeid.dynamics.plots import write_plots
 
-    n = 4 if compare_rigid else 3
-    timed(f"plots ({n} PNG; the first pays for fonts)", lambda: write_plots(tmp, report))
+    timed("plots (3 PNG; the first pays for fonts)", lambda: write_plots(tmp, report))
     heavy = [m for m in ("scipy", "pandas") if m in sys.modules]
     out.append((f"imported: {', '.join(heavy) or 'no scipy, no pandas'}", 0.0, 0.0))
     return out
