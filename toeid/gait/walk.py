@@ -16,12 +16,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from toeid.background import Background
 from toeid.errors import KinematicsError, ModelError
 from toeid.gait.params import GaitParams
 from toeid.gait.plan import FootMotion, FootPoints, TaskPlan, plan_task_space
 from toeid.gait.toe import PivotMotion, ToeModel, ToeTrajectory, simulate_toe
 from toeid.robot import LEG_JOINTS, SIDES, Robot
+from toeid.robot.params import ToeSpring
 
 __all__ = ["JointTrajectory", "foot_points", "solve_walk", "toe_angle_sweep"]
 
@@ -79,9 +79,7 @@ def _toe_model(robot: Robot) -> ToeModel:
         mass=link.mass,
         com=(float(link.com[0]), float(link.com[2])),
         tip=(robot.foot.toe_length, 0.0),
-        stiffness=robot.toe_stiffness,
-        damping=robot.toe_damping,
-        rest_angle=robot.toe_rest_angle,
+        spring=ToeSpring(robot.toe_stiffness, robot.toe_damping, robot.toe_rest_angle),
         gravity=g,
     )
 
@@ -152,17 +150,13 @@ def _check_heel_off(robot: Robot, gait: GaitParams) -> None:
             )
 
 
-def solve_walk(
-    robot: Robot, gait: GaitParams, *, dt: float | None = None, parallel: bool = False
-) -> JointTrajectory:
+def solve_walk(robot: Robot, gait: GaitParams, *, dt: float | None = None) -> JointTrajectory:
     """Plan the walk and solve it in joint space (IK, toe angles, q̇, q̈).
 
     Args:
         robot: The robot.
         gait: Gait parameters.
         dt: Sampling step [s]; ``None`` takes the gait file's.
-        parallel: Integrate the left toe's Eq. 9 in a child process while the right
-            one's runs here (same results; for a single walk on an idle second core).
 
     Returns:
         The joint trajectory.
@@ -202,9 +196,8 @@ def solve_walk(
             ground = np.isin(feet[s].contact, ("sole", "toe"))
             return simulate_toe(model_toe, t, ground, pivot, _pivot_scalar(plan, s, off))
 
-        later = Background(lambda: toe(SIDES[1]), parallel=parallel)
-        toes[SIDES[0]] = toe(SIDES[0])
-        toes[SIDES[1]] = later.result()
+        for s in SIDES:
+            toes[s] = toe(s)
         for s in SIDES:
             traj = toes[s]
             f = feet[s]
@@ -367,7 +360,7 @@ def toe_angle_sweep(
     base = _toe_model(robot)
     out: dict[tuple[float, float], F64] = {}
     for k, c in cases:
-        model = ToeModel(**{**base.__dict__, "stiffness": k, "damping": c})
+        model = base.with_spring(k, c)
         traj = simulate_toe(model, t, ground, pivot, at)
         out[(k, c)] = -(traj.qt + f.pitch)
     return t, out
