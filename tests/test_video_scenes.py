@@ -111,18 +111,18 @@ def _check_matrix(results, min_detected, wn_tol=5e-4, zeta_tol=0.03):
 
 def test_small_scene_matrix_finds_the_right_markers_or_says_why(tmp_path):
     # 20 small clips crossing every factor but frame size (320x240, 480x360). Every
-    # failure must be a clear error; the detection rate is below the full matrix's
-    # 99 % target (textured backdrops with grain at the markers' own scale).
+    # failure must be a clear error; 17 of the 20 are found, below the full matrix's
+    # 99 % target (a marker nearly as wide as the link, grain at the markers' scale).
     # The 0.8 s clips hold about half the cycles of the full matrix's: twice its
     # tolerances on ωn and ζ.
     results = _outcomes(scene_matrix(20, seed=11, small=True), tmp_path)
-    _check_matrix(results, min_detected=0.7, wn_tol=1e-3, zeta_tol=0.06)
+    _check_matrix(results, min_detected=0.8, wn_tol=1e-3, zeta_tol=0.06)
 
 
 @pytest.mark.long
 @pytest.mark.xfail(
-    reason="the 99 % target is not met yet: textured backdrops with grain at the markers' "
-    "scale still end in (clear) errors",
+    reason="the 99 % target is not met yet: 30 fps swings over textured backdrops and "
+    "markers nearly as wide as the link still end in (clear) errors",
     strict=False,
 )
 def test_full_scene_matrix(tmp_path):
