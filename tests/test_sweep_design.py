@@ -113,8 +113,10 @@ def test_bad_axis_values_are_refused_with_the_reason(spec, name, why):
 
 
 def test_an_unknown_axis_lists_the_known_ones():
-    with pytest.raises(ParameterError, match=r"unknown axis 'toe_length'.*stiffness, damping"):
-        parse_axis_values("1,2", name="toe_length")
+    with pytest.raises(
+        ParameterError, match=r"unknown axis 'sole_width'.*stiffness, damping, toe_length"
+    ):
+        parse_axis_values("1,2", name="sole_width")
 
 
 # -- gait points ---------------------------------------------------------------------------
@@ -165,7 +167,7 @@ def _refuse(tmp_path, axes, names, *, extra_args=(), **kw):
 @pytest.mark.parametrize(
     ("axes", "names"),
     [
-        ({"toe_length": "0.1,0.2"}, ["axes.toe_length", "unknown axis"]),
+        ({"sole_width": "0.1,0.2"}, ["axes.sole_width", "unknown axis"]),
         ({"stiffness": "1:10:0"}, ["axes.stiffness", "empty range"]),
         ({"damping": "log:0:0.01:4"}, ["axes.damping", "start and stop > 0"]),
         ({"stiffness": "0,1,10"}, ["axes.stiffness", "K must be > 0"]),

@@ -31,6 +31,7 @@ from toeid.robot.params import (
     ToeSpring,
     read_robot_file,
 )
+from toeid.robot.toe_length import max_toe_length, with_toe_length
 
 __all__ = [
     "DEFAULT_ROBOT",
@@ -55,7 +56,9 @@ __all__ = [
     "frame_poses",
     "leg_angles",
     "load_robot",
+    "max_toe_length",
     "read_robot_file",
     "sole_to_ankle",
     "solve_leg_ik",
+    "with_toe_length",
 ]

@@ -2,8 +2,9 @@
 
 This is the one parser of sweep values in toeid. It checks everything that can be checked
 on one axis alone: the syntax, empty ranges, NaN and infinities, log ranges that touch
-zero, the count, repeated values, and the axis' own domain (K > 0, C ≥ 0). Whether a gait
-value is admissible with the rest of the gait is checked by :mod:`toeid.sweep.design`.
+zero, the count, repeated values, and the axis' own domain (K > 0, C ≥ 0, toe length > 0).
+Whether a gait value is admissible with the rest of the gait, and a toe length with the
+robot's foot, is checked by :mod:`toeid.sweep.design`.
 """
 
 from __future__ import annotations
@@ -28,8 +29,9 @@ __all__ = [
 #: Most values one axis may hold (a grid is limited as a whole by ``max_points``).
 MAX_AXIS_VALUES = 10_000
 
-#: Toe axes and their units.
-TOE_AXES: dict[str, str] = {"stiffness": "N·m/rad", "damping": "N·m·s/rad"}
+#: Toe axes and their units: K, C (paper Eq. 9) and the toe link's length, toe axis to
+#: the sole tip (:func:`toeid.robot.with_toe_length`).
+TOE_AXES: dict[str, str] = {"stiffness": "N·m/rad", "damping": "N·m·s/rad", "toe_length": "m"}
 
 #: Gait-file keys that can be swept, and their units (Table I of the paper).
 GAIT_AXES: dict[str, str] = {
@@ -64,7 +66,8 @@ class Axis:
     """One swept quantity.
 
     Attributes:
-        name: ``stiffness``, ``damping`` or a gait-file key (see :data:`GAIT_AXES`).
+        name: ``stiffness``, ``damping``, ``toe_length`` or a gait-file key (see
+            :data:`GAIT_AXES`).
         values: The values, in the order given, in the axis' unit (:func:`axis_unit`).
         log: Whether the values were given as a log range (the optimiser then searches
             the logarithm; K and C are always searched in log).
@@ -97,7 +100,7 @@ def parse_axis_values(spec: object, *, name: str, where: str = "") -> Axis:
     Args:
         spec: ``"a,b,c"``, ``"start:stop:n"``, ``"log:start:stop:n"``, a number, or a list
             of numbers (as YAML gives them).
-        name: The axis name (``stiffness``, ``damping`` or a gait key).
+        name: The axis name (``stiffness``, ``damping``, ``toe_length`` or a gait key).
         where: Prefix naming the file and key for messages (``design.yaml:axes.stiffness``).
 
     Returns:
@@ -106,7 +109,7 @@ def parse_axis_values(spec: object, *, name: str, where: str = "") -> Axis:
     Raises:
         ParameterError: Unknown axis, unparsable or empty values, NaN/inf, a log range with
             a bound ≤ 0, a count outside [1, 10,000], a repeated value, or a value outside
-            the axis' domain (K > 0, C ≥ 0).
+            the axis' domain (K > 0, C ≥ 0, toe length > 0).
     """
     label = where or name
     if name not in TOE_AXES and name not in GAIT_AXES:
@@ -147,6 +150,8 @@ def parse_axis_values(spec: object, *, name: str, where: str = "") -> Axis:
         raise fail(f"toe stiffness K must be > 0 N·m/rad, got {min(values):g}")
     if name == "damping" and min(values) < 0:
         raise fail(f"toe damping C must be >= 0 N·m·s/rad, got {min(values):g}")
+    if name == "toe_length" and min(values) <= 0:
+        raise fail(f"the toe length must be > 0 m, got {min(values):g}")
     return Axis(name, tuple(values), log)
 
 

@@ -11,6 +11,7 @@ A design names the base files and the axes to vary::
     axes:
       stiffness: log:0.2:200:10               # K [N·m/rad]
       damping: log:0.0001:0.1:10              # C [N·m·s/rad]
+      toe_length: 0.05:0.10:3                 # toe axis to sole tip [m]
       heel_off_deg: 5:20:4                    # any gait-file key of Table I
       cycle_time: 1.2,1.6,2.0
 
@@ -19,7 +20,9 @@ last axis varies fastest); ``toeid optimize`` searches the box they span. Sweepi
 ``cycle_time`` alone scales the gait's other times (``double_support_time``,
 ``swing_peak_time``, ``heel_rotation_end``, ``toe_rotation_start``) with it, so the
 walk keeps its shape (the paper's T_d = 0.4·T_c); an axis on one of those times
-overrides its scaling.
+overrides its scaling. A ``toe_length`` axis stretches the robot's toe link (contact
+points, mass, inertia: :func:`toeid.robot.with_toe_length`); its values must lie in
+(0, L_ab + L_af] of the robot file's foot.
 """
 
 from __future__ import annotations
@@ -241,6 +244,7 @@ def read_design(
             key="axes",
         )
     _check_gait_values(design)
+    _check_toe_lengths(design)
     return design
 
 
@@ -302,6 +306,33 @@ def _check_gait_values(design: Design) -> None:
                     path=str(design.path),
                     key=f"axes.{axis.name}",
                 ) from None
+
+
+def _check_toe_lengths(design: Design) -> None:
+    """Refuse toe lengths the robot file's foot cannot carry (see ``max_toe_length``)."""
+    axis = next((a for a in design.axes if a.name == "toe_length"), None)
+    if axis is None:
+        return
+    from toeid.robot import DEFAULT_ROBOT, max_toe_length, read_robot_file
+
+    robot_file = design.robot or DEFAULT_ROBOT
+    try:
+        foot = read_robot_file(robot_file).foot
+    except ParameterError as err:
+        raise ParameterError(
+            f"{design.path}:robot: {err}", path=str(design.path), key="robot"
+        ) from None
+    longest = max_toe_length(foot)
+    too_long = [v for v in axis.values if v > longest]
+    if too_long:
+        raise ParameterError(
+            f"{design.path}:axes.toe_length: {max(too_long):g} m is longer than the foot "
+            f"allows: at most the sole behind the toe axis, L_ab + L_af = "
+            f"{foot.ankle_to_heel:g} + {foot.ankle_to_toe_joint:g} = {longest:g} m "
+            f"({robot_file})",
+            path=str(design.path),
+            key="axes.toe_length",
+        )
 
 
 #: Axes a design can name (for messages and the README).

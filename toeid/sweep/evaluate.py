@@ -73,6 +73,9 @@ class SweepInputs:
         dt: Planner step [s] (``None``: the gait's).
         rigid_robot: The same robot with its toes locked (for rigid-feet references).
         sources: Input file → SHA-256 (provenance).
+        toe_robots: Toe length [m] → the robot with that toe
+            (:func:`toeid.robot.with_toe_length`), one per distinct value of a
+            ``toe_length`` axis, built once and shipped with the rest.
     """
 
     robot: Robot
@@ -84,6 +87,22 @@ class SweepInputs:
     dt: float | None = None
     rigid_robot: Robot | None = None
     sources: dict[str, str] = field(default_factory=dict)
+    toe_robots: dict[float, Robot] = field(default_factory=dict)
+
+    def robot_with_toe(self, length: float | None) -> Robot:
+        """The robot with a toe of ``length`` [m] (``None``: the base robot).
+
+        Lengths of the design's axis are looked up; any other (an optimiser's candidate)
+        is built here.
+        """
+        if length is None:
+            return self.robot
+        found = self.toe_robots.get(length)
+        if found is not None:
+            return found
+        from toeid.robot import with_toe_length
+
+        return with_toe_length(self.robot, length)
 
     @property
     def base_values(self) -> dict[str, float]:
@@ -94,6 +113,8 @@ class SweepInputs:
                 out[name] = float(self.robot.toe_stiffness)
             elif name == "damping":
                 out[name] = float(self.robot.toe_damping)
+            elif name == "toe_length":
+                out[name] = float(self.robot.foot.toe_length)
             else:
                 out[name] = float(getattr(self.gait, name))
         return out
@@ -127,7 +148,7 @@ def prepare_inputs(design: Design, *, rigid: bool = False) -> SweepInputs:
     from toeid.gait import read_gait_file
     from toeid.io import sha256_file
     from toeid.params import read_toe_file, read_transmission_file
-    from toeid.robot import load_robot
+    from toeid.robot import load_robot, with_toe_length
 
     toe = read_toe_file(design.toe).toe_joint if design.toe is not None else None
     robot = load_robot(design.robot, toe=toe)
@@ -148,6 +169,15 @@ def prepare_inputs(design: Design, *, rigid: bool = False) -> SweepInputs:
     gait = read_gait_file(design.gait)
     if design.dt is not None:
         gait = dataclasses.replace(gait, dt=design.dt)
+    lengths = [v for a in design.axes if a.name == "toe_length" for v in a.values]
+    toe_robots = {}
+    for length in lengths:
+        try:
+            toe_robots[length] = with_toe_length(robot, length)
+        except ParameterError as err:
+            raise ParameterError(
+                f"{design.path}:axes.toe_length: {err}", key="axes.toe_length"
+            ) from None
     return SweepInputs(
         robot=robot,
         gait=gait,
@@ -158,6 +188,7 @@ def prepare_inputs(design: Design, *, rigid: bool = False) -> SweepInputs:
         dt=design.dt,
         rigid_robot=load_robot(design.robot, rigid_feet=True) if rigid else None,
         sources={str(p): sha256_file(p) for p in design.inputs()},
+        toe_robots=toe_robots,
     )
 
 
@@ -260,7 +291,8 @@ def _measure(inputs: SweepInputs, values: dict[str, float], *, rigid: bool) -> d
         robot = inputs.rigid_robot
     else:
         toe = {k: float(values[k]) for k in ("stiffness", "damping") if k in values}
-        robot = inputs.robot
+        length = values.get("toe_length")
+        robot = inputs.robot_with_toe(None if length is None else float(length))
         if toe:
             robot = dataclasses.replace(
                 robot,

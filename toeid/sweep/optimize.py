@@ -2,7 +2,8 @@
 
 The paper's closing question (§7): which K and C minimise the energy of the gait while
 keeping it stable. The free variables are the design's axes with more than one value,
-bounded by their smallest and largest value (K and C searched in log). Each candidate is
+bounded by their smallest and largest value (K and C searched in log; a toe length
+linearly, unless given as a ``log:`` range). Each candidate is
 a full point of :mod:`toeid.sweep.evaluate` (plan → toe ODE → ZMP → dynamics → energy),
 a generation's candidates run in parallel on the engine.
 
@@ -52,6 +53,9 @@ __all__ = [
     "write_optimization",
 ]
 
+#: Axes always searched in log (K and C span decades).
+_LOG_AXES = ("stiffness", "damping")
+
 #: Sensitivity step (±20 % in K and C).
 _STEP = 0.2
 
@@ -64,7 +68,7 @@ def search_space(design: Design, inputs: SweepInputs) -> SearchSpace:
         names=tuple(a.name for a in free),
         lower=tuple(a.bounds[0] for a in free),
         upper=tuple(a.bounds[1] for a in free),
-        log=tuple(a.name in TOE_AXES or a.log for a in free),
+        log=tuple(a.name in _LOG_AXES or a.log for a in free),
         fixed=fixed,
     )
 
