@@ -83,7 +83,10 @@ def sweep(
     workers: WorkersOption = None,
     batch: BatchOption = None,
     resume: Annotated[
-        bool, typer.Option("--resume", help="Continue from the checkpoints in DIR/.partial/.")
+        bool,
+        typer.Option(
+            "--resume", help="Continue from the checkpoints in DIR.partial/ (beside DIR)."
+        ),
     ] = False,
     max_points: MaxPointsOption = 100_000,
     force: Annotated[bool, typer.Option("--force", help="Run a grid over --max-points.")] = False,
@@ -93,6 +96,7 @@ def sweep(
     from toeid.errors import ParameterError
     from toeid.io import check_output_paths
     from toeid.sweep import EngineOptions, read_design, run_sweep, write_sweep
+    from toeid.sweep.checkpoint import checkpoint_folder, checkpointed_points
     from toeid.sweep.outputs import summary_text
 
     spec = read_design(design, max_points=max_points, force=force)
@@ -105,9 +109,13 @@ def sweep(
         run = run_sweep(spec, output, engine=engine, resume=resume, progress=bar)
     except KeyboardInterrupt:
         bar.close()
-        partial = output / ".partial"
-        kept = len(list(partial.glob("task-*.json"))) if partial.is_dir() else 0
-        note = f"; {kept} finished tasks kept in {partial}, rerun with --resume" if kept else ""
+        kept = checkpointed_points(output)
+        note = (
+            f": {kept} of {spec.n_points} points checkpointed in {checkpoint_folder(output)}, "
+            f"nothing written to {output}; rerun with --resume to finish"
+            if kept
+            else f": no point had finished, nothing written to {output}"
+        )
         typer.echo(f"interrupted{note}", err=True)
         raise typer.Exit(EXIT_INTERRUPTED) from None
     bar.close()

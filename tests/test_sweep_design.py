@@ -215,19 +215,19 @@ def test_unknown_keys_missing_files_and_bad_options_are_refused(tmp_path):
 
 def test_checkpoints_of_an_earlier_run_are_not_overwritten_without_resume(tmp_path):
     path = write_design(tmp_path, {"stiffness": "1,2"})
-    partial = tmp_path / "out" / ".partial"
-    partial.mkdir(parents=True)
+    partial = tmp_path / "out.partial"
+    partial.mkdir()
     (partial / "manifest.json").write_text('{"fingerprint": "x"}', encoding="utf-8")
     assert_refused(
         ["sweep", str(path), "-o", str(tmp_path / "out"), "--workers", "1"],
         watch=[tmp_path],
-        names=[".partial", "--resume"],
+        names=["out.partial", "--resume"],
     )
     # A resume against another design's checkpoints is refused too.
     assert_refused(
         ["sweep", str(path), "-o", str(tmp_path / "out"), "--workers", "1", "--resume"],
         watch=[tmp_path],
-        names=[".partial", "another design"],
+        names=["out.partial", "another design"],
     )
 
 

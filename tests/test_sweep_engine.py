@@ -76,7 +76,7 @@ def test_a_two_worker_cluster_gives_the_serial_table_bit_for_bit(cluster, serial
     written = write_sweep(tmp_path / "out", got, plots=False)
     table = pd.read_parquet(tmp_path / "out" / "points.parquet")
     pd.testing.assert_frame_equal(table, want.to_frame(), check_exact=True)
-    assert not (tmp_path / "out" / ".partial").exists()
+    assert not (tmp_path / "out.partial").exists()
     assert {p.name for p in written} == {"points.parquet", "summary.yaml"}
 
 

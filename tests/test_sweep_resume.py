@@ -11,7 +11,7 @@ from typer.testing import CliRunner
 
 from toeid.io import OUTPUT_MARKER
 from toeid.sweep import EngineOptions, read_design, run_sweep, write_sweep
-from toeid.sweep.checkpoint import Checkpoint
+from toeid.sweep.checkpoint import Checkpoint, checkpoint_folder, checkpointed_points
 from toeid_cli.main import app
 
 AXES = {"stiffness": "0.7,3", "damping": "0.0004,0.004"}
@@ -43,9 +43,10 @@ def test_a_resumed_sweep_equals_an_uninterrupted_one_without_recomputing(tmp_pat
         run_sweep(
             design, out, engine=EngineOptions(workers=1, batch=1), progress=_interrupt_after(2)
         )
-    # Only the checkpoints: one file per finished task, no final output.
-    assert sorted(p.name for p in out.iterdir()) == [".partial"]
-    tasks = sorted((out / ".partial").glob("task-*.json"))
+    # Only the checkpoints, beside the output folder: one file per finished task; the
+    # output folder itself does not exist.
+    assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith("out")) == ["out.partial"]
+    tasks = sorted((tmp_path / "out.partial").glob("task-*.json"))
     assert len(tasks) == 2
     kept = {p.name: p.read_bytes() for p in tasks}
 
@@ -62,21 +63,36 @@ def test_a_resumed_sweep_equals_an_uninterrupted_one_without_recomputing(tmp_pat
     assert {p.name: p.read_bytes() for p in tasks} == kept  # untouched
     pd.testing.assert_frame_equal(run.to_frame(), uninterrupted.to_frame(), check_exact=True)
     write_sweep(out, run, plots=False)
-    assert not (out / ".partial").exists()
+    assert not (tmp_path / "out.partial").exists()
     table = pd.read_parquet(out / "points.parquet")
     pd.testing.assert_frame_equal(table, uninterrupted.to_frame(), check_exact=True)
 
 
 def test_an_interrupt_before_any_task_finished_leaves_no_folder(tmp_path):
-    out = tmp_path / "out"
+    out = tmp_path / "new" / "deeper" / "out"
     checkpoint = Checkpoint(out, "key", resume=False)
-    assert (out / ".partial" / "manifest.json").is_file()
+    assert (tmp_path / "new" / "deeper" / "out.partial" / "manifest.json").is_file()
+    assert not out.exists()  # checkpoints never create the output folder
     checkpoint.abandon()  # what run_sweep does on an interrupt
-    assert not out.exists()
+    assert not any(tmp_path.iterdir())  # the folders it made are gone too
     # A folder the user had is kept, only the empty checkpoints go.
-    out.mkdir()
+    out.mkdir(parents=True)
     Checkpoint(out, "key", resume=False).abandon()
-    assert out.is_dir() and not any(out.iterdir())
+    assert out.is_dir() and not any(out.iterdir()) and sorted(out.parent.iterdir()) == [out]
+
+
+def test_an_interrupted_rerun_leaves_the_previous_outputs_as_they_were(tmp_path, uninterrupted):
+    design = read_design(write_design(tmp_path, AXES))
+    out = tmp_path / "out"
+    write_sweep(out, uninterrupted, plots=False)
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(
+            design, out, engine=EngineOptions(workers=1, batch=1), progress=_interrupt_after(1)
+        )
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert checkpointed_points(out) == 1
+    assert [p.name for p in checkpoint_folder(out).glob("task-*.json")] == ["task-00000000-1.json"]
 
 
 def test_a_resume_after_the_inputs_changed_is_refused(tmp_path):
@@ -93,7 +109,7 @@ def test_a_resume_after_the_inputs_changed_is_refused(tmp_path):
     )
     assert res.exit_code == 2
     assert "another design or other input files" in res.stderr
-    manifest = json.loads((out / ".partial" / "manifest.json").read_text(encoding="utf-8"))
+    manifest = json.loads((tmp_path / "out.partial" / "manifest.json").read_text(encoding="utf-8"))
     assert len(manifest["fingerprint"]) == 64
 
 
@@ -120,3 +136,4 @@ def test_the_cli_resumes_and_writes_every_output(tmp_path, uninterrupted):
     ]
     table = pd.read_parquet(out / "points.parquet")
     pd.testing.assert_frame_equal(table, uninterrupted.to_frame(), check_exact=True)
+    assert not (tmp_path / "out.partial").exists()

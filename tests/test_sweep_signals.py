@@ -104,12 +104,19 @@ def test_ctrl_c_during_a_sweep_exits_130_and_leaves_nothing(tmp_path, group):
     code, err, alive = _interrupt(proc, kids, group=group)
     assert code == 130, err
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
-    assert err.strip().splitlines()[-1].startswith("interrupted"), err
+    last = err.strip().splitlines()[-1]
+    assert last.startswith("interrupted: "), err
     assert alive == [], f"left running: {alive}"
-    # No final output; at most the finished tasks' checkpoints (for --resume).
-    if out.exists():
-        assert sorted(p.name for p in out.iterdir()) == [".partial"]
-        assert all(p.suffix == ".json" for p in (out / ".partial").iterdir())
+    # No output folder; at most the finished tasks' checkpoints beside it, as the line says.
+    assert not out.exists()
+    partial = tmp_path / "out.partial"
+    if partial.exists():
+        assert all(p.suffix == ".json" for p in partial.iterdir())
+        n = len(list(partial.glob("task-*.json")))
+        assert f"{n} of 8 points checkpointed in {partial}" in last, last
+        assert "--resume" in last
+    else:
+        assert "no point had finished" in last, last
 
 
 def test_ctrl_c_during_a_predict_sweep_exits_130(tmp_path):

@@ -1,10 +1,13 @@
-"""Checkpoints of a sweep in ``DIR/.partial/``: one small JSON file per finished task.
+"""Checkpoints of a sweep in ``DIR.partial/``, beside the output folder: one JSON file per task.
 
 Each file is written atomically as its task finishes, so a run that is interrupted
 (Ctrl-C) or killed keeps every finished point, and ``--resume`` skips them. The folder
-holds a ``manifest.json`` with the fingerprint of the design and its input files: a
-resume against a different design or changed inputs is refused rather than mixing
-results. The folder is removed once the final outputs are written.
+sits next to ``DIR``, not inside it: until a run completes, ``DIR`` is exactly as it was
+(absent, or the previous run's complete outputs), so an interrupted run writes nothing
+half-done where the results go. The folder holds a ``manifest.json`` with the fingerprint
+of the design and its input files: a resume against a different design or changed inputs
+is refused rather than mixing results. It is removed once the final outputs are written,
+or on an interrupt when no task had finished.
 
 JSON keeps floats exactly (Python writes the shortest repr that reads back to the same
 double), so a resumed table equals an uninterrupted one bit for bit.
@@ -23,10 +26,32 @@ from typing import Any
 from toeid.errors import ParameterError
 from toeid.io import atomic_write_text
 
-__all__ = ["PARTIAL_DIR", "Checkpoint", "fingerprint"]
+__all__ = [
+    "PARTIAL_SUFFIX",
+    "Checkpoint",
+    "checkpoint_folder",
+    "checkpointed_points",
+    "fingerprint",
+]
 
-PARTIAL_DIR = ".partial"
+PARTIAL_SUFFIX = ".partial"
 _MANIFEST = "manifest.json"
+
+
+def checkpoint_folder(out_dir: str | os.PathLike[str]) -> Path:
+    """The checkpoint folder of an output folder: ``DIR.partial`` beside ``DIR``."""
+    out = Path(out_dir)
+    if not out.name:  # "." or "/": name the folder by its absolute path
+        out = Path(os.path.abspath(out))
+    return out.with_name(out.name + PARTIAL_SUFFIX)
+
+
+def checkpointed_points(out_dir: str | os.PathLike[str]) -> int:
+    """Points held by the checkpoints of an output folder (0 when there are none)."""
+    folder = checkpoint_folder(out_dir)
+    if not folder.is_dir():
+        return 0
+    return sum(len(Checkpoint.read_task(p)) for p in folder.glob("task-*.json"))
 
 
 def fingerprint(content: Mapping[str, Any]) -> str:
@@ -50,9 +75,14 @@ class Checkpoint:
 
     def __init__(self, out_dir: str | os.PathLike[str], key: str, *, resume: bool) -> None:
         self.out_dir = Path(out_dir)
-        self.folder = self.out_dir / PARTIAL_DIR
+        self.folder = checkpoint_folder(out_dir)
         self.key = key
-        self.created_out_dir = not self.out_dir.exists()
+        # Folders this run creates above the checkpoints, removed again if nothing finished.
+        self._created: list[Path] = []
+        parent = self.folder.parent
+        while not parent.exists() and parent != parent.parent:
+            self._created.append(parent)
+            parent = parent.parent
         manifest = self.folder / _MANIFEST
         if self.folder.exists():
             if not resume:
@@ -84,13 +114,18 @@ class Checkpoint:
         """Point index → row of every checkpointed point."""
         out: dict[int, dict[str, Any]] = {}
         for path in sorted(self.folder.glob("task-*.json")):
-            try:
-                rows = json.loads(path.read_text(encoding="utf-8"))
-            except (OSError, ValueError):
-                continue  # unreadable: its points are simply run again
-            for index, row in rows:
+            for index, row in self.read_task(path):
                 out[int(index)] = row
         return out
+
+    @staticmethod
+    def read_task(path: Path) -> list[tuple[int, dict[str, Any]]]:
+        """(point index, row) pairs of one task file; none if it is unreadable."""
+        try:
+            rows = json.loads(path.read_text(encoding="utf-8"))
+            return [(int(i), dict(r)) for i, r in rows]
+        except (OSError, ValueError, TypeError):
+            return []  # unreadable: its points are simply run again
 
     def write(self, rows: Sequence[tuple[int, Mapping[str, Any]]]) -> Path:
         """Write one finished task's rows (atomically)."""
@@ -112,8 +147,8 @@ class Checkpoint:
         if self.files():
             return
         self.remove()
-        if self.created_out_dir:
+        for folder in self._created:  # innermost first
             try:
-                self.out_dir.rmdir()
+                folder.rmdir()
             except OSError:
-                pass
+                break

@@ -1,7 +1,7 @@
 """``toeid sweep`` in one call: every grid point of a design, on the engine, checkpointed.
 
 :func:`run_sweep` reads the design's files once, ships them to the workers, runs the
-points not yet checkpointed in ``DIR/.partial/`` and returns a :class:`SweepRun`;
+points not yet checkpointed in ``DIR.partial/`` (beside ``DIR``) and returns a :class:`SweepRun`;
 :func:`toeid.sweep.outputs.write_sweep` writes the output folder atomically and removes
 the checkpoints.
 """
@@ -99,9 +99,10 @@ def run_sweep(
 
     Args:
         design: The design (:func:`toeid.sweep.read_design`).
-        out_dir: The output folder; its ``.partial/`` receives one checkpoint per task.
+        out_dir: The output folder (not created here); ``DIR.partial/`` beside it receives
+            one checkpoint per task.
         engine: Where to run (default: a local cluster on every core).
-        resume: Continue from ``out_dir/.partial/``.
+        resume: Continue from ``DIR.partial/``.
         progress: Called after each task.
 
     Returns:
@@ -110,8 +111,8 @@ def run_sweep(
     Raises:
         ParameterError: Bad input files, or checkpoints that cannot be used.
         KeyboardInterrupt: After the futures are cancelled and the cluster closed; the
-            finished tasks stay in ``.partial/`` (the folder is not left behind when
-            nothing finished).
+            finished tasks stay in ``DIR.partial/`` (no folder is left behind when
+            nothing finished) and ``DIR`` is untouched.
     """
     inputs = prepare_inputs(design)
     checkpoint = Checkpoint(out_dir, run_key(design, inputs), resume=resume)
