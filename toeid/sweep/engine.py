@@ -23,6 +23,7 @@ engine started is closed with its worker processes before the interrupt propagat
 from __future__ import annotations
 
 import contextlib
+import copy
 import importlib
 import logging
 import math
@@ -37,7 +38,7 @@ from typing import Any, Generic, TypeVar
 
 from toeid.errors import ParameterError, ToeidError
 
-__all__ = ["SCHEDULER_ENV", "Engine", "EngineOptions", "Progress", "batch_size"]
+__all__ = ["QUIET_CONFIG", "SCHEDULER_ENV", "Engine", "EngineOptions", "Progress", "batch_size"]
 
 SCHEDULER_ENV = "TOEID_SCHEDULER"
 
@@ -146,6 +147,24 @@ def _sigint_held() -> Iterator[None]:
         signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
 
 
+#: Dask settings of the local cluster the engine starts (scheduler, nannies, workers).
+#: Dask's defaults serve an interactive cluster watched on its dashboard: each server
+#: wakes every 20 ms to time its event loop, samples system counters every 0.5 s and
+#: its worker's memory every 0.1 s, and each worker samples its task thread's stack
+#: every 10 ms for the profile page. Measured with ``benchmarks/bench_sweep.py`` (CPU
+#: time, so whatever the other load): an idle 2-worker cluster then burns about 9 % of
+#: one core, and a busy worker spends 10–18 % more CPU than its task thread. Nobody
+#: watches this in-process cluster's dashboard, so the profiler is off and the
+#: housekeeping is slower (idle: under 2 %, busy workers: about 2 %). Memory limits
+#: are still enforced, within a second. A user's own cluster keeps its configuration.
+QUIET_CONFIG: dict[str, Any] = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "500ms",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
+
+
 class Engine(Generic[R]):
     """A place to run batches of points (see the module docstring).
 
@@ -180,30 +199,35 @@ class Engine(Generic[R]):
             self._workers = max(1, len(self._client.scheduler_info()["workers"]))
             return self
         n = self.options.workers or os.cpu_count() or 1
-        # The cluster's threads start with SIGINT blocked, and so do the worker
-        # processes they spawn: only this process answers Ctrl-C, and shuts them down.
-        with _sigint_held():
-            self._cluster = dist.LocalCluster(
-                n_workers=0,
-                threads_per_worker=1,
-                processes=True,
-                # Any free port: the scheduler's HTTP routes listen even without a
-                # dashboard, and 8787 may belong to another cluster on this machine.
-                dashboard_address=":0",
-                silence_logs=logging.ERROR,
-            )
-        try:
-            self._cluster.scale(n)
-            # Poll rather than block inside Dask, so a Ctrl-C lands here, not mid-call.
-            deadline = time.monotonic() + 300
-            while len(self._cluster.scheduler_info.get("workers", {})) < n:
-                if time.monotonic() > deadline:
-                    raise ToeidError(f"the local cluster's {n} workers did not start in 300 s")
-                time.sleep(0.05)
-            self._client = dist.Client(self._cluster)
-        except BaseException as err:
-            self.__exit__(type(err), err, None)
-            raise
+        dask: Any = importlib.import_module("dask")
+        # Servers read these settings when they are made: the scheduler, the nannies
+        # (made by scale) and the client here; the workers get them from their nanny.
+        with dask.config.set(QUIET_CONFIG):
+            # The cluster's threads start with SIGINT blocked, and so do the worker
+            # processes they spawn: only this process answers Ctrl-C, and shuts them down.
+            with _sigint_held():
+                self._cluster = dist.LocalCluster(
+                    n_workers=0,
+                    threads_per_worker=1,
+                    processes=True,
+                    # Any free port: the scheduler's HTTP routes listen even without a
+                    # dashboard, and 8787 may belong to another cluster on this machine.
+                    dashboard_address=":0",
+                    silence_logs=logging.ERROR,
+                    config=copy.deepcopy(dask.config.config),  # for the workers
+                )
+            try:
+                self._cluster.scale(n)
+                # Poll rather than block inside Dask, so a Ctrl-C lands here, not mid-call.
+                deadline = time.monotonic() + 300
+                while len(self._cluster.scheduler_info.get("workers", {})) < n:
+                    if time.monotonic() > deadline:
+                        raise ToeidError(f"the local cluster's {n} workers did not start in 300 s")
+                    time.sleep(0.05)
+                self._client = dist.Client(self._cluster)
+            except BaseException as err:
+                self.__exit__(type(err), err, None)
+                raise
         self._workers = n
         return self
 
