@@ -196,7 +196,7 @@ def main() -> None:
         f"load average {load0:.1f} at the start, {load:.1f} at the end, on {os.cpu_count()} cores"
     )
     head = ("wall [s]", 9), ("CPU [s]", 9), ("CPU/point", 11), ("points/s", 10), ("efficiency", 12)
-    print(f"{'run':<34}" + "".join(f"{h:>{wd}}" for h, wd in head))
+    print(f"{'run':<42}" + "".join(f"{h:>{wd}}" for h, wd in head))
     dask_note = " (Dask defaults)" if args.dask_defaults else ""
     rows = [
         ("serial (in-process)", t_serial, cpu_serial, 1.0),
@@ -205,7 +205,7 @@ def main() -> None:
     ]
     for label, wall, cpu, e in rows:
         per = f"{cpu / n * 1e3:.0f} ms"
-        print(f"{label:<34}{wall:>9.1f}{cpu:>9.1f}{per:>11}{n / wall:>10.2f}{e * 100:>11.0f}%")
+        print(f"{label:<42}{wall:>9.1f}{cpu:>9.1f}{per:>11}{n / wall:>10.2f}{e * 100:>11.0f}%")
     print(
         f"parallel efficiency {eff * 100:.0f} % (target >= 85 %); the ceiling of {w} plain "
         f"processes on this machine is {ceiling * 100:.0f} %, i.e. the cluster reaches "
@@ -213,7 +213,7 @@ def main() -> None:
     )
     print(
         f"CPU per point: serial {cpu_serial / n * 1e3:.0f} ms, {w} processes "
-        f"{cpu_pair / n * 1e3:.0f} ms (x{cpu_pair / cpu_serial:.2f}: the cores slow each other), "
+        f"{cpu_pair / n * 1e3:.0f} ms (x{cpu_pair / cpu_serial:.2f} with no Dask at all), "
         f"cluster {cpu_parallel / n * 1e3:.0f} ms (x{cpu_parallel / cpu_pair:.2f} of the "
         f"processes; workers {cpu_workers:.1f} s, this process {cpu_parent:.1f} s)"
     )
