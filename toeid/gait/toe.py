@@ -22,14 +22,17 @@ tip reaches the ground (a plastic impact: the rate jumps to the contact rate).
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from toeid.errors import KinematicsError, ParameterError
+from toeid.gait.ode import Flight, brent_root, dop853, radau
+from toeid.robot.params import ToeSpring
 
 __all__ = ["PivotMotion", "ToeModel", "ToeTrajectory", "simulate_toe"]
 
@@ -38,15 +41,14 @@ F64 = NDArray[np.float64]
 
 @dataclass(frozen=True)
 class ToeModel:
-    """Sagittal toe link for Eq. 9.
+    """Sagittal toe link for Eq. 9: its mass properties and the passive joint's spring.
 
     Attributes:
         inertia_about_joint: J + M·L² [kg·m²].
         mass: M [kg].
         com: (x, z) of the COM in the toe joint frame [m].
         tip: (x, z) of the toe's front contact edge in the toe joint frame [m].
-        stiffness: K [N·m/rad]. damping: C [N·m·s/rad].
-        rest_angle: URDF toe angle with the spring relaxed [rad].
+        spring: The joint's K, C and rest angle (the robot's passive-joint parameters).
         gravity: g [m/s²].
     """
 
@@ -54,10 +56,36 @@ class ToeModel:
     mass: float
     com: tuple[float, float]
     tip: tuple[float, float]
-    stiffness: float
-    damping: float
-    rest_angle: float
+    spring: ToeSpring
     gravity: float
+
+    @property
+    def stiffness(self) -> float:
+        """K [N·m/rad]."""
+        return self.spring.stiffness
+
+    @property
+    def damping(self) -> float:
+        """C [N·m·s/rad]."""
+        return self.spring.damping
+
+    @property
+    def rest_angle(self) -> float:
+        """URDF toe angle with the spring relaxed [rad]."""
+        return self.spring.rest_angle
+
+    def with_spring(self, stiffness: float, damping: float) -> ToeModel:
+        """The same link on another spring (same rest angle).
+
+        Args:
+            stiffness: K [N·m/rad].
+            damping: C [N·m·s/rad].
+
+        Raises:
+            ParameterError: K not > 0 or C negative.
+        """
+        spring = ToeSpring(stiffness, damping, self.spring.rest_angle)
+        return dataclasses.replace(self, spring=spring)
 
     @property
     def lever(self) -> tuple[float, float]:
@@ -225,9 +253,6 @@ def simulate_toe(
             follow over the walk (ωn·dt > π and ωn·T > 3e4); an overdamped stiff toe
             is integrated with Radau instead.
     """
-    from scipy.integrate import solve_ivp
-    from scipy.optimize import brentq
-
     n = t.size
     qt = np.zeros(n)
     qtd = np.zeros(n)
@@ -286,7 +311,7 @@ def simulate_toe(
                 hi = float(grid[k])
                 lo = float(grid[k - 1]) if k > 0 else tc
                 if torque[k] < 0 and contact_torque(lo) > 0:
-                    t_rel = brentq(contact_torque, lo, hi, xtol=1e-13)
+                    t_rel = brent_root(contact_torque, lo, hi, xtol=1e-13)
                 else:
                     t_rel = lo
                 if t_rel <= touched + 1e-12:
@@ -307,7 +332,7 @@ def simulate_toe(
                 events.append((tc, "toe lifts off"))
             else:
 
-                def rhs(tt: float, s: F64) -> list[float]:
+                def rhs(tt: float, s: Sequence[float]) -> list[float]:
                     _, _, _, _, xdd, zdd, qf, qfd, _ = pivot_at(tt)
                     q, qd = float(s[0]), float(s[1])
                     lhs = (
@@ -317,42 +342,32 @@ def simulate_toe(
                     )
                     return [qd, -lhs / inertia]
 
-                def tip_height(tt: float, s: F64) -> float:
+                def tip_height(tt: float, s: Sequence[float]) -> float:
                     z = pivot_at(tt)[1]
                     return z + model.tip[0] * math.sin(s[0]) + model.tip[1] * math.cos(s[0])
 
-                def jac(tt: float, s: F64) -> list[list[float]]:
+                def jac(tt: float, s: Sequence[float]) -> list[list[float]]:
                     _, _, _, _, xdd, zdd, _, _, _ = pivot_at(tt)
                     u = float(s[0]) + phi
                     dq = stiffness - ml * ((zdd + gravity) * math.sin(u) + xdd * math.cos(u))
                     return [[0.0, 1.0], [-dq / inertia, -damping / inertia]]
 
-                tip_height.terminal = True  # type: ignore[attr-defined]
-                tip_height.direction = -1  # type: ignore[attr-defined]
-                sol = solve_ivp(
-                    rhs,
-                    (tc, t_end),
-                    list(y),
-                    # Radau's error estimate is of lower order; 1e-7 rad is far below what
-                    # any toe angle needs and keeps its step count bounded.
-                    rtol=rtol if method == "DOP853" else max(rtol, 1e-7),
-                    atol=atol if method == "DOP853" else max(atol, 1e-9),
-                    dense_output=True,
-                    events=tip_height,
-                    first_step=1e-5 if method == "DOP853" else None,
-                    method=method,
-                    **({} if method == "DOP853" else {"jac": jac}),
-                )
+                if method == "DOP853":
+                    sol: Flight = dop853(
+                        rhs, tc, y, t_end, rtol=rtol, atol=atol, first_step=1e-5, event=tip_height
+                    )
+                else:
+                    sol = radau(rhs, jac, tip_height, tc, y, t_end, rtol=rtol, atol=atol)
                 if sol.status < 0:
                     raise KinematicsError(
                         f"Eq. 9 integration of the toe failed at {tc:.4f} s: {sol.message}",
                         time=tc,
                     )
-                t_stop = float(sol.t[-1])
+                t_stop = float(sol.t)
                 short_flight = t_stop - tc < 1e-9
                 m = (t > tc) & (t <= t_stop)
                 if np.any(m):
-                    s = sol.sol(t[m])
+                    s = sol(t[m])
                     qt[m], qtd[m] = s[0], s[1]
                     qtdd[m] = _eq9_qdd(model, pivot(t[m]), s[0], s[1])
                     state[m] = "free"
