@@ -111,23 +111,35 @@ def _check_matrix(results, min_detected, wn_tol=5e-4, zeta_tol=0.03):
 
 def test_small_scene_matrix_finds_the_right_markers_or_says_why(tmp_path):
     # 20 small clips crossing every factor but frame size (320x240, 480x360). Every
-    # failure must be a clear error; the detection rate is below the full matrix's
-    # 99 % target (textured backdrops with grain at the markers' own scale).
+    # failure must be a clear error; 17 of the 20 are found, below the full matrix's
+    # 99 % target (a marker nearly as wide as the link, grain at the markers' scale).
     # The 0.8 s clips hold about half the cycles of the full matrix's: twice its
     # tolerances on ωn and ζ.
     results = _outcomes(scene_matrix(20, seed=11, small=True), tmp_path)
-    _check_matrix(results, min_detected=0.7, wn_tol=1e-3, zeta_tol=0.06)
+    _check_matrix(results, min_detected=0.8, wn_tol=1e-3, zeta_tol=0.06)
 
 
 @pytest.mark.long
 @pytest.mark.xfail(
-    reason="the 99 % target is not met yet: textured backdrops with grain at the markers' "
-    "scale still end in (clear) errors",
+    reason="the 99 % target is not met yet: 30 fps swings over textured backdrops and "
+    "markers nearly as wide as the link still end in (clear) errors",
     strict=False,
 )
 def test_full_scene_matrix(tmp_path):
     results = _outcomes(scene_matrix(200, seed=0), tmp_path)
     _check_matrix(results, min_detected=0.99)
+
+
+@pytest.mark.long
+@pytest.mark.parametrize("name", ["m043", "m048"])
+def test_matrix_clips_that_gave_wrong_markers_are_right_or_say_why(tmp_path, name):
+    # 30 fps, textured backdrops with look-alikes: a still look-alike was paired with
+    # the true hinge-side marker (m043), or the pair was taken in the wrong order.
+    (clip,) = [c for c in scene_matrix(200, seed=0) if c.name == name]
+    ((_, outcome),) = _outcomes([clip], tmp_path)
+    assert outcome.status in ("ok", "error"), outcome
+    if outcome.status == "error":
+        assert "candidate(s) weighed" in outcome.message or "lost" in outcome.message
 
 
 def _cli_identifies(tmp_path, name):

@@ -141,6 +141,21 @@ class Follower:
                 self.relaxed = False
         return found
 
+    def find_at(
+        self,
+        gray: NDArray[np.uint8],
+        bgr: ColorWindow | NDArray[np.uint8] | None,
+        hsv: tuple[int, int, int, int, int, int] | None,
+        bounds: tuple[int, int, int, int],
+        px: float,
+        py: float,
+    ) -> Centroid | None:
+        """Look in a small window around a position predicted by other means [px]."""
+        r_eff = self.radius + self.blur / 2
+        half = 2.0 * r_eff + 4
+        box = (px - half, py - half, px + half, py + half)
+        return self._search(gray, bgr, hsv, bounds, box, px, py, r_eff, True, [])
+
     def find_wide(
         self,
         gray: NDArray[np.uint8],
@@ -247,9 +262,11 @@ class Follower:
         thr = 0.5 * (self.peak_ref if self.peak_ref > 0 else self.blob.contrast)
         if self.relaxed and crop.dtype == np.uint8:
             # Contrast against the window's own levels at the marker's scale: a hat
-            # a little wider than the marker keeps it and drops a broad shade.
+            # a little wider than the marker keeps it and drops a broad shade. A square
+            # (separable, constant cost per pixel) does it as well as a disk, which
+            # costs in proportion to its size (0.3 s a frame for a 50 px marker).
             k = int(2 * r_eff + 5) | 1
-            se = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k))
+            se = cv2.getStructuringElement(cv2.MORPH_RECT, (k, k))
             op = cv2.MORPH_BLACKHAT if self.sign < 0 else cv2.MORPH_TOPHAT
             con = cv2.morphologyEx(np.ascontiguousarray(crop), op, se).astype(np.float32)
             thr = 0.4 * float(con.max())
@@ -329,6 +346,17 @@ class Follower:
         self.xs[-1] = math.nan
         self.ys[-1] = math.nan
         self.covs[-1] = (math.nan, math.nan, math.nan)
+
+    def redo_last(self, c: Centroid | None) -> None:
+        """Replace the last frame's location (it was found off the link) with ``c``."""
+        if not self._saved or not self.xs:
+            return
+        self.x, self.y, self.vx, self.vy, self.ax, self.ay, self.blur, m = self._saved
+        self.missed = int(m)
+        self.xs.pop()
+        self.ys.pop()
+        self.covs.pop()
+        self.record(c)
 
     @property
     def reacquired(self) -> bool:

@@ -31,8 +31,9 @@ from toeid.video.candidates import (
 )
 from toeid.video.decode import TimeBase, build_timebase, iter_frames
 from toeid.video.follow import Follower
+from toeid.video.link import RigidLink, hold_to_link
 from toeid.video.markers import Blob, parse_marker
-from toeid.video.pairing import MOVING_PX, choose_markers
+from toeid.video.pairing import MOVING_PX, choose_markers, link_of
 from toeid.video.signal import bridge_gaps, estimate_blur, find_duplicates, marker_signal
 
 if TYPE_CHECKING:
@@ -44,6 +45,9 @@ log = logging.getLogger(__name__)
 
 #: How long into the clip the markers are looked for before giving up [s].
 DETECT_S = 4.0
+#: Frames between looks for the marker pair (and static look-alikes to drop); one
+#: marker waits 32 frames, as it has no partner to check its motion against.
+PRUNE_EVERY = 8
 #: Blur estimates below this [px] are what H.264 coding of a sharp moving marker gives
 #: (0.5–1.5 px on generated clips without blur).
 BLUR_FLOOR_PX = 2.0
@@ -226,6 +230,7 @@ def track_video(
     best_frame = 0
     late_start: tuple[int, float] | None = None
     redetect_every = 8
+    link: RigidLink | None = None
     for info, fr in iter_frames(p, color=color):
         n_decoded = fr.index + 1
         if fr.index == 0:
@@ -279,13 +284,22 @@ def track_video(
         kept_idx.append(fr.index)
         kept_pts.append(fr.time)
         n_kept = len(kept_idx)
-        if not locked and n_kept % 32 == 0 and len(followers) > markers:
+        if link is not None:
+            hold_to_link((followers[0], followers[1]), link, fr.gray, fr.bgr, spec.hsv, bounds)
+        # Every 8 frames until the pair is known: the sooner its link holds each
+        # frame's locations, the fewer jumps onto grain it has to mend.
+        every = PRUNE_EVERY if markers == 2 else 32
+        if not locked and n_kept % every == 0 and len(followers) > markers:
             kept, locked = prune_static(followers, markers)
             # Dropped look-alikes stay where they are: keep them off limits.
             gone = [f for f in followers if f not in kept]
             static += gone
             dropped += [(f.x, f.y, f.radius) for f in gone]
             followers = kept
+        if link is None and markers == 2 and len(followers) == 2 and n_kept % PRUNE_EVERY == 0:
+            # The pair is known: from now on each frame's locations must fit its link.
+            link = link_of(followers[0], followers[1])
+            locked = locked or link is not None
         if progress is not None and n_kept % 64 == 0:
             progress(n_decoded, expected)
     if info is None:
