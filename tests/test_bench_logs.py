@@ -94,7 +94,10 @@ def test_explicit_unit_overrides_the_name(tmp_path):
     ("text", "message"),
     [
         ("time,angle,amps_x\n0,0,1\n1,1,1\n2,2,1\n", r"no current column found"),
-        ("time,angle,current\n0,0,1\n0.1,0.1,abc\n0.2,0.2,1\n", r"row 1 \(line 3\) holds 'abc'"),
+        (
+            "time,angle,current\n0,0,1\n0.1,0.1,abc\n0.2,0.2,1\n",
+            r"column 'current', line 3 \(data row 2\): 'abc' is not a number",
+        ),
         ("time,angle,current\n0,0,1\n0.2,0.1,1\n0.1,0.2,1\n", r"time goes backwards at data row 2"),
         ("time,angle,current\n0,0,1\n", r"has 1 sample"),
         ("time,angle,current\n0,0,0\n0.1,0.1,0\n0.2,0.2,0\n", r"zero everywhere"),

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from toeid.bench import ColumnSpec, read_bench_log
-from toeid.bench.table import read_table
+from toeid.io import read_table
 from toeid.errors import DataError
 
 T = 0.002 * np.arange(40)
@@ -41,7 +41,9 @@ def test_metadata_lines_before_the_column_names_are_skipped_and_reported(tmp_pat
     assert any("skipped 2 line(s) before the column names" in w for w in trial.warnings)
     bad = [*lines[:10], "0.5,oops,1", *lines[10:]]
     path.write_text("\n".join(bad))
-    with pytest.raises(DataError, match=r"row 6 \(line 11\) holds 'oops'"):
+    with pytest.raises(
+        DataError, match=r"column 'angle', line 11 \(data row 7\): 'oops' is not a number"
+    ):
         read_bench_log(path)
 
 
@@ -53,7 +55,7 @@ def test_tabs_trailing_empty_columns_bom_and_crlf(tmp_path):
     text = "\r\n".join(r + ",," for r in ["time,angle,current", *_rows("%.7f")])
     trailing.write_bytes(b"\xef\xbb\xbf" + text.encode())
     table = read_table(trailing)
-    assert list(table.frame.columns) == ["time", "angle", "current"]
+    assert list(table.names) == ["time", "angle", "current"]
     _check(read_bench_log(trailing)[0])
 
 
@@ -62,12 +64,12 @@ def test_headerless_numeric_first_line_is_data_and_column_number_header_is_not(t
     plain = tmp_path / "plain.csv"
     plain.write_text("\n".join(_rows("%.7f")))
     table = read_table(plain)
-    assert not table.header and len(table.frame) == T.size
+    assert not table.header and len(table) == T.size
     _check(read_bench_log(plain, spec)[0])
     numbered = tmp_path / "numbered.csv"
     numbered.write_text("\n".join(["0,1,2", *_rows("%.7f")]))
     table = read_table(numbered)
-    assert table.header and len(table.frame) == T.size
+    assert table.header and len(table) == T.size
     _check(read_bench_log(numbered, spec)[0])
 
 
@@ -76,7 +78,7 @@ def test_header_with_numeric_names_and_a_text_status_column(tmp_path):
     path = tmp_path / "status.csv"
     path.write_text("\n".join(lines))
     table = read_table(path)
-    assert table.header and list(table.frame.columns) == ["time", "1", "current", "state"]
+    assert table.header and list(table.names) == ["time", "1", "current", "state"]
     _check(read_bench_log(path, ColumnSpec(angle="1"))[0])
 
 
@@ -86,7 +88,7 @@ def test_space_aligned_columns_with_spaces_in_their_names(tmp_path):
     path = tmp_path / "aligned.txt"
     path.write_text("\n".join(lines))
     table = read_table(path)
-    assert list(table.frame.columns) == ["Time (s)", "Angle (rad)", "Current (A)"]
+    assert list(table.names) == ["Time (s)", "Angle (rad)", "Current (A)"]
     (trial,) = read_bench_log(path)
     _check(trial)
     assert trial.columns["time"] == "Time (s) [s]"

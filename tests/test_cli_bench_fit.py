@@ -93,7 +93,7 @@ def _bad_logs(tmp_path):
     (tmp_path / "one.csv").write_text("\n".join(text[:2]))
     return {
         "missing column": (tmp_path / "nocur.csv", "no current column found"),
-        "text in a number column": (tmp_path / "word.csv", "holds 'abc', not a number"),
+        "text in a number column": (tmp_path / "word.csv", "'abc' is not a number"),
         "time going backwards": (
             tmp_path / "back.csv",
             "time goes backwards at data row 100 (line 102)",

@@ -16,25 +16,17 @@ import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
-from toeid.bench.columns import (
-    CURRENT_SCALE,
-    TIME_SCALE,
-    VELOCITY_SCALE,
-    classify_column,
-    is_index_column,
-)
-from toeid.bench.table import LogTable, read_table
+from toeid.bench.columns import classify_column, is_index_column
 from toeid.bench.timebase import clean_time, clock_seconds, resolve_time_unit
 from toeid.bench.trial import BenchTrial, bench_trial, make_trial
 from toeid.errors import DataError, ParameterError
-
-if TYPE_CHECKING:
-    import pandas as pd
+from toeid.io.columns import split_name, unit_scale
+from toeid.io.table import Table, read_table
 
 __all__ = ["BenchTrial", "ColumnSpec", "bench_trial", "read_bench_log"]  # trial.py re-exported
 
@@ -78,65 +70,42 @@ class ColumnSpec:
             raise ParameterError("--angle-unit counts needs --counts-per-rev N (counts per rev)")
 
 
-def _pick(
-    frame: pd.DataFrame, header: bool, wanted: str | int | None, quantity: str, path: Path
-) -> tuple[str | None, str | None]:
-    """Resolve a column: explicit name/index, else auto-detection; returns (column, unit)."""
-    names = [str(c) for c in frame.columns]
+def _pick(table: Table, wanted: str | int | None, quantity: str) -> tuple[int | None, str | None]:
+    """Resolve a column: explicit name/index, else auto-detection; returns (index, unit)."""
+    names = table.names
     if wanted is not None:
         if isinstance(wanted, int) or (isinstance(wanted, str) and wanted.isdigit()):
             index = int(wanted)
             if not 0 <= index < len(names):
                 raise ParameterError(
-                    f"{path}: {quantity} column index {index} is out of range; the log has "
-                    f"{len(names)} columns (0–{len(names) - 1})"
+                    f"{table.path}: {quantity} column index {index} is out of range; the log "
+                    f"has {len(names)} columns (0–{len(names) - 1})"
                 )
-            col = frame.columns[index]
         else:
-            matches = [c for c in frame.columns if str(c).strip() == wanted.strip()]
-            if not matches:
+            found = next((k for k, n in enumerate(names) if n.strip() == wanted.strip()), None)
+            if found is None:
                 raise DataError(
-                    f"{path}: no column named '{wanted}' for {quantity}; columns are: "
+                    f"{table.path}: no column named '{wanted}' for {quantity}; columns are: "
                     + ", ".join(repr(n) for n in names)
                 )
-            col = matches[0]
-        unit = classify_column(str(col))[1] if header else None
-        return str(col), unit
-    if not header:
+            index = found
+        return index, classify_column(names[index])[1] if table.header else None
+    if not table.header:
         return None, None
-    found = [
-        (str(c), u)
-        for c in frame.columns
-        if not is_index_column(str(c))
-        for q, u in [classify_column(str(c))]
+    hits = [
+        (k, u)
+        for k, c in enumerate(names)
+        if not is_index_column(c)
+        for q, u in [classify_column(c)]
         if q == quantity
     ]
-    if len(found) > 1:
+    if len(hits) > 1:
         raise DataError(
-            f"{path}: several columns could be the {quantity}: "
-            + ", ".join(repr(f[0]) for f in found)
+            f"{table.path}: several columns could be the {quantity}: "
+            + ", ".join(repr(names[k]) for k, _ in hits)
             + f"; pass --{quantity}-col NAME"
         )
-    return found[0] if found else (None, None)
-
-
-def _numeric(table: LogTable, col: str, path: Path) -> NDArray[np.float64]:
-    import pandas as pd
-
-    frame = table.frame
-    raw = frame[col] if col in frame.columns else frame[frame.columns[int(col)]]
-    text = raw.astype(str).str.strip()
-    if table.decimal == ",":
-        text = text.str.replace(",", ".", regex=False)
-    values = pd.to_numeric(text.where(text != "", None), errors="coerce")
-    bad = values.isna() & (text != "") & ~text.str.lower().isin(("nan", "na", "null", "none"))
-    if bad.any():
-        row = int(np.flatnonzero(bad.to_numpy())[0])
-        raise DataError(
-            f"{path}: column '{col}' row {row} (line {table.line_of(row)}) holds "
-            f"{raw.iloc[row].strip()!r}, not a number; fix the log or choose another column"
-        )
-    return values.to_numpy(dtype=float)
+    return hits[0] if hits else (None, None)
 
 
 def _only_jitters(values: NDArray[np.float64]) -> bool:
@@ -147,30 +116,30 @@ def _only_jitters(values: NDArray[np.float64]) -> bool:
     return v.size > 2 and (steps.size == 0 or float(np.ptp(v)) <= 10.0 * float(steps.min()))
 
 
-def _changing(table: LogTable) -> str:
+def _changing(table: Table) -> str:
     """Which columns change over the log (to find the joint that moves)."""
     moving = []
-    for k, col in enumerate(table.frame.columns):
-        text = table.frame[col].astype(str).str.strip()
-        if table.decimal == ",":
-            text = text.str.replace(",", ".", regex=False)
-        values = np.asarray(_to_numeric(text), dtype=float)
+    for k, name in enumerate(table.names):
+        try:
+            values = table.numbers(k)
+        except DataError:
+            continue  # a text column
         if np.any(np.isfinite(values)) and not _only_jitters(values):
-            moving.append(str(k) if not table.header else f"{k} {str(col)!r}")
+            moving.append(str(k) if not table.header else f"{k} {name!r}")
     if not moving:
         return "no column changes"
-    return f"columns that change: {', '.join(moving)} (of {len(table.frame.columns)})"
+    return f"columns that change: {', '.join(moving)} (of {len(table.names)})"
 
 
-def _to_numeric(text: Any) -> Any:
-    """``pandas.to_numeric`` with text coerced to NaN (lazy pandas import)."""
-    import pandas as pd
-
-    return pd.to_numeric(text, errors="coerce")
-
-
-def _label(col: str | int, header: bool) -> str:
-    return str(col) if header else f"#{col}"
+def _check_unit(table: Table, index: int, quantity: str, given: str | None) -> None:
+    """Refuse a bracketed unit toeid does not know, unless an option sets the unit."""
+    col = split_name(table.names[index])
+    if table.header and given is None and col.unit_text is not None and col.unit is None:
+        raise DataError(
+            f"{table.path}: column {col.name!r}: {col.unit_text!r} is not a unit toeid knows "
+            f"for the {quantity}; "
+            + (f"rename it or pass --{quantity}-unit" if quantity != "velocity" else "rename it")
+        )
 
 
 def read_bench_log(
@@ -197,12 +166,10 @@ def read_bench_log(
     p = Path(path)
     if not p.is_file():
         raise DataError(f"{p}: file not found; check the path")
-    table = read_table(p)
-    frame = table.frame
-    frame.columns = [str(c) for c in frame.columns]
+    table = read_table(p, kind="bench log")
     header = table.header
 
-    picked: dict[str, tuple[str | None, str | None]] = {}
+    picked: dict[str, tuple[int | None, str | None]] = {}
     for quantity, wanted in (
         ("time", spec.time),
         ("current", spec.current),
@@ -213,12 +180,12 @@ def read_bench_log(
         if quantity == "velocity" and wanted is None and picked["angle"][0] is not None:
             picked[quantity] = (None, None)  # beside an angle, a velocity only on request
             continue
-        picked[quantity] = _pick(frame, header, wanted, quantity, p)
+        picked[quantity] = _pick(table, wanted, quantity)
 
     if header:
-        listing = "columns: " + ", ".join(repr(c) for c in frame.columns)
+        listing = "columns: " + ", ".join(repr(c) for c in table.names)
     else:
-        n_cols = len(frame.columns)
+        n_cols = len(table.names)
         listing = (
             f"the log has {n_cols} columns and no header row: give 0-based indices; "
             f"{_changing(table)}"
@@ -233,34 +200,36 @@ def read_bench_log(
             f"{p}: no angle column found; pass --angle-col NAME|INDEX or --velocity-col ({listing})"
         )
 
+    given = {"time": spec.time_unit, "current": spec.current_unit, "angle": spec.angle_unit}
+    for quantity, (index, _) in picked.items():
+        if index is not None and quantity != "trial":
+            _check_unit(table, index, quantity, given.get(quantity, None))
     angle_unit = spec.angle_unit or picked["angle"][1] or "rad"
     current_unit = spec.current_unit or picked["current"][1] or "A"
     velocity_unit = picked["velocity"][1] or ("deg/s" if spec.angle_unit == "deg" else "rad/s")
     named_time_unit = spec.time_unit or picked["time"][1]
-    if named_time_unit is not None and named_time_unit not in TIME_SCALE:
-        raise DataError(
-            f"{p}: time column unit '{named_time_unit}' is not a time; pass --time-unit s|ms|us"
-        )
     if angle_unit == "counts" and spec.counts_per_rev is None:
         raise ParameterError(f"{p}: the angle column is in encoder counts; pass --counts-per-rev N")
 
     used = {q: c for q, (c, _) in picked.items() if c is not None}
-    clock = clock_seconds(frame[used["time"]])
+    clock = clock_seconds(table.cells[used["time"]])
     if clock is not None:
         named_time_unit = "s"
     data = {
-        q: clock if q == "time" and clock is not None else _numeric(table, c, p)
+        q: clock
+        if q == "time" and clock is not None
+        else table.numbers(c, fix="fix the log or choose another column")
         for q, c in used.items()
         if q != "trial"
     }
     if "angle" in data and data["angle"].size >= 100 and _only_jitters(data["angle"]):
         span = float(np.nanmax(data["angle"]) - np.nanmin(data["angle"]))
         raise DataError(
-            f"{p}: no motion, the angle column {_label(used['angle'], header)} spans "
+            f"{p}: no motion, the angle column {table.label(used['angle'])} spans "
             f"{span:.4g} {angle_unit}, a few encoder steps at most; pick the joint that "
             f"moves: {_changing(table)}"
         )
-    n_rows = len(frame)
+    n_rows = len(table)
     keep = np.ones(n_rows, dtype=bool)
     for values in data.values():
         keep &= np.isfinite(values)
@@ -268,8 +237,8 @@ def read_bench_log(
     notes: list[str] = list(table.notes)
     if clock is not None:
         notes.append(
-            f"{p.name}: time column {_label(used['time'], header)!r} holds clock times "
-            f"(e.g. {str(frame[used['time']].iloc[0]).strip()!r}): read as seconds from the "
+            f"{p.name}: time column {table.label(used['time'])!r} holds clock times "
+            f"(e.g. {table.cell(0, used['time'])!r}): read as seconds from the "
             "first row"
         )
     if dropped:
@@ -277,42 +246,42 @@ def read_bench_log(
 
     trial_ids: NDArray[Any]
     if "trial" in used:
-        trial_ids = frame[used["trial"]].astype(str).str.strip().to_numpy()
+        trial_ids = table.text(used["trial"])
     else:
         trial_ids = np.zeros(n_rows, dtype=int)
     time_raw, trial_ids, time_notes = clean_time(p, data, keep, trial_ids, "trial" in used)
     notes += time_notes
     time_unit, time_note = resolve_time_unit(
-        p, named_time_unit, time_raw[keep], _label(used["time"], header)
+        p, named_time_unit, time_raw[keep], table.label(used["time"])
     )
     if time_note:
         notes.append(time_note)
     for msg in notes:
         log.info(msg)  # carried into the fit's warnings
 
-    t = time_raw * TIME_SCALE[time_unit]
-    current = data["current"] * CURRENT_SCALE[current_unit]
+    t = time_raw * unit_scale("time", time_unit)
+    current = data["current"] * unit_scale("current", current_unit)
     angle = None
     if "angle" in data:
-        scale = {"rad": 1.0, "deg": math.pi / 180.0}.get(angle_unit)
-        if scale is None:
-            scale = 2.0 * math.pi / float(spec.counts_per_rev or 1.0)
-        angle = data["angle"] * scale
+        if angle_unit == "counts":
+            angle = data["angle"] * (2.0 * math.pi / float(spec.counts_per_rev or 1.0))
+        else:
+            angle = data["angle"] * unit_scale("angle", angle_unit)
     velocity = None
     if "velocity" in data:
-        velocity = data["velocity"] * VELOCITY_SCALE.get(velocity_unit, 1.0)
+        velocity = data["velocity"] * unit_scale("angular_velocity", velocity_unit)
 
     sha = sha256_file(p)
     column_labels = {
-        "time": f"{_label(used['time'], header)} [{time_unit}]",
-        "current": f"{_label(used['current'], header)} [{current_unit}]",
+        "time": f"{table.label(used['time'])} [{time_unit}]",
+        "current": f"{table.label(used['current'])} [{current_unit}]",
     }
     if "angle" in used:
-        column_labels["angle"] = f"{_label(used['angle'], header)} [{angle_unit}]"
+        column_labels["angle"] = f"{table.label(used['angle'])} [{angle_unit}]"
     if "velocity" in used:
-        column_labels["velocity"] = f"{_label(used['velocity'], header)} [{velocity_unit}]"
+        column_labels["velocity"] = f"{table.label(used['velocity'])} [{velocity_unit}]"
     if "trial" in used:
-        column_labels["trial"] = _label(used["trial"], header)
+        column_labels["trial"] = table.label(used["trial"])
 
     trials: list[BenchTrial] = []
     for tid in dict.fromkeys(trial_ids[keep].tolist()):
@@ -338,7 +307,7 @@ def read_bench_log(
         )
     if not trials:
         empty = [
-            f"{q} ({_label(used[q], header)})" for q, v in data.items() if not np.isfinite(v).any()
+            f"{q} ({table.label(used[q])})" for q, v in data.items() if not np.isfinite(v).any()
         ]
         raise DataError(
             f"{p}: no complete rows (every row has a missing value"

@@ -14,8 +14,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from toeid.bench.columns import TIME_SCALE
 from toeid.errors import DataError
+from toeid.io.columns import unit_scale
 
 __all__ = [
     "clean_time",
@@ -225,10 +225,10 @@ def resolve_time_unit(
             return "s", None
         return guess, (
             f"{path.name}: time column {label!r} has no unit and a median step "
-            f"of {step:.4g}: read as {guess} ({1e3 * step * TIME_SCALE[guess]:.4g} ms "
+            f"of {step:.4g}: read as {guess} ({1e3 * step * unit_scale('time', guess):.4g} ms "
             f"steps); is the time unit right? pass --time-unit s|ms|us to set it"
         )
-    seconds = step * TIME_SCALE[named]
+    seconds = step * unit_scale("time", named)
     if step > 0 and not 1e-5 <= seconds <= 1.0:
         hint = f"; it reads as {guess} (pass --time-unit {guess})" if guess != named else ""
         raise DataError(

@@ -1,4 +1,4 @@
-"""Reading and writing toeid's files: validated YAML parameter files, atomic outputs."""
+"""Reading and writing toeid's files: YAML parameter files, tables, atomic outputs."""
 
 from toeid.io.atomic import (
     OUTPUT_MARKER,
@@ -19,10 +19,11 @@ from toeid.io.paramfile import (
     write_param_file,
     write_yaml,
 )
-from toeid.io.table import numeric_columns, read_csv_table
+from toeid.io.table import Table, read_table
 
 __all__ = [
     "OUTPUT_MARKER",
+    "Table",
     "atomic_output_dir",
     "atomic_write_bytes",
     "atomic_write_text",
@@ -32,10 +33,9 @@ __all__ = [
     "dump_yaml",
     "from_mapping",
     "load_yaml",
-    "numeric_columns",
     "parse_yaml",
-    "read_csv_table",
     "read_param_file",
+    "read_table",
     "sha256_file",
     "write_param_file",
     "write_yaml",

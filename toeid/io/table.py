@@ -1,9 +1,19 @@
-"""Reading a plain CSV table with the project's one-line errors."""
+"""The one reader of tabular input: bench logs, track files, trajectories, measured logs.
+
+:func:`read_table` decodes the file, sniffs its layout (:mod:`toeid.io.layout`) and
+returns a :class:`Table`: the cells as text, the column names, and the file line of every
+data row. Columns are then looked up by name or by what they name and in which unit
+(:mod:`toeid.io.columns`), and parsed to numbers with the table's decimal mark; a cell
+that is not a number is refused with the file, the column, the line and the fix.
+"""
 
 from __future__ import annotations
 
+import io
 import os
-from collections.abc import Sequence
+import re
+from collections.abc import Iterable
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -11,78 +21,239 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toeid.errors import DataError
+from toeid.io.columns import Unit, find_column, split_name, units_of
+from toeid.io.layout import SNIFF_LINES, Layout, decode_table, sniff_layout, split_line
 
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["numeric_columns", "read_csv_table"]
+__all__ = ["MISSING", "Table", "read_table"]
 
+#: Cells read as a missing value (case-insensitive), besides an empty cell.
+MISSING = frozenset({"nan", "na", "n/a", "-", "none", "null"})
 _SHOWN = 40  # characters of a cell quoted in a message
 
 
-def read_csv_table(path: str | os.PathLike[str]) -> pd.DataFrame:
-    """Read a comma-separated file with a header line.
+@dataclass(frozen=True, eq=False)
+class Table:
+    """A table's cells as text, with its column names and how it was read.
+
+    Attributes:
+        path: The file.
+        names: Column names (the header's cells), or ``"0"``, ``"1"``, … without a header.
+        header: Whether the file has a line of column names.
+        cells: The cells as stripped strings, columns ``0 … len(names) - 1``.
+        layout: How the file was read (delimiter, decimal mark, header line).
+        data_lines: 1-based file line of each data row.
+        notes: What was skipped or assumed while reading.
+    """
+
+    path: Path
+    names: tuple[str, ...]
+    header: bool
+    cells: pd.DataFrame
+    layout: Layout
+    data_lines: tuple[int, ...]
+    notes: tuple[str, ...] = field(default=())
+
+    def __len__(self) -> int:
+        return len(self.cells)
+
+    @property
+    def decimal(self) -> str:
+        """Decimal mark of the numbers, ``.`` or ``,``."""
+        return self.layout.decimal
+
+    def line_of(self, row: int) -> int:
+        """File line (1-based) of data row ``row`` (0-based)."""
+        return self.data_lines[row] if 0 <= row < len(self.data_lines) else row + 1
+
+    def index(self, name: str) -> int | None:
+        """The first column named ``name`` (spaces around it and case do not matter)."""
+        want = name.strip().lower()
+        return next((k for k, n in enumerate(self.names) if n.strip().lower() == want), None)
+
+    def text(self, column: int) -> NDArray[np.str_]:
+        """A column's cells as stripped strings, (N,)."""
+        return np.asarray(self.cells[column].to_numpy(dtype=str), dtype=str)
+
+    def cell(self, row: int, column: int) -> str:
+        """One cell's text."""
+        return str(self.cells[column].iloc[row])
+
+    def numbers(self, column: int, *, fix: str = "fix or drop those rows") -> NDArray[np.float64]:
+        """A column as floats; empty and missing cells (``nan``, ``-``, ``null``…) are NaN.
+
+        Args:
+            column: Column index.
+            fix: How to mend a bad cell, the end of the message.
+
+        Returns:
+            (N,) values.
+
+        Raises:
+            DataError: A cell is not a number; names the file, column, line and cell.
+        """
+        import pandas as pd
+
+        text = self.cells[column]
+        if self.decimal == ",":
+            text = text.str.replace(",", ".", regex=False)
+        missing = (text == "") | text.str.lower().isin(MISSING)
+        values = pd.to_numeric(text.where(~missing, None), errors="coerce")
+        bad = np.flatnonzero(values.isna().to_numpy() & ~missing.to_numpy())
+        if bad.size:
+            i = int(bad[0])
+            cell = self.cell(i, column)
+            shown = repr(cell) if len(cell) <= _SHOWN else repr(cell[:_SHOWN]) + "…"
+            raise DataError(
+                f"{self.path}: column {self.label(column)!r}, line {self.line_of(i)} (data row "
+                f"{i + 1}): {shown} is not a number ({bad.size} such cell(s)); {fix}"
+            )
+        return np.asarray(values.to_numpy(dtype=np.float64, na_value=np.nan), dtype=np.float64)
+
+    def label(self, column: int) -> str:
+        """A column's name, or ``#k`` in a headerless table."""
+        return self.names[column] if self.header else f"#{column}"
+
+    def find(self, bases: Iterable[str], quantities: Iterable[str]) -> tuple[int, Unit] | None:
+        """The column naming one of ``bases`` in a unit of one of ``quantities``.
+
+        ``find(("t", "time"), ("time",))`` finds ``t_s``, ``Time (ms)`` or ``t/us``.
+
+        Returns:
+            Its index and unit, or None.
+
+        Raises:
+            DataError: Two columns match, or one has a bracketed unit toeid does not know.
+        """
+        return find_column(self.names, bases, quantities, where=str(self.path))
+
+    def si(self, column: int, unit: Unit) -> NDArray[np.float64]:
+        """A column's numbers in SI (see :meth:`numbers`).
+
+        Raises:
+            DataError: A cell is not a number, or the unit needs a calibration.
+        """
+        if unit.scale is None:
+            raise DataError(
+                f"{self.path}: column {self.label(column)!r} is in {unit.symbol}, which needs "
+                f"a calibration; name it in one of {', '.join(units_of(unit.quantity)[:2])}"
+            )
+        return self.numbers(column) * unit.scale
+
+    def base_of(self, column: int) -> str:
+        """What a column names, without its unit (``"Time (ms)"`` → ``time``)."""
+        return split_name(self.names[column]).base
+
+
+def read_table(path: str | os.PathLike[str], *, kind: str = "table") -> Table:
+    """Read a delimited text table, sniffing its layout (see :mod:`toeid.io.layout`).
 
     Args:
         path: The file.
+        kind: What the file should be (``bench log``), for messages.
 
     Returns:
-        Its content.
+        The table; its notes say what was skipped or assumed.
 
     Raises:
-        DataError: The file is missing or is not a readable CSV file.
+        DataError: Missing, unreadable, binary or empty file, no line of numbers, or a
+            row with more fields than the header.
     """
-    import pandas as pd
-
     p = Path(path)
     if not p.is_file():
         raise DataError(f"{p}: file not found; check the path")
     try:
-        frame = pd.read_csv(p)
-    except UnicodeDecodeError as err:
-        raise DataError(f"{p}: not a text file; pass a CSV table") from err
-    except (ValueError, pd.errors.ParserError) as err:
-        reason = " ".join(str(err).split())[:120]
-        raise DataError(f"{p}: not a readable CSV table ({reason}); pass a CSV file") from err
-    if len(frame.columns) < 2:
+        raw = p.read_bytes()
+    except OSError as err:
+        raise DataError(f"{p}: cannot read ({err.strerror}); check the path") from err
+    text = decode_table(raw)
+    if text is None:
+        raise DataError(f"{p}: not a text file; pass a {kind} as delimited text (CSV)")
+    numbered = [
+        (k + 1, line)
+        for k, line in enumerate(text.split("\n"))
+        if line.strip() and not line.lstrip().startswith("#")
+    ]
+    if not numbered:
+        raise DataError(f"{p}: the file is empty; pass a {kind} with data rows")
+    layout = sniff_layout([line for _, line in numbered[:SNIFF_LINES]])
+    if layout is None:
         raise DataError(
-            f"{p}: not a CSV table (its header has {len(frame.columns)} column, no ','); "
-            "pass a comma-separated file with a header line"
+            f"{p}: no line of numbers in its first {min(len(numbered), SNIFF_LINES)} lines; "
+            f"is it a {kind}?"
         )
-    return frame
+    first = layout.header + 1 if layout.header is not None else layout.start
+    body = numbered[first:]
+    if layout.header is None:
+        names: list[str] = []
+    elif layout.names is not None:
+        names = list(layout.names)
+    else:
+        names = split_line(numbered[layout.header][1], layout.sep)
+    cells = _parse(p, body, layout, len(names))
+    width = max(len(names), len(cells.columns))
+    names += [""] * (width - len(names))
+    for k in range(len(cells.columns), width):
+        cells[k] = ""
+    # Trailing columns without a name and without a value ("1,2,3,," logs).
+    while width > 1 and not names[width - 1] and not cells[width - 1].ne("").any():
+        width -= 1
+    cells = cells.iloc[:, :width]
+    header = layout.header is not None
+    notes = []
+    if layout.skipped:
+        notes.append(
+            f"{p.name}: skipped {layout.skipped} line(s) before the "
+            + ("column names" if header else "data")
+            + f" (from line 1: {numbered[0][1].strip()[:40]!r})"
+        )
+    if layout.decimal == ",":
+        notes.append(f"{p.name}: read decimal commas ({layout.sep_name}-separated)")
+    return Table(
+        path=p,
+        names=tuple(names[:width]) if header else tuple(str(k) for k in range(width)),
+        header=header,
+        cells=cells,
+        layout=layout,
+        data_lines=tuple(n for n, _ in body),
+        notes=tuple(notes),
+    )
 
 
-def numeric_columns(frame: pd.DataFrame, columns: Sequence[str], path: Path) -> NDArray[np.float64]:
-    """The named columns as floats, refusing the first cell that is not a number.
-
-    Args:
-        frame: The table (from :func:`read_csv_table`).
-        columns: Column names, all present.
-        path: The file, for the message.
-
-    Returns:
-        (N, len(columns)) values; empty cells are NaN.
-
-    Raises:
-        DataError: A cell holds text; the message names the file, column and line.
-    """
+def _parse(path: Path, body: list[tuple[int, str]], layout: Layout, width: int) -> pd.DataFrame:
+    """The data lines (file line, text) as a frame of stripped strings (pandas' C parser)."""
     import pandas as pd
 
-    out = np.empty((len(frame), len(columns)), dtype=np.float64)
-    for k, name in enumerate(columns):
-        col = frame[name]
-        if col.dtype.kind in "fiu":
-            out[:, k] = col.to_numpy(dtype=np.float64)
-            continue
-        values = pd.to_numeric(col, errors="coerce")
-        bad = np.flatnonzero(values.isna().to_numpy() & col.notna().to_numpy())
-        if bad.size or col.dtype.kind == "b":
-            i = int(bad[0]) if bad.size else 0
-            cell = str(col.iloc[i])
-            shown = repr(cell) if len(cell) <= _SHOWN else repr(cell[:_SHOWN]) + "…"
-            raise DataError(
-                f"{path}: column {name!r}, line {i + 2} (data row {i + 1}): {shown} is not "
-                f"a number ({bad.size} such cell(s)); fix or drop those rows"
-            )
-        out[:, k] = values.to_numpy(dtype=np.float64)
-    return out
+    lines = [line for _, line in body]
+    if not lines:
+        return pd.DataFrame({k: pd.Series([], dtype=object) for k in range(width)})
+    widest = max([width, *(len(split_line(x, layout.sep)) for x in lines[:SNIFF_LINES])])
+    try:
+        frame = pd.read_csv(
+            io.StringIO("\n".join(lines)),
+            sep=r"\s+" if layout.sep == " " else layout.sep,
+            header=None,
+            names=list(range(widest)),
+            index_col=False,
+            dtype=str,
+            keep_default_na=False,
+            skipinitialspace=True,
+            skip_blank_lines=False,
+            engine="c",
+        )
+    except (pd.errors.ParserError, ValueError) as err:
+        reason = " ".join(str(err).split())
+        m = re.search(r"line (\d+), saw (\d+)", reason)
+        row = int(m.group(1)) - 1 if m else -1
+        where = (
+            f"line {body[row][0]} has {m.group(2)} fields"
+            if m and 0 <= row < len(body)
+            else reason[:120]
+        )
+        raise DataError(
+            f"{path}: not a readable {layout.sep_name}-separated table ({where}); every row "
+            f"needs at most the header's {widest} fields"
+        ) from err
+    return frame.apply(lambda col: col.str.strip())
