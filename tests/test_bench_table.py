@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from toeid.bench import ColumnSpec, read_bench_log
-from toeid.io import read_table
 from toeid.errors import DataError
+from toeid.io import read_table
 
 T = 0.002 * np.arange(40)
 Q = np.sin(3.0 * T)

@@ -254,7 +254,7 @@ def test_absurd_cells_in_a_track_file_are_refused(tmp_path, cell):
     csv = tmp_path / "big.csv"
     csv.write_text("t,θ (deg)\n" + "\n".join(rows) + "\n")
     args = ["video", "--from-track", str(csv), "--inertia", J, "-o", str(tmp_path / "t.yaml")]
-    assert_refused(args, watch=[tmp_path], names=["big.csv", "row 7"])
+    assert_refused(args, watch=[tmp_path], names=["big.csv", "line 7 (data row 6)"])
 
 
 @pytest.mark.parametrize(

@@ -91,8 +91,14 @@ def test_one_marker_gives_a_displacement_or_an_angle_about_the_pivot(tmp_path):
         ("x,y\n1,2\n3,4\n", "no time column"),
         ("t,foo\n" + "\n".join(f"{i},{i}" for i in range(30)), "no angle column and no marker"),
         ("t,θ\n" + "\n".join(f"{i},{i}" for i in range(5)), "only 5 rows"),
-        ("t,θ\n" + "\n".join(f"{i % 3},{i}" for i in range(30)), "time does not increase"),
-        ("t,θ\n0:00:01,1\n" + "\n".join(f"{i},{i}" for i in range(30)), "non-numeric"),
+        (
+            "t,θ\n" + "\n".join(f"{i % 3},{i}" for i in range(30)),
+            r"time does not increase at line 5 \(0.002 s → 0 s\)",
+        ),
+        (
+            "t,θ\n0:00:01,1\n" + "\n".join(f"{i},{i}" for i in range(30)),
+            r"column 't', line 2 \(data row 1\): '0:00:01' is not a number",
+        ),
     ],
 )
 def test_bad_track_files_raise_clear_errors(tmp_path, content, message):

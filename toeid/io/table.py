@@ -12,7 +12,7 @@ from __future__ import annotations
 import io
 import os
 import re
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -31,7 +31,9 @@ __all__ = ["MISSING", "Table", "read_table"]
 
 #: Cells read as a missing value (case-insensitive), besides an empty cell.
 MISSING = frozenset({"nan", "na", "n/a", "-", "none", "null"})
-_SHOWN = 40  # characters of a cell quoted in a message
+_NA_CELLS = sorted({"", *MISSING, *(m.upper() for m in MISSING), "NaN", "None", "Null"})
+_SHOWN = 40
+_GAP = re.compile(r"^[ \t]*(?:#|$)", re.MULTILINE)  # characters of a cell quoted in a message
 
 
 @dataclass(frozen=True, eq=False)
@@ -42,7 +44,8 @@ class Table:
         path: The file.
         names: Column names (the header's cells), or ``"0"``, ``"1"``, … without a header.
         header: Whether the file has a line of column names.
-        cells: The cells as stripped strings, columns ``0 … len(names) - 1``.
+        cells: The cells, columns ``0 … len(names) - 1``: floats where the parser read
+            a whole column as numbers (missing cells NaN), else stripped strings.
         layout: How the file was read (delimiter, decimal mark, header line).
         data_lines: 1-based file line of each data row.
         notes: What was skipped or assumed while reading.
@@ -53,7 +56,7 @@ class Table:
     header: bool
     cells: pd.DataFrame
     layout: Layout
-    data_lines: tuple[int, ...]
+    data_lines: Sequence[int]
     notes: tuple[str, ...] = field(default=())
 
     def __len__(self) -> int:
@@ -96,7 +99,10 @@ class Table:
         """
         import pandas as pd
 
-        text = self.cells[column]
+        col = self.cells[column]
+        if col.dtype.kind in "fiu":  # the parser read the whole column as numbers
+            return np.asarray(col.to_numpy(dtype=np.float64), dtype=np.float64)
+        text = col.astype(str)
         if self.decimal == ",":
             text = text.str.replace(",", ".", regex=False)
         missing = (text == "") | text.str.lower().isin(MISSING)
@@ -171,34 +177,49 @@ def read_table(path: str | os.PathLike[str], *, kind: str = "table") -> Table:
     text = decode_table(raw)
     if text is None:
         raise DataError(f"{p}: not a text file; pass a {kind} as delimited text (CSV)")
-    numbered = [
-        (k + 1, line)
-        for k, line in enumerate(text.split("\n"))
-        if line.strip() and not line.lstrip().startswith("#")
-    ]
-    if not numbered:
+    lines = text.split("\n")
+    while lines and not lines[-1].strip():
+        lines.pop()
+    head: list[tuple[int, str]] = []  # (file line, text) of the first kept lines
+    for k, line in enumerate(lines):
+        if _kept(line):
+            head.append((k + 1, line))
+            if len(head) >= SNIFF_LINES:
+                break
+    if not head:
         raise DataError(f"{p}: the file is empty; pass a {kind} with data rows")
-    layout = sniff_layout([line for _, line in numbered[:SNIFF_LINES]])
+    layout = sniff_layout([line for _, line in head])
     if layout is None:
         raise DataError(
-            f"{p}: no line of numbers in its first {min(len(numbered), SNIFF_LINES)} lines; "
+            f"{p}: no data rows (no line of numbers in its first {len(head)} lines); "
             f"is it a {kind}?"
         )
-    first = layout.header + 1 if layout.header is not None else layout.start
-    body = numbered[first:]
     if layout.header is None:
         names: list[str] = []
-    elif layout.names is not None:
-        names = list(layout.names)
+        first = head[layout.start][0] - 1  # 0-based index in lines of the first data line
     else:
-        names = split_line(numbered[layout.header][1], layout.sep)
-    cells = _parse(p, body, layout, len(names))
+        names = list(layout.names or split_line(head[layout.header][1], layout.sep))
+        first = head[layout.header][0]
+    body = "\n".join(lines[first:])
+    numbers: Sequence[int]
+    if _has_gaps(body):  # blank or # lines among the data: drop them
+        kept = [(k + 1, line) for k, line in enumerate(lines[first:], first) if _kept(line)]
+        numbers = tuple(k for k, _ in kept)
+        body = "\n".join(line for _, line in kept)
+    else:
+        numbers = range(first + 1, first + 1 + (body.count("\n") + 1 if body else 0))
+    sample = [line for n, line in head if n > first]
+    cells = _parse(
+        p,
+        body,
+        numbers,
+        layout,
+        max([len(names), *(len(split_line(x, layout.sep)) for x in sample)]),
+    )
     width = max(len(names), len(cells.columns))
     names += [""] * (width - len(names))
-    for k in range(len(cells.columns), width):
-        cells[k] = ""
     # Trailing columns without a name and without a value ("1,2,3,," logs).
-    while width > 1 and not names[width - 1] and not cells[width - 1].ne("").any():
+    while width > 1 and not names[width - 1] and _empty(cells[width - 1]):
         width -= 1
     cells = cells.iloc[:, :width]
     header = layout.header is not None
@@ -207,7 +228,7 @@ def read_table(path: str | os.PathLike[str], *, kind: str = "table") -> Table:
         notes.append(
             f"{p.name}: skipped {layout.skipped} line(s) before the "
             + ("column names" if header else "data")
-            + f" (from line 1: {numbered[0][1].strip()[:40]!r})"
+            + f" (from line {head[0][0]}: {head[0][1].strip()[:40]!r})"
         )
     if layout.decimal == ",":
         notes.append(f"{p.name}: read decimal commas ({layout.sep_name}-separated)")
@@ -217,27 +238,53 @@ def read_table(path: str | os.PathLike[str], *, kind: str = "table") -> Table:
         header=header,
         cells=cells,
         layout=layout,
-        data_lines=tuple(n for n, _ in body),
+        data_lines=numbers,
         notes=tuple(notes),
     )
 
 
-def _parse(path: Path, body: list[tuple[int, str]], layout: Layout, width: int) -> pd.DataFrame:
-    """The data lines (file line, text) as a frame of stripped strings (pandas' C parser)."""
+def _kept(line: str) -> bool:
+    """Blank lines and ``#`` comment lines are never data."""
+    return bool(line.strip()) and not line.lstrip().startswith("#")
+
+
+def _has_gaps(body: str) -> bool:
+    """Whether blank or ``#`` lines sit among the data lines (substring tests first: fast)."""
+    if "\n\n" in body or "\n#" in body or not _kept(body.split("\n", 1)[0]):
+        return True
+    return ("\n " in body or "\n\t" in body) and _GAP.search(body) is not None
+
+
+def _empty(col: pd.Series) -> bool:
+    return bool(col.isna().all()) if col.dtype.kind in "fiu" else not col.ne("").any()
+
+
+def _parse(
+    path: Path, body: str, numbers: Sequence[int], layout: Layout, width: int
+) -> pd.DataFrame:
+    """The data lines as a frame (pandas' C parser): number columns as floats, others text.
+
+    Args:
+        path: The file, for messages.
+        body: The data lines, no blank or ``#`` lines among them.
+        numbers: File line of each data line.
+        layout: How to split them.
+        width: Fields a row may have (the header's, or the widest sniffed line's).
+    """
     import pandas as pd
 
-    lines = [line for _, line in body]
-    if not lines:
-        return pd.DataFrame({k: pd.Series([], dtype=object) for k in range(width)})
-    widest = max([width, *(len(split_line(x, layout.sep)) for x in lines[:SNIFF_LINES])])
+    widest = max(width, 1)
+    if not body.strip():
+        return pd.DataFrame({k: pd.Series([], dtype=object) for k in range(widest)})
     try:
         frame = pd.read_csv(
-            io.StringIO("\n".join(lines)),
+            io.StringIO(body),
             sep=r"\s+" if layout.sep == " " else layout.sep,
             header=None,
             names=list(range(widest)),
             index_col=False,
-            dtype=str,
+            decimal=layout.decimal,
+            na_values=_NA_CELLS,
             keep_default_na=False,
             skipinitialspace=True,
             skip_blank_lines=False,
@@ -248,12 +295,15 @@ def _parse(path: Path, body: list[tuple[int, str]], layout: Layout, width: int) 
         m = re.search(r"line (\d+), saw (\d+)", reason)
         row = int(m.group(1)) - 1 if m else -1
         where = (
-            f"line {body[row][0]} has {m.group(2)} fields"
-            if m and 0 <= row < len(body)
+            f"line {numbers[row]} has {m.group(2)} fields"
+            if m and 0 <= row < len(numbers)
             else reason[:120]
         )
         raise DataError(
             f"{path}: not a readable {layout.sep_name}-separated table ({where}); every row "
             f"needs at most the header's {widest} fields"
         ) from err
-    return frame.apply(lambda col: col.str.strip())
+    for k in frame.columns:
+        if frame[k].dtype.kind not in "fiu":
+            frame[k] = frame[k].astype(object).where(frame[k].notna(), "").astype(str).str.strip()
+    return frame

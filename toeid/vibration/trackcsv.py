@@ -18,7 +18,6 @@ other coordinates (Tracker's world units) are taken with y up.
 
 from __future__ import annotations
 
-import csv
 import logging
 import math
 import os
@@ -32,6 +31,8 @@ from numpy.typing import NDArray
 
 from toeid.errors import DataError
 from toeid.io.atomic import sha256_file
+from toeid.io.columns import split_name
+from toeid.io.table import Table, read_table
 
 __all__ = ["TrackSeries", "read_track_csv"]
 
@@ -39,8 +40,6 @@ FloatArray = NDArray[np.float64]
 AngleUnit = Literal["auto", "deg", "rad"]
 
 log = logging.getLogger(__name__)
-
-_UNIT = re.compile(r"[\(\[]\s*([^\)\]]*)\s*[\)\]]")
 
 
 @dataclass(frozen=True)
@@ -70,19 +69,7 @@ class TrackSeries:
 
 
 def _tokens(name: str) -> list[str]:
-    core = _UNIT.sub(" ", name.lower())
-    return [tok for tok in re.split(r"[\s_/\-.:]+", core) if tok]
-
-
-def _unit(name: str) -> str:
-    m = _UNIT.search(name)
-    if m:
-        return m.group(1).strip().lower()
-    toks = re.split(r"[\s_/\-.:]+", name.lower())
-    for tok in reversed(toks[1:]):
-        if tok in ("s", "ms", "us", "deg", "degrees", "rad", "radians", "px", "m", "mm", "cm"):
-            return tok
-    return ""
+    return [tok for tok in re.split(r"[\s_/\-.:]+", split_name(name).base) if tok]
 
 
 def _role(name: str) -> str | None:
@@ -115,148 +102,48 @@ def _role(name: str) -> str | None:
 #: position or angle a tracker exports, and far from float overflow in the fit.
 MAX_VALUE = 1e15
 
-
-def _number(cell: str, decimal_comma: bool) -> float:
-    cell = cell.strip()
-    if not cell:
-        return math.nan
-    if decimal_comma:
-        cell = cell.replace(",", ".")
-    try:
-        value = float(cell)
-    except ValueError:
-        low = cell.lower()
-        if low in ("nan", "na", "n/a", "-", "none", "null"):
-            return math.nan
-        raise
-    if not abs(value) <= MAX_VALUE and not math.isnan(value):
-        raise ValueError(f"'{cell[:40]}' is not a measurement (|value| > {MAX_VALUE:.0e})")
-    return value
+_FIX = "export plain numbers (times in seconds or milliseconds, not timecodes)"
 
 
-#: Lines at the top of a file searched for the header.
-HEAD_LINES = 200
-
-
-def _split(lines: list[str], delim: str, path: Path) -> list[list[str]]:
-    if delim == " ":
-        return [ln.split() for ln in lines]
-    try:
-        return [[c.strip() for c in row] for row in csv.reader(lines, delimiter=delim)]
-    except csv.Error as err:
+def _column(table: Table, k: int) -> FloatArray:
+    """A used column's numbers, refusing text and magnitudes no tracker exports."""
+    values = table.numbers(k, fix=_FIX)
+    big = np.flatnonzero(np.abs(values) > MAX_VALUE)
+    if big.size:
+        i = int(big[0])
         raise DataError(
-            f"{path}: not a readable CSV table ({err}); export the track as CSV"
-        ) from err
-
-
-def _kept(line: str) -> bool:
-    return bool(line.strip()) and not line.lstrip().startswith("#")
-
-
-class _Lines:
-    """The file's lines: the first :data:`HEAD_LINES` kept ones at once, the rest on demand.
-
-    Blank and ``#`` lines are not kept. Splitting and filtering a million lines in Python
-    costs seconds; the fast parser gets the raw text below the header instead.
-    """
-
-    def __init__(self, text: str):
-        self.text = text
-        self.head: list[str] = []
-        self.ends: list[int] = []  # offset just past each head line
-        pos = 0
-        while pos < len(text) and len(self.head) < HEAD_LINES:
-            nl = text.find("\n", pos)
-            stop = len(text) if nl < 0 else nl + 1
-            line = text[pos:stop].rstrip("\r\n")
-            if _kept(line):
-                self.head.append(line)
-                self.ends.append(stop)
-            pos = stop
-
-    def below(self, k: int) -> str:
-        """The raw text after the k-th kept line (0-based)."""
-        return self.text[self.ends[k] :]
-
-    def after(self, k: int) -> list[str]:
-        """Kept lines after the k-th kept line."""
-        return [ln for ln in self.below(k).splitlines() if _kept(ln)]
-
-
-def _read_rows(path: Path) -> tuple[list[list[str]], _Lines, str]:
-    try:
-        raw = path.read_bytes()
-    except OSError as err:
-        raise DataError(
-            f"{path}: cannot read the track file ({err.strerror}); check the path"
-        ) from err
-    if b"\x00" in raw[:4096]:
-        raise DataError(f"{path}: not a text file; pass a CSV exported from Tracker or Kinovea")
-    try:
-        text = raw.decode("utf-8-sig")
-    except UnicodeDecodeError:
-        text = raw.decode("latin-1")
-    if "\r" in text:  # Windows and old Mac line ends
-        text = text.replace("\r\n", "\n").replace("\r", "\n")
-    lines = _Lines(text)
-    if not lines.head:
-        raise DataError(f"{path}: the track file is empty")
-    sample = "\n".join(lines.head[:20])
-    n_lines = min(len(lines.head), 20)
-    # Tab, then semicolon (which implies decimal commas), then comma.
-    delim = next((d for d in ("\t", ";", ",") if sample.count(d) >= n_lines / 2), "")
-    delim = delim or " "
-    return _split(lines.head, delim, path), lines, delim
-
-
-def _parse_fast(
-    block: str, *, delim: str, decimal_comma: bool, width: int, used: list[int]
-) -> FloatArray | None:
-    """The data block parsed by pandas' C reader, or None when it is not plain numbers.
-
-    None sends the caller to the row-by-row parser, which names the offending row.
-
-    Args:
-        block: Raw text below the header (blank and ``#`` lines included).
-        delim: Cell delimiter (``" "``: any whitespace).
-        decimal_comma: Cells use a decimal comma.
-        width: Number of header cells.
-        used: Columns to parse.
-
-    Returns:
-        (rows, width) values, NaN in unused columns; or None.
-    """
-    import io
-
-    import pandas as pd
-
-    if not any(_kept(ln) for ln in block[:100_000].splitlines()):
-        return None
-    na = ["", "nan", "NaN", "NAN", "na", "NA", "n/a", "N/A", "-", "none", "None", "null", "NULL"]
-    try:
-        frame = pd.read_csv(
-            io.StringIO(block),
-            sep=r"\s+" if delim == " " else delim,
-            header=None,
-            names=list(range(width)),
-            usecols=used,
-            decimal="," if decimal_comma else ".",
-            na_values=na,
-            keep_default_na=False,
-            skipinitialspace=True,
-            comment="#",
-            skip_blank_lines=True,
-            engine="c",
-            dtype=float,
+            f"{table.path}: column {table.label(k)!r}, line {table.line_of(i)} (data row "
+            f"{i + 1}): {table.cell(i, k)[:40]!r} is not a measurement (|value| > "
+            f"{MAX_VALUE:.0e}); {_FIX}"
         )
-    except (ValueError, pd.errors.ParserError):
-        return None
-    data = np.full((len(frame), width), np.nan)
-    for k in used:
-        data[:, k] = frame[k].to_numpy(dtype=float)
-    if not np.all(np.isnan(data) | (np.abs(data) <= MAX_VALUE)):
-        return None
-    return data
+    return values
+
+
+def _time_scale(path: Path, name: str) -> tuple[float, str]:
+    """Factor to seconds and unit symbol of the time column ("" when it names none)."""
+    col = split_name(name)
+    if col.unit is None and col.unit_text is None:
+        return 1.0, ""
+    if col.unit is None or col.unit.quantity != "time":
+        shown = col.unit.symbol if col.unit else col.unit_text
+        raise DataError(f"{path}: time unit '{shown}' not understood; use s or ms")
+    return float(col.unit.scale or 1.0), col.unit.symbol
+
+
+def _angle_unit(path: Path, name: str) -> str | None:
+    """``deg`` or ``rad`` as the angle column's name says, or None when it says nothing."""
+    col = split_name(name)
+    if col.unit is not None and col.unit.quantity == "angle" and col.unit.scale is not None:
+        return col.unit.symbol
+    if col.unit is not None or col.unit_text is not None:
+        shown = col.unit.symbol if col.unit else col.unit_text
+        raise DataError(
+            f"{path}: angle column {name!r} is in '{shown}', not an angle unit; name it "
+            "'θ (deg)' or 'θ (rad)'"
+        )
+    if "°" in name or "deg" in name.lower():
+        return "deg"
+    return "rad" if "rad" in name.lower() else None
 
 
 def read_track_csv(
@@ -283,36 +170,17 @@ def read_track_csv(
             non-numeric cells, fewer than 20 samples, or time not increasing.
     """
     p = Path(path)
-    if not p.is_file():
-        raise DataError(f"{p}: track file not found; check the path")
-    rows, lines, delim = _read_rows(p)
-    decimal_comma = delim == ";"
-
-    def numeric(row: list[str]) -> bool:
-        ok = bad = 0
-        for c in row:
-            try:
-                if not math.isnan(_number(c, decimal_comma)):
-                    ok += 1
-            except ValueError:
-                bad += 1
-        return ok >= 2 and ok > bad
-
-    # The header is the first non-numeric row naming a time column; title rows above it
-    # (Tracker's track names) are skipped.
-    i_header = next(
-        (i for i, row in enumerate(rows) if not numeric(row) and "time" in [_role(c) for c in row]),
-        None,
-    )
-    if i_header is None:
-        first = next((row for row in rows if not numeric(row)), rows[0])
+    table = read_table(p, kind="track file")
+    for note in table.notes:
+        log.info("%s", note)
+    header = list(table.names)
+    roles = [_role(h) for h in header] if table.header else []
+    if "time" not in roles:
+        shown = header if table.header else "(none: the first line holds numbers)"
         raise DataError(
-            f"{p}: no time column in header {first}; name it t, time, t_s or 'Time (ms)' "
+            f"{p}: no time column in header {shown}; name it t, time, t_s or 'Time (ms)' "
             "(expected e.g. 't,x1,y1,x2,y2' or 't,θ')"
         )
-    first_data = i_header + 1
-    header = rows[i_header]
-    roles = [_role(h) for h in header]
     # θr is the angle about Tracker's origin, not the joint: positions are better, if any.
     has_xy = "x" in roles and "y" in roles
     roles = [
@@ -320,48 +188,21 @@ def read_track_csv(
     ]
     warnings: list[str] = []
     width = len(header)
-    table: list[list[float]] = []
-    # This command's own --track-csv flags the frames it interpolated.
-    i_bridged = next((k for k, h in enumerate(header) if h.strip().lower() == "bridged"), None)
-    flags: list[bool] = []
-    used = [k for k, r in enumerate(roles) if r not in (None, "skip")]
-    fast = None
-    if i_bridged is None:
-        fast = _parse_fast(
-            lines.below(i_header),
-            delim=delim,
-            decimal_comma=decimal_comma,
-            width=width,
-            used=used,
-        )
-    data_rows = [] if fast is not None else _split(lines.after(i_header), delim, p)
-    for lineno, row in enumerate(data_rows, start=first_data + 1):
-        cells = (row + [""] * width)[:width]
-        if i_bridged is not None:
-            flags.append(cells[i_bridged].strip().lower() in ("true", "1"))
-        try:
-            table.append(
-                [
-                    _number(c, decimal_comma) if roles[k] not in (None, "skip") else math.nan
-                    for k, c in enumerate(cells)
-                ]
-            )
-        except ValueError as err:
-            raise DataError(
-                f"{p}: row {lineno} holds a non-numeric or out-of-range cell ({err}); export "
-                "plain numbers (times in seconds or milliseconds, not timecodes)"
-            ) from err
-    if fast is None and not table:
+    if not len(table):
         raise DataError(
             f"{p}: no data rows below the header {header}; export the track with its values"
         )
-    data = fast if fast is not None else np.array(table, dtype=float)
-    bridged = np.array(flags, dtype=bool) if i_bridged is not None else None
+    data = np.full((len(table), width), np.nan)
+    for k, role in enumerate(roles):
+        if role not in (None, "skip"):
+            data[:, k] = _column(table, k)
+    # This command's own --track-csv flags the frames it interpolated.
+    i_bridged = table.index("bridged")
+    bridged = None
+    if i_bridged is not None:
+        bridged = np.isin(np.char.lower(table.text(i_bridged)), ("true", "1"))
     i_time = roles.index("time")
-    t_unit = _unit(header[i_time])
-    scale = {"ms": 1e-3, "us": 1e-6, "µs": 1e-6, "s": 1.0, "sec": 1.0, "": 1.0}.get(t_unit)
-    if scale is None:
-        raise DataError(f"{p}: time unit '{t_unit}' not understood; use s or ms")
+    scale, t_unit = _time_scale(p, header[i_time])
     t = data[:, i_time] * scale
     keep = np.isfinite(t)
     data, t = data[keep], t[keep]
@@ -380,13 +221,17 @@ def read_track_csv(
         raise DataError(f"{p}: only {t.size} rows with a time; a free decay needs at least 20")
     if np.any(np.diff(t) <= 0):
         i = int(np.argmax(np.diff(t) <= 0))
-        raise DataError(f"{p}: time does not increase at row {i + 2} ({t[i]:.6g} → {t[i + 1]:.6g})")
+        row = int(np.flatnonzero(keep)[i + 1])
+        raise DataError(
+            f"{p}: time does not increase at line {table.line_of(row)} "
+            f"({t[i]:.6g} s → {t[i + 1]:.6g} s); sort the rows or drop the repeated ones"
+        )
 
     xs = [i for i, r in enumerate(roles) if r == "x"]
     ys = [i for i, r in enumerate(roles) if r == "y"]
     pairs = list(zip(xs, ys, strict=False))
-    pos_unit = _unit(header[xs[0]]) if xs else ""
-    pixels = "px" in pos_unit or any("px" in h.lower() for h in header)
+    pos_unit = _position_unit(header[xs[0]]) if xs else ""
+    pixels = pos_unit == "px" or any("px" in h.lower() for h in header)
     flip = -1.0 if pixels else 1.0
     positions = None
     if pairs:
@@ -403,17 +248,15 @@ def read_track_csv(
     quantity: Literal["angle", "displacement"]
     if "angle" in roles:
         col = roles.index("angle")
-        unit = _unit(header[col])
+        named = _angle_unit(p, header[col])
         values = data[:, col]
         if not np.any(np.isfinite(values)):
             raise DataError(
                 f"{p}: the angle column '{header[col]}' holds no numbers (header {header}); "
                 "check the delimiter and that every column has a name"
             )
-        if unit in ("deg", "degrees", "°") or "°" in header[col] or "deg" in header[col].lower():
-            chosen = "deg"
-        elif unit in ("rad", "radians") or "rad" in header[col].lower():
-            chosen = "rad"
+        if named is not None:
+            chosen = named
         elif angle_unit != "auto":
             chosen = angle_unit
         else:
@@ -472,6 +315,12 @@ def read_track_csv(
         source=source,
         bridged=bridged,
     )
+
+
+def _position_unit(name: str) -> str:
+    """The unit a position column names (``px``, ``m``, a word toeid does not know), or ""."""
+    col = split_name(name)
+    return col.unit.symbol if col.unit else (col.unit_text or "")
 
 
 def _unwrap(angle: FloatArray) -> FloatArray:
