@@ -3,6 +3,8 @@
 ``currents.csv`` holds ``t_s`` and, per joint, the motor current ``<joint>_A`` (converted
 with the joint's Ki from ``transmission.yaml``) or the joint torque ``<joint>_Nm``. The
 measured power is τ_measured·θ̇ with θ̇ from the trajectory, both on the log's time base.
+The log is read by :func:`toeid.io.read_table`: any delimiter, decimal commas, preamble
+lines, and units in the names (``t/ms``, ``r_knee [mA]``, ``l_knee (N·m)``).
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ import numpy as np
 from toeid.dynamics.energy import sample_weights
 from toeid.dynamics.prediction import Prediction
 from toeid.errors import DataError
-from toeid.io.table import numeric_columns, read_csv_table
+from toeid.io.table import read_table
 
 __all__ = ["MeasuredComparison", "compare_measured"]
 
@@ -85,13 +87,16 @@ def compare_measured(
     from toeid.io import sha256_file
 
     p = Path(path)
-    frame = read_csv_table(p)
-    if "t_s" not in frame.columns:
-        raise DataError(f"{p}: needs a t_s column (time [s])")
-    t = numeric_columns(frame, ["t_s"], p)[:, 0]
+    table = read_table(p, kind="current or torque log")
+    if not table.header or table.lookup("t_s") is None:
+        raise DataError(
+            f"{p}: needs a t_s column (time [s]; or 't [ms]', 'time (s)'); columns are "
+            f"{list(table.names) if table.header else 'unnamed (no header line)'}"
+        )
+    t = table.si_columns(["t_s"])[:, 0]
     back = np.flatnonzero(~(np.diff(t) > 0))
     if len(t) < 2 or back.size:
-        where = f"; line {int(back[0]) + 3} does not" if back.size else ""
+        where = f"; line {table.line_of(int(back[0]) + 1)} does not" if back.size else ""
         raise DataError(f"{p}: t_s must be strictly increasing (at least 2 rows){where}")
     lo, hi = max(t[0], pred.t[0]), min(t[-1], pred.t[-1])
     inside = (t >= lo) & (t <= hi)
@@ -106,18 +111,19 @@ def compare_measured(
     power = pred.power
     joints: dict[str, dict[str, float | None]] = {}
     for k, joint in enumerate(pred.joints):
-        if f"{joint}_Nm" in frame.columns:
-            tau = numeric_columns(frame, [f"{joint}_Nm"], p)[inside, 0]
-        elif f"{joint}_A" in frame.columns:
+        hit = table.find((joint,), ("torque", "current"))
+        if hit is None:
+            continue
+        col, unit = hit
+        tau = table.si(col, unit)[inside]
+        if unit.quantity == "current":
             ki = torque_constants.get(joint)
             if ki is None:
                 raise DataError(
-                    f"{p}: column {joint}_A needs the joint's torque constant; add {joint} "
-                    f"to transmission.yaml or log torque as {joint}_Nm"
+                    f"{p}: column {table.names[col]} needs the joint's torque constant; add "
+                    f"{joint} to transmission.yaml or log torque as {joint}_Nm"
                 )
-            tau = ki * numeric_columns(frame, [f"{joint}_A"], p)[inside, 0]
-        else:
-            continue
+            tau = ki * tau
         if not np.isfinite(tau).all():
             raise DataError(f"{p}: non-finite values for {joint}; fill or drop the gaps")
         qd = np.interp(t, pred.t, pred.qd[:, k])

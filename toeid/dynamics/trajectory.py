@@ -26,7 +26,7 @@ import logging
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -34,7 +34,13 @@ from numpy.typing import NDArray
 from toeid.dynamics.contacts import CONTACT_LABELS
 from toeid.errors import DataError
 from toeid.gait.support import phase_labels
-from toeid.io.table import numeric_columns, read_csv_table
+from toeid.io.table import Table, read_table
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from toeid.gait.result import GaitResult
+    from toeid.robot import Robot
 
 __all__ = [
     "BASE_COLUMNS",
@@ -55,6 +61,8 @@ BASE_COLUMNS = (
 )
 
 F64 = NDArray[np.float64]
+#: Where a motion came from: kind, path, SHA-256, smoothing window [s].
+Provenance = dict[str, str | float | None]
 
 
 @dataclass(frozen=True, eq=False)
@@ -84,7 +92,7 @@ class Trajectory:
     phase: NDArray[np.str_]
     zmp: F64 | None = None
     stability_margin: F64 | None = None
-    source: dict[str, Any] = field(default_factory=dict)
+    source: Provenance = field(default_factory=dict)
     toe_state: dict[str, NDArray[np.str_]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -105,7 +113,7 @@ class Trajectory:
             raise DataError("trajectory time must hold at least 2 strictly increasing samples")
 
     @classmethod
-    def from_gait(cls, result: Any) -> Trajectory:
+    def from_gait(cls, result: GaitResult) -> Trajectory:
         """Wrap a :class:`toeid.gait.GaitResult` (``plan_walk``).
 
         Args:
@@ -114,29 +122,17 @@ class Trajectory:
         Returns:
             The trajectory.
         """
-        margin = getattr(result, "stability_margin", None)
-        if margin is None:
-            margin = getattr(result, "margin", None)
-        contact = {s: np.asarray(result.contact[s]).astype(str) for s in ("r", "l")}
-        phase = getattr(result, "phase", None)
         return cls(
             t=np.asarray(result.t, dtype=float),
             q=np.asarray(result.q, dtype=float),
             v=np.asarray(result.v, dtype=float),
             a=np.asarray(result.a, dtype=float),
-            contact=contact,
-            phase=np.asarray(phase).astype(str)
-            if phase is not None
-            else phase_labels(contact["r"], contact["l"]),
-            zmp=None
-            if getattr(result, "zmp", None) is None
-            else np.asarray(result.zmp, dtype=float),
-            stability_margin=None if margin is None else np.asarray(margin, dtype=float),
+            contact={s: np.asarray(result.contact[s]).astype(str) for s in ("r", "l")},
+            phase=np.asarray(result.phase).astype(str),
+            zmp=np.asarray(result.zmp, dtype=float),
+            stability_margin=np.asarray(result.margin, dtype=float),
             source={"kind": "planner"},
-            toe_state={
-                s: np.asarray(v).astype(str)
-                for s, v in (getattr(result, "toe_state", None) or {}).items()
-            },
+            toe_state={s: np.asarray(v).astype(str) for s, v in result.toe_state.items()},
         )
 
     def __len__(self) -> int:
@@ -191,13 +187,17 @@ def _derivatives(values: F64, t: F64, window: float | None) -> tuple[F64, F64, F
 
 
 def read_joint_trajectory(
-    path: str | os.PathLike[str], robot: Any, *, smooth: float | None = None
+    path: str | os.PathLike[str], robot: Robot, *, smooth: float | None = None
 ) -> Trajectory:
     """Read a joint-angle CSV file (see the module docstring) for a robot.
 
+    The file is read by :func:`toeid.io.read_table` (any delimiter, decimal commas,
+    preamble lines); a column may name its own unit (``r_knee [deg]``, ``t/ms``,
+    ``base_z (mm)``) and is converted to SI.
+
     Args:
         path: The CSV file.
-        robot: The :class:`toeid.robot.Robot` the angles belong to.
+        robot: The robot the angles belong to.
         smooth: Savitzky–Golay window in [s] applied before differentiation (noisy,
             uniformly sampled logs); ``None`` for none.
 
@@ -210,22 +210,23 @@ def read_joint_trajectory(
     import pinocchio as pin
 
     p = Path(path)
-    frame = read_csv_table(p)
+    table = _read(p)
     joints = list(robot.joint_names)
-    if "base_qw" in frame.columns and f"{joints[0]}_q_rad" in frame.columns:
-        return _read_gait_table(p, frame, robot)
-    needed = ["t_s", *BASE_COLUMNS, *(f"{j}_rad" for j in joints), "r_contact", "l_contact"]
-    missing = [c for c in needed if c not in frame.columns]
+    if table.lookup("base_qw") is not None and table.lookup(f"{joints[0]}_q_rad") is not None:
+        return _read_gait_table(table, robot)
+    columns = [*BASE_COLUMNS, *(f"{j}_rad" for j in joints)]
+    needed = ["t_s", *columns, "r_contact", "l_contact"]
+    missing = table.missing(needed)
     if missing:
         raise DataError(
             f"{p}: missing column(s) {', '.join(missing)}; a joints file needs {', '.join(needed)}"
+            " (units may differ, e.g. 'r_knee [deg]', 't/ms')"
         )
-    t = _times(p, frame, at_least=4)
-    columns = [*BASE_COLUMNS, *(f"{j}_rad" for j in joints)]
-    numeric = numeric_columns(frame, columns, p)
-    _check_finite(p, numeric, columns)
-    _check_base(p, numeric[:, :6], t)
-    _check_ranges(p, robot, joints, numeric[:, 6:], t)
+    t = _times(table, at_least=4)
+    numeric = table.si_columns(columns)
+    _check_finite(table, numeric, columns)
+    _check_base(table, numeric[:, :6], t)
+    _check_ranges(table, robot, joints, numeric[:, 6:], t)
     with np.errstate(all="ignore"):
         pos, vel, acc = _derivatives(numeric, t, smooth)
     if not (np.isfinite(vel).all() and np.isfinite(acc).all()):
@@ -254,10 +255,7 @@ def read_joint_trajectory(
         q[:, robot.q_index(name)] = pos[:, 6 + k]
         v[:, robot.v_index(name)] = vel[:, 6 + k]
         a[:, robot.v_index(name)] = acc[:, 6 + k]
-    contact = {
-        s: np.asarray(frame[f"{s}_contact"].astype(str).str.strip().to_numpy(), dtype=str)
-        for s in ("r", "l")
-    }
+    contact = _labels(table, ("r_contact", "l_contact"))
     from toeid.io import sha256_file
 
     return Trajectory(
@@ -268,8 +266,21 @@ def read_joint_trajectory(
         contact=contact,
         phase=phase_labels(contact["r"], contact["l"]),
         source={"kind": "csv", "path": str(p), "sha256": sha256_file(p), "smooth_s": smooth},
-        toe_state=_toe_states(frame),
+        toe_state=_toe_states(table),
     )
+
+
+def _read(p: Path) -> Table:
+    """The table of a joints or zmp file; a file without a line of column names is refused."""
+    table = read_table(p, kind="joints CSV")
+    for note in table.notes:
+        logger.info("%s", note)
+    if not table.header:
+        raise DataError(
+            f"{p}: not a CSV table of named columns (no header line above its numbers); "
+            "pass a joints CSV with a header such as t_s,base_x_m,…"
+        )
+    return table
 
 
 _GAIT_BASE = (
@@ -280,28 +291,29 @@ _GAIT_BASE = (
 _GAIT_JOINT = {"q": "q_rad", "v": "v_rad_s", "a": "a_rad_s2"}
 
 
-def _read_gait_table(p: Path, frame: Any, robot: Any) -> Trajectory:
+def _read_gait_table(table: Table, robot: Robot) -> Trajectory:
     """A ``toeid gait`` joints.csv: q, v, a as written, contacts from zmp.csv beside it."""
     from toeid.io import sha256_file
 
+    p = table.path
     needed = ["t_s"]
     for kind, names in _GAIT_BASE:
         needed += [f"base_{n}" for n in names]
         needed += [f"{j}_{_GAIT_JOINT[kind]}" for j in robot.joint_names]
-    missing = [c for c in needed if c not in frame.columns]
+    missing = table.missing(needed)
     if missing:
         raise DataError(
             f"{p}: missing column(s) {', '.join(missing[:6])}{' …' if len(missing) > 6 else ''}"
             f"; is it from toeid gait for robot {robot.name!r} (rigid feet vs passive toes)?"
         )
-    t = _times(p, frame, at_least=2)
+    t = _times(table, at_least=2)
     arrays = {}
     for kind, names in _GAIT_BASE:
         cols = [f"base_{n}" for n in names]
         cols += [f"{j}_{_GAIT_JOINT[kind]}" for j in robot.joint_names]
-        arrays[kind] = numeric_columns(frame, cols, p)
-        _check_finite(p, arrays[kind], cols)
-    _check_ranges(p, robot, list(robot.joint_names), arrays["q"][:, 7:], t)
+        arrays[kind] = table.si_columns(cols)
+        _check_finite(table, arrays[kind], cols)
+    _check_ranges(table, robot, list(robot.joint_names), arrays["q"][:, 7:], t)
     q, v, a = arrays["q"], arrays["v"], arrays["a"]
     # Column order above is the robot's joint order; put it in Pinocchio index order.
     for kind, arr in (("q", q), ("v", v), ("a", a)):
@@ -311,10 +323,10 @@ def _read_gait_table(p: Path, frame: Any, robot: Any) -> Trajectory:
             idx = robot.q_index(j) if kind == "q" else robot.v_index(j)
             ordered[:, idx] = arr[:, offset + k]
         arr[:] = ordered
-    source = {"kind": "toeid gait joints.csv", "path": str(p), "sha256": sha256_file(p)}
+    source: Provenance = {"kind": "toeid gait joints.csv", "path": str(p), "sha256": sha256_file(p)}
     zmp = margin = None
-    if {"r_contact", "l_contact"} <= set(frame.columns):
-        side_table = frame
+    if not table.missing(("r_contact", "l_contact")):
+        side_table = table
     else:
         beside = p.parent / "zmp.csv"
         if not beside.is_file():
@@ -322,50 +334,63 @@ def _read_gait_table(p: Path, frame: Any, robot: Any) -> Trajectory:
                 f"{p}: no r_contact/l_contact columns and no zmp.csv beside it; add the "
                 "contact columns (sole, toe, heel, tip, swing)"
             )
-        side_table = read_csv_table(beside)
-        lacking = [c for c in ("t_s", "r_contact", "l_contact") if c not in side_table.columns]
+        side_table = _read(beside)
+        lacking = side_table.missing(("t_s", "r_contact", "l_contact"))
         if lacking:
             raise DataError(
                 f"{beside}: missing column(s) {', '.join(lacking)}; is it the zmp.csv of the "
                 f"toeid gait run that wrote {p.name}?"
             )
-        t_side = numeric_columns(side_table, ["t_s"], beside)[:, 0]
-        if len(side_table) != len(frame) or not np.allclose(t_side, t):
+        t_side = side_table.si_columns(["t_s"])[:, 0]
+        if len(side_table) != len(table) or not np.allclose(t_side, t):
             raise DataError(f"{beside}: its times do not match {p}; use files of one run")
         source["contacts_file"] = str(beside)
-        if {"zmp_x_m", "zmp_y_m"} <= set(side_table.columns):
-            zmp = numeric_columns(side_table, ["zmp_x_m", "zmp_y_m"], beside)
-        if "margin_m" in side_table.columns:
-            margin = numeric_columns(side_table, ["margin_m"], beside)[:, 0]
-    contact = {
-        s: np.asarray(side_table[f"{s}_contact"].astype(str).str.strip().to_numpy(), dtype=str)
-        for s in ("r", "l")
-    }
+        if not side_table.missing(("zmp_x_m", "zmp_y_m")):
+            zmp = side_table.si_columns(["zmp_x_m", "zmp_y_m"])
+        if side_table.lookup("margin_m") is not None:
+            margin = side_table.si_columns(["margin_m"])[:, 0]
+    contact = _labels(side_table, ("r_contact", "l_contact"))
+    phase_col = side_table.lookup("phase")
     phase = (
-        np.asarray(side_table["phase"].astype(str).to_numpy(), dtype=str)
-        if "phase" in side_table.columns
+        side_table.text(phase_col[0])
+        if phase_col is not None
         else phase_labels(contact["r"], contact["l"])
     )
     toe_state = _toe_states(side_table)
     return Trajectory(t, q, v, a, contact, phase, zmp, margin, source, toe_state)
 
 
-def _times(p: Path, frame: Any, *, at_least: int) -> F64:
-    """The ``t_s`` column: numbers, finite, strictly increasing (else the row is named)."""
-    t = numeric_columns(frame, ["t_s"], p)[:, 0]
+def _labels(table: Table, names: tuple[str, str]) -> dict[str, NDArray[np.str_]]:
+    """Side → (N,) labels of the ``r_…``/``l_…`` text columns (both present)."""
+    out = {}
+    for side, name in zip(("r", "l"), names, strict=True):
+        hit = table.lookup(name)
+        assert hit is not None  # checked by the caller
+        out[side] = table.text(hit[0])
+    return out
+
+
+def _times(table: Table, *, at_least: int) -> F64:
+    """The time column in [s]: numbers, finite, strictly increasing (else the line is named)."""
+    p = table.path
+    t = table.si_columns(["t_s"])[:, 0]
     if len(t) < at_least:
         raise DataError(f"{p}: {len(t)} rows; a trajectory needs at least {at_least} samples")
     if not np.isfinite(t).all():
         i = int(np.flatnonzero(~np.isfinite(t))[0])
-        raise DataError(f"{p}: t_s is empty or not finite at line {i + 2}; fill or drop the row")
+        raise DataError(
+            f"{p}: t_s is empty or not finite at line {table.line_of(i)}; fill or drop the row"
+        )
     if np.abs(t).max() > 1e7:
         i = int(np.argmax(np.abs(t)))
-        raise DataError(f"{p}: t_s = {t[i]:.4g} s at line {i + 2} is beyond ±1e7 s; times in s")
+        raise DataError(
+            f"{p}: t_s = {t[i]:.4g} s at line {table.line_of(i)} is beyond ±1e7 s; times in s"
+        )
     back = np.flatnonzero(np.diff(t) < 1e-9)
     if back.size:
         i = int(back[0]) + 1
         raise DataError(
-            f"{p}: t_s must increase strictly (by at least 1 ns); line {i + 2} has "
+            f"{p}: t_s must increase strictly (by at least 1 ns); line {table.line_of(i)} has "
             f"t = {t[i]:.9g} s after {t[i - 1]:.9g} s ({back.size} such step(s)); sort or drop "
             "the rows"
         )
@@ -375,7 +400,7 @@ def _times(p: Path, frame: Any, *, at_least: int) -> F64:
 _MAX_BASE = (1e4, 1e4, 1e4, 100.0, 100.0, 100.0)  # [m] and [rad]: far beyond any walk
 
 
-def _check_base(p: Path, base: F64, t: F64) -> None:
+def _check_base(table: Table, base: F64, t: F64) -> None:
     """Refuse pelvis poses no walk reaches (they overflow the derivatives)."""
     for k, name in enumerate(BASE_COLUMNS):
         bad = np.flatnonzero(np.abs(base[:, k]) > _MAX_BASE[k])
@@ -383,26 +408,26 @@ def _check_base(p: Path, base: F64, t: F64) -> None:
             i = int(bad[0])
             unit = "m" if k < 3 else "rad"
             raise DataError(
-                f"{p}: {name} = {base[i, k]:.4g} {unit} at line {i + 2} (t = {t[i]:.4g} s) is "
-                f"beyond ±{_MAX_BASE[k]:g} {unit}; check the column's unit"
+                f"{table.path}: {name} = {base[i, k]:.4g} {unit} at line {table.line_of(i)} "
+                f"(t = {t[i]:.4g} s) is beyond ±{_MAX_BASE[k]:g} {unit}; check the column's unit"
             )
 
 
-def _check_finite(p: Path, values: F64, columns: list[str]) -> None:
+def _check_finite(table: Table, values: F64, columns: list[str]) -> None:
     bad = ~np.isfinite(values)
     if bad.any():
         i, k = (int(x[0]) for x in np.nonzero(bad))
         raise DataError(
-            f"{p}: column {columns[k]!r} is empty or not finite at line {i + 2} "
-            f"({int(bad.sum())} such cell(s)); fill or drop the gaps before predicting"
+            f"{table.path}: column {columns[k]!r} is empty or not finite at line "
+            f"{table.line_of(i)} ({int(bad.sum())} such cell(s)); fill or drop the gaps before "
+            "predicting"
         )
 
 
-def _check_ranges(p: Path, robot: Any, joints: list[str], angles: F64, t: F64) -> None:
+def _check_ranges(table: Table, robot: Robot, joints: list[str], angles: F64, t: F64) -> None:
     """Refuse joint angles outside the robot's ranges, as the planner's own angles are."""
-    limits = getattr(robot, "limits", {}) or {}
     for k, name in enumerate(joints):
-        lim = limits.get(name)
+        lim = robot.limits.get(name)
         if lim is None:
             continue
         col = angles[:, k]
@@ -410,21 +435,22 @@ def _check_ranges(p: Path, robot: Any, joints: list[str], angles: F64, t: F64) -
         if bad.size:
             i = int(bad[0])
             raise DataError(
-                f"{p}: {name} = {col[i]:.4g} rad at sample {i} (t = {t[i]:.4f} s, line "
-                f"{i + 2}) is outside its range [{lim.lower:.4f}, {lim.upper:.4f}] rad "
-                f"({bad.size} sample(s) outside); fix the trajectory or the robot file's limits"
+                f"{table.path}: {name} = {col[i]:.4g} rad at sample {i} (t = {t[i]:.4f} s, line "
+                f"{table.line_of(i)}) is outside its range [{lim.lower:.4f}, {lim.upper:.4f}] "
+                f"rad ({bad.size} sample(s) outside); fix the trajectory or the robot file's limits"
             )
 
 
-def _toe_states(table: Any) -> dict[str, NDArray[np.str_]]:
-    return {
-        s: np.asarray(table[f"{s}_toe_state"].astype(str).str.strip().to_numpy(), dtype=str)
-        for s in ("r", "l")
-        if f"{s}_toe_state" in table.columns
-    }
+def _toe_states(table: Table) -> dict[str, NDArray[np.str_]]:
+    out = {}
+    for side in ("r", "l"):
+        hit = table.lookup(f"{side}_toe_state")
+        if hit is not None:
+            out[side] = table.text(hit[0])
+    return out
 
 
-def trajectory_frame(traj: Trajectory, robot: Any) -> Any:
+def trajectory_frame(traj: Trajectory, robot: Robot) -> pd.DataFrame:
     """The trajectory as a joints-file table (the format :func:`read_joint_trajectory` reads).
 
     Args:
@@ -437,7 +463,7 @@ def trajectory_frame(traj: Trajectory, robot: Any) -> Any:
     import pandas as pd
     import pinocchio as pin
 
-    cols: dict[str, Any] = {"t_s": traj.t}
+    cols: dict[str, NDArray[np.float64] | NDArray[np.str_]] = {"t_s": traj.t}
     rpy = np.array(
         [pin.rpy.matrixToRpy(pin.Quaternion(qi[3:7]).toRotationMatrix()) for qi in traj.q]
     )

@@ -148,6 +148,47 @@ class Table:
             )
         return self.numbers(column) * unit.scale
 
+    def lookup(self, canonical: str) -> tuple[int, Unit | None] | None:
+        """The column standing for a canonical name, in any unit of its quantity.
+
+        ``"r_knee_rad"`` also finds ``r_knee [deg]`` or ``R_Knee (rad)``; ``"t_s"`` finds
+        ``t/ms`` or ``Time (s)``; a name without a unit (``"base_qx"``, ``"r_contact"``)
+        is matched by name alone.
+
+        Returns:
+            Its index and unit (None for a unitless name), or None when it is absent.
+
+        Raises:
+            DataError: Two columns match, or one has a bracketed unit toeid does not know.
+        """
+        col = split_name(canonical)
+        if col.unit is None:
+            k = self.index(canonical)
+            return None if k is None else (k, None)
+        bases = (col.base, "time") if col.base == "t" else (col.base,)
+        return self.find(bases, (col.unit.quantity,))
+
+    def missing(self, canonical: Iterable[str]) -> list[str]:
+        """The canonical names no column stands for (see :meth:`lookup`)."""
+        return [name for name in canonical if self.lookup(name) is None]
+
+    def si_columns(self, canonical: Iterable[str]) -> NDArray[np.float64]:
+        """Columns found by canonical name, in SI, as an (N, k) array.
+
+        Raises:
+            DataError: A column is absent (see :meth:`missing` to list them first), a cell
+                is not a number, or a unit needs a calibration.
+        """
+        names = list(canonical)
+        out = np.empty((len(self), len(names)), dtype=np.float64)
+        for j, name in enumerate(names):
+            hit = self.lookup(name)
+            if hit is None:
+                raise DataError(f"{self.path}: no column {name!r}; columns are {list(self.names)}")
+            k, unit = hit
+            out[:, j] = self.numbers(k) if unit is None else self.si(k, unit)
+        return out
+
     def base_of(self, column: int) -> str:
         """What a column names, without its unit (``"Time (ms)"`` → ``time``)."""
         return split_name(self.names[column]).base
