@@ -14,16 +14,25 @@ import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, NoReturn, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
 
-from toeid.errors import ParameterError
+from toeid.dynamics.trajectory import Trajectory
+from toeid.errors import ParameterError, ToeidError
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from toeid.gait.params import GaitParams
+    from toeid.params.transmission import JointTransmission
+    from toeid.robot import Robot
 
 __all__ = ["SweepPoint", "SweepResult", "sweep_toe"]
 
 F64 = NDArray[np.float64]
+_T = TypeVar("_T")
 
 logger = logging.getLogger(__name__)
 
@@ -52,6 +61,10 @@ class SweepPoint:
     tau: F64
     power: F64
     infeasible_samples: int
+
+
+#: What an engine task returns: a planned walk or a point's heel-off measures.
+_Result = Trajectory | SweepPoint
 
 
 @dataclass(frozen=True, eq=False)
@@ -119,7 +132,7 @@ class SweepResult:
                     out[j][what][label] = arrow
         return out
 
-    def to_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, object]:
         """Plain content for ``summary.yaml`` (no time series)."""
         return {
             "phase": "right leg heel-off (right foot on its toe link)",
@@ -138,7 +151,7 @@ class SweepResult:
             "table_iv": self.trends(),
         }
 
-    def to_frame(self) -> Any:
+    def to_frame(self) -> pd.DataFrame:
         """One row per point and joint: K, C, peak torque, peak power, energy."""
         import pandas as pd
 
@@ -173,9 +186,8 @@ class SweepResult:
         return "\n".join(lines)
 
 
-def _walk(robot: Any, gait: Any) -> Any:
+def _walk(robot: Robot, gait: GaitParams) -> Trajectory:
     """The walk without the planner's ZMP/stability pass (the sweep needs q, v, a, contacts)."""
-    from toeid.dynamics.trajectory import Trajectory
     from toeid.gait.support import phase_labels
     from toeid.gait.walk import solve_walk
 
@@ -186,7 +198,7 @@ def _walk(robot: Any, gait: Any) -> Any:
     )
 
 
-def _heel_off_mask(traj: Any) -> NDArray[np.bool_]:
+def _heel_off_mask(traj: Trajectory) -> NDArray[np.bool_]:
     mask: NDArray[np.bool_] = np.asarray(traj.contact["r"]) == "toe"
     if not mask.any():
         raise ParameterError(
@@ -197,10 +209,10 @@ def _heel_off_mask(traj: Any) -> NDArray[np.bool_]:
 
 
 def _evaluate(
-    robot: Any,
-    traj: Any,
+    robot: Robot,
+    traj: Trajectory,
     mask: NDArray[np.bool_],
-    mapping: dict[str, Any],
+    mapping: dict[str, JointTransmission | None],
     ds_split: str,
     friction: float,
 ) -> SweepPoint:
@@ -250,26 +262,30 @@ def _evaluate(
 class _Shared:
     """What the engine ships to its workers once (they never open the robot file)."""
 
-    robot: Any
-    gait: Any
-    mapping: dict[str, Any]
+    robot: Robot
+    gait: GaitParams
+    mapping: dict[str, JointTransmission | None]
     ds_split: str
     friction: float
-    traj: Any = None  # the one plan every point re-solves, when it serves them all
+    traj: Trajectory | None = None  # the one plan every point re-solves, if it serves all
 
 
-def _toe(robot: Any, stiffness: float, damping: float) -> Any:
+def _toe(robot: Robot, stiffness: float, damping: float) -> Robot:
     return dataclasses.replace(robot, toe_stiffness=stiffness, toe_damping=damping)
 
 
-def _plan_batch(shared: _Shared, batch: Sequence[tuple[int, Any]]) -> list[tuple[int, Any]]:
+def _plan_batch(
+    shared: _Shared, batch: Sequence[tuple[int, tuple[float, float]]]
+) -> list[tuple[int, _Result]]:
     """Engine task: plan the walk at each (K, C)."""
     return [(i, _walk(_toe(shared.robot, k, c), shared.gait)) for i, (k, c) in batch]
 
 
-def _point_batch(shared: _Shared, batch: Sequence[tuple[int, Any]]) -> list[tuple[int, Any]]:
+def _point_batch(
+    shared: _Shared, batch: Sequence[tuple[int, tuple[float, float]]]
+) -> list[tuple[int, _Result]]:
     """Engine task: heel-off measures at each (K, C), on the shared plan or re-planned."""
-    out = []
+    out: list[tuple[int, _Result]] = []
     for i, (k, c) in batch:
         robot = _toe(shared.robot, k, c)
         traj = shared.traj if shared.traj is not None else _walk(robot, shared.gait)
@@ -280,12 +296,12 @@ def _point_batch(shared: _Shared, batch: Sequence[tuple[int, Any]]) -> list[tupl
     return out
 
 
-def _reraise(item: tuple[int, Any], err: BaseException) -> Any:
+def _reraise(item: tuple[int, tuple[float, float]], err: BaseException) -> NoReturn:
     """A failed point fails the sweep (``toeid predict`` reports the first error)."""
     raise err
 
 
-def _same_heel_off(a: Any, b: Any) -> bool:
+def _same_heel_off(a: Trajectory, b: Trajectory) -> bool:
     ma, mb = _heel_off_mask(a), _heel_off_mask(b)
     if not np.array_equal(ma, mb):
         return False
@@ -295,15 +311,25 @@ def _same_heel_off(a: Any, b: Any) -> bool:
     )
 
 
+def _only(kind: type[_T], results: dict[int, _Result]) -> dict[int, _T]:
+    """The engine's results, each checked to be of the kind its task returns."""
+    out: dict[int, _T] = {}
+    for i, value in results.items():
+        if not isinstance(value, kind):
+            raise ToeidError(f"sweep task {i} returned a {type(value).__name__}, not a {kind}")
+        out[i] = value
+    return out
+
+
 def sweep_toe(
     robot_file: str | os.PathLike[str] | None,
-    gait: Any,
+    gait: GaitParams,
     stiffness: Sequence[float],
     damping: Sequence[float],
     *,
     base_stiffness: float,
     base_damping: float,
-    transmission_map: dict[str, Any] | None = None,
+    transmission_map: dict[str, JointTransmission | None] | None = None,
     ds_split: str = "pinv",
     friction: float = 0.6,
     workers: int | None = None,
@@ -360,33 +386,42 @@ def sweep_toe(
     plan_seconds = 1.6e-4 * gait.duration / gait.dt
     options = EngineOptions(workers=workers, task_seconds=plan_seconds)
     points: dict[int, SweepPoint] = {}
-    with Engine[Any](options) as engine:
+    with Engine[_Result](options) as engine:
         handle = engine.share(shared)
         if replan is not True:
             jobs = [(0, (base_stiffness, base_damping)), (1, (ks[-1], cs[-1]))]
             if replan is False:
                 jobs = jobs[:1]
-            trajs = engine.run(
-                _plan_batch, handle, jobs, point_seconds=plan_seconds, on_failure=_reraise
+            trajs = _only(
+                Trajectory,
+                engine.run(
+                    _plan_batch, handle, jobs, point_seconds=plan_seconds, on_failure=_reraise
+                ),
             )
             if replan is False or _same_heel_off(trajs[0], trajs[1]):
                 one_plan = dataclasses.replace(shared, traj=trajs[0])
                 # Each point re-solves only the heel-off samples: cheap, so one task each
                 # for a few workers at most.
-                points = engine.run(
-                    _point_batch,
-                    engine.share(one_plan),
-                    grid,
-                    point_seconds=0.1 * plan_seconds,
-                    on_failure=_reraise,
+                points = _only(
+                    SweepPoint,
+                    engine.run(
+                        _point_batch,
+                        engine.share(one_plan),
+                        grid,
+                        point_seconds=0.1 * plan_seconds,
+                        on_failure=_reraise,
+                    ),
                 )
             else:
                 logger.warning(
                     "the planned heel-off changes with K and C; re-planning every sweep point"
                 )
         if not points:
-            points = engine.run(
-                _point_batch, handle, grid, point_seconds=plan_seconds, on_failure=_reraise
+            points = _only(
+                SweepPoint,
+                engine.run(
+                    _point_batch, handle, grid, point_seconds=plan_seconds, on_failure=_reraise
+                ),
             )
     ordered = tuple(points[i] for i, _ in grid)
     names = tuple(ordered[0].joints)
