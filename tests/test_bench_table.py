@@ -92,3 +92,26 @@ def test_space_aligned_columns_with_spaces_in_their_names(tmp_path):
     (trial,) = read_bench_log(path)
     _check(trial)
     assert trial.columns["time"] == "Time (s) [s]"
+
+
+def test_utf16_log_with_slash_units_and_a_header_in_any_case(tmp_path):
+    lines = ["T/MS\tAngle/Deg\tCURRENT/MA"]
+    lines += [
+        f"{a * 1e3:.6f}\t{np.degrees(b):.9f}\t{c * 1e3:.6f}"
+        for a, b, c in zip(T, Q, CUR, strict=True)
+    ]
+    path = tmp_path / "u16.tsv"
+    path.write_bytes("\r\n".join(lines).encode("utf-16"))
+    (trial,) = read_bench_log(path)
+    _check(trial)
+    assert trial.columns["time"] == "T/MS [ms]" and trial.columns["current"] == "CURRENT/MA [mA]"
+
+
+def test_an_unknown_unit_in_a_used_column_is_refused_not_read_as_amperes(tmp_path):
+    lines = ["time (s),angle (rad),current (kA)", *_rows("%.7f")]
+    path = tmp_path / "ka.csv"
+    path.write_text("\n".join(lines))
+    with pytest.raises(DataError, match=r"column 'current \(kA\)': 'kA' is not a unit"):
+        read_bench_log(path)
+    # An option that sets the unit wins over the name.
+    _check(read_bench_log(path, ColumnSpec(current_unit="A"))[0])

@@ -467,3 +467,30 @@ def test_accelerations_that_do_not_belong_to_the_angles_warn_of_the_energy_balan
     )
     assert res.exit_code == 0, res.output
     assert "warning: the energy balance does not close: residual" in res.output
+
+
+def test_a_semicolon_measured_log_with_decimal_commas_and_units_gives_zero_energy_error(files):
+    # The shipped walk, its currents logged as a European spreadsheet exports them: a
+    # title line, ';' between cells, decimal commas, time in ms and current in mA.
+    shipped = {**files, "gait": DATA / "gaits" / "paper_experiment.yaml"}
+    out = files["dir"] / "pred"
+    assert _run([*_base(shipped, out), "--no-plots"]).exit_code == 0
+    series = pd.read_csv(out / "timeseries.csv")
+    log = pd.DataFrame(
+        {
+            "t [ms]": series["t_s"] * 1e3,
+            "r_knee (mA)": series["r_knee_tau_Nm"] / 2.5 * 1e3,
+            "l_knee [N·m]": series["l_knee_tau_Nm"],
+        }
+    )
+    path = files["dir"] / "currents_eu.csv"
+    text = log.to_csv(index=False, sep=";", decimal=",", float_format="%.12g")
+    path.write_text("Messung 3; Prüfstand B\n" + text, encoding="utf-8")
+    assert ";" in text and "," in text
+    out2 = files["dir"] / "meas"
+    res = _run([*_base(shipped, out2), "--no-plots", "--measured", path])
+    assert res.exit_code == 0, res.output
+    measured = yaml.safe_load((out2 / "summary.yaml").read_text(encoding="utf-8"))["measured"]
+    assert set(measured["joints"]) == {"r_knee", "l_knee"}
+    assert abs(measured["total"]["error_pct"]) < 1e-6
+    assert measured["total"]["measured"] > 0

@@ -59,3 +59,25 @@ def test_text_in_a_measured_column_names_column_and_line(prediction, tmp_path):
     bad.to_csv(tmp_path / "t.csv", index=False)
     with pytest.raises(DataError, match=r"column 't_s', line 4"):
         compare_measured(prediction, tmp_path / "t.csv", {})
+
+
+def test_units_in_the_names_are_converted_and_a_semicolon_log_reads(prediction, tmp_path):
+    k = prediction.joints.index("r_knee")
+    tau = prediction.power[:, k] / np.where(prediction.qd[:, k] == 0, 1, prediction.qd[:, k])
+    plain = compare_measured(
+        prediction, _log(prediction, tmp_path / "a.csv", r_knee_A=tau), {"r_knee": 2.0}
+    )
+    frame = pd.DataFrame({"t/ms": prediction.t * 1e3, "R_Knee [mA]": tau * 1e3})
+    frame.to_csv(tmp_path / "b.csv", index=False, sep=";", decimal=",", float_format="%.15g")
+    scaled = compare_measured(prediction, tmp_path / "b.csv", {"r_knee": 2.0})
+    assert scaled.joints["r_knee"]["measured"] == pytest.approx(
+        plain.joints["r_knee"]["measured"], rel=1e-12
+    )
+    assert plain.joints["r_knee"]["measured"] > 0
+
+
+def test_a_time_column_in_degrees_is_not_a_time(prediction, tmp_path):
+    frame = pd.DataFrame({"t [deg]": prediction.t, "r_knee_Nm": np.zeros(len(prediction.t))})
+    frame.to_csv(tmp_path / "m.csv", index=False)
+    with pytest.raises(DataError, match=r"m.csv: needs a t_s column .*'t \[deg\]'"):
+        compare_measured(prediction, tmp_path / "m.csv", {})

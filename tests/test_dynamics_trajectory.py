@@ -148,3 +148,35 @@ def test_pelvis_poses_no_walk_reaches_are_refused_before_differentiating(planned
     frame.to_csv(tmp_path / "p.csv", index=False)
     with pytest.raises(DataError, match=r"p.csv: base_x_m = 1e\+308 m at line 5"):
         read_joint_trajectory(tmp_path / "p.csv", robot)
+
+
+def test_a_joints_file_in_other_units_and_layout_reads_as_the_si_one(planned, tmp_path):
+    # Degrees, milliseconds and millimetres named in the header, ';' and decimal commas,
+    # a title line: the same motion as the plain SI file.
+    robot, traj = planned
+    frame = trajectory_frame(traj, robot)
+    frame.to_csv(tmp_path / "si.csv", index=False)
+    other = frame.copy()
+    other["t_s"] *= 1e3
+    other["r_knee_rad"] = np.degrees(other["r_knee_rad"])
+    other["base_z_m"] *= 1e3
+    other = other.rename(
+        columns={"t_s": "t/ms", "r_knee_rad": "R_Knee [deg]", "base_z_m": "base_z (mm)"}
+    )
+    text = other.to_csv(index=False, sep=";", decimal=",", float_format="%.17g")
+    (tmp_path / "eu.csv").write_text("walk 3, exported\n" + text, encoding="utf-8")
+    a = read_joint_trajectory(tmp_path / "si.csv", robot)
+    b = read_joint_trajectory(tmp_path / "eu.csv", robot)
+    np.testing.assert_allclose(b.t, a.t, rtol=1e-13)
+    np.testing.assert_allclose(b.q, a.q, rtol=1e-12, atol=1e-13)
+    np.testing.assert_allclose(b.a, a.a, rtol=1e-7, atol=1e-7)
+    np.testing.assert_array_equal(b.contact["r"], a.contact["r"])
+
+
+def test_a_joints_file_row_is_named_by_its_file_line_after_a_preamble(planned, tmp_path):
+    robot, traj = planned
+    frame = trajectory_frame(traj, robot)
+    frame.loc[12, "r_knee_rad"] = 50.0
+    (tmp_path / "k.csv").write_text("# from the lab\nrun 4\n" + frame.to_csv(index=False))
+    with pytest.raises(DataError, match=r"k.csv: r_knee = 50 rad at sample 12 .*line 16\)"):
+        read_joint_trajectory(tmp_path / "k.csv", robot)

@@ -203,3 +203,41 @@ def test_displacement_from_a_file_keeps_the_files_unit_in_the_summary(tmp_path):
     assert ident.unit == "file units"
     assert " px" not in ident.summary()
     assert "amplitudes and friction are in file units" in ident.summary()
+
+
+def test_tab_separated_decimal_commas_and_a_utf16_export_are_read(tmp_path):
+    # The old reader took decimal commas only from ';' files; the cells decide now.
+    t, theta = _signal()
+    lines = ["Time (ms)\tθ (°)"]
+    lines += [
+        f"{a * 1e3:.4f}\t{math.degrees(b):.6f}".replace(".", ",")
+        for a, b in zip(t, theta, strict=True)
+    ]
+    path = tmp_path / "tab.txt"
+    path.write_bytes("\r\n".join(lines).encode("utf-16"))
+    series = read_track_csv(path)
+    assert series.source["time_unit"] == "ms" and series.source["angle_unit"] == "deg"
+    np.testing.assert_allclose(series.t, t, atol=1e-7)
+    np.testing.assert_allclose(series.signal, theta, atol=1e-7)
+    assert not series.warnings
+
+
+def test_a_semicolon_track_with_decimal_points_is_read_as_written(tmp_path):
+    t, theta = _signal()
+    lines = ["t (s);angle_rad"] + [f"{a:.6f};{b:.7f}" for a, b in zip(t, theta, strict=True)]
+    path = tmp_path / "semi.csv"
+    path.write_text("\n".join(lines), encoding="utf-8")
+    series = read_track_csv(path)
+    np.testing.assert_allclose(series.signal, theta, atol=1e-7)
+
+
+def test_an_angle_column_in_a_length_unit_is_refused(tmp_path):
+    t, theta = _signal()
+    path = tmp_path / "mm.csv"
+    path.write_text(
+        "t_s,angle [mm]\n" + "\n".join(f"{a},{b}" for a, b in zip(t, theta, strict=True))
+    )
+    with pytest.raises(
+        DataError, match=r"angle column 'angle \[mm\]' is in 'mm', not an angle unit"
+    ):
+        read_track_csv(path)
