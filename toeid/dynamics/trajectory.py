@@ -32,9 +32,20 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toeid.dynamics.contacts import CONTACT_LABELS
+from toeid.dynamics.jointfile import (
+    BASE_COLUMNS,
+    check_base,
+    check_finite,
+    check_ranges,
+    derivatives,
+    labels,
+    read_joints_table,
+    times,
+    toe_states,
+)
 from toeid.errors import DataError
 from toeid.gait.support import phase_labels
-from toeid.io.table import Table, read_table
+from toeid.io.table import Table
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -50,15 +61,6 @@ __all__ = [
 ]
 
 logger = logging.getLogger(__name__)
-
-BASE_COLUMNS = (
-    "base_x_m",
-    "base_y_m",
-    "base_z_m",
-    "base_roll_rad",
-    "base_pitch_rad",
-    "base_yaw_rad",
-)
 
 F64 = NDArray[np.float64]
 #: Where a motion came from: kind, path, SHA-256, smoothing window [s].
@@ -155,37 +157,6 @@ class Trajectory:
         return out
 
 
-def _derivatives(values: F64, t: F64, window: float | None) -> tuple[F64, F64, F64]:
-    """Position, rate and acceleration of each column.
-
-    Without a window: a C² cubic spline (exact for smooth planned data, any sampling).
-    With one: a cubic Savitzky–Golay fit over ``window`` seconds and its own derivatives
-    (uniform sampling only), so noise is not re-amplified by a spline through it.
-    """
-    if not window:
-        from scipy.interpolate import CubicSpline
-
-        spline = CubicSpline(t, values, axis=0)
-        return spline(t), spline(t, 1), spline(t, 2)
-    from scipy.signal import savgol_filter
-
-    dt = np.diff(t)
-    step = float(np.median(dt))
-    if np.ptp(dt) > 0.01 * step:
-        raise DataError(
-            "smoothing needs uniformly sampled data; the time steps vary from "
-            f"{dt.min():.6g} to {dt.max():.6g} s; drop --smooth or resample"
-        )
-    n = round(window / step) | 1
-    if n < 5 or n > len(t):
-        raise DataError(
-            f"--smooth {window} s spans {n} samples at {step:.6g} s; use a window of 5 "
-            f"samples ({5 * step:.3g} s) up to the record length"
-        )
-    out = [np.asarray(savgol_filter(values, n, 3, deriv=k, delta=step, axis=0)) for k in range(3)]
-    return out[0], out[1], out[2]
-
-
 def read_joint_trajectory(
     path: str | os.PathLike[str], robot: Robot, *, smooth: float | None = None
 ) -> Trajectory:
@@ -210,7 +181,7 @@ def read_joint_trajectory(
     import pinocchio as pin
 
     p = Path(path)
-    table = _read(p)
+    table = read_joints_table(p)
     joints = list(robot.joint_names)
     if table.lookup("base_qw") is not None and table.lookup(f"{joints[0]}_q_rad") is not None:
         return _read_gait_table(table, robot)
@@ -222,13 +193,13 @@ def read_joint_trajectory(
             f"{p}: missing column(s) {', '.join(missing)}; a joints file needs {', '.join(needed)}"
             " (units may differ, e.g. 'r_knee [deg]', 't/ms')"
         )
-    t = _times(table, at_least=4)
+    t = times(table, at_least=4)
     numeric = table.si_columns(columns)
-    _check_finite(table, numeric, columns)
-    _check_base(table, numeric[:, :6], t)
-    _check_ranges(table, robot, joints, numeric[:, 6:], t)
+    check_finite(table, numeric, columns)
+    check_base(table, numeric[:, :6], t)
+    check_ranges(table, robot, joints, numeric[:, 6:], t)
     with np.errstate(all="ignore"):
-        pos, vel, acc = _derivatives(numeric, t, smooth)
+        pos, vel, acc = derivatives(numeric, t, smooth)
     if not (np.isfinite(vel).all() and np.isfinite(acc).all()):
         raise DataError(
             f"{p}: the rates or accelerations of its columns are not finite (a jump over a "
@@ -255,7 +226,7 @@ def read_joint_trajectory(
         q[:, robot.q_index(name)] = pos[:, 6 + k]
         v[:, robot.v_index(name)] = vel[:, 6 + k]
         a[:, robot.v_index(name)] = acc[:, 6 + k]
-    contact = _labels(table, ("r_contact", "l_contact"))
+    contact = labels(table, ("r_contact", "l_contact"))
     from toeid.io import sha256_file
 
     return Trajectory(
@@ -266,21 +237,8 @@ def read_joint_trajectory(
         contact=contact,
         phase=phase_labels(contact["r"], contact["l"]),
         source={"kind": "csv", "path": str(p), "sha256": sha256_file(p), "smooth_s": smooth},
-        toe_state=_toe_states(table),
+        toe_state=toe_states(table),
     )
-
-
-def _read(p: Path) -> Table:
-    """The table of a joints or zmp file; a file without a line of column names is refused."""
-    table = read_table(p, kind="joints CSV")
-    for note in table.notes:
-        logger.info("%s", note)
-    if not table.header:
-        raise DataError(
-            f"{p}: not a CSV table of named columns (no header line above its numbers); "
-            "pass a joints CSV with a header such as t_s,base_x_m,…"
-        )
-    return table
 
 
 _GAIT_BASE = (
@@ -306,14 +264,14 @@ def _read_gait_table(table: Table, robot: Robot) -> Trajectory:
             f"{p}: missing column(s) {', '.join(missing[:6])}{' …' if len(missing) > 6 else ''}"
             f"; is it from toeid gait for robot {robot.name!r} (rigid feet vs passive toes)?"
         )
-    t = _times(table, at_least=2)
+    t = times(table, at_least=2)
     arrays = {}
     for kind, names in _GAIT_BASE:
         cols = [f"base_{n}" for n in names]
         cols += [f"{j}_{_GAIT_JOINT[kind]}" for j in robot.joint_names]
         arrays[kind] = table.si_columns(cols)
-        _check_finite(table, arrays[kind], cols)
-    _check_ranges(table, robot, list(robot.joint_names), arrays["q"][:, 7:], t)
+        check_finite(table, arrays[kind], cols)
+    check_ranges(table, robot, list(robot.joint_names), arrays["q"][:, 7:], t)
     q, v, a = arrays["q"], arrays["v"], arrays["a"]
     # Column order above is the robot's joint order; put it in Pinocchio index order.
     for kind, arr in (("q", q), ("v", v), ("a", a)):
@@ -334,7 +292,7 @@ def _read_gait_table(table: Table, robot: Robot) -> Trajectory:
                 f"{p}: no r_contact/l_contact columns and no zmp.csv beside it; add the "
                 "contact columns (sole, toe, heel, tip, swing)"
             )
-        side_table = _read(beside)
+        side_table = read_joints_table(beside)
         lacking = side_table.missing(("t_s", "r_contact", "l_contact"))
         if lacking:
             raise DataError(
@@ -349,105 +307,15 @@ def _read_gait_table(table: Table, robot: Robot) -> Trajectory:
             zmp = side_table.si_columns(["zmp_x_m", "zmp_y_m"])
         if side_table.lookup("margin_m") is not None:
             margin = side_table.si_columns(["margin_m"])[:, 0]
-    contact = _labels(side_table, ("r_contact", "l_contact"))
+    contact = labels(side_table, ("r_contact", "l_contact"))
     phase_col = side_table.lookup("phase")
     phase = (
         side_table.text(phase_col[0])
         if phase_col is not None
         else phase_labels(contact["r"], contact["l"])
     )
-    toe_state = _toe_states(side_table)
+    toe_state = toe_states(side_table)
     return Trajectory(t, q, v, a, contact, phase, zmp, margin, source, toe_state)
-
-
-def _labels(table: Table, names: tuple[str, str]) -> dict[str, NDArray[np.str_]]:
-    """Side → (N,) labels of the ``r_…``/``l_…`` text columns (both present)."""
-    out = {}
-    for side, name in zip(("r", "l"), names, strict=True):
-        hit = table.lookup(name)
-        assert hit is not None  # checked by the caller
-        out[side] = table.text(hit[0])
-    return out
-
-
-def _times(table: Table, *, at_least: int) -> F64:
-    """The time column in [s]: numbers, finite, strictly increasing (else the line is named)."""
-    p = table.path
-    t = table.si_columns(["t_s"])[:, 0]
-    if len(t) < at_least:
-        raise DataError(f"{p}: {len(t)} rows; a trajectory needs at least {at_least} samples")
-    if not np.isfinite(t).all():
-        i = int(np.flatnonzero(~np.isfinite(t))[0])
-        raise DataError(
-            f"{p}: t_s is empty or not finite at line {table.line_of(i)}; fill or drop the row"
-        )
-    if np.abs(t).max() > 1e7:
-        i = int(np.argmax(np.abs(t)))
-        raise DataError(
-            f"{p}: t_s = {t[i]:.4g} s at line {table.line_of(i)} is beyond ±1e7 s; times in s"
-        )
-    back = np.flatnonzero(np.diff(t) < 1e-9)
-    if back.size:
-        i = int(back[0]) + 1
-        raise DataError(
-            f"{p}: t_s must increase strictly (by at least 1 ns); line {table.line_of(i)} has "
-            f"t = {t[i]:.9g} s after {t[i - 1]:.9g} s ({back.size} such step(s)); sort or drop "
-            "the rows"
-        )
-    return np.asarray(t, dtype=np.float64)
-
-
-_MAX_BASE = (1e4, 1e4, 1e4, 100.0, 100.0, 100.0)  # [m] and [rad]: far beyond any walk
-
-
-def _check_base(table: Table, base: F64, t: F64) -> None:
-    """Refuse pelvis poses no walk reaches (they overflow the derivatives)."""
-    for k, name in enumerate(BASE_COLUMNS):
-        bad = np.flatnonzero(np.abs(base[:, k]) > _MAX_BASE[k])
-        if bad.size:
-            i = int(bad[0])
-            unit = "m" if k < 3 else "rad"
-            raise DataError(
-                f"{table.path}: {name} = {base[i, k]:.4g} {unit} at line {table.line_of(i)} "
-                f"(t = {t[i]:.4g} s) is beyond ±{_MAX_BASE[k]:g} {unit}; check the column's unit"
-            )
-
-
-def _check_finite(table: Table, values: F64, columns: list[str]) -> None:
-    bad = ~np.isfinite(values)
-    if bad.any():
-        i, k = (int(x[0]) for x in np.nonzero(bad))
-        raise DataError(
-            f"{table.path}: column {columns[k]!r} is empty or not finite at line "
-            f"{table.line_of(i)} ({int(bad.sum())} such cell(s)); fill or drop the gaps before "
-            "predicting"
-        )
-
-
-def _check_ranges(table: Table, robot: Robot, joints: list[str], angles: F64, t: F64) -> None:
-    """Refuse joint angles outside the robot's ranges, as the planner's own angles are."""
-    for k, name in enumerate(joints):
-        lim = robot.limits.get(name)
-        if lim is None:
-            continue
-        col = angles[:, k]
-        bad = np.flatnonzero((col < lim.lower - 1e-9) | (col > lim.upper + 1e-9))
-        if bad.size:
-            i = int(bad[0])
-            raise DataError(
-                f"{table.path}: {name} = {col[i]:.4g} rad at sample {i} (t = {t[i]:.4f} s, line "
-                f"{table.line_of(i)}) is outside its range [{lim.lower:.4f}, {lim.upper:.4f}] "
-                f"rad ({bad.size} sample(s) outside); fix the trajectory or the robot file's limits"
-            )
-
-
-def _toe_states(table: Table) -> dict[str, NDArray[np.str_]]:
-    out = {}
-    for side in ("r", "l"):
-        hit = table.lookup(f"{side}_toe_state")
-        if hit is not None:
-            out[side] = table.text(hit[0])
-    return out
 
 
 def trajectory_frame(traj: Trajectory, robot: Robot) -> pd.DataFrame:

@@ -177,37 +177,37 @@ def sniff_layout(lines: list[str]) -> Layout | None:
     if data is None or not any(v == 1 for v in data):
         return None
     start = next(pos for pos, pat in enumerate(patterns) if _matches(pat, data))
-    header = _header_above(patterns, start, data)
-    names: tuple[str, ...] | None = None
-    if header is None and start > 0 and sep == " ":
-        # Space-aligned columns whose names hold spaces ("Time (s)   Current (A)").
-        spaced = [c for c in re.split(r"\s{2,}|\t", lines[start - 1].strip()) if c]
-        if len(spaced) == width and sum(is_number(c) for c in spaced) < width / 2:
-            header, names = start - 1, tuple(spaced)
+    # Lines above the data with its number of fields; with spaces between the fields, a
+    # line of names holding single spaces split at runs of 2+ ("Time (s)   Current (A)").
+    cells: dict[int, list[str]] = {}
+    for pos in range(start - 1, -1, -1):
+        row = rows[pos]
+        if len(row) != width and sep == " ":
+            row = [c for c in re.split(r"\s{2,}|\t", lines[pos].strip()) if c]
+        if len(row) != width or _matches(_pattern(row, decimal), data):
+            break
+        cells[pos] = row
+    header = _header_above({k: _pattern(v, decimal) for k, v in cells.items()}, data)
+    names = None
+    if header is not None and cells[header] != rows[header]:
+        names = tuple(cells[header])
     if header is None and start + 1 < len(lines) and _column_numbers(rows[start]):
         header, start = start, start + 1
     top = header if header is not None else start
     return Layout(sep, decimal, header, names, start, top)
 
 
-def _header_above(patterns: list[tuple[int, ...]], start: int, data: tuple[int, ...]) -> int | None:
-    """The header among the lines of the data's width just above the first data line.
+def _header_above(block: dict[int, tuple[int, ...]], data: tuple[int, ...]) -> int | None:
+    """The header among the lines just above the first data line (nearest first).
 
     The nearest line of names only wins (a bad first data row such as a timecode stays
     data); else the nearest line with text where the data has numbers.
     """
-    block = []
-    pos = start - 1
-    while pos >= 0 and len(patterns[pos]) == len(data) and not _matches(patterns[pos], data):
-        block.append(pos)
-        pos -= 1
     numeric = [k for k, d in enumerate(data) if d == 1]
-    for pos in block:
-        if all(patterns[pos][k] != 1 for k in numeric) and any(
-            patterns[pos][k] == 0 for k in numeric
-        ):
+    for pos, pattern in block.items():
+        if all(pattern[k] != 1 for k in numeric) and any(pattern[k] == 0 for k in numeric):
             return pos
-    for pos in block[:1]:
-        if any(patterns[pos][k] == 0 for k in numeric):
+    for pos, pattern in list(block.items())[:1]:
+        if any(pattern[k] == 0 for k in numeric):
             return pos
     return None

@@ -189,10 +189,6 @@ class Table:
             out[:, j] = self.numbers(k) if unit is None else self.si(k, unit)
         return out
 
-    def base_of(self, column: int) -> str:
-        """What a column names, without its unit (``"Time (ms)"`` → ``time``)."""
-        return split_name(self.names[column]).base
-
 
 def read_table(path: str | os.PathLike[str], *, kind: str = "table") -> Table:
     """Read a delimited text table, sniffing its layout (see :mod:`toeid.io.layout`).
