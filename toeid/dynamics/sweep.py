@@ -14,57 +14,33 @@ import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, NoReturn, TypeVar
+from typing import TYPE_CHECKING
 
-import numpy as np
-from numpy.typing import NDArray
-
+from toeid.dynamics.heeloff import (
+    Shared,
+    SweepPoint,
+    TaskResult,
+    only_results,
+    plan_batch,
+    point_batch,
+    reraise,
+    same_heel_off,
+)
 from toeid.dynamics.trajectory import Trajectory
-from toeid.errors import ParameterError, ToeidError
+from toeid.errors import ParameterError
 
 if TYPE_CHECKING:
     import pandas as pd
 
     from toeid.gait.params import GaitParams
     from toeid.params.transmission import JointTransmission
-    from toeid.robot import Robot
 
 __all__ = ["SweepPoint", "SweepResult", "sweep_toe"]
-
-F64 = NDArray[np.float64]
-_T = TypeVar("_T")
 
 logger = logging.getLogger(__name__)
 
 #: Relative change below which Table IV shows "–".
 TREND_THRESHOLD = 0.02
-
-
-@dataclass(frozen=True, eq=False)
-class SweepPoint:
-    """One (K, C) point of the sweep.
-
-    Attributes:
-        stiffness: K [N·m/rad].
-        damping: C [N·m·s/rad].
-        joints: Joint → heel-off ``peak_torque`` [N·m], ``peak_power`` [W], ``energy`` [J].
-        t: Time from the start of the first right heel-off (n,) [s].
-        tau: Joint torques over that window (n, n_joints) [N·m].
-        power: Joint powers over that window (n, n_joints) [W].
-        infeasible_samples: Heel-off samples flagged infeasible.
-    """
-
-    stiffness: float
-    damping: float
-    joints: dict[str, dict[str, float]]
-    t: F64
-    tau: F64
-    power: F64
-    infeasible_samples: int
-
-
-#: What an engine task returns: a planned walk or a point's heel-off measures.
-_Result = Trajectory | SweepPoint
 
 
 @dataclass(frozen=True, eq=False)
@@ -186,141 +162,6 @@ class SweepResult:
         return "\n".join(lines)
 
 
-def _walk(robot: Robot, gait: GaitParams) -> Trajectory:
-    """The walk without the planner's ZMP/stability pass (the sweep needs q, v, a, contacts)."""
-    from toeid.gait.support import phase_labels
-    from toeid.gait.walk import solve_walk
-
-    walk = solve_walk(robot, gait)
-    contact = {s: np.asarray(walk.feet[s].contact).astype(str) for s in ("r", "l")}
-    return Trajectory(
-        walk.t, walk.q, walk.v, walk.a, contact, phase_labels(contact["r"], contact["l"])
-    )
-
-
-def _heel_off_mask(traj: Trajectory) -> NDArray[np.bool_]:
-    mask: NDArray[np.bool_] = np.asarray(traj.contact["r"]) == "toe"
-    if not mask.any():
-        raise ParameterError(
-            "the gait has no right heel-off (right foot on its toe link); the sweep needs "
-            "heel_off_deg > 0 and a robot with passive toes"
-        )
-    return mask
-
-
-def _evaluate(
-    robot: Robot,
-    traj: Trajectory,
-    mask: NDArray[np.bool_],
-    mapping: dict[str, JointTransmission | None],
-    ds_split: str,
-    friction: float,
-) -> SweepPoint:
-    """Heel-off measures of one (K, C) point: only the heel-off samples are solved."""
-    from toeid.dynamics.energy import sample_weights
-    from toeid.dynamics.prediction import predict
-
-    idx = np.flatnonzero(mask)
-    sub = dataclasses.replace(
-        traj,
-        t=traj.t[idx],
-        q=traj.q[idx],
-        v=traj.v[idx],
-        a=traj.a[idx],
-        contact={s: traj.contact[s][idx] for s in ("r", "l")},
-        phase=traj.phase[idx],
-        zmp=None,
-        stability_margin=None,
-        toe_state={s: v[idx] for s, v in traj.toe_state.items()},
-    )
-    pred = predict(robot, sub, transmission_map=mapping, ds_split=ds_split, friction=friction)
-    # Weights of the whole walk's time base, so the gaps between heel-offs add nothing.
-    w = sample_weights(traj.t)[idx]
-    tau, power = pred.tau, pred.power
-    joints = {
-        j: {
-            "peak_torque": float(np.abs(tau[:, k]).max()),
-            "peak_power": float(np.abs(power[:, k]).max()),
-            "energy": float(w @ np.abs(power[:, k])),
-        }
-        for k, j in enumerate(pred.joints)
-    }
-    breaks = np.flatnonzero(np.diff(idx) > 1)
-    stop = int(breaks[0]) + 1 if len(breaks) else len(idx)
-    return SweepPoint(
-        stiffness=float(robot.toe_stiffness),
-        damping=float(robot.toe_damping),
-        joints=joints,
-        t=sub.t[:stop] - sub.t[0],
-        tau=tau[:stop],
-        power=power[:stop],
-        infeasible_samples=int(pred.multibody.infeasible.sum()),
-    )
-
-
-@dataclass(frozen=True, eq=False)
-class _Shared:
-    """What the engine ships to its workers once (they never open the robot file)."""
-
-    robot: Robot
-    gait: GaitParams
-    mapping: dict[str, JointTransmission | None]
-    ds_split: str
-    friction: float
-    traj: Trajectory | None = None  # the one plan every point re-solves, if it serves all
-
-
-def _toe(robot: Robot, stiffness: float, damping: float) -> Robot:
-    return dataclasses.replace(robot, toe_stiffness=stiffness, toe_damping=damping)
-
-
-def _plan_batch(
-    shared: _Shared, batch: Sequence[tuple[int, tuple[float, float]]]
-) -> list[tuple[int, _Result]]:
-    """Engine task: plan the walk at each (K, C)."""
-    return [(i, _walk(_toe(shared.robot, k, c), shared.gait)) for i, (k, c) in batch]
-
-
-def _point_batch(
-    shared: _Shared, batch: Sequence[tuple[int, tuple[float, float]]]
-) -> list[tuple[int, _Result]]:
-    """Engine task: heel-off measures at each (K, C), on the shared plan or re-planned."""
-    out: list[tuple[int, _Result]] = []
-    for i, (k, c) in batch:
-        robot = _toe(shared.robot, k, c)
-        traj = shared.traj if shared.traj is not None else _walk(robot, shared.gait)
-        point = _evaluate(
-            robot, traj, _heel_off_mask(traj), shared.mapping, shared.ds_split, shared.friction
-        )
-        out.append((i, point))
-    return out
-
-
-def _reraise(item: tuple[int, tuple[float, float]], err: BaseException) -> NoReturn:
-    """A failed point fails the sweep (``toeid predict`` reports the first error)."""
-    raise err
-
-
-def _same_heel_off(a: Trajectory, b: Trajectory) -> bool:
-    ma, mb = _heel_off_mask(a), _heel_off_mask(b)
-    if not np.array_equal(ma, mb):
-        return False
-    return all(
-        np.allclose(getattr(a, k)[ma], getattr(b, k)[mb], rtol=0.0, atol=1e-12)
-        for k in ("q", "v", "a")
-    )
-
-
-def _only(kind: type[_T], results: dict[int, _Result]) -> dict[int, _T]:
-    """The engine's results, each checked to be of the kind its task returns."""
-    out: dict[int, _T] = {}
-    for i, value in results.items():
-        if not isinstance(value, kind):
-            raise ToeidError(f"sweep task {i} returned a {type(value).__name__}, not a {kind}")
-        out[i] = value
-    return out
-
-
 def sweep_toe(
     robot_file: str | os.PathLike[str] | None,
     gait: GaitParams,
@@ -381,35 +222,35 @@ def sweep_toe(
             f"sweep values must be K > 0 and C >= 0, got K {ks} and C {cs}", key="sweep"
         )
     robot = load_robot(None if robot_file is None else Path(robot_file))
-    shared = _Shared(robot, gait, transmission_map or {}, ds_split, friction)
+    shared = Shared(robot, gait, transmission_map or {}, ds_split, friction)
     grid = list(enumerate((k, c) for k in ks for c in cs))
     plan_seconds = 1.6e-4 * gait.duration / gait.dt
     options = EngineOptions(workers=workers, task_seconds=plan_seconds)
     points: dict[int, SweepPoint] = {}
-    with Engine[_Result](options) as engine:
+    with Engine[TaskResult](options) as engine:
         handle = engine.share(shared)
         if replan is not True:
             jobs = [(0, (base_stiffness, base_damping)), (1, (ks[-1], cs[-1]))]
             if replan is False:
                 jobs = jobs[:1]
-            trajs = _only(
+            trajs = only_results(
                 Trajectory,
                 engine.run(
-                    _plan_batch, handle, jobs, point_seconds=plan_seconds, on_failure=_reraise
+                    plan_batch, handle, jobs, point_seconds=plan_seconds, on_failure=reraise
                 ),
             )
-            if replan is False or _same_heel_off(trajs[0], trajs[1]):
+            if replan is False or same_heel_off(trajs[0], trajs[1]):
                 one_plan = dataclasses.replace(shared, traj=trajs[0])
                 # Each point re-solves only the heel-off samples: cheap, so one task each
                 # for a few workers at most.
-                points = _only(
+                points = only_results(
                     SweepPoint,
                     engine.run(
-                        _point_batch,
+                        point_batch,
                         engine.share(one_plan),
                         grid,
                         point_seconds=0.1 * plan_seconds,
-                        on_failure=_reraise,
+                        on_failure=reraise,
                     ),
                 )
             else:
@@ -417,10 +258,10 @@ def sweep_toe(
                     "the planned heel-off changes with K and C; re-planning every sweep point"
                 )
         if not points:
-            points = _only(
+            points = only_results(
                 SweepPoint,
                 engine.run(
-                    _point_batch, handle, grid, point_seconds=plan_seconds, on_failure=_reraise
+                    point_batch, handle, grid, point_seconds=plan_seconds, on_failure=reraise
                 ),
             )
     ordered = tuple(points[i] for i, _ in grid)
