@@ -245,3 +245,12 @@ def test_files_that_are_no_table_are_refused_in_one_line(tmp_path: Path, raw, me
     with pytest.raises(DataError, match=message) as info:
         read_table(path)
     assert str(info.value).startswith(str(path)) and "\n" not in str(info.value)
+
+
+def test_a_row_with_more_fields_than_the_header_is_refused_with_its_line(tmp_path: Path) -> None:
+    path = tmp_path / "extra.csv"
+    path.write_text("t,x\n0,1\n1,2,7\n2,3\n", encoding="utf-8")
+    with pytest.raises(DataError, match=r"extra.csv: line 3 has more fields than the header's 2"):
+        read_table(path)
+    path.write_text("t\tx\n0\t1\t\n1\t2\t\n", encoding="utf-8")  # trailing tabs are no field
+    assert read_table(path).names == ("t", "x")

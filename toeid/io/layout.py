@@ -134,17 +134,22 @@ def _column_numbers(cells: list[str]) -> bool:
 
 
 def _delimiter(lines: list[str]) -> tuple[str, int]:
-    """Delimiter and field count of the data lines (the later half of the sniffed lines)."""
-    tail = lines[len(lines) // 2 :] or lines
-    best: tuple[str, int] | None = None
+    """Delimiter and field count of the data lines.
+
+    The later half of the sniffed lines is the data (a preamble sits at the top); a short
+    file is judged on all its lines. The first delimiter that splits 80 % of them into
+    the same number (> 1) of fields wins, else the one that splits the most alike.
+    """
+    tail = lines[len(lines) // 2 :] if len(lines) >= 20 else lines
+    best: tuple[int, int, str] | None = None  # (lines alike, fields, delimiter)
     for sep in _SEPARATORS:
         counts = Counter(len(split_line(text, sep)) for text in tail)
-        width, hits = counts.most_common(1)[0]
+        width, hits = max(counts.items(), key=lambda kv: (kv[1], kv[0]))
         if width > 1 and hits >= 0.8 * len(tail):
             return sep, width
-        if width > 1 and (best is None or width > best[1]):
-            best = (sep, width)
-    return best or (",", 1)
+        if width > 1 and (best is None or (hits, width) > best[:2]):
+            best = (hits, width, sep)
+    return (best[2], best[1]) if best else (",", 1)
 
 
 def _decimal_mark(sep: str, cells: list[str]) -> str:

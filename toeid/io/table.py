@@ -254,6 +254,15 @@ def read_table(path: str | os.PathLike[str], *, kind: str = "table") -> Table:
         max([len(names), *(len(split_line(x, layout.sep)) for x in sample)]),
     )
     width = max(len(names), len(cells.columns))
+    if layout.header is not None and width > len(names):
+        extra = cells.iloc[:, len(names) :]
+        filled = np.flatnonzero(~(extra.isna() | extra.eq("")).all(axis=1).to_numpy())
+        if filled.size:
+            raise DataError(
+                f"{p}: line {numbers[int(filled[0])]} has more fields than the header's "
+                f"{len(names)} ({filled.size} such line(s)); every row needs the header's "
+                "columns"
+            )
     names += [""] * (width - len(names))
     # Trailing columns without a name and without a value ("1,2,3,," logs).
     while width > 1 and not names[width - 1] and _empty(cells[width - 1]):
