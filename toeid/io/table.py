@@ -1,8 +1,8 @@
 """The one reader of tabular input: bench logs, track files, trajectories, measured logs.
 
 :func:`read_table` decodes the file, sniffs its layout (:mod:`toeid.io.layout`) and
-returns a :class:`Table`: the cells as text, the column names, and the file line of every
-data row. Columns are then looked up by name or by what they name and in which unit
+returns a :class:`Table`: the cells (number columns parsed by pandas' C reader, the rest
+as text), the column names, and the file line of every data row. Columns are then looked up by name or by what they name and in which unit
 (:mod:`toeid.io.columns`), and parsed to numbers with the table's decimal mark; a cell
 that is not a number is refused with the file, the column, the line and the fix.
 """
@@ -32,13 +32,13 @@ __all__ = ["MISSING", "Table", "read_table"]
 #: Cells read as a missing value (case-insensitive), besides an empty cell.
 MISSING = frozenset({"nan", "na", "n/a", "-", "none", "null"})
 _NA_CELLS = sorted({"", *MISSING, *(m.upper() for m in MISSING), "NaN", "None", "Null"})
-_SHOWN = 40
-_GAP = re.compile(r"^[ \t]*(?:#|$)", re.MULTILINE)  # characters of a cell quoted in a message
+_SHOWN = 40  # characters of a cell quoted in a message
+_GAP = re.compile(r"^[ \t]*(?:#|$)", re.MULTILINE)  # a blank or comment line
 
 
 @dataclass(frozen=True, eq=False)
 class Table:
-    """A table's cells as text, with its column names and how it was read.
+    """A table's cells, its column names, and how it was read.
 
     Attributes:
         path: The file.

@@ -1,6 +1,7 @@
 """Read a marker track exported by another tool (Tracker, Kinovea, toeid's own --track-csv).
 
-Accepted layouts, comma, semicolon or tab separated:
+The file is read by :func:`toeid.io.read_table` (comma, semicolon, tab or space
+separated, decimal commas where the cells have them, title lines skipped); its columns:
 
 - time plus an angle column (``t,θ`` as Tracker writes it, ``angle_rad``, ``θ (deg)``);
 - time plus two marker positions (``t,x1,y1,x2,y2``; Tracker's multi-track export with a
@@ -10,8 +11,9 @@ Accepted layouts, comma, semicolon or tab separated:
 - toeid's ``--track-csv`` (``frame,t_s,x1_px,…,angle_rad|disp_px,bridged``).
 
 Title rows above the header (Tracker writes the track name, e.g. ``mass A``) are skipped.
-Units come from the header (``t (ms)``, ``θ (deg)``, ``x1_px``); a unit that has to be
-guessed is announced as a warning. Pixel coordinates (a ``px`` unit) have y pointing down
+Units come from the header (``t (ms)``, ``θ (deg)``, ``x1_px``), spelled as the project's
+one unit table (:mod:`toeid.io.columns`) knows them; a unit that has to be guessed is
+announced as a warning. Pixel coordinates (a ``px`` unit) have y pointing down
 and are flipped so that angles are counter-clockwise as seen, like toeid's own tracks;
 other coordinates (Tracker's world units) are taken with y up.
 """
