@@ -1,10 +1,11 @@
 """The one reader of tabular input: bench logs, track files, trajectories, measured logs.
 
 :func:`read_table` decodes the file, sniffs its layout (:mod:`toeid.io.layout`) and
-returns a :class:`Table`: the cells (number columns parsed by pandas' C reader, the rest
-as text), the column names, and the file line of every data row. Columns are then looked up by name or by what they name and in which unit
-(:mod:`toeid.io.columns`), and parsed to numbers with the table's decimal mark; a cell
-that is not a number is refused with the file, the column, the line and the fix.
+returns a :class:`Table`: the cells (number columns parsed by pandas' C reader, the
+rest as text), the column names, and the file line of every data row. Columns are then
+looked up by name or by what they name and in which unit (:mod:`toeid.io.columns`),
+and parsed to numbers with the table's decimal mark; a cell that is not a number is
+refused with the file, the column, the line and the fix.
 """
 
 from __future__ import annotations
