@@ -254,3 +254,13 @@ def test_a_row_with_more_fields_than_the_header_is_refused_with_its_line(tmp_pat
         read_table(path)
     path.write_text("t\tx\n0\t1\t\n1\t2\t\n", encoding="utf-8")  # trailing tabs are no field
     assert read_table(path).names == ("t", "x")
+
+
+def test_a_short_semicolon_file_with_decimal_commas_and_a_title_line(tmp_path: Path) -> None:
+    # Found by the long Hypothesis profile: "0,0;0,0" splits into more fields at ","
+    # than at ";", and a title line kept ";" under the old 80 % rule.
+    path = tmp_path / "short.csv"
+    path.write_text("Logger_v2.3\n0,5;1,0\n1,5;2,0\n2,5;3,0\n", encoding="utf-8")
+    table = read_table(path)
+    assert (table.layout.sep, table.layout.decimal, table.header) == (";", ",", False)
+    np.testing.assert_array_equal(table.numbers(0), [0.5, 1.5, 2.5])

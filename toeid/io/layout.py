@@ -133,21 +133,30 @@ def _column_numbers(cells: list[str]) -> bool:
     return values in (list(range(len(values))), list(range(1, len(values) + 1)))
 
 
+def _trim(cells: list[str]) -> list[str]:
+    """Cells without the empty ones at the end (``1,2,3,,``: three fields)."""
+    end = len(cells)
+    while end > 1 and not cells[end - 1]:
+        end -= 1
+    return cells[:end]
+
+
 def _delimiter(lines: list[str]) -> tuple[str, int]:
     """Delimiter and field count of the data lines.
 
     The later half of the sniffed lines is the data (a preamble sits at the top); a short
-    file is judged on all its lines. The first delimiter that splits 80 % of them into
-    the same number (> 1) of fields wins, else the one that splits the most alike.
+    file is judged on all its lines. The first delimiter (in the order tab, ``;``, ``,``,
+    spaces) that splits 60 % of them into the same number (> 1) of fields wins, else the
+    one that splits the most alike.
     """
-    tail = lines[len(lines) // 2 :] if len(lines) >= 20 else lines
+    sample = lines[len(lines) // 2 :] if len(lines) >= 20 else lines
     best: tuple[int, int, str] | None = None  # (lines alike, fields, delimiter)
     for sep in _SEPARATORS:
-        counts = Counter(len(split_line(text, sep)) for text in tail)
-        width, hits = max(counts.items(), key=lambda kv: (kv[1], kv[0]))
-        if width > 1 and hits >= 0.8 * len(tail):
+        counts = Counter(len(_trim(split_line(text, sep))) for text in sample)
+        width, hits = max(counts.items(), key=lambda kv: (kv[1], -kv[0]))
+        if width > 1 and hits >= 0.6 * len(sample):
             return sep, width
-        if width > 1 and (best is None or (hits, width) > best[:2]):
+        if width > 1 and (best is None or hits > best[0]):
             best = (hits, width, sep)
     return (best[2], best[1]) if best else (",", 1)
 
@@ -172,12 +181,17 @@ def sniff_layout(lines: list[str]) -> Layout | None:
     if not lines:
         return None
     sep, width = _delimiter(lines)
-    rows = [split_line(text, sep) for text in lines]
+    rows = [_trim(split_line(text, sep)) for text in lines]
     decimal = _decimal_mark(sep, [c for row in rows[len(rows) // 2 :] for c in row])
     # Which fields hold numbers in the data lines (the majority of the later half); the
-    # first line with numbers there starts the data. Empty cells match either.
-    patterns = [_pattern(row, decimal) for row in rows]
-    tail = [p for p in patterns[len(patterns) // 2 :] if len(p) == width]
+    # first line with numbers there starts the data. Empty cells match either, and a
+    # data line may leave its last cells empty ("0.5,1.2," or "0.5,1.2").
+    patterns = [
+        _pattern(row + [""] * (width - len(row)) if len(row) < width else row, decimal)
+        for row in rows
+    ]
+    tail = [p for p, row in zip(patterns, rows, strict=True) if len(row) == width]
+    tail = tail[len(tail) // 2 :] or tail
     data = Counter(tail).most_common(1)[0][0] if tail else None
     if data is None or not any(v == 1 for v in data):
         return None
