@@ -6,8 +6,9 @@ before the column names; trailing empty columns; a byte-order mark; CRLF line en
 The layout is sniffed from the first :data:`SNIFF_LINES` kept lines (blank lines and
 lines starting with ``#`` are never data):
 
-- the delimiter is the first of tab, ``;``, ``,`` and runs of spaces that splits the
-  later half of those lines into the same number (> 1) of fields;
+- the delimiter is the first of tab, ``;``, ``,`` and runs of spaces that splits 60 %
+  of the later half of those lines (all of them in a file under 20 lines) into the same
+  number (> 1) of fields; empty cells at the end of a line are no field;
 - decimal commas are read only when unambiguous: a ``;`` or tab delimiter and more
   cells like ``1,25`` than like ``1.25``;
 - the data lines have numbers in the same fields (text columns such as a status word
