@@ -264,3 +264,14 @@ def test_a_short_semicolon_file_with_decimal_commas_and_a_title_line(tmp_path: P
     table = read_table(path)
     assert (table.layout.sep, table.layout.decimal, table.header) == (";", ",", False)
     np.testing.assert_array_equal(table.numbers(0), [0.5, 1.5, 2.5])
+
+
+def test_a_preamble_as_long_as_the_data_does_not_hide_the_delimiter(tmp_path: Path) -> None:
+    # Found by the long Hypothesis profile: three title lines above three data lines.
+    path = tmp_path / "titled.csv"
+    path.write_text(
+        "Logger_v2.3\nLogger_v2.3\nLogger_v2.3\n0.5,1\n1.5,2\n2.5,3\n", encoding="utf-8"
+    )
+    table = read_table(path)
+    assert (table.layout.sep, table.header, table.layout.skipped) == (",", False, 3)
+    np.testing.assert_array_equal(table.numbers(0), [0.5, 1.5, 2.5])

@@ -153,11 +153,13 @@ def _delimiter(lines: list[str]) -> tuple[str, int]:
     sample = lines[len(lines) // 2 :] if len(lines) >= 20 else lines
     best: tuple[int, int, str] | None = None  # (lines alike, fields, delimiter)
     for sep in _SEPARATORS:
-        counts = Counter(len(_trim(split_line(text, sep))) for text in sample)
+        counts = Counter(n for n in (len(_trim(split_line(x, sep))) for x in sample) if n > 1)
+        if not counts:
+            continue
         width, hits = max(counts.items(), key=lambda kv: (kv[1], -kv[0]))
-        if width > 1 and hits >= 0.6 * len(sample):
+        if hits >= 0.6 * len(sample):
             return sep, width
-        if width > 1 and (best is None or hits > best[0]):
+        if best is None or hits > best[0]:
             best = (hits, width, sep)
     return (best[2], best[1]) if best else (",", 1)
 
