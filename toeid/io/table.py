@@ -215,18 +215,11 @@ def read_table(path: str | os.PathLike[str], *, kind: str = "table") -> Table:
     text = decode_table(raw)
     if text is None:
         raise DataError(f"{p}: not a text file; pass a {kind} as delimited text (CSV)")
-    lines = text.split("\n")
-    while lines and not lines[-1].strip():
-        lines.pop()
-    head: list[tuple[int, str]] = []  # (file line, text) of the first kept lines
-    for k, line in enumerate(lines):
-        if _kept(line):
-            head.append((k + 1, line))
-            if len(head) >= SNIFF_LINES:
-                break
+    text = text.rstrip()  # trailing blank lines (and spaces) are no rows
+    head = _head(text)
     if not head:
         raise DataError(f"{p}: the file is empty; pass a {kind} with data rows")
-    layout = sniff_layout([line for _, line in head])
+    layout = sniff_layout([line for _, line, _ in head])
     if layout is None:
         raise DataError(
             f"{p}: no data rows (no line of numbers in its first {len(head)} lines); "
@@ -234,19 +227,20 @@ def read_table(path: str | os.PathLike[str], *, kind: str = "table") -> Table:
         )
     if layout.header is None:
         names: list[str] = []
-        first = head[layout.start][0] - 1  # 0-based index in lines of the first data line
+        first, offset = head[layout.start][0] - 1, head[layout.start][2]
     else:
         names = list(layout.names or split_line(head[layout.header][1], layout.sep))
-        first = head[layout.header][0]
-    body = "\n".join(lines[first:])
+        number, line, start = head[layout.header]
+        first, offset = number, start + len(line) + 1
+    body = text[offset:]  # the raw text from the first data line (or just below the header)
     numbers: Sequence[int]
     if _has_gaps(body):  # blank or # lines among the data: drop them
-        kept = [(k + 1, line) for k, line in enumerate(lines[first:], first) if _kept(line)]
+        kept = [(k + 1, x) for k, x in enumerate(body.split("\n"), first) if _kept(x)]
         numbers = tuple(k for k, _ in kept)
-        body = "\n".join(line for _, line in kept)
+        body = "\n".join(x for _, x in kept)
     else:
         numbers = range(first + 1, first + 1 + (body.count("\n") + 1 if body else 0))
-    sample = [line for n, line in head if n > first]
+    sample = [line for n, line, _ in head if n > first]
     cells = _parse(
         p,
         body,
@@ -288,6 +282,21 @@ def read_table(path: str | os.PathLike[str], *, kind: str = "table") -> Table:
         data_lines=numbers,
         notes=tuple(notes),
     )
+
+
+def _head(text: str) -> list[tuple[int, str, int]]:
+    """(file line, text, offset of its first character) of the first kept lines."""
+    head: list[tuple[int, str, int]] = []
+    pos, number = 0, 0
+    while pos <= len(text) and len(head) < SNIFF_LINES:
+        end = text.find("\n", pos)
+        end = len(text) if end < 0 else end
+        number += 1
+        line = text[pos:end]
+        if _kept(line):
+            head.append((number, line, pos))
+        pos = end + 1
+    return head
 
 
 def _kept(line: str) -> bool:
