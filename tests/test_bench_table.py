@@ -115,3 +115,15 @@ def test_an_unknown_unit_in_a_used_column_is_refused_not_read_as_amperes(tmp_pat
         read_bench_log(path)
     # An option that sets the unit wins over the name.
     _check(read_bench_log(path, ColumnSpec(current_unit="A"))[0])
+
+
+def test_a_missing_first_time_cell_drops_that_row_only(tmp_path):
+    # Found by the long fuzzing profile: a number column with a gap is parsed as floats
+    # (NaN in the gap), which the clock-time check must not take for text.
+    lines = ["time,angle,current", *_rows("%.7f")]
+    lines[1] = "," + lines[1].split(",", 1)[1]
+    path = tmp_path / "gap.csv"
+    path.write_text("\n".join(lines))
+    (trial,) = read_bench_log(path)
+    np.testing.assert_allclose(trial.t, T[1:], atol=1e-9)
+    assert any("dropped 1 of 40 rows" in w for w in trial.warnings)

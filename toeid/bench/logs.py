@@ -212,7 +212,7 @@ def read_bench_log(
         raise ParameterError(f"{p}: the angle column is in encoder counts; pass --counts-per-rev N")
 
     used = {q: c for q, (c, _) in picked.items() if c is not None}
-    clock = clock_seconds(table.cells[used["time"]])
+    clock = None if table.parsed(used["time"]) else clock_seconds(table.cells[used["time"]])
     if clock is not None:
         named_time_unit = "s"
     data = {

@@ -81,6 +81,10 @@ class Table:
         """A column's cells as stripped strings, (N,)."""
         return np.asarray(self.cells[column].to_numpy(dtype=str), dtype=str)
 
+    def parsed(self, column: int) -> bool:
+        """Whether the parser read the whole column as numbers (else it holds text)."""
+        return self.cells[column].dtype.kind in "fiu"
+
     def cell(self, row: int, column: int) -> str:
         """One cell's text."""
         return str(self.cells[column].iloc[row])
@@ -101,7 +105,7 @@ class Table:
         import pandas as pd
 
         col = self.cells[column]
-        if col.dtype.kind in "fiu":  # the parser read the whole column as numbers
+        if self.parsed(column):
             return np.asarray(col.to_numpy(dtype=np.float64), dtype=np.float64)
         text = col.astype(str)
         if self.decimal == ",":
