@@ -127,3 +127,12 @@ def test_a_missing_first_time_cell_drops_that_row_only(tmp_path):
     (trial,) = read_bench_log(path)
     np.testing.assert_allclose(trial.t, T[1:], atol=1e-9)
     assert any("dropped 1 of 40 rows" in w for w in trial.warnings)
+
+
+def test_huge_cells_in_a_headerless_log_give_the_column_listing_not_an_overflow(tmp_path):
+    # Found by the long fuzzing profile (the old reader overflowed too): ±1e308 in a
+    # column whose span the "which columns change" listing measures.
+    path = tmp_path / "huge.csv"
+    path.write_text(",,,1e308\n0,0,0.17,-1e308\n1,0.0018,0.175,-8.95\n2,0.0038,0.173,-8.9\n")
+    with np.errstate(all="raise"), pytest.raises(DataError, match=r"columns that change: 3"):
+        read_bench_log(path)

@@ -111,9 +111,10 @@ def _pick(table: Table, wanted: str | int | None, quantity: str) -> tuple[int | 
 def _only_jitters(values: NDArray[np.float64]) -> bool:
     """Whether a column spans at most 10 of its smallest steps (a joint at rest)."""
     v = values[np.isfinite(values)]
-    steps = np.abs(np.diff(v))
-    steps = steps[steps > 0]
-    return v.size > 2 and (steps.size == 0 or float(np.ptp(v)) <= 10.0 * float(steps.min()))
+    with np.errstate(over="ignore", invalid="ignore"):  # ±1e308 cells: an infinite span
+        steps = np.abs(np.diff(v))
+        steps = steps[steps > 0]
+        return v.size > 2 and (steps.size == 0 or float(np.ptp(v)) <= 10.0 * float(steps.min()))
 
 
 def _changing(table: Table) -> str:
