@@ -57,6 +57,7 @@ __all__ = [
     "BASE_COLUMNS",
     "Trajectory",
     "read_joint_trajectory",
+    "trajectory_columns",
     "trajectory_frame",
 ]
 
@@ -329,6 +330,12 @@ def trajectory_frame(traj: Trajectory, robot: Robot) -> pd.DataFrame:
         A ``pandas.DataFrame``.
     """
     import pandas as pd
+
+    return pd.DataFrame(trajectory_columns(traj, robot))
+
+
+def trajectory_columns(traj: Trajectory, robot: Any) -> dict[str, NDArray[Any]]:
+    """The :func:`trajectory_frame` table as named (N,) columns (no pandas needed)."""
     import pinocchio as pin
 
     cols: dict[str, NDArray[np.float64] | NDArray[np.str_]] = {"t_s": traj.t}
@@ -344,4 +351,4 @@ def trajectory_frame(traj: Trajectory, robot: Robot) -> pd.DataFrame:
     cols["l_contact"] = traj.contact["l"]
     for side, state in traj.toe_state.items():
         cols[f"{side}_toe_state"] = state
-    return pd.DataFrame(cols)
+    return cols
