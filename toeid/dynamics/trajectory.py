@@ -334,7 +334,9 @@ def trajectory_frame(traj: Trajectory, robot: Robot) -> pd.DataFrame:
     return pd.DataFrame(trajectory_columns(traj, robot))
 
 
-def trajectory_columns(traj: Trajectory, robot: Any) -> dict[str, NDArray[Any]]:
+def trajectory_columns(
+    traj: Trajectory, robot: Robot
+) -> dict[str, NDArray[np.float64] | NDArray[np.str_]]:
     """The :func:`trajectory_frame` table as named (N,) columns (no pandas needed)."""
     import pinocchio as pin
 
