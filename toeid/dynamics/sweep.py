@@ -14,44 +14,33 @@ import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
-import numpy as np
-from numpy.typing import NDArray
-
+from toeid.dynamics.heeloff import (
+    Shared,
+    SweepPoint,
+    TaskResult,
+    only_results,
+    plan_batch,
+    point_batch,
+    reraise,
+    same_heel_off,
+)
+from toeid.dynamics.trajectory import Trajectory
 from toeid.errors import ParameterError
 
-__all__ = ["SweepPoint", "SweepResult", "sweep_toe"]
+if TYPE_CHECKING:
+    import pandas as pd
 
-F64 = NDArray[np.float64]
+    from toeid.gait.params import GaitParams
+    from toeid.params.transmission import JointTransmission
+
+__all__ = ["SweepPoint", "SweepResult", "sweep_toe"]
 
 logger = logging.getLogger(__name__)
 
 #: Relative change below which Table IV shows "–".
 TREND_THRESHOLD = 0.02
-
-
-@dataclass(frozen=True, eq=False)
-class SweepPoint:
-    """One (K, C) point of the sweep.
-
-    Attributes:
-        stiffness: K [N·m/rad].
-        damping: C [N·m·s/rad].
-        joints: Joint → heel-off ``peak_torque`` [N·m], ``peak_power`` [W], ``energy`` [J].
-        t: Time from the start of the first right heel-off (n,) [s].
-        tau: Joint torques over that window (n, n_joints) [N·m].
-        power: Joint powers over that window (n, n_joints) [W].
-        infeasible_samples: Heel-off samples flagged infeasible.
-    """
-
-    stiffness: float
-    damping: float
-    joints: dict[str, dict[str, float]]
-    t: F64
-    tau: F64
-    power: F64
-    infeasible_samples: int
 
 
 @dataclass(frozen=True, eq=False)
@@ -119,7 +108,7 @@ class SweepResult:
                     out[j][what][label] = arrow
         return out
 
-    def to_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, object]:
         """Plain content for ``summary.yaml`` (no time series)."""
         return {
             "phase": "right leg heel-off (right foot on its toe link)",
@@ -138,7 +127,7 @@ class SweepResult:
             "table_iv": self.trends(),
         }
 
-    def to_frame(self) -> Any:
+    def to_frame(self) -> pd.DataFrame:
         """One row per point and joint: K, C, peak torque, peak power, energy."""
         import pandas as pd
 
@@ -173,137 +162,15 @@ class SweepResult:
         return "\n".join(lines)
 
 
-def _walk(robot: Any, gait: Any) -> Any:
-    """The walk without the planner's ZMP/stability pass (the sweep needs q, v, a, contacts)."""
-    from toeid.dynamics.trajectory import Trajectory
-    from toeid.gait.support import phase_labels
-    from toeid.gait.walk import solve_walk
-
-    walk = solve_walk(robot, gait)
-    contact = {s: np.asarray(walk.feet[s].contact).astype(str) for s in ("r", "l")}
-    return Trajectory(
-        walk.t, walk.q, walk.v, walk.a, contact, phase_labels(contact["r"], contact["l"])
-    )
-
-
-def _heel_off_mask(traj: Any) -> NDArray[np.bool_]:
-    mask: NDArray[np.bool_] = np.asarray(traj.contact["r"]) == "toe"
-    if not mask.any():
-        raise ParameterError(
-            "the gait has no right heel-off (right foot on its toe link); the sweep needs "
-            "heel_off_deg > 0 and a robot with passive toes"
-        )
-    return mask
-
-
-def _evaluate(
-    robot: Any,
-    traj: Any,
-    mask: NDArray[np.bool_],
-    mapping: dict[str, Any],
-    ds_split: str,
-    friction: float,
-) -> SweepPoint:
-    """Heel-off measures of one (K, C) point: only the heel-off samples are solved."""
-    from toeid.dynamics.energy import sample_weights
-    from toeid.dynamics.prediction import predict
-
-    idx = np.flatnonzero(mask)
-    sub = dataclasses.replace(
-        traj,
-        t=traj.t[idx],
-        q=traj.q[idx],
-        v=traj.v[idx],
-        a=traj.a[idx],
-        contact={s: traj.contact[s][idx] for s in ("r", "l")},
-        phase=traj.phase[idx],
-        zmp=None,
-        stability_margin=None,
-        toe_state={s: v[idx] for s, v in traj.toe_state.items()},
-    )
-    pred = predict(robot, sub, transmission_map=mapping, ds_split=ds_split, friction=friction)
-    # Weights of the whole walk's time base, so the gaps between heel-offs add nothing.
-    w = sample_weights(traj.t)[idx]
-    tau, power = pred.tau, pred.power
-    joints = {
-        j: {
-            "peak_torque": float(np.abs(tau[:, k]).max()),
-            "peak_power": float(np.abs(power[:, k]).max()),
-            "energy": float(w @ np.abs(power[:, k])),
-        }
-        for k, j in enumerate(pred.joints)
-    }
-    breaks = np.flatnonzero(np.diff(idx) > 1)
-    stop = int(breaks[0]) + 1 if len(breaks) else len(idx)
-    return SweepPoint(
-        stiffness=float(robot.toe_stiffness),
-        damping=float(robot.toe_damping),
-        joints=joints,
-        t=sub.t[:stop] - sub.t[0],
-        tau=tau[:stop],
-        power=power[:stop],
-        infeasible_samples=int(pred.multibody.infeasible.sum()),
-    )
-
-
-@dataclass(frozen=True, eq=False)
-class _Shared:
-    """What the engine ships to its workers once (they never open the robot file)."""
-
-    robot: Any
-    gait: Any
-    mapping: dict[str, Any]
-    ds_split: str
-    friction: float
-    traj: Any = None  # the one plan every point re-solves, when it serves them all
-
-
-def _toe(robot: Any, stiffness: float, damping: float) -> Any:
-    return dataclasses.replace(robot, toe_stiffness=stiffness, toe_damping=damping)
-
-
-def _plan_batch(shared: _Shared, batch: Sequence[tuple[int, Any]]) -> list[tuple[int, Any]]:
-    """Engine task: plan the walk at each (K, C)."""
-    return [(i, _walk(_toe(shared.robot, k, c), shared.gait)) for i, (k, c) in batch]
-
-
-def _point_batch(shared: _Shared, batch: Sequence[tuple[int, Any]]) -> list[tuple[int, Any]]:
-    """Engine task: heel-off measures at each (K, C), on the shared plan or re-planned."""
-    out = []
-    for i, (k, c) in batch:
-        robot = _toe(shared.robot, k, c)
-        traj = shared.traj if shared.traj is not None else _walk(robot, shared.gait)
-        point = _evaluate(
-            robot, traj, _heel_off_mask(traj), shared.mapping, shared.ds_split, shared.friction
-        )
-        out.append((i, point))
-    return out
-
-
-def _reraise(item: tuple[int, Any], err: BaseException) -> Any:
-    """A failed point fails the sweep (``toeid predict`` reports the first error)."""
-    raise err
-
-
-def _same_heel_off(a: Any, b: Any) -> bool:
-    ma, mb = _heel_off_mask(a), _heel_off_mask(b)
-    if not np.array_equal(ma, mb):
-        return False
-    return all(
-        np.allclose(getattr(a, k)[ma], getattr(b, k)[mb], rtol=0.0, atol=1e-12)
-        for k in ("q", "v", "a")
-    )
-
-
 def sweep_toe(
     robot_file: str | os.PathLike[str] | None,
-    gait: Any,
+    gait: GaitParams,
     stiffness: Sequence[float],
     damping: Sequence[float],
     *,
     base_stiffness: float,
     base_damping: float,
-    transmission_map: dict[str, Any] | None = None,
+    transmission_map: dict[str, JointTransmission | None] | None = None,
     ds_split: str = "pinv",
     friction: float = 0.6,
     workers: int | None = None,
@@ -355,38 +222,47 @@ def sweep_toe(
             f"sweep values must be K > 0 and C >= 0, got K {ks} and C {cs}", key="sweep"
         )
     robot = load_robot(None if robot_file is None else Path(robot_file))
-    shared = _Shared(robot, gait, transmission_map or {}, ds_split, friction)
+    shared = Shared(robot, gait, transmission_map or {}, ds_split, friction)
     grid = list(enumerate((k, c) for k in ks for c in cs))
     plan_seconds = 1.6e-4 * gait.duration / gait.dt
     options = EngineOptions(workers=workers, task_seconds=plan_seconds)
     points: dict[int, SweepPoint] = {}
-    with Engine[Any](options) as engine:
+    with Engine[TaskResult](options) as engine:
         handle = engine.share(shared)
         if replan is not True:
             jobs = [(0, (base_stiffness, base_damping)), (1, (ks[-1], cs[-1]))]
             if replan is False:
                 jobs = jobs[:1]
-            trajs = engine.run(
-                _plan_batch, handle, jobs, point_seconds=plan_seconds, on_failure=_reraise
+            trajs = only_results(
+                Trajectory,
+                engine.run(
+                    plan_batch, handle, jobs, point_seconds=plan_seconds, on_failure=reraise
+                ),
             )
-            if replan is False or _same_heel_off(trajs[0], trajs[1]):
+            if replan is False or same_heel_off(trajs[0], trajs[1]):
                 one_plan = dataclasses.replace(shared, traj=trajs[0])
                 # Each point re-solves only the heel-off samples: cheap, so one task each
                 # for a few workers at most.
-                points = engine.run(
-                    _point_batch,
-                    engine.share(one_plan),
-                    grid,
-                    point_seconds=0.1 * plan_seconds,
-                    on_failure=_reraise,
+                points = only_results(
+                    SweepPoint,
+                    engine.run(
+                        point_batch,
+                        engine.share(one_plan),
+                        grid,
+                        point_seconds=0.1 * plan_seconds,
+                        on_failure=reraise,
+                    ),
                 )
             else:
                 logger.warning(
                     "the planned heel-off changes with K and C; re-planning every sweep point"
                 )
         if not points:
-            points = engine.run(
-                _point_batch, handle, grid, point_seconds=plan_seconds, on_failure=_reraise
+            points = only_results(
+                SweepPoint,
+                engine.run(
+                    point_batch, handle, grid, point_seconds=plan_seconds, on_failure=reraise
+                ),
             )
     ordered = tuple(points[i] for i, _ in grid)
     names = tuple(ordered[0].joints)
