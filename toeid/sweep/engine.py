@@ -213,7 +213,12 @@ class Engine(Generic[R]):
                     # Any free port: the scheduler's HTTP routes listen even without a
                     # dashboard, and 8787 may belong to another cluster on this machine.
                     dashboard_address=":0",
-                    silence_logs=logging.ERROR,
+                    # Dask's own log lines stay off the user's terminal: a point's
+                    # failure comes back as its exception (a row with its message), a
+                    # worker's death as KilledWorker, while the lines a worker logs when
+                    # its scheduler closes first (a heartbeat on a closed stream, at
+                    # ERROR) would put a traceback beside "interrupted".
+                    silence_logs=logging.CRITICAL,
                     config=copy.deepcopy(dask.config.config),  # for the workers
                 )
             try:
