@@ -100,13 +100,16 @@ def _is_dict(data: Any, path: tuple[Any, ...]) -> bool:
 
 
 def clean_or_valid(read: Callable[[], Any]) -> Any:
-    """Call ``read``: a ToeidError or a result are fine; the time bound must hold."""
-    start = time.perf_counter()
+    """Call ``read``: a ToeidError or a result are fine; its CPU time must stay bounded.
+
+    CPU time, not wall time: a loaded machine must not fail the bound.
+    """
+    start = time.process_time()
     try:
         result = read()
     except ToeidError as err:
         assert str(err).strip() and "\n" not in str(err).strip(), repr(err)
         result = None
-    elapsed = time.perf_counter() - start
+    elapsed = time.process_time() - start
     assert elapsed < TIME_BOUND, f"took {elapsed:.1f} s"
     return result

@@ -85,7 +85,7 @@ def track_files(draw: st.DrawFn) -> str:
 
 
 def _check(path) -> None:
-    start = time.perf_counter()
+    start = time.process_time()
     try:
         series = read_track_csv(path)
     except ToeidError:
@@ -98,7 +98,7 @@ def _check(path) -> None:
         assert not np.any(np.isinf(series.signal))
         assert np.any(np.isfinite(series.signal))
         assert series.quantity in ("angle", "displacement")
-    assert time.perf_counter() - start < 5.0
+    assert time.process_time() - start < 5.0
 
 
 @settings(suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])

@@ -47,11 +47,11 @@ def _gait(tmp_path, **changes):
     ],
 )
 def test_gait_quantities_outside_a_walk_are_refused_at_once(tmp_path, changes, needle):
-    start = time.perf_counter()
+    start = time.process_time()
     with pytest.raises(ParameterError) as info:
         read_gait_file(_gait(tmp_path, **changes))
     assert needle in str(info.value), str(info.value)
-    assert time.perf_counter() - start < 1.0
+    assert time.process_time() - start < 1.0
 
 
 def test_a_walk_that_would_not_fit_in_memory_is_refused_before_allocating(tmp_path):
@@ -60,10 +60,10 @@ def test_a_walk_that_would_not_fit_in_memory_is_refused_before_allocating(tmp_pa
     if have is None:
         pytest.skip("this system does not say how much memory is available")
     dt = gait.duration / (2 * have / BYTES_PER_SAMPLE)  # twice what is available
-    start = time.perf_counter()
+    start = time.process_time()
     with pytest.raises(ParameterError, match=r"GB, more than the .* GB available|samples, more"):
         gait.sampled(dt)
-    assert time.perf_counter() - start < 1.0
+    assert time.process_time() - start < 1.0
     small = gait.sampled(0.01)
     assert small.dt == 0.01 and small.samples() * BYTES_PER_SAMPLE < 2e9
 

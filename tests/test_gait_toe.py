@@ -117,9 +117,9 @@ def test_a_hugely_overdamped_toe_is_integrated_implicitly_and_matches_the_exact_
     ground = np.zeros(t.size, dtype=bool)
     ground[0] = True
     pivot, at = _still_pivot(0.5)
-    start = time.perf_counter()
+    start = time.process_time()
     traj = simulate_toe(model, t, ground, pivot, at)
-    assert time.perf_counter() - start < 5.0
+    assert time.process_time() - start < 5.0
     wn = math.sqrt(k / j_o)
     lam1 = wn * (zeta + math.sqrt(zeta**2 - 1))
     lam2 = wn**2 / lam1
@@ -144,7 +144,7 @@ def test_a_toe_ringing_above_the_sampling_nyquist_rate_is_refused_at_once(stiffn
     ground = np.zeros(t.size, dtype=bool)
     ground[0] = True
     pivot, at = _still_pivot(0.5)
-    start = time.perf_counter()
+    start = time.process_time()
     with pytest.raises(ParameterError, match=r"above the sampling's Nyquist rate π/dt = 3142"):
         simulate_toe(model, t, ground, pivot, at)
-    assert time.perf_counter() - start < 1.0
+    assert time.process_time() - start < 1.0

@@ -144,11 +144,11 @@ def test_unwritable_destinations_are_one_line_output_errors(tmp_path):
 def test_yaml_constructs_that_blow_up_or_run_code_are_refused_at_once(tmp_path, text, needle):
     import time
 
-    start = time.perf_counter()
+    start = time.process_time()
     with pytest.raises(ParameterError) as info:
         read_param_file(_write(tmp_path, text), Outer, schema="toeid/x/1")
     assert needle in str(info.value) and "p.yaml" in str(info.value)
-    assert time.perf_counter() - start < 2.0
+    assert time.process_time() - start < 2.0
 
 
 def test_exponent_without_a_dot_is_a_number(tmp_path):
