@@ -128,8 +128,8 @@ def _sigint_held() -> Iterator[None]:
 
     A blocked signal stays blocked in every thread created meanwhile (the cluster's
     event loop, which later spawns the workers) and across fork and exec, so a Ctrl-C
-    sent to the whole process group never reaches a worker. This thread unblocks it on
-    leaving, and a Ctrl-C that came meanwhile is delivered then: none is lost.
+    sent to the whole process group never reaches a worker. This thread's mask is
+    restored on leaving, and a Ctrl-C that came meanwhile is delivered then: none is lost.
     """
     if not hasattr(signal, "pthread_sigmask"):  # no POSIX signal masks here
         yield
@@ -140,11 +140,11 @@ def _sigint_held() -> Iterator[None]:
     from multiprocessing import resource_tracker
 
     resource_tracker.ensure_running()
-    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
 #: Dask settings of the local cluster the engine starts (scheduler, nannies, workers).
