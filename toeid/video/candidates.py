@@ -205,7 +205,12 @@ def step_all(
     # one (a shade on the backdrop) must not be pushed off.
     still = [(f, (f.x, f.y, 0.0)) for f in followers if f.missed == 0 and f.is_still]
     found: list[Centroid | None] = [None] * len(followers)
-    for k, f in enumerate(followers):
+    # The tighter a follower's prediction, the surer its claim: a follower whose
+    # window has grown (a blur estimate blown up, a jump onto junk) must not take a
+    # marker that another follower predicts closely.
+    order = sorted(range(len(followers)), key=lambda k: followers[k].window()[2])
+    for k in order:
+        f = followers[k]
         if f.missed == 0:
             others = taken + dropped + [s for g, s in still if g is not f]
             found[k] = c = f.find_near(gray, bgr, hsv, bounds, others)

@@ -227,7 +227,16 @@ class Follower:
         if self.mass_ref <= 0:
             return True
         lo, hi = (0.2, 5.0) if self.relaxed else (0.5, 2.0)
-        return lo * self.mass_ref <= c.mass <= hi * self.mass_ref
+        if not lo * self.mass_ref <= c.mass <= hi * self.mass_ref:
+            return False
+        # The marker sits on the link, whose shade about it changes only as the light
+        # does, a little from frame to frame: a centroid whose surroundings are at
+        # another level (the backdrop the link just left, grain) is something else.
+        # The relaxed search (a shadow coming over) allows more.
+        if self.bg_ref is None:
+            return True
+        tol = max(16.0, 0.5 * self.peak_ref) if self.relaxed else max(12.0, 0.35 * self.peak_ref)
+        return abs(c.background - self.bg_ref) <= tol
 
     def _find(
         self,
@@ -341,7 +350,8 @@ class Follower:
         """Undo the last location (it was another follower's marker): count a miss."""
         if not self._saved or not self.xs or math.isnan(self.xs[-1]):
             return
-        self.x, self.y, self.vx, self.vy, self.ax, self.ay, self.blur, m = self._saved
+        self._restore()
+        m = self._saved[-1]
         self.missed = int(m) + 1
         self.xs[-1] = math.nan
         self.ys[-1] = math.nan
@@ -351,12 +361,19 @@ class Follower:
         """Replace the last frame's location (it was found off the link) with ``c``."""
         if not self._saved or not self.xs:
             return
-        self.x, self.y, self.vx, self.vy, self.ax, self.ay, self.blur, m = self._saved
+        self._restore()
+        m = self._saved[-1]
         self.missed = int(m)
         self.xs.pop()
         self.ys.pop()
         self.covs.pop()
         self.record(c)
+
+    def _restore(self) -> None:
+        """Motion and appearance as they were before the last :meth:`record`."""
+        self.x, self.y, self.vx, self.vy, self.ax, self.ay, self.blur = self._saved[:7]
+        self.mass_ref, self.peak_ref, bg = self._saved[7:10]
+        self.bg_ref = None if math.isnan(bg) else bg
 
     @property
     def reacquired(self) -> bool:
@@ -365,7 +382,13 @@ class Follower:
 
     def record(self, c: Centroid | None) -> None:
         """Store this frame's location (None: lost) and update the motion model."""
-        self._saved = (self.x, self.y, self.vx, self.vy, self.ax, self.ay, self.blur, self.missed)
+        bg = math.nan if self.bg_ref is None else self.bg_ref
+        # The appearance too: a location undone (off the link) must not have taught
+        # the follower what its marker looks like.
+        self._saved = (
+            *(self.x, self.y, self.vx, self.vy, self.ax, self.ay, self.blur),
+            *(self.mass_ref, self.peak_ref, bg, self.missed),
+        )
         if c is None:
             self.missed += 1
             self.xs.append(math.nan)

@@ -112,6 +112,9 @@ class RigidFit:
         moved_b_px: The same for the second track [px].
         inlier_share: Share of ``frames`` that keep the distance.
         outliers: Indices (into the tracks) of the frames that break it.
+        moving_frames: Frames (of those that keep the distance) in which the member
+            that moves less is off its median position by more than a tenth of its
+            motion range (at least 1 px).
     """
 
     residual_px: float
@@ -125,11 +128,18 @@ class RigidFit:
     moved_b_px: float = 0.0
     inlier_share: float = 1.0
     outliers: tuple[int, ...] = ()
+    moving_frames: int = 0
 
 
 def _moved(p: NDArray[np.float64]) -> float:
     lo, hi = np.percentile(p, [2, 98], axis=0)
     return float(np.max(hi - lo))
+
+
+def _moving_frames(p: NDArray[np.float64], moved: float) -> int:
+    """Frames in which a track is off its median position by more than moved/10 (≥ 1 px)."""
+    off = np.hypot(*(p - np.median(p, axis=0)).T)
+    return int((off > max(1.0, 0.1 * moved)).sum())
 
 
 def rigid_fit(
@@ -182,6 +192,8 @@ def rigid_fit(
         )
     pa, pb = a[both[keep]], b[both[keep]]
     moved_a, moved_b = _moved(pa), _moved(pb)
+    slow_track, slow_moved = (pa, moved_a) if moved_a <= moved_b else (pb, moved_b)
+    moving = _moving_frames(slow_track, slow_moved)
     if pa.shape[0] > 1500:  # plenty for six unknowns
         sel = np.linspace(0, pa.shape[0] - 1, 1500).astype(int)
         pa, pb = pa[sel], pb[sel]
@@ -219,6 +231,7 @@ def rigid_fit(
         moved_b_px=moved_b,
         inlier_share=float(keep.mean()),
         outliers=outliers,
+        moving_frames=moving,
     )
 
 
@@ -228,6 +241,8 @@ def _track(f: Follower) -> NDArray[np.float64]:
 
 #: Share of the frames holding both markers that must keep their distance.
 MIN_INLIER_SHARE = 0.85
+#: Frames in which a pair must be seen turning (as many as a rotation fit needs).
+MIN_MOVING_FRAMES = 8
 
 
 def _tolerance(radius: float, distance: float) -> float:
@@ -261,8 +276,12 @@ def _rigid_enough(fit: RigidFit, radius: float) -> bool:
         (fit.residual_a_px, fit.moved_a_px), (fit.residual_b_px, fit.moved_b_px), key=lambda v: v[1]
     )
     fast = max(fit.moved_a_px, fit.moved_b_px)
+    # Two followers knocked off their look-alikes in the same few frames (the link
+    # passing over them), then still again, also fit a rotation: the markers turn
+    # through many frames.
     return (
         fit.inlier_share >= MIN_INLIER_SHARE
+        and fit.moving_frames >= MIN_MOVING_FRAMES
         and slow_moved > 3.0
         and fit.residual_px <= 1.0 + 0.05 * radius + 0.02 * fast
         and slow_res <= 0.5 + 0.15 * slow_moved
