@@ -333,9 +333,13 @@ class Follower:
         A streak longer than the window is cut, which pulls the centroid toward
         the window centre and understates the streak; grow until it fits.
         """
+        # The streak the motion allows is judged once, from the narrow window's
+        # centroid: a wider one that drifted onto the surroundings must not allow more.
+        cap = self._streak(c, cap_only=True)
+        c0 = c
         for _ in range(2):
             # Capped: past a few radii the window reaches the link's edges.
-            need = min(self.radius + _blur_length(c.cov) / 2, 3 * self.radius)
+            need = min(self.radius + min(_blur_length(c.cov), cap) / 2, 3 * self.radius)
             if need <= r_eff + 0.75:  # the window (r_eff + 1.5) holds the streak
                 break
             r_eff = need + 1.5
@@ -343,8 +347,29 @@ class Follower:
             wider = locate(crop, c.x, c.y, r_eff, sign=self.sign, iterations=2, floor=floor)
             if wider is None or not self._plausible(wider):
                 break
+            # A cut streak's centroid lies within half its length of the whole one's.
+            if math.hypot(wider.x - c0.x, wider.y - c0.y) > cap / 2 + 1.0:
+                break
             c = wider
         return c
+
+    def _streak(self, c: Centroid, *, cap_only: bool = False) -> float:
+        """Blur length [px] at ``c``: from its moments, but no longer than the motion allows.
+
+        With ``cap_only``, only the longest streak the motion allows [px].
+
+        A streak is at most the distance moved in one frame interval (the exposure
+        cannot be longer), give or take what the speed changes and ~2 px of coding
+        noise (in the first frame, the detected blob's elongation). On a large
+        marker a slight asymmetry of its surroundings (a lighting
+        gradient, the link's end near it) reads as a long streak; believed, it widens
+        the window onto those surroundings, which reads as a longer one.
+        """
+        length = math.inf if cap_only else _blur_length(c.cov)
+        if not self.xs:  # no motion seen yet: the detected shape's elongation
+            return min(length, 2.0 * max(0.0, self.blob.extent - self.blob.radius) + 2.0)
+        moved = math.hypot(c.x - self.x, c.y - self.y) / (self.missed + 1)
+        return min(length, 1.5 * moved + 2.0)
 
     def reject_last(self) -> None:
         """Undo the last location (it was another follower's marker): count a miss."""
@@ -395,6 +420,7 @@ class Follower:
             self.ys.append(math.nan)
             self.covs.append((math.nan, math.nan, math.nan))
             return
+        streak = self._streak(c)
         gap = self.missed + 1
         vx, vy = (c.x - self.x) / gap, (c.y - self.y) / gap
         if self.xs:
@@ -409,7 +435,7 @@ class Follower:
         self.peak_ref += a * (c.peak - self.peak_ref)
         self.bg_ref = c.background
         # Bounded: one bad frame must not blow the window up for good.
-        self.blur = min(_blur_length(c.cov), 4 * self.radius + 4)
+        self.blur = min(streak, 4 * self.radius + 4)
         self.xs.append(c.x)
         self.ys.append(c.y)
         self.covs.append(c.full_cov or c.cov)
