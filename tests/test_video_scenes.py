@@ -69,6 +69,20 @@ def test_a_two_tone_ball_with_a_highlight_is_one_marker():
     assert abs(blobs[0].radius - r) < 3.0
 
 
+def test_a_marker_inside_a_large_shade_of_its_own_polarity_stays_a_marker():
+    # Matrix clip m088: a vignette's darker corner, found as a dark blob of r 105 px,
+    # swallowed the dark tip marker 97 px from its centre. Only a blob of the other
+    # polarity (a highlight on a ball, one half of a two-tone sticker) is part of a
+    # larger one.
+    from toeid.video.candidates import drop_nested
+    from toeid.video.markers import Blob
+
+    shade = Blob(1636.0, 317.0, 105.0, 110.0, 30.0, 0.7, "dark")
+    marker = Blob(1541.4, 339.3, 4.3, 4.5, 70.0, 1.0, "dark")
+    highlight = Blob(1600.0, 300.0, 6.0, 6.0, 60.0, 1.0, "light")
+    assert drop_nested([shade, marker, highlight]) == [shade, marker]
+
+
 def test_rigid_fit_finds_the_hinge_and_rejects_unrelated_motion():
     rng = np.random.default_rng(0)
     t = np.linspace(0, 2, 400)
@@ -140,6 +154,43 @@ def test_matrix_clips_that_gave_wrong_markers_are_right_or_say_why(tmp_path, nam
     assert outcome.status in ("ok", "error"), outcome
     if outcome.status == "error":
         assert "candidate(s) weighed" in outcome.message or "lost" in outcome.message
+
+
+@pytest.mark.long
+@pytest.mark.parametrize(
+    "name",
+    [
+        "m050",  # 30 fps, textured: the window found grain where the link had been
+        "m067",  # r 30 px at 320x240: a follower on junk took the tip marker
+        "m088",  # 1080p, vignette: a darker corner swallowed the tip marker
+        "m091",  # 30 fps, textured: a location undone still taught the follower
+        "m092",  # 30 fps, textured: two knocked-off followers became the link
+        "m103",  # r 30 px, textured: a blown-up blur estimate widened the window
+        "m186",  # 720p, textured: the tip marker ranked 27th among grain, 24 followed
+    ],
+)
+def test_matrix_clips_that_ended_in_errors_are_found(tmp_path, name):
+    (clip,) = [c for c in scene_matrix(200, seed=0) if c.name == name]
+    ((_, outcome),) = _outcomes([clip], tmp_path)
+    assert outcome.status == "ok", outcome
+
+
+def test_roi_rescues_a_scene_auto_mode_gives_up_on(tmp_path):
+    # Small-matrix clip m007: 30-px markers at 320x240, the tip marker 2 px from the
+    # link's end over a textured backdrop with look-alikes. Inside a region drawn
+    # round the link the markers are all there is, and the fit goes through.
+    (clip,) = [c for c in scene_matrix(20, seed=11, small=True) if c.name == "m007"]
+    path = tmp_path / "m007.mp4"
+    truth = make_vibration_clip(path, **clip.kwargs)
+    out = tmp_path / "toe.yaml"
+    args = ["video", str(path), "--inertia", str(J), "-o", str(out)]
+    plain = runner.invoke(app, args)
+    assert plain.exit_code in (0, 2), plain.output
+    res = runner.invoke(app, [*args, "--roi", "85,65,215,150"])
+    assert res.exit_code == 0, res.output
+    joint = read_toe_file(out).toe_joint
+    assert joint.natural_frequency == pytest.approx(truth["omega_n"], rel=1e-3)
+    assert joint.damping_ratio == pytest.approx(truth["zeta"], rel=0.06)
 
 
 def _cli_identifies(tmp_path, name):

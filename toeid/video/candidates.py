@@ -21,6 +21,7 @@ from toeid.video.pairing import MOVING_PX
 
 __all__ = [
     "detect_candidates",
+    "drop_nested",
     "fresh_candidates",
     "hint",
     "prune_static",
@@ -29,7 +30,7 @@ __all__ = [
     "step_all",
 ]
 
-MAX_CANDIDATES = 24
+MAX_CANDIDATES = 32
 
 
 def detect_candidates(
@@ -45,17 +46,34 @@ def detect_candidates(
     for pol in spec.polarities:
         for b in find_blobs(gray[y0:y1, x0:x1], polarity=pol, bgr=sub_bgr, hsv=spec.hsv):
             blobs.append(dataclasses.replace(b, x=b.x + x0, y=b.y + y0, polarity=pol))
-    # A highlight on a ball, or the light half of a two-tone sticker, lies inside a
-    # larger blob of the other polarity: one marker, the larger blob.
-    blobs = [
+    blobs = drop_nested(blobs)
+    blobs.sort(key=lambda b: -b.score)
+    return blobs[:MAX_CANDIDATES]
+
+
+def drop_nested(blobs: list[Blob]) -> list[Blob]:
+    """Drop blobs that lie inside a larger blob of the other polarity.
+
+    A highlight on a ball, or the light half of a two-tone sticker, is one marker
+    with the larger blob. A marker on or near a large shade of its own polarity (a
+    vignette's darker corner) stays a marker.
+
+    Args:
+        blobs: Candidates of every polarity.
+
+    Returns:
+        The candidates kept, in their order.
+    """
+    return [
         b
         for b in blobs
         if not any(
-            o.radius > 1.5 * b.radius and math.hypot(b.x - o.x, b.y - o.y) < o.radius for o in blobs
+            o.polarity != b.polarity
+            and o.radius > 1.5 * b.radius
+            and math.hypot(b.x - o.x, b.y - o.y) < o.radius
+            for o in blobs
         )
     ]
-    blobs.sort(key=lambda b: -b.score)
-    return blobs[:MAX_CANDIDATES]
 
 
 def fresh_candidates(

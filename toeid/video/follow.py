@@ -232,11 +232,10 @@ class Follower:
         # The marker sits on the link, whose shade about it changes only as the light
         # does, a little from frame to frame: a centroid whose surroundings are at
         # another level (the backdrop the link just left, grain) is something else.
-        # The relaxed search (a shadow coming over) allows more.
+        # A shadow coming over (the relaxed search) changes it gradually too.
         if self.bg_ref is None:
             return True
-        tol = max(16.0, 0.5 * self.peak_ref) if self.relaxed else max(12.0, 0.35 * self.peak_ref)
-        return abs(c.background - self.bg_ref) <= tol
+        return abs(c.background - self.bg_ref) <= max(12.0, 0.35 * self.peak_ref)
 
     def _find(
         self,

@@ -291,10 +291,12 @@ def track_video(
         every = PRUNE_EVERY if markers == 2 else 32
         if not locked and n_kept % every == 0 and len(followers) > markers:
             kept, locked = prune_static(followers, markers)
-            # Dropped look-alikes stay where they are: keep them off limits.
+            # Dropped look-alikes stay where they are: keep them off limits. A dropped
+            # follower that wandered (grain a textured backdrop showed it) marks no
+            # look-alike: where it stopped may be on the markers' path.
             gone = [f for f in followers if f not in kept]
             static += gone
-            dropped += [(f.x, f.y, f.radius) for f in gone]
+            dropped += [(f.x, f.y, f.radius) for f in gone if f.motion() <= MOVING_PX]
             followers = kept
         if link is None and markers == 2 and len(followers) == 2 and n_kept % PRUNE_EVERY == 0:
             # The pair is known: from now on each frame's locations must fit its link.
