@@ -9,7 +9,8 @@ import pytest
 
 from toeid.video.follow import Follower
 from toeid.video.markers import Blob, locate, parse_marker
-from toeid.video.pairing import MarkerSearchError, choose_markers, rigid_fit
+from toeid.video.pairing import MarkerSearchError, choose_markers
+from toeid.video.rigid import rigid_fit
 
 PIVOT = np.array([384.0, 396.0])
 AUTO = parse_marker("auto")
@@ -134,7 +135,7 @@ def _link_followers(th, n_on):
 
 def test_a_location_off_the_link_is_replaced_by_the_marker_where_the_link_puts_it():
     from toeid.video.link import hold_to_link
-    from toeid.video.pairing import link_of
+    from toeid.video.rigid import link_of
 
     th = 0.15 * np.cos(np.arange(60) * 0.5)
     (fa, fb), pts = _link_followers(th, 40)
@@ -154,7 +155,7 @@ def test_a_location_off_the_link_is_replaced_by_the_marker_where_the_link_puts_i
 
 def test_a_frame_where_the_pair_does_not_fit_the_link_is_lost():
     from toeid.video.link import hold_to_link
-    from toeid.video.pairing import link_of
+    from toeid.video.rigid import link_of
 
     th = 0.15 * np.cos(np.arange(60) * 0.5)
     (fa, fb), pts = _link_followers(th, 40)

@@ -11,7 +11,7 @@ from typer.testing import CliRunner
 from toeid.params import read_toe_file
 from toeid.video import make_vibration_clip
 from toeid.video.markers import find_blobs
-from toeid.video.pairing import rigid_fit
+from toeid.video.rigid import rigid_fit
 from toeid.video.scene import disk_coverage
 from toeid.video.scenes import NAMED_SCENES, run_clip, scene_matrix
 from toeid_cli.main import app

@@ -173,7 +173,7 @@ def prune_static(followers: list[Follower], markers: int) -> tuple[list[Follower
     moves as one rigid link is kept when no other pair comes close. Returns the
     followers kept, and whether the choice is final.
     """
-    from toeid.video.pairing import rigid_pairs
+    from toeid.video.rigid import rigid_pairs
 
     motion = [f.motion() for f in followers]
     cover = [f.coverage_since_found() for f in followers]

@@ -33,7 +33,8 @@ from toeid.video.decode import TimeBase, build_timebase, iter_frames
 from toeid.video.follow import Follower
 from toeid.video.link import RigidLink, hold_to_link
 from toeid.video.markers import Blob, parse_marker
-from toeid.video.pairing import MOVING_PX, choose_markers, link_of
+from toeid.video.pairing import MOVING_PX, choose_markers
+from toeid.video.rigid import link_of
 from toeid.video.signal import bridge_gaps, estimate_blur, find_duplicates, marker_signal
 
 if TYPE_CHECKING:
