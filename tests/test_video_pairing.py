@@ -7,8 +7,9 @@ import math
 import numpy as np
 import pytest
 
+from toeid.video.centroid import locate
 from toeid.video.follow import Follower
-from toeid.video.markers import Blob, locate, parse_marker
+from toeid.video.markers import Blob, parse_marker
 from toeid.video.pairing import MarkerSearchError, choose_markers
 from toeid.video.rigid import rigid_fit
 

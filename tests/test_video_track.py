@@ -9,7 +9,7 @@ import pytest
 
 from toeid.errors import TrackingError
 from toeid.video import make_vibration_clip, track_video
-from toeid.video.markers import locate
+from toeid.video.centroid import locate
 from toeid.video.scene import disk_coverage
 
 FAST = dict(fps=120.0, duration=0.8, hold_s=0.15, rng=1)

@@ -14,9 +14,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toeid.errors import TrackingError
+from toeid.video.centroid import Centroid
 from toeid.video.decode import ColorWindow
 from toeid.video.follow import Follower
-from toeid.video.markers import Blob, Centroid, MarkerSpec, find_blobs
+from toeid.video.markers import Blob, MarkerSpec, find_blobs
 from toeid.video.pairing import MOVING_PX
 
 __all__ = [

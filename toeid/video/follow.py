@@ -15,8 +15,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from toeid.video.centroid import Centroid, locate
 from toeid.video.decode import ColorWindow
-from toeid.video.markers import Blob, Centroid, color_score, locate
+from toeid.video.markers import Blob, color_score
 
 __all__ = ["Follower"]
 

@@ -17,9 +17,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from toeid.video.centroid import Centroid
 from toeid.video.decode import ColorWindow
 from toeid.video.follow import Follower
-from toeid.video.markers import Centroid
 
 __all__ = ["RigidLink", "hold_to_link"]
 
