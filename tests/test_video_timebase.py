@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from toeid.video import make_vibration_clip, track_video
-from toeid.video.decode import build_timebase, probe_video
+from toeid.video.decode import probe_video
+from toeid.video.timebase import build_timebase
 
 FAST = dict(fps=120.0, duration=0.8, hold_s=0.15, rng=2, noise=2.0)
 

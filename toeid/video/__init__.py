@@ -1,7 +1,7 @@
 """Video tracking: frames with timestamps, sub-pixel markers, the toe-angle signal."""
 
-from toeid.video.decode import TimeBase
 from toeid.video.synth import make_vibration_clip
+from toeid.video.timebase import TimeBase
 from toeid.video.track import MarkerTrack, track_video
 
 __all__ = ["MarkerTrack", "TimeBase", "make_vibration_clip", "track_video"]

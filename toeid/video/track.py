@@ -29,13 +29,14 @@ from toeid.video.candidates import (
     raise_not_found,
     step_all,
 )
-from toeid.video.decode import TimeBase, build_timebase, iter_frames
+from toeid.video.decode import iter_frames
 from toeid.video.follow import Follower
 from toeid.video.link import RigidLink, hold_to_link
 from toeid.video.markers import Blob, parse_marker
 from toeid.video.pairing import MOVING_PX, choose_markers
 from toeid.video.rigid import link_of
 from toeid.video.signal import bridge_gaps, estimate_blur, find_duplicates, marker_signal
+from toeid.video.timebase import TimeBase, build_timebase
 
 if TYPE_CHECKING:
     import pandas as pd

@@ -1,0 +1,186 @@
+"""The time base of a clip: frame times from its own timestamps, and what they imply.
+
+Time comes from the container's presentation timestamps (PTS), not from a nominal
+frame rate: repeated, dropped and irregular frames are found from the steps
+between them, and slow-motion files are rescaled to the true capture rate.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from toeid.errors import ParameterError, VideoError
+
+__all__ = ["TimeBase", "build_timebase"]
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class TimeBase:
+    """Where the frame times came from and what they say about the recording.
+
+    Attributes:
+        source: ``"pts"`` (container presentation times), ``"fps-override"`` (times
+            rescaled to a user-given capture rate) or ``"nominal-fps"`` (no usable
+            timestamps: frame index over the container's rate).
+        nominal_fps: Frame rate the container claims [1/s].
+        median_fps: Frame rate from the median interval of the times used [1/s].
+        variable_frame_rate: True when intervals vary beyond timestamp jitter.
+        duplicated_frames: Decoded frame indices dropped as repeats of the
+            previous frame while the markers were moving.
+        dropped_frames: Number of frames missing from gaps in the timestamps.
+        n_frames: Frames decoded and used.
+        container_frames: Frame count the container declares (0 if it does not say).
+        decoded_frames: Frames decoded from the start of the clip up to the last one used.
+        interval_spread: (95th − 5th percentile) / median of the used intervals.
+    """
+
+    source: str
+    nominal_fps: float
+    median_fps: float
+    variable_frame_rate: bool
+    duplicated_frames: tuple[int, ...]
+    dropped_frames: int
+    n_frames: int
+    container_frames: int = 0
+    decoded_frames: int = 0
+    interval_spread: float = 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return the time base as plain YAML-ready values."""
+        return {
+            "source": self.source,
+            "nominal_fps": float(self.nominal_fps),
+            "median_fps": float(self.median_fps),
+            "variable_frame_rate": bool(self.variable_frame_rate),
+            "duplicated_frames": list(self.duplicated_frames),
+            "dropped_frames": int(self.dropped_frames),
+            "n_frames": int(self.n_frames),
+            "container_frames": int(self.container_frames),
+            "decoded_frames": int(self.decoded_frames),
+            "interval_spread": float(self.interval_spread),
+        }
+
+
+def build_timebase(
+    pts: NDArray[np.float64] | None,
+    *,
+    indices: NDArray[np.int64],
+    keep: NDArray[np.bool_] | None = None,
+    nominal_fps: float,
+    fps: float | None,
+    duplicated: tuple[int, ...],
+    container_frames: int,
+    decoded_frames: int,
+) -> tuple[TimeBase, NDArray[np.float64], list[str]]:
+    """Choose the frame times and describe them.
+
+    Args:
+        pts: (N,) presentation times [s] of the frames used, relative to the clip's
+            first frame, or None when the container has none.
+        indices: (N,) decoded frame indices of the frames used.
+        keep: (N,) False for duplicates to leave out of the returned times (their
+            slots still count as frames when looking for gaps).
+        nominal_fps: Rate the container claims [1/s].
+        fps: User override of the capture rate [1/s] (slow-motion clips), or None.
+        duplicated: Decoded indices removed as duplicates.
+        container_frames: Frame count the container declares.
+        decoded_frames: Frames decoded.
+
+    Returns:
+        The time base, the frame times [s] of the kept frames (clip time: the first
+        decoded frame is at 0), and warnings.
+
+    Raises:
+        ParameterError: ``fps`` is not positive.
+        VideoError: No timestamps and no rate to fall back on.
+    """
+    warnings: list[str] = []
+    if fps is not None and not (np.isfinite(fps) and fps > 0):
+        raise ParameterError(f"--fps must be a positive frame rate, got {fps}; e.g. --fps 240")
+    usable = pts is not None and pts.size >= 2 and bool(np.all(np.isfinite(pts)))
+    if usable and pts is not None:
+        steps = np.diff(pts)
+        if np.any(steps <= 0):
+            warnings.append(
+                f"{int(np.sum(steps <= 0))} frame timestamps do not increase; "
+                "ignoring the timestamps and using the frame rate"
+            )
+            usable = False
+    n = int(indices.size) if keep is None else int(np.sum(keep))
+    if usable and pts is not None:
+        t = pts.astype(np.float64)
+        source = "pts"
+        if fps is not None:
+            pts_fps = 1.0 / float(np.median(np.diff(t)))
+            t = t * (pts_fps / fps)
+            source = "fps-override"
+    else:
+        rate = fps if fps is not None else nominal_fps
+        if not rate or rate <= 0:
+            raise VideoError(
+                "the video has neither timestamps nor a frame rate; "
+                "pass the capture rate with --fps"
+            )
+        t = indices.astype(np.float64) / rate
+        source = "fps-override" if fps is not None else "nominal-fps"
+    dt = np.diff(t)
+    if dt.size:
+        median_dt = float(np.median(dt))
+        rel = dt / median_dt
+        multiple = np.rint(rel)
+        gaps = rel > 1.5
+        dropped = int(np.sum(multiple[gaps] - 1))
+        irregular = (np.abs(rel - multiple) > 0.1) | (multiple < 1)
+        vfr = int(np.sum(irregular)) >= max(2, int(0.01 * dt.size))
+        regular = dt[~gaps]
+        spread = float((np.percentile(regular, 95) - np.percentile(regular, 5)) / median_dt)
+        median_fps = 1.0 / median_dt
+    else:
+        dropped, vfr, spread, median_fps = 0, False, 0.0, float(fps or nominal_fps)
+    if nominal_fps > 0 and source == "pts" and abs(median_fps / nominal_fps - 1) > 0.02:
+        warnings.append(
+            f"container claims {nominal_fps:.3f} fps but the timestamps give {median_fps:.3f} fps; "
+            "using the timestamps"
+        )
+    if vfr:
+        warnings.append(
+            f"variable frame rate: frame intervals spread {100 * spread:.0f} % around "
+            f"{1e3 / median_fps:.2f} ms; using each frame's own timestamp"
+        )
+    if dropped:
+        warnings.append(
+            f"{dropped} frame(s) missing (gaps in the timestamps); the fit uses the true times"
+        )
+    if duplicated:
+        warnings.append(
+            f"{len(duplicated)} duplicated frame(s) dropped (first at frame {duplicated[0]}); "
+            "the camera repeated frames it did not capture"
+        )
+    if container_frames and decoded_frames and container_frames != decoded_frames:
+        warnings.append(
+            f"container declares {container_frames} frames but {decoded_frames} decoded "
+            "(edit list or truncated file); using the decoded frames"
+        )
+    if fps is not None and source == "fps-override" and nominal_fps > 0:
+        log.info("time base rescaled from %.3f to %.3f fps", nominal_fps, fps)
+    tb = TimeBase(
+        source=source,
+        nominal_fps=float(nominal_fps),
+        median_fps=float(median_fps),
+        variable_frame_rate=bool(vfr),
+        duplicated_frames=tuple(int(i) for i in duplicated),
+        dropped_frames=dropped,
+        n_frames=n,
+        container_frames=int(container_frames),
+        decoded_frames=int(decoded_frames),
+        interval_spread=spread,
+    )
+    out = t if keep is None else t[keep]
+    return tb, out.astype(np.float64), warnings
