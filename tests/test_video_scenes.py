@@ -160,6 +160,7 @@ def test_matrix_clips_that_gave_wrong_markers_are_right_or_say_why(tmp_path, nam
 @pytest.mark.parametrize(
     "name",
     [
+        "m019",  # r 36 px, textured: two jittering grain blobs made a rigid pair
         "m050",  # 30 fps, textured: the window found grain where the link had been
         "m067",  # r 30 px at 320x240: a follower on junk took the tip marker
         "m088",  # 1080p, vignette: a darker corner swallowed the tip marker

@@ -218,11 +218,13 @@ def _rigid_enough(fit: RigidFit, radius: float) -> bool:
     fast = max(fit.moved_a_px, fit.moved_b_px)
     # Two followers knocked off their look-alikes in the same few frames (the link
     # passing over them), then still again, also fit a rotation: the markers turn
-    # through many frames.
+    # through many frames. The centroid of a large blob on grain jitters by a fair
+    # part of its radius (m019: 6 px at r 36 px, in step with another during the
+    # hold): the slower member must move more than that.
     return (
         fit.inlier_share >= MIN_INLIER_SHARE
         and fit.moving_frames >= MIN_MOVING_FRAMES
-        and slow_moved > 3.0
+        and slow_moved > max(3.0, 0.25 * radius)
         and fit.residual_px <= 1.0 + 0.05 * radius + 0.02 * fast
         and slow_res <= 0.5 + 0.15 * slow_moved
     )
