@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from toeid.video.scene import MARKER_RGB, SceneStyle, luma
+from toeid.video.style import MARKER_RGB, SceneStyle, luma
 
 __all__ = [
     "FACTORS",

@@ -26,7 +26,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toeid.errors import ParameterError
-from toeid.video.scene import Scene, SceneStyle, preset_style
+from toeid.video.scene import Scene
+from toeid.video.style import SceneStyle, preset_style
 
 __all__ = ["free_decay_angle", "make_vibration_clip"]
 
