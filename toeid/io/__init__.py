@@ -9,16 +9,16 @@ from toeid.io.atomic import (
     check_output_paths,
     sha256_file,
 )
+from toeid.io.mapping import from_mapping
 from toeid.io.paramfile import (
     check_param_body,
     dump_yaml,
-    from_mapping,
     load_yaml,
-    parse_yaml,
     read_param_file,
     write_param_file,
     write_yaml,
 )
+from toeid.io.safeyaml import parse_yaml
 from toeid.io.table import Table, read_table
 
 __all__ = [
