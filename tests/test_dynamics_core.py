@@ -115,7 +115,7 @@ def test_a_rigid_foot_pivoting_elsewhere_puts_its_heel_off_cop_on_the_new_pivot(
     from toeid.dynamics.rigid import with_heel_off_pivot
     from toeid.dynamics.trajectory import Trajectory
     from toeid.gait import plan_walk, read_gait_file
-    from toeid.robot.kinematics import frame_poses
+    from toeid.robot import frame_poses
 
     moved = with_heel_off_pivot(rigid, 0.11)
     assert moved.foot.ankle_to_tip == pytest.approx(0.11)

@@ -367,7 +367,7 @@ def test_heel_off_centre_of_pressure_sits_on_the_pivot_whatever_the_split(robot,
     # the sole tip (0.15 m) without; this shift is what moves heel-off torque from the
     # trailing ankle to the knee and hip in the rigid-foot comparison.
     from toeid.dynamics.prediction import predict
-    from toeid.robot.kinematics import frame_poses
+    from toeid.robot import frame_poses
 
     for model, pivot in ((robot, "toe_joint"), (rigid, "tip")):
         walk = _walk(model)

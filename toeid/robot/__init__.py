@@ -1,13 +1,10 @@
 """Robot model: a toed biped from a robot file + URDF, leg inverse kinematics, foot poses."""
 
+from toeid.robot.frames import FrameMotion, foot_poses, frame_motion, frame_poses
 from toeid.robot.kinematics import (
     KNEE_SINGULAR_MARGIN,
-    FrameMotion,
     check_joint_ranges,
     configuration,
-    foot_poses,
-    frame_motion,
-    frame_poses,
     leg_angles,
     sole_to_ankle,
     solve_leg_ik,
