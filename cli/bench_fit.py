@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from enum import Enum
 from pathlib import Path
 from typing import Annotated
@@ -9,6 +10,7 @@ from typing import Annotated
 import typer
 
 from .common import handle_errors
+from .flags import flags_in_errors, with_flags
 
 
 class TimeUnit(str, Enum):
@@ -185,45 +187,77 @@ def bench_fit(
     from toeid.io import check_output_paths
     from toeid.params.transmission import check_joint_name
 
-    check_joint_name(joint)
-    check_output_paths(
-        {"-o": output, "--plot": plot},
-        list(logs),
-        inputs_are="logs",
-        folders=("--plot",),
-        files=("-o",),
-    )
-    spec = ColumnSpec(
-        time=_col(time_col),
-        current=_col(current_col),
-        angle=_col(angle_col),
-        velocity=_col(velocity_col),
-        trial=_col(trial_col),
-        time_unit=time_unit.value if time_unit else None,
-        angle_unit=angle_unit.value if angle_unit else None,
-        counts_per_rev=counts_per_rev,
-        current_unit=current_unit.value if current_unit else None,
-    )
-    options = FitOptions(
-        cutoff=cutoff,
-        filter=filter_kind.value,
-        dead_zone=dead_zone,
-        asymmetric=asymmetric,
-        offset=offset,
-        headline=headline.value,
-        sensitivity=not no_sensitivity,
-        estimator=estimator.value,
-        inertia=inertia,
-        inertia_source=inertia_source,
-    )
-    trials = [trial for path in logs for trial in read_bench_log(path, spec)]
-    fit = fit_transmission(trials, ki=ki, joint=joint, options=options)
-    provenance = bench_provenance(fit, logs, trials, spec, options)
-    # Refuse an unidentified fit or a broken existing file before any output.
-    check_transmission_output(output, fit, force=force)
-    plots = plot_transmission_fit(plot, fit, trials, options) if plot is not None else []
-    write_transmission_file(output, fit, provenance=provenance, force=force)
-    typer.echo(fit.summary())
-    typer.echo(f"wrote {output} (joint '{joint}')")
-    for p in plots:
-        typer.echo(f"wrote {p}")
+    with flags_in_errors(_FLAGS):
+        check_joint_name(joint)
+        check_output_paths(
+            {"-o": output, "--plot": plot},
+            list(logs),
+            inputs_are="logs",
+            folders=("--plot",),
+            files=("-o",),
+        )
+        spec = ColumnSpec(
+            time=_col(time_col),
+            current=_col(current_col),
+            angle=_col(angle_col),
+            velocity=_col(velocity_col),
+            trial=_col(trial_col),
+            time_unit=time_unit.value if time_unit else None,
+            angle_unit=angle_unit.value if angle_unit else None,
+            counts_per_rev=counts_per_rev,
+            current_unit=current_unit.value if current_unit else None,
+        )
+        options = FitOptions(
+            cutoff=cutoff,
+            filter=filter_kind.value,
+            dead_zone=dead_zone,
+            asymmetric=asymmetric,
+            offset=offset,
+            headline=headline.value,
+            sensitivity=not no_sensitivity,
+            estimator=estimator.value,
+            inertia=inertia,
+            inertia_source=inertia_source,
+        )
+        trials = [trial for path in logs for trial in read_bench_log(path, spec)]
+        fit = fit_transmission(trials, ki=ki, joint=joint, options=options)
+        # the file and the summary say which flag fixes what a warning reports
+        fit = dataclasses.replace(
+            fit,
+            warnings=tuple(with_flags(w, _FLAGS) for w in fit.warnings),
+            problems=tuple(with_flags(w, _FLAGS) for w in fit.problems),
+        )
+        provenance = bench_provenance(fit, logs, trials, spec, options)
+        # Refuse an unidentified fit or a broken existing file before any output.
+        check_transmission_output(output, fit, force=force)
+        plots = plot_transmission_fit(plot, fit, trials, options) if plot is not None else []
+        write_transmission_file(output, fit, provenance=provenance, force=force)
+        typer.echo(with_flags(fit.summary(), _FLAGS))
+        typer.echo(f"wrote {output} (joint '{joint}')")
+        for p in plots:
+            typer.echo(f"wrote {p}")
+
+
+#: Keywords of the library's fit options and column spec → the flags that set them.
+_FLAGS = {
+    "ki": "--ki",
+    "time": "--time-col",
+    "current": "--current-col",
+    "angle": "--angle-col",
+    "velocity": "--velocity-col",
+    "trial": "--trial-col",
+    "time_unit": "--time-unit",
+    "angle_unit": "--angle-unit",
+    "counts_per_rev": "--counts-per-rev",
+    "current_unit": "--current-unit",
+    "cutoff": "--cutoff",
+    "filter": "--filter",
+    "dead_zone": "--dead-zone",
+    "estimator": "--estimator",
+    "asymmetric": "--asymmetric",
+    "offset": "--offset",
+    "inertia": "--inertia",
+    "inertia_source": "--inertia-source",
+    "headline": "--headline",
+    "force": "--force",
+}

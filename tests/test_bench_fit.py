@@ -264,8 +264,9 @@ def test_motion_inside_the_dead_zone_only_is_an_error():
     [({"ki": 0.0}, ParameterError), ({"ki": float("nan")}, ParameterError)],
 )
 def test_bad_ki_is_rejected(kwargs, error):
-    with pytest.raises(error, match="--ki"):
+    with pytest.raises(error, match=r"^ki must be a positive number") as info:
         fit_transmission(_trials(1, duration=4.0), **kwargs)
+    assert info.value.key == "ki"  # the CLI names the flag from it
 
 
 def test_cutoff_above_nyquist_is_rejected():

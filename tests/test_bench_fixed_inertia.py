@@ -1,4 +1,4 @@
-"""Constant-speed friction tests with J fixed (--inertia): C and B from plateau trials.
+"""Constant-speed friction tests with J fixed (inertia=VALUE): C and B from plateau trials.
 
 Known answers: synthetic trials from Table III values (J 0.787, C 5.375, B 2.852) at
 several plateau speeds; with J fixed at the truth C and B come back within 1 %, and with
@@ -79,7 +79,7 @@ def test_trials_trimmed_to_one_plateau_each_separate_c_from_b_only_pooled():
     for w in SPEEDS:  # q = w·t: every trial at one constant speed, no ramp
         t = np.arange(0.0, 3.0, 1e-3)
         trials.append(bench_trial(f"w{w:g}", t, C * w + B + 0 * t, angle=w * t))
-    with pytest.raises(IdentificationError, match=r"--inertia VALUE"):
+    with pytest.raises(IdentificationError, match=r"fix J with inertia=VALUE"):
         fit_transmission(trials, ki=1.0, options=FitOptions(sensitivity=False))
     for inertia in (J, 0.0, 3 * J):  # θ̈ = 0: the fixed J does not matter
         fit = fit_transmission(trials, ki=1.0, options=_opts(inertia))
@@ -133,19 +133,17 @@ def test_refusal_of_an_unidentifiable_j_suggests_fixing_it():
     rng = np.random.default_rng(0)
     trial = bench_trial("plateau", t, C * 2 + B + 0.05 * rng.standard_normal(t.size), angle=2 * t)
     fit = fit_transmission([trial], ki=1.0, options=FitOptions(sensitivity=False, estimator="ols"))
-    assert any(
-        p.startswith("J is not identifiable") and "--inertia VALUE" in p for p in fit.problems
-    )
-    with pytest.raises(IdentificationError, match=r"fix J with --inertia VALUE"):
+    assert any(p.startswith("J is not identifiable") and "inertia=VALUE" in p for p in fit.problems)
+    with pytest.raises(IdentificationError, match=r"fix J with inertia=VALUE"):
         fit_transmission([trial], ki=1.0, options=FitOptions(sensitivity=False))
 
 
 @pytest.mark.parametrize(
     ("kw", "match"),
     [
-        ({"inertia": -0.1}, r"--inertia must be a finite J ≥ 0"),
-        ({"inertia": float("nan")}, r"--inertia must be a finite J ≥ 0"),
-        ({"inertia_source": "datasheet"}, r"--inertia-source 'datasheet' needs --inertia"),
+        ({"inertia": -0.1}, r"^inertia must be a finite J ≥ 0"),
+        ({"inertia": float("nan")}, r"^inertia must be a finite J ≥ 0"),
+        ({"inertia_source": "datasheet"}, r"^inertia_source='datasheet' needs inertia=VALUE"),
     ],
 )
 def test_bad_inertia_options_are_refused(kw, match):
@@ -178,4 +176,7 @@ def test_cli_writes_the_fixed_j_and_its_source(tmp_path):
     prov = read_transmission_file(out).provenance["joints"]["joint"]["options"]
     assert prov["inertia_fixed"] == 0.787 and prov["inertia_source"] == "datasheet"
     result = CliRunner().invoke(app, [*args, "--inertia", "-1"])
-    assert result.exit_code == 2 and "--inertia must be a finite J ≥ 0" in result.output
+    assert result.exit_code == 2 and "error: --inertia must be a finite J ≥ 0" in result.output
+    result = CliRunner().invoke(app, [*args, "--inertia-source", "datasheet"])
+    assert result.exit_code == 2
+    assert "error: --inertia-source datasheet needs --inertia VALUE" in result.output

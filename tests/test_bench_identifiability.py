@@ -39,7 +39,7 @@ def test_constant_speed_only_is_not_identifiable_and_not_written(tmp_path):
     out = tmp_path / "t.yaml"
     with pytest.raises(IdentificationError, match=r"not written: J is not identifiable"):
         merge_transmission(out, fit)
-    with pytest.raises(IdentificationError, match=r"pass --force"):
+    with pytest.raises(IdentificationError, match=r"pass force=True"):
         write_transmission_file(out, fit)
     assert not out.exists()
     # Even --force does not write what no reader accepts: this fit's J is negative.
@@ -51,7 +51,7 @@ def test_constant_speed_only_is_not_identifiable_and_not_written(tmp_path):
     s = make_bench_trial(t, inertia=0.787, viscous=5.375, coulomb=2.852, noise=0.05)
     good = fit_transmission([bench_trial("good", t, s.current, angle=s.angle)], ki=1, options=OLS)
     flagged = dataclasses.replace(good, problems=("J is not identifiable (test)",))
-    with pytest.raises(IdentificationError, match=r"pass --force"):
+    with pytest.raises(IdentificationError, match=r"pass force=True"):
         write_transmission_file(out, flagged)
     write_transmission_file(out, flagged, force=True)
     entry = read_transmission_file(out).joints["joint"]
@@ -85,14 +85,24 @@ def test_cli_refuses_an_unidentifiable_log_in_one_line_and_writes_nothing(tmp_pa
     log.write_text("\n".join(["time,angle,current", *rows]))
     out = tmp_path / "t.yaml"
     base = ["bench-fit", str(log), "--ki", "1", "-o", str(out)]
-    for extra, start in [
-        (["--estimator", "ols"], "error: joint 'joint' not written: J is not identifiable"),
-        ([], "error: trial 'plateau': the regressor columns J, C, B are linearly dependent"),
+    for extra, start, flags in [
+        (
+            ["--estimator", "ols"],
+            "error: joint 'joint' not written: J is not identifiable",
+            ("fix J with --inertia VALUE (from", "(pass --force to write it anyway)"),
+        ),
+        (
+            [],
+            "error: trial 'plateau': the regressor columns J, C, B are linearly dependent",
+            ("drop --offset / --asymmetric;", "fix J with --inertia VALUE (datasheet"),
+        ),
     ]:
         result = CliRunner().invoke(app, base + extra)
         assert result.exit_code == 2
         lines = result.output.strip().splitlines()
         assert len(lines) == 1 and lines[0].startswith(start), lines
+        assert all(f in lines[0] for f in flags), lines[0]
+        assert "=" not in lines[0].replace(" = ", ""), lines[0]  # no library keyword left
         assert not out.exists()
     forced = [*base, "--estimator", "ols", "--force", "--no-sensitivity"]
     result = CliRunner().invoke(app, forced)  # its J is negative: no reader could use it

@@ -116,7 +116,7 @@ def test_column_index_out_of_range_names_the_column_count(tmp_path):
 
 
 def test_counts_need_counts_per_rev():
-    with pytest.raises(ParameterError, match="--counts-per-rev"):
+    with pytest.raises(ParameterError, match=r"^angle_unit='counts' needs counts_per_rev=N"):
         ColumnSpec(angle_unit="counts")
 
 

@@ -32,7 +32,7 @@ def test_unitless_millisecond_time_is_read_as_ms_with_a_note(tmp_path):
 
 def test_a_wrong_explicit_time_unit_is_an_error_naming_the_likely_one(tmp_path):
     path = _log(tmp_path / "ms.csv", 2.0 * np.arange(200))
-    with pytest.raises(DataError, match=r"median time step 2 s .* \(pass --time-unit ms\)"):
+    with pytest.raises(DataError, match=r"median time step 2 s .* \(pass time_unit='ms'\)"):
         read_bench_log(path, ColumnSpec(time_unit="s"))
     path = _log(tmp_path / "sec.csv", 0.002 * np.arange(200), header="time (s),angle,current")
     with pytest.raises(DataError, match=r"median time step 2e-09 s"):
@@ -87,7 +87,7 @@ def test_a_small_step_back_is_still_an_error(tmp_path):
 
 def test_seconds_in_a_column_named_ms_are_caught(tmp_path):
     path = _log(tmp_path / "named.csv", 0.001 * np.arange(300), header="t_ms,angle,current")
-    with pytest.raises(DataError, match=r"median time step 1e-06 s .* \(pass --time-unit s\)"):
+    with pytest.raises(DataError, match=r"median time step 1e-06 s .* \(pass time_unit='s'\)"):
         read_bench_log(path)
 
 

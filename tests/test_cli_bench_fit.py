@@ -217,3 +217,45 @@ def test_logs_of_the_same_name_in_two_folders_are_told_apart_and_a_repeat_is_ref
     again = _run(a, a, "--ki", 1, "-o", tmp_path / "u.yaml")
     assert again.exit_code == 2 and "the same log is given twice" in again.output
     assert not (tmp_path / "u.yaml").exists()
+
+
+def test_library_keywords_become_the_commands_flags():
+    from cli.bench_fit import _FLAGS
+    from cli.flags import with_flags
+
+    cases = {
+        "fix J with inertia=VALUE (from a datasheet)": "fix J with --inertia VALUE (from a datasheet)",
+        "refit with asymmetric=True (or offset=True)": "refit with --asymmetric (or --offset)",
+        "use estimator='ols'": "use --estimator ols",
+        "pass time_unit='s'|'ms'|'us' to set it": "pass --time-unit s|ms|us to set it",
+        "pass angle=NAME|INDEX or velocity=NAME|INDEX": "pass --angle-col NAME|INDEX or "
+        "--velocity-col NAME|INDEX",
+        "lower dead_zone or check": "lower --dead-zone or check",
+        "inertia_source='motor sheet' needs inertia=VALUE": "--inertia-source 'motor sheet' "
+        "needs --inertia VALUE",
+        "cutoff=500 Hz must be below Nyquist": "--cutoff 500 Hz must be below Nyquist",
+        # prose and other tokens stay: a current offset, a 'dead_zone_test' trial, J = 1
+        "a current offset I0 in 'dead_zone_test', J = 1": "a current offset I0 in "
+        "'dead_zone_test', J = 1",
+    }
+    for library, cli in cases.items():
+        assert with_flags(library, _FLAGS) == cli
+        assert with_flags(cli, _FLAGS) == cli  # idempotent
+    assert with_flags("cutoff must be > 0 Hz", _FLAGS, "cutoff") == "--cutoff must be > 0 Hz"
+    assert with_flags("cutoff must be > 0 Hz", _FLAGS) == "cutoff must be > 0 Hz"
+
+
+def test_no_library_message_names_a_flag():
+    import re
+    from pathlib import Path
+
+    import toeid.bench
+
+    root = Path(toeid.bench.__file__).parent
+    hits = [
+        f"{p.name}:{n}"
+        for p in sorted(root.glob("*.py"))
+        for n, line in enumerate(p.read_text().splitlines(), 1)
+        if re.search(r"(?<![\w-])--[a-z]", line.split("#")[0])
+    ]
+    assert hits == []

@@ -79,13 +79,13 @@ def fit_warnings(
     jc = correlation.get("J~C", 0.0)
     rel_j = pooled.sd[0] / abs(pooled.params[0]) if pooled.params[0] != 0 else math.inf
     poor_j = abs(jc) > SEPARATION_WARN or rel_j > 0.3 or pooled_params.get("J", 1.0) <= 0
-    if "J" in pooled_params and poor_j:  # nothing to separate when J is fixed (--inertia)
+    if "J" in pooled_params and poor_j:  # nothing to separate when J is fixed
         what = "J is not positive" if pooled_params["J"] <= 0 else f"J~C correlation {jc:+.3f}"
         out.append(
             f"the data cannot separate J from C and B ({what}, J = "
             f"{pooled_params['J']:.3g} ± {pooled.sd[0]:.2g}); excite with changing "
             "accelerations (e.g. sine sweeps), not constant-speed or constant-acceleration "
-            "moves; or fix J with --inertia VALUE"
+            "moves; or fix J with inertia=VALUE"
         )
     for n in ("C", "B", "B+", "B-"):
         if n in pooled_params and pooled_params[n] < 0:
@@ -146,7 +146,7 @@ def offset_warning(
         f"the residual current averages {mp:+.3g} {unit} for θ̇ > 0 and {mn:+.3g} {unit} for "
         f"θ̇ < 0 ({100 * abs(i0) / b:.0f} % of B): the Coulomb friction is asymmetric "
         f"(B+ − B− ≈ {2 * i0:.3g} {unit}) or the current has an offset; refit with "
-        "--asymmetric (or --offset)"
+        "asymmetric=True (or offset=True)"
     ]
 
 
@@ -183,7 +183,7 @@ def fit_problems(
             f"J is not identifiable from these logs (J = {j:.3g} ± {sd_j:.2g}, covariance "
             "sd): the motion has too little acceleration that speed does not explain "
             "(constant-speed or constant-acceleration moves); log sine sweeps or speed steps, "
-            "or, for constant-speed friction tests, fix J with --inertia VALUE (from a "
+            "or, for constant-speed friction tests, fix J with inertia=VALUE (from a "
             "datasheet or an earlier dynamic test) so only C and B are fitted"
         )
     if pooled.condition > CONDITION_FAIL:

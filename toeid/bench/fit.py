@@ -151,7 +151,9 @@ def fit_transmission(
     opts = options or FitOptions()
     check_joint_name(joint)
     if not ki > 0 or not math.isfinite(ki):
-        raise ParameterError(f"--ki must be a positive number [N·m per current unit], got {ki}")
+        raise ParameterError(
+            f"ki must be a positive number [N·m per current unit], got {ki}", key="ki"
+        )
     if not trials:
         raise DataError("no trials to fit; pass at least one bench log")
     units = {t.current_unit for t in trials}
@@ -160,7 +162,7 @@ def fit_transmission(
         amps = [t.name for t in trials if t.current_unit == "A"]
         raise ParameterError(
             f"trials mix currents in raw driver units ({', '.join(raw[:3])}) and amperes "
-            f"({', '.join(amps[:3])}); pass --current-unit raw or A for all of them"
+            f"({', '.join(amps[:3])}); pass current_unit='raw' or current_unit='A' for all of them"
         )
     trials = _unique_names(trials)
     for trial in trials:
@@ -192,7 +194,7 @@ def fit_transmission(
         if not np.any(np.abs(r.qd[~r.edge]) > dead_zone):
             raise DataError(
                 f"trial '{trial.name}': no motion beyond the {dead_zone:.3g} rad/s dead zone "
-                f"(peak speed {np.max(np.abs(r.qd)):.3g} rad/s); lower --dead-zone or check "
+                f"(peak speed {np.max(np.abs(r.qd)):.3g} rad/s); lower dead_zone or check "
                 "the angle column and its unit"
             )
 

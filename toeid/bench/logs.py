@@ -65,9 +65,14 @@ class ColumnSpec:
 
     def __post_init__(self) -> None:
         if self.counts_per_rev is not None and not self.counts_per_rev > 0:
-            raise ParameterError(f"--counts-per-rev must be > 0, got {self.counts_per_rev}")
+            raise ParameterError(
+                f"counts_per_rev must be > 0, got {self.counts_per_rev}", key="counts_per_rev"
+            )
         if self.angle_unit == "counts" and self.counts_per_rev is None:
-            raise ParameterError("--angle-unit counts needs --counts-per-rev N (counts per rev)")
+            raise ParameterError(
+                "angle_unit='counts' needs counts_per_rev=N (counts per rev)",
+                key="counts_per_rev",
+            )
 
 
 def _pick(table: Table, wanted: str | int | None, quantity: str) -> tuple[int | None, str | None]:
@@ -194,11 +199,11 @@ def read_bench_log(
     for quantity in ("time", "current"):
         if picked[quantity][0] is None:
             raise DataError(
-                f"{p}: no {quantity} column found; pass --{quantity}-col NAME|INDEX ({listing})"
+                f"{p}: no {quantity} column found; pass {quantity}=NAME|INDEX ({listing})"
             )
     if picked["angle"][0] is None and picked["velocity"][0] is None:
         raise DataError(
-            f"{p}: no angle column found; pass --angle-col NAME|INDEX or --velocity-col ({listing})"
+            f"{p}: no angle column found; pass angle=NAME|INDEX or velocity=NAME|INDEX ({listing})"
         )
 
     given = {"time": spec.time_unit, "current": spec.current_unit, "angle": spec.angle_unit}
@@ -210,7 +215,7 @@ def read_bench_log(
     velocity_unit = picked["velocity"][1] or ("deg/s" if spec.angle_unit == "deg" else "rad/s")
     named_time_unit = spec.time_unit or picked["time"][1]
     if angle_unit == "counts" and spec.counts_per_rev is None:
-        raise ParameterError(f"{p}: the angle column is in encoder counts; pass --counts-per-rev N")
+        raise ParameterError(f"{p}: the angle column is in encoder counts; pass counts_per_rev=N")
 
     used = {q: c for q, (c, _) in picked.items() if c is not None}
     clock = None if table.parsed(used["time"]) else clock_seconds(table.cells[used["time"]])

@@ -133,7 +133,7 @@ def solve_parts(parts: Sequence[Part], names: Sequence[str]) -> Solution:
     k = len(names)
     if n <= k:
         raise IdentificationError(
-            f"only {n} usable samples for {k} parameters; log more motion or lower --dead-zone"
+            f"only {n} usable samples for {k} parameters; log more motion or lower dead_zone"
         )
     gram = np.sum([p.gram for p in parts], axis=0)
     rhs = np.sum([p.rhs for p in parts], axis=0)
@@ -142,7 +142,7 @@ def solve_parts(parts: Sequence[Part], names: Sequence[str]) -> Solution:
         bad = names[int(np.flatnonzero(diag <= 0)[0])]
         raise IdentificationError(
             f"the regressor column of {bad} is zero: the motion does not excite it (B+ and "
-            "B- need motion both ways); log such motion or drop --asymmetric / --offset"
+            "B- need motion both ways); log such motion or drop asymmetric=True / offset=True"
         )
     norms = np.sqrt(diag)
     scaled = gram / np.outer(norms, norms)
@@ -150,7 +150,7 @@ def solve_parts(parts: Sequence[Part], names: Sequence[str]) -> Solution:
     condition = float(np.sqrt(eig[-1] / eig[0])) if eig[0] > 0 else math.inf
     if not condition < DEPENDENT_CONDITION:
         hint = (
-            "; for constant-speed friction tests fix J with --inertia VALUE (datasheet or "
+            "; for constant-speed friction tests fix J with inertia=VALUE (datasheet or "
             "an earlier dynamic test) so only the friction is fitted"
             if "J" in names
             else "; C and B need trials at two or more different speeds"
@@ -158,7 +158,7 @@ def solve_parts(parts: Sequence[Part], names: Sequence[str]) -> Solution:
         raise IdentificationError(
             f"the regressor columns {', '.join(names)} are linearly dependent (condition "
             f"number {condition:.3g}); the motion cannot identify them all: excite more, or "
-            f"drop --offset / --asymmetric{hint}"
+            f"drop offset=True / asymmetric=True{hint}"
         )
     inv = np.linalg.inv(scaled)
     sums = [(p.za, p.zz, p.zy) for p in parts]
@@ -173,7 +173,7 @@ def solve_parts(parts: Sequence[Part], names: Sequence[str]) -> Solution:
             za_inv = np.linalg.inv(za)
         except np.linalg.LinAlgError as err:
             raise IdentificationError(
-                "the instruments do not correlate with the regressor; use --estimator ols"
+                "the instruments do not correlate with the regressor; use estimator='ols'"
             ) from err
         params = (za_inv @ zy) / norms
         inv = za_inv @ zz @ za_inv.T

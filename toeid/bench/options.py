@@ -52,28 +52,38 @@ class FitOptions:
 
     def __post_init__(self) -> None:
         if self.cutoff is not None and not self.cutoff > 0:
-            raise ParameterError(f"--cutoff must be > 0 Hz, got {self.cutoff}")
+            raise ParameterError(f"cutoff must be > 0 Hz, got {self.cutoff}", key="cutoff")
         if self.dead_zone is not None and not self.dead_zone >= 0:
-            raise ParameterError(f"--dead-zone must be ≥ 0 rad/s, got {self.dead_zone}")
+            raise ParameterError(
+                f"dead_zone must be ≥ 0 rad/s, got {self.dead_zone}", key="dead_zone"
+            )
         if self.filter not in ("butter", "savgol"):
-            raise ParameterError(f"--filter must be butter or savgol, got {self.filter!r}")
+            raise ParameterError(
+                f"filter must be butter or savgol, got {self.filter!r}", key="filter"
+            )
         if self.asymmetric and self.offset:
             raise ParameterError(
-                "--asymmetric and --offset together are not identifiable: B+, B− and a "
+                "asymmetric=True and offset=True together are not identifiable: B+, B− and a "
                 "current offset I0 give only two currents (I0 + B+ for θ̇ > 0, I0 − B− for "
                 "θ̇ < 0); choose one (B± = B ± I0)"
             )
         if self.estimator not in ("ols", "iv"):
-            raise ParameterError(f"--estimator must be ols or iv, got {self.estimator!r}")
+            raise ParameterError(
+                f"estimator must be ols or iv, got {self.estimator!r}", key="estimator"
+            )
         if self.headline not in ("pooled", "mean"):
-            raise ParameterError(f"--headline must be pooled or mean, got {self.headline!r}")
+            raise ParameterError(
+                f"headline must be pooled or mean, got {self.headline!r}", key="headline"
+            )
         if self.inertia is not None and not (math.isfinite(self.inertia) and self.inertia >= 0):
             raise ParameterError(
-                f"--inertia must be a finite J ≥ 0 [current unit·s²/rad], got {self.inertia}"
+                f"inertia must be a finite J ≥ 0 [current unit·s²/rad], got {self.inertia}",
+                key="inertia",
             )
         if self.inertia_source is not None and self.inertia is None:
             raise ParameterError(
-                f"--inertia-source {self.inertia_source!r} needs --inertia VALUE (the fixed J)"
+                f"inertia_source={self.inertia_source!r} needs inertia=VALUE (the fixed J)",
+                key="inertia_source",
             )
 
     def param_names(self) -> list[str]:

@@ -157,7 +157,7 @@ def _smooth(
         if window <= SAVGOL_POLYORDER:
             raise DataError(
                 f"trial too short ({n} samples) for the Savitzky–Golay window; raise "
-                "--cutoff or use --filter butter"
+                "the cut-off (cutoff=HZ) or use filter='butter'"
             )
         return [
             np.asarray(
@@ -278,14 +278,14 @@ def build_rows(
     fs = 1.0 / dt
     if not 0 < cutoff < 0.5 * fs:
         raise ParameterError(
-            f"--cutoff {cutoff:g} Hz must be between 0 and the Nyquist frequency "
+            f"cutoff={cutoff:g} Hz must be between 0 and the Nyquist frequency "
             f"{0.5 * fs:g} Hz of trial '{trial.name}'"
         )
     edge_n = math.ceil(2.0 * fs / cutoff)
     if grid.size < 4 * edge_n:
         raise DataError(
             f"trial '{trial.name}' lasts {trial.duration:.3g} s, too short for a {cutoff:g} Hz "
-            f"filter (needs ≥ {4 * edge_n * dt:.3g} s); raise --cutoff or log longer"
+            f"filter (needs ≥ {4 * edge_n * dt:.3g} s); raise the cut-off (cutoff=HZ) or log longer"
         )
     first = 0 if uniform.is_velocity else 1  # derivative order of θ̇ from the motion
     if kind == "butter":

@@ -122,7 +122,7 @@ def _estimator_line(fit: TransmissionFit) -> str:
         )
     return (
         "estimator: least squares; noise in θ̈ biases J low, more so at higher cut-offs "
-        "(the default --estimator iv removes that bias)"
+        "(the default estimator='iv' removes that bias)"
     )
 
 
@@ -131,7 +131,7 @@ def _inertia_lines(fit: TransmissionFit, unit: str) -> list[str]:
         return []
     return [
         f"inertia: J = {fit.inertia_fixed:.5g} {unit} fixed, not fitted (source: "
-        f"{fit.inertia_source or 'not stated; pass --inertia-source'}); only "
+        f"{fit.inertia_source or 'not stated; pass inertia_source=TEXT'}); only "
         + ", ".join(fit.pooled)
         + " are fitted, to the current less J·θ̈ (NRMSE relative to that current)"
     ]

@@ -208,7 +208,7 @@ def resolve_time_unit(
 
     Args:
         path: The log, for messages.
-        named: Unit from ``--time-unit`` or the column name, or ``None``.
+        named: Unit given (``ColumnSpec.time_unit``) or from the column name, or ``None``.
         t: (N,) time values in the log's unit.
         label: The time column's label, for messages.
 
@@ -226,11 +226,11 @@ def resolve_time_unit(
         return guess, (
             f"{path.name}: time column {label!r} has no unit and a median step "
             f"of {step:.4g}: read as {guess} ({1e3 * step * unit_scale('time', guess):.4g} ms "
-            f"steps); is the time unit right? pass --time-unit s|ms|us to set it"
+            f"steps); is the time unit right? pass time_unit='s'|'ms'|'us' to set it"
         )
     seconds = step * unit_scale("time", named)
     if step > 0 and not 1e-5 <= seconds <= 1.0:
-        hint = f"; it reads as {guess} (pass --time-unit {guess})" if guess != named else ""
+        hint = f"; it reads as {guess} (pass time_unit='{guess}')" if guess != named else ""
         raise DataError(
             f"{path}: median time step {seconds:.3g} s ({1 / seconds:.3g} Hz) with time in "
             f"{named} is implausible for a bench log{hint}; is the time unit right?"

@@ -110,13 +110,13 @@ def make_trial(
         raise DataError(
             f"{path}: time goes backwards at data row {row} (line {line_of(row)}): "
             f"{tt[k + 1]:.6g} s after {tt[k]:.6g} s; sort the log, or give each trial its "
-            "own file or a --trial-col"
+            "own file or a trial=NAME|INDEX column"
         )
     step = float(np.median(steps))
     if not 1e-6 <= step <= 0.5:
         note = (
             f"{Path(path).name}: median time step {step:.3g} s is implausible for a bench log; "
-            "is the time unit right? (pass --time-unit s|ms|us)"
+            "is the time unit right? (pass time_unit='s'|'ms'|'us')"
         )
         notes = (*notes, note)
     cur = current[rows]

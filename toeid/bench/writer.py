@@ -128,7 +128,7 @@ def _refuse_problems(fit: TransmissionFit, force: bool) -> None:
         raise IdentificationError(
             f"joint '{fit.joint}' not written: {fit.problems[0]}"
             + (f" (and {len(fit.problems) - 1} more problem(s))" if len(fit.problems) > 1 else "")
-            + " (pass --force to write it anyway)"
+            + " (pass force=True to write it anyway)"
         )
 
 

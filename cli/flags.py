@@ -1,0 +1,73 @@
+"""Library option names in messages, rewritten as the flags that set them.
+
+The library names an option by its Python keyword: ``inertia=VALUE``,
+``asymmetric=True``, ``time_unit='ms'``, or a bare keyword with an underscore
+(``dead_zone``); a :class:`~toeid.errors.ParameterError` about one option carries it
+as ``key``. A command maps its keywords to its flags, so its messages say which flag
+fixes what the library found wrong.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import re
+from collections.abc import Iterator, Mapping
+
+from toeid.errors import ToeidError
+
+__all__ = ["flags_in_errors", "with_flags"]
+
+# keyword=value, the value a quoted string (or quoted choices joined by |) or a token
+_KWARG = re.compile(
+    r"(?<![\w.-])(?P<name>[a-z][a-z_]*)=(?P<value>'[^']*'(?:\|'[^']*')*|[^\s,;)]+)?"
+)
+_PLAIN = re.compile(r"[\w.|+-]+")
+
+
+def with_flags(message: str, flags: Mapping[str, str], key: str | None = None) -> str:
+    """A library message with each option keyword replaced by its flag.
+
+    Args:
+        message: The library's message.
+        flags: Keyword → flag, e.g. ``{"dead_zone": "--dead-zone"}``.
+        key: The option the message is about (a ``ParameterError``'s ``key``); a
+            message that starts with it names it by its flag.
+
+    Returns:
+        The message as the command's user should read it.
+    """
+
+    def kwarg(m: re.Match[str]) -> str:
+        flag = flags.get(m["name"])
+        if flag is None:
+            return m[0]
+        value = m["value"]
+        if value is None or value == "True":
+            return flag
+        unquoted = value.replace("'", "")
+        return f"{flag} {unquoted if _PLAIN.fullmatch(unquoted) else value}"
+
+    message = _KWARG.sub(kwarg, message)
+    for name, flag in flags.items():
+        if "_" in name:  # a bare keyword only where no prose word looks like it
+            message = re.sub(rf"(?<![\w-]){re.escape(name)}(?![\w=-])", flag, message)
+    if key is not None and key in flags and message.startswith(f"{key} "):
+        message = flags[key] + message[len(key) :]
+    return message
+
+
+@contextlib.contextmanager
+def flags_in_errors(flags: Mapping[str, str]) -> Iterator[None]:
+    """Rewrite the option keywords of any :class:`ToeidError` raised inside as flags.
+
+    Args:
+        flags: Keyword → flag.
+
+    Yields:
+        Nothing; the error keeps its type and attributes, only its message changes.
+    """
+    try:
+        yield
+    except ToeidError as err:
+        err.args = (with_flags(str(err), flags, getattr(err, "key", None)),)
+        raise
