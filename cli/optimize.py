@@ -8,7 +8,15 @@ from typing import Annotated
 import typer
 
 from .common import handle_errors
-from .sweep import EXIT_INTERRUPTED, BatchOption, ProgressBar, SchedulerOption, WorkersOption
+from .flags import flags_in_errors
+from .sweep import (
+    ENGINE_FLAGS,
+    EXIT_INTERRUPTED,
+    BatchOption,
+    ProgressBar,
+    SchedulerOption,
+    WorkersOption,
+)
 
 
 @handle_errors
@@ -41,20 +49,22 @@ def optimize(
     from toeid.sweep import EngineOptions, read_design
     from toeid.sweep.optimize import OptimizeOptions, optimize_design, write_optimization
 
-    spec = read_design(design)
-    check_output_paths({"-o": output}, list(spec.inputs()))
-    options = OptimizeOptions(
-        objective=objective,
-        min_margin=min_margin * 1e-3,
-        method=method,
-        maxiter=maxiter,
-        popsize=popsize,
-        seed=seed,
-    )
-    engine = EngineOptions(scheduler=scheduler, workers=workers, batch=batch)
+    with flags_in_errors(ENGINE_FLAGS | _FLAGS):
+        spec = read_design(design)
+        check_output_paths({"-o": output}, list(spec.inputs()))
+        options = OptimizeOptions(
+            objective=objective,
+            min_margin=min_margin * 1e-3,
+            method=method,
+            maxiter=maxiter,
+            popsize=popsize,
+            seed=seed,
+        )
+        engine = EngineOptions(scheduler=scheduler, workers=workers, batch=batch)
     bar = ProgressBar("optimize: batch")
     try:
-        result = optimize_design(spec, options, engine=engine, progress=bar)
+        with flags_in_errors(ENGINE_FLAGS | _FLAGS):
+            result = optimize_design(spec, options, engine=engine, progress=bar)
     except KeyboardInterrupt:
         bar.close()
         typer.echo("interrupted", err=True)
@@ -63,3 +73,7 @@ def optimize(
     written = write_optimization(output, result)
     typer.echo(result.summary())
     typer.echo(f"wrote {', '.join(p.name for p in written)} to {output}")
+
+
+#: Keywords of the optimiser's options in library messages → the flags that set them.
+_FLAGS = {"objective": "--objective", "method": "--method", "min_margin": "--min-margin"}

@@ -9,6 +9,7 @@ from typing import IO, Annotated, Any
 import typer
 
 from .common import handle_errors
+from .flags import flags_in_errors
 
 EXIT_INTERRUPTED = 130
 
@@ -69,6 +70,11 @@ BatchOption = Annotated[
     int | None,
     typer.Option("--batch", help="Points per task (default: tasks of about 3 s)."),
 ]
+#: Keywords of the engine options in library messages → the flags that set them.
+ENGINE_FLAGS = {"scheduler": "--scheduler", "workers": "--workers", "batch": "--batch"}
+#: Keywords of the sweep's other options → the flags that set them.
+_FLAGS = {"max_points": "--max-points", "force": "--force", "resume": "--resume"}
+
 MaxPointsOption = Annotated[
     int,
     typer.Option("--max-points", help="Refuse larger grids unless --force."),
@@ -99,14 +105,16 @@ def sweep(
     from toeid.sweep.checkpoint import checkpoint_folder, checkpointed_points
     from toeid.sweep.outputs import summary_text
 
-    spec = read_design(design, max_points=max_points, force=force)
-    check_output_paths({"-o": output}, list(spec.inputs()))
-    if output.exists() and not output.is_dir():
-        raise ParameterError(f"-o {output} is a file; give a folder")
-    engine = EngineOptions(scheduler=scheduler, workers=workers, batch=batch)
+    with flags_in_errors(ENGINE_FLAGS | _FLAGS):
+        spec = read_design(design, max_points=max_points, force=force)
+        check_output_paths({"-o": output}, list(spec.inputs()))
+        if output.exists() and not output.is_dir():
+            raise ParameterError(f"-o {output} is a file; give a folder")
+        engine = EngineOptions(scheduler=scheduler, workers=workers, batch=batch)
     bar = ProgressBar(f"sweep {spec.n_points} points")
     try:
-        run = run_sweep(spec, output, engine=engine, resume=resume, progress=bar)
+        with flags_in_errors(ENGINE_FLAGS | _FLAGS):
+            run = run_sweep(spec, output, engine=engine, resume=resume, progress=bar)
     except KeyboardInterrupt:
         bar.close()
         kept = checkpointed_points(output)

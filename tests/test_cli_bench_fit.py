@@ -246,15 +246,17 @@ def test_library_keywords_become_the_commands_flags():
 
 
 def test_no_library_message_names_a_flag():
+    """bench and sweep name their options by keyword; cli/ maps them to flags."""
     import re
     from pathlib import Path
 
-    import toeid.bench
+    import toeid
 
-    root = Path(toeid.bench.__file__).parent
+    root = Path(toeid.__file__).parent
     hits = [
-        f"{p.name}:{n}"
-        for p in sorted(root.glob("*.py"))
+        f"{p.relative_to(root)}:{n}"
+        for package in ("bench", "sweep", "io")
+        for p in sorted((root / package).glob("*.py"))
         for n, line in enumerate(p.read_text().splitlines(), 1)
         if re.search(r"(?<![\w-])--[a-z]", line.split("#")[0])
     ]

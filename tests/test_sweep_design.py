@@ -145,7 +145,9 @@ def test_a_design_reads_its_files_relative_to_itself(tmp_path):
 
 def test_a_grid_over_max_points_needs_force(tmp_path):
     path = write_design(tmp_path, {"stiffness": "log:0.1:10:50", "damping": "log:1e-4:1e-2:50"})
-    with pytest.raises(ParameterError, match=r"2,500 points \(50 × 50\), over --max-points 1,000"):
+    with pytest.raises(
+        ParameterError, match=r"2,500 points \(50 × 50\), over max_points=1000; .* pass force=True"
+    ):
         read_design(path, max_points=1000)
     assert read_design(path, max_points=1000, force=True).n_points == 2500
 

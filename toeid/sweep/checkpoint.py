@@ -1,7 +1,7 @@
 """Checkpoints of a sweep in ``DIR.partial/``, beside the output folder: one JSON file per task.
 
 Each file is written atomically as its task finishes, so a run that is interrupted
-(Ctrl-C) or killed keeps every finished point, and ``--resume`` skips them. The folder
+(Ctrl-C) or killed keeps every finished point, and a run with ``resume`` skips them. The folder
 sits next to ``DIR``, not inside it: until a run completes, ``DIR`` is exactly as it was
 (absent, or the previous run's complete outputs), so an interrupted run writes nothing
 half-done where the results go. The folder holds a ``manifest.json`` with the fingerprint
@@ -87,7 +87,7 @@ class Checkpoint:
         if self.folder.exists():
             if not resume:
                 raise ParameterError(
-                    f"{self.folder} holds checkpoints of an earlier run; pass --resume to "
+                    f"{self.folder} holds checkpoints of an earlier run; pass resume=True to "
                     "continue it, or remove the folder to start again",
                     key="resume",
                 )

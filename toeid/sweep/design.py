@@ -53,7 +53,7 @@ __all__ = [
 
 DESIGN_SCHEMA = "toeid/sweep/1"
 
-#: Largest grid run without ``force`` (``--max-points``).
+#: Largest grid run without ``force`` (``max_points``).
 DEFAULT_MAX_POINTS = 100_000
 
 #: Double-support splits (see ``toeid predict --ds-split``).
@@ -238,8 +238,8 @@ def read_design(
     if n > max_points and not force:
         sizes = " × ".join(str(len(a.values)) for a in axes)
         raise ParameterError(
-            f"{p}:axes: the grid has {n:,} points ({sizes}), over --max-points {max_points:,}; "
-            "use fewer values, raise --max-points or pass --force",
+            f"{p}:axes: the grid has {n:,} points ({sizes}), over max_points={max_points}; "
+            "use fewer values, raise max_points or pass force=True",
             path=str(p),
             key="axes",
         )

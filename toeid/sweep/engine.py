@@ -194,7 +194,7 @@ class Engine(Generic[R]):
             except (OSError, TimeoutError) as err:
                 raise ToeidError(
                     f"cannot reach the Dask scheduler at {address} ({err}); start it or fix "
-                    f"--scheduler / {SCHEDULER_ENV}"
+                    f"the scheduler address (scheduler=ADDRESS or {SCHEDULER_ENV})"
                 ) from err
             self._workers = max(1, len(self._client.scheduler_info()["workers"]))
             return self

@@ -63,15 +63,17 @@ class OptimizeOptions:
     def __post_init__(self) -> None:
         if self.objective not in OBJECTIVES:
             raise ParameterError(
-                f"--objective {self.objective!r} is not one of {', '.join(OBJECTIVES)}",
+                f"objective {self.objective!r} is not one of {', '.join(OBJECTIVES)}",
                 key="objective",
             )
         if self.method not in METHODS:
             raise ParameterError(
-                f"--method {self.method!r} is not one of {', '.join(METHODS)}", key="method"
+                f"method {self.method!r} is not one of {', '.join(METHODS)}", key="method"
             )
         if not math.isfinite(self.min_margin):
-            raise ParameterError(f"--min-margin must be finite, got {self.min_margin}")
+            raise ParameterError(
+                f"min_margin must be finite, got {self.min_margin}", key="min_margin"
+            )
 
 
 def objective_value(row: dict[str, Any], objective: str) -> float:
