@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -37,7 +38,7 @@ class TrackLike(Protocol):
     @property
     def warnings(self) -> tuple[str, ...]: ...
     @property
-    def source(self) -> dict[str, Any]: ...
+    def source(self) -> Mapping[str, object]: ...
 
 
 def identify_track(

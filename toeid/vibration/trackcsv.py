@@ -26,7 +26,7 @@ import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import Literal, TypedDict
 
 import numpy as np
 from numpy.typing import NDArray
@@ -42,6 +42,36 @@ FloatArray = NDArray[np.float64]
 AngleUnit = Literal["auto", "deg", "rad"]
 
 log = logging.getLogger(__name__)
+
+
+class TrackFileSource(TypedDict, total=False):
+    """Where a track file's series came from, for the provenance of ``toe.yaml``.
+
+    Attributes:
+        path: The file as given.
+        name: Its file name.
+        sha256: SHA-256 of the file.
+        format: ``track-csv``.
+        rows: Samples read.
+        time_unit: Unit of the time column (``s (assumed)`` when the header has none).
+        columns: The header.
+        signal: Which columns make the signal and how.
+        angle_unit: ``deg`` or ``rad``, for an angle column.
+        y_axis: ``down`` (image rows) or ``up``, for marker positions.
+        unit: Unit of a displacement from marker positions (``?`` when unknown).
+    """
+
+    path: str
+    name: str
+    sha256: str
+    format: str
+    rows: int
+    time_unit: str
+    columns: list[str]
+    signal: str
+    angle_unit: str
+    y_axis: str
+    unit: str
 
 
 @dataclass(frozen=True)
@@ -66,7 +96,7 @@ class TrackSeries:
     positions: FloatArray | None
     exposure_blur_px: float | None = None
     warnings: tuple[str, ...] = ()
-    source: dict[str, Any] = field(default_factory=dict)
+    source: TrackFileSource = field(default_factory=lambda: TrackFileSource())
     bridged: NDArray[np.bool_] | None = None
 
 
@@ -238,7 +268,7 @@ def read_track_csv(
     positions = None
     if pairs:
         positions = np.stack([np.column_stack([data[:, a], data[:, b]]) for a, b in pairs], axis=1)
-    source: dict[str, Any] = {
+    source: TrackFileSource = {
         "path": str(p),
         "name": p.name,
         "sha256": sha256_file(p),
@@ -279,26 +309,30 @@ def read_track_csv(
             )
         signal = np.radians(values) if chosen == "deg" else values.copy()
         quantity = "angle"
-        source.update(signal=f"angle column '{header[col]}'", angle_unit=chosen)
+        source["signal"] = f"angle column '{header[col]}'"
+        source["angle_unit"] = chosen
     elif len(pairs) >= 2:
         (x1, y1), (x2, y2) = positions[:, 0].T, positions[:, 1].T  # type: ignore[index]
         signal = _unwrap(np.arctan2(flip * (y2 - y1), x2 - x1))
         quantity = "angle"
-        source.update(signal="marker-line angle atan2(Δy, Δx)", y_axis="down" if pixels else "up")
+        source["signal"] = "marker-line angle atan2(Δy, Δx)"
+        source["y_axis"] = "down" if pixels else "up"
     elif len(pairs) == 1:
         x, y = positions[:, 0].T  # type: ignore[index]
         if pivot is not None:
             signal = _unwrap(np.arctan2(flip * (y - pivot[1]), x - pivot[0]))
             quantity = "angle"
-            source.update(signal=f"angle about pivot {pivot}", y_axis="down" if pixels else "up")
+            source["signal"] = f"angle about pivot {pivot}"
+            source["y_axis"] = "down" if pixels else "up"
         else:
             signal = _principal_displacement(x, y)
             quantity = "displacement"
-            source.update(signal="displacement along the principal axis", unit=pos_unit or "?")
+            source["signal"] = "displacement along the principal axis"
+            source["unit"] = pos_unit or "?"
     elif "displacement" in roles:
         signal = data[:, roles.index("displacement")].copy()
         quantity = "displacement"
-        source.update(signal=f"displacement column '{header[roles.index('displacement')]}'")
+        source["signal"] = f"displacement column '{header[roles.index('displacement')]}'"
     else:
         raise DataError(
             f"{p}: no angle column and no marker positions in header {header}; expected "
