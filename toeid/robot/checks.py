@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -21,6 +21,9 @@ from toeid.robot.model import (
     JointLimits,
 )
 from toeid.robot.params import RobotFile
+
+if TYPE_CHECKING:
+    import pinocchio as pin
 
 __all__ = [
     "apply_limits",
@@ -165,7 +168,7 @@ def check_urdf_file(urdf_path: Path) -> None:
             raise ModelError(f"{urdf_path}: inertia of link {name!r} {problem}; fix the URDF")
 
 
-def check_model_inertias(model: Any, urdf_path: Path) -> None:
+def check_model_inertias(model: pin.Model, urdf_path: Path) -> None:
     """Check every moving body of a model (fixed links merged) has a physical inertia.
 
     Raises:
@@ -184,7 +187,7 @@ def check_model_inertias(model: Any, urdf_path: Path) -> None:
             raise ModelError(f"{urdf_path}: inertia of the body of joint {name!r} {problem}")
 
 
-def check_joints(model: Any, urdf_path: Path, rigid_feet: bool) -> bool:
+def check_joints(model: pin.Model, urdf_path: Path, rigid_feet: bool) -> bool:
     """Check names, types, axes and the chain; return whether toe joints exist."""
     import pinocchio as pin
 
@@ -252,7 +255,7 @@ def check_joints(model: Any, urdf_path: Path, rigid_feet: bool) -> bool:
 
 
 def joint_limits(
-    model: Any, spec: RobotFile, yaml_path: Path, has_toes: bool
+    model: pin.Model, spec: RobotFile, yaml_path: Path, has_toes: bool
 ) -> dict[str, JointLimits]:
     """Joint ranges and actuator limits from the robot file, else from the URDF.
 
@@ -307,7 +310,7 @@ def joint_limits(
     return out
 
 
-def apply_limits(model: Any, limits: dict[str, JointLimits]) -> None:
+def apply_limits(model: pin.Model, limits: dict[str, JointLimits]) -> None:
     """Write the limits into the model's position, effort and velocity limits."""
     for name, lim in limits.items():
         if not model.existJointName(name):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import logging
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -12,6 +12,9 @@ from numpy.typing import NDArray
 from toeid.errors import ModelError
 from toeid.robot.model import GEOMETRY_TOL, JOINT_AXES, SIDES, LegGeometry, ToeLink
 from toeid.robot.params import FootGeometry, FrameNames, RobotFile
+
+if TYPE_CHECKING:
+    import pinocchio as pin
 
 __all__ = [
     "check_frame_placements",
@@ -25,7 +28,7 @@ logger = logging.getLogger(__name__)
 
 
 def contact_frames(
-    model: Any, spec: RobotFile, urdf_path: Path, has_toes: bool
+    model: pin.Model, spec: RobotFile, urdf_path: Path, has_toes: bool
 ) -> dict[str, dict[str, str]]:
     """Find (or create from the foot geometry) the contact frames of both feet."""
     import pinocchio as pin
@@ -86,7 +89,7 @@ def contact_frames(
 
 
 def check_frame_placements(
-    model: Any, frames: dict[str, dict[str, str]], foot: FootGeometry, urdf_path: Path
+    model: pin.Model, frames: dict[str, dict[str, str]], foot: FootGeometry, urdf_path: Path
 ) -> None:
     """Check the contact frames sit where the foot geometry says, aligned with the foot.
 
@@ -130,7 +133,7 @@ def check_frame_placements(
                 )
 
 
-def check_toe_placement(model: Any, foot: FootGeometry, urdf_path: Path) -> None:
+def check_toe_placement(model: pin.Model, foot: FootGeometry, urdf_path: Path) -> None:
     """Check each toe axis lies at (L_af, 0, −L_an) from the ankle (Eqs. 3–4).
 
     Raises:
@@ -148,7 +151,9 @@ def check_toe_placement(model: Any, foot: FootGeometry, urdf_path: Path) -> None
             )
 
 
-def leg_geometry(model: Any, side: str, frames: dict[str, str], urdf_path: Path) -> LegGeometry:
+def leg_geometry(
+    model: pin.Model, side: str, frames: dict[str, str], urdf_path: Path
+) -> LegGeometry:
     """Hip offset, thigh and shank of one leg, checking the analytic IK applies.
 
     Raises:
@@ -188,7 +193,7 @@ def leg_geometry(model: Any, side: str, frames: dict[str, str], urdf_path: Path)
     )
 
 
-def toe_link_inertia(model: Any, joint: str) -> ToeLink:
+def toe_link_inertia(model: pin.Model, joint: str) -> ToeLink:
     """Mass, COM and moments (about the joint axis and the COM) of a toe link."""
     inertia = model.inertias[model.getJointId(joint)]
     com = np.asarray(inertia.lever, dtype=np.float64).copy()

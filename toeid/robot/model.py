@@ -19,13 +19,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from toeid.errors import ModelError
 from toeid.robot.params import FootGeometry
+
+if TYPE_CHECKING:
+    import pinocchio as pin
 
 __all__ = [
     "AXIS_TOL",
@@ -143,7 +146,7 @@ class Robot:
         source: Robot file and URDF paths and their SHA-256.
     """
 
-    model: Any
+    model: pin.Model
     name: str
     mass: float
     actuated_joints: tuple[str, ...]

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -32,6 +32,9 @@ from toeid.errors import ParameterError
 from toeid.robot.feet import toe_link_inertia
 from toeid.robot.model import SIDES, TOE_JOINT, Robot
 from toeid.robot.params import FootGeometry
+
+if TYPE_CHECKING:
+    import pinocchio as pin
 
 __all__ = ["max_toe_length", "with_toe_length"]
 
@@ -88,7 +91,7 @@ def with_toe_length(robot: Robot, length: float) -> Robot:
     model = pin.Model(robot.model)
     for side in SIDES:
         jid = model.getJointId(f"{side}_{TOE_JOINT}")
-        model.inertias[jid] = _stretch(pin, model.inertias[jid], s)
+        model.inertias[jid] = _stretch(model.inertias[jid], s)
         for fid, frame in enumerate(model.frames):
             if frame.parentJoint != jid or frame.type == pin.FrameType.JOINT:
                 continue
@@ -97,7 +100,7 @@ def with_toe_length(robot: Robot, length: float) -> Robot:
             xyz[0] *= s
             new = pin.SE3(np.asarray(old.rotation), xyz)
             if frame.inertia.mass > 0:  # a frame's own inertia, in the frame
-                frame.inertia = new.actInv(_stretch(pin, old.act(frame.inertia), s))
+                frame.inertia = new.actInv(_stretch(old.act(frame.inertia), s))
             frame.placement = new
             model.frames[fid] = frame
     return dataclasses.replace(
@@ -110,7 +113,7 @@ def with_toe_length(robot: Robot, length: float) -> Robot:
     )
 
 
-def _stretch(pin: Any, inertia: Any, s: float) -> Any:
+def _stretch(inertia: pin.Inertia, s: float) -> pin.Inertia:
     """Inertia of a body (in its joint frame) stretched by ``s`` along x, mass scaled by s."""
     com = np.asarray(inertia.lever, dtype=np.float64) * np.array([s, 1.0, 1.0])
     moments = np.asarray(inertia.inertia, dtype=np.float64)
@@ -118,4 +121,6 @@ def _stretch(pin: Any, inertia: Any, s: float) -> Any:
     d = np.diag([s, 1.0, 1.0])
     stretched: NDArray[np.float64] = s * d @ second @ d
     about_com = np.trace(stretched) * np.eye(3) - stretched
-    return pin.Inertia(s * float(inertia.mass), com, about_com)
+    import pinocchio
+
+    return pinocchio.Inertia(s * float(inertia.mass), com, about_com)
