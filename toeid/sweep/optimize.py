@@ -40,6 +40,7 @@ from toeid.sweep.objectives import (
     objective_value,
 )
 from toeid.sweep.optimum import OptimizeResult, write_optimization
+from toeid.sweep.run import failure_row
 from toeid.sweep.search import SearchSpace, search
 
 __all__ = [
@@ -115,17 +116,12 @@ def optimize_design(
         def rows(cands: list[tuple[dict[str, float], bool]]) -> list[dict[str, Any]]:
             items = list(enumerate(cands))
 
-            def lost(item: tuple[int, Any], err: BaseException) -> dict[str, Any]:
-                from toeid.sweep.run import failure_row
-
-                return failure_row(inputs, item[1][0], f"{type(err).__name__}: {err}")
-
             got = eng.run(
                 _rows_batch,
                 shared,
                 items,
                 point_seconds=inputs.point_seconds(),
-                on_failure=lost,
+                on_failure=lambda item, err: failure_row(inputs, item[1][0], err),
                 progress=progress,
             )
             out = [got[i] for i, _ in items]

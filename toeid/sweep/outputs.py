@@ -18,10 +18,13 @@ from __future__ import annotations
 import math
 import os
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from toeid.sweep.axes import axis_unit
 from toeid.sweep.run import SweepRun
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = ["SWEEP_RESULT_SCHEMA", "pareto_front", "summary_dict", "summary_text", "write_sweep"]
 
@@ -195,7 +198,7 @@ def write_sweep(
     return [Path(out_dir) / n for n in names]
 
 
-def write_table(frame: Any, folder: Path, *, stem: str = "points") -> str:
+def write_table(frame: pd.DataFrame, folder: Path, *, stem: str = "points") -> str:
     """``<stem>.parquet`` (or ``<stem>.csv`` without pyarrow); returns the file name."""
     try:
         import pyarrow  # noqa: F401

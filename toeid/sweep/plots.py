@@ -4,12 +4,16 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import NDArray
 
 from toeid.sweep.outputs import pareto_front
 from toeid.sweep.run import SweepRun
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = ["write_sweep_plots"]
 
@@ -18,7 +22,7 @@ _COLORS = {"ok": "tab:blue", "unstable": "tab:orange", "unreachable": "tab:red",
 _LOG_AXES = ("stiffness", "damping")
 
 
-def _figure(width: float, height: float) -> Any:
+def _figure(width: float, height: float) -> Figure:
     from matplotlib.figure import Figure
 
     return Figure(figsize=(width, height), layout="constrained")
@@ -88,14 +92,17 @@ def _heat_map(path: Path, run: SweepRun) -> bool:
     return True
 
 
-def _edges(values: list[float]) -> Any:
+def _edges(values: list[float]) -> NDArray[np.float64]:
     """Cell edges of a log-spaced axis (geometric midpoints)."""
     v = np.asarray(values, dtype=float)
     if len(v) == 1:
         return np.array([v[0] / 1.5, v[0] * 1.5])
     lv = np.log(v)
     mid = 0.5 * (lv[1:] + lv[:-1])
-    return np.exp(np.concatenate([[2 * lv[0] - mid[0]], mid, [2 * lv[-1] - mid[-1]]]))
+    edges: NDArray[np.float64] = np.exp(
+        np.concatenate([[2 * lv[0] - mid[0]], mid, [2 * lv[-1] - mid[-1]]])
+    )
+    return edges
 
 
 def _pareto(path: Path, run: SweepRun) -> None:

@@ -12,12 +12,15 @@ import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from toeid.sweep.checkpoint import Checkpoint, fingerprint
 from toeid.sweep.design import Design
 from toeid.sweep.engine import Engine, EngineOptions, Progress
 from toeid.sweep.evaluate import SweepInputs, evaluate_batch, prepare_inputs, row_columns
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = ["SweepRun", "failure_row", "run_sweep"]
 
@@ -50,7 +53,7 @@ class SweepRun:
     workers: int
     checkpoint: Checkpoint | None = field(default=None, repr=False)
 
-    def to_frame(self) -> Any:
+    def to_frame(self) -> pd.DataFrame:
         """The table (pandas), one row per point, a ``point`` index column first."""
         import pandas as pd
 
@@ -66,10 +69,22 @@ class SweepRun:
         return out
 
 
-def failure_row(inputs: SweepInputs, values: dict[str, float], reason: str) -> dict[str, Any]:
-    """The row of a point whose task was lost (status ``error``)."""
+def failure_row(
+    inputs: SweepInputs, values: dict[str, float], err: BaseException
+) -> dict[str, Any]:
+    """The row of a point whose task failed (status ``error``), naming the failure.
+
+    Args:
+        inputs: The prepared sweep.
+        values: The point's axis values.
+        err: What the task raised.
+
+    Returns:
+        A row with NaN results and the failure as its message.
+    """
     row: dict[str, Any] = dict.fromkeys(row_columns(inputs), float("nan"))
     row.update({k: float(values[k]) for k in inputs.axes})
+    reason = f"the task failed: {type(err).__name__}: {err}"
     row.update(status="error", message=reason, limit_violation="")
     return row
 
@@ -126,8 +141,7 @@ def run_sweep(
             where = eng.where
 
             def lost(item: tuple[int, Any], err: BaseException) -> dict[str, Any]:
-                reason = f"the task failed: {type(err).__name__}: {err}"
-                return failure_row(inputs, dict(zip(inputs.axes, item[1], strict=True)), reason)
+                return failure_row(inputs, dict(zip(inputs.axes, item[1], strict=True)), err)
 
             computed = eng.run(
                 evaluate_batch,

@@ -15,9 +15,8 @@ Every evaluated point is cached, so the polish and the reports never recompute o
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
@@ -170,13 +169,15 @@ def search(
             costs = evaluate_many(list(todo.values()))
             cache.update(zip(todo, (float(c) for c in costs), strict=True))
 
-    def cost(x: Any) -> float:
+    def cost(x: Sequence[float]) -> float:
         k = key(x)
         if k not in cache:
             fill([x])
         return cache[k]
 
-    def parallel_map(func: Callable[[Any], float], xs: Any) -> list[float]:
+    def parallel_map(
+        func: Callable[[Sequence[float]], float], xs: Iterable[Sequence[float]]
+    ) -> list[float]:
         items = list(xs)
         fill(items)
         return [func(x) for x in items]
