@@ -4,7 +4,8 @@ from toeid.sweep.axes import GAIT_AXES, TOE_AXES, Axis, parse_axis_values
 from toeid.sweep.design import DESIGN_SCHEMA, Design, gait_at, read_design
 from toeid.sweep.engine import Engine, EngineOptions, Progress
 from toeid.sweep.evaluate import SweepInputs, evaluate_point, prepare_inputs
-from toeid.sweep.outputs import SWEEP_RESULT_SCHEMA, pareto_front, write_sweep
+from toeid.sweep.outputs import SWEEP_RESULT_SCHEMA, write_sweep
+from toeid.sweep.pareto import pareto_front
 from toeid.sweep.run import SweepRun, run_sweep
 
 __all__ = [

@@ -15,50 +15,20 @@ Everything is written into a temporary folder and moved in at the end
 
 from __future__ import annotations
 
-import math
 import os
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from toeid.sweep.axes import axis_unit
+from toeid.sweep.pareto import pareto_front
 from toeid.sweep.run import SweepRun
 
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["SWEEP_RESULT_SCHEMA", "pareto_front", "summary_dict", "summary_text", "write_sweep"]
+__all__ = ["SWEEP_RESULT_SCHEMA", "summary_dict", "summary_text", "write_sweep"]
 
 SWEEP_RESULT_SCHEMA = "toeid/sweep-result/1"
-
-
-def pareto_front(rows: list[dict[str, Any]]) -> list[int]:
-    """Indices of the rows not dominated in (lower ``energy``, larger ``min_zmp_margin_m``).
-
-    Only rows with both numbers finite take part (``ok`` and ``unstable`` points).
-
-    Args:
-        rows: The table's rows.
-
-    Returns:
-        The front's row indices, by increasing energy.
-    """
-    cand = [
-        i
-        for i, r in enumerate(rows)
-        if _finite(r.get("energy")) and _finite(r.get("min_zmp_margin_m"))
-    ]
-    cand.sort(key=lambda i: (rows[i]["energy"], -rows[i]["min_zmp_margin_m"]))
-    front: list[int] = []
-    best_margin = -math.inf
-    for i in cand:
-        if rows[i]["min_zmp_margin_m"] > best_margin:
-            front.append(i)
-            best_margin = rows[i]["min_zmp_margin_m"]
-    return front
-
-
-def _finite(v: Any) -> bool:
-    return isinstance(v, (int, float)) and math.isfinite(v)
 
 
 def _point(run: SweepRun, i: int) -> dict[str, Any]:

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from toeid.sweep.outputs import pareto_front
+from toeid.sweep.pareto import pareto_front
 from toeid.sweep.run import SweepRun
 
 if TYPE_CHECKING:
