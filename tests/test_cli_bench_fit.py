@@ -261,3 +261,24 @@ def test_no_library_message_names_a_flag():
         if re.search(r"(?<![\w-])--[a-z]", line.split("#")[0])
     ]
     assert hits == []
+
+
+def test_unit_choices_are_the_unit_tables():
+    """The CLI's unit choices and ColumnSpec's are those of the one unit table.
+
+    cli/ declares them as Enums (typer lists them in --help) without importing toeid.io,
+    which would load numpy and yaml for every ``toeid --help``; this pins them.
+    """
+    import typing
+
+    from cli.bench_fit import AngleUnit, CurrentUnit, TimeUnit
+    from toeid.bench import logs
+    from toeid.io.columns import units_of
+
+    for enum, alias, quantity in [
+        (TimeUnit, logs.TimeUnit, "time"),
+        (AngleUnit, logs.AngleUnit, "angle"),
+        (CurrentUnit, logs.CurrentUnit, "current"),
+    ]:
+        assert [u.value for u in enum] == units_of(quantity)
+        assert list(typing.get_args(alias)) == units_of(quantity)
