@@ -55,7 +55,7 @@ TRANSMISSION = {
 #: always beside the main walk, or never (everything inline).
 MODES = {
     "as run": None,
-    "overlap": "import os; os.getloadavg = lambda: (0.0, 0.0, 0.0)",
+    "overlap": "import toeid.background as b; b.spare_core = lambda: True",
     "serial": "import os; os.cpu_count = lambda: 1",
 }
 

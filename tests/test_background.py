@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
@@ -55,13 +57,33 @@ def test_a_waiting_child_warms_up_then_runs_on_the_value_it_is_sent():
     idle.cancel()  # never sent: the child is stopped, nothing hangs
 
 
-def test_a_child_is_started_only_when_the_load_leaves_a_core_idle(monkeypatch):
-    from toeid.background import spare_core
+def test_a_child_is_started_only_when_a_core_is_idle_now(monkeypatch):
+    import toeid.background as bg
 
     monkeypatch.setattr("os.cpu_count", lambda: 2)
-    monkeypatch.setattr("os.getloadavg", lambda: (0.3, 0.3, 0.3))
-    assert spare_core()
-    monkeypatch.setattr("os.getloadavg", lambda: (0.9, 0.3, 0.3))
-    assert not spare_core()
+    monkeypatch.setattr(bg, "_running_tasks", lambda: 1)  # only this process runs
+    assert bg.spare_core()
+    monkeypatch.setattr(bg, "_running_tasks", lambda: 2)  # both cores busy
+    assert not bg.spare_core()
     monkeypatch.setattr("os.cpu_count", lambda: 8)
-    assert spare_core()
+    assert bg.spare_core()
+
+
+def test_without_a_running_count_the_load_average_decides(monkeypatch):
+    import toeid.background as bg
+
+    monkeypatch.setattr(bg, "_running_tasks", lambda: None)
+    monkeypatch.setattr("os.cpu_count", lambda: 2)
+    monkeypatch.setattr("os.getloadavg", lambda: (0.3, 0.3, 0.3))
+    assert bg.spare_core()
+    monkeypatch.setattr("os.getloadavg", lambda: (0.9, 0.3, 0.3))
+    assert not bg.spare_core()
+    monkeypatch.setattr("os.cpu_count", lambda: 8)
+    assert bg.spare_core()
+
+
+@pytest.mark.skipif(not os.path.exists("/proc/loadavg"), reason="Linux /proc only")
+def test_the_running_count_includes_this_process():
+    from toeid.background import _running_tasks
+
+    assert (_running_tasks() or 0) >= 1

@@ -14,6 +14,7 @@ from __future__ import annotations
 import logging
 import multiprocessing as mp
 import os
+import time
 import traceback
 from collections.abc import Callable
 from typing import Generic, TypeVar
@@ -71,14 +72,36 @@ def spare_core() -> bool:
     A child pays for itself only on an idle core: it duplicates some start-up work and
     the copy-on-write of the parent's memory (~0.2 s of CPU for ``toeid predict``'s
     children), which on a machine already busy on every core is time taken from the
-    caller. True when the 1-minute load average leaves at least 1.5 cores besides
-    this process; callers pass it as ``parallel=``.
+    caller. On Linux the test is the number of tasks running right now (the fourth
+    field of ``/proc/loadavg``, this process included; the largest of three reads
+    1 ms apart): true when it leaves a core idle. The 1-minute load average is not
+    used there, since it still counts the commands that finished a minute ago (the
+    previous ``toeid`` run among them). Elsewhere: true when the 1-minute load average
+    leaves at least 1.5 cores besides this process. Callers pass it as ``parallel=``.
     """
+    cores = os.cpu_count() or 1
+    running = _running_tasks()
+    if running is not None:
+        return cores - running >= 1
     try:
         load = os.getloadavg()[0]
     except OSError:  # no load average on this platform
         return True
-    return (os.cpu_count() or 1) - load >= 1.5
+    return cores - load >= 1.5
+
+
+def _running_tasks(reads: int = 3) -> int | None:
+    """Tasks running now, this one included (Linux ``/proc/loadavg``), or ``None``."""
+    most = 0
+    for k in range(reads):
+        try:
+            with open("/proc/loadavg", encoding="ascii") as fh:
+                most = max(most, int(fh.read().split()[3].split("/")[0]))
+        except (OSError, IndexError, ValueError):
+            return None
+        if k + 1 < reads:
+            time.sleep(0.001)
+    return most
 
 
 def _can_fork() -> bool:

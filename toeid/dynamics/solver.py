@@ -239,10 +239,10 @@ def _kinematics(
         here = ids[state_of[i]]
         if here:
             pin.computeJointJacobians(pm, data, q[i])
-            pin.updateFramePlacements(pm, data)
             for fid, (jac, rot, org) in here:
                 jac[i] = pin.getFrameJacobian(pm, data, fid, lwa)
-                placement = data.oMf[fid]
+                # only the frames in contact: updateFramePlacements would place all 51
+                placement = pin.updateFramePlacement(pm, data, fid)
                 rot[i] = placement.rotation
                 org[i] = placement.translation
     return b, frames
