@@ -199,6 +199,13 @@ def test_unknown_keys_missing_files_and_bad_options_are_refused(tmp_path):
     _refuse(
         tmp_path, {"stiffness": "1,2"}, ["options.solver", "unknown option"], options={"solver": 1}
     )
+    # friction has a default, so null is no value for it (dt: null keeps the gait's step)
+    _refuse(
+        tmp_path,
+        {"stiffness": "1,2"},
+        ["options.friction", "expected a number, got None"],
+        options={"friction": None, "dt": 0.005},
+    )
     path = write_design(tmp_path, {"stiffness": "1,2"})
     text = path.read_text(encoding="utf-8").replace("toe: toe.yaml", "toe: missing.yaml")
     path.write_text(text, encoding="utf-8")

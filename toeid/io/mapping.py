@@ -19,7 +19,7 @@ __all__ = ["from_mapping"]
 T = TypeVar("T")
 
 
-def from_mapping(cls: type[T], data: Any, *, path: str = "<input>", key: str = "") -> T:
+def from_mapping(cls: type[T], data: object, *, path: str = "<input>", key: str = "") -> T:
     """Build a dataclass from a mapping, validating keys and types recursively.
 
     Supported field types: ``float``, ``int``, ``str``, ``bool``, ``X | None``,
@@ -44,7 +44,7 @@ def from_mapping(cls: type[T], data: Any, *, path: str = "<input>", key: str = "
 _PLAIN_KEY = re.compile(r"[A-Za-z0-9_.\-\[\]]+")
 
 
-def _key_text(k: Any) -> str:
+def _key_text(k: object) -> str:
     """A key as shown in a dotted key: plain names as is, anything else quoted."""
     text = str(k)
     return text if _PLAIN_KEY.fullmatch(text) else quote(text)
@@ -60,7 +60,7 @@ def _fail(path: str, key: str, message: str) -> ParameterError:
     return ParameterError(f"{_where(path, key)}: {message}", path=path, key=key or None)
 
 
-def _type_name(tp: Any) -> str:
+def _type_name(tp: object) -> str:
     if tp is float:
         return "a number"
     if tp is int:
@@ -79,7 +79,7 @@ def _type_name(tp: Any) -> str:
     return str(tp)
 
 
-def _convert(tp: Any, value: Any, path: str, key: str) -> Any:
+def _convert(tp: object, value: object, path: str, key: str) -> object:
     if tp is Any:
         return value
     origin = typing.get_origin(tp)
@@ -150,7 +150,7 @@ def _convert(tp: Any, value: Any, path: str, key: str) -> Any:
     raise TypeError(f"unsupported field type {tp!r} at {key}")  # a programming error
 
 
-def _convert_dataclass(cls: type[Any], value: Any, path: str, key: str) -> Any:
+def _convert_dataclass(cls: type[Any], value: object, path: str, key: str) -> object:
     if not isinstance(value, Mapping):
         raise _fail(path, key, f"expected a mapping, got {quote(value)}")
     hints = typing.get_type_hints(cls)

@@ -43,7 +43,7 @@ MAX_BYTES = 8 * 1024 * 1024
 """Largest parameter file read [bytes]; the shipped ones are a few kB."""
 
 
-def load_yaml(path: str | os.PathLike[str]) -> dict[str, Any]:
+def load_yaml(path: str | os.PathLike[str]) -> dict[str, object]:
     """Parse a YAML file that must hold a mapping.
 
     Args:
@@ -125,7 +125,7 @@ def read_param_file(path: str | os.PathLike[str], cls: type[T], *, schema: str) 
     return from_mapping(cls, data, path=str(path))
 
 
-def _plain(value: Any) -> Any:
+def _plain(value: object) -> object:
     """Turn numpy scalars/arrays, tuples and dataclasses into plain YAML types."""
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
@@ -140,14 +140,14 @@ def _plain(value: Any) -> Any:
     return value
 
 
-def dump_yaml(data: Mapping[str, Any]) -> str:
+def dump_yaml(data: Mapping[str, object]) -> str:
     """Serialise a mapping (numpy values and dataclasses allowed) as block YAML."""
     return yaml.safe_dump(
         _plain(data), sort_keys=False, default_flow_style=False, width=100, allow_unicode=True
     )
 
 
-def write_yaml(path: str | os.PathLike[str], data: Mapping[str, Any]) -> Path:
+def write_yaml(path: str | os.PathLike[str], data: Mapping[str, object]) -> Path:
     """Write a mapping as YAML atomically.
 
     Args:
@@ -161,7 +161,7 @@ def write_yaml(path: str | os.PathLike[str], data: Mapping[str, Any]) -> Path:
 
 
 def check_param_body(
-    cls: type[Any], body: Mapping[str, Any], *, path: str | os.PathLike[str]
+    cls: type[object], body: Mapping[str, object], *, path: str | os.PathLike[str]
 ) -> None:
     """Validate a parameter file's content exactly as :func:`read_param_file` will see it.
 
@@ -180,7 +180,7 @@ def check_param_body(
 
 
 def write_param_file(
-    path: str | os.PathLike[str], cls: type[Any], body: Mapping[str, Any], *, schema: str
+    path: str | os.PathLike[str], cls: type[object], body: Mapping[str, object], *, schema: str
 ) -> Path:
     """Validate (see :func:`check_param_body`), then write a versioned parameter file atomically.
 

@@ -2,15 +2,13 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 __all__ = ["SHOWN", "quote"]
 
 SHOWN = 80
 """Characters of a value quoted in a message."""
 
 
-def quote(value: Any) -> str:
+def quote(value: object) -> str:
     """``repr(value)`` cut to about 80 characters, for messages."""
     if isinstance(value, str | bytes) and len(value) > 4 * SHOWN:
         value = value[: 4 * SHOWN]  # no need to repr a huge string in full
@@ -18,11 +16,11 @@ def quote(value: Any) -> str:
     return text if len(text) <= SHOWN else text[: SHOWN - 1] + "…"
 
 
-def _short_repr(value: Any) -> str:
+def _short_repr(value: object) -> str:
     """The repr of a container that stops after about 80 characters (never builds a huge string)."""
     out: list[str] = []
     size = 0
-    stack: list[Any] = [value]
+    stack: list[object] = [value]
     while stack and size <= SHOWN:
         item = stack.pop()
         if isinstance(item, str) and item in ("[", "]", "{", "}", ", ", ": "):

@@ -24,7 +24,7 @@ MAX_DEPTH = 64
 class RefusedYaml(yaml.YAMLError):
     """A YAML construct parameter files do not allow (alias bomb, tag, depth)."""
 
-    def __init__(self, message: str, mark: Any) -> None:
+    def __init__(self, message: str, mark: yaml.Mark | None) -> None:
         super().__init__(message)
         self.message = message
         self.problem_mark = mark
@@ -121,7 +121,7 @@ def _check_expanded(node: yaml.Node) -> None:
     measure(node)
 
 
-def parse_yaml(text: str) -> Any:
+def parse_yaml(text: str) -> object:
     """Parse YAML text with the parameter-file loader (no foreign tags, bounded size).
 
     Args:

@@ -31,9 +31,10 @@ import dataclasses
 import itertools
 import math
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, overload
 
 from toeid.errors import ParameterError
 from toeid.io import load_yaml
@@ -248,7 +249,7 @@ def read_design(
     return design
 
 
-def _file(design: Path, data: dict[str, Any], key: str) -> Path | None:
+def _file(design: Path, data: Mapping[str, object], key: str) -> Path | None:
     value = data.get(key)
     if value is None:
         return None
@@ -268,10 +269,21 @@ def _file(design: Path, data: dict[str, Any], key: str) -> Path | None:
     return target
 
 
-def _number(design: Path, options: dict[str, Any], key: str, default: float | None) -> Any:
+@overload
+def _number(design: Path, options: Mapping[str, object], key: str, default: float) -> float: ...
+@overload
+def _number(
+    design: Path, options: Mapping[str, object], key: str, default: None
+) -> float | None: ...
+def _number(
+    design: Path, options: Mapping[str, object], key: str, default: float | None
+) -> float | None:
+    """A number option; ``null`` is only allowed where the default is ``None``."""
     value = options.get(key, default)
-    if value is None or (isinstance(value, (int, float)) and not isinstance(value, bool)):
-        return None if value is None else float(value)
+    if value is None and default is None:
+        return None
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return float(value)
     raise ParameterError(
         f"{design}:options.{key}: expected a number, got {value!r}",
         path=str(design),
