@@ -9,13 +9,16 @@ into trials. Everything else that is not strictly increasing stays an error.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from toeid.errors import DataError
 from toeid.io.columns import unit_scale
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = [
     "clean_time",
@@ -36,7 +39,7 @@ _TIME_OF_DAY = r"^\d{1,2}:\d{2}:\d{2}(?:[.,]\d+)?$"
 _DATE_TIME = r"^\d{4}-\d{2}-\d{2}[T ]\d{1,2}:\d{2}:\d{2}(?:[.,]\d+)?(?:Z|[+-]\d{2}:?\d{2})?$"
 
 
-def clock_seconds(column: Any) -> NDArray[np.float64] | None:
+def clock_seconds(column: pd.Series[Any]) -> NDArray[np.float64] | None:
     """Seconds from the first row of a column of clock times, or ``None`` if it holds none.
 
     Reads ISO date-times (``2024-03-01T12:00:00.002``, ``2024-03-01 12:00:00,002``) and
