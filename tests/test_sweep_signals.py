@@ -130,9 +130,11 @@ def test_ctrl_c_during_a_predict_sweep_exits_130(tmp_path):
             tmp_path / "toe.yaml",
             "--transmission",
             tmp_path / "transmission.yaml",
-            # The shipped 4-step walk at 1 kHz: planning it at K = 300 takes seconds.
+            # The shipped 4-step walk at 1 kHz, 48 points: enough that both workers are
+            # still computing when they are seen busy (12 points could end first under
+            # load); the run is interrupted then, so the grid's size costs nothing.
             "--sweep-stiffness",
-            "log:50:300:6",
+            "log:50:300:24",
             "--sweep-damping",
             "0.0004,0.004",
             "--workers",
