@@ -19,6 +19,8 @@ __all__ = ["MAX_DEPTH", "MAX_NODES", "RefusedYaml", "parse_yaml"]
 
 MAX_DEPTH = 64
 """Deepest nesting of mappings and lists a parameter file may have."""
+MAX_NODES = 100_000
+"""Most values a parameter file may hold once its aliases are expanded."""
 
 
 class RefusedYaml(yaml.YAMLError):
@@ -69,10 +71,6 @@ _ParamLoader.add_implicit_resolver(
     re.compile(r"^[-+]?[0-9][0-9_]*(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
     list("-+0123456789"),
 )
-
-
-MAX_NODES = 100_000
-"""Most values a parameter file may hold once its aliases are expanded."""
 
 
 def _check_expanded(node: yaml.Node) -> None:
