@@ -9,32 +9,10 @@ from typing import Annotated
 
 import typer
 
+from toeid.io.columns import AngleUnit, CurrentUnit, TimeUnit
+
 from .common import handle_errors
 from .flags import flags_in_errors, with_flags
-
-
-class TimeUnit(str, Enum):
-    """Unit of the time column."""
-
-    s = "s"
-    ms = "ms"
-    us = "us"
-
-
-class AngleUnit(str, Enum):
-    """Unit of the angle column."""
-
-    rad = "rad"
-    deg = "deg"
-    counts = "counts"
-
-
-class CurrentUnit(str, Enum):
-    """Unit of the current column."""
-
-    A = "A"
-    mA = "mA"
-    raw = "raw"
 
 
 class FilterKind(str, Enum):
@@ -202,10 +180,10 @@ def bench_fit(
             angle=_col(angle_col),
             velocity=_col(velocity_col),
             trial=_col(trial_col),
-            time_unit=time_unit.value if time_unit else None,
-            angle_unit=angle_unit.value if angle_unit else None,
+            time_unit=time_unit,
+            angle_unit=angle_unit,
             counts_per_rev=counts_per_rev,
-            current_unit=current_unit.value if current_unit else None,
+            current_unit=current_unit,
         )
         options = FitOptions(
             cutoff=cutoff,

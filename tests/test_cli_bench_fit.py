@@ -264,21 +264,22 @@ def test_no_library_message_names_a_flag():
 
 
 def test_unit_choices_are_the_unit_tables():
-    """The CLI's unit choices and ColumnSpec's are those of the one unit table.
-
-    cli/ declares them as Enums (typer lists them in --help) without importing toeid.io,
-    which would load numpy and yaml for every ``toeid --help``; this pins them.
-    """
+    """The unit types bench logs and bench-fit take list the unit table's units."""
     import typing
 
-    from cli.bench_fit import AngleUnit, CurrentUnit, TimeUnit
-    from toeid.bench import logs
-    from toeid.io.columns import units_of
+    from toeid.io.columns import AngleUnit, CurrentUnit, TimeUnit, units_of
 
-    for enum, alias, quantity in [
-        (TimeUnit, logs.TimeUnit, "time"),
-        (AngleUnit, logs.AngleUnit, "angle"),
-        (CurrentUnit, logs.CurrentUnit, "current"),
-    ]:
-        assert [u.value for u in enum] == units_of(quantity)
+    for alias, quantity in [(TimeUnit, "time"), (AngleUnit, "angle"), (CurrentUnit, "current")]:
         assert list(typing.get_args(alias)) == units_of(quantity)
+
+
+def test_the_command_line_imports_no_numpy():
+    """``toeid --help`` stays instant: the unit choices come from toeid.io.columns alone."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, toeid_cli.main; print(sorted({'numpy', 'yaml', 'pandas'} & set(sys.modules)))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"

@@ -16,7 +16,7 @@ import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -25,16 +25,12 @@ from toeid.bench.columns import classify_column, is_index_column
 from toeid.bench.timebase import clean_time, clock_seconds, resolve_time_unit
 from toeid.bench.trial import BenchTrial, bench_trial, make_trial
 from toeid.errors import DataError, ParameterError
-from toeid.io.columns import split_name, unit_scale
+from toeid.io.columns import AngleUnit, CurrentUnit, TimeUnit, split_name, unit_scale
 from toeid.io.table import Table, read_table
 
 __all__ = ["BenchTrial", "ColumnSpec", "bench_trial", "read_bench_log"]  # trial.py re-exported
 
 log = logging.getLogger(__name__)
-
-TimeUnit = Literal["s", "ms", "us"]
-AngleUnit = Literal["rad", "deg", "counts"]
-CurrentUnit = Literal["A", "mA", "raw"]
 
 
 @dataclass(frozen=True)

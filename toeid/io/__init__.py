@@ -1,25 +1,34 @@
 """Reading and writing toeid's files: YAML parameter files, tables, atomic outputs."""
 
-from toeid.io.atomic import (
-    OUTPUT_MARKER,
-    atomic_output_dir,
-    atomic_write_bytes,
-    atomic_write_text,
-    check_inputs_outside,
-    check_output_paths,
-    sha256_file,
-)
-from toeid.io.mapping import from_mapping
-from toeid.io.paramfile import (
-    check_param_body,
-    dump_yaml,
-    load_yaml,
-    read_param_file,
-    write_param_file,
-    write_yaml,
-)
-from toeid.io.safeyaml import parse_yaml
-from toeid.io.table import Table, read_table
+# The names load on first use, so importing one light module (``toeid.io.columns``, as
+# the command line does for its unit choices) does not import numpy, pandas and yaml.
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from toeid.io.atomic import (
+        OUTPUT_MARKER,
+        atomic_output_dir,
+        atomic_write_bytes,
+        atomic_write_text,
+        check_inputs_outside,
+        check_output_paths,
+        sha256_file,
+    )
+    from toeid.io.mapping import from_mapping
+    from toeid.io.paramfile import (
+        check_param_body,
+        dump_yaml,
+        load_yaml,
+        read_param_file,
+        write_param_file,
+        write_yaml,
+    )
+    from toeid.io.safeyaml import parse_yaml
+    from toeid.io.table import Table, read_table
 
 __all__ = [
     "OUTPUT_MARKER",
@@ -40,3 +49,37 @@ __all__ = [
     "write_param_file",
     "write_yaml",
 ]
+
+_HOME = {
+    "OUTPUT_MARKER": "atomic",
+    "Table": "table",
+    "atomic_output_dir": "atomic",
+    "atomic_write_bytes": "atomic",
+    "atomic_write_text": "atomic",
+    "check_inputs_outside": "atomic",
+    "check_output_paths": "atomic",
+    "check_param_body": "paramfile",
+    "dump_yaml": "paramfile",
+    "from_mapping": "mapping",
+    "load_yaml": "paramfile",
+    "parse_yaml": "safeyaml",
+    "read_param_file": "paramfile",
+    "read_table": "table",
+    "sha256_file": "atomic",
+    "write_param_file": "paramfile",
+    "write_yaml": "paramfile",
+}
+
+
+def __getattr__(name: str) -> object:
+    """The public name ``name``, imported from its module on first use."""
+    home = _HOME.get(name)
+    if home is None:
+        raise AttributeError(f"module 'toeid.io' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"toeid.io.{home}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

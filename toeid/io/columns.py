@@ -19,12 +19,16 @@ import math
 import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import Literal
 
 from toeid.errors import DataError
 
 __all__ = [
     "UNITS",
+    "AngleUnit",
     "ColumnName",
+    "CurrentUnit",
+    "TimeUnit",
     "Unit",
     "find_column",
     "parse_unit",
@@ -86,6 +90,13 @@ UNITS: dict[str, Unit] = {
     for symbol, (quantity, scale, spellings) in _TABLE.items()
     for spelling in (symbol, *spellings)
 }
+
+TimeUnit = Literal["s", "ms", "us"]
+"""The ``time`` units of the table, as a type (the tests check the two agree)."""
+AngleUnit = Literal["rad", "deg", "counts"]
+"""The ``angle`` units of the table, as a type."""
+CurrentUnit = Literal["A", "mA", "raw"]
+"""The ``current`` units of the table, as a type."""
 
 _BRACKETS = re.compile(r"^(.*?)\s*[\(\[\{]\s*([^\)\]\}]*?)\s*[\)\]\}]\s*$")
 _SEPARATORS = re.compile(r"[\s_\-./]")
