@@ -217,3 +217,69 @@ def test_logs_of_the_same_name_in_two_folders_are_told_apart_and_a_repeat_is_ref
     again = _run(a, a, "--ki", 1, "-o", tmp_path / "u.yaml")
     assert again.exit_code == 2 and "the same log is given twice" in again.output
     assert not (tmp_path / "u.yaml").exists()
+
+
+def test_library_keywords_become_the_commands_flags():
+    from cli.bench_fit import _FLAGS
+    from cli.flags import with_flags
+
+    cases = {
+        "fix J with inertia=VALUE (from a datasheet)": "fix J with --inertia VALUE (from a datasheet)",
+        "refit with asymmetric=True (or offset=True)": "refit with --asymmetric (or --offset)",
+        "use estimator='ols'": "use --estimator ols",
+        "pass time_unit='s'|'ms'|'us' to set it": "pass --time-unit s|ms|us to set it",
+        "pass angle=NAME|INDEX or velocity=NAME|INDEX": "pass --angle-col NAME|INDEX or "
+        "--velocity-col NAME|INDEX",
+        "lower dead_zone or check": "lower --dead-zone or check",
+        "inertia_source='motor sheet' needs inertia=VALUE": "--inertia-source 'motor sheet' "
+        "needs --inertia VALUE",
+        "cutoff=500 Hz must be below Nyquist": "--cutoff 500 Hz must be below Nyquist",
+        # prose and other tokens stay: a current offset, a 'dead_zone_test' trial, J = 1
+        "a current offset I0 in 'dead_zone_test', J = 1": "a current offset I0 in "
+        "'dead_zone_test', J = 1",
+    }
+    for library, cli in cases.items():
+        assert with_flags(library, _FLAGS) == cli
+        assert with_flags(cli, _FLAGS) == cli  # idempotent
+    assert with_flags("cutoff must be > 0 Hz", _FLAGS, "cutoff") == "--cutoff must be > 0 Hz"
+    assert with_flags("cutoff must be > 0 Hz", _FLAGS) == "cutoff must be > 0 Hz"
+
+
+def test_no_library_message_names_a_flag():
+    """bench and sweep name their options by keyword; cli/ maps them to flags."""
+    import re
+    from pathlib import Path
+
+    import toeid
+
+    root = Path(toeid.__file__).parent
+    hits = [
+        f"{p.relative_to(root)}:{n}"
+        for package in ("bench", "sweep", "io")
+        for p in sorted((root / package).glob("*.py"))
+        for n, line in enumerate(p.read_text().splitlines(), 1)
+        if re.search(r"(?<![\w-])--[a-z]", line.split("#")[0])
+    ]
+    assert hits == []
+
+
+def test_unit_choices_are_the_unit_tables():
+    """The unit types bench logs and bench-fit take list the unit table's units."""
+    import typing
+
+    from toeid.io.columns import AngleUnit, CurrentUnit, TimeUnit, units_of
+
+    for alias, quantity in [(TimeUnit, "time"), (AngleUnit, "angle"), (CurrentUnit, "current")]:
+        assert list(typing.get_args(alias)) == units_of(quantity)
+
+
+def test_the_command_line_imports_no_numpy():
+    """``toeid --help`` stays instant: the unit choices come from toeid.io.columns alone."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, toeid_cli.main; print(sorted({'numpy', 'yaml', 'pandas'} & set(sys.modules)))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"

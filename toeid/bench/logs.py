@@ -16,7 +16,7 @@ import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -25,16 +25,12 @@ from toeid.bench.columns import classify_column, is_index_column
 from toeid.bench.timebase import clean_time, clock_seconds, resolve_time_unit
 from toeid.bench.trial import BenchTrial, bench_trial, make_trial
 from toeid.errors import DataError, ParameterError
-from toeid.io.columns import split_name, unit_scale
+from toeid.io.columns import AngleUnit, CurrentUnit, TimeUnit, split_name, unit_scale
 from toeid.io.table import Table, read_table
 
 __all__ = ["BenchTrial", "ColumnSpec", "bench_trial", "read_bench_log"]  # trial.py re-exported
 
 log = logging.getLogger(__name__)
-
-TimeUnit = Literal["s", "ms", "us"]
-AngleUnit = Literal["rad", "deg", "counts"]
-CurrentUnit = Literal["A", "mA", "raw"]
 
 
 @dataclass(frozen=True)
@@ -65,9 +61,14 @@ class ColumnSpec:
 
     def __post_init__(self) -> None:
         if self.counts_per_rev is not None and not self.counts_per_rev > 0:
-            raise ParameterError(f"--counts-per-rev must be > 0, got {self.counts_per_rev}")
+            raise ParameterError(
+                f"counts_per_rev must be > 0, got {self.counts_per_rev}", key="counts_per_rev"
+            )
         if self.angle_unit == "counts" and self.counts_per_rev is None:
-            raise ParameterError("--angle-unit counts needs --counts-per-rev N (counts per rev)")
+            raise ParameterError(
+                "angle_unit='counts' needs counts_per_rev=N (counts per rev)",
+                key="counts_per_rev",
+            )
 
 
 def _pick(table: Table, wanted: str | int | None, quantity: str) -> tuple[int | None, str | None]:
@@ -194,11 +195,11 @@ def read_bench_log(
     for quantity in ("time", "current"):
         if picked[quantity][0] is None:
             raise DataError(
-                f"{p}: no {quantity} column found; pass --{quantity}-col NAME|INDEX ({listing})"
+                f"{p}: no {quantity} column found; pass {quantity}=NAME|INDEX ({listing})"
             )
     if picked["angle"][0] is None and picked["velocity"][0] is None:
         raise DataError(
-            f"{p}: no angle column found; pass --angle-col NAME|INDEX or --velocity-col ({listing})"
+            f"{p}: no angle column found; pass angle=NAME|INDEX or velocity=NAME|INDEX ({listing})"
         )
 
     given = {"time": spec.time_unit, "current": spec.current_unit, "angle": spec.angle_unit}
@@ -210,7 +211,7 @@ def read_bench_log(
     velocity_unit = picked["velocity"][1] or ("deg/s" if spec.angle_unit == "deg" else "rad/s")
     named_time_unit = spec.time_unit or picked["time"][1]
     if angle_unit == "counts" and spec.counts_per_rev is None:
-        raise ParameterError(f"{p}: the angle column is in encoder counts; pass --counts-per-rev N")
+        raise ParameterError(f"{p}: the angle column is in encoder counts; pass counts_per_rev=N")
 
     used = {q: c for q, (c, _) in picked.items() if c is not None}
     clock = None if table.parsed(used["time"]) else clock_seconds(table.cells[used["time"]])
