@@ -145,7 +145,9 @@ def test_a_design_reads_its_files_relative_to_itself(tmp_path):
 
 def test_a_grid_over_max_points_needs_force(tmp_path):
     path = write_design(tmp_path, {"stiffness": "log:0.1:10:50", "damping": "log:1e-4:1e-2:50"})
-    with pytest.raises(ParameterError, match=r"2,500 points \(50 × 50\), over --max-points 1,000"):
+    with pytest.raises(
+        ParameterError, match=r"2,500 points \(50 × 50\), over max_points=1000; .* pass force=True"
+    ):
         read_design(path, max_points=1000)
     assert read_design(path, max_points=1000, force=True).n_points == 2500
 
@@ -196,6 +198,13 @@ def test_unknown_keys_missing_files_and_bad_options_are_refused(tmp_path):
     )
     _refuse(
         tmp_path, {"stiffness": "1,2"}, ["options.solver", "unknown option"], options={"solver": 1}
+    )
+    # friction has a default, so null is no value for it (dt: null keeps the gait's step)
+    _refuse(
+        tmp_path,
+        {"stiffness": "1,2"},
+        ["options.friction", "expected a number, got None"],
+        options={"friction": None, "dt": 0.005},
     )
     path = write_design(tmp_path, {"stiffness": "1,2"})
     text = path.read_text(encoding="utf-8").replace("toe: toe.yaml", "toe: missing.yaml")

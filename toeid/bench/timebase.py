@@ -9,13 +9,16 @@ into trials. Everything else that is not strictly increasing stays an error.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from toeid.errors import DataError
 from toeid.io.columns import unit_scale
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = [
     "clean_time",
@@ -36,7 +39,7 @@ _TIME_OF_DAY = r"^\d{1,2}:\d{2}:\d{2}(?:[.,]\d+)?$"
 _DATE_TIME = r"^\d{4}-\d{2}-\d{2}[T ]\d{1,2}:\d{2}:\d{2}(?:[.,]\d+)?(?:Z|[+-]\d{2}:?\d{2})?$"
 
 
-def clock_seconds(column: Any) -> NDArray[np.float64] | None:
+def clock_seconds(column: pd.Series[Any]) -> NDArray[np.float64] | None:
     """Seconds from the first row of a column of clock times, or ``None`` if it holds none.
 
     Reads ISO date-times (``2024-03-01T12:00:00.002``, ``2024-03-01 12:00:00,002``) and
@@ -208,7 +211,7 @@ def resolve_time_unit(
 
     Args:
         path: The log, for messages.
-        named: Unit from ``--time-unit`` or the column name, or ``None``.
+        named: Unit given (``ColumnSpec.time_unit``) or from the column name, or ``None``.
         t: (N,) time values in the log's unit.
         label: The time column's label, for messages.
 
@@ -226,11 +229,11 @@ def resolve_time_unit(
         return guess, (
             f"{path.name}: time column {label!r} has no unit and a median step "
             f"of {step:.4g}: read as {guess} ({1e3 * step * unit_scale('time', guess):.4g} ms "
-            f"steps); is the time unit right? pass --time-unit s|ms|us to set it"
+            f"steps); is the time unit right? pass time_unit='s'|'ms'|'us' to set it"
         )
     seconds = step * unit_scale("time", named)
     if step > 0 and not 1e-5 <= seconds <= 1.0:
-        hint = f"; it reads as {guess} (pass --time-unit {guess})" if guess != named else ""
+        hint = f"; it reads as {guess} (pass time_unit='{guess}')" if guess != named else ""
         raise DataError(
             f"{path}: median time step {seconds:.3g} s ({1 / seconds:.3g} Hz) with time in "
             f"{named} is implausible for a bench log{hint}; is the time unit right?"
