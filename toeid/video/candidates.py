@@ -224,13 +224,10 @@ def step_all(
     # one (a shade on the backdrop) must not be pushed off.
     still = [(f, (f.x, f.y, 0.0)) for f in followers if f.missed == 0 and f.is_still]
     found: list[Centroid | None] = [None] * len(followers)
-    # The strongest candidates claim first, but a follower whose window has grown
-    # far beyond its marker (a blur estimate blown up, a run of jumps over junk)
-    # waits: it must not take a marker that another follower predicts closely.
-    order = sorted(
-        range(len(followers)),
-        key=lambda k: followers[k].window()[2] > 4 * (followers[k].radius + 4),
-    )
+    # The tighter a follower's prediction, the surer its claim: a follower whose
+    # window has grown (a blur estimate blown up, a jump onto junk) must not take a
+    # marker that another follower predicts closely.
+    order = sorted(range(len(followers)), key=lambda k: followers[k].window()[2])
     for k in order:
         f = followers[k]
         if f.missed == 0:
