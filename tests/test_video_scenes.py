@@ -135,8 +135,9 @@ def test_small_scene_matrix_finds_the_right_markers_or_says_why(tmp_path):
 
 @pytest.mark.long
 @pytest.mark.xfail(
-    reason="the 99 % target is not met yet: 30 fps swings over textured backdrops and "
-    "markers nearly as wide as the link still end in (clear) errors",
+    reason="the 99 % target is not met yet: 191 of 200 (9 clear errors, no wrong "
+    "answer); textured links of the backdrop's shade with jumps of ~100 px a frame, a "
+    "large marker at the link's end, a light marker inside the link's dark end",
     strict=False,
 )
 def test_full_scene_matrix(tmp_path):
