@@ -8,6 +8,7 @@ from typing import Annotated
 import typer
 
 from .common import handle_errors
+from .flags import flags_in_errors
 
 
 @handle_errors
@@ -36,5 +37,10 @@ def export(
     """Write the toe's K, C and the transmissions' Ki·J, Ki·C, Ki·B into a simulator model."""
     from toeid.export import export_model
 
-    result = export_model(output, transmission=transmission, toe=toe, robot=robot, fmt=fmt)
+    with flags_in_errors(_FLAGS):
+        result = export_model(output, transmission=transmission, toe=toe, robot=robot, fmt=fmt)
     typer.echo(result.summary())
+
+
+#: Keywords of :func:`toeid.export.export_model` → the flags that set them.
+_FLAGS = {"toe": "--toe", "fmt": "--format", "rigid_feet": "--rigid-feet"}

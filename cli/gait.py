@@ -8,6 +8,7 @@ from typing import Annotated
 import typer
 
 from .common import handle_errors
+from .flags import flags_in_errors
 
 
 @handle_errors
@@ -47,9 +48,10 @@ def gait(
     except ParameterError as err:
         where = f"--dt {dt}" if dt is not None else f"{gait_file or 'the shipped gait'}:dt"
         raise ParameterError(f"{where}: {err}") from err
-    model = load_robot(robot, rigid_feet=rigid_feet, toe=toe_params)
-    check_output_paths({"-o": out}, [Path(model.source["urdf"])], folders=("-o",))
-    result = plan_walk(model, params)
+    with flags_in_errors({"rigid_feet": "--rigid-feet"}):
+        model = load_robot(robot, rigid_feet=rigid_feet, toe=toe_params)
+        check_output_paths({"-o": out}, [Path(model.source["urdf"])], folders=("-o",))
+        result = plan_walk(model, params)
     with atomic_output_dir(out) as tmp:
         write_gait_outputs(result, model, tmp, plots=not no_plots)
     typer.echo(result.summary())

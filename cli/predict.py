@@ -8,6 +8,7 @@ from typing import Annotated
 import typer
 
 from .common import handle_errors
+from .flags import flags_in_errors, with_flags
 
 
 @handle_errors
@@ -142,7 +143,7 @@ def predict(
             trajectory_given=trajectory is not None,
         )
     except ParameterError as err:
-        raise ParameterError(_with_flags(str(err)), key=err.key) from None
+        raise ParameterError(with_flags(str(err), _FLAGS, err.key), key=err.key) from None
     toe_file = read_toe_file(toe)
     if rigid_feet:
         typer.echo("warning: --rigid-feet: the toe file's K and C are not used", err=True)
@@ -150,36 +151,28 @@ def predict(
     # the plotting child imports matplotlib on the second core while the walk is computed
     plotter = start_plotter() if plots else None
     try:
-        report = run_prediction(
-            robot_file=robot,
-            gait_file=gait,
-            toe=None if rigid_feet else toe_file,
-            toe_path=toe,
-            transmission=tfile,
-            transmission_path=transmission,
-            trajectory_csv=trajectory,
-            measured_csv=measured,
-            options=options,
-        )
-        written = write_prediction(output, report, plots=plots, plotter=plotter)
+        with flags_in_errors(_FLAGS):
+            report = run_prediction(
+                robot_file=robot,
+                gait_file=gait,
+                toe=None if rigid_feet else toe_file,
+                toe_path=toe,
+                transmission=tfile,
+                transmission_path=transmission,
+                trajectory_csv=trajectory,
+                measured_csv=measured,
+                options=options,
+            )
+            written = write_prediction(output, report, plots=plots, plotter=plotter)
     except BaseException:
         if plotter is not None:
             plotter.cancel()
         raise
-    text = report.summary()
-    for field, flag in _SUMMARY_FLAGS.items():
-        text = text.replace(field, flag)
-    typer.echo(text)
+    typer.echo(with_flags(report.summary(), _FLAGS))
     typer.echo(f"\nwrote {', '.join(p.name for p in written)} to {output}")
 
 
-#: Where the library's summary names an option, the flag that sets it.
-_SUMMARY_FLAGS = {
-    "(ds_split=qp)": "(--ds-split qp)",
-    "(rigid_pivot, rigid_heel_off)": "(--rigid-pivot, --rigid-heel-off)",
-}
-
-#: Option field names in library messages → the flags that set them.
+#: Keywords of the library's prediction options → the flags that set them.
 _FLAGS = {
     "ds_split": "--ds-split",
     "friction": "--friction",
@@ -194,17 +187,8 @@ _FLAGS = {
     "smooth": "--smooth",
     "workers": "--workers",
     "dt": "--dt",
-    "a trajectory file": "--trajectory",
+    "trajectory_csv": "--trajectory",
 }
-
-
-def _with_flags(message: str) -> str:
-    """A library option message with each option's field name replaced by its flag."""
-    import re
-
-    for name in sorted(_FLAGS, key=len, reverse=True):
-        message = re.sub(rf"(?<![\w-]){re.escape(name)}(?![\w-])", _FLAGS[name], message)
-    return message
 
 
 def _number_or_name(text: str | None) -> float | str | None:

@@ -246,20 +246,40 @@ def test_library_keywords_become_the_commands_flags():
 
 
 def test_no_library_message_names_a_flag():
-    """bench and sweep name their options by keyword; cli/ maps them to flags."""
+    """The library names its options by keyword; cli/ maps them to flags.
+
+    Every string in the code of these packages (docstrings aside, which may say
+    which flag feeds a parameter) is checked. ``toeid.video`` and ``toeid.vibration``
+    still name flags in their messages and are not yet held to it.
+    """
+    import ast
     import re
     from pathlib import Path
 
     import toeid
 
+    def docstrings(tree: ast.AST) -> set[int]:
+        ids = set()
+        for node in ast.walk(tree):
+            body = getattr(node, "body", None)
+            if isinstance(body, list) and body and isinstance(body[0], ast.Expr):
+                ids.add(id(body[0].value))
+        return ids
+
     root = Path(toeid.__file__).parent
-    hits = [
-        f"{p.relative_to(root)}:{n}"
-        for package in ("bench", "sweep", "io")
-        for p in sorted((root / package).glob("*.py"))
-        for n, line in enumerate(p.read_text().splitlines(), 1)
-        if re.search(r"(?<![\w-])--[a-z]", line.split("#")[0])
-    ]
+    hits = []
+    for package in ("bench", "sweep", "io", "dynamics", "gait", "robot", "export"):
+        for p in sorted((root / package).glob("*.py")):
+            tree = ast.parse(p.read_text())
+            skip = docstrings(tree)
+            hits += [
+                f"{p.relative_to(root)}:{node.lineno}"
+                for node in ast.walk(tree)
+                if isinstance(node, ast.Constant)
+                and isinstance(node.value, str)
+                and id(node) not in skip
+                and re.search(r"(?<![\w-])--[a-z]", node.value)
+            ]
     assert hits == []
 
 

@@ -320,7 +320,7 @@ def _negative_inertia(f):
 
 
 def _bad_format(f):
-    return ["--format", "sdf"], ["--format", "'sdf'", "mjcf, urdf, yaml"]
+    return ["--format", "sdf"], ["--format sdf is not one of", "mjcf, urdf, yaml"]
 
 
 @pytest.mark.parametrize(

@@ -66,12 +66,12 @@ def derivatives(values: F64, t: F64, window: float | None) -> tuple[F64, F64, F6
     if np.ptp(dt) > 0.01 * step:
         raise DataError(
             "smoothing needs uniformly sampled data; the time steps vary from "
-            f"{dt.min():.6g} to {dt.max():.6g} s; drop --smooth or resample"
+            f"{dt.min():.6g} to {dt.max():.6g} s; drop smooth= or resample"
         )
     n = round(window / step) | 1
     if n < 5 or n > len(t):
         raise DataError(
-            f"--smooth {window} s spans {n} samples at {step:.6g} s; use a window of 5 "
+            f"smooth={window} s spans {n} samples at {step:.6g} s; use a window of 5 "
             f"samples ({5 * step:.3g} s) up to the record length"
         )
     out = [np.asarray(savgol_filter(values, n, 3, deriv=k, delta=step, axis=0)) for k in range(3)]

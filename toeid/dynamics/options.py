@@ -78,16 +78,16 @@ class PredictOptions:
         if not (math.isfinite(self.friction) and self.friction > 0):
             _fail("friction", f"must be a finite number > 0, got {self.friction}")
         if self.rigid_feet and (self.compare_rigid or self.sweeping):
-            _fail("rigid_feet", "cannot be combined with compare_rigid or a toe sweep")
+            _fail("rigid_feet", "cannot be combined with compare_rigid=True or a toe sweep")
         if self.trajectory_given and (self.compare_rigid or self.sweeping):
             raise ParameterError(
-                "compare_rigid and the sweeps re-plan the walk; they cannot analyse a "
-                "trajectory file (drop one of them)",
-                key="trajectory",
+                "compare_rigid=True and the sweeps re-plan the walk; they cannot analyse "
+                "trajectory_csv=FILE (drop one of them)",
+                key="trajectory_csv",
             )
         if self.smooth is not None:
             if not self.trajectory_given:
-                _fail("smooth", "applies to a trajectory file; the planned walk needs none")
+                _fail("smooth", "applies to trajectory_csv=FILE; the planned walk needs none")
             if not (math.isfinite(self.smooth) and 0 < self.smooth <= MAX_SMOOTH_S):
                 _fail("smooth", f"must lie in (0, {MAX_SMOOTH_S:g}] s, got {self.smooth}")
         if self.dt is not None and not (math.isfinite(self.dt) and self.dt > 0):
@@ -125,7 +125,7 @@ class PredictOptions:
             _fail(
                 "max_points",
                 f"{self.max_points:,}: a sweep grid of {points:,} (K, C) points is over "
-                "this limit; use fewer values, raise max_points or add force",
+                "this limit; use fewer values, raise max_points=N or add force=True",
             )
 
 

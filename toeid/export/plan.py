@@ -142,8 +142,8 @@ def _load_robot(robot_yaml: PathLike | None, toe: ToeFile | None, toe_path: Path
         if toe is not None:
             raise ModelError(
                 f"robot {rigid.name!r} ({rigid.source['urdf']}) has no passive toe joints "
-                f"(r_toe, l_toe), but --toe {toe_path} gives a toe's stiffness and damping; "
-                "leave out --toe for a rigid-foot robot, or pass a robot with toe joints"
+                f"(r_toe, l_toe), but toe={toe_path} gives a toe's stiffness and damping; "
+                "leave out toe= for a rigid-foot robot, or pass a robot with toe joints"
             ) from None
         return rigid
 

@@ -88,7 +88,7 @@ def export_model(
         OutputError: The output cannot be written.
     """
     if fmt not in FORMATS:
-        raise ParameterError(f"--format {fmt!r} is not one of {', '.join(FORMATS)}")
+        raise ParameterError(f"fmt={fmt!r} is not one of {', '.join(FORMATS)}")
     out = Path(output)
     given = [Path(p) for p in (toe, transmission, robot) if p is not None]
     check_output_paths({"-o": out}, list(given))

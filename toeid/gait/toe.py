@@ -206,9 +206,9 @@ def _ode_method(model: ToeModel, dt: float, span: float) -> str:
         zeta = c / (2.0 * math.sqrt(k * i))
         finer = math.pi / wn
         fix = (
-            f"use --rigid-feet, or sample with dt <= {finer:.3g} s"
+            f"use rigid_feet=True, or sample with dt <= {finer:.3g} s"
             if finer >= MIN_DT
-            else "use --rigid-feet (a toe this stiff is rigid)"
+            else "use rigid_feet=True (a toe this stiff is rigid)"
         )
         raise ParameterError(
             f"toe ωn = {wn:.4g} rad/s (K {k:.4g} N·m/rad, ζ {zeta:.3g}) is above the "

@@ -200,7 +200,7 @@ def check_joints(model: pin.Model, urdf_path: Path, rigid_feet: bool) -> bool:
         missing += toe_missing
     if missing or len(toe_missing) == 1:
         hint = (
-            "; a robot without toe joints loads with rigid_feet=True (--rigid-feet)"
+            "; a robot without toe joints loads with rigid_feet=True"
             if set(missing) <= set(toes) and missing
             else ""
         )
