@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
 import numpy as np
@@ -14,7 +15,7 @@ __all__ = ["render_toe_clip"]
 def render_toe_clip(
     xml: str,
     record: ToeRecord,
-    path: Any,
+    path: str | os.PathLike[str],
     joint: str = "r_toe",
     *,
     axis_sign: float = 1.0,

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -20,6 +20,11 @@ from toeid.errors import ModelError
 from toeid.export.plan import ExportPlan
 from toeid.export.precision import exact_xml
 from toeid.export.provenance import header_lines
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike, NDArray
+
+    from toeid.robot import Robot
 
 __all__ = [
     "FLOOR_FRICTION",
@@ -92,7 +97,7 @@ def _limits(plan: ExportPlan, joint: str) -> tuple[float, float]:
     return float(lim.lower), float(lim.upper)
 
 
-def mujoco_qpos(model: Any, robot: Any, q: Any) -> Any:
+def mujoco_qpos(model: Any, robot: Robot, q: ArrayLike) -> NDArray[np.float64]:
     """A Pinocchio configuration of ``robot`` as MuJoCo ``qpos`` of an exported model.
 
     Pinocchio's free flyer is ``[x, y, z, qx, qy, qz, qw]``, MuJoCo's free joint

@@ -14,13 +14,16 @@ import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from toeid.errors import ModelError, ParameterError
 from toeid.export.provenance import InputFile, input_file
 from toeid.params import JointTransmission, ToeFile, TransmissionFile
+
+if TYPE_CHECKING:
+    from toeid.robot import Robot
 
 __all__ = ["DriveValues", "ExportPlan", "ToeValues", "plan_export"]
 
@@ -127,7 +130,9 @@ class ExportPlan:
         return ", ".join(d.joint for d in self.drives)
 
 
-def _load_robot(robot_yaml: PathLike | None, toe: ToeFile | None, toe_path: PathLike | None) -> Any:
+def _load_robot(
+    robot_yaml: PathLike | None, toe: ToeFile | None, toe_path: PathLike | None
+) -> Robot:
     from toeid.robot import load_robot
 
     params = toe.toe_joint if toe is not None else None
@@ -222,7 +227,7 @@ def _drive(
     return values, notes
 
 
-def _toe_axis_sign(robot: Any, joint: str) -> float:
+def _toe_axis_sign(robot: Robot, joint: str) -> float:
     """+1 or −1: the toe joint's world axis at the neutral pose against toeid's +y."""
     import pinocchio as pin
 

@@ -3,17 +3,23 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
+
+if TYPE_CHECKING:
+    from toeid.dynamics.trajectory import Trajectory
+    from toeid.robot import Robot
 
 __all__ = ["Replay", "mujoco_state", "replay_inverse"]
 
 F64 = NDArray[np.float64]
 
 
-def mujoco_state(model: Any, robot: Any, q: Any, v: Any, a: Any) -> tuple[F64, F64, F64]:
+def mujoco_state(
+    model: Any, robot: Robot, q: ArrayLike, v: ArrayLike, a: ArrayLike
+) -> tuple[F64, F64, F64]:
     """Pinocchio (q, v, a) of ``robot`` as MuJoCo (qpos, qvel, qacc) of its export.
 
     Pinocchio's free-flyer velocity is in the base frame with the linear part at the
@@ -60,8 +66,8 @@ class Replay:
 
 def replay_inverse(
     xml: str,
-    robot: Any,
-    traj: Any,
+    robot: Robot,
+    traj: Trajectory,
     patch_wrench: dict[str, F64],
     patch_frame: dict[str, str],
 ) -> Replay:

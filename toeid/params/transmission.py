@@ -9,10 +9,14 @@ from __future__ import annotations
 import os
 import re
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 from toeid.errors import ParameterError
 from toeid.io.paramfile import read_param_file
+
+if TYPE_CHECKING:
+    import numpy as np
+    from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
     "TRANSMISSION_SCHEMA",
@@ -124,7 +128,7 @@ class JointTransmission:
                 key="units.torque_constant",
             )
 
-    def current(self, qd: Any, qdd: Any) -> Any:
+    def current(self, qd: ArrayLike, qdd: ArrayLike) -> NDArray[np.float64]:
         """Model current I = J·θ̈ + C·θ̇ + B·sgn(θ̇) (+ offset) for arrays of rate and acceleration.
 
         Args:
@@ -144,9 +148,10 @@ class JointTransmission:
             )
         else:
             friction = self.coulomb * sign
-        return self.inertia * np.asarray(qdd) + self.viscous * qd + friction + (self.offset or 0.0)
+        out = self.inertia * np.asarray(qdd) + self.viscous * qd + friction + (self.offset or 0.0)
+        return np.asarray(out, dtype=float)
 
-    def torque(self, qd: Any, qdd: Any) -> Any:
+    def torque(self, qd: ArrayLike, qdd: ArrayLike) -> NDArray[np.float64]:
         """Transmission torque τ_tr = Ki·I in [N·m] (Eq. 12)."""
         return self.torque_constant * self.current(qd, qdd)
 
