@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 from pathlib import Path
 from typing import Annotated
@@ -11,6 +12,7 @@ import typer
 from toeid.errors import ParameterError
 
 from .common import handle_errors
+from .flags import flags_in_errors, with_flags
 
 __all__ = ["video"]
 
@@ -102,65 +104,85 @@ def video(
     from toeid.vibration.options import check_video_options, parse_numbers
     from toeid.vibration.pipeline import TrackLike
 
-    check_inertia(inertia, inertia_sd)
-    roi_box = parse_numbers(roi, 4, "--roi", "100,50,400,300")
-    pivot_xy = parse_numbers(pivot, 2, "--pivot", "320,240")
-    check_video_options(fps=fps, start=start, end=end, lever=lever, roi=roi_box)
-    if markers not in (1, 2):
-        raise ParameterError(f"--markers must be 1 or 2, got {markers}")
-    if pivot_xy is not None and markers != 1 and from_track is None:
-        raise ParameterError("--pivot is for one-marker mode; add --markers 1")
-    outputs = {"-o": output, "--plot": plot, "--track-csv": track_csv}
-    check_output_paths(outputs, [path, from_track], files=tuple(outputs))
+    with flags_in_errors(_FLAGS):
+        check_inertia(inertia, inertia_sd)
+        roi_box = parse_numbers(roi, 4, "--roi", "100,50,400,300")
+        pivot_xy = parse_numbers(pivot, 2, "--pivot", "320,240")
+        check_video_options(fps=fps, start=start, end=end, lever=lever, roi=roi_box)
+        if markers not in (1, 2):
+            raise ParameterError(f"--markers must be 1 or 2, got {markers}")
+        if pivot_xy is not None and markers != 1 and from_track is None:
+            raise ParameterError("--pivot is for one-marker mode; add --markers 1")
+        outputs = {"-o": output, "--plot": plot, "--track-csv": track_csv}
+        check_output_paths(outputs, [path, from_track], files=tuple(outputs))
 
-    track: TrackLike
-    if from_track is not None:
-        if path is not None:
-            raise ParameterError("give either VIDEO or --from-track, not both")
-        video_only = [
-            name
-            for name, given in (("--fps", fps), ("--roi", roi), ("--track-csv", track_csv))
-            if given is not None
-        ] + (["--marker"] if marker != "auto" else [])
-        if video_only:
-            raise ParameterError(
-                f"{', '.join(video_only)} apply to a video; with --from-track drop them"
+        track: TrackLike
+        if from_track is not None:
+            if path is not None:
+                raise ParameterError("give either VIDEO or --from-track, not both")
+            video_only = [
+                name
+                for name, given in (("--fps", fps), ("--roi", roi), ("--track-csv", track_csv))
+                if given is not None
+            ] + (["--marker"] if marker != "auto" else [])
+            if video_only:
+                raise ParameterError(
+                    f"{', '.join(video_only)} apply to a video; with --from-track drop them"
+                )
+            track = read_track_csv(
+                from_track, pivot=None if pivot_xy is None else (pivot_xy[0], pivot_xy[1])
             )
-        track = read_track_csv(
-            from_track, pivot=None if pivot_xy is None else (pivot_xy[0], pivot_xy[1])
-        )
-    else:
-        if path is None:
-            raise ParameterError("missing VIDEO; give a clip, or --from-track CSV")
-        from toeid.video import track_video
+        else:
+            if path is None:
+                raise ParameterError("missing VIDEO; give a clip, or --from-track CSV")
+            from toeid.video import track_video
 
-        box = (
-            None
-            if roi_box is None
-            else (int(roi_box[0]), int(roi_box[1]), int(roi_box[2]), int(roi_box[3]))
+            box = (
+                None
+                if roi_box is None
+                else (int(roi_box[0]), int(roi_box[1]), int(roi_box[2]), int(roi_box[3]))
+            )
+            track = track_video(
+                path,
+                roi=box,
+                marker=marker,
+                start=start,
+                end=end,
+                fps=fps,
+                markers=markers,
+                pivot=None if pivot_xy is None else (pivot_xy[0], pivot_xy[1]),
+                progress=_progress if sys.stderr.isatty() else None,
+            )
+        ident = identify_track(
+            track, inertia=inertia, inertia_sd=inertia_sd, start=start, end=end, lever=lever
         )
-        track = track_video(
-            path,
-            roi=box,
-            marker=marker,
-            start=start,
-            end=end,
-            fps=fps,
-            markers=markers,
-            pivot=None if pivot_xy is None else (pivot_xy[0], pivot_xy[1]),
-            progress=_progress if sys.stderr.isatty() else None,
+        # toe.yaml and the summary show the warnings with the flags that answer them
+        ident = dataclasses.replace(
+            ident, warnings=tuple(with_flags(w, _FLAGS) for w in ident.warnings)
         )
-    ident = identify_track(
-        track, inertia=inertia, inertia_sd=inertia_sd, start=start, end=end, lever=lever
-    )
-    provenance = track_provenance(track, lever=lever)
-    write_toe_file(output, ident, provenance)
-    written = [str(output)]
-    if track_csv is not None:
-        write_track_csv(track_csv, track)
-        written.append(str(track_csv))
-    if plot is not None:
-        plot_identification(ident, plot)
-        written.append(str(plot))
-    typer.echo(ident.summary())
+        provenance = track_provenance(track, lever=lever)
+        write_toe_file(output, ident, provenance)
+        written = [str(output)]
+        if track_csv is not None:
+            write_track_csv(track_csv, track)
+            written.append(str(track_csv))
+        if plot is not None:
+            plot_identification(ident, plot)
+            written.append(str(plot))
+    typer.echo(with_flags(ident.summary(), _FLAGS))
     typer.echo(f"wrote {', '.join(written)}")
+
+
+#: Keywords of the library's tracking and identification options → their flags.
+_FLAGS = {
+    "start": "--start",
+    "end": "--end",
+    "fps": "--fps",
+    "lever": "--lever",
+    "roi": "--roi",
+    "marker": "--marker",
+    "markers": "--markers",
+    "pivot": "--pivot",
+    "inertia": "--inertia",
+    "inertia_sd": "--inertia-sd",
+}

@@ -249,8 +249,8 @@ def test_no_library_message_names_a_flag():
     """The library names its options by keyword; cli/ maps them to flags.
 
     Every string in the code of these packages (docstrings aside, which may say
-    which flag feeds a parameter) is checked. ``toeid.video`` and ``toeid.vibration``
-    still name flags in their messages and are not yet held to it.
+    which flag feeds a parameter) is checked. ``toeid.video`` still names flags in
+    its messages and is not yet held to it.
     """
     import ast
     import re
@@ -268,7 +268,7 @@ def test_no_library_message_names_a_flag():
 
     root = Path(toeid.__file__).parent
     hits = []
-    for package in ("bench", "sweep", "io", "dynamics", "gait", "robot", "export"):
+    for package in ("bench", "sweep", "io", "dynamics", "gait", "robot", "export", "vibration"):
         for p in sorted((root / package).glob("*.py")):
             tree = ast.parse(p.read_text())
             skip = docstrings(tree)

@@ -57,7 +57,7 @@ def test_start_and_end_overrides_are_used():
 
 def test_empty_window_is_a_parameter_error():
     t, theta = free_decay_signal(120, rng=5)
-    with pytest.raises(ParameterError, match=r"--end .* must be after --start"):
+    with pytest.raises(ParameterError, match=r"^end=1.0 s must be after start=2.0 s"):
         identify_toe(t, theta, inertia=J, start=2.0, end=1.0)
     with pytest.raises(ParameterError, match="widen the window"):
         identify_toe(t, theta, inertia=J, start=10.0)

@@ -241,7 +241,7 @@ def fit_free_decay(t: FloatArray, theta: FloatArray) -> DecayFit:
     if x.size < 10:
         raise IdentificationError(
             f"only {x.size} samples in the free decay; need at least 10 "
-            "(widen --start/--end or film at a higher frame rate)"
+            "(widen start= and end= or film at a higher frame rate)"
         )
     t_ref = float(t[0])
     tau = t - t_ref
@@ -282,7 +282,8 @@ def fit_free_decay(t: FloatArray, theta: FloatArray) -> DecayFit:
     if amplitude < 4 * resid_sd:
         raise IdentificationError(
             f"no oscillation above the noise: fitted amplitude {amplitude:.3g} vs residual "
-            f"sd {resid_sd:.3g}; check the markers are on the moving toe link or pass --start/--end"
+            f"sd {resid_sd:.3g}; check the markers are on the moving toe link or pass start= "
+            "and end="
         )
     dt = np.diff(t)
     return DecayFit(

@@ -74,7 +74,7 @@ def _validate(t: FloatArray, theta: FloatArray) -> tuple[FloatArray, FloatArray]
         if lost > 0.2 * t.size:
             raise IdentificationError(
                 f"{lost} of {t.size} samples are missing (markers lost); "
-                "pass --roi or --marker to track them, or --start/--end to skip the gap"
+                "pass roi= or marker= to track them, or start= and end= to skip the gap"
             )
         log.warning(
             "%d samples without a measurement (markers lost or bridged) are left out of the fit",
@@ -98,14 +98,14 @@ def _validate(t: FloatArray, theta: FloatArray) -> tuple[FloatArray, FloatArray]
 def _window(t: FloatArray, start: float | None, end: float | None) -> tuple[int, int]:
     lo, hi = 0, t.size
     if start is not None and end is not None and not end > start:
-        raise ParameterError(f"--end ({end} s) must be after --start ({start} s)")
+        raise ParameterError(f"end={end} s must be after start={start} s", key="end")
     if start is not None:
         lo = int(np.searchsorted(t, start, side="left"))
     if end is not None:
         hi = int(np.searchsorted(t, end, side="right"))
     if hi - lo < 20:
         raise ParameterError(
-            f"--start/--end keep {max(hi - lo, 0)} samples of the {t[0]:.3f}–{t[-1]:.3f} s "
+            f"start= and end= keep {max(hi - lo, 0)} samples of the {t[0]:.3f}–{t[-1]:.3f} s "
             "record; widen the window"
         )
     return lo, hi
@@ -177,7 +177,7 @@ def _check_decay(fit: DecayFit, diagnosis: DampingDiagnosis, unit: str) -> None:
             f"are correlated (lag-1 autocorrelation {fit.residual_lag1:.2f}), so the signal "
             f"drifts rather than rings (best fit ζ {fit.zeta:.2f}, amplitude "
             f"{fit.amplitude:.3g} {unit}); check that the markers move with the toe and "
-            "that the camera stands still, or pass --start/--end around the ringing"
+            "that the camera stands still, or pass start= and end= around the ringing"
         )
 
 
@@ -188,7 +188,7 @@ def _check_motion(fit: DecayFit, floor: NoiseFloor, unit: str) -> None:
             f"no oscillation above the noise: fitted amplitude {fit.amplitude:.3g} {unit} is "
             f"{fit.amplitude / max(floor.sd, 1e-300):.2g}× the noise sd {floor.sd:.3g} {unit} "
             f"measured in the {floor.source} ({floor.t_start:.3f}–{floor.t_end:.3f} s); check "
-            "the markers move with the toe or pass --start/--end"
+            "the markers move with the toe or pass start= and end="
         )
 
 
@@ -226,7 +226,7 @@ def identify_toe(
         The identification.
 
     Raises:
-        ParameterError: J ≤ 0, a negative uncertainty, or an empty --start/--end window.
+        ParameterError: J ≤ 0, a negative uncertainty, or an empty ``start``–``end`` window.
         IdentificationError: No usable free oscillation in the signal.
     """
     check_inertia(inertia, inertia_sd)
@@ -242,7 +242,7 @@ def identify_toe(
         if hi - lo < 20:
             raise IdentificationError(
                 f"the release was found at {release.time:.3f} s, leaving {hi - lo} samples; "
-                "the clip ends too soon after release, or pass --start"
+                "the clip ends too soon after release, or pass start="
             )
     from_rest = bool(release and release.held)
     disturbed_at: float | None = None
@@ -259,7 +259,7 @@ def identify_toe(
     hi_free = hi  # the end of the free decay before it sinks into the noise
     fit, extrema = _fit_segment(t_all[lo:hi], x_all[lo:hi])
     _check_frequency(fit)
-    # With --end the still tail may lie after the window: the record's noise is measured
+    # With an end the still tail may lie after the window: the record's noise is measured
     # on all of it from the window's start.
     floor = _noise_floor(t_all, x_all, lo, hi if end is None else t_all.size, fit, release)
     t_stop: float | None = None
@@ -298,7 +298,7 @@ def identify_toe(
         raise IdentificationError(
             f"no oscillation: fewer than two turning points rise above the noise "
             f"({noise_floor:.3g} {unit}) between {t_all[lo]:.3f} and {t_all[hi - 1]:.3f} s; "
-            "check the markers move with the toe or pass --start/--end"
+            "check the markers move with the toe or pass start= and end="
         )
     # The decay still rings when the record ends: more clip, not a larger swing, helps.
     cut_short = end is None and disturbed_at is None and t_stop is None and hi >= t_all.size

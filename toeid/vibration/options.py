@@ -16,7 +16,7 @@ MAX_PIXELS = 1e6
 
 def _finite(option: str, value: float | None, hint: str) -> None:
     if value is not None and not math.isfinite(value):
-        raise ParameterError(f"{option} {value}: not a finite number; {hint}")
+        raise ParameterError(f"{option}={value}: not a finite number; {hint}", key=option)
 
 
 def parse_numbers(
@@ -74,20 +74,22 @@ def check_video_options(
     Raises:
         ParameterError: A value that is not finite or out of range, naming the option.
     """
-    _finite("--start", start, "give the start of the free decay in seconds, e.g. 0.5")
-    _finite("--end", end, "give the end of the free decay in seconds, e.g. 4.0")
+    _finite("start", start, "give the start of the free decay in seconds, e.g. 0.5")
+    _finite("end", end, "give the end of the free decay in seconds, e.g. 4.0")
     if fps is not None and not (math.isfinite(fps) and 0 < fps <= MAX_FPS):
         raise ParameterError(
-            f"--fps must be a capture rate in (0, {MAX_FPS:.0e}] frames/s, got {fps:g}; give "
-            "the rate the camera recorded at, e.g. 240 or 960 for a phone's slow motion"
+            f"fps must be a capture rate in (0, {MAX_FPS:.0e}] frames/s, got {fps:g}; give "
+            "the rate the camera recorded at, e.g. 240 or 960 for a phone's slow motion",
+            key="fps",
         )
     if lever is not None and not (math.isfinite(lever) and 0 < lever <= MAX_PIXELS):
         raise ParameterError(
-            f"--lever must be the marker's distance from the joint in px (> 0), got {lever}"
+            f"lever must be the marker's distance from the joint in px (> 0), got {lever}",
+            key="lever",
         )
     if roi is not None:
         x, y, w, h = roi
         if not (w >= 1 and h >= 1 and x >= 0 and y >= 0):
             raise ParameterError(
-                f"--roi {','.join(f'{v:g}' for v in roi)}: x, y must be ≥ 0 and w, h ≥ 1 px"
+                f"roi={','.join(f'{v:g}' for v in roi)}: x, y must be ≥ 0 and w, h ≥ 1 px"
             )

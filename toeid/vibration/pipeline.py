@@ -82,11 +82,11 @@ def identify_track(
     from_lever = False
     if lever is not None:
         if not (math.isfinite(lever) and lever > 0):
-            raise ParameterError(f"--lever must be > 0 px, got {lever}")
+            raise ParameterError(f"lever must be > 0 px, got {lever}", key="lever")
         if quantity != "displacement":
             raise ParameterError(
-                "--lever converts a one-marker displacement into an angle; this track already "
-                "gives an angle, drop --lever"
+                "lever converts a one-marker displacement into an angle; this track already "
+                "gives an angle, drop lever="
             )
         signal = signal / lever
         quantity = "angle"

@@ -61,7 +61,7 @@ def decay_warnings(
         out.append(
             f"only {per_cycle:.1f} samples per cycle ({freq:.3g} Hz at {fs:.4g} fps); the log "
             f"decrement is unreliable below {MIN_SAMPLES_PER_CYCLE}, film at "
-            f"≥ {MIN_SAMPLES_PER_CYCLE * freq:.0f} fps (or pass --fps if the clip is slow motion)"
+            f"≥ {MIN_SAMPLES_PER_CYCLE * freq:.0f} fps (or pass fps= if the clip is slow motion)"
         )
     if freq > MAX_FREQUENCY_RATIO * fs:
         out.append(
@@ -104,7 +104,7 @@ def decay_warnings(
         out.append(
             f"the free decay is disturbed at {disturbed_at:.3f} s (the mean angle shifts or the "
             "swing grows: toe touched or rig moved?); only the samples before are used, "
-            "pass --end to choose"
+            "pass end= to choose"
         )
     if diagnosis.amplitude_dependent:
         out.append(

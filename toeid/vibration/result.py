@@ -207,12 +207,12 @@ class ToeIdentification:
             else:
                 lines.append(
                     f"  Coulomb friction  F/K = {self._fmt_amp(self.coulomb.friction)} "
-                    "(pass --lever to turn it into a torque)"
+                    "(pass lever= to turn it into a torque)"
                 )
         if self.quantity == "displacement":
             lines.append(
                 "  displacement signal: ωn, ζ, K and C need no angle; amplitudes and friction "
-                f"are in {self.displacement_unit} (pass --lever, or --pivot, for an angle)"
+                f"are in {self.displacement_unit} (pass lever=, or pivot=, for an angle)"
             )
         if self.quantity == "angle" and self.rest_angle_known:
             lines.append(

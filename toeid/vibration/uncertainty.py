@@ -67,17 +67,19 @@ def check_inertia(inertia: float, inertia_sd: float | None = None) -> None:
     """
     if not (isinstance(inertia, int | float) and math.isfinite(inertia) and inertia > 0):
         raise ParameterError(
-            f"--inertia must be > 0 kg·m², got {inertia}; give the toe link's moment of "
-            "inertia about the joint, e.g. 1.906e-4"
+            f"inertia must be > 0 kg·m², got {inertia}; give the toe link's moment of "
+            "inertia about the joint, e.g. 1.906e-4",
+            key="inertia",
         )
     if inertia > MAX_INERTIA:
         raise ParameterError(
-            f"--inertia {inertia:g} kg·m² is beyond any toe link (≤ {MAX_INERTIA:g}); give J "
+            f"inertia={inertia:g} kg·m² is beyond any toe link (≤ {MAX_INERTIA:g}); give J "
             "in kg·m² (1 g·cm² = 1e-7 kg·m²), e.g. 1.906e-4"
         )
     if inertia_sd is not None and not (math.isfinite(inertia_sd) and 0 <= inertia_sd <= inertia):
         raise ParameterError(
-            f"--inertia-sd must be between 0 and --inertia ({inertia:g}) kg·m², got {inertia_sd}"
+            f"inertia_sd must be between 0 and inertia={inertia:g} kg·m², got {inertia_sd}",
+            key="inertia_sd",
         )
 
 
