@@ -69,12 +69,22 @@ def whole_process(folder: Path, extra: list[str], repeat: int, mode: str) -> dic
         head = [sys.executable, "-c", code]
     args = [*head, "predict", "--toe", str(folder / "toe.yaml")]
     args += ["--transmission", str(folder / "transmission.yaml"), *extra]
+    if not (folder / "pycache").exists():  # fill the bytecode cache, untimed
+        subprocess.run(
+            [*args, "-o", str(folder / "warm")], check=True, capture_output=True, env=_env(folder)
+        )
+        shutil.rmtree(folder / "warm")
     runs = []
     for k in range(repeat):
         load0 = os.getloadavg()[0]
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
-        subprocess.run([*args, "-o", str(folder / f"out{k}")], check=True, capture_output=True)
+        subprocess.run(
+            [*args, "-o", str(folder / f"out{k}")],
+            check=True,
+            capture_output=True,
+            env=_env(folder),
+        )
         wall = time.perf_counter() - t0
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
         cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
@@ -82,6 +92,17 @@ def whole_process(folder: Path, extra: list[str], repeat: int, mode: str) -> dic
         shutil.rmtree(folder / f"out{k}")
     best = min(runs, key=lambda r: r["wall"])
     return {**best, "cpu_min": min(r["cpu"] for r in runs)}
+
+
+def _env(folder: Path) -> dict[str, str]:
+    """The environment of a timed run: Python's bytecode cache on, in the run folder.
+
+    An installed toeid imports compiled bytecode; an editable install under
+    ``PYTHONDONTWRITEBYTECODE`` compiles every module on every run (~0.2 s more).
+    :func:`whole_process` fills the cache with one untimed run first.
+    """
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    return {**env, "PYTHONPYCACHEPREFIX": str(folder / "pycache")}
 
 
 def stages(folder: Path, compare_rigid: bool) -> list[tuple[str, float, float]]:
@@ -214,6 +235,7 @@ def main() -> None:
                 check=True,
                 capture_output=True,
                 text=True,
+                env=_env(folder),
             )
             rows = json.loads(done.stdout.strip().splitlines()[-1])
             print(f"\nstages, {title}: serial, in a fresh process (the command overlaps some)")
