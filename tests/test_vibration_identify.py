@@ -20,7 +20,7 @@ def _ident(fs=120, **kw):
 @pytest.mark.parametrize("inertia", [0.0, -1e-4, float("nan")])
 def test_non_positive_inertia_is_rejected(inertia):
     t, theta = free_decay_signal(120)
-    with pytest.raises(ParameterError, match="^inertia must be > 0"):
+    with pytest.raises(ParameterError, match=r"^inertia must be > 0"):
         identify_toe(t, theta, inertia=inertia)
 
 
@@ -32,7 +32,7 @@ def test_inertia_uncertainty_enters_stiffness_and_damping():
         math.hypot(0.05, a.stiffness_sd / a.stiffness), rel=1e-9
     )
     assert b.damping_sd > a.damping_sd
-    with pytest.raises(ParameterError, match="^inertia_sd must be between 0 and inertia="):
+    with pytest.raises(ParameterError, match=r"^inertia_sd must be between 0 and inertia="):
         _ident(inertia_sd=-1.0)
 
 
@@ -120,7 +120,7 @@ def test_displacement_gives_k_and_c_and_a_lever_gives_the_angle():
     assert angled.quantity == "angle"
     assert angled.fit.amplitude == pytest.approx(math.radians(10), rel=0.02)
     assert angled.to_toe_yaml()["rest_angle"] is None
-    with pytest.raises(ParameterError, match="^lever must be > 0"):
+    with pytest.raises(ParameterError, match=r"^lever must be > 0"):
         identify_track(series, inertia=J, lever=0.0)
 
 
