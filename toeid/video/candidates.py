@@ -14,13 +14,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toeid.errors import TrackingError
+from toeid.video.centroid import Centroid
 from toeid.video.decode import ColorWindow
 from toeid.video.follow import Follower
-from toeid.video.markers import Blob, Centroid, MarkerSpec, find_blobs
+from toeid.video.markers import Blob, MarkerSpec, find_blobs
 from toeid.video.pairing import MOVING_PX
 
 __all__ = [
     "detect_candidates",
+    "drop_nested",
     "fresh_candidates",
     "hint",
     "prune_static",
@@ -29,7 +31,7 @@ __all__ = [
     "step_all",
 ]
 
-MAX_CANDIDATES = 24
+MAX_CANDIDATES = 32
 
 
 def detect_candidates(
@@ -45,17 +47,34 @@ def detect_candidates(
     for pol in spec.polarities:
         for b in find_blobs(gray[y0:y1, x0:x1], polarity=pol, bgr=sub_bgr, hsv=spec.hsv):
             blobs.append(dataclasses.replace(b, x=b.x + x0, y=b.y + y0, polarity=pol))
-    # A highlight on a ball, or the light half of a two-tone sticker, lies inside a
-    # larger blob of the other polarity: one marker, the larger blob.
-    blobs = [
+    blobs = drop_nested(blobs)
+    blobs.sort(key=lambda b: -b.score)
+    return blobs[:MAX_CANDIDATES]
+
+
+def drop_nested(blobs: list[Blob]) -> list[Blob]:
+    """Drop blobs that lie inside a larger blob of the other polarity.
+
+    A highlight on a ball, or the light half of a two-tone sticker, is one marker
+    with the larger blob. A marker on or near a large shade of its own polarity (a
+    vignette's darker corner) stays a marker.
+
+    Args:
+        blobs: Candidates of every polarity.
+
+    Returns:
+        The candidates kept, in their order.
+    """
+    return [
         b
         for b in blobs
         if not any(
-            o.radius > 1.5 * b.radius and math.hypot(b.x - o.x, b.y - o.y) < o.radius for o in blobs
+            o.polarity != b.polarity
+            and o.radius > 1.5 * b.radius
+            and math.hypot(b.x - o.x, b.y - o.y) < o.radius
+            for o in blobs
         )
     ]
-    blobs.sort(key=lambda b: -b.score)
-    return blobs[:MAX_CANDIDATES]
 
 
 def fresh_candidates(
@@ -155,7 +174,7 @@ def prune_static(followers: list[Follower], markers: int) -> tuple[list[Follower
     moves as one rigid link is kept when no other pair comes close. Returns the
     followers kept, and whether the choice is final.
     """
-    from toeid.video.pairing import rigid_pairs
+    from toeid.video.rigid import rigid_pairs
 
     motion = [f.motion() for f in followers]
     cover = [f.coverage_since_found() for f in followers]
@@ -205,7 +224,12 @@ def step_all(
     # one (a shade on the backdrop) must not be pushed off.
     still = [(f, (f.x, f.y, 0.0)) for f in followers if f.missed == 0 and f.is_still]
     found: list[Centroid | None] = [None] * len(followers)
-    for k, f in enumerate(followers):
+    # The tighter a follower's prediction, the surer its claim: a follower whose
+    # window has grown (a blur estimate blown up, a jump onto junk) must not take a
+    # marker that another follower predicts closely.
+    order = sorted(range(len(followers)), key=lambda k: followers[k].window()[2])
+    for k in order:
+        f = followers[k]
         if f.missed == 0:
             others = taken + dropped + [s for g, s in still if g is not f]
             found[k] = c = f.find_near(gray, bgr, hsv, bounds, others)

@@ -10,88 +10,24 @@ small windows, never the whole image.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
+from toeid.video.centroid import Centroid, locate
 from toeid.video.decode import ColorWindow
-from toeid.video.markers import Blob, Centroid, color_score, locate
+from toeid.video.markers import color_score
+from toeid.video.motion import MarkerMotion, blur_length
 
 __all__ = ["Follower"]
 
 
-def _blur_length(cov: tuple[float, float, float]) -> float:
-    """Streak length L [px] from second moments: λ1 − λ2 = L²/12 for a smeared disk."""
-    cxx, cyy, cxy = cov
-    half_diff = math.sqrt(max((cxx - cyy) ** 2 / 4 + cxy * cxy, 0.0))
-    return math.sqrt(12 * 2 * half_diff)
+class Follower(MarkerMotion):
+    """One candidate marker being followed: its search of each new frame.
 
-
-@dataclass
-class Follower:
-    """One candidate marker being followed.
-
-    Attributes:
-        blob: How it looked when found.
-        x, y: Last located position [px].
-        vx, vy: Last velocity [px/frame].
-        radius: Marker radius without blur [px].
-        blur: Last blur length estimate [px].
-        mass_ref: Running reference of the located mass.
-        peak_ref: Running reference of the peak contrast.
-        missed: Frames since the last successful location.
-        relaxed: True while re-acquiring near the prediction with looser checks.
-        xs, ys: Positions per processed frame (NaN where lost).
-        covs: Second moments (xx, yy, xy) per processed frame [px²].
+    The state it searches with (position, motion model, appearance references,
+    the track so far) is :class:`toeid.video.motion.MarkerMotion`.
     """
-
-    blob: Blob
-    x: float
-    y: float
-    radius: float
-    vx: float = 0.0
-    vy: float = 0.0
-    ax: float = 0.0
-    ay: float = 0.0
-    blur: float = 0.0
-    mass_ref: float = 0.0
-    peak_ref: float = 0.0
-    bg_ref: float | None = None
-    missed: int = 0
-    relaxed: bool = False
-    _saved: tuple[float, ...] = ()
-    x_lo: float = math.inf
-    x_hi: float = -math.inf
-    y_lo: float = math.inf
-    y_hi: float = -math.inf
-    xs: list[float] = field(default_factory=list)
-    ys: list[float] = field(default_factory=list)
-    covs: list[tuple[float, float, float]] = field(default_factory=list)
-
-    @property
-    def sign(self) -> float:
-        """+1 for markers brighter than their surroundings (or colour), −1 for dark."""
-        return -1.0 if self.blob.polarity == "dark" else 1.0
-
-    def window(self) -> tuple[float, float, int]:
-        """Predicted centre [px] and the search half-size [px]."""
-        gap = self.missed + 1
-        # Quadratic extrapolation while followed; constant velocity across a loss.
-        acc = 1.0 if self.missed == 0 else 0.0
-        reach = min(gap, 2)  # a hidden marker does not keep flying off: search around it
-        # A sampled oscillation changes its velocity by at most ~ω·dt of itself per
-        # frame (about 1 at 6 frames a cycle): a larger step is a bad location, and
-        # extrapolating it would send the window off the swing.
-        speed = math.hypot(self.vx, self.vy)
-        a_mag = math.hypot(self.ax, self.ay)
-        cap = 1.0 if a_mag <= speed + 2.0 else (speed + 2.0) / a_mag
-        px = self.x + self.vx * reach + self.ax * acc * cap
-        py = self.y + self.vy * reach + self.ay * acc * cap
-        acc = a_mag * cap
-        half = 2.0 * (self.radius + self.blur / 2) + 4 + 0.75 * speed + 1.5 * acc
-        half *= min(1 + self.missed, 6)
-        return px, py, math.ceil(min(half, 40 * self.radius + 40))
 
     def step(
         self,
@@ -227,7 +163,15 @@ class Follower:
         if self.mass_ref <= 0:
             return True
         lo, hi = (0.2, 5.0) if self.relaxed else (0.5, 2.0)
-        return lo * self.mass_ref <= c.mass <= hi * self.mass_ref
+        if not lo * self.mass_ref <= c.mass <= hi * self.mass_ref:
+            return False
+        # The marker sits on the link, whose shade about it changes only as the light
+        # does, a little from frame to frame: a centroid whose surroundings are at
+        # another level (the backdrop the link just left, grain) is something else.
+        # A shadow coming over (the relaxed search) changes it gradually too.
+        if self.bg_ref is None:
+            return True
+        return abs(c.background - self.bg_ref) <= max(12.0, 0.35 * self.peak_ref)
 
     def _find(
         self,
@@ -324,9 +268,13 @@ class Follower:
         A streak longer than the window is cut, which pulls the centroid toward
         the window centre and understates the streak; grow until it fits.
         """
+        # The streak the motion allows is judged once, from the narrow window's
+        # centroid: a wider one that drifted onto the surroundings must not allow more.
+        cap = self._streak(c, cap_only=True)
+        c0 = c
         for _ in range(2):
             # Capped: past a few radii the window reaches the link's edges.
-            need = min(self.radius + _blur_length(c.cov) / 2, 3 * self.radius)
+            need = min(self.radius + min(blur_length(c.cov), cap) / 2, 3 * self.radius)
             if need <= r_eff + 0.75:  # the window (r_eff + 1.5) holds the streak
                 break
             r_eff = need + 1.5
@@ -334,87 +282,8 @@ class Follower:
             wider = locate(crop, c.x, c.y, r_eff, sign=self.sign, iterations=2, floor=floor)
             if wider is None or not self._plausible(wider):
                 break
+            # A cut streak's centroid lies within half its length of the whole one's.
+            if math.hypot(wider.x - c0.x, wider.y - c0.y) > cap / 2 + 1.0:
+                break
             c = wider
         return c
-
-    def reject_last(self) -> None:
-        """Undo the last location (it was another follower's marker): count a miss."""
-        if not self._saved or not self.xs or math.isnan(self.xs[-1]):
-            return
-        self.x, self.y, self.vx, self.vy, self.ax, self.ay, self.blur, m = self._saved
-        self.missed = int(m) + 1
-        self.xs[-1] = math.nan
-        self.ys[-1] = math.nan
-        self.covs[-1] = (math.nan, math.nan, math.nan)
-
-    def redo_last(self, c: Centroid | None) -> None:
-        """Replace the last frame's location (it was found off the link) with ``c``."""
-        if not self._saved or not self.xs:
-            return
-        self.x, self.y, self.vx, self.vy, self.ax, self.ay, self.blur, m = self._saved
-        self.missed = int(m)
-        self.xs.pop()
-        self.ys.pop()
-        self.covs.pop()
-        self.record(c)
-
-    @property
-    def reacquired(self) -> bool:
-        """True when the last frame ended a loss."""
-        return bool(self._saved) and self._saved[-1] > 0 and self.missed == 0
-
-    def record(self, c: Centroid | None) -> None:
-        """Store this frame's location (None: lost) and update the motion model."""
-        self._saved = (self.x, self.y, self.vx, self.vy, self.ax, self.ay, self.blur, self.missed)
-        if c is None:
-            self.missed += 1
-            self.xs.append(math.nan)
-            self.ys.append(math.nan)
-            self.covs.append((math.nan, math.nan, math.nan))
-            return
-        gap = self.missed + 1
-        vx, vy = (c.x - self.x) / gap, (c.y - self.y) / gap
-        if self.xs:
-            self.ax, self.ay = vx - self.vx, vy - self.vy
-        self.vx, self.vy = vx, vy
-        self.x, self.y = c.x, c.y
-        self.x_lo, self.x_hi = min(self.x_lo, c.x), max(self.x_hi, c.x)
-        self.y_lo, self.y_hi = min(self.y_lo, c.y), max(self.y_hi, c.y)
-        self.missed = 0
-        a = 0.1 if self.mass_ref > 0 else 1.0
-        self.mass_ref += a * (c.mass - self.mass_ref)
-        self.peak_ref += a * (c.peak - self.peak_ref)
-        self.bg_ref = c.background
-        # Bounded: one bad frame must not blow the window up for good.
-        self.blur = min(_blur_length(c.cov), 4 * self.radius + 4)
-        self.xs.append(c.x)
-        self.ys.append(c.y)
-        self.covs.append(c.full_cov or c.cov)
-
-    @property
-    def is_still(self) -> bool:
-        """True while every location so far lies within 1 px."""
-        return self.x_hi - self.x_lo < 1.0 and self.y_hi - self.y_lo < 1.0
-
-    def coverage(self) -> float:
-        """Fraction of processed frames where the marker was located."""
-        return float(np.isfinite(np.asarray(self.xs)).mean()) if self.xs else 0.0
-
-    def coverage_since_found(self) -> float:
-        """Fraction of the frames since it was first located in which it was located."""
-        x = np.asarray(self.xs)
-        ok = np.isfinite(x)
-        if not ok.any():
-            return 0.0
-        return float(ok[int(np.argmax(ok)) :].mean())
-
-    def motion(self) -> float:
-        """Robust motion range so far [px] (2nd to 98th percentile, larger axis)."""
-        x = np.asarray(self.xs)
-        y = np.asarray(self.ys)
-        ok = np.isfinite(x)
-        if ok.sum() < 2:
-            return 0.0
-        rx = np.percentile(x[ok], 98) - np.percentile(x[ok], 2)
-        ry = np.percentile(y[ok], 98) - np.percentile(y[ok], 2)
-        return float(max(rx, ry))
