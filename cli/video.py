@@ -185,4 +185,5 @@ _FLAGS = {
     "pivot": "--pivot",
     "inertia": "--inertia",
     "inertia_sd": "--inertia-sd",
+    "from_track": "--from-track",
 }

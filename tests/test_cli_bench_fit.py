@@ -249,8 +249,7 @@ def test_no_library_message_names_a_flag():
     """The library names its options by keyword; cli/ maps them to flags.
 
     Every string in the code of these packages (docstrings aside, which may say
-    which flag feeds a parameter) is checked. ``toeid.video`` still names flags in
-    its messages and is not yet held to it.
+    which flag feeds a parameter) is checked, in every package of the library.
     """
     import ast
     import re
@@ -268,7 +267,7 @@ def test_no_library_message_names_a_flag():
 
     root = Path(toeid.__file__).parent
     hits = []
-    for package in ("bench", "sweep", "io", "dynamics", "gait", "robot", "export", "vibration"):
+    for package in sorted(p.name for p in root.iterdir() if (p / "__init__.py").exists()):
         for p in sorted((root / package).glob("*.py")):
             tree = ast.parse(p.read_text())
             skip = docstrings(tree)

@@ -55,7 +55,7 @@ def test_video_with_zero_frames(tmp_path):
 def test_only_one_marker_visible(tmp_path):
     p = tmp_path / "one.mp4"
     make_vibration_clip(p, fps=60.0, duration=0.5, hold_s=0.1, occlusions=((0, 0, 29),), rng=0)
-    with pytest.raises(TrackingError, match=r"only one marker visible.*--markers 1"):
+    with pytest.raises(TrackingError, match=r"only one marker visible.*markers=1"):
         track_video(p)
 
 
@@ -72,12 +72,12 @@ def test_no_markers_at_all(tmp_path):
 @pytest.mark.parametrize(
     "kw,match",
     [
-        (dict(roi=(0, 0, 1000, 10)), r"roi 0,0,1000,10 is not inside the 320x240 frame"),
+        (dict(roi=(0, 0, 1000, 10)), r"^roi=0,0,1000,10 is not inside the 320x240 frame"),
         (dict(marker="color:purple"), "unknown marker colour 'purple'"),
         (dict(marker="stripes"), "unknown marker mode 'stripes'"),
         (dict(marker="color:10-200,0-255,0-255"), "out of bounds"),
-        (dict(start=0.4, end=0.2), r"--end \(0.2 s\) must be after --start"),
-        (dict(fps=0.0), "--fps must be a positive frame rate, got 0.0"),
+        (dict(start=0.4, end=0.2), r"^end=0.2 s must be after start=0.4 s"),
+        (dict(fps=0.0), r"^fps must be a positive frame rate, got 0.0; e.g. fps=240"),
         (dict(markers=3), "markers must be 1 or 2, got 3"),
         (dict(pivot=(1.0, 2.0)), "only used in one-marker mode"),
     ],
@@ -88,7 +88,7 @@ def test_bad_options(clip, kw, match):
 
 
 def test_start_after_the_clip(clip):
-    with pytest.raises(VideoError, match=r"no frames .* fall between --start 5") as info:
+    with pytest.raises(VideoError, match=r"no frames .* fall between start=5") as info:
         track_video(clip[0], start=5.0)
     last = clip[1]["t"][-1]
     assert f"the clip runs from 0 to {last:.3f} s" in str(info.value)
@@ -116,5 +116,5 @@ def test_one_moving_marker_among_look_alikes(tmp_path):
     make_vibration_clip(
         p, fps=60.0, duration=0.6, hold_s=0.1, distractors=True, occlusions=((0, 0, 35),), rng=0
     )
-    with pytest.raises(TrackingError, match=r"only one moving marker found .*--markers 1"):
+    with pytest.raises(TrackingError, match=r"only one moving marker found .*markers=1"):
         track_video(p)

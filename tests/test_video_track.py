@@ -145,10 +145,10 @@ def test_long_loss_raises_with_frame_range(clips):
     with pytest.raises(TrackingError, match="marker 2 lost from frame 40 to 60") as info:
         track_video(path)
     assert info.value.frame_range == (40, 60)
-    assert "--roi" in str(info.value)
+    assert "roi=" in str(info.value)
     # Concrete times to cut at: the last frame before the loss, the first after it.
     t = 1 / 120.0
-    assert f"--end {39 * t:.3f}" in str(info.value) and f"--start {61 * t:.3f}" in str(info.value)
+    assert f"end={39 * t:.3f}" in str(info.value) and f"start={61 * t:.3f}" in str(info.value)
 
 
 def test_one_marker_angle_about_pivot_and_displacement(clips):

@@ -170,7 +170,11 @@ class TransmissionFile:
 
     def __post_init__(self) -> None:
         if not self.joints:
-            raise ParameterError("no joint entries; run toeid bench-fit --joint NAME", key="joints")
+            raise ParameterError(
+                "no joint entries; give one per joint (toeid bench-fit writes one from its "
+                "bench logs)",
+                key="joints",
+            )
         for name in self.joints:
             try:
                 check_joint_name(name)

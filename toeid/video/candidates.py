@@ -119,10 +119,9 @@ def hint(spec: MarkerSpec) -> str:
     """How to fix a marker search that failed."""
     if spec.mode == "auto":
         return (
-            "pass --roi around the toe link, "
-            "or name the markers with --marker dark|light|color:<name>"
+            "pass roi= around the toe link, or name the markers with marker=dark|light|color:<name>"
         )
-    return "pass --roi around the toe link, or check --marker (dark, light or color:<name>)"
+    return "pass roi= around the toe link, or check marker= (dark, light or color:<name>)"
 
 
 def raise_not_found(blobs: list[Blob], frame: int, spec: MarkerSpec) -> None:
@@ -138,7 +137,7 @@ def raise_not_found(blobs: list[Blob], frame: int, spec: MarkerSpec) -> None:
     raise TrackingError(
         f"only one marker visible (at x={b.x:.0f}, y={b.y:.0f} px, frames 0-{frame}); "
         "put two markers "
-        "on the toe link, or use one-marker mode (--markers 1, optionally --pivot x,y)",
+        "on the toe link, or use one-marker mode (markers=1, optionally pivot=x,y)",
         frame_range=(0, frame),
     )
 

@@ -144,7 +144,7 @@ def _open(path: Path) -> Any:
     except (av.error.FFmpegError, UnicodeDecodeError) as err:
         raise VideoError(
             f"{str(path)!r} is not a readable video ({err.__class__.__name__}); "
-            "pass an MP4/MOV/AVI/MKV file, or a track CSV with --from-track"
+            "pass an MP4/MOV/AVI/MKV file, or a track CSV with from_track="
         ) from err
     if not container.streams.video:
         container.close()

@@ -110,9 +110,9 @@ def _fail(
     shown = "; ".join(c.describe() for c in table[:SHOWN])
     more = f"; and {len(table) - SHOWN} more" if len(table) > SHOWN else ""
     fix = (
-        "pass --roi around the toe link, or --marker dark|light|color:<name>"
+        "pass roi= around the toe link, or marker=dark|light|color:<name>"
         if spec.mode == "auto"
-        else "pass --roi around the toe link, or check --marker"
+        else "pass roi= around the toe link, or check marker="
     )
     return MarkerSearchError(
         f"{what} ({len(table)} candidate(s) weighed: {shown}{more}); {fix}",
@@ -167,7 +167,7 @@ def choose_markers(
             what = (
                 f"no marker moves in frames {frames[0]}–{frames[1]}: none of the round blobs "
                 f"moved more than {MOVING_PX:g} px (a still clip, or the release is outside "
-                "--start/--end)"
+                "start= and end=)"
             )
         raise _fail(what, table, spec, frames)
     movers.sort(key=lambda i: -motion[i])
@@ -183,7 +183,7 @@ def choose_markers(
         table = _table(pool, verdicts, motion)
         raise _fail(
             "only one moving marker found among the candidates; put two markers on the toe "
-            "link, or use one-marker mode (--markers 1, optionally --pivot x,y)",
+            "link, or use one-marker mode (markers=1, optionally pivot=x,y)",
             table,
             spec,
             frames,

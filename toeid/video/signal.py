@@ -76,7 +76,7 @@ def bridge_gaps(
         resume = b + 1 + int(np.argmax(~lost_any[b + 1 :]))
         warns.append(
             f"marker {m + 1} lost from frame {int(frames[a])} to {int(frames[b])} near the start; "
-            f"using the frames from {int(frames[resume])} ({t[resume]:.3f} s) on, pass --start "
+            f"using the frames from {int(frames[resume])} ({t[resume]:.3f} s) on, pass start= "
             "to choose"
         )
         sl = slice(resume, sl.stop)
@@ -91,7 +91,7 @@ def bridge_gaps(
                 raise TrackingError(
                     f"marker {m + 1} lost from frame {int(frames[a])} to {int(frames[b])} "
                     f"({t[a]:.3f}–{t[b]:.3f} s: {dur:.2f} s, more than {max_gap} frames); "
-                    f"{hint} (e.g. --end {t[max(a - 1, 0)]:.3f} or --start "
+                    f"{hint} (e.g. end={t[max(a - 1, 0)]:.3f} or start="
                     f"{t[min(b + 1, n - 1)]:.3f})",
                     frame_range=(int(frames[a]), int(frames[b])),
                 )

@@ -103,7 +103,9 @@ def build_timebase(
     """
     warnings: list[str] = []
     if fps is not None and not (np.isfinite(fps) and fps > 0):
-        raise ParameterError(f"--fps must be a positive frame rate, got {fps}; e.g. --fps 240")
+        raise ParameterError(
+            f"fps must be a positive frame rate, got {fps}; e.g. fps=240", key="fps"
+        )
     usable = pts is not None and pts.size >= 2 and bool(np.all(np.isfinite(pts)))
     if usable and pts is not None:
         steps = np.diff(pts)
@@ -125,8 +127,7 @@ def build_timebase(
         rate = fps if fps is not None else nominal_fps
         if not rate or rate <= 0:
             raise VideoError(
-                "the video has neither timestamps nor a frame rate; "
-                "pass the capture rate with --fps"
+                "the video has neither timestamps nor a frame rate; pass the capture rate with fps="
             )
         t = indices.astype(np.float64) / rate
         source = "fps-override" if fps is not None else "nominal-fps"

@@ -67,21 +67,19 @@ def _validate(
     if markers not in (1, 2):
         raise ParameterError(f"markers must be 1 or 2, got {markers}")
     if pivot is not None and markers != 1:
-        raise ParameterError(
-            "a pivot is only used in one-marker mode; pass markers=1 (--markers 1)"
-        )
+        raise ParameterError("a pivot is only used in one-marker mode; pass markers=1")
     if start is not None and end is not None and end <= start:
-        raise ParameterError(f"--end ({end} s) must be after --start ({start} s)")
+        raise ParameterError(f"end={end} s must be after start={start} s", key="end")
     if start is not None and start < 0:
-        raise ParameterError(f"--start must be >= 0 s, got {start}")
+        raise ParameterError(f"start must be >= 0 s, got {start}", key="start")
     if roi is None:
         return 0, 0, width, height
     x, y, w, h = (int(v) for v in roi)
     if w < 8 or h < 8 or x < 0 or y < 0 or x + w > width or y + h > height:
         raise ParameterError(
-            f"roi {x},{y},{w},{h} is not inside the {width}x{height} frame "
+            f"roi={x},{y},{w},{h} is not inside the {width}x{height} frame "
             "(x,y,w,h with w,h >= 8); "
-            f"e.g. --roi 0,0,{width},{height}"
+            f"e.g. roi=0,0,{width},{height}"
         )
     return x, y, x + w, y + h
 
@@ -128,7 +126,9 @@ def track_video(
     """
     spec = parse_marker(marker)
     if fps is not None and not (np.isfinite(fps) and fps > 0):
-        raise ParameterError(f"--fps must be a positive frame rate, got {fps}; e.g. --fps 240")
+        raise ParameterError(
+            f"fps must be a positive frame rate, got {fps}; e.g. fps=240", key="fps"
+        )
     if max_gap < 0:
         raise ParameterError(f"max_gap must be >= 0 frames, got {max_gap}")
     p = Path(path)
@@ -231,7 +231,7 @@ def track_video(
         raise_not_found(best_blobs, max(n_decoded - 1, best_frame), spec)
     if not kept_idx:
         raise VideoError(
-            f"no frames of {str(p)!r} fall between --start {start} and --end {end}: the clip "
+            f"no frames of {str(p)!r} fall between start={start} and end={end}: the clip "
             f"runs from 0 to {last_time:.3f} s; check the times (seconds from its first frame)"
         )
     if progress is not None:
@@ -268,7 +268,7 @@ def track_video(
     warns = tb_warns + warns
     pos, idx = pos[keep], idx[keep]
     covs = [np.asarray(f.covs)[keep] for f in chosen]
-    lost_hint = hint(spec) + ", or --start/--end to leave out the part where it is hidden"
+    lost_hint = hint(spec) + ", or start= and end= to leave out the part where it is hidden"
     pos, bridged, sl, gap_warns = bridge_gaps(pos, t, idx, max_gap=max_gap, hint=lost_hint)
     warns += gap_warns
     t, idx, pos, bridged = t[sl], idx[sl], pos[sl], bridged[sl]
