@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Collection
 from pathlib import Path
 from typing import NamedTuple
 
@@ -13,7 +12,7 @@ from toeid.dynamics.prediction import Prediction
 from toeid.dynamics.sweep import SweepResult
 from toeid.figure import Figure
 
-__all__ = ["PlotData", "planned_plots", "share", "write_plots"]
+__all__ = ["PlotData", "write_plots"]
 
 
 class PlotData(NamedTuple):
@@ -66,7 +65,7 @@ def _zmp(path: Path, report: PlotData) -> None:
 
 def _torque_power(path: Path, report: PlotData) -> None:
     pred = report.prediction
-    joints = _right_joints(report)
+    joints = [j for j in pred.joints if j.startswith("r_")]
     fig = Figure(
         12,
         2.0 * len(joints),
@@ -98,10 +97,6 @@ def _torque_power(path: Path, report: PlotData) -> None:
     axes[-1, 0].set_xlabel("time [s]")
     axes[-1, 1].set_xlabel("time [s]")
     fig.save(path)
-
-
-def _right_joints(report: PlotData) -> list[str]:
-    return [j for j in report.prediction.joints if j.startswith("r_")]
 
 
 def _energy(path: Path, report: PlotData) -> None:
@@ -179,59 +174,24 @@ def _sweep(path: Path, report: PlotData, vary: str) -> None:
     fig.save(path)
 
 
-def planned_plots(report: PlotData) -> dict[str, float]:
-    """The plots a report gets, in order, each with its drawing cost (axes + 1).
-
-    matplotlib spends its time per axes (ticks, labels, layout), not per line: the
-    count of axes is what :func:`share` balances between processes.
-    """
-    plans = {
-        "zmp.png": 3.0,
-        "torque_power.png": 1.0 + 2 * len(_right_joints(report)),
-        "energy.png": 2.0,
-    }
-    if report.sweep is not None:
-        legs = [[j for j in report.sweep.joint_names if j.startswith(s)] for s in ("r_", "l_")]
-        for vary in ("stiffness", "damping"):
-            if len(getattr(report.sweep, vary)) > 1:
-                plans[f"sweep_{vary}.png"] = 1.0 + 4 * max(len(leg) for leg in legs)
-    return plans
-
-
-def share(plans: dict[str, float], part: int, parts: int) -> list[str]:
-    """The plots that process ``part`` of ``parts`` draws.
-
-    The costliest plot goes first, each to the least loaded process; within a share
-    the plots keep the order of ``plans``.
-    """
-    load = [0.0] * parts
-    owner: dict[str, int] = {}
-    for name in sorted(plans, key=lambda n: -plans[n]):
-        k = load.index(min(load))
-        owner[name] = k
-        load[k] += plans[name]
-    return [name for name in plans if owner[name] == part]
-
-
-def write_plots(folder: Path, report: PlotData, names: Collection[str] | None = None) -> list[str]:
+def write_plots(folder: Path, report: PlotData) -> list[str]:
     """Write the plots of a prediction.
 
     Args:
         folder: Destination folder.
         report: The report.
-        names: Only these of :func:`planned_plots` (``None``: all).
 
     Returns:
-        The file names written, in the order of :func:`planned_plots`.
+        The file names written.
     """
-    drawers: dict[str, Callable[[Path, PlotData], None]] = {
-        "zmp.png": _zmp,
-        "torque_power.png": _torque_power,
-        "energy.png": _energy,
-        "sweep_stiffness.png": lambda path, rep: _sweep(path, rep, "stiffness"),
-        "sweep_damping.png": lambda path, rep: _sweep(path, rep, "damping"),
-    }
-    written = [n for n in planned_plots(report) if names is None or n in names]
-    for name in written:
-        drawers[name](folder / name, report)
-    return written
+    names = ["zmp.png", "torque_power.png", "energy.png"]
+    _zmp(folder / names[0], report)
+    _torque_power(folder / names[1], report)
+    _energy(folder / names[2], report)
+    if report.sweep is not None:
+        for vary in ("stiffness", "damping"):
+            if len(getattr(report.sweep, vary)) > 1:
+                name = f"sweep_{vary}.png"
+                _sweep(folder / name, report, vary)
+                names.append(name)
+    return names

@@ -7,8 +7,8 @@
 - plots: ``zmp.png`` (Fig. 11), ``torque_power.png`` (Fig. 13), ``energy.png`` (Fig. 14),
   ``sweep_stiffness.png`` / ``sweep_damping.png`` (Figs. 15–18).
 
-The plots are drawn in two child processes while the tables are written when a core
-is idle (:func:`toeid.background.spare_core`), else after them. Numbers are
+The plots are drawn in a child process while the tables are written when a core is
+idle (:func:`toeid.background.spare_core`), else after them. Numbers are
 written in the shortest form that reads back to the same float.
 """
 
@@ -16,11 +16,10 @@ from __future__ import annotations
 
 import os
 from collections.abc import Mapping
-from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from toeid.background import Waiting, spare_core
+from toeid.background import Background, Waiting, spare_core
 from toeid.dynamics.report import PredictionReport
 from toeid.dynamics.trajectory import trajectory_columns
 
@@ -33,65 +32,26 @@ if TYPE_CHECKING:
 
 __all__ = ["Plotter", "start_plotter", "write_csv", "write_prediction"]
 
-#: Processes that draw the plots when cores are idle: the 12-axes torque figure in one,
-#: the others in the second (matplotlib's time goes into axes, not lines).
-PLOT_PROCESSES = 2
-
-
-class Plotter:
-    """Child processes that import matplotlib now and draw the plots once they get them.
-
-    Each child draws its :func:`~toeid.dynamics.plots.share` of the plots. With no idle
-    core (:func:`toeid.background.spare_core`) there is no child, and the plots are
-    drawn in this process when their result is asked for.
-
-    Args:
-        parallel: Use child processes.
-    """
-
-    def __init__(self, *, parallel: bool) -> None:
-        parts = PLOT_PROCESSES if parallel else 1
-        self._jobs: list[Waiting[tuple[Path, PlotData], list[str]]] = [
-            Waiting(partial(_draw, part, parts), warm=_warm_up, parallel=parallel)
-            for part in range(parts)
-        ]
-
-    def send(self, job: tuple[Path, PlotData]) -> None:
-        """Hand every child the folder and what to plot (they start drawing now)."""
-        for child in self._jobs:
-            child.send(job)
-
-    def result(self) -> list[str]:
-        """The plots written (file names); a child's error is raised here."""
-        names: list[str] = []
-        try:
-            for child in self._jobs:
-                names += child.result()
-        except BaseException:
-            self.cancel()
-            raise
-        return names
-
-    def cancel(self) -> None:
-        """Stop the children (the caller failed or no longer needs the plots)."""
-        for child in self._jobs:
-            child.cancel()
+#: A child process that draws the plots into a folder once it gets them.
+Plotter = Waiting[tuple[Path, "PlotData"], list[str]]
 
 
 def start_plotter() -> Plotter:
-    """Start the plotting children now: they import matplotlib while the prediction runs.
+    """Start the plotting child now: it imports matplotlib while the prediction runs.
+
+    With no idle core (:func:`toeid.background.spare_core`) no child is started and the
+    plots are drawn in this process after the tables.
 
     Returns:
-        The plotter; hand it to :func:`write_prediction` (or ``cancel()`` it).
+        The child; hand it to :func:`write_prediction` (or ``cancel()`` it).
     """
-    return Plotter(parallel=spare_core())
+    return Waiting(_draw, warm=_warm_up, parallel=spare_core())
 
 
-def _draw(part: int, parts: int, job: tuple[Path, PlotData]) -> list[str]:
-    from toeid.dynamics.plots import planned_plots, share, write_plots
+def _draw(job: tuple[Path, PlotData]) -> list[str]:
+    from toeid.dynamics.plots import write_plots
 
-    folder, data = job
-    return write_plots(folder, data, share(planned_plots(data), part, parts))
+    return write_plots(*job)
 
 
 def _warm_up() -> None:
@@ -168,8 +128,8 @@ def write_prediction(
         out_dir: The folder.
         report: What :func:`toeid.dynamics.run.run_prediction` returned.
         plots: Also write the PNG plots.
-        plotter: The plotting children from :func:`start_plotter` (``None``: they are
-            started here, after the computation).
+        plotter: A plotting child from :func:`start_plotter` (``None``: one is started
+            here, after the computation).
 
     Returns:
         The written files (final paths).
@@ -178,12 +138,16 @@ def write_prediction(
 
     names: list[str] = []
     with atomic_output_dir(out_dir) as tmp:
-        drawing: Plotter | None = None
+        drawing: Background[list[str]] | Plotter | None = None
         if plots:
             from toeid.dynamics.plots import PlotData
 
-            drawing = plotter or start_plotter()
-            drawing.send((tmp, PlotData(report.prediction, report.rigid, report.sweep)))
+            data = PlotData(report.prediction, report.rigid, report.sweep)
+            if plotter is None:
+                drawing = Background(lambda: _draw((tmp, data)), parallel=spare_core())
+            else:
+                plotter.send((tmp, data))
+                drawing = plotter
         try:
             write_yaml(tmp / "summary.yaml", report.to_dict())
             names.append("summary.yaml")
