@@ -104,7 +104,6 @@ def predict(
     """Predict joint torques, powers and energy with passive toes (paper §5–6)."""
     from toeid.dynamics import PredictOptions, run_prediction, write_prediction
     from toeid.dynamics.writer import start_plotter
-    from toeid.errors import ParameterError
     from toeid.io import check_output_paths
     from toeid.params import read_toe_file, read_transmission_file
     from toeid.sweep.axes import parse_axis_values
@@ -118,7 +117,7 @@ def predict(
         "--measured": measured,
     }
     check_output_paths({"-o": output}, inputs, folders=("-o",))
-    try:
+    with flags_in_errors(_FLAGS):
         options = PredictOptions(
             ds_split=ds_split,
             friction=friction,
@@ -142,8 +141,6 @@ def predict(
             force=force,
             trajectory_given=trajectory is not None,
         )
-    except ParameterError as err:
-        raise ParameterError(with_flags(str(err), _FLAGS, err.key), key=err.key) from None
     toe_file = read_toe_file(toe)
     if rigid_feet:
         typer.echo("warning: --rigid-feet: the toe file's K and C are not used", err=True)
