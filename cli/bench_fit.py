@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 from enum import Enum
 from pathlib import Path
 from typing import Annotated
@@ -12,7 +11,7 @@ import typer
 from toeid.io.columns import AngleUnit, CurrentUnit, TimeUnit
 
 from .common import handle_errors
-from .flags import flags_in_errors, with_flags
+from .flags import flags_in_errors, flags_in_notes, with_flags
 
 
 class FilterKind(str, Enum):
@@ -200,11 +199,7 @@ def bench_fit(
         trials = [trial for path in logs for trial in read_bench_log(path, spec)]
         fit = fit_transmission(trials, ki=ki, joint=joint, options=options)
         # the file and the summary say which flag fixes what a warning reports
-        fit = dataclasses.replace(
-            fit,
-            warnings=tuple(with_flags(w, _FLAGS) for w in fit.warnings),
-            problems=tuple(with_flags(w, _FLAGS) for w in fit.problems),
-        )
+        fit = flags_in_notes(fit, _FLAGS, "warnings", "problems")
         provenance = bench_provenance(fit, logs, trials, spec, options)
         # Refuse an unidentified fit or a broken existing file before any output.
         check_transmission_output(output, fit, force=force)

@@ -10,12 +10,19 @@ fixes what the library found wrong.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import re
 from collections.abc import Iterator, Mapping
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from toeid.errors import ToeidError
 
-__all__ = ["flags_in_errors", "with_flags"]
+if TYPE_CHECKING:
+    from _typeshed import DataclassInstance
+
+T = TypeVar("T", bound="DataclassInstance")
+
+__all__ = ["flags_in_errors", "flags_in_notes", "with_flags"]
 
 # keyword=value, the value a quoted string (or quoted choices joined by |) or a token
 _KWARG = re.compile(
@@ -71,3 +78,23 @@ def flags_in_errors(flags: Mapping[str, str]) -> Iterator[None]:
     except ToeidError as err:
         err.args = (with_flags(str(err), flags, getattr(err, "key", None)),)
         raise
+
+
+def flags_in_notes(result: T, flags: Mapping[str, str], *fields: str) -> T:
+    """A frozen result whose text tuples (its warnings, problems) name flags, not keywords.
+
+    What the command writes (``toe.yaml``, ``transmission.yaml``) and prints then says
+    which flag answers each note.
+
+    Args:
+        result: A dataclass instance.
+        flags: Keyword → flag.
+        fields: Its fields that hold tuples of messages.
+
+    Returns:
+        A copy with those fields rewritten.
+    """
+    notes: dict[str, Any] = {
+        name: tuple(with_flags(m, flags) for m in getattr(result, name)) for name in fields
+    }
+    return dataclasses.replace(result, **notes)

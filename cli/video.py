@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import sys
 from pathlib import Path
 from typing import Annotated
@@ -12,7 +11,7 @@ import typer
 from toeid.errors import ParameterError
 
 from .common import handle_errors
-from .flags import flags_in_errors, with_flags
+from .flags import flags_in_errors, flags_in_notes, with_flags
 
 __all__ = ["video"]
 
@@ -157,9 +156,7 @@ def video(
             track, inertia=inertia, inertia_sd=inertia_sd, start=start, end=end, lever=lever
         )
         # toe.yaml and the summary show the warnings with the flags that answer them
-        ident = dataclasses.replace(
-            ident, warnings=tuple(with_flags(w, _FLAGS) for w in ident.warnings)
-        )
+        ident = flags_in_notes(ident, _FLAGS, "warnings")
         provenance = track_provenance(track, lever=lever)
         write_toe_file(output, ident, provenance)
         written = [str(output)]
