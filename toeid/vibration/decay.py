@@ -218,7 +218,10 @@ class DecayFit:
 
     def envelope(self, t: FloatArray) -> FloatArray:
         """Amplitude envelope A·exp(−ζωn·(t − t_ref)) at absolute times ``t`` in [s]."""
-        return self.amplitude * np.exp(-self.decay_rate * (np.asarray(t, dtype=float) - self.t_ref))
+        out: FloatArray = self.amplitude * np.exp(
+            -self.decay_rate * (np.asarray(t, dtype=float) - self.t_ref)
+        )
+        return out
 
 
 def fit_free_decay(t: FloatArray, theta: FloatArray) -> DecayFit:
