@@ -4,7 +4,7 @@ Run: python benchmarks/bench_predict.py [--quick] [--process-only] [--repeat N]
 
 1. The whole ``toeid predict`` process on the shipped 4-step walk (plain and with
    ``--compare-rigid``): wall time, CPU time (user + sys of the process and its
-   children) and the 1-minute load average around each run, best wall of a few runs
+   children) and the 1-minute load average around each run, best and median of a few runs
    (targets: ≤ 2 s and ≤ 3 s wall on 2 cores). On a shared machine the wall time
    follows the load; the CPU time is the work done.
 2. The same work stage by stage, serially, in a fresh process (its imports are
@@ -21,6 +21,7 @@ import json
 import os
 import resource
 import shutil
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -61,7 +62,8 @@ MODES = {
 
 
 def whole_process(folder: Path, extra: list[str], repeat: int, mode: str) -> dict[str, float]:
-    """Best wall time of toeid predict, its CPU time (children included), load averages."""
+    """Best wall time of toeid predict (its CPU time, children included, and load average
+    in that run), the least CPU time, and the median wall and CPU time of the runs."""
     toeid = shutil.which("toeid", path=str(Path(sys.executable).parent)) or "toeid"
     head = [toeid]
     if MODES[mode] is not None:
@@ -91,7 +93,12 @@ def whole_process(folder: Path, extra: list[str], repeat: int, mode: str) -> dic
         runs.append({"wall": wall, "cpu": cpu, "load": max(load0, os.getloadavg()[0])})
         shutil.rmtree(folder / f"out{k}")
     best = min(runs, key=lambda r: r["wall"])
-    return {**best, "cpu_min": min(r["cpu"] for r in runs)}
+    return {
+        **best,
+        "cpu_min": min(r["cpu"] for r in runs),
+        "wall_median": statistics.median(r["wall"] for r in runs),
+        "cpu_median": statistics.median(r["cpu"] for r in runs),
+    }
 
 
 def _env(folder: Path) -> dict[str, str]:
@@ -213,7 +220,7 @@ def main() -> None:
         print("(children: 'as run' forks when a core is idle; 'overlap' always, 'serial' never)")
         print(
             f"{'command':<26}{'children':>9}{'wall [s]':>9}{'CPU [s]':>9}{'min CPU':>9}"
-            f"{'load':>7}{'target':>8}"
+            f"{'med wall':>9}{'med CPU':>9}{'load':>7}{'target':>8}"
         )
         for label, extra, target in (
             ("predict", [], 2.0),
@@ -223,7 +230,8 @@ def main() -> None:
                 r = whole_process(folder, extra, repeat, mode)
                 print(
                     f"{label:<26}{mode:>9}{r['wall']:>9.2f}{r['cpu']:>9.2f}{r['cpu_min']:>9.2f}"
-                    f"{r['load']:>7.2f}{target:>8.1f}"
+                    f"{r['wall_median']:>9.2f}{r['cpu_median']:>9.2f}{r['load']:>7.2f}"
+                    f"{target:>8.1f}"
                 )
         if args.process_only:
             return

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import multiprocessing
 
+import numpy as np
 import pytest
 
 from toeid.dynamics.report import PredictionReport
@@ -46,3 +47,31 @@ def test_a_failing_plotting_child_raises_and_leaves_no_child(report, tmp_path, m
     with pytest.raises(RuntimeError, match="background job failed"):
         plotter.result()
     assert not multiprocessing.active_children()
+
+
+def test_plots_drawn_into_prepared_frames_are_the_images_of_fresh_ones(report, tmp_path):
+    from PIL import Image
+
+    from toeid.dynamics.plots import PlotData, prepare_frames, write_plots
+
+    data = PlotData(report.prediction, report.prediction, None)  # with "rigid" lines
+    fresh, ahead = tmp_path / "fresh", tmp_path / "ahead"
+    fresh.mkdir()
+    ahead.mkdir()
+    frames = prepare_frames(report.prediction.joints)
+    names = write_plots(fresh, data)
+    assert write_plots(ahead, data, frames=frames) == names
+    assert not frames  # every frame used, and used once
+    for name in names:
+        a = np.asarray(Image.open(fresh / name))
+        b = np.asarray(Image.open(ahead / name))
+        assert a.shape == b.shape and a.std() > 0, name
+        np.testing.assert_array_equal(a, b, err_msg=name)
+
+
+def test_frames_laid_out_for_other_joints_are_not_used(report, tmp_path):
+    from toeid.dynamics.plots import PlotData, prepare_frames, write_plots
+
+    other = prepare_frames(["r_knee", "l_knee"])
+    write_plots(tmp_path, PlotData(report.prediction, None, None), frames=other)
+    assert len(other) == 3

@@ -116,6 +116,21 @@ class Figure:
             ax.xaxis.set_major_locator(MaxNLocator(nbins=MAX_TICKS))
             ax.yaxis.set_major_locator(MaxNLocator(nbins=MAX_TICKS - 1))
 
+    def make_ticks(self, count: int) -> None:
+        """Create ``count`` tick artists per axis now rather than in the first draw.
+
+        matplotlib builds a tick's marks, label and grid line by copying its first
+        tick's properties, about a third of a first draw; a figure laid out ahead of
+        its data (while the data is computed) can pay for that ahead too. Ticks beyond
+        the ones the data needs are left undrawn.
+
+        Args:
+            count: Ticks per axis (:data:`MAX_TICKS` bins need up to ``MAX_TICKS + 3``).
+        """
+        for ax in self.axes.flat:
+            ax.xaxis.get_major_ticks(count)
+            ax.yaxis.get_major_ticks(count)
+
     def ax(self, row: int = 0, col: int = 0) -> Axes:
         """The axes at (row, col)."""
         ax: Axes = self.axes[row, col]

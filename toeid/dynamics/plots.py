@@ -1,7 +1,15 @@
-"""Plots of a prediction, after the paper's Figs. 11, 13, 14 and 15–18."""
+"""Plots of a prediction, after the paper's Figs. 11, 13, 14 and 15–18.
+
+Each of the three main plots is a frame (axes, labels, titles, grid and tick artists,
+which take most of matplotlib's time and do not depend on the numbers) and the data
+drawn into it. :func:`prepare_frames` builds the frames ahead, for instance in the
+plotting child while the prediction is computed; :func:`write_plots` draws into them,
+or into new ones when none were prepared. A frame is used once.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import NamedTuple
 
@@ -11,8 +19,12 @@ from toeid.dynamics.energy import PHASES
 from toeid.dynamics.prediction import Prediction
 from toeid.dynamics.sweep import SweepResult
 from toeid.figure import Figure
+from toeid.robot.model import LEG_JOINTS, SIDES
 
-__all__ = ["PlotData", "write_plots"]
+__all__ = ["Frames", "PlotData", "prepare_frames", "write_plots"]
+
+#: The actuated joints of every toeid robot (right leg first), which fix the layout.
+JOINTS = tuple(f"{side}_{j}" for side in SIDES for j in LEG_JOINTS)
 
 
 class PlotData(NamedTuple):
@@ -29,16 +41,50 @@ class PlotData(NamedTuple):
     sweep: SweepResult | None
 
 
+#: Frames by (file name, joints they are laid out for).
+Frames = dict[tuple[str, tuple[str, ...]], Figure]
+
 #: Fixed subplot margins (a tight layout pass costs as much as drawing the ticks).
 _MARGINS = {"left": 0.08, "right": 0.98, "bottom": 0.08, "top": 0.93, "hspace": 0.3}
+#: Tick artists made ahead per axis: MaxNLocator's bins, their ends and one beyond each.
+_TICKS_AHEAD = 8
 
 
-def _zmp(path: Path, report: PlotData) -> None:
-    pred = report.prediction
+def prepare_frames(joints: Sequence[str] = JOINTS) -> Frames:
+    """The frames of ``zmp.png``, ``torque_power.png`` and ``energy.png``, with ticks.
+
+    Args:
+        joints: Actuated joint names the frames are laid out for.
+
+    Returns:
+        The frames, for :func:`write_plots`.
+    """
+    key = tuple(joints)
+    frames = {
+        ("zmp.png", key): _zmp_frame(),
+        ("torque_power.png", key): _torque_power_frame(key),
+        ("energy.png", key): _energy_frame(),
+    }
+    for fig in frames.values():
+        fig.make_ticks(_TICKS_AHEAD)
+    return frames
+
+
+def _zmp_frame() -> Figure:
     fig = Figure(10, 6, rows=2, sharex=True, margins=_MARGINS)
     axes = fig.axes[:, 0]
+    for ax, axis in zip(axes, "xy", strict=True):
+        ax.set_ylabel(f"ZMP {axis} [m]")
+        ax.grid(alpha=0.3)
+    axes[1].set_xlabel("time [s]")
+    return fig
+
+
+def _zmp(path: Path, report: PlotData, fig: Figure) -> None:
+    pred = report.prediction
+    axes = fig.axes[:, 0]
     bad = pred.multibody.infeasible
-    for k, (ax, axis) in enumerate(zip(axes, "xy", strict=True)):
+    for k, ax in enumerate(axes):
         fig.line(ax, pred.t, pred.multibody.zmp[:, k], label="ground reactions (Eq. 11)", lw=2)
         if pred.zmp_kinematics is not None:
             fig.line(
@@ -55,17 +101,14 @@ def _zmp(path: Path, report: PlotData) -> None:
                 alpha=0.12,
                 label="physically infeasible split",
             )
-        ax.set_ylabel(f"ZMP {axis} [m]")
-        ax.grid(alpha=0.3)
     axes[0].legend(loc="upper left", fontsize=8)
-    axes[0].set_title(f"ZMP two ways ({pred.robot}, ds_split={pred.ds_split}) — cf. Fig. 11")
-    axes[1].set_xlabel("time [s]")
+    title = f"ZMP two ways ({pred.robot}, ds_split={pred.ds_split}) — cf. Fig. 11"
+    axes[0].set_title(title, y=1.0)  # a fixed y: no search for tick labels above the axes
     fig.save(path)
 
 
-def _torque_power(path: Path, report: PlotData) -> None:
-    pred = report.prediction
-    joints = [j for j in pred.joints if j.startswith("r_")]
+def _torque_power_frame(all_joints: Sequence[str]) -> Figure:
+    joints = [j for j in all_joints if j.startswith("r_")]
     fig = Figure(
         12,
         2.0 * len(joints),
@@ -74,6 +117,23 @@ def _torque_power(path: Path, report: PlotData) -> None:
         sharex=True,
         margins={**_MARGINS, "top": 1 - 0.35 / (2.0 * len(joints)), "wspace": 0.18},
     )
+    axes = fig.axes
+    for row, joint in enumerate(joints):
+        ax_t, ax_p = axes[row]
+        ax_t.set_ylabel(f"{joint}\nτ [N·m]")
+        ax_p.set_ylabel("P [W]")
+        for ax in (ax_t, ax_p):
+            ax.grid(alpha=0.3)
+    axes[0, 0].set_title("right leg joint torque — cf. Fig. 13", y=1.0)
+    axes[0, 1].set_title("right leg joint power", y=1.0)
+    axes[-1, 0].set_xlabel("time [s]")
+    axes[-1, 1].set_xlabel("time [s]")
+    return fig
+
+
+def _torque_power(path: Path, report: PlotData, fig: Figure) -> None:
+    pred = report.prediction
+    joints = [j for j in pred.joints if j.startswith("r_")]
     axes = fig.axes
     for row, joint in enumerate(joints):
         k = pred.joints.index(joint)
@@ -87,19 +147,20 @@ def _torque_power(path: Path, report: PlotData) -> None:
             rt = report.rigid.t
             fig.line(ax_t, rt, report.rigid.tau[:, kr], ":", color="gray", label="rigid feet")
             fig.line(ax_p, rt, report.rigid.power[:, kr], ":", color="gray")
-        ax_t.set_ylabel(f"{joint}\nτ [N·m]")
-        ax_p.set_ylabel("P [W]")
-        for ax in (ax_t, ax_p):
-            ax.grid(alpha=0.3)
     axes[0, 0].legend(fontsize=7, ncol=4, loc="upper left")
-    axes[0, 0].set_title("right leg joint torque — cf. Fig. 13")
-    axes[0, 1].set_title("right leg joint power")
-    axes[-1, 0].set_xlabel("time [s]")
-    axes[-1, 1].set_xlabel("time [s]")
     fig.save(path)
 
 
-def _energy(path: Path, report: PlotData) -> None:
+def _energy_frame() -> Figure:
+    fig = Figure(11, 5, margins=_MARGINS)
+    ax = fig.ax()
+    ax.set_ylabel("energy ∫|P| dt, both legs [J]")
+    ax.set_title("energy by joint and phase — cf. Fig. 14 (faded: rigid feet)", y=1.0)
+    ax.grid(axis="y", alpha=0.3)
+    return fig
+
+
+def _energy(path: Path, report: PlotData, fig: Figure) -> None:
     preds = [("passive toes", report.prediction)]
     if report.rigid is not None:
         preds.append(("rigid feet", report.rigid))
@@ -108,7 +169,6 @@ def _energy(path: Path, report: PlotData) -> None:
         g = j.split("_", 1)[1]
         if g not in groups:
             groups.append(g)
-    fig = Figure(11, 5, margins=_MARGINS)
     ax = fig.ax()
     width = 0.8 / len(preds)
     colors = {"DS": "tab:blue", "SS_stance": "tab:green", "SS_swing": "tab:orange"}
@@ -132,10 +192,7 @@ def _energy(path: Path, report: PlotData) -> None:
             )
             bottom += vals
     ax.set_xticks(x, groups)
-    ax.set_ylabel("energy ∫|P| dt, both legs [J]")
-    ax.set_title("energy by joint and phase — cf. Fig. 14 (faded: rigid feet)")
     ax.legend(fontsize=8, ncol=2)
-    ax.grid(axis="y", alpha=0.3)
     fig.save(path)
 
 
@@ -174,20 +231,30 @@ def _sweep(path: Path, report: PlotData, vary: str) -> None:
     fig.save(path)
 
 
-def write_plots(folder: Path, report: PlotData) -> list[str]:
+def write_plots(folder: Path, report: PlotData, frames: Frames | None = None) -> list[str]:
     """Write the plots of a prediction.
 
     Args:
         folder: Destination folder.
         report: The report.
+        frames: Frames from :func:`prepare_frames`; those laid out for the prediction's
+            joints are drawn into and removed, the others are left (``None``: new frames).
 
     Returns:
         The file names written.
     """
-    names = ["zmp.png", "torque_power.png", "energy.png"]
-    _zmp(folder / names[0], report)
-    _torque_power(folder / names[1], report)
-    _energy(folder / names[2], report)
+    key = tuple(report.prediction.joints)
+    ready = frames if frames is not None else {}
+    plots = (
+        ("zmp.png", _zmp, _zmp_frame),
+        ("torque_power.png", _torque_power, lambda: _torque_power_frame(key)),
+        ("energy.png", _energy, _energy_frame),
+    )
+    names = []
+    for name, draw, frame in plots:
+        fig = ready.pop((name, key), None)
+        draw(folder / name, report, frame() if fig is None else fig)
+        names.append(name)
     if report.sweep is not None:
         for vary in ("stiffness", "damping"):
             if len(getattr(report.sweep, vary)) > 1:

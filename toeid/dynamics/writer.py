@@ -28,7 +28,7 @@ if TYPE_CHECKING:
     import pyarrow as pa
     from numpy.typing import ArrayLike, NDArray
 
-    from toeid.dynamics.plots import PlotData
+    from toeid.dynamics.plots import Frames, PlotData
 
 __all__ = ["Plotter", "start_plotter", "write_csv", "write_prediction"]
 
@@ -48,21 +48,26 @@ def start_plotter() -> Plotter:
     return Waiting(_draw, warm=_warm_up, parallel=spare_core())
 
 
+#: The frames the plotting child laid out while it waited (empty in any other process).
+_FRAMES: Frames = {}
+
+
 def _draw(job: tuple[Path, PlotData]) -> list[str]:
     from toeid.dynamics.plots import write_plots
 
-    return write_plots(*job)
+    return write_plots(*job, frames=_FRAMES)
 
 
 def _warm_up() -> None:
-    """Imports, font cache and text layout: what the first figure of a process pays for."""
-    import toeid.dynamics.plots  # noqa: F401
+    """What the plots cost before their data: imports, fonts, text layout, the frames."""
+    from toeid.dynamics.plots import prepare_frames
     from toeid.figure import Figure
 
     fig = Figure(1.0, 1.0)
     fig.ax().plot([0.0, 1.0], [0.0, 1.0], label="x")
     fig.ax().set_title("warm-up")
     fig.png()
+    _FRAMES.update(prepare_frames())
 
 
 def write_csv(table: pd.DataFrame | Mapping[str, ArrayLike], path: Path) -> None:
