@@ -47,3 +47,23 @@ def test_gaps_stay_gaps_and_a_figure_renders_without_pyplot():
     assert png[:8] == b"\x89PNG\r\n\x1a\n"
     pyplot = sys.modules.get("matplotlib.pyplot")
     assert pyplot is None or not pyplot.get_fignums()  # nothing registered with pyplot
+
+
+def test_png_has_the_pixels_savefig_draws():
+    import io
+
+    from PIL import Image
+
+    x = np.linspace(0.0, 9.0, 9041)
+    fig = Figure(5, 3, rows=2, sharex=True, margins={"left": 0.15, "bottom": 0.15})
+    fig.line(fig.ax(0, 0), x, np.sin(x), label="sin")
+    fig.line(fig.ax(1, 0), x, np.cos(3 * x), "--", color="tab:red")
+    fig.ax(0, 0).legend()
+    fig.ax(0, 0).set_title("two lines")
+    ours = np.asarray(Image.open(io.BytesIO(fig.png())))
+    buf = io.BytesIO()
+    fig.figure.savefig(buf, format="png", dpi=fig.dpi)
+    theirs = np.asarray(Image.open(buf))
+    assert ours.shape == (*theirs.shape[:2], 3)  # opaque: written as RGB
+    assert (theirs[..., 3] == 255).all()
+    np.testing.assert_array_equal(ours, theirs[..., :3])
