@@ -69,6 +69,37 @@ def test_a_child_is_started_only_when_a_core_is_idle_now(monkeypatch):
     assert bg.spare_core()
 
 
+def _spin() -> None:
+    import time
+
+    end = time.perf_counter() + 30.0
+    while time.perf_counter() < end:
+        pass
+
+
+@pytest.mark.skipif(not os.path.exists("/proc/loadavg"), reason="Linux /proc only")
+def test_a_running_child_of_this_command_leaves_its_core_to_the_next_child(monkeypatch):
+    import time
+
+    import toeid.background as bg
+
+    monkeypatch.setattr("os.cpu_count", lambda: 2)
+    monkeypatch.setattr(bg, "_running_tasks", lambda: 2)  # this process and one more
+    assert bg._own_running() == 0
+    assert not bg.spare_core()  # the other task is not ours: no core to spare
+    busy = bg.Background(_spin)
+    try:
+        deadline = time.perf_counter() + 10.0
+        while bg._own_running() == 0 and time.perf_counter() < deadline:
+            time.sleep(0.01)
+        assert bg._own_running() == 1
+        assert bg.spare_core()  # the other task is our own child
+    finally:
+        busy.cancel()
+    assert bg._own_running() == 0
+    assert not bg.spare_core()
+
+
 def test_without_a_running_count_the_load_average_decides(monkeypatch):
     import toeid.background as bg
 

@@ -28,6 +28,9 @@ A = TypeVar("A")
 
 logger = logging.getLogger(__name__)
 
+#: Process ids of the children this module started (the dead are dropped when counted).
+_STARTED: set[int] = set()
+
 
 class Background(Generic[T]):
     """A job started now, whose result :meth:`result` waits for.
@@ -46,6 +49,7 @@ class Background(Generic[T]):
             parent, child = ctx.Pipe(duplex=False)
             self._proc = ctx.Process(target=_child, args=(job, child), daemon=True)
             self._proc.start()
+            _started(self._proc)
             child.close()
             self._conn = parent
 
@@ -78,11 +82,17 @@ def spare_core() -> bool:
     used there, since it still counts the commands that finished a minute ago (the
     previous ``toeid`` run among them). Elsewhere: true when the 1-minute load average
     leaves at least 1.5 cores besides this process. Callers pass it as ``parallel=``.
+
+    The children this module started and that are running are not counted: they are
+    part of the same command, and their start-up work (``toeid predict``'s plotting
+    child imports matplotlib and lays out its figures) ends soon, so a second child
+    shares the cores with them for a while (measured faster than running its job
+    after everything else, as the command otherwise would).
     """
     cores = os.cpu_count() or 1
     running = _running_tasks()
     if running is not None:
-        return cores - running >= 1
+        return cores - (running - _own_running()) >= 1
     try:
         load = os.getloadavg()[0]
     except OSError:  # no load average on this platform
@@ -102,6 +112,29 @@ def _running_tasks(reads: int = 3) -> int | None:
         if k + 1 < reads:
             time.sleep(0.001)
     return most
+
+
+def _started(proc: mp.process.BaseProcess) -> None:
+    if proc.pid is not None:
+        _STARTED.add(proc.pid)
+
+
+def _own_running() -> int:
+    """How many of this module's children are running now (Linux ``/proc``; else 0)."""
+    running = 0
+    for pid in list(_STARTED):
+        try:
+            with open(f"/proc/{pid}/stat", encoding="ascii") as fh:
+                # "pid (name) state ...": the state follows the last parenthesis
+                state = fh.read().rsplit(")", 1)[1].split()[0]
+        except (OSError, IndexError):
+            _STARTED.discard(pid)  # gone (or no /proc here)
+            continue
+        if state in "ZX":
+            _STARTED.discard(pid)
+        elif state == "R":
+            running += 1
+    return running
 
 
 def _can_fork() -> bool:
@@ -179,6 +212,7 @@ class Waiting(Generic[A, T]):
             parent, child = ctx.Pipe(duplex=True)
             self._proc = ctx.Process(target=_waiting_child, args=(job, warm, child), daemon=True)
             self._proc.start()
+            _started(self._proc)
             child.close()
             self._conn = parent
 
