@@ -23,6 +23,7 @@ import math
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from operator import mul
 from typing import Protocol
 
 import numpy as np
@@ -87,10 +88,23 @@ class Dop853Solution:
         return np.asarray(y.T, dtype=np.float64)
 
 
-def _combine(
-    y: Sequence[float], k: list[Sequence[float]], row: tuple[tuple[int, float], ...], h: float
-) -> list[float]:
-    return [yj + h * sum(c * k[i][j] for i, c in row) for j, yj in enumerate(y)]
+def _dense(row: tuple[tuple[int, float], ...], length: int) -> tuple[float, ...]:
+    """A tableau row as coefficients of stages 0 … length − 1 (zeros where it has none).
+
+    ``sum(map(mul, dense, stages))`` adds the same products in the same order as a sum
+    over the row's nonzero entries (adding 0.0 leaves a float sum unchanged), at C
+    speed.
+    """
+    out = [0.0] * length
+    for i, c in row:
+        out[i] = c
+    return tuple(out)
+
+
+_A_DENSE = tuple(_dense(row, max(s, 1)) for s, row in enumerate(_A))
+_E5_DENSE = _dense(_E5, 12)
+_E3_DENSE = _dense(_E3, 12)
+_D_DENSE = tuple(_dense(row, 16) for row in _D)
 
 
 def dop853(
@@ -121,8 +135,9 @@ def dop853(
         The solution.
     """
     n = len(y0)
+    span = range(n)
     t, y = float(t0), [float(v) for v in y0]
-    f = list(fun(t, y))
+    f = [float(v) for v in fun(t, y)]
     starts: list[float] = []
     steps: list[float] = []
     olds: list[list[float]] = []
@@ -155,17 +170,23 @@ def dop853(
             t_new = min(t + h_abs, t_end)
             h = t_new - t
             h_abs = abs(h)
-            k: list[Sequence[float]] = [f]
+            # k[j]: component j of the stage derivatives, stage by stage
+            k = [[f[j]] for j in span]
             for s in range(1, 12):
-                k.append(fun(t + _C[s] * h, _combine(y, k, _A[s], h)))
-            y_new = _combine(y, k, _A[12], h)
-            f_new = list(fun(t_new, y_new))
-            k.append(f_new)
+                row = _A_DENSE[s]
+                stage = fun(t + _C[s] * h, [y[j] + h * sum(map(mul, row, k[j])) for j in span])
+                for j in span:
+                    k[j].append(float(stage[j]))
+            row = _A_DENSE[12]
+            y_new = [y[j] + h * sum(map(mul, row, k[j])) for j in span]
+            f_new = [float(v) for v in fun(t_new, y_new)]
+            for j in span:
+                k[j].append(f_new[j])
             e5 = e3 = 0.0
-            for j in range(n):
+            for j in span:
                 scale = atol + max(abs(y[j]), abs(y_new[j])) * rtol
-                e5 += (sum(c * k[i][j] for i, c in _E5) / scale) ** 2
-                e3 += (sum(c * k[i][j] for i, c in _E3) / scale) ** 2
+                e5 += (sum(map(mul, _E5_DENSE, k[j])) / scale) ** 2
+                e3 += (sum(map(mul, _E3_DENSE, k[j])) / scale) ** 2
             if e5 == 0.0 and e3 == 0.0:
                 error = 0.0
             else:
@@ -181,11 +202,14 @@ def dop853(
             h_abs *= max(_MIN_FACTOR, _SAFETY * error**_EXPONENT)
             rejected = True
         for s in range(13, 16):
-            k.append(fun(t + _C[s] * h, _combine(y, k, _A[s], h)))
-        dy = [y_new[j] - y[j] for j in range(n)]
-        rows = [dy, [h * f[j] - dy[j] for j in range(n)]]
-        rows.append([2.0 * dy[j] - h * (f_new[j] + f[j]) for j in range(n)])
-        rows += [[h * sum(c * k[i][j] for i, c in d) for j in range(n)] for d in _D]
+            row = _A_DENSE[s]
+            stage = fun(t + _C[s] * h, [y[j] + h * sum(map(mul, row, k[j])) for j in span])
+            for j in span:
+                k[j].append(float(stage[j]))
+        dy = [y_new[j] - y[j] for j in span]
+        rows = [dy, [h * f[j] - dy[j] for j in span]]
+        rows.append([2.0 * dy[j] - h * (f_new[j] + f[j]) for j in span])
+        rows += [[h * sum(map(mul, d, k[j])) for j in span] for d in _D_DENSE]
         starts.append(t)
         steps.append(h)
         olds.append(y)
