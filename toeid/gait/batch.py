@@ -146,54 +146,60 @@ def batch_kinematics(
     if not supports_batch(model):
         raise ValueError("batch kinematics needs a free-flyer root and revolute joints")
     n, nj = q.shape[0], model.njoints
-    zero = np.zeros((n, 3))
-    rot: list[F64] = [np.broadcast_to(np.eye(3), (n, 3, 3))]
-    pos, omega, vel, alpha, acc, axis_w = ([zero] for _ in range(6))
+    # Joint-major storage, (J, N, 3): each joint's rows are contiguous while the
+    # recursion reads and writes them; the result is the (N, J, 3) view of it.
+    omega, vel, alpha, acc = (np.zeros((nj, n, 3)) for _ in range(4))
+    if poses is None:
+        rot = np.empty((nj, n, 3, 3))
+        rot[0] = np.eye(3)
+        pos, axis_w = np.zeros((nj, n, 3)), np.zeros((nj, n, 3))
+    else:
+        rot, pos, axis_w = (np.swapaxes(x, 0, 1) for x in (poses.rot, poses.pos, poses.axis))
     # root: free flyer
-    r_b = _quat_to_rot(q[:, 3:7]) if poses is None else poses.rot[:, 1]
+    r_b = _quat_to_rot(q[:, 3:7]) if poses is None else rot[1]
     w_l = v[:, 3:6]
-    rot.append(r_b)
-    pos.append(q[:, 0:3])
-    omega.append(_apply(r_b, w_l))
-    vel.append(_apply(r_b, v[:, 0:3]))
-    alpha.append(_apply(r_b, a[:, 3:6]))
-    acc.append(_apply(r_b, a[:, 0:3] + cross_rows(w_l, v[:, 0:3])))
-    axis_w.append(zero)
+    if poses is None:
+        rot[1] = r_b
+        pos[1] = q[:, 0:3]
+    omega[1] = _apply(r_b, w_l)
+    vel[1] = _apply(r_b, v[:, 0:3])
+    alpha[1] = _apply(r_b, a[:, 3:6])
+    acc[1] = _apply(r_b, a[:, 0:3] + cross_rows(w_l, v[:, 0:3]))
     for j in range(2, nj):
         p = model.parents[j]
         joint = model.joints[j]
-        u = np.asarray(_joint_axis(joint))
-        placement = model.jointPlacements[j]
-        r_pl = np.asarray(placement.rotation)
-        t_pl = np.asarray(placement.translation)
         iq, iv = joint.idx_q, joint.idx_v
         if poses is None:
+            u = np.asarray(_joint_axis(joint))
+            placement = model.jointPlacements[j]
+            r_pl = np.asarray(placement.rotation)
+            t_pl = np.asarray(placement.translation)
             r_parent = rot[p] if np.array_equal(r_pl, np.eye(3)) else rot[p] @ r_pl
-            rot.append(_rotate(r_parent, u, q[:, iq]))
+            rot[j] = _rotate(r_parent, u, q[:, iq])
             r = rot[p] @ t_pl
-            pos.append(pos[p] + r)
+            pos[j] = pos[p] + r
             aw = r_parent @ u
-            axis_w.append(aw)
+            axis_w[j] = aw
         else:
-            r = poses.pos[:, j] - poses.pos[:, p]
-            aw = poses.axis[:, j]
+            r = pos[j] - pos[p]
+            aw = axis_w[j]
         qd, qdd = v[:, iv, None], a[:, iv, None]
         wp, ap = omega[p], alpha[p]
-        omega.append(wp + aw * qd)
-        vel.append(vel[p] + cross_rows(wp, r))
-        alpha.append(ap + aw * qdd + cross_rows(wp, aw * qd))
-        acc.append(acc[p] + cross_rows(ap, r) + cross_rows(wp, cross_rows(wp, r)))
-    w_s, v_s, al_s, ac_s = (np.stack(x, axis=1) for x in (omega, vel, alpha, acc))
+        omega[j] = wp + aw * qd
+        vel[j] = vel[p] + cross_rows(wp, r)
+        alpha[j] = ap + aw * qdd + cross_rows(wp, aw * qd)
+        acc[j] = acc[p] + cross_rows(ap, r) + cross_rows(wp, cross_rows(wp, r))
+    w_s, v_s, al_s, ac_s = (np.swapaxes(x, 0, 1) for x in (omega, vel, alpha, acc))
     if poses is not None:
         return BatchKinematics(poses.rot, poses.pos, w_s, v_s, al_s, ac_s, poses.axis)
     return BatchKinematics(
-        np.stack(rot, axis=1),
-        np.stack(pos, axis=1),
+        np.swapaxes(rot, 0, 1),
+        np.swapaxes(pos, 0, 1),
         w_s,
         v_s,
         al_s,
         ac_s,
-        np.stack(axis_w, axis=1),
+        np.swapaxes(axis_w, 0, 1),
     )
 
 

@@ -256,7 +256,7 @@ def plan_walk(robot: Robot, gait: GaitParams, *, dt: float | None = None) -> Gai
     """
     walk = solve_walk(robot, gait, dt=dt)
     g = float(np.linalg.norm(robot.model.gravity.linear))
-    links = link_motion(robot, walk.q, walk.v, walk.a)
+    links = link_motion(robot, walk.q, walk.v, walk.a, poses=walk.poses)
     zmp = zmp_eq8(links, g)
     com = np.einsum("b,nbi->ni", links.mass, links.com) / links.mass.sum()
     fp = foot_points(robot)

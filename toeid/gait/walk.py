@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -22,6 +23,9 @@ from toeid.gait.plan import FootMotion, FootPoints, TaskPlan, plan_task_space
 from toeid.gait.toe import PivotMotion, ToeModel, ToeTrajectory, simulate_toe
 from toeid.robot import LEG_JOINTS, SIDES, Robot
 from toeid.robot.params import ToeSpring
+
+if TYPE_CHECKING:
+    from toeid.gait.batch import BatchKinematics
 
 __all__ = ["JointTrajectory", "foot_points", "solve_walk", "toe_angle_sweep"]
 
@@ -40,6 +44,8 @@ class JointTrajectory:
         plan: The task-space plan.
         feet: Per side, the foot motion at the samples.
         toes: Per side, the toe trajectory (empty for rigid feet).
+        poses: The joint poses along ``q`` from the vectorised kinematics, for reuse
+            (``None`` when the model needed Pinocchio's per-sample path).
     """
 
     t: F64
@@ -49,6 +55,7 @@ class JointTrajectory:
     plan: TaskPlan
     feet: dict[str, FootMotion]
     toes: dict[str, ToeTrajectory]
+    poses: BatchKinematics | None = None
 
 
 def foot_points(robot: Robot) -> FootPoints:
@@ -207,8 +214,8 @@ def solve_walk(robot: Robot, gait: GaitParams, *, dt: float | None = None) -> Jo
         names = [f"{s}_toe" for s in SIDES]
         check_joint_ranges(robot, names, np.stack([toe_q[s] for s in SIDES], axis=1), t=t)
     q = configuration(robot, pelvis.pos, eye, legs, toe_q if toes else None)
-    v, a = _joint_rates(robot, q, pelvis.vel, pelvis.acc, feet, toe_v, toe_a, t)
-    return JointTrajectory(t=t, q=q, v=v, a=a, plan=plan, feet=feet, toes=toes)
+    v, a, poses = _joint_rates(robot, q, pelvis.vel, pelvis.acc, feet, toe_v, toe_a, t)
+    return JointTrajectory(t=t, q=q, v=v, a=a, plan=plan, feet=feet, toes=toes, poses=poses)
 
 
 def _joint_rates(
@@ -220,12 +227,16 @@ def _joint_rates(
     toe_v: dict[str, F64],
     toe_a: dict[str, F64],
     t: F64,
-) -> tuple[F64, F64]:
+) -> tuple[F64, F64, BatchKinematics | None]:
     """Leg joint rates from the task-space rates through the leg Jacobians.
 
     ``J_leg·q̇_leg = V_ankle − V_ankle(q̇_leg = 0)`` and
     ``J_leg·q̈_leg = A_ankle − A_ankle(q̈_leg = 0)`` (the drift J̇·q̇ and base terms), with
     the ankle's twist and classical acceleration from the plan.
+
+    Returns:
+        q̇ and q̈ (N, nv), and the joint poses along ``q`` when the vectorised
+        kinematics computed them (else ``None``).
     """
     from toeid.gait.batch import batch_kinematics, cross_rows, point_motion, supports_batch
 
@@ -249,6 +260,7 @@ def _joint_rates(
         wd[:, 1] = f.pitch_acc
         target_v[s] = np.concatenate([f.vel, w], axis=1)
         target_a[s] = np.concatenate([f.acc, wd], axis=1)
+    kin = None
     if not supports_batch(model):
         _joint_rates_pinocchio(robot, q, v, a, cols, target_v, target_a)
     else:
@@ -268,18 +280,18 @@ def _joint_rates(
             jacs[s] = jac
             rhs = target_v[s] - np.concatenate([vel, w], axis=1)
             v[:, cols[s]] = np.linalg.solve(jac, rhs[..., None])[..., 0]
-        kin = batch_kinematics(model, q, v, a, poses=kin)  # leg q̈ = 0: the drift
+        drift = batch_kinematics(model, q, v, a, poses=kin)  # leg q̈ = 0: the drift
         for s in SIDES:
             fr = frames[s]
             _, _, acc, _, wd = point_motion(
-                kin, int(fr.parentJoint), np.asarray(fr.placement.translation)
+                drift, int(fr.parentJoint), np.asarray(fr.placement.translation)
             )
             rhs = target_a[s] - np.concatenate([acc, wd], axis=1)
             a[:, cols[s]] = np.linalg.solve(jacs[s], rhs[..., None])[..., 0]
     if not np.all(np.isfinite(v)) or not np.all(np.isfinite(a)):
         i = int(np.flatnonzero(~np.isfinite(v).all(axis=1) | ~np.isfinite(a).all(axis=1))[0])
         raise KinematicsError(f"t = {t[i]:.4f} s: singular leg Jacobian", time=float(t[i]))
-    return v, a
+    return v, a, kin
 
 
 def _joint_rates_pinocchio(

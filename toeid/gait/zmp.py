@@ -14,11 +14,15 @@ here it follows from the moment balance about +x). The ground is z = 0.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from toeid.robot import Robot
+
+if TYPE_CHECKING:
+    from toeid.gait.batch import BatchKinematics
 
 __all__ = ["LinkMotion", "link_motion", "zmp_centroidal", "zmp_eq8", "zmp_rnea"]
 
@@ -42,7 +46,15 @@ class LinkMotion:
     spin_rate: F64
 
 
-def link_motion(robot: Robot, q: F64, v: F64, a: F64, *, method: str = "auto") -> LinkMotion:
+def link_motion(
+    robot: Robot,
+    q: F64,
+    v: F64,
+    a: F64,
+    *,
+    method: str = "auto",
+    poses: BatchKinematics | None = None,
+) -> LinkMotion:
     """COM positions, accelerations and angular-momentum rates of every link.
 
     Args:
@@ -53,6 +65,8 @@ def link_motion(robot: Robot, q: F64, v: F64, a: F64, *, method: str = "auto") -
         method: ``"batch"`` (vectorised recursion, :mod:`toeid.gait.batch`),
             ``"pinocchio"`` (per-sample ``forwardKinematics``) or ``"auto"`` (batch
             when the model allows it).
+        poses: Joint poses already computed for ``q`` (:func:`toeid.gait.batch.batch_kinematics`),
+            reused by the batch method.
 
     Returns:
         The per-link motion.
@@ -67,12 +81,14 @@ def link_motion(robot: Robot, q: F64, v: F64, a: F64, *, method: str = "auto") -
     lever = np.array([model.inertias[j].lever for j in range(1, nb)])
     inertia = np.array([model.inertias[j].inertia for j in range(1, nb)])
     if method == "batch" or (method == "auto" and supports_batch(model)):
-        kin = batch_kinematics(model, q, v, a)
-        rot = kin.rot[:, 1:]
-        w, wd = kin.omega[:, 1:], kin.alpha[:, 1:]
+        kin = batch_kinematics(model, q, v, a, poses=poses)
+        # sample-major copies: the arithmetic below then runs as it always has
+        rot = np.ascontiguousarray(kin.rot)[:, 1:]
+        w, wd = np.ascontiguousarray(kin.omega)[:, 1:], np.ascontiguousarray(kin.alpha)[:, 1:]
         r = (rot @ lever[None, :, :, None])[..., 0]
-        com = kin.pos[:, 1:] + r
-        com_acc = kin.acc[:, 1:] + np.cross(wd, r) + np.cross(w, np.cross(w, r))
+        com = np.ascontiguousarray(kin.pos)[:, 1:] + r
+        acc = np.ascontiguousarray(kin.acc)[:, 1:]
+        com_acc = acc + np.cross(wd, r) + np.cross(w, np.cross(w, r))
         # Euler's equation in body axes, rotated back: R·(Ī·ω̇_b + ω_b × Ī·ω_b)
         rt = np.swapaxes(rot, -1, -2)
         w_b = (rt @ w[..., None])[..., 0]
