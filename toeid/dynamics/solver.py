@@ -21,7 +21,7 @@ algebra runs on stacks of samples that share a contact state. One sample is the
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -31,6 +31,9 @@ from toeid.dynamics.model import ContactModel
 from toeid.dynamics.splits import SPLITS, ContactGroup, DsSystem
 from toeid.dynamics.wrench import ZERO_ROW, patch_violations, resultant, zmp_of
 from toeid.errors import ModelError
+
+if TYPE_CHECKING:
+    import pinocchio as pin
 
 __all__ = ["SampleSolution", "Solution", "solve", "solve_sample"]
 
@@ -222,20 +225,30 @@ def _kinematics(
     state_patches: list[set[str]],
     state_of: NDArray[np.intp],
 ) -> tuple[F64, dict[str, tuple[F64, F64, F64]]]:
-    """RNEA per sample, and frame Jacobian, rotation, origin of the patches in contact."""
+    """RNEA per sample, and frame Jacobian, rotation, origin of the patches in contact.
+
+    Patches on the same frame (a point contact and its normal-force-only twin) share
+    one set of arrays, computed once per sample.
+    """
     import pinocchio as pin
 
     pm, data = model.model, model.model.createData()
     n, nv = len(q), pm.nv
     wanted = sorted(set().union(*state_patches))
-    frames = {
-        name: (np.zeros((n, 6, nv)), np.zeros((n, 3, 3)), np.zeros((n, 3))) for name in wanted
-    }
-    ids = [[(model.frame_ids[name], frames[name]) for name in sorted(s)] for s in state_patches]
-    b = np.empty((n, nv))
+    by_frame: dict[int, tuple[F64, F64, F64]] = {}
+    frames = {}
+    for name in wanted:
+        fid = model.frame_ids[name]
+        if fid not in by_frame:
+            by_frame[fid] = (np.zeros((n, 6, nv)), np.zeros((n, 3, 3)), np.zeros((n, 3)))
+        frames[name] = by_frame[fid]
+    ids = [
+        [(fid, by_frame[fid]) for fid in sorted({model.frame_ids[name] for name in s})]
+        for s in state_patches
+    ]
+    b = _rnea(pm, data, q, v, a)
     lwa = pin.LOCAL_WORLD_ALIGNED
     for i in range(n):
-        b[i] = pin.rnea(pm, data, q[i], v[i], a[i])
         here = ids[state_of[i]]
         if here:
             pin.computeJointJacobians(pm, data, q[i])
@@ -246,6 +259,23 @@ def _kinematics(
                 rot[i] = placement.rotation
                 org[i] = placement.translation
     return b, frames
+
+
+def _rnea(pm: pin.Model, data: pin.Data, q: F64, v: F64, a: F64) -> F64:
+    """(N, nv) RNEA at every sample: one call over the batch where Pinocchio has it."""
+    import pinocchio as pin
+
+    n = len(q)
+    if n > 1 and hasattr(pin, "rneaInParallel"):
+        tau = np.zeros((pm.nv, n), order="F")
+        pool = pin.ModelPool(pm, 1)
+        cols = [np.asfortranarray(x.T) for x in (q, v, a)]
+        pin.rneaInParallel(1, pool, *cols, tau)
+        return np.ascontiguousarray(tau.T)
+    b = np.empty((n, pm.nv))
+    for i in range(n):
+        b[i] = pin.rnea(pm, data, q[i], v[i], a[i])
+    return b
 
 
 def _group(
