@@ -97,6 +97,45 @@ def _line(x: float, y: float, w: float) -> F64:
     return np.array([[x, y - w / 2], [x, y + w / 2]])
 
 
+def _support_keys(
+    foot: FootPoints, feet: dict[str, FootMotion], n: int
+) -> list[tuple[object, ...]]:
+    """Per sample, what identifies its support polygon: per foot the contact and where.
+
+    A flat sole is identified by its ankle (x, y), a rotating foot by its pivot's
+    ground x (fixed during the rotation) and y, a swinging foot by its contact alone;
+    positions are rounded to 1e-9 m. Computed over the arrays, rounded with Python's
+    ``round`` once per distinct value.
+    """
+    rounded: dict[float, float] = {}
+
+    def r9(values: F64) -> list[float]:
+        out = []
+        for v in values.tolist():
+            if v not in rounded:
+                rounded[v] = round(v, 9)
+            out.append(rounded[v])
+        return out
+
+    columns: list[list[object]] = []
+    for s in ("r", "l"):
+        f = feet[s]
+        contact = np.asarray(f.contact).astype(str)
+        x = np.array(f.pos[:, 0], dtype=np.float64)
+        for label, (px, pz) in (("toe", foot.toe_joint), ("tip", foot.tip), ("heel", foot.heel)):
+            m = contact == label
+            if m.any():
+                # the ground x of the pivot, as _foot_sets computes it
+                b = f.pitch[m]
+                x[m] = x[m] + np.cos(b) * px + np.sin(b) * pz
+        xs, ys = r9(x), r9(np.asarray(f.pos[:, 1], dtype=np.float64))
+        swing = (contact == "swing").tolist()
+        columns.append(contact.tolist())
+        columns.append([None if sw else v for sw, v in zip(swing, xs, strict=True)])
+        columns.append([None if sw else v for sw, v in zip(swing, ys, strict=True)])
+    return list(zip(*columns, strict=True))
+
+
 def _foot_sets(
     foot: FootPoints, contact: str, ankle_x: float, ankle_y: float, pitch: float
 ) -> tuple[F64 | None, F64 | None]:
@@ -202,27 +241,12 @@ def assess_stability(
         The report.
     """
     n = t.size
+    keys = _support_keys(foot, feet, n)
     key_index: dict[tuple[object, ...], int] = {}
     polygons: list[F64] = []
     passives: list[tuple[F64, ...]] = []
     idx = np.empty(n, dtype=np.int64)
-    for i in range(n):
-        key: list[object] = []
-        for s in ("r", "l"):
-            f = feet[s]
-            c = str(f.contact[i])
-            if c == "sole":
-                key += [c, round(float(f.pos[i, 0]), 9), round(float(f.pos[i, 1]), 9)]
-            elif c == "swing":
-                key += [c]
-            else:
-                # the pivot is fixed during a rotation: its ground x identifies the set
-                sets, _ = _foot_sets(
-                    foot, c, float(f.pos[i, 0]), float(f.pos[i, 1]), float(f.pitch[i])
-                )
-                assert sets is not None
-                key += [c, round(float(sets[0, 0]), 9), round(float(f.pos[i, 1]), 9)]
-        k = tuple(key)
+    for i, k in enumerate(keys):
         if k not in key_index:
             support: list[F64] = []
             passive: list[F64] = []
