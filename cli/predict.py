@@ -159,6 +159,7 @@ def predict(
                 trajectory_csv=trajectory,
                 measured_csv=measured,
                 options=options,
+                plotter=plotter,
             )
             written = write_prediction(output, report, plots=plots, plotter=plotter)
     except BaseException:

@@ -43,7 +43,7 @@ def test_a_failing_plotting_child_raises_and_leaves_no_child(report, tmp_path, m
     plotter = writer.start_plotter()
     from toeid.dynamics.plots import PlotData
 
-    plotter.send((tmp_path / "missing" / "folder", PlotData(report.prediction, None, None)))
+    plotter.send(PlotData(None, None, None))  # type: ignore[arg-type]  # no prediction to draw
     with pytest.raises(RuntimeError, match="background job failed"):
         plotter.result()
     assert not multiprocessing.active_children()
@@ -75,3 +75,21 @@ def test_frames_laid_out_for_other_joints_are_not_used(report, tmp_path):
     other = prepare_frames(["r_knee", "l_knee"])
     write_plots(tmp_path, PlotData(report.prediction, None, None), frames=other)
     assert len(other) == 3
+
+
+def test_the_run_hands_the_plots_their_data_before_the_report_is_written(tmp_path, monkeypatch):
+    from toeid.dynamics import PredictOptions, run_prediction, writer
+
+    monkeypatch.setattr(writer, "spare_core", lambda: False)  # inline: the order is visible
+    plotter = writer.start_plotter()
+    assert not plotter.sent
+    report = run_prediction(options=PredictOptions(), plotter=plotter)
+    assert plotter.sent  # sent by the run, once
+    written = writer.write_prediction(tmp_path / "out", report, plotter=plotter)
+    assert sorted(p.name for p in written if p.suffix == ".png") == [
+        "energy.png",
+        "torque_power.png",
+        "zmp.png",
+    ]
+    with pytest.raises(RuntimeError, match="sent already"):
+        plotter.send(None)  # type: ignore[arg-type]

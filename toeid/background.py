@@ -204,6 +204,7 @@ class Waiting(Generic[A, T]):
         parallel: bool = True,
     ) -> None:
         self._job = job
+        self._sent = False
         self._value: tuple[A] | None = None
         self._proc: mp.process.BaseProcess | None = None
         self._conn: mp.connection.Connection | None = None
@@ -217,11 +218,23 @@ class Waiting(Generic[A, T]):
             self._conn = parent
 
     def send(self, value: A) -> None:
-        """Hand the value to the job (it starts now in the child)."""
+        """Hand the value to the job (it starts now in the child); once only.
+
+        Raises:
+            RuntimeError: A value was sent already.
+        """
+        if self._sent:
+            raise RuntimeError("the job's value was sent already")
+        self._sent = True
         if self._conn is None:
             self._value = (value,)
         else:
             self._conn.send(value)
+
+    @property
+    def sent(self) -> bool:
+        """Whether :meth:`send` gave the job its value."""
+        return self._sent
 
     def result(self) -> T:
         """The job's result (see :meth:`Background.result`)."""

@@ -3,8 +3,9 @@
 Each of the three main plots is a frame (axes, labels, titles, grid and tick artists,
 which take most of matplotlib's time and do not depend on the numbers) and the data
 drawn into it. :func:`prepare_frames` builds the frames ahead, for instance in the
-plotting child while the prediction is computed; :func:`write_plots` draws into them,
-or into new ones when none were prepared. A frame is used once.
+plotting child while the prediction is computed; :func:`draw_plots` draws into them,
+or into new ones when none were prepared, and returns the PNGs (:func:`write_plots`
+writes them to a folder). A frame is used once.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from toeid.dynamics.sweep import SweepResult
 from toeid.figure import Figure
 from toeid.robot.model import LEG_JOINTS, SIDES
 
-__all__ = ["Frames", "PlotData", "prepare_frames", "write_plots"]
+__all__ = ["Frames", "PlotData", "draw_plots", "prepare_frames", "write_plots"]
 
 #: The actuated joints of every toeid robot (right leg first), which fix the layout.
 JOINTS = tuple(f"{side}_{j}" for side in SIDES for j in LEG_JOINTS)
@@ -57,7 +58,7 @@ def prepare_frames(joints: Sequence[str] = JOINTS) -> Frames:
         joints: Actuated joint names the frames are laid out for.
 
     Returns:
-        The frames, for :func:`write_plots`.
+        The frames, for :func:`draw_plots`.
     """
     key = tuple(joints)
     frames = {
@@ -80,7 +81,7 @@ def _zmp_frame() -> Figure:
     return fig
 
 
-def _zmp(path: Path, report: PlotData, fig: Figure) -> None:
+def _zmp(report: PlotData, fig: Figure) -> bytes:
     pred = report.prediction
     axes = fig.axes[:, 0]
     bad = pred.multibody.infeasible
@@ -104,7 +105,7 @@ def _zmp(path: Path, report: PlotData, fig: Figure) -> None:
     axes[0].legend(loc="upper left", fontsize=8)
     title = f"ZMP two ways ({pred.robot}, ds_split={pred.ds_split}) — cf. Fig. 11"
     axes[0].set_title(title, y=1.0)  # a fixed y: no search for tick labels above the axes
-    fig.save(path)
+    return fig.png()
 
 
 def _torque_power_frame(all_joints: Sequence[str]) -> Figure:
@@ -131,7 +132,7 @@ def _torque_power_frame(all_joints: Sequence[str]) -> Figure:
     return fig
 
 
-def _torque_power(path: Path, report: PlotData, fig: Figure) -> None:
+def _torque_power(report: PlotData, fig: Figure) -> bytes:
     pred = report.prediction
     joints = [j for j in pred.joints if j.startswith("r_")]
     axes = fig.axes
@@ -148,7 +149,7 @@ def _torque_power(path: Path, report: PlotData, fig: Figure) -> None:
             fig.line(ax_t, rt, report.rigid.tau[:, kr], ":", color="gray", label="rigid feet")
             fig.line(ax_p, rt, report.rigid.power[:, kr], ":", color="gray")
     axes[0, 0].legend(fontsize=7, ncol=4, loc="upper left")
-    fig.save(path)
+    return fig.png()
 
 
 def _energy_frame() -> Figure:
@@ -160,7 +161,7 @@ def _energy_frame() -> Figure:
     return fig
 
 
-def _energy(path: Path, report: PlotData, fig: Figure) -> None:
+def _energy(report: PlotData, fig: Figure) -> bytes:
     preds = [("passive toes", report.prediction)]
     if report.rigid is not None:
         preds.append(("rigid feet", report.rigid))
@@ -193,13 +194,12 @@ def _energy(path: Path, report: PlotData, fig: Figure) -> None:
             bottom += vals
     ax.set_xticks(x, groups)
     ax.legend(fontsize=8, ncol=2)
-    fig.save(path)
+    return fig.png()
 
 
-def _sweep(path: Path, report: PlotData, vary: str) -> None:
+def _sweep(report: PlotData, vary: str) -> bytes:
     sweep = report.sweep
-    if sweep is None:
-        return
+    assert sweep is not None
     points = sweep.line(vary)
     joints = sweep.joint_names
     legs = [[j for j in joints if j.startswith(s)] for s in ("r_", "l_")]
@@ -228,20 +228,19 @@ def _sweep(path: Path, report: PlotData, vary: str) -> None:
     fig.figure.suptitle(
         f"effect of {what} on torque and power in the right heel-off — cf. Figs. 15–18"
     )
-    fig.save(path)
+    return fig.png()
 
 
-def write_plots(folder: Path, report: PlotData, frames: Frames | None = None) -> list[str]:
-    """Write the plots of a prediction.
+def draw_plots(report: PlotData, frames: Frames | None = None) -> list[tuple[str, bytes]]:
+    """Draw the plots of a prediction.
 
     Args:
-        folder: Destination folder.
         report: The report.
         frames: Frames from :func:`prepare_frames`; those laid out for the prediction's
             joints are drawn into and removed, the others are left (``None``: new frames).
 
     Returns:
-        The file names written.
+        (file name, PNG bytes) of each plot.
     """
     key = tuple(report.prediction.joints)
     ready = frames if frames is not None else {}
@@ -250,15 +249,30 @@ def write_plots(folder: Path, report: PlotData, frames: Frames | None = None) ->
         ("torque_power.png", _torque_power, lambda: _torque_power_frame(key)),
         ("energy.png", _energy, _energy_frame),
     )
-    names = []
+    out = []
     for name, draw, frame in plots:
         fig = ready.pop((name, key), None)
-        draw(folder / name, report, frame() if fig is None else fig)
-        names.append(name)
+        out.append((name, draw(report, frame() if fig is None else fig)))
     if report.sweep is not None:
         for vary in ("stiffness", "damping"):
             if len(getattr(report.sweep, vary)) > 1:
-                name = f"sweep_{vary}.png"
-                _sweep(folder / name, report, vary)
-                names.append(name)
+                out.append((f"sweep_{vary}.png", _sweep(report, vary)))
+    return out
+
+
+def write_plots(folder: Path, report: PlotData, frames: Frames | None = None) -> list[str]:
+    """Write the plots of a prediction (:func:`draw_plots`) into a folder.
+
+    Args:
+        folder: Destination folder.
+        report: The report.
+        frames: As for :func:`draw_plots`.
+
+    Returns:
+        The file names written.
+    """
+    names = []
+    for name, png in draw_plots(report, frames):
+        (folder / name).write_bytes(png)
+        names.append(name)
     return names

@@ -3,7 +3,9 @@
 :func:`run_prediction` takes the parsed ``toe.yaml`` and ``transmission.yaml`` and returns
 a :class:`~toeid.dynamics.report.PredictionReport`. With a rigid-foot comparison the
 rigid walk is planned and predicted in a child process beside the toed one when a core
-is idle (:func:`toeid.background.spare_core`), else after it.
+is idle (:func:`toeid.background.spare_core`), else after it. A plotting child
+(:func:`toeid.dynamics.writer.start_plotter`) gets the plots' data as soon as it exists,
+before the energy bookkeeping and the report.
 """
 
 from __future__ import annotations
@@ -23,13 +25,14 @@ from toeid.dynamics.options import PredictOptions
 from toeid.dynamics.prediction import Prediction, predict
 from toeid.dynamics.report import PredictionReport
 from toeid.dynamics.rigid import pivot_distance, with_heel_off_pivot
-from toeid.dynamics.sweep import sweep_toe
+from toeid.dynamics.sweep import SweepResult, sweep_toe
 from toeid.dynamics.trajectory import Trajectory, read_joint_trajectory
 from toeid.errors import ParameterError
 from toeid.params.toe import ToeFile
 from toeid.params.transmission import JointTransmission, TransmissionFile
 
 if TYPE_CHECKING:
+    from toeid.dynamics.writer import Plotter
     from toeid.gait import GaitParams
     from toeid.robot import Robot
 
@@ -52,6 +55,7 @@ def run_prediction(
     trajectory_csv: PathLike | None = None,
     measured_csv: PathLike | None = None,
     options: PredictOptions | None = None,
+    plotter: Plotter | None = None,
 ) -> PredictionReport:
     """Predict torque, power and energy of a gait with passive toes (paper §5–6).
 
@@ -65,6 +69,8 @@ def run_prediction(
         trajectory_csv: Joint-angle file to analyse instead of planning.
         measured_csv: Current/torque log to compare the predicted energy with.
         options: Run options.
+        plotter: A plotting child, sent the plots' data once the predictions (and the
+            sweep) exist; ``None`` for none.
 
     Returns:
         The report.
@@ -106,9 +112,10 @@ def run_prediction(
             parallel=spare_core(),
         )
     try:
-        pred, traj, balance, gait_summary, stability = _toed_walk(
-            robot, gait, trajectory_csv, mapping, opts
-        )
+        pred, traj, gait_summary, stability = _toed_walk(robot, gait, trajectory_csv, mapping, opts)
+        if rigid_job is None and not opts.sweeping:
+            _send_plots(plotter, pred, None, None)
+        balance = _energy_balance(robot, traj, pred)
     except BaseException:
         if rigid_job is not None:
             rigid_job.cancel()
@@ -116,6 +123,8 @@ def run_prediction(
     rigid = comparison = None
     if rigid_job is not None:
         rigid = rigid_job.result()
+        if not opts.sweeping:
+            _send_plots(plotter, pred, rigid, None)
         comparison = compare_predictions(
             pred,
             rigid,
@@ -137,6 +146,7 @@ def run_prediction(
             friction=opts.friction,
             workers=opts.workers,
         )
+        _send_plots(plotter, pred, rigid, sweep)
     measured = None
     if measured_csv is not None:
         ki = {j: (None if e is None else e.torque_constant) for j, e in mapping.items()}
@@ -165,14 +175,24 @@ def run_prediction(
     )
 
 
+def _send_plots(
+    plotter: Plotter | None, pred: Prediction, rigid: Prediction | None, sweep: SweepResult | None
+) -> None:
+    """Hand the plots' data to the plotting child (once)."""
+    from toeid.dynamics.plots import PlotData
+
+    if plotter is not None and not plotter.sent:
+        plotter.send(PlotData(pred, rigid, sweep))
+
+
 def _toed_walk(
     robot: Robot,
     gait: GaitParams,
     trajectory_csv: PathLike | None,
     mapping: Mapping,
     opts: PredictOptions,
-) -> tuple[Prediction, Trajectory, EnergyBalance, str, dict[str, Any]]:
-    """The main prediction: planned (or read) motion, torques, energy bookkeeping."""
+) -> tuple[Prediction, Trajectory, str, dict[str, Any]]:
+    """The main prediction: planned (or read) motion and torques."""
     gait_summary, stability = "", dict[str, Any]()
     if trajectory_csv is not None:
         traj = read_joint_trajectory(trajectory_csv, robot, smooth=opts.smooth)
@@ -181,6 +201,11 @@ def _toed_walk(
     pred = predict(
         robot, traj, transmission_map=mapping, ds_split=opts.ds_split, friction=opts.friction
     )
+    return pred, traj, gait_summary, stability
+
+
+def _energy_balance(robot: Robot, traj: Trajectory, pred: Prediction) -> EnergyBalance:
+    """The energy bookkeeping of the prediction; a warning when it does not close."""
     balance = energy_balance(robot, traj, pred)
     if not balance.closes:
         logger.warning(
@@ -190,7 +215,7 @@ def _toed_walk(
             float(abs(balance.residual).max()),
             balance.tolerance,
         )
-    return pred, traj, balance, gait_summary, stability
+    return balance
 
 
 def _rigid_walk(

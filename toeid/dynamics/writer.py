@@ -8,7 +8,8 @@
   ``sweep_stiffness.png`` / ``sweep_damping.png`` (Figs. 15–18).
 
 The plots are drawn in a child process while the tables are written when a core is
-idle (:func:`toeid.background.spare_core`), else after them. Numbers are
+idle (:func:`toeid.background.spare_core`), else after them; the child returns the
+PNGs and this process writes them into the folder. Numbers are
 written in the shortest form that reads back to the same float.
 """
 
@@ -32,8 +33,8 @@ if TYPE_CHECKING:
 
 __all__ = ["Plotter", "start_plotter", "write_csv", "write_prediction"]
 
-#: A child process that draws the plots into a folder once it gets them.
-Plotter = Waiting[tuple[Path, "PlotData"], list[str]]
+#: A child process that draws the plots once it gets their data: (file name, PNG).
+Plotter = Waiting["PlotData", list[tuple[str, bytes]]]
 
 
 def start_plotter() -> Plotter:
@@ -43,7 +44,9 @@ def start_plotter() -> Plotter:
     plots are drawn in this process after the tables.
 
     Returns:
-        The child; hand it to :func:`write_prediction` (or ``cancel()`` it).
+        The child; hand it to :func:`~toeid.dynamics.run.run_prediction`, which sends
+        it the data as soon as it exists, and to :func:`write_prediction` (or
+        ``cancel()`` it).
     """
     return Waiting(_draw, warm=_warm_up, parallel=spare_core())
 
@@ -52,10 +55,10 @@ def start_plotter() -> Plotter:
 _FRAMES: Frames = {}
 
 
-def _draw(job: tuple[Path, PlotData]) -> list[str]:
-    from toeid.dynamics.plots import write_plots
+def _draw(data: PlotData) -> list[tuple[str, bytes]]:
+    from toeid.dynamics.plots import draw_plots
 
-    return write_plots(*job, frames=_FRAMES)
+    return draw_plots(data, frames=_FRAMES)
 
 
 def _warm_up() -> None:
@@ -133,8 +136,8 @@ def write_prediction(
         out_dir: The folder.
         report: What :func:`toeid.dynamics.run.run_prediction` returned.
         plots: Also write the PNG plots.
-        plotter: A plotting child from :func:`start_plotter` (``None``: one is started
-            here, after the computation).
+        plotter: A plotting child from :func:`start_plotter`, sent the plots' data
+            here unless that was done already (``None``: one is started here).
 
     Returns:
         The written files (final paths).
@@ -143,15 +146,16 @@ def write_prediction(
 
     names: list[str] = []
     with atomic_output_dir(out_dir) as tmp:
-        drawing: Background[list[str]] | Plotter | None = None
+        drawing: Background[list[tuple[str, bytes]]] | Plotter | None = None
         if plots:
             from toeid.dynamics.plots import PlotData
 
             data = PlotData(report.prediction, report.rigid, report.sweep)
             if plotter is None:
-                drawing = Background(lambda: _draw((tmp, data)), parallel=spare_core())
+                drawing = Background(lambda: _draw(data), parallel=spare_core())
             else:
-                plotter.send((tmp, data))
+                if not plotter.sent:
+                    plotter.send(data)
                 drawing = plotter
         try:
             write_yaml(tmp / "summary.yaml", report.to_dict())
@@ -172,5 +176,7 @@ def write_prediction(
                 drawing.cancel()
             raise
         if drawing is not None:
-            names += drawing.result()
+            for name, png in drawing.result():
+                (tmp / name).write_bytes(png)
+                names.append(name)
     return [Path(out_dir) / n for n in names]
