@@ -208,13 +208,17 @@ def _apply(r: F64, x: F64) -> F64:
 
 
 def cross_rows(a: F64, b: F64) -> F64:
-    """Row-wise cross product of (N, 3) arrays (faster than np.cross for small rows)."""
-    a0, a1, a2 = a[:, 0], a[:, 1], a[:, 2]
-    b0, b1, b2 = b[:, 0], b[:, 1], b[:, 2]
-    out = np.empty(a.shape)
-    out[:, 0] = a1 * b2 - a2 * b1
-    out[:, 1] = a2 * b0 - a0 * b2
-    out[:, 2] = a0 * b1 - a1 * b0
+    """Row-wise cross product of (…, 3) arrays (faster than np.cross for small rows).
+
+    The same products and differences in the same order as ``np.cross``, so the same
+    values, without its axis moves and temporaries.
+    """
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a1 * b2 - a2 * b1
+    out[..., 1] = a2 * b0 - a0 * b2
+    out[..., 2] = a0 * b1 - a1 * b0
     return out
 
 

@@ -73,7 +73,7 @@ def link_motion(
     """
     import pinocchio as pin
 
-    from toeid.gait.batch import batch_kinematics, supports_batch
+    from toeid.gait.batch import batch_kinematics, cross_rows, supports_batch
 
     model = robot.model
     nb = model.njoints
@@ -88,13 +88,13 @@ def link_motion(
         r = (rot @ lever[None, :, :, None])[..., 0]
         com = np.ascontiguousarray(kin.pos)[:, 1:] + r
         acc = np.ascontiguousarray(kin.acc)[:, 1:]
-        com_acc = acc + np.cross(wd, r) + np.cross(w, np.cross(w, r))
+        com_acc = acc + cross_rows(wd, r) + cross_rows(w, cross_rows(w, r))
         # Euler's equation in body axes, rotated back: R·(Ī·ω̇_b + ω_b × Ī·ω_b)
         rt = np.swapaxes(rot, -1, -2)
         w_b = (rt @ w[..., None])[..., 0]
         wd_b = (rt @ wd[..., None])[..., 0]
         iw = (inertia[None] @ w_b[..., None])[..., 0]
-        spin_b = (inertia[None] @ wd_b[..., None])[..., 0] + np.cross(w_b, iw)
+        spin_b = (inertia[None] @ wd_b[..., None])[..., 0] + cross_rows(w_b, iw)
         spin = (rot @ spin_b[..., None])[..., 0]
         return LinkMotion(mass=mass, com=com, com_acc=com_acc, spin_rate=spin)
     data = model.createData()
