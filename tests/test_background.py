@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 
 import numpy as np
 import pytest
 
-from toeid.background import Background
+from toeid.background import Background, Waiting
 from toeid.errors import DataError
 
 
@@ -118,3 +119,18 @@ def test_the_running_count_includes_this_process():
     from toeid.background import _running_tasks
 
     assert (_running_tasks() or 0) >= 1
+
+
+def test_a_sent_value_does_not_wait_for_the_child_to_read_it():
+    import time
+
+    def slow_warm_up():
+        time.sleep(2.0)
+
+    job = Waiting(lambda x: float(x.sum()), warm=slow_warm_up)
+    big = np.ones(2_000_000)  # 16 MB: far more than a pipe holds
+    t0 = time.perf_counter()
+    job.send(big)
+    assert time.perf_counter() - t0 < 1.0  # the child is still warming up
+    assert job.result() == 2_000_000.0
+    assert not multiprocessing.active_children()

@@ -14,9 +14,11 @@ from __future__ import annotations
 import logging
 import multiprocessing as mp
 import os
+import threading
 import time
 import traceback
 from collections.abc import Callable
+from multiprocessing.reduction import ForkingPickler
 from typing import Generic, TypeVar
 
 from toeid.errors import ToeidError
@@ -205,6 +207,7 @@ class Waiting(Generic[A, T]):
     ) -> None:
         self._job = job
         self._sent = False
+        self._writer: threading.Thread | None = None
         self._value: tuple[A] | None = None
         self._proc: mp.process.BaseProcess | None = None
         self._conn: mp.connection.Connection | None = None
@@ -228,8 +231,12 @@ class Waiting(Generic[A, T]):
         self._sent = True
         if self._conn is None:
             self._value = (value,)
-        else:
-            self._conn.send(value)
+            return
+        # Pickled here, written by a thread: the caller goes on while the child, which
+        # may still be warming up, has yet to read it (a pipe holds 64 kB).
+        data = bytes(ForkingPickler.dumps(value))
+        self._writer = threading.Thread(target=_write, args=(self._conn, data), daemon=True)
+        self._writer.start()
 
     @property
     def sent(self) -> bool:
@@ -242,12 +249,24 @@ class Waiting(Generic[A, T]):
             if self._value is None:
                 raise RuntimeError("send() the job's value before asking for its result")
             return self._job(self._value[0])
+        if self._writer is not None:
+            self._writer.join()
         return _collect(self._proc, self._conn)  # type: ignore[return-value]
 
     def cancel(self) -> None:
         """Stop the child (the caller failed or no longer needs the result)."""
         _stop(self._proc, self._conn)
         self._proc = None
+        if self._writer is not None:
+            self._writer.join()
+
+
+def _write(conn: mp.connection.Connection, data: bytes) -> None:
+    """Write a pickled value to the child; a child that is gone is reported by result()."""
+    try:
+        conn.send_bytes(data)
+    except (OSError, ValueError):  # broken pipe, or the connection closed by cancel()
+        pass
 
 
 def _waiting_child(
