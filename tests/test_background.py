@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 
 import numpy as np
 import pytest
 
-from toeid.background import Background
+from toeid.background import Background, Waiting
 from toeid.errors import DataError
 
 
@@ -69,6 +70,37 @@ def test_a_child_is_started_only_when_a_core_is_idle_now(monkeypatch):
     assert bg.spare_core()
 
 
+def _spin() -> None:
+    import time
+
+    end = time.perf_counter() + 30.0
+    while time.perf_counter() < end:
+        pass
+
+
+@pytest.mark.skipif(not os.path.exists("/proc/loadavg"), reason="Linux /proc only")
+def test_a_running_child_of_this_command_leaves_its_core_to_the_next_child(monkeypatch):
+    import time
+
+    import toeid.background as bg
+
+    monkeypatch.setattr("os.cpu_count", lambda: 2)
+    monkeypatch.setattr(bg, "_running_tasks", lambda: 2)  # this process and one more
+    assert bg._own_running() == 0
+    assert not bg.spare_core()  # the other task is not ours: no core to spare
+    busy = bg.Background(_spin)
+    try:
+        deadline = time.perf_counter() + 10.0
+        while bg._own_running() == 0 and time.perf_counter() < deadline:
+            time.sleep(0.01)
+        assert bg._own_running() == 1
+        assert bg.spare_core()  # the other task is our own child
+    finally:
+        busy.cancel()
+    assert bg._own_running() == 0
+    assert not bg.spare_core()
+
+
 def test_without_a_running_count_the_load_average_decides(monkeypatch):
     import toeid.background as bg
 
@@ -87,3 +119,18 @@ def test_the_running_count_includes_this_process():
     from toeid.background import _running_tasks
 
     assert (_running_tasks() or 0) >= 1
+
+
+def test_a_sent_value_does_not_wait_for_the_child_to_read_it():
+    import time
+
+    def slow_warm_up():
+        time.sleep(2.0)
+
+    job = Waiting(lambda x: float(x.sum()), warm=slow_warm_up)
+    big = np.ones(2_000_000)  # 16 MB: far more than a pipe holds
+    t0 = time.perf_counter()
+    job.send(big)
+    assert time.perf_counter() - t0 < 1.0  # the child is still warming up
+    assert job.result() == 2_000_000.0
+    assert not multiprocessing.active_children()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import multiprocessing
 
+import numpy as np
 import pytest
 
 from toeid.dynamics.report import PredictionReport
@@ -42,7 +43,53 @@ def test_a_failing_plotting_child_raises_and_leaves_no_child(report, tmp_path, m
     plotter = writer.start_plotter()
     from toeid.dynamics.plots import PlotData
 
-    plotter.send((tmp_path / "missing" / "folder", PlotData(report.prediction, None, None)))
+    plotter.send(PlotData(None, None, None))  # type: ignore[arg-type]  # no prediction to draw
     with pytest.raises(RuntimeError, match="background job failed"):
         plotter.result()
     assert not multiprocessing.active_children()
+
+
+def test_plots_drawn_into_prepared_frames_are_the_images_of_fresh_ones(report, tmp_path):
+    from PIL import Image
+
+    from toeid.dynamics.plots import PlotData, prepare_frames, write_plots
+
+    data = PlotData(report.prediction, report.prediction, None)  # with "rigid" lines
+    fresh, ahead = tmp_path / "fresh", tmp_path / "ahead"
+    fresh.mkdir()
+    ahead.mkdir()
+    frames = prepare_frames(report.prediction.joints)
+    names = write_plots(fresh, data)
+    assert write_plots(ahead, data, frames=frames) == names
+    assert not frames  # every frame used, and used once
+    for name in names:
+        a = np.asarray(Image.open(fresh / name))
+        b = np.asarray(Image.open(ahead / name))
+        assert a.shape == b.shape and a.std() > 0, name
+        np.testing.assert_array_equal(a, b, err_msg=name)
+
+
+def test_frames_laid_out_for_other_joints_are_not_used(report, tmp_path):
+    from toeid.dynamics.plots import PlotData, prepare_frames, write_plots
+
+    other = prepare_frames(["r_knee", "l_knee"])
+    write_plots(tmp_path, PlotData(report.prediction, None, None), frames=other)
+    assert len(other) == 3
+
+
+def test_the_run_hands_the_plots_their_data_before_the_report_is_written(tmp_path, monkeypatch):
+    from toeid.dynamics import PredictOptions, run_prediction, writer
+
+    monkeypatch.setattr(writer, "spare_core", lambda: False)  # inline: the order is visible
+    plotter = writer.start_plotter()
+    assert not plotter.sent
+    report = run_prediction(options=PredictOptions(), plotter=plotter)
+    assert plotter.sent  # sent by the run, once
+    written = writer.write_prediction(tmp_path / "out", report, plotter=plotter)
+    assert sorted(p.name for p in written if p.suffix == ".png") == [
+        "energy.png",
+        "torque_power.png",
+        "zmp.png",
+    ]
+    with pytest.raises(RuntimeError, match="sent already"):
+        plotter.send(None)  # type: ignore[arg-type]

@@ -14,9 +14,11 @@ from __future__ import annotations
 import logging
 import multiprocessing as mp
 import os
+import threading
 import time
 import traceback
 from collections.abc import Callable
+from multiprocessing.reduction import ForkingPickler
 from typing import Generic, TypeVar
 
 from toeid.errors import ToeidError
@@ -27,6 +29,9 @@ T = TypeVar("T")
 A = TypeVar("A")
 
 logger = logging.getLogger(__name__)
+
+#: Process ids of the children this module started (the dead are dropped when counted).
+_STARTED: set[int] = set()
 
 
 class Background(Generic[T]):
@@ -46,6 +51,7 @@ class Background(Generic[T]):
             parent, child = ctx.Pipe(duplex=False)
             self._proc = ctx.Process(target=_child, args=(job, child), daemon=True)
             self._proc.start()
+            _started(self._proc)
             child.close()
             self._conn = parent
 
@@ -78,11 +84,17 @@ def spare_core() -> bool:
     used there, since it still counts the commands that finished a minute ago (the
     previous ``toeid`` run among them). Elsewhere: true when the 1-minute load average
     leaves at least 1.5 cores besides this process. Callers pass it as ``parallel=``.
+
+    The children this module started and that are running are not counted: they are
+    part of the same command, and their start-up work (``toeid predict``'s plotting
+    child imports matplotlib and lays out its figures) ends soon, so a second child
+    shares the cores with them for a while (measured faster than running its job
+    after everything else, as the command otherwise would).
     """
     cores = os.cpu_count() or 1
     running = _running_tasks()
     if running is not None:
-        return cores - running >= 1
+        return cores - (running - _own_running()) >= 1
     try:
         load = os.getloadavg()[0]
     except OSError:  # no load average on this platform
@@ -102,6 +114,29 @@ def _running_tasks(reads: int = 3) -> int | None:
         if k + 1 < reads:
             time.sleep(0.001)
     return most
+
+
+def _started(proc: mp.process.BaseProcess) -> None:
+    if proc.pid is not None:
+        _STARTED.add(proc.pid)
+
+
+def _own_running() -> int:
+    """How many of this module's children are running now (Linux ``/proc``; else 0)."""
+    running = 0
+    for pid in list(_STARTED):
+        try:
+            with open(f"/proc/{pid}/stat", encoding="ascii") as fh:
+                # "pid (name) state ...": the state follows the last parenthesis
+                state = fh.read().rsplit(")", 1)[1].split()[0]
+        except (OSError, IndexError):
+            _STARTED.discard(pid)  # gone (or no /proc here)
+            continue
+        if state in "ZX":
+            _STARTED.discard(pid)
+        elif state == "R":
+            running += 1
+    return running
 
 
 def _can_fork() -> bool:
@@ -171,6 +206,8 @@ class Waiting(Generic[A, T]):
         parallel: bool = True,
     ) -> None:
         self._job = job
+        self._sent = False
+        self._writer: threading.Thread | None = None
         self._value: tuple[A] | None = None
         self._proc: mp.process.BaseProcess | None = None
         self._conn: mp.connection.Connection | None = None
@@ -179,15 +216,32 @@ class Waiting(Generic[A, T]):
             parent, child = ctx.Pipe(duplex=True)
             self._proc = ctx.Process(target=_waiting_child, args=(job, warm, child), daemon=True)
             self._proc.start()
+            _started(self._proc)
             child.close()
             self._conn = parent
 
     def send(self, value: A) -> None:
-        """Hand the value to the job (it starts now in the child)."""
+        """Hand the value to the job (it starts now in the child); once only.
+
+        Raises:
+            RuntimeError: A value was sent already.
+        """
+        if self._sent:
+            raise RuntimeError("the job's value was sent already")
+        self._sent = True
         if self._conn is None:
             self._value = (value,)
-        else:
-            self._conn.send(value)
+            return
+        # Pickled here, written by a thread: the caller goes on while the child, which
+        # may still be warming up, has yet to read it (a pipe holds 64 kB).
+        data = bytes(ForkingPickler.dumps(value))
+        self._writer = threading.Thread(target=_write, args=(self._conn, data), daemon=True)
+        self._writer.start()
+
+    @property
+    def sent(self) -> bool:
+        """Whether :meth:`send` gave the job its value."""
+        return self._sent
 
     def result(self) -> T:
         """The job's result (see :meth:`Background.result`)."""
@@ -195,12 +249,24 @@ class Waiting(Generic[A, T]):
             if self._value is None:
                 raise RuntimeError("send() the job's value before asking for its result")
             return self._job(self._value[0])
+        if self._writer is not None:
+            self._writer.join()
         return _collect(self._proc, self._conn)  # type: ignore[return-value]
 
     def cancel(self) -> None:
         """Stop the child (the caller failed or no longer needs the result)."""
         _stop(self._proc, self._conn)
         self._proc = None
+        if self._writer is not None:
+            self._writer.join()
+
+
+def _write(conn: mp.connection.Connection, data: bytes) -> None:
+    """Write a pickled value to the child; a child that is gone is reported by result()."""
+    try:
+        conn.send_bytes(data)
+    except (OSError, ValueError):  # broken pipe, or the connection closed by cancel()
+        pass
 
 
 def _waiting_child(

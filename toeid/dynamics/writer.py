@@ -8,7 +8,8 @@
   ``sweep_stiffness.png`` / ``sweep_damping.png`` (Figs. 15–18).
 
 The plots are drawn in a child process while the tables are written when a core is
-idle (:func:`toeid.background.spare_core`), else after them. Numbers are
+idle (:func:`toeid.background.spare_core`), else after them; the child returns the
+PNGs and this process writes them into the folder. Numbers are
 written in the shortest form that reads back to the same float.
 """
 
@@ -28,12 +29,12 @@ if TYPE_CHECKING:
     import pyarrow as pa
     from numpy.typing import ArrayLike, NDArray
 
-    from toeid.dynamics.plots import PlotData
+    from toeid.dynamics.plots import Frames, PlotData
 
 __all__ = ["Plotter", "start_plotter", "write_csv", "write_prediction"]
 
-#: A child process that draws the plots into a folder once it gets them.
-Plotter = Waiting[tuple[Path, "PlotData"], list[str]]
+#: A child process that draws the plots once it gets their data: (file name, PNG).
+Plotter = Waiting["PlotData", list[tuple[str, bytes]]]
 
 
 def start_plotter() -> Plotter:
@@ -43,26 +44,33 @@ def start_plotter() -> Plotter:
     plots are drawn in this process after the tables.
 
     Returns:
-        The child; hand it to :func:`write_prediction` (or ``cancel()`` it).
+        The child; hand it to :func:`~toeid.dynamics.run.run_prediction`, which sends
+        it the data as soon as it exists, and to :func:`write_prediction` (or
+        ``cancel()`` it).
     """
     return Waiting(_draw, warm=_warm_up, parallel=spare_core())
 
 
-def _draw(job: tuple[Path, PlotData]) -> list[str]:
-    from toeid.dynamics.plots import write_plots
+#: The frames the plotting child laid out while it waited (empty in any other process).
+_FRAMES: Frames = {}
 
-    return write_plots(*job)
+
+def _draw(data: PlotData) -> list[tuple[str, bytes]]:
+    from toeid.dynamics.plots import draw_plots
+
+    return draw_plots(data, frames=_FRAMES)
 
 
 def _warm_up() -> None:
-    """Imports, font cache and text layout: what the first figure of a process pays for."""
-    import toeid.dynamics.plots  # noqa: F401
+    """What the plots cost before their data: imports, fonts, text layout, the frames."""
+    from toeid.dynamics.plots import prepare_frames
     from toeid.figure import Figure
 
     fig = Figure(1.0, 1.0)
     fig.ax().plot([0.0, 1.0], [0.0, 1.0], label="x")
     fig.ax().set_title("warm-up")
     fig.png()
+    _FRAMES.update(prepare_frames())
 
 
 def write_csv(table: pd.DataFrame | Mapping[str, ArrayLike], path: Path) -> None:
@@ -128,8 +136,8 @@ def write_prediction(
         out_dir: The folder.
         report: What :func:`toeid.dynamics.run.run_prediction` returned.
         plots: Also write the PNG plots.
-        plotter: A plotting child from :func:`start_plotter` (``None``: one is started
-            here, after the computation).
+        plotter: A plotting child from :func:`start_plotter`, sent the plots' data
+            here unless that was done already (``None``: one is started here).
 
     Returns:
         The written files (final paths).
@@ -138,15 +146,16 @@ def write_prediction(
 
     names: list[str] = []
     with atomic_output_dir(out_dir) as tmp:
-        drawing: Background[list[str]] | Plotter | None = None
+        drawing: Background[list[tuple[str, bytes]]] | Plotter | None = None
         if plots:
             from toeid.dynamics.plots import PlotData
 
             data = PlotData(report.prediction, report.rigid, report.sweep)
             if plotter is None:
-                drawing = Background(lambda: _draw((tmp, data)), parallel=spare_core())
+                drawing = Background(lambda: _draw(data), parallel=spare_core())
             else:
-                plotter.send((tmp, data))
+                if not plotter.sent:
+                    plotter.send(data)
                 drawing = plotter
         try:
             write_yaml(tmp / "summary.yaml", report.to_dict())
@@ -167,5 +176,7 @@ def write_prediction(
                 drawing.cancel()
             raise
         if drawing is not None:
-            names += drawing.result()
+            for name, png in drawing.result():
+                (tmp / name).write_bytes(png)
+                names.append(name)
     return [Path(out_dir) / n for n in names]
