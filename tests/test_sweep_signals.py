@@ -130,13 +130,13 @@ def test_ctrl_c_during_a_predict_sweep_exits_130(tmp_path):
             tmp_path / "toe.yaml",
             "--transmission",
             tmp_path / "transmission.yaml",
-            # The shipped 4-step walk at 1 kHz, 48 points: enough that both workers are
-            # still computing when they are seen busy (12 points could end first under
-            # load); the run is interrupted then, so the grid's size costs nothing.
+            # The shipped 4-step walk at 1 kHz, 480 points: enough that both workers are
+            # still computing when they are seen busy (48 points, about 4 s of work, can
+            # end first); the run is interrupted then, so the grid's size costs nothing.
             "--sweep-stiffness",
-            "log:50:300:24",
+            "log:50:300:120",
             "--sweep-damping",
-            "0.0004,0.004",
+            "0.0004,0.001,0.002,0.004",
             "--workers",
             "2",
             "-o",
