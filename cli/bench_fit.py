@@ -233,4 +233,5 @@ _FLAGS = {
     "inertia_source": "--inertia-source",
     "headline": "--headline",
     "force": "--force",
+    "out_dir": "--plot",  # the one folder bench-fit fills is the plots'
 }

@@ -43,4 +43,4 @@ def export(
 
 
 #: Keywords of :func:`toeid.export.export_model` → the flags that set them.
-_FLAGS = {"toe": "--toe", "fmt": "--format", "rigid_feet": "--rigid-feet"}
+_FLAGS = {"output": "-o", "toe": "--toe", "fmt": "--format", "rigid_feet": "--rigid-feet"}

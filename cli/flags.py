@@ -22,7 +22,11 @@ if TYPE_CHECKING:
 
 T = TypeVar("T", bound="DataclassInstance")
 
-__all__ = ["flags_in_errors", "flags_in_notes", "with_flags"]
+__all__ = ["OUT_DIR_FLAGS", "flags_in_errors", "flags_in_notes", "with_flags"]
+
+#: The library's keyword for the output folder it fills → the flag of the commands that
+#: name it with ``-o`` (gait, predict, sweep, optimize).
+OUT_DIR_FLAGS = {"out_dir": "-o"}
 
 # keyword=value, the value a quoted string (or quoted choices joined by |) or a token
 _KWARG = re.compile(

@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 
 from .common import handle_errors
-from .flags import flags_in_errors
+from .flags import OUT_DIR_FLAGS, flags_in_errors
 
 
 @handle_errors
@@ -52,7 +52,7 @@ def gait(
         model = load_robot(robot, rigid_feet=rigid_feet, toe=toe_params)
         check_output_paths({"-o": out}, [Path(model.source["urdf"])], folders=("-o",))
         result = plan_walk(model, params)
-    with atomic_output_dir(out) as tmp:
+    with flags_in_errors(OUT_DIR_FLAGS), atomic_output_dir(out) as tmp:
         write_gait_outputs(result, model, tmp, plots=not no_plots)
     typer.echo(result.summary())
     typer.echo(f"wrote {out}")

@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 
 from .common import handle_errors
-from .flags import flags_in_errors
+from .flags import OUT_DIR_FLAGS, flags_in_errors
 from .sweep import (
     ENGINE_FLAGS,
     EXIT_INTERRUPTED,
@@ -70,10 +70,16 @@ def optimize(
         typer.echo("interrupted", err=True)
         raise typer.Exit(EXIT_INTERRUPTED) from None
     bar.close()
-    written = write_optimization(output, result)
+    with flags_in_errors(_FLAGS):
+        written = write_optimization(output, result)
     typer.echo(result.summary())
     typer.echo(f"wrote {', '.join(p.name for p in written)} to {output}")
 
 
 #: Keywords of the optimiser's options in library messages → the flags that set them.
-_FLAGS = {"objective": "--objective", "method": "--method", "min_margin": "--min-margin"}
+_FLAGS = {
+    "objective": "--objective",
+    "method": "--method",
+    "min_margin": "--min-margin",
+    **OUT_DIR_FLAGS,
+}

@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 
 from .common import handle_errors
-from .flags import flags_in_errors, with_flags
+from .flags import OUT_DIR_FLAGS, flags_in_errors, with_flags
 
 
 @handle_errors
@@ -186,6 +186,7 @@ _FLAGS = {
     "workers": "--workers",
     "dt": "--dt",
     "trajectory_csv": "--trajectory",
+    **OUT_DIR_FLAGS,
 }
 
 

@@ -9,7 +9,7 @@ from typing import IO, Annotated, Any
 import typer
 
 from .common import handle_errors
-from .flags import flags_in_errors
+from .flags import OUT_DIR_FLAGS, flags_in_errors
 
 EXIT_INTERRUPTED = 130
 
@@ -73,7 +73,12 @@ BatchOption = Annotated[
 #: Keywords of the engine options in library messages → the flags that set them.
 ENGINE_FLAGS = {"scheduler": "--scheduler", "workers": "--workers", "batch": "--batch"}
 #: Keywords of the sweep's other options → the flags that set them.
-_FLAGS = {"max_points": "--max-points", "force": "--force", "resume": "--resume"}
+_FLAGS = {
+    "max_points": "--max-points",
+    "force": "--force",
+    "resume": "--resume",
+    **OUT_DIR_FLAGS,
+}
 
 MaxPointsOption = Annotated[
     int,
@@ -127,6 +132,7 @@ def sweep(
         typer.echo(f"interrupted{note}", err=True)
         raise typer.Exit(EXIT_INTERRUPTED) from None
     bar.close()
-    written = write_sweep(output, run, plots=plots)
+    with flags_in_errors(_FLAGS):
+        written = write_sweep(output, run, plots=plots)
     typer.echo(summary_text(run))
     typer.echo(f"wrote {', '.join(p.name for p in written)} to {output}")

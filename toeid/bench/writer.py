@@ -99,7 +99,7 @@ def merge_transmission(
     Raises:
         IdentificationError: ``fit.problems`` is not empty and ``force`` is not set.
         ParameterError: The existing file is not a valid transmission file (it is
-            then left untouched; pass another ``-o``).
+            then left untouched; write to another file).
     """
     _refuse_problems(fit, force)
     p = Path(path)
@@ -168,7 +168,7 @@ def _read_existing(p: Path) -> TransmissionFile:
         return read_transmission_file(p)
     except ParameterError as err:
         raise ParameterError(
-            f"{err}; not merging into it — fix it or write to another file with -o"
+            f"{err}; not merging into it — fix it or write to another file"
         ) from err
 
 
@@ -219,5 +219,5 @@ def write_transmission_file(
         ) from err
     except PermissionError as err:  # the lock file itself cannot be created
         raise OutputError(
-            f"{p}: cannot write here ({err.strerror}); choose a writable folder with -o"
+            f"{p}: cannot write here ({err.strerror}); choose a writable folder"
         ) from err

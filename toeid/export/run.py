@@ -91,9 +91,9 @@ def export_model(
         raise ParameterError(f"fmt={fmt!r} is not one of {', '.join(FORMATS)}")
     out = Path(output)
     given = [Path(p) for p in (toe, transmission, robot) if p is not None]
-    check_output_paths({"-o": out}, list(given))
+    check_output_paths({"output": out}, list(given))
     plan = plan_export(transmission=transmission, toe=toe, robot=robot)
-    check_output_paths({"-o": out}, [f.path for f in plan.inputs])
+    check_output_paths({"output": out}, [f.path for f in plan.inputs])
     if fmt == "mjcf":
         text = build_mjcf(plan)
     elif fmt == "urdf":

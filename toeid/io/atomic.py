@@ -64,6 +64,8 @@ def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
 
 WORK_ENTRIES = frozenset({".partial"})
 """Entries toeid itself makes in an output folder while a run goes (sweep checkpoints)."""
+OUT_DIR = "out_dir"
+"""How messages name the output folder: the keyword of the writers that fill one."""
 OUTPUT_MARKER = ".toeid-output"
 """Empty file in every folder :func:`atomic_output_dir` writes: it may be replaced whole."""
 
@@ -89,12 +91,12 @@ def atomic_output_dir(path: str | os.PathLike[str]) -> Iterator[Path]:
         OutputError: ``path`` cannot be written, or is a file, or a folder of other files.
     """
     dest = Path(path)
-    _check_replaceable(dest, "-o")
+    _check_replaceable(dest, OUT_DIR)
     try:
         dest.parent.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name}.", suffix=".new", dir=dest.parent))
     except OSError as err:
-        raise _cannot_write(dest, err) from err
+        raise _cannot_write(dest, err, OUT_DIR) from err
     try:
         yield tmp
         try:
@@ -104,7 +106,7 @@ def atomic_output_dir(path: str | os.PathLike[str]) -> Iterator[Path]:
             (tmp / OUTPUT_MARKER).touch()
             _swap_in(tmp, dest)
         except OSError as err:
-            raise _cannot_write(dest, err) from err
+            raise _cannot_write(dest, err, OUT_DIR) from err
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
@@ -114,7 +116,7 @@ def _swap_in(new: Path, dest: Path) -> None:
     if not (dest.exists() or dest.is_symlink()):
         os.rename(new, dest)
         return
-    _check_replaceable(dest, "-o")
+    _check_replaceable(dest, OUT_DIR)
     aside = Path(tempfile.mkdtemp(prefix=f".{dest.name}.", suffix=".old", dir=dest.parent))
     os.rmdir(aside)  # a unique free name for the old folder
     os.rename(dest, aside)
@@ -155,7 +157,7 @@ def check_inputs_outside(
     folder: Path,
     inputs: Mapping[str, Path | None] | Iterable[Path | None],
     *,
-    option: str = "-o",
+    option: str = "out_dir",
 ) -> None:
     """Refuse inputs that lie inside an output folder (it is replaced whole).
 
@@ -163,7 +165,8 @@ def check_inputs_outside(
         folder: The output folder.
         inputs: Input files (``None`` entries ignored), or option name → input file, so
             the message names the option that gave the input.
-        option: The option that names ``folder``, for the message.
+        option: The option that names ``folder``, for the message (the library's
+            keyword ``out_dir`` unless a caller names its own).
 
     Raises:
         ParameterError: An input is ``folder`` or lies below it.
@@ -179,7 +182,8 @@ def check_inputs_outside(
             raise ParameterError(
                 f"{option} {folder} holds the input {given} (inside the output folder "
                 f"{option}, which is replaced whole); write to another folder or move the "
-                "input out"
+                "input out",
+                key=option,
             )
 
 
@@ -194,8 +198,9 @@ def check_output_paths(
     """Fail before any work when an output cannot be written or would replace an input.
 
     Args:
-        outputs: Option name (e.g. ``"-o"``) → the file (or folder) it names, or ``None``
-            when unused.
+        outputs: Option name (a keyword such as ``"output"``, or a command's flag) → the
+            file (or folder) it names, or ``None`` when unused. Each error carries the
+            option it is about as ``key``.
         inputs: The input files (``None`` entries ignored), or option name → input file.
         inputs_are: What the inputs are called in the message (``files``, ``logs``).
         folders: The options of ``outputs`` that name a folder (written with
@@ -220,21 +225,24 @@ def check_output_paths(
             try:
                 _check_replaceable(out, name)
             except OutputError as err:
-                raise ParameterError(str(err)) from err
+                raise ParameterError(str(err), key=name) from err
             continue
         if not out.parent.is_dir():
-            raise ParameterError(f"{name} {out}: folder {out.parent} does not exist; create it")
+            raise ParameterError(
+                f"{name} {out}: folder {out.parent} does not exist; create it", key=name
+            )
         if not os.access(out.parent, os.W_OK | os.X_OK):
             raise ParameterError(
-                f"{name} {out}: folder {out.parent} is not writable; choose another {name}"
+                f"{name} {out}: folder {out.parent} is not writable; choose another {name}",
+                key=name,
             )
         if name in files and out.is_dir():
-            raise ParameterError(f"{name} {out} is a folder, not a file; name a file")
+            raise ParameterError(f"{name} {out} is a folder, not a file; name a file", key=name)
         if name in files and out.exists() and not out.is_file():
-            raise ParameterError(f"{name} {out} is not a regular file; name a file")
+            raise ParameterError(f"{name} {out} is not a regular file; name a file", key=name)
         if out.resolve() in given:
             raise ParameterError(
-                f"{name} {out} is one of the input {inputs_are}; choose another name"
+                f"{name} {out} is one of the input {inputs_are}; choose another name", key=name
             )
     names = list(used)
     for i, a in enumerate(names):
@@ -242,19 +250,21 @@ def check_output_paths(
             pa, pb = used[a].resolve(), used[b].resolve()
             if pa == pb:
                 raise ParameterError(
-                    f"{a} and {b} both name {used[b]}; give each output its own name"
+                    f"{a} and {b} both name {used[b]}; give each output its own name", key=a
                 )
             for f, d, pf, pd in ((a, b, pa, pb), (b, a, pb, pa)):
                 if d in folders and pd in pf.parents:
                     raise ParameterError(
                         f"{f} {used[f]} lies inside {d} {used[d]}, which is replaced whole; "
-                        "put it elsewhere"
+                        "put it elsewhere",
+                        key=f,
                     )
 
 
-def _cannot_write(dest: Path, err: OSError) -> OutputError:
+def _cannot_write(dest: Path, err: OSError, option: str | None = None) -> OutputError:
     reason = err.strerror or str(err)
-    return OutputError(f"{dest}: cannot write here ({reason}); choose a writable folder with -o")
+    named = f"{option} {dest}" if option else str(dest)
+    return OutputError(f"{named}: cannot write here ({reason}); choose a writable folder")
 
 
 def sha256_file(path: str | os.PathLike[str]) -> str:

@@ -106,7 +106,7 @@ class Checkpoint:
                 self.folder.mkdir(parents=True)
             except OSError as err:
                 raise ParameterError(
-                    f"{self.folder}: cannot create ({err.strerror}); choose a writable -o"
+                    f"{self.folder}: cannot create ({err.strerror}); choose a writable out_dir"
                 ) from err
             atomic_write_text(manifest, json.dumps({"fingerprint": key}) + "\n")
 
