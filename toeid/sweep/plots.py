@@ -4,34 +4,24 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
+from toeid.figure import Figure
 from toeid.sweep.pareto import pareto_front
 from toeid.sweep.run import SweepRun
 
-if TYPE_CHECKING:
-    from matplotlib.figure import Figure
-
 __all__ = ["write_sweep_plots"]
 
-_DPI = 110
 _COLORS = {"ok": "tab:blue", "unstable": "tab:orange", "unreachable": "tab:red", "error": "k"}
 _LOG_AXES = ("stiffness", "damping")
 
 
-def _figure(width: float, height: float) -> Figure:
-    from matplotlib.figure import Figure
-
-    return Figure(figsize=(width, height), layout="constrained")
-
-
 def _energy_vs_axis(path: Path, run: SweepRun, name: str) -> None:
     rows = run.rows
-    fig = _figure(7, 4.5)
-    ax = fig.subplots()
+    fig = Figure(7, 4.5)
+    ax = fig.ax()
     x = np.array([r[name] for r in rows], dtype=float)
     e = np.array([r["energy"] for r in rows], dtype=float)
     status = np.array([r["status"] for r in rows])
@@ -59,7 +49,7 @@ def _energy_vs_axis(path: Path, run: SweepRun, name: str) -> None:
     ax.set_title(f"energy against {name} ({len(rows)} points)")
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
-    fig.savefig(path, dpi=_DPI)
+    fig.save(path)
 
 
 def _heat_map(path: Path, run: SweepRun) -> bool:
@@ -76,10 +66,10 @@ def _heat_map(path: Path, run: SweepRun) -> bool:
     for r in run.rows:
         if all(r[n] == v for n, v in at.items()) and r["status"] == "ok":
             grid[cs.index(r["damping"]), ks.index(r["stiffness"])] = r["energy"]
-    fig = _figure(7, 5.5)
-    ax = fig.subplots()
+    fig = Figure(7, 5.5)
+    ax = fig.ax()
     mesh = ax.pcolormesh(_edges(ks), _edges(cs), grid, shading="flat", cmap="viridis")
-    fig.colorbar(mesh, ax=ax, label="energy ∫|P| dt [J] (blank: not ok)")
+    fig.figure.colorbar(mesh, ax=ax, label="energy ∫|P| dt [J] (blank: not ok)")
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.plot([base["stiffness"]], [base["damping"]], "r*", ms=12, label="identified toe")
@@ -88,7 +78,7 @@ def _heat_map(path: Path, run: SweepRun) -> bool:
     where = ", ".join(f"{n} {v:g}" for n, v in at.items())
     ax.set_title("energy over K and C" + (f" ({where})" if where else " (base gait)"))
     ax.legend(fontsize=8, loc="upper left")
-    fig.savefig(path, dpi=_DPI)
+    fig.save(path)
     return True
 
 
@@ -110,8 +100,8 @@ def _pareto(path: Path, run: SweepRun) -> None:
     e = np.array([r["energy"] for r in rows], dtype=float)
     m = np.array([r["min_zmp_margin_m"] for r in rows], dtype=float) * 1e3
     status = np.array([r["status"] for r in rows])
-    fig = _figure(7, 4.5)
-    ax = fig.subplots()
+    fig = Figure(7, 4.5)
+    ax = fig.ax()
     for st, color in _COLORS.items():
         sel = (status == st) & np.isfinite(e) & np.isfinite(m)
         if sel.any():
@@ -125,7 +115,7 @@ def _pareto(path: Path, run: SweepRun) -> None:
     ax.set_title("energy against ZMP margin (lower energy, larger margin is better)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    fig.savefig(path, dpi=_DPI)
+    fig.save(path)
 
 
 def write_sweep_plots(folder: Path, run: SweepRun) -> list[str]:
