@@ -97,9 +97,7 @@ def _line(x: float, y: float, w: float) -> F64:
     return np.array([[x, y - w / 2], [x, y + w / 2]])
 
 
-def _support_keys(
-    foot: FootPoints, feet: dict[str, FootMotion], n: int
-) -> list[tuple[object, ...]]:
+def _support_keys(foot: FootPoints, feet: dict[str, FootMotion]) -> list[tuple[object, ...]]:
     """Per sample, what identifies its support polygon: per foot the contact and where.
 
     A flat sole is identified by its ankle (x, y), a rotating foot by its pivot's
@@ -241,7 +239,7 @@ def assess_stability(
         The report.
     """
     n = t.size
-    keys = _support_keys(foot, feet, n)
+    keys = _support_keys(foot, feet)
     key_index: dict[tuple[object, ...], int] = {}
     polygons: list[F64] = []
     passives: list[tuple[F64, ...]] = []

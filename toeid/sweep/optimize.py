@@ -61,7 +61,7 @@ _LOG_AXES = ("stiffness", "damping")
 _STEP = 0.2
 
 
-def search_space(design: Design, inputs: SweepInputs) -> SearchSpace:
+def search_space(design: Design) -> SearchSpace:
     """Free variables (axes with a range) and fixed axes (one value) of a design."""
     free = [a for a in design.axes if len(a.values) > 1]
     fixed = tuple((a.name, a.values[0]) for a in design.axes if len(a.values) == 1)
@@ -105,7 +105,7 @@ def optimize_design(
     """
     opts = options or OptimizeOptions()
     inputs = prepare_inputs(design, rigid=True)
-    space = search_space(design, inputs)
+    space = search_space(design)
     base_values = inputs.base_values
     evaluated: list[dict[str, Any]] = []
     start = time.perf_counter()
