@@ -1,4 +1,4 @@
-"""Shared test setup: plotting backend, data folders, the shipped robots, Hypothesis profiles."""
+"""Shared test setup: plotting backend, data folders, shipped robots, a walk, Hypothesis profiles."""
 
 from __future__ import annotations
 
@@ -46,6 +46,14 @@ def rigid():
     from toeid.robot import load_robot
 
     return load_robot(rigid_feet=True)
+
+
+@pytest.fixture(scope="session")
+def walk(robot):
+    """Two planned steps of the shipped gait on ``robot`` (read-only, shared)."""
+    from walks import short_walk
+
+    return short_walk(robot)
 
 
 # Property tests: a fixed seed and a small budget by default (CI); HYPOTHESIS_PROFILE=long

@@ -8,33 +8,14 @@ import logging
 import numpy as np
 import pinocchio as pin
 import pytest
+from walks import short_walk
 
 from toeid.dynamics.energy import PHASES
 from toeid.dynamics.prediction import predict
 from toeid.dynamics.trajectory import Trajectory
 from toeid.errors import ParameterError
-from toeid.gait.support import phase_labels
 from toeid.params import read_transmission_file
 from toeid.robot import load_robot
-
-
-def _walk(robot, dt=0.01):
-    from toeid.gait.params import read_gait_file
-    from toeid.gait.walk import solve_walk
-
-    gait = dataclasses.replace(read_gait_file(None), steps=2, start_time=0.3, stop_time=0.3, dt=dt)
-    w = solve_walk(robot, gait)
-    contact = {s: np.asarray(w.feet[s].contact).astype(str) for s in "rl"}
-    # the planner's toe states: a toe resting on its tip carries a normal force
-    toes = {s: np.asarray(w.toes[s].state).astype(str) for s in w.toes}
-    return Trajectory(
-        w.t, w.q, w.v, w.a, contact, phase_labels(contact["r"], contact["l"]), toe_state=toes
-    )
-
-
-@pytest.fixture(scope="module")
-def walk(robot):
-    return _walk(robot)
 
 
 @pytest.mark.parametrize("split", ["pinv", "zmp", "qp"])
@@ -87,7 +68,7 @@ def test_joint_work_equals_the_change_of_kinetic_plus_potential_energy():
     rigid = load_robot(rigid_feet=True)
     gaps = []
     for dt in (0.004, 0.002):
-        walk = _walk(rigid, dt=dt)
+        walk = short_walk(rigid, dt=dt)
         gap, swing = _energy_deviation(rigid, walk, predict(rigid, walk))
         gaps.append(gap)
         assert swing > 10.0  # the balance is tested over a real exchange of energy
@@ -105,7 +86,7 @@ def test_energy_balance_with_passive_toes_closes_to_integration_tolerance(robot)
 
     residuals = []
     for dt in (0.004, 0.002):
-        walk = _walk(robot, dt=dt)
+        walk = short_walk(robot, dt=dt)
         pred = predict(robot, walk)
         bal = energy_balance(robot, walk, pred)
         residuals.append(np.abs(bal.residual).max())
@@ -138,7 +119,7 @@ def test_energy_balance_terms_on_a_rigid_robot_reduce_to_kinetic_and_potential()
     from toeid.dynamics.balance import energy_balance
 
     rigid = load_robot(rigid_feet=True)
-    walk = _walk(rigid, dt=0.004)
+    walk = short_walk(rigid, dt=0.004)
     pred = predict(rigid, walk)
     bal = energy_balance(rigid, walk, pred)
     assert bal.impacts == () and not bal.spring.any() and not bal.damper.any()
@@ -261,7 +242,7 @@ def test_a_locked_stiff_toe_reproduces_rigid_foot_torques():
     """The toe robot walking the rigid-foot gait with its toe held at rest (K → ∞)."""
     rigid = load_robot(rigid_feet=True)
     toed = dataclasses.replace(load_robot(), toe_stiffness=1e9, toe_damping=1e3)
-    walk = _walk(rigid)
+    walk = short_walk(rigid)
     q = np.tile(toed.neutral(), (len(walk), 1))
     v = np.zeros((len(walk), toed.model.nv))
     a = np.zeros_like(v)

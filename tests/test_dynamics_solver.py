@@ -2,36 +2,17 @@
 
 from __future__ import annotations
 
-import dataclasses
 from collections import Counter
 
 import numpy as np
 import pinocchio as pin
 import pytest
+from walks import short_walk
 
 from toeid.dynamics import ContactModel, solve, solve_sample
 from toeid.dynamics.prediction import solve_trajectory
 from toeid.dynamics.robot_contacts import robot_dynamics
-from toeid.dynamics.trajectory import Trajectory
 from toeid.errors import ModelError, ParameterError
-from toeid.gait.support import phase_labels
-
-
-def _walk(robot, **over):
-    from toeid.gait.params import read_gait_file
-    from toeid.gait.walk import solve_walk
-
-    gait = dataclasses.replace(
-        read_gait_file(None), steps=2, start_time=0.3, stop_time=0.3, dt=0.01, **over
-    )
-    w = solve_walk(robot, gait)
-    contact = {s: np.asarray(w.feet[s].contact).astype(str) for s in "rl"}
-    return Trajectory(w.t, w.q, w.v, w.a, contact, phase_labels(contact["r"], contact["l"]))
-
-
-@pytest.fixture(scope="module")
-def walk(robot):
-    return _walk(robot)
 
 
 def _crouch(robot, drop=0.06, shift=(0.0, 0.0)):
@@ -325,7 +306,7 @@ def test_rigid_feet_have_no_toe_state_and_options_are_checked(rigid, robot):
     with pytest.raises(ParameterError, match="ds_split"):
         robot_dynamics(robot, ds_split="equal")
     with pytest.raises(ModelError, match="trajectory has nq"):
-        solve_trajectory(dyn, _walk(robot))
+        solve_trajectory(dyn, short_walk(robot))
     assert isinstance(dyn, ContactModel)
 
 
@@ -370,7 +351,7 @@ def test_heel_off_centre_of_pressure_sits_on_the_pivot_whatever_the_split(robot,
     from toeid.robot import frame_poses
 
     for model, pivot in ((robot, "toe_joint"), (rigid, "tip")):
-        walk = _walk(model)
+        walk = short_walk(model)
         pred = predict(model, walk, ds_split=split)
         for side in "rl":
             on = (walk.contact[side] == ("toe" if pivot == "toe_joint" else "tip")) & (

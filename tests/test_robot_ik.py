@@ -17,15 +17,9 @@ from toeid.robot import (
     frame_motion,
     frame_poses,
     leg_angles,
-    load_robot,
     sole_to_ankle,
     solve_leg_ik,
 )
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return load_robot()
 
 
 def _random_quaternions(rng, n):
