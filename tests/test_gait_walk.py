@@ -5,10 +5,11 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
+from zmp_references import zmp_centroidal, zmp_rnea
 
 from toeid.errors import KinematicsError, ParameterError
 from toeid.gait import GaitResult, plan_walk, read_gait_file
-from toeid.gait.zmp import link_motion, zmp_centroidal, zmp_eq8, zmp_rnea
+from toeid.gait.zmp import link_motion, zmp_eq8
 from toeid.params import ToeJointParams
 from toeid.robot import load_robot
 

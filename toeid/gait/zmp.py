@@ -1,4 +1,4 @@
-"""Zero-moment point: Eq. 8 from the links' motion, and two independent references.
+"""Zero-moment point: Eq. 8 from the links' motion.
 
 Eq. 8 (paper, after Kajita) sums over the robot's links, toe links included:
 
@@ -24,7 +24,7 @@ from toeid.robot import Robot
 if TYPE_CHECKING:
     from toeid.gait.batch import BatchKinematics
 
-__all__ = ["LinkMotion", "link_motion", "zmp_centroidal", "zmp_eq8", "zmp_rnea"]
+__all__ = ["LinkMotion", "link_motion", "zmp_eq8"]
 
 F64 = NDArray[np.float64]
 
@@ -142,45 +142,3 @@ def zmp_eq8(links: LinkMotion, gravity: float) -> F64:
     num_x = np.sum(m * x * (az + gravity) - m * z * ax, axis=1) - links.spin_rate[..., 1].sum(1)
     num_y = np.sum(m * y * (az + gravity) - m * z * ay, axis=1) + links.spin_rate[..., 0].sum(1)
     return np.stack([num_x / fz, num_y / fz], axis=1)
-
-
-def zmp_centroidal(robot: Robot, q: F64, v: F64, a: F64) -> F64:
-    """ZMP from Pinocchio's centroidal momentum rate (a reference for Eq. 8).
-
-    Returns:
-        (N, 2) [m].
-    """
-    import pinocchio as pin
-
-    model = robot.model
-    data = model.createData()
-    g = float(np.linalg.norm(model.gravity.linear))
-    mass = float(sum(model.inertias[j].mass for j in range(1, model.njoints)))
-    out = np.empty((q.shape[0], 2))
-    for i in range(q.shape[0]):
-        dh = pin.computeCentroidalMomentumTimeVariation(model, data, q[i], v[i], a[i])
-        c = np.asarray(data.com[0])
-        f = np.asarray(dh.linear) + mass * np.array([0.0, 0.0, g])
-        n = np.asarray(dh.angular) + np.cross(c, f)  # about the world origin
-        out[i] = (-n[1] / f[2], n[0] / f[2])
-    return out
-
-
-def zmp_rnea(robot: Robot, q: F64, v: F64, a: F64) -> F64:
-    """ZMP as the centre of pressure of the base rows of RNEA (the contact wrench).
-
-    Returns:
-        (N, 2) [m].
-    """
-    import pinocchio as pin
-
-    model = robot.model
-    data = model.createData()
-    out = np.empty((q.shape[0], 2))
-    for i in range(q.shape[0]):
-        tau = pin.rnea(model, data, q[i], v[i], a[i])
-        rot = pin.Quaternion(q[i, 3:7]).toRotationMatrix()  # (x, y, z, w) as in q
-        f = rot @ tau[0:3]
-        n = rot @ tau[3:6] + np.cross(q[i, 0:3], f)
-        out[i] = (-n[1] / f[2], n[0] / f[2])
-    return out
