@@ -147,7 +147,10 @@ def split_zmp(model: ContactModel, group: ContactGroup, system: DsSystem) -> tup
         k = first[side]
         want = centre + offset
         if group.patches[k].kind == "line":
-            # a line carries no moment about itself: its CoP lies on the line
+            # a line carries no moment about itself: its CoP lies on the line's vertical
+            # projection. That is the frame's y axis made flat, not ground_axes' y
+            # (z × flat x): the two differ by a few degrees once the foot both rolls
+            # and pitches, and agree only while the line is level.
             axis = group.rotation[k][:, :, 1].copy()
             axis[:, 2] = 0.0
             axis /= np.maximum(np.linalg.norm(axis, axis=1), 1e-12)[:, None]
