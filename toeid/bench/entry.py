@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeVar, cast
 
 import numpy as np
 
@@ -140,12 +140,19 @@ def trial_entry(trial: TrialFit) -> dict[str, Any]:
     }
 
 
-def _finite(value: Any) -> Any:
+_Tree = TypeVar("_Tree", dict[str, Any], list[dict[str, Any]])
+
+
+def _finite(tree: _Tree) -> _Tree:
     """Replace NaN by None so the YAML stays readable and loadable."""
+    return cast(_Tree, _none_for_nan(tree))
+
+
+def _none_for_nan(value: object) -> object:
     if isinstance(value, dict):
-        return {k: _finite(v) for k, v in value.items()}
+        return {k: _none_for_nan(v) for k, v in value.items()}
     if isinstance(value, list):
-        return [_finite(v) for v in value]
+        return [_none_for_nan(v) for v in value]
     if isinstance(value, float | np.floating) and not math.isfinite(float(value)):
         return None
     return value

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -22,6 +22,7 @@ from toeid.export.precision import exact_xml
 from toeid.export.provenance import header_lines
 
 if TYPE_CHECKING:
+    import mujoco
     from numpy.typing import ArrayLike, NDArray
 
     from toeid.robot import Robot
@@ -53,7 +54,7 @@ NOSLIP_ITERATIONS = 0
 SOLE_THICKNESS = 0.01  # [m] contact boxes under the foot and toe link
 
 
-def urdf_spec(urdf: Path) -> Any:
+def urdf_spec(urdf: Path) -> mujoco.MjSpec:
     """Compile a URDF with MuJoCo's URDF parser, keeping visuals and every link as a body.
 
     Args:
@@ -97,7 +98,7 @@ def _limits(plan: ExportPlan, joint: str) -> tuple[float, float]:
     return float(lim.lower), float(lim.upper)
 
 
-def mujoco_qpos(model: Any, robot: Robot, q: ArrayLike) -> NDArray[np.float64]:
+def mujoco_qpos(model: mujoco.MjModel, robot: Robot, q: ArrayLike) -> NDArray[np.float64]:
     """A Pinocchio configuration of ``robot`` as MuJoCo ``qpos`` of an exported model.
 
     Pinocchio's free flyer is ``[x, y, z, qx, qy, qz, qw]``, MuJoCo's free joint
@@ -120,8 +121,10 @@ def mujoco_qpos(model: Any, robot: Robot, q: ArrayLike) -> NDArray[np.float64]:
     return out
 
 
-def _foot_boxes(spec: Any, plan: ExportPlan) -> None:
+def _foot_boxes(spec: mujoco.MjSpec, plan: ExportPlan) -> None:
     """Collision boxes under each foot (and toe link), sized from the robot file."""
+    import mujoco
+
     foot = plan.robot.foot
     half_w = foot.sole_width / 2.0
     rigid = not plan.toes
@@ -131,7 +134,7 @@ def _foot_boxes(spec: Any, plan: ExportPlan) -> None:
         body = spec.joint(f"{side}_ankle_roll").parent
         body.add_geom(
             name=f"{side}_sole_box",
-            type=_mj().mjtGeom.mjGEOM_BOX,
+            type=mujoco.mjtGeom.mjGEOM_BOX,
             size=[(sole_front + foot.ankle_to_heel) / 2.0, half_w, SOLE_THICKNESS / 2.0],
             pos=[
                 (sole_front - foot.ankle_to_heel) / 2.0,
@@ -147,7 +150,7 @@ def _foot_boxes(spec: Any, plan: ExportPlan) -> None:
             toe_body = spec.joint(f"{side}_toe").parent
             toe_body.add_geom(
                 name=f"{side}_toe_box",
-                type=_mj().mjtGeom.mjGEOM_BOX,
+                type=mujoco.mjtGeom.mjGEOM_BOX,
                 size=[foot.toe_length / 2.0, half_w, SOLE_THICKNESS / 2.0],
                 pos=[foot.toe_length / 2.0, 0.0, SOLE_THICKNESS / 2.0],
                 contype=1,
@@ -155,12 +158,6 @@ def _foot_boxes(spec: Any, plan: ExportPlan) -> None:
                 group=3,
                 rgba=[0.8, 0.5, 0.2, 0.4],
             )
-
-
-def _mj() -> Any:
-    import mujoco
-
-    return mujoco
 
 
 def build_mjcf(plan: ExportPlan) -> str:
@@ -175,7 +172,8 @@ def build_mjcf(plan: ExportPlan) -> str:
     Raises:
         ModelError: MuJoCo cannot read the URDF or compile the result.
     """
-    mujoco = _mj()
+    import mujoco
+
     spec = urdf_spec(plan.urdf)
     robot = plan.robot
     spec.modelname = robot.name
@@ -244,7 +242,7 @@ def build_mjcf(plan: ExportPlan) -> str:
     return exact_xml(str(spec.to_xml()), spec)
 
 
-def _check_toe_axis(model: Any, joint: str, sign: float) -> None:
+def _check_toe_axis(model: mujoco.MjModel, joint: str, sign: float) -> None:
     """The compiled joint axis must be ``sign``·y in the world at qpos0 (toe convention)."""
     import mujoco
 

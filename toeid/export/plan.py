@@ -105,7 +105,7 @@ class ExportPlan:
         warnings: What the simulator cannot express and how it was written instead.
     """
 
-    robot: Any
+    robot: Robot
     urdf: Path
     drives: tuple[DriveValues, ...]
     toes: tuple[ToeValues, ...]

@@ -10,11 +10,14 @@ from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 from collections.abc import Iterable
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from toeid.errors import ModelError
+
+if TYPE_CHECKING:
+    import mujoco
 
 __all__ = ["exact_xml"]
 
@@ -42,7 +45,7 @@ def _text(values: Iterable[float] | float) -> str:
 
 
 def _rewrite(
-    elem: ET.Element, obj: Any, table: dict[str, str], *, always: Iterable[str] = ()
+    elem: ET.Element, obj: object, table: dict[str, str], *, always: Iterable[str] = ()
 ) -> None:
     for attr, field in table.items():
         if attr in elem.attrib or attr in always:
@@ -51,7 +54,7 @@ def _rewrite(
             elem.set(attr, _text(value[:shown]))
 
 
-def _exact_inertial(elem: ET.Element, body: Any) -> None:
+def _exact_inertial(elem: ET.Element, body: mujoco.MjsBody) -> None:
     """Write the spec's inertia as given (``fullinertia`` or ``diaginertia``), exactly.
 
     ``to_xml`` writes the compiled principal axes (``quat`` + ``diaginertia``) rounded;
@@ -71,7 +74,7 @@ def _exact_inertial(elem: ET.Element, body: Any) -> None:
         elem.set("diaginertia", _text(body.inertia))
 
 
-def exact_xml(xml: str, spec: Any) -> str:
+def exact_xml(xml: str, spec: mujoco.MjSpec) -> str:
     """Rewrite the numbers of ``spec.to_xml()`` output at full precision.
 
     Args:

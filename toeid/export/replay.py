@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 if TYPE_CHECKING:
+    import mujoco
+
     from toeid.dynamics.trajectory import Trajectory
     from toeid.robot import Robot
 
@@ -18,7 +20,7 @@ F64 = NDArray[np.float64]
 
 
 def mujoco_state(
-    model: Any, robot: Robot, q: ArrayLike, v: ArrayLike, a: ArrayLike
+    model: mujoco.MjModel, robot: Robot, q: ArrayLike, v: ArrayLike, a: ArrayLike
 ) -> tuple[F64, F64, F64]:
     """Pinocchio (q, v, a) of ``robot`` as MuJoCo (qpos, qvel, qacc) of its export.
 

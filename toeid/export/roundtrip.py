@@ -13,12 +13,15 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from toeid.errors import ModelError
+
+if TYPE_CHECKING:
+    import mujoco
 
 __all__ = [
     "DriveRecord",
@@ -32,7 +35,7 @@ __all__ = [
 F64 = NDArray[np.float64]
 
 
-def isolate_joint(xml: str, joint: str) -> Any:
+def isolate_joint(xml: str, joint: str) -> mujoco.MjSpec:
     """An exported model with every joint but ``joint`` removed (the rest welded in place).
 
     Actuators of removed joints and keyframes go too; the remaining actuator keeps its
@@ -65,7 +68,7 @@ def isolate_joint(xml: str, joint: str) -> Any:
     return spec
 
 
-def _joint_inertia(model: Any, data: Any) -> float:
+def _joint_inertia(model: mujoco.MjModel, data: mujoco.MjData) -> float:
     """The 1×1 joint-space inertia of a one-dof model (armature included) [kg·m²]."""
     import mujoco
 

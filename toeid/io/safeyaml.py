@@ -42,7 +42,8 @@ class _ParamLoader(yaml.SafeLoader):
 
     _depth = 0
 
-    def compose_node(self, parent: Any, index: Any) -> Any:
+    # index: a sequence position, or for a mapping value its key node (PyYAML's stub says int)
+    def compose_node(self, parent: yaml.Node | None, index: Any) -> yaml.Node | None:
         if self.check_event(yaml.AliasEvent):
             return super().compose_node(parent, index)  # sized in _check_expanded
         event = self.peek_event()  # type: ignore[no-untyped-call]

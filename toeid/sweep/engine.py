@@ -34,9 +34,12 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from types import TracebackType
-from typing import Any, Generic, TypeVar
+from typing import TYPE_CHECKING, Any, Generic, TypeVar, cast
 
 from toeid.errors import ParameterError, ToeidError
+
+if TYPE_CHECKING:
+    from distributed import Client
 
 __all__ = ["QUIET_CONFIG", "SCHEDULER_ENV", "Engine", "EngineOptions", "Progress", "batch_size"]
 
@@ -173,6 +176,7 @@ class Engine(Generic[R]):
 
     def __init__(self, options: EngineOptions | None = None) -> None:
         self.options = options or EngineOptions()
+        # Any: most of distributed.Client's methods carry no annotations (strict mypy)
         self._client: Any = None
         self._cluster: Any = None
         self._workers = 1
@@ -279,9 +283,9 @@ class Engine(Generic[R]):
         return self._workers
 
     @property
-    def client(self) -> Any:
+    def client(self) -> Client | None:
         """The Dask client (``None`` when serial)."""
-        return self._client
+        return cast("Client | None", self._client)
 
     def worker_pids(self) -> list[int]:
         """Process ids of the workers (empty when serial)."""
@@ -290,7 +294,7 @@ class Engine(Generic[R]):
         return sorted(self._client.run(os.getpid).values())
 
     # -- work ----------------------------------------------------------------------------
-    def share(self, obj: Any) -> Any:
+    def share(self, obj: object) -> object:
         """Ship ``obj`` to every worker once; pass the handle to :meth:`run`.
 
         When serial, the object is copied through pickle, so a serial run sees exactly
@@ -303,7 +307,7 @@ class Engine(Generic[R]):
     def run(
         self,
         func: Callable[[Any, Sequence[Item]], list[tuple[int, R]]],
-        shared: Any,
+        shared: object,
         items: Sequence[Item],
         *,
         point_seconds: float,

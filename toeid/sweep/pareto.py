@@ -34,5 +34,5 @@ def pareto_front(rows: list[dict[str, Any]]) -> list[int]:
     return front
 
 
-def _finite(v: Any) -> bool:
+def _finite(v: object) -> bool:
     return isinstance(v, (int, float)) and math.isfinite(v)

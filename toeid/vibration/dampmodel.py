@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -328,7 +329,11 @@ def select_damping_model(extrema: FloatArray) -> DampingModel | None:
                 )
                 return np.asarray(pred - mags[:, 1:], dtype=float)
 
-            def jac(p: FloatArray, many: Any = many, scale_p: FloatArray = scale_p) -> FloatArray:
+            def jac(
+                p: FloatArray,
+                many: Callable[[FloatArray], FloatArray] = many,
+                scale_p: FloatArray = scale_p,
+            ) -> FloatArray:
                 step = 1e-7 * np.maximum(np.abs(p), scale_p)
                 rows = np.vstack([p, p + np.diag(step)])
                 r = many(rows)
