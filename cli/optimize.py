@@ -51,7 +51,7 @@ def optimize(
 
     with flags_in_errors(ENGINE_FLAGS | _FLAGS):
         spec = read_design(design)
-        check_output_paths({"-o": output}, list(spec.inputs()))
+        check_output_paths({"-o": output}, list(spec.inputs()), folders=("-o",))
         options = OptimizeOptions(
             objective=objective,
             min_margin=min_margin * 1e-3,

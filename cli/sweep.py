@@ -112,7 +112,7 @@ def sweep(
 
     with flags_in_errors(ENGINE_FLAGS | _FLAGS):
         spec = read_design(design, max_points=max_points, force=force)
-        check_output_paths({"-o": output}, list(spec.inputs()))
+        check_output_paths({"-o": output}, list(spec.inputs()), folders=("-o",))
         if output.exists() and not output.is_dir():
             raise ParameterError(f"-o {output} is a file; give a folder")
         engine = EngineOptions(scheduler=scheduler, workers=workers, batch=batch)

@@ -137,3 +137,18 @@ def test_the_cli_resumes_and_writes_every_output(tmp_path, uninterrupted):
     table = pd.read_parquet(out / "points.parquet")
     pd.testing.assert_frame_equal(table, uninterrupted.to_frame(), check_exact=True)
     assert not (tmp_path / "out.partial").exists()
+
+
+@pytest.mark.parametrize("command", ["sweep", "optimize"])
+def test_an_output_folder_of_the_users_own_files_is_refused_before_any_point(tmp_path, command):
+    write_design(tmp_path, AXES)
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "notes.txt").write_text("keep me", encoding="utf-8")
+    res = CliRunner().invoke(
+        app, [command, str(tmp_path / "design.yaml"), "-o", str(out), "--workers", "1"]
+    )
+    assert res.exit_code == 2, res.output
+    assert res.stderr.startswith("error: -o "), res.stderr
+    assert (out / "notes.txt").read_text(encoding="utf-8") == "keep me"
+    assert not checkpoint_folder(out).exists()  # refused before the first point
