@@ -53,11 +53,13 @@ def detect_candidates(
 
 
 def drop_nested(blobs: list[Blob]) -> list[Blob]:
-    """Drop blobs that lie inside a larger blob of the other polarity.
+    """Drop blobs that lie inside a larger, comparably strong blob of the other polarity.
 
     A highlight on a ball, or the light half of a two-tone sticker, is one marker
     with the larger blob. A marker on or near a large shade of its own polarity (a
-    vignette's darker corner) stays a marker.
+    vignette's darker corner) stays a marker, and so does one at the rim of a faint
+    shade of the other polarity (the link's end against a vignette): a highlight
+    lies well inside its ball, which stands out about as much as the highlight does.
 
     Args:
         blobs: Candidates of every polarity.
@@ -71,7 +73,8 @@ def drop_nested(blobs: list[Blob]) -> list[Blob]:
         if not any(
             o.polarity != b.polarity
             and o.radius > 1.5 * b.radius
-            and math.hypot(b.x - o.x, b.y - o.y) < o.radius
+            and math.hypot(b.x - o.x, b.y - o.y) < o.radius - 0.5 * b.radius
+            and o.contrast >= 0.25 * b.contrast
             for o in blobs
         )
     ]
@@ -82,17 +85,22 @@ def fresh_candidates(
     followers: list[Follower],
     dropped: list[tuple[float, float, float]],
     n_frames: int,
+    bounds: tuple[int, int, int, int],
 ) -> list[Follower]:
     """Followers for blobs that appeared after tracking began (a marker hidden at first).
 
-    Blobs on a followed marker or on a rejected look-alike are skipped; the new
-    followers count as lost in the ``n_frames`` frames already processed.
+    Blobs on a followed marker or on a rejected look-alike are skipped, and so are
+    blobs that look like the marker of a follower lost nearby (a marker that jumped
+    at a low frame rate): that follower finds it again, while a new follower on it
+    would keep it from doing so. The new followers count as lost in the
+    ``n_frames`` frames already processed.
 
     Args:
         blobs: Candidates detected in the current frame.
         followers: The candidates already followed.
         dropped: (x, y, radius) of look-alikes already rejected.
         n_frames: Frames processed so far.
+        bounds: (x0, y0, x1, y1) region of interest [px].
 
     Returns:
         New followers (at most MAX_CANDIDATES in all).
@@ -103,6 +111,8 @@ def fresh_candidates(
         if len(followers) + len(out) >= MAX_CANDIDATES:
             break
         if any(abs(b.x - x) + abs(b.y - y) <= 2 * (b.radius + r) + 2 for x, y, r in held):
+            continue
+        if any(f.may_be(b, bounds) for f in followers):
             continue
         f = Follower(blob=b, x=b.x, y=b.y, radius=b.radius)
         f.x_lo = f.x_hi = b.x

@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 
 from toeid.video.centroid import Centroid, locate
 from toeid.video.decode import ColorWindow
-from toeid.video.markers import color_score
+from toeid.video.markers import Blob, color_score
 from toeid.video.motion import MarkerMotion, blur_length
 
 __all__ = ["Follower"]
@@ -105,13 +105,25 @@ class Follower(MarkerMotion):
             return None
         px, py, _ = self.window()
         r_eff = self.radius + self.blur / 2
+        box = self.wide_box(bounds)
+        return self._search(gray, bgr, hsv, bounds, box, px, py, r_eff, False, taken)
+
+    def wide_box(self, bounds: tuple[int, int, int, int]) -> tuple[float, float, float, float]:
+        """(x0, y0, x1, y1) [px] the wide search looks in: the area swept so far, and more."""
         bw, bh = bounds[2] - bounds[0], bounds[3] - bounds[1]
         m = max(6 * self.radius, 0.3 * min(bw, bh)) * min(1 + self.missed, 3)
         if math.isfinite(self.x_lo):
-            box = (self.x_lo - m, self.y_lo - m, self.x_hi + m, self.y_hi + m)
-        else:  # never located yet: around where it was detected
-            box = (self.x - m, self.y - m, self.x + m, self.y + m)
-        return self._search(gray, bgr, hsv, bounds, box, px, py, r_eff, False, taken)
+            return (self.x_lo - m, self.y_lo - m, self.x_hi + m, self.y_hi + m)
+        return (self.x - m, self.y - m, self.x + m, self.y + m)  # never located yet
+
+    def may_be(self, blob: Blob, bounds: tuple[int, int, int, int]) -> bool:
+        """True when this follower is lost and ``blob`` looks like its marker within reach."""
+        if self.missed == 0 or blob.polarity != self.blob.polarity:
+            return False
+        if not 0.5 <= blob.radius / self.radius <= 2.0:
+            return False
+        x0, y0, x1, y1 = self.wide_box(bounds)
+        return x0 <= blob.x <= x1 and y0 <= blob.y <= y1
 
     def _search(
         self,
@@ -219,8 +231,32 @@ class Follower(MarkerMotion):
             con = (arr - bg) * self.sign
             if self.relaxed:
                 thr = min(thr, 0.4 * float(con.max()))
-        mask = (con > thr).astype(np.uint8)
-        n, _lab, stats, cents = cv2.connectedComponentsWithStats(mask, connectivity=8)
+        # A streak spreads the marker's mass over its length and lowers its peak:
+        # look again at half the level before calling the marker lost (the mass
+        # check keeps grain and shades out).
+        levels = (thr,) if self.relaxed else (thr, 0.5 * thr)
+        for level in levels:
+            best = self._best_component(crop, con > level, px, py, r_eff, direct, taken)
+            if best is not None:
+                return best
+        return None
+
+    def _best_component(
+        self,
+        crop: NDArray[np.generic],
+        mask: NDArray[np.bool_],
+        px: float,
+        py: float,
+        r_eff: float,
+        direct: bool,
+        taken: list[tuple[float, float, float]],
+    ) -> Centroid | None:
+        """The plausible marker-sized component of ``mask`` nearest the prediction."""
+        import cv2
+
+        n, _lab, stats, cents = cv2.connectedComponentsWithStats(
+            mask.astype(np.uint8), connectivity=8
+        )
         if n <= 1:
             return None
         area_ref = math.pi * self.radius**2

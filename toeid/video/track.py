@@ -200,7 +200,7 @@ def track_video(
             # Fewer markers move than needed: one may have been hidden until now. Looked
             # for ~20 times a second once the toe moves, ~4 times a second before.
             blobs = detect_candidates(fr.gray, fr.bgr, spec, bounds)
-            followers += fresh_candidates(blobs, followers, dropped, len(kept_idx))
+            followers += fresh_candidates(blobs, followers, dropped, len(kept_idx), bounds)
         step_all(followers, fr.gray, fr.bgr, spec.hsv, bounds, dropped)
         kept_idx.append(fr.index)
         kept_pts.append(fr.time)
