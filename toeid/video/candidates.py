@@ -19,6 +19,7 @@ from toeid.video.decode import ColorWindow
 from toeid.video.follow import Follower
 from toeid.video.markers import Blob, MarkerSpec, find_blobs
 from toeid.video.pairing import MOVING_PX
+from toeid.video.still import StillScene
 
 __all__ = [
     "detect_candidates",
@@ -86,6 +87,7 @@ def fresh_candidates(
     dropped: list[tuple[float, float, float]],
     n_frames: int,
     bounds: tuple[int, int, int, int],
+    scene: StillScene | None = None,
 ) -> list[Follower]:
     """Followers for blobs that appeared after tracking began (a marker hidden at first).
 
@@ -101,6 +103,7 @@ def fresh_candidates(
         dropped: (x, y, radius) of look-alikes already rejected.
         n_frames: Frames processed so far.
         bounds: (x0, y0, x1, y1) region of interest [px].
+        scene: The first frame, handed to the new followers.
 
     Returns:
         New followers (at most MAX_CANDIDATES in all).
@@ -114,7 +117,7 @@ def fresh_candidates(
             continue
         if any(f.may_be(b, bounds) for f in followers):
             continue
-        f = Follower(blob=b, x=b.x, y=b.y, radius=b.radius)
+        f = Follower(blob=b, x=b.x, y=b.y, radius=b.radius, scene=scene)
         f.x_lo = f.x_hi = b.x
         f.y_lo = f.y_hi = b.y
         f.xs = [np.nan] * n_frames

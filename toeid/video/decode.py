@@ -83,6 +83,13 @@ class ColorWindow:
         self._b = 2 * (1 - kb) * kb / (1 - kr - kb) * cs
         self._c = 2 * (1 - kr) * kr / (1 - kr - kb) * cs
 
+    def copy(self) -> ColorWindow:
+        """The same view over copies of the planes (the decoder reuses its buffers)."""
+        out = ColorWindow.__new__(ColorWindow)
+        out.__dict__.update(self.__dict__)
+        out.y, out.u, out.v = self.y.copy(), self.u.copy(), self.v.copy()
+        return out
+
     def __getitem__(self, key: tuple[slice, slice]) -> NDArray[np.uint8]:
         rows, cols = key
         h, w = self.y.shape

@@ -29,6 +29,10 @@ class Follower(MarkerMotion):
     the track so far) is :class:`toeid.video.motion.MarkerMotion`.
     """
 
+    #: The first frame's pixels in the window being searched, and its origin [px].
+    _then: NDArray[np.generic]
+    _origin: tuple[int, int] = (0, 0)
+
     def step(
         self,
         gray: NDArray[np.uint8],
@@ -152,6 +156,9 @@ class Follower(MarkerMotion):
         else:
             crop = gray[y0:y1, x0:x1]
         near = [(x - x0, y - y0, r) for x, y, r in taken]
+        if self.scene is not None:
+            self._then = self.scene.window(y0, y1, x0, x1, hsv if bgr is not None else None)
+            self._origin = (x0, y0)
         found = self._find(crop, px - x0, py - y0, r_eff, direct, near)
         if found is None:
             return None
@@ -168,6 +175,21 @@ class Follower(MarkerMotion):
     def _free(self, x: float, y: float, taken: list[tuple[float, float, float]]) -> bool:
         """True when (x, y) is not on a marker another follower already holds."""
         return all(math.hypot(x - tx, y - ty) > tr + self.radius + 1 for tx, ty, tr in taken)
+
+    def _moved_in(self, crop: NDArray[np.generic], c: Centroid) -> bool:
+        """False when ``c`` shows what the first frame showed there: static background.
+
+        Only a place away from the marker's last and first places is checked.
+        """
+        if self.scene is None:
+            return True
+        x, y = c.x + self._origin[0], c.y + self._origin[1]
+        near = self.radius + 2.0
+        if math.hypot(x - self.x, y - self.y) <= near:
+            return True
+        if math.hypot(x - self.blob.x, y - self.blob.y) <= near:
+            return True
+        return not self.scene.unchanged(crop, self._then, c.x, c.y, self.radius + 1.5)
 
     def _plausible(self, c: Centroid | None) -> bool:
         if c is None:
@@ -199,6 +221,7 @@ class Follower(MarkerMotion):
             if (
                 c is not None
                 and self._plausible(c)
+                and self._moved_in(crop, c)
                 and math.hypot(c.x - px, c.y - py) < 0.5 * r_eff + 1
                 and self._free(c.x, c.y, taken)
                 and (
@@ -251,7 +274,14 @@ class Follower(MarkerMotion):
         direct: bool,
         taken: list[tuple[float, float, float]],
     ) -> Centroid | None:
-        """The plausible marker-sized component of ``mask`` nearest the prediction."""
+        """The plausible marker-sized component of ``mask`` nearest the prediction.
+
+        Components with plain surroundings come first: a marker on a plain link
+        keeps them, grain in a textured backdrop does not, and at a few frames a
+        cycle the prediction may lie nearer the grain than the marker. Busy ones
+        count only right on the prediction, and never in the wide search
+        (``direct`` False).
+        """
         import cv2
 
         n, _lab, stats, cents = cv2.connectedComponentsWithStats(
@@ -260,23 +290,41 @@ class Follower(MarkerMotion):
         if n <= 1:
             return None
         area_ref = math.pi * self.radius**2
-        best: Centroid | None = None
-        best_d = math.inf
+        ranked = []
         for k in range(1, n):
             area = int(stats[k, 4])
             if area < 0.25 * area_ref or area > 6 * area_ref + 20:
                 continue
-            d = math.hypot(cents[k][0] - px, cents[k][1] - py)
-            if d >= best_d or not self._free(float(cents[k][0]), float(cents[k][1]), taken):
+            cx, cy = float(cents[k][0]), float(cents[k][1])
+            d = math.hypot(cx - px, cy - py)
+            if self._free(cx, cy, taken):
+                plain = self._plain(crop, cx, cy)
+                # Busy surroundings (the link's edge in the ring) only right on the
+                # prediction: elsewhere they are grain.
+                if plain or (direct and d < 0.5 * r_eff + 1):
+                    ranked.append((not plain, d, cx, cy))
+        ranked.sort()
+        if direct:
+            for _busy, _d, cx, cy in ranked:
+                cand = locate(crop, cx, cy, r_eff, sign=self.sign, iterations=3)
+                if cand is not None and self._plausible(cand) and self._moved_in(crop, cand):
+                    return self._widen(crop, cand, r_eff)
+            return None
+        # A wide search has no prediction to trust: of the nearest few, the one
+        # whose mass matches the marker's (a streak keeps the mass) wins, the
+        # distance settling near ties.
+        scale = 4.0 * r_eff + 10.0
+        best: tuple[float, Centroid] | None = None
+        for _busy, d, cx, cy in ranked[:12]:
+            cand = locate(crop, cx, cy, r_eff, sign=self.sign, iterations=3)
+            if cand is None or not self._plausible(cand) or not self._moved_in(crop, cand):
                 continue
-            if not direct and not self._plain(crop, float(cents[k][0]), float(cents[k][1])):
-                continue
-            cand = locate(
-                crop, float(cents[k][0]), float(cents[k][1]), r_eff, sign=self.sign, iterations=3
-            )
-            if cand is not None and self._plausible(cand):
-                best, best_d = self._widen(crop, cand, r_eff), d
-        return best
+            cost = 0.1 * d / scale
+            if self.mass_ref > 0:
+                cost += abs(math.log(cand.mass / self.mass_ref))
+            if best is None or cost < best[0]:
+                best = (cost, cand)
+        return None if best is None else self._widen(crop, best[1], r_eff)
 
     def _plain(self, crop: NDArray[np.generic], x: float, y: float) -> bool:
         """True unless the surroundings at (x, y) are far busier than the marker's own.

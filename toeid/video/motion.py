@@ -15,6 +15,7 @@ import numpy as np
 
 from toeid.video.centroid import Centroid
 from toeid.video.markers import Blob
+from toeid.video.still import StillScene
 
 __all__ = ["MarkerMotion", "blur_length"]
 
@@ -42,6 +43,8 @@ class MarkerMotion:
         relaxed: True while re-acquiring near the prediction with looser checks.
         xs, ys: Positions per processed frame (NaN where lost).
         covs: Second moments (xx, yy, xy) per processed frame [px²].
+        scene: The first frame, to tell a place the marker moved to from static
+            background that merely looks like it.
     """
 
     blob: Blob
@@ -66,6 +69,7 @@ class MarkerMotion:
     xs: list[float] = field(default_factory=list)
     ys: list[float] = field(default_factory=list)
     covs: list[tuple[float, float, float]] = field(default_factory=list)
+    scene: StillScene | None = None
 
     @property
     def sign(self) -> float:

@@ -241,6 +241,10 @@ def rank_pairs(
         fits[(i, j)] = fit
         if fit is None or not _rigid_enough(fit, 0.5 * (pool[i].radius + pool[j].radius)):
             continue
+        # A pair that shifts together without turning about a hinge near it (grain
+        # that a textured backdrop's coding nudges in step) is no toe.
+        if RigidLink.from_tracks(track_of(pool[i]), track_of(pool[j]), fit.pivot, 1.0) is None:
+            continue
         # Scaled by the smaller motion: two blobs that hardly move fit any model;
         # frames that break the distance count against the pair.
         slow = min(fit.moved_a_px, fit.moved_b_px)

@@ -34,6 +34,7 @@ from toeid.video.markertrack import MarkerTrack
 from toeid.video.pairing import MOVING_PX, choose_markers
 from toeid.video.rigid import link_of
 from toeid.video.signal import bridge_gaps, estimate_blur, find_duplicates, marker_signal
+from toeid.video.still import StillScene
 from toeid.video.timebase import TimeBase, build_timebase
 
 __all__ = ["MarkerTrack", "TimeBase", "track_video"]
@@ -152,6 +153,7 @@ def track_video(
     late_start: tuple[int, float] | None = None
     redetect_every = 8
     link: RigidLink | None = None
+    scene: StillScene | None = None
     for info, fr in iter_frames(p, color=color):
         n_decoded = fr.index + 1
         if fr.index == 0:
@@ -187,7 +189,10 @@ def track_video(
                 if fr.index > DETECT_S * rate_now:
                     raise_not_found(best_blobs, fr.index, spec)
                 continue
-            followers = [Follower(blob=b, x=b.x, y=b.y, radius=b.radius) for b in blobs]
+            scene = StillScene.of(fr.gray, fr.bgr)
+            followers = [
+                Follower(blob=b, x=b.x, y=b.y, radius=b.radius, scene=scene) for b in blobs
+            ]
             first_index = fr.index
             if detect_tries > 1:
                 late_start = (fr.index, t_frame)
@@ -200,7 +205,7 @@ def track_video(
             # Fewer markers move than needed: one may have been hidden until now. Looked
             # for ~20 times a second once the toe moves, ~4 times a second before.
             blobs = detect_candidates(fr.gray, fr.bgr, spec, bounds)
-            followers += fresh_candidates(blobs, followers, dropped, len(kept_idx), bounds)
+            followers += fresh_candidates(blobs, followers, dropped, len(kept_idx), bounds, scene)
         step_all(followers, fr.gray, fr.bgr, spec.hsv, bounds, dropped)
         kept_idx.append(fr.index)
         kept_pts.append(fr.time)
