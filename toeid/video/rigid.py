@@ -181,6 +181,10 @@ def track_of(f: Follower) -> NDArray[np.float64]:
 
 #: Share of the frames holding both markers that must keep their distance.
 MIN_INLIER_SHARE = 0.85
+#: Worst pair score (residual + distance spread over the smaller motion) of a
+#: marker pair. True pairs of the scene matrix score 0.0008–0.012 (every tenth
+#: clip of seed 0); two grain blobs the passing link nudges by 3–5 px score ~0.9.
+MAX_PAIR_SCORE = 0.1
 #: Frames in which a pair must be seen turning (as many as a rotation fit needs).
 MIN_MOVING_FRAMES = 8
 
@@ -249,7 +253,8 @@ def rank_pairs(
         # frames that break the distance count against the pair.
         slow = min(fit.moved_a_px, fit.moved_b_px)
         score = (fit.residual_px + fit.distance_sd_px) / slow / fit.inlier_share**2
-        ranked.append((score, i, j, fit))
+        if score <= MAX_PAIR_SCORE:
+            ranked.append((score, i, j, fit))
     ranked.sort(key=lambda r: r[0])
     return ranked, fits
 
