@@ -95,6 +95,36 @@ def _masks(
     return m
 
 
+#: Share of the window's weight above which the blob under the centre is the marker
+#: alone and nothing is cut away.
+_OWN_SHARE = 0.95
+_KEEP = np.ones((5, 5), np.uint8)  # the kept blob grows by 2 px: its edge ramp
+
+
+def _isolate(wgt: Any, cv2: Any) -> Any:
+    """The weights of the blob under the window's centre, others set to zero.
+
+    A marker close to the link's edge has the scene beyond that edge in its window;
+    where that is as bright (or dark) as the marker, against a ring on the link it
+    weighs as much as the marker and pulls the centroid out by pixels. The marker is
+    the connected part above a quarter of the peak that holds the window's centre
+    (else the heaviest); apart from its 2 px edge ramp, the rest does not count.
+    """
+    peak = float(cv2.minMaxLoc(wgt)[1])
+    if peak <= 0.0:
+        return wgt
+    n, lab = cv2.connectedComponents((wgt > 0.25 * peak).astype(np.uint8), connectivity=8)
+    if n <= 2:
+        return wgt
+    sums = np.bincount(lab.ravel(), weights=wgt.ravel().astype(np.float64), minlength=n)
+    c = wgt.shape[0] // 2
+    k = int(lab[c, c]) or int(np.argmax(sums[1:])) + 1
+    if sums[k] >= _OWN_SHARE * sums[1:].sum():
+        return wgt
+    keep = cv2.dilate((lab == k).astype(np.uint8), _KEEP)
+    return wgt * keep.astype(wgt.dtype)
+
+
 def locate(
     image: NDArray[np.generic],
     x: float,
@@ -111,7 +141,8 @@ def locate(
     The window is a disk of ``radius + 1.5`` px around the current estimate; the
     background is the median of the ring from ``radius + 1.5`` to ``radius + 3.5`` px,
     subtracted before weighting (negative weights clipped), so the result does not
-    depend on the absolute brightness of the link.
+    depend on the absolute brightness of the link. Only the blob under the centre
+    is weighed (:func:`_isolate`).
 
     Args:
         image: (H, W) grey image (uint8) or colour score (float).
@@ -160,7 +191,7 @@ def locate(
         else:
             wgt = np.maximum((patch.astype(np.float32) - np.float32(bg)) * np.float32(sign), 0)
             wgt *= inner
-        raw = wgt
+        wgt = raw = _isolate(wgt, cv2)
         if floor > 0:
             wgt = cv2.subtract(wgt, floor) if integer else np.maximum(wgt - np.float32(floor), 0)
         mom = cv2.moments(wgt)
