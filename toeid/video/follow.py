@@ -21,6 +21,10 @@ from toeid.video.motion import MarkerMotion, blur_length
 
 __all__ = ["Follower"]
 
+#: Largest |log(mass / reference)| of a location taken as the marker without
+#: comparing it with others (a blur streak keeps the mass; grain rarely matches it).
+_LIKE = 0.25
+
 
 class Follower(MarkerMotion):
     """One candidate marker being followed: its search of each new frame.
@@ -305,16 +309,29 @@ class Follower(MarkerMotion):
                     ranked.append((not plain, d, cx, cy))
         ranked.sort()
         if direct:
-            for _busy, _d, cx, cy in ranked:
+            # The nearest plausible one, when it looks like the marker (its mass);
+            # else, in a window wide enough to hold grain as near as the marker (a
+            # few frames a cycle), the best match of the nearest few.
+            scale = 0.5 * max(crop.shape)
+            best: tuple[float, Centroid] | None = None
+            for k, (busy, d, cx, cy) in enumerate(ranked):
+                if best is not None and k >= 12:
+                    break
                 cand = locate(crop, cx, cy, r_eff, sign=self.sign, iterations=3)
-                if cand is not None and self._plausible(cand) and self._moved_in(crop, cand):
+                if cand is None or not self._plausible(cand) or not self._moved_in(crop, cand):
+                    continue
+                match = abs(math.log(cand.mass / self.mass_ref)) if self.mass_ref > 0 else 0.0
+                if best is None and match < _LIKE:
                     return self._widen(crop, cand, r_eff)
-            return None
+                cost = float(busy) + d / scale + match
+                if best is None or cost < best[0]:
+                    best = (cost, cand)
+            return None if best is None else self._widen(crop, best[1], r_eff)
         # A wide search has no prediction to trust: of the nearest few, the one
         # whose mass matches the marker's (a streak keeps the mass) wins, the
         # distance settling near ties.
         scale = 4.0 * r_eff + 10.0
-        best: tuple[float, Centroid] | None = None
+        best = None
         for _busy, d, cx, cy in ranked[:12]:
             cand = locate(crop, cx, cy, r_eff, sign=self.sign, iterations=3)
             if cand is None or not self._plausible(cand) or not self._moved_in(crop, cand):

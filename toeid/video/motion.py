@@ -40,6 +40,7 @@ class MarkerMotion:
         mass_ref: Running reference of the located mass.
         peak_ref: Running reference of the peak contrast.
         missed: Frames since the last successful location.
+        turns: Reversals of the motion seen so far (velocity against the last one).
         relaxed: True while re-acquiring near the prediction with looser checks.
         xs, ys: Positions per processed frame (NaN where lost).
         covs: Second moments (xx, yy, xy) per processed frame [px²].
@@ -60,6 +61,7 @@ class MarkerMotion:
     peak_ref: float = 0.0
     bg_ref: float | None = None
     missed: int = 0
+    turns: int = 0
     relaxed: bool = False
     _saved: tuple[float, ...] = ()
     x_lo: float = math.inf
@@ -91,7 +93,17 @@ class MarkerMotion:
         px = self.x + self.vx * reach + self.ax * acc * cap
         py = self.y + self.vy * reach + self.ay * acc * cap
         acc = a_mag * cap
-        half = 2.0 * (self.radius + self.blur / 2) + 4 + 0.75 * speed + 1.5 * acc
+        base = 2.0 * (self.radius + self.blur / 2) + 4
+        half = base + 0.75 * speed + 1.5 * acc
+        if self.turns and math.isfinite(self.x_lo):
+            # A free vibration stays within the range it has swung through since it
+            # turned. At a few frames a cycle the extrapolation can leave that range
+            # by more than the marker moves: centre the window back inside it, grown
+            # so that the extrapolated place stays in view.
+            cx = min(max(px, self.x_lo - base), self.x_hi + base)
+            cy = min(max(py, self.y_lo - base), self.y_hi + base)
+            half += math.hypot(px - cx, py - cy)
+            px, py = cx, cy
         half *= min(1 + self.missed, 6)
         return px, py, math.ceil(min(half, 40 * self.radius + 40))
 
@@ -141,6 +153,7 @@ class MarkerMotion:
         self.x, self.y, self.vx, self.vy, self.ax, self.ay, self.blur = self._saved[:7]
         self.mass_ref, self.peak_ref, bg = self._saved[7:10]
         self.bg_ref = None if math.isnan(bg) else bg
+        self.turns = int(self._saved[10])
 
     @property
     def reacquired(self) -> bool:
@@ -154,7 +167,7 @@ class MarkerMotion:
         # the follower what its marker looks like.
         self._saved = (
             *(self.x, self.y, self.vx, self.vy, self.ax, self.ay, self.blur),
-            *(self.mass_ref, self.peak_ref, bg, self.missed),
+            *(self.mass_ref, self.peak_ref, bg, self.turns, self.missed),
         )
         if c is None:
             self.missed += 1
@@ -167,6 +180,8 @@ class MarkerMotion:
         vx, vy = (c.x - self.x) / gap, (c.y - self.y) / gap
         if self.xs:
             self.ax, self.ay = vx - self.vx, vy - self.vy
+            if vx * self.vx + vy * self.vy < 0 and math.hypot(vx, vy) > 1.0:
+                self.turns += 1
         self.vx, self.vy = vx, vy
         self.x, self.y = c.x, c.y
         self.x_lo, self.x_hi = min(self.x_lo, c.x), max(self.x_hi, c.x)

@@ -188,7 +188,7 @@ def choose_markers(
             spec,
             frames,
         )
-    ranked, fits = rank_pairs(pool, movers, motion)
+    ranked, fits = rank_pairs(pool, movers)
     best = ranked[0] if ranked else None
     if best is None:
         for i in movers:

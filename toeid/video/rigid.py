@@ -235,7 +235,7 @@ def _rigid_enough(fit: RigidFit, radius: float) -> bool:
 
 
 def rank_pairs(
-    pool: list[Follower], movers: list[int], motion: list[float]
+    pool: list[Follower], movers: list[int]
 ) -> tuple[list[tuple[float, int, int, RigidFit]], dict[tuple[int, int], RigidFit | None]]:
     """Rigid-enough pairs among ``movers``, best first, and every pair's fit."""
     ranked = []
@@ -271,7 +271,7 @@ def rigid_pairs(followers: list[Follower]) -> list[tuple[float, Follower, Follow
     """
     motion = [f.motion() for f in followers]
     movers = sorted((i for i, m in enumerate(motion) if m > 3.0), key=lambda i: -motion[i])
-    ranked, _ = rank_pairs(followers, movers, motion)
+    ranked, _ = rank_pairs(followers, movers)
     return [(score, followers[i], followers[j]) for score, i, j, _fit in ranked]
 
 
