@@ -16,10 +16,14 @@ from numpy.typing import NDArray
 
 from toeid.video.centroid import Centroid, locate
 from toeid.video.decode import ColorWindow
-from toeid.video.markers import color_score
+from toeid.video.markers import Blob, color_score
 from toeid.video.motion import MarkerMotion, blur_length
 
 __all__ = ["Follower"]
+
+#: Largest |log(mass / reference)| of a location taken as the marker without
+#: comparing it with others (a blur streak keeps the mass; grain rarely matches it).
+_LIKE = 0.25
 
 
 class Follower(MarkerMotion):
@@ -28,6 +32,10 @@ class Follower(MarkerMotion):
     The state it searches with (position, motion model, appearance references,
     the track so far) is :class:`toeid.video.motion.MarkerMotion`.
     """
+
+    #: The first frame's pixels in the window being searched, and its origin [px].
+    _then: NDArray[np.generic]
+    _origin: tuple[int, int] = (0, 0)
 
     def step(
         self,
@@ -105,13 +113,25 @@ class Follower(MarkerMotion):
             return None
         px, py, _ = self.window()
         r_eff = self.radius + self.blur / 2
+        box = self.wide_box(bounds)
+        return self._search(gray, bgr, hsv, bounds, box, px, py, r_eff, False, taken)
+
+    def wide_box(self, bounds: tuple[int, int, int, int]) -> tuple[float, float, float, float]:
+        """(x0, y0, x1, y1) [px] the wide search looks in: the area swept so far, and more."""
         bw, bh = bounds[2] - bounds[0], bounds[3] - bounds[1]
         m = max(6 * self.radius, 0.3 * min(bw, bh)) * min(1 + self.missed, 3)
         if math.isfinite(self.x_lo):
-            box = (self.x_lo - m, self.y_lo - m, self.x_hi + m, self.y_hi + m)
-        else:  # never located yet: around where it was detected
-            box = (self.x - m, self.y - m, self.x + m, self.y + m)
-        return self._search(gray, bgr, hsv, bounds, box, px, py, r_eff, False, taken)
+            return (self.x_lo - m, self.y_lo - m, self.x_hi + m, self.y_hi + m)
+        return (self.x - m, self.y - m, self.x + m, self.y + m)  # never located yet
+
+    def may_be(self, blob: Blob, bounds: tuple[int, int, int, int]) -> bool:
+        """True when this follower is lost and ``blob`` looks like its marker within reach."""
+        if self.missed == 0 or blob.polarity != self.blob.polarity:
+            return False
+        if not 0.5 <= blob.radius / self.radius <= 2.0:
+            return False
+        x0, y0, x1, y1 = self.wide_box(bounds)
+        return x0 <= blob.x <= x1 and y0 <= blob.y <= y1
 
     def _search(
         self,
@@ -140,6 +160,9 @@ class Follower(MarkerMotion):
         else:
             crop = gray[y0:y1, x0:x1]
         near = [(x - x0, y - y0, r) for x, y, r in taken]
+        if self.scene is not None:
+            self._then = self.scene.window(y0, y1, x0, x1, hsv if bgr is not None else None)
+            self._origin = (x0, y0)
         found = self._find(crop, px - x0, py - y0, r_eff, direct, near)
         if found is None:
             return None
@@ -156,6 +179,21 @@ class Follower(MarkerMotion):
     def _free(self, x: float, y: float, taken: list[tuple[float, float, float]]) -> bool:
         """True when (x, y) is not on a marker another follower already holds."""
         return all(math.hypot(x - tx, y - ty) > tr + self.radius + 1 for tx, ty, tr in taken)
+
+    def _moved_in(self, crop: NDArray[np.generic], c: Centroid) -> bool:
+        """False when ``c`` shows what the first frame showed there: static background.
+
+        Only a place away from the marker's last and first places is checked.
+        """
+        if self.scene is None:
+            return True
+        x, y = c.x + self._origin[0], c.y + self._origin[1]
+        near = self.radius + 2.0
+        if math.hypot(x - self.x, y - self.y) <= near:
+            return True
+        if math.hypot(x - self.blob.x, y - self.blob.y) <= near:
+            return True
+        return not self.scene.unchanged(crop, self._then, c.x, c.y, self.radius + 1.5)
 
     def _plausible(self, c: Centroid | None) -> bool:
         if c is None:
@@ -187,6 +225,7 @@ class Follower(MarkerMotion):
             if (
                 c is not None
                 and self._plausible(c)
+                and self._moved_in(crop, c)
                 and math.hypot(c.x - px, c.y - py) < 0.5 * r_eff + 1
                 and self._free(c.x, c.y, taken)
                 and (
@@ -219,28 +258,90 @@ class Follower(MarkerMotion):
             con = (arr - bg) * self.sign
             if self.relaxed:
                 thr = min(thr, 0.4 * float(con.max()))
-        mask = (con > thr).astype(np.uint8)
-        n, _lab, stats, cents = cv2.connectedComponentsWithStats(mask, connectivity=8)
+        # A streak spreads the marker's mass over its length and lowers its peak:
+        # look again at half the level before calling the marker lost (the mass
+        # check keeps grain and shades out).
+        levels = (thr,) if self.relaxed else (thr, 0.5 * thr)
+        for level in levels:
+            best = self._best_component(crop, con > level, px, py, r_eff, direct, taken)
+            if best is not None:
+                return best
+        return None
+
+    def _best_component(
+        self,
+        crop: NDArray[np.generic],
+        mask: NDArray[np.bool_],
+        px: float,
+        py: float,
+        r_eff: float,
+        direct: bool,
+        taken: list[tuple[float, float, float]],
+    ) -> Centroid | None:
+        """The plausible marker-sized component of ``mask`` nearest the prediction.
+
+        Components with plain surroundings come first: a marker on a plain link
+        keeps them, grain in a textured backdrop does not, and at a few frames a
+        cycle the prediction may lie nearer the grain than the marker. Busy ones
+        count only right on the prediction, and never in the wide search
+        (``direct`` False).
+        """
+        import cv2
+
+        n, _lab, stats, cents = cv2.connectedComponentsWithStats(
+            mask.astype(np.uint8), connectivity=8
+        )
         if n <= 1:
             return None
         area_ref = math.pi * self.radius**2
-        best: Centroid | None = None
-        best_d = math.inf
+        ranked = []
         for k in range(1, n):
             area = int(stats[k, 4])
             if area < 0.25 * area_ref or area > 6 * area_ref + 20:
                 continue
-            d = math.hypot(cents[k][0] - px, cents[k][1] - py)
-            if d >= best_d or not self._free(float(cents[k][0]), float(cents[k][1]), taken):
+            cx, cy = float(cents[k][0]), float(cents[k][1])
+            d = math.hypot(cx - px, cy - py)
+            if self._free(cx, cy, taken):
+                plain = self._plain(crop, cx, cy)
+                # Busy surroundings (the link's edge in the ring) only right on the
+                # prediction: elsewhere they are grain.
+                if plain or (direct and d < 0.5 * r_eff + 1):
+                    ranked.append((not plain, d, cx, cy))
+        ranked.sort()
+        if direct:
+            # The nearest plausible one, when it looks like the marker (its mass);
+            # else, in a window wide enough to hold grain as near as the marker (a
+            # few frames a cycle), the best match of the nearest few.
+            scale = 0.5 * max(crop.shape)
+            best: tuple[float, Centroid] | None = None
+            for k, (busy, d, cx, cy) in enumerate(ranked):
+                if best is not None and k >= 12:
+                    break
+                cand = locate(crop, cx, cy, r_eff, sign=self.sign, iterations=3)
+                if cand is None or not self._plausible(cand) or not self._moved_in(crop, cand):
+                    continue
+                match = abs(math.log(cand.mass / self.mass_ref)) if self.mass_ref > 0 else 0.0
+                if best is None and match < _LIKE:
+                    return self._widen(crop, cand, r_eff)
+                cost = float(busy) + d / scale + match
+                if best is None or cost < best[0]:
+                    best = (cost, cand)
+            return None if best is None else self._widen(crop, best[1], r_eff)
+        # A wide search has no prediction to trust: of the nearest few, the one
+        # whose mass matches the marker's (a streak keeps the mass) wins, the
+        # distance settling near ties.
+        scale = 4.0 * r_eff + 10.0
+        best = None
+        for _busy, d, cx, cy in ranked[:12]:
+            cand = locate(crop, cx, cy, r_eff, sign=self.sign, iterations=3)
+            if cand is None or not self._plausible(cand) or not self._moved_in(crop, cand):
                 continue
-            if not direct and not self._plain(crop, float(cents[k][0]), float(cents[k][1])):
-                continue
-            cand = locate(
-                crop, float(cents[k][0]), float(cents[k][1]), r_eff, sign=self.sign, iterations=3
-            )
-            if cand is not None and self._plausible(cand):
-                best, best_d = self._widen(crop, cand, r_eff), d
-        return best
+            cost = 0.1 * d / scale
+            if self.mass_ref > 0:
+                cost += abs(math.log(cand.mass / self.mass_ref))
+            if best is None or cost < best[0]:
+                best = (cost, cand)
+        return None if best is None else self._widen(crop, best[1], r_eff)
 
     def _plain(self, crop: NDArray[np.generic], x: float, y: float) -> bool:
         """True unless the surroundings at (x, y) are far busier than the marker's own.

@@ -181,6 +181,10 @@ def track_of(f: Follower) -> NDArray[np.float64]:
 
 #: Share of the frames holding both markers that must keep their distance.
 MIN_INLIER_SHARE = 0.85
+#: Worst pair score (residual + distance spread over the smaller motion) of a
+#: marker pair. True pairs of the scene matrix score 0.0008–0.012 (every tenth
+#: clip of seed 0); two grain blobs the passing link nudges by 3–5 px score ~0.9.
+MAX_PAIR_SCORE = 0.1
 #: Frames in which a pair must be seen turning (as many as a rotation fit needs).
 MIN_MOVING_FRAMES = 8
 
@@ -231,7 +235,7 @@ def _rigid_enough(fit: RigidFit, radius: float) -> bool:
 
 
 def rank_pairs(
-    pool: list[Follower], movers: list[int], motion: list[float]
+    pool: list[Follower], movers: list[int]
 ) -> tuple[list[tuple[float, int, int, RigidFit]], dict[tuple[int, int], RigidFit | None]]:
     """Rigid-enough pairs among ``movers``, best first, and every pair's fit."""
     ranked = []
@@ -241,11 +245,16 @@ def rank_pairs(
         fits[(i, j)] = fit
         if fit is None or not _rigid_enough(fit, 0.5 * (pool[i].radius + pool[j].radius)):
             continue
+        # A pair that shifts together without turning about a hinge near it (grain
+        # that a textured backdrop's coding nudges in step) is no toe.
+        if RigidLink.from_tracks(track_of(pool[i]), track_of(pool[j]), fit.pivot, 1.0) is None:
+            continue
         # Scaled by the smaller motion: two blobs that hardly move fit any model;
         # frames that break the distance count against the pair.
         slow = min(fit.moved_a_px, fit.moved_b_px)
         score = (fit.residual_px + fit.distance_sd_px) / slow / fit.inlier_share**2
-        ranked.append((score, i, j, fit))
+        if score <= MAX_PAIR_SCORE:
+            ranked.append((score, i, j, fit))
     ranked.sort(key=lambda r: r[0])
     return ranked, fits
 
@@ -262,7 +271,7 @@ def rigid_pairs(followers: list[Follower]) -> list[tuple[float, Follower, Follow
     """
     motion = [f.motion() for f in followers]
     movers = sorted((i for i, m in enumerate(motion) if m > 3.0), key=lambda i: -motion[i])
-    ranked, _ = rank_pairs(followers, movers, motion)
+    ranked, _ = rank_pairs(followers, movers)
     return [(score, followers[i], followers[j]) for score, i, j, _fit in ranked]
 
 
