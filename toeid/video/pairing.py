@@ -149,8 +149,13 @@ def choose_markers(
     verdicts: dict[int, str] = {}
     movers = []
     for i, f in enumerate(pool):
-        if i >= len(followers) or motion[i] <= MOVING_PX:
+        if motion[i] <= MOVING_PX:
             verdicts[i] = "static"
+        elif i >= len(followers):
+            verdicts[i] = (
+                "dropped while tracking: lost, or moving without a rigid partner "
+                f"({100 * f.coverage():.0f} % located)"
+            )
         elif f.coverage() < 0.5:
             verdicts[i] = f"mostly lost ({100 * f.coverage():.0f} % located)"
         else:
@@ -240,8 +245,15 @@ def _why_not(fits: list[RigidFit]) -> str:
             "not rigid with the others (keeps its distance in at most "
             f"{100 * best.inlier_share:.0f} % of frames)"
         )
-    sd = min(f.distance_sd_px for f in fits)
-    return f"not rigid with the others (distance varies {sd:.1f} px, or one of them is still)"
+    held = min(
+        (f for f in fits if f.inlier_share >= MIN_INLIER_SHARE), key=lambda f: f.distance_sd_px
+    )
+    slow = min(held.moved_a_px, held.moved_b_px)
+    return (
+        "not rigid with the others (with its best partner: distance varies "
+        f"{held.distance_sd_px:.1f} px, rotation residual {held.residual_px:.1f} px, "
+        f"the slower of the two moved {slow:.1f} px)"
+    )
 
 
 def _drop_frames(a: Follower, b: Follower, frames: tuple[int, ...]) -> None:
