@@ -236,17 +236,29 @@ def step_all(
     # one (a shade on the backdrop) must not be pushed off.
     still = [(f, (f.x, f.y, 0.0)) for f in followers if f.missed == 0 and f.is_still]
     found: list[Centroid | None] = [None] * len(followers)
-    # The tighter a follower's prediction, the surer its claim: a follower whose
-    # window has grown (a blur estimate blown up, a jump onto junk) must not take a
-    # marker that another follower predicts closely.
-    order = sorted(range(len(followers)), key=lambda k: followers[k].window()[2])
-    for k in order:
+    # Each follower on track looks first as if it were alone. A place two of them
+    # want goes to the one whose marker was nearest it in the last frame, then to
+    # the tighter window; the other looks again around it. A follower that jumped
+    # onto junk next to a marker must not take the marker from the follower that
+    # held it a frame ago.
+    live = [k for k, f in enumerate(followers) if f.missed == 0]
+    wanted: dict[int, tuple[Centroid | None, float, int]] = {}
+    for k in live:
         f = followers[k]
-        if f.missed == 0:
+        c = f.find_near(gray, bgr, hsv, bounds, dropped + [s for g, s in still if g is not f])
+        step = math.inf if c is None else math.hypot(c.x - f.x, c.y - f.y)
+        wanted[k] = (c, step, f.window()[2])
+    for k in sorted(live, key=lambda k: wanted[k][1:]):
+        f = followers[k]
+        c = wanted[k][0]
+        if c is not None and any(
+            math.hypot(c.x - tx, c.y - ty) <= tr + f.radius + 1 for tx, ty, tr in taken
+        ):
             others = taken + dropped + [s for g, s in still if g is not f]
-            found[k] = c = f.find_near(gray, bgr, hsv, bounds, others)
-            if c is not None:
-                taken.append((c.x, c.y, f.radius + f.blur / 2))
+            c = f.find_near(gray, bgr, hsv, bounds, others)
+        found[k] = c
+        if c is not None:
+            taken.append((c.x, c.y, f.radius + f.blur / 2))
     for k, f in enumerate(followers):
         if found[k] is None:
             others = taken + dropped + [s for g, s in still if g is not f]
