@@ -49,7 +49,8 @@ class _Grid:
 
 
 _GRIDS: dict[int, _Grid] = {}
-_MASKS: dict[tuple[int, int, int, int], tuple[NDArray[np.uint8], NDArray[np.bool_]]] = {}
+_Masks = tuple[NDArray[np.uint8], NDArray[np.bool_], NDArray[np.uint8]]
+_MASKS: dict[tuple[int, int, int, int], _Masks] = {}
 _MASK_STEPS = 8  # sub-pixel offsets of the window masks, per pixel
 
 
@@ -64,10 +65,10 @@ def _grids(h: int) -> _Grid:
     return g
 
 
-def _masks(
-    h: int, radius: float, ox: float, oy: float
-) -> tuple[NDArray[np.uint8], NDArray[np.bool_]]:
-    """Inner disk (radius + 1.5) and background ring (to radius + 3.5) about an offset.
+def _masks(h: int, radius: float, ox: float, oy: float) -> _Masks:
+    """Inner disk (radius + 1.5), background ring (to radius + 3.5) and the disk's rim.
+
+    The rim is the disk's outer 1.5 px; all three lie about a sub-pixel offset.
 
     The offset and the radius are rounded to 1/8 px: the disk edge lies over
     background pixels, so where it falls exactly does not move the centroid. (The
@@ -88,6 +89,7 @@ def _masks(
         m = (
             inner.astype(np.uint8).reshape(side, side),
             (~inner & (d2 <= r_out * r_out)).reshape(side, side),
+            (inner & (d2 > (r_in - 1.5) ** 2)).astype(np.uint8).reshape(side, side),
         )
         if len(_MASKS) > 20000:
             _MASKS.clear()
@@ -101,7 +103,7 @@ _OWN_SHARE = 0.95
 _KEEP = np.ones((5, 5), np.uint8)  # the kept blob grows by 2 px: its edge ramp
 
 
-def _isolate(wgt: Any, cv2: Any) -> Any:
+def _isolate(wgt: Any, rim: NDArray[np.uint8], cv2: Any) -> Any:
     """The weights of the blob under the window's centre, others set to zero.
 
     A marker close to the link's edge has the scene beyond that edge in its window;
@@ -109,9 +111,11 @@ def _isolate(wgt: Any, cv2: Any) -> Any:
     weighs as much as the marker and pulls the centroid out by pixels. The marker is
     the connected part above a quarter of the peak that holds the window's centre
     (else the heaviest); apart from its 2 px edge ramp, the rest does not count.
+    Nothing is looked for where no weight above that level reaches the window's rim
+    (``rim``): the scene beyond an edge enters from outside the window.
     """
     peak = float(cv2.minMaxLoc(wgt)[1])
-    if peak <= 0.0:
+    if peak <= 0.0 or cv2.minMaxLoc(wgt, mask=rim)[1] <= 0.25 * peak:
         return wgt
     n, lab = cv2.connectedComponents((wgt > 0.25 * peak).astype(np.uint8), connectivity=8)
     if n <= 2:
@@ -174,7 +178,7 @@ def locate(
         ix, iy = round(x), round(y)
         if ix - h < x0b or iy - h < y0b or ix + h + 1 > x1b or iy + h + 1 > y1b:
             return None
-        inner, ring = _masks(h, radius, x - ix, y - iy)
+        inner, ring, rim = _masks(h, radius, x - ix, y - iy)
         patch = image[iy - h : iy + h + 1, ix - h : ix + h + 1]
         if bg is None:  # the background hardly changes between passes
             vals = patch[ring]
@@ -191,7 +195,7 @@ def locate(
         else:
             wgt = np.maximum((patch.astype(np.float32) - np.float32(bg)) * np.float32(sign), 0)
             wgt *= inner
-        wgt = raw = _isolate(wgt, cv2)
+        wgt = raw = _isolate(wgt, rim, cv2)
         if floor > 0:
             wgt = cv2.subtract(wgt, floor) if integer else np.maximum(wgt - np.float32(floor), 0)
         mom = cv2.moments(wgt)
