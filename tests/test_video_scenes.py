@@ -125,12 +125,12 @@ def _check_matrix(results, min_detected, wn_tol=5e-4, zeta_tol=0.03):
 
 def test_small_scene_matrix_finds_the_right_markers_or_says_why(tmp_path):
     # 20 small clips crossing every factor but frame size (320x240, 480x360). Every
-    # failure must be a clear error; 17 of the 20 are found, below the full matrix's
-    # 99 % target (a marker nearly as wide as the link, grain at the markers' scale).
+    # failure must be a clear error; 18 of the 20 are found, below the full matrix's
+    # 99 % (m004: grain at the markers' scale; m010: one marker found moving).
     # The 0.8 s clips hold about half the cycles of the full matrix's: twice its
     # tolerances on ωn and ζ.
     results = _outcomes(scene_matrix(20, seed=11, small=True), tmp_path)
-    _check_matrix(results, min_detected=0.8, wn_tol=1e-3, zeta_tol=0.06)
+    _check_matrix(results, min_detected=0.9, wn_tol=1e-3, zeta_tol=0.06)
 
 
 @pytest.mark.long
@@ -177,22 +177,22 @@ def test_matrix_clips_that_ended_in_errors_are_found(tmp_path, name):
     assert outcome.status == "ok", outcome
 
 
-def test_roi_rescues_a_scene_auto_mode_gives_up_on(tmp_path):
+def test_a_marker_at_the_links_end_is_identified_with_and_without_a_roi(tmp_path):
     # Small-matrix clip m007: 30-px markers at 320x240, the tip marker 2 px from the
-    # link's end over a textured backdrop with look-alikes. Inside a region drawn
-    # round the link the markers are all there is, and the fit goes through.
+    # link's end over a textured backdrop with look-alikes. Auto mode once gave up on
+    # it (the backdrop beyond the link's end read as blur); inside a region drawn
+    # round the link the markers are all there is. Both fits go through.
     (clip,) = [c for c in scene_matrix(20, seed=11, small=True) if c.name == "m007"]
     path = tmp_path / "m007.mp4"
     truth = make_vibration_clip(path, **clip.kwargs)
     out = tmp_path / "toe.yaml"
     args = ["video", str(path), "--inertia", str(J), "-o", str(out)]
-    plain = runner.invoke(app, args)
-    assert plain.exit_code in (0, 2), plain.output
-    res = runner.invoke(app, [*args, "--roi", "85,65,215,150"])
-    assert res.exit_code == 0, res.output
-    joint = read_toe_file(out).toe_joint
-    assert joint.natural_frequency == pytest.approx(truth["omega_n"], rel=1e-3)
-    assert joint.damping_ratio == pytest.approx(truth["zeta"], rel=0.06)
+    for extra in ([], ["--roi", "85,65,215,150"]):
+        res = runner.invoke(app, [*args, *extra])
+        assert res.exit_code == 0, (extra, res.output)
+        joint = read_toe_file(out).toe_joint
+        assert joint.natural_frequency == pytest.approx(truth["omega_n"], rel=1e-3)
+        assert joint.damping_ratio == pytest.approx(truth["zeta"], rel=0.06)
 
 
 def _cli_identifies(tmp_path, name):
