@@ -135,9 +135,9 @@ def test_small_scene_matrix_finds_the_right_markers_or_says_why(tmp_path):
 
 @pytest.mark.long
 @pytest.mark.xfail(
-    reason="the 99 % target is not met yet: 191 of 200 (9 clear errors, no wrong "
-    "answer); textured links of the backdrop's shade with jumps of ~100 px a frame, a "
-    "large marker at the link's end, a light marker inside the link's dark end",
+    reason="198 of 200 found (99 %, the 2 others clear errors: 3-px markers at 1080p "
+    "on grain of the link's shade), but m041's ωn is 0.062 % off where the target is "
+    "0.05 % (0.7 σ of the ±0.09 % it states)",
     strict=False,
 )
 def test_full_scene_matrix(tmp_path):
