@@ -237,18 +237,16 @@ def step_all(
     still = [(f, (f.x, f.y, 0.0)) for f in followers if f.missed == 0 and f.is_still]
     found: list[Centroid | None] = [None] * len(followers)
     # Each follower on track looks first as if it were alone. A place two of them
-    # want goes to the one whose marker was nearest it in the last frame, then to
-    # the tighter window; the other looks again around it. A follower that jumped
-    # onto junk next to a marker must not take the marker from the follower that
-    # held it a frame ago.
+    # want goes to the one whose marker was nearest it in the last frame; the other
+    # looks again around it. A follower that jumped onto junk next to a marker must
+    # not take the marker from the follower that held it a frame ago.
     live = [k for k, f in enumerate(followers) if f.missed == 0]
-    wanted: dict[int, tuple[Centroid | None, float, int]] = {}
+    wanted: dict[int, tuple[Centroid | None, float]] = {}
     for k in live:
         f = followers[k]
         c = f.find_near(gray, bgr, hsv, bounds, dropped + [s for g, s in still if g is not f])
-        step = math.inf if c is None else math.hypot(c.x - f.x, c.y - f.y)
-        wanted[k] = (c, step, f.window()[2])
-    for k in sorted(live, key=lambda k: wanted[k][1:]):
+        wanted[k] = (c, math.inf if c is None else math.hypot(c.x - f.x, c.y - f.y))
+    for k in sorted(live, key=lambda k: wanted[k][1]):
         f = followers[k]
         c = wanted[k][0]
         if c is not None and any(

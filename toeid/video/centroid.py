@@ -181,9 +181,10 @@ def locate(
         inner, ring, rim = _masks(h, radius, x - ix, y - iy)
         patch = image[iy - h : iy + h + 1, ix - h : ix + h + 1]
         if bg is None:  # the background hardly changes between passes
-            vals = patch[ring]
+            vals = patch[ring]  # a copy: partitioned in place
             k = vals.size // 2
-            bg = float(np.partition(vals, k)[k])
+            vals.partition(k)
+            bg = float(vals[k])
         if integer:
             # Saturating uint8 arithmetic is the clipped background subtraction
             # (the ring median of integers is an integer, so nothing is rounded).
