@@ -308,37 +308,23 @@ class Follower(MarkerMotion):
                 if plain or (direct and d < 0.5 * r_eff + 1):
                     ranked.append((not plain, d, cx, cy))
         ranked.sort()
-        if direct:
-            # The nearest plausible one, when it looks like the marker (its mass);
-            # else, in a window wide enough to hold grain as near as the marker (a
-            # few frames a cycle), the best match of the nearest few.
-            scale = 0.5 * max(crop.shape)
-            best: tuple[float, Centroid] | None = None
-            for k, (busy, d, cx, cy) in enumerate(ranked):
-                if best is not None and k >= 12:
-                    break
-                cand = locate(crop, cx, cy, r_eff, sign=self.sign, iterations=3)
-                if cand is None or not self._plausible(cand) or not self._moved_in(crop, cand):
-                    continue
-                match = abs(math.log(cand.mass / self.mass_ref)) if self.mass_ref > 0 else 0.0
-                if best is None and match < _LIKE:
-                    return self._widen(crop, cand, r_eff)
-                cost = float(busy) + d / scale + match
-                if best is None or cost < best[0]:
-                    best = (cost, cand)
-            return None if best is None else self._widen(crop, best[1], r_eff)
-        # A wide search has no prediction to trust: of the nearest few, the one
-        # whose mass matches the marker's (a streak keeps the mass) wins, the
-        # distance settling near ties.
-        scale = 4.0 * r_eff + 10.0
-        best = None
-        for _busy, d, cx, cy in ranked[:12]:
+        # Around a prediction, the nearest plausible one is taken when it looks like
+        # the marker (its mass). Else the best match of the nearest few wins: in a
+        # window wide enough to hold grain as near as the marker (a few frames a
+        # cycle), and in a wide search, which has no prediction to trust (there the
+        # distance only settles near ties; a streak keeps the mass).
+        scale, weight = (0.5 * max(crop.shape), 1.0) if direct else (4.0 * r_eff + 10.0, 0.1)
+        best: tuple[float, Centroid] | None = None
+        for k, (busy, d, cx, cy) in enumerate(ranked):
+            if k >= 12 and (best is not None or not direct):
+                break
             cand = locate(crop, cx, cy, r_eff, sign=self.sign, iterations=3)
             if cand is None or not self._plausible(cand) or not self._moved_in(crop, cand):
                 continue
-            cost = 0.1 * d / scale
-            if self.mass_ref > 0:
-                cost += abs(math.log(cand.mass / self.mass_ref))
+            match = abs(math.log(cand.mass / self.mass_ref)) if self.mass_ref > 0 else 0.0
+            if direct and best is None and match < _LIKE:
+                return self._widen(crop, cand, r_eff)
+            cost = float(busy) + weight * d / scale + match
             if best is None or cost < best[0]:
                 best = (cost, cand)
         return None if best is None else self._widen(crop, best[1], r_eff)
