@@ -33,9 +33,10 @@ class Follower(MarkerMotion):
     the track so far) is :class:`toeid.video.motion.MarkerMotion`.
     """
 
-    #: The first frame's pixels in the window being searched, and its origin [px].
-    _then: NDArray[np.generic]
+    #: The window being searched: its origin in the frame [px], and its colour range
+    #: when it holds colour scores (for the first frame's look at a place).
     _origin: tuple[int, int] = (0, 0)
+    _hsv: tuple[int, int, int, int, int, int] | None = None
 
     def step(
         self,
@@ -160,9 +161,8 @@ class Follower(MarkerMotion):
         else:
             crop = gray[y0:y1, x0:x1]
         near = [(x - x0, y - y0, r) for x, y, r in taken]
-        if self.scene is not None:
-            self._then = self.scene.window(y0, y1, x0, x1, hsv if bgr is not None else None)
-            self._origin = (x0, y0)
+        self._origin = (x0, y0)
+        self._hsv = hsv if self.blob.polarity == "color" else None
         found = self._find(crop, px - x0, py - y0, r_eff, direct, near)
         if found is None:
             return None
@@ -193,7 +193,7 @@ class Follower(MarkerMotion):
             return True
         if math.hypot(x - self.blob.x, y - self.blob.y) <= near:
             return True
-        return not self.scene.unchanged(crop, self._then, c.x, c.y, self.radius + 1.5)
+        return not self.scene.unchanged(crop, self._origin, c.x, c.y, self.radius + 1.5, self._hsv)
 
     def _plausible(self, c: Centroid | None) -> bool:
         if c is None:

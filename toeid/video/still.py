@@ -56,18 +56,27 @@ class StillScene:
             return color_score(self.bgr[y0:y1, x0:x1], hsv)
         return self.gray[y0:y1, x0:x1]
 
-    @staticmethod
     def unchanged(
-        now: NDArray[np.generic], then: NDArray[np.generic], x: float, y: float, radius: float
+        self,
+        now: NDArray[np.generic],
+        origin: tuple[int, int],
+        x: float,
+        y: float,
+        radius: float,
+        hsv: tuple[int, int, int, int, int, int] | None,
     ) -> bool:
-        """True when the disk at (x, y) in ``now`` shows what ``then`` showed there.
+        """True when the disk at (x, y) of a searched window shows what the first frame did.
+
+        Only the disk's box of the first frame is read (as luma, or as colour score
+        with ``hsv``), so a check costs the same however wide the window.
 
         Args:
             now: The window searched.
-            then: The same window of the first frame.
+            origin: (x0, y0) of the window in the frame [px].
             x: Centre's column in window coordinates [px].
             y: Centre's row in window coordinates [px].
             radius: Disk radius [px].
+            hsv: Colour range when the window holds colour scores, else None.
         """
         h = math.ceil(radius)
         ix, iy = round(x), round(y)
@@ -79,6 +88,8 @@ class StillScene:
         disk = (g[1] - x) ** 2 + (g[0] - y) ** 2 <= radius * radius
         if not disk.any():
             return False
+        ox, oy = origin
+        then = self.window(y0 + oy, y1 + oy, x0 + ox, x1 + ox, hsv)
         a = now[y0:y1, x0:x1].astype(np.float32)[disk]
-        b = then[y0:y1, x0:x1].astype(np.float32)[disk]
+        b = then.astype(np.float32)[disk]
         return float(np.mean(np.abs(a - b))) < UNCHANGED_LEVELS
