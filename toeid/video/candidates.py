@@ -249,9 +249,7 @@ def step_all(
     for k in sorted(live, key=lambda k: wanted[k][1]):
         f = followers[k]
         c = wanted[k][0]
-        if c is not None and any(
-            math.hypot(c.x - tx, c.y - ty) <= tr + f.radius + 1 for tx, ty, tr in taken
-        ):
+        if c is not None and not f.is_free(c.x, c.y, taken):
             others = taken + dropped + [s for g, s in still if g is not f]
             c = f.find_near(gray, bgr, hsv, bounds, others)
         found[k] = c

@@ -176,7 +176,7 @@ class Follower(MarkerMotion):
             found.full_cov,
         )
 
-    def _free(self, x: float, y: float, taken: list[tuple[float, float, float]]) -> bool:
+    def is_free(self, x: float, y: float, taken: list[tuple[float, float, float]]) -> bool:
         """True when (x, y) is not on a marker another follower already holds."""
         return all(math.hypot(x - tx, y - ty) > tr + self.radius + 1 for tx, ty, tr in taken)
 
@@ -227,7 +227,7 @@ class Follower(MarkerMotion):
                 and self._plausible(c)
                 and self._moved_in(crop, c)
                 and math.hypot(c.x - px, c.y - py) < 0.5 * r_eff + 1
-                and self._free(c.x, c.y, taken)
+                and self.is_free(c.x, c.y, taken)
                 and (
                     # On the prediction: the marker itself; further off, check the
                     # surroundings (a window on grain finds a centroid anywhere).
@@ -301,7 +301,7 @@ class Follower(MarkerMotion):
                 continue
             cx, cy = float(cents[k][0]), float(cents[k][1])
             d = math.hypot(cx - px, cy - py)
-            if self._free(cx, cy, taken):
+            if self.is_free(cx, cy, taken):
                 plain = self._plain(crop, cx, cy)
                 # Busy surroundings (the link's edge in the ring) only right on the
                 # prediction: elsewhere they are grain.
