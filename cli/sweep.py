@@ -104,7 +104,6 @@ def sweep(
     plots: Annotated[bool, typer.Option("--plots/--no-plots", help="Write PNG plots.")] = True,
 ) -> None:
     """Sweep a design grid: plan, toe ODE, ZMP, inverse dynamics and energy per point."""
-    from toeid.errors import ParameterError
     from toeid.io import check_output_paths
     from toeid.sweep import EngineOptions, read_design, run_sweep, write_sweep
     from toeid.sweep.checkpoint import checkpoint_folder, checkpointed_points
@@ -113,8 +112,6 @@ def sweep(
     with flags_in_errors(ENGINE_FLAGS | _FLAGS):
         spec = read_design(design, max_points=max_points, force=force)
         check_output_paths({"-o": output}, list(spec.inputs()), folders=("-o",))
-        if output.exists() and not output.is_dir():
-            raise ParameterError(f"-o {output} is a file; give a folder")
         engine = EngineOptions(scheduler=scheduler, workers=workers, batch=batch)
     bar = ProgressBar(f"sweep {spec.n_points} points")
     try:
