@@ -120,12 +120,10 @@ def _support_keys(foot: FootPoints, feet: dict[str, FootMotion]) -> list[tuple[o
         f = feet[s]
         contact = np.asarray(f.contact).astype(str)
         x = np.array(f.pos[:, 0], dtype=np.float64)
-        for label, (px, pz) in (("toe", foot.toe_joint), ("tip", foot.tip), ("heel", foot.heel)):
+        for label in _PIVOTS:
             m = contact == label
             if m.any():
-                # the ground x of the pivot, as _foot_sets computes it
-                b = f.pitch[m]
-                x[m] = x[m] + np.cos(b) * px + np.sin(b) * pz
+                x[m] = _pivot_x(foot, label, x[m], f.pitch[m])
         xs, ys = r9(x), r9(np.asarray(f.pos[:, 1], dtype=np.float64))
         swing = (contact == "swing").tolist()
         columns.append(contact.tolist())
@@ -134,16 +132,30 @@ def _support_keys(foot: FootPoints, feet: dict[str, FootMotion]) -> list[tuple[o
     return list(zip(*columns, strict=True))
 
 
+#: The point a foot rotates about, by its contact.
+_PIVOTS = {"toe": "toe_joint", "tip": "tip", "heel": "heel"}
+
+
+def _pivot_x(
+    foot: FootPoints, contact: str, ankle_x: F64 | float, pitch: F64 | float
+) -> F64 | float:
+    """Ground x of the pivot of a rotating foot (scalars or arrays) [m].
+
+    Rotations keep the pivot on the ground; it follows from the ankle and the pitch.
+    """
+    px, pz = getattr(foot, _PIVOTS[contact])
+    x: F64 | float = ankle_x + np.cos(pitch) * px + np.sin(pitch) * pz
+    return x
+
+
 def _foot_sets(
     foot: FootPoints, contact: str, ankle_x: float, ankle_y: float, pitch: float
 ) -> tuple[F64 | None, F64 | None]:
     """(supporting set, passive toe rectangle) of one foot on the ground, world x–y."""
     w = foot.sole_width
-    # Rotations keep the pivot on the ground; find the pivot from the ankle and pitch.
-    c, s = np.cos(pitch), np.sin(pitch)
 
-    def ground_x(px: float, pz: float) -> float:
-        return float(ankle_x + c * px + s * pz)
+    def ground_x(pivot: str) -> float:
+        return float(_pivot_x(foot, pivot, ankle_x, pitch))
 
     toe_x, tip_x, heel_x = foot.toe_joint[0], foot.tip[0], foot.heel[0]
     if contact == "sole":
@@ -151,12 +163,12 @@ def _foot_sets(
         passive = _rect(ankle_x + toe_x, ankle_x + tip_x, ankle_y, w) if foot.has_toe else None
         return _rect(ankle_x + heel_x, ankle_x + front, ankle_y, w), passive
     if contact == "toe":
-        x = ground_x(*foot.toe_joint)
+        x = ground_x("toe")
         return _line(x, ankle_y, w), _rect(x, x + (tip_x - toe_x), ankle_y, w)
     if contact == "tip":
-        return _line(ground_x(*foot.tip), ankle_y, w), None
+        return _line(ground_x("tip"), ankle_y, w), None
     if contact == "heel":
-        return _line(ground_x(*foot.heel), ankle_y, w), None
+        return _line(ground_x("heel"), ankle_y, w), None
     return None, None
 
 
