@@ -8,6 +8,7 @@ from typing import Annotated
 
 import typer
 
+from toeid.io.atomic import OUT_DIR
 from toeid.io.columns import AngleUnit, CurrentUnit, TimeUnit
 
 from .common import handle_errors
@@ -233,5 +234,5 @@ _FLAGS = {
     "inertia_source": "--inertia-source",
     "headline": "--headline",
     "force": "--force",
-    "out_dir": "--plot",  # the one folder bench-fit fills is the plots'
+    OUT_DIR: "--plot",  # the one folder bench-fit fills is the plots'
 }

@@ -16,6 +16,7 @@ from collections.abc import Iterator, Mapping
 from typing import TYPE_CHECKING, Any, TypeVar
 
 from toeid.errors import ToeidError
+from toeid.io.atomic import OUT_DIR
 
 if TYPE_CHECKING:
     from _typeshed import DataclassInstance
@@ -26,7 +27,7 @@ __all__ = ["OUT_DIR_FLAGS", "flags_in_errors", "flags_in_notes", "with_flags"]
 
 #: The library's keyword for the output folder it fills → the flag of the commands that
 #: name it with ``-o`` (gait, predict, sweep, optimize).
-OUT_DIR_FLAGS = {"out_dir": "-o"}
+OUT_DIR_FLAGS = {OUT_DIR: "-o"}
 
 # keyword=value, the value a quoted string (or quoted choices joined by |) or a token
 _KWARG = re.compile(

@@ -157,7 +157,7 @@ def check_inputs_outside(
     folder: Path,
     inputs: Mapping[str, Path | None] | Iterable[Path | None],
     *,
-    option: str = "out_dir",
+    option: str = OUT_DIR,
 ) -> None:
     """Refuse inputs that lie inside an output folder (it is replaced whole).
 
