@@ -38,6 +38,38 @@ def test_clip_starting_mid_swing_has_no_hold():
     assert rel.index == 0
 
 
+@pytest.mark.parametrize("fs", [60, 240])
+@pytest.mark.parametrize("noise_deg", [0.0, 0.05])
+def test_a_hold_shorter_than_a_period_is_found(fs, noise_deg):
+    # A ball on a string (1.2 Hz) held for 0.3 s: a third of a period. Fitting the
+    # held samples as decay put ωn 0.65 % low on the two-tone ball scene.
+    wn = 2 * math.pi * 1.2
+    t, theta = free_decay_signal(
+        fs, omega_n=wn, zeta=0.01, hold=0.3, duration=8.0, noise=math.radians(noise_deg), rng=fs
+    )
+    rel = find_release(t, theta)
+    assert rel.held
+    true_release = 0.3 + 0.3 / fs
+    assert true_release <= rel.time < true_release + 0.05
+    fit = identify_toe(t, theta, inertia=J)
+    assert fit.omega_n == pytest.approx(wn, rel=2e-4)
+
+
+@pytest.mark.parametrize("fs", [60, 240, 960])
+@pytest.mark.parametrize("skip", [0.0, 0.25, 0.5])
+def test_a_slow_toe_filmed_from_mid_swing_has_no_hold(fs, skip):
+    # Starting anywhere in the swing, near a turning point too (skip 0.5 of a period:
+    # the first minimum), the record opens with no still stretch.
+    wn = 2 * math.pi * 1.2
+    t, theta = free_decay_signal(
+        fs, omega_n=wn, zeta=0.01, hold=0.0, duration=8.0, noise=math.radians(0.05), rng=3
+    )
+    k = round(skip * fs / 1.2) + 1
+    rel = find_release(t[k:], theta[k:])
+    assert not rel.held
+    assert rel.index == 0
+
+
 def test_decay_ends_where_it_sinks_into_the_noise():
     t, theta = free_decay_signal(120, duration=8.0, noise=math.radians(0.5), rng=4)
     ident = identify_toe(t, theta, inertia=J)

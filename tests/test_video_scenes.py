@@ -226,15 +226,7 @@ def test_named_lab_scene_identifies_k_and_c_with_no_options(tmp_path, name):
         "lab-36hz-toe",
         "lab-20s",
         "red-stickers-textured",
-        pytest.param(
-            "two-tone-ball-shadow",
-            marks=pytest.mark.xfail(
-                reason="the ball is followed through the shade as one marker (4.9 px from "
-                "its centre), but the intensity-weighted centroid of its two tones shifts "
-                "as the shade passes: ωn 0.66 % and ζ 3.2 % off",
-                strict=True,
-            ),
-        ),
+        "two-tone-ball-shadow",
     ],
 )
 def test_named_scene_identifies_k_and_c_long(tmp_path, name):

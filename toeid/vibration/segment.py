@@ -134,8 +134,7 @@ def find_release(t: FloatArray, x: FloatArray) -> Release:
     i_fast = min(int(np.argmax(change > 0.6 * float(change.max()))) + step, n - 1)
     w = max(3, round(per))
     if i_fast + 1 < w + 1 or w >= n:
-        log.info("no hold before the first swing; the free decay starts at the first sample")
-        return Release(0, float(t[0]), False, math.nan)
+        return _short_hold(t, x, i_fast, per)
     spread = _window_range(x, w)  # spread[k] covers x[k : k + w]
     # Quiet: a small standard deviation over the window (less noise-driven than the range).
     _, sd = window_stats(x, w)
@@ -144,8 +143,7 @@ def find_release(t: FloatArray, x: FloatArray) -> Release:
     while k >= 0 and not quiet[k]:
         k -= 1
     if k < 1 or not quiet[k - 1]:
-        log.info("no hold before the first swing; the free decay starts at the first sample")
-        return Release(0, float(t[0]), False, math.nan)
+        return _short_hold(t, x, i_fast, per)
     k0 = k
     while k0 > 0 and quiet[k0 - 1] and k - k0 < 4 * w:  # the last few periods of the hold
         k0 -= 1
@@ -155,15 +153,48 @@ def find_release(t: FloatArray, x: FloatArray) -> Release:
     # differences are exactly zero (an encoder repeating still pixels). A held sample
     # taken for a moving one would sit ½·ωn²·A·τ² off the model, so err on the wide
     # side: at least 0.5 % of the swing (which skips under 3 ms of true decay).
-    noise = max(
-        float(np.median(np.abs(np.diff(hold)))) / (0.6745 * math.sqrt(2)),
-        float(np.median(np.abs(hold - level))) / 0.6745,
-    )
+    noise = _hold_noise(hold, level)
     tol = max(4.0 * noise, 0.005 * float(spread.max()))
     inside = np.abs(x[k : i_fast + 1] - level) <= tol
     last_held = k + int(np.nonzero(inside)[0].max()) if np.any(inside) else k + w - 1
     start = min(last_held + 1, n - 1)
     return Release(start, float(t[start]), True, level, noise)
+
+
+def _hold_noise(hold: FloatArray, level: float) -> float:
+    """Noise sd of held samples (see :func:`find_release`)."""
+    return max(
+        float(np.median(np.abs(np.diff(hold)))) / (0.6745 * math.sqrt(2)),
+        float(np.median(np.abs(hold - level))) / 0.6745,
+    )
+
+
+def _short_hold(t: FloatArray, x: FloatArray, i_fast: int, per: float) -> Release:
+    """The release after a hold shorter than a period, as a slow toe shows one.
+
+    A ball on a string (1 Hz) held for 0.3 s holds for a third of a period: too short
+    for the windowed test of :func:`find_release`. The record then opens with a still
+    stretch: a tenth of a period (8 samples at least) before the first fast swing that
+    stays within 5 noise sd of its median, the noise taken from the stretch's second
+    differences about their median (a turning point's curvature is no noise). A swing
+    stays that still about a turning point only where its noise hides the curvature.
+    Without one, the free decay starts at the first sample.
+    """
+    m = max(8, round(per / 10))
+    if i_fast > m:
+        head = x[:m]
+        d2 = np.diff(head, 2)
+        noise = float(np.median(np.abs(d2 - np.median(d2)))) / (0.6745 * math.sqrt(6))
+        level = float(np.median(head))
+        tol = max(5.0 * noise, 0.0025 * float(np.ptp(x[: i_fast + 1])))
+        if float(np.abs(head - level).max()) <= tol:
+            moved = np.nonzero(np.abs(x[m : i_fast + 1] - level) > tol)[0]
+            start = m + int(moved[0]) if moved.size else i_fast
+            hold = x[:start]
+            level = float(np.median(hold))
+            return Release(start, float(t[start]), True, level, _hold_noise(hold, level))
+    log.info("no hold before the first swing; the free decay starts at the first sample")
+    return Release(0, float(t[0]), False, math.nan)
 
 
 #: Samples the early-period spectrum looks at, at most.

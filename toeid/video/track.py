@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+import math
 import os
 from collections.abc import Callable
 from pathlib import Path
@@ -144,6 +145,7 @@ def track_video(
     scale = 1.0
     locked = False
     dropped: list[tuple[float, float, float]] = []
+    off_limits: list[tuple[float, float, float]] = []
     static: list[Follower] = []
     detect_tries = 0
     first_index = 0
@@ -206,7 +208,7 @@ def track_video(
             # for ~20 times a second once the toe moves, ~4 times a second before.
             blobs = detect_candidates(fr.gray, fr.bgr, spec, bounds)
             followers += fresh_candidates(blobs, followers, dropped, len(kept_idx), bounds, scene)
-        step_all(followers, fr.gray, fr.bgr, spec.hsv, bounds, dropped)
+        step_all(followers, fr.gray, fr.bgr, spec.hsv, bounds, off_limits)
         kept_idx.append(fr.index)
         kept_pts.append(fr.time)
         n_kept = len(kept_idx)
@@ -222,7 +224,13 @@ def track_video(
             # look-alike: where it stopped may be on the markers' path.
             gone = [f for f in followers if f not in kept]
             static += gone
-            dropped += [(f.x, f.y, f.radius) for f in gone if f.motion() <= MOVING_PX]
+            still = [(f.x, f.y, f.radius) for f in gone if f.motion() <= MOVING_PX]
+            dropped += still
+            # One larger than the markers (a shade on the backdrop) is no place a
+            # marker cannot be: it may pass over it, and the first frame's look at a
+            # place keeps followers off it while it looks as it did.
+            r_mark = 1.5 * min((f.radius for f in kept), default=math.inf)
+            off_limits += [s for s in still if s[2] <= r_mark]
             followers = kept
         if link is None and markers == 2 and len(followers) == 2 and n_kept % PRUNE_EVERY == 0:
             # The pair is known: from now on each frame's locations must fit its link.
