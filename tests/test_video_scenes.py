@@ -123,6 +123,27 @@ def _check_matrix(results, min_detected, wn_tol=5e-4, zeta_tol=0.03):
             assert abs(o.zeta_err) <= zeta_tol, (c.name, c.factors, o)
 
 
+def test_a_frame_at_the_links_distance_but_off_its_turn_is_an_outlier():
+    # A marker located on grain further along its own arc keeps the distance to its
+    # partner; only the turn about the hinge shows that it is off.
+    t = np.linspace(0, 2, 400)
+    th = 0.2 * np.exp(-t) * np.cos(40 * t)
+    pivot = np.array([100.0, 150.0])
+    rng = np.random.default_rng(1)
+    a = pivot + 60 * np.stack([np.cos(th), -np.sin(th)], 1) + rng.normal(0, 0.05, (400, 2))
+    b = pivot + 160 * np.stack([np.cos(th), -np.sin(th)], 1) + rng.normal(0, 0.05, (400, 2))
+    bad = [57, 130, 131]
+    for k in bad:  # on the circle of the link's length about a, 0.12 rad further on
+        v = b[k] - a[k]
+        c, s = math.cos(0.12), math.sin(0.12)
+        b[k] = a[k] + np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
+    fit = rigid_fit(a, b)
+    assert fit is not None
+    assert set(bad) <= set(fit.outliers) and len(fit.outliers) == len(bad)
+    assert fit.residual_px < 0.1
+    assert math.hypot(fit.pivot[0] - 100, fit.pivot[1] - 150) < 2.0
+
+
 def test_small_scene_matrix_finds_the_right_markers_or_says_why(tmp_path):
     # 20 small clips crossing every factor but frame size (320x240, 480x360). Every
     # failure must be a clear error; 18 of the 20 are found, below the full matrix's
@@ -169,12 +190,18 @@ def test_matrix_clips_that_gave_wrong_markers_are_right_or_say_why(tmp_path, nam
         "m092",  # 30 fps, textured: two knocked-off followers became the link
         "m103",  # r 30 px, textured: a blown-up blur estimate widened the window
         "m186",  # 720p, textured: the tip marker ranked 27th among grain, 24 followed
+        # 3 px markers at 1080p, 60 fps, grain in the link's shade: the tip jumped
+        # 127 px onto grain (its streak shows only at half the level), and later
+        # onto grain further along its own arc, at the link's distance.
+        "m045",
     ],
 )
 def test_matrix_clips_that_ended_in_errors_are_found(tmp_path, name):
     (clip,) = [c for c in scene_matrix(200, seed=0) if c.name == name]
     ((_, outcome),) = _outcomes([clip], tmp_path)
     assert outcome.status == "ok", outcome
+    if math.isfinite(outcome.omega_n_err):
+        assert abs(outcome.omega_n_err) < 5e-4, outcome
 
 
 def test_a_marker_at_the_links_end_is_identified_with_and_without_a_roi(tmp_path):

@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 from toeid.errors import TrackingError
 from toeid.video.centroid import Centroid
 from toeid.video.decode import ColorWindow
-from toeid.video.follow import Follower
+from toeid.video.follow import Follower, Partners
 from toeid.video.markers import Blob, MarkerSpec, find_blobs
 from toeid.video.pairing import MOVING_PX
 from toeid.video.still import StillScene
@@ -211,6 +211,76 @@ def prune_static(followers: list[Follower], markers: int) -> tuple[list[Follower
     return kept, len(kept) == markers
 
 
+def _partners(f: Follower, followers: list[Follower], found: list[Centroid | None]) -> Partners:
+    """Where ``f``'s possible partners on the link were located in this frame.
+
+    A partner is a moving follower whose distance from ``f``'s marker stayed within
+    2 px (or 1 %) over the last 8 frames both were located in (3 at least), the last
+    of them the last frame, and that moves (in this frame, at the release): on one
+    rigid link the markers keep it. Still ones (grain, screw heads) and ones that
+    wander over grain are none.
+
+    Returns:
+        (x, y, distance in the last frame) [px] of each.
+    """
+    if f.missed or len(f.xs) < 3:
+        return ()
+    fx, fy = np.asarray(f.xs[-8:]), np.asarray(f.ys[-8:])
+    out = []
+    for g, c in zip(followers, found, strict=True):
+        if c is None or g is f or g.missed or len(g.xs) < fx.size:
+            continue
+        if g.is_still and math.hypot(c.x - g.x, c.y - g.y) < 1.0:
+            continue  # not moving yet, or never
+        d = np.hypot(fx - np.asarray(g.xs[-fx.size :]), fy - np.asarray(g.ys[-fx.size :]))
+        d = d[np.isfinite(d)]
+        if d.size >= 3 and float(np.ptp(d)) <= max(2.0, 0.01 * float(d[-1])):
+            out.append((c.x, c.y, float(d[-1])))
+    return tuple(out)
+
+
+def _keep_links(
+    followers: list[Follower],
+    found: list[Centroid | None],
+    gray: NDArray[np.uint8],
+    bgr: ColorWindow | NDArray[np.uint8] | None,
+    hsv: tuple[int, int, int, int, int, int] | None,
+    bounds: tuple[int, int, int, int],
+    dropped: list[tuple[float, float, float]],
+) -> None:
+    """Look again for a moving marker whose place breaks its distance to every other.
+
+    At a few frames a cycle a marker far from the hinge jumps further than its
+    window's grain lies from the prediction, and its blur streak may show only at
+    half the level. Its partner on the link, nearer the hinge, is found; the place
+    that keeps the distance to it is then preferred (:meth:`Follower.off_link`).
+    The followers furthest from their predictions look first: the marker that
+    moves most is the one that jumps, and the ones found near their predictions
+    must not be moved to fit it.
+    """
+    order = []
+    for k, (f, c) in enumerate(zip(followers, found, strict=True)):
+        if c is None or f.missed or (f.is_still and math.hypot(c.x - f.x, c.y - f.y) < 1.0):
+            continue
+        px, py, _half = f.window()
+        order.append((-math.hypot(c.x - px, c.y - py), k))
+    for _err, k in sorted(order):
+        f, c = followers[k], found[k]
+        assert c is not None
+        mates = _partners(f, followers, found)
+        if not mates or f.off_link(c.x, c.y, mates) < 0.5:
+            continue
+        # As in step_all: a still look-alike holds only its own centre.
+        others = dropped + [
+            (o.x, o.y, 0.0 if g.is_still else g.radius + g.blur / 2)
+            for g, o in zip(followers, found, strict=True)
+            if o is not None and g is not f
+        ]
+        again = f.find_near(gray, bgr, hsv, bounds, others, mates)
+        if again is not None and f.off_link(again.x, again.y, mates) < 0.5:
+            found[k] = again
+
+
 def step_all(
     followers: list[Follower],
     gray: NDArray[np.uint8],
@@ -258,13 +328,16 @@ def step_all(
     for k, f in enumerate(followers):
         if found[k] is None:
             others = taken + dropped + [s for g, s in still if g is not f]
-            c = None if f.missed == 0 else f.find_near(gray, bgr, hsv, bounds, others)
+            mates = _partners(f, followers, found)
+            c = None if f.missed == 0 else f.find_near(gray, bgr, hsv, bounds, others, mates)
             # A look-alike that never moved and is now covered (the link passes over
             # it) comes back where it was: the wide search is for markers that moved.
             if c is None and (not f.is_still or f.missed <= 3 or f.missed % 8 == 0):
-                c = f.find_wide(gray, bgr, hsv, bounds, others)
+                c = f.find_wide(gray, bgr, hsv, bounds, others, mates)
             found[k] = c
             if c is not None:
                 taken.append((c.x, c.y, f.radius + f.blur / 2))
-        f.record(found[k])
+    _keep_links(followers, found, gray, bgr, hsv, bounds, dropped)
+    for f, c in zip(followers, found, strict=True):
+        f.record(c)
     resolve_conflicts(followers)

@@ -19,7 +19,9 @@ from toeid.video.decode import ColorWindow
 from toeid.video.markers import Blob, color_score
 from toeid.video.motion import MarkerMotion, blur_length
 
-__all__ = ["Follower"]
+__all__ = ["Follower", "Partners"]
+
+Partners = tuple[tuple[float, float, float], ...]
 
 #: Largest |log(mass / reference)| of a location taken as the marker without
 #: comparing it with others (a blur streak keeps the mass; grain rarely matches it).
@@ -37,6 +39,10 @@ class Follower(MarkerMotion):
     #: when it holds colour scores (for the first frame's look at a place).
     _origin: tuple[int, int] = (0, 0)
     _hsv: tuple[int, int, int, int, int, int] | None = None
+    #: Markers other followers located in this frame, (x, y, distance from this
+    #: one's marker in the last frame) [px]: a marker on the same rigid link keeps
+    #: that distance.
+    _partners: Partners = ()
 
     def step(
         self,
@@ -68,8 +74,14 @@ class Follower(MarkerMotion):
         hsv: tuple[int, int, int, int, int, int] | None,
         bounds: tuple[int, int, int, int],
         taken: list[tuple[float, float, float]],
+        partners: Partners = (),
     ) -> Centroid | None:
-        """Look in a window around the predicted position (arguments as :meth:`step`)."""
+        """Look in a window around the predicted position (arguments as :meth:`step`).
+
+        With ``partners`` (see :attr:`_partners`), a place that keeps its distance
+        from one of them is preferred.
+        """
+        self._partners = partners
         px, py, half = self.window()
         if self.missed >= 2:
             self.blur = 0.0  # look for the marker as it looks when still
@@ -96,6 +108,7 @@ class Follower(MarkerMotion):
         py: float,
     ) -> Centroid | None:
         """Look in a small window around a position predicted by other means [px]."""
+        self._partners = ()
         r_eff = self.radius + self.blur / 2
         half = 2.0 * r_eff + 4
         box = (px - half, py - half, px + half, py + half)
@@ -108,8 +121,10 @@ class Follower(MarkerMotion):
         hsv: tuple[int, int, int, int, int, int] | None,
         bounds: tuple[int, int, int, int],
         taken: list[tuple[float, float, float]],
+        partners: Partners = (),
     ) -> Centroid | None:
         """Search the whole area swept so far, and more (low frame rate, a jump, a loss)."""
+        self._partners = partners
         if not self.xs:
             return None
         px, py, _ = self.window()
@@ -179,6 +194,22 @@ class Follower(MarkerMotion):
     def is_free(self, x: float, y: float, taken: list[tuple[float, float, float]]) -> bool:
         """True when (x, y) is not on a marker another follower already holds."""
         return all(math.hypot(x - tx, y - ty) > tr + self.radius + 1 for tx, ty, tr in taken)
+
+    def off_link(self, x: float, y: float, partners: Partners | None = None) -> float:
+        """How far (x, y) [px] breaks the link to the best-fitting partner.
+
+        In units of the marker's blurred size, at most 2; 0 without partners (by
+        default those of the current search).
+        """
+        partners = self._partners if partners is None else partners
+        if not partners:
+            return 0.0
+        miss = min(abs(math.hypot(x - px, y - py) - d) for px, py, d in partners)
+        return min(miss / (self.radius + self.blur / 2 + 2.0), 2.0)
+
+    def _off_link(self, c: Centroid) -> float:
+        """:meth:`off_link` of a location in the search window."""
+        return self.off_link(c.x + self._origin[0], c.y + self._origin[1])
 
     def _moved_in(self, crop: NDArray[np.generic], c: Centroid) -> bool:
         """False when ``c`` shows what the first frame showed there: static background.
@@ -261,12 +292,17 @@ class Follower(MarkerMotion):
         # A streak spreads the marker's mass over its length and lowers its peak:
         # look again at half the level before calling the marker lost (the mass
         # check keeps grain and shades out).
+        # With partners, a place at the upper level that breaks the link (grain the
+        # streak outshines only at half the level) does not end the search.
         levels = (thr,) if self.relaxed else (thr, 0.5 * thr)
+        best: tuple[float, Centroid] | None = None
         for level in levels:
-            best = self._best_component(crop, con > level, px, py, r_eff, direct, taken)
-            if best is not None:
-                return best
-        return None
+            found = self._best_component(crop, con > level, px, py, r_eff, direct, taken)
+            if found is not None and (best is None or found[0] < best[0]):
+                best = found
+            if best is not None and self._off_link(best[1]) < 0.5:
+                break
+        return None if best is None else best[1]
 
     def _best_component(
         self,
@@ -277,8 +313,8 @@ class Follower(MarkerMotion):
         r_eff: float,
         direct: bool,
         taken: list[tuple[float, float, float]],
-    ) -> Centroid | None:
-        """The plausible marker-sized component of ``mask`` nearest the prediction.
+    ) -> tuple[float, Centroid] | None:
+        """The plausible marker-sized component of ``mask`` nearest the prediction, and its cost.
 
         Components with plain surroundings come first: a marker on a plain link
         keeps them, grain in a textured backdrop does not, and at a few frames a
@@ -322,12 +358,13 @@ class Follower(MarkerMotion):
             if cand is None or not self._plausible(cand) or not self._moved_in(crop, cand):
                 continue
             match = abs(math.log(cand.mass / self.mass_ref)) if self.mass_ref > 0 else 0.0
-            if direct and best is None and match < _LIKE:
-                return self._widen(crop, cand, r_eff)
-            cost = float(busy) + weight * d / scale + match
+            off = self._off_link(cand)
+            cost = float(busy) + weight * d / scale + match + off
+            if direct and best is None and match < _LIKE and off < 0.5:
+                return cost, self._widen(crop, cand, r_eff)
             if best is None or cost < best[0]:
                 best = (cost, cand)
-        return None if best is None else self._widen(crop, best[1], r_eff)
+        return None if best is None else (best[0], self._widen(crop, best[1], r_eff))
 
     def _plain(self, crop: NDArray[np.generic], x: float, y: float) -> bool:
         """True unless the surroundings at (x, y) are far busier than the marker's own.

@@ -70,6 +70,10 @@ class RigidFit:
     moving_frames: int = 0
 
 
+#: Residual of a frame [px, a and b summed] that breaks the turn whatever the fit's scatter.
+_TURN_PX = 4.0
+
+
 def _moved(p: NDArray[np.float64]) -> float:
     lo, hi = np.percentile(p, [2, 98], axis=0)
     return float(np.max(hi - lo))
@@ -129,33 +133,23 @@ def rigid_fit(
             float(keep.mean()),
             outliers,
         )
+    sol, res = _rotation(a[both[keep]], b[both[keep]])
+    # A frame that keeps the distance but not the turn (one marker on grain further
+    # along its own arc, where the prediction overshot a turning point) is an
+    # outlier too: the fit is made again without it.
+    r4 = res.reshape(4, -1)
+    err = np.hypot(r4[0], r4[1]) + np.hypot(r4[2], r4[3])
+    off_turn = err > max(_TURN_PX, 8.0 * float(np.median(err)))
+    if off_turn.any() and (~off_turn).sum() >= 8:
+        outliers = tuple(sorted(outliers + tuple(int(i) for i in both[keep][off_turn])))
+        keep[np.flatnonzero(keep)[off_turn]] = False
+        sol, res = _rotation(a[both[keep]], b[both[keep]])
     pa, pb = a[both[keep]], b[both[keep]]
     moved_a, moved_b = _moved(pa), _moved(pb)
     slow_track, slow_moved = (pa, moved_a) if moved_a <= moved_b else (pb, moved_b)
     moving = _moving_frames(slow_track, slow_moved)
-    if pa.shape[0] > 1500:  # plenty for six unknowns
-        sel = np.linspace(0, pa.shape[0] - 1, 1500).astype(int)
-        pa, pb = pa[sel], pb[sel]
-    d = pb - pa
-    dist = np.hypot(d[:, 0], d[:, 1])
-    th = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
-    dth = th - np.median(th)
-    c, s = np.cos(dth), np.sin(dth)
     n = pa.shape[0]
-    # Unknowns: qa (2), qb (2), P (2); rows: x and y of a, then of b.
-    rows = np.zeros((4 * n, 6))
-    rhs = np.concatenate([pa[:, 0], pa[:, 1], pb[:, 0], pb[:, 1]])
-    for k, off in ((0, 0), (1, 2 * n)):
-        rows[off : off + n, 2 * k] = c
-        rows[off : off + n, 2 * k + 1] = -s
-        rows[off + n : off + 2 * n, 2 * k] = s
-        rows[off + n : off + 2 * n, 2 * k + 1] = c
-        rows[off : off + n, 4] = 1 - c
-        rows[off : off + n, 5] = s
-        rows[off + n : off + 2 * n, 4] = -s
-        rows[off + n : off + 2 * n, 5] = 1 - c
-    sol, *_ = np.linalg.lstsq(rows, rhs, rcond=None)
-    res = rows @ sol - rhs
+    dist = np.hypot(*(pb - pa).T)
     ra = float(np.sqrt(np.mean(res[:n] ** 2 + res[n : 2 * n] ** 2)))
     rb = float(np.sqrt(np.mean(res[2 * n : 3 * n] ** 2 + res[3 * n :] ** 2)))
     return RigidFit(
@@ -172,6 +166,38 @@ def rigid_fit(
         outliers=outliers,
         moving_frames=moving,
     )
+
+
+def _rotation(
+    pa: NDArray[np.float64], pb: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Least-squares (qa, qb, P) of the rotation model, and its residuals.
+
+    Returns:
+        The six unknowns, and the residuals of every frame: x of a, y of a, x of b,
+        y of b, each (N,) in turn [px].
+    """
+    th = np.unwrap(np.arctan2(*(pb - pa).T[::-1]))
+    dth = th - np.median(th)
+    c, s = np.cos(dth), np.sin(dth)
+    n = pa.shape[0]
+    # Unknowns: qa (2), qb (2), P (2); rows: x and y of a, then of b.
+    rows = np.zeros((4 * n, 6))
+    rhs = np.concatenate([pa[:, 0], pa[:, 1], pb[:, 0], pb[:, 1]])
+    for k, off in ((0, 0), (1, 2 * n)):
+        rows[off : off + n, 2 * k] = c
+        rows[off : off + n, 2 * k + 1] = -s
+        rows[off + n : off + 2 * n, 2 * k] = s
+        rows[off + n : off + 2 * n, 2 * k + 1] = c
+        rows[off : off + n, 4] = 1 - c
+        rows[off : off + n, 5] = s
+        rows[off + n : off + 2 * n, 4] = -s
+        rows[off + n : off + 2 * n, 5] = 1 - c
+    # Plenty for six unknowns; the residuals are then of every frame.
+    sel = np.linspace(0, n - 1, min(n, 1500)).astype(int)
+    pick = np.concatenate([sel + k * n for k in range(4)])
+    sol, *_ = np.linalg.lstsq(rows[pick], rhs[pick], rcond=None)
+    return sol, rows @ sol - rhs
 
 
 def track_of(f: Follower) -> NDArray[np.float64]:
