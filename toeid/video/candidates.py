@@ -258,6 +258,8 @@ def _keep_links(
     moves most is the one that jumps, and the ones found near their predictions
     must not be moved to fit it.
     """
+    if len(followers) < 2:
+        return
     order = []
     for k, (f, c) in enumerate(zip(followers, found, strict=True)):
         if c is None or f.missed or (f.is_still and math.hypot(c.x - f.x, c.y - f.y) < 1.0):
@@ -288,6 +290,7 @@ def step_all(
     hsv: tuple[int, int, int, int, int, int] | None,
     bounds: tuple[int, int, int, int],
     dropped: list[tuple[float, float, float]],
+    links: bool = True,
 ) -> None:
     """Locate every follower's marker in one frame and record it.
 
@@ -298,6 +301,8 @@ def step_all(
         hsv: Colour range, for colour markers.
         bounds: (x0, y0, x1, y1) region of interest [px].
         dropped: (x, y, radius) of look-alikes already rejected.
+        links: Look again for a marker whose place breaks its distance to every
+            partner (off once the pair's link holds every frame's locations).
     """
     # Followers on track look near their prediction first; only then do the
     # lost ones search (wider), so they cannot take a marker another one holds.
@@ -337,7 +342,8 @@ def step_all(
             found[k] = c
             if c is not None:
                 taken.append((c.x, c.y, f.radius + f.blur / 2))
-    _keep_links(followers, found, gray, bgr, hsv, bounds, dropped)
+    if links:
+        _keep_links(followers, found, gray, bgr, hsv, bounds, dropped)
     for f, c in zip(followers, found, strict=True):
         f.record(c)
     resolve_conflicts(followers)

@@ -103,8 +103,8 @@ _OWN_SHARE = 0.95
 _KEEP = np.ones((5, 5), np.uint8)  # the kept blob grows by 2 px: its edge ramp
 
 
-def _isolate(wgt: Any, rim: NDArray[np.uint8], cv2: Any) -> Any:
-    """The weights of the blob under the window's centre, others set to zero.
+def _isolate(wgt: Any, rim: NDArray[np.uint8], cv2: Any) -> tuple[Any, float]:
+    """The weights of the blob under the window's centre, others set to zero; their peak.
 
     A marker close to the link's edge has the scene beyond that edge in its window;
     where that is as bright (or dark) as the marker, against a ring on the link it
@@ -116,17 +116,18 @@ def _isolate(wgt: Any, rim: NDArray[np.uint8], cv2: Any) -> Any:
     """
     peak = float(cv2.minMaxLoc(wgt)[1])
     if peak <= 0.0 or cv2.minMaxLoc(wgt, mask=rim)[1] <= 0.25 * peak:
-        return wgt
+        return wgt, peak
     n, lab = cv2.connectedComponents((wgt > 0.25 * peak).astype(np.uint8), connectivity=8)
     if n <= 2:
-        return wgt
+        return wgt, peak
     sums = np.bincount(lab.ravel(), weights=wgt.ravel().astype(np.float64), minlength=n)
     c = wgt.shape[0] // 2
     k = int(lab[c, c]) or int(np.argmax(sums[1:])) + 1
     if sums[k] >= _OWN_SHARE * sums[1:].sum():
-        return wgt
+        return wgt, peak
     keep = cv2.dilate((lab == k).astype(np.uint8), _KEEP)
-    return wgt * keep.astype(wgt.dtype)
+    out = wgt * keep.astype(wgt.dtype)
+    return out, float(cv2.minMaxLoc(out)[1])
 
 
 def locate(
@@ -174,6 +175,7 @@ def locate(
     mom: dict[str, float] = {}
     wgt: Any = None
     raw: Any = None
+    peak = 0.0
     for it in range(max(1, iterations)):
         ix, iy = round(x), round(y)
         if ix - h < x0b or iy - h < y0b or ix + h + 1 > x1b or iy + h + 1 > y1b:
@@ -196,7 +198,8 @@ def locate(
         else:
             wgt = np.maximum((patch.astype(np.float32) - np.float32(bg)) * np.float32(sign), 0)
             wgt *= inner
-        wgt = raw = _isolate(wgt, rim, cv2)
+        wgt, peak = _isolate(wgt, rim, cv2)
+        raw = wgt
         if floor > 0:
             wgt = cv2.subtract(wgt, floor) if integer else np.maximum(wgt - np.float32(floor), 0)
         mom = cv2.moments(wgt)
@@ -218,4 +221,4 @@ def locate(
         mr = cv2.moments(raw)
         full = (mr["mu20"] / mr["m00"], mr["mu02"] / mr["m00"], mr["mu11"] / mr["m00"])
         m00 = mr["m00"]
-    return Centroid(x, y, m00, bg, float(cv2.minMaxLoc(raw)[1]), cov, full)
+    return Centroid(x, y, m00, bg, peak, cov, full)

@@ -208,7 +208,7 @@ def track_video(
             # for ~20 times a second once the toe moves, ~4 times a second before.
             blobs = detect_candidates(fr.gray, fr.bgr, spec, bounds)
             followers += fresh_candidates(blobs, followers, dropped, len(kept_idx), bounds, scene)
-        step_all(followers, fr.gray, fr.bgr, spec.hsv, bounds, off_limits)
+        step_all(followers, fr.gray, fr.bgr, spec.hsv, bounds, off_limits, link is None)
         kept_idx.append(fr.index)
         kept_pts.append(fr.time)
         n_kept = len(kept_idx)
