@@ -155,13 +155,9 @@ def test_small_scene_matrix_finds_the_right_markers_or_says_why(tmp_path):
 
 
 @pytest.mark.long
-@pytest.mark.xfail(
-    reason="198 of 200 found (99 %, the 2 others clear errors: 3-px markers at 1080p "
-    "on grain of the link's shade), but m041's ωn is 0.062 % off where the target is "
-    "0.05 % (0.7 σ of the ±0.09 % it states)",
-    strict=False,
-)
 def test_full_scene_matrix(tmp_path):
+    # 199 of 200 found; m057 (a 3-px tip marker at 1080p lost to grain in the first
+    # frame after the release) stops with a clear error.
     results = _outcomes(scene_matrix(200, seed=0), tmp_path)
     _check_matrix(results, min_detected=0.99)
 
