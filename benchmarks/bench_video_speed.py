@@ -7,8 +7,10 @@ Clips (free vibration at the paper's ωn and ζ, H.264 as phones write it, 2 gre
 levels of noise) are generated once into the cache folder. For each clip the table
 gives the decode-only rate (PyAV, luma plane, the same decoder settings
 ``track_video`` uses), the full ``track_video`` rate (decode, find, follow, time base,
-signal, file hash), and their time ratio, wall clock and process CPU. Best of
-``--repeat`` interleaved runs, since the machine is shared.
+signal, file hash), and their time ratio, wall clock and process CPU. The last column
+is the ratio against a bare OpenCV ``VideoCapture`` loop over the same file (what a
+user's own script would run; it converts every frame to BGR), the baseline the speed
+target names. Best of ``--repeat`` interleaved runs, since the machine is shared.
 """
 
 from __future__ import annotations
@@ -30,6 +32,21 @@ def _decode(path: Path) -> tuple[int, float, float]:
     for _info, frame in iter_frames(path):
         frame.gray[0, 0]  # touch the frame as the tracker does
         n += 1
+    return n, time.perf_counter() - t0, time.process_time() - c0
+
+
+def _decode_cv2(path: Path) -> tuple[int, float, float]:
+    import cv2
+
+    t0, c0 = time.perf_counter(), time.process_time()
+    cap = cv2.VideoCapture(str(path))
+    n = 0
+    while True:
+        ok, _frame = cap.read()
+        if not ok:
+            break
+        n += 1
+    cap.release()
     return n, time.perf_counter() - t0, time.process_time() - c0
 
 
@@ -64,27 +81,40 @@ def main() -> None:
             )
             print(f"generated {path.name} in {time.perf_counter() - t0:.0f} s")
         # Interleaved, so a burst of load from elsewhere hits both alike.
-        decs, trks = [], []
+        decs, cvs, trks = [], [], []
         for _ in range(args.repeat):
             decs.append(_decode(path))
+            cvs.append(_decode_cv2(path))
             trks.append(_track(path))
         dec = min(decs, key=lambda r: r[1])
+        cv = min(cvs, key=lambda r: r[1])
         trk = min(trks, key=lambda r: r[1])
         dec_cpu = min(r[2] for r in decs)
         trk_cpu = min(r[2] for r in trks)
         rows.append(
-            (name, dec[0], dec[0] / dec[1], trk[0] / trk[1], trk[1] / dec[1], trk_cpu / dec_cpu)
+            (
+                name,
+                dec[0],
+                dec[0] / dec[1],
+                trk[0] / trk[1],
+                trk[1] / dec[1],
+                trk_cpu / dec_cpu,
+                trk[1] / cv[1],
+            )
         )
 
     print()
     print(
         f"{'clip':>10} {'frames':>7} {'decode fps':>11} {'track fps':>10} "
-        f"{'track/decode':>13} {'cpu ratio':>10}"
+        f"{'track/decode':>13} {'cpu ratio':>10} {'track/OpenCV':>13}"
     )
-    for name, n, fd, ft, ratio, cpu in rows:
-        print(f"{name:>10} {n:7d} {fd:11.0f} {ft:10.0f} {ratio:13.2f} {cpu:10.2f}")
-    print("\nwall-clock rates, best of --repeat; cpu ratio = process CPU time track / decode")
-    print("targets: track >= 200 frames/s at 1280x720; track/decode <= 1.5")
+    for name, n, fd, ft, ratio, cpu, vs_cv in rows:
+        print(f"{name:>10} {n:7d} {fd:11.0f} {ft:10.0f} {ratio:13.2f} {cpu:10.2f} {vs_cv:13.2f}")
+    print(
+        "\nwall-clock rates, best of --repeat; cpu ratio = process CPU time track / decode;"
+        " track/OpenCV = wall time against a bare cv2.VideoCapture loop"
+    )
+    print("targets: track >= 200 frames/s at 1280x720; track <= 1.5 x a bare decode loop")
 
 
 if __name__ == "__main__":
