@@ -16,8 +16,9 @@ from numpy.typing import NDArray
 
 from toeid.video.centroid import Centroid, locate
 from toeid.video.decode import ColorWindow
-from toeid.video.markers import Blob, color_score
+from toeid.video.markers import color_score
 from toeid.video.motion import MarkerMotion, blur_length
+from toeid.video.surroundings import ring_spread
 
 __all__ = ["Follower", "Partners"]
 
@@ -131,23 +132,6 @@ class Follower(MarkerMotion):
         r_eff = self.radius + self.blur / 2
         box = self.wide_box(bounds)
         return self._search(gray, bgr, hsv, bounds, box, px, py, r_eff, False, taken)
-
-    def wide_box(self, bounds: tuple[int, int, int, int]) -> tuple[float, float, float, float]:
-        """(x0, y0, x1, y1) [px] the wide search looks in: the area swept so far, and more."""
-        bw, bh = bounds[2] - bounds[0], bounds[3] - bounds[1]
-        m = max(6 * self.radius, 0.3 * min(bw, bh)) * min(1 + self.missed, 3)
-        if math.isfinite(self.x_lo):
-            return (self.x_lo - m, self.y_lo - m, self.x_hi + m, self.y_hi + m)
-        return (self.x - m, self.y - m, self.x + m, self.y + m)  # never located yet
-
-    def may_be(self, blob: Blob, bounds: tuple[int, int, int, int]) -> bool:
-        """True when this follower is lost and ``blob`` looks like its marker within reach."""
-        if self.missed == 0 or blob.polarity != self.blob.polarity:
-            return False
-        if not 0.5 <= blob.radius / self.radius <= 2.0:
-            return False
-        x0, y0, x1, y1 = self.wide_box(bounds)
-        return x0 <= blob.x <= x1 and y0 <= blob.y <= y1
 
     def _search(
         self,
@@ -370,21 +354,11 @@ class Follower(MarkerMotion):
         """True unless the surroundings at (x, y) are far busier than the marker's own.
 
         A marker on a plain link keeps plain surroundings wherever it swings; grain
-        in a textured backdrop that a wide search may land on does not.
+        in a textured backdrop that a wide search may land on does not. At the
+        window's edge it cannot tell, and leaves it to the other checks.
         """
-        r_in, r_out = 1.3 * self.radius + 2.0, 1.3 * self.radius + 5.0
-        h = math.ceil(r_out) + 1
-        ix, iy = round(x), round(y)
-        if ix - h < 0 or iy - h < 0 or ix + h + 1 > crop.shape[1] or iy + h + 1 > crop.shape[0]:
-            return True  # at the window's edge: cannot tell, leave it to the other checks
-        patch = crop[iy - h : iy + h + 1, ix - h : ix + h + 1].astype(np.float32)
-        g = np.arange(-h, h + 1, dtype=np.float32)
-        d2 = (g[None, :] - (x - ix)) ** 2 + (g[:, None] - (y - iy)) ** 2
-        vals = patch[(d2 >= r_in * r_in) & (d2 <= r_out * r_out)]
-        k = vals.size // 2
-        dev = np.abs(vals - np.partition(vals, k)[k])
-        spread = float(np.partition(dev, k)[k])
-        return spread <= 2.0 * self.blob.ring_spread + 6.0
+        spread = ring_spread(crop, x, y, self.radius)
+        return spread is None or spread <= 2.0 * self.blob.ring_spread + 6.0
 
     def _widen(self, crop: NDArray[np.generic], c: Centroid, r_eff: float) -> Centroid:
         """Re-locate with a window that holds the whole blur streak.

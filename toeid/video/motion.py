@@ -3,7 +3,8 @@
 A :class:`MarkerMotion` records each frame's location (or a loss), predicts the
 next position from the last ones, keeps running references of the marker's mass,
 peak contrast and surroundings, can undo the last location, and sums up how the
-marker moved. Searching a frame for the marker is :class:`toeid.video.follow.Follower`.
+marker moved and where a wide search must look. Searching a frame for the marker is
+:class:`toeid.video.follow.Follower`.
 """
 
 from __future__ import annotations
@@ -196,6 +197,23 @@ class MarkerMotion:
         self.xs.append(c.x)
         self.ys.append(c.y)
         self.covs.append(c.full_cov or c.cov)
+
+    def wide_box(self, bounds: tuple[int, int, int, int]) -> tuple[float, float, float, float]:
+        """(x0, y0, x1, y1) [px] the wide search looks in: the area swept so far, and more."""
+        bw, bh = bounds[2] - bounds[0], bounds[3] - bounds[1]
+        m = max(6 * self.radius, 0.3 * min(bw, bh)) * min(1 + self.missed, 3)
+        if math.isfinite(self.x_lo):
+            return (self.x_lo - m, self.y_lo - m, self.x_hi + m, self.y_hi + m)
+        return (self.x - m, self.y - m, self.x + m, self.y + m)  # never located yet
+
+    def may_be(self, blob: Blob, bounds: tuple[int, int, int, int]) -> bool:
+        """True when this follower is lost and ``blob`` looks like its marker within reach."""
+        if self.missed == 0 or blob.polarity != self.blob.polarity:
+            return False
+        if not 0.5 <= blob.radius / self.radius <= 2.0:
+            return False
+        x0, y0, x1, y1 = self.wide_box(bounds)
+        return x0 <= blob.x <= x1 and y0 <= blob.y <= y1
 
     @property
     def is_still(self) -> bool:
