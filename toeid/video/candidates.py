@@ -211,6 +211,11 @@ def prune_static(followers: list[Follower], markers: int) -> tuple[list[Follower
     return kept, len(kept) == markers
 
 
+def _moves(f: Follower, c: Centroid) -> bool:
+    """True when ``f`` has moved, or moves in this frame to ``c`` (the release)."""
+    return not f.is_still or math.hypot(c.x - f.x, c.y - f.y) >= 1.0
+
+
 def _partners(f: Follower, followers: list[Follower], found: list[Centroid | None]) -> Partners:
     """Where ``f``'s possible partners on the link were located in this frame.
 
@@ -230,7 +235,7 @@ def _partners(f: Follower, followers: list[Follower], found: list[Centroid | Non
     for g, c in zip(followers, found, strict=True):
         if c is None or g is f or g.missed or len(g.xs) < fx.size:
             continue
-        if g.is_still and math.hypot(c.x - g.x, c.y - g.y) < 1.0:
+        if not _moves(g, c):
             continue  # not moving yet, or never
         d = np.hypot(fx - np.asarray(g.xs[-fx.size :]), fy - np.asarray(g.ys[-fx.size :]))
         d = d[np.isfinite(d)]
@@ -262,7 +267,7 @@ def _keep_links(
         return
     order = []
     for k, (f, c) in enumerate(zip(followers, found, strict=True)):
-        if c is None or f.missed or (f.is_still and math.hypot(c.x - f.x, c.y - f.y) < 1.0):
+        if c is None or f.missed or not _moves(f, c):
             continue
         px, py, _half = f.window()
         order.append((-math.hypot(c.x - px, c.y - py), k))
@@ -333,11 +338,12 @@ def step_all(
     for k, f in enumerate(followers):
         if found[k] is None:
             others = taken + dropped + [s for g, s in still if g is not f]
-            mates = _partners(f, followers, found)
-            c = None if f.missed == 0 else f.find_near(gray, bgr, hsv, bounds, others, mates)
+            c = None if f.missed == 0 else f.find_near(gray, bgr, hsv, bounds, others)
             # A look-alike that never moved and is now covered (the link passes over
             # it) comes back where it was: the wide search is for markers that moved.
+            # (A follower lost since before this frame has no partners.)
             if c is None and (not f.is_still or f.missed <= 3 or f.missed % 8 == 0):
+                mates = _partners(f, followers, found)
                 c = f.find_wide(gray, bgr, hsv, bounds, others, mates)
             found[k] = c
             if c is not None:
