@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toeid.errors import ParameterError
+from toeid.video.surroundings import ring_radii
 
 __all__ = [
     "COLOR_NAMES",
@@ -201,7 +202,7 @@ def _measure(
     import cv2
 
     h, w = img.shape
-    ring_in, ring_out = 1.3 * r + 2.0, 1.3 * r + 5.0
+    ring_in, ring_out = ring_radii(r)
     half = math.ceil(ring_out) + 1
     ix, iy = round(x), round(y)
     x0, y0 = max(0, ix - half), max(0, iy - half)

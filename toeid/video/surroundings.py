@@ -7,11 +7,16 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["ring_spread"]
+__all__ = ["ring_radii", "ring_spread"]
+
+
+def ring_radii(radius: float) -> tuple[float, float]:
+    """Inner and outer radius [px] of the ring just outside a marker of ``radius``."""
+    return 1.3 * radius + 2.0, 1.3 * radius + 5.0
 
 
 def ring_spread(crop: NDArray[np.generic], x: float, y: float, radius: float) -> float | None:
-    """Spread (median absolute deviation) of the ring 1.3·r + 2 to 1.3·r + 5 px about (x, y).
+    """Spread (median absolute deviation) of the ring of :func:`ring_radii` about (x, y).
 
     The ring is where :class:`toeid.video.markers.Blob` measured its ``ring_spread``.
 
@@ -24,7 +29,7 @@ def ring_spread(crop: NDArray[np.generic], x: float, y: float, radius: float) ->
     Returns:
         The spread [grey levels or score], or None where the ring leaves the window.
     """
-    r_in, r_out = 1.3 * radius + 2.0, 1.3 * radius + 5.0
+    r_in, r_out = ring_radii(radius)
     h = math.ceil(r_out) + 1
     ix, iy = round(x), round(y)
     if ix - h < 0 or iy - h < 0 or ix + h + 1 > crop.shape[1] or iy + h + 1 > crop.shape[0]:
