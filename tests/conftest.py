@@ -61,3 +61,22 @@ def walk(robot):
 settings.register_profile("ci", derandomize=True, max_examples=40, deadline=None)
 settings.register_profile("long", max_examples=2000, deadline=None)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+
+def peak_allocation(call):
+    """Run ``call()`` and return (its result or exception, the peak bytes it allocated).
+
+    A refusal "at once" is checked by what it allocated (tracemalloc, which sees NumPy's
+    buffers too): the same on any machine, where a time bound is not.
+    """
+    import tracemalloc
+
+    tracemalloc.start()
+    try:
+        try:
+            out = call()
+        except Exception as err:
+            out = err
+        return out, tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()

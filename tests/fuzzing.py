@@ -1,12 +1,12 @@
 """Shared pieces of the fuzz tests: mutations of valid files, and the property they check.
 
 The property of every reader: a clean :class:`~toeid.errors.ToeidError` or a valid
-result, never another exception, within a time bound.
+result, never another exception, within a memory bound (the same on any machine, where a
+time bound is not; the readers' speed is measured in benchmarks/).
 """
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from typing import Any
 
@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 
 from toeid.errors import ToeidError
 
-TIME_BOUND = 5.0  # [s] per call; the slowest reader answers in well under a second
+MEMORY_BOUND = 256e6  # [bytes] per call; a parameter file or log read needs a few MB
 
 # Values a careless user (or an unlucky editor) puts into a YAML file.
 scalars = st.one_of(
@@ -100,16 +100,18 @@ def _is_dict(data: Any, path: tuple[Any, ...]) -> bool:
 
 
 def clean_or_valid(read: Callable[[], Any]) -> Any:
-    """Call ``read``: a ToeidError or a result are fine; its CPU time must stay bounded.
+    """Call ``read``: a ToeidError or a result are fine; its allocation must stay bounded."""
+    import tracemalloc
 
-    CPU time, not wall time: a loaded machine must not fail the bound.
-    """
-    start = time.process_time()
+    tracemalloc.start()
     try:
-        result = read()
-    except ToeidError as err:
-        assert str(err).strip() and "\n" not in str(err).strip(), repr(err)
-        result = None
-    elapsed = time.process_time() - start
-    assert elapsed < TIME_BOUND, f"took {elapsed:.1f} s"
+        try:
+            result = read()
+        except ToeidError as err:
+            assert str(err).strip() and "\n" not in str(err).strip(), repr(err)
+            result = None
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < MEMORY_BOUND, f"allocated {peak / 1e6:.0f} MB"
     return result

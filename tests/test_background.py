@@ -71,10 +71,7 @@ def test_a_child_is_started_only_when_a_core_is_idle_now(monkeypatch):
 
 
 def _spin() -> None:
-    import time
-
-    end = time.perf_counter() + 30.0
-    while time.perf_counter() < end:
+    while True:  # until cancelled
         pass
 
 
@@ -90,7 +87,7 @@ def test_a_running_child_of_this_command_leaves_its_core_to_the_next_child(monke
     assert not bg.spare_core()  # the other task is not ours: no core to spare
     busy = bg.Background(_spin)
     try:
-        deadline = time.perf_counter() + 10.0
+        deadline = time.perf_counter() + 300.0  # only for a child that never starts
         while bg._own_running() == 0 and time.perf_counter() < deadline:
             time.sleep(0.01)
         assert bg._own_running() == 1
@@ -121,16 +118,26 @@ def test_the_running_count_includes_this_process():
     assert (_running_tasks() or 0) >= 1
 
 
-def test_a_sent_value_does_not_wait_for_the_child_to_read_it():
-    import time
+def test_a_sent_value_does_not_wait_for_the_child_to_read_it(tmp_path):
+    import threading
 
-    def slow_warm_up():
-        time.sleep(2.0)
+    gate = tmp_path / "release"
 
-    job = Waiting(lambda x: float(x.sum()), warm=slow_warm_up)
+    def warm_up_until_released():
+        import time
+
+        while not gate.exists():
+            time.sleep(0.01)
+
+    job = Waiting(lambda x: float(x.sum()), warm=warm_up_until_released)
     big = np.ones(2_000_000)  # 16 MB: far more than a pipe holds
-    t0 = time.perf_counter()
-    job.send(big)
-    assert time.perf_counter() - t0 < 1.0  # the child is still warming up
+    sender = threading.Thread(target=job.send, args=(big,))
+    sender.start()
+    # The child cannot read before the gate opens: a send that waits for it never returns.
+    sender.join(timeout=120)
+    returned = not sender.is_alive()
+    gate.touch()
+    sender.join()
+    assert returned, "send waited for the child to read the value"
     assert job.result() == 2_000_000.0
     assert not multiprocessing.active_children()

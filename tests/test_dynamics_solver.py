@@ -93,7 +93,8 @@ def test_pinv_is_the_minimum_norm_solution_of_eq_11(robot):
 
 
 def _mujoco_model(robot):
-    mujoco = pytest.importorskip("mujoco")
+    import mujoco  # a declared dependency: missing is a failure, not a skip
+
     spec = mujoco.MjSpec.from_file(robot.source["urdf"])
     spec.worldbody.first_body().add_freejoint()
     return mujoco, spec.compile()

@@ -11,13 +11,12 @@ explores further.
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
+from fuzzing import clean_or_valid
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from toeid.errors import ToeidError
 from toeid.vibration import read_track_csv
 
 NAMES = [
@@ -85,12 +84,8 @@ def track_files(draw: st.DrawFn) -> str:
 
 
 def _check(path) -> None:
-    start = time.process_time()
-    try:
-        series = read_track_csv(path)
-    except ToeidError:
-        pass
-    else:
+    series = clean_or_valid(lambda: read_track_csv(path))
+    if series is not None:
         t = series.t
         assert t.ndim == 1 and t.size >= 20
         assert np.all(np.isfinite(t)) and np.all(np.diff(t) > 0)
@@ -98,7 +93,6 @@ def _check(path) -> None:
         assert not np.any(np.isinf(series.signal))
         assert np.any(np.isfinite(series.signal))
         assert series.quantity in ("angle", "displacement")
-    assert time.process_time() - start < 5.0
 
 
 @settings(suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])

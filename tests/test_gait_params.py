@@ -1,10 +1,9 @@
 """Gait files are bounded by what a walk can mean, and refused before any allocation."""
 
 import re
-import time
 
 import pytest
-from conftest import DATA
+from conftest import DATA, peak_allocation
 
 from toeid.errors import ParameterError
 from toeid.gait import read_gait_file
@@ -47,11 +46,11 @@ def _gait(tmp_path, **changes):
     ],
 )
 def test_gait_quantities_outside_a_walk_are_refused_at_once(tmp_path, changes, needle):
-    start = time.process_time()
-    with pytest.raises(ParameterError) as info:
-        read_gait_file(_gait(tmp_path, **changes))
-    assert needle in str(info.value), str(info.value)
-    assert time.process_time() - start < 1.0
+    path = _gait(tmp_path, **changes)
+    err, peak = peak_allocation(lambda: read_gait_file(path))
+    assert isinstance(err, ParameterError), err
+    assert needle in str(err), str(err)
+    assert peak < 16e6, f"allocated {peak / 1e6:.0f} MB before refusing"
 
 
 def test_a_walk_that_would_not_fit_in_memory_is_refused_before_allocating(tmp_path):
@@ -60,10 +59,10 @@ def test_a_walk_that_would_not_fit_in_memory_is_refused_before_allocating(tmp_pa
     if have is None:
         pytest.skip("this system does not say how much memory is available")
     dt = gait.duration / (2 * have / BYTES_PER_SAMPLE)  # twice what is available
-    start = time.process_time()
-    with pytest.raises(ParameterError, match=r"GB, more than the .* GB available|samples, more"):
-        gait.sampled(dt)
-    assert time.process_time() - start < 1.0
+    err, peak = peak_allocation(lambda: gait.sampled(dt))
+    assert isinstance(err, ParameterError), err
+    assert re.search(r"GB, more than the .* GB available|samples, more", str(err)), str(err)
+    assert peak < 16e6, f"allocated {peak / 1e6:.0f} MB before refusing"
     small = gait.sampled(0.01)
     assert small.dt == 0.01 and small.samples() * BYTES_PER_SAMPLE < 2e9
 

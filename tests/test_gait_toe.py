@@ -108,7 +108,7 @@ def test_a_hugely_overdamped_toe_is_integrated_implicitly_and_matches_the_exact_
     # ζ = 1e9 makes Eq. 9 stiff (fast mode 2ζ·ωn ≈ 1e11 /s): an explicit method would take
     # minutes. The exact overdamped response from rest is q − q_eq =
     # a0·(λ1·e^(−λ2·t) − λ2·e^(−λ1·t))/(λ1 − λ2).
-    import time
+    from toeid.gait.toe import _ode_method
 
     j_o, k, rest, zeta = 3.0e-4, 0.6938, 0.1, 1e9
     c = 2 * zeta * math.sqrt(k * j_o)
@@ -117,9 +117,8 @@ def test_a_hugely_overdamped_toe_is_integrated_implicitly_and_matches_the_exact_
     ground = np.zeros(t.size, dtype=bool)
     ground[0] = True
     pivot, at = _still_pivot(0.5)
-    start = time.process_time()
+    assert _ode_method(model, float(t[1] - t[0]), float(t[-1] - t[0])) == "Radau"
     traj = simulate_toe(model, t, ground, pivot, at)
-    assert time.process_time() - start < 5.0
     wn = math.sqrt(k / j_o)
     lam1 = wn * (zeta + math.sqrt(zeta**2 - 1))
     lam2 = wn**2 / lam1
@@ -131,10 +130,15 @@ def test_a_hugely_overdamped_toe_is_integrated_implicitly_and_matches_the_exact_
 
 
 @pytest.mark.parametrize("stiffness", [1.9e12, 5e7])
-def test_a_toe_ringing_above_the_sampling_nyquist_rate_is_refused_at_once(stiffness):
-    import time
-
+def test_a_toe_ringing_above_the_sampling_nyquist_rate_is_refused_at_once(stiffness, monkeypatch):
     from toeid.errors import ParameterError
+    from toeid.gait import toe
+
+    def never(*args, **kwargs):
+        raise AssertionError("integrated before the refusal")
+
+    monkeypatch.setattr(toe, "dop853", never)
+    monkeypatch.setattr(toe, "radau", never)
 
     model = ToeModel(
         3.0e-4, 0.1, (0.038, 0.0), (0.07, 0.0), ToeSpring(stiffness, 0.0004, 0.0), 9.81
@@ -144,7 +148,5 @@ def test_a_toe_ringing_above_the_sampling_nyquist_rate_is_refused_at_once(stiffn
     ground = np.zeros(t.size, dtype=bool)
     ground[0] = True
     pivot, at = _still_pivot(0.5)
-    start = time.process_time()
     with pytest.raises(ParameterError, match=r"above the sampling's Nyquist rate π/dt = 3142"):
         simulate_toe(model, t, ground, pivot, at)
-    assert time.process_time() - start < 1.0

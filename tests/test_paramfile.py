@@ -142,13 +142,14 @@ def test_unwritable_destinations_are_one_line_output_errors(tmp_path):
     ],
 )
 def test_yaml_constructs_that_blow_up_or_run_code_are_refused_at_once(tmp_path, text, needle):
-    import time
+    from conftest import peak_allocation
 
-    start = time.process_time()
-    with pytest.raises(ParameterError) as info:
-        read_param_file(_write(tmp_path, text), Outer, schema="toeid/x/1")
-    assert needle in str(info.value) and "p.yaml" in str(info.value)
-    assert time.process_time() - start < 2.0
+    path = _write(tmp_path, text)
+    err, peak = peak_allocation(lambda: read_param_file(path, Outer, schema="toeid/x/1"))
+    assert isinstance(err, ParameterError), err
+    assert needle in str(err) and "p.yaml" in str(err)
+    # Refused while composing: an expanded alias bomb would take gigabytes.
+    assert peak < 64e6, f"allocated {peak / 1e6:.0f} MB before refusing"
 
 
 def test_exponent_without_a_dot_is_a_number(tmp_path):

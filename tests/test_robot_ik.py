@@ -185,7 +185,8 @@ def test_leg_joint_order_is_hip_to_ankle(robot):
 
 def test_ik_inverts_mujoco_forward_kinematics_of_the_same_urdf(robot):
     # An independent engine: MuJoCo compiles the URDF with the pelvis fixed to the world.
-    mujoco = pytest.importorskip("mujoco")
+    import mujoco  # a declared dependency: missing is a failure, not a skip
+
     model = mujoco.MjModel.from_xml_path(robot.source["urdf"])
     data = mujoco.MjData(model)
     rng = np.random.default_rng(7)

@@ -1,4 +1,8 @@
-"""Ctrl-C during a sweep on a local cluster: exit 130, no output, no process left behind."""
+"""Ctrl-C during a sweep on a local cluster: exit 130, no output, no process left behind.
+
+The runs go through tests/gate.py: their tasks report that they started and then wait,
+so the signal is sent on an event the run reported, on any machine, however fast.
+"""
 
 from __future__ import annotations
 
@@ -8,54 +12,47 @@ import subprocess
 import sys
 import time
 
+import gate
 import psutil
 import pytest
 from test_sweep_design import write_design
 
-TOEID = [sys.executable, "-c", "from toeid_cli.main import main; main()"]
+# Only for a run that never reaches the awaited event: a failure, not a time bound.
+GIVE_UP = 600.0
 
 
-def _start(args, cwd):
-    return subprocess.Popen(
-        [*TOEID, *map(str, args)],
+def _start(args, cwd, *, passing=()):
+    folder = cwd / "gate"
+    folder.mkdir()
+    env = {
+        **os.environ,
+        "TOEID_SCHEDULER": "",
+        "TOEID_TEST_GATE": str(folder),
+        "TOEID_TEST_PASS": ",".join(map(str, passing)),
+    }
+    proc = subprocess.Popen(
+        [*gate.gated_command(), *map(str, args)],
         cwd=cwd,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         start_new_session=True,  # its own process group, as a shell job
-        env={**os.environ, "TOEID_SCHEDULER": ""},
+        env=env,
     )
+    return proc, folder
 
 
-def _wait_for_workers(proc, n, *, cpu=3.0, timeout=120.0):
-    """The parent's descendants once the cluster's n worker processes run."""
-    parent = psutil.Process(proc.pid)
-    deadline = time.monotonic() + timeout
+def _wait_until(proc, ready, what):
+    """The parent's descendants once ``ready()`` holds."""
+    deadline = time.monotonic() + GIVE_UP
     while time.monotonic() < deadline:
-        kids = parent.children(recursive=True)
-        workers = [k for k in kids if "spawn_main" in " ".join(_cmdline(k))]
-        if len(workers) >= n and min(_cpu(w) for w in workers) > cpu:
-            # Past their start-up (imports, connection): the workers are computing.
-            return parent.children(recursive=True)
+        if ready():
+            return psutil.Process(proc.pid).children(recursive=True)
         if proc.poll() is not None:
             break
-        time.sleep(0.2)
+        time.sleep(0.1)
+    proc.kill()
     _, err = proc.communicate(timeout=30)
-    pytest.fail(f"no {n} workers appeared (exit {proc.returncode}):\n{err.decode()}")
-
-
-def _cpu(p):
-    try:
-        t = p.cpu_times()
-        return t.user + t.system
-    except psutil.Error:
-        return 0.0
-
-
-def _cmdline(p):
-    try:
-        return p.cmdline()
-    except psutil.Error:
-        return []
+    pytest.fail(f"{what} never happened (exit {proc.returncode}):\n{err.decode()}")
 
 
 def _sigint_shielded(pid):
@@ -82,24 +79,42 @@ def _interrupt(proc, kids, *, group):
         os.killpg(proc.pid, signal.SIGINT)
     else:
         os.kill(proc.pid, signal.SIGINT)
-    _, err = proc.communicate(timeout=120)
-    deadline = time.monotonic() + 15
+    _, err = proc.communicate(timeout=GIVE_UP)
+    deadline = time.monotonic() + 60
     while _alive(kids) and time.monotonic() < deadline:
         time.sleep(0.2)
     return proc.returncode, err.decode(), _alive(kids)
 
 
-@pytest.mark.parametrize("group", [False, True], ids=["parent", "process-group"])
-def test_ctrl_c_during_a_sweep_exits_130_and_leaves_nothing(tmp_path, group):
-    # Points that take a while (stiff toes, 1 kHz), one per task.
-    design = write_design(tmp_path, {"stiffness": "log:50:300:8"}, options={"dt": 0.002})
+@pytest.mark.parametrize(
+    ("group", "finished"),
+    [(False, 0), (True, 0), (False, 1), (True, 1)],
+    ids=[
+        "parent-none-finished",
+        "group-none-finished",
+        "parent-one-finished",
+        "group-one-finished",
+    ],
+)
+def test_ctrl_c_during_a_sweep_exits_130_and_leaves_nothing(tmp_path, group, finished):
+    design = write_design(tmp_path, {"stiffness": "log:50:300:8"})
     out = tmp_path / "out"
-    proc = _start(["sweep", design, "-o", out, "--workers", "2", "--batch", "1"], tmp_path)
-    kids = _wait_for_workers(proc, 2)
+    partial = tmp_path / "out.partial"
+    proc, folder = _start(
+        ["sweep", design, "-o", out, "--workers", "2", "--batch", "1"],
+        tmp_path,
+        passing=range(finished),
+    )
+
+    def ready():
+        blocked = [pid for pid, first in gate.started(folder) if first >= finished]
+        done = len(list(partial.glob("task-*.json"))) if partial.is_dir() else 0
+        return bool(blocked) and done == finished
+
+    kids = _wait_until(proc, ready, f"a waiting task with {finished} point(s) checkpointed")
     if sys.platform == "linux":
-        # Deterministically, not only when the timing is right: a Ctrl-C sent to the
-        # process group cannot reach a worker.
-        workers = [k.pid for k in kids if "spawn_main" in " ".join(_cmdline(k))]
+        # A Ctrl-C sent to the process group cannot reach a worker.
+        workers = {pid for pid, _ in gate.started(folder)}
         assert all(_sigint_shielded(pid) for pid in workers), workers
     code, err, alive = _interrupt(proc, kids, group=group)
     assert code == 130, err
@@ -107,36 +122,33 @@ def test_ctrl_c_during_a_sweep_exits_130_and_leaves_nothing(tmp_path, group):
     last = err.strip().splitlines()[-1]
     assert last.startswith("interrupted: "), err
     assert alive == [], f"left running: {alive}"
-    # No output folder; at most the finished tasks' checkpoints beside it, as the line says.
     assert not out.exists()
-    partial = tmp_path / "out.partial"
-    if partial.exists():
+    if finished:
+        assert len(list(partial.glob("task-*.json"))) == finished
         assert all(p.suffix == ".json" for p in partial.iterdir())
-        n = len(list(partial.glob("task-*.json")))
-        assert f"{n} of 8 points checkpointed in {partial}" in last, last
+        assert f"{finished} of 8 points checkpointed in {partial}" in last, last
         assert "--resume" in last
     else:
+        assert not partial.exists() or not list(partial.glob("task-*.json"))
         assert "no point had finished" in last, last
 
 
 def test_ctrl_c_during_a_predict_sweep_exits_130(tmp_path):
-    design = write_design(tmp_path, {"stiffness": "1,2"})  # for its toe, transmission, gait
-    del design
+    write_design(tmp_path, {"stiffness": "1,2"})  # for its toe, transmission and gait
     out = tmp_path / "pred"
-    proc = _start(
+    proc, folder = _start(
         [
             "predict",
             "--toe",
             tmp_path / "toe.yaml",
             "--transmission",
             tmp_path / "transmission.yaml",
-            # The shipped 4-step walk at 1 kHz, 480 points: enough that both workers are
-            # still computing when they are seen busy (48 points, about 4 s of work, can
-            # end first); the run is interrupted then, so the grid's size costs nothing.
+            "--gait",
+            tmp_path / "gait.yaml",
             "--sweep-stiffness",
-            "log:50:300:120",
+            "50,300",
             "--sweep-damping",
-            "0.0004,0.001,0.002,0.004",
+            "0.001,0.004",
             "--workers",
             "2",
             "-o",
@@ -144,7 +156,7 @@ def test_ctrl_c_during_a_predict_sweep_exits_130(tmp_path):
         ],
         tmp_path,
     )
-    kids = _wait_for_workers(proc, 2, cpu=2.0)
+    kids = _wait_until(proc, lambda: bool(gate.started(folder)), "a started planning task")
     code, err, alive = _interrupt(proc, kids, group=True)
     assert code == 130, err
     assert "Traceback" not in err, err
