@@ -25,7 +25,7 @@ from toeid.errors import ParameterError
 from toeid.io.atomic import atomic_write_text
 from toeid.io.mapping import from_mapping
 from toeid.io.quote import quote
-from toeid.io.safeyaml import RefusedYaml, parse_yaml
+from toeid.io.safeyaml import ParamDumper, RefusedYaml, parse_yaml
 
 __all__ = [
     "MAX_BYTES",
@@ -142,8 +142,13 @@ def _plain(value: object) -> object:
 
 def dump_yaml(data: Mapping[str, object]) -> str:
     """Serialise a mapping (numpy values and dataclasses allowed) as block YAML."""
-    return yaml.safe_dump(
-        _plain(data), sort_keys=False, default_flow_style=False, width=100, allow_unicode=True
+    return yaml.dump(
+        _plain(data),
+        Dumper=ParamDumper,
+        sort_keys=False,
+        default_flow_style=False,
+        width=100,
+        allow_unicode=True,
     )
 
 

@@ -1,13 +1,24 @@
-"""A restricted safe YAML loader for parameter files.
+"""The one YAML loader of toeid's files: YAML 1.2 core schema, no surprises, bounded size.
 
-Aliases may not expand the document beyond :data:`MAX_NODES` values (a "billion
-laughs" file expands a few hundred bytes into gigabytes), no tags beyond YAML's own,
-at most :data:`MAX_DEPTH` levels of nesting, and ``1e-7`` is a number (YAML 1.1
-would read it as a string because it has no dot).
+Every file toeid reads goes through :func:`parse_yaml`:
+
+- Plain scalars resolve as in the YAML 1.2 core schema, not PyYAML's YAML 1.1: ``1:30``
+  is the text "1:30", not the base-60 number 90; ``yes``, ``no``, ``on`` and ``off`` are
+  text, only ``true`` and ``false`` are booleans; ``010`` is ten; ``1e-7`` is a number;
+  a date is text.
+- A key written twice in one mapping is refused (YAML 1.1 readers keep the last one
+  silently), naming the key, its path and both lines.
+- Aliases may not expand the document beyond :data:`MAX_NODES` values (a "billion
+  laughs" file expands a few hundred bytes into gigabytes), no tags beyond YAML's own,
+  at most :data:`MAX_DEPTH` levels of nesting.
+
+:class:`ParamDumper` writes what :func:`parse_yaml` reads back equal: it quotes a text
+that either schema would read as something else.
 """
 
 from __future__ import annotations
 
+import math
 import re
 from typing import Any
 
@@ -15,7 +26,7 @@ import yaml
 
 from toeid.io.quote import quote
 
-__all__ = ["MAX_DEPTH", "MAX_NODES", "RefusedYaml", "parse_yaml"]
+__all__ = ["MAX_DEPTH", "MAX_NODES", "ParamDumper", "RefusedYaml", "parse_yaml"]
 
 MAX_DEPTH = 64
 """Deepest nesting of mappings and lists a parameter file may have."""
@@ -66,12 +77,92 @@ class _ParamLoader(yaml.SafeLoader):
             self._depth -= 1
 
 
-# YAML 1.1 floats need a dot ("1.0e-7"); people write "1e-7" and mean a number.
-_ParamLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?[0-9][0-9_]*(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
-    list("-+0123456789"),
+# The YAML 1.2 core schema (https://yaml.org/spec/1.2.2/#1032-tag-resolution), in place of
+# the YAML 1.1 resolvers PyYAML's loaders inherit (sexagesimal, yes/no, timestamps, merge).
+_CORE = (
+    ("null", r"^(?:~|null|Null|NULL|)$", ["~", "n", "N", ""]),
+    ("bool", r"^(?:true|True|TRUE|false|False|FALSE)$", list("tTfF")),
+    ("int", r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$", list("-+0123456789")),
+    (
+        "float",
+        r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?"
+        r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$",
+        list("-+0123456789."),
+    ),
 )
+_ParamLoader.yaml_implicit_resolvers = {}
+for _name, _pattern, _first in _CORE:
+    _ParamLoader.add_implicit_resolver(f"tag:yaml.org,2002:{_name}", re.compile(_pattern), _first)
+
+
+def _construct_int(loader: yaml.SafeLoader, node: yaml.Node) -> int:
+    text = str(node.value)
+    if text.startswith(("0o", "0x")):
+        return int(text[2:], 8 if text[1] == "o" else 16)
+    return int(text, 10)  # "010" is ten in YAML 1.2, not YAML 1.1's octal eight
+
+
+def _construct_float(loader: yaml.SafeLoader, node: yaml.Node) -> float:
+    text = str(node.value).lower()
+    if text.endswith(".inf"):
+        return -math.inf if text.startswith("-") else math.inf
+    if text == ".nan":
+        return math.nan
+    return float(text)
+
+
+_ParamLoader.add_constructor("tag:yaml.org,2002:int", _construct_int)
+_ParamLoader.add_constructor("tag:yaml.org,2002:float", _construct_float)
+
+
+class ParamDumper(yaml.SafeDumper):
+    """``yaml.SafeDumper`` that quotes text another schema would read as something else.
+
+    A text the YAML 1.1 or the 1.2 core schema reads as a number, boolean or null is
+    quoted, so any YAML reader reads back what was written.
+    """
+
+
+for _name, _pattern, _first in _CORE:
+    ParamDumper.add_implicit_resolver(f"tag:yaml.org,2002:{_name}", re.compile(_pattern), _first)
+
+_UNICODE_BREAKS = ("\x85", "\u2028", "\u2029")
+
+
+def _represent_str(dumper: yaml.SafeDumper, text: str) -> yaml.ScalarNode:
+    # PyYAML writes a NEL into a plain or single-quoted scalar, where a reader folds it
+    # into a space; double quotes escape it.
+    style = '"' if any(c in text for c in _UNICODE_BREAKS) else None
+    return dumper.represent_scalar("tag:yaml.org,2002:str", text, style=style)
+
+
+ParamDumper.add_representer(str, _represent_str)
+
+
+def _check_keys(node: yaml.Node) -> None:
+    """Refuse a mapping that holds the same key twice (each node checked once)."""
+    seen_nodes: set[int] = set()
+    stack: list[tuple[yaml.Node, str]] = [(node, "")]
+    while stack:
+        n, path = stack.pop()
+        if id(n) in seen_nodes:
+            continue
+        seen_nodes.add(id(n))
+        if isinstance(n, yaml.SequenceNode):
+            stack.extend((child, f"{path}[{i}]") for i, child in enumerate(n.value))
+        elif isinstance(n, yaml.MappingNode):
+            first: dict[tuple[str, str], yaml.Node] = {}
+            for key, value in n.value:
+                name = str(key.value) if isinstance(key, yaml.ScalarNode) else repr(key.value)
+                dotted = f"{path}.{name}" if path else name
+                earlier = first.setdefault((key.tag, name), key)
+                if earlier is not key:
+                    raise RefusedYaml(
+                        f"key {quote(dotted)} is given twice (first at line "
+                        f"{earlier.start_mark.line + 1}); keep one",
+                        key.start_mark,
+                    )
+                stack.append((value, dotted))
 
 
 def _check_expanded(node: yaml.Node) -> None:
@@ -138,6 +229,7 @@ def parse_yaml(text: str) -> object:
         if node is None:
             return None
         _check_expanded(node)
+        _check_keys(node)
         return loader.construct_document(node)  # type: ignore[no-untyped-call]
     finally:
         loader.dispose()  # type: ignore[no-untyped-call]
