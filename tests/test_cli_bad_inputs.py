@@ -101,6 +101,7 @@ CATALOGUE = [
     bench("ki-nan", "--ki", "nan", names=("--ki nan", "finite")),
     bench("ki-inf", "--ki", "inf", names=("--ki inf",)),
     bench("ki-zero", "--ki", "0", names=("--ki",)),
+    bench("ki-overflows", "--ki", "1e308", names=("Ki·viscous = 1e+308", "not a finite")),
     bench("ki-negative", "--ki", "-2", names=("--ki",)),
     bench("ki-text", "--ki", "five", names=("'--ki'",)),
     Case(
@@ -156,6 +157,21 @@ CATALOGUE = [
         "o-zero-ki",
         names=("joints.knee.torque_constant",),
         t__yaml=TRANSMISSION.format(J=1).replace("5.9", "0"),
+    ),
+    bench(
+        "o-ki-overflows",
+        names=("joints.knee.torque_constant", "not a finite"),
+        t__yaml=TRANSMISSION.format(J=1e10).replace("5.9", "1e300"),
+    ),
+    bench(
+        "o-sexagesimal",
+        names=("joints.knee.inertia",),
+        t__yaml=TRANSMISSION.format(J="1:30"),
+    ),
+    bench(
+        "o-repeated-key",
+        names=("t.yaml", "'joints.knee.inertia' is given twice"),
+        t__yaml=TRANSMISSION.format(J=1) + "    inertia: 2\n",
     ),
     bench(
         "o-alias-bomb", names=("t.yaml", "alias"), t__yaml="schema: toeid/transmission/1\n" + BOMB

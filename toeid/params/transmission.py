@@ -6,6 +6,7 @@ and τ = Ki·I. Written by ``toeid bench-fit``, read by ``toeid predict``.
 
 from __future__ import annotations
 
+import math
 import os
 import re
 from dataclasses import dataclass, field
@@ -115,6 +116,23 @@ class JointTransmission:
                     "refit the joint",
                     key=name,
                 )
+        # τ = Ki·I must be a number for every term: Ki = 1e308 makes Ki·C overflow to inf.
+        for name in ("inertia", "viscous", "coulomb", "coulomb_positive", "coulomb_negative"):
+            value = getattr(self, name)
+            if value is None:
+                continue
+            if not math.isfinite(value) or not math.isfinite(self.torque_constant * value):
+                raise ParameterError(
+                    f"Ki·{name} = {self.torque_constant:g} × {value:g} is not a finite torque "
+                    "model; check the torque constant Ki (N·m per current unit, e.g. 5.9)",
+                    key="torque_constant",
+                )
+        if self.offset is not None and not math.isfinite(self.torque_constant * self.offset):
+            raise ParameterError(
+                f"Ki·offset = {self.torque_constant:g} × {self.offset:g} is not finite; "
+                "check the torque constant Ki",
+                key="torque_constant",
+            )
         if (self.coulomb_positive is None) != (self.coulomb_negative is None):
             missing = "coulomb_negative" if self.coulomb_negative is None else "coulomb_positive"
             raise ParameterError(
