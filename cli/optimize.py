@@ -81,5 +81,8 @@ _FLAGS = {
     "objective": "--objective",
     "method": "--method",
     "min_margin": "--min-margin",
+    "maxiter": "--maxiter",
+    "popsize": "--popsize",
+    "seed": "--seed",
     **OUT_DIR_FLAGS,
 }

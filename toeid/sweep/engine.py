@@ -6,9 +6,16 @@
   single-threaded worker process per core (nothing for the user to start);
 - ``scheduler="tcp://host:8786"`` (or the ``TOEID_SCHEDULER`` environment variable)
   connects to a running cluster (``dask scheduler`` + ``dask worker``, dask-jobqueue,
-  Kubernetes…); the cluster is the user's and is left running;
+  Kubernetes…); the cluster is the user's and is left running. The address is checked
+  before anything starts, and the scheduler must answer within Dask's connect timeout
+  (:mod:`toeid.sweep.scheduler`);
 - ``workers=1`` without a scheduler runs the points here, serially, through the same
   batching (no Dask at all).
+
+An explicit ``workers`` means the local cluster: it overrides ``TOEID_SCHEDULER`` (a
+default from the environment), and together with ``scheduler`` it is refused (the
+user's cluster has its own workers). The local cluster never gets more workers than
+there are cores or points to run at once.
 
 The shared inputs are shipped once (``Client.scatter``, broadcast to every worker), so the
 workers never open the user's files. Points are grouped into tasks of a few seconds each
@@ -37,13 +44,20 @@ from types import TracebackType
 from typing import TYPE_CHECKING, Any, Generic, TypeVar, cast
 
 from toeid.errors import ParameterError, ToeidError
+from toeid.sweep.scheduler import SCHEDULER_ENV, check_address, connect_timeout, probe_scheduler
 
 if TYPE_CHECKING:
     from distributed import Client
 
-__all__ = ["QUIET_CONFIG", "SCHEDULER_ENV", "Engine", "EngineOptions", "Progress", "batch_size"]
-
-SCHEDULER_ENV = "TOEID_SCHEDULER"
+__all__ = [
+    "QUIET_CONFIG",
+    "SCHEDULER_ENV",
+    "Engine",
+    "EngineOptions",
+    "Progress",
+    "batch_size",
+    "local_workers",
+]
 
 logger = logging.getLogger(__name__)
 
@@ -57,9 +71,11 @@ class EngineOptions:
 
     Attributes:
         scheduler: Address of a running Dask scheduler (``tcp://host:8786``); ``None``
-            reads ``TOEID_SCHEDULER``, and without it a local cluster is started.
+            reads ``TOEID_SCHEDULER`` (unless ``workers`` is given), and without it a
+            local cluster is started.
         workers: Worker processes of the local cluster (``None``: one per core); 1 runs
-            in this process without Dask.
+            in this process without Dask. Given, it overrides ``TOEID_SCHEDULER``; it
+            cannot be combined with ``scheduler``.
         task_seconds: Target duration of one task [s].
         batch: Points per task (``None``: from ``task_seconds``).
     """
@@ -72,6 +88,16 @@ class EngineOptions:
     def __post_init__(self) -> None:
         if self.workers is not None and self.workers < 1:
             raise ParameterError(f"workers must be >= 1, got {self.workers}", key="workers")
+        if self.scheduler is not None and self.workers is not None:
+            raise ParameterError(
+                f"workers={self.workers} sizes the local cluster, and scheduler="
+                f"{self.scheduler!r} runs on that cluster's own workers; give one of them",
+                key="workers",
+            )
+        if self.scheduler is not None:
+            check_address(self.scheduler)
+        elif self.workers is None and os.environ.get(SCHEDULER_ENV):
+            check_address(os.environ[SCHEDULER_ENV], source=SCHEDULER_ENV)
         if self.batch is not None and self.batch < 1:
             raise ParameterError(f"batch must be >= 1, got {self.batch}", key="batch")
         if not self.task_seconds > 0:
@@ -80,8 +106,20 @@ class EngineOptions:
             )
 
     def address(self) -> str | None:
-        """The scheduler to connect to, if any (option first, then ``TOEID_SCHEDULER``)."""
-        return self.scheduler or os.environ.get(SCHEDULER_ENV) or None
+        """The scheduler to connect to, if any.
+
+        The option first; then ``TOEID_SCHEDULER``, unless ``workers`` asks for the
+        local cluster.
+        """
+        if self.scheduler is not None:
+            return self.scheduler
+        if self.workers is not None:
+            return None
+        return os.environ.get(SCHEDULER_ENV) or None
+
+    def address_source(self) -> str | None:
+        """Where :meth:`address` came from, for messages (``None``: the option)."""
+        return None if self.scheduler is not None else SCHEDULER_ENV
 
 
 @dataclass(frozen=True)
@@ -123,6 +161,33 @@ def batch_size(n_points: int, n_workers: int, point_seconds: float, task_seconds
     by_time = max(1, round(task_seconds / max(point_seconds, 1e-6)))
     by_balance = max(1, math.ceil(n_points / (4 * max(n_workers, 1))))
     return int(min(by_time, by_balance))
+
+
+def local_workers(requested: int | None, points: int | None) -> int:
+    """Worker processes of the local cluster: as asked, at most one per core and per point.
+
+    A worker more than the cores only competes for them, and one more than the points
+    to run at once has nothing to do; each costs a process, its nanny and their start.
+
+    Args:
+        requested: ``workers`` as given (``None``: one per core).
+        points: The most points one :meth:`Engine.run` will get (``None``: unknown).
+
+    Returns:
+        The number of workers (≥ 1; 1 runs serially).
+    """
+    cores = os.cpu_count() or 1
+    n = min(requested or cores, cores)
+    if points is not None:
+        n = min(n, max(points, 1))
+    if requested is not None and n < requested and points != 0:
+        logger.warning(
+            "%d workers asked for, %d started (%s)",
+            requested,
+            n,
+            f"{cores} cores" if n == cores else f"{points} points to run",
+        )
+    return n
 
 
 @contextlib.contextmanager
@@ -172,10 +237,16 @@ class Engine(Generic[R]):
     """A place to run batches of points (see the module docstring).
 
     Use as ``with Engine(options) as engine: engine.run(...)``.
+
+    Args:
+        options: Where to run.
+        points: The most points one :meth:`run` will get, if known: the local cluster
+            gets no more workers than that (:func:`local_workers`).
     """
 
-    def __init__(self, options: EngineOptions | None = None) -> None:
+    def __init__(self, options: EngineOptions | None = None, *, points: int | None = None) -> None:
         self.options = options or EngineOptions()
+        self._points = points
         # Any: most of distributed.Client's methods carry no annotations (strict mypy)
         self._client: Any = None
         self._cluster: Any = None
@@ -184,7 +255,8 @@ class Engine(Generic[R]):
     # -- lifecycle -----------------------------------------------------------------------
     def __enter__(self) -> Engine[R]:
         address = self.options.address()
-        if address is None and (self.options.workers or os.cpu_count() or 1) == 1:
+        n = 1 if address is not None else local_workers(self.options.workers, self._points)
+        if address is None and n == 1:
             return self  # serial, in this process
         try:
             dist: Any = importlib.import_module("distributed")
@@ -193,8 +265,11 @@ class Engine(Generic[R]):
                 "dask.distributed is not installed; pip install 'dask[distributed]'"
             ) from err
         if address is not None:
+            source = self.options.address_source()
+            timeout = connect_timeout()
+            probe_scheduler(address, timeout=timeout, source=source)
             try:
-                self._client = dist.Client(address, timeout="10s")
+                self._client = dist.Client(address, timeout=timeout)
             except (OSError, TimeoutError) as err:
                 raise ToeidError(
                     f"cannot reach the Dask scheduler at {address} ({err}); start it or fix "
@@ -202,7 +277,6 @@ class Engine(Generic[R]):
                 ) from err
             self._workers = max(1, len(self._client.scheduler_info()["workers"]))
             return self
-        n = self.options.workers or os.cpu_count() or 1
         dask: Any = importlib.import_module("dask")
         # Servers read these settings when they are made: the scheduler, the nannies
         # (made by scale) and the client here; the workers get them from their nanny.

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from toeid.errors import ParameterError
-from toeid.sweep.search import METHODS
+from toeid.sweep.search import METHODS, check_search_settings
 
 __all__ = [
     "OBJECTIVES",
@@ -74,6 +74,7 @@ class OptimizeOptions:
             raise ParameterError(
                 f"min_margin must be finite, got {self.min_margin}", key="min_margin"
             )
+        check_search_settings(maxiter=self.maxiter, popsize=self.popsize, seed=self.seed)
 
 
 def objective_value(row: dict[str, Any], objective: str) -> float:

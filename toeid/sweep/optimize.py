@@ -41,7 +41,7 @@ from toeid.sweep.objectives import (
 )
 from toeid.sweep.optimum import OptimizeResult, write_optimization
 from toeid.sweep.run import failure_row
-from toeid.sweep.search import SearchSpace, search
+from toeid.sweep.search import SearchSpace, population_size, search
 
 __all__ = [
     "OBJECTIVES",
@@ -109,7 +109,10 @@ def optimize_design(
     base_values = inputs.base_values
     evaluated: list[dict[str, Any]] = []
     start = time.perf_counter()
-    with Engine[dict[str, Any]](engine) as eng:
+    # The largest batch: a generation of differential evolution, or the references and
+    # the ±20 % neighbours (Nelder–Mead asks for one point at a time).
+    batch = population_size(len(space.names), opts.popsize) if opts.method != "nelder-mead" else 1
+    with Engine[dict[str, Any]](engine, points=max(batch, 3 + 2 * len(_LOG_AXES))) as eng:
         shared = eng.share(inputs)
         where = eng.where
 

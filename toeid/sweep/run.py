@@ -136,7 +136,7 @@ def run_sweep(
         grid = design.points()
         todo = [(i, values) for i, values in enumerate(grid) if i not in done]
         start = time.perf_counter()
-        with Engine[dict[str, Any]](engine) as eng:
+        with Engine[dict[str, Any]](engine, points=len(todo)) as eng:
             shared = eng.share(inputs)
             where = eng.where
 

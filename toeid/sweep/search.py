@@ -22,11 +22,45 @@ import numpy as np
 
 from toeid.errors import ParameterError
 
-__all__ = ["METHODS", "SearchResult", "SearchSpace", "search"]
+__all__ = [
+    "METHODS",
+    "SearchResult",
+    "SearchSpace",
+    "check_search_settings",
+    "population_size",
+    "search",
+]
 
 METHODS = ("differential-evolution", "nelder-mead")
 
 Values = dict[str, float]
+
+
+def check_search_settings(*, maxiter: int, popsize: int, seed: int) -> None:
+    """Refuse settings the optimisers cannot take, before any point runs.
+
+    Raises:
+        ParameterError: ``maxiter`` < 1, ``popsize`` < 2 or a negative ``seed``, each with
+            its keyword as ``key``.
+    """
+    if maxiter < 1:
+        raise ParameterError(
+            f"maxiter must be >= 1 (generations or iterations), got {maxiter}", key="maxiter"
+        )
+    if popsize < 2:
+        raise ParameterError(
+            f"popsize must be >= 2 (candidates per variable), got {popsize}", key="popsize"
+        )
+    if seed < 0:
+        raise ParameterError(
+            f"seed must be a non-negative integer (numpy's generators take no other), got {seed}",
+            key="seed",
+        )
+
+
+def population_size(n_variables: int, popsize: int) -> int:
+    """Differential evolution's population: ``popsize`` per variable, at least 5."""
+    return max(5, popsize * n_variables)
 
 
 @dataclass(frozen=True)
@@ -133,7 +167,8 @@ def search(
             parallel); called once per generation.
         space: The variables and bounds.
         method: ``differential-evolution`` or ``nelder-mead``.
-        maxiter: Generations / iterations.
+        maxiter: Generations (differential evolution) or iterations (Nelder–Mead), at
+            most.
         popsize: Differential evolution's population per variable.
         tol: Relative convergence tolerance of the population's cost spread.
         seed: Seed of differential evolution's generator.
@@ -151,8 +186,7 @@ def search(
 
     if method not in METHODS:
         raise ParameterError(f"method {method!r} is not one of {', '.join(METHODS)}")
-    if maxiter < 1 or popsize < 2:
-        raise ParameterError(f"maxiter must be >= 1 and popsize >= 2, got {maxiter}, {popsize}")
+    check_search_settings(maxiter=maxiter, popsize=popsize, seed=seed)
     cache: dict[tuple[float, ...], float] = {}
 
     def key(x: Sequence[float]) -> tuple[float, ...]:
@@ -186,7 +220,7 @@ def search(
     if method == "differential-evolution":
         n = len(bounds)
         rng = np.random.default_rng(seed)
-        init = qmc.LatinHypercube(d=n, rng=rng).random(max(5, popsize * n))
+        init = qmc.LatinHypercube(d=n, rng=rng).random(population_size(n, popsize))
         lo, hi = np.array([b[0] for b in bounds]), np.array([b[1] for b in bounds])
         population = lo + init * (hi - lo)
         if start is not None:
@@ -219,7 +253,7 @@ def search(
             method="Nelder-Mead",
             bounds=bounds,
             options={
-                "maxiter": maxiter * 10,
+                "maxiter": maxiter,
                 "xatol": 1e-4,
                 "fatol": tol,
                 "initial_simplex": np.array(simplex),
