@@ -162,7 +162,7 @@ def bench_fit(
         read_bench_log,
         write_transmission_file,
     )
-    from toeid.io import check_output_paths
+    from toeid.io import check_output_paths, staged_outputs
     from toeid.params.transmission import check_joint_name
 
     with flags_in_errors(_FLAGS):
@@ -204,8 +204,9 @@ def bench_fit(
         provenance = bench_provenance(fit, logs, trials, spec, options)
         # Refuse an unidentified fit or a broken existing file before any output.
         check_transmission_output(output, fit, force=force)
-        plots = plot_transmission_fit(plot, fit, trials, options) if plot is not None else []
-        write_transmission_file(output, fit, provenance=provenance, force=force)
+        with staged_outputs():  # the plots and the file appear together, or neither
+            plots = plot_transmission_fit(plot, fit, trials, options) if plot is not None else []
+            write_transmission_file(output, fit, provenance=provenance, force=force)
         typer.echo(with_flags(fit.summary(), _FLAGS))
         typer.echo(f"wrote {output} (joint '{joint}')")
         for p in plots:

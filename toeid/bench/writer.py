@@ -1,8 +1,9 @@
 """Writing ``transmission.yaml``: one joint added or replaced, the others kept, atomically.
 
 Several ``toeid bench-fit`` runs may write one file at once (one per joint): the
-read–merge–rename is done under an exclusive lock on a sidecar file
-``.<name>.lock`` beside it, so no run's joint is lost.
+read–merge–rename is done under an exclusive lock on the file it really is (a symbolic
+link is followed, so two names of one file share one lock; see
+:func:`toeid.io.exclusive_lock`), so no run's joint is lost.
 """
 
 from __future__ import annotations
@@ -17,8 +18,8 @@ import toeid
 from toeid.bench.logs import BenchTrial, ColumnSpec
 from toeid.bench.options import FitOptions
 from toeid.bench.results import TransmissionFit
-from toeid.errors import IdentificationError, OutputError, ParameterError
-from toeid.io import check_param_body, write_param_file
+from toeid.errors import IdentificationError, ParameterError
+from toeid.io import check_param_body, exclusive_lock, staged_outputs, write_param_file
 from toeid.params.transmission import (
     TRANSMISSION_SCHEMA,
     JointTransmission,
@@ -186,8 +187,10 @@ def write_transmission_file(
     """Add or replace ``fit``'s joint in ``path`` (schema ``toeid/transmission/1``).
 
     The file is read, merged, validated in memory and replaced atomically, all under an
-    exclusive lock on ``.<name>.lock`` beside it, so concurrent writers of other joints
-    are not lost; a failure leaves the old file (or no file) in place.
+    exclusive lock on the file (links followed), so concurrent writers of other joints
+    are not lost; a failure leaves the old file (or no file) in place. Inside a
+    :func:`toeid.io.staged_outputs` block the lock is held until the block's outputs
+    are renamed in.
 
     Args:
         path: Destination; created if missing, other joints kept if present.
@@ -201,23 +204,13 @@ def write_transmission_file(
     Raises:
         IdentificationError: See :func:`merge_transmission`.
         ParameterError: See :func:`merge_transmission`.
-        OutputError: The lock could not be taken within :data:`LOCK_TIMEOUT` seconds.
+        OutputError: The lock could not be taken within :data:`LOCK_TIMEOUT` seconds, or
+            the file cannot be written.
     """
-    import filelock
-
     p = Path(path)
     _refuse_problems(fit, force)
-    lock = filelock.FileLock(str(p.with_name(f".{p.name}.lock")), timeout=LOCK_TIMEOUT)
-    try:
-        with lock:
-            content = merge_transmission(p, fit, provenance=provenance, force=force)
-            return write_param_file(p, TransmissionFile, _body(content), schema=TRANSMISSION_SCHEMA)
-    except filelock.Timeout as err:
-        raise OutputError(
-            f"{p}: another toeid run has held its lock {err.lock_file} for {LOCK_TIMEOUT:.0f} s; "
-            "wait for it, or delete the lock file if no run is writing"
-        ) from err
-    except PermissionError as err:  # the lock file itself cannot be created
-        raise OutputError(
-            f"{p}: cannot write here ({err.strerror}); choose a writable folder"
-        ) from err
+    with staged_outputs() as staged:
+        # held until the rename: a joint merged by another run meanwhile would be lost
+        staged.hold(exclusive_lock(p, timeout=LOCK_TIMEOUT))
+        content = merge_transmission(p, fit, provenance=provenance, force=force)
+        return write_param_file(p, TransmissionFile, _body(content), schema=TRANSMISSION_SCHEMA)
