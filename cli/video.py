@@ -154,18 +154,14 @@ def video(
                 if roi_box is None
                 else (int(roi_box[0]), int(roi_box[1]), int(roi_box[2]), int(roi_box[3]))
             )
-            track = (
-                track_texture(
-                    path,
-                    roi=box,
-                    start=start,
-                    end=end,
-                    fps=fps,
-                    pivot=None if pivot_xy is None else (pivot_xy[0], pivot_xy[1]),
-                    progress=_progress if sys.stderr.isatty() else None,
+            where = None if pivot_xy is None else (pivot_xy[0], pivot_xy[1])
+            shown = _progress if sys.stderr.isatty() else None
+            if markers == 0:
+                track = track_texture(
+                    path, roi=box, start=start, end=end, fps=fps, pivot=where, progress=shown
                 )
-                if markers == 0
-                else track_video(
+            else:
+                track = track_video(
                     path,
                     roi=box,
                     marker=marker,
@@ -173,10 +169,9 @@ def video(
                     end=end,
                     fps=fps,
                     markers=markers,
-                    pivot=None if pivot_xy is None else (pivot_xy[0], pivot_xy[1]),
-                    progress=_progress if sys.stderr.isatty() else None,
+                    pivot=where,
+                    progress=shown,
                 )
-            )
         ident = identify_track(
             track, inertia=inertia, inertia_sd=inertia_sd, start=start, end=end, lever=lever
         )
