@@ -33,14 +33,26 @@ def export(
             "extension) | yaml (merged parameter file, schema toeid/model/1).",
         ),
     ] = "mjcf",
+    force: Annotated[
+        bool,
+        typer.Option("--force", help="Replace an existing -o file that toeid did not write."),
+    ] = False,
 ) -> None:
     """Write the toe's K, C and the transmissions' Ki·J, Ki·C, Ki·B into a simulator model."""
     from toeid.export import export_model
 
     with flags_in_errors(_FLAGS):
-        result = export_model(output, transmission=transmission, toe=toe, robot=robot, fmt=fmt)
+        result = export_model(
+            output, transmission=transmission, toe=toe, robot=robot, fmt=fmt, force=force
+        )
     typer.echo(result.summary())
 
 
 #: Keywords of :func:`toeid.export.export_model` → the flags that set them.
-_FLAGS = {"output": "-o", "toe": "--toe", "fmt": "--format", "rigid_feet": "--rigid-feet"}
+_FLAGS = {
+    "output": "-o",
+    "toe": "--toe",
+    "fmt": "--format",
+    "rigid_feet": "--rigid-feet",
+    "force": "--force",
+}

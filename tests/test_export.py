@@ -267,7 +267,7 @@ def test_rigid_robot_exports_without_toes(files):
 
 def test_cli_exports_and_replaces_an_earlier_output_atomically(files):
     out = files["dir"] / "robot.xml"
-    out.write_text("an earlier export", "utf-8")
+    out.write_text("<!-- Written by toeid 0.0.1 (toeid export, format mjcf) -->", "utf-8")
     args = [
         "export",
         "--toe",

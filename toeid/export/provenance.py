@@ -13,7 +13,10 @@ from toeid.io import sha256_file
 if TYPE_CHECKING:
     from toeid.export.plan import ExportPlan
 
-__all__ = ["InputFile", "header_lines", "input_file", "provenance"]
+__all__ = ["HEADER_MARK", "InputFile", "header_lines", "input_file", "provenance"]
+
+HEADER_MARK = "Written by toeid"
+"""How every exported file's header starts: a file without it is not toeid's to replace."""
 
 
 @dataclass(frozen=True)
@@ -75,7 +78,7 @@ def header_lines(plan: ExportPlan, fmt: str) -> list[str]:
     import toeid
 
     lines = [
-        f"Written by toeid {toeid.__version__} (toeid export, format {fmt}) from:",
+        f"{HEADER_MARK} {toeid.__version__} (toeid export, format {fmt}) from:",
         *(f"  {f.role}: {f.path.name}  sha256 {f.sha256}  ({f.path})" for f in plan.inputs),
         "Actuated joints: armature = Ki*J [N*m*s^2/rad], damping = Ki*C [N*m*s/rad],",
         "frictionloss = Ki*B [N*m] from transmission.yaml (paper Eq. 12, tau = Ki*I);",

@@ -12,8 +12,14 @@ from toeid.errors import ParameterError
 from toeid.export.merged import build_merged
 from toeid.export.mjcf import build_mjcf
 from toeid.export.plan import ExportPlan, plan_export
+from toeid.export.provenance import HEADER_MARK
 from toeid.export.urdf import build_urdf, relative_meshes
-from toeid.io import atomic_write_text, check_output_paths
+from toeid.io import (
+    atomic_write_text,
+    check_output_paths,
+    check_written_by_toeid,
+    staged_outputs,
+)
 
 __all__ = ["FORMATS", "ExportResult", "export_model"]
 
@@ -68,6 +74,7 @@ def export_model(
     toe: str | os.PathLike[str] | None = None,
     robot: str | os.PathLike[str] | None = None,
     fmt: str = "mjcf",
+    force: bool = False,
 ) -> ExportResult:
     """Export toeid's identified parameters into a simulator model file.
 
@@ -78,12 +85,15 @@ def export_model(
         robot: Robot file; ``None`` for the shipped robot.
         fmt: ``mjcf`` (MuJoCo), ``urdf`` (with the Gazebo spring extension) or ``yaml``
             (merged parameter file, schema ``toeid/model/1``).
+        force: Replace an existing ``output`` that toeid did not write (its header does
+            not start with :data:`~toeid.export.provenance.HEADER_MARK`).
 
     Returns:
         What was written.
 
     Raises:
-        ParameterError: Bad format, bad input file, or an output that is an input.
+        ParameterError: Bad format, bad input file, an output that is an input, is not a
+            regular file, or is a file toeid did not write (and ``force`` is not set).
         ModelError: The robot is invalid or lacks the toes ``toe`` asks for.
         OutputError: The output cannot be written.
     """
@@ -91,9 +101,10 @@ def export_model(
         raise ParameterError(f"fmt={fmt!r} is not one of {', '.join(FORMATS)}")
     out = Path(output)
     given = [Path(p) for p in (toe, transmission, robot) if p is not None]
-    check_output_paths({"output": out}, list(given))
+    check_output_paths({"output": out}, list(given), files=("output",))
+    check_written_by_toeid(out, option="output", mark=HEADER_MARK, force=force)
     plan = plan_export(transmission=transmission, toe=toe, robot=robot)
-    check_output_paths({"output": out}, [f.path for f in plan.inputs])
+    check_output_paths({"output": out}, [f.path for f in plan.inputs], files=("output",))
     if fmt == "mjcf":
         text = build_mjcf(plan)
     elif fmt == "urdf":
@@ -110,5 +121,6 @@ def export_model(
             )
     else:
         text = build_merged(plan, path=out)
-    atomic_write_text(out, text)
+    with staged_outputs():  # the run's outputs are complete once this block ends
+        atomic_write_text(out, text)
     return ExportResult(out, fmt, plan)  # type: ignore[arg-type]
