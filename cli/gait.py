@@ -31,6 +31,10 @@ def gait(
         typer.Option("--dt", help="Sampling step in seconds; default: the gait file's."),
     ] = None,
     no_plots: Annotated[bool, typer.Option("--no-plots", help="Write tables only.")] = False,
+    force: Annotated[
+        bool,
+        typer.Option("--force", help="Plan a walk that needs more memory than toeid's bound."),
+    ] = False,
 ) -> None:
     """Plan a walk (Eqs. 2–7), solve IK and the toe angle (Eq. 9), check the ZMP (Eq. 8)."""
     from toeid.errors import ParameterError
@@ -44,11 +48,12 @@ def gait(
     toe_params = read_toe_file(toe).toe_joint if toe is not None else None
     params = read_gait_file(gait_file)
     try:
-        params = params.sampled(dt)
+        with flags_in_errors({"force": "--force"}):
+            params = params.sampled(dt, force=force)
     except ParameterError as err:
         where = f"--dt {dt}" if dt is not None else f"{gait_file or 'the shipped gait'}:dt"
         raise ParameterError(f"{where}: {err}") from err
-    with flags_in_errors({"rigid_feet": "--rigid-feet"}):
+    with flags_in_errors({"rigid_feet": "--rigid-feet", "toe": "--toe"}):
         model = load_robot(robot, rigid_feet=rigid_feet, toe=toe_params)
         check_output_paths({"-o": out}, [Path(model.source["urdf"])], folders=("-o",))
         result = plan_walk(model, params)

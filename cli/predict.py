@@ -97,7 +97,12 @@ def predict(
         typer.Option("--max-points", help="Largest K–C sweep grid run without --force."),
     ] = 100_000,
     force: Annotated[
-        bool, typer.Option("--force", help="Run a sweep grid larger than --max-points.")
+        bool,
+        typer.Option(
+            "--force",
+            help="Run a sweep grid larger than --max-points, or a walk that needs more "
+            "memory than toeid's bound.",
+        ),
     ] = False,
     plots: Annotated[bool, typer.Option("--plots/--no-plots", help="Write PNG plots.")] = True,
 ) -> None:
@@ -186,6 +191,7 @@ _FLAGS = {
     "workers": "--workers",
     "dt": "--dt",
     "trajectory_csv": "--trajectory",
+    "gait_file": "--gait",
     **OUT_DIR_FLAGS,
 }
 

@@ -60,6 +60,13 @@ def _base(files, out):
     ]
 
 
+def _analyse(files, out):
+    """``_base`` without ``--gait``: a given trajectory is not planned."""
+    args = _base(files, out)
+    del args[4:6]
+    return args
+
+
 def test_predict_writes_summary_series_and_plots_with_the_rigid_comparison(files):
     out = files["dir"] / "out"
     res = _run([*_base(files, out), "--compare-rigid", "--ds-split", "qp"])
@@ -111,7 +118,7 @@ def test_trajectory_file_round_trip_reproduces_the_planned_prediction(files):
     planned = files["dir"] / "planned"
     assert _run([*_base(files, planned), "--no-plots"]).exit_code == 0
     again = files["dir"] / "again"
-    res = _run([*_base(files, again), "--no-plots", "--trajectory", planned / "joints.csv"])
+    res = _run([*_analyse(files, again), "--no-plots", "--trajectory", planned / "joints.csv"])
     assert res.exit_code == 0, res.output
     a = yaml.safe_load((planned / "summary.yaml").read_text(encoding="utf-8"))
     b = yaml.safe_load((again / "summary.yaml").read_text(encoding="utf-8"))
@@ -252,7 +259,7 @@ def test_toeid_gait_output_is_read_exactly_as_a_trajectory(files):
     planned = files["dir"] / "planned"
     assert _run([*_base(files, planned), "--no-plots"]).exit_code == 0
     again = files["dir"] / "again"
-    res = _run([*_base(files, again), "--no-plots", "--trajectory", gait_dir / "joints.csv"])
+    res = _run([*_analyse(files, again), "--no-plots", "--trajectory", gait_dir / "joints.csv"])
     assert res.exit_code == 0, res.output
     a = yaml.safe_load((planned / "summary.yaml").read_text(encoding="utf-8"))
     b = yaml.safe_load((again / "summary.yaml").read_text(encoding="utf-8"))
@@ -365,7 +372,7 @@ def test_smoothing_window_must_be_positive_and_short(files, smooth, shown):
     joints.parent.mkdir()
     joints.write_text("t_s\n0\n", encoding="utf-8")
     out = files["dir"] / "out"
-    args = ["predict", *map(str, _base(files, out)), "--trajectory", str(joints)]
+    args = ["predict", *map(str, _analyse(files, out)), "--trajectory", str(joints)]
     names = ["--smooth must lie in (0, 2] s", f"got {shown}"]
     assert_refused([*args, "--smooth", smooth], watch=[files["dir"]], names=names)
 
@@ -378,7 +385,7 @@ def test_an_input_inside_the_output_folder_is_refused(files):
         app, ["gait", "--gait", str(files["gait"]), "--toe", str(files["toe"]), "-o", str(gait_dir)]
     )
     assert res.exit_code == 0, res.output
-    args = [*map(str, _base(files, gait_dir)), "--trajectory", str(gait_dir / "joints.csv")]
+    args = [*map(str, _analyse(files, gait_dir)), "--trajectory", str(gait_dir / "joints.csv")]
     assert_refused(
         ["predict", *args],
         watch=[files["dir"]],
@@ -404,7 +411,7 @@ def test_a_trajectory_with_both_feet_in_swing_is_refused_naming_the_samples(file
     flying.parent.mkdir()
     table.to_csv(flying, index=False)
     t10 = table["t_s"][10]
-    args = ["predict", *map(str, _base(files, files["dir"] / "o")), "--trajectory", str(flying)]
+    args = ["predict", *map(str, _analyse(files, files["dir"] / "o")), "--trajectory", str(flying)]
     assert_refused(
         args,
         watch=[files["dir"]],
@@ -459,11 +466,16 @@ def test_accelerations_that_do_not_belong_to_the_angles_warn_of_the_energy_balan
     table[acc] *= 1.1
     table.to_csv(bad / "joints.csv", index=False)
     good = _run(
-        [*_base(files, files["dir"] / "o1"), "--no-plots", "--trajectory", gait_dir / "joints.csv"]
+        [
+            *_analyse(files, files["dir"] / "o1"),
+            "--no-plots",
+            "--trajectory",
+            gait_dir / "joints.csv",
+        ]
     )
     assert good.exit_code == 0 and "energy balance does not close" not in good.output
     res = _run(
-        [*_base(files, files["dir"] / "o2"), "--no-plots", "--trajectory", bad / "joints.csv"]
+        [*_analyse(files, files["dir"] / "o2"), "--no-plots", "--trajectory", bad / "joints.csv"]
     )
     assert res.exit_code == 0, res.output
     assert "warning: the energy balance does not close: residual" in res.output

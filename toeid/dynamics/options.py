@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from toeid.dynamics.model import DS_SPLITS
 from toeid.errors import ParameterError
 
-__all__ = ["MAX_SWEEP_POINTS", "PIVOTS", "PredictOptions"]
+__all__ = ["BYTES_PER_SAMPLE", "MAX_SWEEP_POINTS", "PIVOTS", "PredictOptions"]
 
 #: Sweep grids above this many (K, C) points need ``force=True``.
 MAX_SWEEP_POINTS = 100_000
@@ -20,6 +20,10 @@ MAX_SWEEP_POINTS = 100_000
 PIVOTS = ("tip", "toe-axis")
 #: Savitzky–Golay windows above this are not smoothing a gait log any more [s].
 MAX_SMOOTH_S = 2.0
+#: Memory a prediction needs per sample of each walk it holds at once [bytes] (measured:
+#: ``toeid predict`` peaks at 300 MB for 9,041 samples and 730 MB for 45,201, ~12 kB a
+#: sample; the planner alone takes ~8 kB, :data:`toeid.gait.params.BYTES_PER_SAMPLE`).
+BYTES_PER_SAMPLE = 12_000
 
 
 @dataclass(frozen=True)
@@ -46,7 +50,8 @@ class PredictOptions:
             axis: a foot as long as the toed foot's sole) or a distance ahead of the
             ankle [m].
         max_points: Largest sweep grid run without ``force``.
-        force: Run a sweep grid larger than ``max_points``.
+        force: Run a sweep grid larger than ``max_points``, or a walk that needs more
+            memory than :func:`toeid.gait.params.memory_bound`.
         trajectory_given: The motion is read from a file (no planner): options that
             re-plan the walk do not apply, ``smooth`` does.
     """
@@ -92,6 +97,12 @@ class PredictOptions:
                 _fail("smooth", f"must lie in (0, {MAX_SMOOTH_S:g}] s, got {self.smooth}")
         if self.dt is not None and not (math.isfinite(self.dt) and self.dt > 0):
             _fail("dt", f"must be a finite number > 0, got {self.dt}")
+        if self.dt is not None and self.trajectory_given:
+            _fail(
+                "dt",
+                "sets the planner's step; trajectory_csv=FILE is analysed at its own times "
+                "(drop one)",
+            )
         if self.workers is not None and self.workers < 1:
             _fail("workers", f"must be >= 1 (or left out for all cores), got {self.workers}")
         self._check_rigid()

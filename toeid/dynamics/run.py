@@ -21,7 +21,7 @@ from toeid.background import Background, spare_core
 from toeid.dynamics.balance import EnergyBalance, energy_balance
 from toeid.dynamics.compare import compare_predictions, same_lift_heel_off
 from toeid.dynamics.measured import compare_measured
-from toeid.dynamics.options import PredictOptions
+from toeid.dynamics.options import BYTES_PER_SAMPLE, PredictOptions
 from toeid.dynamics.prediction import Prediction, predict
 from toeid.dynamics.report import PredictionReport
 from toeid.dynamics.rigid import pivot_distance, with_heel_off_pivot
@@ -88,6 +88,13 @@ def run_prediction(
     opts = options or PredictOptions()
     if trajectory_csv is not None and not opts.trajectory_given:
         opts = dataclasses.replace(opts, trajectory_given=True)
+    if trajectory_csv is not None and gait_file is not None:
+        raise ParameterError(
+            "gait_file=FILE is the walk to plan; trajectory_csv=FILE gives the motion "
+            "instead (drop one of them)",
+            key="gait_file",
+        )
+    gait = _sampled(read_gait_file(gait_file), gait_file, opts)
     tpath = str(transmission_path or "transmission.yaml")
     if opts.rigid_feet:
         robot = load_robot(_path(robot_file), rigid_feet=True)
@@ -103,7 +110,6 @@ def run_prediction(
     mapping = map_transmission(
         transmission, robot.actuated_joints, passive=robot.toe_joints, path=tpath
     )
-    gait = read_gait_file(gait_file)
     rigid_job = None
     if opts.compare_rigid:
         rigid_gait, pivot = _rigid_walk(robot, gait, opts)
@@ -173,6 +179,21 @@ def run_prediction(
         ),
         balance=balance,
     )
+
+
+def _sampled(gait: GaitParams, gait_file: PathLike | None, opts: PredictOptions) -> GaitParams:
+    """The gait at the run's step, refused before any work if the walks would not fit.
+
+    A given trajectory is not planned, so its memory is the table's, not the planner's.
+    """
+    if opts.trajectory_given:
+        return gait
+    walks = 2 if opts.compare_rigid or opts.sweeping else 1  # planned side by side
+    try:
+        return gait.sampled(opts.dt, bytes_per_sample=walks * BYTES_PER_SAMPLE, force=opts.force)
+    except ParameterError as err:
+        where = f"dt={opts.dt}" if opts.dt is not None else f"{gait_file or 'the shipped gait'}:dt"
+        raise ParameterError(f"{where}: {err}", key="dt") from err
 
 
 def _send_plots(

@@ -9,6 +9,7 @@ from the start of the single support, as in Eqs. 2–7.
 from __future__ import annotations
 
 import dataclasses
+import logging
 import math
 import os
 from dataclasses import dataclass
@@ -21,11 +22,17 @@ __all__ = [
     "BYTES_PER_SAMPLE",
     "DEFAULT_GAIT",
     "GAIT_SCHEMA",
+    "MAX_MEMORY",
     "MAX_SAMPLES",
+    "MEMORY_NOTE",
     "GaitParams",
     "available_memory",
+    "memory_bound",
+    "physical_memory",
     "read_gait_file",
 ]
+
+logger = logging.getLogger(__name__)
 
 GAIT_SCHEMA = "toeid/gait/1"
 DEFAULT_GAIT = Path(__file__).resolve().parents[2] / "data" / "gaits" / "paper_experiment.yaml"
@@ -35,6 +42,12 @@ MAX_SAMPLES = 10_000_000
 BYTES_PER_SAMPLE = 8_000
 """Memory one sample of a planned walk takes, in [bytes] (measured: ``toeid gait`` peaks
 at 250 MB for 9,041 samples and 530 MB for 45,201, i.e. ~7.7 kB a sample)."""
+MAX_MEMORY = 4_000_000_000
+"""Most memory a walk may need without ``force`` [bytes], and at most a quarter of the
+machine's RAM (:func:`memory_bound`): the shipped walk needs 72 MB at its 1 ms step, a
+0.1 ms step 720 MB; a 10 µs step (7 GB) is a mistyped option more often than a need."""
+MEMORY_NOTE = 1_000_000_000
+"""A walk needing more memory than this [bytes] is announced (a warning) before it starts."""
 
 # What a walk can mean: (key, lower, upper, unit); lower bounds are exclusive for 0.
 _RANGES: tuple[tuple[str, float, float, str], ...] = (
@@ -204,29 +217,54 @@ class GaitParams:
         """Number of samples of the walk at :attr:`dt`."""
         return round(self.duration / self.dt) + 1
 
-    def sampled(self, dt: float | None) -> GaitParams:
+    def sampled(
+        self,
+        dt: float | None,
+        *,
+        bytes_per_sample: float = BYTES_PER_SAMPLE,
+        force: bool = False,
+    ) -> GaitParams:
         """These parameters at another sampling step, checked, with their memory estimated.
+
+        The one check of a sampling step before a walk is planned (``toeid gait``,
+        ``toeid predict``): its range, and the memory the run will need, which is
+        announced above :data:`MEMORY_NOTE`.
 
         Args:
             dt: Sampling step [s]; ``None`` keeps :attr:`dt`.
+            bytes_per_sample: Memory the run needs per sample of the walk [bytes]
+                (:data:`BYTES_PER_SAMPLE` for planning alone; more for a prediction).
+            force: Run above :func:`memory_bound` (never above 80 % of the memory
+                available).
 
         Returns:
             The parameters with ``dt`` replaced.
 
         Raises:
-            ParameterError: ``dt`` is outside its range, or the walk would not fit in the
-                memory available (``key`` is ``dt``).
+            ParameterError: ``dt`` is outside its range, or the walk would need more
+                memory than :func:`memory_bound` (without ``force``) or than is
+                available (``key`` is ``dt``).
         """
         out = self if dt is None else dataclasses.replace(self, dt=dt)
-        need = out.samples() * BYTES_PER_SAMPLE
+        n = out.samples()
+        need = n * bytes_per_sample
+        what = f"{n:,} samples (dt {out.dt:.6g} s over {out.duration:.6g} s) need about "
         have = available_memory()
         if have is not None and need > 0.8 * have:
             raise ParameterError(
-                f"{out.samples():,} samples (dt {out.dt:.6g} s over {out.duration:.6g} s) need "
-                f"about {need / 1e9:.3g} GB, more than the {have / 1e9:.3g} GB available; "
+                f"{what}{need / 1e9:.3g} GB, more than the {have / 1e9:.3g} GB available; "
                 "use a coarser dt or fewer steps",
                 key="dt",
             )
+        bound = memory_bound()
+        if need > bound and not force:
+            raise ParameterError(
+                f"{what}{need / 1e9:.3g} GB, more than the {bound / 1e9:.3g} GB run without "
+                "force=True; use a coarser dt or fewer steps, or add force=True",
+                key="dt",
+            )
+        if need > MEMORY_NOTE:
+            logger.warning("%s%.3g GB of memory", what, need / 1e9)
         return out
 
     @property
@@ -281,6 +319,23 @@ def available_memory() -> int | None:
         return int(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
     except (ValueError, OSError, AttributeError):
         return None
+
+
+def physical_memory() -> int | None:
+    """The machine's RAM [bytes], or ``None`` if unknown."""
+    try:
+        return int(os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def memory_bound() -> int:
+    """Most memory a run may need without ``force`` [bytes].
+
+    :data:`MAX_MEMORY`, and at most a quarter of the machine's RAM.
+    """
+    ram = physical_memory()
+    return MAX_MEMORY if ram is None else min(MAX_MEMORY, ram // 4)
 
 
 def read_gait_file(path: str | os.PathLike[str] | None = None) -> GaitParams:

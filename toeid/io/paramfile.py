@@ -82,6 +82,10 @@ def load_yaml(path: str | os.PathLike[str]) -> dict[str, object]:
         raise ParameterError(f"{p}: nested too deeply; fix the file", path=str(p)) from err
     except UnicodeDecodeError as err:
         raise ParameterError(f"{p}: not a text file; pass a YAML file", path=str(p)) from err
+    except OSError as err:  # a regular file the system cannot read (EIO: /proc/self/mem)
+        raise ParameterError(
+            f"{p}: cannot be read ({err.strerror or err}); pass a YAML file", path=str(p)
+        ) from err
     if not isinstance(data, dict):
         raise ParameterError(
             f"{p}: expected a YAML mapping at the top level, got {type(data).__name__}",

@@ -26,6 +26,10 @@ if TYPE_CHECKING:
     import pinocchio as pin
 
 __all__ = [
+    "MAX_URDF_BYTES",
+    "MAX_URDF_DEPTH",
+    "MAX_URDF_JOINTS",
+    "MAX_URDF_LINKS",
     "apply_limits",
     "check_joints",
     "check_model_inertias",
@@ -33,6 +37,32 @@ __all__ = [
     "inertia_problem",
     "joint_limits",
 ]
+
+MAX_URDF_BYTES = 16 * 1024 * 1024
+"""Largest URDF read [bytes]; the shipped one is 20 kB, meshes live in their own files."""
+MAX_URDF_LINKS = 1000
+"""Most ``<link>`` elements of a URDF; a humanoid with hands has about 100."""
+MAX_URDF_JOINTS = 1000
+"""Most ``<joint>`` elements of a URDF (a tree has one fewer than it has links)."""
+MAX_URDF_DEPTH = 128
+"""Most joints from the root to a leaf; a humanoid's deepest chain has about 20. Pinocchio
+and MuJoCo parse the tree recursively and crash the process (SIGSEGV) on a deep chain,
+and the MJCF export nests one XML element per level."""
+
+# Numeric attributes of the elements below a <link> or <joint>: how many numbers each holds.
+_NUMBERS: dict[str, dict[str, int]] = {
+    "origin": {"xyz": 3, "rpy": 3},
+    "axis": {"xyz": 3},
+    "limit": {"lower": 1, "upper": 1, "effort": 1, "velocity": 1},
+    "dynamics": {"damping": 1, "friction": 1},
+    "mass": {"value": 1},
+    "inertia": {k: 1 for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")},
+    "box": {"size": 3},
+    "cylinder": {"radius": 1, "length": 1},
+    "sphere": {"radius": 1},
+    "mesh": {"scale": 3},
+    "mimic": {"multiplier": 1, "offset": 1},
+}
 
 
 def inertia_problem(inertia: NDArray[np.float64]) -> str | None:
@@ -54,7 +84,8 @@ def _check_tree(root: ET.Element, urdf_path: Path) -> None:
     Raises:
         ModelError: A duplicate link or joint name, a joint naming an undefined link or
             its own parent as child, a link with two parent joints, not exactly one
-            root link, or links cut off the tree by a cycle.
+            root link, links cut off the tree by a cycle, or a tree deeper than
+            :data:`MAX_URDF_DEPTH`.
     """
     links: list[str] = []
     for link in root.findall("link"):
@@ -102,13 +133,21 @@ def _check_tree(root: ET.Element, urdf_path: Path) -> None:
             f"{', '.join(roots[:5]) or 'none (the joints form a cycle)'}; "
             "a link without a parent joint is cut off the tree"
         )
-    seen = {roots[0]}
+    depth = {roots[0]: 0}
     todo = [roots[0]]
     while todo:
-        for child in children.get(todo.pop(), []):
-            if child not in seen:
-                seen.add(child)
+        here = todo.pop()
+        for child in children.get(here, []):
+            if child not in depth:
+                depth[child] = depth[here] + 1
+                if depth[child] > MAX_URDF_DEPTH:
+                    raise ModelError(
+                        f"{urdf_path}: link {child!r} lies more than {MAX_URDF_DEPTH} joints "
+                        f"below the root {roots[0]!r}; toeid reads trees at most "
+                        f"{MAX_URDF_DEPTH} joints deep (merge chains of fixed links)"
+                    )
                 todo.append(child)
+    seen = set(depth)
     cut = [name for name in links if name not in seen]
     if cut:
         raise ModelError(
@@ -121,21 +160,45 @@ def check_urdf_file(urdf_path: Path) -> None:
     """Check a URDF's tree and every link's mass and inertia before Pinocchio reads it.
 
     The tree is checked with the standard library's XML parser first, since Pinocchio
-    crashes the process on a cycle or a link that is its own parent.
+    crashes the process on a cycle, a link that is its own parent or a very deep chain,
+    and its URDF parser prints its complaints about a number to the terminal.
 
     Raises:
-        ModelError: Not XML or not a URDF, not one tree (see :func:`_check_tree`), or a
-            link with a non-positive mass or an unphysical inertia.
+        ModelError: Unreadable, larger than :data:`MAX_URDF_BYTES`, not XML or not a
+            URDF, more links or joints than :data:`MAX_URDF_LINKS` /
+            :data:`MAX_URDF_JOINTS`, not one tree (see :func:`_check_tree`), a number
+            that is missing or not finite, or a link with a non-positive mass or an
+            unphysical inertia.
     """
     try:
-        root = ET.parse(urdf_path).getroot()
+        with open(urdf_path, "rb") as fh:
+            text = fh.read(MAX_URDF_BYTES + 1)
+    except OSError as err:
+        raise ModelError(
+            f"{urdf_path}: cannot be read ({err.strerror or err}); pass a URDF file"
+        ) from err
+    if len(text) > MAX_URDF_BYTES:
+        raise ModelError(
+            f"{urdf_path}: more than {MAX_URDF_BYTES:,} bytes, too large for a URDF toeid "
+            "reads; is it the right file?"
+        )
+    try:
+        root = ET.fromstring(text)
     except ET.ParseError as err:
         raise ModelError(f"{urdf_path}: not valid XML ({err}); fix the URDF") from err
     except RecursionError as err:
         raise ModelError(f"{urdf_path}: nested too deeply to be a URDF") from err
     if root.tag != "robot":
         raise ModelError(f"{urdf_path}: top element is <{root.tag}>, not <robot>; pass a URDF")
+    for tag, bound in (("link", MAX_URDF_LINKS), ("joint", MAX_URDF_JOINTS)):
+        count = len(root.findall(tag))
+        if count > bound:
+            raise ModelError(
+                f"{urdf_path}: {count:,} <{tag}> elements, more than the {bound:,} toeid "
+                "reads; merge chains of fixed links"
+            )
     _check_tree(root, urdf_path)
+    _check_numbers(root, urdf_path)
     for link in root.iter("link"):
         inertial = link.find("inertial")
         if inertial is None:
@@ -166,6 +229,32 @@ def check_urdf_file(urdf_path: Path) -> None:
         problem = inertia_problem(tensor)
         if problem:
             raise ModelError(f"{urdf_path}: inertia of link {name!r} {problem}; fix the URDF")
+
+
+def _check_numbers(root: ET.Element, urdf_path: Path) -> None:
+    """Check every numeric attribute of the links and joints holds finite numbers.
+
+    Raises:
+        ModelError: An attribute with the wrong count of numbers, or one that is not a
+            finite number; the message names the link or joint and the attribute.
+    """
+    for owner in (*root.findall("link"), *root.findall("joint")):
+        for el in owner.iter():
+            for attr, count in _NUMBERS.get(el.tag, {}).items():
+                value = el.get(attr)
+                if value is None:
+                    continue
+                parts = value.split()
+                try:
+                    ok = len(parts) == count and all(math.isfinite(float(v)) for v in parts)
+                except ValueError:
+                    ok = False
+                if not ok:
+                    what = "a finite number" if count == 1 else f"{count} finite numbers"
+                    raise ModelError(
+                        f"{urdf_path}: {owner.tag} {owner.get('name')!r} has <{el.tag} "
+                        f"{attr}={value[:80]!r}>; {attr} must be {what}; fix the URDF"
+                    )
 
 
 def check_model_inertias(model: pin.Model, urdf_path: Path) -> None:

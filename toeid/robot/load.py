@@ -2,14 +2,19 @@
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import logging
 import math
+import os
+import sys
+import tempfile
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import numpy as np
 
-from toeid.errors import ModelError
+from toeid.errors import ModelError, ParameterError
 from toeid.params.toe import ToeJointParams
 from toeid.robot.checks import (
     apply_limits,
@@ -48,13 +53,20 @@ def load_robot(
         The validated robot.
 
     Raises:
-        ParameterError: The robot file is invalid.
+        ParameterError: The robot file is invalid, or ``rigid_feet`` is asked for with a
+            ``toe`` whose K and C it would not use.
         ModelError: The URDF is missing, unreadable, misses a needed joint or frame, has
             a joint axis or placement the analytic IK cannot use, disagrees with the foot
             geometry, or has invalid masses or inertias.
     """
     import pinocchio as pin
 
+    if rigid_feet and toe is not None:
+        raise ParameterError(
+            "rigid_feet=True locks the toe joints, so the identified toe's K and C (toe=) "
+            "would not be used; drop one of them",
+            key="rigid_feet",
+        )
     yaml_path = Path(robot_yaml) if robot_yaml is not None else DEFAULT_ROBOT
     spec = read_robot_file(yaml_path)
     urdf_path = Path(spec.urdf)
@@ -63,10 +75,21 @@ def load_robot(
     if not urdf_path.is_file():
         raise ModelError(f"{yaml_path}:urdf: {urdf_path} not found; check the path")
     check_urdf_file(urdf_path)
-    try:
-        model = pin.buildModelFromUrdf(str(urdf_path), pin.JointModelFreeFlyer())
-    except (RuntimeError, ValueError) as err:
-        raise ModelError(f"{urdf_path}: Pinocchio cannot read it ({err}); fix the URDF") from err
+    error: RuntimeError | ValueError | None = None
+    with _stderr_captured() as parser_said:
+        try:
+            model = pin.buildModelFromUrdf(str(urdf_path), pin.JointModelFreeFlyer())
+        except (RuntimeError, ValueError) as err:
+            error = err
+    if error is not None:
+        said = parser_said()
+        lines = [line.strip().removeprefix("Error:").strip() for line in said.splitlines()]
+        first = next((line for line in lines if line), str(error))
+        raise ModelError(
+            f"{urdf_path}: Pinocchio cannot read it ({first}); fix the URDF"
+        ) from error
+    if parser_said().strip():
+        logger.debug("URDF parser on %s: %s", urdf_path, parser_said().strip())
 
     toe_names = tuple(f"{s}_{TOE_JOINT}" for s in SIDES)
     has_toes = check_joints(model, urdf_path, rigid_feet)
@@ -123,6 +146,30 @@ def load_robot(
             "urdf_sha256": _sha256(urdf_path),
         },
     )
+
+
+@contextlib.contextmanager
+def _stderr_captured() -> Iterator[Callable[[], str]]:
+    """Redirect file descriptor 2 to a temporary file while Pinocchio parses a URDF.
+
+    Its C++ URDF parser writes every complaint straight to the process's stderr, several
+    lines per problem; the caller reports one line instead.
+
+    Yields:
+        A function returning what was written there (empty before the block ends).
+    """
+    sys.stderr.flush()
+    saved = os.dup(2)
+    said: list[str] = []
+    with tempfile.TemporaryFile() as tmp:
+        try:
+            os.dup2(tmp.fileno(), 2)
+            yield lambda: "".join(said)
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            said.append(tmp.read(64 * 1024).decode("utf-8", errors="replace"))
 
 
 def _sha256(path: Path) -> str:

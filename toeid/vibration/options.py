@@ -76,6 +76,10 @@ def check_video_options(
     """
     _finite("start", start, "give the start of the free decay in seconds, e.g. 0.5")
     _finite("end", end, "give the end of the free decay in seconds, e.g. 4.0")
+    if end is not None and end <= 0:
+        raise ParameterError(
+            f"end must be > 0 s (from the clip's first frame), got {end}", key="end"
+        )
     if fps is not None and not (math.isfinite(fps) and 0 < fps <= MAX_FPS):
         raise ParameterError(
             f"fps must be a capture rate in (0, {MAX_FPS:.0e}] frames/s, got {fps:g}; give "
