@@ -158,9 +158,14 @@ def _stderr_captured() -> Iterator[Callable[[], str]]:
     Yields:
         A function returning what was written there (empty before the block ends).
     """
-    sys.stderr.flush()
-    saved = os.dup(2)
+    if sys.stderr is not None:
+        sys.stderr.flush()
     said: list[str] = []
+    try:
+        saved = os.dup(2)
+    except OSError:  # no stderr to protect (a daemon with fd 2 closed)
+        yield lambda: "".join(said)
+        return
     with tempfile.TemporaryFile() as tmp:
         try:
             os.dup2(tmp.fileno(), 2)
