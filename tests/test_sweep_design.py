@@ -227,6 +227,9 @@ def test_checkpoints_of_an_earlier_run_are_not_overwritten_without_resume(tmp_pa
     partial = tmp_path / "out.partial"
     partial.mkdir()
     (partial / "manifest.json").write_text('{"fingerprint": "x"}', encoding="utf-8")
+    (partial / "task-00000000-1.json").write_text(
+        '{"fingerprint": "x", "rows": [], "sha256": ""}', encoding="utf-8"
+    )
     assert_refused(
         ["sweep", str(path), "-o", str(tmp_path / "out"), "--workers", "1"],
         watch=[tmp_path],

@@ -99,6 +99,7 @@ def summary_dict(run: SweepRun) -> dict[str, Any]:
             "seconds": run.seconds,
             "where": run.where,
             "workers": run.workers,
+            "checkpoints_not_used": list(run.rejected),
         },
         "options": {
             "ds_split": run.design.ds_split,
@@ -125,6 +126,12 @@ def summary_text(run: SweepRun) -> str:
         f"{d['points']} points ({counts}), {where}: {run.computed} computed, "
         f"{run.resumed} resumed, {run.seconds:.1f} s",
     ]
+    if run.rejected:
+        n = len(run.rejected)
+        lines.append(
+            f"{n} checkpoint file{'s' if n > 1 else ''} not used, "
+            f"{'their' if n > 1 else 'its'} points computed again: " + "; ".join(run.rejected)
+        )
     for label in ("best_ok", "base"):
         p = d[label]
         if p is None:

@@ -8,13 +8,14 @@ the checkpoints.
 
 from __future__ import annotations
 
+import logging
 import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
-from toeid.sweep.checkpoint import Checkpoint, fingerprint
+from toeid.sweep.checkpoint import Checkpoint, Resumed, fingerprint
 from toeid.sweep.design import Design
 from toeid.sweep.engine import Engine, EngineOptions, Progress
 from toeid.sweep.evaluate import SweepInputs, evaluate_batch, prepare_inputs, row_columns
@@ -23,6 +24,8 @@ if TYPE_CHECKING:
     import pandas as pd
 
 __all__ = ["SweepRun", "failure_row", "run_sweep"]
+
+logger = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True, eq=False)
@@ -40,6 +43,8 @@ class SweepRun:
         where: ``serial``, ``local cluster (N workers)`` or the scheduler's address.
         workers: Workers used.
         checkpoint: The checkpoint folder (removed by the writer).
+        rejected: Task files a resume did not use, each ``name: why`` (their points
+            were computed again).
     """
 
     design: Design
@@ -52,6 +57,7 @@ class SweepRun:
     where: str
     workers: int
     checkpoint: Checkpoint | None = field(default=None, repr=False)
+    rejected: tuple[str, ...] = ()
 
     def to_frame(self) -> pd.DataFrame:
         """The table (pandas), one row per point, a ``point`` index column first."""
@@ -132,8 +138,13 @@ def run_sweep(
     inputs = prepare_inputs(design)
     checkpoint = Checkpoint(out_dir, run_key(design, inputs), resume=resume)
     try:
-        done = checkpoint.done() if resume else {}
         grid = design.points()
+        resumed = checkpoint.done(grid, inputs.axes, row_columns(inputs)) if resume else Resumed({})
+        done = resumed.rows
+        for note in resumed.rejected:
+            logger.warning(
+                "%s/%s; not used, its points are computed again", checkpoint.folder, note
+            )
         todo = [(i, values) for i, values in enumerate(grid) if i not in done]
         start = time.perf_counter()
         with Engine[dict[str, Any]](engine, points=len(todo)) as eng:
@@ -170,4 +181,5 @@ def run_sweep(
         where=where,
         workers=workers,
         checkpoint=checkpoint,
+        rejected=resumed.rejected,
     )
