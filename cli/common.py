@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import contextlib
+import errno
 import functools
 import logging
 import math
+import os
 import sys
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any, TypeVar
@@ -25,6 +27,23 @@ F = TypeVar("F", bound=Callable[..., Any])
 
 EXIT_USER_ERROR = 2
 EXIT_INTERRUPTED = 130
+
+#: Errors of the file system rather than of toeid: reported in one line, like a refusal.
+_FILE_SYSTEM_ERRORS = frozenset(
+    {
+        errno.ENAMETOOLONG,
+        errno.ENOSPC,
+        errno.EDQUOT,
+        errno.EFBIG,
+        errno.EROFS,
+        errno.EACCES,
+        errno.EPERM,
+        errno.ELOOP,
+        errno.ENOTDIR,
+        errno.EISDIR,
+        errno.EIO,
+    }
+)
 
 
 class _StderrFormatter(logging.Formatter):
@@ -79,6 +98,7 @@ class OneLineErrors(TyperGroup):
         **extra: Any,
     ) -> Any:
         """Run the group like click does, reporting usage errors in one line."""
+        mark = _commits()
         try:
             rv = super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
         except click_errors.NoArgsIsHelpError as err:
@@ -99,6 +119,9 @@ class OneLineErrors(TyperGroup):
         except typer.Abort:
             if not standalone_mode:
                 raise
+            if _commits() > mark:  # the command had finished writing: it succeeded
+                typer.echo(_AFTER_COMMIT, err=True)
+                sys.exit(0)
             sys.exit(EXIT_INTERRUPTED)
         if not standalone_mode:
             return rv
@@ -117,14 +140,42 @@ def _check_finite(kwargs: dict[str, Any]) -> None:
                 raise typer.BadParameter(f"{flag} {v}: expected a finite number")
 
 
+_AFTER_COMMIT = "interrupted after the outputs were written; they are complete"
+
+
+def _commits() -> int:
+    from toeid.io.staged import committed_count
+
+    return committed_count()
+
+
+def _file_system_error(err: OSError) -> str | None:
+    """One line for an operating-system error about a path, or None if it is no such error."""
+    if err.errno not in _FILE_SYSTEM_ERRORS:
+        return None
+    from toeid.io.paths import describe_os_error
+
+    if err.filename is None:  # a failed write() names no file
+        if err.errno not in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG):
+            return None
+        return f"cannot write the outputs: {describe_os_error('', err)}"
+    path = os.fsdecode(err.filename)
+    reason = describe_os_error(path, err) or f"{err.strerror}; check the path"
+    return f"{path}: {reason}"
+
+
 def handle_errors(func: F) -> F:
     """Turn a :class:`ToeidError` into one line on stderr and exit 2; Ctrl-C into exit 130.
 
-    Number options are checked as finite first (``--dt nan`` is refused at once).
+    Number options are checked as finite first (``--dt nan`` is refused at once). An
+    operating-system error about a path (a full disk, a name too long) is one line and
+    exit 2 too. A Ctrl-C that comes after the command's outputs were committed (see
+    :func:`toeid.io.staged_outputs`) ends it with exit 0: they are complete.
     """
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
+        mark = _commits()
         with _stderr_logging(verbose=False):
             try:
                 try:
@@ -136,7 +187,16 @@ def handle_errors(func: F) -> F:
             except ToeidError as err:
                 typer.echo(_error_line(str(err)), err=True)
                 raise typer.Exit(code=EXIT_USER_ERROR) from None
+            except OSError as err:
+                line = _file_system_error(err)
+                if line is None:
+                    raise
+                typer.echo(_error_line(line), err=True)
+                raise typer.Exit(code=EXIT_USER_ERROR) from None
             except KeyboardInterrupt:  # Ctrl-C: no traceback, the shell's 128 + SIGINT
+                if _commits() > mark:
+                    typer.echo(_AFTER_COMMIT, err=True)
+                    raise typer.Exit(code=0) from None
                 typer.echo("interrupted", err=True)
                 raise typer.Exit(code=EXIT_INTERRUPTED) from None
 

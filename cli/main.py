@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 from typing import Annotated
 
 import typer
@@ -53,4 +54,10 @@ app.command("export")(_export.export)
 
 def main() -> None:
     """Entry point of the console script."""
-    app()
+    try:
+        app()
+    except SystemExit as done:
+        if not done.code:
+            # The outputs are complete: a Ctrl-C while Python shuts down changes nothing.
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+        raise

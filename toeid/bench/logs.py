@@ -166,9 +166,7 @@ def read_bench_log(
 
     spec = columns or ColumnSpec()
     p = Path(path)
-    if not p.is_file():
-        raise DataError(f"{p}: file not found; check the path")
-    table = read_table(p, kind="bench log")
+    table = read_table(p, kind="bench log")  # it says what a path that is no file is
     header = table.header
 
     picked: dict[str, tuple[int | None, str | None]] = {}

@@ -21,9 +21,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from toeid.errors import DataError
+from toeid.errors import DataError, ParameterError
 from toeid.io.columns import Unit, find_column, split_name, units_of
 from toeid.io.layout import SNIFF_LINES, Layout, decode_table, sniff_layout, split_line
+from toeid.io.paths import check_input_file
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -210,8 +211,10 @@ def read_table(path: str | os.PathLike[str], *, kind: str = "table") -> Table:
             row with more fields than the header.
     """
     p = Path(path)
-    if not p.is_file():
-        raise DataError(f"{p}: file not found; check the path")
+    try:
+        check_input_file(p)  # a folder, a pipe or a device is called what it is
+    except ParameterError as err:
+        raise DataError(str(err)) from None
     try:
         raw = p.read_bytes()
     except OSError as err:
