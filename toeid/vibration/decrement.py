@@ -85,14 +85,14 @@ def find_extrema(t: FloatArray, x: FloatArray, *, period: float) -> Extrema:
     Returns:
         The alternating extrema.
     """
-    from scipy.signal import find_peaks
+    from toeid.vibration.windows import peaks_apart
 
     fs = 1.0 / float(np.median(np.diff(t)))
     distance = max(1, int(0.7 * period * fs))
     half = max(1, round(period * fs / 8))
     found: list[tuple[float, float, int]] = []
     for sign in (1, -1):
-        idx, _ = find_peaks(sign * x, distance=distance)
+        idx = peaks_apart(sign * x, distance)
         idx = idx[(idx - half >= 0) & (idx + half < x.size)]
         idx = idx[sign * x[idx] > 0]
         if idx.size == 0:

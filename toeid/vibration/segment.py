@@ -81,14 +81,9 @@ def window_stats(x: FloatArray, width: int) -> tuple[FloatArray, FloatArray]:
 
 def _window_range(x: FloatArray, width: int) -> FloatArray:
     """Range (max − min) of every window ``x[k : k + width]``, O(N) (van Herk filters)."""
-    from scipy.ndimage import maximum_filter1d, minimum_filter1d
+    from toeid.vibration.windows import window_range
 
-    # A centred filter's output i covers x[i − width//2 : i − width//2 + width].
-    k0 = width // 2
-    n = x.size - width + 1
-    hi = maximum_filter1d(x, width, mode="nearest")[k0 : k0 + n]
-    lo = minimum_filter1d(x, width, mode="nearest")[k0 : k0 + n]
-    return np.asarray(hi - lo, dtype=float)
+    return window_range(x, width)
 
 
 def find_release(t: FloatArray, x: FloatArray) -> Release:
