@@ -145,12 +145,12 @@ def atomic_output_dir(path: str | os.PathLike[str]) -> Iterator[Path]:
             os.umask(umask)
             os.chmod(tmp, 0o777 & ~umask)  # mkdtemp makes 0700; an output folder is plain
             (tmp / OUTPUT_MARKER).touch()
+            staged.add(dest, tmp, folder=True, check=lambda: _check_replaceable(dest, OUT_DIR))
         except BaseException as err:
             shutil.rmtree(tmp, ignore_errors=True)
             if isinstance(err, OSError) and err.errno in _FULL_OR_REFUSED:
                 raise _cannot_write(dest, err, OUT_DIR) from err
             raise
-        staged.add(dest, tmp, folder=True, check=lambda: _check_replaceable(dest, OUT_DIR))
 
 
 def _check_replaceable(folder: Path, option: str) -> None:
