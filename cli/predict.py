@@ -90,7 +90,29 @@ def predict(
         typer.Option("--dt", help="Planner step in seconds (default: the gait file's)."),
     ] = None,
     workers: Annotated[
-        int | None, typer.Option("--workers", help="Processes for the sweep (default: all cores).")
+        int | None,
+        typer.Option(
+            "--workers", help="Processes for the sweep or the draws (default: all cores)."
+        ),
+    ] = None,
+    uncertainty: Annotated[
+        int | None,
+        typer.Option(
+            "--uncertainty",
+            help="Draw N parameter sets from the toe and transmission files' stated "
+            "uncertainty and report each headline number's mean, sd and 95 % interval.",
+        ),
+    ] = None,
+    seed: Annotated[
+        int | None, typer.Option("--seed", help="Seed of the --uncertainty draws (reproducible).")
+    ] = None,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(
+            "--scheduler",
+            help="Dask scheduler address (tcp://host:8786) for the --uncertainty draws; "
+            "default $TOEID_SCHEDULER, else a local cluster.",
+        ),
     ] = None,
     max_points: Annotated[
         int,
@@ -145,6 +167,9 @@ def predict(
             max_points=max_points,
             force=force,
             trajectory_given=trajectory is not None,
+            uncertainty=uncertainty,
+            seed=seed,
+            scheduler=scheduler,
         )
     toe_file = read_toe_file(toe)
     if rigid_feet:
@@ -191,6 +216,9 @@ _FLAGS = {
     "workers": "--workers",
     "dt": "--dt",
     "trajectory_csv": "--trajectory",
+    "uncertainty": "--uncertainty",
+    "seed": "--seed",
+    "scheduler": "--scheduler",
     "gait_file": "--gait",
     **OUT_DIR_FLAGS,
 }

@@ -54,6 +54,12 @@ class PredictOptions:
             memory than :func:`toeid.gait.params.memory_bound`.
         trajectory_given: The motion is read from a file (no planner): options that
             re-plan the walk do not apply, ``smooth`` does.
+        uncertainty: Number of parameter draws N (≥ 2) to carry the files' stated
+            uncertainty through the prediction (``None``: none;
+            :func:`toeid.dynamics.uncertainty.propagate_uncertainty`).
+        seed: Seed of the draws' generator (``None``: a fresh one, recorded).
+        scheduler: Dask scheduler address for the draws (``None``: ``TOEID_SCHEDULER``,
+            else a local cluster of ``workers``).
     """
 
     ds_split: str = "pinv"
@@ -71,6 +77,9 @@ class PredictOptions:
     max_points: int = MAX_SWEEP_POINTS
     force: bool = False
     trajectory_given: bool = False
+    uncertainty: int | None = None
+    seed: int | None = None
+    scheduler: str | None = None
 
     @property
     def sweeping(self) -> bool:
@@ -107,6 +116,7 @@ class PredictOptions:
             _fail("workers", f"must be >= 1 (or left out for all cores), got {self.workers}")
         self._check_rigid()
         self._check_sweep()
+        self._check_uncertainty()
 
     def _check_rigid(self) -> None:
         for key in ("rigid_heel_off", "rigid_pivot"):
@@ -138,6 +148,30 @@ class PredictOptions:
                 f"{self.max_points:,}: a sweep grid of {points:,} (K, C) points is over "
                 "this limit; use fewer values, raise max_points=N or add force=True",
             )
+
+
+    def _check_uncertainty(self) -> None:
+        n = self.uncertainty
+        if n is not None and n < 2:
+            _fail("uncertainty", f"must be a number of draws >= 2 (one has no spread), got {n}")
+        if self.seed is not None and self.seed < 0:
+            _fail("seed", f"must be a non-negative integer, got {self.seed}")
+        if n is None:
+            for key in ("seed", "scheduler"):
+                if getattr(self, key) is not None:
+                    _fail(key, "applies to the uncertainty draws; give uncertainty=N")
+            return
+        from toeid.sweep.engine import EngineOptions
+
+        EngineOptions(scheduler=self.scheduler, workers=self.workers)  # refused before any work
+        if self.trajectory_given:
+            raise ParameterError(
+                "uncertainty=N re-plans the walk with each draw's K and C; it cannot analyse "
+                "trajectory_csv=FILE (drop one of them)",
+                key="trajectory_csv",
+            )
+        if self.sweeping:
+            _fail("uncertainty", "draws the files' parameters; a K–C sweep sets them (drop one)")
 
 
 def _fail(key: str, message: str) -> None:

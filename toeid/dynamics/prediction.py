@@ -128,7 +128,12 @@ class Prediction:
         }
 
     def totals(self) -> dict[str, float]:
-        """Whole-robot energy [J]: ∫|P| (and its multibody part), positive, net, bus; by phase."""
+        """Whole-robot energy [J]: ∫|P|, positive, net, bus; by phase; each part's ∫|P_part|.
+
+        ``energy_multibody`` and ``energy_transmission`` are each their own ∫|τ_part·θ̇| dt
+        (summed over joints): where the parts' powers have opposite signs they add up to
+        more than ``energy``. The phase energies do add up to ``energy``.
+        """
         w = sample_weights(self.t)
         power = self.power
         total = power.sum(axis=1)
@@ -136,6 +141,7 @@ class Prediction:
         out = {
             "energy": float(w @ np.abs(power).sum(axis=1)),
             "energy_multibody": float(w @ np.abs(self.tau_multibody * self.qd).sum(axis=1)),
+            "energy_transmission": float(w @ np.abs(self.tau_transmission * self.qd).sum(axis=1)),
             "positive_work": float(w @ np.maximum(power, 0.0).sum(axis=1)),
             "net_work": float(w @ total),
             "bus_energy_regenerative": float(w @ np.maximum(total, 0.0)),
@@ -273,6 +279,11 @@ class Prediction:
             f"net {tot['net_work']:.2f} J, shared bus {tot['bus_energy_regenerative']:.2f} J"
         )
         lines.append("by phase: " + ", ".join(f"{ph} {tot[f'energy_{ph}']:.2f} J" for ph in PHASES))
+        lines.append(
+            f"|P| mb and |P| tr are each their own ∫|τ_part·θ̇| dt ({tot['energy_multibody']:.2f}"
+            f" + {tot['energy_transmission']:.2f} J): they do not add up to ∫|P| where the "
+            "parts' powers have opposite signs; the phases do"
+        )
         feas = self.feasibility()
         zmp = feas.get("zmp_max_difference_m")
         zmp_txt = f"; ZMP reactions vs Eq. 8 max {zmp:.2e} m" if zmp is not None else ""

@@ -15,6 +15,7 @@ from toeid.dynamics.measured import MeasuredComparison
 from toeid.dynamics.prediction import Prediction
 from toeid.dynamics.sweep import SweepResult
 from toeid.dynamics.trajectory import Trajectory
+from toeid.dynamics.uncertainty_result import UncertaintyResult
 
 if TYPE_CHECKING:
     from toeid.robot import Robot
@@ -46,6 +47,15 @@ SUMMARY_UNITS: dict[str, str] = {
     "ankle_lift_m": "m",
 }
 
+#: What ``summary.yaml`` says about its energies, beside the units.
+ENERGY_NOTE = (
+    "energy = ∫|P| dt of each joint's total power P = (τ_multibody + τ_transmission)·θ̇; "
+    "energy_multibody and energy_transmission are each their own ∫|τ_part·θ̇| dt, so they "
+    "add up to more than energy wherever the two parts' powers have opposite signs: they "
+    "show which part dominates, not a split of energy; energy_by_phase and the totals' "
+    "energy_DS, energy_SS_stance, energy_SS_swing split one integral by time and add up"
+)
+
 
 @dataclass(frozen=True, eq=False)
 class PredictionReport:
@@ -63,6 +73,8 @@ class PredictionReport:
         stability: Stability block (stable, minimum margin, unstable stretches).
         provenance: Input files with SHA-256, options, toeid version.
         balance: Mechanical energy bookkeeping of the main prediction (multibody part).
+        uncertainty: The headline numbers over the parameter files' uncertainty, with
+            ``uncertainty=N``.
     """
 
     prediction: Prediction
@@ -76,12 +88,14 @@ class PredictionReport:
     stability: dict[str, Any] = field(default_factory=dict)
     provenance: dict[str, Any] = field(default_factory=dict)
     balance: EnergyBalance | None = None
+    uncertainty: UncertaintyResult | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """Content of ``summary.yaml`` (schema ``toeid/prediction/1``)."""
         out: dict[str, Any] = {
             "schema": PREDICTION_SCHEMA,
             "units": SUMMARY_UNITS,
+            "energy_note": ENERGY_NOTE,
             **self.prediction.to_dict(),
         }
         out["stability"] = self.stability
@@ -99,6 +113,8 @@ class PredictionReport:
             out["sweep"] = self.sweep.to_dict()
         if self.measured is not None:
             out["measured"] = self.measured.to_dict()
+        if self.uncertainty is not None:
+            out["uncertainty"] = self.uncertainty.to_dict()
         out["provenance"] = self.provenance
         return out
 
@@ -113,4 +129,6 @@ class PredictionReport:
             parts.append(self.sweep.summary())
         if self.measured is not None:
             parts.append(self.measured.summary())
+        if self.uncertainty is not None:
+            parts.append(self.uncertainty.summary())
         return "\n\n".join(parts)

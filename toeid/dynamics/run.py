@@ -32,6 +32,7 @@ from toeid.params.toe import ToeFile
 from toeid.params.transmission import JointTransmission, TransmissionFile
 
 if TYPE_CHECKING:
+    from toeid.dynamics.uncertainty_result import UncertaintyResult
     from toeid.dynamics.writer import Plotter
     from toeid.gait import GaitParams
     from toeid.robot import Robot
@@ -157,6 +158,11 @@ def run_prediction(
     if measured_csv is not None:
         ki = {j: (None if e is None else e.torque_constant) for j, e in mapping.items()}
         measured = compare_measured(pred, measured_csv, ki)
+    uncertainty = None
+    if opts.uncertainty is not None:
+        uncertainty = _uncertainty(
+            opts.uncertainty, pred, robot, gait, rigid, toe, transmission, tpath, opts
+        )
     return PredictionReport(
         prediction=pred,
         robot=robot,
@@ -178,6 +184,39 @@ def run_prediction(
             measured=measured_csv,
         ),
         balance=balance,
+        uncertainty=uncertainty,
+    )
+
+
+def _uncertainty(
+    draws: int,
+    pred: Prediction,
+    robot: Robot,
+    gait: GaitParams,
+    rigid: Prediction | None,
+    toe: ToeFile | None,
+    transmission: TransmissionFile | None,
+    tpath: str,
+    opts: PredictOptions,
+) -> UncertaintyResult:
+    """The headline numbers over the parameter files' stated uncertainty (paired with rigid)."""
+    from toeid.dynamics.uncertainty import propagate_uncertainty
+    from toeid.sweep.engine import EngineOptions
+
+    return propagate_uncertainty(
+        pred,
+        robot,
+        gait,
+        draws=draws,
+        toe=None if toe is None or robot.rigid_feet else toe.toe_joint,
+        transmission=transmission,
+        transmission_path=tpath,
+        rigid=rigid,
+        dt=opts.dt,
+        ds_split=opts.ds_split,
+        friction=opts.friction,
+        rng=opts.seed,
+        engine=EngineOptions(scheduler=opts.scheduler, workers=opts.workers),
     )
 
 
@@ -324,6 +363,8 @@ def _provenance(
             "rigid_feet": opts.rigid_feet,
             "rigid_heel_off": opts.rigid_heel_off,
             "rigid_pivot": opts.rigid_pivot,
+            "uncertainty": opts.uncertainty,
+            "seed": opts.seed,
         },
     }
 

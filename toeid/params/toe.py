@@ -76,6 +76,9 @@ class ToeJointParams:
         coulomb_friction: Dry-friction torque F in [N·m] when the decay is amplitude-dependent
             (then ``damping`` is the viscous part of a viscous + Coulomb fit).
         coulomb_friction_sd: Standard uncertainty of F in [N·m].
+        stiffness_damping_correlation: Correlation coefficient of the K and C estimates
+            (``None``: not stated; ``toeid predict --uncertainty`` then draws them
+            independently).
         fit: The decay fit behind the values: segment, signal unit, residual noise.
     """
 
@@ -99,6 +102,7 @@ class ToeJointParams:
     warnings: list[str] = field(default_factory=list)
     coulomb_friction: float | None = None
     coulomb_friction_sd: float | None = None
+    stiffness_damping_correlation: float | None = None
     fit: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -118,6 +122,12 @@ class ToeJointParams:
         ):
             _non_negative(name, getattr(self, name))
         _check_damping_model(self.damping_model)
+        rho = self.stiffness_damping_correlation
+        if rho is not None and not -1.0 <= rho <= 1.0:
+            raise ParameterError(
+                f"must lie in [-1, 1] (a correlation coefficient), got {rho}",
+                key="stiffness_damping_correlation",
+            )
         expected = self.inertia * self.natural_frequency**2
         if not math.isclose(self.stiffness, expected, rel_tol=0.02):
             raise ParameterError(
