@@ -5,13 +5,15 @@ scheme such as ``http://``, a broken IPv6 bracket) before anything is started, n
 where the address came from (``scheduler=`` or ``TOEID_SCHEDULER``).
 
 :func:`probe_scheduler` connects once, runs Dask's handshake and asks the peer who it is,
-all within one deadline. ``distributed.Client(timeout=...)`` bounds the TCP connect but
+within a bounded time. ``distributed.Client(timeout=...)`` bounds the TCP connect but
 not the handshake read that follows it, so a peer that accepts and never answers (a
 silent listener, an HTTP server waiting for a request line) would hold the client
 forever, and a peer that answers with anything else has its first bytes read as a
-message length (``HTTP/1.0`` is 3 EiB). The deadline is Dask's own connect timeout,
+message length (``HTTP/1.0`` is 3 EiB). The time is Dask's own connect timeout,
 ``distributed.comm.timeouts.connect`` (30 s by default;
-``DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT=5s`` sets it from the environment).
+``DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT=5s`` sets it from the environment), once for
+the connect (Dask retries a refused one until then) and once more for the handshake and
+the reply: the whole exchange ends within twice that.
 """
 
 from __future__ import annotations
@@ -77,6 +79,7 @@ def check_address(address: str, *, source: str | None = None) -> str:
 
 def connect_timeout() -> float:
     """Dask's connect timeout, ``distributed.comm.timeouts.connect`` [s]."""
+    importlib.import_module("distributed")  # its defaults join dask's configuration
     dask: Any = importlib.import_module("dask")
     utils: Any = importlib.import_module("dask.utils")
     return float(utils.parse_timedelta(dask.config.get("distributed.comm.timeouts.connect"), "s"))
@@ -87,7 +90,7 @@ async def _identity(address: str, timeout: float) -> dict[str, Any]:
     core: Any = importlib.import_module("distributed.core")
     comm = await comm_mod.connect(address, timeout=timeout)
     try:
-        reply: Any = await core.send_recv(comm, op="identity", n_workers=0)
+        reply: Any = await core.send_recv(comm, op="identity")
     finally:
         comm.abort()
     if not isinstance(reply, dict):
@@ -96,10 +99,12 @@ async def _identity(address: str, timeout: float) -> dict[str, Any]:
 
 
 def _run(address: str, timeout: float) -> dict[str, Any]:
-    """The peer's identity, within ``timeout`` for the whole exchange."""
+    """The peer's identity, within twice ``timeout`` for the whole exchange."""
 
     async def bounded() -> dict[str, Any]:
-        return await asyncio.wait_for(_identity(address, timeout), timeout)
+        # Dask's connect ends by itself after ``timeout`` (a refusal retried until then
+        # is reported as such); the rest is for the handshake it does not bound.
+        return await asyncio.wait_for(_identity(address, timeout), 2 * timeout)
 
     try:
         asyncio.get_running_loop()
@@ -115,7 +120,8 @@ def probe_scheduler(address: str, *, timeout: float, source: str | None = None) 
 
     Args:
         address: A checked address (:func:`check_address`).
-        timeout: Deadline of the connect, the handshake and the identity call [s].
+        timeout: Dask's connect timeout [s]: the connect gets that long, and the
+            exchange as a whole twice that.
         source: Where the address came from (see :func:`check_address`).
 
     Raises:
@@ -128,8 +134,8 @@ def probe_scheduler(address: str, *, timeout: float, source: str | None = None) 
         identity = _run(address, timeout)
     except (TimeoutError, asyncio.TimeoutError) as err:
         raise ToeidError(
-            f"{where}: no Dask scheduler answered within {timeout:g} s (connect and "
-            f"handshake; distributed.comm.timeouts.connect); {fix}"
+            f"{where}: no Dask scheduler answered within {2 * timeout:g} s (twice "
+            f"distributed.comm.timeouts.connect, {timeout:g} s); {fix}"
         ) from err
     except OSError as err:  # refused, unreachable, unknown host, closed mid-handshake
         raise ToeidError(f"{where}: cannot reach a Dask scheduler there ({err}); {fix}") from err
