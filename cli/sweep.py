@@ -56,14 +56,16 @@ SchedulerOption = Annotated[
     str | None,
     typer.Option(
         "--scheduler",
-        help="Dask scheduler address (tcp://host:8786); default $TOEID_SCHEDULER, else a "
-        "local cluster on every core.",
+        help="Dask scheduler address (tcp://host:8786); default $TOEID_SCHEDULER unless "
+        "--workers is given, else a local cluster on every core.",
     ),
 ]
 WorkersOption = Annotated[
     int | None,
     typer.Option(
-        "--workers", help="Worker processes of the local cluster (default: all cores; 1: serial)."
+        "--workers",
+        help="Worker processes of the local cluster (default: all cores; 1: serial; at most "
+        "the cores and the points); overrides $TOEID_SCHEDULER.",
     ),
 ]
 BatchOption = Annotated[
