@@ -19,8 +19,9 @@ from toeid_cli.main import app
 runner = CliRunner()
 
 REAL_CLIP = SHARED_REAL / "video" / "cantilever_mass_drop_30fps.mp4"
-#: The accelerometer block and the beam under it, clear of the laptop and the hand.
-REAL_ROI = "880,345,100,60"
+#: The accelerometer block and the beam under it, clear of the laptop and the hand; and
+#: the wider box a user drew round the tip (laptop edge, boxes, the releasing hand).
+REAL_ROIS = ("880,345,100,60", "880,330,160,100")
 #: Beam's first mode with the mass on (the source's careful edge fit, 5.7–12 s).
 REAL_OMEGA_N = 36.72
 
@@ -46,13 +47,14 @@ def _beam_clip(
     fps: float = 60.0,
     seconds: float = 4.0,
     hold_s: float = 0.5,
+    crf: int = 18,
     rng: int = 3,
 ) -> dict[str, float]:
     """A clamped beam without markers over a pegboard, ringing after a held deflection.
 
     Beam and block carry their own smooth texture; the beam bends in the static
     cantilever shape φ(s) = s²(3 − s)/2 with the tip's deflection u(t) a viscously
-    damped free decay (``free_decay_angle`` in pixels). H.264 at CRF 18, 320×160.
+    damped free decay (``free_decay_angle`` in pixels). H.264 at ``crf``, 320×160.
     """
     import av
     import cv2
@@ -82,7 +84,7 @@ def _beam_clip(
     container = av.open(str(path), "w")
     stream = container.add_stream("libx264", rate=Fraction(fps).limit_denominator(1001))
     stream.width, stream.height, stream.pix_fmt = w, h, "yuv420p"
-    stream.options = {"crf": "18", "preset": "veryfast"}
+    stream.options = {"crf": str(crf), "preset": "veryfast"}
     for u in tip:
         map_y = ys - np.float32(u) * shape[None, :]
         f = cv2.remap(fg, xs, map_y, cv2.INTER_CUBIC, borderMode=cv2.BORDER_REPLICATE)
@@ -101,7 +103,8 @@ def _beam_clip(
 @pytest.fixture(scope="module")
 def beam(tmp_path_factory):
     path = tmp_path_factory.mktemp("beam") / "beam.mp4"
-    truth = _beam_clip(path, omega_n=2 * math.pi * 3.0, zeta=0.02, amplitude_px=6.0)
+    # CRF 10: coding of sub-pixel texture motion at CRF 18 biases ζ by +3 % (see docs)
+    truth = _beam_clip(path, omega_n=2 * math.pi * 3.0, zeta=0.02, amplitude_px=6.0, crf=10)
     return path, truth
 
 
@@ -201,11 +204,14 @@ real = pytest.mark.skipif(not REAL_CLIP.is_file(), reason=f"real clip not presen
 
 
 @real
-def test_real_cantilever_markerless_omega_n_within_1_percent(tmp_path):
+@pytest.mark.parametrize("roi", REAL_ROIS)
+def test_real_cantilever_markerless_omega_n_within_1_percent(roi, tmp_path):
     # CC BY-SA 4.0, austindowney/Physics-Informed-Machine-Learning-Example (read in place)
-    res, out = _video([str(REAL_CLIP), "--markers", "0", "--roi", REAL_ROI], tmp_path)
+    res, out = _video([str(REAL_CLIP), "--markers", "0", "--roi", roi], tmp_path)
     assert res.exit_code == 0, res.output
     from toeid.params import read_toe_file
 
     toe = read_toe_file(out)
     assert toe.toe_joint.natural_frequency == pytest.approx(REAL_OMEGA_N, rel=0.01)
+    # the first release's decay (mass on, 5.84 Hz), not the second one's 6.43 Hz
+    assert "free decay: 5." in res.stdout

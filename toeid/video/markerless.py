@@ -5,11 +5,16 @@ of interest are followed frame to frame by pyramidal Lucas–Kanade optical flow
 (``cv2.calcOpticalFlowPyrLK``), each step checked forward–backward; a corner that
 fails is dropped and new ones are found in the region when too few remain. The corners
 that move over their life (the link, not the backdrop behind it) give the region's
-step between frames as their median step; summed, the steps are the region's
-displacement, and its principal axis gives the one-marker signal
+displacement: each frame's median, over those corners, of a corner's displacement since
+it was found (scaled by its swing relative to the region's) plus the region's
+displacement then. Its principal axis gives the one-marker signal
 (:func:`toeid.video.signal.marker_signal`): a displacement in pixels, or with a pivot
 the angle about it. The result is a :class:`~toeid.video.markertrack.MarkerTrack` with
 one "marker", the region's centre, and goes through the same identification.
+
+Phase correlation of the whole region (``cv2.phaseCorrelate``) was measured against
+this and dropped: the still backdrop that fills most of a region round a thin link
+wins its correlation peak (on the real cantilever clip it found no decay at all).
 """
 
 from __future__ import annotations
@@ -43,8 +48,9 @@ class TextureOptions:
     """Tuning of the texture follower.
 
     Attributes:
-        max_features: Corners followed at once [count]; 60 cover a small region's
-            texture without re-finding the same corner twice.
+        max_features: Corners followed at once [count]; 120 leave room for the few
+            on the link when the region holds much still backdrop (60 lost the
+            accelerometer block of the real cantilever clip among the laptop's corners).
         quality: Shi–Tomasi quality level, relative to the region's best corner; 0.01
             keeps the faint grain of a plain metal beam.
         min_distance_px: Least distance between corners [px].
@@ -61,11 +67,13 @@ class TextureOptions:
         moving_share: Least swing for a corner to count as moving, as a share of
             the 90th percentile of all swings (grain near the link that coding drags
             along by a pixel does not count).
+        least_gain: Least swing relative to the region's (see ``_gains``) for a corner
+            to count as moving with it; 0.3 drops corners mostly on still backdrop.
         margin_px: Context kept round the region for the follower [px]; a corner
             that leaves it is lost.
     """
 
-    max_features: int = 60
+    max_features: int = 120
     quality: float = 0.01
     min_distance_px: float = 4.0
     window_px: int = 21
@@ -74,6 +82,7 @@ class TextureOptions:
     reseed_below: float = 0.6
     moving_px: float = 1.0
     moving_share: float = 0.2
+    least_gain: float = 0.3
     margin_px: int = 48
 
     def __post_init__(self) -> None:
@@ -88,6 +97,7 @@ class TextureOptions:
             "reseed_below": 0 < self.reseed_below <= 1,
             "moving_px": self.moving_px > 0,
             "moving_share": 0 <= self.moving_share < 1,
+            "least_gain": 0 <= self.least_gain < 1,
             "margin_px": self.margin_px >= 0,
         }
         for name, ok in checks.items():
@@ -236,7 +246,7 @@ def _region_motion(
     motion = _anchored(corners, moving, gain, roi)
     for _ in range(2):
         gain = _gains(corners, moving, motion, opt.moving_px)
-        moving &= gain > 0.1
+        moving &= gain > opt.least_gain
         motion = _anchored(corners, moving, gain, roi)
     return motion, int(moving.sum())
 
