@@ -13,17 +13,29 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from toeid.errors import TrackingError
 from toeid.video.follow import Follower
+from toeid.video.hinge import HingeFit
 from toeid.video.link import RigidLink
 from toeid.video.markers import MarkerSpec
+from toeid.video.oscillators import (
+    Oscillator,
+    hinge_partner,
+    roi_for,
+    still_position,
+    swing_for,
+)
 from toeid.video.rigid import MIN_INLIER_SHARE, RigidFit, rank_pairs, track_of
 
 __all__ = [
     "MOVING_PX",
     "Candidate",
+    "LinkChoice",
     "MarkerSearchError",
+    "OscillatorsError",
+    "choose_link",
     "choose_markers",
 ]
 
@@ -84,6 +96,41 @@ class MarkerSearchError(TrackingError):
         self.candidates = candidates
 
 
+class OscillatorsError(MarkerSearchError):
+    """Two or more links (or markers) swing on their own; which is the toe's is not known.
+
+    Attributes:
+        oscillators: Each one, with where it is, its swing and the roi that picks it.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        candidates: tuple[Candidate, ...],
+        oscillators: tuple[Oscillator, ...],
+        frame_range: tuple[int, int] | None = None,
+    ):
+        super().__init__(message, candidates=candidates, frame_range=frame_range)
+        self.oscillators = oscillators
+
+
+class LinkChoice(NamedTuple):
+    """The toe's markers among the candidates, and how the link's fixed end is known.
+
+    Attributes:
+        followers: The chosen markers, hinge side first. With ``fixed`` set and two
+            markers, the first is the still marker at the hinge.
+        table: Every candidate weighed, with its verdict.
+        fixed: Position (x, y) [px] of a still marker on the moving marker's fitted
+            hinge, when it is the link's fixed end (two markers) or the pivot (one).
+    """
+
+    followers: list[Follower]
+    table: tuple[Candidate, ...]
+    fixed: tuple[float, float] | None = None
+
+
 def _table(
     followers: list[Follower], verdicts: dict[int, str], motion: list[float]
 ) -> tuple[Candidate, ...]:
@@ -130,19 +177,49 @@ def choose_markers(
 ) -> tuple[list[Follower], tuple[Candidate, ...]]:
     """Pick the toe's markers among the followed candidates; order them hinge side first.
 
+    The same choice as :func:`choose_link`, without the fixed end.
+
+    Returns:
+        The chosen followers and the table of every candidate weighed.
+    """
+    choice = choose_link(followers, markers, spec, frames, static)
+    return choice.followers, choice.table
+
+
+def choose_link(
+    followers: list[Follower],
+    markers: int,
+    spec: MarkerSpec,
+    frames: tuple[int, int],
+    static: list[Follower] | None = None,
+    *,
+    fps: float = 30.0,
+    bounds: tuple[int, int, int, int] | None = None,
+) -> LinkChoice:
+    """Pick the toe's markers among the followed candidates; order them hinge side first.
+
+    Two markers are a pair that moves as one rigid link about a fixed hinge, or a
+    moving marker and a still one on its fitted hinge (a dot on the joint). One
+    marker is the one that moves most; a still marker on its fitted hinge is its
+    pivot. Two or more such links (markers) that swing on their own are an error
+    that names each, with the roi that picks it.
+
     Args:
         followers: The candidates still followed.
         markers: 2, or 1 in one-marker mode.
         spec: The marker option (for the hint in errors).
         frames: First and last frame index tracked.
         static: Candidates dropped earlier as static look-alikes (for the table).
+        fps: Frame rate [1/s], for the frequencies an error names.
+        bounds: (x0, y0, x1, y1) the region searched [px], for the roi an error names.
 
     Returns:
-        The chosen followers and the table of every candidate weighed.
+        The choice.
 
     Raises:
         MarkerSearchError: No candidate moves (a still clip), fewer move than
             ``markers``, or no two moving ones behave as one rigid link.
+        OscillatorsError: Two or more independent links (markers) swing.
     """
     pool = followers + list(static or [])
     motion = [f.motion() for f in pool]
@@ -176,13 +253,35 @@ def choose_markers(
             )
         raise _fail(what, table, spec, frames)
     movers.sort(key=lambda i: -motion[i])
+    stills = [i for i in range(len(pool)) if verdicts.get(i) == "static"]
+    ranked, fits = rank_pairs(pool, movers)
+    box = bounds if bounds is not None else (0, 0, 1 << 30, 1 << 30)
     if markers == 1:
-        verdicts[movers[0]] = "chosen"
-        for i in movers[1:]:
-            verdicts[i] = "moves less than the chosen one"
+        return _one_marker(pool, movers, stills, ranked, verdicts, motion, fps, box, frames)
+    links, hinged = _links(pool, movers, stills, ranked)
+    if len(links) + len(hinged) > 1:
+        oscs = [_link_oscillator(pool, i, j, fit, fps, box) for i, j, fit in links]
+        oscs += [_hinge_oscillator(pool, m, s, fps, box) for m, s, _ in hinged]
+        raise _too_many(oscs, pool, verdicts, motion, frames)
+    if hinged and not links:
+        m, s, hinge = hinged[0]
+        for k in movers:
+            if k != m:
+                verdicts[k] = "not on the link with the chosen pair"
+        verdicts[m] = "chosen"
+        verdicts[s] = "chosen: still, on the moving marker's hinge"
         table = _table(pool, verdicts, motion)
         _log(table)
-        return [pool[movers[0]]], table
+        fixed = still_position(pool[s])
+        log.info(
+            "marker pair: a still marker at (%.1f, %.1f) on the hinge fitted to the moving "
+            "one (%.1f, %.1f; radius %.1f px, residual %.2f px)",
+            *fixed,
+            *hinge.centre,
+            hinge.radius,
+            hinge.residual_px,
+        )
+        return LinkChoice([pool[s], pool[m]], table, fixed)
     if len(movers) < 2:
         verdicts[movers[0]] = "the only one moving"
         table = _table(pool, verdicts, motion)
@@ -193,7 +292,6 @@ def choose_markers(
             spec,
             frames,
         )
-    ranked, fits = rank_pairs(pool, movers)
     best = ranked[0] if ranked else None
     if best is None:
         for i in movers:
@@ -232,7 +330,155 @@ def choose_markers(
         fit.residual_px,
         len(fit.outliers),
     )
-    return chosen, table
+    return LinkChoice(chosen, table)
+
+
+def _links(
+    pool: list[Follower],
+    movers: list[int],
+    stills: list[int],
+    ranked: list[tuple[float, int, int, RigidFit]],
+) -> tuple[list[tuple[int, int, RigidFit]], list[tuple[int, int, HingeFit]]]:
+    """The independent links among the movers: rigid pairs, then markers on a still hinge.
+
+    A rigid pair whose member is rigid with a member of a better pair is a third
+    marker on that link, not a link of its own; the same for a moving marker. The
+    rest (pairs sharing no marker and no rigid partner) swing on their own.
+
+    Returns:
+        (i, j, fit) of each rigid link, best first, and (mover, still, hinge) of
+        each moving marker with a still marker on its fitted hinge.
+    """
+    rigid = {frozenset((i, j)) for _, i, j, _ in ranked}
+    used: set[int] = set()
+
+    def on_used(k: int) -> bool:
+        return k in used or any(frozenset((k, u)) in rigid for u in used)
+
+    links = []
+    for _, i, j, fit in ranked:
+        if not (on_used(i) or on_used(j)):
+            links.append((i, j, fit))
+            used |= {i, j}
+    hinged = []
+    for m in movers:
+        if on_used(m):
+            continue
+        found = hinge_partner(pool, m, [k for k in stills if k not in used])
+        if found is not None:
+            hinged.append((m, found[0], found[1]))
+            used |= {m, found[0]}
+    return links, hinged
+
+
+def _link_oscillator(
+    pool: list[Follower],
+    i: int,
+    j: int,
+    fit: RigidFit,
+    fps: float,
+    bounds: tuple[int, int, int, int],
+) -> Oscillator:
+    """A rigid pair as an oscillator, described by its faster marker."""
+    fast = i if fit.moved_a_px >= fit.moved_b_px else j
+    return Oscillator(
+        movers=(i, j),
+        fixed=None,
+        swing=swing_for(pool[fast], fps),
+        hinge=fit.pivot if all(math.isfinite(v) for v in fit.pivot) else None,
+        roi=roi_for([pool[i], pool[j]], None, bounds),
+    )
+
+
+def _hinge_oscillator(
+    pool: list[Follower],
+    m: int,
+    s: int | None,
+    fps: float,
+    bounds: tuple[int, int, int, int],
+) -> Oscillator:
+    """A moving marker (about a still one at its hinge, if any) as an oscillator."""
+    fixed = None if s is None else (*still_position(pool[s]), pool[s].radius)
+    return Oscillator(
+        movers=(m,),
+        fixed=s,
+        swing=swing_for(pool[m], fps),
+        hinge=None if fixed is None else (fixed[0], fixed[1]),
+        roi=roi_for([pool[m]], fixed, bounds),
+    )
+
+
+def _too_many(
+    oscs: list[Oscillator],
+    pool: list[Follower],
+    verdicts: dict[int, str],
+    motion: list[float],
+    frames: tuple[int, int],
+) -> OscillatorsError:
+    """The error that names each oscillator in view and the roi that picks it."""
+    oscs.sort(key=lambda o: o.swing.centre[0])
+    for n, o in enumerate(oscs):
+        for k in (*o.movers, *(() if o.fixed is None else (o.fixed,))):
+            verdicts[k] = f"on oscillator {n + 1} of {len(oscs)}"
+    table = _table(pool, verdicts, motion)
+    _log(table)
+    listed = "; ".join(f"{n + 1}) {o.describe()}" for n, o in enumerate(oscs))
+    return OscillatorsError(
+        f"{len(oscs)} oscillators swing on their own in frames {frames[0]}–{frames[1]}, "
+        f"and which is the toe is not known: {listed}; pass the roi= of one",
+        candidates=table,
+        oscillators=tuple(oscs),
+        frame_range=frames,
+    )
+
+
+def _one_marker(
+    pool: list[Follower],
+    movers: list[int],
+    stills: list[int],
+    ranked: list[tuple[float, int, int, RigidFit]],
+    verdicts: dict[int, str],
+    motion: list[float],
+    fps: float,
+    bounds: tuple[int, int, int, int],
+    frames: tuple[int, int],
+) -> LinkChoice:
+    """One-marker mode: the marker that moves most, and the still marker on its hinge.
+
+    Movers rigid with one another are one link (the one moving most speaks for
+    it); two links that each swing cleanly (located in most frames, moving more
+    than a quarter of their radius) are an error that names both.
+    """
+    rigid = {frozenset((i, j)) for _, i, j, _ in ranked}
+    heads: list[int] = []  # movers is sorted by motion: each link's first is its head
+    for k in movers:
+        if not any(frozenset((k, h)) in rigid for h in heads):
+            heads.append(k)
+    clean = [
+        k
+        for k in heads
+        if pool[k].coverage() >= MIN_INLIER_SHARE and motion[k] > max(3.0, 0.25 * pool[k].radius)
+    ]
+    if len(clean) > 1:
+        oscs = []
+        for k in clean:
+            found = hinge_partner(pool, k, stills)
+            s = None if found is None else found[0]
+            oscs.append(_hinge_oscillator(pool, k, s, fps, bounds))
+        raise _too_many(oscs, pool, verdicts, motion, frames)
+    head = movers[0]
+    verdicts[head] = "chosen"
+    for i in movers[1:]:
+        verdicts[i] = "moves less than the chosen one"
+    found = hinge_partner(pool, head, stills)
+    fixed = None
+    if found is not None:
+        verdicts[found[0]] = "chosen as the pivot: still, on the moving marker's hinge"
+        fixed = still_position(pool[found[0]])
+        log.info("pivot: the still marker at (%.1f, %.1f) on the fitted hinge", *fixed)
+    table = _table(pool, verdicts, motion)
+    _log(table)
+    return LinkChoice([pool[head]], table, fixed)
 
 
 def _why_not(fits: list[RigidFit]) -> str:

@@ -32,7 +32,7 @@ from toeid.video.follow import Follower
 from toeid.video.link import RigidLink, hold_to_link
 from toeid.video.markers import Blob, parse_marker
 from toeid.video.markertrack import MarkerTrack
-from toeid.video.pairing import MOVING_PX, choose_markers
+from toeid.video.pairing import MOVING_PX, choose_link
 from toeid.video.rigid import link_of
 from toeid.video.signal import bridge_gaps, estimate_blur, find_duplicates, marker_signal
 from toeid.video.still import StillScene
@@ -217,7 +217,11 @@ def track_video(
         # Every 8 frames until the pair is known: the sooner its link holds each
         # frame's locations, the fewer jumps onto grain it has to mend.
         every = PRUNE_EVERY if markers == 2 else 32
-        if not locked and n_kept % every == 0 and len(followers) > markers:
+        # One marker: a still candidate may be a second oscillator released later, so
+        # none is dropped while markers are looked for (two markers: once the pair is
+        # clear, which a later one cannot change).
+        wait = markers == 1 and n_kept < DETECT_S * (info.nominal_fps or 30.0)
+        if not locked and not wait and n_kept % every == 0 and len(followers) > markers:
             kept, locked = prune_static(followers, markers)
             # Dropped look-alikes stay where they are: keep them off limits. A dropped
             # follower that wandered (grain a textured backdrop showed it) marks no
@@ -251,9 +255,21 @@ def track_video(
         progress(n_decoded, max(expected, n_decoded))
     if len(followers) < markers:
         raise_not_found([f.blob for f in followers], first_index, spec)
-    chosen, table = choose_markers(
-        followers, markers, spec, (first_index, kept_idx[-1]), static=static
+    choice = choose_link(
+        followers,
+        markers,
+        spec,
+        (first_index, kept_idx[-1]),
+        static=static,
+        fps=fps or info.nominal_fps or 30.0,
+        bounds=bounds,
     )
+    chosen, table = choice.followers, choice.table
+    # A still marker on the moving one's hinge: the link's fixed end (two markers), or
+    # the pivot (one). Its track is its centroid noise; its median position is used.
+    fixed_end = choice.fixed if markers == 2 else None
+    if pivot is None and markers == 1:
+        pivot = choice.fixed
     warns: list[str] = []
     if late_start is not None:
         warns.insert(
@@ -261,7 +277,11 @@ def track_video(
             f"{'markers' if markers > 1 else 'marker'} first seen in frame {late_start[0]} "
             f"({late_start[1]:.3f} s); the frames before are left out",
         )
-    pos = np.stack([np.stack([np.asarray(f.xs), np.asarray(f.ys)], axis=1) for f in chosen], axis=1)
+    n_kept = len(kept_idx)
+    tracks = [np.stack([np.asarray(f.xs), np.asarray(f.ys)], axis=1) for f in chosen]
+    if fixed_end is not None:
+        tracks[0] = np.tile(np.asarray(fixed_end, dtype=np.float64), (n_kept, 1))
+    pos = np.stack(tracks, axis=1)
     idx = np.asarray(kept_idx, dtype=np.int64)
     # A repeated frame while the markers move is a duplicate the camera inserted.
     dups = find_duplicates(pos)
@@ -280,7 +300,12 @@ def track_video(
     )
     warns = tb_warns + warns
     pos, idx = pos[keep], idx[keep]
-    covs = [np.asarray(f.covs)[keep] for f in chosen]
+    covs = [
+        np.full((n_kept, 3), np.nan)[keep]
+        if k == 0 and fixed_end is not None
+        else np.asarray(f.covs)[keep]
+        for k, f in enumerate(chosen)
+    ]
     lost_hint = hint(spec) + ", or start= and end= to leave out the part where it is hidden"
     pos, bridged, sl, gap_warns = bridge_gaps(pos, t, idx, max_gap=max_gap, hint=lost_hint)
     warns += gap_warns
@@ -318,6 +343,7 @@ def track_video(
         "end_s": end,
         "fps_override": fps,
         "pivot_px": list(pivot) if pivot is not None else None,
+        "fixed_marker_px": list(choice.fixed) if choice.fixed is not None else None,
         "candidates": len(table),
     }
     return MarkerTrack(

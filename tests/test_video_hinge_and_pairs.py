@@ -1,0 +1,132 @@
+"""A still marker at the hinge, and two oscillators in view (generated clock-pendulum clips).
+
+The real case: a phone clip (568×320, 29.97 fps) of two clock pendula side by side,
+each with a coloured dot on its still pivot and one on its bob. Auto mode said no
+two moving candidates keep a constant distance; one-marker mode needed --pivot.
+The clips here draw what it has, small: 320×240, 29.97 fps, H.264 at CRF 23.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from toeid.params import read_toe_file
+from toeid.video import track_video
+from toeid.video.hinge import fit_hinge, still_at_hinge
+from toeid.video.pendula import Pendulum, make_pendulum_clip
+from toeid_cli.main import app
+
+J = "1e-4"
+runner = CliRunner()
+ONE = (Pendulum((160.0, 30.0), 150.0, 6.0),)
+TWO = (
+    Pendulum((90.0, 30.0), 150.0, 6.0),
+    Pendulum((230.0, 30.0), 120.0, 7.5, release_deg=10.0, hold_s=1.0),
+)
+
+
+@pytest.fixture(scope="module")
+def one(tmp_path_factory):
+    path = tmp_path_factory.mktemp("one") / "pendulum.mp4"
+    return path, make_pendulum_clip(path, ONE, duration=6.0, rng=1)
+
+
+@pytest.fixture(scope="module")
+def two(tmp_path_factory):
+    path = tmp_path_factory.mktemp("two") / "pendula.mp4"
+    return path, make_pendulum_clip(path, TWO, duration=6.0, rng=2)
+
+
+def _identify(tmp_path, clip, *extra):
+    out = tmp_path / "toe.yaml"
+    res = runner.invoke(app, ["video", str(clip), "--inertia", J, "-o", str(out), *extra])
+    assert res.exit_code == 0, res.output
+    return read_toe_file(out).toe_joint
+
+
+def test_fitted_hinge_holds_the_pivot_within_its_uncertainty():
+    rng = np.random.default_rng(0)
+    t = np.arange(180) / 30.0
+    phi = math.radians(12.0) * np.exp(-0.06 * t) * np.cos(6.0 * t)
+    bob = np.stack([160 + 150 * np.sin(phi), 30 + 150 * np.cos(phi)], 1)
+    fit = fit_hinge(bob + rng.normal(0.0, 0.05, bob.shape))
+    assert fit is not None
+    assert abs(fit.radius - 150.0) < 1.0
+    off = math.hypot(fit.centre[0] - 160.0, fit.centre[1] - 30.0)
+    assert off < 3 * fit.sd_towards(160.0, 30.0) + 0.1
+    # the dot on the pivot is its fixed end; a screw head 20 px beside it is not
+    assert still_at_hinge(fit, [(180.0, 30.0, 5.0), (160.2, 29.9, 5.0)]) == 1
+    assert still_at_hinge(fit, [(180.0, 30.0, 5.0)]) is None
+    # a marker sliding on a line fixes no hinge
+    line = np.stack([100 + 30 * np.sin(6.0 * t), np.full_like(t, 80.0)], 1)
+    assert fit_hinge(line + rng.normal(0.0, 0.05, line.shape)) is None
+
+
+def test_a_still_marker_at_the_hinge_is_the_pairs_fixed_end(one, tmp_path):
+    path, truth = one
+    (p,) = truth["pendula"]
+    track = track_video(path)
+    assert track.quantity == "angle"
+    assert np.allclose(track.positions[:, 0], p["dot_px"], atol=0.5)  # the still dot
+    bob = np.interp(track.t, truth["t"], p["bob_px"][:, 0])
+    assert np.nanmedian(np.abs(track.positions[:, 1, 0] - bob)) < 0.5
+    # the marker line is the pendulum's angle from the vertical, less 90°
+    phi = np.interp(track.t, truth["t"], p["angle_rad"])
+    assert np.nanmax(np.abs(track.signal - (phi - math.pi / 2))) < math.radians(0.3)
+    joint = _identify(tmp_path, path)
+    assert joint.natural_frequency == pytest.approx(p["omega_n"], rel=1e-3)
+
+
+def test_one_marker_mode_takes_the_still_marker_at_the_hinge_as_pivot(one, tmp_path):
+    path, truth = one
+    (p,) = truth["pendula"]
+    track = track_video(path, markers=1)
+    assert track.quantity == "angle"
+    px, py = track.source["pivot_px"]
+    assert math.hypot(px - p["pivot_px"][0], py - p["pivot_px"][1]) < 0.5
+    joint = _identify(tmp_path, path, "--markers", "1")
+    assert joint.natural_frequency == pytest.approx(p["omega_n"], rel=1e-3)
+
+
+def test_a_still_marker_off_the_hinge_is_no_fixed_end(tmp_path):
+    # The dot 25 px beside the pivot (on the clock's case, say): no link, and no
+    # wrong angle about it either.
+    path = tmp_path / "off.mp4"
+    make_pendulum_clip(
+        path, (Pendulum((160.0, 30.0), 150.0, 6.0, dot_offset=(25.0, 0.0)),), duration=4.0, rng=3
+    )
+    out = tmp_path / "toe.yaml"
+    res = runner.invoke(app, ["video", str(path), "--inertia", J, "-o", str(out)])
+    assert res.exit_code == 2, res.output
+    assert "only one moving marker" in res.stderr
+    track = track_video(path, markers=1)
+    assert track.quantity == "displacement" and track.source["pivot_px"] is None
+
+
+@pytest.mark.parametrize("markers", ["2", "1"])
+def test_two_pendula_in_view_are_listed_each_with_the_roi_that_picks_it(two, tmp_path, markers):
+    path, truth = two
+    out = tmp_path / "toe.yaml"
+    res = runner.invoke(
+        app, ["video", str(path), "--inertia", J, "-o", str(out), "--markers", markers]
+    )
+    assert res.exit_code == 2, res.output
+    lines = [ln for ln in res.stderr.splitlines() if ln.startswith("error:")]
+    assert len(lines) == 1, res.stderr
+    assert "Traceback" not in res.output and not out.exists()
+    parts = re.findall(
+        r"marker at \((\d+),(\d+)\)[^:]*: ωn ≈ ([\d.]+) rad/s, swing ±[\d.]+° "
+        r"\([\d.]+ px\), --roi (\d+,\d+,\d+,\d+) picks it",
+        lines[0],
+    )
+    assert len(parts) == 2, lines[0]
+    for (x, _y, wn, roi), p in zip(parts, truth["pendula"], strict=True):
+        assert abs(float(x) - p["pivot_px"][0]) < 40  # listed left to right
+        assert float(wn) == pytest.approx(p["omega_n"], rel=0.02)
+        joint = _identify(tmp_path, path, "--markers", markers, "--roi", roi)
+        assert joint.natural_frequency == pytest.approx(p["omega_n"], rel=1e-3)

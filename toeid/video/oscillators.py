@@ -1,0 +1,144 @@
+"""The independent oscillators in view: links, and markers swinging about a still one.
+
+Two pendula side by side, or two toes, each make a rigid link of their own: the
+toe's link is one of them, and which one only the user knows. Each oscillator
+is named with where it is, how fast and how far it swings, and the region of
+interest that holds it alone, so that the error which lists them says how to
+pick one.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from toeid.video.follow import Follower
+from toeid.video.hinge import HingeFit, Swing, fit_hinge, still_at_hinge, swing_of
+from toeid.video.rigid import MIN_INLIER_SHARE, MIN_MOVING_FRAMES, track_of
+
+__all__ = ["Oscillator", "hinge_partner", "roi_for", "still_position", "swing_for"]
+
+
+@dataclass(frozen=True)
+class Oscillator:
+    """One link, or one marker, that swings on its own.
+
+    Attributes:
+        movers: Indices (into the candidates weighed) of its moving markers,
+            hinge side first.
+        fixed: Index of the still marker at its hinge, if it has one.
+        swing: Frequency and amplitude of its fastest-moving marker.
+        hinge: Its hinge (x, y) [px], if known.
+        roi: (x, y, w, h) [px]: the region that holds it (its markers' paths and
+            its still marker) and no more.
+    """
+
+    movers: tuple[int, ...]
+    fixed: int | None
+    swing: Swing
+    hinge: tuple[float, float] | None
+    roi: tuple[int, int, int, int]
+
+    def describe(self) -> str:
+        """One phrase for a message: where it is, ωn, swing and the roi that picks it."""
+        x, y = self.swing.centre
+        where = f"marker at ({x:.0f},{y:.0f})"
+        if self.hinge is not None:
+            about = "the still marker" if self.fixed is not None else "a hinge"
+            where += f" about {about} at ({self.hinge[0]:.0f},{self.hinge[1]:.0f})"
+        amp = f"{self.swing.amplitude_px:.0f} px"
+        if self.hinge is not None:
+            arm = math.hypot(x - self.hinge[0], y - self.hinge[1])
+            amp = f"{math.degrees(self.swing.amplitude_px / arm):.1f}° ({amp})" if arm else amp
+        rx, ry, rw, rh = self.roi
+        return (
+            f"{where}: ωn ≈ {self.swing.omega:#.4g} rad/s, swing ±{amp}, "
+            f"roi={rx},{ry},{rw},{rh} picks it"
+        )
+
+
+def still_position(f: Follower) -> tuple[float, float]:
+    """Where a still marker is: the median of its locations [px]."""
+    x, y = np.asarray(f.xs, dtype=np.float64), np.asarray(f.ys, dtype=np.float64)
+    ok = np.isfinite(x) & np.isfinite(y)
+    if not ok.any():
+        return f.blob.x, f.blob.y
+    return float(np.median(x[ok])), float(np.median(y[ok]))
+
+
+def _swings_cleanly(f: Follower, hinge: HingeFit) -> bool:
+    """A marker runs on its circle through nearly all of the track (not grain it hops over).
+
+    The same standards as a rigid pair's (:mod:`toeid.video.rigid`): located in
+    :data:`MIN_INLIER_SHARE` of the frames, moving in :data:`MIN_MOVING_FRAMES`
+    of them by more than a quarter of its radius, and the circle's residual a
+    small part of its motion.
+    """
+    moved = f.motion()
+    return (
+        f.coverage() >= MIN_INLIER_SHARE
+        and hinge.frames >= MIN_MOVING_FRAMES
+        and moved > max(3.0, 0.25 * f.radius)
+        and hinge.residual_px <= 1.0 + 0.05 * f.radius + 0.02 * moved
+    )
+
+
+def hinge_partner(
+    pool: list[Follower], mover: int, stills: list[int]
+) -> tuple[int, HingeFit] | None:
+    """The still marker on the hinge a moving marker turns about, with that hinge.
+
+    Args:
+        pool: Every candidate weighed.
+        mover: Index of the moving marker.
+        stills: Indices of the still candidates.
+
+    Returns:
+        (index of the still marker, the hinge fit), or None when the marker fixes
+        no hinge, swings on grain, or no still marker lies on its hinge.
+    """
+    f = pool[mover]
+    hinge = fit_hinge(track_of(f))
+    if hinge is None or not _swings_cleanly(f, hinge):
+        return None
+    spots = [(*still_position(pool[k]), pool[k].radius) for k in stills]
+    k = still_at_hinge(hinge, spots)
+    return None if k is None else (stills[k], hinge)
+
+
+def roi_for(
+    followers: list[Follower],
+    fixed: tuple[float, float, float] | None,
+    bounds: tuple[int, int, int, int],
+) -> tuple[int, int, int, int]:
+    """The region (x, y, w, h) [px] that holds these markers' paths, padded by their size.
+
+    Args:
+        followers: The oscillator's moving markers.
+        fixed: (x, y, radius) [px] of its still marker, if any.
+        bounds: (x0, y0, x1, y1) the region searched [px].
+
+    Returns:
+        The box, inside ``bounds``.
+    """
+    xs = [v for f in followers for v in f.xs if math.isfinite(v)]
+    ys = [v for f in followers for v in f.ys if math.isfinite(v)]
+    pad = 2.0 * max(f.radius for f in followers) + 6.0
+    if fixed is not None:
+        xs.append(fixed[0])
+        ys.append(fixed[1])
+        pad = max(pad, 2.0 * fixed[2] + 6.0)
+    b0, b1, b2, b3 = bounds
+    x0 = max(b0, math.floor(min(xs) - pad))
+    y0 = max(b1, math.floor(min(ys) - pad))
+    x1 = min(b2, math.ceil(max(xs) + pad))
+    y1 = min(b3, math.ceil(max(ys) + pad))
+    return x0, y0, max(8, x1 - x0), max(8, y1 - y0)
+
+
+def swing_for(f: Follower, fps: float) -> Swing:
+    """The swing of a follower's track (its first location, and no motion, if too short)."""
+    s = swing_of(track_of(f), fps)
+    return s if s is not None else Swing(0.0, 0.0, (f.blob.x, f.blob.y))
