@@ -42,14 +42,18 @@ def test_low_frame_rate_warns_about_samples_per_cycle():
     assert not any("samples per cycle" in w for w in _ident(fs=120).warnings)
 
 
-def test_frequency_near_the_frame_rate_warns_about_aliasing():
+def test_frequency_near_the_frame_rate_is_refused_when_its_alias_fits_as_well():
+    # 9.6 Hz at 22 fps (0.44 × the rate): evenly spaced samples of 12.4 Hz are the same.
+    from toeid.errors import IdentificationError
+
     t, theta = free_decay_signal(22.0, zeta=0.01, noise=math.radians(0.02), rng=2, duration=5)
-    ident = identify_toe(t, theta, inertia=J)
-    assert any("alias" in w for w in ident.warnings)
+    with pytest.raises(IdentificationError, match=r"its alias at 12\.4 Hz fits as well"):
+        identify_toe(t, theta, inertia=J)
 
 
 def test_motion_blur_and_few_cycles_warn():
-    t, theta = free_decay_signal(120, zeta=0.3, noise=math.radians(0.1), rng=3)
+    # ζ = 0.15 in 0.3° of noise: two cycles above the noise, fewer than the 3 a good ζ needs.
+    t, theta = free_decay_signal(120, zeta=0.15, noise=math.radians(0.3), rng=3)
     ident = identify_toe(t, theta, inertia=J, blur_px=6.0)
     assert any("motion blur of 6.0 px" in w for w in ident.warnings)
     assert any("cycles above the noise" in w for w in ident.warnings)
@@ -141,32 +145,28 @@ def test_correlated_residuals_widen_and_a_tracking_floor_adds_in_quadrature():
 
 
 def test_too_few_cycles_says_why_clip_too_short_or_toe_heavily_damped():
-    # 0.2 s of free decay at ζ = 0.0181: the record, not the swing, is too short.
-    t, theta = free_decay_signal(240, hold=0.3, duration=0.2, noise=math.radians(0.05), rng=1)
+    # 0.3 s of free decay at ζ = 0.0181: the record, not the swing, is too short.
+    t, theta = free_decay_signal(240, hold=0.3, duration=0.3, noise=math.radians(0.05), rng=1)
     short = identify_toe(t, theta, inertia=J)
     (msg,) = [w for w in short.warnings if "cycles above the noise" in w]
-    assert "the clip ends 0.19 s after the release" in msg and "film at least 0.31 s" in msg
-    assert any(
-        "log decrement needs two peaks above the noise (" in w and " rad)" in w
-        for w in short.warnings
-    )
-    # ζ = 0.3: gone in two cycles whatever the clip length.
-    t, theta = free_decay_signal(240, zeta=0.3, duration=1.5, noise=math.radians(0.3), rng=1)
+    assert "the clip ends 0.29 s after the release" in msg and "film at least 0.31 s" in msg
+    # ζ = 0.15: gone in two cycles whatever the clip length.
+    t, theta = free_decay_signal(240, zeta=0.15, duration=1.5, noise=math.radians(0.3), rng=1)
     damped = identify_toe(t, theta, inertia=J)
     (msg,) = [w for w in damped.warnings if "cycles above the noise" in w]
     assert f"heavily damped toe (ζ = {damped.fit.zeta:.2f})" in msg
-    assert abs(damped.fit.zeta - 0.3) < 0.03
+    assert abs(damped.fit.zeta - 0.15) < 0.015
 
 
 def test_long_decay_cramer_rao_bound_is_not_quoted_for_a_short_record():
     t, theta = free_decay_signal(240, noise=math.radians(0.05), rng=3)
     full = identify_toe(t, theta, inertia=J)
     assert full.cramer_rao["applies"] and "[Cramér–Rao ±" in full.summary()
-    # 0.15 s of a decay whose time constant is 0.9 s: the bound (for the whole decay)
-    # claims ζ to ±7e-5 while these samples only tell it to ±1.3e-3.
-    part = identify_toe(t, theta, inertia=J, start=1.5, end=1.65)
+    # 0.28 s (two cycles above the noise) of a decay whose time constant is 0.9 s: the
+    # bound (for the whole decay) claims ζ to ±7e-5 while these samples tell it to ±6e-4.
+    part = identify_toe(t, theta, inertia=J, start=1.5, end=1.78)
     assert not part.cramer_rao["applies"]
-    assert part.cramer_rao["zeta_sd"] < 0.1 * part.zeta_sd
+    assert part.cramer_rao["zeta_sd"] < 0.2 * part.zeta_sd
     bound = part.cramer_rao["samples_zeta_sd"]
     assert bound == pytest.approx(part.fit.sd("zeta"))
     assert f"[Cramér–Rao ±{bound:.2g} for these samples" in part.summary()

@@ -137,18 +137,20 @@ def test_an_undisturbed_decay_is_not_cut(fs):
 
 
 @pytest.mark.parametrize("seed", range(6))
-def test_heavily_damped_toe_in_heavy_noise_is_released_and_identified(seed):
+def test_heavily_damped_toe_in_heavy_noise_is_released_and_refused(seed):
     # ζ = 0.2 with 1° noise on a 10° release: one sample's 10 ms change is noise-sized, and
-    # the swing is gone in 2 cycles; the step of the mean still marks the release.
+    # the swing is gone in 2 cycles; the step of the mean still marks the release. Under
+    # two cycles rise above the noise, too few for a number.
+    from toeid.errors import IdentificationError
+
     t, theta = free_decay_signal(
         240, zeta=0.2, hold=0.5, duration=1.0, noise=math.radians(1.0), rng=seed
     )
     rel = find_release(t, theta)
     assert rel.held
     assert 0.5 < rel.time < 0.5 + 0.03
-    ident = identify_toe(t, theta, inertia=J)
-    assert abs(ident.zeta - 0.2) < 3.5 * ident.zeta_sd
-    assert abs(ident.omega_n - 60.3324) < 3.5 * ident.omega_n_sd
+    with pytest.raises(IdentificationError, match=r"cycles above the noise"):
+        identify_toe(t, theta, inertia=J)
 
 
 def test_window_statistics_match_a_sliding_window():

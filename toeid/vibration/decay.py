@@ -24,6 +24,7 @@ __all__ = [
     "damped_cosine",
     "dominant_frequency",
     "fit_free_decay",
+    "refit_free_decay",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -187,6 +188,16 @@ class DecayFit:
     sampling_rate: float
 
     @property
+    def parameters(self) -> FloatArray:
+        """The fit vector (θ_eq, A, ζ, ωn, φ), a start for :func:`refit_free_decay`."""
+        return np.array([self.theta_eq, self.amplitude, self.zeta, self.omega_n, self.phase])
+
+    @property
+    def rss(self) -> float:
+        """Residual sum of squares (unit of the signal, squared)."""
+        return self.residual_sd**2 * max(self.n_samples - len(_NAMES), 1)
+
+    @property
     def omega_d(self) -> float:
         """Damped angular frequency ωd = ωn·√(1 − ζ²) in [rad/s]."""
         return self.omega_n * math.sqrt(1 - self.zeta**2)
@@ -237,8 +248,6 @@ def fit_free_decay(t: FloatArray, theta: FloatArray) -> DecayFit:
     Raises:
         IdentificationError: Too few samples, no oscillation, or an overdamped response.
     """
-    from scipy.optimize import least_squares
-
     t = np.asarray(t, dtype=float)
     x = np.asarray(theta, dtype=float)
     if x.size < 10:
@@ -246,12 +255,52 @@ def fit_free_decay(t: FloatArray, theta: FloatArray) -> DecayFit:
             f"only {x.size} samples in the free decay; need at least 10 "
             "(widen start= and end= or film at a higher frame rate)"
         )
+    fit = refit_free_decay(t, x, _initial_guess(t - float(t[0]), x))
+    if fit.zeta >= 0.98:
+        raise IdentificationError(
+            f"no underdamped oscillation: the best fit has zeta = {fit.zeta:.2f}; "
+            "check the clip shows the toe swinging freely after release"
+        )
+    if fit.amplitude < 4 * fit.residual_sd:
+        raise IdentificationError(
+            f"no oscillation above the noise: fitted amplitude {fit.amplitude:.3g} vs residual "
+            f"sd {fit.residual_sd:.3g}; check the markers are on the moving toe link or pass "
+            "start= and end="
+        )
+    return fit
+
+
+def refit_free_decay(
+    t: FloatArray,
+    theta: FloatArray,
+    start: FloatArray,
+    *,
+    zeta_min: float = 0.0,
+) -> DecayFit:
+    """The least-squares fit of :func:`fit_free_decay` from a given start, unchecked.
+
+    For the alternatives a fit is weighed against: the alias of its frequency, or a
+    swing that may grow (``zeta_min`` < 0). The result is not checked for a swing above
+    the noise or an underdamped ζ.
+
+    Args:
+        t: Sample times in [s], shape (N,), strictly increasing, N ≥ 6.
+        theta: Signal (angle in [rad] or displacement), shape (N,).
+        start: Start values (θ_eq, A, ζ, ωn, φ), τ counted from ``t[0]``.
+        zeta_min: Lowest ζ the fit may reach (≥ −0.99); a negative ζ is a growing swing.
+
+    Returns:
+        The fit with its covariance.
+    """
+    from scipy.optimize import least_squares
+
+    t = np.asarray(t, dtype=float)
+    x = np.asarray(theta, dtype=float)
     t_ref = float(t[0])
     tau = t - t_ref
-    p0 = _initial_guess(tau, x)
-    lower = np.array([-np.inf, 0.0, 0.0, 0.0, -np.inf])
+    lower = np.array([-np.inf, 0.0, max(zeta_min, -0.99), 0.0, -np.inf])
     upper = np.array([np.inf, np.inf, 0.99, np.inf, np.inf])
-    p0 = np.clip(p0, lower + 1e-12, upper - 1e-12)
+    p0 = np.clip(np.asarray(start, dtype=float), lower + 1e-12, upper - 1e-12)
     res = least_squares(
         lambda p: damped_cosine(tau, *p) - x,
         p0,
@@ -275,33 +324,19 @@ def fit_free_decay(t: FloatArray, theta: FloatArray) -> DecayFit:
     lag1 = 0.0
     if n > 2 and rss > 0:
         lag1 = float(resid[1:] @ resid[:-1] / rss)
-    amplitude, zeta = float(p[1]), float(p[2])
-    resid_sd = math.sqrt(s2)
-    if zeta >= 0.98:
-        raise IdentificationError(
-            f"no underdamped oscillation: the best fit has zeta = {zeta:.2f}; "
-            "check the clip shows the toe swinging freely after release"
-        )
-    if amplitude < 4 * resid_sd:
-        raise IdentificationError(
-            f"no oscillation above the noise: fitted amplitude {amplitude:.3g} vs residual "
-            f"sd {resid_sd:.3g}; check the markers are on the moving toe link or pass start= "
-            "and end="
-        )
-    dt = np.diff(t)
     return DecayFit(
         t_ref=t_ref,
         theta_eq=float(p[0]),
-        amplitude=amplitude,
-        zeta=zeta,
+        amplitude=float(p[1]),
+        zeta=float(p[2]),
         omega_n=float(p[3]),
         phase=float(p[4]),
         covariance=cov,
-        residual_sd=resid_sd,
+        residual_sd=math.sqrt(s2),
         residual_lag1=lag1,
         r_squared=r2,
         n_samples=n,
-        sampling_rate=float(1.0 / np.median(dt)),
+        sampling_rate=float(1.0 / np.median(np.diff(t))),
     )
 
 

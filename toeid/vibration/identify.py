@@ -18,13 +18,20 @@ from toeid.vibration.coulomb import extend_coulomb, fit_coulomb
 from toeid.vibration.damping import (
     COULOMB_VERDICTS,
     CoulombFit,
-    DampingDiagnosis,
     diagnose_damping,
 )
 from toeid.vibration.decay import DecayFit, fit_free_decay
 from toeid.vibration.decrement import Extrema, LogDecrement, find_extrema, log_decrement
 from toeid.vibration.noise import SHORTEST_TAIL, NoiseFloor, measure_noise_floor
 from toeid.vibration.quality import decay_warnings
+from toeid.vibration.refusal import (
+    check_alias,
+    check_cycles,
+    check_drift,
+    check_frequency,
+    check_growth,
+    check_motion,
+)
 from toeid.vibration.result import Quantity, ToeIdentification
 from toeid.vibration.segment import (
     Release,
@@ -117,24 +124,6 @@ def _fit_segment(t: FloatArray, x: FloatArray) -> tuple[DecayFit, Extrema]:
     return fit, find_extrema(t, x - fit.theta_eq, period=2 * math.pi / fit.omega_d)
 
 
-def _check_frequency(fit: DecayFit) -> None:
-    """A fitted frequency at the Nyquist limit is frame-to-frame flicker or noise, not a toe.
-
-    Above 0.48 × the sampling rate (2.08 samples per cycle) a sampled oscillation cannot
-    be told from an alternating pattern of the coding or from noise; between 0.4 and 0.48
-    the result is kept with an aliasing warning.
-    """
-    nyquist = 0.5 * fit.sampling_rate
-    freq = fit.omega_d / (2 * math.pi)
-    if not freq < 0.96 * nyquist:
-        raise IdentificationError(
-            f"no oscillation: the fit lands at {freq:.4g} Hz, at the Nyquist limit "
-            f"({nyquist:.4g} Hz at {fit.sampling_rate:.4g} fps), so it fits frame-to-frame "
-            "flicker or noise; check that the markers move with the toe, or film faster "
-            "than twice its frequency"
-        )
-
-
 def _noise_floor(
     t: FloatArray, x: FloatArray, lo: int, hi: int, fit: DecayFit, release: Release | None
 ) -> NoiseFloor:
@@ -159,37 +148,6 @@ def _noise_floor(
             "rest, or hold it still for a moment before releasing it"
         )
     return floor
-
-
-def _check_decay(fit: DecayFit, diagnosis: DampingDiagnosis, unit: str) -> None:
-    """Refuse a record that drifts rather than rings.
-
-    A smooth drift (a loose camera, a sliding marker) fits a heavily damped "decay"
-    of a swing or two, and the fit's residuals are then strongly correlated (lag-1
-    autocorrelation near 1), where a decay's are white however few its swings (a
-    heavily damped toe in heavy noise). Correlated residuals with fewer than four
-    half-cycles above the noise are no decay.
-    """
-    half = int(diagnosis.amplitude.size)
-    if half < 4 and fit.residual_lag1 > 0.5:
-        raise IdentificationError(
-            f"no free decay: {half} half-cycle(s) above the noise and the fit's residuals "
-            f"are correlated (lag-1 autocorrelation {fit.residual_lag1:.2f}), so the signal "
-            f"drifts rather than rings (best fit ζ {fit.zeta:.2f}, amplitude "
-            f"{fit.amplitude:.3g} {unit}); check that the markers move with the toe and "
-            "that the camera stands still, or pass start= and end= around the ringing"
-        )
-
-
-def _check_motion(fit: DecayFit, floor: NoiseFloor, unit: str) -> None:
-    """Refuse a decay whose swing does not rise clearly above the measured noise."""
-    if fit.amplitude < 4.0 * floor.sd:
-        raise IdentificationError(
-            f"no oscillation above the noise: fitted amplitude {fit.amplitude:.3g} {unit} is "
-            f"{fit.amplitude / max(floor.sd, 1e-300):.2g}× the noise sd {floor.sd:.3g} {unit} "
-            f"measured in the {floor.source} ({floor.t_start:.3f}–{floor.t_end:.3f} s); check "
-            "the markers move with the toe or pass start= and end="
-        )
 
 
 def identify_toe(
@@ -258,7 +216,7 @@ def identify_toe(
                 hi = sunk
     hi_free = hi  # the end of the free decay before it sinks into the noise
     fit, extrema = _fit_segment(t_all[lo:hi], x_all[lo:hi])
-    _check_frequency(fit)
+    check_frequency(fit)
     # With an end the still tail may lie after the window: the record's noise is measured
     # on all of it from the window's start.
     floor = _noise_floor(t_all, x_all, lo, hi if end is None else t_all.size, fit, release)
@@ -276,11 +234,9 @@ def identify_toe(
             if new_hi < hi - 2 and new_hi - lo >= 20:
                 hi = new_hi
                 fit, extrema = _fit_segment(t_all[lo:hi], x_all[lo:hi])
-                _check_frequency(fit)
+                check_frequency(fit)
     noise_floor = 3.0 * floor.sd
-    _check_motion(fit, floor, unit)
     diagnosis = diagnose_damping(extrema, min_amplitude=noise_floor)
-    _check_decay(fit, diagnosis, unit)
     side = 1 if x_all[lo] - fit.theta_eq >= 0 else -1
     try:
         decrement: LogDecrement | None = log_decrement(
@@ -291,7 +247,10 @@ def identify_toe(
         decrement = None
     else:
         decrement_problem = None
-    cycles = diagnosis.amplitude.size / 2.0
+    # A growing swing first: played backwards, its segments can look like anything else.
+    check_growth(t_all[lo:hi], x_all[lo:hi], fit, decrement)
+    check_motion(fit, floor, unit)
+    check_drift(fit, diagnosis, unit)
     # Turning points above the noise; the release after a hold is one.
     turning = int(np.count_nonzero(np.abs(extrema.value) > noise_floor)) + int(from_rest)
     if turning < 2:
@@ -302,6 +261,16 @@ def identify_toe(
         )
     # The decay still rings when the record ends: more clip, not a larger swing, helps.
     cut_short = end is None and disturbed_at is None and t_stop is None and hi >= t_all.size
+    cycles = check_cycles(
+        diagnosis,
+        window=(float(t_all[lo]), float(t_all[hi - 1])),
+        threshold=noise_floor,
+        unit=unit,
+        period=2 * math.pi / fit.omega_d,
+        still_swings=cut_short,
+        chosen_end=end is not None,
+    )
+    alias_ruled_out = check_alias(t_all[lo:hi], x_all[lo:hi], fit)
 
     omega_n, zeta = fit.omega_n, fit.zeta
     omega_n_sd_fit, zeta_sd_fit = fit.sd("omega_n"), fit.sd("zeta")
@@ -339,6 +308,7 @@ def identify_toe(
         record_s=float(t_all[hi - 1] - t_all[lo]) if cut_short else None,
         decrement_problem=decrement_problem,
         disturbed_at=disturbed_at,
+        alias_ruled_out=alias_ruled_out,
     )
 
     omega_n_sd, zeta_sd, uncertainty = uncertainty_budget(

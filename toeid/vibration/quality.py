@@ -37,6 +37,7 @@ def decay_warnings(
     record_s: float | None = None,
     decrement_problem: str | None = None,
     disturbed_at: float | None = None,
+    alias_ruled_out: float | None = None,
 ) -> list[str]:
     """Human-readable warnings about a free decay and its fit, most basic first.
 
@@ -49,6 +50,9 @@ def decay_warnings(
             swings, else None.
         decrement_problem: Why the log decrement is not available, if it is not.
         disturbed_at: Time in [s] where the free decay is disturbed and cut, if it is.
+        alias_ruled_out: How much worse the alias at fs − f fits (ΔRSS over the residual
+            variance), when the frequency is above :data:`MAX_FREQUENCY_RATIO` × the
+            frame rate (it is refused unless the frame times rule the alias out).
 
     Returns:
         The warnings, one sentence each.
@@ -64,9 +68,15 @@ def decay_warnings(
             f"≥ {MIN_SAMPLES_PER_CYCLE * freq:.0f} fps (or pass fps= if the clip is slow motion)"
         )
     if freq > MAX_FREQUENCY_RATIO * fs:
+        ruled = (
+            f"the uneven frame times rule out its alias at {fs - freq:.3g} Hz (which fits "
+            f"worse by {alias_ruled_out:.3g} residual variances)"
+            if alias_ruled_out is not None
+            else f"it may be an alias of {fs - freq:.3g} Hz or higher"
+        )
         out.append(
             f"frequency {freq:.3g} Hz is above {MAX_FREQUENCY_RATIO} × frame rate "
-            f"({fs:.4g} fps): it may be an alias of {fs - freq:.3g} Hz or higher; film faster"
+            f"({fs:.4g} fps): {ruled}; film faster"
         )
     if blur_px is not None and blur_px > MAX_BLUR_PX:
         out.append(
