@@ -103,7 +103,8 @@ def small(tmp_path_factory):
 def test_the_optimum_is_the_best_feasible_point_and_the_savings_follow(small):
     _, res = small
     feasible = [r for r in res.evaluations if res.feasible(r) and not math.isnan(r["stiffness"])]
-    search_rows = res.evaluations[: -(3 + 4)]  # the references and ±20 % come last
+    # the references, ±20 % and the determination lines (7 points per variable) come last
+    search_rows = res.evaluations[: -(3 + 4 + 2 * 7)]
     best = min((r for r in search_rows if res.feasible(r)), key=lambda r: r["energy"])
     assert res.optimum["energy"] == best["energy"] and res.feasible(res.optimum)
     assert 0.5 <= res.optimum["stiffness"] <= 20 and 2e-4 <= res.optimum["damping"] <= 1e-2

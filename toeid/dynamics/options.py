@@ -149,7 +149,6 @@ class PredictOptions:
                 "this limit; use fewer values, raise max_points=N or add force=True",
             )
 
-
     def _check_uncertainty(self) -> None:
         n = self.uncertainty
         if n is not None and n < 2:

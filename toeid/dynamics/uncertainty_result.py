@@ -229,7 +229,7 @@ class UncertaintyResult:
         for group, source in self.distribution.sources.items():
             lines.append(f"  {group}: {source}")
         head = (
-            f"{'quantity':<26}{'nominal':>10}{'mean':>10}{'sd':>9}{'95 % interval':>24}"
+            f"{'quantity':<26}{'nominal':>11}{'mean':>11}{'sd':>9}  {'95 % interval':>24}"
             "  dominant (share)"
         )
         lines += ["", head]
@@ -257,8 +257,8 @@ class UncertaintyResult:
             who = f"{self.distribution.label(dom)} ({share:.2f})"
         lo, hi = s.interval_95
         return (
-            f"{_name(key):<26}{f * s.nominal:>10.4g}{f * s.mean:>10.4g}{f * s.sd:>9.2g}"
-            f"{f'[{f * lo:.5g}, {f * hi:.5g}]':>24}  {who}"
+            f"{_name(key):<26}{f * s.nominal:>11.6g}{f * s.mean:>11.6g}{f * s.sd:>9.2g}"
+            f"  {f'[{f * lo:.6g}, {f * hi:.6g}]':>24}  {who}"
         )
 
 

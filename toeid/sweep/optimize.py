@@ -30,6 +30,7 @@ from typing import Any
 
 from toeid.sweep.axes import TOE_AXES
 from toeid.sweep.design import Design
+from toeid.sweep.determined import determine_parameters
 from toeid.sweep.engine import Engine, EngineOptions, Progress
 from toeid.sweep.evaluate import SweepInputs, evaluate_point, prepare_inputs
 from toeid.sweep.objectives import (
@@ -72,6 +73,17 @@ def search_space(design: Design) -> SearchSpace:
         log=tuple(a.name in _LOG_AXES or a.log for a in free),
         fixed=fixed,
     )
+
+
+def _toed(points: list[dict[str, float]]) -> list[tuple[dict[str, float], bool]]:
+    """Candidates on the toed robot."""
+    return [(p, False) for p in points]
+
+
+def _feasible_objective(row: dict[str, Any], opts: OptimizeOptions, design: Design) -> float:
+    """A row's objective, NaN when it breaks a constraint (it tells nothing of the optimum)."""
+    v = constraint_violation(row, min_margin=opts.min_margin, ds_split=design.ds_split)
+    return math.nan if any(v.values()) else objective_value(row, opts.objective)
 
 
 def _rows_batch(
@@ -196,6 +208,12 @@ def optimize_design(
             ):
                 if v[key] and f < f_opt and f"{what} (blocks {label})" not in active:
                     active.append(f"{what} (blocks {label})")
+        determination = determine_parameters(
+            space,
+            best,
+            f_opt,
+            lambda points: [_feasible_objective(r, opts, design) for r in rows(_toed(points))],
+        )
         margin_slack = float(optimum["min_zmp_margin_m"]) - opts.min_margin
         if 0 <= margin_slack < 1e-3:
             active.append(
@@ -211,6 +229,7 @@ def optimize_design(
         rigid_base=rigid_base_row,
         sensitivity=sensitivity,
         active=tuple(dict.fromkeys(active)),
+        determination=determination,
         evaluations=tuple(evaluated),
         iterations=found.iterations,
         message=found.message,

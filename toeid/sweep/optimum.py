@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from toeid.sweep.axes import axis_unit
 from toeid.sweep.design import Design
+from toeid.sweep.determined import Determination, parameter_label
 from toeid.sweep.evaluate import SweepInputs
 from toeid.sweep.objectives import (
     OBJECTIVES,
@@ -44,6 +45,8 @@ class OptimizeResult:
         seconds: Wall time [s].
         where: Where the points ran.
         inputs: The inputs (provenance).
+        determination: Free variable → whether the objective determines it within its
+            bounds (:func:`toeid.sweep.determined.determine_parameters`).
     """
 
     design: Design
@@ -61,6 +64,12 @@ class OptimizeResult:
     seconds: float
     where: str
     inputs: SweepInputs
+    determination: dict[str, Determination] = field(default_factory=dict)
+
+    @property
+    def undetermined(self) -> dict[str, tuple[float, float]]:
+        """Free variables the objective does not determine → the range it cannot tell apart."""
+        return {n: d.range for n, d in self.determination.items() if not d.determined}
 
     def objective(self, row: dict[str, Any]) -> float:
         """The objective of a row."""
@@ -134,6 +143,8 @@ class OptimizeResult:
                 "vs_rigid_feet": self.saving_pct(self.rigid),
             },
             "sensitivity": self.sensitivity,
+            "determination": {n: d.to_dict() for n, d in self.determination.items()},
+            "undetermined": {n: list(r) for n, r in self.undetermined.items()},
             "active_constraints": list(self.active),
             "run": {"seconds": self.seconds, "where": self.where},
             "options": {
@@ -153,9 +164,12 @@ class OptimizeResult:
         unit = "W" if self.options.objective == "peak-knee-power" else "J"
         opt = self.optimum
 
-        def where(row: dict[str, Any]) -> str:
+        def where(row: dict[str, Any], ranges: dict[str, tuple[float, float]] | None = None) -> str:
+            ranges = ranges or {}
             return ", ".join(
-                f"{n} {row[n]:.4g} {axis_unit(n)}"
+                f"{n} {ranges[n][0]:.4g}…{ranges[n][1]:.4g} {axis_unit(n)} (not determined)"
+                if n in ranges
+                else f"{n} {row[n]:.4g} {axis_unit(n)}"
                 for n in self.design.names
                 if isinstance(row.get(n), float) and math.isfinite(row[n])
             )
@@ -169,8 +183,8 @@ class OptimizeResult:
             + (", no infeasible DS sample (qp)" if self.design.ds_split == "qp" else ""),
             f"{self.options.method}: {len(self.evaluations)} points, {self.iterations} "
             f"iterations, {self.seconds:.0f} s on {self.where} ({self.message})",
-            f"optimum: {where(opt)}: {self.objective(opt):.3f} {unit}, ZMP margin "
-            f"{opt['min_zmp_margin_m'] * 1e3:.1f} mm"
+            f"optimum: {where(opt, self.undetermined)}: {self.objective(opt):.3f} {unit}, "
+            f"ZMP margin {opt['min_zmp_margin_m'] * 1e3:.1f} mm"
             + ("" if self.feasible(opt) else " (NO FEASIBLE POINT FOUND)"),
             f"identified toe ({where(self.base)}): {self.objective(self.base):.3f} {unit}; "
             f"saving {pct(self.saving_pct(self.base))}",
@@ -183,6 +197,8 @@ class OptimizeResult:
             ),
             "active: " + (", ".join(self.active) if self.active else "none (interior optimum)"),
         ]
+        for d in self.determination.values():
+            lines.append(f"{parameter_label(d.name)}: {d.statement()}")
         return "\n".join(lines)
 
 
