@@ -444,7 +444,7 @@ def _set_index(index: int) -> Callable[[Path], None]:
     return edit
 
 
-def _write(text: str) -> Callable[[Path], None]:
+def _write(text: str) -> Callable[[Path], object]:
     return lambda task: task.write_text(text, encoding="utf-8")
 
 

@@ -185,7 +185,7 @@ def local_workers(requested: int | None, points: int | None) -> int:
             "%d workers asked for, %d started (%s)",
             requested,
             n,
-            f"{cores} cores" if n == cores else f"{points} points to run",
+            f"{cores} cores" if n == cores else f"{points} point{'s' * (points != 1)} to run",
         )
     return n
 
