@@ -20,9 +20,13 @@ import contextlib
 import functools
 import http.server
 import json
+import os
 import shutil
+import signal
 import socket
+import subprocess
 import threading
+import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -30,6 +34,7 @@ from typing import Any
 
 import dask
 import distributed  # noqa: F401  (its config defaults, before dask.config.set below)
+import gate
 import pandas as pd
 import pytest
 from refusal import assert_refused
@@ -44,6 +49,8 @@ from toeid_cli.main import app
 #: How long a test peer keeps a connection it never answers before closing it [s]: a
 #: guard against a hang only, far above the timeout the tests set.
 GRACE = 60.0
+#: Only for a subprocess that never reaches the awaited event: a failure, not a time bound [s].
+GIVE_UP = 600.0
 #: Dask's connect timeout in these tests (``distributed.comm.timeouts.connect``).
 CONNECT_TIMEOUT = "1s"
 
@@ -355,8 +362,6 @@ def _invoke(command: str, d: Path, *options: str) -> Any:
 
 
 def test_more_workers_than_points_start_only_as_many_as_there_are_points(tmp_path: Path) -> None:
-    import os
-
     write_design(tmp_path, AXES_2)
     result, shown = _invoke("sweep", tmp_path, "--workers", "1000", "--no-plots")
     assert result.exit_code == 0, shown
@@ -376,6 +381,43 @@ def test_an_explicit_workers_flag_wins_over_the_scheduler_variable(
         result, shown = _invoke("sweep", tmp_path, "--workers", "1", "--no-plots")
     assert result.exit_code == 0, shown
     assert "run here serially: 2 computed" in result.stdout, shown
+
+
+def test_a_rerun_after_sigterm_before_the_first_task_finished_is_not_refused(
+    tmp_path: Path,
+) -> None:
+    # The first task reports that it started, then waits (tests/gate.py): SIGTERM lands
+    # while it runs, on an event, whatever the machine's speed.
+    write_design(tmp_path, AXES_2)
+    gate_folder = tmp_path / "gate"
+    gate_folder.mkdir()
+    env = {**os.environ, SCHEDULER_ENV: "", "TOEID_TEST_GATE": str(gate_folder)}
+    args = ["sweep", "design.yaml", "-o", "out", "--workers", "1", "--batch", "1"]
+    proc = subprocess.Popen(
+        [*gate.gated_command(), *args],
+        cwd=tmp_path,
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    try:
+        deadline = time.monotonic() + GIVE_UP
+        while not gate.started(gate_folder) and proc.poll() is None:
+            assert time.monotonic() < deadline, "the gated sweep never started a task"
+            time.sleep(0.05)
+        assert proc.poll() is None, f"the sweep ended (exit {proc.returncode}) before its task"
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=GIVE_UP) == -signal.SIGTERM
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    partial = tmp_path / "out.partial"
+    assert sorted(p.name for p in partial.iterdir()) == ["manifest.json"]  # what is left
+    result, shown = _invoke("sweep", tmp_path, "--workers", "1", "--no-plots")
+    assert result.exit_code == 0, shown
+    assert "2 computed, 0 resumed" in result.stdout, shown
+    assert not partial.exists()
 
 
 @pytest.mark.parametrize("resume", [False, True], ids=["plain", "resume"])
