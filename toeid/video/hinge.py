@@ -30,6 +30,12 @@ MIN_TURN_RAD = 0.05
 MAX_HINGE_SD = 0.05
 #: Standard errors a still marker may lie from the fitted hinge, beyond its own radius.
 HINGE_SIGMAS = 3.0
+#: Centroid bias that moves with the marker [px]: lossy coding shifts centroids in
+#: step with the motion (≈ 0.04 px rms on phone-like H.264; colour centroids more,
+#: from subsampled chroma). It bends a short arc, so it is what fixes the hinge's
+#: distance along the arm: a bias b moves the hinge by b/(1 − cos(turn/2)) there
+#: (a 16° swing: 0.1 px → 10 px), and by about b across it.
+CENTROID_BIAS_PX = 0.1
 
 
 @dataclass(frozen=True)
@@ -39,7 +45,8 @@ class HingeFit:
     Attributes:
         centre: Fitted hinge (x, y) [px].
         radius: Marker-to-hinge distance [px].
-        cov: (2, 2) covariance of ``centre`` [px²], from the fit's residuals.
+        cov: (2, 2) covariance of ``centre`` [px²]: the fit's, from its residuals,
+            plus the hinge shift a :data:`CENTROID_BIAS_PX` bias causes.
         residual_px: RMS distance of the track from the circle [px].
         turn_rad: Range of the marker's angle about the hinge (2nd to 98th
             percentile) [rad].
@@ -112,6 +119,12 @@ def fit_hinge(track: NDArray[np.float64]) -> HingeFit | None:
     sd = math.sqrt(max(float(cov[0, 0]), float(cov[1, 1]), 0.0))
     if turn < MIN_TURN_RAD or not sd <= MAX_HINGE_SD * r:
         return None
+    mid = 0.5 * float(lo + hi)
+    arm = np.array([math.cos(mid), math.sin(mid)])
+    across = np.array([-arm[1], arm[0]])
+    b = CENTROID_BIAS_PX
+    along_sd = b / (1.0 - math.cos(0.5 * turn))
+    cov = cov[:2, :2] + along_sd**2 * np.outer(arm, arm) + b * b * np.outer(across, across)
     return HingeFit(
         centre=(float(c[0] + mean[0]), float(c[1] + mean[1])),
         radius=float(r),

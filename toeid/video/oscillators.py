@@ -15,10 +15,25 @@ from dataclasses import dataclass
 import numpy as np
 
 from toeid.video.follow import Follower
-from toeid.video.hinge import HingeFit, Swing, fit_hinge, still_at_hinge, swing_of
+from toeid.video.hinge import (
+    HINGE_SIGMAS,
+    HingeFit,
+    Swing,
+    fit_hinge,
+    still_at_hinge,
+    swing_of,
+)
 from toeid.video.rigid import MIN_INLIER_SHARE, MIN_MOVING_FRAMES, track_of
 
-__all__ = ["Oscillator", "hinge_partner", "roi_for", "still_position", "swing_for"]
+__all__ = [
+    "Oscillator",
+    "hinge_partner",
+    "lone_swing",
+    "on_hinge",
+    "roi_for",
+    "still_position",
+    "swing_for",
+]
 
 
 @dataclass(frozen=True)
@@ -53,9 +68,11 @@ class Oscillator:
             arm = math.hypot(x - self.hinge[0], y - self.hinge[1])
             amp = f"{math.degrees(self.swing.amplitude_px / arm):.1f}° ({amp})" if arm else amp
         rx, ry, rw, rh = self.roi
+        # A marker alone (no still one on its hinge) is no pair: one-marker mode.
+        alone = " markers=1" if self.fixed is None and len(self.movers) == 1 else ""
         return (
             f"{where}: ωn ≈ {self.swing.omega:#.4g} rad/s, swing ±{amp}, "
-            f"roi={rx},{ry},{rw},{rh} picks it"
+            f"roi={rx},{ry},{rw},{rh}{alone} picks it"
         )
 
 
@@ -85,6 +102,18 @@ def _swings_cleanly(f: Follower, hinge: HingeFit) -> bool:
     )
 
 
+def lone_swing(f: Follower) -> HingeFit | None:
+    """The hinge a moving marker cleanly swings about, with no partner asked for."""
+    hinge = fit_hinge(track_of(f))
+    return hinge if hinge is not None and _swings_cleanly(f, hinge) else None
+
+
+def on_hinge(fit: HingeFit, x: float, y: float, slack_px: float) -> bool:
+    """True when (x, y) [px] lies on the fitted hinge: within 3 sd plus ``slack_px``."""
+    off = math.hypot(x - fit.centre[0], y - fit.centre[1])
+    return off <= HINGE_SIGMAS * fit.sd_towards(x, y) + slack_px
+
+
 def hinge_partner(
     pool: list[Follower], mover: int, stills: list[int]
 ) -> tuple[int, HingeFit] | None:
@@ -99,9 +128,8 @@ def hinge_partner(
         (index of the still marker, the hinge fit), or None when the marker fixes
         no hinge, swings on grain, or no still marker lies on its hinge.
     """
-    f = pool[mover]
-    hinge = fit_hinge(track_of(f))
-    if hinge is None or not _swings_cleanly(f, hinge):
+    hinge = lone_swing(pool[mover])
+    if hinge is None:
         return None
     spots = [(*still_position(pool[k]), pool[k].radius) for k in stills]
     k = still_at_hinge(hinge, spots)

@@ -23,6 +23,8 @@ from toeid.video.markers import MarkerSpec
 from toeid.video.oscillators import (
     Oscillator,
     hinge_partner,
+    lone_swing,
+    on_hinge,
     roi_for,
     still_position,
     swing_for,
@@ -195,6 +197,7 @@ def choose_link(
     *,
     fps: float = 30.0,
     bounds: tuple[int, int, int, int] | None = None,
+    pivot: tuple[float, float] | None = None,
 ) -> LinkChoice:
     """Pick the toe's markers among the followed candidates; order them hinge side first.
 
@@ -212,6 +215,8 @@ def choose_link(
         static: Candidates dropped earlier as static look-alikes (for the table).
         fps: Frame rate [1/s], for the frequencies an error names.
         bounds: (x0, y0, x1, y1) the region searched [px], for the roi an error names.
+        pivot: One-marker mode: the pivot given (x, y) [px]; of two links in view,
+            the one turning about it is taken.
 
     Returns:
         The choice.
@@ -257,11 +262,12 @@ def choose_link(
     ranked, fits = rank_pairs(pool, movers)
     box = bounds if bounds is not None else (0, 0, 1 << 30, 1 << 30)
     if markers == 1:
-        return _one_marker(pool, movers, stills, ranked, verdicts, motion, fps, box, frames)
-    links, hinged = _links(pool, movers, stills, ranked)
-    if len(links) + len(hinged) > 1:
+        return _one_marker(pool, movers, stills, ranked, verdicts, motion, fps, box, frames, pivot)
+    links, hinged, alone = _links(pool, movers, stills, ranked)
+    if len(links) + len(hinged) + len(alone) > 1:
         oscs = [_link_oscillator(pool, i, j, fit, fps, box) for i, j, fit in links]
         oscs += [_hinge_oscillator(pool, m, s, fps, box) for m, s, _ in hinged]
+        oscs += [_hinge_oscillator(pool, m, None, fps, box, h.centre) for m, h in alone]
         raise _too_many(oscs, pool, verdicts, motion, frames)
     if hinged and not links:
         m, s, hinge = hinged[0]
@@ -338,37 +344,56 @@ def _links(
     movers: list[int],
     stills: list[int],
     ranked: list[tuple[float, int, int, RigidFit]],
-) -> tuple[list[tuple[int, int, RigidFit]], list[tuple[int, int, HingeFit]]]:
-    """The independent links among the movers: rigid pairs, then markers on a still hinge.
+) -> tuple[
+    list[tuple[int, int, RigidFit]], list[tuple[int, int, HingeFit]], list[tuple[int, HingeFit]]
+]:
+    """The independent links among the movers: rigid pairs, markers on a still hinge, and alone.
 
     A rigid pair whose member is rigid with a member of a better pair is a third
-    marker on that link, not a link of its own; the same for a moving marker. The
-    rest (pairs sharing no marker and no rigid partner) swing on their own.
+    marker on that link, not a link of its own; the same for a moving marker, and
+    for one whose fitted hinge is a link's. The rest swing on their own: a rigid
+    pair, a marker with a still one on its fitted hinge, or a marker that swings
+    cleanly about a hinge of its own with no marker there.
 
     Returns:
-        (i, j, fit) of each rigid link, best first, and (mover, still, hinge) of
-        each moving marker with a still marker on its fitted hinge.
+        (i, j, fit) of each rigid link, best first; (mover, still, hinge) of each
+        moving marker with a still marker on its fitted hinge; (mover, hinge) of
+        each marker swinging alone.
     """
     rigid = {frozenset((i, j)) for _, i, j, _ in ranked}
     used: set[int] = set()
+    hinges: list[tuple[float, float]] = []
 
     def on_used(k: int) -> bool:
         return k in used or any(frozenset((k, u)) in rigid for u in used)
+
+    def known_hinge(k: int, fit: HingeFit) -> bool:
+        slack = 0.1 * fit.radius + 2 * pool[k].radius
+        return any(on_hinge(fit, x, y, slack) for x, y in hinges)
 
     links = []
     for _, i, j, fit in ranked:
         if not (on_used(i) or on_used(j)):
             links.append((i, j, fit))
             used |= {i, j}
+            hinges.append(fit.pivot)
     hinged = []
+    alone = []
     for m in movers:
         if on_used(m):
+            continue
+        swing = lone_swing(pool[m])
+        if swing is None or known_hinge(m, swing):
             continue
         found = hinge_partner(pool, m, [k for k in stills if k not in used])
         if found is not None:
             hinged.append((m, found[0], found[1]))
             used |= {m, found[0]}
-    return links, hinged
+        else:
+            alone.append((m, swing))
+            used.add(m)
+        hinges.append(swing.centre)
+    return links, hinged, alone
 
 
 def _link_oscillator(
@@ -396,14 +421,15 @@ def _hinge_oscillator(
     s: int | None,
     fps: float,
     bounds: tuple[int, int, int, int],
+    hinge: tuple[float, float] | None = None,
 ) -> Oscillator:
-    """A moving marker (about a still one at its hinge, if any) as an oscillator."""
+    """A moving marker (about a still one at its hinge, or a fitted ``hinge``) as an oscillator."""
     fixed = None if s is None else (*still_position(pool[s]), pool[s].radius)
     return Oscillator(
         movers=(m,),
         fixed=s,
         swing=swing_for(pool[m], fps),
-        hinge=None if fixed is None else (fixed[0], fixed[1]),
+        hinge=hinge if fixed is None else (fixed[0], fixed[1]),
         roi=roi_for([pool[m]], fixed, bounds),
     )
 
@@ -442,35 +468,57 @@ def _one_marker(
     fps: float,
     bounds: tuple[int, int, int, int],
     frames: tuple[int, int],
+    pivot: tuple[float, float] | None,
 ) -> LinkChoice:
     """One-marker mode: the marker that moves most, and the still marker on its hinge.
 
-    Movers rigid with one another are one link (the one moving most speaks for
-    it); two links that each swing cleanly (located in most frames, moving more
-    than a quarter of their radius) are an error that names both.
+    Movers rigid with one another, or turning about one hinge, are one link (the
+    one moving most speaks for it). Two links that each swing cleanly (located in
+    most frames, moving more than a quarter of their radius) are an error that
+    names both, unless a given ``pivot`` lies on the hinge of just one of them.
     """
     rigid = {frozenset((i, j)) for _, i, j, _ in ranked}
-    heads: list[int] = []  # movers is sorted by motion: each link's first is its head
+    heads: list[tuple[int, HingeFit | None]] = []  # movers is sorted by motion
     for k in movers:
-        if not any(frozenset((k, h)) in rigid for h in heads):
-            heads.append(k)
+        fit = lone_swing(pool[k])
+        slack = 0.0 if fit is None else 0.1 * fit.radius + 2 * pool[k].radius
+        if any(frozenset((k, h)) in rigid for h, _ in heads) or any(
+            fit is not None and g is not None and on_hinge(fit, *g.centre, slack) for _, g in heads
+        ):
+            continue
+        heads.append((k, fit))
     clean = [
-        k
-        for k in heads
+        (k, fit)
+        for k, fit in heads
         if pool[k].coverage() >= MIN_INLIER_SHARE and motion[k] > max(3.0, 0.25 * pool[k].radius)
     ]
+    head = movers[0]
+    if len(clean) > 1 and pivot is not None:
+        # The pivot given says which: the one link that turns about it.
+        about = [
+            k
+            for k, fit in clean
+            if fit is not None and on_hinge(fit, *pivot, 0.1 * fit.radius + 2 * pool[k].radius)
+        ]
+        if len(about) == 1:
+            clean, head = [(about[0], None)], about[0]
     if len(clean) > 1:
         oscs = []
-        for k in clean:
+        for k, fit in clean:
             found = hinge_partner(pool, k, stills)
             s = None if found is None else found[0]
-            oscs.append(_hinge_oscillator(pool, k, s, fps, bounds))
+            hinge = None if fit is None else fit.centre
+            oscs.append(_hinge_oscillator(pool, k, s, fps, bounds, hinge))
         raise _too_many(oscs, pool, verdicts, motion, frames)
-    head = movers[0]
     verdicts[head] = "chosen"
-    for i in movers[1:]:
-        verdicts[i] = "moves less than the chosen one"
-    found = hinge_partner(pool, head, stills)
+    for i in movers:
+        if i != head:
+            verdicts[i] = (
+                "moves less than the chosen one"
+                if motion[i] <= motion[head]
+                else ("not turning about the pivot given")
+            )
+    found = hinge_partner(pool, head, stills) if pivot is None else None
     fixed = None
     if found is not None:
         verdicts[found[0]] = "chosen as the pivot: still, on the moving marker's hinge"

@@ -263,6 +263,7 @@ def track_video(
         static=static,
         fps=fps or info.nominal_fps or 30.0,
         bounds=bounds,
+        pivot=pivot,
     )
     chosen, table = choice.followers, choice.table
     # A still marker on the moving one's hinge: the link's fixed end (two markers), or
