@@ -60,8 +60,8 @@ class Determination:
         range: The values whose objective is within ``fraction`` of the optimum's (with
             the bounds' points in between): the answer when not determined.
         fraction: The threshold, as a fraction of the optimum's objective.
-        better: A value on the line with a lower objective than the optimum's, and by how
-            much [%] (the search had not converged), if any.
+        better: A value on the line whose objective is lower than the optimum's by more
+            than ``fraction``, and by how much [%] (the search had not converged), if any.
     """
 
     name: str
@@ -80,7 +80,7 @@ class Determination:
         lo, hi = self.bounds
         where = (
             f"{self.change_bound_pct:.2g} % over [{lo:.4g}, {hi:.4g}] {unit}, "
-            f"{self.change_local_pct:.2g} % over ±{LOCAL_STEP:.0%}"
+            f"{self.change_local_pct:.2g} % over ±{100 * LOCAL_STEP:g} %"
         )
         if self.determined:
             text = f"{label} = {self.value:.4g} {unit} (objective changes {where})"
@@ -176,7 +176,9 @@ def determine_parameters(
         scale = abs(objective) if objective else 1.0
         flat = [v for v, f in ok if abs(f - objective) <= fraction * scale]
         low_v, low_f = min(ok, key=lambda vf: vf[1]) if ok else (best[name], objective)
-        better = (low_v, 100.0 * (objective - low_f) / scale) if low_f < objective else None
+        # lower by more than the threshold: the search stopped short of the line's minimum
+        gain = objective - low_f
+        better = (low_v, 100.0 * gain / scale) if gain > fraction * scale else None
         out[name] = Determination(
             name=name,
             value=float(best[name]),

@@ -10,7 +10,7 @@ from typing import Any
 
 from toeid.sweep.axes import axis_unit
 from toeid.sweep.design import Design
-from toeid.sweep.determined import Determination, parameter_label
+from toeid.sweep.determined import Determination
 from toeid.sweep.evaluate import SweepInputs
 from toeid.sweep.objectives import (
     OBJECTIVES,
@@ -198,7 +198,7 @@ class OptimizeResult:
             "active: " + (", ".join(self.active) if self.active else "none (interior optimum)"),
         ]
         for d in self.determination.values():
-            lines.append(f"{parameter_label(d.name)}: {d.statement()}")
+            lines.append(d.statement())
         return "\n".join(lines)
 
 
