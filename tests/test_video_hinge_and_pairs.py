@@ -130,3 +130,27 @@ def test_two_pendula_in_view_are_listed_each_with_the_roi_that_picks_it(two, tmp
         assert float(wn) == pytest.approx(p["omega_n"], rel=0.02)
         joint = _identify(tmp_path, path, "--markers", markers, "--roi", roi)
         assert joint.natural_frequency == pytest.approx(p["omega_n"], rel=1e-3)
+
+
+def test_the_phone_clips_two_clock_pendula_are_listed_and_the_pivot_picks_one(tmp_path):
+    # The real clip's set-up: 568x320 at 29.97 fps, escapement-driven (no decay, no
+    # hold), the left pendulum on a pivot at (232,21) at 5.504 rad/s.
+    path = tmp_path / "clocks.mp4"
+    make_pendulum_clip(
+        path,
+        (
+            Pendulum((232.0, 21.0), 230.0, 5.504, zeta=0.0, release_deg=8.0, hold_s=0.0),
+            Pendulum((400.0, 25.0), 180.0, 6.3, zeta=0.0, release_deg=7.0, hold_s=0.0),
+        ),
+        size=(568, 320),
+        duration=8.0,
+        rng=5,
+    )
+    out = tmp_path / "toe.yaml"
+    res = runner.invoke(app, ["video", str(path), "--inertia", J, "-o", str(out)])
+    assert res.exit_code == 2, res.output
+    (line,) = [ln for ln in res.stderr.splitlines() if ln.startswith("error:")]
+    assert line.startswith("error: 2 oscillators") and "(232,21)" in line, line
+    args = ["--markers", "1", "--marker", "color:green", "--pivot", "232,21"]
+    joint = _identify(tmp_path, path, *args)
+    assert joint.natural_frequency == pytest.approx(5.504, rel=1e-3)
