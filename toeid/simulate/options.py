@@ -1,0 +1,109 @@
+"""Options of a forward simulation, validated before any work.
+
+Messages name an option by its field name (``kp_scale``) and carry it as the error's
+``key``; the command line maps keys to its flags.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from toeid.dynamics.model import DS_SPLITS
+from toeid.errors import ParameterError
+
+__all__ = ["FallCriteria", "SimulateOptions"]
+
+
+def _positive(name: str, value: float, *, upper: float = math.inf) -> None:
+    if not (isinstance(value, int | float) and math.isfinite(value) and 0 < value <= upper):
+        bound = "" if math.isinf(upper) else f" and at most {upper:g}"
+        raise ParameterError(f"{name}={value!r}: expected a number above 0{bound}", key=name)
+
+
+@dataclass(frozen=True)
+class FallCriteria:
+    """When the free run has fallen: the first step that meets any criterion.
+
+    Attributes:
+        height_drop: The pelvis this far below its planned height [m]. 0.15 m is a knee
+            bent ~35° beyond the plan: no walking controller recovers from it.
+        tilt_deg: The pelvis this far from its planned orientation [deg]; 30° puts the
+            trunk's centre of mass ~0.3 m outside the soles.
+        horizontal: The pelvis this far from its planned position in the floor plane [m];
+            0.25 m is more than half a stride.
+    """
+
+    height_drop: float = 0.15
+    tilt_deg: float = 30.0
+    horizontal: float = 0.25
+
+    def __post_init__(self) -> None:
+        _positive("height_drop", self.height_drop)
+        _positive("tilt_deg", self.tilt_deg, upper=180.0)
+        _positive("horizontal", self.horizontal)
+
+
+@dataclass(frozen=True)
+class SimulateOptions:
+    """Options of ``toeid simulate``.
+
+    Attributes:
+        bandwidth: Closed-loop bandwidth of each joint's PD [Hz]: Kp = I·ω², Kd = 2ζ·I·ω
+            with ω = 2π·bandwidth and I the joint's reflected inertia
+            (:func:`toeid.simulate.gains.drive_gains`). 4 Hz sits below the toe's 9.6 Hz
+            vibration and above the 0.6 Hz step rate.
+        damping_ratio: ζ of the PD.
+        kp_scale: Factor on every Kp; Kd scales with its square root (ζ is kept).
+        weld_timeconst: Time constant of the assisted run's soft weld [s] (MuJoCo
+            ``solref``); 0.02 s is MuJoCo's default for a soft constraint.
+        settle: Time the first pose settles on the floor before the walk starts [s]
+            (the soft contacts' static penetration; 0.5 s is 10 contact time constants).
+        ds_split: Double-support split of the prediction the feedforward comes from.
+        friction: Friction coefficient μ of the prediction's checks and of the slip ratio.
+        dt: Planner step [s] (``None``: the gait file's); the simulation steps at the
+            export's 1 ms and interpolates the plan between samples.
+        fall: When the free run counts as fallen.
+        force: Plan a walk that needs more memory than toeid's bound.
+        plots: Write the PNG plots.
+    """
+
+    bandwidth: float = 4.0
+    damping_ratio: float = 1.0
+    kp_scale: float = 1.0
+    weld_timeconst: float = 0.02
+    settle: float = 0.5
+    ds_split: str = "pinv"
+    friction: float = 0.6
+    dt: float | None = None
+    fall: FallCriteria = FallCriteria()
+    force: bool = False
+    plots: bool = True
+
+    def __post_init__(self) -> None:
+        _positive("bandwidth", self.bandwidth, upper=100.0)
+        _positive("damping_ratio", self.damping_ratio, upper=10.0)
+        if not (math.isfinite(self.kp_scale) and self.kp_scale >= 0):
+            raise ParameterError(
+                f"kp_scale={self.kp_scale!r}: expected a number >= 0 (0 turns the PD off)",
+                key="kp_scale",
+            )
+        _positive("weld_timeconst", self.weld_timeconst, upper=10.0)
+        if self.weld_timeconst < 0.002:
+            raise ParameterError(
+                f"weld_timeconst={self.weld_timeconst!r}: MuJoCo needs at least 2 timesteps "
+                "(0.002 s)",
+                key="weld_timeconst",
+            )
+        if not (math.isfinite(self.settle) and 0 <= self.settle <= 10.0):
+            raise ParameterError(
+                f"settle={self.settle!r}: expected a time from 0 to 10 s", key="settle"
+            )
+        if self.ds_split not in DS_SPLITS:
+            raise ParameterError(
+                f"ds_split={self.ds_split!r} is not one of {', '.join(DS_SPLITS)}",
+                key="ds_split",
+            )
+        _positive("friction", self.friction, upper=10.0)
+        if self.dt is not None:
+            _positive("dt", self.dt, upper=0.1)
