@@ -13,6 +13,7 @@ from toeid_cli import export as _export
 from toeid_cli import gait as _gait
 from toeid_cli import optimize as _optimize
 from toeid_cli import predict as _predict
+from toeid_cli import simulate as _simulate
 from toeid_cli import sweep as _sweep
 from toeid_cli import video as _video
 from toeid_cli.common import OneLineErrors
@@ -50,6 +51,7 @@ app.command("predict")(_predict.predict)
 app.command("sweep")(_sweep.sweep)
 app.command("optimize")(_optimize.optimize)
 app.command("export")(_export.export)
+app.command("simulate")(_simulate.simulate)
 
 
 def main() -> None:
