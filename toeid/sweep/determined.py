@@ -93,7 +93,7 @@ class Determination:
         if self.better is not None:
             text += (
                 f"; {label} = {self.better[0]:.4g} {unit} is {self.better[1]:.2g} % lower: the "
-                "search had not converged (raise --maxiter or --popsize)"
+                "search had not converged (raise maxiter or popsize)"
             )
         return text
 
