@@ -23,12 +23,15 @@ from toeid.video.hinge import (
     still_at_hinge,
     swing_of,
 )
-from toeid.video.rigid import MIN_INLIER_SHARE, MIN_MOVING_FRAMES, track_of
+from toeid.video.rigid import MIN_INLIER_SHARE, MIN_MOVING_FRAMES, RigidFit, track_of
 
 __all__ = [
     "Oscillator",
     "hinge_partner",
+    "independent_links",
+    "link_oscillator",
     "lone_swing",
+    "marker_oscillator",
     "on_hinge",
     "roi_for",
     "still_position",
@@ -170,3 +173,98 @@ def swing_for(f: Follower, fps: float) -> Swing:
     """The swing of a follower's track (its first location, and no motion, if too short)."""
     s = swing_of(track_of(f), fps)
     return s if s is not None else Swing(0.0, 0.0, (f.blob.x, f.blob.y))
+
+
+def independent_links(
+    pool: list[Follower],
+    movers: list[int],
+    stills: list[int],
+    ranked: list[tuple[float, int, int, RigidFit]],
+) -> tuple[
+    list[tuple[int, int, RigidFit]], list[tuple[int, int, HingeFit]], list[tuple[int, HingeFit]]
+]:
+    """The independent links among the movers: rigid pairs, markers on a still hinge, and alone.
+
+    A rigid pair whose member is rigid with a member of a better pair is a third
+    marker on that link, not a link of its own; the same for a moving marker, and
+    for one whose fitted hinge is a link's. The rest swing on their own: a rigid
+    pair, a marker with a still one on its fitted hinge, or a marker that swings
+    cleanly about a hinge of its own with no marker there.
+
+    Returns:
+        (i, j, fit) of each rigid link, best first; (mover, still, hinge) of each
+        moving marker with a still marker on its fitted hinge; (mover, hinge) of
+        each marker swinging alone.
+    """
+    rigid = {frozenset((i, j)) for _, i, j, _ in ranked}
+    used: set[int] = set()
+    hinges: list[tuple[float, float]] = []
+
+    def on_used(k: int) -> bool:
+        return k in used or any(frozenset((k, u)) in rigid for u in used)
+
+    def known_hinge(k: int, fit: HingeFit) -> bool:
+        slack = 0.1 * fit.radius + 2 * pool[k].radius
+        return any(on_hinge(fit, x, y, slack) for x, y in hinges)
+
+    links = []
+    for _, i, j, fit in ranked:
+        if not (on_used(i) or on_used(j)):
+            links.append((i, j, fit))
+            used |= {i, j}
+            hinges.append(fit.pivot)
+    hinged = []
+    alone = []
+    for m in movers:
+        if on_used(m):
+            continue
+        swing = lone_swing(pool[m])
+        if swing is None or known_hinge(m, swing):
+            continue
+        found = hinge_partner(pool, m, [k for k in stills if k not in used])
+        if found is not None:
+            hinged.append((m, found[0], found[1]))
+            used |= {m, found[0]}
+        else:
+            alone.append((m, swing))
+            used.add(m)
+        hinges.append(swing.centre)
+    return links, hinged, alone
+
+
+def link_oscillator(
+    pool: list[Follower],
+    i: int,
+    j: int,
+    fit: RigidFit,
+    fps: float,
+    bounds: tuple[int, int, int, int],
+) -> Oscillator:
+    """A rigid pair as an oscillator, described by its faster marker."""
+    fast = i if fit.moved_a_px >= fit.moved_b_px else j
+    return Oscillator(
+        movers=(i, j),
+        fixed=None,
+        swing=swing_for(pool[fast], fps),
+        hinge=fit.pivot if all(math.isfinite(v) for v in fit.pivot) else None,
+        roi=roi_for([pool[i], pool[j]], None, bounds),
+    )
+
+
+def marker_oscillator(
+    pool: list[Follower],
+    m: int,
+    s: int | None,
+    fps: float,
+    bounds: tuple[int, int, int, int],
+    hinge: tuple[float, float] | None = None,
+) -> Oscillator:
+    """A moving marker (about a still one at its hinge, or a fitted ``hinge``) as an oscillator."""
+    fixed = None if s is None else (*still_position(pool[s]), pool[s].radius)
+    return Oscillator(
+        movers=(m,),
+        fixed=s,
+        swing=swing_for(pool[m], fps),
+        hinge=hinge if fixed is None else (fixed[0], fixed[1]),
+        roi=roi_for([pool[m]], fixed, bounds),
+    )

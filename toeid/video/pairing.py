@@ -23,11 +23,12 @@ from toeid.video.markers import MarkerSpec
 from toeid.video.oscillators import (
     Oscillator,
     hinge_partner,
+    independent_links,
+    link_oscillator,
     lone_swing,
+    marker_oscillator,
     on_hinge,
-    roi_for,
     still_position,
-    swing_for,
 )
 from toeid.video.rigid import MIN_INLIER_SHARE, RigidFit, rank_pairs, track_of
 
@@ -263,11 +264,11 @@ def choose_link(
     box = bounds if bounds is not None else (0, 0, 1 << 30, 1 << 30)
     if markers == 1:
         return _one_marker(pool, movers, stills, ranked, verdicts, motion, fps, box, frames, pivot)
-    links, hinged, alone = _links(pool, movers, stills, ranked)
+    links, hinged, alone = independent_links(pool, movers, stills, ranked)
     if len(links) + len(hinged) + len(alone) > 1:
-        oscs = [_link_oscillator(pool, i, j, fit, fps, box) for i, j, fit in links]
-        oscs += [_hinge_oscillator(pool, m, s, fps, box) for m, s, _ in hinged]
-        oscs += [_hinge_oscillator(pool, m, None, fps, box, h.centre) for m, h in alone]
+        oscs = [link_oscillator(pool, i, j, fit, fps, box) for i, j, fit in links]
+        oscs += [marker_oscillator(pool, m, s, fps, box) for m, s, _ in hinged]
+        oscs += [marker_oscillator(pool, m, None, fps, box, h.centre) for m, h in alone]
         raise _too_many(oscs, pool, verdicts, motion, frames)
     if hinged and not links:
         m, s, hinge = hinged[0]
@@ -337,101 +338,6 @@ def choose_link(
         len(fit.outliers),
     )
     return LinkChoice(chosen, table)
-
-
-def _links(
-    pool: list[Follower],
-    movers: list[int],
-    stills: list[int],
-    ranked: list[tuple[float, int, int, RigidFit]],
-) -> tuple[
-    list[tuple[int, int, RigidFit]], list[tuple[int, int, HingeFit]], list[tuple[int, HingeFit]]
-]:
-    """The independent links among the movers: rigid pairs, markers on a still hinge, and alone.
-
-    A rigid pair whose member is rigid with a member of a better pair is a third
-    marker on that link, not a link of its own; the same for a moving marker, and
-    for one whose fitted hinge is a link's. The rest swing on their own: a rigid
-    pair, a marker with a still one on its fitted hinge, or a marker that swings
-    cleanly about a hinge of its own with no marker there.
-
-    Returns:
-        (i, j, fit) of each rigid link, best first; (mover, still, hinge) of each
-        moving marker with a still marker on its fitted hinge; (mover, hinge) of
-        each marker swinging alone.
-    """
-    rigid = {frozenset((i, j)) for _, i, j, _ in ranked}
-    used: set[int] = set()
-    hinges: list[tuple[float, float]] = []
-
-    def on_used(k: int) -> bool:
-        return k in used or any(frozenset((k, u)) in rigid for u in used)
-
-    def known_hinge(k: int, fit: HingeFit) -> bool:
-        slack = 0.1 * fit.radius + 2 * pool[k].radius
-        return any(on_hinge(fit, x, y, slack) for x, y in hinges)
-
-    links = []
-    for _, i, j, fit in ranked:
-        if not (on_used(i) or on_used(j)):
-            links.append((i, j, fit))
-            used |= {i, j}
-            hinges.append(fit.pivot)
-    hinged = []
-    alone = []
-    for m in movers:
-        if on_used(m):
-            continue
-        swing = lone_swing(pool[m])
-        if swing is None or known_hinge(m, swing):
-            continue
-        found = hinge_partner(pool, m, [k for k in stills if k not in used])
-        if found is not None:
-            hinged.append((m, found[0], found[1]))
-            used |= {m, found[0]}
-        else:
-            alone.append((m, swing))
-            used.add(m)
-        hinges.append(swing.centre)
-    return links, hinged, alone
-
-
-def _link_oscillator(
-    pool: list[Follower],
-    i: int,
-    j: int,
-    fit: RigidFit,
-    fps: float,
-    bounds: tuple[int, int, int, int],
-) -> Oscillator:
-    """A rigid pair as an oscillator, described by its faster marker."""
-    fast = i if fit.moved_a_px >= fit.moved_b_px else j
-    return Oscillator(
-        movers=(i, j),
-        fixed=None,
-        swing=swing_for(pool[fast], fps),
-        hinge=fit.pivot if all(math.isfinite(v) for v in fit.pivot) else None,
-        roi=roi_for([pool[i], pool[j]], None, bounds),
-    )
-
-
-def _hinge_oscillator(
-    pool: list[Follower],
-    m: int,
-    s: int | None,
-    fps: float,
-    bounds: tuple[int, int, int, int],
-    hinge: tuple[float, float] | None = None,
-) -> Oscillator:
-    """A moving marker (about a still one at its hinge, or a fitted ``hinge``) as an oscillator."""
-    fixed = None if s is None else (*still_position(pool[s]), pool[s].radius)
-    return Oscillator(
-        movers=(m,),
-        fixed=s,
-        swing=swing_for(pool[m], fps),
-        hinge=hinge if fixed is None else (fixed[0], fixed[1]),
-        roi=roi_for([pool[m]], fixed, bounds),
-    )
 
 
 def _too_many(
@@ -508,7 +414,7 @@ def _one_marker(
             found = hinge_partner(pool, k, stills)
             s = None if found is None else found[0]
             hinge = None if fit is None else fit.centre
-            oscs.append(_hinge_oscillator(pool, k, s, fps, bounds, hinge))
+            oscs.append(marker_oscillator(pool, k, s, fps, bounds, hinge))
         raise _too_many(oscs, pool, verdicts, motion, frames)
     verdicts[head] = "chosen"
     for i in movers:

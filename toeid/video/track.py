@@ -110,9 +110,13 @@ def track_video(
         end: Ignore frames after this clip time [s].
         fps: True capture rate [1/s] when the file is stored at another playback rate
             (slow motion); the timestamps are rescaled to it.
-        markers: 2 (marker-line angle) or 1 (one-marker mode).
+        markers: 2 (marker-line angle) or 1 (one-marker mode). Two markers may be
+            a moving one and a still one on its fitted hinge; the still one's
+            positions are then its median position.
         pivot: One-marker mode: hinge position (x, y) [px]; the signal is then the
-            angle about it, else the displacement along the motion's principal axis.
+            angle about it. Without it, a still marker on the moving one's fitted
+            hinge is the pivot, else the signal is the displacement along the
+            motion's principal axis.
         progress: Called as ``progress(frames_done, frames_expected)`` (expected may
             be 0 when unknown).
         max_gap: Longest dropout bridged by interpolation [frames]; longer losses
@@ -123,7 +127,9 @@ def track_video(
 
     Raises:
         VideoError: Missing file, not a video, no frames.
-        TrackingError: Markers not found, only one visible, or lost for long.
+        TrackingError: Markers not found, only one visible, lost for long, or two
+            or more oscillators in view (:class:`toeid.video.pairing.OscillatorsError`,
+            naming the roi of each).
         ParameterError: Bad option values.
     """
     spec = parse_marker(marker)
