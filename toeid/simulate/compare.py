@@ -33,6 +33,10 @@ Mask = NDArray[np.bool_]
 
 SAMPLE_PHASES = ("DS", "heel_off", "SS")
 JOINT_PHASES = ("DS", "heel_off", "SS_stance", "SS_swing")
+#: The weld's force is also reported averaged over this window [s]: a heel strike against
+#: a welded pelvis is an impulse of a few milliseconds, whose peak says little about the
+#: help the walk needs.
+HELP_WINDOW = 0.05
 
 
 def _rms(x: F64) -> float | None:
@@ -215,8 +219,14 @@ def compare_run(
         force = np.linalg.norm(run.help[:, :3], axis=1)
         moment = np.linalg.norm(run.help[:, 3:], axis=1)
         i_peak = int(np.argmax(force)) if s else 0
+        width = max(1, round(HELP_WINDOW / ref.timestep))
+        mean_force = (
+            np.convolve(force, np.ones(width) / width, mode="valid") if s >= width else force
+        )
         block = {
             "peak_force_over_mg": float(force.max() / mg) if s else 0.0,
+            "peak_force_50ms_over_mg": float(mean_force.max() / mg) if s else 0.0,
+            "p95_force_over_mg": float(np.percentile(force, 95) / mg) if s else 0.0,
             "rms_force_over_mg": float(np.sqrt(np.mean(force**2)) / mg) if s else 0.0,
             "peak_force_time_s": float(t[i_peak]) if s else None,
             "peak_moment_Nm": float(moment.max()) if s else 0.0,

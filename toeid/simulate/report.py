@@ -128,8 +128,9 @@ class SimulationReport:
         helped = self.comparison["assisted"]["help"]
         lines.append(
             f"assisted run: peak help {helped['peak_force_over_mg']:.3f} m·g at "
-            f"t = {helped['peak_force_time_s']:.3f} s, RMS {helped['rms_force_over_mg']:.3f} "
-            f"m·g, peak moment {helped['peak_moment_Nm']:.1f} N·m"
+            f"t = {helped['peak_force_time_s']:.3f} s ({helped['peak_force_50ms_over_mg']:.3f} "
+            f"m·g over 50 ms), RMS {helped['rms_force_over_mg']:.3f} m·g, 95th percentile "
+            f"{helped['p95_force_over_mg']:.3f} m·g, peak moment {helped['peak_moment_Nm']:.1f} N·m"
         )
         for name in ("assisted", "free"):
             c = self.comparison[name]

@@ -1,0 +1,195 @@
+"""toeid simulate: the export walked forward in MuJoCo, with predict's torques as feedforward."""
+
+from __future__ import annotations
+
+import logging
+
+import mujoco
+import numpy as np
+import pytest
+import yaml
+from refusal import assert_refused
+from test_sweep_design import TOE, write_design
+from typer.testing import CliRunner
+
+from toeid.dynamics import Trajectory, map_transmission, predict
+from toeid.export import plan_export
+from toeid.simulate import (
+    SIMULATION_SCHEMA,
+    SimulateOptions,
+    build_reference,
+    build_sim_model,
+    drive_gains,
+    simulate_run,
+    simulate_walk,
+)
+from toeid_cli.main import app
+
+#: Every leg joint with a drive: its Coulomb friction holds a joint whose feedforward is
+#: right to within the friction (without it an open-loop stand is an inverted pendulum
+#: that any rounding tips over).
+ALL_DRIVES = "schema: toeid/transmission/1\njoints:\n" + "".join(
+    f"  {j}: {{torque_constant: 2.5, inertia: 0.787, viscous: 5.375, coulomb: 2.852}}\n"
+    for j in ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
+)
+
+
+@pytest.fixture(scope="module")
+def walk(tmp_path_factory):
+    """A 2-step walk (dt 10 ms), its design files, and the CLI run on it."""
+    folder = tmp_path_factory.mktemp("simulate")
+    write_design(folder, {"stiffness": "0.7"})
+    out = folder / "out"
+    args = [
+        "simulate",
+        "--toe",
+        str(folder / "toe.yaml"),
+        "--transmission",
+        str(folder / "transmission.yaml"),
+        "--gait",
+        str(folder / "gait.yaml"),
+        "-o",
+        str(out),
+    ]
+    result = CliRunner().invoke(app, args, catch_exceptions=False)
+    return folder, out, result
+
+
+def test_a_standing_robot_on_feedforward_alone_stays_within_1_mm_for_2_s(tmp_path):
+    (tmp_path / "toe.yaml").write_text(TOE, encoding="utf-8")
+    (tmp_path / "transmission.yaml").write_text(ALL_DRIVES, encoding="utf-8")
+    plan = plan_export(transmission=tmp_path / "transmission.yaml", toe=tmp_path / "toe.yaml")
+    robot = plan.robot
+    sim = build_sim_model(plan)
+    n = 2001
+    q = np.tile(robot.standing(), (n, 1))
+    zeros = np.zeros((n, robot.model.nv))
+    flat = {s: np.full(n, "sole") for s in "rl"}
+    traj = Trajectory(
+        np.arange(n) * 1e-3,
+        q,
+        zeros,
+        zeros,
+        flat,
+        np.full(n, "DS_soles"),
+        toe_state={s: np.full(n, "ground") for s in "rl"},
+    )
+    mapping = map_transmission(
+        plan.transmission_file, robot.actuated_joints, passive=robot.toe_joints, path="t"
+    )
+    pred = predict(robot, traj, transmission_map=mapping)
+    ref = build_reference(sim, traj, pred)
+    gains = drive_gains(sim, ref.qpos[0], bandwidth=4.0, kp_scale=0.0)
+    assert np.all(gains.kp_stance == 0) and np.all(gains.kd_swing == 0)
+    run = simulate_run(sim, ref, gains, assisted=False, settle=0.0)
+    assert run.fall is None and len(run) == n
+    m, d = sim.model, mujoco.MjData(sim.model)
+    d.qpos[:] = ref.qpos[0]
+    mujoco.mj_kinematics(m, d)
+    start = d.xpos[1:].copy()
+    worst = 0.0
+    for i in range(0, n, 50):
+        d.qpos[:] = run.qpos[i]
+        mujoco.mj_kinematics(m, d)
+        worst = max(worst, float(np.linalg.norm(d.xpos[1:] - start, axis=1).max()))
+    assert worst < 1e-3, f"a body moved {worst * 1e3:.3f} mm"
+    feet = run.feet[-1, :, 2].sum()
+    assert feet == pytest.approx(sim.mass * 9.81, rel=0.01)  # the floor carries m·g
+
+
+def test_the_assisted_short_walk_completes_with_help_well_below_mg(walk):
+    _, out, result = walk
+    assert result.exit_code == 0, result.stderr
+    assert sorted(p.name for p in out.iterdir()) == [
+        ".toeid-output",
+        "simulate.png",
+        "simulation.xml",
+        "summary.yaml",
+        "timeseries_assisted.csv",
+        "timeseries_free.csv",
+    ]
+    summary = yaml.safe_load((out / "summary.yaml").read_text(encoding="utf-8"))
+    assert summary["schema"] == SIMULATION_SCHEMA
+    assert summary["steps"] == 4441  # 4.44 s at 1 ms, from a plan at 10 ms
+    helped = summary["assisted"]["help"]
+    assert helped["rms_force_over_mg"] < 0.4
+    assert helped["peak_force_50ms_over_mg"] < 1.0
+    # the swing toe follows Eq. 9 closely, and energies are of the predicted size
+    assert summary["assisted"]["toe"]["swing_vs_eq9"]["rms_deg"] < 2.0
+    total = summary["assisted"]["energy"]["total"]
+    assert total["simulated"] == pytest.approx(total["predicted"], rel=0.3)
+    assert "assisted run: peak help" in result.stdout
+    mujoco.MjModel.from_xml_path(str(out / "simulation.xml"))  # the model file loads
+
+
+def test_a_gait_the_zmp_check_flags_falls_in_the_free_run_and_says_when(walk, caplog):
+    folder, _, _ = walk
+    gait = yaml.safe_load((folder / "gait.yaml").read_text(encoding="utf-8"))
+    gait.update(pelvis_sway_max=0.02, pelvis_sway_ds=0.02)  # ZMP outside the sole in SS
+    (folder / "wrong.yaml").write_text(yaml.safe_dump(gait), encoding="utf-8")
+    with caplog.at_level(logging.ERROR):
+        report = simulate_walk(
+            toe=folder / "toe.yaml",
+            transmission=folder / "transmission.yaml",
+            gait=folder / "wrong.yaml",
+        )
+    assert report.prediction.stability["stable"] is False
+    fall = report.free.fall
+    assert fall is not None and not report.walked()
+    assert 0.3 < fall.time < report.reference.t[-1]
+    assert f"fell at t = {fall.time:.3f} s" in report.summary()
+    assert report.free.t[-1] == pytest.approx(fall.time)  # the free run stops there
+    assert len(report.assisted) == len(report.reference)  # the assisted run completes
+    assert report.to_dict()["free"]["fall"]["time_s"] == fall.time
+
+
+@pytest.mark.parametrize(
+    ("extra", "names"),
+    [
+        (["--kp-scale", "-1"], ["--kp-scale", "-1"]),
+        (["--bandwidth", "0"], ["--bandwidth"]),
+        (["--weld-timeconst", "0.001"], ["--weld-timeconst"]),
+        (["--ds-split", "best"], ["--ds-split", "best"]),
+        (["--dt", "nan"], ["--dt"]),
+        (["--gait", "missing.yaml"], ["missing.yaml"]),
+    ],
+)
+def test_bad_input_is_refused_in_one_line_with_nothing_written(walk, tmp_path, extra, names):
+    folder, _, _ = walk
+    out = tmp_path / "out"
+    args = [
+        "simulate",
+        "--toe",
+        str(folder / "toe.yaml"),
+        "--transmission",
+        str(folder / "transmission.yaml"),
+        "-o",
+        str(out),
+        *extra,
+    ]
+    assert_refused(args, watch=[folder, tmp_path], names=names)
+    assert not out.exists()
+
+
+def test_an_output_folder_that_is_an_input_is_refused(walk):
+    folder, _, _ = walk
+    assert_refused(
+        [
+            "simulate",
+            "--toe",
+            str(folder / "toe.yaml"),
+            "--transmission",
+            str(folder / "transmission.yaml"),
+            "-o",
+            str(folder / "toe.yaml"),
+        ],
+        watch=[folder],
+        names=["-o"],
+    )
+
+
+def test_options_name_the_value_and_the_fix():
+    with pytest.raises(ValueError, match="kp_scale=-2"):
+        SimulateOptions(kp_scale=-2.0)
+    with pytest.raises(ValueError, match="settle"):
+        SimulateOptions(settle=-1.0)
