@@ -236,15 +236,7 @@ INPUTS = [
     ("predict", "--toe"),
     ("predict", "--transmission"),
 ]
-DESIGN_INPUTS = [
-    pytest.param(
-        command,
-        marks=pytest.mark.xfail(
-            strict=True, reason="the design is read by load_yaml (toeid/io/paramfile.py) first"
-        ),
-    )
-    for command in ("sweep", "optimize")
-]
+DESIGN_INPUTS = ["sweep", "optimize"]
 
 
 def _input(kind: str, folder: Path) -> Path:

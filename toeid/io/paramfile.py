@@ -55,9 +55,10 @@ def load_yaml(path: str | os.PathLike[str]) -> dict[str, object]:
     Raises:
         ParameterError: The file is missing, is not valid YAML, or is not a mapping.
     """
+    from toeid.io.paths import check_input_file
+
     p = Path(path)
-    if not p.is_file():
-        raise ParameterError(f"{p}: file not found; check the path", path=str(p))
+    check_input_file(p)
     size = p.stat().st_size
     if size > MAX_BYTES:
         raise ParameterError(
