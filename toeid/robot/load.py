@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from toeid.errors import ModelError, ParameterError
+from toeid.io.paths import check_input_file
 from toeid.params.toe import ToeJointParams
 from toeid.robot.checks import (
     apply_limits,
@@ -72,8 +73,12 @@ def load_robot(
     urdf_path = Path(spec.urdf)
     if not urdf_path.is_absolute():
         urdf_path = yaml_path.parent / urdf_path
-    if not urdf_path.is_file():
+    if not urdf_path.exists():
         raise ModelError(f"{yaml_path}:urdf: {urdf_path} not found; check the path")
+    try:
+        check_input_file(urdf_path)
+    except ParameterError as err:
+        raise ModelError(f"{yaml_path}:urdf: {err}") from err
     check_urdf_file(urdf_path)
     error: RuntimeError | ValueError | None = None
     with _stderr_captured() as parser_said:
