@@ -152,6 +152,10 @@ def test_exported_mjcf_has_a_floor_foot_contacts_and_a_standing_keyframe(plan, m
         mujoco.mj_step(mjcf, data)
     assert data.ncon >= 4
     assert np.isfinite(data.qpos).all()
+    # Every foot contact has the floor's μ = 0.6 (MuJoCo takes a pair's larger friction).
+    floor = mjcf.geom("floor").id
+    feet = [c for c in data.contact[: data.ncon] if floor in (c.geom1, c.geom2)]
+    assert feet and all(c.friction[0] == pytest.approx(0.6) for c in feet)
 
 
 def test_toes_positive_direction_bends_the_toe_down_in_both_exports(files):

@@ -41,6 +41,9 @@ __all__ = [
 ROOT_JOINT = "root"
 TIMESTEP = 0.001  # [s]; 1 kHz resolves the toe's ~10 Hz vibration and foot impacts
 FLOOR_FRICTION = 0.6  # μ, the friction coefficient toeid predict checks the cone with
+# MuJoCo gives a contact the larger friction of its two geoms, so the foot boxes carry the
+# floor's: with MuJoCo's default of 1.0 on them, the robot would walk at μ = 1.
+CONTACT_FRICTION = [FLOOR_FRICTION, 0.005, 0.0001]  # sliding, torsional, rolling
 # Coulomb friction (frictionloss) is a soft constraint in MuJoCo: below the speed at which
 # the constraint force saturates it acts as a stiff viscous regulariser, not B·sgn(θ̇).
 # With MuJoCo's default friction time constant (0.02 s) a driven knee stays unsaturated
@@ -144,6 +147,7 @@ def _foot_boxes(spec: mujoco.MjSpec, plan: ExportPlan) -> None:
             contype=1,
             conaffinity=0,
             group=3,
+            friction=CONTACT_FRICTION,
             rgba=[0.2, 0.5, 0.8, 0.4],
         )
         if not rigid:
@@ -156,6 +160,7 @@ def _foot_boxes(spec: mujoco.MjSpec, plan: ExportPlan) -> None:
                 contype=1,
                 conaffinity=0,
                 group=3,
+                friction=CONTACT_FRICTION,
                 rgba=[0.8, 0.5, 0.2, 0.4],
             )
 
@@ -215,7 +220,7 @@ def build_mjcf(plan: ExportPlan) -> str:
         size=[0.0, 0.0, 0.05],
         contype=0,
         conaffinity=1,
-        friction=[FLOOR_FRICTION, 0.005, 0.0001],
+        friction=CONTACT_FRICTION,
         rgba=[0.85, 0.85, 0.85, 1.0],
     )
     spec.worldbody.add_light(name="sun", pos=[0.0, -1.0, 3.0], dir=[0.0, 0.3, -1.0])

@@ -2,14 +2,13 @@
 
 The model is :func:`toeid.export.build_mjcf`'s text (the toes' spring and damper, the
 drives' armature, damping and frictionloss, the foot contact boxes, the floor: one code
-path with ``toeid export``), compiled again with two changes:
+path with ``toeid export``; its foot boxes carry the floor's friction), compiled again
+with two changes:
 
 - each torque motor becomes a general actuator whose force is
   ``ctrl − Kp·q − Kd·q̇`` (``biastype affine``), so feedforward + PD is one actuator
   whose velocity term MuJoCo's ``implicitfast`` integrator treats implicitly; its
   ``forcerange`` stays the robot file's peak torque;
-- the foot boxes get the floor's friction, so a contact's μ is the floor's (MuJoCo
-  takes the larger of a pair's two, and a box's default 1.0 would win);
 - a mocap body ``base_target`` and a soft weld (``equality`` ``base_help``) from it to
   the pelvis, active in the assisted run only.
 """
@@ -93,12 +92,6 @@ def build_sim_model(plan: ExportPlan, *, weld_timeconst: float = 0.02) -> SimMod
     xml = build_mjcf(plan)
     spec = mujoco.MjSpec.from_string(xml)
     root = spec.worldbody.first_body()
-    floor = spec.geom("floor")
-    for geom in spec.geoms:
-        if geom.name.endswith(("_sole_box", "_toe_box")):
-            # MuJoCo takes the larger friction of a pair; the boxes' default (1.0) would
-            # override the floor's μ, the coefficient the prediction checks the cone with
-            geom.friction = list(floor.friction)
     for act in spec.actuators:
         # ctrl carries τ_ff + Kp·q_ref + Kd·q̇_ref: only the force is limited
         act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
