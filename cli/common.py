@@ -141,6 +141,12 @@ def _check_finite(kwargs: dict[str, Any]) -> None:
 
 
 _AFTER_COMMIT = "interrupted after the outputs were written; they are complete"
+_DONE = [False]  # the command returned (or its outputs were complete when interrupted)
+
+
+def command_done() -> bool:
+    """Whether the command has finished its work; a Ctrl-C from then on changes nothing."""
+    return _DONE[0]
 
 
 def _commits() -> int:
@@ -183,7 +189,9 @@ def handle_errors(func: F) -> F:
                 except typer.BadParameter as err:
                     typer.echo(_error_line(err.message), err=True)
                     raise typer.Exit(code=EXIT_USER_ERROR) from None
-                return func(*args, **kwargs)
+                out = func(*args, **kwargs)
+                _DONE[0] = True
+                return out
             except ToeidError as err:
                 typer.echo(_error_line(str(err)), err=True)
                 raise typer.Exit(code=EXIT_USER_ERROR) from None
@@ -195,6 +203,7 @@ def handle_errors(func: F) -> F:
                 raise typer.Exit(code=EXIT_USER_ERROR) from None
             except KeyboardInterrupt:  # Ctrl-C: no traceback, the shell's 128 + SIGINT
                 if _commits() > mark:
+                    _DONE[0] = True
                     typer.echo(_AFTER_COMMIT, err=True)
                     raise typer.Exit(code=0) from None
                 typer.echo("interrupted", err=True)

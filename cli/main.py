@@ -16,7 +16,7 @@ from toeid_cli import predict as _predict
 from toeid_cli import simulate as _simulate
 from toeid_cli import sweep as _sweep
 from toeid_cli import video as _video
-from toeid_cli.common import OneLineErrors
+from toeid_cli.common import OneLineErrors, command_done
 
 app = typer.Typer(
     name="toeid",
@@ -54,12 +54,21 @@ app.command("export")(_export.export)
 app.command("simulate")(_simulate.simulate)
 
 
+def _on_interrupt(signum: int, frame: object) -> None:
+    """Ctrl-C: stop the command, unless it has finished (its outputs are complete)."""
+    if command_done():
+        return
+    raise KeyboardInterrupt
+
+
 def main() -> None:
     """Entry point of the console script."""
+    # Between the command's return and the process's end (typer's exit, Python's shutdown)
+    # a Ctrl-C would still turn a finished run into exit 130.
+    signal.signal(signal.SIGINT, _on_interrupt)
     try:
         app()
     except SystemExit as done:
         if not done.code:
-            # The outputs are complete: a Ctrl-C while Python shuts down changes nothing.
             signal.signal(signal.SIGINT, signal.SIG_IGN)
         raise
