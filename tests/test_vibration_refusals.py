@@ -88,6 +88,21 @@ def test_two_cycles_above_the_noise_give_a_number_one_and_a_half_do_not(tmp_path
         identify_toe(t, theta, inertia=J)
 
 
+def test_cycles_are_counted_across_frames_left_out_of_the_fit():
+    # Matrix clip m019 (60 fps, a 36-px marker): frames bridged in the first swings are
+    # left out, their turning points with them. The half-cycle chain of the damping
+    # diagnosis stops at the gap; the cycles above the noise go on past it.
+    t, theta = free_decay_signal(
+        60, omega_n=61.57, zeta=0.0376, hold=0.48, duration=2.5, noise=1e-4, rng=7
+    )
+    theta[[30, 31, 32, 33, 37, 38, 39, 43, 44, 45]] = np.nan
+    ident = identify_toe(t, theta, inertia=J)
+    assert ident.diagnosis.amplitude.size < 4
+    assert not any("cycles above the noise" in w for w in ident.warnings)
+    assert ident.zeta == pytest.approx(0.0376, rel=0.01)
+    assert ident.omega_n == pytest.approx(61.57, rel=1e-4)
+
+
 def test_a_record_that_ends_in_its_second_cycle_says_to_record_longer():
     t, theta = free_decay_signal(240, hold=0.3, duration=0.2, noise=math.radians(0.05), rng=1)
     with pytest.raises(IdentificationError, match=r"cycles above the noise") as err:

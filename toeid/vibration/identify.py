@@ -31,6 +31,7 @@ from toeid.vibration.refusal import (
     check_frequency,
     check_growth,
     check_motion,
+    half_cycles_above_noise,
 )
 from toeid.vibration.result import Quantity, ToeIdentification
 from toeid.vibration.segment import (
@@ -261,12 +262,14 @@ def identify_toe(
         )
     # The decay still rings when the record ends: more clip, not a larger swing, helps.
     cut_short = end is None and disturbed_at is None and t_stop is None and hi >= t_all.size
+    period = 2 * math.pi / fit.omega_d
+    half = half_cycles_above_noise(t_all[lo:hi], extrema, threshold=noise_floor, period=period)
     cycles = check_cycles(
-        diagnosis,
+        half,
         window=(float(t_all[lo]), float(t_all[hi - 1])),
         threshold=noise_floor,
         unit=unit,
-        period=2 * math.pi / fit.omega_d,
+        period=period,
         still_swings=cut_short,
         chosen_end=end is not None,
     )
