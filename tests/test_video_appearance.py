@@ -257,29 +257,31 @@ def glitter_ball(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
     return make_glitter_ball_clip(path)
 
 
-def _identify(tmp_path: Path, clip: dict[str, Any], *extra: str) -> tuple[int, str, Any]:
-    out = tmp_path / "toe.yaml"
-    args = ["video", clip["path"], "--inertia", str(J), "-o", str(out), "--markers", "1", *extra]
-    res = runner.invoke(app, args)
-    joint = read_toe_file(out).toe_joint if res.exit_code == 0 else None
-    return res.exit_code, res.output, joint
+def _identify(tmp_path: Path, clip: dict[str, Any], *extra: str) -> tuple[str, Any, float]:
+    """Run ``toeid video --markers 1``; the output, the joint and the track's distance [px].
+
+    The distance is the median over the frames of the tracked place from the ball's
+    true centre.
+    """
+    out, csv = tmp_path / "toe.yaml", tmp_path / "track.csv"
+    args = ["video", clip["path"], "--inertia", str(J), "-o", str(out), "--markers", "1"]
+    res = runner.invoke(app, [*args, "--track-csv", str(csv), *extra])
+    assert res.exit_code == 0, res.output
+    table = np.genfromtxt(csv, delimiter=",", names=True)
+    true = clip["positions_px"][table["frame"].astype(int)]
+    off = float(np.median(np.hypot(table["x1_px"] - true[:, 0], table["y1_px"] - true[:, 1])))
+    return res.output, read_toe_file(out).toe_joint, off
 
 
-@pytest.mark.parametrize(
-    "extra",
-    [
-        (),
-        pytest.param(
-            ("--marker", "color:blue"),
-            # The blue half is lost to the threshold for 5 frames at 19 s (frames
-            # 1142-1146), as in the phone clip (1150-1154).
-            marks=pytest.mark.xfail(strict=True, reason="the blue half is lost at 19 s"),
-        ),
-    ],
-    ids=["auto", "color-blue"],
-)
+# On main before the look followed the ball, auto mode gave the period (the centroid
+# of the ball as a dark blob, 0.46 px rms off its track); --marker color:blue lost the
+# blue half, whose colour fades with the shading, for 5 frames at 19 s (frames 1142-1146),
+# as in the phone clip (1150-1154).
+@pytest.mark.parametrize("extra", [(), ("--marker", "color:blue")], ids=["auto", "color-blue"])
 def test_a_glittery_two_tone_ball_gives_its_period_within_01_percent(tmp_path, glitter_ball, extra):
-    code, output, joint = _identify(tmp_path, glitter_ball, *extra)
-    assert code == 0, output
+    output, joint, off = _identify(tmp_path, glitter_ball, *extra)
     period = 2 * math.pi / (joint.natural_frequency * math.sqrt(1 - joint.damping_ratio**2))
     assert period == pytest.approx(glitter_ball["period"], rel=1e-3), output
+    # On the ball (its shadow falls 40 px away), not necessarily at its centre: a
+    # colour marker is the blue part.
+    assert off < glitter_ball["radius_px"], output

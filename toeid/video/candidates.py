@@ -166,7 +166,16 @@ def resolve_conflicts(followers: list[Follower]) -> None:
             b = followers[j]
             # Two followers on one marker converge on one centroid; two markers,
             # even touching ones, are a sum of radii apart.
-            if b.missed or math.hypot(a.x - b.x, a.y - b.y) > 0.5 * (a.radius + b.radius) + 1:
+            if b.missed:
+                continue
+            if a.moves_with(b):
+                # Pieces of one object, each placed by its look: one follower.
+                if a.coverage() < b.coverage():
+                    a.retire()
+                    break
+                b.retire()
+                continue
+            if math.hypot(a.x - b.x, a.y - b.y) > 0.5 * (a.radius + b.radius) + 1:
                 continue
             if a.reacquired and not b.reacquired:
                 a.reject_last()

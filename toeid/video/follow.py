@@ -3,17 +3,22 @@
 Each candidate found in the first frame gets a small tracker that predicts its
 next position at constant velocity, re-locates it with sub-pixel moments in a
 window around the prediction, and falls back to threshold + connected components
-in a wider window when the marker jumped or was hidden. Work per frame is a few
-small windows, never the whole image.
+in a wider window when the marker jumped or was hidden. Beside the centroid it
+matches the marker's look (:mod:`toeid.video.appearance`): where the centroid
+jitters about the look (a glittery ball, a glint sliding across it) or leaves it
+(half the ball, a shade), or the threshold loses the marker, the look places it.
+Work per frame is a few small windows, never the whole image.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 from numpy.typing import NDArray
 
+from toeid.video.appearance import LOOK, Look, Match
 from toeid.video.centroid import Centroid, locate
 from toeid.video.decode import ColorWindow
 from toeid.video.markers import color_score
@@ -68,6 +73,16 @@ class Follower(MarkerMotion):
         self.record(found)
         return found
 
+    def retire(self) -> None:
+        """Stop following: another follower holds the same object; no track is left."""
+        self.retired = True
+        n = len(self.xs)
+        self.xs[:] = [math.nan] * n
+        self.ys[:] = [math.nan] * n
+        self.covs[:] = [(math.nan, math.nan, math.nan)] * n
+        self.missed = max(self.missed, 1)
+        self.look = None
+
     def find_near(
         self,
         gray: NDArray[np.uint8],
@@ -83,6 +98,8 @@ class Follower(MarkerMotion):
         from one of them is preferred.
         """
         self._partners = partners
+        if self.retired:
+            return None
         px, py, half = self.window()
         if self.missed >= 2:
             self.blur = 0.0  # look for the marker as it looks when still
@@ -97,7 +114,144 @@ class Follower(MarkerMotion):
                 found = self._search(gray, bgr, hsv, bounds, box, px, py, r_eff, False, taken)
             finally:
                 self.relaxed = False
+        return self._placed(gray, found, px, py, half, bounds, taken)
+
+    def _placed(
+        self,
+        gray: NDArray[np.uint8],
+        found: Centroid | None,
+        px: float,
+        py: float,
+        reach: float,
+        bounds: tuple[int, int, int, int],
+        taken: list[tuple[float, float, float]],
+    ) -> Centroid | None:
+        """The centroid ``found`` near (px, py) [px], or where the marker's look places it.
+
+        A look that has matched well for a while places the marker while its
+        track is much smoother than the centroid's (flakes flashing, a glint
+        sliding: :attr:`LookSettings.rough`), where the centroid is far off it
+        (half the ball, a shade) and, for a few frames in a row, where the
+        threshold lost the marker. Positions from the look carry the median
+        difference centroid − look (held while the look places the marker), so
+        they are where the centroid is on average.
+        """
+        s = LOOK
+        if found is not None and (self.look is None or self.look_run > s.carry):
+            # The first location, a marker found again after a long loss, or a look
+            # at odds with the centroid for long (the marker turned, or a shade
+            # stayed on it): take it afresh.
+            self._take_look(gray, found)
+            return found
+        look = self.look
+        if look is None:
+            return found
+        m = look.match(gray, px, py, reach, bounds)
+        if m is None or m.score < s.min_score:
+            return found
+        look.score = (
+            m.score if math.isnan(look.score) else look.score + 0.1 * (m.score - look.score)
+        )
+        diffs = self.look_diffs
+        if not self.by_look and diffs:
+            off = np.median(np.asarray(diffs), axis=0)
+            self.look_off = (float(off[0]), float(off[1]))
+        lx, ly = m.x + self.look_off[0], m.y + self.look_off[1]
+        trusted = len(diffs) >= s.settle and look.score >= s.trust
+        usual = m.score >= s.keep * look.score and self.is_free(lx, ly, taken)
+        if found is None:
+            # Lost to the threshold: carried for a few frames by a look that matches
+            # as usual (the marker may have gone, not just be hidden).
+            self.look_run += 1
+            if not (trusted and usual) or self.look_run > s.carry:
+                return None
+            cov = self.covs[-1] if self.covs and math.isfinite(self.covs[-1][0]) else None
+            r2 = 0.25 * self.radius**2
+            return Centroid(
+                lx,
+                ly,
+                self.mass_ref,
+                self.bg_ref if self.bg_ref is not None else 0.0,
+                self.peak_ref,
+                cov if cov is not None else (r2, r2, 0.0),
+            )
+        miss = math.hypot(found.x - lx, found.y - ly)
+        if miss <= s.reach * self.radius + s.jump_px:
+            # Differences to a centroid on something else entirely do not count.
+            diffs.append((found.x - m.x, found.y - m.y))
+            del diffs[: -s.history]
+            self.look_pairs.append((found.x, found.y, m.x, m.y))
+            del self.look_pairs[: -s.history]
+        self._choose_by_look(trusted)
+        if self.by_look and usual:
+            self.look_run = 0
+            return dataclasses.replace(found, x=lx, y=ly)
+        if miss > max(s.jump_px, s.jump * self.radius):
+            if trusted and usual:
+                self.look_run = 0
+                return dataclasses.replace(found, x=lx, y=ly)  # the look's place, its mass
+            self.look_run += 1
+            return found
+        self.look_run = 0
+        if m.score < s.renew and not self.by_look:
+            self._renew(gray, m, found)
         return found
+
+    def _choose_by_look(self, trusted: bool) -> None:
+        """Let the look place the marker while its track is much the smoother one.
+
+        Roughness is the rms second difference over the recent frames in which
+        both placed the marker: noise, not the motion, at 8 or more frames a cycle.
+        """
+        s = LOOK
+        pairs = np.asarray(self.look_pairs)
+        if not trusted or len(pairs) < s.settle:
+            self.by_look = False
+            return
+        d2 = pairs[2:] - 2 * pairs[1:-1] + pairs[:-2]
+        cent = float(np.sqrt(np.mean(d2[:, 0] ** 2 + d2[:, 1] ** 2)))
+        look = float(np.sqrt(np.mean(d2[:, 2] ** 2 + d2[:, 3] ** 2)))
+        if self.by_look:
+            self.by_look = look < s.smooth * cent
+        else:
+            self.by_look = look < s.rough * cent
+
+    @property
+    def _grows(self) -> bool:
+        """True when the look may hold more than the blob.
+
+        A colour blob may be the brightest part of a ball whose colour fades with
+        its shading.
+        """
+        return self.blob.polarity == "color"
+
+    def _take_look(self, gray: NDArray[np.uint8], found: Centroid) -> None:
+        """A fresh look at the centroid ``found``, with no history."""
+        self.look = Look.take(
+            gray, found.x, found.y, self.radius, grow=self.blob.polarity == "color"
+        )
+        self.look_diffs.clear()
+        self.look_pairs.clear()
+        self.look_run = 0
+        self.by_look = False
+
+    def _renew(self, gray: NDArray[np.uint8], m: Match, found: Centroid) -> None:
+        """Take the look again, anchored at the centroid (the marker's look changed).
+
+        The differences are shifted to match. Only the centroid anchors a new look:
+        one anchored where the old look matched would slide over a glittery ball and
+        off it, a match's error at a time. While the look places the marker it is
+        kept as it is (a fixed template drifts least).
+        """
+        assert self.look is not None
+        fresh = Look.take(gray, found.x, found.y, self.radius, grow=self._grows)
+        if fresh is None:
+            return
+        dx, dy = found.x - m.x, found.y - m.y
+        self.look_diffs[:] = [(a - dx, b - dy) for a, b in self.look_diffs]
+        self.look_pairs[:] = [(a, b, c + dx, d + dy) for a, b, c, d in self.look_pairs]
+        fresh.score = self.look.score
+        self.look = fresh
 
     def find_at(
         self,
@@ -110,6 +264,8 @@ class Follower(MarkerMotion):
     ) -> Centroid | None:
         """Look in a small window around a position predicted by other means [px]."""
         self._partners = ()
+        if self.retired:
+            return None
         r_eff = self.radius + self.blur / 2
         half = 2.0 * r_eff + 4
         box = (px - half, py - half, px + half, py + half)
@@ -126,7 +282,7 @@ class Follower(MarkerMotion):
     ) -> Centroid | None:
         """Search the whole area swept so far, and more (low frame rate, a jump, a loss)."""
         self._partners = partners
-        if not self.xs:
+        if not self.xs or self.retired:
             return None
         px, py, _ = self.window()
         r_eff = self.radius + self.blur / 2
@@ -174,6 +330,35 @@ class Follower(MarkerMotion):
             found.cov,
             found.full_cov,
         )
+
+    def moves_with(self, other: Follower, frames: int = 16) -> bool:
+        """True when ``other`` follows the same object: within its look, moving in step.
+
+        Two followers on pieces of one object (the blue flakes of a two-tone ball)
+        each placed by the object's look keep the same offset while they move; two
+        markers on a turning link change theirs as it turns.
+
+        Args:
+            other: Another follower.
+            frames: Frames looked back over.
+        """
+        if self.look is None or other.look is None or self.retired or other.retired:
+            return False
+        if len(self.xs) < frames or len(other.xs) < frames:
+            return False
+        near = max(self.look.template.shape[0], other.look.template.shape[0]) / 2
+        if math.hypot(self.x - other.x, self.y - other.y) > near:
+            return False
+        dx = np.asarray(self.xs[-frames:]) - np.asarray(other.xs[-frames:])
+        dy = np.asarray(self.ys[-frames:]) - np.asarray(other.ys[-frames:])
+        both = np.isfinite(dx) & np.isfinite(dy)
+        if both.sum() < 0.75 * frames:
+            return False
+        own = np.asarray(self.xs[-frames:])[both], np.asarray(self.ys[-frames:])[both]
+        moved = max(float(np.ptp(own[0])), float(np.ptp(own[1])))
+        # Most frames in step: a frame or two placed by a centroid on a flake may not be.
+        dev = np.hypot(dx[both] - np.median(dx[both]), dy[both] - np.median(dy[both]))
+        return moved >= 3.0 and float(np.percentile(dev, 75)) <= 1.0
 
     def is_free(self, x: float, y: float, taken: list[tuple[float, float, float]]) -> bool:
         """True when (x, y) is not on a marker another follower already holds."""

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from toeid.video.appearance import Look
 from toeid.video.centroid import Centroid
 from toeid.video.markers import Blob
 from toeid.video.still import StillScene
@@ -47,6 +48,16 @@ class MarkerMotion:
         covs: Second moments (xx, yy, xy) per processed frame [px²].
         scene: The first frame, to tell a place the marker moved to from static
             background that merely looks like it.
+        look: The marker's grey template (:class:`toeid.video.appearance.Look`),
+            taken where it was first located.
+        look_diffs: Recent differences centroid − look position (x, y) [px].
+        look_pairs: Recent (centroid x, y, look x, y) [px] where both placed it.
+        look_off: The median difference centroid − look [px] positions from the
+            look carry (held while the look places the marker).
+        look_run: Calls in a row in which the look placed the marker against (or
+            without) the centroid.
+        by_look: True while the look places the marker better than its centroid.
+        retired: True once another follower was found to hold the same object.
     """
 
     blob: Blob
@@ -73,6 +84,13 @@ class MarkerMotion:
     ys: list[float] = field(default_factory=list)
     covs: list[tuple[float, float, float]] = field(default_factory=list)
     scene: StillScene | None = None
+    look: Look | None = None
+    look_diffs: list[tuple[float, float]] = field(default_factory=list)
+    look_run: int = 0
+    look_pairs: list[tuple[float, float, float, float]] = field(default_factory=list)
+    look_off: tuple[float, float] = (0.0, 0.0)
+    by_look: bool = False
+    retired: bool = False
 
     @property
     def sign(self) -> float:

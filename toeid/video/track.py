@@ -232,7 +232,8 @@ def track_video(
             # Dropped look-alikes stay where they are: keep them off limits. A dropped
             # follower that wandered (grain a textured backdrop showed it) marks no
             # look-alike: where it stopped may be on the markers' path.
-            gone = [f for f in followers if f not in kept]
+            # A retired follower (it held the object another one holds) is neither.
+            gone = [f for f in followers if f not in kept and not f.retired]
             static += gone
             still = [(f.x, f.y, f.radius) for f in gone if f.motion() <= MOVING_PX]
             dropped += still
@@ -259,6 +260,7 @@ def track_video(
         )
     if progress is not None:
         progress(n_decoded, max(expected, n_decoded))
+    followers = [f for f in followers if not f.retired]
     if len(followers) < markers:
         raise_not_found([f.blob for f in followers], first_index, spec)
     choice = choose_link(
