@@ -285,3 +285,25 @@ def test_a_glittery_two_tone_ball_gives_its_period_within_01_percent(tmp_path, g
     # On the ball (its shadow falls 40 px away), not necessarily at its centre: a
     # colour marker is the blue part.
     assert off < glitter_ball["radius_px"], output
+
+
+def test_a_look_finds_a_ball_moved_by_a_fraction_of_a_pixel():
+    import cv2
+
+    from toeid.video.appearance import Look
+
+    gen = np.random.default_rng(2)
+    wall = _wall(160, 120, gen)
+    ball = _Ball(14.0, gen)
+    yy, xx = np.mgrid[0:120, 0:160].astype(np.float64)
+    col, ins = ball.paint(xx - 80.0, yy - 60.0, 0.1, 0.4, 0.2)
+    img = wall * (1 - ins[..., None]) + col * ins[..., None]
+    gray = cv2.cvtColor(np.clip(np.rint(img), 0, 255).astype(np.uint8), cv2.COLOR_RGB2GRAY)
+    look = Look.take(gray, 80.0, 60.0, 14.0)
+    assert look is not None
+    for dx, dy in [(0.3, -0.2), (2.6, 1.4), (-5.5, 0.75)]:
+        shift = np.float32([[1, 0, dx], [0, 1, dy]])
+        moved = cv2.warpAffine(gray, shift, (160, 120), flags=cv2.INTER_CUBIC)
+        m = look.match(moved, 80.0, 60.0, 8.0, (0, 0, 160, 120))
+        assert m is not None and m.score > 0.95
+        assert math.hypot(m.x - 80.0 - dx, m.y - 60.0 - dy) < 0.15, (dx, dy, m)

@@ -43,20 +43,21 @@ class LookSettings:
             was placed (its look has changed: it turned, a shade came over).
         keep: Share of the usual correlation a match must reach to place a marker
             the threshold lost (a marker hidden under a finger matches far worse).
-        carry: Frames in a row the look may place the marker where the centroid
-            is missing or disagrees (a marker behind a shade or a glint; not one
-            gone for good).
+        carry: Frames in a row the look may place a marker the threshold lost (a
+            marker behind a shade or a glint; not one gone for good, whose place
+            stops matching).
+        odd: Frames in a row the centroid may be off a look that does not place
+            the marker before the look is taken again at the centroid.
         history: Frames of (centroid − look) differences kept.
         settle: Differences needed before the look may place the marker.
         rough: Ratio of the look's track roughness to the centroid's below which
             the look places the marker: a clean round blob's centroid is the
             smoother (~0.05 px of noise), a glittery ball's jumps as flakes flash.
         smooth: Ratio above which the centroid places it again (hysteresis).
-        jump: Distance off the look, in marker radii (and at least ``jump_px``),
-            beyond which a centroid is on something else (half the ball, a shade).
-        jump_px: Least such distance [px].
-        reach: Distance off the look, in marker radii (plus ``jump_px``), beyond
-            which a centroid's difference is not kept (it is on another object).
+        reach: Distance off the look, in marker radii (plus ``jump_px``; at least
+            the template's half side), beyond which a centroid is on another object
+            than the look (or the look is): their difference is not kept.
+        jump_px: Added to ``reach`` [px].
     """
 
     half: float = 1.6
@@ -68,12 +69,12 @@ class LookSettings:
     trust: float = 0.7
     renew: float = 0.85
     keep: float = 0.75
-    carry: int = 8
+    carry: int = 24
+    odd: int = 8
     history: int = 60
     settle: int = 12
     rough: float = 0.5
     smooth: float = 0.8
-    jump: float = 0.4
     jump_px: float = 2.0
     reach: float = 3.0
 
@@ -180,6 +181,11 @@ class Look:
         if float(patch.std()) < 1.0:  # nothing to match on
             return None
         return cls(patch, h + (x - ix), h + (y - iy))
+
+    @property
+    def half(self) -> float:
+        """Half the template's side [px]: the object and the rim it was taken with."""
+        return 0.5 * float(self.template.shape[0] - 1)
 
     def match(
         self,

@@ -5,8 +5,8 @@ next position at constant velocity, re-locates it with sub-pixel moments in a
 window around the prediction, and falls back to threshold + connected components
 in a wider window when the marker jumped or was hidden. Beside the centroid it
 matches the marker's look (:mod:`toeid.video.appearance`): where the centroid
-jitters about the look (a glittery ball, a glint sliding across it) or leaves it
-(half the ball, a shade), or the threshold loses the marker, the look places it.
+jitters about the look (a glittery ball, a glint sliding across it), or the
+threshold loses the marker for a few frames, the look places it.
 Work per frame is a few small windows, never the whole image.
 """
 
@@ -128,25 +128,27 @@ class Follower(MarkerMotion):
     ) -> Centroid | None:
         """The centroid ``found`` near (px, py) [px], or where the marker's look places it.
 
-        A look that has matched well for a while places the marker while its
-        track is much smoother than the centroid's (flakes flashing, a glint
-        sliding: :attr:`LookSettings.rough`), where the centroid is far off it
-        (half the ball, a shade) and, for a few frames in a row, where the
-        threshold lost the marker. Positions from the look carry the median
+        A look that has matched well for a while and whose track is much
+        smoother than the centroid's (flakes flashing, a glint sliding:
+        :attr:`LookSettings.rough`) places the marker: where the centroid is, or
+        is far off (on a flake, the other half), and for a few frames in a row
+        where the threshold lost it. Positions from the look carry the median
         difference centroid − look (held while the look places the marker), so
         they are where the centroid is on average.
         """
         s = LOOK
-        if found is not None and (self.look is None or self.look_run > s.carry):
-            # The first location, a marker found again after a long loss, or a look
-            # at odds with the centroid for long (the marker turned, or a shade
-            # stayed on it): take it afresh.
+        if found is not None and (self.look is None or self.look_odd > s.odd):
+            # The first location, or a look at odds with the centroid for long (the
+            # marker turned, a shade stayed on it): take it afresh.
             self._take_look(gray, found)
             return found
         look = self.look
         if look is None:
             return found
-        m = look.match(gray, px, py, reach, bounds)
+        # The look is matched only as far as the marker moves in a frame: a window
+        # widened by losses holds look-alikes on a textured backdrop.
+        close = 2.0 * (self.radius + self.blur / 2) + 4 + 0.75 * math.hypot(self.vx, self.vy)
+        m = look.match(gray, px, py, min(reach, close), bounds)
         if m is None or m.score < s.min_score:
             return found
         look.score = (
@@ -160,10 +162,10 @@ class Follower(MarkerMotion):
         trusted = len(diffs) >= s.settle and look.score >= s.trust
         usual = m.score >= s.keep * look.score and self.is_free(lx, ly, taken)
         if found is None:
-            # Lost to the threshold: carried for a few frames by a look that matches
-            # as usual (the marker may have gone, not just be hidden).
+            # Lost to the threshold: carried for a while by a look that matches as
+            # usual (the marker may have gone, not just be hidden).
             self.look_run += 1
-            if not (trusted and usual) or self.look_run > s.carry:
+            if not (self.by_look and trusted and usual) or self.look_run > s.carry:
                 return None
             cov = self.covs[-1] if self.covs and math.isfinite(self.covs[-1][0]) else None
             r2 = 0.25 * self.radius**2
@@ -176,23 +178,24 @@ class Follower(MarkerMotion):
                 cov if cov is not None else (r2, r2, 0.0),
             )
         miss = math.hypot(found.x - lx, found.y - ly)
-        if miss <= s.reach * self.radius + s.jump_px:
-            # Differences to a centroid on something else entirely do not count.
-            diffs.append((found.x - m.x, found.y - m.y))
-            del diffs[: -s.history]
-            self.look_pairs.append((found.x, found.y, m.x, m.y))
-            del self.look_pairs[: -s.history]
-        self._choose_by_look(trusted)
-        if self.by_look and usual:
+        if miss > max(s.reach * self.radius + s.jump_px, look.half):
+            # The centroid is on something else entirely, or the look is. Where the
+            # look is the smoother, it is the centroid (a flake, the other half);
+            # else the threshold's checks (mass, surroundings, the link) have said.
             self.look_run = 0
-            return dataclasses.replace(found, x=lx, y=ly)
-        if miss > max(s.jump_px, s.jump * self.radius):
-            if trusted and usual:
-                self.look_run = 0
+            if self.by_look and trusted and usual:
+                self.look_odd = 0
                 return dataclasses.replace(found, x=lx, y=ly)  # the look's place, its mass
-            self.look_run += 1
+            self.look_odd += 1
             return found
-        self.look_run = 0
+        diffs.append((found.x - m.x, found.y - m.y))
+        del diffs[: -s.history]
+        self.look_pairs.append((found.x, found.y, m.x, m.y))
+        del self.look_pairs[: -s.history]
+        self._choose_by_look(trusted)
+        self.look_run = self.look_odd = 0
+        if self.by_look and usual:
+            return dataclasses.replace(found, x=lx, y=ly)
         if m.score < s.renew and not self.by_look:
             self._renew(gray, m, found)
         return found
@@ -232,7 +235,7 @@ class Follower(MarkerMotion):
         )
         self.look_diffs.clear()
         self.look_pairs.clear()
-        self.look_run = 0
+        self.look_run = self.look_odd = 0
         self.by_look = False
 
     def _renew(self, gray: NDArray[np.uint8], m: Match, found: Centroid) -> None:

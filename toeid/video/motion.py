@@ -54,8 +54,8 @@ class MarkerMotion:
         look_pairs: Recent (centroid x, y, look x, y) [px] where both placed it.
         look_off: The median difference centroid − look [px] positions from the
             look carry (held while the look places the marker).
-        look_run: Calls in a row in which the look placed the marker against (or
-            without) the centroid.
+        look_run: Frames in a row the threshold has lost the marker.
+        look_odd: Frames in a row its centroid was off its look, the look not used.
         by_look: True while the look places the marker better than its centroid.
         retired: True once another follower was found to hold the same object.
     """
@@ -87,6 +87,7 @@ class MarkerMotion:
     look: Look | None = None
     look_diffs: list[tuple[float, float]] = field(default_factory=list)
     look_run: int = 0
+    look_odd: int = 0
     look_pairs: list[tuple[float, float, float, float]] = field(default_factory=list)
     look_off: tuple[float, float] = (0.0, 0.0)
     by_look: bool = False
