@@ -165,7 +165,10 @@ class Follower(MarkerMotion):
             # Lost to the threshold: carried for a while by a look that matches as
             # usual (the marker may have gone, not just be hidden).
             self.look_run += 1
-            if not (self.by_look and trusted and usual) or self.look_run > s.carry:
+            # A look that holds more than the blob (a colour blob that is the
+            # brightest part of a ball) carries it even while the centroid places it.
+            grown = look.half > s.half * self.radius + s.pad + 1
+            if not ((self.by_look or grown) and trusted and usual) or self.look_run > s.carry:
                 return None
             cov = self.covs[-1] if self.covs and math.isfinite(self.covs[-1][0]) else None
             r2 = 0.25 * self.radius**2
