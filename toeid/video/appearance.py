@@ -48,8 +48,12 @@ class LookSettings:
             stops matching).
         odd: Frames in a row the centroid may be off a look that does not place
             the marker before the look is taken again at the centroid.
+        every: Frames between updates of the median difference and of the choice
+            between look and centroid (both over ``history`` frames).
         history: Frames of (centroid − look) differences kept.
         settle: Differences needed before the look may place the marker.
+        near: Window half-size, in template half-sizes (plus ``pad``), in which the
+            look is looked for next to a centroid that places the marker.
         rough: Ratio of the look's track roughness to the centroid's below which
             the look places the marker: a clean round blob's centroid is the
             smoother (~0.05 px of noise), a glittery ball's jumps as flakes flash.
@@ -71,8 +75,10 @@ class LookSettings:
     keep: float = 0.75
     carry: int = 24
     odd: int = 8
+    every: int = 4
     history: int = 60
     settle: int = 12
+    near: float = 0.25
     rough: float = 0.5
     smooth: float = 0.8
     jump_px: float = 2.0

@@ -49,6 +49,9 @@ class Follower(MarkerMotion):
     #: one's marker in the last frame) [px]: a marker on the same rigid link keeps
     #: that distance.
     _partners: Partners = ()
+    #: The last look search, (frame, x, y, span) and its match: a frame's later
+    #: passes (a place two followers want, the link) ask the same again.
+    _look_at: tuple[tuple[int, float, float, float], Match | None] | None = None
 
     def step(
         self,
@@ -145,17 +148,33 @@ class Follower(MarkerMotion):
         look = self.look
         if look is None:
             return found
-        # The look is matched only as far as the marker moves in a frame: a window
-        # widened by losses holds look-alikes on a textured backdrop.
-        close = 2.0 * (self.radius + self.blur / 2) + 4 + 0.75 * math.hypot(self.vx, self.vy)
-        m = look.match(gray, px, py, min(reach, close), bounds)
+        grown = look.half > s.half * self.radius + s.pad + 1
+        if found is not None and not self.by_look and not grown:
+            # The centroid places the marker: its look is next to it (a small window).
+            x, y = found.x - self.look_off[0], found.y - self.look_off[1]
+            span = s.pad + s.near * look.half
+        else:
+            # Only as far as the marker moves in a frame: a window widened by losses
+            # holds look-alikes on a textured backdrop.
+            x, y = px, py
+            speed = math.hypot(self.vx, self.vy)
+            span = min(reach, 2.0 * (self.radius + self.blur / 2) + 4 + 0.75 * speed)
+        key = (len(self.xs), x, y, span)
+        if self._look_at is not None and self._look_at[0] == key:
+            m = self._look_at[1]  # the same search again in this frame (another pass)
+        else:
+            m = look.match(gray, x, y, span, bounds)
+            self._look_at = (key, m)
         if m is None or m.score < s.min_score:
             return found
         look.score = (
             m.score if math.isnan(look.score) else look.score + 0.1 * (m.score - look.score)
         )
         diffs = self.look_diffs
-        if not self.by_look and diffs:
+        # The offset and the choice between look and centroid are over the last
+        # frames; every few frames is often enough to follow them.
+        due = len(self.xs) % s.every == 0 or len(diffs) <= s.settle
+        if not self.by_look and diffs and due:
             off = np.median(np.asarray(diffs), axis=0)
             self.look_off = (float(off[0]), float(off[1]))
         lx, ly = m.x + self.look_off[0], m.y + self.look_off[1]
@@ -167,7 +186,6 @@ class Follower(MarkerMotion):
             self.look_run += 1
             # A look that holds more than the blob (a colour blob that is the
             # brightest part of a ball) carries it even while the centroid places it.
-            grown = look.half > s.half * self.radius + s.pad + 1
             if not ((self.by_look or grown) and trusted and usual) or self.look_run > s.carry:
                 return None
             cov = self.covs[-1] if self.covs and math.isfinite(self.covs[-1][0]) else None
@@ -195,7 +213,8 @@ class Follower(MarkerMotion):
         del diffs[: -s.history]
         self.look_pairs.append((found.x, found.y, m.x, m.y))
         del self.look_pairs[: -s.history]
-        self._choose_by_look(trusted)
+        if due:
+            self._choose_by_look(trusted)
         self.look_run = self.look_odd = 0
         if self.by_look and usual:
             return dataclasses.replace(found, x=lx, y=ly)
