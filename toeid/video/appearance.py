@@ -58,6 +58,8 @@ class LookSettings:
             the look places the marker: a clean round blob's centroid is the
             smoother (~0.05 px of noise), a glittery ball's jumps as flakes flash.
         smooth: Ratio above which the centroid places it again (hysteresis).
+        moved: Least motion over those frames for the comparison to count [px]
+            (held still, any look is smoother than a centroid in sensor noise).
         reach: Distance off the look, in marker radii (plus ``jump_px``; at least
             the template's half side), beyond which a centroid is on another object
             than the look (or the look is): their difference is not kept.
@@ -81,6 +83,7 @@ class LookSettings:
     near: float = 0.25
     rough: float = 0.5
     smooth: float = 0.8
+    moved: float = 3.0
     jump_px: float = 2.0
     reach: float = 3.0
 

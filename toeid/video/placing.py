@@ -129,7 +129,10 @@ class LookPlacer(MarkerMotion):
             # look is the smoother, it is the centroid (a flake, the other half);
             # else the threshold's checks (mass, surroundings, the link) have said.
             self.look_run = 0
-            if self.by_look and trusted and usual:
+            # (And nearer the prediction than the centroid: at a few frames a cycle
+            # a wide window may hold a look-alike.)
+            nearer = math.hypot(lx - px, ly - py) < math.hypot(found.x - px, found.y - py)
+            if self.by_look and trusted and usual and nearer:
                 self.look_odd = 0
                 return dataclasses.replace(found, x=lx, y=ly)  # the look's place, its mass
             self.look_odd += 1
@@ -152,10 +155,12 @@ class LookPlacer(MarkerMotion):
 
         Roughness is the rms second difference over the recent frames in which
         both placed the marker: noise, not the motion, at 8 or more frames a cycle.
+        The marker must have moved over them by :attr:`LookSettings.moved`.
         """
         s = LOOK
         pairs = np.asarray(self.look_pairs)
-        if not trusted or len(pairs) < s.settle:
+        # Held still, any look is smoother than a centroid in noise: it must move.
+        if not trusted or len(pairs) < s.settle or np.ptp(pairs[:, :2], axis=0).max() < s.moved:
             self.by_look = False
             return
         d2 = pairs[2:] - 2 * pairs[1:-1] + pairs[:-2]
