@@ -94,7 +94,10 @@ def _swings_cleanly(f: Follower, hinge: HingeFit) -> bool:
     The same standards as a rigid pair's (:mod:`toeid.video.rigid`): located in
     :data:`MIN_INLIER_SHARE` of the frames, moving in :data:`MIN_MOVING_FRAMES`
     of them by more than a quarter of its radius, and the circle's residual a
-    small part of its motion.
+    small part of its motion. The hinge lies clear of the marker (a circle through a
+    marker's jitter has its centre in or next to the marker), the marker swings
+    through less than 144° (a pendulum's swing; a look-alike drifting past bends no
+    such arc) and no farther than the circle's diameter allows.
     """
     moved = f.motion()
     return (
@@ -102,6 +105,9 @@ def _swings_cleanly(f: Follower, hinge: HingeFit) -> bool:
         and hinge.frames >= MIN_MOVING_FRAMES
         and moved > max(3.0, 0.25 * f.radius)
         and hinge.residual_px <= 1.0 + 0.05 * f.radius + 0.02 * moved
+        and hinge.radius > 2.0 * f.radius + 5.0
+        and hinge.turn_rad < 0.8 * math.pi
+        and moved <= 2.2 * hinge.radius + 2.0  # on a circle of radius R, at most 2R
     )
 
 
