@@ -147,10 +147,8 @@ def video(
         else:
             if path is None:
                 raise ParameterError("missing VIDEO; give a clip, or --from-track CSV")
-            from toeid.background import preload
             from toeid.video import track_texture, track_video
 
-            preload("scipy.optimize")  # the fit's, imported while the frames decode
             box = (
                 None
                 if roi_box is None

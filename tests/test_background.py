@@ -141,14 +141,3 @@ def test_a_sent_value_does_not_wait_for_the_child_to_read_it(tmp_path):
     assert returned, "send waited for the child to read the value"
     assert job.result() == 2_000_000.0
     assert not multiprocessing.active_children()
-
-
-def test_preload_imports_in_a_thread_and_leaves_a_failure_to_the_caller():
-    import sys
-
-    from toeid.background import preload
-
-    sys.modules.pop("colorsys", None)
-    preload("colorsys", "toeid_no_such_module").join()
-    assert "colorsys" in sys.modules
-    assert "toeid_no_such_module" not in sys.modules

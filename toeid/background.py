@@ -23,7 +23,7 @@ from typing import Generic, TypeVar
 
 from toeid.errors import ToeidError
 
-__all__ = ["Background", "Waiting", "preload", "spare_core"]
+__all__ = ["Background", "Waiting", "spare_core"]
 
 T = TypeVar("T")
 A = TypeVar("A")
@@ -282,31 +282,3 @@ def _waiting_child(
         conn.close()
         return
     _child(lambda: job(value), conn)
-
-
-def preload(*modules: str) -> threading.Thread:
-    """Import ``modules`` in a thread while the caller goes on.
-
-    For a module the caller needs only later (``toeid video`` fits with
-    ``scipy.optimize``, about 0.3 s to import, after decoding every frame): decoding
-    releases the GIL, so the import runs on the second core meanwhile. A failed import
-    is left for the caller's own import to report.
-
-    Args:
-        modules: Dotted module names.
-
-    Returns:
-        The started (daemon) thread.
-    """
-    import importlib
-
-    def load() -> None:
-        for name in modules:
-            try:
-                importlib.import_module(name)
-            except Exception:  # the caller's own import says what is wrong
-                logger.debug("preloading %s failed", name, exc_info=True)
-
-    thread = threading.Thread(target=load, name="toeid-preload", daemon=True)
-    thread.start()
-    return thread
