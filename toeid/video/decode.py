@@ -46,6 +46,19 @@ class VideoInfo:
     container_frames: int
     duration_s: float | None
 
+    def provenance(self) -> dict[str, object]:
+        """The clip as a track's source records it: path, SHA-256, size, codec."""
+        from toeid.io import sha256_file
+
+        return {
+            "path": str(self.path),
+            "sha256": sha256_file(self.path),
+            "width": self.width,
+            "height": self.height,
+            "codec": self.codec,
+            "pix_fmt": self.pix_fmt,
+        }
+
 
 class ColorWindow:
     """BGR pixels of a YUV 4:2:0 frame, converted only where it is sliced.

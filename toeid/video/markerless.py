@@ -417,16 +417,9 @@ def track_texture(
     log.info("markerless: %d corners in roi %s, %d moving", len(corners.born), box, n_moving)
     if progress is not None:
         progress(n_decoded, max(info.container_frames, n_decoded))
-    from toeid.io import sha256_file
-
     tb = dataclasses.replace(tb, n_frames=int(t.size))
     source = {
-        "path": str(p),
-        "sha256": sha256_file(p),
-        "width": info.width,
-        "height": info.height,
-        "codec": info.codec,
-        "pix_fmt": info.pix_fmt,
+        **info.provenance(),
         "roi": list(box),
         "marker": "none (texture in roi, Lucas–Kanade optical flow)",
         "corners": len(corners.born),

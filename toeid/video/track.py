@@ -335,16 +335,9 @@ def track_video(
         )
     for w in warns:
         log.warning("%s", w)
-    from toeid.io import sha256_file
-
     tb = dataclasses.replace(tb, n_frames=int(t.size))
     source = {
-        "path": str(p),
-        "sha256": sha256_file(p),
-        "width": info.width,
-        "height": info.height,
-        "codec": info.codec,
-        "pix_fmt": info.pix_fmt,
+        **info.provenance(),
         "roi": list(roi) if roi is not None else None,
         "marker": spec.text,
         "marker_polarity": "/".join(sorted({f.blob.polarity for f in chosen})),
