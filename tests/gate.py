@@ -79,3 +79,16 @@ def started(folder: Path) -> list[tuple[int, int]]:
         _, pid, first = p.name.split("-")
         out.append((int(pid), int(first)))
     return out
+
+
+def wait_for(proc: Any, ready: Any) -> bool:
+    """Poll until ``ready()`` holds (True) or the process has ended (False).
+
+    No clock: the verdict is the event or the exit, on any machine. A gated task
+    waits for ever, so a run that reached its task cannot end before the event.
+    """
+    while not ready():
+        if proc.poll() is not None:
+            return bool(ready())
+        time.sleep(0.05)
+    return True

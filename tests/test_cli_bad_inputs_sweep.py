@@ -26,7 +26,6 @@ import signal
 import socket
 import subprocess
 import threading
-import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -401,11 +400,8 @@ def test_a_rerun_after_sigterm_before_the_first_task_finished_is_not_refused(
         stderr=subprocess.DEVNULL,
     )
     try:
-        deadline = time.monotonic() + GIVE_UP
-        while not gate.started(gate_folder) and proc.poll() is None:
-            assert time.monotonic() < deadline, "the gated sweep never started a task"
-            time.sleep(0.05)
-        assert proc.poll() is None, f"the sweep ended (exit {proc.returncode}) before its task"
+        started = gate.wait_for(proc, lambda: bool(gate.started(gate_folder)))
+        assert started and proc.poll() is None, f"the sweep ended (exit {proc.returncode})"
         proc.send_signal(signal.SIGTERM)
         assert proc.wait(timeout=GIVE_UP) == -signal.SIGTERM
     finally:

@@ -42,17 +42,11 @@ def _start(args, cwd, *, passing=()):
 
 
 def _wait_until(proc, ready, what):
-    """The parent's descendants once ``ready()`` holds."""
-    deadline = time.monotonic() + GIVE_UP
-    while time.monotonic() < deadline:
-        if ready():
-            return psutil.Process(proc.pid).children(recursive=True)
-        if proc.poll() is not None:
-            break
-        time.sleep(0.1)
-    proc.kill()
-    _, err = proc.communicate(timeout=30)
-    pytest.fail(f"{what} never happened (exit {proc.returncode}):\n{err.decode()}")
+    """The parent's descendants once ``ready()`` holds (the run reported it)."""
+    if gate.wait_for(proc, ready):
+        return psutil.Process(proc.pid).children(recursive=True)
+    _, err = proc.communicate()
+    pytest.fail(f"the run ended before {what} (exit {proc.returncode}):\n{err.decode()}")
 
 
 def _sigint_shielded(pid):
