@@ -113,18 +113,6 @@ def video(
         roi_box = parse_numbers(roi, 4, "--roi", "100,50,400,300")
         pivot_xy = parse_numbers(pivot, 2, "--pivot", "320,240")
         check_video_options(fps=fps, start=start, end=end, lever=lever, roi=roi_box)
-        if markers not in (0, 1, 2):
-            raise ParameterError(f"--markers must be 2, 1 or 0 (markerless), got {markers}")
-        if pivot_xy is not None and markers == 2 and from_track is None:
-            raise ParameterError("--pivot is for one-marker or markerless mode; add --markers 1")
-        if markers == 0 and from_track is None:
-            if roi_box is None:
-                raise ParameterError(
-                    "--markers 0 follows the texture inside --roi; add --roi x,y,w,h round "
-                    "the vibrating part (e.g. --roi 100,50,120,80)"
-                )
-            if marker != "auto":
-                raise ParameterError("--marker names a marker kind; drop it with --markers 0")
         outputs = {"-o": output, "--plot": plot, "--track-csv": track_csv}
         check_output_paths(outputs, [path, from_track], files=tuple(outputs))
 
@@ -147,31 +135,24 @@ def video(
         else:
             if path is None:
                 raise ParameterError("missing VIDEO; give a clip, or --from-track CSV")
-            from toeid.video import track_texture, track_video
+            from toeid.video import track_video
 
             box = (
                 None
                 if roi_box is None
                 else (int(roi_box[0]), int(roi_box[1]), int(roi_box[2]), int(roi_box[3]))
             )
-            where = None if pivot_xy is None else (pivot_xy[0], pivot_xy[1])
-            shown = _progress if sys.stderr.isatty() else None
-            if markers == 0:
-                track = track_texture(
-                    path, roi=box, start=start, end=end, fps=fps, pivot=where, progress=shown
-                )
-            else:
-                track = track_video(
-                    path,
-                    roi=box,
-                    marker=marker,
-                    start=start,
-                    end=end,
-                    fps=fps,
-                    markers=markers,
-                    pivot=where,
-                    progress=shown,
-                )
+            track = track_video(
+                path,
+                roi=box,
+                marker=marker,
+                start=start,
+                end=end,
+                fps=fps,
+                markers=markers,
+                pivot=None if pivot_xy is None else (pivot_xy[0], pivot_xy[1]),
+                progress=_progress if sys.stderr.isatty() else None,
+            )
         ident = identify_track(
             track, inertia=inertia, inertia_sd=inertia_sd, start=start, end=end, lever=lever
         )

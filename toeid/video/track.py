@@ -67,7 +67,7 @@ def _validate(
     height: int,
 ) -> tuple[int, int, int, int]:
     if markers not in (1, 2):
-        raise ParameterError(f"markers must be 1 or 2, got {markers}")
+        raise ParameterError(f"markers must be 1 or 2, got {markers} (or 0: markerless)")
     if pivot is not None and markers != 1:
         raise ParameterError("a pivot is only used in one-marker mode; pass markers=1")
     if start is not None and end is not None and end <= start:
@@ -110,9 +110,10 @@ def track_video(
         end: Ignore frames after this clip time [s].
         fps: True capture rate [1/s] when the file is stored at another playback rate
             (slow motion); the timestamps are rescaled to it.
-        markers: 2 (marker-line angle) or 1 (one-marker mode). Two markers may be
-            a moving one and a still one on its fitted hinge; the still one's
-            positions are then its median position.
+        markers: 2 (marker-line angle), 1 (one-marker mode) or 0 (markerless: the
+            texture inside ``roi``, :func:`toeid.video.markerless.track_texture`).
+            Two markers may be a moving one and a still one on its fitted hinge;
+            the still one's positions are then its median position.
         pivot: One-marker mode: hinge position (x, y) [px]; the signal is then the
             angle about it. Without it, a still marker on the moving one's fitted
             hinge is the pivot, else the signal is the displacement along the
@@ -132,6 +133,17 @@ def track_video(
             naming the roi of each).
         ParameterError: Bad option values.
     """
+    if markers == 0:
+        if marker != "auto":
+            raise ParameterError(
+                f"marker={marker!r} names a marker kind; markerless mode has none, drop it",
+                key="marker",
+            )
+        from toeid.video.markerless import track_texture
+
+        return track_texture(
+            path, roi=roi, start=start, end=end, fps=fps, pivot=pivot, progress=progress
+        )
     spec = parse_marker(marker)
     if fps is not None and not (np.isfinite(fps) and fps > 0):
         raise ParameterError(
