@@ -15,6 +15,7 @@ from toeid.vibration.damping import (
 )
 from toeid.vibration.decay import DecayFit
 from toeid.vibration.decrement import Extrema, find_extrema
+from toeid.vibration.relations import zeta_from_decrement
 
 __all__ = ["extend_coulomb", "fit_coulomb"]
 
@@ -62,7 +63,7 @@ def fit_coulomb(
         x0=x0,
         t0=t0,
         omega_n=fit.omega_n,
-        zeta=delta / math.sqrt(4 * math.pi**2 + delta**2),
+        zeta=zeta_from_decrement(delta),
         friction=max(intercept / 4.0, 0.0),
     )
 

@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from toeid.vibration.dampmodel import MECHANISM, DampingModel, select_damping_model
 from toeid.vibration.decrement import Extrema, leading_swings
+from toeid.vibration.relations import damped_omega
 
 __all__ = [
     "CoulombFit",
@@ -181,8 +182,7 @@ def coulomb_decay(
     """
     t = np.asarray(t, dtype=float)
     out = np.empty_like(t)
-    root = math.sqrt(max(1 - zeta**2, 1e-12))
-    omega_d = omega_n * root
+    omega_d = damped_omega(omega_n, zeta)
     alpha = zeta * omega_n
     half = math.pi / omega_d
     k = np.floor((t - t0) / half).astype(np.int64)

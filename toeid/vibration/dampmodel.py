@@ -31,6 +31,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from toeid.vibration.relations import zeta_from_decrement
+
 __all__ = ["DampingCandidate", "DampingModel", "half_cycle_map", "select_damping_model"]
 
 FloatArray = NDArray[np.float64]
@@ -102,7 +104,7 @@ def half_cycle_map(
 def _zeta_of_ratio(ratio: float) -> float:
     """ζ of a viscous decay whose amplitude falls by ``ratio`` over half a cycle."""
     delta = -2.0 * math.log(min(max(ratio, 1e-12), 1.0))
-    return delta / math.sqrt(4 * math.pi**2 + delta**2)
+    return zeta_from_decrement(delta)
 
 
 @dataclass(frozen=True)

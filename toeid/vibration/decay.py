@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toeid.errors import IdentificationError
+from toeid.vibration.relations import damped_omega
 
 __all__ = [
     "DecayFit",
@@ -49,13 +50,13 @@ def damped_cosine(
     Returns:
         The model values, shape (N,).
     """
-    omega_d = omega_n * math.sqrt(max(1.0 - zeta**2, 0.0))
+    omega_d = damped_omega(omega_n, zeta)
     return theta_eq + amplitude * np.exp(-zeta * omega_n * t) * np.cos(omega_d * t + phase)
 
 
 def _jacobian(t: FloatArray, p: FloatArray) -> FloatArray:
     _, amplitude, zeta, omega_n, phase = p
-    root = math.sqrt(max(1.0 - zeta**2, 1e-12))
+    root = damped_omega(1.0, zeta)
     omega_d = omega_n * root
     env = np.exp(-zeta * omega_n * t)
     c = np.cos(omega_d * t + phase)
@@ -140,7 +141,7 @@ def _initial_guess(tau: FloatArray, x: FloatArray) -> FloatArray:
         if omega_d <= 0:
             continue
         for zeta in np.geomspace(1e-4, 0.5, 36):
-            omega_n = omega_d / math.sqrt(1 - zeta**2)
+            omega_n = omega_d / damped_omega(1.0, zeta)
             env = np.exp(-zeta * omega_n * tau)
             design = np.column_stack(
                 [np.ones_like(tau), env * np.cos(omega_d * tau), env * np.sin(omega_d * tau)]
@@ -200,7 +201,7 @@ class DecayFit:
     @property
     def omega_d(self) -> float:
         """Damped angular frequency ωd = ωn·√(1 − ζ²) in [rad/s]."""
-        return self.omega_n * math.sqrt(1 - self.zeta**2)
+        return damped_omega(self.omega_n, self.zeta)
 
     @property
     def decay_rate(self) -> float:

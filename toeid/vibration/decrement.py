@@ -10,6 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toeid.errors import IdentificationError
+from toeid.vibration.relations import damped_omega, zeta_from_decrement
 
 __all__ = ["Extrema", "LogDecrement", "find_extrema", "leading_swings", "log_decrement"]
 
@@ -226,7 +227,7 @@ def log_decrement(
     n = xp.size - 1
     period = float(tp[-1] - tp[0]) / n
     delta = math.log(xp[0] / xp[-1]) / n
-    root = math.sqrt(4 * math.pi**2 + delta**2)
+    zeta = zeta_from_decrement(delta)
     return LogDecrement(
         n_cycles=n,
         t0=float(tp[0]),
@@ -235,6 +236,6 @@ def log_decrement(
         thetan=float(xp[-1]),
         period=period,
         delta=delta,
-        omega_n=root / period,
-        zeta=delta / root,
+        omega_n=2 * math.pi / period / damped_omega(1.0, zeta),
+        zeta=zeta,
     )

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from toeid.io.atomic import atomic_write_bytes
+from toeid.vibration.relations import zeta_from_decrement
 from toeid.vibration.result import ToeIdentification
 
 __all__ = ["plot_identification"]
@@ -116,7 +117,7 @@ def plot_identification(ident: ToeIdentification, path: str | os.PathLike[str]) 
         delta = -2 * np.log(np.clip(ratio, 1e-12, 1.0))
         ax.plot(
             mags[:-1] * scale,
-            delta / np.sqrt(4 * np.pi**2 + delta**2),
+            zeta_from_decrement(delta),
             "o",
             ms=4,
             color="C1",
