@@ -154,3 +154,24 @@ def test_the_phone_clips_two_clock_pendula_are_listed_and_the_pivot_picks_one(tm
     args = ["--markers", "1", "--marker", "color:green", "--pivot", "232,21"]
     joint = _identify(tmp_path, path, *args)
     assert joint.natural_frequency == pytest.approx(5.504, rel=1e-3)
+
+
+def test_a_marker_that_drifts_less_than_two_cycles_is_no_second_oscillator(tmp_path):
+    # The real cantilever clip's --markers 1 case: beside the ringing target, blobs
+    # that creep with the light were listed as oscillators at ωn ≈ 0.02–0.15 rad/s,
+    # a period longer than the clip. Here a slow pendulum (half a cycle in view)
+    # beside a fast one: the fast one is the toe, no error.
+    path = tmp_path / "drift.mp4"
+    make_pendulum_clip(
+        path,
+        (
+            Pendulum((90.0, 30.0), 150.0, 6.0),
+            Pendulum((230.0, 30.0), 120.0, 0.5, release_deg=10.0, hold_s=0.0),
+        ),
+        duration=6.0,
+        rng=7,
+    )
+    track = track_video(path, markers=1)
+    assert abs(track.source["pivot_px"][0] - 90.0) < 0.5, track.source["pivot_px"]
+    joint = _identify(tmp_path, path, "--markers", "1")
+    assert joint.natural_frequency == pytest.approx(6.0, rel=1e-3)

@@ -26,6 +26,7 @@ from toeid.video.hinge import (
 from toeid.video.rigid import MIN_INLIER_SHARE, MIN_MOVING_FRAMES, RigidFit, track_of
 
 __all__ = [
+    "MIN_SWING_CYCLES",
     "Oscillator",
     "hinge_partner",
     "independent_links",
@@ -35,6 +36,7 @@ __all__ = [
     "on_hinge",
     "roi_for",
     "still_position",
+    "swing_cycles",
     "swing_for",
 ]
 
@@ -179,6 +181,22 @@ def swing_for(f: Follower, fps: float) -> Swing:
     """The swing of a follower's track (its first location, and no motion, if too short)."""
     s = swing_of(track_of(f), fps)
     return s if s is not None else Swing(0.0, 0.0, (f.blob.x, f.blob.y))
+
+
+#: Cycles a marker must complete in view to count as swinging: fewer is drift (a
+#: blob creeping with the light, a shadow, a slow sway), never an oscillator, as
+#: the fit refuses fewer than two cycles above the noise.
+MIN_SWING_CYCLES = 2.0
+
+
+def swing_cycles(f: Follower, fps: float) -> float:
+    """How many cycles of its dominant frequency a follower completes while located."""
+    track = track_of(f)
+    ok = np.flatnonzero(np.isfinite(track).all(axis=1))
+    if ok.size < 2:
+        return 0.0
+    span = (ok[-1] - ok[0]) / fps
+    return swing_for(f, fps).omega * span / (2 * math.pi)
 
 
 def independent_links(

@@ -21,6 +21,7 @@ from toeid.video.hinge import HingeFit
 from toeid.video.link import RigidLink
 from toeid.video.markers import MarkerSpec
 from toeid.video.oscillators import (
+    MIN_SWING_CYCLES,
     Oscillator,
     hinge_partner,
     independent_links,
@@ -29,6 +30,7 @@ from toeid.video.oscillators import (
     marker_oscillator,
     on_hinge,
     still_position,
+    swing_cycles,
 )
 from toeid.video.rigid import MIN_INLIER_SHARE, RigidFit, rank_pairs, track_of
 
@@ -266,6 +268,18 @@ def choose_link(
         return _one_marker(pool, movers, stills, ranked, verdicts, motion, fps, box, frames, pivot)
     links, hinged, alone = independent_links(pool, movers, stills, ranked)
     if len(links) + len(hinged) + len(alone) > 1:
+        # Links that drift (fewer than two cycles in view) are no second oscillator.
+        def swings(*ks: int) -> bool:
+            return max(swing_cycles(pool[k], fps) for k in ks) >= MIN_SWING_CYCLES
+
+        kept = (
+            [(i, j, fit) for i, j, fit in links if swings(i, j)],
+            [(m, s, h) for m, s, h in hinged if swings(m)],
+            [(m, h) for m, h in alone if swings(m)],
+        )
+        if any(kept):
+            links, hinged, alone = kept
+    if len(links) + len(hinged) + len(alone) > 1:
         oscs = [link_oscillator(pool, i, j, fit, fps, box) for i, j, fit in links]
         oscs += [marker_oscillator(pool, m, s, fps, box) for m, s, _ in hinged]
         oscs += [marker_oscillator(pool, m, None, fps, box, h.centre) for m, h in alone]
@@ -382,7 +396,14 @@ def _one_marker(
     one moving most speaks for it). Two links that each swing cleanly (located in
     most frames, moving more than a quarter of their radius) are an error that
     names both, unless a given ``pivot`` lies on the hinge of just one of them.
+    A marker completing fewer than two cycles in view drifts and is left out,
+    unless every mover does.
     """
+    drifting = [k for k in movers if swing_cycles(pool[k], fps) < MIN_SWING_CYCLES]
+    for k in drifting:
+        verdicts[k] = f"drifts: fewer than {MIN_SWING_CYCLES:g} cycles while in view"
+    if len(drifting) < len(movers):
+        movers = [k for k in movers if k not in drifting]
     rigid = {frozenset((i, j)) for _, i, j, _ in ranked}
     heads: list[tuple[int, HingeFit | None]] = []  # movers is sorted by motion
     for k in movers:
@@ -418,7 +439,7 @@ def _one_marker(
         raise _too_many(oscs, pool, verdicts, motion, frames)
     verdicts[head] = "chosen"
     for i in movers:
-        if i != head:
+        if i != head and i not in drifting:
             verdicts[i] = (
                 "moves less than the chosen one"
                 if motion[i] <= motion[head]
