@@ -195,7 +195,7 @@ def swing_cycles(f: Follower, fps: float) -> float:
     ok = np.flatnonzero(np.isfinite(track).all(axis=1))
     if ok.size < 2:
         return 0.0
-    span = (ok[-1] - ok[0]) / fps
+    span = float(ok[-1] - ok[0]) / fps
     return swing_for(f, fps).omega * span / (2 * math.pi)
 
 
