@@ -52,6 +52,12 @@ def simulate(
         float | None,
         typer.Option("--dt", help="Planner step in seconds (default: the gait file's)."),
     ] = None,
+    compare_rigid: Annotated[
+        bool,
+        typer.Option(
+            "--compare-rigid", help="Also simulate the same gait on the rigid-foot robot."
+        ),
+    ] = False,
     force: Annotated[
         bool,
         typer.Option("--force", help="Plan a walk that needs more memory than toeid's bound."),
@@ -72,6 +78,7 @@ def simulate(
             ds_split=ds_split,
             friction=friction,
             dt=dt,
+            compare_rigid=compare_rigid,
             force=force,
             plots=plots,
         )
@@ -91,6 +98,7 @@ _FLAGS = {
     "ds_split": "--ds-split",
     "friction": "--friction",
     "dt": "--dt",
+    "compare_rigid": "--compare-rigid",
     "force": "--force",
     "gait_file": "--gait",
     **OUT_DIR_FLAGS,

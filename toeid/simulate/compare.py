@@ -87,8 +87,9 @@ def compare_run(
     sim: SimModel,
     ref: Reference,
     traj: Trajectory,
-    pred: Prediction,
+    splits: Mapping[str, Prediction],
     *,
+    feedforward_split: str,
     friction: float,
 ) -> dict[str, Any]:
     """Every comparison of one run (see the module docstring), as plain content.
@@ -98,7 +99,9 @@ def compare_run(
         sim: The simulation model.
         ref: The reference it followed.
         traj: The planned motion.
-        pred: The prediction the feedforward came from.
+        splits: Double-support split (``pinv``, ``zmp``, ``qp``) → the prediction with
+            it; the run's foot forces are compared with each.
+        feedforward_split: The split whose prediction gave the feedforward.
         friction: Friction coefficient μ of the slip ratio.
 
     Returns:
@@ -173,21 +176,20 @@ def compare_run(
 
     # -- contact forces and CoP against the prediction's split; ZMP against Eq. 8 ------------
     loaded = LOADED_SHARE * mg
-    contacts: dict[str, Any] = {"split": pred.ds_split}
-    for row_i, side in enumerate("rl"):
-        wrench = interpolate_columns(traj.t, pred.multibody.foot_wrench[side], t)
-        fz_sim, fz_pred = run.feet[:, row_i, 2], wrench[:, 2]
-        both = (fz_sim > loaded) & (fz_pred > loaded)
-        cop = np.linalg.norm(run.feet[:, row_i, 3:5] - wrench[:, 3:5], axis=1)
-        block: dict[str, Any] = {}
-        for ph in SAMPLE_PHASES:
-            sel = sample[ph]
-            block[ph] = {
-                "normal_force_rms_difference_mg": _scaled(_rms((fz_sim - fz_pred)[sel]), 1 / mg),
-                "normal_force_peak_difference_mg": _scaled(_peak((fz_sim - fz_pred)[sel]), 1 / mg),
-                "cop_rms_difference_m": _rms(cop[sel & both]),
-            }
-        contacts[side] = block
+    contacts: dict[str, Any] = {"feedforward_split": feedforward_split}
+    for split, pred in splits.items():
+        contacts[split] = {
+            side: _contact_block(
+                run.feet[:, row_i],
+                pred.multibody.foot_wrench[side],
+                traj.t,
+                t,
+                sample,
+                loaded=loaded,
+                mg=mg,
+            )
+            for row_i, side in enumerate("rl")
+        }
     out["contact"] = contacts
     zmp: dict[str, Any] = {}
     if traj.zmp is not None:
@@ -240,6 +242,31 @@ def compare_run(
             }
         out["help"] = block
     return out
+
+
+def _contact_block(
+    foot: F64,
+    wrench_plan: F64,
+    t_plan: F64,
+    t: F64,
+    sample: dict[str, Mask],
+    *,
+    loaded: float,
+    mg: float,
+) -> dict[str, Any]:
+    """One foot's simulated normal force and CoP (S, 5) against a split's wrench, per phase."""
+    wrench = interpolate_columns(t_plan, wrench_plan, t)
+    dfz = foot[:, 2] - wrench[:, 2]
+    both = (foot[:, 2] > loaded) & (wrench[:, 2] > loaded)
+    cop = np.linalg.norm(foot[:, 3:5] - wrench[:, 3:5], axis=1)
+    return {
+        ph: {
+            "normal_force_rms_difference_mg": _scaled(_rms(dfz[sel]), 1 / mg),
+            "normal_force_peak_difference_mg": _scaled(_peak(dfz[sel]), 1 / mg),
+            "cop_rms_difference_m": _rms(cop[sel & both]),
+        }
+        for ph, sel in sample.items()
+    }
 
 
 def _share(pd: F64, total: F64) -> float | None:

@@ -64,6 +64,7 @@ class SimulateOptions:
         dt: Planner step [s] (``None``: the gait file's); the simulation steps at the
             export's 1 ms and interpolates the plan between samples.
         fall: When the free run counts as fallen.
+        compare_rigid: Also simulate the same gait on the rigid-foot robot.
         force: Plan a walk that needs more memory than toeid's bound.
         plots: Write the PNG plots.
     """
@@ -77,6 +78,7 @@ class SimulateOptions:
     friction: float = 0.6
     dt: float | None = None
     fall: FallCriteria = FallCriteria()
+    compare_rigid: bool = False
     force: bool = False
     plots: bool = True
 

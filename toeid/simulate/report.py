@@ -5,8 +5,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
+from toeid.dynamics.model import DS_SPLITS
 from toeid.simulate.gains import DriveGains
 from toeid.simulate.rollout import Run
+from toeid.simulate.versus import side_by_side, toes_vs_rigid
 
 if TYPE_CHECKING:
     from toeid.dynamics.report import PredictionReport
@@ -50,6 +52,8 @@ class SimulationReport:
         comparison: Per run (``assisted``, ``free``), :func:`~toeid.simulate.compare.compare_run`.
         options: The options as run.
         provenance: Input files with SHA-256, toeid and MuJoCo versions.
+        rigid: The same walk simulated on the rigid-foot robot (``compare_rigid``), or
+            ``None``.
     """
 
     sim: SimModel
@@ -61,6 +65,7 @@ class SimulationReport:
     comparison: dict[str, dict[str, Any]]
     options: dict[str, Any] = field(default_factory=dict)
     provenance: dict[str, Any] = field(default_factory=dict)
+    rigid: SimulationReport | None = None
 
     def walked(self) -> bool:
         """Whether the free run walked the whole plan."""
@@ -68,6 +73,20 @@ class SimulationReport:
 
     def to_dict(self) -> dict[str, Any]:
         """Content of ``summary.yaml`` (schema ``toeid/simulation/1``)."""
+        out = {
+            "schema": SIMULATION_SCHEMA,
+            "units": SUMMARY_UNITS,
+            **self._walk_dict(),
+            "options": self.options,
+            "provenance": self.provenance,
+        }
+        if self.rigid is not None:
+            out["rigid"] = self.rigid._walk_dict()
+            out["toes_vs_rigid"] = toes_vs_rigid(self, self.rigid)
+        return out
+
+    def _walk_dict(self) -> dict[str, Any]:
+        """The blocks of one robot's walk (without schema, units, options, provenance)."""
         robot = self.sim.plan.robot
         free: dict[str, Any] = {
             "walked_whole_plan": self.walked(),
@@ -78,8 +97,6 @@ class SimulationReport:
         }
         assisted = {"clipped_steps": self.assisted.clipped, **self.comparison["assisted"]}
         return {
-            "schema": SIMULATION_SCHEMA,
-            "units": SUMMARY_UNITS,
             "robot": robot.name,
             "mass_kg": self.sim.mass,
             "rigid_feet": bool(robot.rigid_feet),
@@ -95,8 +112,6 @@ class SimulationReport:
             },
             "assisted": assisted,
             "free": free,
-            "options": self.options,
-            "provenance": self.provenance,
         }
 
     def _final_error(self) -> float | None:
@@ -106,7 +121,16 @@ class SimulationReport:
         return float(((self.free.qpos[-1, :3] - end) ** 2).sum() ** 0.5)
 
     def summary(self) -> str:
-        """Terminal summary: the verdict, the help, the toe, energy, ZMP."""
+        """Terminal summary: the verdict, the help, the toe, energy, ZMP (and toes vs rigid)."""
+        lines = self._verdict_lines() + self._comparison_lines()
+        if self.rigid is not None:
+            lines.append("the same gait with rigid feet:")
+            lines.extend(f"  {line}" for line in self.rigid._verdict_lines())
+            lines.append("passive toes against rigid feet:")
+            lines.extend(side_by_side(toes_vs_rigid(self, self.rigid)))
+        return "\n".join(lines)
+
+    def _verdict_lines(self) -> list[str]:
         robot = self.sim.plan.robot
         feet = "rigid feet" if robot.rigid_feet else "passive toes"
         dur = self.reference.t[-1] - self.reference.t[0]
@@ -132,6 +156,10 @@ class SimulationReport:
             f"m·g over 50 ms), RMS {helped['rms_force_over_mg']:.3f} m·g, 95th percentile "
             f"{helped['p95_force_over_mg']:.3f} m·g, peak moment {helped['peak_moment_Nm']:.1f} N·m"
         )
+        return lines
+
+    def _comparison_lines(self) -> list[str]:
+        lines: list[str] = []
         for name in ("assisted", "free"):
             c = self.comparison[name]
             lines.append(f"{name} run against the plan and the prediction:")
@@ -166,4 +194,15 @@ class SimulationReport:
             lines.append(f"  worst joint tracking: {worst[1]} RMS {worst[0]:.3f}°")
             slip = max((c["slip"][s]["peak_ratio_over_mu"] or 0.0) for s in "rl")
             lines.append(f"  peak tangential/normal force: {slip:.2f} μ")
-        return "\n".join(lines)
+            contact = c["contact"]
+            parts = []
+            for split in DS_SPLITS:
+                rms = [contact[split][s]["DS"]["normal_force_rms_difference_mg"] for s in "rl"]
+                if all(r is not None for r in rms):
+                    parts.append(f"{split} {max(rms):.3f}")
+            if parts:
+                lines.append(
+                    "  foot normal force in DS against each split, RMS of the worse foot [m·g]: "
+                    + ", ".join(parts)
+                )
+        return lines

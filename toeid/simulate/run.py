@@ -3,13 +3,18 @@
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import logging
 import os
 from collections.abc import Iterator
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
+from toeid.errors import ParameterError
 from toeid.simulate.options import SimulateOptions
 from toeid.simulate.report import SimulationReport
+
+if TYPE_CHECKING:
+    from toeid.export.plan import ExportPlan
 
 __all__ = ["simulate_walk"]
 
@@ -63,7 +68,9 @@ def simulate_walk(
     (:func:`toeid.simulate.model.build_sim_model`); the feedforward is ``toeid predict``'s
     torque on the same walk (:func:`toeid.dynamics.run_prediction`, in this process);
     the PD gains come from each joint's reflected inertia at the walk's first pose
-    (:func:`toeid.simulate.gains.drive_gains`).
+    (:func:`toeid.simulate.gains.drive_gains`). With ``options.compare_rigid`` the same
+    gait is planned, predicted and simulated again on the rigid-foot robot (the toes
+    locked at their rest angle), and the report carries it as ``rigid``.
 
     Args:
         toe: ``toe.yaml``.
@@ -76,40 +83,82 @@ def simulate_walk(
         The report.
 
     Raises:
-        ParameterError: Bad files or options.
+        ParameterError: Bad files or options, or ``compare_rigid`` on a robot without toes.
         ModelError: The robot cannot be simulated.
         KinematicsError: A gait the robot cannot walk.
     """
+    from toeid.export.plan import plan_export
+
+    opts = options or SimulateOptions()
+    with _each_warning_once():
+        plan = plan_export(transmission=transmission, toe=toe, robot=robot)
+        if opts.compare_rigid and plan.robot.rigid_feet:
+            raise ParameterError(
+                f"compare_rigid=True: robot {plan.robot.name!r} has no passive toes to lock; "
+                "leave out compare_rigid or pass a robot with toe joints",
+                key="compare_rigid",
+            )
+        files = {"toe": toe, "transmission": transmission, "robot": robot, "gait": gait}
+        toed = _simulate_robot(plan, files, opts, rigid_feet=False)
+        if not opts.compare_rigid:
+            return toed
+        rigid = _simulate_robot(plan, files, opts, rigid_feet=True)
+    return dataclasses.replace(toed, rigid=rigid)
+
+
+def _simulate_robot(
+    plan: ExportPlan, files: dict[str, Any], opts: SimulateOptions, *, rigid_feet: bool
+) -> SimulationReport:
+    """Predict, build, and run both runs of one robot (toed, or its rigid-foot twin)."""
     import mujoco
 
-    from toeid.dynamics import PredictOptions, run_prediction
-    from toeid.export.plan import plan_export
+    from toeid.dynamics import PredictOptions, map_transmission, predict, run_prediction
+    from toeid.dynamics.model import DS_SPLITS
     from toeid.simulate.compare import compare_run
     from toeid.simulate.gains import drive_gains
     from toeid.simulate.model import build_sim_model
     from toeid.simulate.reference import build_reference
     from toeid.simulate.rollout import simulate_run
 
-    opts = options or SimulateOptions()
-    with _each_warning_once():
-        plan = plan_export(transmission=transmission, toe=toe, robot=robot)
-        sim = build_sim_model(plan, weld_timeconst=opts.weld_timeconst)
-        prediction = run_prediction(
-            robot_file=robot,
-            gait_file=gait,
-            toe=plan.toe_file,
-            toe_path=toe,
-            transmission=plan.transmission_file,
-            transmission_path=transmission,
-            options=PredictOptions(
-                ds_split=opts.ds_split,
-                friction=opts.friction,
-                dt=opts.dt,
-                plots=False,
-                force=opts.force,
-            ),
-        )
+    tpath = files["transmission"]
+    prediction = run_prediction(
+        robot_file=files["robot"],
+        gait_file=files["gait"],
+        toe=None if rigid_feet else plan.toe_file,
+        toe_path=None if rigid_feet else files["toe"],
+        transmission=plan.transmission_file,
+        transmission_path=tpath,
+        options=PredictOptions(
+            ds_split=opts.ds_split,
+            friction=opts.friction,
+            dt=opts.dt,
+            plots=False,
+            force=opts.force,
+            rigid_feet=rigid_feet,
+        ),
+    )
+    if rigid_feet:
+        plan = dataclasses.replace(plan, robot=prediction.robot, toes=())
+    sim = build_sim_model(plan, weld_timeconst=opts.weld_timeconst)
     traj, pred = prediction.trajectory, prediction.prediction
+    mapping = map_transmission(
+        plan.transmission_file,
+        prediction.robot.actuated_joints,
+        passive=prediction.robot.toe_joints,
+        path=str(tpath),
+    )
+    splits = {
+        split: pred
+        if split == pred.ds_split
+        else predict(
+            prediction.robot,
+            traj,
+            transmission_map=mapping,
+            ds_split=split,
+            friction=opts.friction,
+        )
+        for split in DS_SPLITS
+    }
     ref = build_reference(sim, traj, pred)
     gains = drive_gains(
         sim,
@@ -126,7 +175,9 @@ def simulate_walk(
     assisted = simulate_run(sim, ref, gains, assisted=True, **labels)
     free = simulate_run(sim, ref, gains, assisted=False, fall=opts.fall, **labels)
     comparison = {
-        run_name: compare_run(run, sim, ref, traj, pred, friction=opts.friction)
+        run_name: compare_run(
+            run, sim, ref, traj, splits, feedforward_split=pred.ds_split, friction=opts.friction
+        )
         for run_name, run in (("assisted", assisted), ("free", free))
     }
     provenance = {
@@ -144,20 +195,25 @@ def simulate_walk(
         assisted=assisted,
         free=free,
         comparison=comparison,
-        options={
-            "bandwidth_hz": opts.bandwidth,
-            "damping_ratio": opts.damping_ratio,
-            "kp_scale": opts.kp_scale,
-            "weld_timeconst_s": opts.weld_timeconst,
-            "settle_s": opts.settle,
-            "ds_split": opts.ds_split,
-            "friction": opts.friction,
-            "dt_s": opts.dt,
-            "fall": {
-                "height_drop_m": opts.fall.height_drop,
-                "tilt_deg": opts.fall.tilt_deg,
-                "horizontal_m": opts.fall.horizontal,
-            },
-        },
+        options=_options_dict(opts),
         provenance=provenance,
     )
+
+
+def _options_dict(opts: SimulateOptions) -> dict[str, Any]:
+    return {
+        "bandwidth_hz": opts.bandwidth,
+        "damping_ratio": opts.damping_ratio,
+        "kp_scale": opts.kp_scale,
+        "weld_timeconst_s": opts.weld_timeconst,
+        "settle_s": opts.settle,
+        "ds_split": opts.ds_split,
+        "friction": opts.friction,
+        "dt_s": opts.dt,
+        "compare_rigid": opts.compare_rigid,
+        "fall": {
+            "height_drop_m": opts.fall.height_drop,
+            "tilt_deg": opts.fall.tilt_deg,
+            "horizontal_m": opts.fall.horizontal,
+        },
+    }

@@ -5,7 +5,9 @@
   free run up to its fall);
 - ``simulation.xml``: the simulation model's MJCF (mocap target and weld
   included), to replay or inspect;
-- plots: ``simulate.png`` (pelvis height, swing toe against Eq. 9, the weld's help, ZMP).
+- plots: ``simulate.png`` (pelvis height, swing toe against Eq. 9, the weld's help, ZMP);
+- with the rigid-foot comparison, ``timeseries_rigid_assisted.csv``,
+  ``timeseries_rigid_free.csv``, ``simulation_rigid.xml`` and ``simulate_rigid.png``.
 """
 
 from __future__ import annotations
@@ -35,17 +37,20 @@ def write_simulation(
     from toeid.io import atomic_output_dir, write_yaml
 
     names: list[str] = []
+    walks = [("", report)] + ([("_rigid", report.rigid)] if report.rigid is not None else [])
     with atomic_output_dir(out_dir) as tmp:
         write_yaml(tmp / "summary.yaml", report.to_dict())
         names.append("summary.yaml")
-        for name, run in (("assisted", report.assisted), ("free", report.free)):
-            write_csv(run.columns(report.sim), tmp / f"timeseries_{name}.csv")
-            names.append(f"timeseries_{name}.csv")
-        (tmp / "simulation.xml").write_text(report.sim.sim_xml, encoding="utf-8")
-        names.append("simulation.xml")
+        for suffix, walk in walks:
+            for name, run in (("assisted", walk.assisted), ("free", walk.free)):
+                names.append(f"timeseries{suffix}_{name}.csv")
+                write_csv(run.columns(walk.sim), tmp / names[-1])
+            names.append(f"simulation{suffix}.xml")
+            (tmp / names[-1]).write_text(walk.sim.sim_xml, encoding="utf-8")
         if plots:
             from toeid.simulate.plots import draw_simulation
 
-            (tmp / "simulate.png").write_bytes(draw_simulation(report))
-            names.append("simulate.png")
+            for suffix, walk in walks:
+                names.append(f"simulate{suffix}.png")
+                (tmp / names[-1]).write_bytes(draw_simulation(walk))
     return [Path(out_dir) / n for n in names]
