@@ -49,6 +49,7 @@ from toeid.vibration.uncertainty import (
     cramer_rao_budget,
     friction_torque,
     stiffness_and_damping,
+    stiffness_damping_correlation,
     uncertainty_budget,
 )
 
@@ -300,7 +301,7 @@ def identify_toe(
             )
         omega_n, zeta = coulomb.omega_n, coulomb.zeta
         omega_n_sd_fit, zeta_sd_fit = coulomb.sd["omega_n"], coulomb.sd["zeta"]
-        cov_zw = 0.0
+        cov_zw = 0.0  # the Coulomb fit states sd, not their covariance: ζ, ωn independent
         inflate = 1.0  # the Coulomb fit models what made the viscous residuals correlated
         method = "nls-coulomb-viscous"
     warnings = decay_warnings(
@@ -322,14 +323,14 @@ def identify_toe(
         inflation=inflate,
         tracking_floor=tracking_floor,
     )
+    spread = {
+        "omega_n_sd": omega_n_sd,
+        "zeta_sd": zeta_sd,
+        "cov_zeta_omega_n": cov_zw,
+        "inertia_sd": j_sd,
+    }
     stiffness, stiffness_sd, damping, damping_sd = stiffness_and_damping(
-        omega_n,
-        zeta,
-        inertia,
-        omega_n_sd=omega_n_sd,
-        zeta_sd=zeta_sd,
-        cov_zeta_omega_n=cov_zw,
-        inertia_sd=j_sd,
+        omega_n, zeta, inertia, **spread
     )
     friction: float | None = None
     friction_sd: float | None = None
@@ -358,6 +359,9 @@ def identify_toe(
         stiffness_sd=stiffness_sd,
         damping=damping,
         damping_sd=damping_sd,
+        stiffness_damping_correlation=stiffness_damping_correlation(
+            omega_n, zeta, inertia, **spread
+        ),
         coulomb_friction=friction,
         coulomb_friction_sd=friction_sd,
         cramer_rao=cramer_rao_budget(fit, duration=float(t_all[hi - 1] - t_all[lo])),

@@ -54,6 +54,10 @@ class ToeIdentification:
         stiffness_sd: Its uncertainty.
         damping: C in [N·m·s/rad] (viscous part).
         damping_sd: Its uncertainty.
+        stiffness_damping_correlation: Correlation of the K and C estimates, first order
+            from the covariance of (J, ζ, ωn) behind ``stiffness_sd`` and ``damping_sd``
+            (:func:`toeid.vibration.uncertainty.stiffness_damping_correlation`); None when
+            either sd is 0.
         coulomb_friction: Dry-friction torque F in [N·m] (angle signals only), or None.
         coulomb_friction_sd: Its uncertainty in [N·m], or None.
         cramer_rao: Relative Cramér–Rao bounds of ζ and ωn and the noise they assume.
@@ -92,6 +96,7 @@ class ToeIdentification:
     stiffness_sd: float
     damping: float
     damping_sd: float
+    stiffness_damping_correlation: float | None
     coulomb_friction: float | None
     coulomb_friction_sd: float | None
     cramer_rao: dict[str, Any]
@@ -288,6 +293,7 @@ class ToeIdentification:
             "r_squared": fit.r_squared,
             "stiffness_sd": self.stiffness_sd,
             "damping_sd": self.damping_sd,
+            "stiffness_damping_correlation": self.stiffness_damping_correlation,
             "inertia_sd": self.inertia_sd,
             "natural_frequency_sd": self.omega_n_sd,
             "damping_ratio_sd": self.zeta_sd,

@@ -2,7 +2,8 @@
 
 The total standard uncertainty of ωn and ζ is the fit's white-noise standard error, widened
 for correlated residuals, with a systematic tracking floor added in quadrature; it is
-propagated into K and C (paper Eq. 1). The Cramér–Rao bound is quoted beside it.
+propagated into K and C (paper Eq. 1) with their correlation. The Cramér–Rao bound is
+quoted beside it.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ __all__ = [
     "cramer_rao_budget",
     "friction_torque",
     "stiffness_and_damping",
+    "stiffness_damping_correlation",
     "uncertainty_budget",
 ]
 
@@ -126,6 +128,52 @@ def stiffness_and_damping(
     else:
         damping_sd = 2.0 * inertia * omega_n * zeta_sd
     return stiffness, stiffness_sd, damping, damping_sd
+
+
+def stiffness_damping_correlation(
+    omega_n: float,
+    zeta: float,
+    inertia: float,
+    *,
+    omega_n_sd: float,
+    zeta_sd: float,
+    cov_zeta_omega_n: float = 0.0,
+    inertia_sd: float = 0.0,
+) -> float | None:
+    """Correlation of the K and C estimates, to first order, as :func:`stiffness_and_damping`.
+
+    With g_K = ∂K/∂(J, ζ, ωn) = (ωn², 0, 2Jωn) and g_C = ∂C/∂(J, ζ, ωn) = (2ζωn, 2Jωn, 2Jζ)
+    and Σ the covariance of (J, ζ, ωn) (J independent of the fit):
+    ρ = g_K·Σ·g_Cᵀ / √((g_K·Σ·g_Kᵀ)(g_C·Σ·g_Cᵀ)). The variances in the denominator are the
+    squares of the sd :func:`stiffness_and_damping` gives for the same arguments.
+
+    Args:
+        omega_n: Natural frequency ωn in [rad/s].
+        zeta: Damping ratio ζ.
+        inertia: J about the joint in [kg·m²].
+        omega_n_sd: Standard uncertainty of ωn in [rad/s].
+        zeta_sd: Standard uncertainty of ζ.
+        cov_zeta_omega_n: Covariance of ζ and ωn in [rad/s].
+        inertia_sd: Standard uncertainty of J in [kg·m²].
+
+    Returns:
+        ρ in [−1, 1], or None when K or C has no uncertainty (the correlation is undefined).
+    """
+    grad_k = (omega_n**2, 0.0, 2.0 * inertia * omega_n)
+    grad_c = (2.0 * zeta * omega_n, 2.0 * inertia * omega_n, 2.0 * inertia * zeta)
+    cov = (
+        (inertia_sd**2, 0.0, 0.0),
+        (0.0, zeta_sd**2, cov_zeta_omega_n),
+        (0.0, cov_zeta_omega_n, omega_n_sd**2),
+    )
+
+    def form(a: tuple[float, ...], b: tuple[float, ...]) -> float:
+        return sum(a[i] * cov[i][j] * b[j] for i in range(3) for j in range(3))
+
+    var_k, var_c = form(grad_k, grad_k), form(grad_c, grad_c)
+    if not (var_k > 0 and var_c > 0):
+        return None
+    return min(max(form(grad_k, grad_c) / math.sqrt(var_k * var_c), -1.0), 1.0)
 
 
 def uncertainty_budget(
