@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 from pathlib import Path
 from typing import Annotated
 
 import typer
-
-from toeid.errors import ParameterError
 
 from .common import handle_errors
 from .flags import flags_in_errors, flags_in_notes, with_flags
@@ -93,85 +92,52 @@ def video(
             "--from-track", help="Skip the video: read time + angle or marker positions (CSV)."
         ),
     ] = None,
+    force: Annotated[
+        bool,
+        typer.Option(
+            "--force",
+            help="Replace an existing -o, --track-csv or --plot file that is not a toe.yaml, "
+            "a toeid track or a PNG.",
+        ),
+    ] = False,
 ) -> None:
     """Identify a passive toe's stiffness K and damping C from its free vibration."""
     from toeid.io import check_output_paths
-    from toeid.vibration import (
-        identify_track,
-        plot_identification,
-        read_track_csv,
-        track_provenance,
-        write_toe_file,
-        write_track_csv,
+    from toeid.vibration.options import parse_numbers
+    from toeid.video.options import IdentifyOptions
+    from toeid.video.run import (
+        check_identification_outputs,
+        run_identification,
+        write_identification,
     )
-    from toeid.vibration.identify import check_inertia
-    from toeid.vibration.options import check_video_options, parse_numbers
-    from toeid.vibration.pipeline import TrackLike
 
     with flags_in_errors(_FLAGS):
-        check_inertia(inertia, inertia_sd)
         roi_box = parse_numbers(roi, 4, "--roi", "100,50,400,300")
         pivot_xy = parse_numbers(pivot, 2, "--pivot", "320,240")
-        check_video_options(fps=fps, start=start, end=end, lever=lever, roi=roi_box)
+        options = IdentifyOptions(
+            inertia=inertia,
+            video=path,
+            from_track=from_track,
+            inertia_sd=inertia_sd,
+            fps=fps,
+            roi=None if roi_box is None else (roi_box[0], roi_box[1], roi_box[2], roi_box[3]),
+            marker=marker,
+            markers=markers,
+            pivot=None if pivot_xy is None else (pivot_xy[0], pivot_xy[1]),
+            lever=lever,
+            start=start,
+            end=end,
+        )
         outputs = {"-o": output, "--plot": plot, "--track-csv": track_csv}
         check_output_paths(outputs, [path, from_track], files=tuple(outputs))
-
-        track: TrackLike
-        if from_track is not None:
-            if path is not None:
-                raise ParameterError("give either VIDEO or --from-track, not both")
-            video_only = [
-                name
-                for name, given in (("--fps", fps), ("--roi", roi), ("--track-csv", track_csv))
-                if given is not None
-            ] + (["--marker"] if marker != "auto" else [])
-            if video_only:
-                raise ParameterError(
-                    f"{', '.join(video_only)} apply to a video; with --from-track drop them"
-                )
-            track = read_track_csv(
-                from_track, pivot=None if pivot_xy is None else (pivot_xy[0], pivot_xy[1])
-            )
-        else:
-            if path is None:
-                raise ParameterError("missing VIDEO; give a clip, or --from-track CSV")
-            from toeid.video import track_video
-
-            box = (
-                None
-                if roi_box is None
-                else (int(roi_box[0]), int(roi_box[1]), int(roi_box[2]), int(roi_box[3]))
-            )
-            track = track_video(
-                path,
-                roi=box,
-                marker=marker,
-                start=start,
-                end=end,
-                fps=fps,
-                markers=markers,
-                pivot=None if pivot_xy is None else (pivot_xy[0], pivot_xy[1]),
-                progress=_progress if sys.stderr.isatty() else None,
-            )
-        ident = identify_track(
-            track, inertia=inertia, inertia_sd=inertia_sd, start=start, end=end, lever=lever
-        )
+        check_identification_outputs(options, output, track_csv=track_csv, plot=plot, force=force)
+        report = run_identification(options, progress=_progress if sys.stderr.isatty() else None)
         # toe.yaml and the summary show the warnings with the flags that answer them
-        ident = flags_in_notes(ident, _FLAGS, "warnings")
-        provenance = track_provenance(track, lever=lever)
-        from toeid.io import staged_outputs
-
-        with staged_outputs():  # toe.yaml, the track and the plot appear together, or none
-            write_toe_file(output, ident, provenance)
-            written = [str(output)]
-            if track_csv is not None:
-                write_track_csv(track_csv, track)
-                written.append(str(track_csv))
-            if plot is not None:
-                plot_identification(ident, plot)
-                written.append(str(plot))
-    typer.echo(with_flags(ident.summary(), _FLAGS))
-    typer.echo(f"wrote {', '.join(written)}")
+        ident = flags_in_notes(report.identification, _FLAGS, "warnings")
+        report = dataclasses.replace(report, identification=ident)
+        written = write_identification(report, output, track_csv=track_csv, plot=plot, force=force)
+    typer.echo(with_flags(report.summary(), _FLAGS))
+    typer.echo(f"wrote {', '.join(map(str, written))}")
 
 
 #: Keywords of the library's tracking and identification options → their flags.
@@ -187,4 +153,9 @@ _FLAGS = {
     "inertia": "--inertia",
     "inertia_sd": "--inertia-sd",
     "from_track": "--from-track",
+    "video": "VIDEO",
+    "output": "-o",
+    "track_csv": "--track-csv",
+    "plot": "--plot",
+    "force": "--force",
 }
