@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from toeid.errors import TrackingError
+from toeid.vibration.pipeline import identify_track
 from toeid.video import make_vibration_clip, track_video
 from toeid.video.centroid import locate
 from toeid.video.scene import disk_coverage
@@ -265,3 +266,27 @@ def test_blur_estimate_of_a_sharp_clip_is_reported_as_below_the_floor(clips):
     assert "no blur measurable" in track.summary()
     blurred = track_video(clips("blur", blur=0.8, noise=2.0)[0])
     assert "no blur measurable" not in blurred.summary()
+
+
+def test_a_dropout_short_against_a_slow_swing_is_bridged_and_the_fit_holds(tmp_path):
+    # The real two-tone ball: a 0.62 Hz pendulum at 60 fps lost for 5 frames in a
+    # highlight 19 s in; 5 frames is 5 % of its period. Bridged (and left out of
+    # the fit), not an error.
+    path = tmp_path / "slow.mp4"
+    truth = make_vibration_clip(
+        path,
+        omega_n=3.9238,
+        zeta=0.002,
+        fps=60.0,
+        duration=10.0,
+        hold_s=0.5,
+        release_deg=20.0,
+        noise=2.0,
+        occlusions=((1, 400, 405),),
+        rng=4,
+    )
+    track = track_video(path)
+    assert track.bridged[np.searchsorted(track.frame_index, 402)]
+    assert any("interpolated" in w for w in track.warnings)
+    joint = identify_track(track, inertia=1e-3)
+    assert joint.omega_n == pytest.approx(truth["omega_n"], rel=1e-3)

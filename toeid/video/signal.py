@@ -29,23 +29,27 @@ def bridge_gaps(
 ) -> tuple[NDArray[np.float64], NDArray[np.bool_], slice, list[str]]:
     """Fill short dropouts by a cubic through two samples each side; fail on long ones.
 
-    Losses at the very start or end of the track are trimmed rather than
-    extrapolated, and so is everything up to a long loss in the first third of the
-    track (a finger on the toe at the release), with a warning.
+    The bridged samples only keep the track continuous (the fit leaves them out),
+    so a dropout is short when it is short against the motion: up to ``max_gap``
+    frames, or a quarter of the markers' fastest period if that is longer (a slow
+    pendulum filmed at 60 fps can lose its marker for 5 frames in a highlight and
+    still be followed). Losses at the very start or end of the track are trimmed
+    rather than extrapolated, and so is everything up to a long loss in the first
+    third of the track (a finger on the toe at the release), with a warning.
 
     Args:
         positions: (N, M, 2) centroids [px], NaN where lost.
         t: (N,) times [s].
         frames: (N,) decoded frame indices (for messages).
-        max_gap: Longest run of lost frames filled [frames].
+        max_gap: Shortest run of lost frames that may still be filled [frames].
         hint: How to fix a long loss, appended to the error.
 
     Returns:
         Filled positions, (N,) bridged flags, the slice of samples kept, warnings.
 
     Raises:
-        TrackingError: A marker lost for more than ``max_gap`` frames inside the
-            track, or for most of it.
+        TrackingError: A marker lost for longer than that inside the track, or for
+            most of it.
     """
     pos = positions.copy()
     n = pos.shape[0]
@@ -56,6 +60,7 @@ def bridge_gaps(
             f"markers tracked in only {good.size} of {n} frames; {hint}",
             frame_range=(int(frames[0]), int(frames[-1])),
         )
+    max_gap = max(max_gap, _quarter_period(pos, t))
     sl = slice(int(good[0]), int(good[-1]) + 1)
     warns = []
     if sl.start > 0 or sl.stop < n:
@@ -108,6 +113,35 @@ def bridge_gaps(
     if bridged.any():
         warns.append(f"{int(bridged.sum())} frame(s) with a marker briefly lost were interpolated")
     return pos, bridged, sl, warns
+
+
+def _quarter_period(pos: NDArray[np.float64], t: NDArray[np.float64]) -> int:
+    """A quarter of the dominant period [frames] of the marker moving most (0 if unknown).
+
+    From the spectrum of its velocity along its main direction: a velocity has no
+    step where a held toe is released, which would otherwise pass for a slow swing.
+    """
+    dt = np.diff(t)
+    if dt.size < 16 or not np.all(np.isfinite(dt)) or float(np.median(dt)) <= 0:
+        return 0
+    ok_m = np.isfinite(pos).all(axis=2)
+    spread = [
+        float(np.ptp(pos[ok_m[:, m], m], axis=0).max()) if ok_m[:, m].sum() >= 16 else -1.0
+        for m in range(pos.shape[1])
+    ]
+    if max(spread) <= 0:
+        return 0
+    m = int(np.argmax(spread))
+    p, ok = pos[:, m], ok_m[:, m]
+    k = np.arange(p.shape[0])
+    p = np.column_stack([np.interp(k, k[ok], p[ok, j]) for j in (0, 1)])
+    q = p - p.mean(axis=0)
+    disp = q @ np.linalg.svd(q, full_matrices=False)[2][0]
+    v = np.diff(disp)
+    spec = np.abs(np.fft.rfft((v - v.mean()) * np.hanning(v.size), 8 * v.size))
+    spec[0] = 0.0
+    i = int(np.argmax(spec))
+    return int(0.25 * spec.size * 2 / i) if i > 0 else 0
 
 
 def marker_signal(
