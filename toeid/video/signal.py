@@ -124,7 +124,7 @@ def _quarter_period(pos: NDArray[np.float64], t: NDArray[np.float64]) -> int:
     dt = np.diff(t)
     if dt.size < 16 or not np.all(np.isfinite(dt)) or float(np.median(dt)) <= 0:
         return 0
-    ok_m = np.isfinite(pos).all(axis=2)
+    ok_m = np.asarray(np.isfinite(pos).all(axis=2), dtype=bool)
     spread = [
         float(np.ptp(pos[ok_m[:, m], m], axis=0).max()) if ok_m[:, m].sum() >= 16 else -1.0
         for m in range(pos.shape[1])
