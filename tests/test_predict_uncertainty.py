@@ -230,3 +230,43 @@ def test_the_command_writes_and_prints_the_uncertainty_section(tmp_path, gait):
     assert section["draws"] == 2 and section["seed"] == 5
     assert set(section["toes"]["energy"]) >= {"mean", "sd", "interval_95", "variance_share"}
     assert summary["provenance"]["options"]["uncertainty"] == 2
+
+
+# -- the shipped pipeline -----------------------------------------------------------------
+
+
+@pytest.mark.slow
+def test_on_the_shipped_pipeline_the_paired_difference_is_narrower_than_unpaired(tmp_path):
+    """The README's files (clip → toe.yaml, bench logs → transmission.yaml), at a 10 ms step."""
+    runner = CliRunner()
+    toe_path, tr_path = tmp_path / "toe.yaml", tmp_path / "transmission.yaml"
+    clip = DATA / "video" / "toe_vibration_240fps.mp4"
+    commands = [["video", str(clip), "--inertia", "1.906e-4", "-o", str(toe_path)]]
+    for joint, ki in (("knee", "5.904"), ("ankle_pitch", "4.428")):
+        logs = map(str, sorted((DATA / "bench").glob(f"{joint}_trial*.csv")))
+        commands.append(["bench-fit", *logs, "--ki", ki, "--joint", joint, "-o", str(tr_path)])
+    for args in commands:
+        result = runner.invoke(app, args)
+        assert result.exit_code == 0, result.output
+    toe = read_toe_file(toe_path).toe_joint
+    assert toe.stiffness_damping_correlation is not None
+    report = run_prediction(
+        toe=read_toe_file(toe_path),
+        toe_path=toe_path,
+        transmission=read_transmission_file(tr_path),
+        transmission_path=tr_path,
+        options=PredictOptions(
+            plots=False, compare_rigid=True, uncertainty=6, seed=21, workers=1, dt=0.01
+        ),
+    )
+    u = report.uncertainty
+    assert "correlation" in u.distribution.sources["toe"]
+    assert all(
+        u.distribution.sources[j].startswith("trial spread") for j in ("knee", "ankle_pitch")
+    )
+    diff = u.difference["energy"]
+    # Each walk's spread is the transmissions'; the same draw on both cancels it.
+    assert u.toes["energy"].sd > 10 * diff.sd
+    assert diff.sd < 0.2 * diff.unpaired_sd
+    lo, hi = diff.interval_95
+    assert lo <= diff.mean <= hi
