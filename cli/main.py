@@ -16,7 +16,7 @@ from toeid_cli import predict as _predict
 from toeid_cli import simulate as _simulate
 from toeid_cli import sweep as _sweep
 from toeid_cli import video as _video
-from toeid_cli.common import OneLineErrors, command_done
+from toeid_cli.common import EXIT_INTERRUPTED, OneLineErrors, command_done
 
 app = typer.Typer(
     name="toeid",
@@ -54,10 +54,19 @@ app.command("export")(_export.export)
 app.command("simulate")(_simulate.simulate)
 
 
+_TERMINATED: list[bool] = []
+
+
 def _on_interrupt(signum: int, frame: object) -> None:
-    """Ctrl-C: stop the command, unless it has finished (its outputs are complete)."""
+    """Ctrl-C or SIGTERM: stop the command, unless it has finished (its outputs are complete).
+
+    Both unwind the same way (staged outputs removed, Dask workers shut down); a
+    SIGTERM (``kill``, a batch scheduler's time limit) ends with its own 128 + 15.
+    """
     if command_done():
         return
+    if signum == signal.SIGTERM:
+        _TERMINATED.append(True)
     raise KeyboardInterrupt
 
 
@@ -66,9 +75,13 @@ def main() -> None:
     # Between the command's return and the process's end (typer's exit, Python's shutdown)
     # a Ctrl-C would still turn a finished run into exit 130.
     signal.signal(signal.SIGINT, _on_interrupt)
+    signal.signal(signal.SIGTERM, _on_interrupt)
     try:
         app()
     except SystemExit as done:
         if not done.code:
             signal.signal(signal.SIGINT, signal.SIG_IGN)
+            signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        elif done.code == EXIT_INTERRUPTED and _TERMINATED:
+            raise SystemExit(128 + signal.SIGTERM) from None
         raise
