@@ -26,9 +26,10 @@ from pathlib import Path
 
 import yaml
 
-import toeid.sweep.engine as engine_module
-from toeid.sweep import EngineOptions, prepare_inputs, read_design
-from toeid.sweep.engine import Engine, batch_size
+import toeid.parallel.engine as engine_module
+from toeid.parallel import EngineOptions
+from toeid.parallel.engine import Engine, batch_size
+from toeid.sweep import prepare_inputs, read_design
 from toeid.sweep.evaluate import copy_inputs, evaluate_batch
 
 REPO = Path(__file__).resolve().parents[1]
@@ -118,7 +119,7 @@ def main() -> None:
         "--dask-defaults",
         action="store_true",
         help="run the cluster with Dask's own settings (profiler on, 20 ms ticks), "
-        "not toeid.sweep.engine.QUIET_CONFIG",
+        "not toeid.parallel.engine.QUIET_CONFIG",
     )
     ap.add_argument("--child", nargs=2, help=argparse.SUPPRESS)
     args = ap.parse_args()

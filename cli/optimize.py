@@ -46,7 +46,8 @@ def optimize(
 ) -> None:
     """Minimise an energy objective over the design's box (K, C in log) under constraints."""
     from toeid.io import check_output_paths
-    from toeid.sweep import EngineOptions, read_design
+    from toeid.parallel import EngineOptions
+    from toeid.sweep import read_design
     from toeid.sweep.optimize import OptimizeOptions, optimize_design, write_optimization
 
     with flags_in_errors(ENGINE_FLAGS | _FLAGS):

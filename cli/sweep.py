@@ -24,7 +24,7 @@ class ProgressBar:
         self._drawn = False
 
     def __call__(self, p: Any) -> None:
-        """Draw a :class:`toeid.sweep.Progress`."""
+        """Draw a :class:`toeid.parallel.Progress`."""
         if not self.enabled:
             return
         width = 30
@@ -107,7 +107,8 @@ def sweep(
 ) -> None:
     """Sweep a design grid: plan, toe ODE, ZMP, inverse dynamics and energy per point."""
     from toeid.io import check_output_paths
-    from toeid.sweep import EngineOptions, read_design, run_sweep, write_sweep
+    from toeid.parallel import EngineOptions
+    from toeid.sweep import read_design, run_sweep, write_sweep
     from toeid.sweep.checkpoint import checkpoint_folder, checkpointed_points
     from toeid.sweep.outputs import summary_text
 

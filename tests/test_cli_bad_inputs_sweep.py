@@ -40,9 +40,10 @@ from refusal import assert_refused
 from test_sweep_design import write_design
 from typer.testing import CliRunner
 
-from toeid.sweep import EngineOptions, read_design, run_sweep
+from toeid.parallel import EngineOptions
+from toeid.parallel.scheduler import SCHEDULER_ENV
+from toeid.sweep import read_design, run_sweep
 from toeid.sweep.checkpoint import Checkpoint
-from toeid.sweep.scheduler import SCHEDULER_ENV
 from toeid_cli.main import app
 
 #: How long a test peer keeps a connection it never answers before closing it [s]: a

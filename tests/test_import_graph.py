@@ -1,12 +1,15 @@
-"""The import graph of toeid and its CLI has no cycles, and every module imports alone.
+"""The import graph of toeid and its CLI has no cycles, its packages are layered, and
+every module imports alone.
 
-The graph is built from the source with :mod:`ast`: every ``import`` a module runs, at
-its top or inside a function (a deferred import still closes a cycle, only later), but
-not those under ``if TYPE_CHECKING:``, which never run. An edge goes to the module
-named, and also to ``package.name`` when ``from package import name`` names a
-submodule. A package's own ``__init__`` re-exporting its submodules is an edge like any
-other; the implicit import of a parent package is not (it is how Python finds a module,
-not a dependency).
+The graph is built from the source with :mod:`ast`: every ``import`` a module names, at
+its top, inside a function (a deferred import still closes a cycle, only later) or under
+``if TYPE_CHECKING:`` (a type-level dependency is a dependency for whoever reads or
+moves the code). An edge goes to the module named, to ``package.name`` when ``from
+package import name`` names a submodule, and to every parent package the import runs:
+importing ``toeid.sweep.engine`` from outside ``toeid.sweep`` runs
+``toeid/sweep/__init__.py`` and whatever it imports. A package's own ``__init__``
+re-exporting its submodules is an edge like any other; a module's own parent packages
+are not (they are being imported already when it runs).
 """
 
 from __future__ import annotations
@@ -35,23 +38,37 @@ def _modules() -> dict[str, Path]:
 
 MODULES = _modules()
 
+#: The packages from the bottom up: a package imports only from the layers below its own.
+#: errors and io are what everything stands on; the parameter files; the robot and the two
+#: identifications (bench logs, toe vibration) that read them; the gait and the video
+#: tracker; the prediction; what runs many predictions or writes a simulator model; the
+#: simulation of such a model; the CLI. ``toeid`` is the root package (its version).
+LAYERS: tuple[tuple[str, ...], ...] = (
+    ("toeid", "toeid.errors"),
+    ("toeid.io", "toeid.background", "toeid.figure", "toeid.parallel"),
+    ("toeid.params",),
+    ("toeid.robot", "toeid.bench", "toeid.vibration"),
+    ("toeid.gait", "toeid.video"),
+    ("toeid.dynamics",),
+    ("toeid.sweep", "toeid.export"),
+    ("toeid.simulate",),
+    ("cli",),
+)
 
-def _is_type_checking(test: ast.expr) -> bool:
-    return (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING") or (
-        isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING"
-    )
+
+def _parents(name: str) -> list[str]:
+    """``a.b.c`` → ``["a", "a.b"]``."""
+    parts = name.split(".")
+    return [".".join(parts[:i]) for i in range(1, len(parts))]
 
 
 def _imports(tree: ast.AST, module: str, is_package: bool) -> set[str]:
-    """Internal modules ``module`` imports at run time."""
+    """Internal modules ``module`` imports, at run time or for its types."""
     found: set[str] = set()
     base = module if is_package else module.rpartition(".")[0]
+    own = {*_parents(module), module}
 
     def visit(node: ast.AST) -> None:
-        if isinstance(node, ast.If) and _is_type_checking(node.test):
-            for child in node.orelse:
-                visit(child)
-            return
         if isinstance(node, ast.Import):
             found.update(alias.name for alias in node.names)
         elif isinstance(node, ast.ImportFrom):
@@ -67,7 +84,8 @@ def _imports(tree: ast.AST, module: str, is_package: bool) -> set[str]:
             visit(child)
 
     visit(tree)
-    return {name for name in found if name in MODULES and name != module}
+    found.update(parent for name in list(found) for parent in _parents(name))
+    return {name for name in found if name in MODULES and name not in own}
 
 
 def _graph() -> dict[str, set[str]]:
@@ -113,7 +131,25 @@ def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
     return out
 
 
-def test_the_checker_finds_a_cycle_and_skips_type_checking_imports():
+def _package(module: str) -> str:
+    """The top-level package a module belongs to: ``toeid.sweep.run`` → ``toeid.sweep``."""
+    parts = module.split(".")
+    return ".".join(parts[:2]) if parts[0] == "toeid" else parts[0]
+
+
+def _upward(graph: dict[str, set[str]], layers: tuple[tuple[str, ...], ...]) -> list[str]:
+    """Imports from a package into one on its own layer or above, as ``a -> b``."""
+    rank = {package: i for i, layer in enumerate(layers) for package in layer}
+    out = []
+    for module, targets in sorted(graph.items()):
+        for target in sorted(targets):
+            a, b = _package(module), _package(target)
+            if a != b and rank[b] >= rank[a]:
+                out.append(f"{module} -> {target}")
+    return out
+
+
+def test_the_checker_finds_a_cycle_and_counts_type_checking_and_parent_imports():
     a = ast.parse("import toeid.errors\ndef f():\n    from toeid.io import paramfile\n")
     assert _imports(a, "toeid.robot.model", False) == {
         "toeid.errors",
@@ -121,7 +157,11 @@ def test_the_checker_finds_a_cycle_and_skips_type_checking_imports():
         "toeid.io.paramfile",
     }
     hidden = ast.parse("from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    import toeid.io\n")
-    assert _imports(hidden, "toeid.robot.model", False) == set()
+    assert _imports(hidden, "toeid.robot.model", False) == {"toeid.io"}
+    # toeid.sweep.run runs toeid/sweep/__init__.py from outside, not from inside the package
+    deep = ast.parse("from toeid.sweep.run import SweepRun\n")
+    assert _imports(deep, "toeid.dynamics.run", False) == {"toeid.sweep", "toeid.sweep.run"}
+    assert _imports(deep, "toeid.sweep.outputs", False) == {"toeid.sweep.run"}
     relative = ast.parse("from .common import handle_errors\n")
     assert _imports(relative, "cli.bench_fit", False) == {"cli.common"}
     assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
@@ -132,6 +172,27 @@ def test_there_are_no_import_cycles():
     graph = _graph()
     assert len(graph) > 100 and sum(map(len, graph.values())) > 200  # the graph is real
     assert _cycles(graph) == []
+
+
+def test_the_layer_checker_finds_an_import_upward_or_sideways():
+    layers = (("toeid.a",), ("toeid.b", "toeid.c"))
+    graph = {
+        "toeid.a.x": {"toeid.a.y"},
+        "toeid.a.y": set(),
+        "toeid.b.x": {"toeid.a.x"},
+        "toeid.c.x": set(),
+    }
+    assert _upward(graph, layers) == []
+    graph["toeid.a.y"] = {"toeid.b.x"}
+    graph["toeid.c.x"] = {"toeid.b.x"}
+    assert _upward(graph, layers) == ["toeid.a.y -> toeid.b.x", "toeid.c.x -> toeid.b.x"]
+
+
+def test_every_package_imports_only_from_the_layers_below():
+    graph = _graph()
+    placed = {package for layer in LAYERS for package in layer}
+    assert {_package(m) for m in graph} - placed == set(), "place the new package in LAYERS"
+    assert _upward(graph, LAYERS) == []
 
 
 def test_every_module_imports():

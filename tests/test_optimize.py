@@ -12,7 +12,8 @@ from refusal import assert_refused
 from test_sweep_design import write_design
 from typer.testing import CliRunner
 
-from toeid.sweep import EngineOptions, read_design
+from toeid.parallel import EngineOptions
+from toeid.sweep import read_design
 from toeid.sweep.optimize import (
     OptimizeOptions,
     constraint_violation,

@@ -7,7 +7,8 @@ import math
 import pytest
 from test_sweep_design import write_design
 
-from toeid.sweep import EngineOptions, read_design
+from toeid.parallel import EngineOptions
+from toeid.sweep import read_design
 from toeid.sweep.determined import UNDETERMINED_FRACTION, determine_parameters
 from toeid.sweep.optimize import OptimizeOptions, optimize_design
 from toeid.sweep.search import SearchSpace

@@ -9,8 +9,9 @@ import pandas as pd
 import pytest
 from test_sweep_design import GRID_12, write_design
 
-from toeid.sweep import EngineOptions, read_design, run_sweep, write_sweep
-from toeid.sweep.engine import batch_size
+from toeid.parallel import EngineOptions
+from toeid.parallel.engine import batch_size
+from toeid.sweep import read_design, run_sweep, write_sweep
 
 
 @pytest.fixture(scope="module")

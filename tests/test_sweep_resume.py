@@ -10,7 +10,8 @@ from test_sweep_design import write_design
 from typer.testing import CliRunner
 
 from toeid.io import OUTPUT_MARKER
-from toeid.sweep import EngineOptions, read_design, run_sweep, write_sweep
+from toeid.parallel import EngineOptions
+from toeid.sweep import read_design, run_sweep, write_sweep
 from toeid.sweep.checkpoint import Checkpoint, checkpoint_folder, checkpointed_points
 from toeid_cli.main import app
 

@@ -8,8 +8,8 @@ from toeid.bench.results import (
     SensitivityRow,
     TransmissionFit,
     TrialFit,
+    consistency,
 )
-from toeid.bench.summary import consistency
 from toeid.bench.synthetic import (
     SyntheticTrial,
     make_bench_trial,

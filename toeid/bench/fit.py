@@ -29,10 +29,10 @@ from toeid.bench.results import (
     SensitivityRow,
     TransmissionFit,
     TrialFit,
+    consistency,
 )
 from toeid.bench.sensitivity import sensitivity_table
 from toeid.bench.signals import TrialRows, auto_cutoff, build_rows, resample_trial
-from toeid.bench.summary import consistency
 from toeid.errors import DataError, IdentificationError, ParameterError
 from toeid.params.transmission import check_joint_name
 

@@ -160,7 +160,7 @@ class PredictOptions:
                 if getattr(self, key) is not None:
                     _fail(key, "applies to the uncertainty draws; give uncertainty=N")
             return
-        from toeid.sweep.engine import EngineOptions
+        from toeid.parallel.engine import EngineOptions
 
         EngineOptions(scheduler=self.scheduler, workers=self.workers)  # refused before any work
         if self.trajectory_given:

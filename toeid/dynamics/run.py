@@ -201,7 +201,7 @@ def _uncertainty(
 ) -> UncertaintyResult:
     """The headline numbers over the parameter files' stated uncertainty (paired with rigid)."""
     from toeid.dynamics.uncertainty import propagate_uncertainty
-    from toeid.sweep.engine import EngineOptions
+    from toeid.parallel.engine import EngineOptions
 
     return propagate_uncertainty(
         pred,

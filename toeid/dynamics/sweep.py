@@ -185,7 +185,7 @@ def sweep_toe(
     point re-solves that one plan's heel-off samples, otherwise (or with ``replan=True``)
     every point re-plans its walk, the points running in parallel.
 
-    The points run on :class:`toeid.sweep.Engine` (the engine of ``toeid sweep``): a
+    The points run on :class:`toeid.parallel.Engine` (the engine of ``toeid sweep``): a
     local Dask cluster, the cluster named by ``TOEID_SCHEDULER``, or this process with
     ``workers=1``; the robot is loaded here once and shipped to the workers.
 
@@ -210,8 +210,8 @@ def sweep_toe(
     Raises:
         ParameterError: Empty or non-positive values, or no heel-off in the gait.
     """
+    from toeid.parallel.engine import Engine, EngineOptions
     from toeid.robot import load_robot
-    from toeid.sweep.engine import Engine, EngineOptions
 
     ks = sorted({float(k) for k in stiffness})
     cs = sorted({float(c) for c in damping})

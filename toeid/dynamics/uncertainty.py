@@ -1,7 +1,7 @@
 """The parameter files' uncertainty carried through a prediction (``predict --uncertainty N``).
 
 :func:`propagate_uncertainty` draws N parameter sets (:mod:`toeid.dynamics.draws`) and runs
-each as a full prediction on :class:`toeid.sweep.Engine` (this process, a local Dask
+each as a full prediction on :class:`toeid.parallel.Engine` (this process, a local Dask
 cluster or ``TOEID_SCHEDULER``'s): the toed walk is planned with the draw's K and C (the
 swinging toe's Eq. 9 ODE), solved (Eq. 11) and given the draw's transmission (Eq. 12),
 by the same calls as the deterministic prediction (:func:`toeid.gait.plan_walk`,
@@ -35,10 +35,10 @@ from toeid.errors import ParameterError
 
 if TYPE_CHECKING:
     from toeid.gait import GaitParams
+    from toeid.parallel.engine import EngineOptions
     from toeid.params.toe import ToeJointParams
     from toeid.params.transmission import TransmissionFile
     from toeid.robot import Robot
-    from toeid.sweep.engine import EngineOptions
 
 __all__ = ["MIN_DRAWS", "headline_numbers", "propagate_uncertainty"]
 
@@ -200,7 +200,7 @@ def propagate_uncertainty(
         ParameterError: Fewer than 2 draws, or an sd too large for physical draws.
         KeyboardInterrupt: After the engine's futures are cancelled and its cluster closed.
     """
-    from toeid.sweep.engine import Engine, EngineOptions
+    from toeid.parallel.engine import Engine, EngineOptions
 
     if isinstance(draws, bool) or not isinstance(draws, int) or draws < MIN_DRAWS:
         raise ParameterError(

@@ -2,8 +2,8 @@
 
 from toeid.export.merged import MODEL_SCHEMA, ModelFile, RobotSummary, SimJoint, read_model_file
 from toeid.export.mjcf import ROOT_JOINT, build_mjcf, mujoco_qpos, urdf_spec
-from toeid.export.plan import DriveValues, ExportPlan, ToeValues, plan_export
-from toeid.export.provenance import InputFile, header_lines
+from toeid.export.plan import DriveValues, ExportPlan, InputFile, ToeValues, plan_export
+from toeid.export.provenance import header_lines
 from toeid.export.run import FORMATS, ExportResult, export_model
 from toeid.export.urdf import build_urdf
 

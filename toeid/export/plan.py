@@ -19,17 +19,38 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from toeid.errors import ModelError, ParameterError
-from toeid.export.provenance import InputFile, input_file
+from toeid.io import sha256_file
 from toeid.params import JointTransmission, ToeFile, TransmissionFile
 
 if TYPE_CHECKING:
     from toeid.robot import Robot
 
-__all__ = ["DriveValues", "ExportPlan", "ToeValues", "plan_export"]
+__all__ = ["DriveValues", "ExportPlan", "InputFile", "ToeValues", "input_file", "plan_export"]
 
 logger = logging.getLogger(__name__)
 
 PathLike = str | os.PathLike[str]
+
+
+@dataclass(frozen=True)
+class InputFile:
+    """One input of an export.
+
+    Attributes:
+        role: ``toe``, ``transmission``, ``robot`` or ``urdf``.
+        path: The file as given (resolved).
+        sha256: SHA-256 of its bytes, hex.
+    """
+
+    role: str
+    path: Path
+    sha256: str
+
+
+def input_file(role: str, path: str | os.PathLike[str]) -> InputFile:
+    """Describe an input file by its role, resolved path and SHA-256."""
+    p = Path(path).resolve()
+    return InputFile(role, p, sha256_file(p))
 
 
 @dataclass(frozen=True)

@@ -3,41 +3,14 @@
 from __future__ import annotations
 
 import math
-import os
-from dataclasses import dataclass
-from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
-from toeid.io import sha256_file
+from toeid.export.plan import ExportPlan
 
-if TYPE_CHECKING:
-    from toeid.export.plan import ExportPlan
-
-__all__ = ["HEADER_MARK", "InputFile", "header_lines", "input_file", "provenance"]
+__all__ = ["HEADER_MARK", "header_lines", "provenance"]
 
 HEADER_MARK = "Written by toeid"
 """How every exported file's header starts: a file without it is not toeid's to replace."""
-
-
-@dataclass(frozen=True)
-class InputFile:
-    """One input of an export.
-
-    Attributes:
-        role: ``toe``, ``transmission``, ``robot`` or ``urdf``.
-        path: The file as given (resolved).
-        sha256: SHA-256 of its bytes, hex.
-    """
-
-    role: str
-    path: Path
-    sha256: str
-
-
-def input_file(role: str, path: str | os.PathLike[str]) -> InputFile:
-    """Describe an input file by its role, resolved path and SHA-256."""
-    p = Path(path).resolve()
-    return InputFile(role, p, sha256_file(p))
 
 
 def _g(value: float | None) -> str:

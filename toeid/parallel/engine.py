@@ -1,4 +1,4 @@
-"""Where sweep points run: in this process, on a local Dask cluster, or on the user's cluster.
+"""Where points run: in this process, on a local Dask cluster, or on the user's cluster.
 
 :class:`Engine` is a context manager around a ``dask.distributed`` client:
 
@@ -8,7 +8,7 @@
   connects to a running cluster (``dask scheduler`` + ``dask worker``, dask-jobqueue,
   Kubernetes…); the cluster is the user's and is left running. The address is checked
   before anything starts, and the scheduler must answer within Dask's connect timeout
-  (:mod:`toeid.sweep.scheduler`);
+  (:mod:`toeid.parallel.scheduler`);
 - ``workers=1`` without a scheduler runs the points here, serially, through the same
   batching (no Dask at all).
 
@@ -44,7 +44,7 @@ from types import TracebackType
 from typing import TYPE_CHECKING, Any, Generic, TypeVar, cast
 
 from toeid.errors import ParameterError, ToeidError
-from toeid.sweep.scheduler import SCHEDULER_ENV, check_address, connect_timeout, probe_scheduler
+from toeid.parallel.scheduler import SCHEDULER_ENV, check_address, connect_timeout, probe_scheduler
 
 if TYPE_CHECKING:
     from distributed import Client

@@ -2,7 +2,6 @@
 
 from toeid.sweep.axes import GAIT_AXES, TOE_AXES, Axis, parse_axis_values
 from toeid.sweep.design import DESIGN_SCHEMA, Design, gait_at, read_design
-from toeid.sweep.engine import Engine, EngineOptions, Progress
 from toeid.sweep.evaluate import SweepInputs, evaluate_point, prepare_inputs
 from toeid.sweep.outputs import SWEEP_RESULT_SCHEMA, write_sweep
 from toeid.sweep.pareto import pareto_front
@@ -15,9 +14,6 @@ __all__ = [
     "TOE_AXES",
     "Axis",
     "Design",
-    "Engine",
-    "EngineOptions",
-    "Progress",
     "SweepInputs",
     "SweepRun",
     "evaluate_point",

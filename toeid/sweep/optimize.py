@@ -28,10 +28,10 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
+from toeid.parallel.engine import Engine, EngineOptions, Progress
 from toeid.sweep.axes import TOE_AXES
 from toeid.sweep.design import Design
 from toeid.sweep.determined import determine_parameters
-from toeid.sweep.engine import Engine, EngineOptions, Progress
 from toeid.sweep.evaluate import SweepInputs, evaluate_point, prepare_inputs
 from toeid.sweep.objectives import (
     OBJECTIVES,

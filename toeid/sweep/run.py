@@ -15,9 +15,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
+from toeid.parallel.engine import Engine, EngineOptions, Progress
 from toeid.sweep.checkpoint import Checkpoint, Resumed, fingerprint
 from toeid.sweep.design import Design
-from toeid.sweep.engine import Engine, EngineOptions, Progress
 from toeid.sweep.evaluate import SweepInputs, evaluate_batch, prepare_inputs, row_columns
 
 if TYPE_CHECKING:
