@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from enum import Enum
 from pathlib import Path
 from typing import Annotated
@@ -152,21 +153,40 @@ def bench_fit(
     ] = False,
 ) -> None:
     """Fit I = J·θ̈ + C·θ̇ + B·sgn(θ̇) (Eq. 12) to bench logs and write transmission.yaml."""
-    from toeid.bench import (
-        ColumnSpec,
-        FitOptions,
-        bench_provenance,
-        check_transmission_output,
-        fit_transmission,
-        plot_transmission_fit,
-        read_bench_log,
-        write_transmission_file,
-    )
-    from toeid.io import check_output_paths, staged_outputs
-    from toeid.params.transmission import check_joint_name
+    from toeid.bench import ColumnSpec, FitOptions
+    from toeid.bench.run import BenchFitOptions, run_bench_fit, write_bench_fit
+    from toeid.bench.writer import check_merge_target
+    from toeid.io import check_output_paths
 
     with flags_in_errors(_FLAGS):
-        check_joint_name(joint)
+        options = BenchFitOptions(
+            logs=tuple(logs),
+            ki=ki,
+            joint=joint,
+            columns=ColumnSpec(
+                time=_col(time_col),
+                current=_col(current_col),
+                angle=_col(angle_col),
+                velocity=_col(velocity_col),
+                trial=_col(trial_col),
+                time_unit=time_unit,
+                angle_unit=angle_unit,
+                counts_per_rev=counts_per_rev,
+                current_unit=current_unit,
+            ),
+            fit=FitOptions(
+                cutoff=cutoff,
+                filter=filter_kind.value,
+                dead_zone=dead_zone,
+                asymmetric=asymmetric,
+                offset=offset,
+                headline=headline.value,
+                sensitivity=not no_sensitivity,
+                estimator=estimator.value,
+                inertia=inertia,
+                inertia_source=inertia_source,
+            ),
+        )
         check_output_paths(
             {"-o": output, "--plot": plot},
             list(logs),
@@ -174,42 +194,15 @@ def bench_fit(
             folders=("--plot",),
             files=("-o",),
         )
-        spec = ColumnSpec(
-            time=_col(time_col),
-            current=_col(current_col),
-            angle=_col(angle_col),
-            velocity=_col(velocity_col),
-            trial=_col(trial_col),
-            time_unit=time_unit,
-            angle_unit=angle_unit,
-            counts_per_rev=counts_per_rev,
-            current_unit=current_unit,
-        )
-        options = FitOptions(
-            cutoff=cutoff,
-            filter=filter_kind.value,
-            dead_zone=dead_zone,
-            asymmetric=asymmetric,
-            offset=offset,
-            headline=headline.value,
-            sensitivity=not no_sensitivity,
-            estimator=estimator.value,
-            inertia=inertia,
-            inertia_source=inertia_source,
-        )
-        trials = [trial for path in logs for trial in read_bench_log(path, spec)]
-        fit = fit_transmission(trials, ki=ki, joint=joint, options=options)
+        check_merge_target(output)
+        report = run_bench_fit(options)
         # the file and the summary say which flag fixes what a warning reports
-        fit = flags_in_notes(fit, _FLAGS, "warnings", "problems")
-        provenance = bench_provenance(fit, logs, trials, spec, options)
-        # Refuse an unidentified fit or a broken existing file before any output.
-        check_transmission_output(output, fit, force=force)
-        with staged_outputs():  # the plots and the file appear together, or neither
-            plots = plot_transmission_fit(plot, fit, trials, options) if plot is not None else []
-            write_transmission_file(output, fit, provenance=provenance, force=force)
-        typer.echo(with_flags(fit.summary(), _FLAGS))
+        fit = flags_in_notes(report.fit, _FLAGS, "warnings", "problems")
+        report = dataclasses.replace(report, fit=fit)
+        written = write_bench_fit(report, output, plot=plot, force=force)
+        typer.echo(with_flags(report.summary(), _FLAGS))
         typer.echo(f"wrote {output} (joint '{joint}')")
-        for p in plots:
+        for p in written[1:]:
             typer.echo(f"wrote {p}")
 
 
@@ -235,5 +228,6 @@ _FLAGS = {
     "inertia_source": "--inertia-source",
     "headline": "--headline",
     "force": "--force",
+    "output": "-o",
     OUT_DIR: "--plot",  # the one folder bench-fit fills is the plots'
 }

@@ -30,6 +30,7 @@ from toeid.params.transmission import (
 __all__ = [
     "LOCK_TIMEOUT",
     "bench_provenance",
+    "check_merge_target",
     "check_transmission_output",
     "merge_transmission",
     "write_transmission_file",
@@ -150,9 +151,35 @@ def check_transmission_output(
     """
     _refuse_problems(fit, force)
     p = Path(path)
-    if p.exists():
-        _read_existing(p)
+    check_merge_target(p)
     check_param_body(TransmissionFile, {"joints": {fit.joint: _entry(fit)}}, path=p)
+
+
+def check_merge_target(path: str | os.PathLike[str]) -> None:
+    """Refuse, before any work, an existing file a joint cannot be merged into.
+
+    The file is never replaced whole: a file toeid did not write (no schema line in its
+    first 4 KiB) is the user's own, and a broken transmission file is theirs to fix.
+
+    Args:
+        path: The ``transmission.yaml`` to be written or updated.
+
+    Raises:
+        ParameterError: ``path`` exists and is not a valid transmission file.
+    """
+    p = Path(path)
+    if not p.is_file():
+        return
+    with open(p, "rb") as fh:
+        head = fh.read(4096)
+    mark = f"schema: {TRANSMISSION_SCHEMA}"
+    if mark.encode("utf-8") not in head:
+        raise ParameterError(
+            f"output {p} exists and is not a transmission file (it has no '{mark}' line); "
+            "not merging into it — choose another name",
+            key="output",
+        )
+    _read_existing(p)
 
 
 def _entry(fit: TransmissionFit) -> JointTransmission:
