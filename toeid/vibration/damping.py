@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from toeid.vibration.dampmodel import MECHANISM, DampingModel, select_damping_model
 from toeid.vibration.decrement import Extrema, leading_swings
+from toeid.vibration.lsq import solve_least_squares
 from toeid.vibration.relations import damped_omega
 
 __all__ = [
@@ -292,7 +293,6 @@ def fit_coulomb_viscous(
     Returns:
         The fit.
     """
-    from scipy.optimize import least_squares
 
     def resid(p: FloatArray) -> FloatArray:
         return (
@@ -307,7 +307,7 @@ def fit_coulomb_viscous(
     lower = np.array([-np.inf, -np.inf, t0 - period / 4, 0.5 * omega_n, 0.0, 0.0])
     upper = np.array([np.inf, np.inf, t0 + period / 4, 2.0 * omega_n, 0.9, abs(x0)])
     p0 = np.clip(p0, lower + 1e-12, upper - 1e-12)
-    res = least_squares(resid, p0, bounds=(lower, upper), x_scale="jac", max_nfev=400)
+    res = solve_least_squares(resid, p0, bounds=(lower, upper), max_nfev=400)
     n = theta.size
     rss = float(res.fun @ res.fun)
     s2 = rss / max(n - 6, 1)

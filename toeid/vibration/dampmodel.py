@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from toeid.vibration.lsq import solve_least_squares
 from toeid.vibration.relations import zeta_from_decrement
 
 __all__ = ["DampingCandidate", "DampingModel", "half_cycle_map", "select_damping_model"]
@@ -299,8 +300,6 @@ def select_damping_model(extrema: FloatArray) -> DampingModel | None:
     Returns:
         The model, or None with fewer than 6 turning points.
     """
-    from scipy.optimize import least_squares
-
     e = np.asarray(extrema, dtype=float)
     m = e.size
     n = m - 1
@@ -344,12 +343,15 @@ def select_damping_model(extrema: FloatArray) -> DampingModel | None:
             lo = np.array([-0.5 * float(a.min())] + [0.0] * len(terms))
             hi = np.array([0.5 * float(a.min())] + [upper[t] for t in terms])
             p0 = np.clip(np.array([0.0, *_start(terms, a)]), lo, hi)
-            res = least_squares(
-                lambda p, many=many: many(p[None, :])[0],
+
+            def one(p: FloatArray, many: Callable[[FloatArray], FloatArray] = many) -> FloatArray:
+                return many(p[None, :]).reshape(-1)
+
+            res = solve_least_squares(
+                one,
                 p0,
                 jac=jac,
                 bounds=(lo, hi),
-                x_scale="jac",
                 max_nfev=200,
             )
             rss = max(float(res.fun @ res.fun), n * (1e-12 * scale) ** 2)

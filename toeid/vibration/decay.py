@@ -4,8 +4,8 @@ The model is the free response of J·θ̈ + C·θ̇ + K·(θ − θ_eq) = 0,
 
     θ(t) = θ_eq + A·exp(−ζ·ωn·τ)·cos(ωd·τ + φ),   ωd = ωn·√(1 − ζ²),   τ = t − t_ref,
 
-fitted with :func:`scipy.optimize.least_squares` from an initial guess found by an FFT
-peak and a small variable-projection grid over (ωd, ζ).
+fitted by bounded Levenberg–Marquardt (:mod:`toeid.vibration.lsq`) from an initial guess
+found by an FFT peak and a small variable-projection grid over (ωd, ζ).
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toeid.errors import IdentificationError
+from toeid.vibration.lsq import solve_least_squares
 from toeid.vibration.relations import damped_omega
 
 __all__ = [
@@ -293,8 +294,6 @@ def refit_free_decay(
     Returns:
         The fit with its covariance.
     """
-    from scipy.optimize import least_squares
-
     t = np.asarray(t, dtype=float)
     x = np.asarray(theta, dtype=float)
     t_ref = float(t[0])
@@ -302,12 +301,11 @@ def refit_free_decay(
     lower = np.array([-np.inf, 0.0, max(zeta_min, -0.99), 0.0, -np.inf])
     upper = np.array([np.inf, np.inf, 0.99, np.inf, np.inf])
     p0 = np.clip(np.asarray(start, dtype=float), lower + 1e-12, upper - 1e-12)
-    res = least_squares(
+    res = solve_least_squares(
         lambda p: damped_cosine(tau, *p) - x,
         p0,
         jac=lambda p: _jacobian(tau, p),
         bounds=(lower, upper),
-        x_scale="jac",
         xtol=1e-12,
         ftol=1e-12,
         gtol=1e-12,
@@ -318,8 +316,7 @@ def refit_free_decay(
     n, k = x.size, p.size
     rss = float(resid @ resid)
     s2 = rss / max(n - k, 1)
-    jac = _jacobian(tau, p)
-    cov = s2 * np.linalg.pinv(jac.T @ jac)
+    cov = s2 * np.linalg.pinv(res.jac.T @ res.jac)
     tss = float(np.sum((x - x.mean()) ** 2))
     r2 = 1.0 - rss / tss if tss > 0 else 0.0
     lag1 = 0.0
