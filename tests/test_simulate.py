@@ -12,13 +12,14 @@ from refusal import assert_refused
 from test_sweep_design import TOE, write_design
 from typer.testing import CliRunner
 
-from toeid.dynamics import Trajectory, map_transmission, predict
+from toeid.dynamics import DS_SPLITS, Trajectory, map_transmission, predict
 from toeid.export import plan_export
 from toeid.simulate import (
     SIMULATION_SCHEMA,
     SimulateOptions,
     build_reference,
     build_sim_model,
+    compare_run,
     drive_gains,
     simulate_run,
     simulate_walk,
@@ -77,7 +78,8 @@ def test_a_standing_robot_on_feedforward_alone_stays_within_1_mm_for_2_s(tmp_pat
     mapping = map_transmission(
         plan.transmission_file, robot.actuated_joints, passive=robot.toe_joints, path="t"
     )
-    pred = predict(robot, traj, transmission_map=mapping)
+    splits = {s: predict(robot, traj, transmission_map=mapping, ds_split=s) for s in DS_SPLITS}
+    pred = splits["pinv"]
     ref = build_reference(sim, traj, pred)
     gains = drive_gains(sim, ref.qpos[0], bandwidth=4.0, kp_scale=0.0)
     assert np.all(gains.kp_stance == 0) and np.all(gains.kd_swing == 0)
@@ -95,6 +97,16 @@ def test_a_standing_robot_on_feedforward_alone_stays_within_1_mm_for_2_s(tmp_pat
     assert worst < 1e-3, f"a body moved {worst * 1e3:.3f} mm"
     feet = run.feet[-1, :, 2].sum()
     assert feet == pytest.approx(sim.mass * 9.81, rel=0.01)  # the floor carries m·g
+    # a symmetric stand: every split puts m·g/2 on each foot under its ankle, as the floor does
+    contact = compare_run(run, sim, ref, traj, splits, feedforward_split="pinv", friction=0.6)[
+        "contact"
+    ]
+    assert contact["feedforward_split"] == "pinv"
+    for split in DS_SPLITS:
+        for side in "rl":
+            ds = contact[split][side]["DS"]
+            assert ds["normal_force_rms_difference_mg"] < 0.01, (split, side, ds)
+            assert ds["cop_rms_difference_m"] < 0.005, (split, side, ds)
 
 
 def test_the_assisted_short_walk_completes_with_help_well_below_mg(walk):
@@ -193,3 +205,38 @@ def test_options_name_the_value_and_the_fix():
         SimulateOptions(kp_scale=-2.0)
     with pytest.raises(ValueError, match="settle"):
         SimulateOptions(settle=-1.0)
+
+
+@pytest.fixture(scope="module")
+def report(walk):
+    folder, _, _ = walk
+    return simulate_walk(
+        toe=folder / "toe.yaml",
+        transmission=folder / "transmission.yaml",
+        gait=folder / "gait.yaml",
+    )
+
+
+def test_the_assisted_runs_energy_is_the_predicted_within_the_pd_and_contact_bound(report):
+    """|E_sim − E_pred| ≤ Σ_j ∫ |τ_j − τ_ff,j|·|θ̇_j| + |τ_ff,j|·|θ̇_j − θ̇_ref,j| dt.
+
+    Per sample, ||τ·θ̇| − |τ_ff·θ̇_ref|| ≤ |τ − τ_ff|·|θ̇| + |τ_ff|·|θ̇ − θ̇_ref|: the PD's
+    torque on the simulated rate, and the feedforward on the rate that the soft contacts
+    and the soft weld let the joints gain or lose. The bound comes from the run's record;
+    the energies it bounds are the report's.
+    """
+    sim, ref, run = report.sim, report.reference, report.assisted
+    c = report.comparison["assisted"]
+    assert c["help"]["rms_force_over_mg"] < 0.3  # the weld mostly idles
+    at = np.minimum(np.arange(len(run)) + 1, len(ref) - 1)
+    rate, tau_ff = run.qvel[:, sim.vadr], ref.tau_ff[at]
+    slack = np.abs(run.tau - tau_ff) * np.abs(rate) + np.abs(tau_ff) * np.abs(rate - ref.qd[at])
+    per_joint = slack.sum(axis=0) * ref.timestep
+    energy = c["energy"]
+    for group, e in energy.items():
+        cols = [k for k, j in enumerate(sim.actuated) if group in ("total", j.split("_", 1)[1])]
+        bound = per_joint[cols].sum()
+        assert abs(e["simulated"] - e["predicted"]) <= bound, (group, e, bound)
+    # the PD and the soft contacts together leave less than half the energy in doubt
+    total = energy["total"]
+    assert per_joint.sum() < 0.5 * total["predicted"]

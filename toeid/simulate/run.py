@@ -9,7 +9,6 @@ import os
 from collections.abc import Iterator
 from typing import TYPE_CHECKING, Any
 
-from toeid.errors import ParameterError
 from toeid.simulate.options import SimulateOptions
 from toeid.simulate.report import SimulationReport
 
@@ -83,21 +82,16 @@ def simulate_walk(
         The report.
 
     Raises:
-        ParameterError: Bad files or options, or ``compare_rigid`` on a robot without toes.
-        ModelError: The robot cannot be simulated.
+        ParameterError: Bad files or options.
+        ModelError: The robot cannot be simulated, or has no toes.
         KinematicsError: A gait the robot cannot walk.
     """
     from toeid.export.plan import plan_export
 
     opts = options or SimulateOptions()
     with _each_warning_once():
+        # a robot without toes is refused here: toe= names a toe it does not have
         plan = plan_export(transmission=transmission, toe=toe, robot=robot)
-        if opts.compare_rigid and plan.robot.rigid_feet:
-            raise ParameterError(
-                f"compare_rigid=True: robot {plan.robot.name!r} has no passive toes to lock; "
-                "leave out compare_rigid or pass a robot with toe joints",
-                key="compare_rigid",
-            )
         files = {"toe": toe, "transmission": transmission, "robot": robot, "gait": gait}
         toed = _simulate_robot(plan, files, opts, rigid_feet=False)
         if not opts.compare_rigid:
