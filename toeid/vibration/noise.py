@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 __all__ = ["NoiseFloor", "measure_noise_floor"]
 
 FloatArray = NDArray[np.float64]
-Source = Literal["still tail", "record end", "hold", "fit residual"]
+Source = Literal["still tail", "record end", "hold", "fit residual", "resolution"]
 
 #: Samples the tail estimate uses at least (it fits 6 local terms).
 MIN_TAIL_SAMPLES = 24
@@ -36,8 +36,9 @@ class NoiseFloor:
         sd: Noise standard deviation (signal unit).
         source: ``still tail`` (the end of the record, where the swing has died out),
             ``record end`` (the end still rings; the local oscillation is removed),
-            ``hold`` (the held toe before the release) or ``fit residual`` (no stretch
-            to measure it on: the viscous fit's residual sd).
+            ``hold`` (the held toe before the release), ``resolution`` (the tail is
+            exactly still: the noise is below the signal's step q, taken as q/√12) or
+            ``fit residual`` (no stretch to measure it on: the viscous fit's residual sd).
         t_start: First time of the stretch in [s].
         t_end: Last time of the stretch in [s].
         n_samples: Samples in the stretch.
@@ -131,7 +132,17 @@ def measure_noise_floor(
         The floor, or None when the record has neither a tail of 16 samples (a third of
         the decay at most) nor a hold.
     """
-    tail = _tail(np.asarray(t, dtype=float), np.asarray(x, dtype=float), omega)
+    x = np.asarray(x, dtype=float)
+    tail = _tail(np.asarray(t, dtype=float), x, omega)
+    if tail is not None and tail.sd <= 1e-12 * float(np.max(np.abs(x))):
+        # Exactly still (a quantised track, a rounded export): no noise was measured,
+        # only that it is below the signal's smallest step.
+        steps = np.abs(np.diff(x))
+        steps = steps[steps > 1e-12 * float(np.max(np.abs(x)))]
+        if steps.size == 0:
+            return None
+        sd = float(steps.min()) / math.sqrt(12.0)
+        return NoiseFloor(sd, "resolution", tail.t_start, tail.t_end, tail.n_samples)
     if tail is not None:
         return tail
     if hold is not None and math.isfinite(hold[0]):
