@@ -66,7 +66,8 @@ def _decays(
     ("case", "options"),
     [
         ("white noise", {"noise_deg": 0.01}),
-        ("correlated residuals (sd ×factor)", {"noise_deg": 0.005, "lag1": 0.6}),
+        # Lag-1 0.3: the factor 1.25, as on the sample clip (1.26).
+        ("correlated residuals (sd ×factor)", {"noise_deg": 0.005, "lag1": 0.3}),
         (
             "tracking floor and uncertain J",
             {"noise_deg": 0.01, "floor": TRACKING_FLOOR, "inertia_rel_sd": 0.003},
@@ -83,7 +84,7 @@ def test_stated_correlation_matches_monte_carlo_over_noisy_decays(case, options)
     # The case tells a stated correlation from independence (ρ = 0).
     assert math.atanh(stated) > 3 * z_sd, (case, stated)
     if "lag1" in options:
-        assert inflation > 1.5  # the sd are widened, their correlation is not changed
+        assert inflation > 1.2  # the sd are widened, their correlation is not changed
 
 
 def test_correlation_is_that_of_the_first_order_map_of_j_zeta_omega_n():
