@@ -41,6 +41,7 @@ from toeid_cli.main import app
 J = "1.906e-4"
 LONG = "n" * 300  # over the 255 bytes a name may have on common file systems
 DESIGN = "schema: toeid/sweep/1\naxes:\n  stiffness: 0.5,1\n"
+PNG = b"\x89PNG\r\n\x1a\n"  # how every PNG file starts
 
 #: Each command with its inputs in ``{d}`` and its output as ``{o}``.
 COMMANDS: dict[str, tuple[str, ...]] = {
@@ -436,8 +437,10 @@ def test_a_full_disk_is_one_line_and_leaves_everything_as_it_was(
     for name in case.old:
         if case.command == "bench-fit":
             write_transmission(folder, name=name)
-        else:
-            (folder / name).write_bytes(b"old " + name.encode())
+        elif name.endswith(".png"):  # toeid replaces only a PNG with its figure
+            (folder / name).write_bytes(PNG + b"old " + name.encode())
+        else:  # and only a toe.yaml with its toe.yaml
+            write_toe(folder, name=name)
     extra = [a.replace("{f}", str(folder)) for a in case.extra]
     args = _args(case.command, inputs, folder / case.out, *extra)
     if full is not None:
@@ -452,8 +455,8 @@ def test_a_full_disk_is_one_line_and_leaves_everything_as_it_was(
 
 def _old_outputs(folder: Path) -> dict[str, Path]:
     outs = {"toe": folder / "toe.yaml", "plot": folder / "fit.png", "t": folder / "t.yaml"}
-    outs["toe"].write_text("old toe\n")
-    outs["plot"].write_bytes(b"old png")
+    write_toe(folder)
+    outs["plot"].write_bytes(PNG + b"old png")
     write_transmission(folder, name="t.yaml")
     return outs
 
