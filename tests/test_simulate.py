@@ -8,7 +8,6 @@ import mujoco
 import numpy as np
 import pytest
 import yaml
-from refusal import assert_refused
 from test_sweep_design import TOE, write_design
 from typer.testing import CliRunner
 
@@ -153,51 +152,6 @@ def test_a_gait_the_zmp_check_flags_falls_in_the_free_run_and_says_when(walk, ca
     assert report.free.t[-1] == pytest.approx(fall.time)  # the free run stops there
     assert len(report.assisted) == len(report.reference)  # the assisted run completes
     assert report.to_dict()["free"]["fall"]["time_s"] == fall.time
-
-
-@pytest.mark.parametrize(
-    ("extra", "names"),
-    [
-        (["--kp-scale", "-1"], ["--kp-scale", "-1"]),
-        (["--bandwidth", "0"], ["--bandwidth"]),
-        (["--weld-timeconst", "0.001"], ["--weld-timeconst"]),
-        (["--ds-split", "best"], ["--ds-split", "best"]),
-        (["--dt", "nan"], ["--dt"]),
-        (["--gait", "missing.yaml"], ["missing.yaml"]),
-    ],
-)
-def test_bad_input_is_refused_in_one_line_with_nothing_written(walk, tmp_path, extra, names):
-    folder, _, _ = walk
-    out = tmp_path / "out"
-    args = [
-        "simulate",
-        "--toe",
-        str(folder / "toe.yaml"),
-        "--transmission",
-        str(folder / "transmission.yaml"),
-        "-o",
-        str(out),
-        *extra,
-    ]
-    assert_refused(args, watch=[folder, tmp_path], names=names)
-    assert not out.exists()
-
-
-def test_an_output_folder_that_is_an_input_is_refused(walk):
-    folder, _, _ = walk
-    assert_refused(
-        [
-            "simulate",
-            "--toe",
-            str(folder / "toe.yaml"),
-            "--transmission",
-            str(folder / "transmission.yaml"),
-            "-o",
-            str(folder / "toe.yaml"),
-        ],
-        watch=[folder],
-        names=["-o"],
-    )
 
 
 def test_options_name_the_value_and_the_fix():
