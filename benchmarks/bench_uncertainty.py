@@ -1,13 +1,18 @@
 """Speed of ``toeid predict --uncertainty N``: serial against a 2-worker LocalCluster.
 
-Run: python benchmarks/bench_uncertainty.py TOE TRANSMISSION [-n 200] [--dt S]
+Run: python benchmarks/bench_uncertainty.py TOE TRANSMISSION [-n 200] [--seed 21] [--dt S]
 
 TOE and TRANSMISSION are the README pipeline's ``toe.yaml`` and ``transmission.yaml``.
-The same N draws (one seed) run in this process and on a local cluster of 2 single-threaded
-workers; the table gives wall time, this process's CPU time, the parallel efficiency
-(serial wall / (2 × cluster wall)), whether both runs agree bit for bit, and for the
-total energy and the paired toed − rigid difference the sd with its Monte Carlo error,
-sd/√(2(N − 1)).
+The same N draws (one seed; 21 is the README's) run in this process and on a local
+cluster of 2 single-threaded workers, each with ``--compare-rigid``. The first table gives
+each run's wall time (the whole prediction, and the draws alone), this process's CPU time
+and the load average before and after; then the parallel efficiency, serial wall /
+(2 × cluster wall), of the draws and of the whole command (whose deterministic toed and
+rigid predictions run serially in both), and whether both runs agree bit for bit. The
+second table gives every headline number of the draws (the toed walk, the rigid walk's
+total, and toed − rigid on paired draws) with its mean, sd, the Monte Carlo error of
+each, sd/√N and sd/√(2(N − 1)), the 95 % interval and the parameter that dominates its
+variance. The machine's other load lowers the efficiency: compare the load averages.
 """
 
 from __future__ import annotations
@@ -17,61 +22,107 @@ import os
 import time
 
 from toeid.dynamics import PredictOptions, run_prediction
-from toeid.dynamics.uncertainty_result import UncertaintyResult
+from toeid.dynamics.energy import PHASES
+from toeid.dynamics.uncertainty_result import Spread, UncertaintyResult
 from toeid.params import read_toe_file, read_transmission_file
 
 
 def _run(
-    toe: str, tr: str, n: int, workers: int, dt: float | None
-) -> tuple[float, float, UncertaintyResult]:
+    args: argparse.Namespace, workers: int
+) -> tuple[float, float, tuple[float, float], UncertaintyResult]:
+    load0 = os.getloadavg()[0]
     cpu0, wall0 = os.times(), time.perf_counter()
     report = run_prediction(
-        toe=read_toe_file(toe),
-        toe_path=toe,
-        transmission=read_transmission_file(tr),
-        transmission_path=tr,
+        toe=read_toe_file(args.toe),
+        toe_path=args.toe,
+        transmission=read_transmission_file(args.transmission),
+        transmission_path=args.transmission,
         options=PredictOptions(
-            plots=False, compare_rigid=True, uncertainty=n, seed=200, workers=workers, dt=dt
+            plots=False,
+            compare_rigid=True,
+            uncertainty=args.n,
+            seed=args.seed,
+            workers=workers,
+            dt=args.dt,
         ),
     )
     cpu1 = os.times()
-    cpu = cpu1.user - cpu0.user + cpu1.system - cpu0.system
+    wall = time.perf_counter() - wall0
     if report.uncertainty is None:
         raise SystemExit("no uncertainty in the report")
-    return time.perf_counter() - wall0, cpu, report.uncertainty
+    cpu = cpu1.user - cpu0.user + cpu1.system - cpu0.system
+    return wall, cpu, (load0, os.getloadavg()[0]), report.uncertainty
+
+
+def _shown(key: str) -> bool:
+    """Every headline number but the per-group phase energies."""
+    rest = key.removeprefix("energy_")
+    return rest == key or rest in PHASES or not any(rest.endswith(f"_{p}") for p in PHASES)
+
+
+def _row(label: str, s: Spread, u: UncertaintyResult) -> str:
+    metres = label.endswith("_m")
+    f = 1e3 if metres else 1.0
+    n = len(u.draws)
+    dom = s.dominant
+    share = s.shares.get(dom) if dom is not None else None
+    who = "–" if dom is None or share is None else f"{u.distribution.label(dom)} ({share:.2f})"
+    lo, hi = s.interval_95
+    name = label[:-2] + " [mm]" if metres else label
+    return (
+        f"{name:<34}{f * s.mean:>12.6g}{f * s.sd:>10.3g}{f * s.sd / n**0.5:>10.2g}"
+        f"{f * s.sd_mc_error:>10.2g}  {f'[{f * lo:.6g}, {f * hi:.6g}]':<30}{who}"
+    )
 
 
 def main() -> None:
-    """Print the table."""
+    """Print the tables."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("toe")
     parser.add_argument("transmission")
     parser.add_argument("-n", type=int, default=200, help="draws (default 200)")
+    parser.add_argument("--seed", type=int, default=21, help="seed of the draws (default 21)")
     parser.add_argument("--dt", type=float, default=None, help="planner step [s]")
     args = parser.parse_args()
-    rows = []
-    results = []
-    for workers in (1, 2):
-        wall, cpu, u = _run(args.toe, args.transmission, args.n, workers, args.dt)
-        rows.append((u.where, wall, cpu))
-        results.append(u)
-    serial, cluster = results
-    if serial.difference is None:
+    runs = [_run(args, workers) for workers in (1, 2)]
+    serial, cluster = (r[3] for r in runs)
+    if serial.difference is None or serial.rigid is None:
         raise SystemExit("no paired difference in the report")
-    same = serial.toes_draws == cluster.toes_draws
-    eff = rows[0][1] / (2 * rows[1][1])
-    print(f"{'run':<28}{'wall [s]':>10}{'CPU here [s]':>14}")
-    for where, wall, cpu in rows:
-        print(f"{where:<28}{wall:>10.1f}{cpu:>14.1f}")
-    print(f"parallel efficiency {100 * eff:.0f} %; serial and cluster draws identical: {same}")
-    for label, spread in (
-        ("total energy [J]", serial.toes["energy"]),
-        ("toed − rigid [J]", serial.difference["energy"]),
-    ):
+    print(f"{args.n} draws, seed {args.seed}, {os.cpu_count()} cores")
+    print(
+        f"{'run':<28}{'wall [s]':>10}{'draws [s]':>11}{'CPU here [s]':>14}"
+        f"{'load before':>13}{'load after':>12}"
+    )
+    for wall, cpu, (before, after), u in runs:
         print(
-            f"{label:<20} mean {spread.mean:.3f}, sd {spread.sd:.4g} ± {spread.sd_mc_error:.2g} "
-            f"(Monte Carlo), 95 % [{spread.interval_95[0]:.3f}, {spread.interval_95[1]:.3f}]"
+            f"{u.where:<28}{wall:>10.1f}{u.seconds:>11.1f}{cpu:>14.1f}{before:>13.2f}{after:>12.2f}"
         )
+    eff_draws = serial.seconds / (2 * cluster.seconds)
+    eff_all = runs[0][0] / (2 * runs[1][0])
+    same = serial.toes_draws == cluster.toes_draws and serial.rigid_draws == cluster.rigid_draws
+    print(
+        f"parallel efficiency: draws {100 * eff_draws:.0f} %, whole command {100 * eff_all:.0f} % "
+        f"(target >= 85 %); serial and cluster draws identical: {same}"
+    )
+    print()
+    print(
+        f"{'quantity':<34}{'mean':>12}{'sd':>10}{'MC mean':>10}{'MC sd':>10}  "
+        f"{'95 % interval':<30}dominant (share)"
+    )
+    rows = [(k, s) for k, s in serial.toes.items() if _shown(k)]
+    rows.append(("rigid energy", serial.rigid["energy"]))
+    rows += [
+        (f"toed − rigid {k}", s)
+        for k, s in serial.difference.items()
+        if _shown(k) and not k.startswith("peak")  # peaks of either leg need not pair
+    ]
+    for key, spread in rows:
+        print(_row(key, spread, serial))
+    diff = serial.difference["energy"]
+    print(
+        f"toed − rigid energy: paired sd {diff.sd:.3g} J against {diff.unpaired_sd:.3g} J "
+        "unpaired (the two walks drawn independently)"
+    )
 
 
 if __name__ == "__main__":
