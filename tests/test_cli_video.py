@@ -159,9 +159,9 @@ def test_nls_on_generated_clips_recovers_omega_n_and_zeta(tmp_path, generated_cl
     res = runner.invoke(app, ["video", str(path), "--inertia", J, "-o", str(out)])
     assert res.exit_code == 0, res.output
     joint = read_toe_file(out).toe_joint
-    assert joint.natural_frequency == pytest.approx(truth["omega_n"], rel=1e-3)
-    assert joint.damping_ratio == pytest.approx(truth["zeta"], rel=0.02)
-    assert joint.rest_angle == pytest.approx(truth["rest_angle_rad"], abs=math.radians(0.1))
+    assert joint.natural_frequency == pytest.approx(truth.omega_n, rel=1e-3)
+    assert joint.damping_ratio == pytest.approx(truth.zeta, rel=0.02)
+    assert joint.rest_angle == pytest.approx(truth.rest_angle_rad, abs=math.radians(0.1))
 
 
 def test_track_csv_round_trips_through_from_track(tmp_path, generated_clips):

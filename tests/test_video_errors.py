@@ -90,7 +90,7 @@ def test_bad_options(clip, kw, match):
 def test_start_after_the_clip(clip):
     with pytest.raises(VideoError, match=r"no frames .* fall between start=5") as info:
         track_video(clip[0], start=5.0)
-    last = clip[1]["t"][-1]
+    last = clip[1].t[-1]
     assert f"the clip runs from 0 to {last:.3f} s" in str(info.value)
 
 

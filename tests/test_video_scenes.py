@@ -214,8 +214,8 @@ def test_a_marker_at_the_links_end_is_identified_with_and_without_a_roi(tmp_path
         res = runner.invoke(app, [*args, *extra])
         assert res.exit_code == 0, (extra, res.output)
         joint = read_toe_file(out).toe_joint
-        assert joint.natural_frequency == pytest.approx(truth["omega_n"], rel=1e-3)
-        assert joint.damping_ratio == pytest.approx(truth["zeta"], rel=0.06)
+        assert joint.natural_frequency == pytest.approx(truth.omega_n, rel=1e-3)
+        assert joint.damping_ratio == pytest.approx(truth.zeta, rel=0.06)
 
 
 def _cli_identifies(tmp_path, name):
@@ -224,12 +224,12 @@ def _cli_identifies(tmp_path, name):
     truth = make_vibration_clip(clip, **kw)
     out = tmp_path / "toe.yaml"
     args = ["video", str(clip), "--inertia", str(J), "-o", str(out)]
-    if truth["markers"] == 1:
+    if truth.markers == 1:
         args += ["--markers", "1"]
     res = runner.invoke(app, args)
     assert res.exit_code == 0, res.output
     joint = read_toe_file(out).toe_joint
-    wn, z = truth["omega_n"], truth["zeta"]
+    wn, z = truth.omega_n, truth.zeta
     assert joint.natural_frequency == pytest.approx(wn, rel=5e-4)
     assert joint.damping_ratio == pytest.approx(z, rel=0.03)
     assert joint.stiffness == pytest.approx(J * wn * wn, rel=1e-3)

@@ -24,8 +24,8 @@ def test_constant_rate_clip_uses_pts(tmp_path):
     assert tb.source == "pts" and not tb.variable_frame_rate
     assert tb.median_fps == pytest.approx(120.0, rel=1e-6)
     assert tb.dropped_frames == 0 and tb.duplicated_frames == ()
-    assert tb.n_frames == truth["n_frames"] == tb.container_frames == tb.decoded_frames
-    assert np.allclose(track.t, truth["t"], atol=2e-5)
+    assert tb.n_frames == truth.n_frames == tb.container_frames == tb.decoded_frames
+    assert np.allclose(track.t, truth.t, atol=2e-5)
     assert track.warnings == ()
 
 
@@ -35,10 +35,10 @@ def test_variable_frame_rate_uses_each_frames_timestamp(tmp_path):
     assert track.timebase.variable_frame_rate
     assert any("variable frame rate" in w for w in track.warnings)
     # Nominal spacing would be off by up to several ms; the timestamps are exact.
-    assert np.max(np.abs(track.t - truth["t"])) < 2e-5
-    nominal = np.arange(truth["n_frames"]) / 120.0
-    assert np.max(np.abs(nominal - truth["t"])) > 5e-3
-    err = track.signal - truth["angle_rad"]
+    assert np.max(np.abs(track.t - truth.t)) < 2e-5
+    nominal = np.arange(truth.n_frames) / 120.0
+    assert np.max(np.abs(nominal - truth.t)) > 5e-3
+    err = track.signal - truth.angle_rad
     assert float(np.sqrt(np.mean(err**2))) < np.radians(0.06)
 
 
@@ -46,11 +46,11 @@ def test_duplicated_frames_are_found_and_dropped(tmp_path):
     path, truth = _clip(tmp_path, "dup", duplicates=(40, 41, 70))
     track = track_video(path)
     assert track.timebase.duplicated_frames == (40, 41, 70)
-    assert 40 not in track.frame_index and track.timebase.n_frames == truth["n_frames"] - 3
+    assert 40 not in track.frame_index and track.timebase.n_frames == truth.n_frames - 3
     assert track.timebase.dropped_frames == 0
     assert any("duplicated" in w for w in track.warnings)
     # What is left sits at its true capture time.
-    assert np.allclose(track.t, truth["t_true"][track.frame_index], atol=2e-5)
+    assert np.allclose(track.t, truth.t_true[track.frame_index], atol=2e-5)
 
 
 def test_held_still_frames_are_not_called_duplicates(tmp_path):
@@ -63,7 +63,7 @@ def test_dropped_frames_are_counted(tmp_path):
     path, truth = _clip(tmp_path, "drop", dropped=(50, 51, 80))
     track = track_video(path)
     assert track.timebase.dropped_frames == 3
-    assert np.allclose(track.t, truth["t"], atol=2e-5)
+    assert np.allclose(track.t, truth.t, atol=2e-5)
     assert track.t[50] - track.t[49] == pytest.approx(3 / 120, abs=1e-4)
 
 
@@ -75,7 +75,7 @@ def test_fps_override_rescales_slow_motion_timestamps(tmp_path):
     track = track_video(path, fps=120.0)
     assert track.timebase.source == "fps-override"
     assert track.timebase.median_fps == pytest.approx(120.0, rel=1e-4)
-    assert np.allclose(track.t, truth["t"], atol=1e-4)
+    assert np.allclose(track.t, truth.t, atol=1e-4)
 
 
 def test_timebase_without_timestamps_falls_back_to_the_rate():

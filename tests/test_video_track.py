@@ -31,7 +31,7 @@ def clips(tmp_path_factory):
 
 
 def _err_px(track, truth):
-    return track.positions - truth["positions_px"][track.frame_index]
+    return track.positions - truth.positions_px[track.frame_index]
 
 
 @pytest.mark.parametrize("sign,level,marker", [(-1, 25.0, 215.0), (1, 245.0, 45.0)])
@@ -53,7 +53,7 @@ def test_tracked_centroids_within_005_px_on_lossless_clip(clips):
     path, truth = clips("lossless", codec="h264-lossless")
     track = track_video(path)
     err = _err_px(track, truth)
-    assert track.positions.shape == (truth["n_frames"], 2, 2)
+    assert track.positions.shape == (truth.n_frames, 2, 2)
     assert float(np.sqrt(np.mean(err**2))) <= 0.05
 
 
@@ -61,15 +61,15 @@ def test_angle_signal_follows_ground_truth_on_phone_h264(clips):
     path, truth = clips("dark", noise=2.0)
     track = track_video(path)
     assert track.quantity == "angle"
-    err = track.signal - truth["angle_rad"][track.frame_index]
+    err = track.signal - truth.angle_rad[track.frame_index]
     assert float(np.sqrt(np.mean(err**2))) < math.radians(0.06)
     assert float(np.sqrt(np.mean(_err_px(track, truth) ** 2))) < 0.1
     # The absolute angle is kept: while held it reads rest + release.
-    held = track.t < truth["hold_s"] - 0.01
-    expected = math.radians(truth["rest_angle_deg"] + truth["release_deg"])
+    held = track.t < truth.hold_s - 0.01
+    expected = math.radians(truth.rest_angle_deg + truth.release_deg)
     assert abs(float(np.median(track.signal[held])) - expected) < math.radians(0.05)
     # Marker 1 is the one near the hinge.
-    hinge = np.asarray(truth["pivot_px"])
+    hinge = np.asarray(truth.pivot_px)
     d = np.linalg.norm(track.positions[0] - hinge, axis=1)
     assert d[0] < d[1]
 
@@ -87,7 +87,7 @@ def test_static_look_alikes_are_rejected(clips, polarity, marker):
     track = track_video(path, marker=marker)
     assert track.source["candidates"] >= 2
     assert float(np.max(np.abs(_err_px(track, truth)))) < 0.8
-    for x, y, _kind in truth["distractors"]:
+    for x, y, _kind in truth.distractors:
         assert np.min(np.hypot(track.positions[..., 0] - x, track.positions[..., 1] - y)) > 5
 
 
@@ -104,7 +104,7 @@ def test_short_dropout_is_bridged(clips):
     path, truth = clips("occluded", occlusions=((1, 50, 52),), noise=2.0)
     track = track_video(path)
     assert set(np.flatnonzero(track.bridged)) == {50, 51, 52}
-    err = track.signal - truth["angle_rad"][track.frame_index]
+    err = track.signal - truth.angle_rad[track.frame_index]
     assert float(np.max(np.abs(err[track.bridged]))) < math.radians(1.0)
     assert any("interpolated" in w for w in track.warnings)
 
@@ -119,7 +119,7 @@ def test_marker_hidden_in_the_first_frames_is_found_when_it_appears(clips, distr
     track = track_video(path)
     # Searched ~4 times a second while the toe is held, ~20 once it moves (release: 18).
     assert 12 <= track.frame_index[0] <= 18 + 6
-    err = track.signal - truth["angle_rad"][track.frame_index]
+    err = track.signal - truth.angle_rad[track.frame_index]
     assert float(np.sqrt(np.mean(err**2))) < math.radians(0.05)
     assert any("frame" in w and "left out" in w for w in track.warnings)
 
@@ -136,7 +136,7 @@ def test_long_loss_at_the_release_cuts_only_the_start(clips):
     path, truth = clips("finger", occlusions=((1, 14, 22),), noise=2.0)
     track = track_video(path)
     assert track.frame_index[0] == 23
-    err = track.signal - truth["angle_rad"][track.frame_index]
+    err = track.signal - truth.angle_rad[track.frame_index]
     assert float(np.sqrt(np.mean(err**2))) < math.radians(0.05)
     assert any("lost from frame 14 to 22 near the start" in w for w in track.warnings)
 
@@ -154,14 +154,14 @@ def test_long_loss_raises_with_frame_range(clips):
 
 def test_one_marker_angle_about_pivot_and_displacement(clips):
     path, truth = clips("one", occlusions=((0, 0, 95),), noise=2.0)
-    track = track_video(path, markers=1, pivot=truth["pivot_px"])
+    track = track_video(path, markers=1, pivot=truth.pivot_px)
     assert track.positions.shape[1] == 1 and track.quantity == "angle"
-    err = track.signal - truth["angle_rad"][track.frame_index]
+    err = track.signal - truth.angle_rad[track.frame_index]
     assert float(np.sqrt(np.mean(err**2))) < math.radians(0.1)
     disp = track_video(path, markers=1)
     assert disp.quantity == "displacement"
     # Displacement along the arc's chord direction: amplitude ≈ radius × angle swing.
-    swing = np.ptp(truth["angle_rad"]) * truth["marker_distance_px"][1]
+    swing = np.ptp(truth.angle_rad) * truth.marker_distance_px[1]
     assert abs(np.ptp(disp.signal) / swing - 1) < 0.05
     assert "disp_px" in disp.to_frame().columns
 
@@ -170,7 +170,7 @@ def test_motion_blur_is_estimated(clips):
     path, truth = clips("blur", blur=0.8, noise=2.0)
     track = track_video(path)
     assert track.exposure_fraction == pytest.approx(0.8, abs=0.15)
-    assert track.exposure_blur_px == pytest.approx(0.82 * truth["blur_px"], rel=0.25)
+    assert track.exposure_blur_px == pytest.approx(0.82 * truth.blur_px, rel=0.25)
     sharp = track_video(clips("dark", noise=2.0)[0])
     assert sharp.exposure_fraction is not None and sharp.exposure_fraction < 0.25
 
@@ -178,7 +178,7 @@ def test_motion_blur_is_estimated(clips):
 def test_start_end_roi_and_progress(clips):
     path, truth = clips("dark", noise=2.0)
     calls = []
-    w, h = truth["size"]
+    w, h = truth.size
     track = track_video(
         path,
         start=0.2,
@@ -211,8 +211,8 @@ def test_tracking_holds_from_30_to_240_fps_with_look_alikes(tmp_path, fps):
         path, fps=fps, duration=1.0, hold_s=0.2, noise=2.0, distractors=True, blur=0.1, rng=7
     )
     track = track_video(path)
-    assert track.timebase.n_frames == truth["n_frames"]
-    err = track.signal - truth["angle_rad"][track.frame_index]
+    assert track.timebase.n_frames == truth.n_frames
+    err = track.signal - truth.angle_rad[track.frame_index]
     assert float(np.sqrt(np.mean(err**2))) < math.radians(0.06)
 
 
@@ -238,7 +238,7 @@ def test_long_exposure_streaks_at_30_fps_keep_their_centroid(tmp_path):
     path = tmp_path / "streak.mp4"
     truth = make_vibration_clip(path, fps=30.0, duration=2.0, noise=2.0, blur=0.3, rng=30)
     track = track_video(path)
-    err = track.signal - truth["angle_rad"][track.frame_index]
+    err = track.signal - truth.angle_rad[track.frame_index]
     assert float(np.sqrt(np.mean(err**2))) < math.radians(0.1)
     assert any("motion blur" in w for w in track.warnings)
 
@@ -250,14 +250,14 @@ def test_marker_cut_by_the_frame_edge_is_bridged_but_left_out_of_the_fit(clips):
     from toeid.vibration import identify_track
 
     path, truth = clips("edge", rest_angle_deg=42.0, duration=1.5, noise=2.0)
-    assert truth["positions_px"][:, 1, 1].min() < truth["marker_radius_px"]
+    assert truth.positions_px[:, 1, 1].min() < truth.marker_radius_px
     track = track_video(path)
     assert track.bridged.sum() >= 5
     ident = identify_track(track, inertia=1.906e-4)
     fitted = ident.t[ident.start_index : ident.end_index]
     assert not np.isin(fitted, track.t[track.bridged]).any()
-    assert abs(ident.zeta / truth["zeta"] - 1) < 0.02
-    assert abs(ident.zeta - truth["zeta"]) < 3 * ident.zeta_sd
+    assert abs(ident.zeta / truth.zeta - 1) < 0.02
+    assert abs(ident.zeta - truth.zeta) < 3 * ident.zeta_sd
 
 
 def test_blur_estimate_of_a_sharp_clip_is_reported_as_below_the_floor(clips):
@@ -289,4 +289,4 @@ def test_a_dropout_short_against_a_slow_swing_is_bridged_and_the_fit_holds(tmp_p
     assert track.bridged[np.searchsorted(track.frame_index, 402)]
     assert any("interpolated" in w for w in track.warnings)
     joint = identify_track(track, inertia=1e-3)
-    assert joint.omega_n == pytest.approx(truth["omega_n"], rel=1e-3)
+    assert joint.omega_n == pytest.approx(truth.omega_n, rel=1e-3)

@@ -52,17 +52,17 @@ def main() -> None:
         "seed": SEED,
         "settings": {k: (list(v) if isinstance(v, tuple) else v) for k, v in SETTINGS.items()},
         "truth": {
-            "natural_frequency": truth["omega_n"],
-            "damping_ratio": truth["zeta"],
-            "damped_frequency": truth["omega_d"],
-            "rest_angle_rad": truth["rest_angle_rad"],
-            "release_angle_rad": truth["release_angle_rad"],
-            "release_time_s": truth["release_time"],
-            "n_frames": truth["n_frames"],
-            "marker_radius_px": truth["marker_radius_px"],
-            "pivot_px": list(truth["pivot_px"]),
-            "marker_distance_px": list(truth["marker_distance_px"]),
-            "blur_px": truth["blur_px"],
+            "natural_frequency": truth.omega_n,
+            "damping_ratio": truth.zeta,
+            "damped_frequency": truth.omega_d,
+            "rest_angle_rad": truth.rest_angle_rad,
+            "release_angle_rad": truth.release_angle_rad,
+            "release_time_s": truth.release_time,
+            "n_frames": truth.n_frames,
+            "marker_radius_px": truth.marker_radius_px,
+            "pivot_px": list(truth.pivot_px),
+            "marker_distance_px": list(truth.marker_distance_px),
+            "blur_px": truth.blur_px,
             "angle_convention": (
                 "marker 1 (hinge side) -> marker 2, counter-clockwise as seen, image y down"
             ),
@@ -70,10 +70,8 @@ def main() -> None:
         },
     }
     write_yaml(args.out / "toe_vibration_truth.yaml", doc)
-    p = truth["positions_px"]
-    table = np.column_stack(
-        [np.arange(truth["n_frames"]), truth["t"], truth["angle_rad"], p.reshape(-1, 4)]
-    )
+    p = truth.positions_px
+    table = np.column_stack([np.arange(truth.n_frames), truth.t, truth.angle_rad, p.reshape(-1, 4)])
     header = "frame,t_s,angle_rad,x1_px,y1_px,x2_px,y2_px"
     lines = [header] + [
         f"{int(r[0])},{r[1]:.6f},{r[2]:.7f},{r[3]:.4f},{r[4]:.4f},{r[5]:.4f},{r[6]:.4f}"

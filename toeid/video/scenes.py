@@ -15,11 +15,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from toeid.video.style import MARKER_RGB, SceneStyle, luma
+
+if TYPE_CHECKING:
+    from toeid.video.synth import ClipTruth
 
 __all__ = [
     "FACTORS",
@@ -286,9 +289,16 @@ class ClipOutcome:
     seconds: float = 0.0
 
 
-def right_markers(positions: np.ndarray, truth: dict[str, Any]) -> float:
-    """Largest median distance [px] of tracked markers from the true ones, in order."""
-    true = np.asarray(truth["positions_px"])
+def right_markers(positions: np.ndarray, true: np.ndarray) -> float:
+    """Largest median distance [px] of tracked markers from the true ones, in order.
+
+    Args:
+        positions: (N, M, 2) tracked marker positions [px].
+        true: (N, M', 2) true positions in the same frames [px].
+
+    Returns:
+        The distance, or infinity when M ≠ M'.
+    """
     if positions.shape[1] != true.shape[1]:
         return math.inf
     return max(
@@ -297,9 +307,7 @@ def right_markers(positions: np.ndarray, truth: dict[str, Any]) -> float:
     )
 
 
-def run_clip(
-    path: Any, truth: dict[str, Any], name: str, *, inertia: float = 1.906e-4
-) -> ClipOutcome:
+def run_clip(path: Any, truth: ClipTruth, name: str, *, inertia: float = 1.906e-4) -> ClipOutcome:
     """Track a generated clip in auto mode, identify it, and compare with its truth.
 
     Args:
@@ -319,16 +327,15 @@ def run_clip(
     from toeid.video.track import track_video
 
     t0 = time.perf_counter()
-    markers = int(truth.get("markers", 2))
+    markers = truth.markers
     try:
         track = track_video(path, markers=markers)
     except ToeidError as err:
         return ClipOutcome(name, "error", str(err), seconds=time.perf_counter() - t0)
     except Exception as err:  # a crash is what this looks for
         return ClipOutcome(name, "crash", repr(err), seconds=time.perf_counter() - t0)
-    true_pos = np.asarray(truth["positions_px"])[track.frame_index]
-    err_px = right_markers(track.positions, {"positions_px": true_pos})
-    if not err_px <= max(2.0, 0.5 * float(truth["marker_radius_px"])):
+    err_px = right_markers(track.positions, truth.positions_px[track.frame_index])
+    if not err_px <= max(2.0, 0.5 * truth.marker_radius_px):
         return ClipOutcome(name, "wrong", "", err_px, seconds=time.perf_counter() - t0)
     try:
         ident = identify_track(track, inertia=inertia)
@@ -341,7 +348,7 @@ def run_clip(
         "ok",
         "",
         err_px,
-        ident.omega_n / truth["omega_n"] - 1.0,
-        ident.zeta / truth["zeta"] - 1.0,
+        ident.omega_n / truth.omega_n - 1.0,
+        ident.zeta / truth.zeta - 1.0,
         time.perf_counter() - t0,
     )

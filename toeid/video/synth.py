@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 import os
+from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
 from typing import Any
@@ -26,10 +27,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toeid.errors import ParameterError
+from toeid.vibration.relations import damped_omega
 from toeid.video.scene import Scene
 from toeid.video.style import SceneStyle, preset_style
 
-__all__ = ["free_decay_angle", "make_vibration_clip"]
+__all__ = ["ClipTruth", "free_decay_angle", "make_vibration_clip"]
 
 _CODECS = ("h264", "h264-lossless", "mp4v")
 
@@ -60,13 +62,98 @@ def free_decay_angle(
     Returns:
         (N,) angle [rad].
     """
-    wd = omega_n * math.sqrt(1.0 - zeta * zeta)
+    wd = damped_omega(omega_n, zeta)
     tau = np.maximum(np.asarray(t, dtype=np.float64) - hold_s, 0.0)
     decay = np.exp(-zeta * omega_n * tau) * (
         np.cos(wd * tau) + zeta / math.sqrt(1.0 - zeta * zeta) * np.sin(wd * tau)
     )
     out: NDArray[np.float64] = rest_angle + release_angle * decay
     return out
+
+
+@dataclass(frozen=True, eq=False)
+class ClipTruth:
+    """The ground truth of a clip :func:`make_vibration_clip` rendered.
+
+    Times are capture times [s] from the first written frame; per-frame arrays have one
+    row per frame in the file (N rows), dropped captures left out.
+
+    Attributes:
+        path: The clip.
+        omega_n: Natural frequency ωn [rad/s].
+        zeta: Damping ratio ζ.
+        omega_d: Damped frequency ωd = ωn·√(1 − ζ²) [rad/s].
+        fps: Capture rate [1/s].
+        stored_fps: Playback rate written in the file [1/s] (``fps`` unless slow motion).
+        duration: Clip length asked for [s].
+        rest_angle_deg: Equilibrium angle of the marker line [deg].
+        rest_angle_rad: The same [rad].
+        release_deg: Deflection held before release [deg].
+        release_angle_rad: The same [rad].
+        hold_s: Release time in capture time [s].
+        release_time: Release time from the first written frame [s].
+        noise: Sensor noise standard deviation [grey levels].
+        blur: Exposure as a fraction of the frame interval.
+        blur_px: Largest blur length of marker 2 over the clip [px].
+        polarity: ``dark``, ``light`` or ``color``.
+        color: Sticker colour for ``polarity="color"``, else ``None``.
+        style: How the scene looks.
+        markers: Markers drawn on the link (2, or 1 for a one-marker style).
+        codec: ``h264``, ``h264-lossless`` or ``mp4v``.
+        size: (width, height) [px].
+        marker_radius_px: Marker radius [px].
+        pivot_px: The hinge (x, y) [px].
+        marker_distance_px: Distances of marker 1 and marker 2 from the hinge [px].
+        n_frames: Frames in the file (N).
+        frame_index: (N,) capture index of each file frame.
+        t: (N,) capture time of each file frame [s].
+        t_true: (N,) capture time of the image each file frame shows [s] (a repeated
+            frame shows the previous capture).
+        angle_rad: (N,) true angle of the image each frame shows [rad].
+        positions_px: (N, M, 2) blurred-marker centroids [px] (M = ``markers``; a
+            one-marker style's marker is the one near the tip).
+        duplicated_frames: File-order indices of frames that repeat the previous image.
+        dropped_frames: Captures never written.
+        occlusions: (marker 0|1, first, last) file-order frame ranges where a marker is
+            hidden.
+        distractors: (x, y, kind) of the static look-alikes drawn.
+    """
+
+    path: str
+    omega_n: float
+    zeta: float
+    omega_d: float
+    fps: float
+    stored_fps: float
+    duration: float
+    rest_angle_deg: float
+    rest_angle_rad: float
+    release_deg: float
+    release_angle_rad: float
+    hold_s: float
+    release_time: float
+    noise: float
+    blur: float
+    blur_px: float
+    polarity: str
+    color: str | None
+    style: SceneStyle
+    markers: int
+    codec: str
+    size: tuple[int, int]
+    marker_radius_px: float
+    pivot_px: tuple[float, float]
+    marker_distance_px: tuple[float, float]
+    n_frames: int
+    frame_index: NDArray[np.int64]
+    t: NDArray[np.float64]
+    t_true: NDArray[np.float64]
+    angle_rad: NDArray[np.float64]
+    positions_px: NDArray[np.float64]
+    duplicated_frames: tuple[int, ...]
+    dropped_frames: int
+    occlusions: tuple[tuple[int, int, int], ...]
+    distractors: tuple[tuple[float, float, str], ...]
 
 
 def _clock(codec: str) -> int:
@@ -126,7 +213,7 @@ def make_vibration_clip(
     crf: int = 18,
     supersample: int = 6,
     style: SceneStyle | None = None,
-) -> dict[str, Any]:
+) -> ClipTruth:
     """Render and encode a free-vibration clip; return its ground truth.
 
     Args:
@@ -164,13 +251,8 @@ def make_vibration_clip(
             ``distractors`` are not used.
 
     Returns:
-        Ground truth: scalars (``omega_n``, ``zeta``, ``omega_d``, ``fps``, ``stored_fps``,
-        ``rest_angle_rad``, ``release_angle_rad``, ``hold_s``, ``marker_radius_px``,
-        ``pivot_px``, ``blur_px`` = largest blur length of marker 2 [px], ...) and per
-        file frame arrays: ``t`` (capture time [s], 0 at the first frame), ``angle_rad``,
-        ``positions_px`` (N, M, 2) blurred-marker centroids (M = 2, or 1 for a
-        one-marker style: the marker near the tip), ``frame_index`` (capture
-        index), plus ``duplicated_frames``, ``dropped_frames``, ``distractors``.
+        The clip's ground truth: its parameters, and per file frame the true times,
+        angle and marker centroids.
 
     Raises:
         ParameterError: A value out of range.
@@ -294,40 +376,40 @@ def make_vibration_clip(
 
     # Repeated frames show the previous capture: their true time is the earlier one.
     t_truth = shown - t_cap[keep[0]]
-    return {
-        "path": str(out),
-        "omega_n": float(omega_n),
-        "zeta": float(zeta),
-        "omega_d": float(omega_n * math.sqrt(1 - zeta * zeta)),
-        "fps": float(fps),
-        "stored_fps": float(rate_file),
-        "duration": float(duration),
-        "rest_angle_deg": float(rest_angle_deg),
-        "rest_angle_rad": rest,
-        "release_deg": float(release_deg),
-        "release_angle_rad": theta0,
-        "hold_s": float(hold_s),
-        "release_time": float(hold_s - t_cap[keep[0]]),
-        "noise": float(noise),
-        "blur": float(blur),
-        "blur_px": float(blur_px),
-        "polarity": polarity,
-        "color": color if polarity == "color" else None,
-        "style": style,
-        "markers": len(ids),
-        "codec": codec,
-        "size": (int(w), int(h)),
-        "marker_radius_px": radius,
-        "pivot_px": (float(scene.pivot[0]), float(scene.pivot[1])),
-        "marker_distance_px": (float(scene.dist[0]), float(scene.dist[1])),
-        "n_frames": int(keep.size),
-        "frame_index": keep,
-        "t": t_file,
-        "t_true": t_truth,
-        "angle_rad": angle(shown),
-        "positions_px": positions,
-        "duplicated_frames": tuple(sorted(j for j in dup if j > 0)),
-        "dropped_frames": len(drop),
-        "occlusions": tuple(occlusions),
-        "distractors": tuple(scene.distractors),
-    }
+    return ClipTruth(
+        path=str(out),
+        omega_n=float(omega_n),
+        zeta=float(zeta),
+        omega_d=float(damped_omega(omega_n, zeta)),
+        fps=float(fps),
+        stored_fps=float(rate_file),
+        duration=float(duration),
+        rest_angle_deg=float(rest_angle_deg),
+        rest_angle_rad=rest,
+        release_deg=float(release_deg),
+        release_angle_rad=theta0,
+        hold_s=float(hold_s),
+        release_time=float(hold_s - t_cap[keep[0]]),
+        noise=float(noise),
+        blur=float(blur),
+        blur_px=float(blur_px),
+        polarity=polarity,
+        color=color if polarity == "color" else None,
+        style=style,
+        markers=len(ids),
+        codec=codec,
+        size=(int(w), int(h)),
+        marker_radius_px=radius,
+        pivot_px=(float(scene.pivot[0]), float(scene.pivot[1])),
+        marker_distance_px=(float(scene.dist[0]), float(scene.dist[1])),
+        n_frames=int(keep.size),
+        frame_index=keep,
+        t=t_file,
+        t_true=t_truth,
+        angle_rad=angle(shown),
+        positions_px=positions,
+        duplicated_frames=tuple(sorted(j for j in dup if j > 0)),
+        dropped_frames=len(drop),
+        occlusions=tuple(occlusions),
+        distractors=tuple(scene.distractors),
+    )
