@@ -58,6 +58,13 @@ def simulate(
             "--compare-rigid", help="Also simulate the same gait on the rigid-foot robot."
         ),
     ] = False,
+    video: Annotated[
+        Path | None,
+        typer.Option(
+            "--video",
+            help="Film the free run into this MP4 (MuJoCo's offscreen renderer: EGL or OSMesa).",
+        ),
+    ] = None,
     force: Annotated[
         bool,
         typer.Option("--force", help="Plan a walk that needs more memory than toeid's bound."),
@@ -66,11 +73,15 @@ def simulate(
 ) -> None:
     """Walk the planned gait in MuJoCo: feedforward from predict plus a joint PD."""
     from toeid.io import check_output_paths
-    from toeid.simulate import SimulateOptions, simulate_walk, write_simulation
+    from toeid.simulate import SimulateOptions, check_film_path, simulate_walk, write_simulation
 
     inputs = {"--toe": toe, "--transmission": transmission, "--robot": robot, "--gait": gait}
-    check_output_paths({"-o": output}, inputs, folders=("-o",))
+    check_output_paths(
+        {"-o": output, "--video": video}, inputs, folders=("-o",), files=("--video",)
+    )
     with flags_in_errors(_FLAGS):
+        if video is not None:
+            check_film_path(video)
         options = SimulateOptions(
             bandwidth=bandwidth,
             kp_scale=kp_scale,
@@ -85,9 +96,12 @@ def simulate(
         report = simulate_walk(
             toe=toe, transmission=transmission, robot=robot, gait=gait, options=options
         )
-        written = write_simulation(output, report, plots=plots)
+        written = write_simulation(output, report, plots=plots, video=video)
     typer.echo(with_flags(report.summary(), _FLAGS))
-    typer.echo(f"\nwrote {', '.join(p.name for p in written)} to {output}")
+    folder = [p.name for p in written if p.parent == output]
+    typer.echo(f"\nwrote {', '.join(folder)} to {output}")
+    if video is not None and video in written:
+        typer.echo(f"wrote the free run's film to {video}")
 
 
 #: Keywords of the library's simulation options → the flags that set them.
@@ -99,6 +113,7 @@ _FLAGS = {
     "friction": "--friction",
     "dt": "--dt",
     "compare_rigid": "--compare-rigid",
+    "video": "--video",
     "force": "--force",
     "gait_file": "--gait",
     **OUT_DIR_FLAGS,

@@ -55,6 +55,12 @@ CASES = [
     ("dt-nan", ["--dt", "nan"], ["--dt"]),
     ("dt-too-coarse", ["--dt", "0.5"], ["--dt", "0.1"]),
     ("dt-too-fine-for-memory", ["--dt", "1e-5"], ["--dt", "GB"]),
+    # the film
+    ("video-not-mp4", ["--video", "{d}/walk.avi"], ["--video", "walk.avi", ".mp4"]),
+    ("video-no-suffix", ["--video", "{d}/walk"], ["--video", ".mp4"]),
+    ("video-is-an-input", ["--video", "{d}/toe.yaml"], ["--video"]),
+    ("video-in-a-missing-folder", ["--video", "{d}/nowhere/walk.mp4"], ["--video", "nowhere"]),
+    ("video-is-a-folder", ["--video", "{d}/toeless"], ["--video"]),
     # files
     ("gait-missing", ["--gait", "missing.yaml"], ["missing.yaml"]),
     ("gait-unknown-key", ["--gait", "{d}/gait_typo.yaml"], ["stride_lenght"]),
@@ -97,6 +103,15 @@ def test_an_output_folder_that_is_an_input_is_refused(files, target):
         _args(files, files / target, "--gait", str(files / "gait.yaml")),
         watch=[files],
         names=["-o"],
+    )
+
+
+def test_a_film_inside_the_output_folder_is_refused(files, tmp_path):
+    out = tmp_path / "out"
+    assert_refused(
+        _args(files, out, "--video", str(out / "walk.mp4")),
+        watch=[files, tmp_path],
+        names=["--video"],
     )
 
 

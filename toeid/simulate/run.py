@@ -126,7 +126,6 @@ def _simulate_robot(
             ds_split=opts.ds_split,
             friction=opts.friction,
             dt=opts.dt,
-            plots=False,
             force=opts.force,
             rigid_feet=rigid_feet,
         ),

@@ -1,0 +1,61 @@
+"""The child process of :func:`toeid.simulate.film.film_run`: states in, MP4 out.
+
+Run as ``python -m toeid.simulate.render MODEL STATES OUT FPS W H DIST AZ EL SHADOW CRF
+BODY`` with ``MUJOCO_GL`` set; exits 0 with the film written, or
+:data:`NO_BACKEND` with the reason on stderr when no OpenGL context
+opens.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+#: Exit status of a child that could not open any OpenGL context.
+NO_BACKEND = 3
+
+
+def _render(argv: list[str]) -> int:
+    """Render each state and encode the frames (the arguments :func:`film_run` passes)."""
+    model_path, states_path, out = argv[:3]
+    fps, width, height = (int(v) for v in argv[3:6])
+    distance, azimuth, elevation = (float(v) for v in argv[6:9])
+    shadow_size, crf, body = (int(v) for v in argv[9:12])
+    import av
+
+    try:  # MuJoCo reads MUJOCO_GL on import: a bad value fails here, a missing library below
+        import mujoco
+
+        m = mujoco.MjModel.from_xml_path(model_path)
+        m.vis.quality.shadowsize = shadow_size
+        m.vis.quality.offsamples = 0  # no multisampling: a software renderer's other cost
+        m.vis.global_.offwidth = max(m.vis.global_.offwidth, width)
+        m.vis.global_.offheight = max(m.vis.global_.offheight, height)
+        renderer = mujoco.Renderer(m, height, width)
+    except Exception as err:  # whatever the backend raised, it renders nothing here
+        sys.stderr.write(f"{type(err).__name__}: {err}".replace("\n", " ") + "\n")
+        return NO_BACKEND
+    cam = mujoco.MjvCamera()
+    cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+    cam.trackbodyid = body
+    cam.distance, cam.azimuth, cam.elevation = distance, azimuth, elevation
+    d = mujoco.MjData(m)
+    with av.open(out, mode="w", format="mp4") as container:
+        stream = container.add_stream("libx264", rate=fps)
+        stream.width, stream.height = width, height
+        stream.pix_fmt = "yuv420p"
+        stream.options = {"crf": str(crf)}
+        for qpos in np.load(states_path):
+            d.qpos[:] = qpos
+            mujoco.mj_forward(m, d)
+            renderer.update_scene(d, camera=cam)
+            frame = av.VideoFrame.from_ndarray(renderer.render(), format="rgb24")
+            container.mux(stream.encode(frame))
+        container.mux(stream.encode())
+    renderer.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(_render(sys.argv[1:]))
