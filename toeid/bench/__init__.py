@@ -10,6 +10,7 @@ from toeid.bench.results import (
     TrialFit,
     consistency,
 )
+from toeid.bench.run import BenchFitOptions, BenchFitReport, run_bench_fit, write_bench_fit
 from toeid.bench.synthetic import (
     SyntheticTrial,
     make_bench_trial,
@@ -18,12 +19,15 @@ from toeid.bench.synthetic import (
 )
 from toeid.bench.writer import (
     bench_provenance,
+    check_merge_target,
     check_transmission_output,
     merge_transmission,
     write_transmission_file,
 )
 
 __all__ = [
+    "BenchFitOptions",
+    "BenchFitReport",
     "BenchTrial",
     "ColumnSpec",
     "FitOptions",
@@ -34,6 +38,7 @@ __all__ = [
     "TrialFit",
     "bench_provenance",
     "bench_trial",
+    "check_merge_target",
     "check_transmission_output",
     "consistency",
     "fit_transmission",
@@ -42,6 +47,8 @@ __all__ = [
     "merge_transmission",
     "plot_transmission_fit",
     "read_bench_log",
+    "run_bench_fit",
     "sample_times",
+    "write_bench_fit",
     "write_transmission_file",
 ]
