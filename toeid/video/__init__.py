@@ -1,4 +1,4 @@
-"""Video tracking: frames with timestamps, sub-pixel markers, the toe-angle signal, toeid video's run."""
+"""Video tracking: frames with timestamps, sub-pixel markers, the angle; toeid video's run."""
 
 from toeid.video.markerless import TextureOptions, track_texture
 from toeid.video.options import IdentifyOptions
