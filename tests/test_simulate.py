@@ -13,6 +13,7 @@ from typer.testing import CliRunner
 
 from toeid.dynamics import DS_SPLITS, Trajectory, map_transmission, predict
 from toeid.export import plan_export
+from toeid.export.mjcf import mujoco_qpos
 from toeid.simulate import (
     SIMULATION_SCHEMA,
     SimulateOptions,
@@ -194,3 +195,91 @@ def test_the_assisted_runs_energy_is_the_predicted_within_the_pd_and_contact_bou
     # the PD and the soft contacts together leave less than half the energy in doubt
     total = energy["total"]
     assert per_joint.sum() < 0.5 * total["predicted"]
+
+
+@pytest.mark.parametrize("rest_deg", [0.0, 12.0])
+def test_the_rigid_foot_model_fixes_each_toe_link_where_its_rest_angle_holds_it(tmp_path, rest_deg):
+    """Every body of the rigid model sits where the toed model puts it with q_toe = q0."""
+    import dataclasses
+
+    from export_files import write_robot
+
+    from toeid.robot import load_robot
+
+    (tmp_path / "toe.yaml").write_text(TOE, encoding="utf-8")
+    (tmp_path / "transmission.yaml").write_text(ALL_DRIVES, encoding="utf-8")
+    robot_file = write_robot(tmp_path, rest_angle=float(np.radians(rest_deg)))
+    plan = plan_export(
+        transmission=tmp_path / "transmission.yaml", toe=tmp_path / "toe.yaml", robot=robot_file
+    )
+    rigid_robot = load_robot(robot_file, rigid_feet=True)
+    rigid = build_sim_model(dataclasses.replace(plan, robot=rigid_robot, toes=()))
+    toed = build_sim_model(plan)
+    assert rigid.model.nq == toed.model.nq - 2 and rigid.mass == pytest.approx(toed.mass)
+    assert rigid.foot_geoms["r"] == (rigid.model.geom("r_sole_box").id,)
+    pose = rigid_robot.standing()
+    d_rigid, d_toed = mujoco.MjData(rigid.model), mujoco.MjData(toed.model)
+    d_rigid.qpos[:] = mujoco_qpos(rigid.model, rigid_robot, pose)
+    d_toed.qpos[:] = mujoco_qpos(toed.model, plan.robot, plan.robot.standing())
+    d_toed.qpos[toed.toe_qadr] = np.radians(rest_deg)
+    for m, d in ((rigid.model, d_rigid), (toed.model, d_toed)):
+        mujoco.mj_kinematics(m, d)
+    for body in ("r_toe_link", "l_toe_link", "r_foot", "l_foot"):
+        a, b = d_rigid.body(body), d_toed.body(body)
+        np.testing.assert_allclose(a.xpos, b.xpos, atol=1e-12)
+        np.testing.assert_allclose(a.xmat, b.xmat, atol=1e-12)
+
+
+@pytest.fixture(scope="module")
+def rigid_walk(walk):
+    folder, _, _ = walk
+    out = folder / "rigid"
+    args = [
+        "simulate",
+        "--toe",
+        str(folder / "toe.yaml"),
+        "--transmission",
+        str(folder / "transmission.yaml"),
+        "--gait",
+        str(folder / "gait.yaml"),
+        "--compare-rigid",
+        "--no-plots",
+        "-o",
+        str(out),
+    ]
+    return out, CliRunner().invoke(app, args, catch_exceptions=False)
+
+
+def test_compare_rigid_simulates_the_same_gait_on_rigid_feet_side_by_side(rigid_walk):
+    out, result = rigid_walk
+    assert result.exit_code == 0, result.stderr
+    assert sorted(p.name for p in out.iterdir()) == [
+        ".toeid-output",
+        "simulation.xml",
+        "simulation_rigid.xml",
+        "summary.yaml",
+        "timeseries_assisted.csv",
+        "timeseries_free.csv",
+        "timeseries_rigid_assisted.csv",
+        "timeseries_rigid_free.csv",
+    ]
+    summary = yaml.safe_load((out / "summary.yaml").read_text(encoding="utf-8"))
+    rigid = summary["rigid"]
+    assert summary["rigid_feet"] is False and rigid["rigid_feet"] is True
+    assert "toe" not in rigid["assisted"]  # no toe to compare
+    model = mujoco.MjModel.from_xml_path(str(out / "simulation_rigid.xml"))
+    names = {model.joint(i).name for i in range(model.njnt)}
+    assert not names & {"r_toe", "l_toe"}
+    side = summary["toes_vs_rigid"]
+    for run in ("assisted", "free"):
+        energy = side[run]["energy_simulated_J"]
+        assert energy["toes"] == summary[run]["energy"]["total"]["simulated"]
+        assert energy["rigid"] == rigid[run]["energy"]["total"]["simulated"]
+    assert side["free"]["walked_whole_plan"]["rigid"] == rigid["free"]["walked_whole_plan"]
+    assert (
+        side["assisted"]["peak_help_over_mg"]["rigid"]
+        == (rigid["assisted"]["help"]["peak_force_over_mg"])
+    )
+    # the prediction's rigid walk is the same gait: same length, its own energy
+    assert rigid["steps"] == summary["steps"]
+    assert "passive toes against rigid feet:" in result.stdout
