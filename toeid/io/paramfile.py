@@ -206,5 +206,9 @@ def write_param_file(
     Raises:
         ParameterError: The content would not read back; nothing is written.
     """
-    check_param_body(cls, body, path=path)
-    return write_yaml(path, {"schema": schema, **body})
+    text = dump_yaml(body)
+    from_mapping(cls, parse_yaml(text), path=str(path))  # check_param_body, on this dump
+    # A block mapping's text is its entries' lines, so the schema's line goes first
+    # (the body's dump is not made twice: it is most of the writing's time).
+    head = dump_yaml({"schema": schema})
+    return atomic_write_text(path, head + text if body else head)
