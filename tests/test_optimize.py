@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pandas as pd
@@ -12,14 +13,17 @@ from refusal import assert_refused
 from test_sweep_design import write_design
 from typer.testing import CliRunner
 
+from toeid.errors import ParameterError
 from toeid.parallel import EngineOptions
-from toeid.sweep import read_design
+from toeid.sweep import prepare_inputs, read_design
+from toeid.sweep.objectives import candidate_cost, check_objective
 from toeid.sweep.optimize import (
     OptimizeOptions,
     constraint_violation,
     objective_value,
     optimize_design,
 )
+from toeid.sweep.row import PHASES, GroupEnergy, JointMeasures, Measures, PointStatus, SweepRow
 from toeid.sweep.search import SearchSpace, search
 from toeid_cli.main import app
 
@@ -64,21 +68,33 @@ def test_a_two_variable_search_finds_a_known_optimum_in_log_k_and_c():
     assert found.values["damping"] == pytest.approx(2e-3, rel=0.02)
 
 
-def test_objectives_and_constraints_read_the_row():
-    row = {
-        "status": "ok",
+def _row(groups=("knee", "ankle_pitch", "ankle_roll", "hip_pitch"), status="ok", **kw):
+    """A computed row of a two-legged robot with these joint groups (energies 3, 2, 0.5, 1 J;
+    peak power 40 W right, 55 W left in the first group, 99 W elsewhere)."""
+    energies = dict(zip(groups, (3.0, 2.0, 0.5, 1.0), strict=False))
+    joints = tuple(f"{side}_{g}" for side in ("r", "l") for g in groups)
+    peak = {f"r_{groups[0]}": 40.0, f"l_{groups[0]}": 55.0}
+    fields = {
         "energy": 10.0,
+        "positive_work": 6.0,
+        "net_work": 1.0,
         "bus_energy": 4.0,
-        "energy_knee": 3.0,
-        "energy_ankle_pitch": 2.0,
-        "energy_ankle_roll": 0.5,
-        "peak_power_r_knee": 40.0,
-        "peak_power_l_knee": 55.0,
-        "peak_power_r_hip_pitch": 99.0,
+        "phases": dict.fromkeys(PHASES, 10.0 / 3),
+        "groups": {g: GroupEnergy(e, dict.fromkeys(PHASES, e / 3)) for g, e in energies.items()},
+        "joints": {j: JointMeasures(1.0, 50.0, peak.get(j, 99.0)) for j in joints},
         "min_zmp_margin_m": 0.008,
-        "limit_violations": 1,
+        "unstable_samples": 0,
         "infeasible_samples": 7,
+        "samples": 100,
+        "limit_violations": 1,
+        "limit_violation": "r_knee torque",
+        **kw,
     }
+    return SweepRow({"stiffness": 1.0}, PointStatus(status), "", joints, Measures(**fields))
+
+
+def test_objectives_and_constraints_read_the_row():
+    row = _row()
     assert objective_value(row, "energy") == 10.0
     assert objective_value(row, "bus") == 4.0
     assert objective_value(row, "knee-ankle") == 5.5
@@ -86,9 +102,56 @@ def test_objectives_and_constraints_read_the_row():
     v = constraint_violation(row, min_margin=0.010, ds_split="qp")
     assert v == {"margin": pytest.approx(0.002), "limits": 1.0, "ds_infeasible": 7.0, "failed": 0.0}
     assert constraint_violation(row, min_margin=0.005, ds_split="pinv")["ds_infeasible"] == 0.0
-    assert constraint_violation({**row, "status": "unreachable"}, min_margin=0, ds_split="pinv")[
-        "failed"
-    ]
+    failed = SweepRow({"stiffness": 1.0}, PointStatus.UNREACHABLE, "no IK", row.joints)
+    assert constraint_violation(failed, min_margin=0, ds_split="pinv")["failed"]
+    assert math.isnan(objective_value(failed, "knee-ankle"))
+    # a table row and back: the same row, column for column
+    assert SweepRow.from_dict(row.to_dict(), ["stiffness"], row.joints) == row
+
+
+def test_an_objective_over_groups_the_robot_lacks_is_refused_not_scored_zero():
+    """A robot whose legs name their joints otherwise (shin, foot) has no knee: knee-ankle
+    and peak-knee-power refuse, naming its groups, where a sum over the groups found would
+    score 0 J and make the optimiser take that point as the best."""
+    row = _row(groups=("hip", "shin", "foot_pitch", "foot_roll"), limit_violations=0)
+    assert objective_value(row, "energy") == 10.0
+    for objective in ("knee-ankle", "peak-knee-power"):
+        with pytest.raises(ParameterError, match=r"no joint group knee.*hip, shin, foot_pitch"):
+            objective_value(row, objective)
+        with pytest.raises(ParameterError, match="no joint group knee"):
+            candidate_cost(row, OptimizeOptions(objective=objective, min_margin=0.005), "pinv")
+        with pytest.raises(ParameterError, match=f"objective '{objective}'.*its groups: hip"):
+            check_objective(objective, row.joints)
+    # a knee but no ankle roll: knee-ankle still refuses rather than sum knee and pitch
+    partial = _row(groups=("knee", "ankle_pitch", "hip_yaw", "hip_roll"))
+    with pytest.raises(ParameterError, match="no joint group ankle_roll"):
+        objective_value(partial, "knee-ankle")
+    assert objective_value(partial, "peak-knee-power") == 55.0
+    check_objective("energy", row.joints)  # energy and bus need no group
+    check_objective("bus", row.joints)
+
+
+def test_peak_knee_power_is_the_knee_group_not_any_name_holding_knee():
+    row = _row(groups=("knee", "ankle_pitch", "ankle_roll", "kneecap"))
+    joints = dict(row.measures.joints)
+    joints["r_kneecap"] = JointMeasures(1.0, 50.0, 500.0)
+    row = SweepRow(row.values, row.status, "", row.joints, replace(row.measures, joints=joints))
+    assert objective_value(row, "peak-knee-power") == 55.0
+
+
+def test_optimize_refuses_an_objective_the_robot_cannot_be_scored_on(tmp_path):
+    """Refused before the search starts: the groups are checked on the prepared robot."""
+    design = read_design(write_design(tmp_path, {"stiffness": "0.5,20"}))
+    inputs = prepare_inputs(design, rigid=True)
+    names = tuple(j.replace("knee", "shin") for j in inputs.robot.actuated_joints)
+    renamed = replace(inputs, robot=replace(inputs.robot, actuated_joints=names))
+    with pytest.raises(ParameterError, match=r"objective 'knee-ankle'.*no joint group knee"):
+        optimize_design(
+            design,
+            OptimizeOptions(objective="knee-ankle"),
+            engine=EngineOptions(workers=1),
+            inputs=renamed,
+        )
 
 
 @pytest.fixture(scope="module")
@@ -103,24 +166,29 @@ def small(tmp_path_factory):
 
 def test_the_optimum_is_the_best_feasible_point_and_the_savings_follow(small):
     _, res = small
-    feasible = [r for r in res.evaluations if res.feasible(r) and not math.isnan(r["stiffness"])]
+    feasible = [
+        r for r in res.evaluations if res.feasible(r) and not math.isnan(r.values["stiffness"])
+    ]
     # the references, ±20 % and the determination lines (7 points per variable) come last
     search_rows = res.evaluations[: -(3 + 4 + 2 * 7)]
-    best = min((r for r in search_rows if res.feasible(r)), key=lambda r: r["energy"])
-    assert res.optimum["energy"] == best["energy"] and res.feasible(res.optimum)
-    assert 0.5 <= res.optimum["stiffness"] <= 20 and 2e-4 <= res.optimum["damping"] <= 1e-2
+    best = min((r for r in search_rows if res.feasible(r)), key=lambda r: r.energy)
+    assert res.optimum.energy == best.energy and res.feasible(res.optimum)
+    assert (
+        0.5 <= res.optimum.values["stiffness"] <= 20
+        and 2e-4 <= res.optimum.values["damping"] <= 1e-2
+    )
     assert feasible
     base = res.base
-    assert (base["stiffness"], base["damping"]) == (0.6938, 0.0004)
+    assert (base.values["stiffness"], base.values["damping"]) == (0.6938, 0.0004)
     assert res.saving_pct(base) == pytest.approx(
-        100 * (base["energy"] - res.optimum["energy"]) / base["energy"], rel=1e-12
+        100 * (base.energy - res.optimum.energy) / base.energy, rel=1e-12
     )
-    assert res.rigid["status"] == "ok" and math.isnan(res.rigid["stiffness"])
-    assert res.rigid["energy"] != res.optimum["energy"]
+    assert res.rigid.status == "ok" and math.isnan(res.rigid.values["stiffness"])
+    assert res.rigid.energy != res.optimum.energy
     assert set(res.sensitivity) == {"K-20%", "K+20%", "C-20%", "C+20%"}
     k_up = res.sensitivity["K+20%"]
     assert k_up["change_pct"] == pytest.approx(
-        100 * (k_up["objective"] - res.optimum["energy"]) / res.optimum["energy"]
+        100 * (k_up["objective"] - res.optimum.energy) / res.optimum.energy
     )
     d = res.to_dict()
     assert d["schema"] == "toeid/optimize-result/1"
@@ -180,7 +248,7 @@ def test_on_a_real_k_line_the_optimiser_finds_the_brute_force_minimum(tmp_path):
     design = read_design(write_design(tmp_path, {"stiffness": "log:20:150:2"}))
     inputs = prepare_inputs(design)
     grid = np.geomspace(20, 150, 25)
-    energy = [evaluate_point(inputs, {"stiffness": float(k)})["energy"] for k in grid]
+    energy = [evaluate_point(inputs, {"stiffness": float(k)}).energy for k in grid]
     i = int(np.argmin(energy))
     assert 0 < i < len(grid) - 1  # an interior minimum
     res = optimize_design(
@@ -190,4 +258,4 @@ def test_on_a_real_k_line_the_optimiser_finds_the_brute_force_minimum(tmp_path):
     x, y = np.log(grid[i - 1 : i + 2]), np.array(energy[i - 1 : i + 2])
     a, b, _ = np.polyfit(x, y, 2)
     k_min = math.exp(-b / (2 * a))
-    assert res.optimum["stiffness"] == pytest.approx(k_min, rel=0.02)
+    assert res.optimum.values["stiffness"] == pytest.approx(k_min, rel=0.02)

@@ -100,8 +100,8 @@ def test_a_toe_length_point_equals_the_robot_file_edited_to_that_length(tmp_path
         )
     )
     assert edited.robot.toe_link.inertia_about_joint == pytest.approx(J_ABOUT_JOINT, rel=1e-9)
-    a = evaluate_point(swept, {"toe_length": LENGTH})
-    b = evaluate_point(edited, {})
+    a = evaluate_point(swept, {"toe_length": LENGTH}).to_dict()
+    b = evaluate_point(edited, {}).to_dict()
     assert a["status"] == b["status"] == "ok"
     numbers = [
         k for k, v in b.items() if isinstance(v, float) and k not in ("toe_length", "stiffness")
@@ -109,7 +109,7 @@ def test_a_toe_length_point_equals_the_robot_file_edited_to_that_length(tmp_path
     for key in numbers:
         assert a[key] == pytest.approx(b[key], rel=1e-7, abs=1e-9), key
     # ... and the toe length matters: the base toe's point differs.
-    base = evaluate_point(swept, {})
+    base = evaluate_point(swept, {}).to_dict()
     assert abs(base["energy"] - a["energy"]) > 1e-3
     assert base["peak_torque_r_ankle_pitch"] != a["peak_torque_r_ankle_pitch"]
 

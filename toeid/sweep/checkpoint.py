@@ -40,6 +40,7 @@ from typing import Any
 
 from toeid.errors import ParameterError
 from toeid.io import atomic_write_text
+from toeid.sweep.row import PointStatus, SweepRow
 
 try:
     import fcntl
@@ -62,7 +63,7 @@ _TASKS = "task-*.json"
 #: of their atomic writes (left by a run killed mid-write).
 _OURS = (_MANIFEST, _TASKS, ".*.tmp")
 #: Values of the ``status`` column a checkpointed row may hold.
-_STATUSES = ("ok", "unstable", "unreachable", "error")
+_STATUSES = tuple(s.value for s in PointStatus)
 
 
 def checkpoint_folder(out_dir: str | os.PathLike[str]) -> Path:
@@ -304,12 +305,12 @@ class Checkpoint:
         except (OSError, ValueError, TypeError, KeyError):
             return []
 
-    def write(self, rows: Sequence[tuple[int, Mapping[str, Any]]]) -> Path:
+    def write(self, rows: Sequence[tuple[int, SweepRow]]) -> Path:
         """Write one finished task's rows (atomically), with the fingerprint and digest."""
         first = min(i for i, _ in rows)
         path = self.folder / f"task-{first:08d}-{len(rows)}.json"
         # Through JSON once, so the digest is of exactly what a reader will parse.
-        raw = json.loads(json.dumps([[i, dict(r)] for i, r in rows]))
+        raw = json.loads(json.dumps([[i, r.to_dict()] for i, r in rows]))
         body = {"fingerprint": self.key, "rows": raw, "sha256": _digest(self.key, raw)}
         atomic_write_text(path, json.dumps(body))
         return path

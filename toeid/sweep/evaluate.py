@@ -7,20 +7,8 @@ so a change of their names is adapted here alone.
 A point never raises: an unreachable stride becomes a row with status ``unreachable``, a
 walk whose ZMP leaves the support polygon a row with status ``unstable`` (its energies are
 still computed, so the trade-off stays visible), and anything else a row with status
-``error`` and the message. Rows are flat mappings of column → number or text:
-
-- the axis values (one column per axis, in the axis' unit);
-- ``status``, ``message``;
-- ``energy`` (∫|P| dt), ``positive_work``, ``net_work``, ``bus_energy`` (∫max(ΣP, 0) dt)
-  and ``energy_DS`` / ``energy_SS_stance`` / ``energy_SS_swing`` of the whole robot [J];
-- per joint group (both legs: ``hip_yaw`` … ``ankle_roll``) ``energy_<group>`` and
-  ``energy_<group>_<phase>`` [J];
-- per joint ``positive_work_<joint>`` [J], ``peak_torque_<joint>`` [N·m],
-  ``peak_power_<joint>`` [W];
-- ``min_zmp_margin_m`` (planner's ZMP, signed distance into the support polygon),
-  ``unstable_samples``, ``infeasible_samples`` (contact forces that pull, leave the
-  friction cone or put a CoP outside its contact), ``samples``, ``limit_violations``
-  (number of joint/kind violations) and ``limit_violation`` (the first, as text).
+``error`` and the message. A row is a :class:`toeid.sweep.row.SweepRow`; its columns are
+listed in :mod:`toeid.sweep.row`.
 """
 
 from __future__ import annotations
@@ -34,6 +22,16 @@ from typing import TYPE_CHECKING, Any
 
 from toeid.errors import KinematicsError, ParameterError, ToeidError
 from toeid.sweep.axes import GAIT_AXES
+from toeid.sweep.row import (
+    PHASES,
+    GroupEnergy,
+    JointMeasures,
+    Measures,
+    PointStatus,
+    SweepRow,
+    joint_group,
+    joint_groups,
+)
 
 if TYPE_CHECKING:
     from toeid.gait import GaitParams
@@ -41,19 +39,12 @@ if TYPE_CHECKING:
     from toeid.sweep.design import Design
 
 __all__ = [
-    "STATUSES",
     "SweepInputs",
     "evaluate_batch",
     "evaluate_point",
     "prepare_inputs",
     "row_columns",
 ]
-
-#: Possible values of the ``status`` column.
-STATUSES = ("ok", "unstable", "unreachable", "error")
-
-#: Energy phases of the dynamics (``toeid.dynamics.energy.PHASES``).
-PHASES = ("DS", "SS_stance", "SS_swing")
 
 
 @dataclass(frozen=True, eq=False)
@@ -125,9 +116,11 @@ class SweepInputs:
         return tuple(self.robot.actuated_joints)
 
     def point_seconds(self) -> float:
-        """Rough cost of one point on one core [s] (for batching): ~0.16 ms per sample."""
+        """Rough cost of one point on one core [s] (for batching), at least 50 ms."""
+        from toeid.dynamics.options import walk_seconds
+
         dt = self.dt if self.dt is not None else self.gait.dt
-        return max(0.05, 1.6e-4 * self.gait.duration / dt)
+        return max(0.05, walk_seconds(self.gait.duration, dt))
 
 
 def prepare_inputs(design: Design, *, rigid: bool = False) -> SweepInputs:
@@ -193,29 +186,15 @@ def prepare_inputs(design: Design, *, rigid: bool = False) -> SweepInputs:
 
 
 def row_columns(inputs: SweepInputs) -> list[str]:
-    """The columns of a row, in table order."""
-    groups = _groups(inputs.joints)
-    cols = [*inputs.axes, "status", "message"]
-    cols += ["energy", "positive_work", "net_work", "bus_energy"]
-    cols += [f"energy_{ph}" for ph in PHASES]
-    for g in groups:
-        cols += [f"energy_{g}", *(f"energy_{g}_{ph}" for ph in PHASES)]
-    for j in inputs.joints:
-        cols += [f"positive_work_{j}", f"peak_torque_{j}", f"peak_power_{j}"]
-    cols += [
-        "min_zmp_margin_m",
-        "unstable_samples",
-        "infeasible_samples",
-        "samples",
-        "limit_violations",
-        "limit_violation",
-    ]
-    return cols
+    """The columns of a row, in table order (:func:`toeid.sweep.row.row_columns`)."""
+    from toeid.sweep.row import row_columns as columns
+
+    return columns(inputs.axes, inputs.joints)
 
 
 def evaluate_point(
     inputs: SweepInputs, values: dict[str, float], *, rigid: bool = False
-) -> dict[str, Any]:
+) -> SweepRow:
     """Evaluate one point: plan, toe ODE, ZMP check, inverse dynamics, energy.
 
     Args:
@@ -224,25 +203,36 @@ def evaluate_point(
         rigid: Use the rigid-foot robot (``values`` may then hold only gait keys).
 
     Returns:
-        The row (every column of :func:`row_columns`; NaN where not computed).
+        The row (NaN for every axis not in ``values``).
     """
-    row: dict[str, Any] = dict.fromkeys(row_columns(inputs), math.nan)
-    row.update({name: float(values.get(name, math.nan)) for name in inputs.axes})
-    row["message"] = ""
+    axes = {name: float(values.get(name, math.nan)) for name in inputs.axes}
     try:
-        row.update(_measure(inputs, values, rigid=rigid))
+        status, message, measures = _measure(inputs, values, rigid=rigid)
+        return SweepRow(axes, status, message, inputs.joints, measures)
     except KinematicsError as err:
-        row.update(status="unreachable", message=str(err))
+        return SweepRow(axes, PointStatus.UNREACHABLE, str(err), inputs.joints)
     except ToeidError as err:
-        row.update(status="error", message=str(err))
+        return SweepRow(axes, PointStatus.ERROR, str(err), inputs.joints)
     except Exception as err:  # a point is a row, never a crash of the sweep
-        row.update(status="error", message=f"{type(err).__name__}: {err}")
-    return row
+        return SweepRow(axes, PointStatus.ERROR, f"{type(err).__name__}: {err}", inputs.joints)
+
+
+def failure_row(inputs: SweepInputs, values: dict[str, float], err: BaseException) -> SweepRow:
+    """The row of a point whose task failed (status ``error``), naming the failure.
+
+    Args:
+        inputs: The prepared sweep.
+        values: The point's axis values.
+        err: What the task raised.
+    """
+    axes = {k: float(values[k]) for k in inputs.axes}
+    reason = f"the task failed: {type(err).__name__}: {err}"
+    return SweepRow(axes, PointStatus.ERROR, reason, inputs.joints, failed_task=True)
 
 
 def evaluate_batch(
     inputs: SweepInputs, batch: Sequence[tuple[int, tuple[float, ...]]]
-) -> list[tuple[int, dict[str, Any]]]:
+) -> list[tuple[int, SweepRow]]:
     """Evaluate a task's points (the function the engine ships to the workers).
 
     Args:
@@ -267,20 +257,9 @@ def copy_inputs(inputs: SweepInputs) -> SweepInputs:
     return out
 
 
-def _groups(joints: Sequence[str]) -> list[str]:
-    out: list[str] = []
-    for j in joints:
-        g = _group(j)
-        if g not in out:
-            out.append(g)
-    return out
-
-
-def _group(joint: str) -> str:
-    return joint[2:] if joint[:2] in ("r_", "l_") else joint
-
-
-def _measure(inputs: SweepInputs, values: dict[str, float], *, rigid: bool) -> dict[str, Any]:
+def _measure(
+    inputs: SweepInputs, values: dict[str, float], *, rigid: bool
+) -> tuple[PointStatus, str, Measures]:
     from toeid.dynamics import Trajectory, predict
     from toeid.gait import plan_walk
     from toeid.sweep.design import gait_at
@@ -312,27 +291,30 @@ def _measure(inputs: SweepInputs, values: dict[str, float], *, rigid: bool) -> d
     totals = pred.totals()
     table = pred.joint_table()
     phases = pred.phase_energy()
-    out: dict[str, Any] = {
-        "energy": totals["energy"],
-        "positive_work": totals["positive_work"],
-        "net_work": totals["net_work"],
-        "bus_energy": totals["bus_energy_regenerative"],
-        **{f"energy_{ph}": totals[f"energy_{ph}"] for ph in PHASES},
-    }
-    for g in _groups(pred.joints):
-        members = [j for j in pred.joints if _group(j) == g]
-        out[f"energy_{g}"] = math.fsum(table[j]["energy"] for j in members)
-        for ph in PHASES:
-            out[f"energy_{g}_{ph}"] = math.fsum(phases[j][ph] for j in members)
-    for j in pred.joints:
-        out[f"positive_work_{j}"] = table[j]["positive_work"]
-        out[f"peak_torque_{j}"] = table[j]["peak_torque"]
-        out[f"peak_power_{j}"] = table[j]["peak_power"]
+    groups = {}
+    for g in joint_groups(pred.joints):
+        members = [j for j in pred.joints if joint_group(j) == g]
+        groups[g] = GroupEnergy(
+            math.fsum(table[j]["energy"] for j in members),
+            {ph: math.fsum(phases[j][ph] for j in members) for ph in PHASES},
+        )
     margin = walk.margin
     unstable = walk.stability.unstable
     feas = pred.feasibility()
     violations = pred.violations()
-    out.update(
+    measures = Measures(
+        energy=totals["energy"],
+        positive_work=totals["positive_work"],
+        net_work=totals["net_work"],
+        bus_energy=totals["bus_energy_regenerative"],
+        phases={ph: totals[f"energy_{ph}"] for ph in PHASES},
+        groups=groups,
+        joints={
+            j: JointMeasures(
+                table[j]["positive_work"], table[j]["peak_torque"], table[j]["peak_power"]
+            )
+            for j in pred.joints
+        },
         min_zmp_margin_m=float(margin.min()),
         unstable_samples=int(unstable.sum()),
         infeasible_samples=int(feas["infeasible_samples"]),
@@ -341,20 +323,15 @@ def _measure(inputs: SweepInputs, values: dict[str, float], *, rigid: bool) -> d
         limit_violation=_violation_text(violations[0]) if violations else "",
     )
     if walk.stable:
-        out.update(status="ok", message="")
-    else:
-        first = walk.stability.intervals[0] if walk.stability.intervals else None
-        where = (
-            f"{first[0]:.3f}–{first[1]:.3f} s: {first[2]}"
-            if first is not None
-            else f"{int(unstable.sum())} samples"
-        )
-        out.update(
-            status="unstable",
-            message=f"ZMP outside the support (min margin {margin.min() * 1e3:.1f} mm), "
-            f"first at {where}",
-        )
-    return out
+        return PointStatus.OK, "", measures
+    first = walk.stability.intervals[0] if walk.stability.intervals else None
+    where = (
+        f"{first[0]:.3f}–{first[1]:.3f} s: {first[2]}"
+        if first is not None
+        else f"{int(unstable.sum())} samples"
+    )
+    message = f"ZMP outside the support (min margin {margin.min() * 1e3:.1f} mm), first at {where}"
+    return PointStatus.UNSTABLE, message, measures
 
 
 def _violation_text(v: dict[str, Any]) -> str:

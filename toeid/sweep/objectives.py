@@ -1,4 +1,4 @@
-"""Objectives and constraints of ``toeid optimize``, read from a sweep row.
+"""Objectives and constraints of ``toeid optimize``, read from a sweep row's fields.
 
 Constraints (a candidate that breaks one is ranked after every feasible candidate, by how
 far it is from feasible): the planner's minimum ZMP margin ≥ ``min_margin``; no actuator
@@ -10,16 +10,19 @@ point computed at all (not ``unreachable`` or ``error``).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
 
 from toeid.errors import ParameterError
+from toeid.sweep.row import SweepRow, check_groups, joint_groups
 from toeid.sweep.search import METHODS, check_search_settings
 
 __all__ = [
     "OBJECTIVES",
+    "OBJECTIVE_GROUPS",
     "OptimizeOptions",
     "candidate_cost",
+    "check_objective",
     "constraint_violation",
     "objective_value",
 ]
@@ -30,6 +33,14 @@ OBJECTIVES: dict[str, str] = {
     "knee-ankle": "∫|P| dt of the knees and ankles, both legs [J]",
     "peak-knee-power": "largest |P| of either knee [W]",
     "bus": "shared-bus energy ∫max(ΣP, 0) dt [J]",
+}
+
+#: Objective → the joint groups it reads (the robot must have every one).
+OBJECTIVE_GROUPS: dict[str, tuple[str, ...]] = {
+    "energy": (),
+    "knee-ankle": ("knee", "ankle_pitch", "ankle_roll"),
+    "peak-knee-power": ("knee",),
+    "bus": (),
 }
 
 #: Cost of an infeasible candidate: above any feasible objective, then by violation.
@@ -77,39 +88,61 @@ class OptimizeOptions:
         check_search_settings(maxiter=self.maxiter, popsize=self.popsize, seed=self.seed)
 
 
-def objective_value(row: dict[str, Any], objective: str) -> float:
-    """The objective of a row (NaN when the point has no numbers)."""
+def check_objective(objective: str, joints: Sequence[str]) -> None:
+    """Refuse an objective over joint groups the robot does not have (before any work).
+
+    Args:
+        objective: One of :data:`OBJECTIVES`.
+        joints: The robot's actuated joints.
+
+    Raises:
+        ParameterError: A group the objective reads is missing; the message lists the
+            robot's groups.
+    """
+    try:
+        check_groups(OBJECTIVE_GROUPS[objective], joint_groups(joints))
+    except ParameterError as err:
+        raise ParameterError(f"objective {objective!r}: {err}", key="objective") from None
+
+
+def objective_value(row: SweepRow, objective: str) -> float:
+    """The objective of a row (NaN when the point has no numbers).
+
+    Raises:
+        ParameterError: The objective reads a joint group the row's robot does not have.
+    """
+    m = row.measures
+    if m is None:
+        return math.nan
     if objective == "energy":
-        return float(row["energy"])
+        return float(m.energy)
     if objective == "bus":
-        return float(row["bus_energy"])
+        return float(m.bus_energy)
+    check_objective(objective, row.joints)
     if objective == "knee-ankle":
-        keys = [k for k in ("energy_knee", "energy_ankle_pitch", "energy_ankle_roll") if k in row]
-        return math.fsum(float(row[k]) for k in keys)
-    knees = [float(v) for k, v in row.items() if k.startswith("peak_power_") and "knee" in k]
-    return max(knees) if knees else math.nan
+        return math.fsum(float(m.groups[g].energy) for g in OBJECTIVE_GROUPS[objective])
+    return max(float(j.peak_power) for j in m.group_joints("knee"))
 
 
-def constraint_violation(
-    row: dict[str, Any], *, min_margin: float, ds_split: str
-) -> dict[str, float]:
+def constraint_violation(row: SweepRow, *, min_margin: float, ds_split: str) -> dict[str, float]:
     """Each constraint's violation (0 when met).
 
     Returns:
         ``margin`` [m] below ``min_margin``, ``limits`` (violated joint limits),
         ``ds_infeasible`` (flagged samples, ``qp`` only), ``failed`` (1 when no numbers).
     """
-    if row["status"] in ("unreachable", "error"):
+    m = row.measures
+    if m is None or not row.status.computed:
         return {"margin": 0.0, "limits": 0.0, "ds_infeasible": 0.0, "failed": 1.0}
     return {
-        "margin": max(0.0, min_margin - float(row["min_zmp_margin_m"])),
-        "limits": float(row["limit_violations"]),
-        "ds_infeasible": float(row["infeasible_samples"]) if ds_split == "qp" else 0.0,
+        "margin": max(0.0, min_margin - float(m.min_zmp_margin_m)),
+        "limits": float(m.limit_violations),
+        "ds_infeasible": float(m.infeasible_samples) if ds_split == "qp" else 0.0,
         "failed": 0.0,
     }
 
 
-def candidate_cost(row: dict[str, Any], options: OptimizeOptions, ds_split: str) -> float:
+def candidate_cost(row: SweepRow, options: OptimizeOptions, ds_split: str) -> float:
     """What the optimiser minimises: the objective if feasible, else a ranked penalty.
 
     An infeasible candidate costs 1e9 × (1 + 1000·margin shortfall [m] + violated limits +

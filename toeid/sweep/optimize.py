@@ -32,16 +32,17 @@ from toeid.parallel.engine import Engine, EngineOptions, Progress
 from toeid.sweep.axes import TOE_AXES
 from toeid.sweep.design import Design
 from toeid.sweep.determined import determine_parameters
-from toeid.sweep.evaluate import SweepInputs, evaluate_point, prepare_inputs
+from toeid.sweep.evaluate import SweepInputs, evaluate_point, failure_row, prepare_inputs
 from toeid.sweep.objectives import (
     OBJECTIVES,
     OptimizeOptions,
     candidate_cost,
+    check_objective,
     constraint_violation,
     objective_value,
 )
 from toeid.sweep.optimum import OptimizeResult, write_optimization
-from toeid.sweep.run import failure_row
+from toeid.sweep.row import SweepRow
 from toeid.sweep.search import SearchSpace, population_size, search
 
 __all__ = [
@@ -80,7 +81,7 @@ def _toed(points: list[dict[str, float]]) -> list[tuple[dict[str, float], bool]]
     return [(p, False) for p in points]
 
 
-def _feasible_objective(row: dict[str, Any], opts: OptimizeOptions, design: Design) -> float:
+def _feasible_objective(row: SweepRow, opts: OptimizeOptions, design: Design) -> float:
     """A row's objective, NaN when it breaks a constraint (it tells nothing of the optimum)."""
     v = constraint_violation(row, min_margin=opts.min_margin, ds_split=design.ds_split)
     return math.nan if any(v.values()) else objective_value(row, opts.objective)
@@ -88,7 +89,7 @@ def _feasible_objective(row: dict[str, Any], opts: OptimizeOptions, design: Desi
 
 def _rows_batch(
     inputs: SweepInputs, batch: Sequence[tuple[int, Any]]
-) -> list[tuple[int, dict[str, Any]]]:
+) -> list[tuple[int, SweepRow]]:
     """Engine task: rows of (values, rigid) candidates."""
     return [(i, evaluate_point(inputs, values, rigid=rigid)) for i, (values, rigid) in batch]
 
@@ -99,6 +100,7 @@ def optimize_design(
     *,
     engine: EngineOptions | None = None,
     progress: Callable[[Progress], None] | None = None,
+    inputs: SweepInputs | None = None,
 ) -> OptimizeResult:
     """Find the toe (and gait keys) minimising the objective under the constraints.
 
@@ -107,28 +109,32 @@ def optimize_design(
         options: Objective, constraints, optimiser settings.
         engine: Where the candidates run (default: a local cluster on every core).
         progress: Called after each batch of candidates.
+        inputs: The design's files as read by ``prepare_inputs(design, rigid=True)``
+            (default: read here).
 
     Returns:
         The optimum, its comparisons and sensitivity.
 
     Raises:
-        ParameterError: Nothing free, bad bounds, bad files.
+        ParameterError: Nothing free, bad bounds, bad files, an objective over joint
+            groups the robot does not have.
         KeyboardInterrupt: After the futures are cancelled and the cluster closed.
     """
     opts = options or OptimizeOptions()
-    inputs = prepare_inputs(design, rigid=True)
+    inputs = inputs or prepare_inputs(design, rigid=True)
+    check_objective(opts.objective, inputs.joints)
     space = search_space(design)
     base_values = inputs.base_values
-    evaluated: list[dict[str, Any]] = []
+    evaluated: list[SweepRow] = []
     start = time.perf_counter()
     # The largest batch: a generation of differential evolution, or the references and
     # the ±20 % neighbours (Nelder–Mead asks for one point at a time).
     batch = population_size(len(space.names), opts.popsize) if opts.method != "nelder-mead" else 1
-    with Engine[dict[str, Any]](engine, points=max(batch, 3 + 2 * len(_LOG_AXES))) as eng:
+    with Engine[SweepRow](engine, points=max(batch, 3 + 2 * len(_LOG_AXES))) as eng:
         shared = eng.share(inputs)
         where = eng.where
 
-        def rows(cands: list[tuple[dict[str, float], bool]]) -> list[dict[str, Any]]:
+        def rows(cands: list[tuple[dict[str, float], bool]]) -> list[SweepRow]:
             items = list(enumerate(cands))
 
             got = eng.run(
@@ -143,7 +149,7 @@ def optimize_design(
             evaluated.extend(out)
             return out
 
-        cache: dict[tuple[tuple[str, float], ...], dict[str, Any]] = {}
+        cache: dict[tuple[tuple[str, float], ...], SweepRow] = {}
 
         def many(points: list[dict[str, float]]) -> list[float]:
             got = rows([(p, False) for p in points])
@@ -199,7 +205,7 @@ def optimize_design(
                 "objective": f,
                 "change_pct": 100.0 * (f - f_opt) / f_opt if f_opt and math.isfinite(f) else None,
                 "feasible": not any(v.values()),
-                "min_zmp_margin_m": row["min_zmp_margin_m"],
+                "min_zmp_margin_m": row.min_zmp_margin_m,
             }
             for key, what in (
                 ("margin", f"ZMP margin >= {opts.min_margin * 1e3:g} mm"),
@@ -214,7 +220,7 @@ def optimize_design(
             f_opt,
             lambda points: [_feasible_objective(r, opts, design) for r in rows(_toed(points))],
         )
-        margin_slack = float(optimum["min_zmp_margin_m"]) - opts.min_margin
+        margin_slack = float(optimum.min_zmp_margin_m) - opts.min_margin
         if 0 <= margin_slack < 1e-3:
             active.append(
                 f"ZMP margin >= {opts.min_margin * 1e3:g} mm (slack {margin_slack * 1e3:.2f} mm)"

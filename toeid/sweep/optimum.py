@@ -18,6 +18,7 @@ from toeid.sweep.objectives import (
     constraint_violation,
     objective_value,
 )
+from toeid.sweep.row import SweepRow
 from toeid.sweep.search import SearchSpace
 
 __all__ = ["OPTIMIZE_RESULT_SCHEMA", "OptimizeResult", "write_optimization"]
@@ -52,13 +53,13 @@ class OptimizeResult:
     design: Design
     options: OptimizeOptions
     space: SearchSpace
-    optimum: dict[str, Any]
-    base: dict[str, Any]
-    rigid: dict[str, Any]
-    rigid_base: dict[str, Any]
+    optimum: SweepRow
+    base: SweepRow
+    rigid: SweepRow
+    rigid_base: SweepRow
     sensitivity: dict[str, dict[str, Any]]
     active: tuple[str, ...]
-    evaluations: tuple[dict[str, Any], ...]
+    evaluations: tuple[SweepRow, ...]
     iterations: int
     message: str
     seconds: float
@@ -71,18 +72,18 @@ class OptimizeResult:
         """Free variables the objective does not determine → the range it cannot tell apart."""
         return {n: d.range for n, d in self.determination.items() if not d.determined}
 
-    def objective(self, row: dict[str, Any]) -> float:
+    def objective(self, row: SweepRow) -> float:
         """The objective of a row."""
         return objective_value(row, self.options.objective)
 
-    def saving_pct(self, reference: dict[str, Any]) -> float | None:
+    def saving_pct(self, reference: SweepRow) -> float | None:
         """Objective saving of the optimum against a reference row [%] (positive: lower)."""
         ref = self.objective(reference)
         if not math.isfinite(ref) or ref == 0:
             return None
         return 100.0 * (ref - self.objective(self.optimum)) / ref
 
-    def feasible(self, row: dict[str, Any]) -> bool:
+    def feasible(self, row: SweepRow) -> bool:
         """Whether a row meets every constraint."""
         v = constraint_violation(
             row, min_margin=self.options.min_margin, ds_split=self.design.ds_split
@@ -93,15 +94,20 @@ class OptimizeResult:
         """Content of ``summary.yaml`` (schema ``toeid/optimize-result/1``)."""
         import toeid
 
-        def brief(row: dict[str, Any]) -> dict[str, Any]:
-            keys = [*self.design.names, "status", "message", "energy", "bus_energy"]
-            out = {k: row.get(k) for k in keys if k in row}
-            out["objective"] = self.objective(row)
-            out["min_zmp_margin_m"] = row.get("min_zmp_margin_m")
-            out["limit_violations"] = row.get("limit_violations")
-            out["infeasible_samples"] = row.get("infeasible_samples")
-            out["feasible"] = self.feasible(row)
-            return out
+        def brief(row: SweepRow) -> dict[str, Any]:
+            m = row.measures
+            return {
+                **{n: row.values[n] for n in self.design.names},
+                "status": row.status.value,
+                "message": row.message,
+                "energy": row.energy,
+                "bus_energy": row.bus_energy,
+                "objective": self.objective(row),
+                "min_zmp_margin_m": row.min_zmp_margin_m,
+                "limit_violations": math.nan if m is None else m.limit_violations,
+                "infeasible_samples": math.nan if m is None else m.infeasible_samples,
+                "feasible": self.feasible(row),
+            }
 
         return {
             "schema": OPTIMIZE_RESULT_SCHEMA,
@@ -164,14 +170,14 @@ class OptimizeResult:
         unit = "W" if self.options.objective == "peak-knee-power" else "J"
         opt = self.optimum
 
-        def where(row: dict[str, Any], ranges: dict[str, tuple[float, float]] | None = None) -> str:
+        def where(row: SweepRow, ranges: dict[str, tuple[float, float]] | None = None) -> str:
             ranges = ranges or {}
             return ", ".join(
                 f"{n} {ranges[n][0]:.4g}…{ranges[n][1]:.4g} {axis_unit(n)} (not determined)"
                 if n in ranges
-                else f"{n} {row[n]:.4g} {axis_unit(n)}"
+                else f"{n} {row.values[n]:.4g} {axis_unit(n)}"
                 for n in self.design.names
-                if isinstance(row.get(n), float) and math.isfinite(row[n])
+                if math.isfinite(row.values[n])
             )
 
         def pct(v: float | None) -> str:
@@ -184,7 +190,7 @@ class OptimizeResult:
             f"{self.options.method}: {len(self.evaluations)} points, {self.iterations} "
             f"iterations, {self.seconds:.0f} s on {self.where} ({self.message})",
             f"optimum: {where(opt, self.undetermined)}: {self.objective(opt):.3f} {unit}, "
-            f"ZMP margin {opt['min_zmp_margin_m'] * 1e3:.1f} mm"
+            f"ZMP margin {opt.min_zmp_margin_m * 1e3:.1f} mm"
             + ("" if self.feasible(opt) else " (NO FEASIBLE POINT FOUND)"),
             f"identified toe ({where(self.base)}): {self.objective(self.base):.3f} {unit}; "
             f"saving {pct(self.saving_pct(self.base))}",
@@ -209,7 +215,7 @@ def write_optimization(out_dir: str | os.PathLike[str], result: OptimizeResult) 
     from toeid.io import atomic_output_dir, write_yaml
     from toeid.sweep.outputs import write_table
 
-    frame = pd.DataFrame(list(result.evaluations))
+    frame = pd.DataFrame([r.to_dict() for r in result.evaluations])
     frame.insert(0, "evaluation", range(len(frame)))
     frame["objective"] = [result.objective(r) for r in result.evaluations]
     frame["feasible"] = [result.feasible(r) for r in result.evaluations]

@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, Any
 
 from toeid.sweep.axes import axis_unit
 from toeid.sweep.pareto import pareto_front
+from toeid.sweep.row import PointStatus
 from toeid.sweep.run import SweepRun
 
 if TYPE_CHECKING:
@@ -35,10 +36,10 @@ def _point(run: SweepRun, i: int) -> dict[str, Any]:
     r = run.rows[i]
     return {
         "point": i,
-        **{a: r[a] for a in run.design.names},
-        "status": r["status"],
-        "energy": r["energy"],
-        "min_zmp_margin_m": r["min_zmp_margin_m"],
+        **{a: r.values[a] for a in run.design.names},
+        "status": r.status.value,
+        "energy": r.energy,
+        "min_zmp_margin_m": r.min_zmp_margin_m,
     }
 
 
@@ -46,7 +47,7 @@ def base_point(run: SweepRun) -> int | None:
     """Row index of the base point (every axis at the toe/gait file's value), if gridded."""
     base = run.inputs.base_values
     for i, r in enumerate(run.rows):
-        if all(r[a] == base[a] for a in run.design.names):
+        if all(r.values[a] == base[a] for a in run.design.names):
             return i
     return None
 
@@ -58,14 +59,14 @@ def summary_dict(run: SweepRun) -> dict[str, Any]:
     import toeid
 
     rows = list(run.rows)
-    ok = [i for i, r in enumerate(rows) if r["status"] == "ok"]
-    best = min(ok, key=lambda i: rows[i]["energy"]) if ok else None
+    ok = [i for i, r in enumerate(rows) if r.status is PointStatus.OK]
+    best = min(ok, key=lambda i: rows[i].energy) if ok else None
     base = base_point(run)
     axes: dict[str, Any] = {}
     for axis in run.design.axes:
         per_value = {}
         for v in axis.values:
-            e = [r["energy"] for r in rows if r[axis.name] == v and r["status"] == "ok"]
+            e = [r.energy for r in rows if r.values[axis.name] == v and r.status is PointStatus.OK]
             per_value[float(v)] = min(e) if e else None
         axes[axis.name] = {
             "unit": axis.unit,
@@ -74,9 +75,9 @@ def summary_dict(run: SweepRun) -> dict[str, Any]:
             "min_energy_ok_by_value": per_value,
         }
     failures = [
-        {"point": i, "status": r["status"], "message": r["message"]}
+        {"point": i, "status": r.status.value, "message": r.message}
         for i, r in enumerate(rows)
-        if r["status"] != "ok"
+        if r.status is not PointStatus.OK
     ]
     return {
         "schema": SWEEP_RESULT_SCHEMA,

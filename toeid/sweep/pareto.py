@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import math
-from typing import Any
+from collections.abc import Sequence
+
+from toeid.sweep.row import SweepRow
 
 __all__ = ["pareto_front"]
 
 
-def pareto_front(rows: list[dict[str, Any]]) -> list[int]:
-    """Indices of the rows not dominated in (lower ``energy``, larger ``min_zmp_margin_m``).
+def pareto_front(rows: Sequence[SweepRow]) -> list[int]:
+    """Indices of the rows not dominated in (lower energy, larger minimum ZMP margin).
 
     Only rows with both numbers finite take part (``ok`` and ``unstable`` points).
 
@@ -22,17 +24,13 @@ def pareto_front(rows: list[dict[str, Any]]) -> list[int]:
     cand = [
         i
         for i, r in enumerate(rows)
-        if _finite(r.get("energy")) and _finite(r.get("min_zmp_margin_m"))
+        if math.isfinite(r.energy) and math.isfinite(r.min_zmp_margin_m)
     ]
-    cand.sort(key=lambda i: (rows[i]["energy"], -rows[i]["min_zmp_margin_m"]))
+    cand.sort(key=lambda i: (rows[i].energy, -rows[i].min_zmp_margin_m))
     front: list[int] = []
     best_margin = -math.inf
     for i in cand:
-        if rows[i]["min_zmp_margin_m"] > best_margin:
+        if rows[i].min_zmp_margin_m > best_margin:
             front.append(i)
-            best_margin = rows[i]["min_zmp_margin_m"]
+            best_margin = rows[i].min_zmp_margin_m
     return front
-
-
-def _finite(v: object) -> bool:
-    return isinstance(v, (int, float)) and math.isfinite(v)

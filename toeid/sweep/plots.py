@@ -10,6 +10,7 @@ from numpy.typing import NDArray
 
 from toeid.figure import Figure
 from toeid.sweep.pareto import pareto_front
+from toeid.sweep.row import PointStatus
 from toeid.sweep.run import SweepRun
 
 __all__ = ["write_sweep_plots"]
@@ -22,9 +23,9 @@ def _energy_vs_axis(path: Path, run: SweepRun, name: str) -> None:
     rows = run.rows
     fig = Figure(7, 4.5)
     ax = fig.ax()
-    x = np.array([r[name] for r in rows], dtype=float)
-    e = np.array([r["energy"] for r in rows], dtype=float)
-    status = np.array([r["status"] for r in rows])
+    x = np.array([r.values[name] for r in rows], dtype=float)
+    e = np.array([r.energy for r in rows], dtype=float)
+    status = np.array([r.status.value for r in rows])
     for st, color in _COLORS.items():
         sel = (status == st) & np.isfinite(e)
         if sel.any():
@@ -64,8 +65,8 @@ def _heat_map(path: Path, run: SweepRun) -> bool:
     cs = sorted(next(a for a in run.design.axes if a.name == "damping").values)
     grid = np.full((len(cs), len(ks)), np.nan)
     for r in run.rows:
-        if all(r[n] == v for n, v in at.items()) and r["status"] == "ok":
-            grid[cs.index(r["damping"]), ks.index(r["stiffness"])] = r["energy"]
+        if all(r.values[n] == v for n, v in at.items()) and r.status is PointStatus.OK:
+            grid[cs.index(r.values["damping"]), ks.index(r.values["stiffness"])] = r.energy
     fig = Figure(7, 5.5)
     ax = fig.ax()
     mesh = ax.pcolormesh(_edges(ks), _edges(cs), grid, shading="flat", cmap="viridis")
@@ -97,9 +98,9 @@ def _edges(values: list[float]) -> NDArray[np.float64]:
 
 def _pareto(path: Path, run: SweepRun) -> None:
     rows = list(run.rows)
-    e = np.array([r["energy"] for r in rows], dtype=float)
-    m = np.array([r["min_zmp_margin_m"] for r in rows], dtype=float) * 1e3
-    status = np.array([r["status"] for r in rows])
+    e = np.array([r.energy for r in rows], dtype=float)
+    m = np.array([r.min_zmp_margin_m for r in rows], dtype=float) * 1e3
+    status = np.array([r.status.value for r in rows])
     fig = Figure(7, 4.5)
     ax = fig.ax()
     for st, color in _COLORS.items():
@@ -129,7 +130,7 @@ def write_sweep_plots(folder: Path, run: SweepRun) -> list[str]:
     kc = {"stiffness", "damping"} <= set(run.design.names)
     if kc and _heat_map(folder / "energy_kc.png", run):
         names.append("energy_kc.png")
-    if any(math.isfinite(r["energy"]) for r in run.rows):
+    if any(math.isfinite(r.energy) for r in run.rows):
         _pareto(folder / "pareto.png", run)
         names.append("pareto.png")
     return names

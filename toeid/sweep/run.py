@@ -18,12 +18,19 @@ from typing import TYPE_CHECKING, Any
 from toeid.parallel.engine import Engine, EngineOptions, Progress
 from toeid.sweep.checkpoint import Checkpoint, Resumed, fingerprint
 from toeid.sweep.design import Design
-from toeid.sweep.evaluate import SweepInputs, evaluate_batch, prepare_inputs, row_columns
+from toeid.sweep.evaluate import (
+    SweepInputs,
+    evaluate_batch,
+    failure_row,
+    prepare_inputs,
+    row_columns,
+)
+from toeid.sweep.row import PointStatus, SweepRow
 
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["SweepRun", "failure_row", "run_sweep"]
+__all__ = ["SweepRun", "run_sweep"]
 
 logger = logging.getLogger(__name__)
 
@@ -35,7 +42,7 @@ class SweepRun:
     Attributes:
         design: The design.
         inputs: The inputs the points ran on (robot, gait, transmission).
-        rows: One row per grid point, in grid order (see :mod:`toeid.sweep.evaluate`).
+        rows: One row per grid point, in grid order.
         columns: Column order of the table.
         computed: Points computed by this run.
         resumed: Points taken from checkpoints.
@@ -49,7 +56,7 @@ class SweepRun:
 
     design: Design
     inputs: SweepInputs
-    rows: tuple[dict[str, Any], ...]
+    rows: tuple[SweepRow, ...]
     columns: tuple[str, ...]
     computed: int
     resumed: int
@@ -63,7 +70,7 @@ class SweepRun:
         """The table (pandas), one row per point, a ``point`` index column first."""
         import pandas as pd
 
-        frame = pd.DataFrame(list(self.rows), columns=list(self.columns))
+        frame = pd.DataFrame([r.to_dict() for r in self.rows], columns=list(self.columns))
         frame.insert(0, "point", range(len(frame)))
         return frame
 
@@ -71,28 +78,8 @@ class SweepRun:
         """Status → number of points."""
         out: dict[str, int] = {}
         for row in self.rows:
-            out[row["status"]] = out.get(row["status"], 0) + 1
+            out[row.status.value] = out.get(row.status.value, 0) + 1
         return out
-
-
-def failure_row(
-    inputs: SweepInputs, values: dict[str, float], err: BaseException
-) -> dict[str, Any]:
-    """The row of a point whose task failed (status ``error``), naming the failure.
-
-    Args:
-        inputs: The prepared sweep.
-        values: The point's axis values.
-        err: What the task raised.
-
-    Returns:
-        A row with NaN results and the failure as its message.
-    """
-    row: dict[str, Any] = dict.fromkeys(row_columns(inputs), float("nan"))
-    row.update({k: float(values[k]) for k in inputs.axes})
-    reason = f"the task failed: {type(err).__name__}: {err}"
-    row.update(status="error", message=reason, limit_violation="")
-    return row
 
 
 def run_key(design: Design, inputs: SweepInputs) -> str:
@@ -140,18 +127,21 @@ def run_sweep(
     try:
         grid = design.points()
         resumed = checkpoint.done(grid, inputs.axes, row_columns(inputs)) if resume else Resumed({})
-        done = resumed.rows
+        done = {
+            i: SweepRow.from_dict(row, inputs.axes, inputs.joints)
+            for i, row in resumed.rows.items()
+        }
         for note in resumed.rejected:
             logger.warning(
                 "%s/%s; not used, its points are computed again", checkpoint.folder, note
             )
         todo = [(i, values) for i, values in enumerate(grid) if i not in done]
         start = time.perf_counter()
-        with Engine[dict[str, Any]](engine, points=len(todo)) as eng:
+        with Engine[SweepRow](engine, points=len(todo)) as eng:
             shared = eng.share(inputs)
             where = eng.where
 
-            def lost(item: tuple[int, Any], err: BaseException) -> dict[str, Any]:
+            def lost(item: tuple[int, Any], err: BaseException) -> SweepRow:
                 return failure_row(inputs, dict(zip(inputs.axes, item[1], strict=True)), err)
 
             computed = eng.run(
@@ -161,7 +151,7 @@ def run_sweep(
                 point_seconds=inputs.point_seconds(),
                 on_failure=lost,
                 on_task=checkpoint.write,
-                is_failed=lambda r: r["status"] != "ok",
+                is_failed=lambda r: r.status is not PointStatus.OK,
                 progress=progress,
             )
             workers = eng.n_workers
