@@ -38,7 +38,6 @@ def _run(
         transmission=read_transmission_file(args.transmission),
         transmission_path=args.transmission,
         options=PredictOptions(
-            plots=False,
             compare_rigid=True,
             uncertainty=args.n,
             seed=args.seed,

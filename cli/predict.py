@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
+import logging
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Annotated
 
@@ -160,7 +163,6 @@ def predict(
             dt=dt,
             smooth=smooth,
             workers=workers,
-            plots=plots,
             rigid_feet=rigid_feet,
             rigid_heel_off=_number_or_name(rigid_heel_off),
             rigid_pivot=_number_or_name(rigid_pivot),
@@ -172,17 +174,15 @@ def predict(
             scheduler=scheduler,
         )
     toe_file = read_toe_file(toe)
-    if rigid_feet:
-        typer.echo("warning: --rigid-feet: the toe file's K and C are not used", err=True)
     tfile = read_transmission_file(transmission)
     # the plotting child imports matplotlib on the second core while the walk is computed
     plotter = start_plotter() if plots else None
     try:
-        with flags_in_errors(_FLAGS):
+        with flags_in_errors(_FLAGS), _flags_in_warnings():
             report = run_prediction(
                 robot_file=robot,
                 gait_file=gait,
-                toe=None if rigid_feet else toe_file,
+                toe=toe_file,
                 toe_path=toe,
                 transmission=tfile,
                 transmission_path=transmission,
@@ -222,6 +222,27 @@ _FLAGS = {
     "gait_file": "--gait",
     **OUT_DIR_FLAGS,
 }
+
+
+class _FlagsInWarnings(logging.Filter):
+    """The library's warnings name this command's flags, not the library's keywords."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        record.msg, record.args = with_flags(record.getMessage(), _FLAGS), ()
+        return True
+
+
+@contextlib.contextmanager
+def _flags_in_warnings() -> Iterator[None]:
+    handlers = list(logging.getLogger("toeid").handlers)
+    flags = _FlagsInWarnings()
+    for handler in handlers:
+        handler.addFilter(flags)
+    try:
+        yield
+    finally:
+        for handler in handlers:
+            handler.removeFilter(flags)
 
 
 def _number_or_name(text: str | None) -> float | str | None:

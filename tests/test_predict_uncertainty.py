@@ -71,7 +71,7 @@ def _predict(gait, toe_path, tr_path, **opts):
         toe_path=toe_path,
         transmission=read_transmission_file(tr_path),
         transmission_path=tr_path,
-        options=PredictOptions(plots=False, **opts),
+        options=PredictOptions(**opts),
     )
 
 
@@ -256,7 +256,7 @@ def test_on_the_shipped_pipeline_the_paired_difference_is_narrower_than_unpaired
         transmission=read_transmission_file(tr_path),
         transmission_path=tr_path,
         options=PredictOptions(
-            plots=False, compare_rigid=True, uncertainty=6, seed=21, workers=1, dt=0.01
+            compare_rigid=True, uncertainty=6, seed=21, workers=1, dt=0.01
         ),
     )
     u = report.uncertainty

@@ -12,7 +12,14 @@ from dataclasses import dataclass
 from toeid.dynamics.model import DS_SPLITS
 from toeid.errors import ParameterError
 
-__all__ = ["BYTES_PER_SAMPLE", "MAX_SWEEP_POINTS", "PIVOTS", "PredictOptions"]
+__all__ = [
+    "BYTES_PER_SAMPLE",
+    "MAX_SWEEP_POINTS",
+    "PIVOTS",
+    "SECONDS_PER_SAMPLE",
+    "PredictOptions",
+    "walk_seconds",
+]
 
 #: Sweep grids above this many (K, C) points need ``force=True``.
 MAX_SWEEP_POINTS = 100_000
@@ -24,6 +31,20 @@ MAX_SMOOTH_S = 2.0
 #: ``toeid predict`` peaks at 300 MB for 9,041 samples and 730 MB for 45,201, ~12 kB a
 #: sample; the planner alone takes ~8 kB, :data:`toeid.gait.params.BYTES_PER_SAMPLE`).
 BYTES_PER_SAMPLE = 12_000
+#: CPU time a walk costs per planner sample on one core [s]: plan, toe ODE (Eq. 9), ZMP
+#: check, inverse dynamics (Eq. 11) and energy, ~0.16 ms a sample. Only for grouping
+#: points into engine tasks of a few seconds; no result depends on it.
+SECONDS_PER_SAMPLE = 1.6e-4
+
+
+def walk_seconds(duration: float, dt: float) -> float:
+    """Rough CPU time of one walk planned and predicted on one core [s] (for batching).
+
+    Args:
+        duration: The walk's length [s].
+        dt: The planner step [s].
+    """
+    return SECONDS_PER_SAMPLE * duration / dt
 
 
 @dataclass(frozen=True)
@@ -39,7 +60,6 @@ class PredictOptions:
         dt: Sampling step of the planner [s] (``None``: the gait file's).
         smooth: Savitzky–Golay window for a given trajectory [s].
         workers: Processes for the sweep (``None``: all cores).
-        plots: Write the PNG plots.
         rigid_feet: Predict with the toes locked into the feet (``toe.yaml`` unused).
         rigid_heel_off: Heel-off angle of the rigid-foot walk of ``compare_rigid``:
             ``None`` the gait file's (the paper's comparison), a number [deg], or
@@ -70,7 +90,6 @@ class PredictOptions:
     dt: float | None = None
     smooth: float | None = None
     workers: int | None = None
-    plots: bool = True
     rigid_feet: bool = False
     rigid_heel_off: float | str | None = None
     rigid_pivot: float | str | None = None

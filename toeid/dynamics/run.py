@@ -100,7 +100,7 @@ def run_prediction(
     if opts.rigid_feet:
         robot = load_robot(_path(robot_file), rigid_feet=True)
         if toe is not None:
-            logger.warning("rigid feet: the toe file's K and C are not used")
+            logger.warning("rigid_feet: the toe file's K and C are not used")
     else:
         robot = load_robot(_path(robot_file), toe=toe.toe_joint if toe is not None else None)
     if opts.compare_rigid and robot.rigid_feet:

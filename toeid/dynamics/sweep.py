@@ -26,6 +26,7 @@ from toeid.dynamics.heeloff import (
     reraise,
     same_heel_off,
 )
+from toeid.dynamics.options import walk_seconds
 from toeid.dynamics.trajectory import Trajectory
 from toeid.errors import ParameterError
 
@@ -224,7 +225,7 @@ def sweep_toe(
     robot = load_robot(None if robot_file is None else Path(robot_file))
     shared = Shared(robot, gait, transmission_map or {}, ds_split, friction)
     grid = list(enumerate((k, c) for k in ks for c in cs))
-    plan_seconds = 1.6e-4 * gait.duration / gait.dt
+    plan_seconds = walk_seconds(gait.duration, gait.dt)
     options = EngineOptions(workers=workers, task_seconds=plan_seconds)
     points: dict[int, SweepPoint] = {}
     with Engine[TaskResult](options) as engine:

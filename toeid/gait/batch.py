@@ -22,6 +22,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from toeid.robot.frames import FrameMotion
+
 if TYPE_CHECKING:
     import pinocchio as pin
 
@@ -222,8 +224,8 @@ def cross_rows(a: F64, b: F64) -> F64:
     return out
 
 
-def point_motion(kin: BatchKinematics, joint: int, offset: F64) -> tuple[F64, F64, F64, F64, F64]:
-    """A point fixed to a joint's body: position, velocity, classical acceleration.
+def point_motion(kin: BatchKinematics, joint: int, offset: F64) -> FrameMotion:
+    """A point fixed to a joint's body: its motion, with the body's rotation and rates.
 
     Args:
         kin: Joint frames.
@@ -231,11 +233,17 @@ def point_motion(kin: BatchKinematics, joint: int, offset: F64) -> tuple[F64, F6
         offset: (3,) the point in the joint frame [m].
 
     Returns:
-        position, velocity, acceleration (N, 3) and the body's ω, ω̇ (N, 3).
+        The point's position, velocity and classical acceleration (N, 3), the body's
+        rotation (N, 3, 3) and its ω, ω̇ (N, 3), in world axes.
     """
-    r = kin.rot[:, joint] @ offset
+    rot = kin.rot[:, joint]
+    r = rot @ offset
     w, wd = kin.omega[:, joint], kin.alpha[:, joint]
-    pos = kin.pos[:, joint] + r
-    vel = kin.vel[:, joint] + cross_rows(w, r)
-    acc = kin.acc[:, joint] + cross_rows(wd, r) + cross_rows(w, cross_rows(w, r))
-    return pos, vel, acc, w, wd
+    return FrameMotion(
+        position=kin.pos[:, joint] + r,
+        rotation=rot,
+        velocity=kin.vel[:, joint] + cross_rows(w, r),
+        angular_velocity=w,
+        acceleration=kin.acc[:, joint] + cross_rows(wd, r) + cross_rows(w, cross_rows(w, r)),
+        angular_acceleration=wd,
+    )

@@ -270,7 +270,8 @@ def _joint_rates(
         for s in SIDES:
             fr = frames[s]
             joint, off = int(fr.parentJoint), np.asarray(fr.placement.translation)
-            pos, vel, _, w, _ = point_motion(kin, joint, off)
+            ankle = point_motion(kin, joint, off)
+            pos, vel, w = ankle.position, ankle.velocity, ankle.angular_velocity
             jac = np.empty((n, 6, 6))
             for k, name in enumerate(LEG_JOINTS):
                 jid = model.getJointId(f"{s}_{name}")
@@ -283,9 +284,8 @@ def _joint_rates(
         drift = batch_kinematics(model, q, v, a, poses=kin)  # leg q̈ = 0: the drift
         for s in SIDES:
             fr = frames[s]
-            _, _, acc, _, wd = point_motion(
-                drift, int(fr.parentJoint), np.asarray(fr.placement.translation)
-            )
+            ankle = point_motion(drift, int(fr.parentJoint), np.asarray(fr.placement.translation))
+            acc, wd = ankle.acceleration, ankle.angular_acceleration
             rhs = target_a[s] - np.concatenate([acc, wd], axis=1)
             a[:, cols[s]] = np.linalg.solve(jacs[s], rhs[..., None])[..., 0]
     if not np.all(np.isfinite(v)) or not np.all(np.isfinite(a)):
