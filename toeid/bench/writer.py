@@ -158,8 +158,8 @@ def check_transmission_output(
 def check_merge_target(path: str | os.PathLike[str]) -> None:
     """Refuse, before any work, an existing file a joint cannot be merged into.
 
-    The file is never replaced whole: a file toeid did not write (no schema line in its
-    first 4 KiB) is the user's own, and a broken transmission file is theirs to fix.
+    The file is never replaced whole: one that does not read as a transmission file is
+    refused, named as the user's own when it has no schema line in its first 4 KiB.
 
     Args:
         path: The ``transmission.yaml`` to be written or updated.
@@ -170,16 +170,19 @@ def check_merge_target(path: str | os.PathLike[str]) -> None:
     p = Path(path)
     if not p.is_file():
         return
-    with open(p, "rb") as fh:
-        head = fh.read(4096)
-    mark = f"schema: {TRANSMISSION_SCHEMA}"
-    if mark.encode("utf-8") not in head:
+    try:
+        _read_existing(p)
+    except ParameterError:
+        with open(p, "rb") as fh:
+            head = fh.read(4096)
+        mark = f"schema: {TRANSMISSION_SCHEMA}"
+        if mark.encode("utf-8") in head:
+            raise
         raise ParameterError(
             f"output {p} exists and is not a transmission file (it has no '{mark}' line); "
             "not merging into it — choose another name",
             key="output",
-        )
-    _read_existing(p)
+        ) from None
 
 
 def _entry(fit: TransmissionFit) -> JointTransmission:
