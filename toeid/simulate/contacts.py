@@ -38,8 +38,7 @@ def _contact_forces(m: mujoco.MjModel, d: mujoco.MjData) -> tuple[F64, F64, NDAr
     local = np.zeros((n, 3))
     if m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC:
         # an elliptic cone's rows are the force in the contact frame (normal, t1, t2)
-        a = adr[live]
-        local[live] = np.column_stack([d.efc_force[a], d.efc_force[a + 1], d.efc_force[a + 2]])
+        local[live] = d.efc_force[adr[live, None] + np.arange(3)]
     else:
         out6 = np.zeros(6)
         for i in np.flatnonzero(live):
@@ -63,19 +62,18 @@ def foot_forces(sim: SimModel, d: mujoco.MjData) -> tuple[F64, F64]:
     """
     world, pos, geom = _contact_forces(sim.model, d)
     feet = np.full((2, 5), np.nan)
-    total_f = 0.0
-    total_p = np.zeros(2)
-    for row, side in enumerate(("r", "l")):
-        ids = sim.foot_geoms[side]
-        on2 = np.isin(geom[:, 1], ids)
-        on1 = np.isin(geom[:, 0], ids)
-        f = world[on2].sum(axis=0) - world[on1].sum(axis=0)  # the floor's force on the foot
-        fz_each = np.concatenate([world[on2, 2], -world[on1, 2]])
-        p_each = np.concatenate([pos[on2, :2], pos[on1, :2]])
-        feet[row, :3] = f if (on1.any() or on2.any()) else 0.0
-        if fz_each.sum() > 0:
-            feet[row, 3:] = fz_each @ p_each / fz_each.sum()
-            total_f += float(fz_each.sum())
-            total_p += fz_each @ p_each
-    zmp = total_p / total_f if total_f > 0 else np.full(2, np.nan)
+    # the floor's push on the foot: the contact force acts on geom 2, so a foot that is
+    # geom 1 gets its opposite
+    foot2 = sim.foot_of_geom[geom[:, 1]]
+    row = np.where(foot2 >= 0, foot2, sim.foot_of_geom[geom[:, 0]])
+    push = world * np.where(foot2 >= 0, 1.0, -1.0)[:, None]
+    for r in range(2):
+        on = row == r
+        feet[r, :3] = push[on].sum(axis=0)
+        fz = push[on, 2]
+        if fz.sum() > 0:
+            feet[r, 3:] = fz @ pos[on, :2] / fz.sum()
+    loaded = np.isfinite(feet[:, 3])
+    total = feet[loaded, 2].sum()
+    zmp = feet[loaded, 2] @ feet[loaded, 3:] / total if total > 0 else np.full(2, np.nan)
     return feet, zmp

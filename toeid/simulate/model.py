@@ -54,6 +54,7 @@ class SimModel:
         toe_qadr: ``qpos`` address of each toe joint (n_toe,).
         toe_vadr: ``qvel`` address of each toe joint (n_toe,).
         foot_geoms: Side → the contact geoms of that foot (sole box, toe box).
+        foot_of_geom: Per geom, 0 for the right foot's, 1 for the left's, −1 (ngeom,).
         weld: Index of the weld equality.
         root_body: Body id of the pelvis.
     """
@@ -68,6 +69,7 @@ class SimModel:
     toe_qadr: I64
     toe_vadr: I64
     foot_geoms: dict[str, tuple[int, ...]]
+    foot_of_geom: I64
     weld: int
     root_body: int
 
@@ -155,6 +157,8 @@ def build_sim_model(plan: ExportPlan, *, weld_timeconst: float = 0.02) -> SimMod
         model = spec.compile()
     except ValueError as err:
         raise ModelError(f"MuJoCo cannot compile the simulation model ({err})") from err
+    if model.neq != 1:  # the weld's rows are then the first of efc_* (rollout reads them so)
+        raise ModelError(f"the export has {model.neq - 1} equality constraints of its own")
     robot = plan.robot
     actuated = tuple(model.actuator(i).name for i in range(model.nu))
     if actuated != tuple(robot.actuated_joints):
@@ -168,9 +172,11 @@ def build_sim_model(plan: ExportPlan, *, weld_timeconst: float = 0.02) -> SimMod
 
     toes = tuple(robot.toe_joints)
     feet: dict[str, tuple[int, ...]] = {}
-    for side in ("r", "l"):
+    foot_of_geom = np.full(model.ngeom, -1, dtype=np.int64)
+    for row, side in enumerate(("r", "l")):
         names = [f"{side}_sole_box"] + ([f"{side}_toe_box"] if toes else [])
         feet[side] = tuple(model.geom(n).id for n in names)
+        foot_of_geom[list(feet[side])] = row
     return SimModel(
         model=model,
         xml=xml,
@@ -182,6 +188,7 @@ def build_sim_model(plan: ExportPlan, *, weld_timeconst: float = 0.02) -> SimMod
         toe_qadr=adr(toes, "qposadr"),
         toe_vadr=adr(toes, "dofadr"),
         foot_geoms=feet,
+        foot_of_geom=foot_of_geom,
         weld=model.equality(HELP_WELD).id,
         root_body=model.body(root.name).id,
     )

@@ -48,7 +48,8 @@ def _render(argv: list[str]) -> int:
         stream.options = {"crf": str(crf)}
         for qpos in np.load(states_path):
             d.qpos[:] = qpos
-            mujoco.mj_forward(m, d)
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_camlight(m, d)
             renderer.update_scene(d, camera=cam)
             frame = av.VideoFrame.from_ndarray(renderer.render(), format="rgb24")
             container.mux(stream.encode(frame))

@@ -104,12 +104,16 @@ class Run:
         return cols
 
 
-def _weld_wrench(sim: SimModel, d: mujoco.MjData, rows: F64, out: F64) -> F64:
-    """The weld's generalized force on the free joint as a world force and moment."""
+def _weld_wrench(sim: SimModel, d: mujoco.MjData, out: F64) -> F64:
+    """The weld's generalized force on the free joint as a world force and moment.
+
+    MuJoCo puts the equality rows first in ``efc_*``, and the weld is the model's only
+    equality (checked by :func:`~toeid.simulate.model.build_sim_model`).
+    """
     import mujoco
 
-    mask = (d.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY) & (d.efc_id == sim.weld)
-    rows[:] = np.where(mask, d.efc_force, 0.0)
+    rows = np.zeros(d.nefc)
+    rows[: d.ne] = d.efc_force[: d.ne]
     mujoco.mj_mulJacTVec(sim.model, d, out, rows)
     # free joint: translation dofs in world axes, rotation dofs in the pelvis frame
     rot = np.asarray(d.xmat[sim.root_body]).reshape(3, 3)
@@ -173,37 +177,34 @@ def simulate_run(
     zmp = np.zeros((n, 2))
     toes = np.zeros((n, len(sim.toe_vadr)))
     help_ = np.zeros((n, 6))
-    rows, gen = np.zeros(0), np.zeros(m.nv)
+    gen = np.zeros(m.nv)
     kp = np.where(ref.stance, gains.kp_stance, gains.kp_swing)
     kd = np.where(ref.stance, gains.kd_stance, gains.kd_swing)
     ctrl = ref.tau_ff + kp * ref.q + kd * ref.qd
+    bias = np.stack([-kp, -kd], axis=-1)  # (S, n, 2): biasprm[1:3] of every actuator
     peak = np.where(m.actuator_forcelimited.astype(bool), m.actuator_forcerange[:, 1], np.inf)
     loaded = LOADED_SHARE * sim.mass * float(np.linalg.norm(m.opt.gravity))
     offset = _settle(sim, d, ref, kp[0], kd[0], ctrl[0], settle)
+    shift = np.pad(offset, (0, m.nq - 3))
     d.eq_active[sim.weld] = assisted
     d.mocap_quat[0] = ref.qpos[0, 3:7]
-    clipped = 0
     fell: Fall | None = None
     last = n
     for i in range(n):
-        m.actuator_biasprm[:, 1] = -kp[i]
-        m.actuator_biasprm[:, 2] = -kd[i]
+        m.actuator_biasprm[:, 1:3] = bias[i]
         d.ctrl[:] = ctrl[i]
         if assisted:
             d.mocap_pos[0], d.mocap_quat[0] = ref.qpos[i, :3] + offset, ref.qpos[i, 3:7]
         mujoco.mj_step(m, d)
         qpos[i], qvel[i] = d.qpos, d.qvel
         tau[i] = d.actuator_force
-        clipped += bool(np.any(np.abs(tau[i]) >= peak - 1e-9))
         feet[i], zmp[i] = foot_forces(sim, d)
         toes[i] = d.qfrc_passive[sim.toe_vadr]
         if assisted:
-            if len(rows) != d.nefc:
-                rows = np.zeros(d.nefc)
-            help_[i] = _weld_wrench(sim, d, rows, gen)
+            help_[i] = _weld_wrench(sim, d, gen)
             continue
         j = min(i + 1, n - 1)  # the state after the step belongs to the next time
-        hit = check_fall(qpos[i] - np.pad(offset, (0, m.nq - 3)), ref.qpos[j], criteria)
+        hit = check_fall(qpos[i] - shift, ref.qpos[j], criteria)
         if hit is not None:
             reason, err_deg, horizontal, lean = hit
             k = int(ref.sample[j])
@@ -222,6 +223,7 @@ def simulate_run(
             last = i + 1
             break
     t = ref.t[:last] + ref.timestep
+    clipped = int(np.any(np.abs(tau[:last]) >= peak - 1e-9, axis=1).sum())
     m.actuator_biasprm[:, 1:3] = 0.0
     if fell is not None:
         logger.info("%s", fell.summary())
