@@ -32,7 +32,7 @@ class Swing:
             gait_file=folder / "gait.yaml",
             toe=plan.toe_file,
             transmission=plan.transmission_file,
-            options=PredictOptions(dt=0.001, plots=False),
+            options=PredictOptions(dt=0.001),
         )
         self.traj, robot = report.trajectory, report.robot
         self.m = self.sim.model
