@@ -35,7 +35,7 @@ INERTIA = "1.906e-4"
 BARE = "import sys, cv2\ncap = cv2.VideoCapture(sys.argv[1])\nwhile cap.read()[0]:\n    pass\n"
 STARTUP = (
     "import toeid_cli.main, toeid.video, toeid.vibration, toeid.vibration.pipeline, "
-    "cv2, av, scipy.optimize"
+    "cv2, av"
 )
 
 

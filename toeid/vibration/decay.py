@@ -137,22 +137,36 @@ def _initial_guess(tau: FloatArray, x: FloatArray) -> FloatArray:
         tau, x = tau[::stride], x[::stride]
     span = float(tau[-1] - tau[0])
     half_bin = math.pi / span
+    zetas = np.geomspace(1e-4, 0.5, 36)
+    roots = np.sqrt(1.0 - zetas**2)  # ζ ≤ 0.5: far from the floor of damped_omega
     best: tuple[float, FloatArray] | None = None
     for omega_d in omega0 + half_bin * np.linspace(-1.0, 1.0, 9):
         if omega_d <= 0:
             continue
-        for zeta in np.geomspace(1e-4, 0.5, 36):
-            omega_n = omega_d / damped_omega(1.0, zeta)
-            env = np.exp(-zeta * omega_n * tau)
-            design = np.column_stack(
-                [np.ones_like(tau), env * np.cos(omega_d * tau), env * np.sin(omega_d * tau)]
-            )
-            coef, *_ = np.linalg.lstsq(design, x, rcond=None)
-            rss = float(np.sum((design @ coef - x) ** 2))
-            if best is None or rss < best[0]:
-                amplitude = math.hypot(coef[1], coef[2])
-                phase = math.atan2(-coef[2], coef[1])
-                best = (rss, np.array([coef[0], amplitude, zeta, omega_n, phase]))
+        # Every ζ of the grid at once: the columns [1, e·cos, e·sin] of each ζ's design
+        # matrix (e its envelope), solved by their 3×3 normal equations.
+        omega_n = omega_d / roots
+        env = np.exp(-(zetas * omega_n)[:, None] * tau[None, :])
+        cos, sin = np.cos(omega_d * tau), np.sin(omega_d * tau)
+        env2 = env * env
+        sc, ss = env @ cos, env @ sin
+        gram = np.empty((zetas.size, 3, 3))
+        gram[:, 0, 0] = tau.size
+        gram[:, 0, 1] = gram[:, 1, 0] = sc
+        gram[:, 0, 2] = gram[:, 2, 0] = ss
+        gram[:, 1, 1] = env2 @ (cos * cos)
+        gram[:, 1, 2] = gram[:, 2, 1] = env2 @ (cos * sin)
+        gram[:, 2, 2] = env2 @ (sin * sin)
+        rhs = np.stack([np.full(zetas.size, x.sum()), env @ (cos * x), env @ (sin * x)], axis=1)
+        coef = np.linalg.solve(gram, rhs[:, :, None])[:, :, 0]
+        resid = coef[:, :1] + env * (coef[:, 1:2] * cos + coef[:, 2:3] * sin) - x
+        rss = np.einsum("kn,kn->k", resid, resid)
+        k = int(np.argmin(rss))
+        if best is None or rss[k] < best[0]:
+            c = coef[k]
+            amplitude = math.hypot(c[1], c[2])
+            phase = math.atan2(-c[2], c[1])
+            best = (float(rss[k]), np.array([c[0], amplitude, zetas[k], omega_n[k], phase]))
     assert best is not None  # omega0 > 0 always yields candidates
     return best[1]
 
