@@ -156,7 +156,7 @@ def test_bench_fit_never_merges_into_a_file_that_is_no_transmission_file(
 ) -> None:
     notes = tmp_path / "notes.txt"
     notes.write_text(NOTES, encoding="utf-8")
-    names = ("-o", "notes.txt", "schema: toeid/transmission/1", "not merging")
+    names = ("-o", "notes.txt", "is not a transmission file", "not merging", "another name")
     assert_refused(_bench(tmp_path, notes, *extra), watch=[tmp_path], names=names)
 
 

@@ -159,7 +159,8 @@ def check_merge_target(path: str | os.PathLike[str]) -> None:
     """Refuse, before any work, an existing file a joint cannot be merged into.
 
     The file is never replaced whole: one that does not read as a transmission file is
-    refused, named as the user's own when it has no schema line in its first 4 KiB.
+    refused, as a file to fix when it has the schema line in its first 4 KiB, else as a
+    file of the user's that is no transmission file at all.
 
     Args:
         path: The ``transmission.yaml`` to be written or updated.
@@ -172,17 +173,15 @@ def check_merge_target(path: str | os.PathLike[str]) -> None:
         return
     try:
         _read_existing(p)
-    except ParameterError:
+    except ParameterError as err:
         with open(p, "rb") as fh:
-            head = fh.read(4096)
-        mark = f"schema: {TRANSMISSION_SCHEMA}"
-        if mark.encode("utf-8") in head:
-            raise
+            if f"schema: {TRANSMISSION_SCHEMA}".encode() in fh.read(4096):
+                raise
         raise ParameterError(
-            f"output {p} exists and is not a transmission file (it has no '{mark}' line); "
-            "not merging into it — choose another name",
+            f"output {p} is not a transmission file ({err.__cause__}); not merging into it "
+            "— choose another name",
             key="output",
-        ) from None
+        ) from err.__cause__
 
 
 def _entry(fit: TransmissionFit) -> JointTransmission:
