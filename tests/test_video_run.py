@@ -54,11 +54,16 @@ def test_a_clip_identified_from_python_writes_the_files_the_command_writes(
     assert read_toe_file(py["output"]).provenance["frames"] == report.track.t.size
 
 
-def test_a_track_file_identified_from_python_matches_the_command(tmp_path: Path) -> None:
+def _track_file(path: Path) -> Path:
+    """A tracker's export of a free decay: time and angle in degrees."""
     t, theta = free_decay_signal(120, noise=math.radians(0.05), rng=21)
-    csv = tmp_path / "tracker.csv"
     rows = [f"{a:.6f},{math.degrees(b):.5f}" for a, b in zip(t, theta, strict=True)]
-    csv.write_text("\n".join(["t,θ (deg)", *rows]), encoding="utf-8")
+    path.write_text("\n".join(["t,θ (deg)", *rows]), encoding="utf-8")
+    return path
+
+
+def test_a_track_file_identified_from_python_matches_the_command(tmp_path: Path) -> None:
+    csv = _track_file(tmp_path / "tracker.csv")
     options = IdentifyOptions(inertia=J, from_track=csv, inertia_sd=1e-5)
     write_identification(run_identification(options), tmp_path / "py.yaml")
     args = ["video", "--from-track", str(csv), "--inertia", str(J), "--inertia-sd", "1e-5"]
@@ -92,12 +97,7 @@ def test_identify_options_refuse_bad_combinations_by_keyword(
 
 
 def test_write_identification_refuses_a_users_file_unless_forced(tmp_path: Path) -> None:
-    t, theta = free_decay_signal(120, noise=math.radians(0.05), rng=21)
-    csv = tmp_path / "tracker.csv"
-    csv.write_text(
-        "t,angle_rad\n" + "\n".join(f"{a},{b}" for a, b in zip(t, theta, strict=True)),
-        encoding="utf-8",
-    )
+    csv = _track_file(tmp_path / "tracker.csv")
     report = run_identification(IdentifyOptions(inertia=J, from_track=csv))
     mine = tmp_path / "notes.txt"
     mine.write_text("notes\n", encoding="utf-8")
