@@ -31,8 +31,8 @@ F64 = NDArray[np.float64]
 
 #: MuJoCo's environment variable that names the OpenGL backend.
 BACKEND_ENV = "MUJOCO_GL"
-#: The child's module.
-RENDERER = "toeid.simulate.render"
+#: The child's script.
+RENDERER = str(Path(__file__).with_name("render.py"))
 
 
 @dataclass(frozen=True)
@@ -129,7 +129,7 @@ def film_run(
         np.save(states, frame_states(run, s.fps))
         model.write_text(sim.sim_xml, encoding="utf-8")
         for backend in backends:
-            argv = [sys.executable, "-m", RENDERER, str(model), str(states), str(out)]
+            argv = [sys.executable, RENDERER, str(model), str(states), str(out)]
             argv += [
                 str(v)
                 for v in (

@@ -1,7 +1,8 @@
 """The child process of :func:`toeid.simulate.film.film_run`: states in, MP4 out.
 
-Run as ``python -m toeid.simulate.render MODEL STATES OUT FPS W H DIST AZ EL SHADOW CRF
-BODY`` with ``MUJOCO_GL`` set; exits 0 with the film written, or
+Run as ``python …/toeid/simulate/render.py MODEL STATES OUT FPS W H DIST AZ EL SHADOW CRF
+BODY`` with ``MUJOCO_GL`` set (a script, not ``-m``: it imports nothing of toeid, so the
+child starts fast and the parent's package state does not matter); exits 0 with the film written, or
 :data:`NO_BACKEND` with the reason on stderr when no OpenGL context
 opens.
 """
@@ -58,5 +59,5 @@ def _render(argv: list[str]) -> int:
     return 0
 
 
-if __name__ == "__main__":
-    sys.exit(_render(sys.argv[1:]))
+if __name__ == "__main__":  # the child's own process: its exit status is its answer
+    raise SystemExit(_render(sys.argv[1:]))

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Any
 from toeid.dynamics.model import DS_SPLITS
 from toeid.simulate.gains import DriveGains
 from toeid.simulate.rollout import Run
-from toeid.simulate.versus import side_by_side, toes_vs_rigid
+from toeid.simulate.versus import headline, side_by_side, toes_vs_rigid
 
 if TYPE_CHECKING:
     from toeid.dynamics.report import PredictionReport
@@ -82,8 +82,13 @@ class SimulationReport:
         }
         if self.rigid is not None:
             out["rigid"] = self.rigid._walk_dict()
-            out["toes_vs_rigid"] = toes_vs_rigid(self, self.rigid)
+            out["toes_vs_rigid"] = self._toes_vs_rigid(self.rigid)
         return out
+
+    def _toes_vs_rigid(self, rigid: SimulationReport) -> dict[str, dict[str, dict[str, Any]]]:
+        return toes_vs_rigid(
+            headline(self.comparison, self.free.fall), headline(rigid.comparison, rigid.free.fall)
+        )
 
     def _walk_dict(self) -> dict[str, Any]:
         """The blocks of one robot's walk (without schema, units, options, provenance)."""
@@ -127,7 +132,7 @@ class SimulationReport:
             lines.append("the same gait with rigid feet:")
             lines.extend(f"  {line}" for line in self.rigid._verdict_lines())
             lines.append("passive toes against rigid feet:")
-            lines.extend(side_by_side(toes_vs_rigid(self, self.rigid)))
+            lines.extend(side_by_side(self._toes_vs_rigid(self.rigid)))
         return "\n".join(lines)
 
     def _verdict_lines(self) -> list[str]:

@@ -8,21 +8,24 @@ plan on the two feet.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from collections.abc import Mapping
+from typing import Any
 
-if TYPE_CHECKING:
-    from toeid.simulate.report import SimulationReport
+from toeid.simulate.fall import Fall
 
 __all__ = ["headline", "side_by_side", "toes_vs_rigid"]
 
 RUNS = ("assisted", "free")
 
 
-def headline(report: SimulationReport) -> dict[str, dict[str, Any]]:
+def headline(
+    comparison: Mapping[str, Mapping[str, Any]], fall: Fall | None
+) -> dict[str, dict[str, Any]]:
     """Per run (``assisted``, ``free``): the numbers worth comparing across robots.
 
     Args:
-        report: One robot's simulation.
+        comparison: Run → :func:`~toeid.simulate.compare.compare_run` of one robot's walk.
+        fall: Where its free run fell, or ``None``.
 
     Returns:
         Run → metric → value: ``walked_whole_plan`` and ``fall_time_s`` (free run),
@@ -33,10 +36,9 @@ def headline(report: SimulationReport) -> dict[str, dict[str, Any]]:
     """
     out: dict[str, dict[str, Any]] = {}
     for name in RUNS:
-        c = report.comparison[name]
+        c = comparison[name]
         row: dict[str, Any] = {}
         if name == "free":
-            fall = report.free.fall
             row["walked_whole_plan"] = fall is None
             row["fall_time_s"] = None if fall is None else fall.time
         else:
@@ -59,18 +61,18 @@ def headline(report: SimulationReport) -> dict[str, dict[str, Any]]:
 
 
 def toes_vs_rigid(
-    toed: SimulationReport, rigid: SimulationReport
+    toes: Mapping[str, Mapping[str, Any]], rigid: Mapping[str, Mapping[str, Any]]
 ) -> dict[str, dict[str, dict[str, Any]]]:
     """Run → metric → ``{"toes": …, "rigid": …}`` (the ``toes_vs_rigid`` block of summary.yaml).
 
     Args:
-        toed: The walk with passive toes.
-        rigid: The same gait with rigid feet.
+        toes: :func:`headline` of the walk with passive toes.
+        rigid: :func:`headline` of the same gait with rigid feet.
 
     Returns:
-        The side-by-side numbers of :func:`headline`.
+        The side-by-side numbers.
     """
-    a, b = headline(toed), headline(rigid)
+    a, b = toes, rigid
     return {run: {k: {"toes": v, "rigid": b[run][k]} for k, v in a[run].items()} for run in RUNS}
 
 
