@@ -54,6 +54,11 @@ class LookSettings:
         settle: Differences needed before the look may place the marker.
         near: Window half-size, in template half-sizes (plus ``pad``), in which the
             look is looked for next to a centroid that places the marker.
+        quick: Half-size of a first, smaller window there [px]: its best match is
+            taken when it lies inside it and scores at least ``renew`` (a clean
+            marker's look, within a pixel or two of where the centroid puts it);
+            else the ``near`` window is searched. The correlation costs about the
+            template's area times the window's, so this saves a third of it a frame.
         rough: Ratio of the look's track roughness to the centroid's below which
             the look places the marker: a clean round blob's centroid is the
             smoother (~0.05 px of noise), a glittery ball's jumps as flakes flash.
@@ -81,6 +86,7 @@ class LookSettings:
     history: int = 60
     settle: int = 12
     near: float = 0.25
+    quick: float = 3.0
     rough: float = 0.5
     smooth: float = 0.8
     moved: float = 3.0
@@ -92,11 +98,16 @@ LOOK = LookSettings()
 
 
 class Match(NamedTuple):
-    """Where a look matched: the marker's position [px] and the correlation (−1..1)."""
+    """Where a look matched: the marker's position [px] and the correlation (−1..1).
+
+    ``inside`` is False when the best match lies on the edge of the searched window
+    (a wider one may hold a better match beyond).
+    """
 
     x: float
     y: float
     score: float
+    inside: bool = True
 
 
 def _object_radius(
@@ -232,4 +243,5 @@ class Look:
         dy = (
             _peak_offset(res[j - 1, i], res[j, i], res[j + 1, i]) if 0 < j < res.shape[0] - 1 else 0
         )
-        return Match(x0 + i + dx + self.ax, y0 + j + dy + self.ay, float(best))
+        inside = 0 < i < res.shape[1] - 1 and 0 < j < res.shape[0] - 1
+        return Match(x0 + i + dx + self.ax, y0 + j + dy + self.ay, float(best), inside)

@@ -88,7 +88,13 @@ class LookPlacer(MarkerMotion):
         if self._look_at is not None and self._look_at[0] == key:
             m = self._look_at[1]  # the same search again in this frame (another pass)
         else:
-            m = look.match(gray, x, y, span, bounds)
+            m = None
+            if span > s.quick and found is not None and not self.by_look and not grown:
+                m = look.match(gray, x, y, s.quick, bounds)
+                if m is not None and not (m.inside and m.score >= s.renew):
+                    m = None
+            if m is None:
+                m = look.match(gray, x, y, span, bounds)
             self._look_at = (key, m)
         if m is None or m.score < s.min_score:
             return found
