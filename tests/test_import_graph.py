@@ -6,7 +6,7 @@ its top, inside a function (a deferred import still closes a cycle, only later) 
 ``if TYPE_CHECKING:`` (a type-level dependency is a dependency for whoever reads or
 moves the code). An edge goes to the module named, to ``package.name`` when ``from
 package import name`` names a submodule, and to every parent package the import runs:
-importing ``toeid.sweep.engine`` from outside ``toeid.sweep`` runs
+importing ``toeid.sweep.run`` from outside ``toeid.sweep`` runs
 ``toeid/sweep/__init__.py`` and whatever it imports. A package's own ``__init__``
 re-exporting its submodules is an edge like any other; a module's own parent packages
 are not (they are being imported already when it runs).

@@ -40,7 +40,7 @@ if TYPE_CHECKING:
     from toeid.params.transmission import TransmissionFile
     from toeid.robot import Robot
 
-__all__ = ["MIN_DRAWS", "headline_numbers", "propagate_uncertainty"]
+__all__ = ["MIN_DRAWS", "headline_numbers", "propagate_uncertainty", "quiet_warnings"]
 
 logger = logging.getLogger(__name__)
 
@@ -122,7 +122,7 @@ def draw_batch(
 
     out: list[tuple[int, DrawResult]] = []
     dist = inputs.distribution
-    with _quiet():
+    with quiet_warnings():
         for i, values in batch:
             x = np.asarray(values, dtype=float)
             robot = inputs.robot
@@ -261,8 +261,8 @@ def _reraise(item: tuple[int, tuple[float, ...]], err: BaseException) -> NoRetur
 
 
 @contextlib.contextmanager
-def _quiet() -> Iterator[None]:
-    """Hold back toeid's warnings while the draws run: the deterministic run gave them."""
+def quiet_warnings() -> Iterator[None]:
+    """Hold back toeid's warnings while draws are made or run: the nominal run gave them."""
     log = logging.getLogger("toeid")
     level = log.level
     log.setLevel(logging.ERROR)

@@ -8,6 +8,7 @@ A design names the base files and the axes to vary::
     toe: toe.yaml                             # optional, default the robot file's K, C
     transmission: transmission.yaml           # optional, default none
     options: {ds_split: pinv, friction: 0.6, dt: 0.005}
+    uncertainty: 32                           # optional: toeid optimize's paired draws
     axes:
       stiffness: log:0.2:200:10               # K [N·m/rad]
       damping: log:0.0001:0.1:10              # C [N·m·s/rad]
@@ -68,7 +69,7 @@ SCALED_WITH_CYCLE = (
     "toe_rotation_start",
 )
 
-_TOP_KEYS = ("schema", "robot", "gait", "toe", "transmission", "options", "axes")
+_TOP_KEYS = ("schema", "robot", "gait", "toe", "transmission", "options", "axes", "uncertainty")
 _OPTION_KEYS = ("ds_split", "friction", "dt")
 
 
@@ -86,6 +87,8 @@ class Design:
         ds_split: Double-support split (``pinv``, ``zmp`` or ``qp``).
         friction: Friction coefficient μ of the contact checks.
         dt: Planner step [s] (``None``: the gait file's).
+        uncertainty: Parameter draws N (≥ 2) for ``toeid optimize``'s saving against the
+            identified toe (``None``: none; :mod:`toeid.sweep.saving`).
     """
 
     path: Path
@@ -97,6 +100,7 @@ class Design:
     ds_split: str = "pinv"
     friction: float = 0.6
     dt: float | None = None
+    uncertainty: int | None = None
 
     def __post_init__(self) -> None:
         if not self.axes:
@@ -233,6 +237,7 @@ def read_design(
         ds_split=str(options.get("ds_split", "pinv")),
         friction=_number(p, options, "friction", 0.6),
         dt=_number(p, options, "dt", None),
+        uncertainty=_draws(p, data.get("uncertainty")),
         **files,
     )
     n = design.n_points
@@ -247,6 +252,20 @@ def read_design(
     _check_gait_values(design)
     _check_toe_lengths(design)
     return design
+
+
+def _draws(design: Path, value: object) -> int | None:
+    """The ``uncertainty`` key: a number of draws N >= 2, or absent."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int) or value < 2:
+        raise ParameterError(
+            f"{design}:uncertainty: expected a number of draws >= 2 (one draw has no "
+            f"spread), got {value!r}",
+            path=str(design),
+            key="uncertainty",
+        )
+    return value
 
 
 def _file(design: Path, data: Mapping[str, object], key: str) -> Path | None:

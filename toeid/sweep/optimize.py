@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import Any, NoReturn
 
 from toeid.parallel.engine import Engine, EngineOptions, Progress
 from toeid.sweep.axes import TOE_AXES
@@ -43,6 +43,7 @@ from toeid.sweep.objectives import (
 )
 from toeid.sweep.optimum import OptimizeResult, write_optimization
 from toeid.sweep.row import SweepRow
+from toeid.sweep.saving import SavingInterval, pair_batch, saving_draws, saving_interval
 from toeid.sweep.search import SearchSpace, population_size, search
 
 __all__ = [
@@ -130,7 +131,7 @@ def optimize_design(
     # The largest batch: a generation of differential evolution, or the references and
     # the ±20 % neighbours (Nelder–Mead asks for one point at a time).
     batch = population_size(len(space.names), opts.popsize) if opts.method != "nelder-mead" else 1
-    with Engine[SweepRow](engine, points=max(batch, 3 + 2 * len(_LOG_AXES))) as eng:
+    with Engine[Any](engine, points=max(batch, 3 + 2 * len(_LOG_AXES))) as eng:
         shared = eng.share(inputs)
         where = eng.where
 
@@ -220,6 +221,9 @@ def optimize_design(
             f_opt,
             lambda points: [_feasible_objective(r, opts, design) for r in rows(_toed(points))],
         )
+        saving = None
+        if design.uncertainty is not None:
+            saving = _saving(eng, shared, inputs, design, opts, best, base_values)
         margin_slack = float(optimum.min_zmp_margin_m) - opts.min_margin
         if 0 <= margin_slack < 1e-3:
             active.append(
@@ -242,4 +246,44 @@ def optimize_design(
         seconds=time.perf_counter() - start,
         where=where,
         inputs=inputs,
+        saving=saving,
     )
+
+
+def _saving(
+    eng: Engine[Any],
+    shared: object,
+    inputs: SweepInputs,
+    design: Design,
+    opts: OptimizeOptions,
+    best: dict[str, float],
+    base_values: dict[str, float],
+) -> SavingInterval:
+    """The optimum's saving against the identified toe over the design's paired draws."""
+    from toeid.params import read_toe_file, read_transmission_file
+
+    toe = read_toe_file(design.toe).toe_joint if design.toe is not None else None
+    tfile = read_transmission_file(design.transmission) if design.transmission else None
+    pairs, drawn = saving_draws(
+        inputs,
+        optimum=best,
+        base=base_values,
+        draws=design.uncertainty or 0,
+        seed=opts.seed,
+        toe=toe,
+        transmission=tfile,
+        transmission_path=str(design.transmission or "transmission.yaml"),
+    )
+
+    def fail(item: tuple[int, Any], err: BaseException) -> NoReturn:
+        raise err
+
+    got = eng.run(
+        pair_batch,
+        shared,
+        list(enumerate(pairs)),
+        point_seconds=2 * inputs.point_seconds(),
+        on_failure=fail,
+    )
+    rows = [got[i] for i in range(len(pairs))]
+    return saving_interval(rows, opts.objective, drawn=drawn, seed=opts.seed)

@@ -19,6 +19,7 @@ from toeid.sweep.objectives import (
     objective_value,
 )
 from toeid.sweep.row import SweepRow
+from toeid.sweep.saving import SavingInterval
 from toeid.sweep.search import SearchSpace
 
 __all__ = ["OPTIMIZE_RESULT_SCHEMA", "OptimizeResult", "write_optimization"]
@@ -48,6 +49,8 @@ class OptimizeResult:
         inputs: The inputs (provenance).
         determination: Free variable → whether the objective determines it within its
             bounds (:func:`toeid.sweep.determined.determine_parameters`).
+        saving: The saving against the identified toe over the design's ``uncertainty``
+            paired draws (``None`` without that key).
     """
 
     design: Design
@@ -66,6 +69,7 @@ class OptimizeResult:
     where: str
     inputs: SweepInputs
     determination: dict[str, Determination] = field(default_factory=dict)
+    saving: SavingInterval | None = None
 
     @property
     def undetermined(self) -> dict[str, tuple[float, float]]:
@@ -149,6 +153,7 @@ class OptimizeResult:
                 "vs_rigid_feet": self.saving_pct(self.rigid),
             },
             "sensitivity": self.sensitivity,
+            **({} if self.saving is None else {"saving_uncertainty": self.saving.to_dict()}),
             "determination": {n: d.to_dict() for n, d in self.determination.items()},
             "undetermined": {n: list(r) for n, r in self.undetermined.items()},
             "active_constraints": list(self.active),
@@ -203,6 +208,8 @@ class OptimizeResult:
             ),
             "active: " + (", ".join(self.active) if self.active else "none (interior optimum)"),
         ]
+        if self.saving is not None:
+            lines.append(self.saving.statement())
         for d in self.determination.values():
             lines.append(d.statement())
         return "\n".join(lines)

@@ -15,6 +15,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
+from toeid.errors import ParameterError
 from toeid.parallel.engine import Engine, EngineOptions, Progress
 from toeid.sweep.checkpoint import Checkpoint, Resumed, fingerprint
 from toeid.sweep.design import Design
@@ -122,6 +123,14 @@ def run_sweep(
             finished tasks stay in ``DIR.partial/`` (no folder is left behind when
             nothing finished) and ``DIR`` is untouched.
     """
+    if design.uncertainty is not None:
+        raise ParameterError(
+            f"{design.path}:uncertainty: draws the parameter files at toeid optimize's "
+            "optimum and the identified toe; a sweep does not draw its points (drop the key, "
+            "or run toeid predict --uncertainty N at a point)",
+            path=str(design.path),
+            key="uncertainty",
+        )
     inputs = prepare_inputs(design)
     checkpoint = Checkpoint(out_dir, run_key(design, inputs), resume=resume)
     try:
