@@ -3,7 +3,7 @@
 The model is :func:`toeid.export.build_mjcf`'s text (the toes' spring and damper, the
 drives' armature, damping and frictionloss, the foot contact boxes, the floor: one code
 path with ``toeid export``; its foot boxes carry the floor's friction), compiled again
-with two changes:
+with these changes:
 
 - each torque motor becomes a general actuator whose force is
   ``ctrl − Kp·q − Kd·q̇`` (``biastype affine``), so feedforward + PD is one actuator
@@ -54,7 +54,8 @@ class SimModel:
         toe_qadr: ``qpos`` address of each toe joint (n_toe,).
         toe_vadr: ``qvel`` address of each toe joint (n_toe,).
         foot_geoms: Side → the contact geoms of that foot (sole box, toe box).
-        foot_of_geom: Per geom, 0 for the right foot's, 1 for the left's, −1 (ngeom,).
+        foot_of_geom: Per geom, 0 for the right foot's, 1 for the left's, −1 for any other
+            (ngeom,).
         weld: Index of the weld equality.
         root_body: Body id of the pelvis.
     """
