@@ -2,9 +2,9 @@
 
 The command runs in a child process with one library function swapped for a gate that
 reports it was reached (a file) and then waits for ever, so the signal is sent on an
-event the run reported, on any machine, however fast. Two places: inside the free run's
-simulation, and inside the output folder's writing, after the summary and the time series
-are already in its temporary folder.
+event the run reported, on any machine, however fast. Two places: as the free run's
+simulation starts (the assisted run done), and inside the output folder's writing, after
+the summary and the time series are already in its temporary folder.
 """
 
 from __future__ import annotations
