@@ -2,18 +2,21 @@
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 
 import mujoco
 import numpy as np
 import pytest
 import yaml
+from export_files import write_robot
 from test_sweep_design import TOE, write_design
 from typer.testing import CliRunner
 
 from toeid.dynamics import DS_SPLITS, Trajectory, map_transmission, predict
 from toeid.export import plan_export
 from toeid.export.mjcf import mujoco_qpos
+from toeid.robot import load_robot
 from toeid.simulate import (
     SIMULATION_SCHEMA,
     SimulateOptions,
@@ -200,12 +203,6 @@ def test_the_assisted_runs_energy_is_the_predicted_within_the_pd_and_contact_bou
 @pytest.mark.parametrize("rest_deg", [0.0, 12.0])
 def test_the_rigid_foot_model_fixes_each_toe_link_where_its_rest_angle_holds_it(tmp_path, rest_deg):
     """Every body of the rigid model sits where the toed model puts it with q_toe = q0."""
-    import dataclasses
-
-    from export_files import write_robot
-
-    from toeid.robot import load_robot
-
     (tmp_path / "toe.yaml").write_text(TOE, encoding="utf-8")
     (tmp_path / "transmission.yaml").write_text(ALL_DRIVES, encoding="utf-8")
     robot_file = write_robot(tmp_path, rest_angle=float(np.radians(rest_deg)))
