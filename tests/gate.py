@@ -18,7 +18,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from toeid.dynamics import heeloff
+from toeid.dynamics.sweep import plan_batch as _plan_batch
+from toeid.dynamics.sweep import point_batch as _point_batch
 from toeid.sweep import evaluate
 
 HERE = Path(__file__).resolve().parent
@@ -44,13 +45,13 @@ def sweep_batch(inputs: Any, batch: Any) -> Any:
 def plan_batch(shared: Any, batch: Any) -> Any:
     """``toeid predict --sweep-*``'s planning task, behind the gate."""
     _gate(batch)
-    return heeloff.plan_batch(shared, batch)
+    return _plan_batch(shared, batch)
 
 
 def point_batch(shared: Any, batch: Any) -> Any:
     """``toeid predict --sweep-*``'s point task, behind the gate."""
     _gate(batch)
-    return heeloff.point_batch(shared, batch)
+    return _point_batch(shared, batch)
 
 
 def install() -> None:
