@@ -7,7 +7,7 @@ import math
 import pytest
 import yaml
 from refusal import assert_refused
-from test_sweep_design import write_design
+from test_sweep_design import TOE, write_design
 from typer.testing import CliRunner
 
 from toeid.errors import ParameterError
@@ -20,16 +20,7 @@ from toeid.sweep.saving import pair_batch, paired_savings, saving_draws, saving_
 from toeid_cli.main import app
 
 #: The toe and the knee's transmission with a stated sd (the ankle pitch's has none).
-TOE_SD = """schema: toeid/toe/1
-toe_joint:
-  stiffness: 0.6938
-  damping: 0.0004
-  inertia: 1.906e-4
-  natural_frequency: 60.3324
-  damping_ratio: 0.0181
-  stiffness_sd: 0.02
-  damping_sd: 0.00004
-"""
+TOE_SD = TOE + "  stiffness_sd: 0.02\n  damping_sd: 0.00004\n"
 TRANSMISSION_SD = """schema: toeid/transmission/1
 joints:
   knee:

@@ -32,6 +32,7 @@ from toeid.sweep.row import (
     joint_group,
     joint_groups,
 )
+from toeid.sweep.row import row_columns as columns_of
 
 if TYPE_CHECKING:
     from toeid.gait import GaitParams
@@ -42,6 +43,7 @@ __all__ = [
     "SweepInputs",
     "evaluate_batch",
     "evaluate_point",
+    "failure_row",
     "prepare_inputs",
     "row_columns",
 ]
@@ -187,9 +189,7 @@ def prepare_inputs(design: Design, *, rigid: bool = False) -> SweepInputs:
 
 def row_columns(inputs: SweepInputs) -> list[str]:
     """The columns of a row, in table order (:func:`toeid.sweep.row.row_columns`)."""
-    from toeid.sweep.row import row_columns as columns
-
-    return columns(inputs.axes, inputs.joints)
+    return columns_of(inputs.axes, inputs.joints)
 
 
 def evaluate_point(
@@ -225,7 +225,7 @@ def failure_row(inputs: SweepInputs, values: dict[str, float], err: BaseExceptio
         values: The point's axis values.
         err: What the task raised.
     """
-    axes = {k: float(values[k]) for k in inputs.axes}
+    axes = {k: float(values.get(k, math.nan)) for k in inputs.axes}
     reason = f"the task failed: {type(err).__name__}: {err}"
     return SweepRow(axes, PointStatus.ERROR, reason, inputs.joints, failed_task=True)
 
