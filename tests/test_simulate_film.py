@@ -7,6 +7,7 @@ forced with ``MUJOCO_GL=disable``, MuJoCo's own switch for no rendering.
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 
@@ -27,7 +28,7 @@ _PROBE = (
 
 
 def _renders(backend):
-    env = {"MUJOCO_GL": backend, "PATH": ""}
+    env = {**os.environ, "MUJOCO_GL": backend}  # as the film's child gets it
     probe = subprocess.run(
         [sys.executable, "-c", _PROBE], env=env, capture_output=True, check=False
     )
