@@ -20,13 +20,16 @@ import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from toeid.sweep.evaluate import SweepInputs, evaluate_point
 from toeid.sweep.objectives import objective_value
 from toeid.sweep.row import SweepRow
+
+if TYPE_CHECKING:
+    from toeid.params import ToeJointParams, TransmissionFile
 
 __all__ = [
     "SavingInterval",
@@ -90,8 +93,8 @@ def saving_draws(
     base: dict[str, float],
     draws: int,
     seed: int,
-    toe: Any,
-    transmission: Any,
+    toe: ToeJointParams | None,
+    transmission: TransmissionFile | None,
     transmission_path: str,
 ) -> tuple[list[DrawPair], tuple[str, ...]]:
     """The N point pairs to evaluate, drawn here from one generator (reproducible by seed).
@@ -102,7 +105,7 @@ def saving_draws(
         base: The identified toe's axis values.
         draws: N.
         seed: Seed of ``numpy.random.default_rng``.
-        toe: The identified toe (:class:`toeid.params.ToeJointParams`, ``None``: not drawn).
+        toe: The identified toe (``None``: K and C not drawn).
         transmission: The transmission file (``None``: none).
         transmission_path: Its name, for messages.
 
