@@ -138,7 +138,7 @@ def _initial_guess(tau: FloatArray, x: FloatArray) -> FloatArray:
     span = float(tau[-1] - tau[0])
     half_bin = math.pi / span
     zetas = np.geomspace(1e-4, 0.5, 36)
-    roots = np.sqrt(1.0 - zetas**2)  # ζ ≤ 0.5: far from the floor of damped_omega
+    roots = np.array([damped_omega(1.0, z) for z in zetas])  # ωd/ωn of each ζ
     best: tuple[float, FloatArray] | None = None
     for omega_d in omega0 + half_bin * np.linspace(-1.0, 1.0, 9):
         if omega_d <= 0:
