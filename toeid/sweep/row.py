@@ -165,26 +165,14 @@ class Measures:
     limit_violations: int
     limit_violation: str
 
-    def group(self, name: str) -> GroupEnergy:
-        """The energy of joint group ``name``.
-
-        Raises:
-            ParameterError: The robot has no such group (the message lists its groups).
-        """
-        self._check_groups((name,))
-        return self.groups[name]
-
     def group_joints(self, name: str) -> list[JointMeasures]:
         """The measures of the joints in group ``name`` (both legs).
 
         Raises:
             ParameterError: The robot has no such group (the message lists its groups).
         """
-        self._check_groups((name,))
+        check_groups((name,), self.groups)
         return [m for j, m in self.joints.items() if joint_group(j) == name]
-
-    def _check_groups(self, names: Sequence[str]) -> None:
-        check_groups(names, self.groups)
 
 
 def check_groups(needed: Sequence[str], groups: Sequence[str] | Mapping[str, Any]) -> None:
