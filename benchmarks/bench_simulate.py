@@ -89,11 +89,11 @@ class Stages:
 
 def _stages(folder: Path) -> None:
     import mujoco
-    import numpy as np
 
     from toeid.dynamics import PredictOptions, map_transmission, predict, run_prediction
     from toeid.export.plan import plan_export
     from toeid.simulate import (
+        SimulateOptions,
         build_reference,
         build_sim_model,
         compare_run,
@@ -132,20 +132,23 @@ def _stages(folder: Path) -> None:
     gains = st.time(
         "gains (reflected inertia)", lambda: drive_gains(sim, ref.qpos[0], bandwidth=4.0)
     )
-    walk = float(ref.t[-1] - ref.t[0])
     labels = {"phase": traj.phase, "contact": traj.contact}
+    steps = len(ref) + round(SimulateOptions().settle / ref.timestep)
+    simulated = steps * ref.timestep  # the walk and the settling before it [s]
+
+    def speed() -> str:
+        _, wall, cpu, _ = st.rows[-1]
+        return f"{simulated / wall:.1f}x real time ({simulated / cpu:.1f}x of its CPU time)"
+
     runs = {}
     for name in ("assisted", "free"):
-        t0 = time.perf_counter()
         runs[name] = st.time(
-            f"{name} run ({len(ref)} steps + 500 settling)",
+            f"{name} run ({steps} steps with the settling)",
             lambda n=name: simulate_run(sim, ref, gains, assisted=n == "assisted", **labels),
         )
-        wall = time.perf_counter() - t0
-        st.rows[-1] = (*st.rows[-1][:3], f"{walk / wall:.1f}x real time ({walk:.2f} s walk)")
+        st.rows[-1] = (*st.rows[-1][:3], speed())
     m = sim.model
     d = mujoco.MjData(m)
-    steps = len(ref) + 500
     d.qpos[:] = ref.qpos[0]
 
     def bare() -> None:
@@ -153,8 +156,7 @@ def _stages(folder: Path) -> None:
             mujoco.mj_step(m, d)
 
     st.time(f"bare mj_step x {steps} (no control, no record)", bare)
-    wall = st.rows[-1][1]
-    st.rows[-1] = (*st.rows[-1][:3], f"{(walk + 0.5) / wall:.1f}x real time")
+    st.rows[-1] = (*st.rows[-1][:3], speed())
     for name, run in runs.items():
         st.time(
             f"comparison, {name}",
@@ -169,7 +171,6 @@ def _stages(folder: Path) -> None:
             "writing the folder (YAML, CSVs, XML; no plot)",
             lambda: write_simulation(Path(tmp) / "out", full, plots=False),
         )
-    del np
     st.print()
 
 
