@@ -404,13 +404,15 @@ def test_a_rerun_after_sigterm_before_the_first_task_finished_is_not_refused(
         started = gate.wait_for(proc, lambda: bool(gate.started(gate_folder)))
         assert started and proc.poll() is None, f"the sweep ended (exit {proc.returncode})"
         proc.send_signal(signal.SIGTERM)
-        assert proc.wait(timeout=GIVE_UP) == -signal.SIGTERM
+        assert proc.wait(timeout=GIVE_UP) == 128 + signal.SIGTERM  # unwound like Ctrl-C
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
     partial = tmp_path / "out.partial"
-    assert sorted(p.name for p in partial.iterdir()) == ["manifest.json"]  # what is left
+    # no task had finished: no checkpoint folder and no output is left (SIGKILL's leftover
+    # manifest is the next test's)
+    assert not partial.exists() and not (tmp_path / "out").exists()
     result, shown = _invoke("sweep", tmp_path, "--workers", "1", "--no-plots")
     assert result.exit_code == 0, shown
     assert "2 computed, 0 resumed" in result.stdout, shown
