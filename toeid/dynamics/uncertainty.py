@@ -28,6 +28,7 @@ import numpy as np
 
 from toeid.dynamics.draws import ParameterDistribution, parameter_distribution
 from toeid.dynamics.energy import PHASES
+from toeid.dynamics.groups import joint_group
 from toeid.dynamics.prediction import Prediction
 from toeid.dynamics.transmission import map_transmission, transmission_torques
 from toeid.dynamics.uncertainty_result import UncertaintyResult
@@ -72,7 +73,7 @@ def headline_numbers(pred: Prediction) -> dict[str, float]:
     out = {"energy": totals["energy"], **{f"energy_{ph}": totals[f"energy_{ph}"] for ph in PHASES}}
     groups: dict[str, list[str]] = {}
     for j in pred.joints:
-        groups.setdefault(j[2:] if j[:2] in ("r_", "l_") else j, []).append(j)
+        groups.setdefault(joint_group(j), []).append(j)
     for g, members in groups.items():
         out[f"energy_{g}"] = math.fsum(table[j]["energy"] for j in members)
         for ph in PHASES:

@@ -20,6 +20,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
+from toeid.dynamics.groups import joint_group, joint_groups
 from toeid.errors import KinematicsError, ParameterError, ToeidError
 from toeid.sweep.axes import GAIT_AXES
 from toeid.sweep.row import (
@@ -29,8 +30,6 @@ from toeid.sweep.row import (
     Measures,
     PointStatus,
     SweepRow,
-    joint_group,
-    joint_groups,
 )
 from toeid.sweep.row import row_columns as columns_of
 

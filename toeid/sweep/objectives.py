@@ -13,8 +13,9 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from toeid.dynamics.groups import joint_groups
 from toeid.errors import ParameterError
-from toeid.sweep.row import SweepRow, check_groups, joint_groups
+from toeid.sweep.row import SweepRow, check_groups
 from toeid.sweep.search import METHODS, check_search_settings
 
 __all__ = [

@@ -31,6 +31,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from toeid.dynamics.groups import joint_group, joint_groups
 from toeid.errors import ParameterError
 
 __all__ = [
@@ -41,8 +42,6 @@ __all__ = [
     "PointStatus",
     "SweepRow",
     "check_groups",
-    "joint_group",
-    "joint_groups",
     "row_columns",
 ]
 
@@ -66,16 +65,6 @@ class PointStatus(enum.StrEnum):
     def computed(self) -> bool:
         """Whether the point has numbers."""
         return self in (PointStatus.OK, PointStatus.UNSTABLE)
-
-
-def joint_group(joint: str) -> str:
-    """A joint's group, both legs together: ``r_knee`` and ``l_knee`` → ``knee``."""
-    return joint[2:] if joint[:2] in ("r_", "l_") else joint
-
-
-def joint_groups(joints: Sequence[str]) -> list[str]:
-    """The groups of ``joints``, in the order they first appear."""
-    return list(dict.fromkeys(joint_group(j) for j in joints))
 
 
 def row_columns(axes: Sequence[str], joints: Sequence[str]) -> list[str]:
