@@ -127,7 +127,7 @@ def run_sweep(
         raise ParameterError(
             f"{design.path}:uncertainty: draws the parameter files at toeid optimize's "
             "optimum and the identified toe; a sweep does not draw its points (drop the key, "
-            "or run toeid predict --uncertainty N at a point)",
+            "or draw one point's uncertainty with toeid predict)",
             path=str(design.path),
             key="uncertainty",
         )
