@@ -9,10 +9,12 @@ demand. The time base the timestamps imply is :mod:`toeid.video.timebase`.
 from __future__ import annotations
 
 import os
-from collections.abc import Iterator
+import queue
+import threading
+from collections.abc import Generator, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -214,6 +216,11 @@ def _info(path: Path, container: Any) -> VideoInfo:
     )
 
 
+#: Frames decoded ahead of the caller by the background thread (each holds its own
+#: decoder buffer: a few hundred kB at 720p).
+_AHEAD = 8
+
+
 def iter_frames(
     path: str | os.PathLike[str], *, color: bool = False, threads: bool = True
 ) -> Iterator[tuple[VideoInfo, DecodedFrame]]:
@@ -222,7 +229,9 @@ def iter_frames(
     Args:
         path: Video file.
         color: Also give a colour view of every frame (for coloured markers).
-        threads: Let FFmpeg decode with frame threads.
+        threads: Decode in a background thread while the caller works on the frames
+            (one thread: FFmpeg's frame threads, on two cores, cost about a fifth more
+            CPU time for the same frames); False decodes in the calling thread.
 
     Yields:
         The stream information (same object each time) and the decoded frame.
@@ -230,43 +239,109 @@ def iter_frames(
     Raises:
         VideoError: Missing file, not a video, or a decoding failure.
     """
-    import av
-
     p = Path(path)
     container = _open(p)
+    frames: Generator[DecodedFrame, None, None] | None = None
     try:
         info = _info(p, container)
-        stream = container.streams.video[0]
+        frames = _decoded(p, container, color)
         if threads:
-            stream.thread_type = "AUTO"
-        t0: float | None = None
-        index = 0
-        try:
-            for frame in container.decode(stream):
-                t = frame.time
-                if t is not None:
-                    if t0 is None:
-                        t0 = float(t)
-                    t = float(t) - t0
-                fmt = frame.format.name
-                if fmt in _LUMA_FORMATS:
-                    plane = frame.planes[0]
-                    buf = np.frombuffer(plane, np.uint8)
-                    gray = buf.reshape(frame.height, plane.line_size)[:, : frame.width]
-                else:
-                    gray = frame.to_ndarray(format="gray")
-                bgr: ColorWindow | NDArray[np.uint8] | None = None
-                if color:
-                    bgr = _color(frame, gray)
-                yield info, DecodedFrame(index=index, time=t, gray=gray, bgr=bgr)
-                index += 1
-        except av.error.FFmpegError as err:
-            raise VideoError(
-                f"decoding {str(p)!r} failed at frame {index} ({err}); "
-                "re-encode the clip (e.g. ffmpeg -i in.mov -c:v libx264 out.mp4)"
-            ) from err
+            frames = _ahead(frames)
+        for frame in frames:
+            yield info, frame
     finally:
+        if frames is not None:
+            frames.close()  # with a background thread: stopped and joined
         container.close()
+
+
+def _decoded(path: Path, container: Any, color: bool) -> Generator[DecodedFrame, None, None]:
+    """The frames of the container's first video stream, in presentation order."""
+    import av
+
+    stream = container.streams.video[0]
+    t0: float | None = None
+    index = 0
+    try:
+        for frame in container.decode(stream):
+            t = frame.time
+            if t is not None:
+                if t0 is None:
+                    t0 = float(t)
+                t = float(t) - t0
+            fmt = frame.format.name
+            if fmt in _LUMA_FORMATS:
+                plane = frame.planes[0]
+                buf = np.frombuffer(plane, np.uint8)
+                gray = buf.reshape(frame.height, plane.line_size)[:, : frame.width]
+            else:
+                gray = frame.to_ndarray(format="gray")
+            bgr: ColorWindow | NDArray[np.uint8] | None = None
+            if color:
+                bgr = _color(frame, gray)
+            yield DecodedFrame(index=index, time=t, gray=gray, bgr=bgr)
+            index += 1
+    except av.error.FFmpegError as err:
+        raise VideoError(
+            f"decoding {str(path)!r} failed at frame {index} ({err}); "
+            "re-encode the clip (e.g. ffmpeg -i in.mov -c:v libx264 out.mp4)"
+        ) from err
+
+
+class _Failure(NamedTuple):
+    """An exception raised in the background thread, for the caller to raise."""
+
+    error: BaseException
+
+
+_DONE = object()
+
+
+def _ahead(
+    frames: Generator[DecodedFrame, None, None],
+) -> Generator[DecodedFrame, None, None]:
+    """``frames``, produced by a background thread up to :data:`_AHEAD` ahead.
+
+    FFmpeg releases the interpreter lock while it decodes, so the decoding runs
+    beside the caller's work on the frames already handed over. When the caller
+    stops early (or fails), the thread is stopped and joined before this returns.
+    """
+    handover: queue.Queue[object] = queue.Queue(maxsize=_AHEAD)
+    stop = threading.Event()
+
+    def produce() -> None:
+        try:
+            for frame in frames:
+                handover.put(frame)
+                if stop.is_set():
+                    return
+            handover.put(_DONE)
+        except BaseException as err:  # handed to the caller, who raises it
+            handover.put(_Failure(err))
+        finally:
+            frames.close()
+
+    worker = threading.Thread(target=produce, name="toeid-decode", daemon=True)
+    worker.start()
+    try:
+        while True:
+            item = handover.get()
+            if item is _DONE:
+                return
+            if isinstance(item, _Failure):
+                raise item.error
+            assert isinstance(item, DecodedFrame)
+            yield item
+    finally:
+        stop.set()
+        # Emptied, the queue takes the one frame the thread may still hand over
+        # before it sees the stop.
+        while True:
+            try:
+                handover.get_nowait()
+            except queue.Empty:
+                break
+        worker.join()
 
 
 def _color(frame: Any, gray: NDArray[np.uint8]) -> ColorWindow | NDArray[np.uint8]:
