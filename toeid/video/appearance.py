@@ -58,7 +58,7 @@ class LookSettings:
             taken when it lies inside it and scores at least ``renew`` (a clean
             marker's look, within a pixel or two of where the centroid puts it);
             else the ``near`` window is searched. The correlation costs about the
-            template's area times the window's, so this saves a third of it a frame.
+            template's area times the window's: this saves about a third of it.
         rough: Ratio of the look's track roughness to the centroid's below which
             the look places the marker: a clean round blob's centroid is the
             smoother (~0.05 px of noise), a glittery ball's jumps as flakes flash.

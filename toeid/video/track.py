@@ -9,12 +9,11 @@ own timestamps.
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import logging
 import math
 import os
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -145,54 +144,6 @@ def track_video(
         return track_texture(
             path, roi=roi, start=start, end=end, fps=fps, pivot=pivot, progress=progress
         )
-    with _one_cv2_thread():
-        return _track_markers(
-            path,
-            roi=roi,
-            marker=marker,
-            start=start,
-            end=end,
-            fps=fps,
-            markers=markers,
-            pivot=pivot,
-            progress=progress,
-            max_gap=max_gap,
-        )
-
-
-@contextlib.contextmanager
-def _one_cv2_thread() -> Iterator[None]:
-    """OpenCV on one thread for the block, as it was after.
-
-    Following markers calls OpenCV on windows of a few thousand pixels, a few dozen
-    times a frame; handing each to a pool of worker threads costs more than the work
-    (on a 640×480 clip a sixth of the tracking's CPU time). Decoding has its own
-    threads (FFmpeg's), untouched.
-    """
-    import cv2
-
-    before = cv2.getNumThreads()
-    cv2.setNumThreads(1)
-    try:
-        yield
-    finally:
-        cv2.setNumThreads(before)
-
-
-def _track_markers(
-    path: str | os.PathLike[str],
-    *,
-    roi: tuple[int, int, int, int] | None,
-    marker: str,
-    start: float | None,
-    end: float | None,
-    fps: float | None,
-    markers: int,
-    pivot: tuple[float, float] | None,
-    progress: Callable[[int, int], None] | None,
-    max_gap: int,
-) -> MarkerTrack:
-    """:func:`track_video` with one or two markers (arguments as there)."""
     spec = parse_marker(marker)
     if fps is not None and not (np.isfinite(fps) and fps > 0):
         raise ParameterError(
