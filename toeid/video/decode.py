@@ -230,8 +230,8 @@ def iter_frames(
         path: Video file.
         color: Also give a colour view of every frame (for coloured markers).
         threads: Decode in a background thread while the caller works on the frames
-            (one thread: FFmpeg's frame threads, on two cores, cost about a fifth more
-            CPU time for the same frames); False decodes in the calling thread.
+            (one thread: FFmpeg's own threads, on two cores, took a quarter to a third
+            more CPU time for the same frames); False decodes in the calling thread.
 
     Yields:
         The stream information (same object each time) and the decoded frame.
