@@ -14,7 +14,9 @@ For each clip, ``--pairs`` interleaved pairs of processes are timed:
 The table gives the median wall time of each and the median of the pairs' ratios (the
 speed target: ≤ 1.3), the same ratio in process CPU time (steadier on a shared machine),
 and, from one run inside this process, where toeid's time goes: start-up (interpreter,
-imports of the command), tracking (``track_video``) and fitting (``identify_track``).
+imports of the command), decoding alone (``iter_frames``, the floor under tracking),
+tracking (``track_video``, which decodes in a thread beside it) and fitting
+(``identify_track``).
 """
 
 from __future__ import annotations
@@ -33,10 +35,7 @@ from toeid.video import make_vibration_clip
 CLIPS = {"640x480": (640, 480), "1280x720": (1280, 720)}
 INERTIA = "1.906e-4"
 BARE = "import sys, cv2\ncap = cv2.VideoCapture(sys.argv[1])\nwhile cap.read()[0]:\n    pass\n"
-STARTUP = (
-    "import toeid_cli.main, toeid.video, toeid.vibration, toeid.vibration.pipeline, "
-    "cv2, av"
-)
+STARTUP = "import toeid_cli.main, toeid.video, toeid.vibration, toeid.vibration.pipeline, cv2, av"
 
 
 def _children_cpu() -> float:
@@ -51,16 +50,20 @@ def _timed(cmd: list[str]) -> tuple[float, float]:
     return time.perf_counter() - t0, _children_cpu() - c0
 
 
-def _stages(path: Path) -> tuple[float, float]:
-    """Tracking and fitting wall time [s] inside this process (imports done)."""
+def _stages(path: Path) -> tuple[float, float, float]:
+    """Decoding, tracking and fitting wall time [s] inside this process (imports done)."""
     from toeid.vibration.pipeline import identify_track
     from toeid.video import track_video
+    from toeid.video.decode import iter_frames
 
     t0 = time.perf_counter()
-    track = track_video(path)
+    for _ in iter_frames(path):
+        pass
     t1 = time.perf_counter()
+    track = track_video(path)
+    t2 = time.perf_counter()
     identify_track(track, inertia=float(INERTIA))
-    return t1 - t0, time.perf_counter() - t1
+    return t1 - t0, t2 - t1, time.perf_counter() - t2
 
 
 def main() -> None:
@@ -97,7 +100,7 @@ def main() -> None:
                 mine.append(
                     _timed([*toeid, "video", str(path), "--inertia", INERTIA, "-o", str(out)])
                 )
-            track_s, fit_s = _stages(path)
+            decode_s, track_s, fit_s = _stages(path)
             wall = statistics.median(m[0] / b[0] for m, b in zip(mine, bare, strict=True))
             cpu = statistics.median(m[1] / b[1] for m, b in zip(mine, bare, strict=True))
             rows.append(
@@ -107,6 +110,7 @@ def main() -> None:
                     statistics.median(m[0] for m in mine),
                     wall,
                     cpu,
+                    decode_s,
                     track_s,
                     fit_s,
                 )
@@ -115,10 +119,13 @@ def main() -> None:
     print(f"\nstart-up (interpreter and the command's imports): {startup:.2f} s")
     print(
         f"{'clip':>14} {'bare s':>7} {'toeid s':>8} {'wall ratio':>11} {'cpu ratio':>10} "
-        f"{'track s':>8} {'fit s':>6}"
+        f"{'decode s':>9} {'track s':>8} {'fit s':>6}"
     )
-    for name, b, m, wall, cpu, track_s, fit_s in rows:
-        print(f"{name:>14} {b:7.2f} {m:8.2f} {wall:11.2f} {cpu:10.2f} {track_s:8.2f} {fit_s:6.2f}")
+    for name, b, m, wall, cpu, decode_s, track_s, fit_s in rows:
+        print(
+            f"{name:>14} {b:7.2f} {m:8.2f} {wall:11.2f} {cpu:10.2f} {decode_s:9.2f} "
+            f"{track_s:8.2f} {fit_s:6.2f}"
+        )
     print(
         f"\nmedians of {args.pairs} interleaved pairs of processes; ratios are toeid / bare per "
         "pair.\ntarget: wall ratio <= 1.3 at 640x480 and 1280x720, on 5 s and 20 s clips"
