@@ -255,9 +255,7 @@ def test_on_the_shipped_pipeline_the_paired_difference_is_narrower_than_unpaired
         toe_path=toe_path,
         transmission=read_transmission_file(tr_path),
         transmission_path=tr_path,
-        options=PredictOptions(
-            compare_rigid=True, uncertainty=6, seed=21, workers=1, dt=0.01
-        ),
+        options=PredictOptions(compare_rigid=True, uncertainty=6, seed=21, workers=1, dt=0.01),
     )
     u = report.uncertainty
     assert "correlation" in u.distribution.sources["toe"]
@@ -270,3 +268,17 @@ def test_on_the_shipped_pipeline_the_paired_difference_is_narrower_than_unpaired
     assert diff.sd < 0.2 * diff.unpaired_sd
     lo, hi = diff.interval_95
     assert lo <= diff.mean <= hi
+
+
+def test_the_local_clusters_workers_keep_the_allocators_adaptive_thresholds():
+    """Dask's nanny would set MALLOC_TRIM_THRESHOLD_, which maps every large array afresh."""
+    import os
+
+    from toeid.parallel.engine import Engine, EngineOptions
+
+    ours = os.environ.get("MALLOC_TRIM_THRESHOLD_")  # read before a nanny could set it
+    with Engine[int](EngineOptions(workers=2), points=2) as engine:
+        assert engine.client is not None
+        seen = engine.client.run(lambda: os.environ.get("MALLOC_TRIM_THRESHOLD_"))
+    assert len(seen) == 2
+    assert set(seen.values()) == {ours}

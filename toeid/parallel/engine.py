@@ -225,11 +225,17 @@ def _sigint_held() -> Iterator[None]:
 #: watches this in-process cluster's dashboard, so the profiler is off and the
 #: housekeeping is slower (idle: under 2 %, busy workers: about 2 %). Memory limits
 #: are still enforced, within a second. A user's own cluster keeps its configuration.
+#: The nannies no longer give their workers ``MALLOC_TRIM_THRESHOLD_=65536``: setting it
+#: turns off glibc's adaptive mmap threshold, so every array over 128 kB (a walk's
+#: 9,041-sample columns) is mapped and unmapped afresh; a draw of ``predict
+#: --uncertainty`` then spent 15 times the system time and ran 1.5–2 times slower than
+#: in this process (``benchmarks/bench_uncertainty.py``).
 QUIET_CONFIG: dict[str, Any] = {
     "distributed.worker.profile.enabled": False,
     "distributed.admin.tick.interval": "500ms",
     "distributed.admin.system-monitor.interval": "5s",
     "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
 }
 
 
