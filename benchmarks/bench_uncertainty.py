@@ -5,14 +5,17 @@ Run: python benchmarks/bench_uncertainty.py TOE TRANSMISSION [-n 200] [--seed 21
 TOE and TRANSMISSION are the README pipeline's ``toe.yaml`` and ``transmission.yaml``.
 The same N draws (one seed; 21 is the README's) run in this process and on a local
 cluster of 2 single-threaded workers, each with ``--compare-rigid``. The first table gives
-each run's wall time (the whole prediction, and the draws alone), this process's CPU time
-and the load average before and after; then the parallel efficiency, serial wall /
-(2 × cluster wall), of the draws and of the whole command (whose deterministic toed and
-rigid predictions run serially in both), and whether both runs agree bit for bit. The
+each run's wall time (the whole prediction, and the draws alone), the CPU time of this
+process and of the cluster's workers, and the load average before and after; then the
+parallel efficiency, serial wall / (2 × cluster wall), of the draws and of the whole
+command (whose deterministic toed and rigid predictions run serially in both), the
+serial CPU time over the cluster's (the wall efficiency the cluster reaches when both
+cores are free: the machine's other load lowers the wall efficiency, not this one), and
+whether both runs agree bit for bit. The
 second table gives every headline number of the draws (the toed walk, the rigid walk's
 total, and toed − rigid on paired draws) with its mean, sd, the Monte Carlo error of
 each, sd/√N and sd/√(2(N − 1)), the 95 % interval and the parameter that dominates its
-variance. The machine's other load lowers the efficiency: compare the load averages.
+variance.
 """
 
 from __future__ import annotations
@@ -29,7 +32,7 @@ from toeid.params import read_toe_file, read_transmission_file
 
 def _run(
     args: argparse.Namespace, workers: int
-) -> tuple[float, float, tuple[float, float], UncertaintyResult]:
+) -> tuple[float, tuple[float, float], tuple[float, float], UncertaintyResult]:
     load0 = os.getloadavg()[0]
     cpu0, wall0 = os.times(), time.perf_counter()
     report = run_prediction(
@@ -49,8 +52,11 @@ def _run(
     wall = time.perf_counter() - wall0
     if report.uncertainty is None:
         raise SystemExit("no uncertainty in the report")
-    cpu = cpu1.user - cpu0.user + cpu1.system - cpu0.system
-    return wall, cpu, (load0, os.getloadavg()[0]), report.uncertainty
+    here = cpu1.user - cpu0.user + cpu1.system - cpu0.system
+    # The cluster's worker processes are this process's children, reaped when it closes.
+    children = cpu1.children_user - cpu0.children_user + cpu1.children_system
+    children -= cpu0.children_system
+    return wall, (here, children), (load0, os.getloadavg()[0]), report.uncertainty
 
 
 def _shown(key: str) -> bool:
@@ -90,18 +96,21 @@ def main() -> None:
     print(f"{args.n} draws, seed {args.seed}, {os.cpu_count()} cores")
     print(
         f"{'run':<28}{'wall [s]':>10}{'draws [s]':>11}{'CPU here [s]':>14}"
-        f"{'load before':>13}{'load after':>12}"
+        f"{'CPU workers [s]':>17}{'load before':>13}{'load after':>12}"
     )
-    for wall, cpu, (before, after), u in runs:
+    for wall, (here, children), (before, after), u in runs:
         print(
-            f"{u.where:<28}{wall:>10.1f}{u.seconds:>11.1f}{cpu:>14.1f}{before:>13.2f}{after:>12.2f}"
+            f"{u.where:<28}{wall:>10.1f}{u.seconds:>11.1f}{here:>14.1f}{children:>17.1f}"
+            f"{before:>13.2f}{after:>12.2f}"
         )
     eff_draws = serial.seconds / (2 * cluster.seconds)
     eff_all = runs[0][0] / (2 * runs[1][0])
+    eff_cpu = sum(runs[0][1]) / sum(runs[1][1])
     same = serial.toes_draws == cluster.toes_draws and serial.rigid_draws == cluster.rigid_draws
     print(
         f"parallel efficiency: draws {100 * eff_draws:.0f} %, whole command {100 * eff_all:.0f} % "
-        f"(target >= 85 %); serial and cluster draws identical: {same}"
+        f"(target >= 85 %); CPU time serial / cluster (here + workers) {100 * eff_cpu:.0f} %; "
+        f"serial and cluster draws identical: {same}"
     )
     print()
     print(
