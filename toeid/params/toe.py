@@ -76,8 +76,10 @@ class ToeJointParams:
         coulomb_friction: Dry-friction torque F in [N·m] when the decay is amplitude-dependent
             (then ``damping`` is the viscous part of a viscous + Coulomb fit).
         coulomb_friction_sd: Standard uncertainty of F in [N·m].
-        stiffness_damping_correlation: Correlation coefficient of the K and C estimates
-            (``None``: not stated; ``toeid predict --uncertainty`` then draws them
+        stiffness_damping_correlation: Correlation coefficient of the K and C estimates,
+            which ``toeid video`` propagates from the same covariance of (J, ζ, ωn) as
+            their sd (:func:`toeid.vibration.uncertainty.stiffness_damping_correlation`;
+            ``None``: not stated, and ``toeid predict --uncertainty`` then draws them
             independently).
         fit: The decay fit behind the values: segment, signal unit, residual noise.
     """
