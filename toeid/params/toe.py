@@ -123,6 +123,11 @@ class ToeJointParams:
             "coulomb_friction_sd",
         ):
             _non_negative(name, getattr(self, name))
+        if self.r_squared is not None and not self.r_squared <= 1:
+            raise ParameterError(
+                f"must be <= 1 (a coefficient of determination), got {self.r_squared}",
+                key="r_squared",
+            )
         _check_damping_model(self.damping_model)
         rho = self.stiffness_damping_correlation
         if rho is not None and not -1.0 <= rho <= 1.0:

@@ -139,6 +139,8 @@ class JointTransmission:
                 "asymmetric Coulomb friction needs both coulomb_positive and coulomb_negative",
                 key=missing,
             )
+        _check_asymmetric(self)
+        _check_stated_spread(self)
         if self.units.current != "A" and self.units.torque_constant == "N·m/A":
             raise ParameterError(
                 f"current is in '{self.units.current}' units but torque_constant is in N·m/A; "
@@ -172,6 +174,78 @@ class JointTransmission:
     def torque(self, qd: ArrayLike, qdd: ArrayLike) -> NDArray[np.float64]:
         """Transmission torque τ_tr = Ki·I in [N·m] (Eq. 12)."""
         return self.torque_constant * self.current(qd, qdd)
+
+
+def _check_asymmetric(entry: JointTransmission) -> None:
+    """B+ and B− are friction magnitudes, and ``coulomb`` is their mean (as written)."""
+    if entry.coulomb_positive is None or entry.coulomb_negative is None:
+        return
+    for name in ("coulomb_positive", "coulomb_negative"):
+        value = getattr(entry, name)
+        if not value >= 0:
+            raise ParameterError(
+                f"must be >= 0 (a friction magnitude; the model subtracts B− for θ̇ < 0), "
+                f"got {value}",
+                key=name,
+            )
+    mean = 0.5 * (entry.coulomb_positive + entry.coulomb_negative)
+    if not math.isclose(entry.coulomb, mean, rel_tol=1e-3, abs_tol=1e-12):
+        raise ParameterError(
+            f"coulomb {entry.coulomb:g} disagrees with the mean of coulomb_positive "
+            f"{entry.coulomb_positive:g} and coulomb_negative {entry.coulomb_negative:g} "
+            f"= {mean:g}; the prediction uses B+ and B−: edit those, or set coulomb to {mean:g}",
+            key="coulomb",
+        )
+
+
+#: Parameters of a trial entry and of the pooled fit's stated sd (``toeid predict
+#: --uncertainty`` draws J, C, B from them).
+_SPREAD_KEYS = ("inertia", "viscous", "coulomb", "coulomb_positive", "coulomb_negative", "offset")
+
+
+def _stated_number(value: object, key: str, *, scale: float) -> float | None:
+    """A stated estimate: ``None`` (not identified), or a number that stays finite squared.
+
+    ``scale`` is Ki: the draws form the covariance of Ki·value.
+    """
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ParameterError(f"expected a number or null, got {str(value)[:80]!r}", key=key)
+    if not math.isfinite(value * value * scale * scale):
+        raise ParameterError(
+            f"expected a finite number of a sensible size, got {value:g}; refit the joint",
+            key=key,
+        )
+    return float(value)
+
+
+def _check_stated_spread(entry: JointTransmission) -> None:
+    """The per-trial estimates and the pooled fit's sd and correlations the draws use."""
+    ki = entry.torque_constant
+    for i, trial in enumerate(entry.trials):  # each a mapping (the loader checks)
+        for name in _SPREAD_KEYS:
+            _stated_number(trial.get(name), f"trials[{i}].{name}", scale=ki)
+    sd = entry.fit.get("pooled_covariance_sd")
+    if sd is not None:
+        if not isinstance(sd, dict):
+            raise ParameterError("expected a mapping", key="fit.pooled_covariance_sd")
+        for name, value in sd.items():
+            key = f"fit.pooled_covariance_sd.{name}"
+            number = _stated_number(value, key, scale=ki)
+            if number is not None and number < 0:
+                raise ParameterError(f"a standard deviation must be >= 0, got {number}", key=key)
+    corr = entry.fit.get("estimate_correlation")
+    if corr is not None:
+        if not isinstance(corr, dict):
+            raise ParameterError("expected a mapping", key="fit.estimate_correlation")
+        for pair, value in corr.items():
+            key = f"fit.estimate_correlation.{pair}"
+            number = _stated_number(value, key, scale=1.0)
+            if number is not None and not -1.0 <= number <= 1.0:
+                raise ParameterError(
+                    f"must lie in [-1, 1] (a correlation coefficient), got {number}", key=key
+                )
 
 
 @dataclass(frozen=True)

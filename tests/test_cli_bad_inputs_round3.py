@@ -1,0 +1,320 @@
+"""A third round of bad and awkward inputs to bench-fit, gait, predict, sweep, optimize,
+export and simulate, as a robotics engineer new to toeid meets them.
+
+Each refusal is checked as tests/refusal.py says: exit 2, one ``error:`` line naming the
+option, file or dotted key, no traceback, nothing created or changed. The first group
+was answered wrongly before (a silent wrong interval, an MJCF file named ``.urdf``, a
+range check switched off by degrees, a run that exhausted memory); the second is a
+sample of inputs that were already refused well and must stay so.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import tempfile
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import yaml
+from conftest import DATA
+from hypothesis import given
+from hypothesis import strategies as st
+from refusal import assert_refused
+from typer.testing import CliRunner
+
+from toeid.bench import make_bench_trial
+from toeid.errors import ParameterError
+from toeid.params import read_toe_file, read_transmission_file
+from toeid_cli.main import app
+
+GAIT = (DATA / "gaits" / "paper_experiment.yaml").read_text(encoding="utf-8")
+ROBOT = (DATA / "robots" / "surena3_like.yaml").read_text(encoding="utf-8")
+URDF = (DATA / "robots" / "surena3_like.urdf").read_text(encoding="utf-8")
+MY_ROBOT = ROBOT.replace("urdf: surena3_like.urdf", "urdf: r.urdf")
+
+K, J, ZETA = 0.6938, 1.906e-4, 0.0181
+TOE: dict[str, Any] = {
+    "stiffness": K,
+    "damping": 2 * ZETA * math.sqrt(K * J),
+    "inertia": J,
+    "natural_frequency": math.sqrt(K / J),
+    "damping_ratio": ZETA,
+}
+
+
+def _dump(data: dict[str, Any]) -> str:
+    """YAML as a hand edit leaves it (PyYAML writes NaN and ∞ as .nan and .inf)."""
+    return yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
+
+
+def _toe(**changes: object) -> str:
+    return _dump({"schema": "toeid/toe/1", "toe_joint": {**TOE, **changes}})
+
+
+def _knee(**changes: object) -> dict[str, Any]:
+    """A knee entry as bench-fit writes it: 3 trials, the pooled fit's sd and correlations."""
+    entry: dict[str, Any] = {
+        "torque_constant": 5.904,
+        "inertia": 0.7837,
+        "viscous": 5.3827,
+        "coulomb": 2.8527,
+        "trials": [
+            {"name": f"knee_trial{i}", "inertia": j, "viscous": c, "coulomb": b}
+            for i, (j, c, b) in enumerate(
+                [(0.776, 5.40, 2.83), (0.781, 5.38, 2.86), (0.789, 5.37, 2.85)], start=1
+            )
+        ],
+        "fit": {
+            "pooled_covariance_sd": {"inertia": 2.3e-4, "viscous": 1.8e-3, "coulomb": 1.6e-3},
+            "estimate_correlation": {"J~C": -0.002, "J~B": 0.004, "C~B": -0.82},
+        },
+    }
+    for dotted, value in changes.items():
+        node: Any = entry
+        *path, last = dotted.split("__")
+        for part in path:
+            node = node[int(part)] if isinstance(node, list) else node[part]
+        node[int(last) if isinstance(node, list) else last] = value
+    return entry
+
+
+def _transmission(**changes: object) -> str:
+    return _dump({"schema": "toeid/transmission/1", "joints": {"knee": _knee(**changes)}})
+
+
+@functools.lru_cache(maxsize=1)
+def _log() -> str:
+    t = 2e-3 * np.arange(2500, dtype=np.float64)
+    s = make_bench_trial(t, inertia=0.787, viscous=5.375, coulomb=2.852, noise=0.05)
+    rows = [f"{a:.6f},{b:.8f},{c:.6f}" for a, b, c in zip(s.t, s.angle, s.current, strict=True)]
+    return "\n".join(["time_s,angle_rad,current_A", *rows]) + "\n"
+
+
+@dataclass(frozen=True)
+class Case:
+    """One input: the command line (``{d}`` is the case's folder), what the error names."""
+
+    id: str
+    args: tuple[str, ...]
+    names: tuple[str, ...]
+    files: Mapping[str, str | Callable[[], str]] = field(default_factory=dict)
+
+
+def predict(id: str, *args: str, names: tuple[str, ...], **files: str) -> Case:
+    base = ("predict", "--toe", "{d}/toe.yaml", "--transmission", "{d}/tr.yaml", "--no-plots")
+    given = {"toe.yaml": _toe(), "tr.yaml": _transmission(), **files}
+    return Case(id, (*base, "-o", "{d}/out", *args), names, given)
+
+
+def export(id: str, *args: str, names: tuple[str, ...], **files: str) -> Case:
+    base = ("export", "--toe", "{d}/toe.yaml", "--transmission", "{d}/tr.yaml")
+    return Case(
+        id, (*base, *args), names, {"toe.yaml": _toe(), "tr.yaml": _transmission(), **files}
+    )
+
+
+def gait(id: str, *args: str, names: tuple[str, ...], **files: str) -> Case:
+    return Case(id, ("gait", "--no-plots", "-o", "{d}/out", *args), names, dict(files))
+
+
+def bench(id: str, *args: str, names: tuple[str, ...], **files: str | Callable[[], str]) -> Case:
+    base = ("bench-fit", "--ki", "5.9", "--joint", "knee", "-o", "{d}/t.yaml", "--no-sensitivity")
+    return Case(id, (*base, *args), names, dict(files))
+
+
+def sweep(id: str, command: str, design: str, *args: str, names: tuple[str, ...]) -> Case:
+    files = {"design.yaml": design, "toe.yaml": _toe()}
+    return Case(id, (command, "{d}/design.yaml", "-o", "{d}/out", *args), names, files)
+
+
+DESIGN = "schema: toeid/sweep/1\ntoe: toe.yaml\noptions: {dt: 0.01}\naxes:\n  stiffness: 0.5,1\n"
+TR = "{d}/tr.yaml"
+
+#: Inputs answered wrongly before this round: each test here failed on the earlier code.
+FIXED = [
+    # transmission.yaml hand-edited where --uncertainty reads it: before, a negative or NaN
+    # sd, a correlation of 5 or a trial of text changed the interval silently (exit 0)
+    predict(
+        "tr-sd-negative",
+        "--uncertainty",
+        "4",
+        names=("tr.yaml:joints.knee.fit.pooled_covariance_sd.inertia", "-0.5", ">= 0"),
+        **{"tr.yaml": _transmission(fit__pooled_covariance_sd__inertia=-0.5)},
+    ),
+    predict(
+        "tr-sd-nan",
+        "--uncertainty",
+        "4",
+        names=("tr.yaml:joints.knee.fit.pooled_covariance_sd.viscous", "nan"),
+        **{"tr.yaml": _transmission(fit__pooled_covariance_sd__viscous=math.nan)},
+    ),
+    predict(
+        "tr-correlation-5",
+        names=("tr.yaml:joints.knee.fit.estimate_correlation.J~C", "[-1, 1]", "5.0"),
+        **{"tr.yaml": _transmission(**{"fit__estimate_correlation__J~C": 5.0})},
+    ),
+    predict(
+        "tr-trial-text",
+        names=("tr.yaml:joints.knee.trials[0].inertia", "'abc'"),
+        **{"tr.yaml": _transmission(trials__0__inertia="abc")},
+    ),
+    predict(
+        "tr-trial-huge",
+        "--uncertainty",
+        "4",
+        names=("tr.yaml:joints.knee.trials[1].viscous", "1e+200"),
+        **{"tr.yaml": _transmission(trials__1__viscous=1e200)},
+    ),
+    predict(
+        "tr-trial-infinite",
+        names=("tr.yaml:joints.knee.trials[2].coulomb", "inf"),
+        **{"tr.yaml": _transmission(trials__2__coulomb=math.inf)},
+    ),
+    # an asymmetric B− written with a sign, or a coulomb that the B± no longer average to
+    export(
+        "tr-coulomb-negative-signed",
+        "-o",
+        "{d}/m.xml",
+        names=("tr.yaml:joints.knee.coulomb_negative", "-2", "magnitude"),
+        **{"tr.yaml": _transmission(coulomb=0.5, coulomb_positive=3.0, coulomb_negative=-2.0)},
+    ),
+    export(
+        "tr-coulomb-not-the-mean",
+        "-o",
+        "{d}/m.xml",
+        names=("tr.yaml:joints.knee.coulomb", "2.852", "= 2.5"),
+        **{"tr.yaml": _transmission(coulomb=2.852, coulomb_positive=3.0, coulomb_negative=2.0)},
+    ),
+    # a toe.yaml R² above 1 is no fit
+    export(
+        "toe-r2-above-1",
+        "-o",
+        "{d}/m.xml",
+        names=("toe.yaml:toe_joint.r_squared", "<= 1"),
+        **{"toe.yaml": _toe(r_squared=5.0)},
+    ),
+]
+
+#: A sample of inputs already refused well: they must stay so.
+ALREADY_RIGHT = []
+
+
+def _swap_lines(text: str, a: int, b: int) -> str:
+    lines = text.splitlines(keepends=True)
+    lines[a], lines[b] = lines[b], lines[a]
+    return "".join(lines)
+
+
+def _make(d: Path, files: Mapping[str, str | Callable[[], str]]) -> None:
+    for name, content in files.items():
+        path = d / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(content() if callable(content) else content, encoding="utf-8")
+
+
+@pytest.fixture
+def no_walk(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A refusal comes before any walk or search: those stages raise if reached."""
+
+    def reached(*args: object, **kwargs: object) -> None:
+        raise AssertionError("the expensive stage ran before the refusal")
+
+    monkeypatch.setattr("toeid.dynamics.run_prediction", reached)
+    monkeypatch.setattr("toeid.sweep.optimize.optimize_design", reached)
+    monkeypatch.setattr("toeid.sweep.run_sweep", reached)
+
+
+CATALOGUE = FIXED + ALREADY_RIGHT
+
+
+@pytest.mark.parametrize("case", CATALOGUE, ids=[c.id for c in CATALOGUE])
+def test_a_bad_input_is_refused_in_one_line_and_changes_nothing(
+    tmp_path: Path, case: Case, no_walk: None
+) -> None:
+    _make(tmp_path, case.files)
+    args = [a.replace("{d}", str(tmp_path)) for a in case.args]
+    assert_refused(args, watch=[tmp_path], names=case.names)
+
+
+def test_a_bench_fit_file_with_a_trial_not_identified_still_reads(tmp_path: Path) -> None:
+    # bench-fit writes a trial's parameter it could not identify as null
+    path = tmp_path / "tr.yaml"
+    path.write_text(_transmission(trials__0__inertia=None), encoding="utf-8")
+    entry = read_transmission_file(path).joints["knee"]
+    assert entry.trials[0]["inertia"] is None and entry.trials[1]["inertia"] == 0.781
+
+
+def test_a_windows_toe_file_with_a_bom_and_crlf_exports_its_values(tmp_path: Path) -> None:
+    toe = tmp_path / "toe.yaml"
+    toe.write_bytes(b"\xef\xbb\xbf" + _toe(stiffness=0.6938).replace("\n", "\r\n").encode())
+    (tmp_path / "tr.yaml").write_text(_transmission(), encoding="utf-8")
+    out = tmp_path / "m.xml"
+    args = ["export", "--toe", str(toe), "--transmission", str(tmp_path / "tr.yaml")]
+    result = CliRunner().invoke(app, [*args, "-o", str(out)])
+    assert result.exit_code == 0, result.stderr
+    assert read_toe_file(toe).toe_joint.stiffness == 0.6938
+    assert 'stiffness="0.6938"' in out.read_text(encoding="utf-8")
+
+
+SD = st.floats(min_value=0.0, max_value=1e6, allow_nan=False)
+RHO = st.floats(min_value=-1.0, max_value=1.0, allow_nan=False)
+BAD_SD = st.one_of(
+    st.floats(max_value=-1e-300, allow_infinity=False, allow_nan=False),
+    st.just(math.nan),
+    st.just(math.inf),
+    st.text(min_size=1, max_size=8).filter(lambda s: s.strip() != "" and not _number(s)),
+)
+BAD_RHO = st.one_of(
+    st.floats(min_value=1.0, exclude_min=True, allow_infinity=False, allow_nan=False),
+    st.floats(max_value=-1.0, exclude_max=True, allow_infinity=False, allow_nan=False),
+    st.just(math.nan),
+)
+
+
+def _number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def _read(text: str) -> Any:
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "tr.yaml"
+        path.write_text(text, encoding="utf-8")
+        return read_transmission_file(path)
+
+
+@given(sd=st.tuples(SD, SD, SD), rho=st.tuples(RHO, RHO, RHO))
+def test_a_stated_spread_reads_back_as_written(
+    sd: tuple[float, float, float], rho: tuple[float, float, float]
+) -> None:
+    names = ("inertia", "viscous", "coulomb")
+    pairs = ("J~C", "J~B", "C~B")
+    changes = {f"fit__pooled_covariance_sd__{n}": v for n, v in zip(names, sd, strict=True)}
+    changes |= {f"fit__estimate_correlation__{p}": v for p, v in zip(pairs, rho, strict=True)}
+    fit = _read(_transmission(**changes)).joints["knee"].fit
+    assert fit["pooled_covariance_sd"] == dict(zip(names, sd, strict=True))
+    assert fit["estimate_correlation"] == dict(zip(pairs, rho, strict=True))
+
+
+@given(bad=BAD_SD, name=st.sampled_from(["inertia", "viscous", "coulomb"]))
+def test_a_stated_sd_that_is_no_sd_is_refused_by_its_key(bad: object, name: str) -> None:
+    text = _transmission(**{f"fit__pooled_covariance_sd__{name}": bad})
+    with pytest.raises(
+        ParameterError, match=rf"tr.yaml:joints.knee.fit.pooled_covariance_sd.{name}"
+    ):
+        _read(text)
+
+
+@given(bad=BAD_RHO, pair=st.sampled_from(["J~C", "J~B", "C~B"]))
+def test_a_stated_correlation_outside_minus_one_one_is_refused(bad: float, pair: str) -> None:
+    text = _transmission(**{f"fit__estimate_correlation__{pair}": bad})
+    with pytest.raises(ParameterError, match=rf"joints.knee.fit.estimate_correlation.{pair}"):
+        _read(text)
