@@ -198,6 +198,27 @@ FIXED = [
         names=("toe.yaml:toe_joint.r_squared", "<= 1"),
         **{"toe.yaml": _toe(r_squared=5.0)},
     ),
+    # robot limits in degrees switched the range check off (130 rad for the knee)
+    gait(
+        "robot-limits-in-degrees",
+        "--robot",
+        "{d}/robot.yaml",
+        names=("robot.yaml:limits.knee.upper", "130 rad", "2.2689 rad"),
+        **{
+            "robot.yaml": MY_ROBOT.replace("upper: 2.2689", "upper: 130.0"),
+            "r.urdf": URDF,
+        },
+    ),
+    gait(
+        "robot-limits-in-degrees-negative",
+        "--robot",
+        "{d}/robot.yaml",
+        names=("robot.yaml:limits.hip_pitch.lower", "-100 rad"),
+        **{
+            "robot.yaml": MY_ROBOT.replace("{lower: -1.7453,", "{lower: -100.0,"),
+            "r.urdf": URDF,
+        },
+    ),
 ]
 
 #: A sample of inputs already refused well: they must stay so.
@@ -259,6 +280,15 @@ def test_a_windows_toe_file_with_a_bom_and_crlf_exports_its_values(tmp_path: Pat
     assert result.exit_code == 0, result.stderr
     assert read_toe_file(toe).toe_joint.stiffness == 0.6938
     assert 'stiffness="0.6938"' in out.read_text(encoding="utf-8")
+
+
+def test_limits_of_a_full_turn_are_still_radians(tmp_path: Path) -> None:
+    from toeid.robot.params import JointLimitsEntry
+
+    entry = JointLimitsEntry(lower=-2 * math.pi, upper=2 * math.pi)
+    assert entry.upper == 2 * math.pi
+    with pytest.raises(ParameterError, match="more than a full turn"):
+        JointLimitsEntry(lower=0.0, upper=6.3)
 
 
 SD = st.floats(min_value=0.0, max_value=1e6, allow_nan=False)

@@ -141,6 +141,15 @@ class JointLimitsEntry:
             raise ParameterError(
                 f"lower {self.lower} must be < upper {self.upper}; swap them", key="lower"
             )
+        # A leg joint's range within one turn; beyond it the numbers are degrees.
+        for name in ("lower", "upper"):
+            value = getattr(self, name)
+            if abs(value) > 2 * math.pi:
+                raise ParameterError(
+                    f"{value:g} rad is more than a full turn; limits are in radians "
+                    f"({value:g}° would be {math.radians(value):.4f} rad)",
+                    key=name,
+                )
         for name in ("peak_torque", "max_speed"):
             value = getattr(self, name)
             if value is not None and not (value > 0 and math.isfinite(value)):
