@@ -198,6 +198,17 @@ FIXED = [
         names=("toe.yaml:toe_joint.r_squared", "<= 1"),
         **{"toe.yaml": _toe(r_squared=5.0)},
     ),
+    # export: an MJCF file named .urdf (the default format), a URDF named .xml
+    export("export-mjcf-named-urdf", "-o", "{d}/m.urdf", names=("-o", ".urdf", "--format urdf")),
+    export(
+        "export-urdf-named-xml",
+        "--format",
+        "urdf",
+        "-o",
+        "{d}/my model.xml",
+        names=("--format mjcf", ".xml"),
+    ),
+    export("export-yaml-named-xml", "--format", "yaml", "-o", "{d}/m.xml", names=(".xml",)),
     # robot limits in degrees switched the range check off (130 rad for the knee)
     gait(
         "robot-limits-in-degrees",

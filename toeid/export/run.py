@@ -67,6 +67,25 @@ class ExportResult:
         return "\n".join(lines)
 
 
+#: Endings of the two XML formats; an output ending in the other one's is refused (a
+#: ``.yaml`` ending names no simulator format and is left free).
+SUFFIXES: dict[str, Format] = {".xml": "mjcf", ".mjcf": "mjcf", ".urdf": "urdf"}
+
+
+def _check_suffix(out: Path, fmt: str) -> None:
+    """Refuse ``model.urdf`` written as MJCF, or ``model.xml`` as URDF or YAML.
+
+    A tool that goes by the ending would read the other format's text.
+    """
+    named = SUFFIXES.get(out.suffix.lower())
+    if named is not None and named != fmt:
+        raise ParameterError(
+            f"output={str(out)!r} ends in {out.suffix}, a {named} file, but fmt={fmt!r}; "
+            f"pass fmt={named!r}, or name the file for {fmt}",
+            key="fmt",
+        )
+
+
 def export_model(
     output: str | os.PathLike[str],
     *,
@@ -103,6 +122,7 @@ def export_model(
     given = [Path(p) for p in (toe, transmission, robot) if p is not None]
     check_output_paths({"output": out}, list(given), files=("output",))
     check_written_by_toeid(out, option="output", mark=HEADER_MARK, force=force)
+    _check_suffix(out, fmt)
     plan = plan_export(transmission=transmission, toe=toe, robot=robot)
     check_output_paths({"output": out}, [f.path for f in plan.inputs], files=("output",))
     if fmt == "mjcf":
