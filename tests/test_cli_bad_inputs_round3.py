@@ -230,10 +230,150 @@ FIXED = [
             "r.urdf": URDF,
         },
     ),
+    # 10⁸ draws: before, predict was killed for memory and optimize never ended
+    predict("uncertainty-1e8", "--uncertainty", "100000000", names=("--uncertainty", "100,000")),
+    sweep(
+        "design-uncertainty-1e8",
+        "optimize",
+        DESIGN + "uncertainty: 100000000\n",
+        names=("design.yaml:uncertainty", "100000000", "100,000"),
+    ),
 ]
 
 #: A sample of inputs already refused well: they must stay so.
-ALREADY_RIGHT = []
+ALREADY_RIGHT = [
+    predict(
+        "tr-trial-not-a-mapping",
+        names=("tr.yaml:joints.knee.trials[0]", "mapping"),
+        **{"tr.yaml": _transmission(trials__0=0.78)},
+    ),
+    export(
+        "toe-key-misspelt",
+        "-o",
+        "{d}/m.xml",
+        names=("toe_joint.stifness", "'stiffness'"),
+        **{"toe.yaml": _toe().replace("stiffness:", "stifness:")},
+    ),
+    export(
+        "toe-old-schema",
+        "-o",
+        "{d}/m.xml",
+        names=("toe.yaml:schema", "toeid/toe/0"),
+        **{"toe.yaml": _toe().replace("toeid/toe/1", "toeid/toe/0")},
+    ),
+    export(
+        "toe-is-a-transmission",
+        "-o",
+        "{d}/m.xml",
+        names=("toeid/transmission/1",),
+        **{"toe.yaml": _transmission()},
+    ),
+    export(
+        "toe-a-folder", "--toe", "{d}/dir", "-o", "{d}/m.xml", names=("folder",), **{"dir/x": ""}
+    ),
+    export(
+        "toe-sd-negative",
+        "-o",
+        "{d}/m.xml",
+        names=("toe_joint.stiffness_sd", ">= 0"),
+        **{"toe.yaml": _toe(stiffness_sd=-0.1)},
+    ),
+    export(
+        "tr-ki-zero",
+        "-o",
+        "{d}/m.xml",
+        names=("joints.knee.torque_constant",),
+        **{"tr.yaml": _transmission(torque_constant=0.0)},
+    ),
+    export(
+        "tr-joint-of-another-robot",
+        "-o",
+        "{d}/m.xml",
+        names=("joints.elbow", "no such"),
+        **{"tr.yaml": _transmission().replace("knee:", "elbow:")},
+    ),
+    export("export-out-is-its-input", "-o", "{d}/toe.yaml", names=("-o", "input")),
+    bench(
+        "bench-3-rows",
+        "{d}/log.csv",
+        names=("no motion",),
+        **{"log.csv": lambda: "".join(_log().splitlines(keepends=True)[:4])},
+    ),
+    bench(
+        "bench-header-only",
+        "{d}/log.csv",
+        names=("no data rows",),
+        **{"log.csv": "time_s,angle_rad,current_A\n"},
+    ),
+    bench(
+        "bench-time-backwards",
+        "{d}/log.csv",
+        names=("time goes backwards", "line 4"),
+        **{"log.csv": lambda: _swap_lines(_log(), 2, 3)},
+    ),
+    bench(
+        "bench-same-log-twice",
+        "{d}/log.csv",
+        "{d}/log.csv",
+        names=("given twice",),
+        **{"log.csv": _log},
+    ),
+    gait(
+        "gait-steps-fraction",
+        "--gait",
+        "{d}/g.yaml",
+        names=("g.yaml:steps", "integer"),
+        **{"g.yaml": GAIT.replace("steps: 4", "steps: 2.5")},
+    ),
+    gait(
+        "gait-stride-in-mm",
+        "--gait",
+        "{d}/g.yaml",
+        names=("g.yaml:stride_length", "400"),
+        **{"g.yaml": GAIT.replace("stride_length: 0.40", "stride_length: 400")},
+    ),
+    gait(
+        "gait-ds-longer-than-cycle",
+        "--gait",
+        "{d}/g.yaml",
+        names=("g.yaml:double_support_time", "cycle_time"),
+        **{"g.yaml": GAIT.replace("double_support_time: 0.64", "double_support_time: 2.0")},
+    ),
+    gait(
+        "robot-joint-renamed",
+        "--robot",
+        "{d}/robot.yaml",
+        names=("r.urdf", "r_knee"),
+        **{"robot.yaml": MY_ROBOT, "r.urdf": URDF.replace("r_knee", "right_knee")},
+    ),
+    predict(
+        "predict-sweep-with-draws",
+        "--sweep-stiffness",
+        "1,2",
+        "--uncertainty",
+        "4",
+        names=("--uncertainty",),
+    ),
+    predict("predict-heel-off-alone", "--rigid-heel-off", "5", names=("--compare-rigid",)),
+    Case(
+        "predict-out-holds-its-toe",
+        ("predict", "--toe", "{d}/out/toe.yaml", "--transmission", TR, "-o", "{d}/out"),
+        ("-o", "holds the input"),
+        {"out/toe.yaml": _toe(), "tr.yaml": _transmission()},
+    ),
+    sweep(
+        "sweep-axis-misspelt",
+        "sweep",
+        DESIGN.replace("stiffness:", "stifness:"),
+        names=("design.yaml:axes.stifness",),
+    ),
+    Case(
+        "simulate-out-is-a-file",
+        ("simulate", "--toe", "{d}/toe.yaml", "--transmission", TR, "-o", "{d}/f"),
+        ("-o", "is a file"),
+        {"toe.yaml": _toe(), "tr.yaml": _transmission(), "f": "x"},
+    ),
+]
 
 
 def _swap_lines(text: str, a: int, b: int) -> str:
@@ -359,3 +499,8 @@ def test_a_stated_correlation_outside_minus_one_one_is_refused(bad: float, pair:
     text = _transmission(**{f"fit__estimate_correlation__{pair}": bad})
     with pytest.raises(ParameterError, match=rf"joints.knee.fit.estimate_correlation.{pair}"):
         _read(text)
+
+
+def test_the_catalogue_counts() -> None:
+    ids = [c.id for c in CATALOGUE]
+    assert len(ids) == len(set(ids)) and len(FIXED) >= 15 and len(ALREADY_RIGHT) >= 20

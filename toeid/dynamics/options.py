@@ -14,6 +14,7 @@ from toeid.errors import ParameterError
 
 __all__ = [
     "BYTES_PER_SAMPLE",
+    "MAX_DRAWS",
     "MAX_SWEEP_POINTS",
     "PIVOTS",
     "SECONDS_PER_SAMPLE",
@@ -23,6 +24,10 @@ __all__ = [
 
 #: Sweep grids above this many (K, C) points need ``force=True``.
 MAX_SWEEP_POINTS = 100_000
+#: Most parameter draws of one uncertainty run. Each draw is a full walk (~0.5 s of CPU at
+#: the 1 ms step), so 100,000 already take about 14 core-hours, and the Monte Carlo error
+#: of an sd is then 0.2 %; a larger N only exhausts memory before the first walk.
+MAX_DRAWS = 100_000
 #: Named heel-off pivots of the rigid-foot walk (or a distance ahead of the ankle [m]).
 PIVOTS = ("tip", "toe-axis")
 #: Savitzky–Golay windows above this are not smoothing a gait log any more [s].
@@ -172,6 +177,12 @@ class PredictOptions:
         n = self.uncertainty
         if n is not None and n < 2:
             _fail("uncertainty", f"must be a number of draws >= 2 (one has no spread), got {n}")
+        if n is not None and n > MAX_DRAWS:
+            _fail(
+                "uncertainty",
+                f"{n:,} draws is more than {MAX_DRAWS:,} (each draw is a whole walk; 200 give "
+                "an interval to about 5 %); use fewer draws",
+            )
         if self.seed is not None and self.seed < 0:
             _fail("seed", f"must be a non-negative integer, got {self.seed}")
         if n is None:

@@ -258,10 +258,12 @@ def _draws(design: Path, value: object) -> int | None:
     """The ``uncertainty`` key: a number of draws N >= 2, or absent."""
     if value is None:
         return None
-    if isinstance(value, bool) or not isinstance(value, int) or value < 2:
+    from toeid.dynamics.options import MAX_DRAWS
+
+    if isinstance(value, bool) or not isinstance(value, int) or not 2 <= value <= MAX_DRAWS:
         raise ParameterError(
             f"{design}:uncertainty: expected a number of draws >= 2 (one draw has no "
-            f"spread), got {value!r}",
+            f"spread) and <= {MAX_DRAWS:,} (each draw is two whole walks), got {value!r}",
             path=str(design),
             key="uncertainty",
         )
