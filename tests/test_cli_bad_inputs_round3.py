@@ -238,6 +238,23 @@ FIXED = [
         DESIGN + "uncertainty: 100000000\n",
         names=("design.yaml:uncertainty", "100000000", "100,000"),
     ),
+    # a population or a generation count no run ends with (--popsize 10⁶ ran on for hours)
+    sweep(
+        "optimize-popsize-1e6",
+        "optimize",
+        DESIGN,
+        "--popsize",
+        "1000000",
+        names=("--popsize", "1,000,000", "<= 1,000"),
+    ),
+    sweep(
+        "optimize-maxiter-1e8",
+        "optimize",
+        DESIGN,
+        "--maxiter",
+        "100000000",
+        names=("--maxiter", "<= 10,000"),
+    ),
 ]
 
 #: A sample of inputs already refused well: they must stay so.
@@ -360,6 +377,15 @@ ALREADY_RIGHT = [
         ("predict", "--toe", "{d}/out/toe.yaml", "--transmission", TR, "-o", "{d}/out"),
         ("-o", "holds the input"),
         {"out/toe.yaml": _toe(), "tr.yaml": _transmission()},
+    ),
+    sweep("optimize-maxiter-0", "optimize", DESIGN, "--maxiter", "0", names=("--maxiter",)),
+    sweep(
+        "optimize-objective-unknown",
+        "optimize",
+        DESIGN,
+        "--objective",
+        "power",
+        names=("--objective", "'power'"),
     ),
     sweep(
         "sweep-axis-misspelt",
@@ -503,4 +529,4 @@ def test_a_stated_correlation_outside_minus_one_one_is_refused(bad: float, pair:
 
 def test_the_catalogue_counts() -> None:
     ids = [c.id for c in CATALOGUE]
-    assert len(ids) == len(set(ids)) and len(FIXED) >= 15 and len(ALREADY_RIGHT) >= 20
+    assert len(ids) == len(set(ids)) and len(FIXED) >= 18 and len(ALREADY_RIGHT) >= 24

@@ -36,20 +36,33 @@ METHODS = ("differential-evolution", "nelder-mead")
 Values = dict[str, float]
 
 
+#: Most generations or iterations of one search: each runs at least one whole walk
+#: (~1 s), so 10,000 are hours of work; more is a run that never ends.
+MAX_ITER = 10_000
+#: Most candidates per variable: one generation of differential evolution runs this many
+#: walks per variable (scipy's default is 15).
+MAX_POPSIZE = 1_000
+
+
 def check_search_settings(*, maxiter: int, popsize: int, seed: int) -> None:
     """Refuse settings the optimisers cannot take, before any point runs.
 
     Raises:
-        ParameterError: ``maxiter`` < 1, ``popsize`` < 2 or a negative ``seed``, each with
-            its keyword as ``key``.
+        ParameterError: ``maxiter`` outside [1, :data:`MAX_ITER`], ``popsize`` outside
+            [2, :data:`MAX_POPSIZE`] or a negative ``seed``, each with its keyword as
+            ``key``.
     """
-    if maxiter < 1:
+    if not 1 <= maxiter <= MAX_ITER:
         raise ParameterError(
-            f"maxiter must be >= 1 (generations or iterations), got {maxiter}", key="maxiter"
+            f"maxiter must be >= 1 and <= {MAX_ITER:,} (generations or iterations, each at "
+            f"least one walk), got {maxiter:,}",
+            key="maxiter",
         )
-    if popsize < 2:
+    if not 2 <= popsize <= MAX_POPSIZE:
         raise ParameterError(
-            f"popsize must be >= 2 (candidates per variable), got {popsize}", key="popsize"
+            f"popsize must be >= 2 and <= {MAX_POPSIZE:,} (candidates per variable, each a "
+            f"walk every generation), got {popsize:,}",
+            key="popsize",
         )
     if seed < 0:
         raise ParameterError(
