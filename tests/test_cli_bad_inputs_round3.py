@@ -527,6 +527,57 @@ def test_a_stated_correlation_outside_minus_one_one_is_refused(bad: float, pair:
         _read(text)
 
 
+def test_a_bench_log_with_a_mostly_empty_event_column_fits_as_without_it(tmp_path: Path) -> None:
+    # before, the header was not found ("no time column … no header row")
+    lines = _log().splitlines()
+    plain, noted = tmp_path / "plain.csv", tmp_path / "noted.csv"
+    plain.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    events = [lines[0] + ",event"] + [
+        row + ("," + ("reversal" if k == 900 else "")) for k, row in enumerate(lines[1:])
+    ]
+    noted.write_text("\n".join(events) + "\n", encoding="utf-8")
+    fits = []
+    for log in (plain, noted):
+        out = tmp_path / f"{log.stem}.yaml"
+        args = ["bench-fit", str(log), "--ki", "5.9", "--joint", "knee", "-o", str(out)]
+        result = CliRunner().invoke(app, args)
+        assert result.exit_code == 0, result.stderr
+        fits.append(read_transmission_file(out).joints["knee"].inertia)
+    assert fits[0] == fits[1]
+
+
+NAME = st.from_regex(r"[a-z][a-z_]{0,8}", fullmatch=True)
+
+
+@given(
+    data=st.integers(3, 40).flatmap(
+        lambda n: st.lists(
+            st.lists(st.floats(-1e6, 1e6, allow_nan=False), min_size=n, max_size=n),
+            min_size=2,
+            max_size=5,
+        )
+    ),
+    names=st.lists(NAME, min_size=5, max_size=5, unique=True),
+    noted=st.sets(st.integers(0, 39)),
+)
+def test_a_trailing_column_mostly_empty_keeps_the_header_and_the_numbers(
+    data: list[list[float]], names: list[str], noted: set[int]
+) -> None:
+    from toeid.io import read_table
+
+    columns, n = names[: len(data)], len(data[0])
+    rows = [
+        ",".join([*(repr(col[i]) for col in data), "x" if i in noted else ""]) for i in range(n)
+    ]
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "t.csv"
+        path.write_text("\n".join([",".join([*columns, "notes"]), *rows]) + "\n", encoding="utf-8")
+        table = read_table(path)
+        assert table.header and list(table.names[: len(columns)]) == columns
+        for j, col in enumerate(data):
+            assert table.numbers(j).tolist() == col
+
+
 def test_the_catalogue_counts() -> None:
     ids = [c.id for c in CATALOGUE]
     assert len(ids) == len(set(ids)) and len(FIXED) >= 18 and len(ALREADY_RIGHT) >= 24

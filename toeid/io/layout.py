@@ -198,7 +198,7 @@ def sniff_layout(lines: list[str]) -> Layout | None:
     data = Counter(tail).most_common(1)[0][0] if tail else None
     if data is None or not any(v == 1 for v in data):
         return None
-    start = next(pos for pos, pat in enumerate(patterns) if _matches(pat, data))
+    start = next(pos for pos, pat in enumerate(patterns) if _starts_data(pat, data))
     # Lines above the data with its number of fields; with spaces between the fields, a
     # line of names holding single spaces split at runs of 2+ ("Time (s)   Current (A)").
     cells: dict[int, list[str]] = {}
@@ -206,6 +206,9 @@ def sniff_layout(lines: list[str]) -> Layout | None:
         row = rows[pos]
         if len(row) != width and sep == " ":
             row = [c for c in re.split(r"\s{2,}|\t", lines[pos].strip()) if c]
+        if pos == start - 1 and _names_of_wider(row, width, decimal):
+            cells[pos] = row  # a last column mostly empty ("notes"): its cells are trimmed
+            break
         if len(row) != width or _matches(_pattern(row, decimal), data):
             break
         cells[pos] = row
@@ -217,6 +220,21 @@ def sniff_layout(lines: list[str]) -> Layout | None:
         header, start = start, start + 1
     top = header if header is not None else start
     return Layout(sep, decimal, header, names, start, top)
+
+
+def _starts_data(line: tuple[int, ...], data: tuple[int, ...]) -> bool:
+    """A data line, or one with text in extra last cells (a note in a mostly empty column)."""
+    width = len(data)
+    return _matches(line[:width], data) and all(v != 1 for v in line[width:])
+
+
+def _names_of_wider(row: list[str], width: int, decimal: str) -> bool:
+    """A line of names only, wider than the data lines as trimmed.
+
+    It is the header of a table whose last columns are empty in the sniffed lines.
+    """
+    names = len(row) > width and all(row[width:])  # the extra cells are named
+    return names and not any(c and is_number(c, decimal) for c in row)
 
 
 def _header_above(block: dict[int, tuple[int, ...]], data: tuple[int, ...]) -> int | None:
