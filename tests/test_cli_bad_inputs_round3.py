@@ -439,6 +439,16 @@ def test_a_bad_input_is_refused_in_one_line_and_changes_nothing(
     assert_refused(args, watch=[tmp_path], names=case.names)
 
 
+def test_a_measured_log_of_two_rows_is_no_energy_comparison(tmp_path: Path) -> None:
+    # before: exit 0 with "error +1384.1 %" between 0.00 J and 0.00 J
+    files = {"toe.yaml": _toe(), "tr.yaml": _transmission(), "m.csv": "t_s,r_knee_A\n0,1\n0.01,2\n"}
+    _make(tmp_path, files)
+    d = str(tmp_path)
+    args = ["predict", "--toe", f"{d}/toe.yaml", "--transmission", f"{d}/tr.yaml", "--dt", "0.01"]
+    args += ["--no-plots", "--measured", f"{d}/m.csv", "-o", f"{d}/out"]
+    assert_refused(args, watch=[tmp_path], names=("m.csv", "only 2 of its rows", "at least 20"))
+
+
 def test_a_bench_fit_file_with_a_trial_not_identified_still_reads(tmp_path: Path) -> None:
     # bench-fit writes a trial's parameter it could not identify as null
     path = tmp_path / "tr.yaml"

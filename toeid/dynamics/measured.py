@@ -21,7 +21,11 @@ from toeid.dynamics.prediction import Prediction
 from toeid.errors import DataError
 from toeid.io.table import read_table
 
-__all__ = ["MeasuredComparison", "compare_measured"]
+__all__ = ["MIN_SAMPLES", "MeasuredComparison", "compare_measured"]
+
+#: Fewest log rows within the prediction's span: an energy ∫|τ·θ̇| dt from fewer is not an
+#: integral over the motion (two rows gave "error +1384 %" between 0.00 J and 0.00 J).
+MIN_SAMPLES = 20
 
 
 @dataclass(frozen=True)
@@ -81,8 +85,8 @@ def compare_measured(
         The comparison.
 
     Raises:
-        DataError: Unreadable file, no usable column, no time overlap, or a current
-            column for a joint without Ki.
+        DataError: Unreadable file, no usable column, no time overlap or fewer than
+            :data:`MIN_SAMPLES` rows in it, or a current column for a joint without Ki.
     """
     from toeid.io import sha256_file
 
@@ -104,6 +108,13 @@ def compare_measured(
         raise DataError(
             f"{p}: its times {t[0]:.3f}–{t[-1]:.3f} s do not overlap the prediction "
             f"{pred.t[0]:.3f}–{pred.t[-1]:.3f} s"
+        )
+    if inside.sum() < MIN_SAMPLES:
+        raise DataError(
+            f"{p}: only {int(inside.sum())} of its rows fall within the prediction's "
+            f"{pred.t[0]:.3f}–{pred.t[-1]:.3f} s (at {lo:.3f}–{hi:.3f} s); an energy "
+            f"comparison needs at least {MIN_SAMPLES}: log the walk, at a rate that "
+            "follows its motion"
         )
     t = t[inside]
     w_meas = sample_weights(t)
