@@ -134,6 +134,7 @@ def sweep(id: str, command: str, design: str, *args: str, names: tuple[str, ...]
 
 DESIGN = "schema: toeid/sweep/1\ntoe: toe.yaml\noptions: {dt: 0.01}\naxes:\n  stiffness: 0.5,1\n"
 TR = "{d}/tr.yaml"
+FILM = ("--video", "{d}/out/walk.mp4")
 
 #: Inputs answered wrongly before this round: each test here failed on the earlier code.
 FIXED = [
@@ -237,6 +238,13 @@ FIXED = [
         "optimize",
         DESIGN + "uncertainty: 100000000\n",
         names=("design.yaml:uncertainty", "100000000", "100,000"),
+    ),
+    # a film inside the output folder: before, "folder … does not exist; create it"
+    Case(
+        "simulate-film-inside-the-output-folder",
+        ("simulate", "--toe", "{d}/toe.yaml", "--transmission", TR, "-o", "{d}/out", *FILM),
+        ("--video", "lies inside -o", "replaced whole"),
+        {"toe.yaml": _toe(), "tr.yaml": _transmission()},
     ),
     # a population or a generation count no run ends with (--popsize 10⁶ ran on for hours)
     sweep(
@@ -590,4 +598,4 @@ def test_a_trailing_column_mostly_empty_keeps_the_header_and_the_numbers(
 
 def test_the_catalogue_counts() -> None:
     ids = [c.id for c in CATALOGUE]
-    assert len(ids) == len(set(ids)) and len(FIXED) >= 18 and len(ALREADY_RIGHT) >= 24
+    assert len(ids) == len(set(ids)) and len(FIXED) >= 19 and len(ALREADY_RIGHT) >= 24

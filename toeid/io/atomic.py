@@ -256,20 +256,8 @@ def check_output_paths(
     paths = list(inputs.values()) if isinstance(inputs, Mapping) else inputs
     given = {_real(p) for p in paths if p is not None}
     used = {name: out for name, out in outputs.items() if out is not None}
-    for name, out in used.items():
-        if name in folders:
-            # an input inside is named first: it is the reason the folder cannot be replaced
-            check_inputs_outside(out, inputs, option=name)
-            try:
-                _check_replaceable(out, name)
-            except OutputError as err:
-                raise ParameterError(str(err), key=name) from err
-            continue
-        _check_output_file(name, out, strict=name in files)
-        if _real(out) in given:
-            raise ParameterError(
-                f"{name} {out} is one of the input {inputs_are}; choose another name", key=name
-            )
+    # outputs against each other first: a file inside an output folder that does not exist
+    # yet is named as lying inside it, not as lacking its folder
     names = list(used)
     for i, a in enumerate(names):
         for b in names[i + 1 :]:
@@ -285,6 +273,20 @@ def check_output_paths(
                         "put it elsewhere",
                         key=f,
                     )
+    for name, out in used.items():
+        if name in folders:
+            # an input inside is named first: it is the reason the folder cannot be replaced
+            check_inputs_outside(out, inputs, option=name)
+            try:
+                _check_replaceable(out, name)
+            except OutputError as err:
+                raise ParameterError(str(err), key=name) from err
+            continue
+        _check_output_file(name, out, strict=name in files)
+        if _real(out) in given:
+            raise ParameterError(
+                f"{name} {out} is one of the input {inputs_are}; choose another name", key=name
+            )
 
 
 def _real(path: Path) -> Path:
