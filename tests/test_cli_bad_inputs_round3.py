@@ -564,6 +564,24 @@ def test_a_bench_log_with_a_mostly_empty_event_column_fits_as_without_it(tmp_pat
     assert fits[0] == fits[1]
 
 
+def test_a_bench_log_in_degrees_without_a_unit_is_called_out(tmp_path: Path) -> None:
+    # before: read as radians without a word (J and C 57 times too small, exit 0)
+    lines = _log().splitlines()
+    rows = [r.split(",") for r in lines[1:]]
+    degrees = [f"{t},{math.degrees(float(a)):.6f},{i}" for t, a, i in rows]
+    log = tmp_path / "log.csv"
+    log.write_text("\n".join(["time_s,angle,current_A", *degrees]) + "\n", encoding="utf-8")
+    args = ["bench-fit", str(log), "--ki", "5.9", "--joint", "knee", "-o", str(tmp_path / "t.yaml")]
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 0, result.stderr
+    warned = [w for w in result.output.splitlines() if "angle column 'angle' has no unit" in w]
+    assert len(warned) == 1 and "--angle-unit deg" in warned[0], result.output
+    plain = tmp_path / "plain.csv"
+    plain.write_text(_log(), encoding="utf-8")
+    result = CliRunner().invoke(app, [*args[:1], str(plain), *args[2:]])
+    assert result.exit_code == 0 and "has no unit" not in result.output
+
+
 NAME = st.from_regex(r"[a-z][a-z_]{0,8}", fullmatch=True)
 
 

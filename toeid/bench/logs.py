@@ -109,6 +109,22 @@ def _pick(table: Table, wanted: str | int | None, quantity: str) -> tuple[int | 
     return hits[0] if hits else (None, None)
 
 
+def _unitless_angle_note(path: Path, label: str, angle: NDArray[np.float64]) -> list[str]:
+    """A note when an angle column without a unit, read as radians, spans over a turn.
+
+    A joint on a bench moves within a turn; a span of more than 2π "rad" is most often a
+    log in degrees (±10° reads as a 20 rad swing and J, C come out 57 times too small).
+    """
+    span = float(np.max(angle) - np.min(angle)) if angle.size else 0.0
+    if span <= 2 * math.pi:
+        return []
+    return [
+        f"{path.name}: angle column {label!r} has no unit and spans {span:.4g} rad "
+        f"({math.degrees(span):.4g}°), more than a turn: is it in degrees? name it "
+        "angle_deg or pass angle_unit='deg'; read as rad"
+    ]
+
+
 def _only_jitters(values: NDArray[np.float64]) -> bool:
     """Whether a column spans at most 10 of its smallest steps (a joint at rest)."""
     v = values[np.isfinite(values)]
@@ -243,6 +259,8 @@ def read_bench_log(
         )
     if dropped:
         notes.append(f"{p.name}: dropped {dropped} of {n_rows} rows with a missing value")
+    if "angle" in data and spec.angle_unit is None and picked["angle"][1] is None:
+        notes += _unitless_angle_note(p, table.label(used["angle"]), data["angle"][keep])
 
     trial_ids: NDArray[Any]
     if "trial" in used:
