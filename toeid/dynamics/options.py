@@ -24,9 +24,9 @@ __all__ = [
 
 #: Sweep grids above this many (K, C) points need ``force=True``.
 MAX_SWEEP_POINTS = 100_000
-#: Most parameter draws of one uncertainty run. Each draw is a full walk (~0.5 s of CPU at
-#: the 1 ms step), so 100,000 already take about 14 core-hours, and the Monte Carlo error
-#: of an sd is then 0.2 %; a larger N only exhausts memory before the first walk.
+#: Most parameter draws of one uncertainty run. Each draw is a whole walk (about 1 s of CPU
+#: at the 1 ms step), so 100,000 take about a core-day, and the Monte Carlo error of an sd
+#: is then 0.2 %; 10⁸ draws exhausted memory before the first walk.
 MAX_DRAWS = 100_000
 #: Named heel-off pivots of the rigid-foot walk (or a distance ahead of the ankle [m]).
 PIVOTS = ("tip", "toe-axis")
