@@ -105,17 +105,28 @@ class Case:
     files: Mapping[str, str | Callable[[], str]] = field(default_factory=dict)
 
 
+TOE_PATH, TR = "{d}/toe.yaml", "{d}/tr.yaml"
+
+
+def _params(**files: str) -> dict[str, str]:
+    """A toe and a transmission file, as ``TOE_PATH`` and ``TR``, and other files."""
+    return {"toe.yaml": _toe(), "tr.yaml": _transmission(), **files}
+
+
 def predict(id: str, *args: str, names: tuple[str, ...], **files: str) -> Case:
-    base = ("predict", "--toe", "{d}/toe.yaml", "--transmission", "{d}/tr.yaml", "--no-plots")
-    given = {"toe.yaml": _toe(), "tr.yaml": _transmission(), **files}
-    return Case(id, (*base, "-o", "{d}/out", *args), names, given)
+    base = ("predict", "--toe", TOE_PATH, "--transmission", TR, "--no-plots", "-o", "{d}/out")
+    return Case(id, (*base, *args), names, _params(**files))
 
 
 def export(id: str, *args: str, names: tuple[str, ...], **files: str) -> Case:
-    base = ("export", "--toe", "{d}/toe.yaml", "--transmission", "{d}/tr.yaml")
     return Case(
-        id, (*base, *args), names, {"toe.yaml": _toe(), "tr.yaml": _transmission(), **files}
+        id, ("export", "--toe", TOE_PATH, "--transmission", TR, *args), names, _params(**files)
     )
+
+
+def simulate(id: str, *args: str, names: tuple[str, ...], **files: str) -> Case:
+    base = ("simulate", "--toe", TOE_PATH, "--transmission", TR)
+    return Case(id, (*base, *args), names, _params(**files))
 
 
 def gait(id: str, *args: str, names: tuple[str, ...], **files: str) -> Case:
@@ -133,8 +144,6 @@ def sweep(id: str, command: str, design: str, *args: str, names: tuple[str, ...]
 
 
 DESIGN = "schema: toeid/sweep/1\ntoe: toe.yaml\noptions: {dt: 0.01}\naxes:\n  stiffness: 0.5,1\n"
-TR = "{d}/tr.yaml"
-FILM = ("--video", "{d}/out/walk.mp4")
 
 #: Inputs answered wrongly before this round: each test here failed on the earlier code.
 FIXED = [
@@ -240,11 +249,10 @@ FIXED = [
         names=("design.yaml:uncertainty", "100000000", "100,000"),
     ),
     # a film inside the output folder: before, "folder … does not exist; create it"
-    Case(
+    simulate(
         "simulate-film-inside-the-output-folder",
-        ("simulate", "--toe", "{d}/toe.yaml", "--transmission", TR, "-o", "{d}/out", *FILM),
-        ("--video", "lies inside -o", "replaced whole"),
-        {"toe.yaml": _toe(), "tr.yaml": _transmission()},
+        *("-o", "{d}/out", "--video", "{d}/out/walk.mp4"),
+        names=("--video", "lies inside -o", "replaced whole"),
     ),
     # a population or a generation count no run ends with (--popsize 10⁶ ran on for hours)
     sweep(
@@ -384,7 +392,7 @@ ALREADY_RIGHT = [
         "predict-out-holds-its-toe",
         ("predict", "--toe", "{d}/out/toe.yaml", "--transmission", TR, "-o", "{d}/out"),
         ("-o", "holds the input"),
-        {"out/toe.yaml": _toe(), "tr.yaml": _transmission()},
+        _params(**{"out/toe.yaml": _toe()}),
     ),
     sweep("optimize-maxiter-0", "optimize", DESIGN, "--maxiter", "0", names=("--maxiter",)),
     sweep(
@@ -401,12 +409,7 @@ ALREADY_RIGHT = [
         DESIGN.replace("stiffness:", "stifness:"),
         names=("design.yaml:axes.stifness",),
     ),
-    Case(
-        "simulate-out-is-a-file",
-        ("simulate", "--toe", "{d}/toe.yaml", "--transmission", TR, "-o", "{d}/f"),
-        ("-o", "is a file"),
-        {"toe.yaml": _toe(), "tr.yaml": _transmission(), "f": "x"},
-    ),
+    simulate("simulate-out-is-a-file", "-o", "{d}/f", names=("-o", "is a file"), f="x"),
 ]
 
 
@@ -449,12 +452,15 @@ def test_a_bad_input_is_refused_in_one_line_and_changes_nothing(
 
 def test_a_measured_log_of_two_rows_is_no_energy_comparison(tmp_path: Path) -> None:
     # before: exit 0 with "error +1384.1 %" between 0.00 J and 0.00 J
-    files = {"toe.yaml": _toe(), "tr.yaml": _transmission(), "m.csv": "t_s,r_knee_A\n0,1\n0.01,2\n"}
-    _make(tmp_path, files)
-    d = str(tmp_path)
-    args = ["predict", "--toe", f"{d}/toe.yaml", "--transmission", f"{d}/tr.yaml", "--dt", "0.01"]
-    args += ["--no-plots", "--measured", f"{d}/m.csv", "-o", f"{d}/out"]
-    assert_refused(args, watch=[tmp_path], names=("m.csv", "only 2 of its rows", "at least 20"))
+    case = predict(
+        "measured-2-rows",
+        *("--dt", "0.01", "--measured", "{d}/m.csv"),
+        names=("m.csv", "only 2 of its rows", "at least 20"),
+        **{"m.csv": "t_s,r_knee_A\n0,1\n0.01,2\n"},
+    )
+    _make(tmp_path, case.files)
+    args = [a.replace("{d}", str(tmp_path)) for a in case.args]
+    assert_refused(args, watch=[tmp_path], names=case.names)
 
 
 def test_a_bench_fit_file_with_a_trial_not_identified_still_reads(tmp_path: Path) -> None:
