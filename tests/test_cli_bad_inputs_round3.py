@@ -240,6 +240,16 @@ FIXED = [
             "r.urdf": URDF,
         },
     ),
+    gait(
+        "urdf-limits-in-degrees",
+        "--robot",
+        "{d}/robot.yaml",
+        names=("r.urdf", "r_knee", "130 rad", "2.2689 rad"),
+        **{
+            "robot.yaml": MY_ROBOT.split("\nlimits:")[0] + "\n",
+            "r.urdf": URDF.replace('upper="2.2689"', 'upper="130"'),
+        },
+    ),
     # 10⁸ draws: before, predict was killed for memory and optimize never ended
     predict("uncertainty-1e8", "--uncertainty", "100000000", names=("--uncertainty", "100,000")),
     sweep(
@@ -622,4 +632,4 @@ def test_a_trailing_column_mostly_empty_keeps_the_header_and_the_numbers(
 
 def test_the_catalogue_counts() -> None:
     ids = [c.id for c in CATALOGUE]
-    assert len(ids) == len(set(ids)) and len(FIXED) >= 19 and len(ALREADY_RIGHT) >= 24
+    assert len(ids) == len(set(ids)) and len(FIXED) >= 20 and len(ALREADY_RIGHT) >= 24

@@ -378,6 +378,14 @@ def joint_limits(
                         f"{yaml_path}: joint {name} has no usable range (URDF lower {lo}, upper "
                         f"{hi}); add limits.{j} to the robot file"
                     )
+                beyond = next((v for v in (lo, hi) if abs(v) > 2 * math.pi), None)
+                if beyond is not None:  # a leg joint within a turn: the numbers are degrees
+                    raise ModelError(
+                        f"{spec.urdf}: joint {name} has a <limit> of {beyond:g} rad, more than "
+                        f"a full turn; URDF limits are in radians ({beyond:g}° would be "
+                        f"{math.radians(beyond):.4f} rad): fix the URDF or add limits.{j} to "
+                        "the robot file"
+                    )
                 out[name] = JointLimits(
                     lo, hi, eff if eff > 0 else math.inf, vel if vel > 0 else math.inf
                 )
