@@ -12,8 +12,11 @@ from __future__ import annotations
 
 import functools
 import math
+import os
+import shutil
+import subprocess
 import tempfile
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -458,6 +461,37 @@ def test_a_bad_input_is_refused_in_one_line_and_changes_nothing(
     _make(tmp_path, case.files)
     args = [a.replace("{d}", str(tmp_path)) for a in case.args]
     assert_refused(args, watch=[tmp_path], names=case.names)
+
+
+@pytest.fixture
+def read_only(tmp_path: Path) -> Iterator[Path]:
+    """A folder nobody may write in: mode 555, and immutable where root ignores modes."""
+    folder = tmp_path / "ro"
+    folder.mkdir()
+    folder.chmod(0o555)
+    immutable = False
+    if os.access(folder, os.W_OK) and shutil.which("chattr"):
+        immutable = subprocess.run(["chattr", "+i", str(folder)], check=False).returncode == 0
+    try:
+        if os.access(folder, os.W_OK):
+            pytest.skip("this file system lets root write in any folder (no chattr +i)")
+        yield folder
+    finally:
+        if immutable:
+            subprocess.run(["chattr", "-i", str(folder)], check=True)
+        folder.chmod(0o755)
+
+
+@pytest.mark.parametrize("command", ["predict", "gait"])
+def test_a_new_output_folder_in_a_read_only_place_is_refused_before_the_walk(
+    tmp_path: Path, read_only: Path, no_walk: None, command: str
+) -> None:
+    # before: the whole walk was computed, then "cannot write here"
+    _make(tmp_path, _params())
+    out = ["--no-plots", "--dt", "0.01", "-o", str(read_only / "runs" / "out")]
+    inputs = ["--toe", str(tmp_path / "toe.yaml"), "--transmission", str(tmp_path / "tr.yaml")]
+    args = [command, *(inputs if command == "predict" else []), *out]
+    assert_refused(args, watch=[tmp_path], names=("-o", f"folder {read_only} is not writable"))
 
 
 def test_a_measured_log_of_two_rows_is_no_energy_comparison(tmp_path: Path) -> None:

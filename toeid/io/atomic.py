@@ -158,6 +158,7 @@ def _check_replaceable(folder: Path, option: str) -> None:
     try:
         os.lstat(folder)
     except FileNotFoundError:
+        _check_creatable(folder, option)
         return
     except OSError as err:  # a name too long, a file where a folder should be
         raise _cannot_write(folder, err, option) from err
@@ -175,6 +176,21 @@ def _check_replaceable(folder: Path, option: str) -> None:
         raise OutputError(
             f"{option} {folder} already holds files toeid did not write ({_names(entries)}) "
             "and an output folder is replaced whole; choose a new folder or empty it"
+        )
+
+
+def _check_creatable(folder: Path, option: str) -> None:
+    """Refuse a new output folder whose nearest existing parent cannot take it.
+
+    The folder (and its missing parents) is made only when the run ends; without this
+    check a read-only place is found after all the work.
+    """
+    parent = Path(os.path.realpath(folder)).parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if parent.is_dir() and not os.access(parent, os.W_OK | os.X_OK):
+        raise OutputError(
+            f"{option} {folder}: folder {parent} is not writable; choose another folder"
         )
 
 
