@@ -230,6 +230,27 @@ def test_the_command_writes_and_prints_the_uncertainty_section(tmp_path, gait):
     assert section["draws"] == 2 and section["seed"] == 5
     assert set(section["toes"]["energy"]) >= {"mean", "sd", "interval_95", "variance_share"}
     assert summary["provenance"]["options"]["uncertainty"] == 2
+    # One aligned table: every row as wide as its header, cells apart.
+    lines = result.output.splitlines()
+    start = next(i for i, ln in enumerate(lines) if ln.startswith("quantity"))
+    table = lines[start : lines.index("", start)]
+    assert len(table) > 5
+    ends = {ln.rindex("]") for ln in table[1:]}  # the interval's, right-aligned
+    assert len(ends) == 1 and table[0].index("interval") + len("interval") - 1 == ends.pop()
+
+
+def test_the_table_keeps_long_numbers_apart():
+    from toeid.dynamics.uncertainty_result import _table
+
+    rows = [
+        ["quantity", "nominal", "mean", "sd", "95 % interval", "dominant (share)"],
+        ["energy hip_yaw [J]", "-0.000515486", "-0.00051548", "8.3e-08", "[-1, 1]", "toe K"],
+        ["energy [J]", "56.2", "56.1", "0.04", "[56.1, 56.3]", "knee C (0.69)"],
+    ]
+    lines = _table(rows)
+    assert "-0.000515486  -0.00051548" in lines[1]
+    assert len({len(ln.rstrip()) for ln in lines[:1]}) == 1
+    assert lines[1].index("8.3e-08") + 7 == lines[2].index("0.04") + 4  # right-aligned
 
 
 # -- the shipped pipeline -----------------------------------------------------------------

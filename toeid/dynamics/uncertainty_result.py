@@ -219,7 +219,7 @@ class UncertaintyResult:
         return out
 
     def summary(self) -> str:
-        """Terminal table: the headline numbers with their intervals."""
+        """Terminal tables: the headline numbers with their intervals."""
         n = len(self.draws)
         seed = f"seed {self.seed}" if self.seed is not None else "the caller's generator"
         lines = [
@@ -228,27 +228,29 @@ class UncertaintyResult:
         ]
         for group, source in self.distribution.sources.items():
             lines.append(f"  {group}: {source}")
-        head = (
-            f"{'quantity':<26}{'nominal':>11}{'mean':>11}{'sd':>9}  {'95 % interval':>24}"
-            "  dominant (share)"
-        )
-        lines += ["", head]
-        lines += [self._row(k, s) for k, s in self.toes.items() if _printed(k)]
+        head = ["quantity", "nominal", "mean", "sd", "95 % interval", "dominant (share)"]
+        rows = [self._cells(k, s) for k, s in self.toes.items() if _printed(k)]
+        if self.rigid is not None and "energy" in self.rigid:
+            rigid = self._cells("energy", self.rigid["energy"])
+            rows.append(["rigid feet: energy [J]", *rigid[1:]])
+        lines += ["", *_table([head, *rows])]
         if self.difference is not None:
-            lines += [
-                "",
-                "toed − rigid on paired draws (the same transmission draw for both walks):",
-                head + "  unpaired sd",
-            ]
-            lines += [
-                self._row(k, s)
-                + ("" if s.unpaired_sd is None else f"  {_scale(k) * s.unpaired_sd:.3g}")
+            rows = [
+                [
+                    *self._cells(k, s),
+                    "" if s.unpaired_sd is None else f"{_scale(k) * s.unpaired_sd:.3g}",
+                ]
                 for k, s in self.difference.items()
                 if _printed(k) and not k.startswith("peak")
             ]
+            lines += [
+                "",
+                "toed − rigid on paired draws (the same transmission draw for both walks):",
+                *_table([[*head, "unpaired sd"], *rows]),
+            ]
         return "\n".join(lines)
 
-    def _row(self, key: str, s: Spread) -> str:
+    def _cells(self, key: str, s: Spread) -> list[str]:
         f = _scale(key)
         dom = s.dominant
         share = s.shares.get(dom) if dom is not None else None
@@ -256,10 +258,24 @@ class UncertaintyResult:
         if dom is not None and share is not None:
             who = f"{self.distribution.label(dom)} ({share:.2f})"
         lo, hi = s.interval_95
-        return (
-            f"{_name(key):<26}{f * s.nominal:>11.6g}{f * s.mean:>11.6g}{f * s.sd:>9.2g}"
-            f"  {f'[{f * lo:.6g}, {f * hi:.6g}]':>24}  {who}"
-        )
+        return [
+            _name(key),
+            f"{f * s.nominal:.6g}",
+            f"{f * s.mean:.6g}",
+            f"{f * s.sd:.2g}",
+            f"[{f * lo:.6g}, {f * hi:.6g}]",
+            who,
+        ]
+
+
+def _table(rows: list[list[str]]) -> list[str]:
+    """Rows of cells as aligned lines: the quantity and the dominant share left, numbers right."""
+    widths = [max(len(r[c]) for r in rows) for c in range(len(rows[0]))]
+
+    def cell(c: int, text: str) -> str:
+        return text.ljust(widths[c]) if c in (0, 5) else text.rjust(widths[c])
+
+    return ["  ".join(cell(c, t) for c, t in enumerate(r)).rstrip() for r in rows]
 
 
 def _pct(new: float, old: float) -> float:
