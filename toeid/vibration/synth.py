@@ -7,6 +7,8 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from toeid.vibration.relations import damped_omega
+
 __all__ = ["free_decay_signal"]
 
 FloatArray = NDArray[np.float64]
@@ -53,7 +55,7 @@ def free_decay_signal(
     after = t >= t_r
     tau = t[after] - t_r
     alpha = zeta * omega_n
-    omega_d = omega_n * math.sqrt(1 - zeta**2)
+    omega_d = damped_omega(omega_n, zeta)
     theta[after] = rest_angle + release * np.exp(-alpha * tau) * (
         np.cos(omega_d * tau) + alpha / omega_d * np.sin(omega_d * tau)
     )
@@ -108,7 +110,7 @@ def nonlinear_decay_signal(
     x = np.full(t.size, float(x0))
     stick = max(friction, breakaway)
     t0, pos = hold, float(x0)
-    omega_d = omega_n * math.sqrt(max(1 - zeta**2, 1e-6))
+    omega_d = damped_omega(omega_n, zeta)
 
     def turning(_: float, y: FloatArray) -> float:
         return float(y[1])
