@@ -10,7 +10,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 
 import gate
 import psutil
@@ -74,9 +73,7 @@ def _interrupt(proc, kids, *, group):
     else:
         os.kill(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=GIVE_UP)
-    deadline = time.monotonic() + 60
-    while _alive(kids) and time.monotonic() < deadline:
-        time.sleep(0.2)
+    psutil.wait_procs(kids, timeout=GIVE_UP)  # each worker's end, however long it takes
     return proc.returncode, err.decode(), _alive(kids)
 
 
