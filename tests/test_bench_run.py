@@ -59,6 +59,26 @@ def test_bench_fit_options_refuse_a_bad_joint_name_and_no_logs() -> None:
     assert err.value.key == "logs"
 
 
+@pytest.mark.parametrize("ki", ["0", "-5.9", "nan", "inf"])
+def test_a_bad_ki_is_refused_before_any_log_is_read(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, ki: str
+) -> None:
+    def never(*args: object, **kwargs: object) -> None:
+        raise AssertionError("a log was read")
+
+    monkeypatch.setattr("toeid.bench.run.read_bench_log", never)
+    with pytest.raises(ParameterError, match="ki must be a positive number") as err:
+        BenchFitOptions(logs=(Path("a.csv"),), ki=float(ki))
+    assert err.value.key == "ki"
+    log = sorted((DATA / "bench").glob("knee_trial*.csv"))[0]
+    out = tmp_path / "t.yaml"
+    res = CliRunner().invoke(app, ["bench-fit", str(log), "--ki", ki, "-o", str(out)])
+    assert res.exit_code == 2, res.output
+    lines = [ln for ln in res.stderr.splitlines() if ln.startswith("error:")]
+    assert len(lines) == 1 and "--ki" in lines[0], res.stderr
+    assert not out.exists()
+
+
 def test_check_merge_target_refuses_a_users_file_and_a_broken_one(tmp_path: Path) -> None:
     notes = tmp_path / "notes.txt"
     notes.write_text("my notes\n", encoding="utf-8")

@@ -121,6 +121,18 @@ def _trial_fit(
     )
 
 
+def check_ki(ki: float) -> None:
+    """Refuse a torque constant Ki that is not a positive finite number.
+
+    Raises:
+        ParameterError: Ki ≤ 0, NaN or infinite.
+    """
+    if not ki > 0 or not math.isfinite(ki):
+        raise ParameterError(
+            f"ki must be a positive number [N·m per current unit], got {ki}", key="ki"
+        )
+
+
 def fit_transmission(
     trials: Sequence[BenchTrial],
     *,
@@ -150,10 +162,7 @@ def fit_transmission(
     """
     opts = options or FitOptions()
     check_joint_name(joint)
-    if not ki > 0 or not math.isfinite(ki):
-        raise ParameterError(
-            f"ki must be a positive number [N·m per current unit], got {ki}", key="ki"
-        )
+    check_ki(ki)
     if not trials:
         raise DataError("no trials to fit; pass at least one bench log")
     units = {t.current_unit for t in trials}

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from toeid.bench.fit import fit_transmission
+from toeid.bench.fit import check_ki, fit_transmission
 from toeid.bench.logs import ColumnSpec, read_bench_log
 from toeid.bench.options import FitOptions
 from toeid.bench.plots import plot_transmission_fit
@@ -53,6 +53,7 @@ class BenchFitOptions:
 
     def __post_init__(self) -> None:
         check_joint_name(self.joint)
+        check_ki(self.ki)
         if not self.logs:
             raise ParameterError("logs= is empty; give at least one bench log", key="logs")
 
