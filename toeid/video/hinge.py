@@ -17,7 +17,15 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["HingeFit", "Swing", "fit_hinge", "still_at_hinge", "swing_of"]
+__all__ = [
+    "HingeFit",
+    "Swing",
+    "fit_hinge",
+    "principal_displacement",
+    "spectral_omega",
+    "still_at_hinge",
+    "swing_of",
+]
 
 #: Fewest located frames a hinge is fitted from.
 MIN_FRAMES = 16
@@ -173,15 +181,17 @@ class Swing:
     centre: tuple[float, float]
 
 
-def swing_of(track: NDArray[np.float64], fps: float) -> Swing | None:
-    """The frequency and amplitude of a track, from its displacement's spectrum.
+def principal_displacement(
+    track: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+    """A track's displacement along its main direction, lost frames interpolated.
 
     Args:
         track: (N, 2) positions [px], NaN where lost.
-        fps: Frame rate [1/s].
 
     Returns:
-        The swing, or None with fewer than 16 located frames.
+        (displacement [px] from the first to the last located frame, mean position),
+        or None with fewer than 16 located frames.
     """
     ok = np.asarray(np.isfinite(track).all(axis=1), dtype=bool)
     if ok.sum() < MIN_FRAMES:
@@ -192,11 +202,18 @@ def swing_of(track: NDArray[np.float64], fps: float) -> Swing | None:
     centre = p.mean(axis=0)
     q = p - centre
     _, _, vt = np.linalg.svd(q, full_matrices=False)
-    disp = q @ vt[0]
-    lo, hi = np.percentile(disp, [2, 98])
-    n = disp.size
+    return q @ vt[0], centre
+
+
+def spectral_omega(x: NDArray[np.float64], fps: float) -> float:
+    """The angular frequency [rad/s] of a signal's highest spectral peak (0 for none).
+
+    Hann-windowed, zero-padded 8 times, the peak refined by a parabola through the
+    log magnitudes of its bin and its neighbours.
+    """
+    n = x.size
     size = 8 * (1 << math.ceil(math.log2(n)))
-    spec = np.abs(np.fft.rfft((disp - disp.mean()) * np.hanning(n), size))
+    spec = np.abs(np.fft.rfft((x - x.mean()) * np.hanning(n), size))
     spec[0] = 0.0
     i = int(np.argmax(spec))
     shift = 0.0
@@ -204,9 +221,26 @@ def swing_of(track: NDArray[np.float64], fps: float) -> Swing | None:
         a, b, c = np.log(spec[i - 1 : i + 2] + 1e-300)
         den = a - 2 * b + c
         shift = 0.5 * (a - c) / den if den != 0 else 0.0
-    omega = 2 * math.pi * (i + shift) * fps / size
+    return 2 * math.pi * (i + shift) * fps / size
+
+
+def swing_of(track: NDArray[np.float64], fps: float) -> Swing | None:
+    """The frequency and amplitude of a track, from its displacement's spectrum.
+
+    Args:
+        track: (N, 2) positions [px], NaN where lost.
+        fps: Frame rate [1/s].
+
+    Returns:
+        The swing, or None with fewer than 16 located frames.
+    """
+    found = principal_displacement(track)
+    if found is None:
+        return None
+    disp, centre = found
+    lo, hi = np.percentile(disp, [2, 98])
     return Swing(
-        omega=float(omega),
+        omega=float(spectral_omega(disp, fps)),
         amplitude_px=float(hi - lo) / 2,
         centre=(float(centre[0]), float(centre[1])),
     )

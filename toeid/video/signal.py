@@ -9,6 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toeid.errors import TrackingError
+from toeid.video.hinge import principal_displacement, spectral_omega
 
 __all__ = ["bridge_gaps", "estimate_blur", "find_duplicates", "marker_signal"]
 
@@ -124,24 +125,14 @@ def _quarter_period(pos: NDArray[np.float64], t: NDArray[np.float64]) -> int:
     dt = np.diff(t)
     if dt.size < 16 or not np.all(np.isfinite(dt)) or float(np.median(dt)) <= 0:
         return 0
-    ok_m = np.asarray(np.isfinite(pos).all(axis=2), dtype=bool)
-    spread = [
-        float(np.ptp(pos[ok_m[:, m], m], axis=0).max()) if ok_m[:, m].sum() >= 16 else -1.0
-        for m in range(pos.shape[1])
-    ]
-    if max(spread) <= 0:
+    fps = 1.0 / float(np.median(dt))
+    moves = [principal_displacement(pos[:, m]) for m in range(pos.shape[1])]
+    spread = [-1.0 if d is None else float(np.ptp(d[0])) for d in moves]
+    found = moves[int(np.argmax(spread))]
+    if found is None or max(spread) <= 0:
         return 0
-    m = int(np.argmax(spread))
-    p, ok = pos[:, m], ok_m[:, m]
-    k = np.arange(p.shape[0])
-    p = np.column_stack([np.interp(k, k[ok], p[ok, j]) for j in (0, 1)])
-    q = p - p.mean(axis=0)
-    disp = q @ np.linalg.svd(q, full_matrices=False)[2][0]
-    v = np.diff(disp)
-    spec = np.abs(np.fft.rfft((v - v.mean()) * np.hanning(v.size), 8 * v.size))
-    spec[0] = 0.0
-    i = int(np.argmax(spec))
-    return int(0.25 * spec.size * 2 / i) if i > 0 else 0
+    omega = spectral_omega(np.diff(found[0]), fps)
+    return int(0.25 * 2 * math.pi / omega * fps) if omega > 0 else 0
 
 
 def marker_signal(
