@@ -240,14 +240,14 @@ def test_the_command_writes_and_prints_the_uncertainty_section(tmp_path, gait):
 
 
 def test_the_table_keeps_long_numbers_apart():
-    from toeid.dynamics.uncertainty_result import _table
+    from toeid.io.aligned import aligned
 
     rows = [
         ["quantity", "nominal", "mean", "sd", "95 % interval", "dominant (share)"],
         ["energy hip_yaw [J]", "-0.000515486", "-0.00051548", "8.3e-08", "[-1, 1]", "toe K"],
         ["energy [J]", "56.2", "56.1", "0.04", "[56.1, 56.3]", "knee C (0.69)"],
     ]
-    lines = _table(rows)
+    lines = aligned(rows, left=(0, 5))
     assert "-0.000515486  -0.00051548" in lines[1]
     assert len({len(ln.rstrip()) for ln in lines[:1]}) == 1
     assert lines[1].index("8.3e-08") + 7 == lines[2].index("0.04") + 4  # right-aligned

@@ -24,6 +24,7 @@ from numpy.typing import NDArray
 
 from toeid.dynamics.draws import ParameterDistribution
 from toeid.dynamics.energy import PHASES
+from toeid.io.aligned import aligned
 
 __all__ = ["Spread", "UncertaintyResult"]
 
@@ -233,7 +234,7 @@ class UncertaintyResult:
         if self.rigid is not None and "energy" in self.rigid:
             rigid = self._cells("energy", self.rigid["energy"])
             rows.append(["rigid feet: energy [J]", *rigid[1:]])
-        lines += ["", *_table([head, *rows])]
+        lines += ["", *aligned([head, *rows], left=(0, 5))]
         if self.difference is not None:
             rows = [
                 [
@@ -246,7 +247,7 @@ class UncertaintyResult:
             lines += [
                 "",
                 "toed − rigid on paired draws (the same transmission draw for both walks):",
-                *_table([[*head, "unpaired sd"], *rows]),
+                *aligned([[*head, "unpaired sd"], *rows], left=(0, 5)),
             ]
         return "\n".join(lines)
 
@@ -266,16 +267,6 @@ class UncertaintyResult:
             f"[{f * lo:.6g}, {f * hi:.6g}]",
             who,
         ]
-
-
-def _table(rows: list[list[str]]) -> list[str]:
-    """Rows of cells as aligned lines: the quantity and the dominant share left, numbers right."""
-    widths = [max(len(r[c]) for r in rows) for c in range(len(rows[0]))]
-
-    def cell(c: int, text: str) -> str:
-        return text.ljust(widths[c]) if c in (0, 5) else text.rjust(widths[c])
-
-    return ["  ".join(cell(c, t) for c, t in enumerate(r)).rstrip() for r in rows]
 
 
 def _pct(new: float, old: float) -> float:

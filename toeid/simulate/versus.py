@@ -11,6 +11,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
+from toeid.io.aligned import aligned
 from toeid.simulate.fall import Fall
 
 __all__ = ["headline", "side_by_side", "toes_vs_rigid"]
@@ -121,7 +122,4 @@ def side_by_side(table: dict[str, dict[str, dict[str, Any]]]) -> list[str]:
             rows.append(
                 (f"{run}: {_LABELS[key]}", _cell(key, pair["toes"]), _cell(key, pair["rigid"]))
             )
-    w0 = max(len(r[0]) for r in rows)
-    w1 = max(len(r[1]) for r in rows)
-    w2 = max(len(r[2]) for r in rows)
-    return [f"  {a:<{w0}}  {b:>{w1}}  {c:>{w2}}".rstrip() for a, b, c in rows]
+    return aligned(rows, indent="  ")
