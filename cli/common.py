@@ -8,6 +8,7 @@ import functools
 import logging
 import math
 import os
+import signal
 import sys
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any, TypeVar
@@ -26,7 +27,7 @@ __all__ = ["OneLineErrors", "handle_errors"]
 F = TypeVar("F", bound=Callable[..., Any])
 
 EXIT_USER_ERROR = 2
-EXIT_INTERRUPTED = 130
+EXIT_INTERRUPTED = 130  # 128 + SIGINT; a SIGTERM ends with 128 + 15 (see interrupted_exit_code)
 
 #: Errors of the file system rather than of toeid: reported in one line, like a refusal.
 _FILE_SYSTEM_ERRORS = frozenset(
@@ -122,7 +123,7 @@ class OneLineErrors(TyperGroup):
             if _commits() > mark:  # the command had finished writing: it succeeded
                 typer.echo(_AFTER_COMMIT, err=True)
                 sys.exit(0)
-            sys.exit(EXIT_INTERRUPTED)
+            sys.exit(interrupted_exit_code())
         if not standalone_mode:
             return rv
         sys.exit(rv if isinstance(rv, int) else 0)
@@ -142,6 +143,19 @@ def _check_finite(kwargs: dict[str, Any]) -> None:
 
 _AFTER_COMMIT = "interrupted after the outputs were written; they are complete"
 _DONE = [False]  # the command returned (or its outputs were complete when interrupted)
+
+
+_SIGNAL = [int(signal.SIGINT)]  # the signal that interrupted the command
+
+
+def note_interrupt(signum: int) -> None:
+    """Record which signal (SIGINT, SIGTERM) is interrupting the command."""
+    _SIGNAL[0] = signum
+
+
+def interrupted_exit_code() -> int:
+    """The shell's 128 + signal number of the interruption (130 for Ctrl-C)."""
+    return 128 + _SIGNAL[0]
 
 
 def command_done() -> bool:
@@ -207,6 +221,6 @@ def handle_errors(func: F) -> F:
                     typer.echo(_AFTER_COMMIT, err=True)
                     raise typer.Exit(code=0) from None
                 typer.echo("interrupted", err=True)
-                raise typer.Exit(code=EXIT_INTERRUPTED) from None
+                raise typer.Exit(code=interrupted_exit_code()) from None
 
     return wrapper  # type: ignore[return-value]

@@ -16,7 +16,7 @@ from toeid_cli import predict as _predict
 from toeid_cli import simulate as _simulate
 from toeid_cli import sweep as _sweep
 from toeid_cli import video as _video
-from toeid_cli.common import EXIT_INTERRUPTED, OneLineErrors, command_done
+from toeid_cli.common import OneLineErrors, command_done, note_interrupt
 
 app = typer.Typer(
     name="toeid",
@@ -54,9 +54,6 @@ app.command("export")(_export.export)
 app.command("simulate")(_simulate.simulate)
 
 
-_TERMINATED: list[bool] = []
-
-
 def _on_interrupt(signum: int, frame: object) -> None:
     """Ctrl-C or SIGTERM: stop the command, unless it has finished (its outputs are complete).
 
@@ -65,8 +62,7 @@ def _on_interrupt(signum: int, frame: object) -> None:
     """
     if command_done():
         return
-    if signum == signal.SIGTERM:
-        _TERMINATED.append(True)
+    note_interrupt(signum)
     raise KeyboardInterrupt
 
 
@@ -82,6 +78,4 @@ def main() -> None:
         if not done.code:
             signal.signal(signal.SIGINT, signal.SIG_IGN)
             signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        elif done.code == EXIT_INTERRUPTED and _TERMINATED:
-            raise SystemExit(128 + signal.SIGTERM) from None
         raise

@@ -7,11 +7,10 @@ from typing import Annotated
 
 import typer
 
-from .common import handle_errors
+from .common import handle_errors, interrupted_exit_code
 from .flags import OUT_DIR_FLAGS, flags_in_errors
 from .sweep import (
     ENGINE_FLAGS,
-    EXIT_INTERRUPTED,
     BatchOption,
     ProgressBar,
     SchedulerOption,
@@ -69,7 +68,7 @@ def optimize(
     except KeyboardInterrupt:
         bar.close()
         typer.echo("interrupted", err=True)
-        raise typer.Exit(EXIT_INTERRUPTED) from None
+        raise typer.Exit(interrupted_exit_code()) from None
     bar.close()
     with flags_in_errors(_FLAGS):
         written = write_optimization(output, result)

@@ -8,10 +8,8 @@ from typing import IO, Annotated, Any
 
 import typer
 
-from .common import handle_errors
+from .common import handle_errors, interrupted_exit_code
 from .flags import OUT_DIR_FLAGS, flags_in_errors
-
-EXIT_INTERRUPTED = 130
 
 
 class ProgressBar:
@@ -130,7 +128,7 @@ def sweep(
             else f": no point had finished, nothing written to {output}"
         )
         typer.echo(f"interrupted{note}", err=True)
-        raise typer.Exit(EXIT_INTERRUPTED) from None
+        raise typer.Exit(interrupted_exit_code()) from None
     bar.close()
     with flags_in_errors(_FLAGS):
         written = write_sweep(output, run, plots=plots)

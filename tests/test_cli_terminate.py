@@ -63,4 +63,4 @@ def test_sigterm_after_the_outputs_are_written_is_ignored(tmp_path):
         main._on_interrupt(signal.SIGTERM, None)  # returns: the run has finished
     finally:
         common._DONE[0] = False
-    assert not main._TERMINATED
+    assert common.interrupted_exit_code() == 130  # the SIGTERM was not taken
