@@ -42,7 +42,8 @@ def bridge_gaps(
         positions: (N, M, 2) centroids [px], NaN where lost.
         t: (N,) times [s].
         frames: (N,) decoded frame indices (for messages).
-        max_gap: Shortest run of lost frames that may still be filled [frames].
+        max_gap: Longest run of lost frames always filled [frames] (the limit is a
+            quarter of the swing's period when that is longer).
         hint: How to fix a long loss, appended to the error.
 
     Returns:

@@ -120,8 +120,9 @@ def track_video(
             motion's principal axis.
         progress: Called as ``progress(frames_done, frames_expected)`` (expected may
             be 0 when unknown).
-        max_gap: Longest dropout bridged by interpolation [frames]; longer losses
-            raise :class:`TrackingError`.
+        max_gap: Longest dropout always bridged by interpolation [frames]; a slow
+            swing's limit is a quarter of its period if that is longer. Longer
+            losses raise :class:`TrackingError`.
 
     Returns:
         The marker track.
