@@ -111,3 +111,21 @@ def test_tasks_last_a_few_seconds_and_balance_the_workers():
     assert batch_size(3000, 8, 1.5, 3.0) == 2
     assert batch_size(100, 2, 0.01, 3.0) == 13
     assert batch_size(5, 4, 10.0, 3.0) == 1
+
+
+def _fails_at_two(shared, batch):
+    return [(i, 1 / (2 - i)) for i, _ in batch]
+
+
+def test_without_on_failure_the_first_failed_task_fails_the_run():
+    from toeid.parallel import Engine, EngineOptions
+
+    with Engine(EngineOptions(workers=1, batch=1)) as engine:
+        handle = engine.share(None)
+        items = [(i, None) for i in range(4)]
+        with pytest.raises(ZeroDivisionError):
+            engine.run(_fails_at_two, handle, items, point_seconds=0.01)
+        got = engine.run(
+            _fails_at_two, handle, items, point_seconds=0.01, on_failure=lambda item, err: -1.0
+        )
+    assert got == {0: 0.5, 1: 1.0, 2: -1.0, 3: -1.0}

@@ -14,7 +14,7 @@ import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, NoReturn, TypeVar
+from typing import TYPE_CHECKING, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -179,11 +179,6 @@ def point_batch(
         )
         out.append((i, point))
     return out
-
-
-def reraise(item: tuple[int, tuple[float, float]], err: BaseException) -> NoReturn:
-    """A failed point fails the sweep (``toeid predict`` reports the first error)."""
-    raise err
 
 
 def same_heel_off(a: Trajectory, b: Trajectory) -> bool:
@@ -399,9 +394,7 @@ def sweep_toe(
                 jobs = jobs[:1]
             trajs = only_results(
                 Trajectory,
-                engine.run(
-                    plan_batch, handle, jobs, point_seconds=plan_seconds, on_failure=reraise
-                ),
+                engine.run(plan_batch, handle, jobs, point_seconds=plan_seconds),
             )
             if replan is False or same_heel_off(trajs[0], trajs[1]):
                 one_plan = dataclasses.replace(shared, traj=trajs[0])
@@ -414,7 +407,6 @@ def sweep_toe(
                         engine.share(one_plan),
                         grid,
                         point_seconds=0.1 * plan_seconds,
-                        on_failure=reraise,
                     ),
                 )
             else:
@@ -424,9 +416,7 @@ def sweep_toe(
         if not points:
             points = only_results(
                 SweepPoint,
-                engine.run(
-                    point_batch, handle, grid, point_seconds=plan_seconds, on_failure=reraise
-                ),
+                engine.run(point_batch, handle, grid, point_seconds=plan_seconds),
             )
     ordered = tuple(points[i] for i, _ in grid)
     names = tuple(ordered[0].joints)

@@ -22,7 +22,7 @@ import math
 import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, NoReturn
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -240,7 +240,6 @@ def propagate_uncertainty(
             eng.share(inputs),
             [(i, tuple(map(float, row))) for i, row in enumerate(x)],
             point_seconds=point_seconds,
-            on_failure=_reraise,
         )
     results = [got[i] for i in range(draws)]
     return UncertaintyResult.from_draws(
@@ -254,11 +253,6 @@ def propagate_uncertainty(
         seconds=time.perf_counter() - start,
         where=where,
     )
-
-
-def _reraise(item: tuple[int, tuple[float, ...]], err: BaseException) -> NoReturn:
-    """A failed draw fails the run: its parameters are within what the files state."""
-    raise err
 
 
 @contextlib.contextmanager

@@ -41,7 +41,7 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from types import TracebackType
-from typing import TYPE_CHECKING, Any, Generic, TypeVar, cast
+from typing import TYPE_CHECKING, Any, Generic, NoReturn, TypeVar, cast
 
 from toeid.errors import ParameterError, ToeidError
 from toeid.parallel.scheduler import SCHEDULER_ENV, check_address, connect_timeout, probe_scheduler
@@ -63,6 +63,11 @@ logger = logging.getLogger(__name__)
 
 R = TypeVar("R")
 Item = tuple[int, Any]
+
+
+def _reraise(item: object, err: BaseException) -> NoReturn:
+    """The default failure: the task's exception fails the run."""
+    raise err
 
 
 @dataclass(frozen=True)
@@ -391,7 +396,7 @@ class Engine(Generic[R]):
         items: Sequence[Item],
         *,
         point_seconds: float,
-        on_failure: Callable[[Item, BaseException], R],
+        on_failure: Callable[[Item, BaseException], R] | None = None,
         on_task: Callable[[list[tuple[int, R]]], object] | None = None,
         is_failed: Callable[[R], bool] | None = None,
         progress: Callable[[Progress], None] | None = None,
@@ -405,7 +410,8 @@ class Engine(Generic[R]):
             items: (index, payload) pairs; indices are unique.
             point_seconds: Estimated cost of one item [s] (sets the batch size).
             on_failure: Result for an item whose task raised (or whose workers died), from
-                the item and the exception; it may re-raise instead.
+                the item and the exception; None: the first failure fails the run (its
+                exception is raised here, the other tasks cancelled).
             on_task: Called in this process with each finished task's results.
             is_failed: Whether a result counts as failed (for progress).
             progress: Called after each task.
@@ -416,6 +422,8 @@ class Engine(Generic[R]):
         Raises:
             KeyboardInterrupt: Re-raised after the futures are cancelled.
         """
+        if on_failure is None:
+            on_failure = _reraise
         results: dict[int, R] = {}
         if not items:
             return results

@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from typing import Any, NoReturn
+from typing import Any
 
 from toeid.parallel.engine import Engine, EngineOptions, Progress
 from toeid.sweep.axes import TOE_AXES
@@ -275,15 +275,11 @@ def _saving(
         transmission_path=str(design.transmission or "transmission.yaml"),
     )
 
-    def fail(item: tuple[int, Any], err: BaseException) -> NoReturn:
-        raise err
-
     got = eng.run(
         pair_batch,
         shared,
         list(enumerate(pairs)),
         point_seconds=2 * inputs.point_seconds(),
-        on_failure=fail,
     )
     rows = [got[i] for i in range(len(pairs))]
     return saving_interval(rows, opts.objective, drawn=drawn, seed=opts.seed)
