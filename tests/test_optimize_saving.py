@@ -144,3 +144,15 @@ def test_the_cli_prints_the_interval(tmp_path):
     assert "saving against the identified toe over 2 paired draws" in result.output
     summary = yaml.safe_load((out / "summary.yaml").read_text(encoding="utf-8"))
     assert summary["saving_uncertainty"]["draws"] == 2
+
+
+def test_a_draw_without_numbers_refuses_the_interval_rather_than_giving_nan(tmp_path):
+    from toeid.errors import DataError
+    from toeid.sweep.row import PointStatus, SweepRow
+
+    design = _design(tmp_path)
+    _, rows, _ = _pairs(design, {"stiffness": 5.0}, 2)
+    base, _ = rows[1]
+    lost = SweepRow({"stiffness": 5.0}, PointStatus.UNREACHABLE, "foot out of reach", base.joints)
+    with pytest.raises(DataError, match=r"draw 2 of 2 gives no saving.*unreachable"):
+        saving_interval([rows[0], (base, lost)], "energy", drawn=(), seed=7)

@@ -35,6 +35,7 @@ from toeid.sweep.row import row_columns as columns_of
 
 if TYPE_CHECKING:
     from toeid.gait import GaitParams
+    from toeid.params import ToeJointParams, TransmissionFile
     from toeid.robot import Robot
     from toeid.sweep.design import Design
 
@@ -68,6 +69,8 @@ class SweepInputs:
         toe_robots: Toe length [m] → the robot with that toe
             (:func:`toeid.robot.with_toe_length`), one per distinct value of a
             ``toe_length`` axis, built once and shipped with the rest.
+        toe: The design's toe file as read (its stated uncertainty, for draws).
+        transmission: The design's transmission file as read (the same).
     """
 
     robot: Robot
@@ -80,6 +83,8 @@ class SweepInputs:
     rigid_robot: Robot | None = None
     sources: dict[str, str] = field(default_factory=dict)
     toe_robots: dict[float, Robot] = field(default_factory=dict)
+    toe: ToeJointParams | None = None
+    transmission: TransmissionFile | None = None
 
     def robot_with_toe(self, length: float | None) -> Robot:
         """The robot with a toe of ``length`` [m] (``None``: the base robot).
@@ -183,6 +188,8 @@ def prepare_inputs(design: Design, *, rigid: bool = False) -> SweepInputs:
         rigid_robot=load_robot(design.robot, rigid_feet=True) if rigid else None,
         sources={str(p): sha256_file(p) for p in design.inputs()},
         toe_robots=toe_robots,
+        toe=toe,
+        transmission=transmission,
     )
 
 

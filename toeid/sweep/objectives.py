@@ -26,6 +26,7 @@ __all__ = [
     "check_objective",
     "constraint_violation",
     "objective_value",
+    "saving_pct",
 ]
 
 #: Objective name → description.
@@ -123,6 +124,17 @@ def objective_value(row: SweepRow, objective: str) -> float:
     if objective == "knee-ankle":
         return math.fsum(float(m.groups[g].energy) for g in OBJECTIVE_GROUPS[objective])
     return max(float(j.peak_power) for j in m.group_joints("knee"))
+
+
+def saving_pct(reference: float, value: float) -> float | None:
+    """Saving of ``value`` against ``reference`` [%] (positive: lower); None when undefined.
+
+    Undefined: a reference that is zero or not finite, or a value that is not finite
+    (a point without numbers).
+    """
+    if not (math.isfinite(reference) and math.isfinite(value)) or reference == 0:
+        return None
+    return 100.0 * (reference - value) / reference
 
 
 def constraint_violation(row: SweepRow, *, min_margin: float, ds_split: str) -> dict[str, float]:

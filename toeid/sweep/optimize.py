@@ -260,18 +260,14 @@ def _saving(
     base_values: dict[str, float],
 ) -> SavingInterval:
     """The optimum's saving against the identified toe over the design's paired draws."""
-    from toeid.params import read_toe_file, read_transmission_file
-
-    toe = read_toe_file(design.toe).toe_joint if design.toe is not None else None
-    tfile = read_transmission_file(design.transmission) if design.transmission else None
     pairs, drawn = saving_draws(
         inputs,
         optimum=best,
         base=base_values,
         draws=design.uncertainty or 0,
         seed=opts.seed,
-        toe=toe,
-        transmission=tfile,
+        toe=inputs.toe,
+        transmission=inputs.transmission,
         transmission_path=str(design.transmission or "transmission.yaml"),
     )
 

@@ -17,6 +17,7 @@ from toeid.sweep.objectives import (
     OptimizeOptions,
     constraint_violation,
     objective_value,
+    saving_pct,
 )
 from toeid.sweep.row import SweepRow
 from toeid.sweep.saving import SavingInterval
@@ -82,10 +83,7 @@ class OptimizeResult:
 
     def saving_pct(self, reference: SweepRow) -> float | None:
         """Objective saving of the optimum against a reference row [%] (positive: lower)."""
-        ref = self.objective(reference)
-        if not math.isfinite(ref) or ref == 0:
-            return None
-        return 100.0 * (ref - self.objective(self.optimum)) / ref
+        return saving_pct(self.objective(reference), self.objective(self.optimum))
 
     def feasible(self, row: SweepRow) -> bool:
         """Whether a row meets every constraint."""

@@ -24,8 +24,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from toeid.errors import DataError
 from toeid.sweep.evaluate import SweepInputs, evaluate_point
-from toeid.sweep.objectives import objective_value
+from toeid.sweep.objectives import objective_value, saving_pct
 from toeid.sweep.row import SweepRow
 
 if TYPE_CHECKING:
@@ -144,11 +145,23 @@ def paired_savings(rows: Sequence[tuple[SweepRow, SweepRow]], objective: str) ->
     Args:
         rows: Per draw, the identified toe's and the optimum's rows.
         objective: The objective (:data:`toeid.sweep.objectives.OBJECTIVES`).
+
+    Raises:
+        DataError: A draw whose point has no numbers (unreachable or failed at the
+            drawn parameters): an interval over the rest would not be the files'.
     """
     out = []
-    for base, optimum in rows:
-        fb, fo = objective_value(base, objective), objective_value(optimum, objective)
-        out.append(100.0 * (fb - fo) / fb)
+    for k, (base, optimum) in enumerate(rows):
+        saving = saving_pct(objective_value(base, objective), objective_value(optimum, objective))
+        if saving is None:
+            failed = base if base.measures is None else optimum
+            raise DataError(
+                f"draw {k + 1} of {len(rows)} gives no saving: at the drawn parameters a "
+                f"point is {failed.status.value} ({failed.message or 'no numbers'}); the "
+                "parameter files' stated uncertainty reaches outside what the design can "
+                "walk (narrow the sd, or drop uncertainty:)"
+            )
+        out.append(saving)
     return out
 
 
