@@ -215,7 +215,7 @@ def test_the_rigid_foot_model_fixes_each_toe_link_where_its_rest_angle_holds_it(
     rigid = build_sim_model(dataclasses.replace(plan, robot=rigid_robot, toes=()))
     toed = build_sim_model(plan)
     assert rigid.model.nq == toed.model.nq - 2 and rigid.mass == pytest.approx(toed.mass)
-    assert rigid.foot_geoms["r"] == (rigid.model.geom("r_sole_box").id,)
+    assert np.flatnonzero(rigid.foot_of_geom == 0).tolist() == [rigid.model.geom("r_sole_box").id]
     pose = rigid_robot.standing()
     d_rigid, d_toed = mujoco.MjData(rigid.model), mujoco.MjData(toed.model)
     d_rigid.qpos[:] = mujoco_qpos(rigid.model, rigid_robot, pose)

@@ -53,7 +53,6 @@ class SimModel:
         vadr: ``qvel`` address of each actuated joint (n,).
         toe_qadr: ``qpos`` address of each toe joint (n_toe,).
         toe_vadr: ``qvel`` address of each toe joint (n_toe,).
-        foot_geoms: Side → the contact geoms of that foot (sole box, toe box).
         foot_of_geom: Per geom, 0 for the right foot's, 1 for the left's, −1 for any other
             (ngeom,).
         weld: Index of the weld equality.
@@ -69,7 +68,6 @@ class SimModel:
     vadr: I64
     toe_qadr: I64
     toe_vadr: I64
-    foot_geoms: dict[str, tuple[int, ...]]
     foot_of_geom: I64
     weld: int
     root_body: int
@@ -172,12 +170,10 @@ def build_sim_model(plan: ExportPlan, *, weld_timeconst: float = 0.02) -> SimMod
         return np.array([getattr(model.joint(j), kind)[0] for j in joints], dtype=np.int64)
 
     toes = tuple(robot.toe_joints)
-    feet: dict[str, tuple[int, ...]] = {}
     foot_of_geom = np.full(model.ngeom, -1, dtype=np.int64)
     for row, side in enumerate(("r", "l")):
         names = [f"{side}_sole_box"] + ([f"{side}_toe_box"] if toes else [])
-        feet[side] = tuple(model.geom(n).id for n in names)
-        foot_of_geom[list(feet[side])] = row
+        foot_of_geom[[model.geom(n).id for n in names]] = row
     return SimModel(
         model=model,
         xml=xml,
@@ -188,7 +184,6 @@ def build_sim_model(plan: ExportPlan, *, weld_timeconst: float = 0.02) -> SimMod
         vadr=adr(actuated, "dofadr"),
         toe_qadr=adr(toes, "qposadr"),
         toe_vadr=adr(toes, "dofadr"),
-        foot_geoms=feet,
         foot_of_geom=foot_of_geom,
         weld=model.equality(HELP_WELD).id,
         root_body=model.body(root.name).id,
