@@ -164,7 +164,7 @@ def _stages(folder: Path) -> None:
                 r, sim, ref, traj, splits, feedforward_split="pinv", friction=0.6
             ),
         )
-    full = simulate_walk(toe=toe, transmission=tr)
+    full = simulate_walk(toe=toe, transmission=tr)  # the report the last stages take
     st.time("plot (simulate.png)", lambda: draw_simulation(full))
     with tempfile.TemporaryDirectory() as tmp:
         st.time(
@@ -204,11 +204,12 @@ def main() -> None:
         folder = Path(tmp)
         for step in PIPELINE:
             _toeid(step, folder)
-        cpu = sorted(os.sched_getaffinity(0))[-1]
+        allowed = os.sched_getaffinity(0)
+        cpu = sorted(allowed)[-1]
         os.sched_setaffinity(0, {cpu})
         print(f"stages in one process on core {cpu} (load {os.getloadavg()[0]:.2f})\n")
         _stages(folder)
-        os.sched_setaffinity(0, set(range(os.cpu_count() or 1)))
+        os.sched_setaffinity(0, allowed)
         _whole(folder, args.repeat, args.video)
 
 
