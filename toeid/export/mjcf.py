@@ -165,8 +165,38 @@ def _foot_boxes(spec: mujoco.MjSpec, plan: ExportPlan) -> None:
             )
 
 
+def _lock_unmoved_joints(spec: mujoco.MjSpec, robot: Robot) -> None:
+    """Fix each hinge a rigid-foot robot does not move (toes of its URDF) at the rest angle.
+
+    The child body's frame in its parent becomes ``T · Trans(p) · Rot(a, q0) · Trans(−p)``,
+    with p and a the joint's position and axis in the body frame: the pose the hinge had
+    at q0 (as Pinocchio's rigid model fixes it).
+    """
+    import mujoco
+
+    moved = {*robot.joint_names, ROOT_JOINT}
+    for joint in [j for j in spec.joints if j.name not in moved]:
+        if joint.type != mujoco.mjtJoint.mjJNT_HINGE:
+            raise ModelError(f"joint {joint.name!r} of a rigid-foot robot is not a hinge")
+        body = joint.parent
+        rot = np.zeros(4)
+        mujoco.mju_axisAngle2Quat(rot, np.asarray(joint.axis, dtype=float), robot.toe_rest_angle)
+        pivot = np.asarray(joint.pos, dtype=float)
+        moved_pivot = np.zeros(3)
+        mujoco.mju_rotVecQuat(moved_pivot, pivot, rot)
+        quat, shift = np.zeros(4), np.zeros(3)
+        body_quat = np.asarray(body.quat, dtype=float)
+        mujoco.mju_mulQuat(quat, body_quat, rot)
+        mujoco.mju_rotVecQuat(shift, pivot - moved_pivot, body_quat)
+        body.quat = quat
+        body.pos = np.asarray(body.pos, dtype=float) + shift
+        spec.delete(joint)
+
+
 def build_mjcf(plan: ExportPlan) -> str:
     """The MJCF text of an export: header comment, MuJoCo's URDF translation, toeid's values.
+
+    A rigid-foot robot whose URDF has toe hinges gets them fixed at the rest angle.
 
     Args:
         plan: From :func:`toeid.export.plan_export`.
@@ -185,6 +215,8 @@ def build_mjcf(plan: ExportPlan) -> str:
     spec.comment = "\n" + "\n".join(header_lines(plan, "mjcf")) + "\n"
     root_body = spec.worldbody.first_body()
     root_body.add_freejoint(name=ROOT_JOINT)
+    if robot.rigid_feet:
+        _lock_unmoved_joints(spec, robot)
 
     for d in plan.drives:
         j = spec.joint(d.joint)

@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toeid.errors import ModelError
-from toeid.export.mjcf import ROOT_JOINT, build_mjcf, mujoco_qpos
+from toeid.export.mjcf import build_mjcf
 from toeid.export.plan import ExportPlan
 
 if TYPE_CHECKING:
@@ -78,42 +78,6 @@ class SimModel:
         return float(self.model.body_subtreemass[0])
 
 
-def _lock_unmoved_joints(spec: mujoco.MjSpec, plan: ExportPlan) -> None:
-    """Fix each hinge the rigid-foot robot does not move (its toes) at the rest angle.
-
-    The child body's frame in its parent becomes ``T · Trans(p) · Rot(a, q0) · Trans(−p)``,
-    with p and a the joint's position and axis in the body frame: the pose the hinge had
-    at q0. The keyframe is written again for the smaller ``qpos``.
-    """
-    import mujoco
-
-    robot = plan.robot
-    moved = {*robot.joint_names, ROOT_JOINT}
-    for joint in [j for j in spec.joints if j.name not in moved]:
-        if joint.type != mujoco.mjtJoint.mjJNT_HINGE:
-            raise ModelError(f"joint {joint.name!r} of a rigid-foot robot is not a hinge")
-        body = joint.parent
-        rot = np.zeros(4)
-        mujoco.mju_axisAngle2Quat(rot, np.asarray(joint.axis, dtype=float), robot.toe_rest_angle)
-        pivot = np.asarray(joint.pos, dtype=float)
-        moved_pivot = np.zeros(3)
-        mujoco.mju_rotVecQuat(moved_pivot, pivot, rot)
-        quat, shift = np.zeros(4), np.zeros(3)
-        body_quat = np.asarray(body.quat, dtype=float)
-        mujoco.mju_mulQuat(quat, body_quat, rot)
-        mujoco.mju_rotVecQuat(shift, pivot - moved_pivot, body_quat)
-        body.quat = quat
-        body.pos = np.asarray(body.pos, dtype=float) + shift
-        spec.delete(joint)
-    for key in list(spec.keys):
-        spec.delete(key)
-    try:
-        model = spec.compile()
-    except ValueError as err:
-        raise ModelError(f"MuJoCo cannot compile the rigid-foot model ({err})") from err
-    spec.add_key(name="stand", qpos=list(mujoco_qpos(model, robot, robot.standing())))
-
-
 def build_sim_model(plan: ExportPlan, *, weld_timeconst: float = 0.02) -> SimModel:
     """Compile the export of ``plan`` for forward simulation (see the module docstring).
 
@@ -132,8 +96,6 @@ def build_sim_model(plan: ExportPlan, *, weld_timeconst: float = 0.02) -> SimMod
     xml = build_mjcf(plan)
     spec = mujoco.MjSpec.from_string(xml)
     root = spec.worldbody.first_body()
-    if plan.robot.rigid_feet:
-        _lock_unmoved_joints(spec, plan)
     for act in spec.actuators:
         # ctrl carries τ_ff + Kp·q_ref + Kd·q̇_ref: only the force is limited
         act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
