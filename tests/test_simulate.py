@@ -16,7 +16,7 @@ from typer.testing import CliRunner
 from toeid.dynamics import DS_SPLITS, Trajectory, map_transmission, predict
 from toeid.export import plan_export
 from toeid.export.mjcf import mujoco_qpos
-from toeid.export.replay import mujoco_state
+from toeid.export.replay import mujoco_state, mujoco_states
 from toeid.robot import load_robot
 from toeid.simulate import (
     SIMULATION_SCHEMA,
@@ -28,7 +28,6 @@ from toeid.simulate import (
     simulate_run,
     simulate_walk,
 )
-from toeid.simulate.reference import mujoco_states
 from toeid_cli.main import app
 
 #: Every leg joint with a drive: its Coulomb friction holds a joint whose feedforward is
@@ -287,7 +286,9 @@ def test_compare_rigid_simulates_the_same_gait_on_rigid_feet_side_by_side(rigid_
 def test_the_reference_converts_every_sample_as_the_exports_replay_does(report):
     """mujoco_states (all samples at once) against mujoco_state, sample by sample."""
     traj, robot, m = report.prediction.trajectory, report.sim.plan.robot, report.sim.model
-    qpos, qvel = mujoco_states(report.sim, np.asarray(traj.q), np.asarray(traj.v))
+    qpos, qvel = mujoco_states(
+        report.sim.model, report.sim.plan.robot, np.asarray(traj.q), np.asarray(traj.v)
+    )
     for i in range(0, len(traj.t), 7):
         want_q, want_v, _ = mujoco_state(m, robot, traj.q[i], traj.v[i], traj.a[i])
         np.testing.assert_allclose(qpos[i], want_q, atol=1e-14)

@@ -110,17 +110,17 @@ def mujoco_qpos(model: mujoco.MjModel, robot: Robot, q: ArrayLike) -> NDArray[np
     Args:
         model: The compiled ``mujoco.MjModel`` of an export.
         robot: The :class:`toeid.robot.Robot` it was exported from.
-        q: Configuration, shape (nq,).
+        q: Configuration, shape (nq,), or configurations (N, nq).
 
     Returns:
-        ``qpos``, shape (model.nq,).
+        ``qpos``, shape (model.nq,) or (N, model.nq).
     """
     q = np.asarray(q, dtype=float)
-    out = np.zeros(model.nq)
-    out[:3] = q[:3]
-    out[3:7] = [q[6], q[3], q[4], q[5]]
-    for name in robot.joint_names:
-        out[model.joint(name).qposadr[0]] = q[robot.q_index(name)]
+    out = np.zeros((*q.shape[:-1], model.nq))
+    out[..., :3] = q[..., :3]
+    out[..., 3:7] = q[..., [6, 3, 4, 5]]
+    names = robot.joint_names
+    out[..., [model.joint(j).qposadr[0] for j in names]] = q[..., [robot.q_index(j) for j in names]]
     return out
 
 

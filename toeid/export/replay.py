@@ -14,7 +14,7 @@ if TYPE_CHECKING:
     from toeid.dynamics.trajectory import Trajectory
     from toeid.robot import Robot
 
-__all__ = ["Replay", "mujoco_state", "replay_inverse"]
+__all__ = ["Replay", "mujoco_state", "mujoco_states", "replay_inverse"]
 
 F64 = NDArray[np.float64]
 
@@ -45,6 +45,37 @@ def mujoco_state(
         qvel[k] = v[robot.v_index(name)]
         qacc[k] = a[robot.v_index(name)]
     return qpos, qvel, qacc
+
+
+def mujoco_states(
+    model: mujoco.MjModel, robot: Robot, q: ArrayLike, v: ArrayLike
+) -> tuple[F64, F64]:
+    """Pinocchio (q, v) of every sample as MuJoCo (qpos, qvel), all samples at once.
+
+    :func:`mujoco_state` for a whole trajectory: the free flyer's linear velocity (base
+    frame) is rotated into world axes, joints are matched by name.
+
+    Args:
+        model: The compiled model of the export.
+        robot: The robot it was exported from.
+        q: Configurations (N, nq of the robot).
+        v: Velocities (N, nv of the robot).
+
+    Returns:
+        (qpos (N, model.nq), qvel (N, model.nv)).
+    """
+    from scipy.spatial.transform import Rotation
+
+    from toeid.export.mjcf import mujoco_qpos
+
+    q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
+    names = robot.joint_names
+    qvel = np.zeros((len(q), model.nv))
+    rot = Rotation.from_quat(q[:, 3:7]).as_matrix()  # scalar last, as Pinocchio's
+    qvel[:, :3] = np.einsum("nij,nj->ni", rot, v[:, :3])
+    qvel[:, 3:6] = v[:, 3:6]
+    qvel[:, [model.joint(j).dofadr[0] for j in names]] = v[:, [robot.v_index(j) for j in names]]
+    return mujoco_qpos(model, robot, q), qvel
 
 
 @dataclass(frozen=True)

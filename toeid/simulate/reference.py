@@ -14,13 +14,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from toeid.export.replay import mujoco_states
 from toeid.simulate.model import SimModel
 
 if TYPE_CHECKING:
     from toeid.dynamics.prediction import Prediction
     from toeid.dynamics.trajectory import Trajectory
 
-__all__ = ["Reference", "build_reference", "interpolate_columns", "mujoco_states"]
+__all__ = ["Reference", "build_reference", "interpolate_columns"]
 
 F64 = NDArray[np.float64]
 I64 = NDArray[np.int64]
@@ -64,37 +65,6 @@ def interpolate_columns(t_plan: F64, values: F64, t: F64) -> F64:
     return out
 
 
-def mujoco_states(sim: SimModel, q: F64, v: F64) -> tuple[F64, F64]:
-    """Pinocchio (q, v) of every sample as MuJoCo (qpos, qvel), all samples at once.
-
-    :func:`toeid.export.replay.mujoco_state` for a whole trajectory: the free flyer's
-    quaternion ``[x, y, z, w]`` becomes ``[w, x, y, z]``, its linear velocity (base
-    frame) is rotated into world axes, and joints are matched by name.
-
-    Args:
-        sim: The simulation model.
-        q: Configurations (N, nq of the robot).
-        v: Velocities (N, nv of the robot).
-
-    Returns:
-        (qpos (N, model.nq), qvel (N, model.nv)).
-    """
-    from scipy.spatial.transform import Rotation
-
-    m, robot = sim.model, sim.plan.robot
-    names = robot.joint_names
-    qpos = np.zeros((len(q), m.nq))
-    qvel = np.zeros((len(q), m.nv))
-    qpos[:, :3] = q[:, :3]
-    qpos[:, 3:7] = q[:, [6, 3, 4, 5]]
-    qpos[:, [m.joint(j).qposadr[0] for j in names]] = q[:, [robot.q_index(j) for j in names]]
-    rot = Rotation.from_quat(q[:, 3:7]).as_matrix()  # scalar last, as Pinocchio's
-    qvel[:, :3] = np.einsum("nij,nj->ni", rot, v[:, :3])
-    qvel[:, 3:6] = v[:, 3:6]
-    qvel[:, [m.joint(j).dofadr[0] for j in names]] = v[:, [robot.v_index(j) for j in names]]
-    return qpos, qvel
-
-
 def build_reference(sim: SimModel, traj: Trajectory, pred: Prediction) -> Reference:
     """The plan and the prediction at each step of the simulation.
 
@@ -108,7 +78,7 @@ def build_reference(sim: SimModel, traj: Trajectory, pred: Prediction) -> Refere
     """
     m = sim.model
     n = len(traj.t)
-    qpos, qvel = mujoco_states(sim, np.asarray(traj.q), np.asarray(traj.v))
+    qpos, qvel = mujoco_states(sim.model, sim.plan.robot, np.asarray(traj.q), np.asarray(traj.v))
     step = float(m.opt.timestep)
     count = int(np.floor((traj.t[-1] - traj.t[0]) / step + 1e-9)) + 1
     t = traj.t[0] + step * np.arange(count)
