@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import logging
 import re
 from collections.abc import Iterator, Mapping
 from typing import TYPE_CHECKING, Any, TypeVar
@@ -68,9 +69,21 @@ def with_flags(message: str, flags: Mapping[str, str], key: str | None = None) -
     return message
 
 
+class _FlagsInWarnings(logging.Filter):
+    """A logged warning names the command's flags, not the library's keywords."""
+
+    def __init__(self, flags: Mapping[str, str]) -> None:
+        super().__init__()
+        self.flags = flags
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        record.msg, record.args = with_flags(record.getMessage(), self.flags), ()
+        return True
+
+
 @contextlib.contextmanager
 def flags_in_errors(flags: Mapping[str, str]) -> Iterator[None]:
-    """Rewrite the option keywords of any :class:`ToeidError` raised inside as flags.
+    """Rewrite option keywords as flags: of a :class:`ToeidError` raised, and of warnings logged.
 
     Args:
         flags: Keyword → flag.
@@ -78,11 +91,18 @@ def flags_in_errors(flags: Mapping[str, str]) -> Iterator[None]:
     Yields:
         Nothing; the error keeps its type and attributes, only its message changes.
     """
+    handlers = list(logging.getLogger("toeid").handlers)
+    rewrite = _FlagsInWarnings(flags)
+    for handler in handlers:
+        handler.addFilter(rewrite)
     try:
         yield
     except ToeidError as err:
         err.args = (with_flags(str(err), flags, getattr(err, "key", None)),)
         raise
+    finally:
+        for handler in handlers:
+            handler.removeFilter(rewrite)
 
 
 def flags_in_notes(result: T, flags: Mapping[str, str], *fields: str) -> T:

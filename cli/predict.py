@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
-import logging
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Annotated
 
@@ -178,7 +175,7 @@ def predict(
     # the plotting child imports matplotlib on the second core while the walk is computed
     plotter = start_plotter() if plots else None
     try:
-        with flags_in_errors(_FLAGS), _flags_in_warnings():
+        with flags_in_errors(_FLAGS):
             report = run_prediction(
                 robot_file=robot,
                 gait_file=gait,
@@ -222,27 +219,6 @@ _FLAGS = {
     "gait_file": "--gait",
     **OUT_DIR_FLAGS,
 }
-
-
-class _FlagsInWarnings(logging.Filter):
-    """The library's warnings name this command's flags, not the library's keywords."""
-
-    def filter(self, record: logging.LogRecord) -> bool:
-        record.msg, record.args = with_flags(record.getMessage(), _FLAGS), ()
-        return True
-
-
-@contextlib.contextmanager
-def _flags_in_warnings() -> Iterator[None]:
-    handlers = list(logging.getLogger("toeid").handlers)
-    flags = _FlagsInWarnings()
-    for handler in handlers:
-        handler.addFilter(flags)
-    try:
-        yield
-    finally:
-        for handler in handlers:
-            handler.removeFilter(flags)
 
 
 def _number_or_name(text: str | None) -> float | str | None:

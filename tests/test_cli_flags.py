@@ -33,3 +33,24 @@ def test_an_output_named_by_keyword_is_named_by_its_flag(tmp_path):
 def test_a_bare_out_dir_keyword_becomes_the_flag():
     message = "out/.partial: cannot create (Permission denied); choose a writable out_dir"
     assert with_flags(message, OUT_DIR_FLAGS).endswith("choose a writable -o")
+
+
+def test_a_warning_logged_inside_names_the_flag_and_only_inside():
+    import io
+    import logging
+
+    log = logging.getLogger("toeid")
+    stream = io.StringIO()
+    handler = logging.StreamHandler(stream)
+    log.addHandler(handler)
+    try:
+        with flags_in_errors({"rigid_feet": "--rigid-feet"}):
+            log.warning("rigid_feet: the toe file's K and C are not used")
+        log.warning("rigid_feet: after the block")
+    finally:
+        log.removeHandler(handler)
+    lines = stream.getvalue().splitlines()
+    assert lines == [
+        "--rigid-feet: the toe file's K and C are not used",
+        "rigid_feet: after the block",
+    ]
