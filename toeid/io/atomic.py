@@ -338,7 +338,12 @@ def _check_output_file(name: str, out: Path, *, strict: bool) -> None:
 
 
 def check_written_by_toeid(
-    path: str | os.PathLike[str], *, option: str, mark: str, force: bool = False
+    path: str | os.PathLike[str],
+    *,
+    option: str,
+    mark: str | bytes,
+    force: bool = False,
+    kind: str | None = None,
 ) -> None:
     """Refuse to replace an existing file that toeid did not write, unless ``force``.
 
@@ -348,8 +353,10 @@ def check_written_by_toeid(
     Args:
         path: The output file.
         option: The option that names it, for the message.
-        mark: Text every file toeid wrote there has in its first 4 KiB.
+        mark: Text every file toeid wrote there has in its first 4 KiB, or the bytes
+            it starts with (a format's signature, for files without a header of ours).
         force: Replace the file all the same.
+        kind: What such a file is, for the message (``a PNG image``).
 
     Raises:
         ParameterError: ``path`` is an existing regular file without ``mark``.
@@ -362,10 +369,11 @@ def check_written_by_toeid(
             head = fh.read(4096)
     except OSError as err:
         raise ParameterError(str(_cannot_write(p, err, option)), key=option) from err
-    if mark.encode("utf-8") not in head:
+    found = head.startswith(mark) if isinstance(mark, bytes) else mark.encode("utf-8") in head
+    if not found:
+        why = f"is not {kind}" if kind else f"toeid did not write it (it has no '{mark!s}' header)"
         raise ParameterError(
-            f"{option} {p} exists and toeid did not write it (it has no '{mark}' header); "
-            "choose another name, or pass force=True to replace it",
+            f"{option} {p} exists and {why}; choose another name, or pass force=True to replace it",
             key=option,
         )
 

@@ -155,14 +155,10 @@ def check_identification_outputs(
     check_written_by_toeid(output, option="output", mark=TOE_MARK, force=force)
     if track_csv is not None:
         check_written_by_toeid(track_csv, option="track_csv", mark=TRACK_MARK, force=force)
-    if plot is not None and not force and Path(plot).is_file():
-        with open(plot, "rb") as fh:
-            if fh.read(len(PNG_SIGNATURE)) != PNG_SIGNATURE:
-                raise ParameterError(
-                    f"plot {plot} exists and is not a PNG image; choose another name, or "
-                    "pass force=True to replace it",
-                    key="plot",
-                )
+    if plot is not None:
+        check_written_by_toeid(
+            plot, option="plot", mark=PNG_SIGNATURE, force=force, kind="a PNG image"
+        )
 
 
 def write_identification(
