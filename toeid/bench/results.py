@@ -21,9 +21,6 @@ __all__ = [
     "TransmissionFit",
     "TrialFit",
     "consistency",
-    "transmission_entry",
-    "transmission_summary",
-    "trial_entry",
 ]
 
 
@@ -65,8 +62,8 @@ class TrialFit:
     correlation: dict[str, float] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain mapping for the YAML file (see :func:`trial_entry`)."""
-        return trial_entry(self)
+        """Plain mapping for the YAML file (see :func:`_trial_entry`)."""
+        return _trial_entry(self)
 
 
 @dataclass(frozen=True)
@@ -185,11 +182,11 @@ class TransmissionFit:
 
     def summary(self) -> str:
         """Terminal summary laid out like the paper's Table III, plus diagnostics."""
-        return transmission_summary(self)
+        return _transmission_summary(self)
 
     def to_joint(self) -> JointTransmission:
         """The joint's entry of ``transmission.yaml`` (schema ``toeid/transmission/1``)."""
-        return transmission_entry(self)
+        return _transmission_entry(self)
 
 
 def consistency(mean: float, sd: float) -> float:
@@ -205,7 +202,7 @@ def consistency(mean: float, sd: float) -> float:
     return 100.0 * sd / abs(mean) if mean != 0 else math.nan
 
 
-def transmission_summary(fit: TransmissionFit) -> str:
+def _transmission_summary(fit: TransmissionFit) -> str:
     """Terminal summary of a fit laid out like the paper's Table III, plus diagnostics.
 
     Args:
@@ -342,7 +339,7 @@ PARAM_KEYS = {
 """Parameter symbol of Eq. 12 → its key in ``transmission.yaml``."""
 
 
-def transmission_entry(fit: TransmissionFit) -> JointTransmission:
+def _transmission_entry(fit: TransmissionFit) -> JointTransmission:
     """The joint's entry of ``transmission.yaml`` (schema ``toeid/transmission/1``).
 
     Args:
@@ -422,7 +419,7 @@ def transmission_entry(fit: TransmissionFit) -> JointTransmission:
         coulomb_negative=p.get("B-"),
         offset=p.get("I0"),
         units=units,
-        trials=[_finite(trial_entry(t)) for t in fit.trials],
+        trials=[_finite(_trial_entry(t)) for t in fit.trials],
         spread=_finite(spread),
         fit=_finite(method),
         sensitivity=_finite(sensitivity),
@@ -430,7 +427,7 @@ def transmission_entry(fit: TransmissionFit) -> JointTransmission:
     )
 
 
-def trial_entry(trial: TrialFit) -> dict[str, Any]:
+def _trial_entry(trial: TrialFit) -> dict[str, Any]:
     """One trial's mapping in the ``trials`` list of ``transmission.yaml``.
 
     Args:
