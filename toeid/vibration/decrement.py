@@ -114,25 +114,42 @@ def find_extrema(t: FloatArray, x: FloatArray, *, period: float) -> Extrema:
     return Extrema(arr[:, 0].copy(), arr[:, 1].copy(), arr[:, 2].astype(np.int64))
 
 
-def leading_swings(t: FloatArray, values: FloatArray, *, threshold: float, period: float) -> int:
+def leading_swings(
+    t: FloatArray,
+    values: FloatArray,
+    *,
+    threshold: float,
+    period: float,
+    samples: FloatArray | None = None,
+) -> int:
     """How many half-cycles from the start swing clearly, before the first that does not.
 
     A half-cycle (extremum j to j+1) counts while its swing, half the peak-to-peak change
     (independent of the rest value), is above ``threshold`` and it lasts under 0.75 of a
     period: a longer gap means the joint stopped (dry friction holds it off the rest
-    value, where noise maxima would pass for turning points).
+    value, where noise maxima would pass for turning points). Given the ``samples``, a
+    half-cycle over missing samples (frames lost or bridged, left out of the fit) may
+    last longer: its turning points went missing with the samples, not the swing.
 
     Args:
         t: Times of successive, alternating extrema in [s], shape (M,).
         values: Their values (signal unit), shape (M,).
         threshold: Smallest swing that counts (signal unit).
         period: Oscillation period in [s].
+        samples: The measured samples' times [s] the extrema were found in, if the
+            record may have gaps.
 
     Returns:
         The number of leading half-cycles, 0 … M − 1.
     """
     swing = 0.5 * np.abs(np.diff(values))
-    ok = (swing > threshold) & (np.diff(t) < 0.75 * period)
+    short = np.diff(t) < 0.75 * period
+    if samples is not None and samples.size >= 2:
+        dt = np.diff(samples)
+        gap_at = samples[:-1][dt > 1.5 * float(np.median(dt))]  # sample before each gap
+        # A gap starts inside half-cycle j when t[j] ≤ gap < t[j + 1].
+        short |= np.searchsorted(gap_at, t[1:]) - np.searchsorted(gap_at, t[:-1]) > 0
+    ok = (swing > threshold) & short
     bad = np.nonzero(~ok)[0]
     return int(bad[0]) if bad.size else int(swing.size)
 

@@ -21,7 +21,13 @@ from toeid.vibration.damping import (
     diagnose_damping,
 )
 from toeid.vibration.decay import DecayFit, fit_free_decay
-from toeid.vibration.decrement import Extrema, LogDecrement, find_extrema, log_decrement
+from toeid.vibration.decrement import (
+    Extrema,
+    LogDecrement,
+    find_extrema,
+    leading_swings,
+    log_decrement,
+)
 from toeid.vibration.noise import SHORTEST_TAIL, NoiseFloor, measure_noise_floor
 from toeid.vibration.quality import decay_warnings
 from toeid.vibration.refusal import (
@@ -31,7 +37,6 @@ from toeid.vibration.refusal import (
     check_frequency,
     check_growth,
     check_motion,
-    half_cycles_above_noise,
 )
 from toeid.vibration.result import Quantity, ToeIdentification
 from toeid.vibration.segment import (
@@ -264,7 +269,9 @@ def identify_toe(
     # The decay still rings when the record ends: more clip, not a larger swing, helps.
     cut_short = end is None and disturbed_at is None and t_stop is None and hi >= t_all.size
     period = 2 * math.pi / fit.omega_d
-    half = half_cycles_above_noise(t_all[lo:hi], extrema, threshold=noise_floor, period=period)
+    half = leading_swings(
+        extrema.t, extrema.value, threshold=noise_floor, period=period, samples=t_all[lo:hi]
+    )
     cycles = check_cycles(
         half,
         window=(float(t_all[lo]), float(t_all[hi - 1])),

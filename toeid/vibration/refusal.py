@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 from toeid.errors import IdentificationError
 from toeid.vibration.damping import DampingDiagnosis
 from toeid.vibration.decay import DecayFit, refit_free_decay
-from toeid.vibration.decrement import Extrema, LogDecrement
+from toeid.vibration.decrement import LogDecrement
 from toeid.vibration.noise import NoiseFloor
 from toeid.vibration.quality import MAX_FREQUENCY_RATIO
 from toeid.vibration.uncertainty import correlation_inflation
@@ -30,7 +30,6 @@ __all__ = [
     "check_frequency",
     "check_growth",
     "check_motion",
-    "half_cycles_above_noise",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -266,39 +265,6 @@ def check_drift(
         )
 
 
-def half_cycles_above_noise(
-    t: FloatArray, extrema: Extrema, *, threshold: float, period: float
-) -> int:
-    """Half-cycles from the start whose swing is above ``threshold``, across data gaps.
-
-    As :func:`toeid.vibration.decrement.leading_swings` (half the peak-to-peak change
-    between successive extrema, stopping at the first too small, or too long: a joint
-    held by dry friction), except that a half-cycle over missing samples (frames lost
-    or bridged, left out of the fit) may last longer: its turning points went
-    missing with the samples, not the swing.
-
-    Args:
-        t: Sample times of the fitted window in [s], shape (N,), measured samples only.
-        extrema: Its alternating extrema relative to the rest value.
-        threshold: Smallest swing that counts (signal unit).
-        period: Oscillation period in [s].
-
-    Returns:
-        The number of half-cycles.
-    """
-    te = extrema.t
-    if te.size < 2 or t.size < 2:
-        return 0
-    swing = 0.5 * np.abs(np.diff(extrema.value))
-    dt = np.diff(t)
-    gap_at = t[:-1][dt > 1.5 * float(np.median(dt))]  # sample before each gap
-    # A gap starts inside half-cycle j when te[j] ≤ gap < te[j + 1].
-    inside = np.searchsorted(gap_at, te[1:]) - np.searchsorted(gap_at, te[:-1])
-    ok = (swing > threshold) & ((np.diff(te) < 0.75 * period) | (inside > 0))
-    bad = np.nonzero(~ok)[0]
-    return int(bad[0]) if bad.size else int(swing.size)
-
-
 def check_cycles(
     half: int,
     *,
@@ -314,7 +280,7 @@ def check_cycles(
 
     Args:
         half: Half-cycles from the start whose swing is above ``threshold``
-            (:func:`half_cycles_above_noise`).
+            (:func:`toeid.vibration.decrement.leading_swings` over the samples).
         window: First and last time of the free decay in [s].
         threshold: Smallest swing that counts (3 noise sd, signal unit).
         unit: Unit of the signal, for the message.
