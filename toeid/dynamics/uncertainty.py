@@ -18,7 +18,6 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import logging
-import math
 import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
@@ -28,7 +27,7 @@ import numpy as np
 
 from toeid.dynamics.draws import ParameterDistribution, parameter_distribution
 from toeid.dynamics.energy import PHASES
-from toeid.dynamics.groups import joint_group
+from toeid.dynamics.groups import group_energies, joint_group, joint_groups
 from toeid.dynamics.prediction import Prediction
 from toeid.dynamics.transmission import map_transmission, transmission_torques
 from toeid.dynamics.uncertainty_result import UncertaintyResult
@@ -71,13 +70,11 @@ def headline_numbers(pred: Prediction) -> dict[str, float]:
     table = pred.joint_table()
     phases = pred.phase_energy()
     out = {"energy": totals["energy"], **{f"energy_{ph}": totals[f"energy_{ph}"] for ph in PHASES}}
-    groups: dict[str, list[str]] = {}
-    for j in pred.joints:
-        groups.setdefault(joint_group(j), []).append(j)
-    for g, members in groups.items():
-        out[f"energy_{g}"] = math.fsum(table[j]["energy"] for j in members)
+    for g, (energy, per_phase) in group_energies(pred.joints, table, phases).items():
+        out[f"energy_{g}"] = energy
         for ph in PHASES:
-            out[f"energy_{g}_{ph}"] = math.fsum(phases[j][ph] for j in members)
+            out[f"energy_{g}_{ph}"] = per_phase[ph]
+    groups = {g: [j for j in pred.joints if joint_group(j) == g] for g in joint_groups(pred.joints)}
     for g, members in groups.items():
         out[f"peak_torque_{g}"] = max(table[j]["peak_torque"] for j in members)
         out[f"peak_power_{g}"] = max(table[j]["peak_power"] for j in members)

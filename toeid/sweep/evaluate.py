@@ -20,7 +20,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
-from toeid.dynamics.groups import joint_group, joint_groups
+from toeid.dynamics.groups import group_energies
 from toeid.errors import KinematicsError, ParameterError, ToeidError
 from toeid.sweep.axes import GAIT_AXES
 from toeid.sweep.row import (
@@ -297,13 +297,10 @@ def _measure(
     totals = pred.totals()
     table = pred.joint_table()
     phases = pred.phase_energy()
-    groups = {}
-    for g in joint_groups(pred.joints):
-        members = [j for j in pred.joints if joint_group(j) == g]
-        groups[g] = GroupEnergy(
-            math.fsum(table[j]["energy"] for j in members),
-            {ph: math.fsum(phases[j][ph] for j in members) for ph in PHASES},
-        )
+    groups = {
+        g: GroupEnergy(energy, per_phase)
+        for g, (energy, per_phase) in group_energies(pred.joints, table, phases).items()
+    }
     margin = walk.margin
     unstable = walk.stability.unstable
     feas = pred.feasibility()
