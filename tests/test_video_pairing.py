@@ -11,7 +11,9 @@ from toeid.video.centroid import locate
 from toeid.video.follow import Follower
 from toeid.video.markers import Blob, parse_marker
 from toeid.video.pairing import MarkerSearchError, choose_markers
+from toeid.video.regions import Bounds
 from toeid.video.rigid import rigid_fit
+from toeid.video.search import FrameView
 
 PIVOT = np.array([384.0, 396.0])
 AUTO = parse_marker("auto")
@@ -105,6 +107,11 @@ def test_rigid_fit_reports_each_members_own_residual():
     assert good.inlier_share == 1.0
 
 
+def _view(img):
+    """The whole 400×240 grey test frame, as a search looks at it."""
+    return FrameView(img, None, None, Bounds(0, 0, 400, 240))
+
+
 def _frame(points, radius=6.0, size=(240, 400)):
     from toeid.video.scene import disk_coverage
 
@@ -126,11 +133,10 @@ def _link_followers(th, n_on):
         blob = Blob(float(p[0, 0]), float(p[0, 1]), 6.0, 6.0, 160.0, 0.95, "dark")
         f = Follower(blob=blob, x=float(p[0, 0]), y=float(p[0, 1]), radius=6.0)
         fol.append(f)
-    bounds = (0, 0, 400, 240)
     for k in range(n_on):
         img = _frame([pts[0][k], pts[1][k]])
         for f in fol:
-            f.step(img, None, None, bounds)
+            f.step(_view(img))
     return fol, pts
 
 
@@ -146,10 +152,10 @@ def test_a_location_off_the_link_is_replaced_by_the_marker_where_the_link_puts_i
     # Frame 40: the tip's follower took a look-alike 30 px off the marker.
     k = 40
     img = _frame([pts[0][k], pts[1][k], pts[1][k] + (0.0, -30.0)])
-    fa.step(img, None, None, (0, 0, 400, 240))
+    fa.step(_view(img))
     fb.record(locate(img, *(pts[1][k] + (0.0, -30.0)), 6.0, sign=-1.0))
     assert abs(fb.ys[-1] - (pts[1][k][1] - 30.0)) < 0.5
-    hold_to_link((fa, fb), link, img, None, None, (0, 0, 400, 240))
+    hold_to_link((fa, fb), link, _view(img))
     assert math.hypot(fb.xs[-1] - pts[1][k][0], fb.ys[-1] - pts[1][k][1]) < 0.3
     assert len(fb.xs) == k + 1
 
@@ -167,7 +173,7 @@ def test_a_frame_where_the_pair_does_not_fit_the_link_is_lost():
     img = _frame([pts[0][k] + (0.0, 25.0), wrong])  # the link itself is not in view
     fa.record(locate(img, *(pts[0][k] + (0.0, 25.0)), 6.0, sign=-1.0))
     fb.record(locate(img, *wrong, 6.0, sign=-1.0))
-    hold_to_link((fa, fb), link, img, None, None, (0, 0, 400, 240))
+    hold_to_link((fa, fb), link, _view(img))
     # No angle from this frame: at least one of the two is lost.
     assert math.isnan(fa.xs[-1]) or math.isnan(fb.xs[-1])
     assert len(fa.xs) == len(fb.xs) == k + 1

@@ -16,10 +16,12 @@ from numpy.typing import NDArray
 from toeid.errors import TrackingError
 from toeid.video.centroid import Centroid
 from toeid.video.decode import ColorWindow
-from toeid.video.follow import Follower, Partners
+from toeid.video.follow import Follower
 from toeid.video.markers import Blob, MarkerSpec, find_blobs
-from toeid.video.pairing import MOVING_PX
+from toeid.video.regions import Bounds, Claim, Partner
+from toeid.video.search import FrameView
 from toeid.video.still import StillScene
+from toeid.video.tuning import TUNING
 
 __all__ = [
     "detect_candidates",
@@ -39,7 +41,7 @@ def detect_candidates(
     gray: NDArray[np.uint8],
     bgr: ColorWindow | NDArray[np.uint8] | None,
     spec: MarkerSpec,
-    bounds: tuple[int, int, int, int],
+    bounds: Bounds,
 ) -> list[Blob]:
     """Round blobs of every polarity the marker option allows, strongest first."""
     x0, y0, x1, y1 = bounds
@@ -84,9 +86,9 @@ def drop_nested(blobs: list[Blob]) -> list[Blob]:
 def fresh_candidates(
     blobs: list[Blob],
     followers: list[Follower],
-    dropped: list[tuple[float, float, float]],
+    dropped: list[Claim],
     n_frames: int,
-    bounds: tuple[int, int, int, int],
+    bounds: Bounds,
     scene: StillScene | None = None,
 ) -> list[Follower]:
     """Followers for blobs that appeared after tracking began (a marker hidden at first).
@@ -100,31 +102,26 @@ def fresh_candidates(
     Args:
         blobs: Candidates detected in the current frame.
         followers: The candidates already followed.
-        dropped: (x, y, radius) of look-alikes already rejected.
+        dropped: Places of look-alikes already rejected.
         n_frames: Frames processed so far.
-        bounds: (x0, y0, x1, y1) region of interest [px].
+        bounds: The region searched.
         scene: The first frame, handed to the new followers.
 
     Returns:
         New followers (at most MAX_CANDIDATES in all).
     """
-    held = [(f.x, f.y, f.radius + f.blur / 2) for f in followers] + dropped
+    held = [f.claim for f in followers] + dropped
     out: list[Follower] = []
     for b in blobs:
         if len(followers) + len(out) >= MAX_CANDIDATES:
             break
-        if any(abs(b.x - x) + abs(b.y - y) <= 2 * (b.radius + r) + 2 for x, y, r in held):
+        pad = TUNING.held_px
+        if any(abs(b.x - x) + abs(b.y - y) <= 2 * (b.radius + r) + pad for x, y, r in held):
             continue
         if any(f.may_be(b, bounds) for f in followers):
             continue
-        f = Follower(blob=b, x=b.x, y=b.y, radius=b.radius, scene=scene)
-        f.x_lo = f.x_hi = b.x
-        f.y_lo = f.y_hi = b.y
-        f.xs = [np.nan] * n_frames
-        f.ys = [np.nan] * n_frames
-        f.covs = [(np.nan, np.nan, np.nan)] * n_frames
-        out.append(f)
-        held.append((b.x, b.y, b.radius))
+        out.append(Follower.of(b, scene, frames_before=n_frames))
+        held.append(Claim(b.x, b.y, b.radius))
     return out
 
 
@@ -175,7 +172,8 @@ def resolve_conflicts(followers: list[Follower]) -> None:
                     break
                 b.retire()
                 continue
-            if math.hypot(a.x - b.x, a.y - b.y) > 0.5 * (a.radius + b.radius) + 1:
+            apart = 0.5 * (a.radius + b.radius) + TUNING.same_marker_px
+            if math.hypot(a.x - b.x, a.y - b.y) > apart:
                 continue
             if a.reacquired and not b.reacquired:
                 a.reject_last()
@@ -199,7 +197,10 @@ def prune_static(followers: list[Follower], markers: int) -> tuple[list[Follower
 
     motion = [f.motion() for f in followers]
     cover = [f.coverage_since_found() for f in followers]
-    movers = [f for f, m, c in zip(followers, motion, cover, strict=True) if m > 3.0 and c >= 0.5]
+    moving = TUNING.moves_px
+    movers = [
+        f for f, m, c in zip(followers, motion, cover, strict=True) if m > moving and c >= 0.5
+    ]
     if len(movers) < markers:
         return followers, False
     if markers == 2 and len(movers) > 2:
@@ -215,31 +216,34 @@ def prune_static(followers: list[Follower], markers: int) -> tuple[list[Follower
     if markers == 2 and (len(ranked) == 1 or ranked[1][0] >= 3 * ranked[0][0]):
         return [ranked[0][1], ranked[0][2]], True
     kept = [
-        f for f, m, c in zip(followers, motion, cover, strict=True) if m >= MOVING_PX and c >= 0.5
+        f
+        for f, m, c in zip(followers, motion, cover, strict=True)
+        if m >= TUNING.static_px and c >= 0.5
     ]
     return kept, len(kept) == markers
 
 
 def _moves(f: Follower, c: Centroid) -> bool:
     """True when ``f`` has moved, or moves in this frame to ``c`` (the release)."""
-    return not f.is_still or math.hypot(c.x - f.x, c.y - f.y) >= 1.0
+    return not f.is_still or math.hypot(c.x - f.x, c.y - f.y) >= TUNING.still_px
 
 
-def _partners(f: Follower, followers: list[Follower], found: list[Centroid | None]) -> Partners:
+def _partners(
+    f: Follower, followers: list[Follower], found: list[Centroid | None]
+) -> tuple[Partner, ...]:
     """Where ``f``'s possible partners on the link were located in this frame.
 
     A partner is a moving follower whose distance from ``f``'s marker stayed within
     2 px (or 1 %) over the last 8 frames both were located in (3 at least), the last
     of them the last frame, and that moves (in this frame, at the release): on one
-    rigid link the markers keep it. Still ones (grain, screw heads) and ones that
-    wander over grain are none.
-
-    Returns:
-        (x, y, distance in the last frame) [px] of each.
+    rigid link the markers keep it (:class:`toeid.video.tuning.TrackerTuning`'s
+    ``partner_*``). Still ones (grain, screw heads) and ones that wander over grain
+    are none.
     """
-    if f.missed or len(f.xs) < 3:
+    t = TUNING
+    if f.missed or len(f.xs) < t.partner_least:
         return ()
-    fx, fy = np.asarray(f.xs[-8:]), np.asarray(f.ys[-8:])
+    fx, fy = np.asarray(f.xs[-t.partner_frames :]), np.asarray(f.ys[-t.partner_frames :])
     out = []
     for g, c in zip(followers, found, strict=True):
         if c is None or g is f or g.missed or len(g.xs) < fx.size:
@@ -248,19 +252,14 @@ def _partners(f: Follower, followers: list[Follower], found: list[Centroid | Non
             continue  # not moving yet, or never
         d = np.hypot(fx - np.asarray(g.xs[-fx.size :]), fy - np.asarray(g.ys[-fx.size :]))
         d = d[np.isfinite(d)]
-        if d.size >= 3 and float(np.ptp(d)) <= max(2.0, 0.01 * float(d[-1])):
-            out.append((c.x, c.y, float(d[-1])))
+        spread = max(t.partner_px, t.partner_share * float(d[-1])) if d.size else 0.0
+        if d.size >= t.partner_least and float(np.ptp(d)) <= spread:
+            out.append(Partner(c.x, c.y, float(d[-1])))
     return tuple(out)
 
 
 def _keep_links(
-    followers: list[Follower],
-    found: list[Centroid | None],
-    gray: NDArray[np.uint8],
-    bgr: ColorWindow | NDArray[np.uint8] | None,
-    hsv: tuple[int, int, int, int, int, int] | None,
-    bounds: tuple[int, int, int, int],
-    dropped: list[tuple[float, float, float]],
+    followers: list[Follower], found: list[Centroid | None], view: FrameView, dropped: list[Claim]
 ) -> None:
     """Look again for a moving marker whose place breaks its distance to every other.
 
@@ -274,6 +273,7 @@ def _keep_links(
     """
     if len(followers) < 2:
         return
+    on_link = TUNING.on_link
     order = []
     for k, (f, c) in enumerate(zip(followers, found, strict=True)):
         if c is None or f.missed or not _moves(f, c):
@@ -284,46 +284,38 @@ def _keep_links(
         f, c = followers[k], found[k]
         assert c is not None
         mates = _partners(f, followers, found)
-        if not mates or f.off_link(c.x, c.y, mates) < 0.5:
+        if not mates or f.off_link(c.x, c.y, mates) < on_link:
             continue
         # As in step_all: a still look-alike holds only its own centre.
         others = dropped + [
-            (o.x, o.y, 0.0 if g.is_still else g.radius + g.blur / 2)
+            Claim(o.x, o.y, 0.0 if g.is_still else g.size)
             for g, o in zip(followers, found, strict=True)
             if o is not None and g is not f
         ]
-        again = f.find_near(gray, bgr, hsv, bounds, others, mates)
-        if again is not None and f.off_link(again.x, again.y, mates) < 0.5:
+        again = f.find_near(view, others, mates)
+        if again is not None and f.off_link(again.x, again.y, mates) < on_link:
             found[k] = again
 
 
 def step_all(
-    followers: list[Follower],
-    gray: NDArray[np.uint8],
-    bgr: ColorWindow | NDArray[np.uint8] | None,
-    hsv: tuple[int, int, int, int, int, int] | None,
-    bounds: tuple[int, int, int, int],
-    dropped: list[tuple[float, float, float]],
-    links: bool = True,
+    followers: list[Follower], view: FrameView, dropped: list[Claim], links: bool = True
 ) -> None:
     """Locate every follower's marker in one frame and record it.
 
     Args:
         followers: The candidates being followed.
-        gray: (H, W) luma image.
-        bgr: (H, W, 3) colour image, for colour markers.
-        hsv: Colour range, for colour markers.
-        bounds: (x0, y0, x1, y1) region of interest [px].
-        dropped: (x, y, radius) of look-alikes already rejected.
+        view: The frame.
+        dropped: Places of look-alikes already rejected.
         links: Look again for a marker whose place breaks its distance to every
             partner (off once the pair's link holds every frame's locations).
     """
+    t = TUNING
     # Followers on track look near their prediction first; only then do the
     # lost ones search (wider), so they cannot take a marker another one holds.
-    taken: list[tuple[float, float, float]] = []
+    taken: list[Claim] = []
     # A still look-alike holds only its own centre: a marker passing over a large
     # one (a shade on the backdrop) must not be pushed off.
-    still = [(f, (f.x, f.y, 0.0)) for f in followers if f.missed == 0 and f.is_still]
+    still = [(f, Claim(f.x, f.y, 0.0)) for f in followers if f.missed == 0 and f.is_still]
     found: list[Centroid | None] = [None] * len(followers)
     # Each follower on track looks first as if it were alone. A place two of them
     # want goes to the one whose marker was nearest it in the last frame; the other
@@ -333,32 +325,31 @@ def step_all(
     wanted: dict[int, tuple[Centroid | None, float]] = {}
     for k in live:
         f = followers[k]
-        c = f.find_near(gray, bgr, hsv, bounds, dropped + [s for g, s in still if g is not f])
+        c = f.find_near(view, dropped + [s for g, s in still if g is not f])
         wanted[k] = (c, math.inf if c is None else math.hypot(c.x - f.x, c.y - f.y))
     for k in sorted(live, key=lambda k: wanted[k][1]):
         f = followers[k]
         c = wanted[k][0]
         if c is not None and not f.is_free(c.x, c.y, taken):
-            others = taken + dropped + [s for g, s in still if g is not f]
-            c = f.find_near(gray, bgr, hsv, bounds, others)
+            c = f.find_near(view, taken + dropped + [s for g, s in still if g is not f])
         found[k] = c
         if c is not None:
-            taken.append((c.x, c.y, f.radius + f.blur / 2))
+            taken.append(Claim(c.x, c.y, f.size))
     for k, f in enumerate(followers):
         if found[k] is None:
             others = taken + dropped + [s for g, s in still if g is not f]
-            c = None if f.missed == 0 else f.find_near(gray, bgr, hsv, bounds, others)
+            c = None if f.missed == 0 else f.find_near(view, others)
             # A look-alike that never moved and is now covered (the link passes over
             # it) comes back where it was: the wide search is for markers that moved.
             # (A follower lost since before this frame has no partners.)
-            if c is None and (not f.is_still or f.missed <= 3 or f.missed % 8 == 0):
-                mates = _partners(f, followers, found)
-                c = f.find_wide(gray, bgr, hsv, bounds, others, mates)
+            recover = f.missed <= t.recover_frames or f.missed % t.recover_every == 0
+            if c is None and (not f.is_still or recover):
+                c = f.find_wide(view, others, _partners(f, followers, found))
             found[k] = c
             if c is not None:
-                taken.append((c.x, c.y, f.radius + f.blur / 2))
+                taken.append(Claim(c.x, c.y, f.size))
     if links:
-        _keep_links(followers, found, gray, bgr, hsv, bounds, dropped)
+        _keep_links(followers, found, view, dropped)
     for f, c in zip(followers, found, strict=True):
         f.record(c)
     resolve_conflicts(followers)

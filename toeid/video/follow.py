@@ -1,392 +1,416 @@
-"""Following candidate markers from frame to frame.
+"""Following one candidate marker from frame to frame.
 
-Each candidate found in the first frame gets a small tracker that predicts its
-next position at constant velocity, re-locates it with sub-pixel moments in a
-window around the prediction, and falls back to threshold + connected components
-in a wider window when the marker jumped or was hidden. Beside the centroid it
-matches the marker's look (:mod:`toeid.video.appearance`): where the centroid
-jitters about the look (a glittery ball, a glint sliding across it), or the
-threshold loses the marker for a few frames, the look places it.
-Work per frame is a few small windows, never the whole image.
+Each candidate found in the first frame gets a :class:`Follower`: it predicts the
+marker's next position (quadratic while followed, constant velocity across a
+loss), searches a window about the prediction (:mod:`toeid.video.search`: a
+sub-pixel centroid, else threshold + connected components), and falls back to a
+wide search of the area swept so far when the marker jumped or was hidden. Beside
+the centroid its look is matched (:class:`toeid.video.placing.LookPlacer`): where
+the centroid jitters about the look (a glittery ball, a glint sliding across it),
+or the threshold loses the marker for a few frames, the look places it. Two
+followers their looks move in step are on one object. Work per frame is a few
+small windows, never the whole image.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
-from numpy.typing import NDArray
 
-from toeid.video.centroid import Centroid, locate
-from toeid.video.decode import ColorWindow
-from toeid.video.markers import color_score
-from toeid.video.motion import blur_length
+from toeid.video.centroid import Centroid
+from toeid.video.markers import Blob
 from toeid.video.placing import LookPlacer
-from toeid.video.surroundings import ring_spread
+from toeid.video.regions import Bounds, Box, Claim, Partner
+from toeid.video.search import FrameView, find_in, is_free, off_link, streak
+from toeid.video.still import StillScene
+from toeid.video.tuning import TUNING
 
-__all__ = ["Follower", "Partners"]
-
-Partners = tuple[tuple[float, float, float], ...]
-
-#: Largest |log(mass / reference)| of a location taken as the marker without
-#: comparing it with others (a blur streak keeps the mass; grain rarely matches it).
-_LIKE = 0.25
+__all__ = ["Follower"]
 
 
-class Follower(LookPlacer):
-    """One candidate marker being followed: its search of each new frame.
+class _Before(NamedTuple):
+    """A follower's motion and appearance before its last :meth:`Follower.record`."""
 
-    The state it searches with (position, motion model, appearance references,
-    the track so far) is :class:`toeid.video.motion.MarkerMotion`; where its look
-    places the marker, :class:`toeid.video.placing.LookPlacer`.
+    x: float
+    y: float
+    vx: float
+    vy: float
+    ax: float
+    ay: float
+    blur: float
+    mass_ref: float
+    peak_ref: float
+    bg_ref: float | None
+    turns: int
+    missed: int
+
+
+@dataclass
+class Follower:
+    """One candidate marker being followed: where it was, how it moves, how it looks.
+
+    Attributes:
+        blob: How it looked when found.
+        x, y: Last located position [px].
+        radius: Marker radius without blur [px].
+        vx, vy: Last velocity [px/frame].
+        ax, ay: Last change of velocity [px/frame²].
+        blur: Last blur length estimate [px] (0 once lost for
+            :attr:`TrackerTuning.still_after` frames: looked for as when still).
+        mass_ref: Running reference of the located mass.
+        peak_ref: Running reference of the peak contrast.
+        bg_ref: The surroundings' level at the last location.
+        missed: Frames since the last successful location.
+        turns: Reversals of the motion seen so far (velocity against the last one).
+        x_lo, x_hi, y_lo, y_hi: Range of the locations so far [px].
+        xs, ys: Positions per processed frame (NaN where lost).
+        covs: Second moments (xx, yy, xy) per processed frame [px²].
+        scene: The first frame, to tell a place the marker moved to from static
+            background that merely looks like it.
+        placer: The marker's look, and whether it or the centroid places the marker.
+        retired: True once another follower was found to hold the same object.
     """
 
-    #: The window being searched: its origin in the frame [px], and its colour range
-    #: when it holds colour scores (for the first frame's look at a place).
-    _origin: tuple[int, int] = (0, 0)
-    _hsv: tuple[int, int, int, int, int, int] | None = None
-    #: Markers other followers located in this frame, (x, y, distance from this
-    #: one's marker in the last frame) [px]: a marker on the same rigid link keeps
-    #: that distance.
-    _partners: Partners = ()
+    blob: Blob
+    x: float
+    y: float
+    radius: float
+    vx: float = 0.0
+    vy: float = 0.0
+    ax: float = 0.0
+    ay: float = 0.0
+    blur: float = 0.0
+    mass_ref: float = 0.0
+    peak_ref: float = 0.0
+    bg_ref: float | None = None
+    missed: int = 0
+    turns: int = 0
+    x_lo: float = math.inf
+    x_hi: float = -math.inf
+    y_lo: float = math.inf
+    y_hi: float = -math.inf
+    xs: list[float] = field(default_factory=list)
+    ys: list[float] = field(default_factory=list)
+    covs: list[tuple[float, float, float]] = field(default_factory=list)
+    scene: StillScene | None = None
+    placer: LookPlacer = field(default_factory=LookPlacer)
+    retired: bool = False
+    _before: _Before | None = None
 
-    def step(
-        self,
-        gray: NDArray[np.uint8],
-        bgr: ColorWindow | NDArray[np.uint8] | None,
-        hsv: tuple[int, int, int, int, int, int] | None,
-        bounds: tuple[int, int, int, int],
-        taken: list[tuple[float, float, float]] | None = None,
-    ) -> Centroid | None:
+    @classmethod
+    def of(cls, blob: Blob, scene: StillScene | None, *, frames_before: int = 0) -> Follower:
+        """A follower for a blob just detected.
+
+        Args:
+            blob: The blob.
+            scene: The first frame tracked.
+            frames_before: Frames already processed (a marker hidden at first): they
+                count as lost, and the blob's place is the range swept so far.
+        """
+        f = cls(blob=blob, x=blob.x, y=blob.y, radius=blob.radius, scene=scene)
+        if frames_before:
+            f.x_lo = f.x_hi = blob.x
+            f.y_lo = f.y_hi = blob.y
+            f.xs = [math.nan] * frames_before
+            f.ys = [math.nan] * frames_before
+            f.covs = [(math.nan, math.nan, math.nan)] * frames_before
+        return f
+
+    @property
+    def sign(self) -> float:
+        """+1 for markers brighter than their surroundings (or colour), −1 for dark."""
+        return -1.0 if self.blob.polarity == "dark" else 1.0
+
+    @property
+    def size(self) -> float:
+        """The marker's radius plus half its blur streak [px]."""
+        return self.radius + self.blur / 2
+
+    @property
+    def claim(self) -> Claim:
+        """The place this follower's marker holds in the frame."""
+        return Claim(self.x, self.y, self.size)
+
+    # -- prediction ------------------------------------------------------------
+
+    def window(self) -> tuple[float, float, int]:
+        """Predicted centre [px] and the search half-size [px]."""
+        t = TUNING
+        gap = self.missed + 1
+        # Quadratic extrapolation while followed; constant velocity across a loss.
+        acc = 1.0 if self.missed == 0 else 0.0
+        reach = min(gap, t.coast_frames)
+        speed = math.hypot(self.vx, self.vy)
+        a_mag = math.hypot(self.ax, self.ay)
+        slack = speed + t.accel_slack_px
+        cap = 1.0 if a_mag <= slack else slack / a_mag
+        px = self.x + self.vx * reach + self.ax * acc * cap
+        py = self.y + self.vy * reach + self.ay * acc * cap
+        acc = a_mag * cap
+        base = t.window_radii * self.size + t.window_px
+        half = base + t.window_speed * speed + t.window_accel * acc
+        if self.turns and math.isfinite(self.x_lo):
+            # A free vibration stays within the range it has swung through since it
+            # turned. At a few frames a cycle the extrapolation can leave that range
+            # by more than the marker moves: centre the window back inside it, grown
+            # so that the extrapolated place stays in view.
+            cx = min(max(px, self.x_lo - base), self.x_hi + base)
+            cy = min(max(py, self.y_lo - base), self.y_hi + base)
+            half += math.hypot(px - cx, py - cy)
+            px, py = cx, cy
+        half *= min(1 + self.missed, t.loss_growth)
+        return px, py, math.ceil(min(half, t.window_max_radii * self.radius + t.window_max_px))
+
+    def wide_box(self, bounds: Bounds) -> Box:
+        """Where the wide search looks: the area swept so far, and more."""
+        t = TUNING
+        m = max(t.wide_radii * self.radius, t.wide_share * min(bounds.width, bounds.height))
+        m *= min(1 + self.missed, t.wide_growth)
+        if math.isfinite(self.x_lo):
+            return Box(self.x_lo - m, self.y_lo - m, self.x_hi + m, self.y_hi + m)
+        return Box.around(self.x, self.y, m)  # never located yet
+
+    # -- searching a frame -----------------------------------------------------
+
+    def step(self, view: FrameView, taken: list[Claim] | None = None) -> Centroid | None:
         """Locate the marker in a new frame and record the result.
 
         Args:
-            gray: (H, W) luma image.
-            bgr: (H, W, 3) colour image (colour markers only).
-            hsv: Colour range (colour markers only).
-            bounds: (x0, y0, x1, y1) region of interest [px].
-            taken: (x, y, radius) of markers other followers located in this frame.
+            view: The frame.
+            taken: Places of markers other followers located in this frame.
         """
-        found = self.find_near(gray, bgr, hsv, bounds, taken or [])
+        found = self.find_near(view, taken or [])
         if found is None:
-            found = self.find_wide(gray, bgr, hsv, bounds, taken or [])
+            found = self.find_wide(view, taken or [])
         self.record(found)
         return found
 
     def find_near(
-        self,
-        gray: NDArray[np.uint8],
-        bgr: ColorWindow | NDArray[np.uint8] | None,
-        hsv: tuple[int, int, int, int, int, int] | None,
-        bounds: tuple[int, int, int, int],
-        taken: list[tuple[float, float, float]],
-        partners: Partners = (),
+        self, view: FrameView, taken: list[Claim], partners: tuple[Partner, ...] = ()
     ) -> Centroid | None:
-        """Look in a window around the predicted position (arguments as :meth:`step`).
+        """Look in a window around the predicted position.
 
-        With ``partners`` (see :attr:`_partners`), a place that keeps its distance
-        from one of them is preferred.
+        Args:
+            view: The frame.
+            taken: Places other followers hold in this frame.
+            partners: Markers on the link located in this frame: a place that keeps
+                its distance from one of them is preferred.
         """
-        self._partners = partners
         if self.retired:
             return None
         px, py, half = self.window()
-        if self.missed >= 2:
-            self.blur = 0.0  # look for the marker as it looks when still
-        r_eff = self.radius + self.blur / 2
-        box = (px - half, py - half, px + half, py + half)
-        found = self._search(gray, bgr, hsv, bounds, box, px, py, r_eff, True, taken)
+        box = Box.around(px, py, half)
+        found = find_in(
+            self, view, box, px, py, self.size, direct=True, taken=taken, partners=partners
+        )
         if found is None and self.mass_ref > 0:
             # A shadow or a contrast drop: before calling the marker lost, look again
             # near the prediction against the window's own levels, not the old ones.
-            self.relaxed = True
-            try:
-                found = self._search(gray, bgr, hsv, bounds, box, px, py, r_eff, False, taken)
-            finally:
-                self.relaxed = False
-        return self._placed(gray, found, px, py, half, bounds, taken)
+            found = find_in(
+                self,
+                view,
+                box,
+                px,
+                py,
+                self.size,
+                direct=False,
+                relaxed=True,
+                taken=taken,
+                partners=partners,
+            )
+        return self.placer.place(self, view.gray, found, px, py, half, view.bounds, taken)
 
-    def find_at(
-        self,
-        gray: NDArray[np.uint8],
-        bgr: ColorWindow | NDArray[np.uint8] | None,
-        hsv: tuple[int, int, int, int, int, int] | None,
-        bounds: tuple[int, int, int, int],
-        px: float,
-        py: float,
-    ) -> Centroid | None:
+    def find_at(self, view: FrameView, px: float, py: float) -> Centroid | None:
         """Look in a small window around a position predicted by other means [px]."""
-        self._partners = ()
         if self.retired:
             return None
-        r_eff = self.radius + self.blur / 2
-        half = 2.0 * r_eff + 4
-        box = (px - half, py - half, px + half, py + half)
-        return self._search(gray, bgr, hsv, bounds, box, px, py, r_eff, True, [])
+        t = TUNING
+        half = t.window_radii * self.size + t.window_px
+        return find_in(self, view, Box.around(px, py, half), px, py, self.size, direct=True)
 
     def find_wide(
-        self,
-        gray: NDArray[np.uint8],
-        bgr: ColorWindow | NDArray[np.uint8] | None,
-        hsv: tuple[int, int, int, int, int, int] | None,
-        bounds: tuple[int, int, int, int],
-        taken: list[tuple[float, float, float]],
-        partners: Partners = (),
+        self, view: FrameView, taken: list[Claim], partners: tuple[Partner, ...] = ()
     ) -> Centroid | None:
         """Search the whole area swept so far, and more (low frame rate, a jump, a loss)."""
-        self._partners = partners
         if not self.xs or self.retired:
             return None
         px, py, _ = self.window()
-        r_eff = self.radius + self.blur / 2
-        box = self.wide_box(bounds)
-        return self._search(gray, bgr, hsv, bounds, box, px, py, r_eff, False, taken)
-
-    def _search(
-        self,
-        gray: NDArray[np.uint8],
-        bgr: ColorWindow | NDArray[np.uint8] | None,
-        hsv: tuple[int, int, int, int, int, int] | None,
-        bounds: tuple[int, int, int, int],
-        box: tuple[float, float, float, float],
-        px: float,
-        py: float,
-        r_eff: float,
-        direct: bool,
-        taken: list[tuple[float, float, float]],
-    ) -> Centroid | None:
-        pad = math.ceil(r_eff + 3.5) + 1
-        bx0, by0, bx1, by1 = bounds
-        x0 = max(bx0, int(box[0]) - pad)
-        y0 = max(by0, int(box[1]) - pad)
-        x1 = min(bx1, int(box[2]) + pad + 1)
-        y1 = min(by1, int(box[3]) + pad + 1)
-        if x1 - x0 <= 2 * pad or y1 - y0 <= 2 * pad:
-            return None
-        if self.blob.polarity == "color":
-            assert bgr is not None and hsv is not None
-            crop: NDArray[np.generic] = color_score(bgr[y0:y1, x0:x1], hsv)
-        else:
-            crop = gray[y0:y1, x0:x1]
-        near = [(x - x0, y - y0, r) for x, y, r in taken]
-        self._origin = (x0, y0)
-        self._hsv = hsv if self.blob.polarity == "color" else None
-        found = self._find(crop, px - x0, py - y0, r_eff, direct, near)
-        if found is None:
-            return None
-        return Centroid(
-            found.x + x0,
-            found.y + y0,
-            found.mass,
-            found.background,
-            found.peak,
-            found.cov,
-            found.full_cov,
+        box = self.wide_box(view.bounds)
+        return find_in(
+            self, view, box, px, py, self.size, direct=False, taken=taken, partners=partners
         )
 
-    def off_link(self, x: float, y: float, partners: Partners | None = None) -> float:
-        """How far (x, y) [px] breaks the link to the best-fitting partner.
+    def is_free(self, x: float, y: float, taken: list[Claim]) -> bool:
+        """True when this marker at (x, y) [px] is not on a place another follower holds."""
+        return is_free(taken, x, y, self.radius)
 
-        In units of the marker's blurred size, at most 2; 0 without partners (by
-        default those of the current search).
-        """
-        partners = self._partners if partners is None else partners
-        if not partners:
-            return 0.0
-        miss = min(abs(math.hypot(x - px, y - py) - d) for px, py, d in partners)
-        return min(miss / (self.radius + self.blur / 2 + 2.0), 2.0)
+    def off_link(self, x: float, y: float, partners: tuple[Partner, ...]) -> float:
+        """How far (x, y) [px] breaks the link to the best-fitting partner (in sizes)."""
+        return off_link(partners, x, y, self.size)
 
-    def _off_link(self, c: Centroid) -> float:
-        """:meth:`off_link` of a location in the search window."""
-        return self.off_link(c.x + self._origin[0], c.y + self._origin[1])
+    # -- the record ------------------------------------------------------------
 
-    def _moved_in(self, crop: NDArray[np.generic], c: Centroid) -> bool:
-        """False when ``c`` shows what the first frame showed there: static background.
-
-        Only a place away from the marker's last and first places is checked.
-        """
-        if self.scene is None:
-            return True
-        x, y = c.x + self._origin[0], c.y + self._origin[1]
-        near = self.radius + 2.0
-        if math.hypot(x - self.x, y - self.y) <= near:
-            return True
-        if math.hypot(x - self.blob.x, y - self.blob.y) <= near:
-            return True
-        return not self.scene.unchanged(crop, self._origin, c.x, c.y, self.radius + 1.5, self._hsv)
-
-    def _plausible(self, c: Centroid | None) -> bool:
+    def record(self, c: Centroid | None) -> None:
+        """Store this frame's location (None: lost) and update the motion model."""
+        # The appearance too: a location undone (off the link) must not have taught
+        # the follower what its marker looks like.
+        self._before = _Before(
+            *(self.x, self.y, self.vx, self.vy, self.ax, self.ay, self.blur),
+            *(self.mass_ref, self.peak_ref, self.bg_ref, self.turns, self.missed),
+        )
         if c is None:
+            self._lost(self.missed + 1)
+            self.xs.append(math.nan)
+            self.ys.append(math.nan)
+            self.covs.append((math.nan, math.nan, math.nan))
+            return
+        t = TUNING
+        blur = streak(self, c)
+        gap = self.missed + 1
+        vx, vy = (c.x - self.x) / gap, (c.y - self.y) / gap
+        if self.xs:
+            self.ax, self.ay = vx - self.vx, vy - self.vy
+            if vx * self.vx + vy * self.vy < 0 and math.hypot(vx, vy) > t.turn_speed_px:
+                self.turns += 1
+        self.vx, self.vy = vx, vy
+        self.x, self.y = c.x, c.y
+        self.x_lo, self.x_hi = min(self.x_lo, c.x), max(self.x_hi, c.x)
+        self.y_lo, self.y_hi = min(self.y_lo, c.y), max(self.y_hi, c.y)
+        self.missed = 0
+        a = t.ref_rate if self.mass_ref > 0 else 1.0
+        self.mass_ref += a * (c.mass - self.mass_ref)
+        self.peak_ref += a * (c.peak - self.peak_ref)
+        self.bg_ref = c.background
+        # Bounded: one bad frame must not blow the window up for good.
+        self.blur = min(blur, t.blur_max_radii * self.radius + t.blur_max_px)
+        self.xs.append(c.x)
+        self.ys.append(c.y)
+        self.covs.append(c.full_cov or c.cov)
+
+    def _lost(self, missed: int) -> None:
+        """Count the marker lost for ``missed`` frames in a row."""
+        self.missed = missed
+        if missed >= TUNING.still_after:
+            self.blur = 0.0  # look for the marker as it looks when still
+
+    def reject_last(self) -> None:
+        """Undo the last location (it was another follower's marker): count a miss."""
+        before = self._before
+        if before is None or not self.xs or math.isnan(self.xs[-1]):
+            return
+        self._restore(before)
+        self._lost(before.missed + 1)
+        self.xs[-1] = math.nan
+        self.ys[-1] = math.nan
+        self.covs[-1] = (math.nan, math.nan, math.nan)
+
+    def redo_last(self, c: Centroid | None) -> None:
+        """Replace the last frame's location (it was found off the link) with ``c``."""
+        before = self._before
+        if before is None or not self.xs:
+            return
+        self._restore(before)
+        self.missed = before.missed
+        self.xs.pop()
+        self.ys.pop()
+        self.covs.pop()
+        self.record(c)
+
+    def _restore(self, b: _Before) -> None:
+        """Motion and appearance as they were before the last :meth:`record`."""
+        self.x, self.y, self.vx, self.vy, self.ax, self.ay, self.blur = b[:7]
+        self.mass_ref, self.peak_ref, self.bg_ref, self.turns = b[7:11]
+
+    @property
+    def reacquired(self) -> bool:
+        """True when the last frame ended a loss."""
+        return self._before is not None and self._before.missed > 0 and self.missed == 0
+
+    def drop_frames(self, frames: tuple[int, ...]) -> None:
+        """Count these frames (indices into the track) as lost."""
+        for k in frames:
+            self.xs[k] = math.nan
+            self.ys[k] = math.nan
+            if k < len(self.covs):
+                self.covs[k] = (math.nan, math.nan, math.nan)
+
+    def retire(self) -> None:
+        """Stop following: another follower holds the same object; no track is left."""
+        self.retired = True
+        self.drop_frames(tuple(range(len(self.xs))))
+        self.missed = max(self.missed, 1)
+        self.placer.look = None
+
+    # -- what it saw -----------------------------------------------------------
+
+    def may_be(self, blob: Blob, bounds: Bounds) -> bool:
+        """True when this follower is lost and ``blob`` looks like its marker within reach."""
+        if self.missed == 0 or blob.polarity != self.blob.polarity:
             return False
-        if self.mass_ref <= 0:
-            return True
-        lo, hi = (0.2, 5.0) if self.relaxed else (0.5, 2.0)
-        if not lo * self.mass_ref <= c.mass <= hi * self.mass_ref:
+        lo, hi = TUNING.same_size
+        if not lo <= blob.radius / self.radius <= hi:
             return False
-        # The marker sits on the link, whose shade about it changes only as the light
-        # does, a little from frame to frame: a centroid whose surroundings are at
-        # another level (the backdrop the link just left, grain) is something else.
-        # A shadow coming over (the relaxed search) changes it gradually too.
-        if self.bg_ref is None:
-            return True
-        return abs(c.background - self.bg_ref) <= max(12.0, 0.35 * self.peak_ref)
+        return self.wide_box(bounds).holds(blob.x, blob.y)
 
-    def _find(
-        self,
-        crop: NDArray[np.generic],
-        px: float,
-        py: float,
-        r_eff: float,
-        direct: bool,
-        taken: list[tuple[float, float, float]],
-    ) -> Centroid | None:
-        if direct:
-            c = locate(crop, px, py, r_eff, sign=self.sign, iterations=2)
-            if (
-                c is not None
-                and self._plausible(c)
-                and self._moved_in(crop, c)
-                and math.hypot(c.x - px, c.y - py) < 0.5 * r_eff + 1
-                and self.is_free(c.x, c.y, taken)
-                and (
-                    # On the prediction: the marker itself; further off, check the
-                    # surroundings (a window on grain finds a centroid anywhere).
-                    math.hypot(c.x - px, c.y - py) < 0.25 * r_eff + 0.5
-                    or self._plain(crop, c.x, c.y)
-                )
-            ):
-                return self._widen(crop, c, r_eff)
-        # The marker moved further than predicted, or reappears: search the window.
-        import cv2
+    def moves_with(self, other: Follower, frames: int = 16) -> bool:
+        """True when ``other`` follows the same object: within its look, moving in step.
 
-        arr = crop.astype(np.float32)
-        # The link's own level next to the marker, not the window median: the
-        # window may hold more background than link.
-        thr = 0.5 * (self.peak_ref if self.peak_ref > 0 else self.blob.contrast)
-        if self.relaxed and crop.dtype == np.uint8:
-            # Contrast against the window's own levels at the marker's scale: a hat
-            # a little wider than the marker keeps it and drops a broad shade. A square
-            # (separable, constant cost per pixel) does it as well as a disk, which
-            # costs in proportion to its size (0.3 s a frame for a 50 px marker).
-            k = int(2 * r_eff + 5) | 1
-            se = cv2.getStructuringElement(cv2.MORPH_RECT, (k, k))
-            op = cv2.MORPH_BLACKHAT if self.sign < 0 else cv2.MORPH_TOPHAT
-            con = cv2.morphologyEx(np.ascontiguousarray(crop), op, se).astype(np.float32)
-            thr = 0.4 * float(con.max())
-        else:
-            bg = self.bg_ref if self.bg_ref is not None else float(np.median(arr))
-            con = (arr - bg) * self.sign
-            if self.relaxed:
-                thr = min(thr, 0.4 * float(con.max()))
-        # A streak spreads the marker's mass over its length and lowers its peak:
-        # look again at half the level before calling the marker lost (the mass
-        # check keeps grain and shades out).
-        # With partners, a place at the upper level that breaks the link (grain the
-        # streak outshines only at half the level) does not end the search.
-        levels = (thr,) if self.relaxed else (thr, 0.5 * thr)
-        best: tuple[float, Centroid] | None = None
-        for level in levels:
-            found = self._best_component(crop, con > level, px, py, r_eff, direct, taken)
-            if found is not None and (best is None or found[0] < best[0]):
-                best = found
-            if best is not None and self._off_link(best[1]) < 0.5:
-                break
-        return None if best is None else best[1]
+        Two followers on pieces of one object (the blue flakes of a two-tone ball)
+        each placed by the object's look keep the same offset while they move; two
+        markers on a turning link change theirs as it turns.
 
-    def _best_component(
-        self,
-        crop: NDArray[np.generic],
-        mask: NDArray[np.bool_],
-        px: float,
-        py: float,
-        r_eff: float,
-        direct: bool,
-        taken: list[tuple[float, float, float]],
-    ) -> tuple[float, Centroid] | None:
-        """The plausible marker-sized component of ``mask`` nearest the prediction, and its cost.
-
-        Components with plain surroundings come first: a marker on a plain link
-        keeps them, grain in a textured backdrop does not, and at a few frames a
-        cycle the prediction may lie nearer the grain than the marker. Busy ones
-        count only right on the prediction, and never in the wide search
-        (``direct`` False).
+        Args:
+            other: Another follower.
+            frames: Frames looked back over.
         """
-        import cv2
+        look, other_look = self.placer.look, other.placer.look
+        if look is None or other_look is None or self.retired or other.retired:
+            return False
+        if len(self.xs) < frames or len(other.xs) < frames:
+            return False
+        near = max(look.template.shape[0], other_look.template.shape[0]) / 2
+        if math.hypot(self.x - other.x, self.y - other.y) > near:
+            return False
+        dx = np.asarray(self.xs[-frames:]) - np.asarray(other.xs[-frames:])
+        dy = np.asarray(self.ys[-frames:]) - np.asarray(other.ys[-frames:])
+        both = np.isfinite(dx) & np.isfinite(dy)
+        if both.sum() < 0.75 * frames:
+            return False
+        own = np.asarray(self.xs[-frames:])[both], np.asarray(self.ys[-frames:])[both]
+        moved = max(float(np.ptp(own[0])), float(np.ptp(own[1])))
+        # Most frames in step: a frame or two placed by a centroid on a flake may not be.
+        dev = np.hypot(dx[both] - np.median(dx[both]), dy[both] - np.median(dy[both]))
+        return moved >= TUNING.moves_px and float(np.percentile(dev, 75)) <= 1.0
 
-        n, _lab, stats, cents = cv2.connectedComponentsWithStats(
-            mask.astype(np.uint8), connectivity=8
-        )
-        if n <= 1:
-            return None
-        area_ref = math.pi * self.radius**2
-        ranked = []
-        for k in range(1, n):
-            area = int(stats[k, 4])
-            if area < 0.25 * area_ref or area > 6 * area_ref + 20:
-                continue
-            cx, cy = float(cents[k][0]), float(cents[k][1])
-            d = math.hypot(cx - px, cy - py)
-            if self.is_free(cx, cy, taken):
-                plain = self._plain(crop, cx, cy)
-                # Busy surroundings (the link's edge in the ring) only right on the
-                # prediction: elsewhere they are grain.
-                if plain or (direct and d < 0.5 * r_eff + 1):
-                    ranked.append((not plain, d, cx, cy))
-        ranked.sort()
-        # Around a prediction, the nearest plausible one is taken when it looks like
-        # the marker (its mass). Else the best match of the nearest few wins: in a
-        # window wide enough to hold grain as near as the marker (a few frames a
-        # cycle), and in a wide search, which has no prediction to trust (there the
-        # distance only settles near ties; a streak keeps the mass).
-        scale, weight = (0.5 * max(crop.shape), 1.0) if direct else (4.0 * r_eff + 10.0, 0.1)
-        best: tuple[float, Centroid] | None = None
-        for k, (busy, d, cx, cy) in enumerate(ranked):
-            if k >= 12 and (best is not None or not direct):
-                break
-            cand = locate(crop, cx, cy, r_eff, sign=self.sign, iterations=3)
-            if cand is None or not self._plausible(cand) or not self._moved_in(crop, cand):
-                continue
-            match = abs(math.log(cand.mass / self.mass_ref)) if self.mass_ref > 0 else 0.0
-            off = self._off_link(cand)
-            cost = float(busy) + weight * d / scale + match + off
-            if direct and best is None and match < _LIKE and off < 0.5:
-                return cost, self._widen(crop, cand, r_eff)
-            if best is None or cost < best[0]:
-                best = (cost, cand)
-        return None if best is None else (best[0], self._widen(crop, best[1], r_eff))
+    @property
+    def is_still(self) -> bool:
+        """True while every location so far lies within :attr:`TrackerTuning.still_px`."""
+        still = TUNING.still_px
+        return self.x_hi - self.x_lo < still and self.y_hi - self.y_lo < still
 
-    def _plain(self, crop: NDArray[np.generic], x: float, y: float) -> bool:
-        """True unless the surroundings at (x, y) are far busier than the marker's own.
+    def coverage(self) -> float:
+        """Fraction of processed frames where the marker was located."""
+        return float(np.isfinite(np.asarray(self.xs)).mean()) if self.xs else 0.0
 
-        A marker on a plain link keeps plain surroundings wherever it swings; grain
-        in a textured backdrop that a wide search may land on does not. At the
-        window's edge it cannot tell, and leaves it to the other checks.
-        """
-        spread = ring_spread(crop, x, y, self.radius)
-        return spread is None or spread <= 2.0 * self.blob.ring_spread + 6.0
+    def coverage_since_found(self) -> float:
+        """Fraction of the frames since it was first located in which it was located."""
+        x = np.asarray(self.xs)
+        ok = np.isfinite(x)
+        if not ok.any():
+            return 0.0
+        return float(ok[int(np.argmax(ok)) :].mean())
 
-    def _widen(self, crop: NDArray[np.generic], c: Centroid, r_eff: float) -> Centroid:
-        """Re-locate with a window that holds the whole blur streak.
-
-        A streak longer than the window is cut, which pulls the centroid toward
-        the window centre and understates the streak; grow until it fits.
-        """
-        # The streak the motion allows is judged once, from the narrow window's
-        # centroid: a wider one that drifted onto the surroundings must not allow more.
-        cap = self._streak(c, cap_only=True)
-        c0 = c
-        for _ in range(2):
-            # Capped: past a few radii the window reaches the link's edges.
-            need = min(self.radius + min(blur_length(c.cov), cap) / 2, 3 * self.radius)
-            if need <= r_eff + 0.75:  # the window (r_eff + 1.5) holds the streak
-                break
-            r_eff = need + 1.5
-            floor = round(0.25 * c.peak)
-            wider = locate(crop, c.x, c.y, r_eff, sign=self.sign, iterations=2, floor=floor)
-            if wider is None or not self._plausible(wider):
-                break
-            # A cut streak's centroid lies within half its length of the whole one's.
-            if math.hypot(wider.x - c0.x, wider.y - c0.y) > cap / 2 + 1.0:
-                break
-            c = wider
-        return c
+    def motion(self) -> float:
+        """Robust motion range so far [px] (percentile range, larger axis)."""
+        x = np.asarray(self.xs)
+        y = np.asarray(self.ys)
+        ok = np.isfinite(x)
+        if ok.sum() < 2:
+            return 0.0
+        lo, hi = TUNING.motion_percentiles
+        rx = np.percentile(x[ok], hi) - np.percentile(x[ok], lo)
+        ry = np.percentile(y[ok], hi) - np.percentile(y[ok], lo)
+        return float(max(rx, ry))

@@ -18,8 +18,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toeid.video.centroid import Centroid
-from toeid.video.decode import ColorWindow
 from toeid.video.follow import Follower
+from toeid.video.search import FrameView
 
 __all__ = ["RigidLink", "hold_to_link"]
 
@@ -112,20 +112,14 @@ def _reference(a: Follower, b: Follower, link: RigidLink) -> int | None:
 def hold_to_link(
     pair: tuple[Follower, Follower],
     link: RigidLink,
-    gray: NDArray[np.uint8],
-    bgr: ColorWindow | NDArray[np.uint8] | None,
-    hsv: tuple[int, int, int, int, int, int] | None,
-    bounds: tuple[int, int, int, int],
+    view: FrameView,
 ) -> None:
     """Check this frame's locations of the pair against the link, and mend them.
 
     Args:
         pair: The two followers, in the order of ``link``'s radii.
         link: The link they sit on.
-        gray: (H, W) luma image of the frame just recorded.
-        bgr: (H, W, 3) colour image (colour markers only).
-        hsv: Colour range (colour markers only).
-        bounds: (x0, y0, x1, y1) region of interest [px].
+        view: The frame just recorded.
     """
     a, b = pair
     locs = [_last(a), _last(b)]
@@ -150,7 +144,7 @@ def hold_to_link(
         good_ref = (f_good.xs[k_ref], f_good.ys[k_ref])
         bad_ref = (f_bad.xs[k_ref], f_bad.ys[k_ref])
         px, py = link.predict(good_loc, good_ref, bad_ref)
-        found = f_bad.find_at(gray, bgr, hsv, bounds, px, py)
+        found = f_bad.find_at(view, px, py)
         if found is not None and (
             link.off((found.x, found.y), k_bad) > link.tol
             or abs(math.hypot(found.x - good_loc[0], found.y - good_loc[1]) - link.distance)

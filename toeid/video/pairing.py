@@ -11,7 +11,6 @@ chosen), which goes to the log and onto the error when the choice fails.
 from __future__ import annotations
 
 import logging
-import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -33,9 +32,9 @@ from toeid.video.oscillators import (
     swing_cycles,
 )
 from toeid.video.rigid import MIN_INLIER_SHARE, RigidFit, rank_pairs, track_of
+from toeid.video.tuning import TUNING
 
 __all__ = [
-    "MOVING_PX",
     "Candidate",
     "LinkChoice",
     "MarkerSearchError",
@@ -46,7 +45,6 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-MOVING_PX = 1.0  # a marker moving less than this over the clip counts as static [px]
 #: Shown in a one-line error; the log and the exception hold them all.
 SHOWN = 4
 
@@ -234,7 +232,7 @@ def choose_link(
     verdicts: dict[int, str] = {}
     movers = []
     for i, f in enumerate(pool):
-        if motion[i] <= MOVING_PX:
+        if motion[i] <= TUNING.static_px:
             verdicts[i] = "static"
         elif i >= len(followers):
             verdicts[i] = (
@@ -256,7 +254,7 @@ def choose_link(
         else:
             what = (
                 f"no marker moves in frames {frames[0]}–{frames[1]}: none of the round blobs "
-                f"moved more than {MOVING_PX:g} px (a still clip, or the release is outside "
+                f"moved more than {TUNING.static_px:g} px (a still clip, or the release is outside "
                 "start= and end=)"
             )
         raise _fail(what, table, spec, frames)
@@ -326,7 +324,8 @@ def choose_link(
             frames,
         )
     _, i, j, fit = best
-    _drop_frames(pool[i], pool[j], fit.outliers)
+    for f in (pool[i], pool[j]):
+        f.drop_frames(fit.outliers)  # they broke the pair's rigid distance
     for k in movers:
         if k not in (i, j):
             verdicts[k] = "not on the link with the chosen pair"
@@ -475,16 +474,6 @@ def _why_not(fits: list[RigidFit]) -> str:
         f"{held.distance_sd_px:.1f} px, rotation residual {held.residual_px:.1f} px, "
         f"the slower of the two moved {slow:.1f} px)"
     )
-
-
-def _drop_frames(a: Follower, b: Follower, frames: tuple[int, ...]) -> None:
-    """Count the frames in which the pair broke its rigid distance as lost for both."""
-    for k in frames:
-        for f in (a, b):
-            f.xs[k] = math.nan
-            f.ys[k] = math.nan
-            if k < len(f.covs):
-                f.covs[k] = (math.nan, math.nan, math.nan)
 
 
 def _log(table: tuple[Candidate, ...]) -> None:

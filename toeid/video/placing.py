@@ -5,54 +5,73 @@ matches the marker's look (:class:`toeid.video.appearance.Look`) beside it and
 decides which places the marker: the centroid where it is a clean round blob; the
 look while its track is much the smoother (a glittery two-tone ball whose flakes
 flash, a glint sliding across it), and for a while where the threshold loses the
-marker. Two followers the look moves in step are on one object.
+marker.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from toeid.video.appearance import LOOK, Look, Match
 from toeid.video.centroid import Centroid
-from toeid.video.motion import MarkerMotion
+from toeid.video.regions import Bounds, Claim
+from toeid.video.search import Followed, is_free
+from toeid.video.tuning import TUNING
 
-__all__ = ["LookPlacer"]
+__all__ = ["LookPlacer", "Placed"]
 
 
-class LookPlacer(MarkerMotion):
-    """A marker's motion state, and where its look or its centroid places it."""
+class Placed(Followed, Protocol):
+    """What placing reads of a follower beside what a search reads."""
 
+    vx: float
+    vy: float
+    covs: list[tuple[float, float, float]]
+
+
+@dataclass
+class LookPlacer:
+    """A marker's look, and whether it or the centroid places the marker.
+
+    Attributes:
+        look: The marker's grey template, taken where it was first located (None
+            before that, and once the follower retired).
+        diffs: Recent differences centroid − look position (x, y) [px].
+        pairs: Recent (centroid x, y, look x, y) [px] where both placed it.
+        off: The median difference centroid − look [px]: positions from the look
+            carry it (held while the look places the marker).
+        run: Frames in a row the threshold has lost the marker.
+        odd: Frames in a row its centroid was off its look, the look not used.
+        by_look: True while the look places the marker better than its centroid.
+    """
+
+    look: Look | None = None
+    diffs: list[tuple[float, float]] = field(default_factory=list)
+    pairs: list[tuple[float, float, float, float]] = field(default_factory=list)
+    off: tuple[float, float] = (0.0, 0.0)
+    run: int = 0
+    odd: int = 0
+    by_look: bool = False
     #: The last look search, (frame, x, y, span) and its match: a frame's later
     #: passes (a place two followers want, the link) ask the same again.
-    _look_at: tuple[tuple[int, float, float, float], Match | None] | None = None
+    _last: tuple[tuple[int, float, float, float], Match | None] | None = None
 
-    def is_free(self, x: float, y: float, taken: list[tuple[float, float, float]]) -> bool:
-        """True when (x, y) is not on a marker another follower already holds."""
-        return all(math.hypot(x - tx, y - ty) > tr + self.radius + 1 for tx, ty, tr in taken)
-
-    def retire(self) -> None:
-        """Stop following: another follower holds the same object; no track is left."""
-        self.retired = True
-        n = len(self.xs)
-        self.xs[:] = [math.nan] * n
-        self.ys[:] = [math.nan] * n
-        self.covs[:] = [(math.nan, math.nan, math.nan)] * n
-        self.missed = max(self.missed, 1)
-        self.look = None
-
-    def _placed(
+    def place(
         self,
+        f: Placed,
         gray: NDArray[np.uint8],
         found: Centroid | None,
         px: float,
         py: float,
         reach: float,
-        bounds: tuple[int, int, int, int],
-        taken: list[tuple[float, float, float]],
+        bounds: Bounds,
+        taken: list[Claim],
     ) -> Centroid | None:
         """The centroid ``found`` near (px, py) [px], or where the marker's look places it.
 
@@ -65,28 +84,30 @@ class LookPlacer(MarkerMotion):
         they are where the centroid is on average.
         """
         s = LOOK
-        if found is not None and (self.look is None or self.look_odd > s.odd):
+        if found is not None and (self.look is None or self.odd > s.odd):
             # The first location, or a look at odds with the centroid for long (the
             # marker turned, a shade stayed on it): take it afresh.
-            self._take_look(gray, found)
+            self._take_look(f, gray, found)
             return found
         look = self.look
         if look is None:
             return found
-        grown = look.half > s.half * self.radius + s.pad + 1
+        grown = look.half > s.half * f.radius + s.pad + 1
         if found is not None and not self.by_look and not grown:
             # The centroid places the marker: its look is next to it (a small window).
-            x, y = found.x - self.look_off[0], found.y - self.look_off[1]
+            x, y = found.x - self.off[0], found.y - self.off[1]
             span = s.pad + s.near * look.half
         else:
             # Only as far as the marker moves in a frame: a window widened by losses
             # holds look-alikes on a textured backdrop.
             x, y = px, py
-            speed = math.hypot(self.vx, self.vy)
-            span = min(reach, 2.0 * (self.radius + self.blur / 2) + 4 + 0.75 * speed)
-        key = (len(self.xs), x, y, span)
-        if self._look_at is not None and self._look_at[0] == key:
-            m = self._look_at[1]  # the same search again in this frame (another pass)
+            speed = math.hypot(f.vx, f.vy)
+            t = TUNING
+            near = t.window_radii * (f.radius + f.blur / 2) + t.window_px
+            span = min(reach, near + t.window_speed * speed)
+        key = (len(f.xs), x, y, span)
+        if self._last is not None and self._last[0] == key:
+            m = self._last[1]  # the same search again in this frame (another pass)
         else:
             m = None
             if span > s.quick and found is not None and not self.by_look and not grown:
@@ -95,65 +116,65 @@ class LookPlacer(MarkerMotion):
                     m = None
             if m is None:
                 m = look.match(gray, x, y, span, bounds)
-            self._look_at = (key, m)
+            self._last = (key, m)
         if m is None or m.score < s.min_score:
             return found
         look.score = (
             m.score if math.isnan(look.score) else look.score + 0.1 * (m.score - look.score)
         )
-        diffs = self.look_diffs
+        diffs = self.diffs
         # The offset and the choice between look and centroid are over the last
         # frames; every few frames is often enough to follow them.
-        due = len(self.xs) % s.every == 0 or len(diffs) <= s.settle
+        due = len(f.xs) % s.every == 0 or len(diffs) <= s.settle
         if not self.by_look and diffs and due:
             off = np.median(np.asarray(diffs), axis=0)
-            self.look_off = (float(off[0]), float(off[1]))
-        lx, ly = m.x + self.look_off[0], m.y + self.look_off[1]
+            self.off = (float(off[0]), float(off[1]))
+        lx, ly = m.x + self.off[0], m.y + self.off[1]
         trusted = len(diffs) >= s.settle and look.score >= s.trust
-        usual = m.score >= s.keep * look.score and self.is_free(lx, ly, taken)
+        usual = m.score >= s.keep * look.score and is_free(taken, lx, ly, f.radius)
         if found is None:
             # Lost to the threshold: carried for a while by a look that matches as
             # usual (the marker may have gone, not just be hidden).
-            self.look_run += 1
+            self.run += 1
             # A look that holds more than the blob (a colour blob that is the
             # brightest part of a ball) carries it even while the centroid places it.
-            if not ((self.by_look or grown) and trusted and usual) or self.look_run > s.carry:
+            if not ((self.by_look or grown) and trusted and usual) or self.run > s.carry:
                 return None
-            cov = self.covs[-1] if self.covs and math.isfinite(self.covs[-1][0]) else None
-            r2 = 0.25 * self.radius**2
+            cov = f.covs[-1] if f.covs and math.isfinite(f.covs[-1][0]) else None
+            r2 = 0.25 * f.radius**2
             return Centroid(
                 lx,
                 ly,
-                self.mass_ref,
-                self.bg_ref if self.bg_ref is not None else 0.0,
-                self.peak_ref,
+                f.mass_ref,
+                f.bg_ref if f.bg_ref is not None else 0.0,
+                f.peak_ref,
                 cov if cov is not None else (r2, r2, 0.0),
             )
         miss = math.hypot(found.x - lx, found.y - ly)
-        if miss > max(s.reach * self.radius + s.jump_px, look.half):
+        if miss > max(s.reach * f.radius + s.jump_px, look.half):
             # The centroid is on something else entirely, or the look is. Where the
             # look is the smoother, it is the centroid (a flake, the other half);
             # else the threshold's checks (mass, surroundings, the link) have said.
-            self.look_run = 0
+            self.run = 0
             # (And nearer the prediction than the centroid: at a few frames a cycle
             # a wide window may hold a look-alike.)
             nearer = math.hypot(lx - px, ly - py) < math.hypot(found.x - px, found.y - py)
             if self.by_look and trusted and usual and nearer:
-                self.look_odd = 0
+                self.odd = 0
                 return dataclasses.replace(found, x=lx, y=ly)  # the look's place, its mass
-            self.look_odd += 1
+            self.odd += 1
             return found
         diffs.append((found.x - m.x, found.y - m.y))
         del diffs[: -s.history]
-        self.look_pairs.append((found.x, found.y, m.x, m.y))
-        del self.look_pairs[: -s.history]
+        self.pairs.append((found.x, found.y, m.x, m.y))
+        del self.pairs[: -s.history]
         if due:
             self._choose_by_look(trusted)
-        self.look_run = self.look_odd = 0
+        self.run = self.odd = 0
         if self.by_look and usual:
             return dataclasses.replace(found, x=lx, y=ly)
         if m.score < s.renew and not self.by_look:
-            self._renew(gray, m, found)
+            self._renew(f, gray, m, found)
         return found
 
     def _choose_by_look(self, trusted: bool) -> None:
@@ -164,7 +185,7 @@ class LookPlacer(MarkerMotion):
         The marker must have moved over them by :attr:`LookSettings.moved`.
         """
         s = LOOK
-        pairs = np.asarray(self.look_pairs)
+        pairs = np.asarray(self.pairs)
         # Held still, any look is smoother than a centroid in noise: it must move.
         if not trusted or len(pairs) < s.settle or np.ptp(pairs[:, :2], axis=0).max() < s.moved:
             self.by_look = False
@@ -177,24 +198,15 @@ class LookPlacer(MarkerMotion):
         else:
             self.by_look = look < s.rough * cent
 
-    @property
-    def _grows(self) -> bool:
-        """True when the look may hold more than the blob.
-
-        A colour blob may be the brightest part of a ball whose colour fades with
-        its shading.
-        """
-        return self.blob.polarity == "color"
-
-    def _take_look(self, gray: NDArray[np.uint8], found: Centroid) -> None:
+    def _take_look(self, f: Placed, gray: NDArray[np.uint8], found: Centroid) -> None:
         """A fresh look at the centroid ``found``, with no history."""
-        self.look = Look.take(gray, found.x, found.y, self.radius, grow=self._grows)
-        self.look_diffs.clear()
-        self.look_pairs.clear()
-        self.look_run = self.look_odd = 0
+        self.look = Look.take(gray, found.x, found.y, f.radius, grow=_grows(f))
+        self.diffs.clear()
+        self.pairs.clear()
+        self.run = self.odd = 0
         self.by_look = False
 
-    def _renew(self, gray: NDArray[np.uint8], m: Match, found: Centroid) -> None:
+    def _renew(self, f: Placed, gray: NDArray[np.uint8], m: Match, found: Centroid) -> None:
         """Take the look again, anchored at the centroid (the marker's look changed).
 
         The differences are shifted to match. Only the centroid anchors a new look:
@@ -203,40 +215,20 @@ class LookPlacer(MarkerMotion):
         kept as it is (a fixed template drifts least).
         """
         assert self.look is not None
-        fresh = Look.take(gray, found.x, found.y, self.radius, grow=self._grows)
+        fresh = Look.take(gray, found.x, found.y, f.radius, grow=_grows(f))
         if fresh is None:
             return
         dx, dy = found.x - m.x, found.y - m.y
-        self.look_diffs[:] = [(a - dx, b - dy) for a, b in self.look_diffs]
-        self.look_pairs[:] = [(a, b, c + dx, d + dy) for a, b, c, d in self.look_pairs]
+        self.diffs[:] = [(a - dx, b - dy) for a, b in self.diffs]
+        self.pairs[:] = [(a, b, c + dx, d + dy) for a, b, c, d in self.pairs]
         fresh.score = self.look.score
         self.look = fresh
 
-    def moves_with(self, other: LookPlacer, frames: int = 16) -> bool:
-        """True when ``other`` follows the same object: within its look, moving in step.
 
-        Two followers on pieces of one object (the blue flakes of a two-tone ball)
-        each placed by the object's look keep the same offset while they move; two
-        markers on a turning link change theirs as it turns.
+def _grows(f: Placed) -> bool:
+    """True when the look may hold more than the blob.
 
-        Args:
-            other: Another follower.
-            frames: Frames looked back over.
-        """
-        if self.look is None or other.look is None or self.retired or other.retired:
-            return False
-        if len(self.xs) < frames or len(other.xs) < frames:
-            return False
-        near = max(self.look.template.shape[0], other.look.template.shape[0]) / 2
-        if math.hypot(self.x - other.x, self.y - other.y) > near:
-            return False
-        dx = np.asarray(self.xs[-frames:]) - np.asarray(other.xs[-frames:])
-        dy = np.asarray(self.ys[-frames:]) - np.asarray(other.ys[-frames:])
-        both = np.isfinite(dx) & np.isfinite(dy)
-        if both.sum() < 0.75 * frames:
-            return False
-        own = np.asarray(self.xs[-frames:])[both], np.asarray(self.ys[-frames:])[both]
-        moved = max(float(np.ptp(own[0])), float(np.ptp(own[1])))
-        # Most frames in step: a frame or two placed by a centroid on a flake may not be.
-        dev = np.hypot(dx[both] - np.median(dx[both]), dy[both] - np.median(dy[both]))
-        return moved >= 3.0 and float(np.percentile(dev, 75)) <= 1.0
+    A colour blob may be the brightest part of a ball whose colour fades with its
+    shading.
+    """
+    return f.blob.polarity == "color"

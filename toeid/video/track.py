@@ -1,10 +1,15 @@
 """Track the markers of a free-vibration clip and form the angle signal.
 
-``track_video`` decodes the clip once, finds round candidate markers in the first
-used frame, follows all of them with small windows, keeps the ones that move (static
-look-alikes such as screw heads or a sticker on the fixed foot are dropped as soon as
-the toe moves), bridges short dropouts and builds the time base from the frames'
-own timestamps.
+``track_video`` decodes the clip once, in three steps:
+
+1. detect: find round candidate markers in the first used frame (or, while a
+   marker is hidden at first, in a later one);
+2. follow: follow all of them with small windows; drop the ones that never move
+   (static look-alikes such as screw heads or a sticker on the fixed foot) as soon
+   as the toe moves, look again for a marker hidden until then, and once the pair
+   is known hold each frame's locations to its rigid link;
+3. assemble: choose the toe's markers, build the time base from the frames' own
+   timestamps, drop duplicated frames, bridge short dropouts and form the signal.
 """
 
 from __future__ import annotations
@@ -13,7 +18,8 @@ import dataclasses
 import logging
 import math
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -27,34 +33,23 @@ from toeid.video.candidates import (
     raise_not_found,
     step_all,
 )
-from toeid.video.decode import iter_frames
+from toeid.video.decode import DecodedFrame, VideoInfo, iter_frames
 from toeid.video.follow import Follower
 from toeid.video.link import RigidLink, hold_to_link
-from toeid.video.markers import Blob, parse_marker
+from toeid.video.markers import Blob, MarkerSpec, parse_marker
 from toeid.video.markertrack import MarkerTrack
-from toeid.video.pairing import MOVING_PX, choose_link
+from toeid.video.pairing import LinkChoice, choose_link
+from toeid.video.regions import Bounds, Claim
 from toeid.video.rigid import link_of
+from toeid.video.search import FrameView
 from toeid.video.signal import bridge_gaps, estimate_blur, find_duplicates, marker_signal
 from toeid.video.still import StillScene
 from toeid.video.timebase import TimeBase, build_timebase
+from toeid.video.tuning import TUNING
 
 __all__ = ["MarkerTrack", "TimeBase", "track_video"]
 
 log = logging.getLogger(__name__)
-
-#: How long into the clip the markers are looked for before giving up [s].
-DETECT_S = 4.0
-#: Frames between looks for the marker pair (and static look-alikes to drop); one
-#: marker waits 32 frames, as it has no partner to check its motion against.
-PRUNE_EVERY = 8
-
-
-def _one_short(followers: list[Follower], markers: int, still_too: bool) -> bool:
-    """True when fewer than ``markers`` followers move, and (unless ``still_too``) one does."""
-    motion = [f.motion() for f in followers]
-    if sum(m > 3.0 for m in motion) >= markers:
-        return False
-    return still_too or max(motion, default=0.0) > MOVING_PX
 
 
 def _validate(
@@ -65,7 +60,7 @@ def _validate(
     pivot: tuple[float, float] | None,
     width: int,
     height: int,
-) -> tuple[int, int, int, int]:
+) -> Bounds:
     if markers not in (1, 2):
         raise ParameterError(f"markers must be 1 or 2, got {markers} (or 0: markerless)")
     if pivot is not None and markers != 1:
@@ -75,7 +70,7 @@ def _validate(
     if start is not None and start < 0:
         raise ParameterError(f"start must be >= 0 s, got {start}", key="start")
     if roi is None:
-        return 0, 0, width, height
+        return Bounds(0, 0, width, height)
     x, y, w, h = (int(v) for v in roi)
     if w < 8 or h < 8 or x < 0 or y < 0 or x + w > width or y + h > height:
         raise ParameterError(
@@ -83,7 +78,212 @@ def _validate(
             "(x,y,w,h with w,h >= 8); "
             f"e.g. roi=0,0,{width},{height}"
         )
-    return x, y, x + w, y + h
+    return Bounds.from_roi(x, y, w, h)
+
+
+@dataclass
+class _Clip:
+    """The clip's frames between ``start`` and ``end``, with their clip times [s].
+
+    Iterating decodes; what was seen so far (the stream's facts, how many frames
+    were decoded, the last time reached) is kept for the steps after.
+    """
+
+    path: Path
+    color: bool
+    roi: tuple[int, int, int, int] | None
+    start: float | None
+    end: float | None
+    fps: float | None
+    markers: int
+    pivot: tuple[float, float] | None
+    info: VideoInfo | None = None
+    bounds: Bounds = field(default_factory=lambda: Bounds(0, 0, 0, 0))
+    n_decoded: int = 0
+    expected: int = 0
+    last_time: float = 0.0
+
+    @property
+    def rate(self) -> float:
+        """The stream's nominal frame rate [1/s] (30 when it states none)."""
+        return (self.info.nominal_fps if self.info is not None else 0.0) or 30.0
+
+    def frames(self) -> Iterator[tuple[DecodedFrame, float]]:
+        """Each frame in the span, with its clip time [s]."""
+        scale = 1.0
+        for info, fr in iter_frames(self.path, color=self.color):
+            self.n_decoded = fr.index + 1
+            if fr.index == 0:
+                self.info = info
+                self.bounds = _validate(
+                    self.roi, self.start, self.end, self.markers, self.pivot,
+                    info.width, info.height,
+                )  # fmt: skip
+                scale = self.rate / self.fps if self.fps is not None else 1.0
+                self.expected = info.container_frames
+                if self.expected and self.end is not None:
+                    self.expected = min(self.expected, int(self.end * (self.fps or self.rate)) + 1)
+            t = fr.time * scale if fr.time is not None else fr.index / (self.fps or self.rate)
+            self.last_time = t
+            if self.start is not None and t < self.start:
+                continue
+            if self.end is not None and t > self.end:
+                self.n_decoded -= 1
+                return
+            yield fr, t
+
+
+@dataclass(frozen=True)
+class _Detection:
+    """The candidates found, and the frame they were found in."""
+
+    followers: list[Follower]
+    frame: DecodedFrame
+    time: float
+    late: bool
+
+
+def _detect(
+    frames: Iterator[tuple[DecodedFrame, float]], clip: _Clip, spec: MarkerSpec, markers: int
+) -> _Detection:
+    """Find the candidate markers in the first frame that shows enough of them.
+
+    A marker may be hidden at first (a finger holding the toe): it keeps looking,
+    in every frame at first, then ~20 times a second, for up to
+    :attr:`TrackerTuning.detect_s` of clip.
+    """
+    t = TUNING
+    tries = 0
+    best: list[Blob] = []
+    best_frame = 0
+    for fr, time in frames:
+        tries += 1
+        if tries > t.detect_every_frame and tries % max(1, round(clip.rate / t.detect_rate)):
+            continue
+        blobs = detect_candidates(fr.gray, fr.bgr, spec, clip.bounds)
+        if len(blobs) >= markers:
+            scene = StillScene.of(fr.gray, fr.bgr)
+            followers = [Follower.of(b, scene) for b in blobs]
+            return _Detection(followers, fr, time, late=tries > 1)
+        if len(blobs) >= len(best):
+            best, best_frame = blobs, fr.index
+        if fr.index > t.detect_s * clip.rate:
+            raise_not_found(best, fr.index, spec)
+    if clip.info is None:
+        raise VideoError(
+            f"{str(clip.path)!r} has no decodable frames; record or export the clip again"
+        )
+    if tries:
+        raise_not_found(best, max(clip.n_decoded - 1, best_frame), spec)
+    raise VideoError(
+        f"no frames of {str(clip.path)!r} fall between start={clip.start} and end={clip.end}: "
+        f"the clip runs from 0 to {clip.last_time:.3f} s; check the times (seconds from its "
+        "first frame)"
+    )
+
+
+@dataclass
+class _Following:
+    """Every candidate followed through the frames, and what was learnt of them.
+
+    Attributes:
+        followers: The candidates still followed.
+        scene: The first frame tracked.
+        markers: 2, or 1 in one-marker mode.
+        spec: The marker option.
+        clip: The clip.
+        redetect_every: Frames between looks for a marker hidden at first.
+        indices: Index of each frame followed.
+        times: Presentation time of each [s] (None where the stream has none).
+        locked: True once the markers are known; nothing is dropped after.
+        off_limits: Places of still look-alikes dropped: no follower may take them.
+        dropped: Those and the larger ones, where no new candidate is started.
+        static: The followers dropped (for the table of candidates).
+        link: The pair's rigid link, once known.
+    """
+
+    followers: list[Follower]
+    scene: StillScene | None
+    markers: int
+    spec: MarkerSpec
+    clip: _Clip
+    redetect_every: int
+    indices: list[int] = field(default_factory=list)
+    times: list[float | None] = field(default_factory=list)
+    locked: bool = False
+    off_limits: list[Claim] = field(default_factory=list)
+    dropped: list[Claim] = field(default_factory=list)
+    static: list[Follower] = field(default_factory=list)
+    link: RigidLink | None = None
+
+    def frame(self, fr: DecodedFrame, *, first: bool = False) -> None:
+        """Follow every candidate into one frame (``first``: the detection frame)."""
+        t = TUNING
+        n = len(self.indices)
+        if not first and self._looks_again(fr.index, n):
+            # Fewer markers move than needed: one may have been hidden until now.
+            blobs = detect_candidates(fr.gray, fr.bgr, self.spec, self.clip.bounds)
+            self.followers += fresh_candidates(
+                blobs, self.followers, self.dropped, n, self.clip.bounds, self.scene
+            )
+        view = FrameView(fr.gray, fr.bgr, self.spec.hsv, self.clip.bounds)
+        step_all(self.followers, view, self.off_limits, self.link is None)
+        self.indices.append(fr.index)
+        self.times.append(fr.time)
+        n += 1
+        if self.link is not None:
+            hold_to_link((self.followers[0], self.followers[1]), self.link, view)
+        # Every few frames until the pair is known: the sooner its link holds each
+        # frame's locations, the fewer jumps onto grain it has to mend.
+        every = t.prune_every if self.markers == 2 else t.prune_every_one
+        # One marker: a still candidate may be a second oscillator released later, so
+        # none is dropped while markers are looked for (two markers: once the pair is
+        # clear, which a later one cannot change).
+        wait = self.markers == 1 and n < t.detect_s * self.clip.rate
+        if not self.locked and not wait and n % every == 0 and len(self.followers) > self.markers:
+            self._prune()
+        if (
+            self.link is None
+            and self.markers == 2
+            and len(self.followers) == 2
+            and n % t.prune_every == 0
+        ):
+            # The pair is known: from now on each frame's locations must fit its link.
+            self.link = link_of(self.followers[0], self.followers[1])
+            self.locked = self.locked or self.link is not None
+
+    def _looks_again(self, index: int, n: int) -> bool:
+        """True when this frame is looked at for a marker hidden until now.
+
+        Fewer markers move than needed: ~20 times a second once the toe moves, ~4
+        times a second before, up to :attr:`TrackerTuning.detect_s` into the clip.
+        """
+        t = TUNING
+        if self.locked or n % self.redetect_every or index > t.detect_s * self.clip.rate:
+            return False
+        motion = [f.motion() for f in self.followers]
+        if sum(m > t.moves_px for m in motion) >= self.markers:
+            return False
+        slow = n % (t.detect_slow * self.redetect_every) == 0
+        return slow or max(motion, default=0.0) > t.static_px
+
+    def _prune(self) -> None:
+        """Drop static look-alikes, and keep them off limits."""
+        kept, self.locked = prune_static(self.followers, self.markers)
+        # Dropped look-alikes stay where they are: keep them off limits. A dropped
+        # follower that wandered (grain a textured backdrop showed it) marks no
+        # look-alike: where it stopped may be on the markers' path.
+        # A retired follower (it held the object another one holds) is neither.
+        gone = [f for f in self.followers if f not in kept and not f.retired]
+        self.static += gone
+        still = [Claim(f.x, f.y, f.radius) for f in gone if f.motion() <= TUNING.static_px]
+        self.dropped += still
+        # One larger than the markers (a shade on the backdrop) is no place a
+        # marker cannot be: it may pass over it, and the first frame's look at a
+        # place keeps followers off it while it looks as it did.
+        r_mark = TUNING.off_limits_size * min((f.radius for f in kept), default=math.inf)
+        self.off_limits += [s for s in still if s.radius <= r_mark]
+        self.followers = kept
 
 
 def track_video(
@@ -152,173 +352,77 @@ def track_video(
         )
     if max_gap < 0:
         raise ParameterError(f"max_gap must be >= 0 frames, got {max_gap}")
-    p = Path(path)
-    color = spec.mode == "color"
-    followers: list[Follower] = []
-    bounds = (0, 0, 0, 0)
-    kept_idx: list[int] = []
-    kept_pts: list[float | None] = []
-    info = None
-    n_decoded = 0
-    expected = 0
-    scale = 1.0
-    locked = False
-    dropped: list[tuple[float, float, float]] = []
-    off_limits: list[tuple[float, float, float]] = []
-    static: list[Follower] = []
-    detect_tries = 0
-    first_index = 0
-    last_time = 0.0
-    best_blobs: list[Blob] = []
-    best_frame = 0
-    late_start: tuple[int, float] | None = None
-    redetect_every = 8
-    link: RigidLink | None = None
-    scene: StillScene | None = None
-    for info, fr in iter_frames(p, color=color):
-        n_decoded = fr.index + 1
-        if fr.index == 0:
-            bounds = _validate(roi, start, end, markers, pivot, info.width, info.height)
-            rate = info.nominal_fps or 30.0
-            scale = rate / fps if fps is not None else 1.0
-            expected = info.container_frames
-            redetect_every = max(2, round((fps or rate) / 20))
-            if expected and end is not None and rate:
-                expected = min(expected, int(end * (fps or rate)) + 1)
-        t_frame = (
-            fr.time * scale
-            if fr.time is not None
-            else fr.index / ((fps or info.nominal_fps) or 30.0)
-        )
-        last_time = t_frame
-        if start is not None and t_frame < start:
-            continue
-        if end is not None and t_frame > end:
-            n_decoded -= 1
-            break
-        if not followers:
-            # A marker may be hidden at first (a finger holding the toe): keep looking, in
-            # every frame at first, then ~20 times a second, for up to DETECT_S of clip.
-            detect_tries += 1
-            rate_now = info.nominal_fps or 30.0
-            if detect_tries > 5 and detect_tries % max(1, round(rate_now / 20)):
-                continue
-            blobs = detect_candidates(fr.gray, fr.bgr, spec, bounds)
-            if len(blobs) < markers:
-                if len(blobs) >= len(best_blobs):
-                    best_blobs, best_frame = blobs, fr.index
-                if fr.index > DETECT_S * rate_now:
-                    raise_not_found(best_blobs, fr.index, spec)
-                continue
-            scene = StillScene.of(fr.gray, fr.bgr)
-            followers = [
-                Follower(blob=b, x=b.x, y=b.y, radius=b.radius, scene=scene) for b in blobs
-            ]
-            first_index = fr.index
-            if detect_tries > 1:
-                late_start = (fr.index, t_frame)
-        elif (
-            not locked
-            and len(kept_idx) % redetect_every == 0
-            and fr.index <= DETECT_S * (info.nominal_fps or 30.0)
-            and _one_short(followers, markers, len(kept_idx) % (5 * redetect_every) == 0)
-        ):
-            # Fewer markers move than needed: one may have been hidden until now. Looked
-            # for ~20 times a second once the toe moves, ~4 times a second before.
-            blobs = detect_candidates(fr.gray, fr.bgr, spec, bounds)
-            followers += fresh_candidates(blobs, followers, dropped, len(kept_idx), bounds, scene)
-        step_all(followers, fr.gray, fr.bgr, spec.hsv, bounds, off_limits, link is None)
-        kept_idx.append(fr.index)
-        kept_pts.append(fr.time)
-        n_kept = len(kept_idx)
-        if link is not None:
-            hold_to_link((followers[0], followers[1]), link, fr.gray, fr.bgr, spec.hsv, bounds)
-        # Every 8 frames until the pair is known: the sooner its link holds each
-        # frame's locations, the fewer jumps onto grain it has to mend.
-        every = PRUNE_EVERY if markers == 2 else 32
-        # One marker: a still candidate may be a second oscillator released later, so
-        # none is dropped while markers are looked for (two markers: once the pair is
-        # clear, which a later one cannot change).
-        wait = markers == 1 and n_kept < DETECT_S * (info.nominal_fps or 30.0)
-        if not locked and not wait and n_kept % every == 0 and len(followers) > markers:
-            kept, locked = prune_static(followers, markers)
-            # Dropped look-alikes stay where they are: keep them off limits. A dropped
-            # follower that wandered (grain a textured backdrop showed it) marks no
-            # look-alike: where it stopped may be on the markers' path.
-            # A retired follower (it held the object another one holds) is neither.
-            gone = [f for f in followers if f not in kept and not f.retired]
-            static += gone
-            still = [(f.x, f.y, f.radius) for f in gone if f.motion() <= MOVING_PX]
-            dropped += still
-            # One larger than the markers (a shade on the backdrop) is no place a
-            # marker cannot be: it may pass over it, and the first frame's look at a
-            # place keeps followers off it while it looks as it did.
-            r_mark = 1.5 * min((f.radius for f in kept), default=math.inf)
-            off_limits += [s for s in still if s[2] <= r_mark]
-            followers = kept
-        if link is None and markers == 2 and len(followers) == 2 and n_kept % PRUNE_EVERY == 0:
-            # The pair is known: from now on each frame's locations must fit its link.
-            link = link_of(followers[0], followers[1])
-            locked = locked or link is not None
-        if progress is not None and n_kept % 64 == 0:
-            progress(n_decoded, expected)
-    if info is None:
-        raise VideoError(f"{str(p)!r} has no decodable frames; record or export the clip again")
-    if not followers and detect_tries:
-        raise_not_found(best_blobs, max(n_decoded - 1, best_frame), spec)
-    if not kept_idx:
-        raise VideoError(
-            f"no frames of {str(p)!r} fall between start={start} and end={end}: the clip "
-            f"runs from 0 to {last_time:.3f} s; check the times (seconds from its first frame)"
-        )
+    clip = _Clip(Path(path), spec.mode == "color", roi, start, end, fps, markers, pivot)
+    frames = clip.frames()
+    found = _detect(frames, clip, spec, markers)
+    redetect_every = max(2, round((fps or clip.rate) / TUNING.detect_rate))
+    run = _Following(found.followers, found.followers[0].scene, markers, spec, clip, redetect_every)
+    run.frame(found.frame, first=True)
+    for fr, _time in frames:
+        run.frame(fr)
+        if progress is not None and len(run.indices) % TUNING.progress_every == 0:
+            progress(clip.n_decoded, clip.expected)
     if progress is not None:
-        progress(n_decoded, max(expected, n_decoded))
-    followers = [f for f in followers if not f.retired]
+        progress(clip.n_decoded, max(clip.expected, clip.n_decoded))
+    followers = [f for f in run.followers if not f.retired]
     if len(followers) < markers:
-        raise_not_found([f.blob for f in followers], first_index, spec)
+        raise_not_found([f.blob for f in followers], found.frame.index, spec)
     choice = choose_link(
         followers,
         markers,
         spec,
-        (first_index, kept_idx[-1]),
-        static=static,
-        fps=fps or info.nominal_fps or 30.0,
-        bounds=bounds,
+        (found.frame.index, run.indices[-1]),
+        static=run.static,
+        fps=fps or clip.rate,
+        bounds=clip.bounds,
         pivot=pivot,
     )
-    chosen, table = choice.followers, choice.table
+    warns: list[str] = []
+    if found.late:
+        warns.append(
+            f"{'markers' if markers > 1 else 'marker'} first seen in frame {found.frame.index} "
+            f"({found.time:.3f} s); the frames before are left out"
+        )
+    return _assemble(run, choice, clip, spec, max_gap, warns)
+
+
+def _assemble(
+    run: _Following,
+    choice: LinkChoice,
+    clip: _Clip,
+    spec: MarkerSpec,
+    max_gap: int,
+    warns: list[str],
+) -> MarkerTrack:
+    """The chosen markers' track: time base, duplicates dropped, gaps bridged, signal."""
+    assert clip.info is not None
+    info, markers, pivot = clip.info, run.markers, clip.pivot
+    chosen = choice.followers
     # A still marker on the moving one's hinge: the link's fixed end (two markers), or
     # the pivot (one). Its track is its centroid noise; its median position is used.
     fixed_end = choice.fixed if markers == 2 else None
     if pivot is None and markers == 1:
         pivot = choice.fixed
-    warns: list[str] = []
-    if late_start is not None:
-        warns.insert(
-            0,
-            f"{'markers' if markers > 1 else 'marker'} first seen in frame {late_start[0]} "
-            f"({late_start[1]:.3f} s); the frames before are left out",
-        )
-    n_kept = len(kept_idx)
+    n_kept = len(run.indices)
     tracks = [np.stack([np.asarray(f.xs), np.asarray(f.ys)], axis=1) for f in chosen]
     if fixed_end is not None:
         tracks[0] = np.tile(np.asarray(fixed_end, dtype=np.float64), (n_kept, 1))
     pos = np.stack(tracks, axis=1)
-    idx = np.asarray(kept_idx, dtype=np.int64)
+    idx = np.asarray(run.indices, dtype=np.int64)
     # A repeated frame while the markers move is a duplicate the camera inserted.
     dups = find_duplicates(pos)
     keep = ~dups
-    has_pts = all(v is not None for v in kept_pts)
-    pts = np.asarray(kept_pts, dtype=np.float64) if has_pts else None
+    has_pts = all(v is not None for v in run.times)
+    pts = np.asarray(run.times, dtype=np.float64) if has_pts else None
     tb, t, tb_warns = build_timebase(
         pts,
         indices=idx,
         keep=keep,
         nominal_fps=info.nominal_fps,
-        fps=fps,
-        duplicated=tuple(int(i) for i in np.asarray(kept_idx)[dups]),
+        fps=clip.fps,
+        duplicated=tuple(int(i) for i in idx[dups]),
         container_frames=info.container_frames,
-        decoded_frames=n_decoded if end is None else 0,
+        decoded_frames=clip.n_decoded if clip.end is None else 0,
     )
     warns = tb_warns + warns
     pos, idx = pos[keep], idx[keep]
@@ -351,15 +455,15 @@ def track_video(
     tb = dataclasses.replace(tb, n_frames=int(t.size))
     source = {
         **info.provenance(),
-        "roi": list(roi) if roi is not None else None,
+        "roi": list(clip.roi) if clip.roi is not None else None,
         "marker": spec.text,
         "marker_polarity": "/".join(sorted({f.blob.polarity for f in chosen})),
-        "start_s": start,
-        "end_s": end,
-        "fps_override": fps,
+        "start_s": clip.start,
+        "end_s": clip.end,
+        "fps_override": clip.fps,
         "pivot_px": list(pivot) if pivot is not None else None,
         "fixed_marker_px": list(choice.fixed) if choice.fixed is not None else None,
-        "candidates": len(table),
+        "candidates": len(choice.table),
     }
     return MarkerTrack(
         t=t,
