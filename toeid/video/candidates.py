@@ -70,14 +70,15 @@ def drop_nested(blobs: list[Blob]) -> list[Blob]:
     Returns:
         The candidates kept, in their order.
     """
+    t = TUNING
     return [
         b
         for b in blobs
         if not any(
             o.polarity != b.polarity
-            and o.radius > 1.5 * b.radius
-            and math.hypot(b.x - o.x, b.y - o.y) < o.radius - 0.5 * b.radius
-            and o.contrast >= 0.25 * b.contrast
+            and o.radius > t.nested_size * b.radius
+            and math.hypot(b.x - o.x, b.y - o.y) < o.radius - t.nested_inside * b.radius
+            and o.contrast >= t.nested_contrast * b.contrast
             for o in blobs
         )
     ]
@@ -197,9 +198,9 @@ def prune_static(followers: list[Follower], markers: int) -> tuple[list[Follower
 
     motion = [f.motion() for f in followers]
     cover = [f.coverage_since_found() for f in followers]
-    moving = TUNING.moves_px
+    moving, located = TUNING.moves_px, TUNING.located_share
     movers = [
-        f for f, m, c in zip(followers, motion, cover, strict=True) if m > moving and c >= 0.5
+        f for f, m, c in zip(followers, motion, cover, strict=True) if m > moving and c >= located
     ]
     if len(movers) < markers:
         return followers, False
@@ -207,18 +208,18 @@ def prune_static(followers: list[Follower], markers: int) -> tuple[list[Follower
         # Followers lost in most frames since found wander over grain or a
         # look-alike the link covers; every frame they search wide, and they are
         # no markers: drop them before the pair is known.
-        followers = [f for f, c in zip(followers, cover, strict=True) if c >= 0.5]
+        followers = [f for f, c in zip(followers, cover, strict=True) if c >= located]
         motion = [f.motion() for f in followers]
         cover = [f.coverage_since_found() for f in followers]
     ranked = rigid_pairs(movers) if markers == 2 else []
     if markers == 2 and not ranked:
         return followers, False
-    if markers == 2 and (len(ranked) == 1 or ranked[1][0] >= 3 * ranked[0][0]):
+    if markers == 2 and (len(ranked) == 1 or ranked[1][0] >= TUNING.pair_margin * ranked[0][0]):
         return [ranked[0][1], ranked[0][2]], True
     kept = [
         f
         for f, m, c in zip(followers, motion, cover, strict=True)
-        if m >= TUNING.static_px and c >= 0.5
+        if m >= TUNING.static_px and c >= located
     ]
     return kept, len(kept) == markers
 

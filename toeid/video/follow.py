@@ -321,8 +321,9 @@ class Follower:
 
     def _restore(self, b: _Before) -> None:
         """Motion and appearance as they were before the last :meth:`record`."""
-        self.x, self.y, self.vx, self.vy, self.ax, self.ay, self.blur = b[:7]
-        self.mass_ref, self.peak_ref, self.bg_ref, self.turns = b[7:11]
+        for name in _Before._fields:
+            if name != "missed":  # the caller counts the frame
+                setattr(self, name, getattr(b, name))
 
     @property
     def reacquired(self) -> bool:
@@ -355,7 +356,7 @@ class Follower:
             return False
         return self.wide_box(bounds).holds(blob.x, blob.y)
 
-    def moves_with(self, other: Follower, frames: int = 16) -> bool:
+    def moves_with(self, other: Follower) -> bool:
         """True when ``other`` follows the same object: within its look, moving in step.
 
         Two followers on pieces of one object (the blue flakes of a two-tone ball)
@@ -364,8 +365,9 @@ class Follower:
 
         Args:
             other: Another follower.
-            frames: Frames looked back over.
         """
+        t = TUNING
+        frames = t.in_step_frames
         look, other_look = self.placer.look, other.placer.look
         if look is None or other_look is None or self.retired or other.retired:
             return False
@@ -377,13 +379,13 @@ class Follower:
         dx = np.asarray(self.xs[-frames:]) - np.asarray(other.xs[-frames:])
         dy = np.asarray(self.ys[-frames:]) - np.asarray(other.ys[-frames:])
         both = np.isfinite(dx) & np.isfinite(dy)
-        if both.sum() < 0.75 * frames:
+        if both.sum() < t.in_step_share * frames:
             return False
         own = np.asarray(self.xs[-frames:])[both], np.asarray(self.ys[-frames:])[both]
         moved = max(float(np.ptp(own[0])), float(np.ptp(own[1])))
         # Most frames in step: a frame or two placed by a centroid on a flake may not be.
         dev = np.hypot(dx[both] - np.median(dx[both]), dy[both] - np.median(dy[both]))
-        return moved >= TUNING.moves_px and float(np.percentile(dev, 75)) <= 1.0
+        return moved >= t.moves_px and float(np.percentile(dev, 75)) <= t.in_step_px
 
     @property
     def is_still(self) -> bool:

@@ -141,6 +141,21 @@ class TrackerTuning:
             or dropped marker is that marker [px].
         recover_frames, recover_every: A still look-alike lost for longer than
             ``recover_frames`` searches wide only every ``recover_every`` frames.
+        in_step_frames: Frames over which two followers' offset is compared: pieces
+            of one object (the flakes of a glittery ball), each placed by its look,
+            keep it while they move; two markers on a turning link do not.
+        in_step_share: Share of those frames both must be located in.
+        in_step_px: Largest deviation from the median offset in three frames of four [px].
+
+    Choosing among the candidates while following:
+        located_share: Share of the frames since found in which a follower must be
+            located to count (one lost in most wanders over grain).
+        pair_margin: The best rigid pair is final when the next one fits this many
+            times worse.
+        nested_size, nested_inside, nested_contrast: A blob inside a blob of the other
+            polarity this many times larger (its centre within the larger radius less
+            this share of its own) that stands out at least this share as much is part
+            of it (a highlight on a ball).
     """
 
     detect_s: float = 4.0
@@ -227,6 +242,15 @@ class TrackerTuning:
     held_px: float = 2.0
     recover_frames: int = 3
     recover_every: int = 8
+    in_step_frames: int = 16
+    in_step_share: float = 0.75
+    in_step_px: float = 1.0
+
+    located_share: float = 0.5
+    pair_margin: float = 3.0
+    nested_size: float = 1.5
+    nested_inside: float = 0.5
+    nested_contrast: float = 0.25
 
 
 #: The tuning the tracker uses.
