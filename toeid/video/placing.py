@@ -27,6 +27,43 @@ from toeid.video.tuning import TUNING
 __all__ = ["LookPlacer", "Placed"]
 
 
+class _Recent:
+    """The last ``size`` rows of (centroid x, y, look x, y, their difference x, y) [px]."""
+
+    def __init__(self, size: int):
+        self._rows = np.empty((size, 6))
+        self._n = 0
+
+    @property
+    def rows(self) -> NDArray[np.float64]:
+        """The rows kept, oldest first (a view)."""
+        return self._rows[: self._n]
+
+    def __len__(self) -> int:
+        return self._n
+
+    def append(self, row: tuple[float, float, float, float, float, float]) -> None:
+        """Add the newest row, dropping the oldest once full."""
+        if self._n < len(self._rows):
+            self._rows[self._n] = row
+            self._n += 1
+        else:
+            self._rows[:-1] = self._rows[1:]
+            self._rows[-1] = row
+
+    def clear(self) -> None:
+        """Forget every row."""
+        self._n = 0
+
+    def shift(self, dx: float, dy: float) -> None:
+        """Move the look positions by (dx, dy) [px] (a look taken afresh at the centroid)."""
+        rows = self._rows[: self._n]
+        rows[:, 2] += dx
+        rows[:, 3] += dy
+        rows[:, 4] -= dx
+        rows[:, 5] -= dy
+
+
 class Placed(Followed, Protocol):
     """What placing reads of a follower beside what a search reads."""
 
@@ -42,8 +79,8 @@ class LookPlacer:
     Attributes:
         look: The marker's grey template, taken where it was first located (None
             before that, and once the follower retired).
-        diffs: Recent differences centroid − look position (x, y) [px].
-        pairs: Recent (centroid x, y, look x, y) [px] where both placed it.
+        recent: The last frames where both placed the marker: (centroid x, y, look
+            x, y, centroid − look x, y) [px], oldest first.
         off: The median difference centroid − look [px]: positions from the look
             carry it (held while the look places the marker).
         run: Frames in a row the threshold has lost the marker.
@@ -52,8 +89,7 @@ class LookPlacer:
     """
 
     look: Look | None = None
-    diffs: list[tuple[float, float]] = field(default_factory=list)
-    pairs: list[tuple[float, float, float, float]] = field(default_factory=list)
+    recent: _Recent = field(default_factory=lambda: _Recent(LOOK.history))
     off: tuple[float, float] = (0.0, 0.0)
     run: int = 0
     odd: int = 0
@@ -122,12 +158,12 @@ class LookPlacer:
         look.score = (
             m.score if math.isnan(look.score) else look.score + 0.1 * (m.score - look.score)
         )
-        diffs = self.diffs
+        diffs = self.recent.rows[:, 4:]
         # The offset and the choice between look and centroid are over the last
         # frames; every few frames is often enough to follow them.
         due = len(f.xs) % s.every == 0 or len(diffs) <= s.settle
-        if not self.by_look and diffs and due:
-            off = np.median(np.asarray(diffs), axis=0)
+        if not self.by_look and len(diffs) and due:
+            off = np.median(diffs, axis=0)
             self.off = (float(off[0]), float(off[1]))
         lx, ly = m.x + self.off[0], m.y + self.off[1]
         trusted = len(diffs) >= s.settle and look.score >= s.trust
@@ -164,10 +200,7 @@ class LookPlacer:
                 return dataclasses.replace(found, x=lx, y=ly)  # the look's place, its mass
             self.odd += 1
             return found
-        diffs.append((found.x - m.x, found.y - m.y))
-        del diffs[: -s.history]
-        self.pairs.append((found.x, found.y, m.x, m.y))
-        del self.pairs[: -s.history]
+        self.recent.append((found.x, found.y, m.x, m.y, found.x - m.x, found.y - m.y))
         if due:
             self._choose_by_look(trusted)
         self.run = self.odd = 0
@@ -185,7 +218,7 @@ class LookPlacer:
         The marker must have moved over them by :attr:`LookSettings.moved`.
         """
         s = LOOK
-        pairs = np.asarray(self.pairs)
+        pairs = self.recent.rows[:, :4]
         # Held still, any look is smoother than a centroid in noise: it must move.
         if not trusted or len(pairs) < s.settle or np.ptp(pairs[:, :2], axis=0).max() < s.moved:
             self.by_look = False
@@ -201,8 +234,7 @@ class LookPlacer:
     def _take_look(self, f: Placed, gray: NDArray[np.uint8], found: Centroid) -> None:
         """A fresh look at the centroid ``found``, with no history."""
         self.look = Look.take(gray, found.x, found.y, f.radius, grow=_grows(f))
-        self.diffs.clear()
-        self.pairs.clear()
+        self.recent.clear()
         self.run = self.odd = 0
         self.by_look = False
 
@@ -219,8 +251,7 @@ class LookPlacer:
         if fresh is None:
             return
         dx, dy = found.x - m.x, found.y - m.y
-        self.diffs[:] = [(a - dx, b - dy) for a, b in self.diffs]
-        self.pairs[:] = [(a, b, c + dx, d + dy) for a, b, c, d in self.pairs]
+        self.recent.shift(dx, dy)
         fresh.score = self.look.score
         self.look = fresh
 
