@@ -1,16 +1,26 @@
 """Video tracking: frames with timestamps, sub-pixel markers, the angle; toeid video's run."""
 
-from toeid.video.markerless import TextureOptions, track_texture
-from toeid.video.options import IdentifyOptions
-from toeid.video.run import (
-    IdentificationReport,
-    check_identification_outputs,
-    run_identification,
-    write_identification,
-)
-from toeid.video.synth import ClipTruth, make_vibration_clip
-from toeid.video.timebase import TimeBase
-from toeid.video.track import MarkerTrack, track_video
+# The names load on first use: ``toeid video`` imports the tracker and the run, not the
+# clip generator or the markerless follower, and ``from toeid.video import X`` imports
+# only X's module (and what it needs).
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from toeid.video.markerless import TextureOptions, track_texture
+    from toeid.video.options import IdentifyOptions
+    from toeid.video.run import (
+        IdentificationReport,
+        check_identification_outputs,
+        run_identification,
+        write_identification,
+    )
+    from toeid.video.synth import ClipTruth, make_vibration_clip
+    from toeid.video.timebase import TimeBase
+    from toeid.video.track import MarkerTrack, track_video
 
 __all__ = [
     "ClipTruth",
@@ -26,3 +36,32 @@ __all__ = [
     "track_video",
     "write_identification",
 ]
+
+_HOME = {
+    "ClipTruth": "synth",
+    "IdentificationReport": "run",
+    "IdentifyOptions": "options",
+    "MarkerTrack": "markertrack",
+    "TextureOptions": "markerless",
+    "TimeBase": "timebase",
+    "check_identification_outputs": "run",
+    "make_vibration_clip": "synth",
+    "run_identification": "run",
+    "track_texture": "markerless",
+    "track_video": "track",
+    "write_identification": "run",
+}
+
+
+def __getattr__(name: str) -> object:
+    """The public name ``name``, imported from its module on first use."""
+    home = _HOME.get(name)
+    if home is None:
+        raise AttributeError(f"module 'toeid.video' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"toeid.video.{home}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

@@ -27,7 +27,6 @@ from toeid.vibration.pipeline import (
     write_toe_file,
     write_track_csv,
 )
-from toeid.vibration.plot import plot_identification
 from toeid.vibration.result import ToeIdentification
 from toeid.vibration.trackcsv import read_track_csv
 from toeid.video.options import IdentifyOptions
@@ -195,6 +194,8 @@ def write_identification(
             write_track_csv(track_csv, report.track)
             written.append(Path(track_csv))
         if plot is not None:
+            from toeid.vibration.plot import plot_identification
+
             plot_identification(report.identification, plot)
             written.append(Path(plot))
     return written

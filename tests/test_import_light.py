@@ -1,0 +1,62 @@
+"""What ``toeid video``'s process loads, and how it ends.
+
+Each check runs in a fresh interpreter and reads ``sys.modules``: importing a package
+loads nothing heavy until a name is used, and the command's own modules leave out what
+it does not run (the clip generator, the markerless follower, the figure, SciPy).
+"""
+
+from __future__ import annotations
+
+import importlib
+import subprocess
+import sys
+
+import pytest
+
+import toeid.vibration
+import toeid.video
+
+#: Neither the video command nor the packages' import needs these.
+NEVER = ("scipy", "matplotlib", "pandas")
+
+
+def _loaded(code: str, names: tuple[str, ...]) -> list[str]:
+    """Which of ``names`` are in ``sys.modules`` after ``code`` runs in a new interpreter."""
+    probe = f"{code}\nimport sys\nprint(','.join(m for m in {names!r} if m in sys.modules))"
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
+    return [m for m in out.stdout.strip().split(",") if m]
+
+
+def test_importing_the_video_and_vibration_packages_loads_no_numpy_or_video_library():
+    names = ("numpy", "cv2", "av", *NEVER)
+    assert _loaded("import toeid.video, toeid.vibration", names) == []
+
+
+def test_the_video_command_imports_neither_scipy_nor_what_it_does_not_run():
+    code = "import toeid_cli.main, toeid.video.run, toeid.video.track"
+    unused = ("toeid.video.synth", "toeid.video.markerless", "toeid.vibration.plot")
+    assert _loaded(code, (*NEVER, *unused)) == []
+
+
+@pytest.mark.parametrize("package", [toeid.video, toeid.vibration], ids=lambda p: p.__name__)
+def test_every_lazily_exported_name_is_its_modules_own_object(package):
+    for name in package.__all__:
+        home = importlib.import_module(f"{package.__name__}.{package._HOME[name]}")
+        assert getattr(package, name) is getattr(home, name), name
+    assert set(package.__all__) <= set(dir(package))
+    with pytest.raises(AttributeError, match="no attribute 'nothing'"):
+        _ = package.nothing
+
+
+def test_a_finished_command_freezes_its_objects_for_a_quick_exit():
+    code = (
+        "import gc, sys\n"
+        "from toeid_cli.main import main\n"
+        "sys.argv = ['toeid', '--version']\n"
+        "try:\n"
+        "    main()\n"
+        "except SystemExit as done:\n"
+        "    print(done.code, gc.get_freeze_count() > 0)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.splitlines()[-1] == "0 True"
