@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import signal
 from typing import Annotated
 
@@ -78,4 +79,8 @@ def main() -> None:
         if not done.code:
             signal.signal(signal.SIGINT, signal.SIG_IGN)
             signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        # The process ends here: frozen, the objects it holds spare Python's shutdown its
+        # collector passes over all of them (~0.03 s after toeid video); their memory goes
+        # back with the process. Exit handlers and thread joins still run.
+        gc.freeze()
         raise
