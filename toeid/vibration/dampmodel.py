@@ -48,17 +48,10 @@ MECHANISM = {
 #: RK4 steps over a half-cycle: 2e-5 relative error at a ratio of 0.3 per cycle (far
 #: below the noise of a tracked turning point), 1e-8 at ζ = 0.02.
 _RK_STEPS = 12
-_TRIG = [
-    (
-        math.sin(j * math.pi / _RK_STEPS),
-        math.cos(j * math.pi / _RK_STEPS),
-        math.sin((j + 0.5) * math.pi / _RK_STEPS),
-        math.cos((j + 0.5) * math.pi / _RK_STEPS),
-        math.sin((j + 1) * math.pi / _RK_STEPS),
-        math.cos((j + 1) * math.pi / _RK_STEPS),
-    )
-    for j in range(_RK_STEPS)
-]
+#: φ at the steps' ends and midpoints, 0, ½·π/steps, π/steps, … π.
+_NODES = [j / 2 * math.pi / _RK_STEPS for j in range(2 * _RK_STEPS + 1)]
+_SIN = np.array([math.sin(phi) for phi in _NODES])
+_COS = [math.cos(phi) for phi in _NODES]
 
 
 def half_cycle_map(
@@ -86,19 +79,23 @@ def half_cycle_map(
     a = np.asarray(amplitude, dtype=float)
     r = np.maximum(a - friction, 0.0)
     h = math.pi / _RK_STEPS
-    for s0, c0, s1, c1, s2, c2 in _TRIG:
-        g = 2 * zeta * s0 + drag * s0 * s0 * r
-        k1 = -r * s0 * g / np.maximum(1.0 - c0 * g, 0.05)
-        rr = r + h / 2 * k1
-        g = 2 * zeta * s1 + drag * s1 * s1 * rr
-        k2 = -rr * s1 * g / np.maximum(1.0 - c1 * g, 0.05)
-        rr = r + h / 2 * k2
-        g = 2 * zeta * s1 + drag * s1 * s1 * rr
-        k3 = -rr * s1 * g / np.maximum(1.0 - c1 * g, 0.05)
-        rr = r + h * k3
-        g = 2 * zeta * s2 + drag * s2 * s2 * rr
-        k4 = -rr * s2 * g / np.maximum(1.0 - c2 * g, 0.05)
-        r = np.maximum(r + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4), 0.0)
+    # g(φ, r) = 2ζ·sin φ + β·sin² φ·r: its two coefficients at every node, once.
+    z, b = np.asarray(zeta, dtype=float), np.asarray(drag, dtype=float)
+    nodes = _SIN.reshape(-1, *([1] * max(z.ndim, b.ndim)))
+    zs, bs = 2 * z * nodes, b * nodes * nodes
+
+    def slope(rr: FloatArray, i: int) -> FloatArray:
+        """−dr/dφ at node i (the sign is put back where the steps are summed)."""
+        g = zs[i] + bs[i] * rr
+        out: FloatArray = rr * _SIN[i] * g / np.maximum(1.0 - _COS[i] * g, 0.05)
+        return out
+
+    for j in range(0, 2 * _RK_STEPS, 2):
+        k1 = slope(r, j)
+        k2 = slope(r - h / 2 * k1, j + 1)
+        k3 = slope(r - h / 2 * k2, j + 1)
+        k4 = slope(r - h * k3, j + 2)
+        r = np.maximum(r - h / 6 * (k1 + 2 * k2 + 2 * k3 + k4), 0.0)
     return np.where(a > friction, r - friction, a)
 
 
@@ -330,30 +327,21 @@ def select_damping_model(extrema: FloatArray) -> DampingModel | None:
                 )
                 return np.asarray(pred - mags[:, 1:], dtype=float)
 
-            def jac(
+            def with_jac(
                 p: FloatArray,
                 many: Callable[[FloatArray], FloatArray] = many,
                 scale_p: FloatArray = scale_p,
-            ) -> FloatArray:
+            ) -> tuple[FloatArray, FloatArray]:
+                """Residuals at p and their forward differences, from one batched map."""
                 step = 1e-7 * np.maximum(np.abs(p), scale_p)
                 rows = np.vstack([p, p + np.diag(step)])
                 r = many(rows)
-                return np.asarray(((r[1:] - r[0]) / step[:, None]).T, dtype=float)
+                return r[0], np.asarray(((r[1:] - r[0]) / step[:, None]).T, dtype=float)
 
             lo = np.array([-0.5 * float(a.min())] + [0.0] * len(terms))
             hi = np.array([0.5 * float(a.min())] + [upper[t] for t in terms])
             p0 = np.clip(np.array([0.0, *_start(terms, a)]), lo, hi)
-
-            def one(p: FloatArray, many: Callable[[FloatArray], FloatArray] = many) -> FloatArray:
-                return many(p[None, :]).reshape(-1)
-
-            res = solve_least_squares(
-                one,
-                p0,
-                jac=jac,
-                bounds=(lo, hi),
-                max_nfev=200,
-            )
+            res = solve_least_squares(with_jac, p0, bounds=(lo, hi), max_nfev=200)
             rss = max(float(res.fun @ res.fun), n * (1e-12 * scale) ** 2)
             cov = rss / (n - k) * np.linalg.pinv(res.jac.T @ res.jac)
             loglik = n * math.log(rss / n)

@@ -73,7 +73,7 @@ def _forward_jacobian(
 
 
 def solve_least_squares(
-    fun: Callable[[FloatArray], FloatArray],
+    fun: Callable[[FloatArray], FloatArray | tuple[FloatArray, FloatArray]],
     x0: FloatArray,
     *,
     jac: Callable[[FloatArray], FloatArray] | None = None,
@@ -86,7 +86,10 @@ def solve_least_squares(
     """Minimise ½·‖fun(x)‖² over lo ≤ x ≤ hi by bounded Levenberg–Marquardt.
 
     Args:
-        fun: Residuals, f(x) of shape (m,) for x of shape (n,), m ≥ n.
+        fun: Residuals, f(x) of shape (m,) for x of shape (n,), m ≥ n; or the pair
+            (f(x), ∂f/∂x) where one call gives both (residuals batched over the
+            difference steps): a taken step then needs no second call, and ``jac`` is
+            not used.
         x0: Start, shape (n,); clipped into the bounds.
         jac: ∂f/∂x, shape (m, n); forward differences when None.
         bounds: (lo, hi), each shape (n,), ±inf for no bound; None for none.
@@ -117,15 +120,22 @@ def solve_least_squares(
     budget = 100 * n if max_nfev is None else max_nfev
     x = np.clip(x, lower, upper)
 
+    def evaluate(x: FloatArray) -> tuple[FloatArray, FloatArray | None]:
+        """f(x), with ∂f/∂x when ``fun`` gives both."""
+        out = fun(x)
+        if isinstance(out, tuple):
+            return np.asarray(out[0], dtype=float), np.asarray(out[1], dtype=float)
+        return np.asarray(out, dtype=float), None
+
     def jacobian(x: FloatArray, f: FloatArray) -> FloatArray:
         if jac is not None:
             return np.asarray(jac(x), dtype=float)
-        return _forward_jacobian(fun, x, f, upper)
+        return _forward_jacobian(lambda xh: evaluate(xh)[0], x, f, upper)
 
-    f = np.asarray(fun(x), dtype=float)
+    f, J_at = evaluate(x)
     nfev = 1
     cost = 0.5 * float(f @ f)
-    J = jacobian(x, f)
+    J = J_at if J_at is not None else jacobian(x, f)
     scale = np.zeros(n)
     mu = -1.0
     nu = 2.0
@@ -165,7 +175,7 @@ def solve_least_squares(
             trial = np.clip(x + step, lower, upper)
             s = trial - x
             predicted = -float(g @ s) - 0.5 * float(s @ a @ s)
-            f_new = np.asarray(fun(trial), dtype=float)
+            f_new, J_new = evaluate(trial)
             nfev += 1
             cost_new = 0.5 * float(f_new @ f_new)
             actual = cost - cost_new
@@ -177,7 +187,7 @@ def solve_least_squares(
                 mu *= max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3)
                 nu = 2.0
                 x, f, cost = trial, f_new, cost_new
-                J = jacobian(x, f)
+                J = J_new if J_new is not None else jacobian(x, f)
                 taken = True
                 if actual <= ftol * (cost + actual) and predicted <= ftol * (cost + actual):
                     status = 2
