@@ -264,6 +264,29 @@ def choose_link(
     box = bounds if bounds is not None else (0, 0, 1 << 30, 1 << 30)
     if markers == 1:
         return _one_marker(pool, movers, stills, ranked, verdicts, motion, fps, box, frames, pivot)
+    return _two_markers(
+        pool, movers, stills, ranked, fits, verdicts, motion, fps, box, spec, frames
+    )
+
+
+def _two_markers(
+    pool: list[Follower],
+    movers: list[int],
+    stills: list[int],
+    ranked: list[tuple[float, int, int, RigidFit]],
+    fits: dict[tuple[int, int], RigidFit | None],
+    verdicts: dict[int, str],
+    motion: list[float],
+    fps: float,
+    box: tuple[int, int, int, int],
+    spec: MarkerSpec,
+    frames: tuple[int, int],
+) -> LinkChoice:
+    """Two markers: the pair rigid about a fixed hinge, or a mover and a still one on its hinge.
+
+    Links that drift (fewer than two cycles in view) are no second oscillator; two
+    or more that swing are an error naming each (with the roi inside ``box``).
+    """
     links, hinged, alone = independent_links(pool, movers, stills, ranked)
     if len(links) + len(hinged) + len(alone) > 1:
         # Links that drift (fewer than two cycles in view) are no second oscillator.
