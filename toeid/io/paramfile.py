@@ -25,7 +25,7 @@ from toeid.errors import ParameterError
 from toeid.io.atomic import atomic_write_text
 from toeid.io.mapping import from_mapping
 from toeid.io.quote import quote
-from toeid.io.safeyaml import ParamDumper, RefusedYaml, parse_yaml
+from toeid.io.safeyaml import ParamDumper, RefusedYaml, parse_own_yaml, parse_yaml
 
 __all__ = [
     "MAX_BYTES",
@@ -186,7 +186,7 @@ def check_param_body(
     Raises:
         ParameterError: The content would not read back.
     """
-    from_mapping(cls, parse_yaml(dump_yaml(body)), path=str(path))
+    from_mapping(cls, parse_own_yaml(dump_yaml(body)), path=str(path))
 
 
 def write_param_file(
@@ -207,7 +207,7 @@ def write_param_file(
         ParameterError: The content would not read back; nothing is written.
     """
     text = dump_yaml(body)
-    from_mapping(cls, parse_yaml(text), path=str(path))  # check_param_body, on this dump
+    from_mapping(cls, parse_own_yaml(text), path=str(path))  # check_param_body, on this dump
     # A block mapping's text is its entries' lines, so the schema's line goes first
     # (the body's dump is not made twice: it is most of the writing's time).
     head = dump_yaml({"schema": schema})

@@ -26,7 +26,7 @@ import yaml
 
 from toeid.io.quote import quote
 
-__all__ = ["MAX_DEPTH", "MAX_NODES", "ParamDumper", "RefusedYaml", "parse_yaml"]
+__all__ = ["MAX_DEPTH", "MAX_NODES", "ParamDumper", "RefusedYaml", "parse_own_yaml", "parse_yaml"]
 
 MAX_DEPTH = 64
 """Deepest nesting of mappings and lists a parameter file may have."""
@@ -48,6 +48,20 @@ _PLAIN_TAGS = frozenset(
 )
 
 
+def _tag_refused(tag: str, mark: yaml.Mark | None) -> RefusedYaml:
+    return RefusedYaml(
+        f"tag {quote(tag.replace('tag:yaml.org,2002:', '!!'))}: tags are not allowed "
+        "in parameter files; remove it",
+        mark,
+    )
+
+
+def _too_deep(mark: yaml.Mark | None) -> RefusedYaml:
+    return RefusedYaml(
+        f"nested deeper than {MAX_DEPTH} levels; a parameter file is a shallow mapping", mark
+    )
+
+
 class _ParamLoader(yaml.SafeLoader):
     """``yaml.SafeLoader`` without foreign tags, with a nesting limit."""
 
@@ -60,18 +74,11 @@ class _ParamLoader(yaml.SafeLoader):
         event = self.peek_event()  # type: ignore[no-untyped-call]
         tag = getattr(event, "tag", None)
         if tag is not None and tag != "!" and tag not in _PLAIN_TAGS:
-            raise RefusedYaml(
-                f"tag {quote(tag.replace('tag:yaml.org,2002:', '!!'))}: tags are not allowed "
-                "in parameter files; remove it",
-                event.start_mark,
-            )
+            raise _tag_refused(tag, event.start_mark)
         self._depth += 1
         try:
             if self._depth > MAX_DEPTH:
-                raise RefusedYaml(
-                    f"nested deeper than {MAX_DEPTH} levels; a parameter file is a shallow mapping",
-                    event.start_mark,
-                )
+                raise _too_deep(event.start_mark)
             return super().compose_node(parent, index)
         finally:
             self._depth -= 1
@@ -95,6 +102,27 @@ for _name, _pattern, _first in _CORE:
     _ParamLoader.add_implicit_resolver(f"tag:yaml.org,2002:{_name}", re.compile(_pattern), _first)
 
 
+# The same resolution through libyaml's scanner and composer, for text this process wrote
+# (a writer's check of its own dump); None without libyaml. Its composer recurses in C
+# without parse_yaml's nesting guard, hence never for a file read in.
+_OwnLoader: type[Any] | None = None
+try:
+    from yaml._yaml import CParser
+except ImportError:  # PyYAML built without libyaml
+    pass
+else:
+
+    class _CParamLoader(CParser, yaml.constructor.SafeConstructor, yaml.resolver.Resolver):
+        """``_ParamLoader``'s resolvers and constructors over libyaml's parser."""
+
+        def __init__(self, stream: str) -> None:
+            CParser.__init__(self, stream)
+            yaml.constructor.SafeConstructor.__init__(self)
+            yaml.resolver.Resolver.__init__(self)
+
+    _OwnLoader = _CParamLoader
+
+
 def _construct_int(loader: yaml.SafeLoader, node: yaml.Node) -> int:
     text = str(node.value)
     if text.startswith(("0o", "0x")):
@@ -113,6 +141,9 @@ def _construct_float(loader: yaml.SafeLoader, node: yaml.Node) -> float:
 
 _ParamLoader.add_constructor("tag:yaml.org,2002:int", _construct_int)
 _ParamLoader.add_constructor("tag:yaml.org,2002:float", _construct_float)
+if _OwnLoader is not None:
+    _OwnLoader.yaml_implicit_resolvers = _ParamLoader.yaml_implicit_resolvers
+    _OwnLoader.yaml_constructors = _ParamLoader.yaml_constructors
 
 
 class ParamDumper(yaml.SafeDumper):
@@ -233,3 +264,57 @@ def parse_yaml(text: str) -> object:
         return loader.construct_document(node)  # type: ignore[no-untyped-call]
     finally:
         loader.dispose()  # type: ignore[no-untyped-call]
+
+
+def _check_composed(node: yaml.Node) -> None:
+    """``_ParamLoader.compose_node``'s refusals, made on a composed document.
+
+    A tag other than YAML's own, nesting deeper than :data:`MAX_DEPTH`.
+    """
+    seen: set[int] = set()
+    stack = [(node, 1)]
+    while stack:
+        n, depth = stack.pop()
+        if id(n) in seen:
+            continue
+        seen.add(id(n))
+        if n.tag not in _PLAIN_TAGS:
+            raise _tag_refused(n.tag, n.start_mark)
+        if depth > MAX_DEPTH:
+            raise _too_deep(n.start_mark)
+        if isinstance(n, yaml.SequenceNode):
+            stack.extend((child, depth + 1) for child in n.value)
+        elif isinstance(n, yaml.MappingNode):
+            stack.extend((x, depth + 1) for pair in n.value for x in pair)
+
+
+def parse_own_yaml(text: str) -> object:
+    """Parse YAML this process wrote with :class:`ParamDumper`, as :func:`parse_yaml` would.
+
+    The same resolution, constructors and refusals (checked on the composed document),
+    with libyaml's scanner and composer when PyYAML has them: a writer's check that its
+    dump reads back costs a sixth of :func:`parse_yaml`. Never for a file read in, whose
+    nesting :func:`parse_yaml` bounds before composing it.
+
+    Args:
+        text: The YAML document.
+
+    Returns:
+        The parsed value.
+
+    Raises:
+        yaml.YAMLError: Invalid YAML, or a construct parameter files refuse.
+    """
+    if _OwnLoader is None:
+        return parse_yaml(text)
+    loader = _OwnLoader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        _check_composed(node)
+        _check_expanded(node)
+        _check_keys(node)
+        return loader.construct_document(node)
+    finally:
+        loader.dispose()
