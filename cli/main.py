@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import gc
 import signal
+import sys
+from collections.abc import Callable, Iterable
 from typing import Annotated
 
 import typer
@@ -19,15 +21,6 @@ from toeid_cli import sweep as _sweep
 from toeid_cli import video as _video
 from toeid_cli.common import OneLineErrors, command_done, note_interrupt
 
-app = typer.Typer(
-    name="toeid",
-    cls=OneLineErrors,
-    help="Identify passive toes and transmissions of legged robots; predict what a gait costs.",
-    no_args_is_help=True,
-    add_completion=False,
-    pretty_exceptions_enable=False,
-)
-
 
 def _version(value: bool) -> None:
     if value:
@@ -35,7 +28,6 @@ def _version(value: bool) -> None:
         raise typer.Exit()
 
 
-@app.callback()
 def _root(
     version: Annotated[
         bool,
@@ -45,14 +37,36 @@ def _root(
     """Identify passive toes and transmissions of legged robots; predict what a gait costs."""
 
 
-app.command("bench-fit")(_bench_fit.bench_fit)
-app.command("video")(_video.video)
-app.command("gait")(_gait.gait)
-app.command("predict")(_predict.predict)
-app.command("sweep")(_sweep.sweep)
-app.command("optimize")(_optimize.optimize)
-app.command("export")(_export.export)
-app.command("simulate")(_simulate.simulate)
+#: Each sub-command's name and the function it runs.
+COMMANDS: dict[str, Callable[..., None]] = {
+    "bench-fit": _bench_fit.bench_fit,
+    "video": _video.video,
+    "gait": _gait.gait,
+    "predict": _predict.predict,
+    "sweep": _sweep.sweep,
+    "optimize": _optimize.optimize,
+    "export": _export.export,
+    "simulate": _simulate.simulate,
+}
+
+
+def _typer_app(names: Iterable[str]) -> typer.Typer:
+    """The ``toeid`` group with the sub-commands ``names``."""
+    group = typer.Typer(
+        name="toeid",
+        cls=OneLineErrors,
+        help="Identify passive toes and transmissions of legged robots; predict what a gait costs.",
+        no_args_is_help=True,
+        add_completion=False,
+        pretty_exceptions_enable=False,
+    )
+    group.callback()(_root)
+    for name in names:
+        group.command(name)(COMMANDS[name])
+    return group
+
+
+app = _typer_app(COMMANDS)
 
 
 def _on_interrupt(signum: int, frame: object) -> None:
@@ -73,8 +87,11 @@ def main() -> None:
     # a Ctrl-C would still turn a finished run into exit 130.
     signal.signal(signal.SIGINT, _on_interrupt)
     signal.signal(signal.SIGTERM, _on_interrupt)
+    # Typer builds every sub-command's options before it runs one (~0.01 s for all of
+    # them): a run that names its sub-command first gets a group of that one alone.
+    first = sys.argv[1] if len(sys.argv) > 1 else None
     try:
-        app()
+        (_typer_app([first]) if first in COMMANDS else app)()
     except SystemExit as done:
         if not done.code:
             signal.signal(signal.SIGINT, signal.SIG_IGN)
