@@ -1,4 +1,4 @@
-"""What ``toeid video``'s process loads, and how it ends.
+"""What ``toeid video``'s process loads, builds, and how it ends.
 
 Each check runs in a fresh interpreter and reads ``sys.modules``: importing a package
 loads nothing heavy until a name is used, and the command's own modules leave out what
@@ -60,3 +60,17 @@ def test_a_finished_command_freezes_its_objects_for_a_quick_exit():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.splitlines()[-1] == "0 True"
+
+
+@pytest.mark.parametrize(
+    "args", [["video", "--help"], ["video"], ["vidoe"], ["--help"]], ids="|".join
+)
+def test_the_console_script_answers_as_the_whole_app_does(args):
+    """Given its sub-command first, it builds that one alone; the words are the app's."""
+    outs = []
+    for call in ("main()", "app()"):
+        code = f"import sys\nfrom toeid_cli.main import app, main\nsys.argv = ['toeid', *{args!r}]\n{call}"
+        run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+        outs.append((run.returncode, run.stdout, run.stderr))
+    assert outs[0] == outs[1]
+    assert outs[0][1] or outs[0][2]
