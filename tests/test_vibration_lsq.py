@@ -48,6 +48,47 @@ def test_box_constrained_linear_problem_matches_lsq_linear_with_bounds_active():
     assert res.cost == pytest.approx(ref.cost, rel=1e-10)
 
 
+def test_residuals_that_bring_their_jacobian_reach_the_same_point_in_fewer_calls():
+    t, x = _decay_samples(0.05)
+    p0 = np.array([0.0, 0.15, 0.04, 59.0, 0.3])
+    lower, upper = (
+        np.array([-1.0, 0.0, 0.0, 1.0, -np.inf]),
+        np.array([1.0, 1.0, 0.9, 500.0, np.inf]),
+    )
+    calls = {"apart": 0, "paired": 0}
+
+    def jac(p):
+        h = 1e-7 * np.maximum(np.abs(p), 1e-3)
+        f0 = damped_cosine(t, *p) - x
+        return np.stack(
+            [
+                (damped_cosine(t, *(p + h * e)) - x - f0) / hi
+                for e, hi in zip(np.eye(5), h, strict=True)
+            ],
+            1,
+        )
+
+    def apart(p):
+        calls["apart"] += 1
+        return damped_cosine(t, *p) - x
+
+    def paired(p):
+        calls["paired"] += 1
+        return damped_cosine(t, *p) - x, jac(p)
+
+    def counted_jac(p):
+        calls["apart"] += 1
+        return jac(p)
+
+    one = solve_least_squares(apart, p0, jac=counted_jac, bounds=(lower, upper))
+    both = solve_least_squares(paired, p0, bounds=(lower, upper))
+    np.testing.assert_array_equal(both.x, one.x)
+    np.testing.assert_array_equal(both.jac, one.jac)
+    assert (both.nfev, both.status) == (one.nfev, one.status)
+    assert calls["paired"] < calls["apart"]
+    assert both.x[3] == pytest.approx(WN, rel=1e-3)
+
+
 def test_bad_bounds_are_refused():
     with pytest.raises(ValueError, match="lower bound"):
         solve_least_squares(lambda x: x, np.zeros(2), bounds=(np.ones(2), np.zeros(2)))
