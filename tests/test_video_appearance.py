@@ -307,3 +307,18 @@ def test_a_look_finds_a_ball_moved_by_a_fraction_of_a_pixel():
         m = look.match(moved, 80.0, 60.0, 8.0, (0, 0, 160, 120))
         assert m is not None and m.score > 0.95
         assert math.hypot(m.x - 80.0 - dx, m.y - 60.0 - dy) < 0.15, (dx, dy, m)
+
+
+def test_the_looks_rest_leaves_the_glittery_ball_where_its_look_places_it(
+    glitter_ball, monkeypatch
+):
+    import dataclasses
+
+    import toeid.video.placing as placing
+    from toeid.video.appearance import LOOK
+    from toeid.video.track import track_video
+
+    rested = track_video(glitter_ball["path"], markers=1)
+    monkeypatch.setattr(placing, "LOOK", dataclasses.replace(LOOK, rest=0))
+    always = track_video(glitter_ball["path"], markers=1)
+    assert np.array_equal(rested.positions, always.positions, equal_nan=True)

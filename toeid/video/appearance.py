@@ -69,6 +69,13 @@ class LookSettings:
             the template's half side), beyond which a centroid is on another object
             than the look (or the look is): their difference is not kept.
         jump_px: Added to ``reach`` [px].
+        calm: Ratio of the roughnesses at or above which the centroid is clearly the
+            better (clean markers show ~1.0: both follow the same motion, the look
+            adds its own noise) ...
+        rest: ... and the look is left unmatched for this many frames, then
+            compared afresh over ``settle`` frames in a row. A marker that has to be
+            placed by its look shows a ratio well under ``rough`` from the first
+            comparison; one whose centroid stays clean costs a fifth of the matching.
     """
 
     half: float = 1.6
@@ -92,6 +99,8 @@ class LookSettings:
     moved: float = 3.0
     jump_px: float = 2.0
     reach: float = 3.0
+    calm: float = 0.9
+    rest: int = 48
 
 
 LOOK = LookSettings()

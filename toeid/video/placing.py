@@ -86,6 +86,10 @@ class LookPlacer:
         run: Frames in a row the threshold has lost the marker.
         odd: Frames in a row its centroid was off its look, the look not used.
         by_look: True while the look places the marker better than its centroid.
+        rest: Frames the look is left unmatched: its centroid was clearly the better
+            (:attr:`LookSettings.calm`).
+        calm: True when the last comparison found the centroid clearly the better; a
+            swing that then dies down is rested on too.
     """
 
     look: Look | None = None
@@ -94,6 +98,8 @@ class LookPlacer:
     run: int = 0
     odd: int = 0
     by_look: bool = False
+    rest: int = 0
+    calm: bool = False
     #: The last look search, (frame, x, y, span) and its match: a frame's later
     #: passes (a place two followers want, the link) ask the same again.
     _last: tuple[tuple[int, float, float, float], Match | None] | None = None
@@ -129,6 +135,13 @@ class LookPlacer:
         if look is None:
             return found
         grown = look.half > s.half * f.radius + s.pad + 1
+        if self.rest and not self.by_look and not grown:
+            # The centroid places the marker either way; the look is compared afresh
+            # over consecutive frames after the rest.
+            self.rest -= 1
+            if not self.rest:
+                self.recent.clear()
+            return found
         if found is not None and not self.by_look and not grown:
             # The centroid places the marker: its look is next to it (a small window).
             x, y = found.x - self.off[0], found.y - self.off[1]
@@ -219,9 +232,14 @@ class LookPlacer:
         """
         s = LOOK
         pairs = self.recent.rows[:, :4]
-        # Held still, any look is smoother than a centroid in noise: it must move.
-        if not trusted or len(pairs) < s.settle or np.ptp(pairs[:, :2], axis=0).max() < s.moved:
+        if not trusted or len(pairs) < s.settle:
             self.by_look = False
+            return
+        # Held still, any look is smoother than a centroid in noise: it must move. A
+        # swing that has died down after a clean centroid is rested on too.
+        if np.ptp(pairs[:, :2], axis=0).max() < s.moved:
+            self.by_look = False
+            self.rest = s.rest if self.calm else 0
             return
         d2 = pairs[2:] - 2 * pairs[1:-1] + pairs[:-2]
         cent = float(np.sqrt(np.mean(d2[:, 0] ** 2 + d2[:, 1] ** 2)))
@@ -230,6 +248,8 @@ class LookPlacer:
             self.by_look = look < s.smooth * cent
         else:
             self.by_look = look < s.rough * cent
+            self.calm = look >= s.calm * cent
+            self.rest = s.rest if self.calm else 0
 
     def _take_look(self, f: Placed, gray: NDArray[np.uint8], found: Centroid) -> None:
         """A fresh look at the centroid ``found``, with no history."""
