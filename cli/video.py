@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import gc
 import sys
 from pathlib import Path
 from typing import Annotated
@@ -131,6 +132,10 @@ def video(
         outputs = {"-o": output, "--plot": plot, "--track-csv": track_csv}
         check_output_paths(outputs, [path, from_track], files=tuple(outputs))
         check_identification_outputs(options, output, track_csv=track_csv, plot=plot, force=force)
+        # What is loaded by now (numpy, pydantic, typer, toeid) stays to the process's end:
+        # frozen, it is out of the collector's full passes while the clip is tracked (one
+        # in a 5 s clip: 0.03–0.07 s over all of it).
+        gc.freeze()
         report = run_identification(options, progress=_progress if sys.stderr.isatty() else None)
         # toe.yaml and the summary show the warnings with the flags that answer them
         ident = flags_in_notes(report.identification, _FLAGS, "warnings")

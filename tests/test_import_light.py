@@ -74,3 +74,24 @@ def test_the_console_script_answers_as_the_whole_app_does(args):
         outs.append((run.returncode, run.stdout, run.stderr))
     assert outs[0] == outs[1]
     assert outs[0][1] or outs[0][2]
+
+
+def test_the_video_command_tracks_with_what_it_loaded_frozen(tmp_path):
+    """Numpy, pydantic and toeid are out of the collector's full passes before tracking."""
+    clip = tmp_path / "clip.mp4"
+    clip.write_bytes(b"not read: the tracker is replaced")
+    code = (
+        "import gc, os, sys\n"
+        "import toeid.video.track\n"
+        "def track_video(*args, **kwargs):\n"
+        "    print(gc.get_freeze_count() > 0, 'numpy' in sys.modules)\n"
+        "    sys.stdout.flush()\n"
+        "    os._exit(0)\n"
+        "toeid.video.track.track_video = track_video\n"
+        "from toeid_cli.main import main\n"
+        f"sys.argv = ['toeid', 'video', {str(clip)!r}, '--inertia', '1e-4', '-o', "
+        f"{str(tmp_path / 'toe.yaml')!r}]\n"
+        "main()\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["True", "True"]
