@@ -3,11 +3,16 @@
 Usage:
     python benchmarks/bench_video_scenes.py [--clips 200] [--seed 0] [--workers 2]
         [--first K | --only m043,m044] [--jsonl results.jsonl] [--report results.jsonl]
+        [--clips-dir DIR]
 
 ``--jsonl`` appends one line per clip as it finishes; ``--report`` prints the tables
 from such a file (also a partial one) without running anything. ``--first K`` runs
 only the first K clips of the ``--clips`` matrix (a seeded subset whose clips are the
-same as in the whole matrix), ``--only`` the named ones.
+same as in the whole matrix), ``--only`` the named ones. ``--clips-dir`` keeps each
+rendered clip and its truth there and uses them on later runs: the bytes libx264
+writes for one scene differ from run to run (it reads memory it never initialised,
+so the rate control sees other values), so two versions of the tracker are compared
+on the same files, not on two renderings.
 
 Each clip of :func:`toeid.video.scenes.scene_matrix` is rendered with its ground
 truth, tracked with ``track_video`` in auto mode (no options) and identified with
@@ -23,8 +28,10 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import json
 import math
+import pickle
 import tempfile
 import time
 from collections.abc import Iterable
@@ -37,7 +44,17 @@ from toeid.video import make_vibration_clip
 from toeid.video.scenes import FACTORS, ClipOutcome, MatrixClip, run_clip, scene_matrix
 
 
-def _one(clip: MatrixClip) -> tuple[ClipOutcome, float]:
+def _one(clip: MatrixClip, keep: Path | None = None) -> tuple[ClipOutcome, float]:
+    if keep is not None:
+        path, kept = keep / f"{clip.name}.mp4", keep / f"{clip.name}.truth.pickle"
+        t0 = time.perf_counter()
+        if path.exists() and kept.exists():
+            truth = pickle.loads(kept.read_bytes())
+        else:
+            truth = make_vibration_clip(path, **clip.kwargs)
+            kept.write_bytes(pickle.dumps(truth))
+        render = time.perf_counter() - t0
+        return run_clip(path, truth, clip.name), render
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / f"{clip.name}.mp4"
         t0 = time.perf_counter()
@@ -82,6 +99,7 @@ def main() -> None:
     ap.add_argument("--verbose", action="store_true", help="one line per clip")
     ap.add_argument("--jsonl", type=Path, help="append per-clip results here")
     ap.add_argument("--report", type=Path, help="only print the tables of a results file")
+    ap.add_argument("--clips-dir", type=Path, help="keep the rendered clips here and reuse them")
     args = ap.parse_args()
     clips = scene_matrix(args.clips, args.seed)
     t0 = time.perf_counter()
@@ -100,7 +118,10 @@ def main() -> None:
         names = set(args.only.split(","))
         clips = [c for c in clips if c.name in names]
     with ProcessPoolExecutor(max_workers=max(1, args.workers)) as pool:
-        for clip, (out, rs) in zip(clips, pool.map(_one, clips), strict=True):
+        if args.clips_dir is not None:
+            args.clips_dir.mkdir(parents=True, exist_ok=True)
+        one = functools.partial(_one, keep=args.clips_dir)
+        for clip, (out, rs) in zip(clips, pool.map(one, clips), strict=True):
             results.append((clip, out))
             render_s += rs
             if args.jsonl is not None:
