@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import gc
+import os
 import sys
 from pathlib import Path
 from typing import Annotated
@@ -103,6 +104,11 @@ def video(
     ] = False,
 ) -> None:
     """Identify a passive toe's stiffness K and damping C from its free vibration."""
+    if "numpy" not in sys.modules:  # a process of its own: numpy is loaded below
+        # OpenBLAS's second thread spins after the tracker's small matrix products and
+        # takes the core the decoding thread runs on (a tenth of the tracking's time):
+        # one thread does the linear algebra, unless the user chose otherwise.
+        os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     from toeid.io import check_output_paths
     from toeid.vibration.options import parse_numbers
     from toeid.video.options import IdentifyOptions
