@@ -77,3 +77,30 @@ def test_an_input_inside_the_output_folder_is_refused(tmp_path):
         check_output_paths({"-o": out}, [out / "joints.csv"], folders=("-o",))
     check_inputs_outside(out, [tmp_path / "gait2" / "joints.csv", None])
     check_output_paths({"-o": out, "--x": tmp_path / "t.yaml"}, [], folders=("-o",))
+
+
+@pytest.mark.parametrize("folders", [(), ("-o",)])
+def test_a_dash_is_refused_as_an_output_not_written_as_a_file_named_dash(
+    tmp_path, monkeypatch, folders
+):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(ParameterError, match="not the standard output") as info:
+        check_output_paths({"-o": Path("-")}, [], folders=folders)
+    assert info.value.key == "-o"
+    assert not (tmp_path / "-").exists()
+
+
+def test_bench_fit_and_video_refuse_a_dash_before_any_work(tmp_path, monkeypatch):
+    from typer.testing import CliRunner
+
+    from toeid_cli.main import app
+
+    monkeypatch.chdir(tmp_path)
+    data = Path(__file__).resolve().parents[1] / "data"
+    logs = [str(p) for p in sorted((data / "bench").glob("knee_trial*.csv"))]
+    run = CliRunner().invoke(app, ["bench-fit", *logs, "--ki", "5.904", "-o", "-"])
+    assert run.exit_code == 2 and "not the standard output" in run.output
+    clip = next((data / "video").glob("*.mp4"))
+    run = CliRunner().invoke(app, ["video", str(clip), "--inertia", "1.9e-4", "-o", "-"])
+    assert run.exit_code == 2 and "not the standard output" in run.output
+    assert list(tmp_path.iterdir()) == []

@@ -290,6 +290,13 @@ def check_output_paths(
                         key=f,
                     )
     for name, out in used.items():
+        if str(out) == "-":
+            # Read as the usual "standard output" it would be a file named '-' here.
+            raise ParameterError(
+                f"{name} - names a file called '-', not the standard output (toeid writes "
+                "files only); give a file name",
+                key=name,
+            )
         if name in folders:
             # an input inside is named first: it is the reason the folder cannot be replaced
             check_inputs_outside(out, inputs, option=name)
