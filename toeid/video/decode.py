@@ -230,8 +230,8 @@ def iter_frames(
         path: Video file.
         color: Also give a colour view of every frame (for coloured markers).
         threads: Decode in a background thread while the caller works on the frames
-            (one thread: FFmpeg's own threads, on two cores, took a quarter to a third
-            more CPU time for the same frames); False decodes in the calling thread.
+            (one thread: FFmpeg's own frame or slice threads, on two cores, took more
+            CPU time for the same frames); False decodes in the calling thread.
 
     Yields:
         The stream information (same object each time) and the decoded frame.
@@ -260,6 +260,9 @@ def _decoded(path: Path, container: Any, color: bool) -> Generator[DecodedFrame,
     import av
 
     stream = container.streams.video[0]
+    # FFmpeg's own threads (slice threads by default) took 6–8 % more CPU time beside the
+    # tracker on two cores, for no less wall time; the frames are the same.
+    stream.thread_count = 1
     t0: float | None = None
     index = 0
     try:
