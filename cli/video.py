@@ -104,11 +104,13 @@ def video(
     ] = False,
 ) -> None:
     """Identify a passive toe's stiffness K and damping C from its free vibration."""
-    if "numpy" not in sys.modules:  # a process of its own: numpy is loaded below
-        # OpenBLAS's second thread spins after the tracker's small matrix products and
-        # takes the core the decoding thread runs on (a tenth of the tracking's time):
-        # one thread does the linear algebra, unless the user chose otherwise.
-        os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    if not {"numpy", "cv2"} & set(sys.modules):  # a process of its own: they load below
+        # The tracker and the decoding thread are this command's two threads: OpenBLAS's
+        # second thread (spinning after the tracker's small matrix products) and OpenCV's
+        # pool took their cores (640×480, 5 s: 10 % of the wall time, 25 % of the CPU
+        # time). One thread each, unless the user chose otherwise.
+        for threads in ("OPENBLAS_NUM_THREADS", "OPENCV_FOR_THREADS_NUM"):
+            os.environ.setdefault(threads, "1")
     from toeid.io import check_output_paths
     from toeid.vibration.options import parse_numbers
     from toeid.video.options import IdentifyOptions

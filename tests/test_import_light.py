@@ -99,21 +99,24 @@ def test_the_video_command_tracks_with_what_it_loaded_frozen(tmp_path):
 
 
 @pytest.mark.parametrize("chosen, used", [(None, "1"), ("2", "2")], ids=["default", "the user's"])
-def test_the_video_command_loads_openblas_with_one_thread_unless_told(tmp_path, chosen, used):
+def test_the_video_command_loads_openblas_and_opencv_with_one_thread_unless_told(
+    tmp_path, chosen, used
+):
     clip = tmp_path / "clip.mp4"
     clip.write_bytes(b"no video: refused after numpy has loaded")
+    names = ("OPENBLAS_NUM_THREADS", "OPENCV_FOR_THREADS_NUM")
     code = (
         "import atexit, os, sys\n"
-        "atexit.register(lambda: print(os.environ.get('OPENBLAS_NUM_THREADS'), "
+        f"atexit.register(lambda: print(*(os.environ.get(n) for n in {names!r}), "
         "'numpy' in sys.modules))\n"
         "from toeid_cli.main import main\n"
         f"sys.argv = ['toeid', 'video', {str(clip)!r}, '--inertia', '1e-4', '-o', "
         f"{str(tmp_path / 'toe.yaml')!r}]\n"
         "main()\n"
     )
-    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    env = {k: v for k, v in os.environ.items() if k not in names}
     if chosen is not None:
-        env["OPENBLAS_NUM_THREADS"] = chosen
+        env.update(dict.fromkeys(names, chosen))
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     assert out.returncode == 2, out.stderr
-    assert out.stdout.split() == [used, "True"]
+    assert out.stdout.split() == [used, used, "True"]
