@@ -8,12 +8,14 @@ it does not run (the clip generator, the markerless follower, the figure, SciPy)
 from __future__ import annotations
 
 import importlib
+import importlib.metadata
 import os
 import subprocess
 import sys
 
 import pytest
 
+import toeid
 import toeid.vibration
 import toeid.video
 
@@ -120,3 +122,8 @@ def test_the_video_command_loads_openblas_and_opencv_with_one_thread_unless_told
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     assert out.returncode == 2, out.stderr
     assert out.stdout.split() == [used, used, "True"]
+
+
+def test_the_package_version_is_the_installed_one_and_needs_no_metadata_lookup():
+    assert toeid.__version__ == importlib.metadata.version("toeid")
+    assert _loaded("import toeid_cli.main", ("importlib.metadata",)) == []
