@@ -1,4 +1,4 @@
-"""What ``toeid video``'s process loads, builds, and how it ends.
+"""What ``toeid video``'s process loads, builds, runs on how many threads, and how it ends.
 
 Each check runs in a fresh interpreter and reads ``sys.modules``: importing a package
 loads nothing heavy until a name is used, and the command's own modules leave out what
@@ -79,24 +79,29 @@ def test_the_console_script_answers_as_the_whole_app_does(args):
     assert outs[0][1] or outs[0][2]
 
 
+def _video_command(tmp_path, prelude: str, **kwargs) -> subprocess.CompletedProcess[str]:
+    """``toeid video`` on a file that is no video, in a new interpreter, after ``prelude``."""
+    clip = tmp_path / "clip.mp4"
+    clip.write_bytes(b"no video")
+    code = (
+        f"{prelude}\nimport sys\nfrom toeid_cli.main import main\n"
+        f"sys.argv = ['toeid', 'video', {str(clip)!r}, '--inertia', '1e-4', '-o', "
+        f"{str(tmp_path / 'toe.yaml')!r}]\nmain()\n"
+    )
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, **kwargs)
+
+
 def test_the_video_command_tracks_with_what_it_loaded_frozen(tmp_path):
     """Numpy, pydantic and toeid are out of the collector's full passes before tracking."""
-    clip = tmp_path / "clip.mp4"
-    clip.write_bytes(b"not read: the tracker is replaced")
-    code = (
+    prelude = (
         "import gc, os, sys\n"
         "import toeid.video.track\n"
         "def track_video(*args, **kwargs):\n"
-        "    print(gc.get_freeze_count() > 0, 'numpy' in sys.modules)\n"
-        "    sys.stdout.flush()\n"
+        "    print(gc.get_freeze_count() > 0, 'numpy' in sys.modules, flush=True)\n"
         "    os._exit(0)\n"
-        "toeid.video.track.track_video = track_video\n"
-        "from toeid_cli.main import main\n"
-        f"sys.argv = ['toeid', 'video', {str(clip)!r}, '--inertia', '1e-4', '-o', "
-        f"{str(tmp_path / 'toe.yaml')!r}]\n"
-        "main()\n"
+        "toeid.video.track.track_video = track_video"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    out = _video_command(tmp_path, prelude, check=True)
     assert out.stdout.split() == ["True", "True"]
 
 
@@ -104,23 +109,17 @@ def test_the_video_command_tracks_with_what_it_loaded_frozen(tmp_path):
 def test_the_video_command_loads_openblas_and_opencv_with_one_thread_unless_told(
     tmp_path, chosen, used
 ):
-    clip = tmp_path / "clip.mp4"
-    clip.write_bytes(b"no video: refused after numpy has loaded")
     names = ("OPENBLAS_NUM_THREADS", "OPENCV_FOR_THREADS_NUM")
-    code = (
+    prelude = (
         "import atexit, os, sys\n"
         f"atexit.register(lambda: print(*(os.environ.get(n) for n in {names!r}), "
-        "'numpy' in sys.modules))\n"
-        "from toeid_cli.main import main\n"
-        f"sys.argv = ['toeid', 'video', {str(clip)!r}, '--inertia', '1e-4', '-o', "
-        f"{str(tmp_path / 'toe.yaml')!r}]\n"
-        "main()\n"
+        "'numpy' in sys.modules))"
     )
     env = {k: v for k, v in os.environ.items() if k not in names}
     if chosen is not None:
         env.update(dict.fromkeys(names, chosen))
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
-    assert out.returncode == 2, out.stderr
+    out = _video_command(tmp_path, prelude, env=env)
+    assert out.returncode == 2, out.stderr  # refused once numpy has loaded
     assert out.stdout.split() == [used, used, "True"]
 
 
