@@ -44,7 +44,7 @@ MODULES = _modules()
 #: tracker; the prediction; what runs many predictions or writes a simulator model; the
 #: simulation of such a model; the CLI. ``toeid`` is the root package (its version).
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("toeid", "toeid.errors"),
+    ("toeid", "toeid.errors", "toeid.lazy"),
     ("toeid.io", "toeid.background", "toeid.figure", "toeid.parallel"),
     ("toeid.params",),
     ("toeid.robot", "toeid.bench", "toeid.vibration"),

@@ -5,8 +5,9 @@
 
 from __future__ import annotations
 
-import importlib
 from typing import TYPE_CHECKING
+
+from toeid.lazy import lazy_names
 
 if TYPE_CHECKING:
     from toeid.io.atomic import (
@@ -84,16 +85,4 @@ _HOME = {
     "write_yaml": "paramfile",
 }
 
-
-def __getattr__(name: str) -> object:
-    """The public name ``name``, imported from its module on first use."""
-    home = _HOME.get(name)
-    if home is None:
-        raise AttributeError(f"module 'toeid.io' has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"toeid.io.{home}"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *__all__})
+__getattr__, __dir__ = lazy_names(__name__, _HOME, __all__)

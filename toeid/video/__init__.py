@@ -6,8 +6,9 @@
 
 from __future__ import annotations
 
-import importlib
 from typing import TYPE_CHECKING
+
+from toeid.lazy import lazy_names
 
 if TYPE_CHECKING:
     from toeid.video.markerless import TextureOptions, track_texture
@@ -52,16 +53,4 @@ _HOME = {
     "write_identification": "run",
 }
 
-
-def __getattr__(name: str) -> object:
-    """The public name ``name``, imported from its module on first use."""
-    home = _HOME.get(name)
-    if home is None:
-        raise AttributeError(f"module 'toeid.video' has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"toeid.video.{home}"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *__all__})
+__getattr__, __dir__ = lazy_names(__name__, _HOME, __all__)
