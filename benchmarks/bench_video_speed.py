@@ -65,7 +65,11 @@ json.dump({"import cv2": t1 - t0, "read loop": t2 - t1}, open(sys.argv[2], "w"))
 
 #: ``toeid video`` in a process that times its imports and wraps the library calls.
 TOEID_STAGES = """\
-import json, sys, time
+import json, os, sys, time
+# the thread counts toeid video chooses before its libraries load (numpy loads first here)
+if not {"OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS"} & set(os.environ):
+    os.environ["OPENBLAS_NUM_THREADS"] = "1"
+os.environ.setdefault("OPENCV_FOR_THREADS_NUM", "1")
 spans = {}
 t = time.perf_counter()
 def lap(name):

@@ -158,6 +158,19 @@ def interrupted_exit_code() -> int:
     return 128 + _SIGNAL[0]
 
 
+_OWN_PROCESS = [False]
+
+
+def claim_process() -> None:
+    """The console script runs: the process is the command's own (its threads, its heap)."""
+    _OWN_PROCESS[0] = True
+
+
+def own_process() -> bool:
+    """Whether the command runs in a process of its own, not inside a caller's program."""
+    return _OWN_PROCESS[0]
+
+
 def command_done() -> bool:
     """Whether the command has finished its work; a Ctrl-C from then on changes nothing."""
     return _DONE[0]

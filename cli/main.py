@@ -19,7 +19,7 @@ from toeid_cli import predict as _predict
 from toeid_cli import simulate as _simulate
 from toeid_cli import sweep as _sweep
 from toeid_cli import video as _video
-from toeid_cli.common import OneLineErrors, command_done, note_interrupt
+from toeid_cli.common import OneLineErrors, claim_process, command_done, note_interrupt
 
 
 def _version(value: bool) -> None:
@@ -83,6 +83,7 @@ def _on_interrupt(signum: int, frame: object) -> None:
 
 def main() -> None:
     """Entry point of the console script."""
+    claim_process()
     # Between the command's return and the process's end (typer's exit, Python's shutdown)
     # a Ctrl-C would still turn a finished run into exit 130.
     signal.signal(signal.SIGINT, _on_interrupt)

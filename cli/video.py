@@ -11,7 +11,7 @@ from typing import Annotated
 
 import typer
 
-from .common import handle_errors
+from .common import handle_errors, own_process
 from .flags import flags_in_errors, flags_in_notes, with_flags
 
 __all__ = ["video"]
@@ -104,13 +104,15 @@ def video(
     ] = False,
 ) -> None:
     """Identify a passive toe's stiffness K and damping C from its free vibration."""
-    if not {"numpy", "cv2"} & set(sys.modules):  # a process of its own: they load below
+    if own_process() and not {"numpy", "cv2"} & set(sys.modules):  # they load below
         # The tracker and the decoding thread are this command's two threads: OpenBLAS's
         # second thread (spinning after the tracker's small matrix products) and OpenCV's
         # pool took their cores (640×480, 5 s: 10 % of the wall time, 25 % of the CPU
-        # time). One thread each, unless the user chose otherwise.
-        for threads in ("OPENBLAS_NUM_THREADS", "OPENCV_FOR_THREADS_NUM"):
-            os.environ.setdefault(threads, "1")
+        # time). One thread each, unless the user chose otherwise (OpenBLAS also reads
+        # GOTO_NUM_THREADS and OMP_NUM_THREADS).
+        if not {"OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS"} & set(os.environ):
+            os.environ["OPENBLAS_NUM_THREADS"] = "1"
+        os.environ.setdefault("OPENCV_FOR_THREADS_NUM", "1")
     from toeid.io import check_output_paths
     from toeid.vibration.options import parse_numbers
     from toeid.video.options import IdentifyOptions
@@ -142,8 +144,10 @@ def video(
         check_identification_outputs(options, output, track_csv=track_csv, plot=plot, force=force)
         # What is loaded by now (numpy, pydantic, typer, toeid) stays to the process's end:
         # frozen, it is out of the collector's full passes while the clip is tracked (one
-        # in a 5 s clip: 0.03–0.07 s over all of it).
-        gc.freeze()
+        # in a 5 s clip: 0.03–0.07 s over all of it). Not in a caller's program: there it
+        # would also keep the caller's garbage for good.
+        if own_process():
+            gc.freeze()
         report = run_identification(options, progress=_progress if sys.stderr.isatty() else None)
         # toe.yaml and the summary show the warnings with the flags that answer them
         ident = flags_in_notes(report.identification, _FLAGS, "warnings")

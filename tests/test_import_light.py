@@ -126,3 +126,32 @@ def test_the_video_command_loads_openblas_and_opencv_with_one_thread_unless_told
 def test_the_package_version_is_the_installed_one_and_needs_no_metadata_lookup():
     assert toeid.__version__ == importlib.metadata.version("toeid")
     assert _loaded("import toeid_cli.main", ("importlib.metadata",)) == []
+
+
+def test_an_openmp_thread_count_of_the_users_is_left_to_openblas(tmp_path):
+    names = ("OPENBLAS_NUM_THREADS", "OPENCV_FOR_THREADS_NUM")
+    prelude = (
+        "import atexit, os\n"
+        f"atexit.register(lambda: print(*(os.environ.get(n, '-') for n in {names!r})))"
+    )
+    env = {k: v for k, v in os.environ.items() if k not in names}
+    env["OMP_NUM_THREADS"] = "3"
+    out = _video_command(tmp_path, prelude, env=env)
+    assert out.stdout.split() == ["-", "1"]
+
+
+def test_run_inside_a_program_the_video_command_freezes_nothing_and_sets_no_threads(tmp_path):
+    import gc
+
+    from typer.testing import CliRunner
+
+    from toeid_cli.main import app
+
+    clip = tmp_path / "clip.mp4"
+    clip.write_bytes(b"no video")
+    before = gc.get_freeze_count()
+    threads = os.environ.get("OPENBLAS_NUM_THREADS")
+    run = CliRunner().invoke(app, ["video", str(clip), "--inertia", "1e-4", "-o", "t.yaml"])
+    assert run.exit_code == 2
+    assert gc.get_freeze_count() == before
+    assert os.environ.get("OPENBLAS_NUM_THREADS") == threads
