@@ -104,3 +104,8 @@ def test_bench_fit_and_video_refuse_a_dash_before_any_work(tmp_path, monkeypatch
     run = CliRunner().invoke(app, ["video", str(clip), "--inertia", "1.9e-4", "-o", "-"])
     assert run.exit_code == 2 and "not the standard output" in run.output
     assert list(tmp_path.iterdir()) == []
+
+
+def test_two_outputs_named_dash_are_refused_as_dashes_first():
+    with pytest.raises(ParameterError, match="not the standard output"):
+        check_output_paths({"-o": Path("-"), "--plot": Path("-")}, [])

@@ -10,21 +10,20 @@ from __future__ import annotations
 
 import importlib
 import sys
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 
 __all__ = ["lazy_names"]
 
 
 def lazy_names(
-    package: str, homes: Mapping[str, str], public: Sequence[str]
+    package: str, homes: Mapping[str, str]
 ) -> tuple[Callable[[str], object], Callable[[], list[str]]]:
     """The ``__getattr__`` and ``__dir__`` of a package whose names load on first use.
 
     Args:
         package: The package's ``__name__``.
-        homes: Public name → the submodule it is defined in (``"track"`` for
-            ``package.track``).
-        public: The package's ``__all__``.
+        homes: Public name (each of the package's ``__all__``) → the submodule it is
+            defined in (``"track"`` for ``package.track``).
 
     Returns:
         The two module functions; a name once loaded is kept in the package.
@@ -39,6 +38,6 @@ def lazy_names(
         return value
 
     def __dir__() -> list[str]:
-        return sorted({*vars(sys.modules[package]), *public})
+        return sorted({*vars(sys.modules[package]), *homes})
 
     return __getattr__, __dir__

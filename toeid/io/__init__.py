@@ -85,4 +85,4 @@ _HOME = {
     "write_yaml": "paramfile",
 }
 
-__getattr__, __dir__ = lazy_names(__name__, _HOME, __all__)
+__getattr__, __dir__ = lazy_names(__name__, _HOME)

@@ -272,6 +272,14 @@ def check_output_paths(
     paths = list(inputs.values()) if isinstance(inputs, Mapping) else inputs
     given = {_real(p) for p in paths if p is not None}
     used = {name: out for name, out in outputs.items() if out is not None}
+    for name, out in used.items():
+        if str(out) == "-":
+            # Read as the usual "standard output" it would be a file named '-' here.
+            raise ParameterError(
+                f"{name} - names a file called '-', not the standard output (toeid writes "
+                "files only); give a file name",
+                key=name,
+            )
     # outputs against each other first: a file inside an output folder that does not exist
     # yet is named as lying inside it, not as lacking its folder
     names = list(used)
@@ -290,13 +298,6 @@ def check_output_paths(
                         key=f,
                     )
     for name, out in used.items():
-        if str(out) == "-":
-            # Read as the usual "standard output" it would be a file named '-' here.
-            raise ParameterError(
-                f"{name} - names a file called '-', not the standard output (toeid writes "
-                "files only); give a file name",
-                key=name,
-            )
         if name in folders:
             # an input inside is named first: it is the reason the folder cannot be replaced
             check_inputs_outside(out, inputs, option=name)

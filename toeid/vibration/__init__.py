@@ -80,4 +80,4 @@ _HOME = {
     "write_track_csv": "pipeline",
 }
 
-__getattr__, __dir__ = lazy_names(__name__, _HOME, __all__)
+__getattr__, __dir__ = lazy_names(__name__, _HOME)

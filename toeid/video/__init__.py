@@ -53,4 +53,4 @@ _HOME = {
     "write_identification": "run",
 }
 
-__getattr__, __dir__ = lazy_names(__name__, _HOME, __all__)
+__getattr__, __dir__ = lazy_names(__name__, _HOME)

@@ -130,6 +130,11 @@ class Follower:
         return self.radius + self.blur / 2
 
     @property
+    def near_half(self) -> float:
+        """Half-size of the window about a prediction at rest [px] (the marker and its error)."""
+        return TUNING.window_radii * self.size + TUNING.window_px
+
+    @property
     def claim(self) -> Claim:
         """The place this follower's marker holds in the frame."""
         return Claim(self.x, self.y, self.size)
@@ -150,7 +155,7 @@ class Follower:
         px = self.x + self.vx * reach + self.ax * acc * cap
         py = self.y + self.vy * reach + self.ay * acc * cap
         acc = a_mag * cap
-        base = t.window_radii * self.size + t.window_px
+        base = self.near_half
         half = base + t.window_speed * speed + t.window_accel * acc
         if self.turns and math.isfinite(self.x_lo):
             # A free vibration stays within the range it has swung through since it
@@ -227,9 +232,8 @@ class Follower:
         """Look in a small window around a position predicted by other means [px]."""
         if self.retired:
             return None
-        t = TUNING
-        half = t.window_radii * self.size + t.window_px
-        return find_in(self, view, Box.around(px, py, half), px, py, self.size, direct=True)
+        box = Box.around(px, py, self.near_half)
+        return find_in(self, view, box, px, py, self.size, direct=True)
 
     def find_wide(
         self, view: FrameView, taken: list[Claim], partners: tuple[Partner, ...] = ()

@@ -239,7 +239,7 @@ def choose_link(
                 "dropped while tracking: lost, or moving without a rigid partner "
                 f"({100 * f.coverage():.0f} % located)"
             )
-        elif f.coverage() < 0.5:
+        elif f.coverage() < TUNING.located_share:
             verdicts[i] = f"mostly lost ({100 * f.coverage():.0f} % located)"
         else:
             movers.append(i)
@@ -439,7 +439,8 @@ def _one_marker(
     clean = [
         (k, fit)
         for k, fit in heads
-        if pool[k].coverage() >= MIN_INLIER_SHARE and motion[k] > max(3.0, 0.25 * pool[k].radius)
+        if pool[k].coverage() >= MIN_INLIER_SHARE
+        and motion[k] > max(TUNING.moves_px, 0.25 * pool[k].radius)
     ]
     head = movers[0]
     if len(clean) > 1 and pivot is not None:

@@ -86,10 +86,11 @@ class LookPlacer:
         run: Frames in a row the threshold has lost the marker.
         odd: Frames in a row its centroid was off its look, the look not used.
         by_look: True while the look places the marker better than its centroid.
-        rest: Frames the look is left unmatched: its centroid was clearly the better
+        rest_until: Frame (count of the follower's frames) before which the look is
+            left unmatched: its centroid was clearly the better
             (:attr:`LookSettings.calm`).
-        calm: True when the last comparison found the centroid clearly the better; a
-            swing that then dies down is rested on too.
+        calm: True when the last comparison of this look found the centroid clearly
+            the better; a swing that then dies down is rested on too.
     """
 
     look: Look | None = None
@@ -98,7 +99,7 @@ class LookPlacer:
     run: int = 0
     odd: int = 0
     by_look: bool = False
-    rest: int = 0
+    rest_until: int = 0
     calm: bool = False
     #: The last look search, (frame, x, y, span) and its match: a frame's later
     #: passes (a place two followers want, the link) ask the same again.
@@ -135,13 +136,8 @@ class LookPlacer:
         if look is None:
             return found
         grown = look.half > s.half * f.radius + s.pad + 1
-        if self.rest and not self.by_look and not grown:
-            # The centroid places the marker either way; the look is compared afresh
-            # over consecutive frames after the rest.
-            self.rest -= 1
-            if not self.rest:
-                self.recent.clear()
-            return found
+        if len(f.xs) < self.rest_until and not self.by_look and not grown:
+            return found  # the centroid places the marker either way
         if found is not None and not self.by_look and not grown:
             # The centroid places the marker: its look is next to it (a small window).
             x, y = found.x - self.off[0], found.y - self.off[1]
@@ -151,9 +147,7 @@ class LookPlacer:
             # holds look-alikes on a textured backdrop.
             x, y = px, py
             speed = math.hypot(f.vx, f.vy)
-            t = TUNING
-            near = t.window_radii * (f.radius + f.blur / 2) + t.window_px
-            span = min(reach, near + t.window_speed * speed)
+            span = min(reach, f.near_half + TUNING.window_speed * speed)
         key = (len(f.xs), x, y, span)
         if self._last is not None and self._last[0] == key:
             m = self._last[1]  # the same search again in this frame (another pass)
@@ -215,7 +209,7 @@ class LookPlacer:
             return found
         self.recent.append((found.x, found.y, m.x, m.y, found.x - m.x, found.y - m.y))
         if due:
-            self._choose_by_look(trusted)
+            self._choose_by_look(trusted, len(f.xs))
         self.run = self.odd = 0
         if self.by_look and usual:
             return dataclasses.replace(found, x=lx, y=ly)
@@ -223,7 +217,7 @@ class LookPlacer:
             self._renew(f, gray, m, found)
         return found
 
-    def _choose_by_look(self, trusted: bool) -> None:
+    def _choose_by_look(self, trusted: bool, frame: int) -> None:
         """Let the look place the marker while its track is much the smoother one.
 
         Roughness is the rms second difference over the recent frames in which
@@ -239,7 +233,8 @@ class LookPlacer:
         # swing that has died down after a clean centroid is rested on too.
         if np.ptp(pairs[:, :2], axis=0).max() < s.moved:
             self.by_look = False
-            self.rest = s.rest if self.calm else 0
+            if self.calm:
+                self._rest(frame)
             return
         d2 = pairs[2:] - 2 * pairs[1:-1] + pairs[:-2]
         cent = float(np.sqrt(np.mean(d2[:, 0] ** 2 + d2[:, 1] ** 2)))
@@ -249,14 +244,25 @@ class LookPlacer:
         else:
             self.by_look = look < s.rough * cent
             self.calm = look >= s.calm * cent
-            self.rest = s.rest if self.calm else 0
+            if self.calm:
+                self._rest(frame)
+
+    def _rest(self, frame: int) -> None:
+        """Leave the look unmatched from ``frame`` on for :attr:`LookSettings.rest` frames.
+
+        It is then compared afresh over consecutive frames: the rows kept would span
+        the rest.
+        """
+        self.rest_until = frame + LOOK.rest
+        self.recent.clear()
 
     def _take_look(self, f: Placed, gray: NDArray[np.uint8], found: Centroid) -> None:
         """A fresh look at the centroid ``found``, with no history."""
         self.look = Look.take(gray, found.x, found.y, f.radius, grow=_grows(f))
         self.recent.clear()
         self.run = self.odd = 0
-        self.by_look = False
+        self.by_look = self.calm = False
+        self.rest_until = 0
 
     def _renew(self, f: Placed, gray: NDArray[np.uint8], m: Match, found: Centroid) -> None:
         """Take the look again, anchored at the centroid (the marker's look changed).

@@ -79,6 +79,16 @@ class Followed(Protocol):
         """+1 for markers brighter than their surroundings (or colour), −1 for dark."""
         ...
 
+    @property
+    def size(self) -> float:
+        """The marker's radius plus half its blur streak [px]."""
+        ...
+
+    @property
+    def near_half(self) -> float:
+        """Half-size of the window about a prediction at rest [px]."""
+        ...
+
 
 @dataclass(frozen=True)
 class _Window:
@@ -223,8 +233,7 @@ def find_in(
 
 def _off_link(m: Followed, w: _Window, c: Centroid, t: TrackerTuning) -> float:
     """:func:`off_link` of a location in the window."""
-    size = m.radius + m.blur / 2
-    return off_link(w.partners, c.x + w.origin[0], c.y + w.origin[1], size, t)
+    return off_link(w.partners, c.x + w.origin[0], c.y + w.origin[1], m.size, t)
 
 
 def _moved_in(m: Followed, w: _Window, c: Centroid, t: TrackerTuning) -> bool:

@@ -33,8 +33,9 @@ class TrackerTuning:
             look-alikes to drop.
         prune_every_one: The same in one-marker mode: it has no partner to check its
             motion against, so it waits longer.
-        moves_px: Robust motion range above which a candidate clearly moves, when the
-            pair is looked for and look-alikes dropped [px].
+        moves_px: Motion range above which a candidate clearly moves [px]: its robust
+            range when the pair is looked for and look-alikes dropped, its range over
+            the last ``in_step_frames`` when two followers are compared.
         static_px: Robust motion range at or below which a candidate is static over
             the clip [px] (a still one's centroid noise is ~0.1 px).
         off_limits_size: A dropped still look-alike stays off limits unless it is
@@ -87,7 +88,7 @@ class TrackerTuning:
             the last frame [grey levels, or share of the peak contrast, the larger]:
             the link's shade about the marker changes only as the light does.
         near_radii, near_px: Largest distance from the prediction of a centroid taken
-            directly, in ``r_eff`` plus px.
+            directly, and of a component with busy surroundings, in ``r_eff`` plus px.
         on_radii, on_px: Distance within which it is taken without checking its
             surroundings (a window on grain finds a centroid anywhere).
         busy_ratio, busy_levels: Surroundings busier than this ratio times the
@@ -108,7 +109,8 @@ class TrackerTuning:
             and drops a broad shade.
         area_min, area_max, area_pad_px: Component areas that may be the marker, as
             shares of its disk's area (plus px² above).
-        max_ranked: Components located at most (nearest first).
+        max_ranked: Components located at most (nearest first), once one is kept (a
+            direct search goes on until it has one).
         near_scale: Distances from the prediction count against a component in
             units of this share of the window's side ...
         wide_scale_radii, wide_scale_px, wide_weight: ... and in the wide search in
@@ -124,10 +126,11 @@ class TrackerTuning:
 
     Streaks longer than the centroid's window:
         widen_steps: Times the window is grown to hold the whole streak.
-        widen_cap_radii: Largest streak half-length allowed for, in marker radii
-            (past a few the window reaches the link's edges).
-        widen_margin_px: Window half-size beyond the streak [px] (the centroid's
-            window is ``r_eff`` + 1.5 px).
+        widen_cap_radii: Largest radius plus half-streak the window is grown to, in
+            marker radii (past a few the window reaches the link's edges).
+        widen_margin_px: The centroid's window reaches this far beyond ``r_eff`` [px]:
+            a streak within half of it is held already; a grown window is the
+            radius plus half-streak plus all of it.
         widen_floor: Contrast floor of the wider window, as a share of the peak.
         widen_drift_px: Largest move of the centroid beyond half the streak [px].
 
