@@ -105,6 +105,9 @@ def test_the_video_command_tracks_with_what_it_loaded_frozen(tmp_path):
     assert out.stdout.split() == ["True", "True"]
 
 
+_OTHER_BLAS_THREADS = ("GOTO_NUM_THREADS", "OMP_NUM_THREADS")
+
+
 @pytest.mark.parametrize("chosen, used", [(None, "1"), ("2", "2")], ids=["default", "the user's"])
 def test_the_video_command_loads_openblas_and_opencv_with_one_thread_unless_told(
     tmp_path, chosen, used
@@ -115,7 +118,8 @@ def test_the_video_command_loads_openblas_and_opencv_with_one_thread_unless_told
         f"atexit.register(lambda: print(*(os.environ.get(n) for n in {names!r}), "
         "'numpy' in sys.modules))"
     )
-    env = {k: v for k, v in os.environ.items() if k not in names}
+    # OpenBLAS also reads these two: a user's (or a CI machine's) setting is left alone
+    env = {k: v for k, v in os.environ.items() if k not in (*names, *_OTHER_BLAS_THREADS)}
     if chosen is not None:
         env.update(dict.fromkeys(names, chosen))
     out = _video_command(tmp_path, prelude, env=env)
@@ -134,7 +138,7 @@ def test_an_openmp_thread_count_of_the_users_is_left_to_openblas(tmp_path):
         "import atexit, os\n"
         f"atexit.register(lambda: print(*(os.environ.get(n, '-') for n in {names!r})))"
     )
-    env = {k: v for k, v in os.environ.items() if k not in names}
+    env = {k: v for k, v in os.environ.items() if k not in (*names, *_OTHER_BLAS_THREADS)}
     env["OMP_NUM_THREADS"] = "3"
     out = _video_command(tmp_path, prelude, env=env)
     assert out.stdout.split() == ["-", "1"]
