@@ -108,6 +108,11 @@ class _Clip:
         """The stream's nominal frame rate [1/s] (30 when it states none)."""
         return (self.info.nominal_fps if self.info is not None else 0.0) or 30.0
 
+    @property
+    def redetect_every(self) -> int:
+        """Frames between looks for a marker hidden at first (~20 a second of capture)."""
+        return max(2, round((self.fps or self.rate) / TUNING.detect_rate))
+
     def frames(self) -> Iterator[tuple[DecodedFrame, float]]:
         """Each frame in the span, with its clip time [s]."""
         scale = 1.0
@@ -144,7 +149,7 @@ class _Detection:
 
 
 def _detect(
-    frames: Iterator[tuple[DecodedFrame, float]], clip: _Clip, spec: MarkerSpec, markers: int
+    frames: Iterator[tuple[DecodedFrame, float]], clip: _Clip, spec: MarkerSpec
 ) -> _Detection:
     """Find the candidate markers in the first frame that shows enough of them.
 
@@ -161,7 +166,7 @@ def _detect(
         if tries > t.detect_every_frame and tries % max(1, round(clip.rate / t.detect_rate)):
             continue
         blobs = detect_candidates(fr.gray, fr.bgr, spec, clip.bounds)
-        if len(blobs) >= markers:
+        if len(blobs) >= clip.markers:
             scene = StillScene.of(fr.gray, fr.bgr)
             followers = [Follower.of(b, scene) for b in blobs]
             return _Detection(followers, fr, time, late=tries > 1)
@@ -189,10 +194,8 @@ class _Following:
     Attributes:
         followers: The candidates still followed.
         scene: The first frame tracked.
-        markers: 2, or 1 in one-marker mode.
         spec: The marker option.
         clip: The clip.
-        redetect_every: Frames between looks for a marker hidden at first.
         indices: Index of each frame followed.
         times: Presentation time of each [s] (None where the stream has none).
         locked: True once the markers are known; nothing is dropped after.
@@ -204,10 +207,8 @@ class _Following:
 
     followers: list[Follower]
     scene: StillScene | None
-    markers: int
     spec: MarkerSpec
     clip: _Clip
-    redetect_every: int
     indices: list[int] = field(default_factory=list)
     times: list[float | None] = field(default_factory=list)
     locked: bool = False
@@ -235,16 +236,17 @@ class _Following:
             hold_to_link((self.followers[0], self.followers[1]), self.link, view)
         # Every few frames until the pair is known: the sooner its link holds each
         # frame's locations, the fewer jumps onto grain it has to mend.
-        every = t.prune_every if self.markers == 2 else t.prune_every_one
+        every = t.prune_every if self.clip.markers == 2 else t.prune_every_one
         # One marker: a still candidate may be a second oscillator released later, so
         # none is dropped while markers are looked for (two markers: once the pair is
         # clear, which a later one cannot change).
-        wait = self.markers == 1 and n < t.detect_s * self.clip.rate
-        if not self.locked and not wait and n % every == 0 and len(self.followers) > self.markers:
+        markers = self.clip.markers
+        wait = markers == 1 and n < t.detect_s * self.clip.rate
+        if not self.locked and not wait and n % every == 0 and len(self.followers) > markers:
             self._prune()
         if (
             self.link is None
-            and self.markers == 2
+            and self.clip.markers == 2
             and len(self.followers) == 2
             and n % t.prune_every == 0
         ):
@@ -259,17 +261,17 @@ class _Following:
         times a second before, up to :attr:`TrackerTuning.detect_s` into the clip.
         """
         t = TUNING
-        if self.locked or n % self.redetect_every or index > t.detect_s * self.clip.rate:
+        if self.locked or n % self.clip.redetect_every or index > t.detect_s * self.clip.rate:
             return False
         motion = [f.motion() for f in self.followers]
-        if sum(m > t.moves_px for m in motion) >= self.markers:
+        if sum(m > t.moves_px for m in motion) >= self.clip.markers:
             return False
-        slow = n % (t.detect_slow * self.redetect_every) == 0
+        slow = n % (t.detect_slow * self.clip.redetect_every) == 0
         return slow or max(motion, default=0.0) > t.static_px
 
     def _prune(self) -> None:
         """Drop static look-alikes, and keep them off limits."""
-        kept, self.locked = prune_static(self.followers, self.markers)
+        kept, self.locked = prune_static(self.followers, self.clip.markers)
         # Dropped look-alikes stay where they are: keep them off limits. A dropped
         # follower that wandered (grain a textured backdrop showed it) marks no
         # look-alike: where it stopped may be on the markers' path.
@@ -354,9 +356,8 @@ def track_video(
         raise ParameterError(f"max_gap must be >= 0 frames, got {max_gap}")
     clip = _Clip(Path(path), spec.mode == "color", roi, start, end, fps, markers, pivot)
     frames = clip.frames()
-    found = _detect(frames, clip, spec, markers)
-    redetect_every = max(2, round((fps or clip.rate) / TUNING.detect_rate))
-    run = _Following(found.followers, found.followers[0].scene, markers, spec, clip, redetect_every)
+    found = _detect(frames, clip, spec)
+    run = _Following(found.followers, found.followers[0].scene, spec, clip)
     run.frame(found.frame, first=True)
     for fr, _time in frames:
         run.frame(fr)
@@ -396,7 +397,7 @@ def _assemble(
 ) -> MarkerTrack:
     """The chosen markers' track: time base, duplicates dropped, gaps bridged, signal."""
     assert clip.info is not None
-    info, markers, pivot = clip.info, run.markers, clip.pivot
+    info, markers, pivot = clip.info, clip.markers, clip.pivot
     chosen = choice.followers
     # A still marker on the moving one's hinge: the link's fixed end (two markers), or
     # the pivot (one). Its track is its centroid noise; its median position is used.
