@@ -309,16 +309,20 @@ def test_a_look_finds_a_ball_moved_by_a_fraction_of_a_pixel():
         assert math.hypot(m.x - 80.0 - dx, m.y - 60.0 - dy) < 0.15, (dx, dy, m)
 
 
-def test_the_looks_rest_leaves_the_glittery_ball_where_its_look_places_it(
-    glitter_ball, monkeypatch
-):
+def test_the_looks_rest_keeps_the_glittery_balls_frequency_and_damping(glitter_ball, monkeypatch):
+    """The rest never moves a marker the centroid places, but after it the look may take
+    over later where the swing has died down (its comparison spans fewer frames): the
+    ball's track may differ there, its frequency and damping must not."""
     import dataclasses
 
     import toeid.video.placing as placing
+    from toeid.vibration import identify_track
     from toeid.video.appearance import LOOK
     from toeid.video.track import track_video
 
-    rested = track_video(glitter_ball["path"], markers=1)
+    rested = identify_track(track_video(glitter_ball["path"], markers=1), inertia=1e-4)
     monkeypatch.setattr(placing, "LOOK", dataclasses.replace(LOOK, rest=0))
-    always = track_video(glitter_ball["path"], markers=1)
-    assert np.array_equal(rested.positions, always.positions, equal_nan=True)
+    always = identify_track(track_video(glitter_ball["path"], markers=1), inertia=1e-4)
+    assert abs(rested.omega_n / always.omega_n - 1) < 1e-4
+    assert abs(rested.omega_n / OMEGA_N - 1) < 1e-3
+    assert abs(rested.zeta / always.zeta - 1) < 0.05

@@ -76,6 +76,8 @@ class LookSettings:
             compared afresh over ``settle`` frames in a row. A marker that has to be
             placed by its look shows a ratio well under ``rough`` from the first
             comparison; one whose centroid stays clean costs a fifth of the matching.
+            After a rest the look may take over later where a swing has died down
+            (the comparison then spans fewer frames).
     """
 
     half: float = 1.6
