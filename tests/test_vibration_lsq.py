@@ -81,7 +81,7 @@ def test_residuals_that_bring_their_jacobian_reach_the_same_point_in_fewer_calls
         return jac(p)
 
     one = solve_least_squares(apart, p0, jac=counted_jac, bounds=(lower, upper))
-    both = solve_least_squares(paired, p0, bounds=(lower, upper))
+    both = solve_least_squares(paired, p0, jac=True, bounds=(lower, upper))
     np.testing.assert_array_equal(both.x, one.x)
     np.testing.assert_array_equal(both.jac, one.jac)
     assert (both.nfev, both.status) == (one.nfev, one.status)

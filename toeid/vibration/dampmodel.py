@@ -341,7 +341,7 @@ def select_damping_model(extrema: FloatArray) -> DampingModel | None:
             lo = np.array([-0.5 * float(a.min())] + [0.0] * len(terms))
             hi = np.array([0.5 * float(a.min())] + [upper[t] for t in terms])
             p0 = np.clip(np.array([0.0, *_start(terms, a)]), lo, hi)
-            res = solve_least_squares(with_jac, p0, bounds=(lo, hi), max_nfev=200)
+            res = solve_least_squares(with_jac, p0, jac=True, bounds=(lo, hi), max_nfev=200)
             rss = max(float(res.fun @ res.fun), n * (1e-12 * scale) ** 2)
             cov = rss / (n - k) * np.linalg.pinv(res.jac.T @ res.jac)
             loglik = n * math.log(rss / n)

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import NamedTuple
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -73,10 +73,10 @@ def _forward_jacobian(
 
 
 def solve_least_squares(
-    fun: Callable[[FloatArray], FloatArray | tuple[FloatArray, FloatArray]],
+    fun: Callable[[FloatArray], Any],
     x0: FloatArray,
     *,
-    jac: Callable[[FloatArray], FloatArray] | None = None,
+    jac: Callable[[FloatArray], FloatArray] | Literal[True] | None = None,
     bounds: tuple[FloatArray, FloatArray] | None = None,
     xtol: float = 1e-8,
     ftol: float = 1e-8,
@@ -86,12 +86,12 @@ def solve_least_squares(
     """Minimise ½·‖fun(x)‖² over lo ≤ x ≤ hi by bounded Levenberg–Marquardt.
 
     Args:
-        fun: Residuals, f(x) of shape (m,) for x of shape (n,), m ≥ n; or the pair
-            (f(x), ∂f/∂x) where one call gives both (residuals batched over the
-            difference steps): a taken step then needs no second call, and ``jac`` is
-            not used.
+        fun: Residuals, f(x) of shape (m,) for x of shape (n,), m ≥ n; with
+            ``jac=True`` the pair (f(x), ∂f/∂x), where one call gives both (residuals
+            batched over the difference steps): a taken step then needs no second call.
         x0: Start, shape (n,); clipped into the bounds.
-        jac: ∂f/∂x, shape (m, n); forward differences when None.
+        jac: ∂f/∂x, shape (m, n); True when ``fun`` returns it with the residuals (as
+            SciPy's ``minimize`` takes it); forward differences when None.
         bounds: (lo, hi), each shape (n,), ±inf for no bound; None for none.
         xtol: Stop when a taken step is below ``xtol``·(xtol + ‖x‖) in the scaled
             parameters.
@@ -122,15 +122,15 @@ def solve_least_squares(
 
     def evaluate(x: FloatArray) -> tuple[FloatArray, FloatArray | None]:
         """f(x), with ∂f/∂x when ``fun`` gives both."""
-        out = fun(x)
-        if isinstance(out, tuple):
-            return np.asarray(out[0], dtype=float), np.asarray(out[1], dtype=float)
-        return np.asarray(out, dtype=float), None
+        if jac is True:
+            f, j = fun(x)
+            return np.asarray(f, dtype=float), np.asarray(j, dtype=float)
+        return np.asarray(fun(x), dtype=float), None
 
     def jacobian(x: FloatArray, f: FloatArray) -> FloatArray:
-        if jac is not None:
+        if callable(jac):
             return np.asarray(jac(x), dtype=float)
-        return _forward_jacobian(lambda xh: evaluate(xh)[0], x, f, upper)
+        return _forward_jacobian(fun, x, f, upper)
 
     f, J_at = evaluate(x)
     nfev = 1
