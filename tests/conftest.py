@@ -80,3 +80,25 @@ def peak_allocation(call):
         return out, tracemalloc.get_traced_memory()[1]
     finally:
         tracemalloc.stop()
+
+
+def dark_disks(points, radius=6.0, size=(240, 400)):
+    """A grey (200) frame with a dark (40) anti-aliased disk at each (x, y) [px]."""
+    import numpy as np
+
+    from toeid.video.scene import disk_coverage
+
+    h, w = size
+    img = np.full(size, 200.0)
+    for x, y in points:
+        cov = disk_coverage(np.array([x]), np.array([y]), radius, 0, 0, w, h, 4)
+        img = img * (1 - cov) + 40.0 * cov
+    return np.rint(img).astype(np.uint8)
+
+
+def grey_view(img):
+    """The whole of a grey frame as a marker search looks at it."""
+    from toeid.video.regions import Bounds
+    from toeid.video.search import FrameView
+
+    return FrameView(img, None, None, Bounds(0, 0, img.shape[1], img.shape[0]))

@@ -6,14 +6,13 @@ import math
 
 import numpy as np
 import pytest
+from conftest import dark_disks, grey_view
 
 from toeid.video.centroid import locate
 from toeid.video.follow import Follower
 from toeid.video.markers import Blob, parse_marker
 from toeid.video.pairing import MarkerSearchError, choose_markers
-from toeid.video.regions import Bounds
 from toeid.video.rigid import rigid_fit
-from toeid.video.search import FrameView
 
 PIVOT = np.array([384.0, 396.0])
 AUTO = parse_marker("auto")
@@ -107,22 +106,6 @@ def test_rigid_fit_reports_each_members_own_residual():
     assert good.inlier_share == 1.0
 
 
-def _view(img):
-    """The whole 400×240 grey test frame, as a search looks at it."""
-    return FrameView(img, None, None, Bounds(0, 0, 400, 240))
-
-
-def _frame(points, radius=6.0, size=(240, 400)):
-    from toeid.video.scene import disk_coverage
-
-    h, w = size
-    img = np.full(size, 200.0)
-    for x, y in points:
-        cov = disk_coverage(np.array([x]), np.array([y]), radius, 0, 0, w, h, 4)
-        img = img * (1 - cov) + 40.0 * cov
-    return np.rint(img).astype(np.uint8)
-
-
 def _link_followers(th, n_on):
     """Two dark markers on a link about (40, 120), followed for ``n_on`` frames."""
     pivot = np.array([40.0, 120.0])
@@ -134,9 +117,9 @@ def _link_followers(th, n_on):
         f = Follower(blob=blob, x=float(p[0, 0]), y=float(p[0, 1]), radius=6.0)
         fol.append(f)
     for k in range(n_on):
-        img = _frame([pts[0][k], pts[1][k]])
+        img = dark_disks([pts[0][k], pts[1][k]])
         for f in fol:
-            f.step(_view(img))
+            f.step(grey_view(img))
     return fol, pts
 
 
@@ -151,11 +134,11 @@ def test_a_location_off_the_link_is_replaced_by_the_marker_where_the_link_puts_i
     assert math.hypot(link.pivot[0] - 40, link.pivot[1] - 120) < 1.0
     # Frame 40: the tip's follower took a look-alike 30 px off the marker.
     k = 40
-    img = _frame([pts[0][k], pts[1][k], pts[1][k] + (0.0, -30.0)])
-    fa.step(_view(img))
+    img = dark_disks([pts[0][k], pts[1][k], pts[1][k] + (0.0, -30.0)])
+    fa.step(grey_view(img))
     fb.record(locate(img, *(pts[1][k] + (0.0, -30.0)), 6.0, sign=-1.0))
     assert abs(fb.ys[-1] - (pts[1][k][1] - 30.0)) < 0.5
-    hold_to_link((fa, fb), link, _view(img))
+    hold_to_link((fa, fb), link, grey_view(img))
     assert math.hypot(fb.xs[-1] - pts[1][k][0], fb.ys[-1] - pts[1][k][1]) < 0.3
     assert len(fb.xs) == k + 1
 
@@ -170,10 +153,10 @@ def test_a_frame_where_the_pair_does_not_fit_the_link_is_lost():
     assert link is not None
     k = 40
     wrong = pts[1][k] + (0.0, -30.0)
-    img = _frame([pts[0][k] + (0.0, 25.0), wrong])  # the link itself is not in view
+    img = dark_disks([pts[0][k] + (0.0, 25.0), wrong])  # the link itself is not in view
     fa.record(locate(img, *(pts[0][k] + (0.0, 25.0)), 6.0, sign=-1.0))
     fb.record(locate(img, *wrong, 6.0, sign=-1.0))
-    hold_to_link((fa, fb), link, _view(img))
+    hold_to_link((fa, fb), link, grey_view(img))
     # No angle from this frame: at least one of the two is lost.
     assert math.isnan(fa.xs[-1]) or math.isnan(fb.xs[-1])
     assert len(fa.xs) == len(fb.xs) == k + 1

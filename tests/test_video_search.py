@@ -7,22 +7,13 @@ import dataclasses
 import math
 
 import numpy as np
+from conftest import dark_disks, grey_view
 
 from toeid.video.follow import Follower
 from toeid.video.markers import Blob
 from toeid.video.regions import Bounds, Box, Claim, Partner
-from toeid.video.scene import disk_coverage
-from toeid.video.search import FrameView, find_in
+from toeid.video.search import find_in
 from toeid.video.tuning import TUNING
-
-
-def _image(points, radius=6.0, size=(240, 400)):
-    h, w = size
-    img = np.full(size, 200.0)
-    for x, y in points:
-        cov = disk_coverage(np.array([x]), np.array([y]), radius, 0, 0, w, h, 4)
-        img = img * (1 - cov) + 40.0 * cov
-    return np.rint(img).astype(np.uint8)
 
 
 def _followed(x=100.0, y=120.0, frames=6):
@@ -30,14 +21,14 @@ def _followed(x=100.0, y=120.0, frames=6):
     blob = Blob(x, y, 6.0, 6.0, 160.0, 0.95, "dark")
     f = Follower.of(blob, None)
     for k in range(frames):
-        f.step(FrameView(_image([(x + 2 * k, y)]), None, None, Bounds(0, 0, 400, 240)))
+        f.step(grey_view(dark_disks([(x + 2 * k, y)])))
     return f
 
 
 def test_a_search_leaves_the_follower_as_it_was_and_answers_the_same_twice():
     f = _followed()
     before = copy.deepcopy(f)
-    view = FrameView(_image([(112.3, 120.4)]), None, None, Bounds(0, 0, 400, 240))
+    view = grey_view(dark_disks([(112.3, 120.4)]))
     box = Box.around(112.0, 120.0, 20.0)
     one = find_in(f, view, box, 112.0, 120.0, f.size, direct=True)
     two = find_in(f, view, box, 112.0, 120.0, f.size, direct=True)
@@ -52,7 +43,7 @@ def test_a_search_leaves_the_follower_as_it_was_and_answers_the_same_twice():
 def test_a_claimed_place_and_a_partner_steer_the_search():
     f = _followed()
     # Two marker-like blobs in the window: the one nearer the prediction is taken...
-    view = FrameView(_image([(113.0, 120.0), (113.0, 150.0)]), None, None, Bounds(0, 0, 400, 240))
+    view = grey_view(dark_disks([(113.0, 120.0), (113.0, 150.0)]))
     box = Box.around(112.0, 135.0, 30.0)
     near = find_in(f, view, box, 112.0, 125.0, f.size, direct=False)
     assert near is not None and abs(near.y - 120.0) < 0.1
@@ -70,7 +61,7 @@ def test_a_claimed_place_and_a_partner_steer_the_search():
 
 def test_a_search_reads_the_tuning_it_is_given():
     f = _followed()
-    view = FrameView(_image([(113.0, 120.0)]), None, None, Bounds(0, 0, 400, 240))
+    view = grey_view(dark_disks([(113.0, 120.0)]))
     box = Box.around(112.0, 120.0, 20.0)
     assert find_in(f, view, box, 112.0, 120.0, f.size, direct=True) is not None
     # A mass band that excludes the marker's own mass finds nothing.
@@ -88,7 +79,7 @@ def test_a_marker_lost_twice_is_looked_for_as_when_still_and_a_reject_counts_the
     g = _followed()
     g.blur = 3.0
     x, blur = g.x, g.blur
-    g.step(FrameView(_image([(g.x + 2, g.y)]), None, None, Bounds(0, 0, 400, 240)))
+    g.step(grey_view(dark_disks([(g.x + 2, g.y)])))
     g.reject_last()
     assert g.missed == 1 and g.x == x and g.blur == blur and math.isnan(g.xs[-1])
 
