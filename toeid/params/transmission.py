@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 import os
 import re
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Literal
 
@@ -226,26 +227,30 @@ def _check_stated_spread(entry: JointTransmission) -> None:
     for i, trial in enumerate(entry.trials):  # each a mapping (the loader checks)
         for name in _SPREAD_KEYS:
             _stated_number(trial.get(name), f"trials[{i}].{name}", scale=ki)
-    sd = entry.fit.get("pooled_covariance_sd")
-    if sd is not None:
-        if not isinstance(sd, dict):
-            raise ParameterError("expected a mapping", key="fit.pooled_covariance_sd")
-        for name, value in sd.items():
-            key = f"fit.pooled_covariance_sd.{name}"
-            number = _stated_number(value, key, scale=ki)
-            if number is not None and number < 0:
-                raise ParameterError(f"a standard deviation must be >= 0, got {number}", key=key)
-    corr = entry.fit.get("estimate_correlation")
-    if corr is not None:
-        if not isinstance(corr, dict):
-            raise ParameterError("expected a mapping", key="fit.estimate_correlation")
-        for pair, value in corr.items():
-            key = f"fit.estimate_correlation.{pair}"
-            number = _stated_number(value, key, scale=1.0)
-            if number is not None and not -1.0 <= number <= 1.0:
-                raise ParameterError(
-                    f"must lie in [-1, 1] (a correlation coefficient), got {number}", key=key
-                )
+    for key, number in _stated_mapping(entry.fit, "pooled_covariance_sd", scale=ki):
+        if number < 0:
+            raise ParameterError(f"a standard deviation must be >= 0, got {number}", key=key)
+    for key, number in _stated_mapping(entry.fit, "estimate_correlation", scale=1.0):
+        if not -1.0 <= number <= 1.0:
+            raise ParameterError(
+                f"must lie in [-1, 1] (a correlation coefficient), got {number}", key=key
+            )
+
+
+def _stated_mapping(
+    fit: Mapping[str, Any], name: str, *, scale: float
+) -> Iterator[tuple[str, float]]:
+    """The dotted key and number of each entry of the mapping ``fit.<name>`` (if given)."""
+    values = fit.get(name)
+    if values is None:
+        return
+    if not isinstance(values, dict):
+        raise ParameterError("expected a mapping", key=f"fit.{name}")
+    for entry, value in values.items():
+        key = f"fit.{name}.{entry}"
+        number = _stated_number(value, key, scale=scale)
+        if number is not None:
+            yield key, number
 
 
 @dataclass(frozen=True)
