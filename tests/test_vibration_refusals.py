@@ -11,6 +11,7 @@ from conftest import SHARED_REAL
 from typer.testing import CliRunner
 
 from toeid.errors import IdentificationError
+from toeid.io.h264 import ClipWriter
 from toeid.params import read_toe_file
 from toeid.vibration import free_decay_signal, identify_toe
 from toeid.video.synth import free_decay_angle
@@ -155,16 +156,11 @@ def _reverse_clip(src: Path, dst: Path) -> None:
         stream = inp.streams.video[0]
         rate = stream.average_rate
         frames = [f.to_ndarray(format="gray") for f in inp.decode(stream)]
-    with av.open(str(dst), "w") as out:
-        enc = out.add_stream("libx264", rate=rate)
-        enc.height, enc.width = frames[0].shape
-        enc.pix_fmt = "yuv420p"
-        enc.options = {"crf": "18", "preset": "ultrafast"}
+    options = {"crf": "18", "preset": "ultrafast"}
+    size = (frames[0].shape[1], frames[0].shape[0])
+    with ClipWriter(dst, rate=float(rate), size=size, options=options) as out:
         for img in reversed(frames):
-            for packet in enc.encode(av.VideoFrame.from_ndarray(img, format="gray")):
-                out.mux(packet)
-        for packet in enc.encode():
-            out.mux(packet)
+            out.write(img)
 
 
 def test_the_sample_clip_reversed_in_time_exits_2(tmp_path):

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import math
 import os
-from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
@@ -19,6 +18,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from toeid.io.h264 import ClipWriter
 from toeid.params import read_toe_file
 from toeid.video.synth import free_decay_angle
 from toeid_cli.main import app
@@ -136,7 +136,6 @@ def make_glitter_ball_clip(
     Returns:
         ``omega_n``, ``zeta``, ``period`` [s], ``t`` [s] and ``positions_px`` (N, 2).
     """
-    import av
 
     gen = np.random.default_rng(rng)
     w, h = size
@@ -171,14 +170,9 @@ def make_glitter_ball_clip(
 
     ss = 3
     off = (np.arange(ss) + 0.5) / ss - 0.5
-    container = av.open(os.fspath(path), "w")
-    stream = container.add_stream("libx264", rate=Fraction(round(fps)))
-    stream.pix_fmt = "yuv420p"
-    stream.width, stream.height = w, h
-    stream.bit_rate = bitrate
-    stream.options = {"preset": "veryfast", "bf": "2", "g": str(round(fps))}
+    options = {"preset": "veryfast", "bf": "2", "g": str(round(fps))}
     positions = np.zeros((n, 2))
-    try:
+    with ClipWriter(path, rate=round(fps), size=(w, h), options=options, bit_rate=bitrate) as out:
         for j, tj in enumerate(t):
             ths = theta(tj + sub * exposure)
             bx, by = centre(ths)
@@ -229,15 +223,7 @@ def make_glitter_ball_clip(
             acc /= len(ths)
             img[y0:y1, x0:x1] = acc.reshape(y1 - y0, ss, x1 - x0, ss, 3).mean(axis=(1, 3))
             img += bank[j % len(bank)]
-            frame = av.VideoFrame.from_ndarray(
-                np.clip(np.rint(img), 0, 255).astype(np.uint8), format="rgb24"
-            )
-            for packet in stream.encode(frame):
-                container.mux(packet)
-        for packet in stream.encode():
-            container.mux(packet)
-    finally:
-        container.close()
+            out.write(np.clip(np.rint(img), 0, 255).astype(np.uint8))
     wd = OMEGA_N * math.sqrt(1 - ZETA * ZETA)
     return {
         "path": str(path),

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from fractions import Fraction
 
 import numpy as np
 import pytest
@@ -11,6 +10,7 @@ from conftest import SHARED_REAL
 from typer.testing import CliRunner
 
 from toeid.errors import ParameterError, TrackingError
+from toeid.io.h264 import ClipWriter
 from toeid.vibration import identify_track
 from toeid.video import TextureOptions, track_texture
 from toeid.video.synth import free_decay_angle
@@ -56,7 +56,6 @@ def _beam_clip(
     cantilever shape φ(s) = s²(3 − s)/2 with the tip's deflection u(t) a viscously
     damped free decay (``free_decay_angle`` in pixels). H.264 at ``crf``, 320×160.
     """
-    import av
     import cv2
 
     gen = np.random.default_rng(rng)
@@ -81,22 +80,15 @@ def _beam_clip(
     tip = free_decay_angle(
         t, omega_n=omega_n, zeta=zeta, rest_angle=0.0, release_angle=amplitude_px, hold_s=hold_s
     )
-    container = av.open(str(path), "w")
-    stream = container.add_stream("libx264", rate=Fraction(fps).limit_denominator(1001))
-    stream.width, stream.height, stream.pix_fmt = w, h, "yuv420p"
-    stream.options = {"crf": str(crf), "preset": "veryfast"}
-    for u in tip:
-        map_y = ys - np.float32(u) * shape[None, :]
-        f = cv2.remap(fg, xs, map_y, cv2.INTER_CUBIC, borderMode=cv2.BORDER_REPLICATE)
-        a = cv2.remap(alpha, xs, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
-        img = bg * (1 - a) + f * a + gen.normal(0.0, 1.0, (h, w))
-        gray = np.clip(img, 0, 255).astype(np.uint8)
-        frame = av.VideoFrame.from_ndarray(np.dstack([gray] * 3), format="rgb24")
-        for packet in stream.encode(frame):
-            container.mux(packet)
-    for packet in stream.encode():
-        container.mux(packet)
-    container.close()
+    options = {"crf": str(crf), "preset": "veryfast"}
+    with ClipWriter(path, rate=fps, size=(w, h), options=options) as out:
+        for u in tip:
+            map_y = ys - np.float32(u) * shape[None, :]
+            f = cv2.remap(fg, xs, map_y, cv2.INTER_CUBIC, borderMode=cv2.BORDER_REPLICATE)
+            a = cv2.remap(alpha, xs, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
+            img = bg * (1 - a) + f * a + gen.normal(0.0, 1.0, (h, w))
+            gray = np.clip(img, 0, 255).astype(np.uint8)
+            out.write(np.dstack([gray] * 3))
     return {"omega_n": omega_n, "zeta": zeta, "hold_s": hold_s}
 
 

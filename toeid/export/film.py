@@ -41,10 +41,9 @@ def render_toe_clip(
     Returns:
         ``fps``, ``frames`` and the camera distance [m].
     """
-    from fractions import Fraction
-
-    import av
     import mujoco
+
+    from toeid.io.h264 import ClipWriter
 
     spec = isolate_joint(xml, joint)
     for geom in spec.geoms:
@@ -87,25 +86,16 @@ def render_toe_clip(
     flags = mujoco.mjtRndFlag
     for flag in (flags.mjRND_SHADOW, flags.mjRND_REFLECTION, flags.mjRND_SKYBOX):
         renderer.scene.flags[flag] = False
-    container = av.open(str(path), mode="w")
     try:
-        stream = container.add_stream("libx264", rate=fps)
-        stream.width, stream.height = w, h
-        stream.pix_fmt = "yuv444p"
-        stream.options = {"qp": "0"}
-        stream.codec_context.time_base = Fraction(1, fps)
-        for i, angle in enumerate(record.angle):
-            data.qpos[0] = axis_sign * angle
-            mujoco.mj_kinematics(model, data)
-            mujoco.mj_camlight(model, data)
-            renderer.update_scene(data, camera="side", scene_option=option)
-            frame = av.VideoFrame.from_ndarray(renderer.render(), format="rgb24")
-            frame.pts = i
-            for packet in stream.encode(frame):
-                container.mux(packet)
-        for packet in stream.encode():
-            container.mux(packet)
+        with ClipWriter(
+            path, rate=fps, size=size, options={"qp": "0"}, pix_fmt="yuv444p"
+        ) as writer:
+            for angle in record.angle:
+                data.qpos[0] = axis_sign * angle
+                mujoco.mj_kinematics(model, data)
+                mujoco.mj_camlight(model, data)
+                renderer.update_scene(data, camera="side", scene_option=option)
+                writer.write(renderer.render())
     finally:
-        container.close()
         renderer.close()
     return {"fps": fps, "frames": len(record.angle), "distance_m": distance}

@@ -1,10 +1,10 @@
 """The child process of :func:`toeid.simulate.film.film_run`: states in, MP4 out.
 
 Run as ``python …/toeid/simulate/render.py MODEL STATES OUT FPS W H DIST AZ EL SHADOW CRF
-BODY`` with ``MUJOCO_GL`` set (a script, not ``-m``: it imports nothing of toeid, so the
-child starts fast and the parent's package state does not matter); exits 0 with the film written, or
-:data:`NO_BACKEND` with the reason on stderr when no OpenGL context
-opens.
+BODY`` with ``MUJOCO_GL`` set (a script, not ``-m``: of toeid it imports only the clip
+writer, so the child starts fast and the parent's package state does not matter); exits
+0 with the film written, or :data:`NO_BACKEND` with the reason on stderr when no OpenGL
+context opens.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ def _render(argv: list[str]) -> int:
     fps, width, height = (int(v) for v in argv[3:6])
     distance, azimuth, elevation = (float(v) for v in argv[6:9])
     shadow_size, crf, body = (int(v) for v in argv[9:12])
-    import av
+    from toeid.io.h264 import ClipWriter
 
     try:  # MuJoCo reads MUJOCO_GL on import: a bad value fails here, a missing library below
         import mujoco
@@ -42,19 +42,13 @@ def _render(argv: list[str]) -> int:
     cam.trackbodyid = body
     cam.distance, cam.azimuth, cam.elevation = distance, azimuth, elevation
     d = mujoco.MjData(m)
-    with av.open(out, mode="w", format="mp4") as container:
-        stream = container.add_stream("libx264", rate=fps)
-        stream.width, stream.height = width, height
-        stream.pix_fmt = "yuv420p"
-        stream.options = {"crf": str(crf)}
+    with ClipWriter(out, rate=fps, size=(width, height), options={"crf": str(crf)}) as writer:
         for qpos in np.load(states_path):
             d.qpos[:] = qpos
             mujoco.mj_kinematics(m, d)
             mujoco.mj_camlight(m, d)
             renderer.update_scene(d, camera=cam)
-            frame = av.VideoFrame.from_ndarray(renderer.render(), format="rgb24")
-            container.mux(stream.encode(frame))
-        container.mux(stream.encode())
+            writer.write(renderer.render())
     renderer.close()
     return 0
 

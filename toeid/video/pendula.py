@@ -18,7 +18,6 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass
-from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toeid.errors import ParameterError
+from toeid.io.h264 import ClipWriter
 from toeid.video.scene import disk_coverage
 from toeid.video.style import MARKER_RGB
 from toeid.video.synth import free_decay_angle
@@ -155,8 +155,6 @@ def make_pendulum_clip(
     Raises:
         ParameterError: A value out of range.
     """
-    import av
-
     w, h = size
     if w % 2 or h % 2:
         raise ParameterError(f"size must be even for yuv420p, got {w}x{h}")
@@ -177,13 +175,8 @@ def make_pendulum_clip(
     angles = [p.angle(t) for p in pendula]
 
     out = Path(path)
-    container = av.open(os.fspath(out), "w")
-    stream = container.add_stream("libx264", rate=Fraction(fps).limit_denominator(1001))
-    stream.pix_fmt = "yuv420p"
-    stream.options = {"crf": str(crf), "preset": "veryfast", "bf": "2", "g": str(round(fps))}
-    stream.width, stream.height = size
-    stream.time_base = stream.codec_context.time_base = Fraction(1, _CLOCK)
-    try:
+    options = {"crf": str(crf), "preset": "veryfast", "bf": "2", "g": str(round(fps))}
+    with ClipWriter(out, rate=fps, size=size, options=options, clock=_CLOCK) as writer:
         for k, tk in enumerate(t):
             img = base.copy()
             for p, phi in zip(pendula, angles, strict=True):
@@ -194,20 +187,7 @@ def make_pendulum_clip(
                 _dot(img, p.pivot[0] + dx, p.pivot[1] + dy, dot_radius, dot_rgb, supersample)
             if noise > 0:
                 img += gen.normal(0.0, noise, img.shape).astype(np.float32)
-            frame = av.VideoFrame.from_ndarray(
-                np.clip(np.rint(img), 0, 255).astype(np.uint8), format="rgb24"
-            )
-            frame.pts = round(tk * _CLOCK)
-            frame.time_base = Fraction(1, _CLOCK)
-            for packet in stream.encode(frame):
-                container.mux(packet)
-        for packet in stream.encode():
-            container.mux(packet)
-    except BaseException:
-        container.close()
-        out.unlink(missing_ok=True)
-        raise
-    container.close()
+            writer.write(np.clip(np.rint(img), 0, 255).astype(np.uint8), pts=round(tk * _CLOCK))
     return {
         "path": str(out),
         "fps": float(fps),

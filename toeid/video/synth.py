@@ -19,14 +19,13 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass
-from fractions import Fraction
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from toeid.errors import ParameterError
+from toeid.io.h264 import ClipWriter
 from toeid.vibration.relations import damped_omega
 from toeid.video.scene import Scene
 from toeid.video.style import SceneStyle, preset_style
@@ -161,29 +160,21 @@ def _clock(codec: str) -> int:
     return 60000 if codec == "mp4v" else 90000
 
 
-def _encoder(
-    path: Path, codec: str, size: tuple[int, int], rate: float, crf: int
-) -> tuple[Any, Any]:
-    import av
-
-    container = av.open(os.fspath(path), "w")
-    fr = Fraction(rate).limit_denominator(1001)
-    stream = container.add_stream("mpeg4" if codec == "mp4v" else "libx264", rate=fr)
-    stream.pix_fmt = "yuv420p"
+def _writer(path: Path, codec: str, size: tuple[int, int], rate: float, crf: int) -> ClipWriter:
     if codec == "mp4v":
         # MPEG-4 Part 2 as OpenCV's VideoWriter('mp4v') writes it: fixed quantiser.
-        stream.options = {"g": str(int(rate))}
-        stream.codec_context.qscale = True
-        stream.codec_context.global_quality = 3 * 118  # q 3 (FF_QP2LAMBDA = 118)
-    elif codec == "h264-lossless":
-        stream.options = {"qp": "0", "preset": "ultrafast"}
+        writer = ClipWriter(
+            path, rate=rate, size=size, codec="mpeg4", options={"g": str(int(rate))}, clock=60000
+        )
+        writer.stream.codec_context.qscale = True
+        writer.stream.codec_context.global_quality = 3 * 118  # q 3 (FF_QP2LAMBDA = 118)
+        return writer
+    if codec == "h264-lossless":
+        options = {"qp": "0", "preset": "ultrafast"}
     else:
         # Phone-like: High profile, B-frames, CRF rate control, 1 s GOP.
-        stream.options = {"crf": str(crf), "preset": "veryfast", "bf": "2", "g": str(int(rate))}
-    stream.width, stream.height = size
-    stream.time_base = Fraction(1, _clock(codec))
-    stream.codec_context.time_base = Fraction(1, _clock(codec))
-    return container, stream
+        options = {"crf": str(crf), "preset": "veryfast", "bf": "2", "g": str(int(rate))}
+    return ClipWriter(path, rate=rate, size=size, options=options, clock=_clock(codec))
 
 
 def make_vibration_clip(
@@ -317,10 +308,7 @@ def make_vibration_clip(
         if bank
         else [np.clip(np.rint(lit), 0, 255).astype(np.uint8)]
     )
-    import av
-
     out = Path(path)
-    container, stream = _encoder(out, codec, size, rate_file, crf)
     ids = scene.marker_ids
     positions = np.zeros((keep.size, len(ids), 2))
     dup = set(duplicates)
@@ -333,7 +321,7 @@ def make_vibration_clip(
     shown = t_cap[keep].copy()  # capture time of the image each file frame shows
     blur_px = 0.0
     prev_bank = -1
-    try:
+    with _writer(out, codec, size, rate_file, crf) as writer:
         for j, tc in enumerate(t_cap[keep]):
             if j in dup and last_img is not None:
                 img8, pos = last_img, last_pos
@@ -361,18 +349,7 @@ def make_vibration_clip(
                 )
             positions[j] = pos
             last_img, last_pos = img8, pos
-            frame = av.VideoFrame.from_ndarray(img8, format="rgb24")
-            frame.pts = round((tc - t_cap[keep[0]]) * pts_scale * _clock(codec))
-            frame.time_base = Fraction(1, _clock(codec))
-            for packet in stream.encode(frame):
-                container.mux(packet)
-        for packet in stream.encode():
-            container.mux(packet)
-    except BaseException:
-        container.close()
-        out.unlink(missing_ok=True)
-        raise
-    container.close()
+            writer.write(img8, pts=round((tc - t_cap[keep[0]]) * pts_scale * _clock(codec)))
 
     # Repeated frames show the previous capture: their true time is the earlier one.
     t_truth = shown - t_cap[keep[0]]
