@@ -133,6 +133,45 @@ def test_viscous_decay_does_not_claim_an_amplitude_trend():
     assert "damping falls" not in ident.summary() and "damping rises" not in ident.summary()
 
 
+def _short_decays(count, **kw):
+    # Small-matrix clip m006: 4.7 cycles at 120 fps, 0.86 decay time constants, a
+    # 6.4° swing tracked to 0.11°.
+    common = dict(omega_n=37.0, x0=math.radians(6.4), hold=0.3, duration=0.8)
+    for seed in range(count):
+        yield nonlinear_decay_signal(120, noise=math.radians(0.113), rng=seed, **common, **kw)
+
+
+def test_a_short_viscous_decay_is_not_taken_for_friction():
+    # One coding of m006 favoured Coulomb friction over the viscous model by BIC weights
+    # of 0.35 against 0.10, and the headline ζ became the viscous part of a viscous +
+    # Coulomb fit: 0.0045 ± 0.0056 against the true 0.028. White noise alone does that
+    # to 10 of these 60 decays when the smallest BIC wins; at the margin of 6 to none.
+    for t, x in _short_decays(60, zeta=0.028):
+        ident = identify_toe(t, x, inertia=J)
+        assert ident.diagnosis.verdict == "viscous", ident.diagnosis.reason
+        assert ident.zeta == pytest.approx(0.028, rel=0.06)
+
+
+def test_clear_friction_in_a_short_decay_is_still_found():
+    # 0.3° of F/K takes 1.2° a cycle off a 6.4° swing: found in each of 20 decays (at
+    # 0.2°, in 25 of 60; with the smallest BIC winning, in 55).
+    for t, x in _short_decays(20, friction=math.radians(0.3)):
+        ident = identify_toe(t, x, inertia=J)
+        assert ident.diagnosis.verdict == "coulomb", ident.diagnosis.reason
+
+
+def test_a_weakly_favoured_friction_model_is_named_but_not_taken():
+    # The turning points of m006's track in that coding [rad from rest]: the smallest BIC
+    # is a friction model's, but not by 6.
+    e = np.array([-0.1022, 0.0929, -0.0845, 0.0775, -0.0737, 0.0653, -0.0585, 0.0520, -0.0446])
+    model = select_damping_model(e)
+    assert model is not None
+    assert model.candidates[0].terms != ("viscous",)
+    assert model.chosen.terms == ("viscous",)
+    assert model.chosen.bic - model.candidates[0].bic < 6.0
+    assert model.runner_up() is model.candidates[0]
+
+
 def test_too_few_turning_points_leave_the_model_undetermined():
     assert select_damping_model(np.array([1.0, -0.8, 0.6, -0.5, 0.4])) is None
 

@@ -17,7 +17,12 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from toeid.vibration.dampmodel import MECHANISM, DampingModel, select_damping_model
+from toeid.vibration.dampmodel import (
+    MECHANISM,
+    STRONG_EVIDENCE,
+    DampingModel,
+    select_damping_model,
+)
 from toeid.vibration.decrement import Extrema, leading_swings
 from toeid.vibration.lsq import solve_least_squares
 from toeid.vibration.relations import damped_omega
@@ -145,6 +150,11 @@ def diagnose_damping(extrema: Extrema, *, min_amplitude: float) -> DampingDiagno
         how = f"BIC weight {model.chosen.weight:.2f}"
         if runner is not None:
             how += f"; next {runner.name.replace('+', ' + ')} {runner.weight:.2f}"
+            if runner.bic < model.chosen.bic:
+                how += (
+                    f", too little better to leave the viscous model: BIC by "
+                    f"{model.chosen.bic - runner.bic:.1f} < {STRONG_EVIDENCE:g}"
+                )
         terms = " + ".join(MECHANISM[k] for k in model.chosen.terms)
         reason = f"{terms} ({how})"
     return DampingDiagnosis(

@@ -15,9 +15,14 @@ any damping level: a per-cycle ratio of 0.3 is no approximation (the first-order
 "ΔA ∝ A, const, A²" loss of Den Hartog, *Mechanical Vibrations*, §2.8–2.9, is the small-damping
 limit). Every non-empty subset of the terms is fitted to the turning-point amplitudes
 (each predicted from the one before, with a common rest offset) and the subset with the
-smallest Bayesian information criterion is chosen; the BIC weights (approximate posterior
-probabilities) say how sure the choice is. The equivalent damping ratio ζ(A) is that of
-a viscous decay with the same half-cycle ratio from amplitude A.
+smallest Bayesian information criterion is the best; the BIC weights (approximate posterior
+probabilities) say how sure the choice is. The viscous model (the linear toe of the
+paper) stays the choice unless the best beats it strongly, by a BIC difference of 6 or
+more (a Bayes factor of about 20, "strong" in Kass and Raftery, *J. Am. Stat. Assoc.*
+90, 1995): over a few cycles, noise and tracking errors make an exponential decay look
+linear now and then (the smallest BIC chose friction for 10 of 60 short viscous decays in
+white noise; the viscous part of that fit is then far off). The equivalent damping ratio
+ζ(A) is that of a viscous decay with the same half-cycle ratio from amplitude A.
 """
 
 from __future__ import annotations
@@ -34,11 +39,19 @@ from numpy.typing import NDArray
 from toeid.vibration.lsq import solve_least_squares
 from toeid.vibration.relations import zeta_from_decrement
 
-__all__ = ["DampingCandidate", "DampingModel", "half_cycle_map", "select_damping_model"]
+__all__ = [
+    "STRONG_EVIDENCE",
+    "DampingCandidate",
+    "DampingModel",
+    "half_cycle_map",
+    "select_damping_model",
+]
 
 FloatArray = NDArray[np.float64]
 
 TERMS = ("viscous", "coulomb", "quadratic")
+# The BIC margin by which a model with friction or drag must beat the viscous one.
+STRONG_EVIDENCE = 6.0
 #: Names of the mechanisms in messages.
 MECHANISM = {
     "viscous": "viscous damping",
@@ -224,7 +237,8 @@ class DampingModel:
         extrema: Signed turning-point values relative to the rest value (signal unit),
             shape (M,), alternating, all clearly above the noise.
         candidates: Every fitted subset, smallest BIC first.
-        chosen: The candidate with the smallest BIC.
+        chosen: The viscous candidate, or the one with the smallest BIC where that beats
+            the viscous one by at least :data:`STRONG_EVIDENCE`.
     """
 
     extrema: FloatArray
@@ -238,8 +252,8 @@ class DampingModel:
         return float(a.min()), float(a.max())
 
     def runner_up(self) -> DampingCandidate | None:
-        """The next candidate by BIC, if any."""
-        return self.candidates[1] if len(self.candidates) > 1 else None
+        """The best candidate by BIC other than the chosen one, if any."""
+        return next((c for c in self.candidates if c is not self.chosen), None)
 
     def zeta_table(self, levels: int = 5) -> list[dict[str, float]]:
         """Equivalent ζ at ``levels`` amplitudes spaced geometrically over the fitted range."""
@@ -367,4 +381,8 @@ def select_damping_model(extrema: FloatArray) -> DampingModel | None:
         (replace(c, weight=w / total) for c, w in zip(fitted, raw, strict=True)),
         key=lambda c: c.bic,
     )
-    return DampingModel(extrema=e, candidates=tuple(ranked), chosen=ranked[0])
+    viscous = next((c for c in ranked if c.terms == ("viscous",)), ranked[0])
+    strong = viscous.bic - ranked[0].bic >= STRONG_EVIDENCE
+    return DampingModel(
+        extrema=e, candidates=tuple(ranked), chosen=ranked[0] if strong else viscous
+    )
