@@ -43,9 +43,10 @@ class LookSettings:
             was placed (its look has changed: it turned, a shade came over).
         keep: Share of the usual correlation a match must reach to place a marker
             the threshold lost (a marker hidden under a finger matches far worse).
-        carry: Frames in a row the look may place a marker the threshold lost (a
-            marker behind a shade or a glint; not one gone for good, whose place
-            stops matching).
+        carry: Frames in a row a look that does not place the marker may carry one
+            the threshold lost (a marker behind a shade or a glint; not one gone for
+            good, whose place stops matching). A look that places the marker carries
+            it as long as it matches as usual.
         odd: Frames in a row the centroid may be off a look that does not place
             the marker before the look is taken again at the centroid.
         every: Frames between updates of the median difference and of the choice

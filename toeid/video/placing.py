@@ -28,10 +28,14 @@ __all__ = ["LookPlacer", "Placed"]
 
 
 class _Recent:
-    """The last ``size`` rows of (centroid x, y, look x, y, their difference x, y) [px]."""
+    """The last ``size`` rows of (centroid x, y, look x, y, their difference x, y) [px].
+
+    Each row keeps the frame it was taken in.
+    """
 
     def __init__(self, size: int):
         self._rows = np.empty((size, 6))
+        self._frames = np.empty(size, np.int64)
         self._n = 0
 
     @property
@@ -39,17 +43,25 @@ class _Recent:
         """The rows kept, oldest first (a view)."""
         return self._rows[: self._n]
 
+    @property
+    def frames(self) -> NDArray[np.int64]:
+        """The frame of each row (a view)."""
+        return self._frames[: self._n]
+
     def __len__(self) -> int:
         return self._n
 
-    def append(self, row: tuple[float, float, float, float, float, float]) -> None:
+    def append(self, frame: int, row: tuple[float, float, float, float, float, float]) -> None:
         """Add the newest row, dropping the oldest once full."""
         if self._n < len(self._rows):
             self._rows[self._n] = row
+            self._frames[self._n] = frame
             self._n += 1
         else:
             self._rows[:-1] = self._rows[1:]
+            self._frames[:-1] = self._frames[1:]
             self._rows[-1] = row
+            self._frames[-1] = frame
 
     def clear(self) -> None:
         """Forget every row."""
@@ -176,12 +188,16 @@ class LookPlacer:
         trusted = len(diffs) >= s.settle and look.score >= s.trust
         usual = m.score >= s.keep * look.score and is_free(taken, lx, ly, f.radius)
         if found is None:
-            # Lost to the threshold: carried for a while by a look that matches as
-            # usual (the marker may have gone, not just be hidden).
+            # Lost to the threshold: carried by a look that matches as usual (the
+            # marker may have gone, not just be hidden: its place then stops matching).
             self.run += 1
             # A look that holds more than the blob (a colour blob that is the
-            # brightest part of a ball) carries it even while the centroid places it.
-            if not ((self.by_look or grown) and trusted and usual) or self.run > s.carry:
+            # brightest part of a ball) carries it even while the centroid places it,
+            # for a while; one that places the marker carries it as long as it matches
+            # (a glittery ball's blob breaks up where its own shadow comes near).
+            if not ((self.by_look or grown) and trusted and usual):
+                return None
+            if self.run > s.carry and not self.by_look:
                 return None
             cov = f.covs[-1] if f.covs and math.isfinite(f.covs[-1][0]) else None
             r2 = 0.25 * f.radius**2
@@ -207,7 +223,8 @@ class LookPlacer:
                 return dataclasses.replace(found, x=lx, y=ly)  # the look's place, its mass
             self.odd += 1
             return found
-        self.recent.append((found.x, found.y, m.x, m.y, found.x - m.x, found.y - m.y))
+        row = (found.x, found.y, m.x, m.y, found.x - m.x, found.y - m.y)
+        self.recent.append(len(f.xs), row)
         if due:
             self._choose_by_look(trusted, len(f.xs))
         self.run = self.odd = 0
@@ -221,7 +238,8 @@ class LookPlacer:
         """Let the look place the marker while its track is much the smoother one.
 
         Roughness is the rms second difference over the recent frames in which
-        both placed the marker: noise, not the motion, at 8 or more frames a cycle.
+        both placed the marker, three in a row: noise, not the motion, at 8 or more
+        frames a cycle.
         The marker must have moved over them by :attr:`LookSettings.moved`.
         """
         s = LOOK
@@ -236,7 +254,12 @@ class LookPlacer:
             if self.calm:
                 self._rest(frame)
             return
-        d2 = pairs[2:] - 2 * pairs[1:-1] + pairs[:-2]
+        # Over three frames in a row only: across a stretch the look carried alone,
+        # both tracks jump alike.
+        frames = self.recent.frames
+        d2 = (pairs[2:] - 2 * pairs[1:-1] + pairs[:-2])[frames[2:] - frames[:-2] == 2]
+        if len(d2) < s.settle - 2:
+            return  # too few to compare: the choice stands
         cent = float(np.sqrt(np.mean(d2[:, 0] ** 2 + d2[:, 1] ** 2)))
         look = float(np.sqrt(np.mean(d2[:, 2] ** 2 + d2[:, 3] ** 2)))
         if self.by_look:
