@@ -154,6 +154,13 @@ def test_the_phone_clips_two_clock_pendula_are_listed_and_the_pivot_picks_one(tm
     args = ["--markers", "1", "--marker", "color:green", "--pivot", "232,21"]
     joint = _identify(tmp_path, path, *args)
     assert joint.natural_frequency == pytest.approx(5.504, rel=1e-3)
+    # A pivot neither pendulum turns about: the angle about it would be wrong.
+    args[-1] = "300,150"
+    other = tmp_path / "other.yaml"
+    res = runner.invoke(app, ["video", str(path), "--inertia", J, "-o", str(other), *args])
+    assert res.exit_code == 2, res.output
+    assert "no moving marker turns about the pivot given (300,150)" in res.stderr
+    assert not other.exists()
 
 
 def test_a_marker_that_drifts_less_than_two_cycles_is_no_second_oscillator(tmp_path):

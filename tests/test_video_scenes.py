@@ -49,6 +49,17 @@ def test_markers_from_3_px_to_an_eighth_of_the_frame_are_found(radius):
     assert abs(b.radius - radius) < 0.25 * radius + 0.5
 
 
+def test_a_marker_on_the_rod_it_hangs_from_is_found():
+    # A pendulum's bob in the two-pendula clip, held before its release: the 2 px rod
+    # at a third of the bob's contrast joined its shape, and it was no longer round.
+    img = np.full((240, 320), 190.0)
+    img[100:146, 250:252] = 170.0  # the rod, down to the bob's edge
+    img = _disk(img, 250.7, 148.2, 5.0, 130.0)
+    (b,) = find_blobs(np.rint(img).astype(np.uint8), polarity="dark")
+    assert math.hypot(b.x - 250.7, b.y - 148.2) < 0.5
+    assert abs(b.radius - 5.0) < 1.0
+
+
 def test_a_two_tone_ball_with_a_highlight_is_one_marker():
     img = np.full((240, 320), 215.0)
     r, cx, cy = 20.0, 160.0, 120.0

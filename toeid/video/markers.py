@@ -189,6 +189,11 @@ def _detector(lo: float, hi: float, polarity: str, rmin: float, rmax: float) -> 
     return cv2.SimpleBlobDetector.create(prm)
 
 
+#: The opening that cuts a line 1-2 px wide off a marker and keeps the marker round
+#: (a square would square it off).
+_CROSS = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]], np.uint8)
+
+
 def _measure(
     img: NDArray[np.uint8], x: float, y: float, r: float, polarity: str, min_contrast: float
 ) -> Blob | None:
@@ -223,6 +228,12 @@ def _measure(
     if contrast < min_contrast:
         return None
     mask = ((con > 0.3 * contrast) & (d2 < ring_in * ring_in)).astype(np.uint8)
+    if r >= 3:
+        # The rod or string a marker hangs on (a line 1-2 px wide, at a third of
+        # the marker's contrast) is no part of its shape.
+        opened = cv2.morphologyEx(mask, cv2.MORPH_OPEN, _CROSS)
+        if int(opened.sum()) >= 5:
+            mask = opened
     n, labels, stats, cents = cv2.connectedComponentsWithStats(mask, connectivity=8)
     if n <= 1:
         return None

@@ -443,15 +443,18 @@ def _one_marker(
         and motion[k] > max(TUNING.moves_px, 0.25 * pool[k].radius)
     ]
     head = movers[0]
-    if len(clean) > 1 and pivot is not None:
-        # The pivot given says which: the one link that turns about it.
+    if pivot is not None:
+        # The pivot given says which: the one link that turns about it (also where
+        # it is not the one that moves most).
         about = [
             k
-            for k, fit in clean
+            for k, fit in heads
             if fit is not None and on_hinge(fit, *pivot, 0.1 * fit.radius + 2 * pool[k].radius)
         ]
         if len(about) == 1:
             clean, head = [(about[0], None)], about[0]
+        elif not about:
+            _not_about(pool, verdicts, motion, frames, pivot, heads[0] if heads else None)
     if len(clean) > 1:
         oscs = []
         for k, fit in clean:
@@ -477,6 +480,32 @@ def _one_marker(
     table = _table(pool, verdicts, motion)
     _log(table)
     return LinkChoice([pool[head]], table, fixed)
+
+
+def _not_about(
+    pool: list[Follower],
+    verdicts: dict[int, str],
+    motion: list[float],
+    frames: tuple[int, int],
+    pivot: tuple[float, float],
+    head: tuple[int, HingeFit | None] | None,
+) -> None:
+    """Refuse a pivot that no moving marker turns about (its angle would be wrong)."""
+    k, fit = head if head is not None else (0, None)
+    if fit is None:
+        return  # no clean swing to tell about which point it turns
+    f = pool[k]
+    verdicts[k] = "not turning about the pivot given"
+    table = _table(pool, verdicts, motion)
+    _log(table)
+    raise MarkerSearchError(
+        f"no moving marker turns about the pivot given ({pivot[0]:.0f},{pivot[1]:.0f}): "
+        f"the one moving most, at ({f.blob.x:.0f},{f.blob.y:.0f}), turns about "
+        f"({fit.centre[0]:.0f},{fit.centre[1]:.0f}) (radius {fit.radius:.0f} px); "
+        "pass that link's pivot, or roi= around the marker you mean",
+        candidates=table,
+        frame_range=frames,
+    )
 
 
 def _why_not(fits: list[RigidFit]) -> str:
