@@ -157,10 +157,11 @@ def test_a_frame_at_the_links_distance_but_off_its_turn_is_an_outlier():
 
 def test_small_scene_matrix_finds_the_right_markers_or_says_why(tmp_path):
     # 20 small clips crossing every factor but frame size (320x240, 480x360). Every
-    # failure must be a clear error; 18 of the 20 are found, below the full matrix's
-    # 99 % (m004: grain at the markers' scale; m010: one marker found moving).
-    # The 0.8 s clips hold about half the cycles of the full matrix's: twice its
-    # tolerances on ωn and ζ.
+    # failure must be a clear error. All 20 are found, within the full matrix's
+    # tolerances; the bounds leave room for another libx264 build, which codes the
+    # clips differently (in other codings, 18 of the 20 were found: m004, grain at the
+    # markers' scale; m010, one marker found moving). The 0.8 s clips hold about half
+    # the cycles of the full matrix's: twice its tolerances on ωn and ζ.
     results = _outcomes(scene_matrix(20, seed=11, small=True), tmp_path)
     _check_matrix(results, min_detected=0.9, wn_tol=1e-3, zeta_tol=0.06)
 
