@@ -9,10 +9,9 @@ Usage:
 from such a file (also a partial one) without running anything. ``--first K`` runs
 only the first K clips of the ``--clips`` matrix (a seeded subset whose clips are the
 same as in the whole matrix), ``--only`` the named ones. ``--clips-dir`` keeps each
-rendered clip and its truth there and uses them on later runs: the bytes libx264
-writes for one scene differ from run to run (it reads memory it never initialised,
-so the rate control sees other values), so two versions of the tracker are compared
-on the same files, not on two renderings.
+rendered clip and its truth there and uses them on later runs (rendering costs about
+twice the tracking; a clip's bytes are the same on every machine), so two versions of
+the tracker are compared on the same files in a third of the time.
 
 Each clip of :func:`toeid.video.scenes.scene_matrix` is rendered with its ground
 truth, tracked with ``track_video`` in auto mode (no options) and identified with
