@@ -81,8 +81,7 @@ class ClipWriter:
             self.time_base = Fraction(1, clock) if clock is not None else 1 / fr
             stream.time_base = stream.codec_context.time_base = self.time_base
         except BaseException:
-            self._container.close()
-            self.path.unlink(missing_ok=True)
+            self._discard()
             raise
         self.stream = stream
         self._rate = fr
@@ -97,9 +96,6 @@ class ClipWriter:
 
         fmt = "gray" if image.ndim == 2 else "rgb24"
         frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(image), format=fmt)
-        # Converted here, on this thread: inside the encoder the conversion's result
-        # depends on how many cores the process may use.
-        frame = frame.reformat(format=self.stream.pix_fmt)
         frame.pts = round(self._frames / (self._rate * self.time_base)) if pts is None else pts
         frame.time_base = self.time_base
         self._frames += 1
@@ -115,15 +111,18 @@ class ClipWriter:
         error: BaseException | None,
         trace: TracebackType | None,
     ) -> None:
-        if kind is None:
-            try:
-                for packet in self.stream.encode():
-                    self._container.mux(packet)
-            except BaseException:
-                self._container.close()
-                self.path.unlink(missing_ok=True)
-                raise
-            self._container.close()
-        else:
-            self._container.close()
-            self.path.unlink(missing_ok=True)
+        if kind is not None:
+            self._discard()
+            return
+        try:
+            for packet in self.stream.encode():
+                self._container.mux(packet)
+        except BaseException:
+            self._discard()
+            raise
+        self._container.close()
+
+    def _discard(self) -> None:
+        """Close the file and remove it: it holds part of a clip."""
+        self._container.close()
+        self.path.unlink(missing_ok=True)
