@@ -1,13 +1,15 @@
 """Video writing that gives the same bytes for the same frames on every machine.
 
 By default FFmpeg's encoders cut each frame into one slice per core, and each count
-codes a clip differently; its macroblock-tree rate control reads look-ahead memory it never
-initialised, so even one machine codes one clip differently from run to run. A
-generated clip then differs between a developer's machine and a user's, and so does
-every number measured on it. Every clip toeid writes goes through :class:`ClipWriter`,
-which fixes both: frame threads (their output does not depend on their number), no
-macroblock tree (``mbtree=0``, a rate-control refinement phones' hardware encoders do
-not have either), and MPEG-4 Part 2 on one thread.
+codes a clip differently; libx264's macroblock-tree rate control reads look-ahead
+memory it never initialised, so even one machine codes one clip differently from run to
+run. A generated clip then differs between a developer's machine and a user's, and so
+does every number measured on it. Every clip toeid writes goes through
+:class:`ClipWriter`, which fixes both: libx264 on a fixed count of two frame threads
+(its output depends on the count, not on the cores), no macroblock tree (``mbtree=0``,
+a rate-control refinement phones' hardware encoders do not have either), and MPEG-4
+Part 2 on one thread. Another build of FFmpeg or libx264 (another PyAV wheel) may still
+code the same frames differently.
 """
 
 from __future__ import annotations
@@ -43,6 +45,7 @@ class ClipWriter:
         pix_fmt: Coded pixel format.
         clock: Time-stamp ticks per second, or None for one tick per frame.
         bit_rate: Target bit rate [bit/s] instead of a quality option, or None.
+        qscale: A fixed quantiser (MPEG-4 Part 2's ``-q``), or None.
     """
 
     def __init__(
@@ -56,6 +59,7 @@ class ClipWriter:
         pix_fmt: str = "yuv420p",
         clock: int | None = None,
         bit_rate: int | None = None,
+        qscale: int | None = None,
     ) -> None:
         import av
 
@@ -68,16 +72,17 @@ class ClipWriter:
             stream.width, stream.height = size
             if bit_rate is not None:
                 stream.bit_rate = bit_rate
-            opts = dict(options or {})
-            if codec == "libx264":
-                opts.update(REPRODUCIBLE)
-            stream.options = opts
             # Slice threads (PyAV's default) cut each frame into as many slices as the
             # process has cores, whatever ``threads`` says; MPEG-4 Part 2 has no others.
             if codec == "libx264":
+                stream.options = {**(options or {}), **REPRODUCIBLE}
                 stream.codec_context.thread_type = "FRAME"
             else:
+                stream.options = dict(options or {})
                 stream.codec_context.thread_count = 1
+            if qscale is not None:  # a fixed quantiser (FF_QP2LAMBDA = 118)
+                stream.codec_context.qscale = True
+                stream.codec_context.global_quality = qscale * 118
             self.time_base = Fraction(1, clock) if clock is not None else 1 / fr
             stream.time_base = stream.codec_context.time_base = self.time_base
         except BaseException:

@@ -1,10 +1,10 @@
 """The child process of :func:`toeid.simulate.film.film_run`: states in, MP4 out.
 
 Run as ``python …/toeid/simulate/render.py MODEL STATES OUT FPS W H DIST AZ EL SHADOW CRF
-BODY`` with ``MUJOCO_GL`` set (a script, not ``-m``: of toeid it imports only the clip
-writer, so the child starts fast and the parent's package state does not matter); exits
-0 with the film written, or :data:`NO_BACKEND` with the reason on stderr when no OpenGL
-context opens.
+BODY`` with ``MUJOCO_GL`` set and the parent's toeid first on ``PYTHONPATH`` (a script,
+not ``-m``: of toeid it imports only the clip writer, so the child starts fast and the
+parent's package state does not matter); exits 0 with the film written, or
+:data:`NO_BACKEND` with the reason on stderr when no OpenGL context opens.
 """
 
 from __future__ import annotations

@@ -162,13 +162,12 @@ def _clock(codec: str) -> int:
 
 def _writer(path: Path, codec: str, size: tuple[int, int], rate: float, crf: int) -> ClipWriter:
     if codec == "mp4v":
-        # MPEG-4 Part 2 as OpenCV's VideoWriter('mp4v') writes it: fixed quantiser.
-        writer = ClipWriter(
-            path, rate=rate, size=size, codec="mpeg4", options={"g": str(int(rate))}, clock=60000
+        # MPEG-4 Part 2 as OpenCV's VideoWriter('mp4v') writes it: fixed quantiser 3.
+        options = {"g": str(int(rate))}
+        clock = _clock(codec)
+        return ClipWriter(
+            path, rate=rate, size=size, codec="mpeg4", options=options, clock=clock, qscale=3
         )
-        writer.stream.codec_context.qscale = True
-        writer.stream.codec_context.global_quality = 3 * 118  # q 3 (FF_QP2LAMBDA = 118)
-        return writer
     if codec == "h264-lossless":
         options = {"qp": "0", "preset": "ultrafast"}
     else:
@@ -349,7 +348,7 @@ def make_vibration_clip(
                 )
             positions[j] = pos
             last_img, last_pos = img8, pos
-            writer.write(img8, pts=round((tc - t_cap[keep[0]]) * pts_scale * _clock(codec)))
+            writer.write(img8, pts=round((tc - t_cap[keep[0]]) * pts_scale / writer.time_base))
 
     # Repeated frames show the previous capture: their true time is the earlier one.
     t_truth = shown - t_cap[keep[0]]
