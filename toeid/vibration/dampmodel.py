@@ -50,7 +50,7 @@ __all__ = [
 FloatArray = NDArray[np.float64]
 
 TERMS = ("viscous", "coulomb", "quadratic")
-# The BIC margin by which a model with friction or drag must beat the viscous one.
+#: The BIC margin by which a model with friction or drag must beat the viscous one.
 STRONG_EVIDENCE = 6.0
 #: Names of the mechanisms in messages.
 MECHANISM = {
@@ -381,7 +381,7 @@ def select_damping_model(extrema: FloatArray) -> DampingModel | None:
         (replace(c, weight=w / total) for c, w in zip(fitted, raw, strict=True)),
         key=lambda c: c.bic,
     )
-    viscous = next((c for c in ranked if c.terms == ("viscous",)), ranked[0])
+    viscous = next(c for c in ranked if c.terms == ("viscous",))  # fitted from 6 points on
     strong = viscous.bic - ranked[0].bic >= STRONG_EVIDENCE
     return DampingModel(
         extrema=e, candidates=tuple(ranked), chosen=ranked[0] if strong else viscous

@@ -6,7 +6,7 @@ from collections.abc import Callable
 from typing import Any
 
 from toeid.vibration.damping import DampingDiagnosis
-from toeid.vibration.dampmodel import MECHANISM, DampingModel
+from toeid.vibration.dampmodel import MECHANISM, STRONG_EVIDENCE, DampingModel
 
 __all__ = ["damping_model_block", "damping_model_lines", "zeta_trend"]
 
@@ -115,7 +115,10 @@ def damping_model_block(
         "coefficients": model.chosen.physical_coefficients(inertia=inertia),
         "units": units,
         "selection": {
-            "criterion": "BIC (weights: approximate posterior probabilities)",
+            "criterion": (
+                "BIC (weights: approximate posterior probabilities); the viscous model "
+                f"unless another beats it by {STRONG_EVIDENCE:g} or more"
+            ),
             "candidates": [
                 {
                     "model": c.name,

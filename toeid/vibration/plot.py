@@ -126,7 +126,7 @@ def plot_identification(ident: ToeIdentification, path: str | os.PathLike[str]) 
         a_lo, a_hi = dmodel.amplitude_range
         grid = np.geomspace(a_hi, a_lo, 40) if 0 < a_lo < a_hi else np.array([a_hi])
         zetas = np.array([dmodel.chosen.zeta_at(float(a)) for a in grid])
-        ax.plot(grid * scale, zetas[:, 0], "-", color="C0", label=f"{dmodel.chosen.name} (BIC)")
+        ax.plot(grid * scale, zetas[:, 0], "-", color="C0", label=f"{dmodel.chosen.name} (chosen)")
         ax.fill_between(
             grid * scale,
             zetas[:, 0] - 2 * zetas[:, 1],
