@@ -417,7 +417,9 @@ def _one_marker(
     Movers rigid with one another, or turning about one hinge, are one link (the
     one moving most speaks for it). Two links that each swing cleanly (located in
     most frames, moving more than a quarter of their radius) are an error that
-    names both, unless a given ``pivot`` lies on the hinge of just one of them.
+    names both. A given ``pivot`` picks the one link whose hinge it lies on; one
+    that lies on no link's hinge is an error where the marker moving most swings
+    evenly enough to tell.
     A marker completing fewer than two cycles in view drifts and is left out,
     unless every mover does.
     """
@@ -454,7 +456,9 @@ def _one_marker(
         if len(about) == 1:
             clean, head = [(about[0], None)], about[0]
         elif not about:
-            _not_about(pool, verdicts, motion, frames, pivot, heads[0] if heads else None)
+            refused = _not_about(pool, verdicts, motion, frames, pivot, heads[0])
+            if refused is not None:
+                raise refused
     if len(clean) > 1:
         oscs = []
         for k, fit in clean:
@@ -488,17 +492,21 @@ def _not_about(
     motion: list[float],
     frames: tuple[int, int],
     pivot: tuple[float, float],
-    head: tuple[int, HingeFit | None] | None,
-) -> None:
-    """Refuse a pivot that no moving marker turns about (its angle would be wrong)."""
-    k, fit = head if head is not None else (0, None)
+    head: tuple[int, HingeFit | None],
+) -> MarkerSearchError | None:
+    """The error for a pivot that the marker moving most does not turn about.
+
+    Its angle about that pivot would be wrong. None when the marker swings too
+    unevenly to tell.
+    """
+    k, fit = head
     if fit is None:
-        return  # no clean swing to tell about which point it turns
+        return None
     f = pool[k]
     verdicts[k] = "not turning about the pivot given"
     table = _table(pool, verdicts, motion)
     _log(table)
-    raise MarkerSearchError(
+    return MarkerSearchError(
         f"no moving marker turns about the pivot given ({pivot[0]:.0f},{pivot[1]:.0f}): "
         f"the one moving most, at ({f.blob.x:.0f},{f.blob.y:.0f}), turns about "
         f"({fit.centre[0]:.0f},{fit.centre[1]:.0f}) (radius {fit.radius:.0f} px); "

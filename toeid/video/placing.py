@@ -133,8 +133,8 @@ class LookPlacer:
         A look that has matched well for a while and whose track is much
         smoother than the centroid's (flakes flashing, a glint sliding:
         :attr:`LookSettings.rough`) places the marker: where the centroid is, or
-        is far off (on a flake, the other half), and for a few frames in a row
-        where the threshold lost it. Positions from the look carry the median
+        is far off (on a flake, the other half), and where the threshold lost it
+        for as long as it matches as usual. Positions from the look carry the median
         difference centroid − look (held while the look places the marker), so
         they are where the centroid is on average.
         """
