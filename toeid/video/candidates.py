@@ -230,7 +230,11 @@ def _moves(f: Follower, c: Centroid) -> bool:
 
 
 def _partners(
-    f: Follower, followers: list[Follower], found: list[Centroid | None]
+    f: Follower,
+    followers: list[Follower],
+    found: list[Centroid | None],
+    *,
+    recent: bool = False,
 ) -> tuple[Partner, ...]:
     """Where ``f``'s possible partners on the link were located in this frame.
 
@@ -240,6 +244,12 @@ def _partners(
     rigid link the markers keep it (:class:`toeid.video.tuning.TrackerTuning`'s
     ``partner_*``). Still ones (grain, screw heads) and ones that wander over grain
     are none.
+
+    With ``recent``, the distance need only have held over the last 3 of those
+    frames or more, in which the partner moved by more than ``moves_px`` (before
+    the release any two still followers keep theirs): at a few frames a cycle a
+    marker far from the hinge may have jumped onto grain a few frames before, and
+    the link that held since is what brings it back.
     """
     t = TUNING
     if f.missed or len(f.xs) < t.partner_least:
@@ -251,11 +261,26 @@ def _partners(
             continue
         if not _moves(g, c):
             continue  # not moving yet, or never
-        d = np.hypot(fx - np.asarray(g.xs[-fx.size :]), fy - np.asarray(g.ys[-fx.size :]))
-        d = d[np.isfinite(d)]
-        spread = max(t.partner_px, t.partner_share * float(d[-1])) if d.size else 0.0
-        if d.size >= t.partner_least and float(np.ptp(d)) <= spread:
-            out.append(Partner(c.x, c.y, float(d[-1])))
+        gx, gy = np.asarray(g.xs[-fx.size :]), np.asarray(g.ys[-fx.size :])
+        d = np.hypot(fx - gx, fy - gy)
+        ok = np.isfinite(d)
+        d, gx, gy = d[ok], gx[ok], gy[ok]
+        if d.size < t.partner_least:
+            continue
+        spread = max(t.partner_px, t.partner_share * float(d[-1]))
+        if not recent:
+            if float(np.ptp(d)) <= spread:
+                out.append(Partner(c.x, c.y, float(d[-1])))
+            continue
+        if g.motion() >= f.motion():
+            continue  # the partner nearer the hinge moves less
+        broke = np.flatnonzero(np.abs(d - d[-1]) > spread)
+        held = d.size - (int(broke[-1]) + 1 if broke.size else 0)
+        if held < t.partner_least:
+            continue
+        moved = max(float(np.ptp(gx[-held:])), float(np.ptp(gy[-held:])))
+        if moved > t.moves_px:
+            out.append(Partner(c.x, c.y, float(np.median(d[-held:]))))
     return tuple(out)
 
 
@@ -271,10 +296,17 @@ def _keep_links(
     The followers furthest from their predictions look first: the marker that
     moves most is the one that jumps, and the ones found near their predictions
     must not be moved to fit it.
+
+    A marker that jumped beyond its window onto grain a few frames before has no
+    such partner (the distance must have held over all of the last 8 frames), and
+    one stuck on still grain never gets one back. A partner nearer the hinge (it
+    moved less so far) that kept the distance over the last few frames (:func:`_partners`
+    with ``recent``) then has the area swept so far searched for the place that
+    keeps the link: the window about a poor prediction may not reach it.
     """
     if len(followers) < 2:
         return
-    on_link = TUNING.on_link
+    t = TUNING
     order = []
     for k, (f, c) in enumerate(zip(followers, found, strict=True)):
         if c is None or f.missed or not _moves(f, c):
@@ -284,18 +316,23 @@ def _keep_links(
     for _err, k in sorted(order):
         f, c = followers[k], found[k]
         assert c is not None
-        mates = _partners(f, followers, found)
-        if not mates or f.off_link(c.x, c.y, mates) < on_link:
-            continue
         # As in step_all: a still look-alike holds only its own centre.
         others = dropped + [
             Claim(o.x, o.y, 0.0 if g.is_still else g.size)
             for g, o in zip(followers, found, strict=True)
             if o is not None and g is not f
         ]
-        again = f.find_near(view, others, mates)
-        if again is not None and f.off_link(again.x, again.y, mates) < on_link:
-            found[k] = again
+        mates = _partners(f, followers, found)
+        if mates and f.off_link(c.x, c.y, mates) >= t.on_link:
+            again = f.find_near(view, others, mates)
+            if again is not None and f.off_link(again.x, again.y, mates) < t.on_link:
+                found[k] = again
+                continue
+        mates = _partners(f, followers, found, recent=True)
+        if mates and f.off_link(c.x, c.y, mates) >= t.on_link:
+            again = f.find_wide(view, others, mates)
+            if again is not None and f.off_link(again.x, again.y, mates) < t.on_link:
+                found[k] = again
 
 
 def step_all(
