@@ -139,8 +139,9 @@ class Blob:
         contrast: Peak contrast against the surroundings [grey levels or score].
         roundness: Area over the area of the circle of the larger bbox side, in (0, 1].
         polarity: ``dark``, ``light`` or ``color``.
-        ring_spread: Spread (MAD) of the surroundings just outside it [grey levels or
-            score]: small for a marker on a plain link, large for grain in a texture.
+        ring_spread: Spread (MAD) of the surroundings just outside it, of the
+            pixels off the frame's clip levels [grey levels or score]: small for a
+            marker on a plain link, large for grain in a texture.
     """
 
     x: float
@@ -195,7 +196,14 @@ _CROSS = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]], np.uint8)
 
 
 def _measure(
-    img: NDArray[np.uint8], x: float, y: float, r: float, polarity: str, min_contrast: float
+    img: NDArray[np.uint8],
+    x: float,
+    y: float,
+    r: float,
+    polarity: str,
+    min_contrast: float,
+    *,
+    limits: tuple[float, float] | None,
 ) -> Blob | None:
     """Check a detected blob against its own surroundings; None when it is not a marker.
 
@@ -222,7 +230,16 @@ def _measure(
     sign = -1.0 if polarity == "dark" else 1.0
     ring_vals = patch[ring]
     bg = float(np.median(ring_vals))
-    spread = float(np.median(np.abs(ring_vals - bg)))
+    # A pixel at the image's limit says nothing of the spread: grain on a backdrop
+    # that saturates has its light half clipped to one level, and the deviation's
+    # median over the whole ring is then 0 whatever the dark half holds. (Without 8
+    # pixels off the limits, all of them count: a marker on a saturated link.)
+    spread_vals = ring_vals
+    if limits is not None:
+        unclipped = ring_vals[(ring_vals > limits[0]) & (ring_vals < limits[1])]
+        if unclipped.size >= 8:
+            spread_vals = unclipped
+    spread = float(np.median(np.abs(spread_vals - np.median(spread_vals))))
     con = (patch - bg) * sign
     contrast = float(np.percentile(con[core], 90))
     if contrast < min_contrast:
@@ -268,6 +285,12 @@ def _measure(
         polarity=polarity,
         ring_spread=spread,
     )
+
+
+#: Grey levels at and beyond which a frame may clip [grey levels]: a limited-range
+#: stream's luma spans 16..235 and is handed over unscaled (a full-range one clips
+#: at 0 and 255, beyond these).
+_CLIP_LEVELS = (16.0, 235.0)
 
 
 def find_blobs(
@@ -319,9 +342,14 @@ def find_blobs(
     if hi - lo < min_contrast:
         return []
     keypoints = _detector(lo, hi, pol, min_radius, rmax).detect(img)
+    limits = None if polarity == "color" else _CLIP_LEVELS
     blobs: list[Blob] = []
     for kp in keypoints:
-        b = _measure(img, kp.pt[0], kp.pt[1], max(kp.size / 2.0, 1.5), pol, min_contrast)
+        b = _measure(
+            img,
+            *(kp.pt[0], kp.pt[1], max(kp.size / 2.0, 1.5), pol, min_contrast),
+            limits=limits,
+        )
         if b is None or b.radius > rmax:
             continue
         if any(abs(b.x - o.x) + abs(b.y - o.y) < 0.7 * (b.radius + o.radius) for o in blobs):
