@@ -15,9 +15,11 @@ import numpy as np
 import pytest
 
 from toeid.video import make_vibration_clip
-from toeid.video.candidates import detect_candidates
+from toeid.video.candidates import _partners, detect_candidates
+from toeid.video.centroid import Centroid
 from toeid.video.decode import iter_frames
-from toeid.video.markers import parse_marker
+from toeid.video.follow import Follower
+from toeid.video.markers import Blob, parse_marker
 from toeid.video.regions import Bounds
 from toeid.video.scenes import right_markers
 from toeid.video.style import SceneStyle
@@ -134,3 +136,33 @@ def test_markers_on_a_plain_link_outrank_grain_on_a_saturated_backdrop(tmp_path)
     blobs = detect_candidates(gray, None, parse_marker("auto"), Bounds(0, 0, 1280, 720))
     for x, y in truth.positions_px[0]:
         assert any(math.hypot(b.x - x, b.y - y) < 1.0 for b in blobs)
+
+
+def _on_link(distance: float, th: np.ndarray) -> np.ndarray:
+    return np.array([384.0, 396.0]) + distance * np.stack([np.cos(th), -np.sin(th)], 1)
+
+
+def _followed(track: np.ndarray) -> Follower:
+    x0, y0 = (float(v) for v in track[0])
+    f = Follower(blob=Blob(x0, y0, 5.0, 5.0, 60.0, 0.9, "dark"), x=x0, y=y0, radius=5.0)
+    f.xs, f.ys = [float(v) for v in track[:, 0]], [float(v) for v in track[:, 1]]
+    f.x_lo, f.x_hi = float(track[:, 0].min()), float(track[:, 0].max())
+    f.y_lo, f.y_hi = float(track[:, 1].min()), float(track[:, 1].max())
+    return f
+
+
+def test_the_link_that_held_since_a_jump_onto_grain_makes_a_recent_partner_nearer_the_hinge():
+    # Four frames a cycle; the tip marker's follower sat on still grain in frames
+    # 10-13 and is back on its marker in 14-16; frame 17 is the one searched.
+    th = 0.2 * np.cos(2 * np.pi * np.arange(18) / 4.2)
+    hinge_side, tip = _on_link(256.0, th), _on_link(665.6, th)
+    tip[10:14] = (971.4, 246.3)
+    inner, outer = _followed(hinge_side[:17]), _followed(tip[:17])
+    here = [Centroid(*hinge_side[17], 1.0, 0.0, 1.0, (1.0, 1.0, 0.0)), None]
+    assert _partners(outer, [inner, outer], here) == ()  # the 8 frames' record is broken
+    (mate,) = _partners(outer, [inner, outer], here, recent=True)
+    assert mate.distance == pytest.approx(409.6, abs=0.05)
+    assert (mate.x, mate.y) == tuple(hinge_side[17])
+    # The hinge-side marker is not pulled to fit the tip marker, which moves more.
+    there = [None, Centroid(*tip[17], 1.0, 0.0, 1.0, (1.0, 1.0, 0.0))]
+    assert _partners(inner, [inner, outer], there, recent=True) == ()

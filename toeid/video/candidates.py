@@ -247,15 +247,19 @@ def _partners(
 
     With ``recent``, the distance need only have held over the last 3 of those
     frames or more, in which the partner moved by more than ``moves_px`` (before
-    the release any two still followers keep theirs): at a few frames a cycle a
-    marker far from the hinge may have jumped onto grain a few frames before, and
-    the link that held since is what brings it back.
+    the release any two still followers keep theirs), and the partner must have
+    moved less than ``f`` so far: at a few frames a cycle a marker far from the
+    hinge may have jumped onto grain a few frames before, and the link to the
+    marker nearer the hinge that held since is what brings it back. (Followers on
+    grain that wander with the link keep their distances for a few frames too;
+    one is not pulled to fit another that moves as much.)
     """
     t = TUNING
     if f.missed or len(f.xs) < t.partner_least:
         return ()
     fx, fy = np.asarray(f.xs[-t.partner_frames :]), np.asarray(f.ys[-t.partner_frames :])
     out = []
+    f_motion: float | None = None
     for g, c in zip(followers, found, strict=True):
         if c is None or g is f or g.missed or len(g.xs) < fx.size:
             continue
@@ -272,14 +276,16 @@ def _partners(
             if float(np.ptp(d)) <= spread:
                 out.append(Partner(c.x, c.y, float(d[-1])))
             continue
-        if g.motion() >= f.motion():
-            continue  # the partner nearer the hinge moves less
         broke = np.flatnonzero(np.abs(d - d[-1]) > spread)
         held = d.size - (int(broke[-1]) + 1 if broke.size else 0)
         if held < t.partner_least:
             continue
         moved = max(float(np.ptp(gx[-held:])), float(np.ptp(gy[-held:])))
-        if moved > t.moves_px:
+        if moved <= t.moves_px:
+            continue
+        if f_motion is None:
+            f_motion = f.motion()
+        if g.motion() < f_motion:
             out.append(Partner(c.x, c.y, float(np.median(d[-held:]))))
     return tuple(out)
 
@@ -322,17 +328,14 @@ def _keep_links(
             for g, o in zip(followers, found, strict=True)
             if o is not None and g is not f
         ]
-        mates = _partners(f, followers, found)
-        if mates and f.off_link(c.x, c.y, mates) >= t.on_link:
-            again = f.find_near(view, others, mates)
-            if again is not None and f.off_link(again.x, again.y, mates) < t.on_link:
-                found[k] = again
+        for recent, search in ((False, f.find_near), (True, f.find_wide)):
+            mates = _partners(f, followers, found, recent=recent)
+            if not mates or f.off_link(c.x, c.y, mates) < t.on_link:
                 continue
-        mates = _partners(f, followers, found, recent=True)
-        if mates and f.off_link(c.x, c.y, mates) >= t.on_link:
-            again = f.find_wide(view, others, mates)
+            again = search(view, others, mates)
             if again is not None and f.off_link(again.x, again.y, mates) < t.on_link:
                 found[k] = again
+                break
 
 
 def step_all(
