@@ -28,14 +28,10 @@ __all__ = ["LookPlacer", "Placed"]
 
 
 class _Recent:
-    """The last ``size`` rows of (centroid x, y, look x, y, their difference x, y) [px].
-
-    Each row keeps the frame it was taken in.
-    """
+    """The last ``size`` rows of (centroid x, y, look x, y, their difference x, y) [px]."""
 
     def __init__(self, size: int):
         self._rows = np.empty((size, 6))
-        self._frames = np.empty(size, np.int64)
         self._n = 0
 
     @property
@@ -43,25 +39,17 @@ class _Recent:
         """The rows kept, oldest first (a view)."""
         return self._rows[: self._n]
 
-    @property
-    def frames(self) -> NDArray[np.int64]:
-        """The frame of each row (a view)."""
-        return self._frames[: self._n]
-
     def __len__(self) -> int:
         return self._n
 
-    def append(self, frame: int, row: tuple[float, float, float, float, float, float]) -> None:
+    def append(self, row: tuple[float, float, float, float, float, float]) -> None:
         """Add the newest row, dropping the oldest once full."""
         if self._n < len(self._rows):
             self._rows[self._n] = row
-            self._frames[self._n] = frame
             self._n += 1
         else:
             self._rows[:-1] = self._rows[1:]
-            self._frames[:-1] = self._frames[1:]
             self._rows[-1] = row
-            self._frames[-1] = frame
 
     def clear(self) -> None:
         """Forget every row."""
@@ -223,8 +211,7 @@ class LookPlacer:
                 return dataclasses.replace(found, x=lx, y=ly)  # the look's place, its mass
             self.odd += 1
             return found
-        row = (found.x, found.y, m.x, m.y, found.x - m.x, found.y - m.y)
-        self.recent.append(len(f.xs), row)
+        self.recent.append((found.x, found.y, m.x, m.y, found.x - m.x, found.y - m.y))
         if due:
             self._choose_by_look(trusted, len(f.xs))
         self.run = self.odd = 0
@@ -238,8 +225,7 @@ class LookPlacer:
         """Let the look place the marker while its track is much the smoother one.
 
         Roughness is the rms second difference over the recent frames in which
-        both placed the marker, three in a row: noise, not the motion, at 8 or more
-        frames a cycle.
+        both placed the marker: noise, not the motion, at 8 or more frames a cycle.
         The marker must have moved over them by :attr:`LookSettings.moved`.
         """
         s = LOOK
@@ -254,12 +240,7 @@ class LookPlacer:
             if self.calm:
                 self._rest(frame)
             return
-        # Over three frames in a row only: across a stretch the look carried alone,
-        # both tracks jump alike.
-        frames = self.recent.frames
-        d2 = (pairs[2:] - 2 * pairs[1:-1] + pairs[:-2])[frames[2:] - frames[:-2] == 2]
-        if len(d2) < s.settle - 2:
-            return  # too few to compare: the choice stands
+        d2 = pairs[2:] - 2 * pairs[1:-1] + pairs[:-2]
         cent = float(np.sqrt(np.mean(d2[:, 0] ** 2 + d2[:, 1] ** 2)))
         look = float(np.sqrt(np.mean(d2[:, 2] ** 2 + d2[:, 3] ** 2)))
         if self.by_look:
