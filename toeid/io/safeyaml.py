@@ -254,16 +254,26 @@ def parse_yaml(text: str) -> object:
     Raises:
         yaml.YAMLError: Invalid YAML, or a construct parameter files refuse.
     """
-    loader = _ParamLoader(text)
+    return _parse(_ParamLoader(text), composed=False)
+
+
+def _parse(loader: Any, *, composed: bool) -> object:
+    """Compose, check and construct the one document of ``loader``, then dispose of it.
+
+    ``composed``: make :class:`_ParamLoader`'s composing refusals on the composed
+    document (a loader whose composer does not make them).
+    """
     try:
-        node = loader.get_single_node()  # type: ignore[no-untyped-call]
+        node = loader.get_single_node()
         if node is None:
             return None
+        if composed:
+            _check_composed(node)
         _check_expanded(node)
         _check_keys(node)
-        return loader.construct_document(node)  # type: ignore[no-untyped-call]
+        return loader.construct_document(node)
     finally:
-        loader.dispose()  # type: ignore[no-untyped-call]
+        loader.dispose()
 
 
 def _check_composed(node: yaml.Node) -> None:
@@ -307,14 +317,4 @@ def parse_own_yaml(text: str) -> object:
     """
     if _OwnLoader is None:
         return parse_yaml(text)
-    loader = _OwnLoader(text)
-    try:
-        node = loader.get_single_node()
-        if node is None:
-            return None
-        _check_composed(node)
-        _check_expanded(node)
-        _check_keys(node)
-        return loader.construct_document(node)
-    finally:
-        loader.dispose()
+    return _parse(_OwnLoader(text), composed=True)
