@@ -71,6 +71,11 @@ class Placed(Followed, Protocol):
     vy: float
     covs: list[tuple[float, float, float]]
 
+    @property
+    def near_half(self) -> float:
+        """Half-size of the window about a prediction at rest [px]."""
+        ...
+
 
 @dataclass
 class LookPlacer:

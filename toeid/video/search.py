@@ -84,11 +84,6 @@ class Followed(Protocol):
         """The marker's radius plus half its blur streak [px]."""
         ...
 
-    @property
-    def near_half(self) -> float:
-        """Half-size of the window about a prediction at rest [px]."""
-        ...
-
 
 @dataclass(frozen=True)
 class _Window:

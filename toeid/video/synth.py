@@ -161,19 +161,24 @@ def _clock(codec: str) -> int:
 
 
 def _writer(path: Path, codec: str, size: tuple[int, int], rate: float, crf: int) -> ClipWriter:
-    if codec == "mp4v":
+    mp4v = codec == "mp4v"
+    if mp4v:
         # MPEG-4 Part 2 as OpenCV's VideoWriter('mp4v') writes it: fixed quantiser 3.
         options = {"g": str(int(rate))}
-        clock = _clock(codec)
-        return ClipWriter(
-            path, rate=rate, size=size, codec="mpeg4", options=options, clock=clock, qscale=3
-        )
-    if codec == "h264-lossless":
+    elif codec == "h264-lossless":
         options = {"qp": "0", "preset": "ultrafast"}
     else:
         # Phone-like: High profile, B-frames, CRF rate control, 1 s GOP.
         options = {"crf": str(crf), "preset": "veryfast", "bf": "2", "g": str(int(rate))}
-    return ClipWriter(path, rate=rate, size=size, options=options, clock=_clock(codec))
+    return ClipWriter(
+        path,
+        rate=rate,
+        size=size,
+        options=options,
+        codec="mpeg4" if mp4v else "libx264",
+        clock=_clock(codec),
+        qscale=3 if mp4v else None,
+    )
 
 
 def make_vibration_clip(
