@@ -33,8 +33,6 @@ F64 = NDArray[np.float64]
 BACKEND_ENV = "MUJOCO_GL"
 #: The child's script.
 RENDERER = str(Path(__file__).with_name("render.py"))
-#: The folder holding this toeid: the child imports its clip writer from there.
-PACKAGE_ROOT = str(Path(__file__).resolve().parents[2])
 
 
 @dataclass(frozen=True)
@@ -146,8 +144,7 @@ def film_run(
                     sim.root_body,
                 )
             ]
-            path = os.pathsep.join(p for p in (PACKAGE_ROOT, os.environ.get("PYTHONPATH")) if p)
-            env = {**os.environ, BACKEND_ENV: backend, "PYTHONPATH": path}
+            env = {**os.environ, BACKEND_ENV: backend}
             proc = subprocess.run(argv, env=env, capture_output=True, text=True, check=False)
             said = (proc.stderr.strip().splitlines() or [f"exit {proc.returncode}"])[-1]
             if proc.returncode == 0:

@@ -1,20 +1,34 @@
 """The child process of :func:`toeid.simulate.film.film_run`: states in, MP4 out.
 
 Run as ``python …/toeid/simulate/render.py MODEL STATES OUT FPS W H DIST AZ EL SHADOW CRF
-BODY`` with ``MUJOCO_GL`` set and the parent's toeid first on ``PYTHONPATH`` (a script,
-not ``-m``: of toeid it imports only the clip writer, so the child starts fast and the
-parent's package state does not matter); exits 0 with the film written, or
-:data:`NO_BACKEND` with the reason on stderr when no OpenGL context opens.
+BODY`` with ``MUJOCO_GL`` set (a script, not ``-m``: of toeid it loads only the clip
+writer's file beside it, ``../io/h264.py``, so the child starts fast and neither the
+parent's package state nor another installed toeid matters); exits 0 with the film
+written, or :data:`NO_BACKEND` with the reason on stderr when no OpenGL context opens.
 """
 
 from __future__ import annotations
 
 import sys
+from typing import Any
 
 import numpy as np
 
 #: Exit status of a child that could not open any OpenGL context.
 NO_BACKEND = 3
+
+
+def _clip_writer() -> Any:
+    """:class:`toeid.io.h264.ClipWriter`, from the file of the toeid this script is in."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "io" / "h264.py"
+    spec = importlib.util.spec_from_file_location("_toeid_h264", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.ClipWriter
 
 
 def _render(argv: list[str]) -> int:
@@ -23,7 +37,7 @@ def _render(argv: list[str]) -> int:
     fps, width, height = (int(v) for v in argv[3:6])
     distance, azimuth, elevation = (float(v) for v in argv[6:9])
     shadow_size, crf, body = (int(v) for v in argv[9:12])
-    from toeid.io.h264 import ClipWriter
+    ClipWriter = _clip_writer()
 
     try:  # MuJoCo reads MUJOCO_GL on import: a bad value fails here, a missing library below
         import mujoco
