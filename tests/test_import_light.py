@@ -47,6 +47,7 @@ def test_every_lazily_exported_name_is_its_modules_own_object(package):
         home = importlib.import_module(f"{package.__name__}.{package._HOME[name]}")
         assert getattr(package, name) is getattr(home, name), name
     assert set(package.__all__) <= set(dir(package))
+    assert set(package._HOME) == set(package.__all__)  # no name loadable but unlisted
     with pytest.raises(AttributeError, match="no attribute 'nothing'"):
         _ = package.nothing
 
