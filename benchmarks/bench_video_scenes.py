@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import functools
+import hashlib
 import json
 import math
 import pickle
@@ -39,19 +40,24 @@ from pathlib import Path
 
 import numpy as np
 
+from toeid.io.atomic import atomic_write_bytes
 from toeid.video import make_vibration_clip
 from toeid.video.scenes import FACTORS, ClipOutcome, MatrixClip, run_clip, scene_matrix
 
 
 def _one(clip: MatrixClip, keep: Path | None = None) -> tuple[ClipOutcome, float]:
     if keep is not None:
-        path, kept = keep / f"{clip.name}.mp4", keep / f"{clip.name}.truth.pickle"
+        # Named by the clip's settings too: another --seed or --clips, or another
+        # generator, makes other clips under the same names.
+        digest = hashlib.sha256(repr(sorted(clip.kwargs.items())).encode()).hexdigest()[:12]
+        stem = f"{clip.name}-{digest}"
+        path, kept = keep / f"{stem}.mp4", keep / f"{stem}.truth.pickle"
         t0 = time.perf_counter()
         if path.exists() and kept.exists():
             truth = pickle.loads(kept.read_bytes())
         else:
             truth = make_vibration_clip(path, **clip.kwargs)
-            kept.write_bytes(pickle.dumps(truth))
+            atomic_write_bytes(kept, pickle.dumps(truth))  # a killed run leaves no half
         render = time.perf_counter() - t0
         return run_clip(path, truth, clip.name), render
     with tempfile.TemporaryDirectory() as tmp:
