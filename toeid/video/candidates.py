@@ -235,6 +235,7 @@ def _partners(
     found: list[Centroid | None],
     *,
     recent: bool = False,
+    motions: list[float] | None = None,
 ) -> tuple[Partner, ...]:
     """Where ``f``'s possible partners on the link were located in this frame.
 
@@ -252,7 +253,8 @@ def _partners(
     hinge may have jumped onto grain a few frames before, and the link to the
     marker nearer the hinge that held since is what brings it back. (Followers on
     grain that wander with the link keep their distances for a few frames too;
-    one is not pulled to fit another that moves as much.)
+    one is not pulled to fit another that moves as much.) ``motions``: each
+    follower's :meth:`Follower.motion`, when the caller has them.
     """
     t = TUNING
     if f.missed or len(f.xs) < t.partner_least:
@@ -260,7 +262,7 @@ def _partners(
     fx, fy = np.asarray(f.xs[-t.partner_frames :]), np.asarray(f.ys[-t.partner_frames :])
     out = []
     f_motion: float | None = None
-    for g, c in zip(followers, found, strict=True):
+    for i, (g, c) in enumerate(zip(followers, found, strict=True)):
         if c is None or g is f or g.missed or len(g.xs) < fx.size:
             continue
         if not _moves(g, c):
@@ -283,9 +285,11 @@ def _partners(
         moved = max(float(np.ptp(gx[-held:])), float(np.ptp(gy[-held:])))
         if moved <= t.moves_px:
             continue
+        if motions is None:
+            motions = [h.motion() for h in followers]
         if f_motion is None:
-            f_motion = f.motion()
-        if g.motion() < f_motion:
+            f_motion = next(m for h, m in zip(followers, motions, strict=True) if h is f)
+        if motions[i] < f_motion:
             out.append(Partner(c.x, c.y, float(np.median(d[-held:]))))
     return tuple(out)
 
@@ -319,19 +323,24 @@ def _keep_links(
             continue
         px, py, _half = f.window()
         order.append((-math.hypot(c.x - px, c.y - py), k))
+    motions: list[float] | None = None  # each follower's motion, once a recent pass needs it
     for _err, k in sorted(order):
         f, c = followers[k], found[k]
         assert c is not None
-        # As in step_all: a still look-alike holds only its own centre.
-        others = dropped + [
-            Claim(o.x, o.y, 0.0 if g.is_still else g.size)
-            for g, o in zip(followers, found, strict=True)
-            if o is not None and g is not f
-        ]
         for recent, search in ((False, f.find_near), (True, f.find_wide)):
-            mates = _partners(f, followers, found, recent=recent)
-            if not mates or f.off_link(c.x, c.y, mates) < t.on_link:
+            if recent and motions is None:
+                motions = [g.motion() for g in followers]
+            mates = _partners(f, followers, found, recent=recent, motions=motions)
+            if not mates:
                 continue
+            if f.off_link(c.x, c.y, mates) < t.on_link:
+                break  # on the link with its partners
+            # As in step_all: a still look-alike holds only its own centre.
+            others = dropped + [
+                Claim(o.x, o.y, 0.0 if g.is_still else g.size)
+                for g, o in zip(followers, found, strict=True)
+                if o is not None and g is not f
+            ]
             again = search(view, others, mates)
             if again is not None and f.off_link(again.x, again.y, mates) < t.on_link:
                 found[k] = again
