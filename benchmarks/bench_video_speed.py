@@ -17,11 +17,11 @@ machine), and decoding alone (``iter_frames`` in this process, the floor under t
 
 The second table is where the whole toeid process's time goes, stage by stage, from
 ``--pairs`` more runs of the command in a child process that times its own imports
-(numpy; typer and ``toeid_cli``; pydantic, whose TypeAdapter typer's option coercion
-uses; the ``toeid`` modules the command uses; PyAV; OpenCV) and wraps the library calls
-the command makes (tracking, fitting, provenance, writing); ``options`` is the rest of
-the command (typer's parsing, the option and output checks, the summary) and ``python``
-the interpreter's own start and exit (the process's wall time less all of the above).
+(numpy; typer and ``toeid_cli``; the ``toeid`` modules the command uses; PyAV; OpenCV)
+and wraps the library calls the command makes (tracking, fitting, provenance, writing);
+``options`` is the rest of the command (typer's parsing, the option and output checks,
+the summary) and ``python`` the interpreter's own start and exit (the process's wall
+time less all of the above).
 The columns add up to the ``whole`` process; the bare loop's split is below it.
 
 Every process runs with Python's bytecode cache on (in the cache folder), as an
@@ -81,8 +81,6 @@ import numpy
 lap("numpy")
 import toeid_cli.main
 lap("typer+cli")
-from pydantic import TypeAdapter
-lap("pydantic")
 import toeid.video.run, toeid.video.track, toeid.vibration.pipeline
 lap("toeid")
 import av
@@ -121,7 +119,6 @@ TOEID_COLUMNS = (
     "python",
     "numpy",
     "typer+cli",
-    "pydantic",
     "toeid",
     "av",
     "cv2",

@@ -142,7 +142,7 @@ def video(
         outputs = {"-o": output, "--plot": plot, "--track-csv": track_csv}
         check_output_paths(outputs, [path, from_track], files=tuple(outputs))
         check_identification_outputs(options, output, track_csv=track_csv, plot=plot, force=force)
-        # What is loaded by now (numpy, pydantic, typer, toeid) stays to the process's end:
+        # What is loaded by now (numpy, typer, toeid) stays to the process's end:
         # frozen, it is out of the collector's full passes while the clip is tracked (one
         # in a 5 s clip: 0.03–0.07 s over all of it). Not in a caller's program: there it
         # would also keep the caller's garbage for good.

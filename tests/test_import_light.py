@@ -93,7 +93,7 @@ def _video_command(tmp_path, prelude: str, **kwargs) -> subprocess.CompletedProc
 
 
 def test_the_video_command_tracks_with_what_it_loaded_frozen(tmp_path):
-    """Numpy, pydantic and toeid are out of the collector's full passes before tracking."""
+    """Numpy, typer and toeid are out of the collector's full passes before tracking."""
     prelude = (
         "import gc, os, sys\n"
         "import toeid.video.track\n"
@@ -104,6 +104,14 @@ def test_the_video_command_tracks_with_what_it_loaded_frozen(tmp_path):
     )
     out = _video_command(tmp_path, prelude, check=True)
     assert out.stdout.split() == ["True", "True"]
+
+
+def test_the_video_command_parses_its_options_without_pydantic(tmp_path):
+    """Typer 0.29 coerces each option through a pydantic TypeAdapter: ~0.1 s a start."""
+    prelude = "import atexit, sys\natexit.register(lambda: print('pydantic' in sys.modules))"
+    out = _video_command(tmp_path, prelude)
+    assert out.returncode == 2, out.stderr  # parsed, then refused: the file is no video
+    assert out.stdout.split() == ["False"]
 
 
 _OTHER_BLAS_THREADS = ("GOTO_NUM_THREADS", "OMP_NUM_THREADS")
