@@ -10,6 +10,7 @@ import math
 import re
 
 import pytest
+import yaml
 from conftest import DATA
 from hypothesis import given
 from hypothesis import strategies as st
@@ -18,7 +19,7 @@ from test_sweep_design import write_design
 from toeid.errors import ParameterError
 from toeid.gait import read_gait_file
 from toeid.io.paramfile import dump_yaml
-from toeid.io.safeyaml import RefusedYaml, parse_yaml
+from toeid.io.safeyaml import ParamDumper, RefusedYaml, parse_yaml
 from toeid.sweep import read_design
 
 GAIT = (DATA / "gaits" / "paper_experiment.yaml").read_text(encoding="utf-8")
@@ -140,6 +141,18 @@ _values = st.recursive(
 @given(st.dictionaries(st.text(min_size=1, max_size=10), _values, max_size=6))
 def test_a_mapping_toeid_writes_reads_back_equal(data):
     assert parse_yaml(dump_yaml(data)) == data
+
+
+@given(st.dictionaries(st.text(min_size=1, max_size=10), _values, max_size=6))
+def test_pyyamls_own_emitter_writes_what_reads_back_equal_too(data):
+    """What a machine whose PyYAML lacks libyaml writes (and any machine, for a surrogate)."""
+    text = yaml.dump(data, Dumper=ParamDumper, sort_keys=False, allow_unicode=True, width=100)
+    assert parse_yaml(text) == data
+
+
+@pytest.mark.parametrize("text", ["clip\udc80.mp4", "\U0001f600 toe", "a\x85b"])
+def test_a_text_libyaml_cannot_write_as_is_reads_back_equal(text):
+    assert parse_yaml(dump_yaml({"path": text, text: 1})) == {"path": text, text: 1}
 
 
 @given(

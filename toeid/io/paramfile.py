@@ -25,7 +25,13 @@ from toeid.errors import ParameterError
 from toeid.io.atomic import atomic_write_text
 from toeid.io.mapping import from_mapping
 from toeid.io.quote import quote
-from toeid.io.safeyaml import ParamDumper, RefusedYaml, parse_own_yaml, parse_yaml
+from toeid.io.safeyaml import (
+    FastParamDumper,
+    ParamDumper,
+    RefusedYaml,
+    parse_own_yaml,
+    parse_yaml,
+)
 
 __all__ = [
     "MAX_BYTES",
@@ -147,14 +153,14 @@ def _plain(value: object) -> object:
 
 def dump_yaml(data: Mapping[str, object]) -> str:
     """Serialise a mapping (numpy values and dataclasses allowed) as block YAML."""
-    return yaml.dump(
-        _plain(data),
-        Dumper=ParamDumper,
-        sort_keys=False,
-        default_flow_style=False,
-        width=100,
-        allow_unicode=True,
-    )
+    plain = _plain(data)
+    options = {"sort_keys": False, "default_flow_style": False, "width": 100}
+    if FastParamDumper is not None:
+        try:
+            return yaml.dump(plain, Dumper=FastParamDumper, allow_unicode=True, **options)
+        except UnicodeEncodeError:  # a lone surrogate: PyYAML's own emitter escapes it
+            pass
+    return yaml.dump(plain, Dumper=ParamDumper, allow_unicode=True, **options)
 
 
 def write_yaml(path: str | os.PathLike[str], data: Mapping[str, object]) -> Path:

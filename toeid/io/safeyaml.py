@@ -26,7 +26,15 @@ import yaml
 
 from toeid.io.quote import quote
 
-__all__ = ["MAX_DEPTH", "MAX_NODES", "ParamDumper", "RefusedYaml", "parse_own_yaml", "parse_yaml"]
+__all__ = [
+    "MAX_DEPTH",
+    "MAX_NODES",
+    "FastParamDumper",
+    "ParamDumper",
+    "RefusedYaml",
+    "parse_own_yaml",
+    "parse_yaml",
+]
 
 MAX_DEPTH = 64
 """Deepest nesting of mappings and lists a parameter file may have."""
@@ -168,6 +176,24 @@ def _represent_str(dumper: yaml.SafeDumper, text: str) -> yaml.ScalarNode:
 
 
 ParamDumper.add_representer(str, _represent_str)
+
+# The same dumper over libyaml's emitter, in a quarter of the time (toe.yaml: 0.02 s →
+# 0.005 s); None without libyaml. It asks the same resolvers what to quote, and writes
+# the same text but for characters beyond U+FFFF (escaped) and a lone surrogate (a file
+# name's undecodable byte), which it cannot write at all.
+FastParamDumper: type[Any] | None = None
+try:
+    from yaml import CSafeDumper
+except ImportError:  # PyYAML built without libyaml
+    pass
+else:
+
+    class _CParamDumper(CSafeDumper):
+        """:class:`ParamDumper`'s resolvers and representers over libyaml's emitter."""
+
+    _CParamDumper.yaml_implicit_resolvers = ParamDumper.yaml_implicit_resolvers
+    _CParamDumper.yaml_representers = ParamDumper.yaml_representers
+    FastParamDumper = _CParamDumper
 
 
 def _check_keys(node: yaml.Node) -> None:
