@@ -17,7 +17,7 @@ import math
 import os
 from collections.abc import Mapping
 from pathlib import Path
-from typing import TypeVar
+from typing import Any, TypeVar
 
 import yaml
 
@@ -154,13 +154,23 @@ def _plain(value: object) -> object:
 def dump_yaml(data: Mapping[str, object]) -> str:
     """Serialise a mapping (numpy values and dataclasses allowed) as block YAML."""
     plain = _plain(data)
-    options = {"sort_keys": False, "default_flow_style": False, "width": 100}
+
+    def dump(dumper: type[Any]) -> str:
+        return yaml.dump(
+            plain,
+            Dumper=dumper,
+            sort_keys=False,
+            default_flow_style=False,
+            width=100,
+            allow_unicode=True,
+        )
+
     if FastParamDumper is not None:
         try:
-            return yaml.dump(plain, Dumper=FastParamDumper, allow_unicode=True, **options)
+            return dump(FastParamDumper)
         except UnicodeEncodeError:  # a lone surrogate: PyYAML's own emitter escapes it
             pass
-    return yaml.dump(plain, Dumper=ParamDumper, allow_unicode=True, **options)
+    return dump(ParamDumper)
 
 
 def write_yaml(path: str | os.PathLike[str], data: Mapping[str, object]) -> Path:
