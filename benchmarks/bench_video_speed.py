@@ -160,6 +160,14 @@ def _median_split(runs: list[dict[str, float]]) -> dict[str, float]:
     return {k: statistics.median(r[k] for r in runs) for k in runs[0]}
 
 
+def _versions() -> str:
+    """The libraries whose versions move the times: typer's option parsing, the decoders."""
+    from importlib.metadata import version
+
+    names = ("typer", "av", "opencv-python-headless", "numpy")
+    return ", ".join(f"{n} {version(n)}" for n in names)
+
+
 def _decode_alone(path: Path) -> float:
     """Wall time [s] of decoding every frame with ``iter_frames`` in this process."""
     from toeid.video.decode import iter_frames
@@ -177,6 +185,7 @@ def main() -> None:
     ap.add_argument("--pairs", type=int, default=5, help="interleaved bare/toeid pairs")
     ap.add_argument("--cache", type=Path, default=Path(tempfile.gettempdir()) / "toeid-bench")
     args = ap.parse_args()
+    load_before = os.getloadavg()[0]
     args.cache.mkdir(parents=True, exist_ok=True)
     env = _env(args.cache)
     spans = args.cache / "bench_spans.json"
@@ -220,8 +229,10 @@ def main() -> None:
                 toeid_split.append(_split(TOEID_STAGES, [str(spans), *command], env, spans))
             splits.append((label, _median_split(bare_split), _median_split(toeid_split)))
 
+    load = f"load average {load_before:.2f} before, {os.getloadavg()[0]:.2f} after"
+    print(f"\n{_versions()}; {os.cpu_count()} cores, {load}")
     print(
-        f"\n{'clip':>14} {'bare s':>7} {'toeid s':>8} {'wall ratio':>11} {'cpu ratio':>10} "
+        f"{'clip':>14} {'bare s':>7} {'toeid s':>8} {'wall ratio':>11} {'cpu ratio':>10} "
         f"{'decode s':>9}"
     )
     for label, b, m, wall, cpu, decode_s in rows:
