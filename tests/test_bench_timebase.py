@@ -34,7 +34,7 @@ def test_a_wrong_explicit_time_unit_is_an_error_naming_the_likely_one(tmp_path):
     path = _log(tmp_path / "ms.csv", 2.0 * np.arange(200))
     with pytest.raises(DataError, match=r"median time step 2 s .* \(pass time_unit='ms'\)"):
         read_bench_log(path, ColumnSpec(time_unit="s"))
-    path = _log(tmp_path / "sec.csv", 0.002 * np.arange(200), header="time (s),angle,current")
+    path = _log(tmp_path / "sec.csv", 0.002 * np.arange(200))
     with pytest.raises(DataError, match=r"median time step 2e-09 s"):
         read_bench_log(path, ColumnSpec(time_unit="us"))
 

@@ -7,9 +7,10 @@ for each quantity (``theta``, ``encoder``, ``iq``, ``Strom``…).
 
 from __future__ import annotations
 
+from toeid.errors import DataError, ParameterError
 from toeid.io.columns import split_name
 
-__all__ = ["classify_column", "is_index_column"]
+__all__ = ["check_chosen_column", "check_unit_option", "classify_column", "is_index_column"]
 
 # The io unit table's quantities under the names bench options use.
 _QUANTITY = {
@@ -18,6 +19,21 @@ _QUANTITY = {
     "angular_velocity": "velocity",
     "current": "current",
 }
+
+# The io unit table's quantities as a message names them.
+_PHRASES = {
+    "time": "a time",
+    "angle": "an angle",
+    "angular_velocity": "an angular velocity",
+    "angular_acceleration": "an angular acceleration",
+    "current": "a current",
+    "torque": "a torque",
+    "length": "a length",
+    "velocity": "a linear velocity",
+    "acceleration": "a linear acceleration",
+    "pixel": "a position in pixels",
+}
+_OPTION_QUANTITY = {v: k for k, v in _QUANTITY.items()}
 
 # Base words (unit removed, lower case) that name each quantity.
 _NAMES: dict[str, tuple[str, ...]] = {
@@ -66,3 +82,54 @@ def is_index_column(name: str) -> bool:
     """Whether a header names a row-index column (``Unnamed: 0``, ``index``, empty)."""
     low = name.strip().lower()
     return low == "" or low.startswith("unnamed:") or low in ("index", "idx", "row", "sample")
+
+
+def check_chosen_column(
+    names: list[str], index: int, quantity: str, wanted: str | int, *, where: str
+) -> None:
+    """Refuse a column chosen for a quantity whose name states a unit of another one.
+
+    Args:
+        names: The header cells.
+        index: The chosen column.
+        quantity: What it was chosen for: ``time``, ``angle``, ``velocity`` or ``current``.
+        wanted: The option's value (name or index), for the message.
+        where: The file, for messages.
+
+    Raises:
+        DataError: ``--current-col 3`` names ``Speed (rad/sec)``, an angular velocity.
+    """
+    unit = split_name(names[index]).unit
+    if unit is None or _QUANTITY.get(unit.quantity) == quantity:
+        return
+    option = f"{quantity}={wanted!r}" if isinstance(wanted, str) else f"{quantity}={wanted}"
+    raise DataError(
+        f"{where}: {option} names {names[index]!r}, {_PHRASES[unit.quantity]} "
+        f"({unit.symbol}), not {_PHRASES[_OPTION_QUANTITY[quantity]]}; choose the "
+        f"{quantity} column; the columns are: " + ", ".join(repr(n) for n in names)
+    )
+
+
+def check_unit_option(
+    name: str, stated: str | None, quantity: str, given: str | None, *, where: str
+) -> None:
+    """Refuse a unit option that contradicts the unit a column's name states.
+
+    Args:
+        name: The column's header cell.
+        stated: The unit its name states (a symbol), or None when it states none.
+        quantity: ``time``, ``angle`` or ``current``.
+        given: The unit option, or None.
+        where: The file, for messages.
+
+    Raises:
+        ParameterError: ``angle_unit='deg'`` on a column named ``Angle (rad)``.
+    """
+    if given is None or stated is None or given == stated:
+        return
+    raise ParameterError(
+        f"{where}: {quantity}_unit='{given}' contradicts column {name!r}, whose name states "
+        f"{stated}; drop {quantity}_unit to read it in {stated}, or correct the header if "
+        f"the column is in {given}",
+        key=f"{quantity}_unit",
+    )

@@ -21,7 +21,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from toeid.bench.columns import classify_column, is_index_column
+from toeid.bench.columns import (
+    check_chosen_column,
+    check_unit_option,
+    classify_column,
+    is_index_column,
+)
 from toeid.bench.timebase import clean_time, clock_seconds, resolve_time_unit
 from toeid.bench.trial import BenchTrial, bench_trial, make_trial
 from toeid.errors import DataError, ParameterError
@@ -90,7 +95,11 @@ def _pick(table: Table, wanted: str | int | None, quantity: str) -> tuple[int | 
                     + ", ".join(repr(n) for n in names)
                 )
             index = found
-        return index, classify_column(names[index])[1] if table.header else None
+        if not table.header:
+            return index, None
+        if quantity != "trial":
+            check_chosen_column(names, index, quantity, wanted, where=str(table.path))
+        return index, classify_column(names[index])[1]
     if not table.header:
         return None, None
     hits = [
@@ -217,9 +226,13 @@ def read_bench_log(
         )
 
     given = {"time": spec.time_unit, "current": spec.current_unit, "angle": spec.angle_unit}
-    for quantity, (index, _) in picked.items():
+    for quantity, (index, stated) in picked.items():
         if index is not None and quantity != "trial":
             _check_unit(table, index, quantity, given.get(quantity, None))
+            if quantity in given:
+                check_unit_option(
+                    table.names[index], stated, quantity, given[quantity], where=str(p)
+                )
     angle_unit = spec.angle_unit or picked["angle"][1] or "rad"
     current_unit = spec.current_unit or picked["current"][1] or "A"
     velocity_unit = picked["velocity"][1] or ("deg/s" if spec.angle_unit == "deg" else "rad/s")

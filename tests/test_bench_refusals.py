@@ -1,0 +1,95 @@
+"""Bench logs a user really produces that bench-fit must refuse, built from the shipped data.
+
+Each input is the shipped knee trial changed in one known way (a column option naming
+another quantity, a unit option against the header, a step or a wrap in the angle, the
+current's sign flipped, a copy of a trial, unlabelled trial rows); the refusal must say
+what is wrong, where and by how much, and never write the output.
+"""
+
+import math
+import shutil
+
+import numpy as np
+import pytest
+from conftest import DATA
+from typer.testing import CliRunner
+
+from toeid_cli.main import app
+
+KNEE = DATA / "bench" / "knee_trial1.csv"
+KI = 5.904  # data/bench/truth.yaml: knee torque_constant
+
+
+def _bench_fit(tmp_path, *args):
+    out = tmp_path / "transmission.yaml"
+    result = CliRunner().invoke(
+        app, ["bench-fit", *map(str, args), "--ki", str(KI), "-o", str(out), "--no-sensitivity"]
+    )
+    return result, out
+
+
+def _error(result):
+    assert result.exit_code == 2, result.output
+    lines = result.output.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: "), result.output
+    return lines[0]
+
+
+def _knee_rows():
+    """The shipped knee trial: its header line and its rows (index, t [s], angle [rad], I [A])."""
+    header, *lines = KNEE.read_text().splitlines()
+    return header, np.array([[float(c) for c in line.split(",")] for line in lines])
+
+
+def _write(path, header, rows):
+    body = [f"{int(r[0])},{r[1]:.9g},{r[2]:.9g},{r[3]:.9g}" for r in rows]
+    path.write_text("\n".join([header, *body]) + "\n")
+    return path
+
+
+@pytest.mark.parametrize(
+    ("option", "named", "what", "wanted"),
+    [
+        (("--angle-col", "1"), "Time (sec)", "a time (s)", "an angle"),
+        (("--current-col", "2"), "Angle (rad)", "an angle (rad)", "a current"),
+        (("--velocity-col", "2"), "Angle (rad)", "an angle (rad)", "an angular velocity"),
+        (("--angle-col", "3"), "Current (A)", "a current (A)", "an angle"),
+        (("--current-col", "Angle (rad)"), "Angle (rad)", "an angle (rad)", "a current"),
+    ],
+)
+def test_a_column_option_naming_another_quantity_is_refused_with_the_columns(
+    tmp_path, option, named, what, wanted
+):
+    result, out = _bench_fit(tmp_path, KNEE, *option)
+    line = _error(result)
+    flag = f"{option[0]} {option[1]}" if option[1].isdigit() else f"{option[0]} '{option[1]}'"
+    assert f"{flag} names '{named}', {what}, not {wanted};" in line
+    assert line.endswith("the columns are: '', 'Time (sec)', 'Angle (rad)', 'Current (A)'")
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("option", "stated"),
+    [
+        (("--angle-unit", "deg"), "'Angle (rad)', whose name states rad"),
+        (("--time-unit", "ms"), "'Time (sec)', whose name states s"),
+        (("--current-unit", "mA"), "'Current (A)', whose name states A"),
+    ],
+)
+def test_a_unit_option_against_the_headers_unit_is_refused_naming_both(
+    tmp_path, option, stated
+):
+    # The angle read in degrees gave J = 262.55 kg·m² against 4.585 and exit 0.
+    result, out = _bench_fit(tmp_path, KNEE, *option)
+    line = _error(result)
+    assert f"{option[0]} {option[1]} contradicts column {stated};" in line
+    assert not out.exists()
+
+
+def test_a_unit_option_sets_the_unit_of_a_column_whose_name_states_none(tmp_path):
+    header, rows = _knee_rows()
+    rows[:, 2] = np.degrees(rows[:, 2])
+    log = _write(tmp_path / "deg.csv", header.replace("Angle (rad)", "Angle"), rows)
+    result, out = _bench_fit(tmp_path, log, "--angle-unit", "deg", "--joint", "knee")
+    assert result.exit_code == 0, result.output
+    assert "J = 4.585" in result.output  # as from the file in radians
