@@ -6,9 +6,6 @@ current's sign flipped, a copy of a trial, unlabelled trial rows); the refusal m
 what is wrong, where and by how much, and never write the output.
 """
 
-import math
-import shutil
-
 import numpy as np
 import pytest
 from conftest import DATA
@@ -76,9 +73,7 @@ def test_a_column_option_naming_another_quantity_is_refused_with_the_columns(
         (("--current-unit", "mA"), "'Current (A)', whose name states A"),
     ],
 )
-def test_a_unit_option_against_the_headers_unit_is_refused_naming_both(
-    tmp_path, option, stated
-):
+def test_a_unit_option_against_the_headers_unit_is_refused_naming_both(tmp_path, option, stated):
     # The angle read in degrees gave J = 262.55 kg·m² against 4.585 and exit 0.
     result, out = _bench_fit(tmp_path, KNEE, *option)
     line = _error(result)
@@ -90,6 +85,6 @@ def test_a_unit_option_sets_the_unit_of_a_column_whose_name_states_none(tmp_path
     header, rows = _knee_rows()
     rows[:, 2] = np.degrees(rows[:, 2])
     log = _write(tmp_path / "deg.csv", header.replace("Angle (rad)", "Angle"), rows)
-    result, out = _bench_fit(tmp_path, log, "--angle-unit", "deg", "--joint", "knee")
+    result, _ = _bench_fit(tmp_path, log, "--angle-unit", "deg", "--joint", "knee")
     assert result.exit_code == 0, result.output
     assert "J = 4.585" in result.output  # as from the file in radians

@@ -7,6 +7,8 @@ for each quantity (``theta``, ``encoder``, ``iq``, ``Strom``…).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 from toeid.errors import DataError, ParameterError
 from toeid.io.columns import split_name
 
@@ -85,7 +87,7 @@ def is_index_column(name: str) -> bool:
 
 
 def check_chosen_column(
-    names: list[str], index: int, quantity: str, wanted: str | int, *, where: str
+    names: Sequence[str], index: int, quantity: str, wanted: str | int, *, where: str
 ) -> None:
     """Refuse a column chosen for a quantity whose name states a unit of another one.
 
