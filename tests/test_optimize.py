@@ -6,12 +6,9 @@ import math
 from dataclasses import replace
 
 import numpy as np
-import pandas as pd
 import pytest
-import yaml
 from refusal import assert_refused
 from test_sweep_design import write_design
-from typer.testing import CliRunner
 
 from toeid.errors import ParameterError
 from toeid.parallel import EngineOptions
@@ -25,7 +22,6 @@ from toeid.sweep.optimize import (
 )
 from toeid.sweep.row import PHASES, GroupEnergy, JointMeasures, Measures, PointStatus, SweepRow
 from toeid.sweep.search import SearchSpace, search
-from toeid_cli.main import app
 
 K_STAR = 7.3
 
@@ -194,35 +190,6 @@ def test_the_optimum_is_the_best_feasible_point_and_the_savings_follow(small):
     assert d["schema"] == "toeid/optimize-result/1"
     assert d["search"]["variables"]["stiffness"] == {"lower": 0.5, "upper": 20.0, "log": True}
     assert "saving" in res.summary() and "active:" in res.summary()
-
-
-def test_a_margin_no_point_reaches_is_reported_as_infeasible(tmp_path):
-    path = write_design(tmp_path, {"stiffness": "log:0.5:20:2"})
-    out = tmp_path / "out"
-    res = CliRunner().invoke(
-        app,
-        [
-            "optimize",
-            str(path),
-            "-o",
-            str(out),
-            "--workers",
-            "1",
-            "--maxiter",
-            "1",
-            "--popsize",
-            "2",
-            "--min-margin",
-            "500",
-        ],
-    )
-    assert res.exit_code == 0, res.output
-    assert "NO FEASIBLE POINT FOUND" in res.stdout
-    summary = yaml.safe_load((out / "summary.yaml").read_text(encoding="utf-8"))
-    assert summary["optimum"]["feasible"] is False
-    assert summary["constraints"]["min_zmp_margin_m"] == 0.5
-    table = pd.read_parquet(out / "evaluations.parquet")
-    assert not table["feasible"].any() and len(table) == summary["search"]["evaluations"]
 
 
 def test_bad_optimize_options_are_refused(tmp_path):

@@ -10,6 +10,7 @@ from __future__ import annotations
 __all__ = [
     "DataError",
     "IdentificationError",
+    "InfeasibleError",
     "KinematicsError",
     "ModelError",
     "OutputError",
@@ -64,6 +65,18 @@ class TrackingError(ToeidError, RuntimeError):
 
 class IdentificationError(ToeidError, RuntimeError):
     """A model cannot be identified from the data (no oscillation, no excitation)."""
+
+
+class InfeasibleError(ToeidError, RuntimeError):
+    """No candidate of a search meets its constraints: there is no answer to report.
+
+    Attributes:
+        row: The candidate nearest to feasible, if any (a sweep row).
+    """
+
+    def __init__(self, message: str, *, row: object = None):
+        super().__init__(message)
+        self.row = row
 
 
 class ModelError(ToeidError, ValueError):

@@ -4,10 +4,12 @@ An optimiser always returns a point, even along a direction in which the objecti
 not change; that point is then arbitrary. :func:`determine_parameters` evaluates, for
 each free variable with the others at the optimum, the objective at both bounds, at
 interior points between them (evenly in search coordinates: in log for K and C) and at
-±20 %, and compares its change with a stated fraction of the optimum's objective
-(:data:`UNDETERMINED_FRACTION`, 0.05 %). Below it, the variable is not determined by this
-objective within its bounds: the result is the range of values the objective cannot tell
-apart from the optimum, not a point.
+±20 %, and compares its change over the feasible points with a stated fraction of the
+optimum's objective (:data:`UNDETERMINED_FRACTION`, 0.05 %). Below it, the variable is not
+determined by this objective within its bounds: the result is the range of values the
+objective cannot tell apart from the optimum, not a point. An optimum beside infeasible
+points is probed towards them first: a change cannot be read from points the constraints
+leave out.
 """
 
 from __future__ import annotations
@@ -21,10 +23,12 @@ from toeid.sweep.axes import axis_unit
 from toeid.sweep.search import SearchSpace
 
 __all__ = [
+    "EDGE_POINTS",
     "LINE_POINTS",
     "UNDETERMINED_FRACTION",
     "Determination",
     "determine_parameters",
+    "edge_values",
     "parameter_label",
 ]
 
@@ -36,6 +40,10 @@ UNDETERMINED_FRACTION = 5e-4
 LINE_POINTS = 5
 #: The local step, ±20 % of the optimum's value.
 LOCAL_STEP = 0.2
+#: Points between the optimum and an infeasible nearest neighbour (evenly in search
+#: coordinates): three put the nearest a quarter of the way, so a feasible region a
+#: quarter as wide as the gap is still seen.
+EDGE_POINTS = 3
 
 Values = dict[str, float]
 
@@ -53,36 +61,58 @@ class Determination:
         name: The axis.
         value: The optimum's value.
         bounds: The search bounds (lower, upper).
-        change_bound_pct: Largest minus smallest objective over the points across the
-            bound, relative to the optimum's objective [%].
-        change_local_pct: The same over the optimum and its ±20 % neighbours [%].
-        determined: Whether ``change_bound_pct`` reaches ``fraction``.
+        change_bound_pct: Largest minus smallest objective over the feasible points
+            across the bound, relative to the optimum's objective [%].
+        change_local_pct: The same over the optimum and its ±20 % neighbours [%]
+            (``None`` when neither neighbour is feasible and apart from the optimum).
+        determined: Whether ``change_bound_pct`` reaches ``fraction``, or no other value
+            tried meets the constraints (the constraints set the value).
         range: The values whose objective is within ``fraction`` of the optimum's (with
             the bounds' points in between): the answer when not determined.
         fraction: The threshold, as a fraction of the optimum's objective.
         better: A value on the line whose objective is lower than the optimum's by more
             than ``fraction``, and by how much [%] (the search had not converged), if any.
+        feasible: Smallest and largest feasible value tried (the optimum's included).
     """
 
     name: str
     value: float
     bounds: tuple[float, float]
     change_bound_pct: float
-    change_local_pct: float
+    change_local_pct: float | None
     determined: bool
     range: tuple[float, float]
     fraction: float = UNDETERMINED_FRACTION
     better: tuple[float, float] | None = None
+    feasible: tuple[float, float] | None = None
+
+    @property
+    def pinned(self) -> bool:
+        """Whether no value tried but the optimum's meets the constraints."""
+        return self.feasible is not None and self.feasible[0] == self.feasible[1]
 
     def statement(self) -> str:
         """One line for the summary."""
         label, unit = parameter_label(self.name), axis_unit(self.name)
         lo, hi = self.bounds
-        where = (
-            f"{self.change_bound_pct:.2g} % over [{lo:.4g}, {hi:.4g}] {unit}, "
+        span = f"[{lo:.4g}, {hi:.4g}] {unit}"
+        if self.feasible is not None and self.feasible != self.bounds:
+            span = (
+                f"the feasible [{self.feasible[0]:.4g}, {self.feasible[1]:.4g}] of "
+                f"[{lo:.4g}, {hi:.4g}] {unit}"
+            )
+        local = (
             f"{self.change_local_pct:.2g} % over ±{100 * LOCAL_STEP:g} %"
+            if self.change_local_pct is not None
+            else f"no feasible point at ±{100 * LOCAL_STEP:g} %"
         )
-        if self.determined:
+        where = f"{self.change_bound_pct:.2g} % over {span}, {local}"
+        if self.pinned:
+            text = (
+                f"{label} = {self.value:.4g} {unit} is set by the constraints: no other value "
+                f"tried in [{lo:.4g}, {hi:.4g}] {unit} meets them"
+            )
+        elif self.determined:
             text = f"{label} = {self.value:.4g} {unit} (objective changes {where})"
         else:
             text = (
@@ -107,6 +137,7 @@ class Determination:
             "determined": self.determined,
             "range": list(self.range),
             "threshold_pct": 100 * self.fraction,
+            "feasible_tried": None if self.feasible is None else list(self.feasible),
             "lower_on_line": None
             if self.better is None
             else {"value": self.better[0], "objective_lower_pct": self.better[1]},
@@ -138,6 +169,11 @@ def determine_parameters(
 ) -> dict[str, Determination]:
     """Whether the objective determines each free variable within its bounds.
 
+    The verdict is over the feasible points of each line. Where the optimum's nearest
+    line point on a side is infeasible, the line says nothing of that side; a second
+    batch then tries :data:`EDGE_POINTS` points between the optimum and it. A variable
+    with no other feasible value is set by the constraints: determined.
+
     Args:
         space: The free variables and bounds.
         best: The optimum's values (every free variable).
@@ -149,47 +185,90 @@ def determine_parameters(
     Returns:
         Variable → its determination.
     """
-    points: list[Values] = []
-    spans: dict[str, tuple[list[float], list[float]]] = {}
-    for name in space.names:
-        across, local = line_values(space, name, best)
-        spans[name] = (across, local)
-        points += [{**best, name: v} for v in (*across, *local)]
-    values = list(evaluate(points))
+    spans = {name: line_values(space, name, best) for name in space.names}
+    lines = _evaluate_lines(
+        best, evaluate, {name: [*across, *local] for name, (across, local) in spans.items()}
+    )
+    edges = _evaluate_lines(
+        best, evaluate, {name: edge_values(space, name, best, lines[name]) for name in lines}
+    )
     out: dict[str, Determination] = {}
-    at = 0
+    scale = abs(objective) if objective else 1.0
     for name in space.names:
-        across, local = spans[name]
-        f_across = values[at : at + len(across)]
-        f_local = values[at + len(across) : at + len(across) + len(local)]
-        at += len(across) + len(local)
-        line = sorted(
-            [
-                (best[name], objective),
-                *zip(across, f_across, strict=True),
-                *zip(local, f_local, strict=True),
-            ]
-        )
+        local_values = spans[name][1]
+        line = sorted([(best[name], objective), *lines[name], *edges[name]])
         ok = [(v, f) for v, f in line if math.isfinite(f)]
         bound_change = _change(f for _, f in ok)
-        local_change = _change([objective, *(f for f in f_local if math.isfinite(f))])
-        scale = abs(objective) if objective else 1.0
+        near = [f for v, f in lines[name][-len(local_values) :] if v != best[name]]
+        near = [f for f in near if math.isfinite(f)]
         flat = [v for v, f in ok if abs(f - objective) <= fraction * scale]
         low_v, low_f = min(ok, key=lambda vf: vf[1]) if ok else (best[name], objective)
         # lower by more than the threshold: the search stopped short of the line's minimum
         gain = objective - low_f
-        better = (low_v, 100.0 * gain / scale) if gain > fraction * scale else None
+        k = space.names.index(name)
+        pinned = all(v == best[name] for v, _ in ok)
         out[name] = Determination(
             name=name,
             value=float(best[name]),
-            bounds=(space.lower[space.names.index(name)], space.upper[space.names.index(name)]),
+            bounds=(space.lower[k], space.upper[k]),
             change_bound_pct=100.0 * bound_change / scale,
-            change_local_pct=100.0 * local_change / scale,
-            determined=bound_change >= fraction * scale,
+            change_local_pct=100.0 * _change([objective, *near]) / scale if near else None,
+            determined=pinned or bound_change >= fraction * scale,
             range=(min(flat), max(flat)) if flat else (best[name], best[name]),
             fraction=fraction,
-            better=better,
+            better=(low_v, 100.0 * gain / scale) if gain > fraction * scale else None,
+            feasible=(min(v for v, _ in ok), max(v for v, _ in ok)) if ok else None,
         )
+    return out
+
+
+def edge_values(
+    space: SearchSpace, name: str, best: Values, line: Sequence[tuple[float, float]]
+) -> list[float]:
+    """Values between the optimum and its nearest line point on a side where that is infeasible.
+
+    Args:
+        space: The free variables and bounds.
+        name: The variable.
+        best: The optimum's values.
+        line: (value, objective) of the line's points (NaN or inf: infeasible).
+
+    Returns:
+        :data:`EDGE_POINTS` values per such side, evenly in search coordinates.
+    """
+    k = space.names.index(name)
+    log, v = space.log[k], best[name]
+
+    def x(value: float) -> float:
+        return math.log(value) if log else value
+
+    out: list[float] = []
+    for side in (-1, 1):
+        beyond = [(abs(x(u) - x(v)), u, f) for u, f in line if (u - v) * side > 0]
+        if not beyond:
+            continue
+        _, u, f = min(beyond)
+        if math.isfinite(f):
+            continue
+        for i in range(1, EDGE_POINTS + 1):
+            t = x(v) + (x(u) - x(v)) * i / (EDGE_POINTS + 1)
+            out.append(math.exp(t) if log else t)
+    return out
+
+
+def _evaluate_lines(
+    best: Values,
+    evaluate: Callable[[list[Values]], Sequence[float]],
+    values: dict[str, list[float]],
+) -> dict[str, list[tuple[float, float]]]:
+    """(value, objective) along each variable's line, every point in one batch."""
+    points = [{**best, name: v} for name, vs in values.items() for v in vs]
+    got = list(evaluate(points)) if points else []
+    out: dict[str, list[tuple[float, float]]] = {}
+    at = 0
+    for name, vs in values.items():
+        out[name] = list(zip(vs, got[at : at + len(vs)], strict=True))
+        at += len(vs)
     return out
 
 

@@ -16,9 +16,14 @@ far it is from feasible):
   physical, so a flagged sample means no physical split exists);
 - the point is computed at all (not ``unreachable`` or ``error``).
 
+A search in which no candidate meets every constraint has no optimum: it is refused
+(:class:`InfeasibleError`, naming the constraint and the best value reached) and nothing
+is written.
+
 The result is compared with the identified toe (the design's base point) and with rigid
 feet on the optimum's gait, and its sensitivity is the objective's change for K and C
-±20 %.
+±20 % (the toe file's values when the design does not search them) and for every other
+free variable ±20 % within its bounds.
 """
 
 from __future__ import annotations
@@ -28,10 +33,11 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
+from toeid.errors import InfeasibleError
 from toeid.parallel.engine import Engine, EngineOptions, Progress
-from toeid.sweep.axes import TOE_AXES
+from toeid.sweep.axes import TOE_AXES, axis_unit
 from toeid.sweep.design import Design
-from toeid.sweep.determined import determine_parameters
+from toeid.sweep.determined import determine_parameters, parameter_label
 from toeid.sweep.evaluate import SweepInputs, evaluate_point, failure_row, prepare_inputs
 from toeid.sweep.objectives import (
     OBJECTIVES,
@@ -50,6 +56,7 @@ __all__ = [
     "OBJECTIVES",
     "OptimizeOptions",
     "OptimizeResult",
+    "check_feasible",
     "constraint_violation",
     "objective_value",
     "optimize_design",
@@ -88,6 +95,89 @@ def _feasible_objective(row: SweepRow, opts: OptimizeOptions, design: Design) ->
     return math.nan if any(v.values()) else objective_value(row, opts.objective)
 
 
+def check_feasible(
+    found: SweepRow, evaluated: Sequence[SweepRow], opts: OptimizeOptions, design: Design
+) -> None:
+    """Refuse a search whose best candidate breaks a constraint: it found no optimum.
+
+    Args:
+        found: The search's best candidate.
+        evaluated: Every candidate evaluated.
+        opts: The objective and constraints.
+        design: The design (its split, its file for the message).
+
+    Raises:
+        InfeasibleError: ``found`` breaks a constraint; the message names the first it
+            breaks, the best value any candidate reached and where, and what to change.
+    """
+    v = constraint_violation(found, min_margin=opts.min_margin, ds_split=design.ds_split)
+    if not any(v.values()):
+        return
+    computed = [(r, r.measures) for r in evaluated if r.measures is not None and r.status.computed]
+    tried = f"{len(evaluated)} designs tried"
+    axes = f"widen the axes of {design.path}"
+    if v["failed"] or not computed:
+        raise InfeasibleError(
+            f"no design could be computed ({tried}; the last: {found.message}); {axes}",
+            row=found,
+        )
+
+    def at(row: SweepRow) -> str:
+        return ", ".join(
+            f"{n} {row.values[n]:.4g} {axis_unit(n)}".rstrip()
+            for n in design.names
+            if math.isfinite(row.values[n])
+        )
+
+    if v["margin"]:
+        best, m = max(computed, key=lambda rm: float(rm[1].min_zmp_margin_m))
+        message = (
+            f"no design meets ZMP margin >= {opts.min_margin * 1e3:g} mm (best "
+            f"{m.min_zmp_margin_m * 1e3:.1f} mm at {at(best)}, {tried}); lower "
+            f"min_margin or {axes}"
+        )
+    elif v["limits"]:
+        best, m = min(computed, key=lambda rm: float(rm[1].limit_violations))
+        message = (
+            f"no design stays within the actuator limits (fewest {m.limit_violations:g} "
+            f"violated at {at(best)}, {tried}); {axes} (a slower gait) or raise the limits "
+            "in the robot file"
+        )
+    else:
+        best, m = min(computed, key=lambda rm: float(rm[1].infeasible_samples))
+        message = (
+            f"no design has a physical double-support split (fewest {m.infeasible_samples:g} "
+            f"infeasible samples at {at(best)}, {tried}); {axes} or raise the friction"
+        )
+    raise InfeasibleError(message, row=best)
+
+
+def _neighbours(
+    space: SearchSpace, best: dict[str, float], toe: dict[str, float]
+) -> list[tuple[str, dict[str, float]]]:
+    """The ±20 % points of the sensitivity, labelled (``K-20%`` …).
+
+    K and C move from the optimum's value, or the toe file's (``toe``) when the design
+    does not search them; other free variables stay within their bounds, and a side at
+    a bound is left out.
+    """
+    out: list[tuple[str, dict[str, float]]] = []
+    centre = {**toe, **best}
+    bounds = dict(zip(space.names, zip(space.lower, space.upper, strict=True), strict=True))
+    for name in (*_LOG_AXES, *(n for n in space.names if n not in _LOG_AXES)):
+        value = centre[name]
+        lo, hi = bounds.get(name, (-math.inf, math.inf))
+        for sign in (-1, 1):
+            moved = value * (1 + sign * _STEP)
+            if name in bounds:
+                moved = min(max(moved, lo), hi)
+            if moved == value:
+                continue
+            label = f"{parameter_label(name)}{'+' if sign > 0 else '-'}{int(_STEP * 100)}%"
+            out.append((label, {**centre, name: moved}))
+    return out
+
+
 def _rows_batch(
     inputs: SweepInputs, batch: Sequence[tuple[int, Any]]
 ) -> list[tuple[int, SweepRow]]:
@@ -119,6 +209,7 @@ def optimize_design(
     Raises:
         ParameterError: Nothing free, bad bounds, bad files, an objective over joint
             groups the robot does not have.
+        InfeasibleError: No candidate met every constraint (see :func:`check_feasible`).
         KeyboardInterrupt: After the futures are cancelled and the cluster closed.
     """
     opts = options or OptimizeOptions()
@@ -174,6 +265,7 @@ def optimize_design(
             start=start_point,
         )
         optimum = cache[tuple(sorted(found.values.items()))]
+        check_feasible(optimum, evaluated, opts, design)
         # The references and the ±20 % neighbours, in one parallel batch.
         best = found.values
         refs: list[tuple[dict[str, float], bool]] = [
@@ -181,20 +273,13 @@ def optimize_design(
             ({k: v for k, v in best.items() if k not in TOE_AXES}, True),
             ({k: v for k, v in base_values.items() if k not in TOE_AXES}, True),
         ]
-        labels = []
-        base_for_toe = {n: best.get(n, base_values.get(n)) for n in ("stiffness", "damping")}
-        for name, label in (("stiffness", "K"), ("damping", "C")):
-            value = base_for_toe[name]
-            if value is None:
-                continue
-            for sign in (-1, 1):
-                p = dict(best)
-                p.setdefault("stiffness", float(inputs.robot.toe_stiffness))
-                p.setdefault("damping", float(inputs.robot.toe_damping))
-                p[name] = value * (1 + sign * _STEP)
-                refs.append((p, False))
-                labels.append(f"{label}{'+' if sign > 0 else '-'}{int(_STEP * 100)}%")
-        got = rows(refs)
+        toe = {
+            "stiffness": float(inputs.robot.toe_stiffness),
+            "damping": float(inputs.robot.toe_damping),
+        }
+        moves = _neighbours(space, best, toe)
+        labels = [label for label, _ in moves]
+        got = rows(refs + [(p, False) for _, p in moves])
         base_row, rigid_row, rigid_base_row = got[0], got[1], got[2]
         f_opt = objective_value(optimum, opts.objective)
         sensitivity: dict[str, dict[str, Any]] = {}

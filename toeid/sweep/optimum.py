@@ -193,8 +193,7 @@ class OptimizeResult:
             f"{self.options.method}: {len(self.evaluations)} points, {self.iterations} "
             f"iterations, {self.seconds:.0f} s on {self.where} ({self.message})",
             f"optimum: {where(opt, self.undetermined)}: {self.objective(opt):.3f} {unit}, "
-            f"ZMP margin {opt.min_zmp_margin_m * 1e3:.1f} mm"
-            + ("" if self.feasible(opt) else " (NO FEASIBLE POINT FOUND)"),
+            f"ZMP margin {opt.min_zmp_margin_m * 1e3:.1f} mm",
             f"identified toe ({where(self.base)}): {self.objective(self.base):.3f} {unit}; "
             f"saving {pct(self.saving_pct(self.base))}",
             f"rigid feet: {self.objective(self.rigid):.3f} {unit}; saving "
