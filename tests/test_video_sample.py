@@ -33,7 +33,7 @@ def test_sample_clip_tracks_to_its_truth(sample_track):
     per_frame = np.loadtxt(DATA / "video" / "toe_vibration_truth.csv", delimiter=",", skiprows=1)
     track = sample_track
     assert track.timebase.n_frames == per_frame.shape[0] == 1200
-    assert abs(track.timebase.median_fps - 240.0) < 1e-6
+    assert abs(track.timebase.frame_rate - 240.0) < 1e-6
     err = track.signal - per_frame[track.frame_index, 2]
     assert float(np.sqrt(np.mean(err**2))) < np.radians(0.03)
     pos = track.positions.reshape(-1, 4) - per_frame[track.frame_index, 3:]

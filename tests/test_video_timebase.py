@@ -22,7 +22,7 @@ def test_constant_rate_clip_uses_pts(tmp_path):
     track = track_video(path)
     tb = track.timebase
     assert tb.source == "pts" and not tb.variable_frame_rate
-    assert tb.median_fps == pytest.approx(120.0, rel=1e-6)
+    assert tb.frame_rate == pytest.approx(120.0, rel=1e-6)
     assert tb.dropped_frames == 0 and tb.duplicated_frames == ()
     assert tb.n_frames == truth.n_frames == tb.container_frames == tb.decoded_frames
     assert np.allclose(track.t, truth.t, atol=2e-5)
@@ -71,10 +71,10 @@ def test_fps_override_rescales_slow_motion_timestamps(tmp_path):
     path, truth = _clip(tmp_path, "slowmo", stored_fps=30.0)
     assert probe_video(path).nominal_fps == pytest.approx(30.0)
     plain = track_video(path)
-    assert plain.timebase.median_fps == pytest.approx(30.0, rel=1e-4)
+    assert plain.timebase.frame_rate == pytest.approx(30.0, rel=1e-4)
     track = track_video(path, fps=120.0)
     assert track.timebase.source == "fps-override"
-    assert track.timebase.median_fps == pytest.approx(120.0, rel=1e-4)
+    assert track.timebase.frame_rate == pytest.approx(120.0, rel=1e-4)
     assert np.allclose(track.t, truth.t, atol=1e-4)
 
 
@@ -90,3 +90,31 @@ def test_timebase_without_timestamps_falls_back_to_the_rate():
     )
     assert tb.source == "nominal-fps" and np.allclose(t, np.arange(10) / 50.0)
     assert any("container declares 12 frames but 10 decoded" in w for w in warns)
+
+
+def test_fps_override_on_jittered_timestamps_scales_by_their_mean_step(tmp_path):
+    """The median step of jittered times misstates the rate (ωn 1 % low at ±0.002 %)."""
+    from toeid.vibration.pipeline import identify_track
+
+    path = tmp_path / "vfr.mp4"
+    truth = make_vibration_clip(path, fps=240.0, duration=3.0, vfr=0.3, rng=1, noise=2.0)
+    track = track_video(path, fps=240.0)
+    assert track.timebase.source == "fps-override" and track.timebase.variable_frame_rate
+    ident = identify_track(track, inertia=1.906e-4)
+    err = ident.omega_n - truth.omega_n
+    # chance intervals average to the given rate within ~0.7 % here: that is in the ±
+    assert 0.003 < ident.omega_n_sd / ident.omega_n < 0.01
+    assert abs(err) < 2.5 * ident.omega_n_sd
+
+
+def test_timestamps_rounded_to_a_millisecond_are_no_variable_frame_rate(tmp_path):
+    """Matroska stores 1 ms ticks: 240 fps comes as steps of 4 and 5 ms (median: 250 fps)."""
+    path = tmp_path / "clip.mkv"
+    truth = make_vibration_clip(path, **{**FAST, "fps": 240.0})
+    track = track_video(path)
+    tb = track.timebase
+    assert tb.frame_rate == pytest.approx(240.0, rel=1e-3)
+    assert not tb.variable_frame_rate and tb.scale_sd == 0.0
+    assert not any("variable frame rate" in w or "claims" in w for w in track.warnings)
+    assert np.max(np.abs(track.t - truth.t)) <= 1e-3  # within the file's tick
+    assert track_video(path, fps=240.0).timebase.frame_rate == pytest.approx(240.0, rel=1e-9)

@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 from toeid.errors import IdentificationError
 from toeid.vibration.lsq import solve_least_squares
 from toeid.vibration.relations import damped_omega
+from toeid.vibration.sampling import sampling_rate
 
 __all__ = [
     "DecayFit",
@@ -187,7 +188,7 @@ class DecayFit:
         residual_lag1: Lag-1 autocorrelation of the residuals (≈ 0 for white noise).
         r_squared: 1 − RSS/TSS over the fitted samples.
         n_samples: Number of fitted samples.
-        sampling_rate: Median sampling rate in [Hz].
+        sampling_rate: Sampling rate in [Hz] (mean step, gaps left out).
     """
 
     t_ref: float
@@ -348,7 +349,7 @@ def refit_free_decay(
         residual_lag1=lag1,
         r_squared=r2,
         n_samples=n,
-        sampling_rate=float(1.0 / np.median(np.diff(t))),
+        sampling_rate=sampling_rate(t),
     )
 
 

@@ -100,7 +100,7 @@ def identify_track(
         end=end,
         quantity=quantity,
         blur_px=track.exposure_blur_px,
-        tracking_floor=TRACKING_FLOOR,
+        tracking_floor=_tracking_floor(track),
     )
     unit = str(track.source.get("unit", "px"))
     return dataclasses.replace(
@@ -109,6 +109,12 @@ def identify_track(
         rest_angle_known=not from_lever,
         displacement_unit="file units" if unit in ("", "?") else unit,
     )
+
+
+def _tracking_floor(track: TrackLike) -> dict[str, float]:
+    """The tracking's systematic uncertainty, with the time base's scale (on ωn) if any."""
+    scale_sd = float(getattr(getattr(track, "timebase", None), "scale_sd", 0.0))
+    return {**TRACKING_FLOOR, "time_scale": scale_sd} if scale_sd > 0 else dict(TRACKING_FLOOR)
 
 
 def track_provenance(track: TrackLike, *, lever: float | None = None) -> dict[str, Any]:

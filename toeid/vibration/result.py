@@ -61,7 +61,7 @@ class ToeIdentification:
         coulomb_friction: Dry-friction torque F in [N·m] (angle signals only), or None.
         coulomb_friction_sd: Its uncertainty in [N·m], or None.
         cramer_rao: Relative Cramér–Rao bounds of ζ and ωn and the noise they assume.
-        sampling_rate: Median sampling rate in [Hz].
+        sampling_rate: Sampling rate in [Hz] (mean step, gaps left out).
         warnings: Human-readable warnings about the data.
         input_warnings: Warnings of the tracking or the track file (already logged there).
         rest_angle_known: False when the angle was derived from a displacement (a lever
@@ -134,6 +134,11 @@ class ToeIdentification:
             text += (
                 f", ⊕ tracking floor {100 * floor.get('zeta', 0.0):.2g} % on ζ, "
                 f"{floor.get('omega_n', 0.0):.2g} on ωn (coded-video centroid bias)"
+            )
+        if floor.get("time_scale"):
+            text += (
+                f", ⊕ time scale {100 * floor['time_scale']:.2g} % on ωn (the capture rate "
+                "given, fps, over jittered frame times)"
             )
         return text
 

@@ -194,14 +194,16 @@ def uncertainty_budget(
         zeta_sd_fit: White-noise standard error of ζ from the fit.
         inflation: Factor for correlated residuals, from :func:`correlation_inflation`.
         tracking_floor: Systematic relative standard uncertainty of ``zeta`` and
-            ``omega_n`` (e.g. :data:`TRACKING_FLOOR`); None: no floor.
+            ``omega_n`` (e.g. :data:`TRACKING_FLOOR`), and ``time_scale``, the frame
+            times' scale's (on ωn too); None: no floor.
 
     Returns:
         (sd of ωn [rad/s], sd of ζ, how they are made up: ``omega_n_sd_fit``,
         ``zeta_sd_fit``, ``correlation_inflation``, ``tracking_floor_rel``, ``model``).
     """
     floor = {k: float(v) for k, v in (tracking_floor or {}).items()}
-    omega_n_sd = math.hypot(inflation * omega_n_sd_fit, floor.get("omega_n", 0.0) * omega_n)
+    rel = math.hypot(floor.get("omega_n", 0.0), floor.get("time_scale", 0.0))
+    omega_n_sd = math.hypot(inflation * omega_n_sd_fit, rel * omega_n)
     zeta_sd = math.hypot(inflation * zeta_sd_fit, floor.get("zeta", 0.0) * zeta)
     budget: dict[str, Any] = {
         "omega_n_sd_fit": omega_n_sd_fit,

@@ -47,6 +47,7 @@ class VideoInfo:
     nominal_fps: float
     container_frames: int
     duration_s: float | None
+    tick: float = 0.0  # resolution of the timestamps (the stream's time base) [s]
 
     def provenance(self) -> dict[str, object]:
         """The clip as a track's source records it: path, SHA-256, size, codec."""
@@ -213,6 +214,7 @@ def _info(path: Path, container: Any) -> VideoInfo:
         nominal_fps=float(rate) if rate else 0.0,
         container_frames=int(stream.frames or 0),
         duration_s=duration,
+        tick=float(stream.time_base) if stream.time_base else 0.0,
     )
 
 

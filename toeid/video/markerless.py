@@ -408,6 +408,7 @@ def track_texture(
         fps=fps,
         duplicated=tuple(int(i) for i in index[dups]),
         container_frames=info.container_frames,
+        tick=info.tick,
         decoded_frames=n_decoded if end is None else 0,
     )
     pos, index = pos[keep], index[keep]

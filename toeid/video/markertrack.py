@@ -75,7 +75,7 @@ class MarkerTrack:
         tb = self.timebase
         span = float(self.t[-1] - self.t[0]) if self.t.size else 0.0
         lines = [
-            f"tracked {tb.n_frames} frames over {span:.3f} s at {tb.median_fps:.2f} fps "
+            f"tracked {tb.n_frames} frames over {span:.3f} s at {tb.frame_rate:.2f} fps "
             f"(time base: {tb.source}{', variable frame rate' if tb.variable_frame_rate else ''})",
             f"markers: {self.positions.shape[1]} ({self.source.get('marker_polarity', '?')}), "
             f"{int(self.bridged.sum())} frame(s) bridged",

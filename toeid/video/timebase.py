@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toeid.errors import ParameterError, VideoError
+from toeid.vibration.sampling import regular_steps, sampling_rate
 
 __all__ = ["TimeBase", "build_timebase"]
 
@@ -30,20 +31,24 @@ class TimeBase:
             rescaled to a user-given capture rate) or ``"nominal-fps"`` (no usable
             timestamps: frame index over the container's rate).
         nominal_fps: Frame rate the container claims [1/s].
-        median_fps: Frame rate from the median interval of the times used [1/s].
-        variable_frame_rate: True when intervals vary beyond timestamp jitter.
+        frame_rate: Frame rate of the times used, from their mean step between
+            frames (gaps left out) [1/s] (:func:`toeid.vibration.sampling.sampling_rate`).
+        variable_frame_rate: True when intervals vary beyond the timestamps' resolution.
         duplicated_frames: Decoded frame indices dropped as repeats of the
             previous frame while the markers were moving.
         dropped_frames: Number of frames missing from gaps in the timestamps.
         n_frames: Frames decoded and used.
         container_frames: Frame count the container declares (0 if it does not say).
         decoded_frames: Frames decoded from the start of the clip up to the last one used.
-        interval_spread: (95th − 5th percentile) / median of the used intervals.
+        interval_spread: (95th − 5th percentile) / mean step of the used intervals.
+        scale_sd: Relative standard uncertainty of the times' scale: with ``fps`` on a
+            variable-frame-rate clip, the standard error of its mean step (intervals that
+            vary by chance average to the given rate only so closely); else 0.
     """
 
     source: str
     nominal_fps: float
-    median_fps: float
+    frame_rate: float
     variable_frame_rate: bool
     duplicated_frames: tuple[int, ...]
     dropped_frames: int
@@ -51,13 +56,14 @@ class TimeBase:
     container_frames: int = 0
     decoded_frames: int = 0
     interval_spread: float = 0.0
+    scale_sd: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
         """Return the time base as plain YAML-ready values."""
         return {
             "source": self.source,
             "nominal_fps": float(self.nominal_fps),
-            "median_fps": float(self.median_fps),
+            "frame_rate": float(self.frame_rate),
             "variable_frame_rate": bool(self.variable_frame_rate),
             "duplicated_frames": list(self.duplicated_frames),
             "dropped_frames": int(self.dropped_frames),
@@ -65,6 +71,7 @@ class TimeBase:
             "container_frames": int(self.container_frames),
             "decoded_frames": int(self.decoded_frames),
             "interval_spread": float(self.interval_spread),
+            "scale_sd": float(self.scale_sd),
         }
 
 
@@ -78,6 +85,7 @@ def build_timebase(
     duplicated: tuple[int, ...],
     container_frames: int,
     decoded_frames: int,
+    tick: float = 0.0,
 ) -> tuple[TimeBase, NDArray[np.float64], list[str]]:
     """Choose the frame times and describe them.
 
@@ -92,6 +100,8 @@ def build_timebase(
         duplicated: Decoded indices removed as duplicates.
         container_frames: Frame count the container declares.
         decoded_frames: Frames decoded.
+        tick: Resolution of the timestamps [s] (the stream's time base; 0 if unknown):
+            steps that differ by one tick are rounding, not a variable frame rate.
 
     Returns:
         The time base, the frame times [s] of the kept frames (clip time: the first
@@ -120,8 +130,10 @@ def build_timebase(
         t = pts.astype(np.float64)
         source = "pts"
         if fps is not None:
-            pts_fps = 1.0 / float(np.median(np.diff(t)))
-            t = t * (pts_fps / fps)
+            # the mean step, not the median: a jittered or rounded clock's median step
+            # misstates the rate the file plays at (and so every time, by its ratio)
+            scale = sampling_rate(t) / fps
+            t, tick = t * scale, tick * scale
             source = "fps-override"
     else:
         rate = fps if fps is not None else nominal_fps
@@ -133,27 +145,31 @@ def build_timebase(
         source = "fps-override" if fps is not None else "nominal-fps"
     dt = np.diff(t)
     if dt.size:
-        median_dt = float(np.median(dt))
-        rel = dt / median_dt
+        frame_rate = sampling_rate(t)
+        step = 1.0 / frame_rate
+        rel = dt / step
         multiple = np.rint(rel)
-        gaps = rel > 1.5
-        dropped = int(np.sum(multiple[gaps] - 1))
-        irregular = (np.abs(rel - multiple) > 0.1) | (multiple < 1)
+        gaps = ~regular_steps(t)
+        dropped = int(np.sum(np.maximum(multiple[gaps] - 1, 0)))
+        rounding = 0.1 + tick / step  # a step one tick long or short is the clock's rounding
+        irregular = (np.abs(rel - multiple) > rounding) | (multiple < 1)
         vfr = int(np.sum(irregular)) >= max(2, int(0.01 * dt.size))
         regular = dt[~gaps]
-        spread = float((np.percentile(regular, 95) - np.percentile(regular, 5)) / median_dt)
-        median_fps = 1.0 / median_dt
+        spread = float((np.percentile(regular, 95) - np.percentile(regular, 5)) / step)
     else:
-        dropped, vfr, spread, median_fps = 0, False, 0.0, float(fps or nominal_fps)
-    if nominal_fps > 0 and source == "pts" and abs(median_fps / nominal_fps - 1) > 0.02:
+        dropped, vfr, spread, frame_rate = 0, False, 0.0, float(fps or nominal_fps)
+    scale_sd = 0.0
+    if vfr and source == "fps-override" and usable:
+        scale_sd = float(np.std(regular) / np.mean(regular) / np.sqrt(regular.size))
+    if nominal_fps > 0 and source == "pts" and abs(frame_rate / nominal_fps - 1) > 0.02:
         warnings.append(
-            f"container claims {nominal_fps:.3f} fps but the timestamps give {median_fps:.3f} fps; "
+            f"container claims {nominal_fps:.3f} fps but the timestamps give {frame_rate:.3f} fps; "
             "using the timestamps"
         )
     if vfr:
         warnings.append(
             f"variable frame rate: frame intervals spread {100 * spread:.0f} % around "
-            f"{1e3 / median_fps:.2f} ms; using each frame's own timestamp"
+            f"{1e3 * step:.2f} ms; using each frame's own timestamp"
         )
     if dropped:
         warnings.append(
@@ -174,7 +190,7 @@ def build_timebase(
     tb = TimeBase(
         source=source,
         nominal_fps=float(nominal_fps),
-        median_fps=float(median_fps),
+        frame_rate=float(frame_rate),
         variable_frame_rate=bool(vfr),
         duplicated_frames=tuple(int(i) for i in duplicated),
         dropped_frames=dropped,
@@ -182,6 +198,7 @@ def build_timebase(
         container_frames=int(container_frames),
         decoded_frames=int(decoded_frames),
         interval_spread=spread,
+        scale_sd=scale_sd,
     )
     out = t if keep is None else t[keep]
     return tb, out.astype(np.float64), warnings

@@ -423,6 +423,7 @@ def _assemble(
         fps=clip.fps,
         duplicated=tuple(int(i) for i in idx[dups]),
         container_frames=info.container_frames,
+        tick=info.tick,
         decoded_frames=clip.n_decoded if clip.end is None else 0,
     )
     warns = tb_warns + warns
