@@ -82,12 +82,14 @@ def test_nan_rows_are_dropped_and_counted(tmp_path):
     assert "dropped 2 of 50 rows" in trial.warnings[0]
 
 
-def test_explicit_unit_overrides_the_name(tmp_path):
-    lines = ["time (s),angle,current"] + [f"{k},{k * 0.01},{1.0}" for k in range(10)]
-    (trial,) = read_bench_log(
-        _write(tmp_path / "x.csv", "\n".join(lines)), ColumnSpec(time_unit="ms")
-    )
+def test_an_explicit_unit_sets_a_unit_the_name_leaves_out_and_may_not_contradict_it(tmp_path):
+    rows = [f"{k},{k * 0.01},{1.0}" for k in range(10)]
+    path = _write(tmp_path / "x.csv", "\n".join(["time,angle,current", *rows]))
+    (trial,) = read_bench_log(path, ColumnSpec(time_unit="ms"))
     assert trial.t[-1] == pytest.approx(0.009)
+    path = _write(tmp_path / "s.csv", "\n".join(["time (s),angle,current", *rows]))
+    with pytest.raises(ParameterError, match=r"time_unit='ms' contradicts column 'time \(s\)'"):
+        read_bench_log(path, ColumnSpec(time_unit="ms"))
 
 
 @pytest.mark.parametrize(

@@ -6,6 +6,9 @@ current's sign flipped, a copy of a trial, unlabelled trial rows); the refusal m
 what is wrong, where and by how much, and never write the output.
 """
 
+import math
+import re
+
 import numpy as np
 import pytest
 from conftest import DATA
@@ -88,3 +91,64 @@ def test_a_unit_option_sets_the_unit_of_a_column_whose_name_states_none(tmp_path
     result, _ = _bench_fit(tmp_path, log, "--angle-unit", "deg", "--joint", "knee")
     assert result.exit_code == 0, result.output
     assert "J = 4.585" in result.output  # as from the file in radians
+
+
+def _changed(tmp_path, name, change):
+    header, rows = _knee_rows()
+    change(rows)
+    return _write(tmp_path / name, header, rows)
+
+
+def _add(rows_from, amount):
+    def change(rows):
+        rows[rows_from, 2] += amount
+
+    return change
+
+
+@pytest.mark.parametrize(
+    ("change", "expected"),
+    [
+        # +0.05 rad from data row 2500 on (line 2502): an encoder slip; J came out 0.072.
+        (_add(slice(2500, None), 0.05), r"jumps by \+0\.05\d* rad between lines 2501 and 2502"),
+        (_add(slice(2500, None), -0.2), r"jumps by -0\.2\d* rad between lines 2501 and 2502"),
+        (_add(2500, 0.5), r"the angle sample at line 2502 \(t = 4\.99999 s\) is off by \+0\.5 rad"),
+    ],
+)
+def test_a_jump_the_joint_cannot_make_is_refused_naming_the_line_and_size(
+    tmp_path, change, expected
+):
+    result, out = _bench_fit(tmp_path, _changed(tmp_path, "jump.csv", change))
+    line = _error(result)
+    assert re.search(expected, line), line
+    assert "× the log's normal sample-to-sample change (≤ 0.0042 rad" in line
+    assert "wrap" not in line
+    assert not out.exists()
+
+
+def test_a_whole_turn_jump_is_called_an_encoder_wrap(tmp_path):
+    log = _changed(tmp_path, "wrap.csv", _add(slice(2500, None), 2 * math.pi))
+    line = _error(_bench_fit(tmp_path, log)[0])
+    assert "jumps by +6.28 rad between lines 2501 and 2502" in line
+    assert "1 turn(s) of 2π: it looks like an encoder wrap; unwrap the angle" in line
+
+
+def test_a_trial_pasted_after_itself_is_refused_at_the_seam(tmp_path):
+    # Time goes on, the angle starts again: J came out 0.0327 against 4.585.
+    header, rows = _knee_rows()
+    second = rows.copy()
+    second[:, 0] += rows.shape[0]
+    second[:, 1] += rows[-1, 1] + np.median(np.diff(rows[:, 1]))
+    log = _write(tmp_path / "twice.csv", header, np.vstack([rows, second]))
+    line = _error(_bench_fit(tmp_path, log)[0])
+    assert "between lines 5002 and 5003 (t = 10.0018 s)" in line
+    assert line.endswith("split the log there, or fix the encoder")
+
+
+def test_the_angle_across_a_pause_in_the_logging_is_no_jump(tmp_path):
+    # 1 s without samples: the joint moved meanwhile, as the log's own motion can.
+    header, rows = _knee_rows()
+    log = _write(tmp_path / "pause.csv", header, np.delete(rows, slice(2000, 2500), axis=0))
+    result, _ = _bench_fit(tmp_path, log, "--joint", "knee")
+    assert result.exit_code == 0, result.output
+    assert "1 gap(s) in the timestamps" in result.output

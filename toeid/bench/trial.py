@@ -10,6 +10,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from toeid.bench.jumps import check_angle_jumps
 from toeid.errors import DataError
 
 __all__ = ["BenchTrial", "bench_trial", "make_trial"]
@@ -88,7 +89,8 @@ def make_trial(
         The trial.
 
     Raises:
-        DataError: Fewer than 3 samples, time not strictly increasing, all-zero current.
+        DataError: Fewer than 3 samples, time not strictly increasing, a jump in the
+            angle its motion cannot make (:mod:`toeid.bench.jumps`), all-zero current.
     """
     if rows.size < 3:
         raise DataError(
@@ -119,6 +121,13 @@ def make_trial(
             "is the time unit right? (pass time_unit='s'|'ms'|'us')"
         )
         notes = (*notes, note)
+    if angle is not None and velocity is None:  # a logged velocity, when used, is θ̇
+        check_angle_jumps(
+            tt,
+            angle[rows],
+            where=f"{path}: trial '{name}'",
+            line_of=lambda k: line_of(int(rows[k])),
+        )
     cur = current[rows]
     if not np.any(cur != 0):
         raise DataError(
