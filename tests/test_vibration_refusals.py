@@ -10,7 +10,7 @@ import pytest
 from conftest import SHARED_REAL
 from typer.testing import CliRunner
 
-from toeid.errors import IdentificationError
+from toeid.errors import IdentificationError, ParameterError
 from toeid.io.h264 import ClipWriter
 from toeid.params import read_toe_file
 from toeid.vibration import free_decay_signal, identify_toe
@@ -119,6 +119,16 @@ def test_a_chosen_window_under_two_cycles_says_to_widen_it():
     assert "start= and end= keep 0.15 s, 1.4 periods; widen them to at least 0.31 s" in str(
         err.value
     )
+
+
+@pytest.mark.parametrize("start", [0.0, 0.3])
+def test_a_start_in_the_hold_names_the_release(start):
+    t, theta = free_decay_signal(240, hold=0.5, noise=math.radians(0.02), rng=4)
+    with pytest.raises(ParameterError, match=r"before the release at 0\.50\d s") as err:
+        identify_toe(t, theta, inertia=J, start=start)
+    assert err.value.key == "start" and "pass start=0.50" in str(err.value)
+    at_release = identify_toe(t, theta, inertia=J, start=0.51)
+    assert at_release.omega_n == pytest.approx(WN, rel=1e-4)
 
 
 def _reversed(t: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -131,6 +131,25 @@ def _fit_segment(t: FloatArray, x: FloatArray) -> tuple[DecayFit, Extrema]:
     return fit, find_extrema(t, x - fit.theta_eq, period=2 * math.pi / fit.omega_d)
 
 
+def _check_start_not_held(t: FloatArray, x: FloatArray, start: float) -> None:
+    """Refuse a ``start`` a quarter period or more before the toe is let go.
+
+    The samples before the release are the toe held still: no free decay fits them.
+    """
+    if t.size < 20:
+        return  # the window's own checks refuse it
+    release = find_release(t, x)
+    per = early_period(t, x, release.index) / float(np.median(np.diff(t)))
+    if release.held and release.index >= max(5, 0.25 * per):
+        raise ParameterError(
+            f"start={start:g} s is {release.time - start:.3f} s before the release at "
+            f"{release.time:.3f} s: the toe is held still until then, and a free decay "
+            f"starts when it is let go; pass start={release.time:.3f} or later, or leave it "
+            "out to start at the release",
+            key="start",
+        )
+
+
 def _noise_floor(
     t: FloatArray, x: FloatArray, lo: int, hi: int, fit: DecayFit, release: Release | None
 ) -> NoiseFloor:
@@ -209,6 +228,8 @@ def identify_toe(
                 f"the release was found at {release.time:.3f} s, leaving {hi - lo} samples; "
                 "the clip ends too soon after release, or pass start="
             )
+    else:
+        _check_start_not_held(t_all[lo:hi], x_all[lo:hi], start)
     from_rest = bool(release and release.held)
     disturbed_at: float | None = None
     if end is None:
