@@ -15,6 +15,7 @@ __all__ = [
     "ModelError",
     "OutputError",
     "ParameterError",
+    "SimulationError",
     "ToeidError",
     "TrackingError",
     "VideoError",
@@ -77,6 +78,20 @@ class InfeasibleError(ToeidError, RuntimeError):
     def __init__(self, message: str, *, row: object = None):
         super().__init__(message)
         self.row = row
+
+
+class SimulationError(ToeidError, RuntimeError):
+    """A forward simulation diverged: a state or a control stopped being a number.
+
+    Attributes:
+        time: Simulated time of the first bad step in [s], if known.
+        joint: The joint (or actuator) MuJoCo flagged, if known.
+    """
+
+    def __init__(self, message: str, *, time: float | None = None, joint: str | None = None):
+        super().__init__(message)
+        self.time = time
+        self.joint = joint
 
 
 class ModelError(ToeidError, ValueError):

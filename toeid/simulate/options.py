@@ -12,7 +12,14 @@ from dataclasses import dataclass
 from toeid.dynamics.model import DS_SPLITS
 from toeid.errors import ParameterError
 
-__all__ = ["FallCriteria", "SimulateOptions"]
+__all__ = ["MAX_BANDWIDTH", "FallCriteria", "SimulateOptions"]
+
+#: Fastest PD loop [Hz], of ``bandwidth`` and of ``bandwidth·√kp_scale`` alike (a Kp
+#: ``kp_scale`` times larger, with Kd by its square root, is the loop of a bandwidth
+#: √kp_scale times higher). MuJoCo applies Kp explicitly at the 1 ms step: at 100 Hz
+#: ω·dt = 0.63 against the explicit limit of 2, the margin the coupled joints need, whose
+#: fastest modes are faster than each joint's own loop.
+MAX_BANDWIDTH = 100.0
 
 
 def _positive(name: str, value: float, *, upper: float = math.inf) -> None:
@@ -54,7 +61,9 @@ class SimulateOptions:
             (:func:`toeid.simulate.gains.drive_gains`). 4 Hz sits below the toe's 9.6 Hz
             vibration and above the 0.6 Hz step rate.
         damping_ratio: ζ of the PD.
-        kp_scale: Factor on every Kp; Kd scales with its square root (ζ is kept).
+        kp_scale: Factor on every Kp; Kd scales with its square root (ζ is kept), so the
+            loop's bandwidth is ``bandwidth·√kp_scale``, bounded like ``bandwidth`` by
+            :data:`MAX_BANDWIDTH`.
         weld_timeconst: Time constant of the assisted run's soft weld [s] (MuJoCo
             ``solref``); 0.02 s is MuJoCo's default for a soft constraint.
         settle: Time the first pose settles on the floor before the walk starts [s]
@@ -83,11 +92,20 @@ class SimulateOptions:
     plots: bool = True
 
     def __post_init__(self) -> None:
-        _positive("bandwidth", self.bandwidth, upper=100.0)
+        _positive("bandwidth", self.bandwidth, upper=MAX_BANDWIDTH)
         _positive("damping_ratio", self.damping_ratio, upper=10.0)
         if not (math.isfinite(self.kp_scale) and self.kp_scale >= 0):
             raise ParameterError(
                 f"kp_scale={self.kp_scale!r}: expected a number >= 0 (0 turns the PD off)",
+                key="kp_scale",
+            )
+        if self.bandwidth * math.sqrt(self.kp_scale) > MAX_BANDWIDTH:
+            raise ParameterError(
+                f"kp_scale={self.kp_scale:g} at bandwidth={self.bandwidth:g} Hz makes the PD a "
+                f"{self.bandwidth * math.sqrt(self.kp_scale):.4g} Hz loop (a Kp "
+                f"{self.kp_scale:g} times larger is a bandwidth {math.sqrt(self.kp_scale):.4g} "
+                f"times higher), above the {MAX_BANDWIDTH:g} Hz bound of both; expected "
+                f"kp_scale at most {(MAX_BANDWIDTH / self.bandwidth) ** 2:.4g}",
                 key="kp_scale",
             )
         _positive("weld_timeconst", self.weld_timeconst, upper=10.0)

@@ -189,6 +189,15 @@ class SimulationReport:
                 f"{tot['simulated']:.1f}/{tot['predicted']:.1f}"
                 + (f" ({pct:+.1f} %)" if pct is not None else "")
             )
+            run = self.assisted if name == "assisted" else self.free
+            if run.clipped:
+                # a saturated PD is no longer the loop its gains describe: say why the
+                # energy is off rather than leave a number that looks like a result
+                lines.append(
+                    f"  warning: drives at their peak torque in {run.clipped} of {len(run)} steps "
+                    f"({100 * run.clipped / len(run):.0f} %): the PD saturates; lower "
+                    f"kp_scale={self.gains.kp_scale:g} or bandwidth={self.gains.bandwidth:g}"
+                )
             zmp = c["zmp"].get("all")
             if zmp and zmp["rms_difference_m"] is not None:
                 lines.append(

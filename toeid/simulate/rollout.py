@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toeid.simulate.contacts import FOOT_COLUMNS, foot_forces
+from toeid.simulate.diverge import check_diverged, mujoco_warnings_logged
 from toeid.simulate.fall import Fall, check_fall
 from toeid.simulate.gains import DriveGains
 from toeid.simulate.model import SimModel
@@ -121,7 +122,14 @@ def _weld_wrench(sim: SimModel, d: mujoco.MjData, out: F64) -> F64:
 
 
 def _settle(
-    sim: SimModel, d: mujoco.MjData, ref: Reference, kp: F64, kd: F64, ctrl: F64, time: float
+    sim: SimModel,
+    d: mujoco.MjData,
+    ref: Reference,
+    kp: F64,
+    kd: F64,
+    ctrl: F64,
+    time: float,
+    fix: str,
 ) -> F64:
     """Hold the first sample's control with the pelvis free; the settled offset (3,) [m]."""
     import mujoco
@@ -133,8 +141,9 @@ def _settle(
     m.actuator_biasprm[:, 1] = -kp
     m.actuator_biasprm[:, 2] = -kd
     d.ctrl[:] = ctrl
-    for _ in range(round(time / ref.timestep)):
+    for k in range(round(time / ref.timestep)):
         mujoco.mj_step(m, d)
+        check_diverged(m, d, time=(k + 1) * ref.timestep, run="settling of the first pose", fix=fix)
     d.time = ref.t[0]
     return np.array([0.0, 0.0, float(d.qpos[2] - ref.qpos[0, 2])])
 
@@ -164,7 +173,24 @@ def simulate_run(
 
     Returns:
         The record.
+
+    Raises:
+        SimulationError: The run diverged (:func:`~toeid.simulate.diverge.check_diverged`).
     """
+    with mujoco_warnings_logged():
+        return _simulate(sim, ref, gains, assisted, fall, phase, contact, settle)
+
+
+def _simulate(
+    sim: SimModel,
+    ref: Reference,
+    gains: DriveGains,
+    assisted: bool,
+    fall: FallCriteria | None,
+    phase: NDArray[np.str_] | None,
+    contact: dict[str, NDArray[np.str_]] | None,
+    settle: float,
+) -> Run:
     import mujoco
 
     criteria = fall or FallCriteria()
@@ -184,18 +210,24 @@ def simulate_run(
     bias = np.stack([-kp, -kd], axis=-1)  # (S, n, 2): biasprm[1:3] of every actuator
     peak = np.where(m.actuator_forcelimited.astype(bool), m.actuator_forcerange[:, 1], np.inf)
     loaded = LOADED_SHARE * sim.mass * float(np.linalg.norm(m.opt.gravity))
-    offset = _settle(sim, d, ref, kp[0], kd[0], ctrl[0], settle)
+    fix = (
+        f"lower kp_scale={gains.kp_scale:g} or bandwidth={gains.bandwidth:g} (the PD's gains), "
+        "or check the robot file's masses and torque limits"
+    )
+    offset = _settle(sim, d, ref, kp[0], kd[0], ctrl[0], settle, fix)
     shift = np.pad(offset, (0, m.nq - 3))
     d.eq_active[sim.weld] = assisted
     d.mocap_quat[0] = ref.qpos[0, 3:7]
     fell: Fall | None = None
     last = n
+    which = "assisted run" if assisted else "free run"
     for i in range(n):
         m.actuator_biasprm[:, 1:3] = bias[i]
         d.ctrl[:] = ctrl[i]
         if assisted:
             d.mocap_pos[0], d.mocap_quat[0] = ref.qpos[i, :3] + offset, ref.qpos[i, 3:7]
         mujoco.mj_step(m, d)
+        check_diverged(m, d, time=float(ref.t[i] + ref.timestep), run=which, fix=fix)
         qpos[i], qvel[i] = d.qpos, d.qvel
         tau[i] = d.actuator_force
         feet[i], zmp[i] = foot_forces(sim, d)
