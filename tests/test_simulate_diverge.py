@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from refusal import assert_refused
 from test_simulate import ALL_DRIVES
-from test_sweep_design import TOE
+from test_sweep_design import TOE, write_design
 
 from toeid.dynamics import Trajectory, map_transmission, predict
 from toeid.errors import ParameterError, SimulationError
@@ -20,6 +20,7 @@ from toeid.simulate import (
     build_sim_model,
     drive_gains,
     simulate_run,
+    simulate_walk,
 )
 from toeid.simulate.options import MAX_BANDWIDTH
 
@@ -123,3 +124,19 @@ def test_the_command_refuses_a_kp_scale_above_its_bound_before_any_work(tmp_path
         watch=[tmp_path],
         names=["--kp-scale 1e+09", "--bandwidth 4 Hz", "at most 625"],
     )
+
+
+def test_the_summary_says_in_how_many_steps_the_drives_saturate(tmp_path):
+    write_design(tmp_path, {"stiffness": "0.7"})
+    files = {"toe": tmp_path / "toe.yaml", "transmission": tmp_path / "transmission.yaml"}
+    report = simulate_walk(
+        **files, gait=tmp_path / "gait.yaml", options=SimulateOptions(kp_scale=30, plots=False)
+    )
+    peak = report.sim.model.actuator_forcerange[:, 1]
+    lines = report.summary().splitlines()
+    for run in (report.assisted, report.free):
+        # counted from the recorded torques: a step with any drive at its peak
+        clipped = int(np.any(np.abs(run.tau) >= peak - 1e-9, axis=1).sum())
+        assert clipped > 0  # a 22 Hz loop on this walk saturates
+        text = f"drives at their peak torque in {clipped} of {len(run)} steps"
+        assert sum(text in line for line in lines) == 1
