@@ -44,11 +44,11 @@ def test_smoothing_recovers_the_energy_of_a_noisy_log(planned, tmp_path):
     noisy[cols] = noisy[cols] + np.random.default_rng(3).normal(0.0, 2e-4, size=noisy[cols].shape)
     noisy.to_csv(tmp_path / "noisy.csv", index=False)
     clean = predict(robot, read_joint_trajectory(tmp_path / "clean.csv", robot)).totals()["energy"]
-    raw = predict(robot, read_joint_trajectory(tmp_path / "noisy.csv", robot)).totals()["energy"]
+    with pytest.raises(DataError, match="mostly noise once differentiated"):
+        read_joint_trajectory(tmp_path / "noisy.csv", robot)  # twice-differentiated noise
     smoothed = predict(
         robot, read_joint_trajectory(tmp_path / "noisy.csv", robot, smooth=0.1)
     ).totals()["energy"]
-    assert raw > 3 * clean  # twice-differentiated noise
     assert smoothed == pytest.approx(clean, rel=0.05)
 
 

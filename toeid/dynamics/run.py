@@ -84,6 +84,7 @@ def run_prediction(
     """
     from toeid.dynamics.transmission import map_transmission
     from toeid.gait import read_gait_file
+    from toeid.gait.toe_step import check_toe_step
     from toeid.robot import load_robot
 
     opts = options or PredictOptions()
@@ -103,6 +104,9 @@ def run_prediction(
             logger.warning("rigid_feet: the toe file's K and C are not used")
     else:
         robot = load_robot(_path(robot_file), toe=toe.toe_joint if toe is not None else None)
+    if not opts.trajectory_given:
+        source = None if opts.dt is not None else f"{gait_file or 'the shipped gait'}:dt"
+        check_toe_step(robot, gait.dt, source=source)
     if opts.compare_rigid and robot.rigid_feet:
         raise ParameterError("the rigid comparison needs a robot with passive toes")
     if opts.sweeping and robot.rigid_feet:

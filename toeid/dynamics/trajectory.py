@@ -35,9 +35,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toeid.dynamics.contacts import CONTACT_LABELS
+from toeid.dynamics.noise import check_noise
 from toeid.errors import DataError
 from toeid.gait.support import phase_labels
 from toeid.io.table import Table, read_table
+from toeid.io.timestamps import check_increasing, check_no_gaps
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -198,6 +200,17 @@ def read_joint_trajectory(
             f"{p}: the rates or accelerations of its columns are not finite (a jump over a "
             "tiny time step?); check t_s and the values"
         )
+    contact = labels(table, ("r_contact", "l_contact"))
+    check_holds_step(p, contact, t)
+    check_noise(
+        [table.label(_index(table, c)) for c in columns],
+        ["m" if c.endswith("_m") else "rad" for c in columns],
+        numeric,
+        acc,
+        t,
+        smooth,
+        path=str(p),
+    )
     model = robot.model
     n = len(t)
     q = np.zeros((n, model.nq))
@@ -219,7 +232,6 @@ def read_joint_trajectory(
         q[:, robot.q_index(name)] = pos[:, 6 + k]
         v[:, robot.v_index(name)] = vel[:, 6 + k]
         a[:, robot.v_index(name)] = acc[:, 6 + k]
-    contact = labels(table, ("r_contact", "l_contact"))
     from toeid.io import sha256_file
 
     return Trajectory(
@@ -301,6 +313,7 @@ def _read_gait_table(table: Table, robot: Robot) -> Trajectory:
         if side_table.lookup("margin_m") is not None:
             margin = side_table.si_columns(["margin_m"])[:, 0]
     contact = labels(side_table, ("r_contact", "l_contact"))
+    check_holds_step(p, contact, t)
     phase_col = side_table.lookup("phase")
     phase = (
         side_table.text(phase_col[0])
@@ -391,9 +404,13 @@ def derivatives(values: F64, t: F64, window: float | None) -> tuple[F64, F64, F6
     return out[0], out[1], out[2]
 
 
+#: Columns of words: read as written, so a label such as ``none`` is named, not missing.
+_LABEL_COLUMNS = ("r_contact", "l_contact", "r_toe_state", "l_toe_state", "phase")
+
+
 def read_joints_table(p: Path) -> Table:
     """The table of a joints or zmp file; a file without a line of column names is refused."""
-    table = read_table(p, kind="joints CSV")
+    table = read_table(p, kind="joints CSV", text_columns=_LABEL_COLUMNS)
     for note in table.notes:
         logger.info("%s", note)
     if not table.header:
@@ -405,17 +422,35 @@ def read_joints_table(p: Path) -> Table:
 
 
 def labels(table: Table, names: tuple[str, str]) -> dict[str, NDArray[np.str_]]:
-    """Side → (N,) labels of the ``r_…``/``l_…`` text columns (both present)."""
+    """Side → (N,) labels of the ``r_…``/``l_…`` contact columns (both present), checked."""
     out = {}
     for side, name in zip(("r", "l"), names, strict=True):
-        hit = table.lookup(name)
-        assert hit is not None  # checked by the caller
-        out[side] = table.text(hit[0])
+        k = _index(table, name)
+        words = table.text(k)
+        bad = np.flatnonzero(~np.isin(words, CONTACT_LABELS))
+        if bad.size:
+            i = int(bad[0])
+            raise DataError(
+                f"{table.path}: column {table.label(k)!r}, line {table.line_of(i)}: unknown "
+                f"contact label {str(words[i])!r} ({bad.size} such cell(s)); use "
+                f"{', '.join(CONTACT_LABELS)} (swing for a foot in the air)"
+            )
+        out[side] = words
     return out
 
 
+def _index(table: Table, name: str) -> int:
+    hit = table.lookup(name)
+    assert hit is not None  # checked by the caller
+    return hit[0]
+
+
 def times(table: Table, *, at_least: int) -> F64:
-    """The time column in [s]: numbers, finite, strictly increasing (else the line is named)."""
+    """The time column in [s]: numbers, finite, strictly increasing, without gaps.
+
+    The increase and gap rules are :mod:`toeid.io.timestamps`' (a repeated time is a clock
+    coarser than the sampling); a bad value's file line is named.
+    """
     p = table.path
     t = table.si_columns(["t_s"])[:, 0]
     if len(t) < at_least:
@@ -430,15 +465,24 @@ def times(table: Table, *, at_least: int) -> F64:
         raise DataError(
             f"{p}: t_s = {t[i]:.4g} s at line {table.line_of(i)} is beyond ±1e7 s; times in s"
         )
-    back = np.flatnonzero(np.diff(t) < 1e-9)
-    if back.size:
-        i = int(back[0]) + 1
-        raise DataError(
-            f"{p}: t_s must increase strictly (by at least 1 ns); line {table.line_of(i)} has "
-            f"t = {t[i]:.9g} s after {t[i - 1]:.9g} s ({back.size} such step(s)); sort or drop "
-            "the rows"
-        )
+    check_increasing(t, path=p, line_of=table.line_of)
+    check_no_gaps(t, path=p, line_of=table.line_of)
     return np.asarray(t, dtype=np.float64)
+
+
+def check_holds_step(path: Path, contact: dict[str, NDArray[np.str_]], t: F64) -> None:
+    """Refuse a motion in which no foot lifts off and lands again (no step of a walk)."""
+    for side in ("r", "l"):
+        air = contact[side] == "swing"
+        lifts = np.flatnonzero(~air[:-1] & air[1:])
+        if lifts.size and np.any(~air[lifts[0] + 1 :]):
+            return
+    raise DataError(
+        f"{path}: {len(t)} rows over {t[-1] - t[0]:.4g} s (t = {t[0]:.6g}–{t[-1]:.6g} s) hold "
+        "no step: no foot lifts off (a contact turning to swing) and lands again; a walk's "
+        "torques and energy need at least one step, so log from before a foot's lift-off to "
+        "after its landing"
+    )
 
 
 _MAX_BASE = (1e4, 1e4, 1e4, 100.0, 100.0, 100.0)  # [m] and [rad]: far beyond any walk

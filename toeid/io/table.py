@@ -16,7 +16,7 @@ import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -196,12 +196,16 @@ class Table:
         return out
 
 
-def read_table(path: str | os.PathLike[str], *, kind: str = "table") -> Table:
+def read_table(
+    path: str | os.PathLike[str], *, kind: str = "table", text_columns: Iterable[str] = ()
+) -> Table:
     """Read a delimited text table, sniffing its layout (see :mod:`toeid.io.layout`).
 
     Args:
         path: The file.
         kind: What the file should be (``bench log``), for messages.
+        text_columns: Names of label columns read as written: a cell ``none`` or ``NA`` there is
+            the word, not a missing value.
 
     Returns:
         The table; its notes say what was skipped or assumed.
@@ -254,6 +258,7 @@ def read_table(path: str | os.PathLike[str], *, kind: str = "table") -> Table:
         numbers,
         layout,
         max([len(names), *(len(split_line(x, layout.sep)) for x in sample)]),
+        {k for k, n in enumerate(names) if n.strip().lower() in {w.lower() for w in text_columns}},
     )
     width = max(len(names), len(cells.columns))
     if layout.header is not None and width > len(names):
@@ -323,7 +328,7 @@ def _empty(col: pd.Series) -> bool:
 
 
 def _parse(
-    path: Path, body: str, numbers: Sequence[int], layout: Layout, width: int
+    path: Path, body: str, numbers: Sequence[int], layout: Layout, width: int, words: set[int]
 ) -> pd.DataFrame:
     """The data lines as a frame (pandas' C parser): number columns as floats, others text.
 
@@ -333,10 +338,13 @@ def _parse(
         numbers: File line of each data line.
         layout: How to split them.
         width: Fields a row may have (the header's, or the widest sniffed line's).
+        words: Columns read as text as written (no missing-value words).
     """
     import pandas as pd
 
     widest = max(width, 1)
+    # per column (keys are the integer column names; the stubs say str)
+    na_cells: dict[Any, list[str]] = {k: _NA_CELLS for k in range(widest) if k not in words}
     if not body.strip():
         return pd.DataFrame({k: pd.Series([], dtype=object) for k in range(widest)})
     try:
@@ -347,7 +355,8 @@ def _parse(
             names=list(range(widest)),
             index_col=False,
             decimal=layout.decimal,
-            na_values=_NA_CELLS,
+            na_values=na_cells,
+            dtype={k: str for k in words},
             keep_default_na=False,
             skipinitialspace=True,
             skip_blank_lines=False,

@@ -1,0 +1,72 @@
+"""The largest sampling step that still shows the passive toe's ringing.
+
+A swinging toe rings at ωn = √(K / (J + M·L²)) (Eq. 9). Its angle, the torques it feeds
+and the energy summed over the samples follow it only with several samples a period: at
+a tenth of the period 2π/ωn the shipped toe (ωn 60.3 rad/s, period 0.104 s) keeps its
+swing range within 0.01° and the walk's ∫|P| within 0.15 % of the 1 ms walk's
+(1315.9 J for 1314.0 J); at 0.04 s its range shrank from −10.00…7.51° to −9.72…5.13°
+and ∫|P| fell 3 % (1273.0 J).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+from toeid.errors import ParameterError
+
+if TYPE_CHECKING:
+    from toeid.robot import Robot
+
+__all__ = ["SAMPLES_PER_PERIOD", "check_toe_step", "toe_step_limit"]
+
+#: Fewest samples per period 2π/ωn of the free toe.
+SAMPLES_PER_PERIOD = 10
+
+
+def toe_step_limit(robot: Robot) -> float | None:
+    """The largest sample step [s] for the robot's passive toe: 2π/(ωn·10).
+
+    Args:
+        robot: The robot (its toe K and the toe link's inertia about the joint).
+
+    Returns:
+        The step [s], or ``None`` for rigid feet or a toe without stiffness.
+    """
+    inertia = robot.toe_link.inertia_about_joint
+    if robot.rigid_feet or not robot.toe_joints or robot.toe_stiffness <= 0 or inertia <= 0:
+        return None
+    return 2.0 * math.pi / (math.sqrt(robot.toe_stiffness / inertia) * SAMPLES_PER_PERIOD)
+
+
+def check_toe_step(robot: Robot, dt: float, *, source: str | None = None) -> None:
+    """Refuse a sampling step too coarse for the robot's passive toe.
+
+    Args:
+        robot: The robot.
+        dt: The walk's sample step [s].
+        source: Where ``dt`` comes from when not from the ``dt`` option (a gait file's
+            ``path:dt``), for the message.
+
+    Raises:
+        ParameterError: ``dt`` above :func:`toe_step_limit` (``key`` is ``dt``).
+    """
+    limit = toe_step_limit(robot)
+    if limit is None or dt <= limit:
+        return
+    wn = math.sqrt(robot.toe_stiffness / robot.toe_link.inertia_about_joint)
+    given = f"dt={dt:g}" if source is None else f"{source} = {dt:g}"
+    raise ParameterError(
+        f"{given} s is too coarse for the passive toe: it rings at ωn = {wn:.4g} rad/s "
+        f"(K {robot.toe_stiffness:.4g} N·m/rad, J {robot.toe_link.inertia_about_joint:.4g} "
+        f"kg·m²), a period 2π/ωn of {2 * math.pi / wn:.4g} s, and a step above a "
+        f"{SAMPLES_PER_PERIOD}th of it misses the swing's peaks (its range, torques and "
+        f"energy come out wrong); use dt <= {_down(limit)} s",
+        key="dt",
+    )
+
+
+def _down(value: float) -> str:
+    """``value`` rounded down to 3 significant digits (so the step shown is allowed)."""
+    digits = 2 - math.floor(math.log10(value))
+    return f"{math.floor(value * 10**digits) / 10**digits:.{max(digits, 0)}f}"
