@@ -30,7 +30,11 @@ def simulate(
     ] = 4.0,
     kp_scale: Annotated[
         float,
-        typer.Option("--kp-scale", help="Factor on every Kp (Kd by its square root); 0: no PD."),
+        typer.Option(
+            "--kp-scale",
+            help="Factor on every Kp (Kd by its square root); 0: no PD; at most "
+            "(100 / bandwidth)².",
+        ),
     ] = 1.0,
     weld_timeconst: Annotated[
         float,
