@@ -205,9 +205,9 @@ def test_six_joint_headerless_log_names_the_moving_columns_and_fits_the_chosen_j
 
 
 def test_logs_of_the_same_name_in_two_folders_are_told_apart_and_a_repeat_is_refused(tmp_path):
-    for run in ("run1", "run2"):
+    for run, n in (("run1", 3000), ("run2", 3100)):  # two recordings, not one copied
         (tmp_path / run).mkdir()
-        _log(tmp_path / run / "log.csv")
+        _log(tmp_path / run / "log.csv", n)
     out = tmp_path / "t.yaml"
     a, b = tmp_path / "run1" / "log.csv", tmp_path / "run2" / "log.csv"
     result = _run(a, b, "--ki", 1, "-o", out, "--no-sensitivity")

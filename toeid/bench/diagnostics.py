@@ -155,6 +155,8 @@ def fit_problems(
     pooled: Solution,
     params: dict[str, float],
     correlation: dict[str, float],
+    *,
+    ki: float,
 ) -> list[str]:
     """Reasons the pooled fit identifies nothing trustworthy (then it is not written).
 
@@ -163,10 +165,12 @@ def fit_problems(
         pooled: The pooled solution.
         params: Its parameters by name.
         correlation: Its estimate correlations.
+        ki: Torque constant [N·m per current unit], to state J in [kg·m²].
 
     Returns:
         One line per reason: pooled NRMSE over 90 %, J ≤ 0 or its covariance sd over
-        50 % of J (when J is fitted), condition number over 1e4.
+        50 % of J (when J is fitted; a J and C that come out sharply negative together
+        say the current's sign is opposite to the angle's), condition number over 1e4.
     """
     out: list[str] = []
     if pooled.nrmse > NRMSE_FAIL:
@@ -178,7 +182,17 @@ def fit_problems(
             f"current of the joint whose motion is {motion}?"
         )
     j, sd_j = params.get("J"), float(pooled.sd[0])
-    if j is not None and (j <= 0 or sd_j > J_RELATIVE_SD_FAIL * abs(j)):
+    sharp = j is not None and sd_j <= J_RELATIVE_SD_FAIL * abs(j)
+    if j is not None and j < 0 and sharp and params["C"] < 0:
+        # Eq. 12 with I → −I: every parameter changes sign, and is as well determined.
+        also = "do C and B" if params.get("B", params.get("B+", 0.0)) < 0 else "does C"
+        out.append(
+            f"J comes out negative ({ki * j:.4g} ± {ki * sd_j:.2g} kg·m²), and so {also}: "
+            "the current's sign is opposite to the angle's (a common driver convention); "
+            "negate one of them: multiply the current column (or the angle column) by −1 "
+            "in the log"
+        )
+    elif j is not None and (j <= 0 or not sharp):
         out.append(
             f"J is not identifiable from these logs (J = {j:.3g} ± {sd_j:.2g}, covariance "
             "sd): the motion has too little acceleration that speed does not explain "

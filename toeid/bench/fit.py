@@ -69,11 +69,21 @@ def _unique_names(trials: Sequence[BenchTrial]) -> list[BenchTrial]:
     """Trials named by file stem; logs of the same name in other folders get the folder."""
     out = list(trials)
     seen: dict[tuple[str, str], str] = {}
+    contents: dict[tuple[str, str], str] = {}  # (SHA-256, trial in its file) → path
     for t in out:
         key = (t.name, t.path)
         if key in seen:
             raise DataError(f"the same log is given twice: {t.path} (trial '{t.name}')")
         seen[key] = t.path
+        stem = Path(t.path).stem
+        content = (t.sha256, t.name[len(stem) :] if t.name.startswith(stem) else t.name)
+        if t.sha256 and content in contents:
+            raise DataError(
+                f"{contents[content]} and {t.path} hold the same bytes (SHA-256 "
+                f"{t.sha256[:12]}…): a copy is not an independent trial (it shrinks the spread "
+                "over trials and the pooled sd); give each log once"
+            )
+        contents[content] = t.path
     names = [t.name for t in out]
     for k, t in enumerate(out):
         if names.count(t.name) > 1:
@@ -295,7 +305,7 @@ def fit_transmission(
         warnings += [w for w in trial.warnings if w not in warnings]
     for w in warnings:
         log.info(w)  # also in the result and its summary; logged for library callers
-    problems = fit_problems(trials, pooled, pooled_params, correlation)
+    problems = fit_problems(trials, pooled, pooled_params, correlation, ki=ki)
 
     return TransmissionFit(
         joint=joint,
