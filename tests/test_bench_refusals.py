@@ -8,12 +8,14 @@ what is wrong, where and by how much, and never write the output.
 
 import math
 import re
+import shutil
 
 import numpy as np
 import pytest
 from conftest import DATA
 from typer.testing import CliRunner
 
+from toeid.bench import FitOptions, fit_transmission, read_bench_log
 from toeid_cli.main import app
 
 KNEE = DATA / "bench" / "knee_trial1.csv"
@@ -152,3 +154,52 @@ def test_the_angle_across_a_pause_in_the_logging_is_no_jump(tmp_path):
     result, _ = _bench_fit(tmp_path, log, "--joint", "knee")
     assert result.exit_code == 0, result.output
     assert "1 gap(s) in the timestamps" in result.output
+
+
+def test_a_current_of_the_opposite_sign_is_named_with_the_negative_j_it_gives(tmp_path):
+    # Eq. 12 is linear in I: −I gives exactly −J, −C, −B, as sharply determined.
+    (trial,) = read_bench_log(KNEE)
+    j = KI * fit_transmission([trial], ki=KI, options=FitOptions(sensitivity=False)).pooled["J"]
+
+    def negate(rows):
+        rows[:, 3] = -rows[:, 3]
+
+    line = _error(_bench_fit(tmp_path, _changed(tmp_path, "neg.csv", negate))[0])
+    assert f"J comes out negative ({-j:.4g} ± " in line
+    assert "kg·m²), and so do C and B: the current's sign is opposite to the angle's" in line
+    assert "multiply the current column (or the angle column) by −1" in line
+    assert "not identifiable" not in line
+
+
+def test_a_copy_of_a_trial_under_another_name_is_refused(tmp_path):
+    # Its trial sd is 0 and the pooled sd √2 too small: it is no second trial.
+    copy = tmp_path / "copy.csv"
+    shutil.copyfile(KNEE, copy)
+    line = _error(_bench_fit(tmp_path, KNEE, copy)[0])
+    assert f"{KNEE} and {copy} hold the same bytes (SHA-256 " in line
+    assert line.endswith("give each log once")
+
+
+def test_rows_without_a_trial_label_are_named_not_fitted_as_a_trial(tmp_path):
+    header, rows = _knee_rows()
+    labels = np.where(np.arange(rows.shape[0]) < 2500, "a", "b")
+    labels[100:111] = ""
+    body = [
+        f"{int(r[0])},{r[1]:.9g},{r[2]:.9g},{r[3]:.9g},{label}"
+        for r, label in zip(rows, labels, strict=True)
+    ]
+    log = tmp_path / "labelled.csv"
+    log.write_text("\n".join([header + ",trial", *body]) + "\n")
+    line = _error(_bench_fit(tmp_path, log, "--trial-col", "trial")[0])
+    assert "11 row(s) have no label in the trial column 'trial' (line(s) 102–112)" in line
+    assert "[nan]" not in line
+
+
+def test_a_refusal_states_every_problem_of_the_fit(tmp_path):
+    def constant(rows):
+        rows[:, 3] = 1.0
+
+    line = _error(_bench_fit(tmp_path, _changed(tmp_path, "flat.csv", constant))[0])
+    assert "the model explains almost none of the current (pooled NRMSE 9" in line
+    assert "; and J is not identifiable from these logs" in line
+    assert "more problem" not in line

@@ -31,7 +31,7 @@ from toeid.bench.timebase import clean_time, clock_seconds, resolve_time_unit
 from toeid.bench.trial import BenchTrial, bench_trial, make_trial
 from toeid.errors import DataError, ParameterError
 from toeid.io.columns import AngleUnit, CurrentUnit, TimeUnit, split_name, unit_scale
-from toeid.io.table import Table, read_table
+from toeid.io.table import MISSING, Table, read_table
 
 __all__ = ["BenchTrial", "ColumnSpec", "bench_trial", "read_bench_log"]  # trial.py re-exported
 
@@ -169,6 +169,25 @@ def _check_unit(table: Table, index: int, quantity: str, given: str | None) -> N
         )
 
 
+def _check_trial_labels(table: Table, column: int, labels: NDArray[np.str_]) -> None:
+    """Refuse rows with an empty trial label: they belong to no trial the log names."""
+    missing = np.flatnonzero((labels == "") | np.isin(np.char.lower(labels), list(MISSING)))
+    if not missing.size:
+        return
+    runs = np.split(missing, np.flatnonzero(np.diff(missing) > 1) + 1)
+    spans = [
+        f"{table.line_of(int(r[0]))}–{table.line_of(int(r[-1]))}"
+        if r.size > 1
+        else f"{table.line_of(int(r[0]))}"
+        for r in runs[:3]
+    ]
+    raise DataError(
+        f"{table.path}: {missing.size} row(s) have no label in the trial column "
+        f"{table.label(column)!r} (line(s) {', '.join(spans)}{', …' if len(runs) > 3 else ''}); "
+        "give them the label of their trial, or delete them"
+    )
+
+
 def read_bench_log(
     path: str | os.PathLike[str], columns: ColumnSpec | None = None
 ) -> list[BenchTrial]:
@@ -278,6 +297,7 @@ def read_bench_log(
     trial_ids: NDArray[Any]
     if "trial" in used:
         trial_ids = table.text(used["trial"])
+        _check_trial_labels(table, used["trial"], trial_ids)
     else:
         trial_ids = np.zeros(n_rows, dtype=int)
     time_raw, trial_ids, time_notes = clean_time(p, data, keep, trial_ids, "trial" in used)

@@ -128,8 +128,8 @@ def merge_transmission(
 def _refuse_problems(fit: TransmissionFit, force: bool) -> None:
     if fit.problems and not force:
         raise IdentificationError(
-            f"joint '{fit.joint}' not written: {fit.problems[0]}"
-            + (f" (and {len(fit.problems) - 1} more problem(s))" if len(fit.problems) > 1 else "")
+            f"joint '{fit.joint}' not written: "
+            + "; and ".join(fit.problems)
             + " (pass force=True to write it anyway)"
         )
 
