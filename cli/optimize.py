@@ -69,7 +69,8 @@ def optimize(
         bar.close()
         typer.echo("interrupted", err=True)
         raise typer.Exit(interrupted_exit_code()) from None
-    bar.close()
+    finally:  # a refusal (no feasible design) starts its error line on a line of its own
+        bar.close()
     with flags_in_errors(_FLAGS):
         written = write_optimization(output, result)
     typer.echo(result.summary())
