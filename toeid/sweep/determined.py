@@ -195,12 +195,11 @@ def determine_parameters(
     out: dict[str, Determination] = {}
     scale = abs(objective) if objective else 1.0
     for name in space.names:
-        local_values = spans[name][1]
         line = sorted([(best[name], objective), *lines[name], *edges[name]])
         ok = [(v, f) for v, f in line if math.isfinite(f)]
         bound_change = _change(f for _, f in ok)
-        near = [f for v, f in lines[name][-len(local_values) :] if v != best[name]]
-        near = [f for f in near if math.isfinite(f)]
+        local = lines[name][-len(spans[name][1]) :]
+        near = [f for v, f in local if v != best[name] and math.isfinite(f)]
         flat = [v for v, f in ok if abs(f - objective) <= fraction * scale]
         low_v, low_f = min(ok, key=lambda vf: vf[1]) if ok else (best[name], objective)
         # lower by more than the threshold: the search stopped short of the line's minimum
