@@ -118,3 +118,16 @@ def test_timestamps_rounded_to_a_millisecond_are_no_variable_frame_rate(tmp_path
     assert not any("variable frame rate" in w or "claims" in w for w in track.warnings)
     assert np.max(np.abs(track.t - truth.t)) <= 1e-3  # within the file's tick
     assert track_video(path, fps=240.0).timebase.frame_rate == pytest.approx(240.0, rel=1e-9)
+
+
+def test_a_fit_cut_short_by_a_burst_of_repeated_frames_says_why(tmp_path):
+    """Every other frame repeated over 60 frames: those at turning points pass unseen."""
+    from toeid.vibration.pipeline import identify_track
+
+    path = tmp_path / "burst.mp4"
+    make_vibration_clip(path, fps=240.0, duration=3.0, rng=1, duplicates=tuple(range(200, 260, 2)))
+    ident = identify_track(track_video(path), inertia=1.906e-4)
+    end = float(ident.t[ident.end_index - 1])
+    said = [w for w in ident.warnings if "repeated or missing unseen" in w]
+    assert end > 2.9 or said, (end, ident.warnings)
+    assert end > 2.9 or f"the fit ends at {end:.3f} s" in said[0]

@@ -45,6 +45,7 @@ from toeid.vibration.segment import (
     early_period,
     find_disturbance,
     find_release,
+    stalled_swing,
     sunk_index,
 )
 from toeid.vibration.uncertainty import (
@@ -249,6 +250,7 @@ def identify_toe(
     # on all of it from the window's start.
     floor = _noise_floor(t_all, x_all, lo, hi if end is None else t_all.size, fit, release)
     t_stop: float | None = None
+    stalled: tuple[float, float, float] | None = None
     if end is None:
         t_stop = decay_end(
             extrema.t,
@@ -260,6 +262,9 @@ def identify_toe(
         if t_stop is not None:
             new_hi = int(np.searchsorted(t_all, t_stop, side="right"))
             if new_hi < hi - 2 and new_hi - lo >= 20:
+                stalled = stalled_swing(
+                    extrema.t, extrema.value, noise_sd=floor.sd, period=2 * math.pi / fit.omega_d
+                )
                 hi = new_hi
                 fit, extrema = _fit_segment(t_all[lo:hi], x_all[lo:hi])
                 check_frequency(fit)
@@ -341,6 +346,7 @@ def identify_toe(
         decrement_problem=decrement_problem,
         disturbed_at=disturbed_at,
         alias_ruled_out=alias_ruled_out,
+        stalled=None if stalled is None else (*stalled, floor.sd, float(t_all[hi - 1]), unit),
     )
 
     omega_n_sd, zeta_sd, uncertainty = uncertainty_budget(

@@ -38,6 +38,7 @@ def decay_warnings(
     decrement_problem: str | None = None,
     disturbed_at: float | None = None,
     alias_ruled_out: float | None = None,
+    stalled: tuple[float, float, float, float, float, str] | None = None,
 ) -> list[str]:
     """Human-readable warnings about a free decay and its fit, most basic first.
 
@@ -53,6 +54,9 @@ def decay_warnings(
         alias_ruled_out: How much worse the alias at fs − f fits (ΔRSS over the residual
             variance), when the frequency is above :data:`MAX_FREQUENCY_RATIO` × the
             frame rate (it is refused unless the frame times rule the alias out).
+        stalled: When the window ends at a half-cycle too long for its swing
+            (:func:`toeid.vibration.segment.stalled_swing`): its start [s], length
+            [periods], swing, the noise sd, the window's end [s] and the signal unit.
 
     Returns:
         The warnings, one sentence each.
@@ -110,6 +114,14 @@ def decay_warnings(
         )
     if decrement_problem is not None:
         out.append(decrement_problem)
+    if stalled is not None:
+        t0, length, swing, noise, t_end, unit = stalled
+        out.append(
+            f"the fit ends at {t_end:.3f} s: the half-cycle from {t0:.3f} s lasts {length:.2f} "
+            f"periods while it swings {swing:.3g} {unit} ({swing / noise:.0f} noise sd), which "
+            "no free decay does; frames there may be repeated or missing unseen (look at the "
+            "clip there), or pass end= to fit beyond it"
+        )
     if disturbed_at is not None:
         out.append(
             f"the free decay is disturbed at {disturbed_at:.3f} s (the mean angle shifts or the "

@@ -328,3 +328,25 @@ def decay_end(
     if t_last is not None and t_last - float(t_extrema[-1]) > 1.5 * period:
         return float(t_extrema[-1]) + 0.5 * period
     return None
+
+
+def stalled_swing(
+    t_extrema: FloatArray, values: FloatArray, *, noise_sd: float, period: float
+) -> tuple[float, float, float] | None:
+    """The half-cycle that ended the decay by lasting too long while it still swung widely.
+
+    A free decay's half-cycles last half a period; one lasting 0.75 of a period or more
+    with a swing of 10 noise sd or more is no joint at rest (:func:`decay_end`) but
+    turning points gone missing: repeated or dropped frames the time base did not see.
+
+    Returns:
+        (its start [s], its length [periods], its swing [signal unit]), or None.
+    """
+    run = leading_swings(t_extrema, values, threshold=3.0 * noise_sd, period=period)
+    if run >= t_extrema.size - 1:
+        return None
+    swing = 0.5 * abs(float(values[run + 1] - values[run]))
+    length = float(t_extrema[run + 1] - t_extrema[run]) / period
+    if swing < 10.0 * noise_sd or length < 0.75:
+        return None
+    return float(t_extrema[run]), length, swing
