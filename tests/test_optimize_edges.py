@@ -70,11 +70,12 @@ def test_a_gait_only_design_reports_the_sensitivity_of_the_toe_and_of_its_variab
     res = optimize_design(
         design, OptimizeOptions(maxiter=1, popsize=2, seed=1), engine=EngineOptions(workers=1)
     )
+    expected = ["K-20%", "K+20%", "C-20%", "C+20%", "heel_off_deg-20%", "heel_off_deg+20%"]
+    assert list(res.sensitivity) == expected
     heel = res.optimum.values["heel_off_deg"]
-    expected = {"K-20%", "K+20%", "C-20%", "C+20%"}
-    expected |= {"heel_off_deg-20%"} if heel > 5 else set()
-    expected |= {"heel_off_deg+20%"} if heel < 20 else set()
-    assert set(res.sensitivity) == expected
+    tried = [r.values["heel_off_deg"] for r in res.evaluations]
+    for factor in (0.8, 1.2):  # ±20 % of the optimum's, past a bound too
+        assert any(v == pytest.approx(factor * heel, rel=1e-12) for v in tried)
     line = next(x for x in res.summary().splitlines() if x.startswith("sensitivity at"))
     for label in res.sensitivity:
         assert f"{label} " in line

@@ -23,7 +23,7 @@ is written.
 The result is compared with the identified toe (the design's base point) and with rigid
 feet on the optimum's gait, and its sensitivity is the objective's change for K and C
 ±20 % (the toe file's values when the design does not search them) and for every other
-free variable ±20 % within its bounds.
+free variable ±20 %.
 """
 
 from __future__ import annotations
@@ -158,24 +158,18 @@ def _neighbours(
     """The ±20 % points of the sensitivity, labelled (``K-20%`` …).
 
     K and C move from the optimum's value, or the toe file's (``toe``) when the design
-    does not search them; other free variables stay within their bounds, and a side at
-    a bound is left out.
+    does not search them, then every other free variable. A step past a bound is taken
+    as it is (a lower objective there shows what the bound holds back).
     """
-    out: list[tuple[str, dict[str, float]]] = []
     centre = {**toe, **best}
-    bounds = dict(zip(space.names, zip(space.lower, space.upper, strict=True), strict=True))
-    for name in (*_LOG_AXES, *(n for n in space.names if n not in _LOG_AXES)):
-        value = centre[name]
-        lo, hi = bounds.get(name, (-math.inf, math.inf))
-        for sign in (-1, 1):
-            moved = value * (1 + sign * _STEP)
-            if name in bounds:
-                moved = min(max(moved, lo), hi)
-            if moved == value:
-                continue
-            label = f"{parameter_label(name)}{'+' if sign > 0 else '-'}{int(_STEP * 100)}%"
-            out.append((label, {**centre, name: moved}))
-    return out
+    return [
+        (
+            f"{parameter_label(name)}{'+' if sign > 0 else '-'}{int(_STEP * 100)}%",
+            {**centre, name: centre[name] * (1 + sign * _STEP)},
+        )
+        for name in (*_LOG_AXES, *(n for n in space.names if n not in _LOG_AXES))
+        for sign in (-1, 1)
+    ]
 
 
 def _rows_batch(
