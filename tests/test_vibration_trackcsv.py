@@ -241,3 +241,18 @@ def test_an_angle_column_in_a_length_unit_is_refused(tmp_path):
         DataError, match=r"angle column 'angle \[mm\]' is in 'mm', not an angle unit"
     ):
         read_track_csv(path)
+
+
+def test_a_single_glitched_sample_is_named_by_its_line(tmp_path):
+    t, theta = free_decay_signal(240, noise=math.radians(0.02), rng=6)
+    bad = theta.copy()
+    bad[400] = 100.0  # one mis-clicked frame
+    with pytest.raises(DataError, match=r"jumps off its neighbours at line\(s\) 402 \(at"):
+        read_track_csv(_angles(tmp_path / "glitch.csv", t, bad))
+    assert read_track_csv(_angles(tmp_path / "clean.csv", t, theta)).signal.size == t.size
+
+
+def _angles(path, t, theta):
+    rows = "".join(f"{a},{b}\n" for a, b in zip(t, theta, strict=True))
+    path.write_text("t_s,angle_rad\n" + rows)
+    return path

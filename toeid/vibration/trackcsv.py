@@ -340,6 +340,18 @@ def read_track_csv(
         )
     if not np.any(np.isfinite(signal)):
         raise DataError(f"{p}: the signal columns are empty")
+    spikes = _spikes(signal)
+    if spikes.size:
+        rows = np.flatnonzero(keep)[spikes]
+        lines = ", ".join(str(table.line_of(int(r))) for r in rows[:5])
+        more = f" and {spikes.size - 5} more" if spikes.size > 5 else ""
+        i = int(spikes[0])
+        raise DataError(
+            f"{p}: the signal jumps off its neighbours at line(s) {lines}{more} (at "
+            f"{t[i]:.6g} s: {signal[i]:.4g} between {signal[i - 1]:.4g} and {signal[i + 1]:.4g} "
+            f"{source.get('unit', 'rad') if quantity == 'displacement' else 'rad'}), far "
+            "beyond the swing: a tracking glitch? fix or delete the row(s)"
+        )
     for w in warnings:
         log.warning("%s", w)
     return TrackSeries(
@@ -351,6 +363,27 @@ def read_track_csv(
         source=source,
         bridged=bridged,
     )
+
+
+def _spikes(x: FloatArray) -> NDArray[np.intp]:
+    """Single samples off both neighbours by more than half the signal's whole range.
+
+    Both neighbours agree and the sample stands apart from them by 50 times the typical
+    sample's distance from its neighbours' mean and half the range of the record's
+    middle 98 %: no swing sampled often enough to fit does that, a tracking glitch does.
+    """
+    if x.size < 3:
+        return np.empty(0, dtype=np.intp)
+    off = np.abs(x[1:-1] - 0.5 * (x[:-2] + x[2:]))
+    finite = np.isfinite(off)
+    if not finite.any():
+        return np.empty(0, dtype=np.intp)
+    typical = float(np.median(off[finite]))
+    lo, hi = np.nanpercentile(x, [1, 99])
+    agree = np.abs(x[2:] - x[:-2]) < 0.5 * off
+    with np.errstate(invalid="ignore"):
+        far = finite & agree & (off > 50 * typical) & (off > 0.5 * (hi - lo))
+    return np.flatnonzero(far) + 1
 
 
 def _position_unit(name: str) -> str:
