@@ -123,7 +123,7 @@ def test_a_jump_the_joint_cannot_make_is_refused_naming_the_line_and_size(
     result, out = _bench_fit(tmp_path, _changed(tmp_path, "jump.csv", change))
     line = _error(result)
     assert re.search(expected, line), line
-    assert "× the log's normal sample-to-sample change (≤ 0.0042 rad" in line
+    assert "× the log's normal sample-to-sample change (≤ 0.0031 rad for 95 % of its" in line
     assert "wrap" not in line
     assert not out.exists()
 
@@ -135,6 +135,16 @@ def test_a_whole_turn_jump_is_called_an_encoder_wrap(tmp_path):
     assert "1 turn(s) of 2π: it looks like an encoder wrap; unwrap the angle" in line
 
 
+def test_an_angle_that_wraps_within_a_band_is_called_a_wrap_at_that_band(tmp_path):
+    def wrap(rows):
+        rows[:, 2] = np.mod(rows[:, 2], 0.1)
+
+    line = _error(_bench_fit(tmp_path, _changed(tmp_path, "band.csv", wrap))[0])
+    assert re.search(
+        r"all \d+ jumps are of ±0\.(1|099\d*) rad: it looks like an angle that wr", line
+    )
+
+
 def test_a_trial_pasted_after_itself_is_refused_at_the_seam(tmp_path):
     # Time goes on, the angle starts again: J came out 0.0327 against 4.585.
     header, rows = _knee_rows()
@@ -144,6 +154,7 @@ def test_a_trial_pasted_after_itself_is_refused_at_the_seam(tmp_path):
     log = _write(tmp_path / "twice.csv", header, np.vstack([rows, second]))
     line = _error(_bench_fit(tmp_path, log)[0])
     assert "between lines 5002 and 5003 (t = 10.0018 s)" in line
+    assert "wrap" not in line  # the angle leaves any band the jump could wrap
     assert line.endswith("split the log there, or fix the encoder")
 
 

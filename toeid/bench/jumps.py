@@ -38,10 +38,12 @@ class JumpRule:
         window: Samples on each side that set the local motion; 8 follows the motion
             of a bench log (≥ 20 samples a cycle) within a fraction of one step, and
             its medians ignore one or two bad samples.
-        motion_factor: × the 99th percentile of the log's sample-to-sample change; 4
-            leaves out the largest change of the real DC-motor logs (1.0×, a pause in
-            the logging and the angle catching up) and catches a 0.05 rad slip in the
-            shipped knee log (12×).
+        percentile: The percentile of the sample-to-sample change |Δθ| taken as the
+            log's normal change [%]; up to 5 % of bad samples leave the 95th as it is.
+        motion_factor: × that normal change; 5 leaves out
+            the largest change of the real DC-motor logs (1.5×, the logger pausing and
+            the angle catching up) and catches a 0.05 rad slip in the shipped knee log
+            (16×).
         noise_factor: × the robust sd (1.4826 MAD) of the samples about their local
             line; 30 keeps Gaussian noise (never past 6 sd in 10⁸ samples) out.
         resolution_factor: × the smallest logged step (the encoder's resolution);
@@ -55,7 +57,8 @@ class JumpRule:
     """
 
     window: int = 8
-    motion_factor: float = 4.0
+    percentile: float = 95.0
+    motion_factor: float = 5.0
     noise_factor: float = 30.0
     resolution_factor: float = 10.0
     wrap_tolerance: float = 0.05
@@ -72,7 +75,8 @@ class AngleJump(NamedTuple):
         row: The first sample after the jump, or the misread sample.
         size: Its size in [rad] (the level after minus the level before).
         single: Whether one sample is off (the samples on both sides agree).
-        ratio: Its size over the log's 99th-percentile sample-to-sample change.
+        ratio: Its size over the log's typical sample-to-sample change (the
+            ``rule.percentile``-th percentile).
     """
 
     row: int
@@ -161,7 +165,7 @@ def find_angle_jumps(
     moves = np.abs(np.diff(angle))[~gap]
     if not np.any(np.isfinite(offsets)) or not np.any(moves > 0):
         return []
-    typical = float(np.percentile(moves, 99))
+    typical = float(np.percentile(moves, rule.percentile))
     noise = 1.4826 * float(np.nanmedian(np.abs(offsets)))
     floor = max(
         rule.motion_factor * typical,
@@ -215,7 +219,7 @@ def check_angle_jumps(
     ratio = f"{first.ratio:.0f}" if first.ratio < 1e4 else f"{first.ratio:.2g}"
     scale = (
         f"{ratio}× the log's normal sample-to-sample change "
-        f"(≤ {typical:.2g} rad for 99 % of its samples)"
+        f"(≤ {typical:.2g} rad for {rule.percentile:g} % of its samples)"
     )
     also = f" ({more} more after it)" if more else ""
     if first.single:
@@ -225,13 +229,25 @@ def check_angle_jumps(
             "cannot move so: fix or delete that row (an encoder read error)"
         )
     turns = first.size / (2.0 * math.pi)
-    wrap = round(turns) != 0 and abs(turns - round(turns)) < rule.wrap_tolerance
-    what = (
-        f"that is {abs(round(turns))} turn(s) of 2π: it looks like an encoder wrap; unwrap "
-        "the angle (take the turns back out from there on) or log the multi-turn position"
-        if wrap
-        else "the joint cannot move so: split the log there, or fix the encoder"
-    )
+    sizes = np.abs([j.size for j in jumps if not j.single])
+    modulus = float(np.median(sizes))
+    unwrap = "unwrap the angle (undo each wrap from its line on) or log the multi-turn "
+    if round(turns) != 0 and abs(turns - round(turns)) < rule.wrap_tolerance:
+        what = f"that is {abs(round(turns))} turn(s) of 2π: it looks like an encoder wrap; "
+        what += unwrap + "position"
+    elif (
+        sizes.size > 1
+        and np.ptp(sizes) < rule.wrap_tolerance * modulus
+        and np.ptp(angle) < (1.0 + rule.wrap_tolerance) * modulus  # it never leaves one band
+    ):
+        what = (
+            f"all {sizes.size} jumps are of ±{modulus:.3g} rad: it looks like an angle that "
+            f"wraps at {modulus:.3g} rad (an encoder counter or a single-turn reading); "
+            + unwrap
+            + "position"
+        )
+    else:
+        what = "the joint cannot move so: split the log there, or fix the encoder"
     raise DataError(
         f"{where}: the angle jumps by {first.size:+.3g} rad between lines "
         f"{line_of(first.row - 1)} and {line} (t = {t[first.row]:.6g} s), {scale}{also}; "
