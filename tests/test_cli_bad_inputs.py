@@ -306,7 +306,11 @@ CATALOGUE = [
     gait("gait-is-toe", "--gait", "{d}/toe.yaml", names=("toe.yaml:schema",), toe__yaml=_toe()),
     # gait: toe files
     gait(
-        "toe-stiff", "--toe", "{d}/toe.yaml", names=("Nyquist",), toe__yaml=_toe(stiffness=1.9e12)
+        "toe-stiff",
+        "--toe",
+        "{d}/toe.yaml",
+        names=("ωn = 9.984e+07 rad/s", "--rigid-feet"),
+        toe__yaml=_toe(stiffness=1.9e12),
     ),
     gait(
         "toe-negative-inertia",

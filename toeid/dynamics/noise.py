@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from toeid.dynamics.derivatives import derivatives
 from toeid.errors import DataError
 
 __all__ = ["NOISE_LIMITS", "NoiseLimits", "acceleration_gain", "check_noise", "column_noise"]
@@ -83,8 +84,6 @@ def acceleration_gain(step: float, window: float | None) -> float:
     Returns:
         g such that the acceleration noise is g·σ/step².
     """
-    from toeid.dynamics.trajectory import derivatives
-
     span = 5 if window is None else round(window / step) | 1
     n = 4 * max(span, 21) + 1
     impulse = np.zeros((n, 1))
@@ -128,10 +127,13 @@ def check_noise(
     noise = sigma * gain
     rms = np.sqrt(np.mean(acc**2, axis=0))
     motion = np.sqrt(np.maximum(rms**2 - noise**2, 0.0))
+    # the scale of each unit's motion, from the columns whose motion outweighs their noise
+    # (a noise-dominated column's motion estimate is the leftover of two large numbers)
     floor = np.zeros_like(motion)
     for unit in set(units):
         mine = np.array([u == unit for u in units])
-        scale = max(motion[mine].max(), limits.gravity if unit == "m" else 0.0)
+        clear = motion[mine & (noise < motion)]
+        scale = max(clear.max(initial=0.0), limits.gravity if unit == "m" else 0.0)
         floor[mine] = limits.floor_fraction * scale
     share = noise / np.maximum(np.maximum(motion, floor), 1e-300)
     k = int(np.argmax(share))
@@ -139,20 +141,39 @@ def check_noise(
         return
     unit = units[k]
     used = "" if smooth is None else f" after smooth={smooth:g}"
+    fix = _smoothing(values[:, k], sigma[k], floor[k], step, smooth, limits)
+    if fix is None:
+        against = f"{max(motion[k], floor[k]):.3g} {unit}/s² of motion"
+        advice = (
+            f"no smoothing window up to {limits.window_samples[-1]} samples brings it below "
+            "the motion: the column holds no usable motion (check its sensor and unit)"
+        )
+    else:
+        window, span, seen = fix
+        against = f"about {seen:.3g} {unit}/s² of motion (smoothed over {window:.3g} s)"
+        advice = (
+            f"smooth it before differentiating: try smooth={window:.3g} (a Savitzky–Golay "
+            f"window of {span} samples; it needs uniform sampling)"
+        )
     raise DataError(
         f"{path}: column {names[k]!r} is mostly noise once differentiated: its noise of "
         f"about {sigma[k]:.2g} {unit} (scatter about a local cubic) makes {noise[k]:.3g} "
         f"{unit}/s² of acceleration noise at the log's {step:.3g} s step{used}, against "
-        f"{max(motion[k], floor[k]):.3g} {unit}/s² of motion, so its torques and energy "
-        f"would be noise ({int(np.count_nonzero(share > limits.max_noise_to_signal))} such "
-        f"column(s)); {_suggest(values[:, k], sigma[k], floor[k], step, smooth, limits)}"
+        f"{against}, so its torques and energy would be noise "
+        f"({int(np.count_nonzero(share > limits.max_noise_to_signal))} such column(s)); "
+        f"{advice}"
     )
 
 
-def _suggest(
+def _smoothing(
     x: F64, sigma: float, floor: float, step: float, smooth: float | None, limits: NoiseLimits
-) -> str:
-    """The smallest tried window (above the one used) that passes the check, as the fix."""
+) -> tuple[float, int, float] | None:
+    """The smallest tried window above the one used that passes the check.
+
+    Returns:
+        The window [s], its samples and the motion's RMS acceleration it leaves, or
+        ``None`` when no tried window passes.
+    """
     from scipy.signal import savgol_filter
 
     used = 0 if smooth is None else round(smooth / step) | 1
@@ -166,11 +187,5 @@ def _suggest(
         noise = sigma * acceleration_gain(step, window) / step**2
         motion = np.sqrt(max(float(np.mean(acc**2)) - noise**2, 0.0))
         if noise <= limits.max_noise_to_signal * max(motion, floor, 1e-300):
-            return (
-                f"smooth it before differentiating: try smooth={window:.3g} (a "
-                f"Savitzky–Golay window of {span} samples; it needs uniform sampling)"
-            )
-    return (
-        f"no smoothing window up to {limits.window_samples[-1]} samples brings it below "
-        "the motion: the column holds no usable motion (check its sensor and unit)"
-    )
+            return window, span, motion
+    return None

@@ -54,14 +54,22 @@ def check_toe_step(robot: Robot, dt: float, *, source: str | None = None) -> Non
     limit = toe_step_limit(robot)
     if limit is None or dt <= limit:
         return
+    from toeid.gait.toe import MIN_DT
+
     wn = math.sqrt(robot.toe_stiffness / robot.toe_link.inertia_about_joint)
     given = f"dt={dt:g}" if source is None else f"{source} = {dt:g}"
+    fix = (
+        f"use dt <= {_down(limit)} s"
+        if limit >= MIN_DT
+        else f"no step from {MIN_DT:g} s up follows it: a toe this stiff is rigid, use "
+        "rigid_feet=True"
+    )
     raise ParameterError(
         f"{given} s is too coarse for the passive toe: it rings at ωn = {wn:.4g} rad/s "
         f"(K {robot.toe_stiffness:.4g} N·m/rad, J {robot.toe_link.inertia_about_joint:.4g} "
         f"kg·m²), a period 2π/ωn of {2 * math.pi / wn:.4g} s, and a step above a "
         f"{SAMPLES_PER_PERIOD}th of it misses the swing's peaks (its range, torques and "
-        f"energy come out wrong); use dt <= {_down(limit)} s",
+        f"energy come out wrong); {fix}",
         key="dt",
     )
 
