@@ -207,3 +207,22 @@ def test_a_trajectory_that_holds_a_step_passes_the_step_check():
     lifted = {"r": walk["r"][:4], "l": walk["l"][:4]}  # lifts off, never lands
     with pytest.raises(DataError, match=r"4 rows over 0\.3 s"):
         check_holds_step(DATA, lifted, t[:4])
+
+
+@pytest.mark.parametrize(
+    ("change", "names"),
+    [
+        ("gap", ["a gap of", "split the log"]),
+        ("rounded", ["repeats at line 3", "coarser than the sampling"]),
+    ],
+)
+def test_a_measured_log_gets_the_same_time_rules(run, change, names):
+    series = pd.read_csv(run["root"] / "planned" / "timeseries.csv")
+    log = pd.DataFrame({"t_s": series["t_s"], "r_knee_Nm": series["r_knee_tau_Nm"]})
+    log = log.drop(index=range(1000, 1300)) if change == "gap" else log.round({"t_s": 2})
+    path = _write(run, f"measured-{change}", log)
+    root = run["root"]
+    args = ["--toe", root / "toe.yaml", "--transmission", root / "transmission.yaml"]
+    args += ["-o", root / f"m-{change}", "--no-plots", "--gait", root / "gait.yaml"]
+    args += ["--measured", path]
+    assert_refused(["predict", *map(str, args)], watch=[path.parent], names=names)

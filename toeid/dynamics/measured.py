@@ -20,6 +20,7 @@ from toeid.dynamics.energy import sample_weights
 from toeid.dynamics.prediction import Prediction
 from toeid.errors import DataError
 from toeid.io.table import read_table
+from toeid.io.timestamps import check_increasing, check_no_gaps
 
 __all__ = ["MIN_SAMPLES", "MeasuredComparison", "compare_measured"]
 
@@ -85,7 +86,8 @@ def compare_measured(
         The comparison.
 
     Raises:
-        DataError: Unreadable file, no usable column, no time overlap or fewer than
+        DataError: Unreadable file, times that repeat, go backwards or leave a gap
+            (:mod:`toeid.io.timestamps`), no usable column, no time overlap or fewer than
             :data:`MIN_SAMPLES` rows in it, or a current column for a joint without Ki.
     """
     from toeid.io import sha256_file
@@ -98,10 +100,13 @@ def compare_measured(
             f"{list(table.names) if table.header else 'unnamed (no header line)'}"
         )
     t = table.si_columns(["t_s"])[:, 0]
-    back = np.flatnonzero(~(np.diff(t) > 0))
-    if len(t) < 2 or back.size:
-        where = f"; line {table.line_of(int(back[0]) + 1)} does not" if back.size else ""
-        raise DataError(f"{p}: t_s must be strictly increasing (at least 2 rows){where}")
+    if len(t) < 2:
+        raise DataError(f"{p}: {len(t)} row(s); t_s needs at least 2")
+    if not np.isfinite(t).all():
+        line = table.line_of(int(np.flatnonzero(~np.isfinite(t))[0]))
+        raise DataError(f"{p}: t_s is empty or not finite at line {line}; fill or drop the row")
+    check_increasing(t, path=p, line_of=table.line_of)
+    check_no_gaps(t, path=p, line_of=table.line_of)
     lo, hi = max(t[0], pred.t[0]), min(t[-1], pred.t[-1])
     inside = (t >= lo) & (t <= hi)
     if inside.sum() < 2:
