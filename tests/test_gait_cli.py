@@ -126,7 +126,7 @@ def test_toe_file_overrides_the_robot_spring(tmp_path):
     toe.write_text(
         "schema: toeid/toe/1\n"
         "toe_joint:\n  stiffness: 2.0\n  damping: 0.001\n  inertia: 1.906e-4\n"
-        f"  natural_frequency: {(2.0 / 1.906e-4) ** 0.5}\n  damping_ratio: 0.0008\n"
+        f"  natural_frequency: {(2.0 / 1.906e-4) ** 0.5}\n  damping_ratio: 0.0256\n"
     )
     out = tmp_path / "o"
     res = runner.invoke(

@@ -66,3 +66,18 @@ def test_non_physical_transmission_values_are_loader_errors(tmp_path, key, value
         read_transmission_file(path)
     assert f"t.yaml:joints.knee.{key}: " in str(info.value)
     assert str(value) in str(info.value)
+
+
+def test_a_toe_file_whose_damping_disagrees_with_its_damping_ratio_is_refused(tmp_path):
+    """C = 2ζ·J·ωn: a slipped exponent (1e6 for 4e-4) would cost a walk megajoules."""
+    from toeid.params import read_toe_file
+
+    wn = (0.6938 / 1.906e-4) ** 0.5
+    body = "schema: toeid/toe/1\ntoe_joint:\n  stiffness: 0.6938\n  inertia: 1.906e-4\n"
+    body += f"  natural_frequency: {wn}\n  damping_ratio: 0.0181\n"
+    path = tmp_path / "toe.yaml"
+    path.write_text(body + "  damping: 1.0e+6\n")
+    with pytest.raises(ParameterError, match=r"toe_joint\.damping.*C = 2ζ·J·ωn"):
+        read_toe_file(path)
+    path.write_text(body + "  damping: 0.0004\n")  # the paper's C, to one figure
+    assert read_toe_file(path).toe_joint.damping == 0.0004

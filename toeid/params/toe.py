@@ -142,6 +142,15 @@ class ToeJointParams:
                 f"= {expected:.6g} (K = J·ωn²); fix one of the three",
                 key="stiffness",
             )
+        # within 25 %: C written to one significant figure (the paper's 0.0004 for
+        # 0.000416) passes, a slipped exponent does not
+        expected = 2 * self.damping_ratio * self.inertia * self.natural_frequency
+        if not math.isclose(self.damping, expected, rel_tol=0.25, abs_tol=1e-12):
+            raise ParameterError(
+                f"damping {self.damping:.6g} disagrees with 2·damping_ratio·inertia·"
+                f"natural_frequency = {expected:.6g} (C = 2ζ·J·ωn); fix one of them",
+                key="damping",
+            )
 
 
 @dataclass(frozen=True)
