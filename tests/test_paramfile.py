@@ -199,3 +199,15 @@ def test_benign_aliases_read_and_a_self_referring_one_is_refused(tmp_path):
     assert got.toe_joint.stiffness == 2 and got.extra == {"copy": {"stiffness": 2}}
     with pytest.raises(ParameterError, match="refers to the value that holds it"):
         read_param_file(_write(tmp_path, "schema: toeid/x/1\nv: &v [*v]\n"), Outer, schema="x")
+
+
+def test_a_tab_in_a_yaml_file_is_named_and_utf16_is_read(tmp_path):
+    from toeid.io.paramfile import load_yaml
+
+    tabbed = tmp_path / "tab.yaml"
+    tabbed.write_bytes(b"toe_joint:\n\tstiffness: 0.69\n")
+    with pytest.raises(ParameterError, match=r"at line 2, column 1: a tab.*use spaces"):
+        load_yaml(tabbed)
+    wide = tmp_path / "wide.yaml"  # PowerShell 5: `... > wide.yaml`
+    wide.write_bytes("toe_joint:\r\n  stiffness: 0.69\r\n".encode("utf-16"))
+    assert load_yaml(wide) == {"toe_joint": {"stiffness": 0.69}}

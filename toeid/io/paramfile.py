@@ -73,7 +73,10 @@ def load_yaml(path: str | os.PathLike[str]) -> dict[str, object]:
             path=str(p),
         )
     try:
-        data = parse_yaml(p.read_text(encoding="utf-8"))
+        raw = p.read_bytes()
+        # PowerShell 5's ``>`` and Notepad's "Unicode" write UTF-16 with a byte-order mark
+        utf16 = raw.startswith((b"\xff\xfe", b"\xfe\xff"))
+        data = parse_yaml(raw.decode("utf-16" if utf16 else "utf-8"))
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
@@ -83,6 +86,12 @@ def load_yaml(path: str | os.PathLike[str]) -> dict[str, object]:
         if isinstance(err, yaml.constructor.ConstructorError) and "tag" in problem:
             raise ParameterError(
                 f"{p}{where}: tags are not allowed in parameter files; remove it", path=str(p)
+            ) from err
+        if "'\\t'" in problem:
+            raise ParameterError(
+                f"{p}{where}: a tab, which YAML does not take for indentation or after a "
+                "colon; use spaces",
+                path=str(p),
             ) from err
         raise ParameterError(f"{p}: not valid YAML{where}; fix the syntax", path=str(p)) from err
     except RecursionError as err:  # a last resort: the depth limit stops this first
