@@ -6,9 +6,9 @@ acceleration spike; the fit then trades J for it (a +0.05 rad step gives J 60× 
 Around each sample the motion is followed by a robust line through the samples on
 either side (the median of their sample-to-sample slopes, the median level); a jump is
 where the lines before and after disagree, a misread sample one that is far from the
-line through its neighbours. Both are measured along time and along the sample index,
-and the smaller counts, so a late timestamp (a sample logged after a pause, the angle
-catching up in the next one) is no jump.
+line through its neighbours. A gap in the timestamps splits the log: across it the
+joint may have moved any amount (and the real DC-motor logs show the sample after a
+pause read before it, the next one caught up).
 """
 
 from __future__ import annotations
@@ -40,10 +40,9 @@ class JumpRule:
             its medians ignore one or two bad samples.
         percentile: The percentile of the sample-to-sample change |Δθ| taken as the
             log's normal change [%]; up to 5 % of bad samples leave the 95th as it is.
-        motion_factor: × that normal change; 5 leaves out
-            the largest change of the real DC-motor logs (1.5×, the logger pausing and
-            the angle catching up) and catches a 0.05 rad slip in the shipped knee log
-            (16×).
+        motion_factor: × that normal change; 5 leaves out the largest change of the
+            real DC-motor logs (2.2×) and catches a 0.05 rad slip in the shipped knee
+            log (16×).
         noise_factor: × the robust sd (1.4826 MAD) of the samples about their local
             line; 30 keeps Gaussian noise (never past 6 sd in 10⁸ samples) out.
         resolution_factor: × the smallest logged step (the encoder's resolution);
@@ -121,7 +120,8 @@ def _changes(
     steps = _level(xs[post], vals[post], slope[post], at) - _level(
         xs[pre], vals[pre], slope[pre], at
     )
-    # A sample against the line through its w neighbours on each side.
+    # A sample against the line through its w neighbours on each side (the slope the
+    # mean of the two sides' medians: the sample itself is in neither).
     k = np.arange(w, n - w)
     before, after = slice(0, n - 2 * w), slice(w + 1, n - w + 1)
     both_x = np.concatenate([xs[before], xs[after]], axis=1)
@@ -129,10 +129,6 @@ def _changes(
     both_slope = np.median(np.stack([slope[before], slope[after]]), axis=0)
     offsets = a[k] - _level(both_x, both_a, both_slope, x[k])
     return steps, offsets
-
-
-def _smaller(p: NDArray[np.float64], q: NDArray[np.float64]) -> NDArray[np.float64]:
-    return np.where(np.abs(p) <= np.abs(q), p, q)
 
 
 def find_angle_jumps(
@@ -157,11 +153,8 @@ def find_angle_jumps(
     ends = [0, *(np.flatnonzero(gap) + 1).tolist(), angle.size]
     for a, b in itertools.pairwise(ends):
         if b - a >= 4 * w:  # shorter stretches between gaps are not judged
-            x, q = t[a:b], angle[a:b]
-            steps_t, offsets_t = _changes(x, q, w)
-            steps_i, offsets_i = _changes(np.arange(b - a, dtype=float), q, w)
-            steps[a + w - 1 : b - w] = _smaller(steps_t, steps_i)
-            offsets[a + w : b - w] = _smaller(offsets_t, offsets_i)
+            with np.errstate(over="ignore", invalid="ignore"):  # ±1e308 cells: no line
+                steps[a + w - 1 : b - w], offsets[a + w : b - w] = _changes(t[a:b], angle[a:b], w)
     moves = np.abs(np.diff(angle))[~gap]
     if not np.any(np.isfinite(offsets)) or not np.any(moves > 0):
         return []
