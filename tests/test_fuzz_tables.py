@@ -106,7 +106,7 @@ def _walk() -> tuple[Any, Any, list[str], list[str]]:
 
     robot = load_robot()
     gait = dataclasses.replace(
-        read_gait_file(None), steps=2, start_time=0.2, stop_time=0.2, dt=0.02
+        read_gait_file(None), steps=2, start_time=0.2, stop_time=0.2, dt=0.01
     )
     result = plan_walk(robot, gait)
     traj = Trajectory.from_gait(result)

@@ -185,6 +185,15 @@ def test_a_dt_that_undersamples_the_toe_is_refused_before_planning(run, command)
     assert not (root / f"dt-{command}").exists()
 
 
+def test_a_log_sampled_above_a_tenth_of_the_toes_period_is_refused(run):
+    table = run["joints"]
+    _refused(run, "every-6th", table.iloc[::6], ["step 0.012 s", "at most 0.0104 s"])
+    from toeid.dynamics import read_joint_trajectory
+
+    path = _write(run, "every-5th", table.iloc[::5])  # 0.010 s: allowed
+    assert len(read_joint_trajectory(path, load_robot())) == len(table.iloc[::5])
+
+
 def test_a_gait_files_own_coarse_dt_is_named_by_its_file(run):
     root = run["root"]
     gait = yaml.safe_load((root / "gait.yaml").read_text(encoding="utf-8"))

@@ -39,6 +39,7 @@ from toeid.dynamics.derivatives import derivatives
 from toeid.dynamics.noise import check_noise
 from toeid.errors import DataError
 from toeid.gait.support import phase_labels
+from toeid.gait.toe_step import check_log_step
 from toeid.io.table import Table, read_table
 from toeid.io.timestamps import check_increasing, check_no_gaps
 
@@ -190,6 +191,7 @@ def read_joint_trajectory(
             " (units may differ, e.g. 'r_knee [deg]', 't/ms')"
         )
     t = times(table, at_least=4)
+    check_log_step(robot, float(np.median(np.diff(t))), path=str(p))
     numeric = table.si_columns(columns)
     check_finite(table, numeric, columns)
     check_base(table, numeric[:, :6], t)
@@ -271,6 +273,7 @@ def _read_gait_table(table: Table, robot: Robot) -> Trajectory:
             f"; is it from toeid gait for robot {robot.name!r} (rigid feet vs passive toes)?"
         )
     t = times(table, at_least=2)
+    check_log_step(robot, float(np.median(np.diff(t))), path=str(p))
     arrays = {}
     for kind, names in _GAIT_BASE:
         cols = [f"base_{n}" for n in names]

@@ -13,12 +13,12 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING
 
-from toeid.errors import ParameterError
+from toeid.errors import DataError, ParameterError
 
 if TYPE_CHECKING:
     from toeid.robot import Robot
 
-__all__ = ["SAMPLES_PER_PERIOD", "check_toe_step", "toe_step_limit"]
+__all__ = ["SAMPLES_PER_PERIOD", "check_log_step", "check_toe_step", "toe_step_limit"]
 
 #: Fewest samples per period 2π/ωn of the free toe.
 SAMPLES_PER_PERIOD = 10
@@ -56,7 +56,6 @@ def check_toe_step(robot: Robot, dt: float, *, source: str | None = None) -> Non
         return
     from toeid.gait.toe import MIN_DT
 
-    wn = math.sqrt(robot.toe_stiffness / robot.toe_link.inertia_about_joint)
     given = f"dt={dt:g}" if source is None else f"{source} = {dt:g}"
     fix = (
         f"use dt <= {_down(limit)} s"
@@ -65,12 +64,37 @@ def check_toe_step(robot: Robot, dt: float, *, source: str | None = None) -> Non
         "rigid_feet=True"
     )
     raise ParameterError(
-        f"{given} s is too coarse for the passive toe: it rings at ωn = {wn:.4g} rad/s "
-        f"(K {robot.toe_stiffness:.4g} N·m/rad, J {robot.toe_link.inertia_about_joint:.4g} "
-        f"kg·m²), a period 2π/ωn of {2 * math.pi / wn:.4g} s, and a step above a "
-        f"{SAMPLES_PER_PERIOD}th of it misses the swing's peaks (its range, torques and "
-        f"energy come out wrong); {fix}",
-        key="dt",
+        f"{given} s is too coarse for the passive toe: {_why(robot)}; {fix}", key="dt"
+    )
+
+
+def check_log_step(robot: Robot, step: float, *, path: str) -> None:
+    """Refuse a motion log sampled too coarsely for the robot's passive toe.
+
+    Args:
+        robot: The robot.
+        step: The log's median time step [s].
+        path: The log, for the message.
+
+    Raises:
+        DataError: ``step`` above :func:`toe_step_limit`.
+    """
+    limit = toe_step_limit(robot)
+    if limit is None or step <= limit:
+        return
+    raise DataError(
+        f"{path}: its median time step {step:.4g} s is too coarse for the passive toe: "
+        f"{_why(robot)}; log the motion at a step of at most {_down(limit)} s"
+    )
+
+
+def _why(robot: Robot) -> str:
+    wn = math.sqrt(robot.toe_stiffness / robot.toe_link.inertia_about_joint)
+    return (
+        f"it rings at ωn = {wn:.4g} rad/s (K {robot.toe_stiffness:.4g} N·m/rad, J "
+        f"{robot.toe_link.inertia_about_joint:.4g} kg·m²), a period 2π/ωn of "
+        f"{2 * math.pi / wn:.4g} s, and a step above a {SAMPLES_PER_PERIOD}th of it misses "
+        "the swing's peaks (its range, torques and energy come out wrong)"
     )
 
 
