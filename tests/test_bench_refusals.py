@@ -70,6 +70,14 @@ def test_a_column_option_naming_another_quantity_is_refused_with_the_columns(
     assert not out.exists()
 
 
+def test_the_row_number_column_as_time_is_refused(tmp_path):
+    # Read as 1 ms steps it gave J = 1.14 kg·m² against 4.585, exit 0.
+    result, out = _bench_fit(tmp_path, KNEE, "--time-col", "0")
+    line = _error(result)
+    assert "--time-col 0 names '', the row number (0, 1, 2, …), not a time;" in line
+    assert not out.exists()
+
+
 @pytest.mark.parametrize(
     ("option", "stated"),
     [

@@ -99,6 +99,12 @@ def _pick(table: Table, wanted: str | int | None, quantity: str) -> tuple[int | 
             return index, None
         if quantity != "trial":
             check_chosen_column(names, index, quantity, wanted, where=str(table.path))
+        if quantity == "time" and is_index_column(names[index]) and _counts_rows(table, index):
+            raise DataError(
+                f"{table.path}: time={wanted!r} names {names[index]!r}, the row number "
+                f"(0, 1, 2, …), not a time; choose the time column; the columns are: "
+                + ", ".join(repr(n) for n in names)
+            )
         return index, classify_column(names[index])[1]
     if not table.header:
         return None, None
@@ -116,6 +122,15 @@ def _pick(table: Table, wanted: str | int | None, quantity: str) -> tuple[int | 
             + f"; pass --{quantity}-col NAME"
         )
     return hits[0] if hits else (None, None)
+
+
+def _counts_rows(table: Table, index: int) -> bool:
+    """Whether a column holds the row numbers, up by exactly 1 a row."""
+    try:
+        values = table.numbers(index)
+    except DataError:
+        return False  # text
+    return values.size > 2 and bool(np.all(np.diff(values) == 1.0))
 
 
 def _unitless_angle_note(path: Path, label: str, angle: NDArray[np.float64]) -> list[str]:
