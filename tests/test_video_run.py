@@ -109,3 +109,14 @@ def test_write_identification_refuses_a_users_file_unless_forced(tmp_path: Path)
     assert not (tmp_path / "toe.yaml").exists()
     write_identification(report, mine, force=True)
     assert read_toe_file(mine).toe_joint.inertia == J
+
+
+@pytest.mark.parametrize("name", ["fig.jpg", "fig"])
+def test_a_plot_not_named_png_is_refused_before_any_work(tmp_path, name):
+    from toeid.errors import ParameterError
+    from toeid.video.options import IdentifyOptions
+    from toeid.video.run import check_identification_outputs
+
+    options = IdentifyOptions(inertia=1.906e-4, video=tmp_path / "clip.mp4")
+    with pytest.raises(ParameterError, match=r"the figure is a PNG; name it 'fig.png'"):
+        check_identification_outputs(options, tmp_path / "toe.yaml", plot=tmp_path / name)

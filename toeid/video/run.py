@@ -155,6 +155,13 @@ def check_identification_outputs(
     if track_csv is not None:
         check_written_by_toeid(track_csv, option="track_csv", mark=TRACK_MARK, force=force)
     if plot is not None:
+        suffix = Path(plot).suffix
+        if suffix.lower() != ".png":
+            raise ParameterError(
+                f"plot={str(plot)!r} {'ends in ' + suffix if suffix else 'has no file ending'}"
+                f", but the figure is a PNG; name it {Path(plot).with_suffix('.png').name!r}",
+                key="plot",
+            )
         check_written_by_toeid(
             plot, option="plot", mark=PNG_SIGNATURE, force=force, kind="a PNG image"
         )
