@@ -30,10 +30,13 @@ def _bench_fit(tmp_path, *args):
     return result, out
 
 
-def _error(result):
+def _refused(tmp_path, *args):
+    """The one ``error:`` line of a bench-fit run that exits 2 and writes nothing."""
+    result, out = _bench_fit(tmp_path, *args)
     assert result.exit_code == 2, result.output
     lines = result.output.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: "), result.output
+    assert not out.exists()
     return lines[0]
 
 
@@ -62,20 +65,16 @@ def _write(path, header, rows):
 def test_a_column_option_naming_another_quantity_is_refused_with_the_columns(
     tmp_path, option, named, what, wanted
 ):
-    result, out = _bench_fit(tmp_path, KNEE, *option)
-    line = _error(result)
+    line = _refused(tmp_path, KNEE, *option)
     flag = f"{option[0]} {option[1]}" if option[1].isdigit() else f"{option[0]} '{option[1]}'"
     assert f"{flag} names '{named}', {what}, not {wanted};" in line
     assert line.endswith("the columns are: '', 'Time (sec)', 'Angle (rad)', 'Current (A)'")
-    assert not out.exists()
 
 
 def test_the_row_number_column_as_time_is_refused(tmp_path):
     # Read as 1 ms steps it gave J = 1.14 kg·m² against 4.585, exit 0.
-    result, out = _bench_fit(tmp_path, KNEE, "--time-col", "0")
-    line = _error(result)
+    line = _refused(tmp_path, KNEE, "--time-col", "0")
     assert "--time-col 0 names '', the row number (0, 1, 2, …), not a time;" in line
-    assert not out.exists()
 
 
 @pytest.mark.parametrize(
@@ -88,10 +87,8 @@ def test_the_row_number_column_as_time_is_refused(tmp_path):
 )
 def test_a_unit_option_against_the_headers_unit_is_refused_naming_both(tmp_path, option, stated):
     # The angle read in degrees gave J = 262.55 kg·m² against 4.585 and exit 0.
-    result, out = _bench_fit(tmp_path, KNEE, *option)
-    line = _error(result)
+    line = _refused(tmp_path, KNEE, *option)
     assert f"{option[0]} {option[1]} contradicts column {stated};" in line
-    assert not out.exists()
 
 
 def test_a_unit_option_sets_the_unit_of_a_column_whose_name_states_none(tmp_path):
@@ -128,17 +125,15 @@ def _add(rows_from, amount):
 def test_a_jump_the_joint_cannot_make_is_refused_naming_the_line_and_size(
     tmp_path, change, expected
 ):
-    result, out = _bench_fit(tmp_path, _changed(tmp_path, "jump.csv", change))
-    line = _error(result)
+    line = _refused(tmp_path, _changed(tmp_path, "jump.csv", change))
     assert re.search(expected, line), line
     assert "× the log's normal sample-to-sample change (≤ 0.0031 rad for 95 % of its" in line
     assert "wrap" not in line
-    assert not out.exists()
 
 
 def test_a_whole_turn_jump_is_called_an_encoder_wrap(tmp_path):
     log = _changed(tmp_path, "wrap.csv", _add(slice(2500, None), 2 * math.pi))
-    line = _error(_bench_fit(tmp_path, log)[0])
+    line = _refused(tmp_path, log)
     assert "jumps by +6.28 rad between lines 2501 and 2502" in line
     assert "1 turn(s) of 2π: it looks like an encoder wrap; unwrap the angle" in line
 
@@ -147,7 +142,7 @@ def test_an_angle_that_wraps_within_a_band_is_called_a_wrap_at_that_band(tmp_pat
     def wrap(rows):
         rows[:, 2] = np.mod(rows[:, 2], 0.1)
 
-    line = _error(_bench_fit(tmp_path, _changed(tmp_path, "band.csv", wrap))[0])
+    line = _refused(tmp_path, _changed(tmp_path, "band.csv", wrap))
     assert re.search(
         r"all \d+ jumps are of ±0\.(1|099\d*) rad: it looks like an angle that wr", line
     )
@@ -160,7 +155,7 @@ def test_a_trial_pasted_after_itself_is_refused_at_the_seam(tmp_path):
     second[:, 0] += rows.shape[0]
     second[:, 1] += rows[-1, 1] + np.median(np.diff(rows[:, 1]))
     log = _write(tmp_path / "twice.csv", header, np.vstack([rows, second]))
-    line = _error(_bench_fit(tmp_path, log)[0])
+    line = _refused(tmp_path, log)
     assert "between lines 5002 and 5003 (t = 10.0018 s)" in line
     assert "wrap" not in line  # the angle leaves any band the jump could wrap
     assert line.endswith("split the log there, or fix the encoder")
@@ -183,7 +178,7 @@ def test_a_current_of_the_opposite_sign_is_named_with_the_negative_j_it_gives(tm
     def negate(rows):
         rows[:, 3] = -rows[:, 3]
 
-    line = _error(_bench_fit(tmp_path, _changed(tmp_path, "neg.csv", negate))[0])
+    line = _refused(tmp_path, _changed(tmp_path, "neg.csv", negate))
     assert f"J comes out negative ({-j:.4g} ± " in line
     assert "kg·m²), and so do C and B: the current's sign is opposite to the angle's" in line
     assert "multiply the current column (or the angle column) by −1" in line
@@ -194,7 +189,7 @@ def test_a_copy_of_a_trial_under_another_name_is_refused(tmp_path):
     # Its trial sd is 0 and the pooled sd √2 too small: it is no second trial.
     copy = tmp_path / "copy.csv"
     shutil.copyfile(KNEE, copy)
-    line = _error(_bench_fit(tmp_path, KNEE, copy)[0])
+    line = _refused(tmp_path, KNEE, copy)
     assert f"{KNEE} and {copy} hold the same bytes (SHA-256 " in line
     assert line.endswith("give each log once")
 
@@ -209,7 +204,7 @@ def test_rows_without_a_trial_label_are_named_not_fitted_as_a_trial(tmp_path):
     ]
     log = tmp_path / "labelled.csv"
     log.write_text("\n".join([header + ",trial", *body]) + "\n")
-    line = _error(_bench_fit(tmp_path, log, "--trial-col", "trial")[0])
+    line = _refused(tmp_path, log, "--trial-col", "trial")
     assert "11 row(s) have no label in the trial column 'trial' (line(s) 102–112)" in line
     assert "[nan]" not in line
 
@@ -218,7 +213,7 @@ def test_a_refusal_states_every_problem_of_the_fit(tmp_path):
     def constant(rows):
         rows[:, 3] = 1.0
 
-    line = _error(_bench_fit(tmp_path, _changed(tmp_path, "flat.csv", constant))[0])
+    line = _refused(tmp_path, _changed(tmp_path, "flat.csv", constant))
     assert "the model explains almost none of the current (pooled NRMSE 9" in line
     assert "; and J is not identifiable from these logs" in line
     assert "more problem" not in line
