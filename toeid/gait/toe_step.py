@@ -4,7 +4,7 @@ A swinging toe rings at ωn = √(K / (J + M·L²)) (Eq. 9). Its angle, the torq
 and the energy summed over the samples follow it only with several samples a period: at
 a tenth of the period 2π/ωn the shipped toe (ωn 60.3 rad/s, period 0.104 s) keeps its
 swing range within 0.01° and the walk's ∫|P| within 0.15 % of the 1 ms walk's
-(1315.9 J for 1314.0 J); at 0.04 s its range shrank from −10.00…7.51° to −9.72…5.13°
+(1315.9 J for 1314.0 J); at 0.04 s its swing's largest angle fell from 7.49° to 5.17°
 and ∫|P| fell 3 % (1273.0 J).
 """
 
