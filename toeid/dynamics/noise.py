@@ -51,24 +51,30 @@ class NoiseLimits:
 NOISE_LIMITS = NoiseLimits()
 
 
-def column_noise(t: F64, x: F64) -> float:
-    """Sd of a column's white noise, from its scatter about local cubics.
+def column_noise(t: F64, x: F64) -> F64:
+    """Sd of each column's white noise, from its scatter about local cubics.
+
+    The combination of 5 neighbours that cancels every cubic is the 4th divided
+    difference, w_j ∝ 1/∏_{i≠j}(t_j − t_i); scaled to unit norm it carries white noise
+    at its own sd.
 
     Args:
         t: (N,) strictly increasing times [s], N ≥ 5.
-        x: (N,) values.
+        x: (N,) or (N, k) values.
 
     Returns:
-        σ in the column's unit (0 for a column that is cubic over every 5 samples).
+        () or (k,) σ in the columns' units (0 for a column cubic over every 5 samples).
     """
     half = 2
     rows = np.arange(half, t.size - half)[:, None] + np.arange(-half, half + 1)[None, :]
     tt = t[rows]
     tt = (tt - tt[:, half : half + 1]) / (tt[:, -1:] - tt[:, :1])
-    vander = tt[:, None, :] ** np.arange(4)[None, :, None]  # (M, 4, 5)
-    weights = np.linalg.svd(vander)[2][:, -1, :]  # the unit null vector of each window
-    residual = np.einsum("mk,mk->m", weights, x[rows])
-    return float(1.4826 * np.median(np.abs(residual)))
+    gaps = tt[:, :, None] - tt[:, None, :]  # (M, 5, 5)
+    gaps[:, np.arange(5), np.arange(5)] = 1.0
+    weights = 1.0 / np.prod(gaps, axis=2)
+    weights /= np.linalg.norm(weights, axis=1, keepdims=True)
+    residual = np.einsum("mk,mk...->m...", weights, x[rows])
+    return np.asarray(1.4826 * np.median(np.abs(residual), axis=0), dtype=np.float64)
 
 
 def acceleration_gain(step: float, window: float | None) -> float:
@@ -123,7 +129,7 @@ def check_noise(
         return
     step = float(np.median(np.diff(t)))
     gain = acceleration_gain(step, smooth) / step**2
-    sigma = np.array([column_noise(t, values[:, k]) for k in range(values.shape[1])])
+    sigma = column_noise(t, values)
     noise = sigma * gain
     rms = np.sqrt(np.mean(acc**2, axis=0))
     motion = np.sqrt(np.maximum(rms**2 - noise**2, 0.0))
@@ -141,7 +147,7 @@ def check_noise(
         return
     unit = units[k]
     used = "" if smooth is None else f" after smooth={smooth:g}"
-    fix = _smoothing(values[:, k], sigma[k], floor[k], step, smooth, limits)
+    fix = _smoothing(values[:, k], float(sigma[k]), float(floor[k]), step, smooth, limits)
     if fix is None:
         against = f"{max(motion[k], floor[k]):.3g} {unit}/s² of motion"
         advice = (

@@ -190,8 +190,7 @@ def read_joint_trajectory(
             f"{p}: missing column(s) {', '.join(missing)}; a joints file needs {', '.join(needed)}"
             " (units may differ, e.g. 'r_knee [deg]', 't/ms')"
         )
-    t = times(table, at_least=4)
-    check_log_step(robot, float(np.median(np.diff(t))), path=str(p))
+    t = times(table, robot, at_least=4)
     numeric = table.si_columns(columns)
     check_finite(table, numeric, columns)
     check_base(table, numeric[:, :6], t)
@@ -272,8 +271,7 @@ def _read_gait_table(table: Table, robot: Robot) -> Trajectory:
             f"{p}: missing column(s) {', '.join(missing[:6])}{' …' if len(missing) > 6 else ''}"
             f"; is it from toeid gait for robot {robot.name!r} (rigid feet vs passive toes)?"
         )
-    t = times(table, at_least=2)
-    check_log_step(robot, float(np.median(np.diff(t))), path=str(p))
+    t = times(table, robot, at_least=2)
     arrays = {}
     for kind, names in _GAIT_BASE:
         cols = [f"base_{n}" for n in names]
@@ -418,11 +416,12 @@ def _index(table: Table, name: str) -> int:
     return hit[0]
 
 
-def times(table: Table, *, at_least: int) -> F64:
+def times(table: Table, robot: Robot, *, at_least: int) -> F64:
     """The time column in [s]: numbers, finite, strictly increasing, without gaps.
 
     The increase and gap rules are :mod:`toeid.io.timestamps`' (a repeated time is a clock
-    coarser than the sampling); a bad value's file line is named.
+    coarser than the sampling); a bad value's file line is named. The median step must
+    show the robot's passive toe (:func:`toeid.gait.toe_step.check_log_step`).
     """
     p = table.path
     t = table.si_columns(["t_s"])[:, 0]
@@ -440,6 +439,7 @@ def times(table: Table, *, at_least: int) -> F64:
         )
     check_increasing(t, path=p, line_of=table.line_of)
     check_no_gaps(t, path=p, line_of=table.line_of)
+    check_log_step(robot, float(np.median(np.diff(t))), path=str(p))
     return np.asarray(t, dtype=np.float64)
 
 
