@@ -31,8 +31,9 @@ class NoiseLimits:
 
     Attributes:
         max_noise_to_signal: Largest acceleration noise sd over the motion's RMS
-            acceleration accepted [1]. At 0.5 the noisy knee of the shipped walk put
-            ∫|P| about 0.5 % high; at 1 (noise as large as the motion), 19 %.
+            acceleration accepted [1]. With 2 mrad on the right knee of the shipped walk
+            at 1 kHz, smoothed over 51, 41 and 31 samples, shares of 0.35, 0.59 and 1.17
+            put ∫|P| 0.44 %, 1.6 % and 5.2 % high (1319.7, 1334.9, 1382.2 J for 1314.0 J).
         floor_fraction: A column's motion counts as at least this fraction of the
             largest RMS acceleration among the columns of its unit [1], so a joint held
             still is not refused for noise no torque feels.
