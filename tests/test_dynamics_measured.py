@@ -81,3 +81,17 @@ def test_a_time_column_in_degrees_is_not_a_time(prediction, tmp_path):
     frame.to_csv(tmp_path / "m.csv", index=False)
     with pytest.raises(DataError, match=r"m.csv: needs a t_s column .*'t \[deg\]'"):
         compare_measured(prediction, tmp_path / "m.csv", {})
+
+
+def test_a_torque_logged_with_the_other_sign_is_said_though_its_energy_matches(
+    prediction, tmp_path
+):
+    k = prediction.joints.index("r_knee")
+    tau = prediction.tau[:, k]
+    same = compare_measured(prediction, _log(prediction, tmp_path / "a.csv", r_knee_Nm=tau), {})
+    flipped = compare_measured(prediction, _log(prediction, tmp_path / "b.csv", r_knee_Nm=-tau), {})
+    assert same.joints["r_knee"]["torque_correlation"] == pytest.approx(1.0)
+    assert flipped.joints["r_knee"]["torque_correlation"] == pytest.approx(-1.0)
+    assert flipped.joints["r_knee"]["error_pct"] == pytest.approx(0.0, abs=1e-6)
+    assert "r_knee's measured torque runs against the predicted one" in flipped.summary()
+    assert "runs against" not in same.summary()

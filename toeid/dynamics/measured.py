@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from toeid.dynamics.energy import sample_weights
 from toeid.dynamics.prediction import Prediction
@@ -22,7 +23,7 @@ from toeid.errors import DataError
 from toeid.io.table import read_table
 from toeid.io.timestamps import check_increasing, check_no_gaps
 
-__all__ = ["MIN_SAMPLES", "MeasuredComparison", "compare_measured"]
+__all__ = ["MIN_SAMPLES", "OPPOSITE_CORRELATION", "MeasuredComparison", "compare_measured"]
 
 #: Fewest log rows within the prediction's span: an energy ∫|τ·θ̇| dt from fewer is not an
 #: integral over the motion (two rows gave "error +1384 %" between 0.00 J and 0.00 J).
@@ -34,7 +35,8 @@ class MeasuredComparison:
     """Energy ∫|P| dt per joint, predicted and measured, over the log's time span.
 
     Attributes:
-        joints: Joint → ``predicted`` [J], ``measured`` [J], ``error_pct``.
+        joints: Joint → ``predicted`` [J], ``measured`` [J], ``error_pct``, and
+            ``torque_correlation`` of the measured with the predicted torque.
         total: Sum over the logged joints, same keys.
         window: (start, end) of the compared span [s].
         source: The log's path and SHA-256.
@@ -67,7 +69,27 @@ class MeasuredComparison:
                 f"  {j:<14} predicted {row['predicted']:8.2f} J  measured {row['measured']:8.2f} J"
                 f"  error {'–' if err is None else f'{err:+.1f} %'}"
             )
+        for j, row in self.joints.items():
+            r = row.get("torque_correlation")
+            if r is not None and r < OPPOSITE_CORRELATION:
+                lines.append(
+                    f"  warning: {j}'s measured torque runs against the predicted one "
+                    f"(correlation {r:+.2f}; its energy cannot show it): the log's sign "
+                    "convention is the other one; negate its column"
+                )
         return "\n".join(lines)
+
+
+#: A measured torque whose correlation with the predicted one is below this runs against
+#: it: the log's sign convention is the other one (∫|τ·θ̇| cannot tell).
+OPPOSITE_CORRELATION = -0.5
+
+
+def _correlation(a: NDArray[np.float64], b: NDArray[np.float64]) -> float | None:
+    """Pearson correlation of two torque series, None if either is constant."""
+    da, db = a - a.mean(), b - b.mean()
+    norm = float(np.sqrt((da @ da) * (db @ db)))
+    return None if norm == 0 else float(da @ db) / norm
 
 
 def compare_measured(
@@ -124,7 +146,7 @@ def compare_measured(
     t = t[inside]
     w_meas = sample_weights(t)
     w_pred = sample_weights(pred.t) * ((pred.t >= lo) & (pred.t <= hi))
-    power = pred.power
+    power, all_tau = pred.power, pred.tau
     joints: dict[str, dict[str, float | None]] = {}
     for k, joint in enumerate(pred.joints):
         hit = table.find((joint,), ("torque", "current"))
@@ -149,6 +171,7 @@ def compare_measured(
             "predicted": predicted,
             "measured": measured,
             "error_pct": None if measured == 0 else 100.0 * (predicted - measured) / measured,
+            "torque_correlation": _correlation(np.interp(t, pred.t, all_tau[:, k]), tau),
         }
     if not joints:
         raise DataError(
