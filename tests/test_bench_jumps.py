@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from toeid.bench import make_bench_trial, make_plateau_trial, sample_times
-from toeid.bench.jumps import find_angle_jumps
+from toeid.bench.jumps import check_angle_jumps, find_angle_jumps
 
 TRUTH = {"inertia": 0.787, "viscous": 5.375, "coulomb": 2.852}  # data/bench/truth.yaml, knee
 
@@ -54,3 +54,33 @@ def test_a_sample_read_before_a_pause_in_the_logging_is_no_jump():
     t[2000:] += 0.020
     angle[2000] = angle[1999]
     assert find_angle_jumps(t, angle) == []
+
+
+def _resting_log(hz, amplitude, start, stop, counts_per_rev):
+    """10 s at 1 kHz, at rest but for a sine between ``start`` and ``stop`` [s], quantised."""
+    t = np.arange(10_000) / 1000.0
+    moving = (t >= start) & (t < stop)
+    angle = np.where(moving, amplitude * np.sin(2 * math.pi * hz * (t - start)), 0.0)
+    count = 2 * math.pi / counts_per_rev
+    return t, np.round(angle / count) * count
+
+
+@pytest.mark.parametrize("counts_per_rev", [16384, 4096])
+def test_a_log_at_rest_but_for_one_burst_has_no_jump(counts_per_rev):
+    # 96 % of the samples do not move: the normal change is that of the ones that do
+    # (over all samples it was 0, and the burst's own bend read as misread samples).
+    t, angle = _resting_log(5.0, 0.5, 5.0, 5.4, counts_per_rev)
+    assert np.mean(np.diff(angle) == 0) > 0.95
+    assert find_angle_jumps(t, angle) == []
+    check_angle_jumps(t, angle, where="log.csv", line_of=lambda k: k + 2)
+
+
+@pytest.mark.parametrize("counts_per_rev", [16384, 4096])
+@pytest.mark.parametrize("rest", [False, True])
+def test_a_step_in_a_3_hz_log_is_found_at_rest_or_not(counts_per_rev, rest):
+    start, stop = (4.0, 6.0) if rest else (0.0, 10.0)
+    t, angle = _resting_log(3.0, 0.3, start, stop, counts_per_rev)
+    angle[5100:] += 0.05
+    (jump,) = find_angle_jumps(t, angle)
+    assert (jump.row, jump.single) == (5100, False)
+    assert jump.size == pytest.approx(0.05, abs=0.005)

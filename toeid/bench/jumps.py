@@ -38,8 +38,10 @@ class JumpRule:
         window: Samples on each side that set the local motion; 8 follows the motion
             of a bench log (≥ 20 samples a cycle) within a fraction of one step, and
             its medians ignore one or two bad samples.
-        percentile: The percentile of the sample-to-sample change |Δθ| taken as the
-            log's normal change [%]; up to 5 % of bad samples leave the 95th as it is.
+        percentile: The percentile of the sample-to-sample change |Δθ| over the
+            samples that move (Δθ ≠ 0) taken as the log's normal change [%]; up to 5 %
+            of bad samples leave the 95th as it is, and a log at rest most of the time
+            is judged by its motion.
         motion_factor: × that normal change; 5 leaves out the largest change of the
             real DC-motor logs (2.2×) and catches a 0.05 rad slip in the shipped knee
             log (16×).
@@ -155,15 +157,19 @@ def find_angle_jumps(
         if b - a >= 4 * w:  # shorter stretches between gaps are not judged
             with np.errstate(over="ignore", invalid="ignore"):  # ±1e308 cells: no line
                 steps[a + w - 1 : b - w], offsets[a + w : b - w] = _changes(t[a:b], angle[a:b], w)
+    # Only the samples that move (so typical > 0): a log resting most of the time (idle
+    # before and after one excitation) on a quantised encoder would otherwise have a
+    # normal change of 0, and the bend of its excitation would read as misread samples.
     moves = np.abs(np.diff(angle))[~gap]
-    if not np.any(np.isfinite(offsets)) or not np.any(moves > 0):
+    moves = moves[moves > 0]
+    if not np.any(np.isfinite(offsets)) or not moves.size:
         return []
     typical = float(np.percentile(moves, rule.percentile))
     noise = 1.4826 * float(np.nanmedian(np.abs(offsets)))
     floor = max(
         rule.motion_factor * typical,
         rule.noise_factor * noise,
-        rule.resolution_factor * float(moves[moves > 0].min()),
+        rule.resolution_factor * float(moves.min()),
     )
     found: list[AngleJump] = []
     with np.errstate(invalid="ignore"):
