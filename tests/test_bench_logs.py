@@ -87,9 +87,25 @@ def test_an_explicit_unit_sets_a_unit_the_name_leaves_out_and_may_not_contradict
     path = _write(tmp_path / "x.csv", "\n".join(["time,angle,current", *rows]))
     (trial,) = read_bench_log(path, ColumnSpec(time_unit="ms"))
     assert trial.t[-1] == pytest.approx(0.009)
+    path = _write(tmp_path / "deg.csv", "\n".join(["time,angle (rad),current", *rows]))
+    with pytest.raises(
+        ParameterError, match=r"angle_unit='deg' contradicts column 'angle \(rad\)'"
+    ):
+        read_bench_log(path, ColumnSpec(angle_unit="deg"))
+
+
+def test_a_time_header_over_values_in_another_unit_is_read_as_the_option_says(tmp_path):
+    # `time (s)` over milliseconds at 2 ms steps: the step says ms, and so does the
+    # refusal; the option then overrides the header's unit, with a note.
+    rows = [f"{2 * k},{k * 0.01},{1.0}" for k in range(50)]
     path = _write(tmp_path / "s.csv", "\n".join(["time (s),angle,current", *rows]))
-    with pytest.raises(ParameterError, match=r"time_unit='ms' contradicts column 'time \(s\)'"):
-        read_bench_log(path, ColumnSpec(time_unit="ms"))
+    with pytest.raises(DataError, match=r"median time step 2 s .* \(pass time_unit='ms'\)"):
+        read_bench_log(path)
+    (trial,) = read_bench_log(path, ColumnSpec(time_unit="ms"))
+    assert trial.t[-1] == pytest.approx(0.098)
+    assert trial.warnings == (
+        "s.csv: time column 'time (s)' states s; read in ms as time_unit='ms' says",
+    )
 
 
 @pytest.mark.parametrize(

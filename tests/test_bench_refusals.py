@@ -81,7 +81,6 @@ def test_the_row_number_column_as_time_is_refused(tmp_path):
     ("option", "stated"),
     [
         (("--angle-unit", "deg"), "'Angle (rad)', whose name states rad"),
-        (("--time-unit", "ms"), "'Time (sec)', whose name states s"),
         (("--current-unit", "mA"), "'Current (A)', whose name states A"),
     ],
 )
@@ -89,6 +88,14 @@ def test_a_unit_option_against_the_headers_unit_is_refused_naming_both(tmp_path,
     # The angle read in degrees gave J = 262.55 kg·m² against 4.585 and exit 0.
     line = _refused(tmp_path, KNEE, *option)
     assert f"{option[0]} {option[1]} contradicts column {stated};" in line
+
+
+def test_a_time_unit_option_against_the_headers_unit_is_refused_by_the_step(tmp_path):
+    # The option overrides the header's unit for time; the knee log's 1.8 ms steps read
+    # in ms are 1.8 µs, no bench log's.
+    line = _refused(tmp_path, KNEE, "--time-unit", "ms")
+    assert "median time step 2e-06 s (5e+05 Hz) with time in ms is implausible" in line
+    assert "it reads as s (pass --time-unit s)" in line
 
 
 def test_a_unit_option_sets_the_unit_of_a_column_whose_name_states_none(tmp_path):

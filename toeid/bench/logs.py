@@ -260,10 +260,18 @@ def read_bench_log(
         )
 
     given = {"time": spec.time_unit, "current": spec.current_unit, "angle": spec.angle_unit}
+    overridden: list[str] = []
     for quantity, (index, stated) in picked.items():
         if index is not None and quantity != "trial":
             _check_unit(table, index, quantity, given.get(quantity, None))
-            if quantity in given:
+            if quantity == "time" and stated and spec.time_unit not in (None, stated):
+                # A header over values in another unit happens (`time (s)` over ms); the
+                # step's plausibility check in resolve_time_unit guards the option.
+                overridden.append(
+                    f"{p.name}: time column {table.label(index)!r} states {stated}; "
+                    f"read in {spec.time_unit} as time_unit='{spec.time_unit}' says"
+                )
+            elif quantity in given:
                 check_unit_option(
                     table.names[index], stated, quantity, given[quantity], where=str(p)
                 )
@@ -297,7 +305,7 @@ def read_bench_log(
     for values in data.values():
         keep &= np.isfinite(values)
     dropped = int(n_rows - keep.sum())
-    notes: list[str] = list(table.notes)
+    notes: list[str] = [*table.notes, *overridden]
     if clock is not None:
         notes.append(
             f"{p.name}: time column {table.label(used['time'])!r} holds clock times "
