@@ -4,12 +4,12 @@ An optimiser always returns a point, even along a direction in which the objecti
 not change; that point is then arbitrary. :func:`determine_parameters` evaluates, for
 each free variable with the others at the optimum, the objective at both bounds, at
 interior points between them (evenly in search coordinates: in log for K and C) and at
-±20 %, and compares its change over the feasible points with a stated fraction of the
-optimum's objective (:data:`UNDETERMINED_FRACTION`, 0.05 %). Below it, the variable is not
-determined by this objective within its bounds: the result is the range of values the
-objective cannot tell apart from the optimum, not a point. An optimum beside infeasible
-points is probed towards them first: a change cannot be read from points the constraints
-leave out.
+±20 % (of the value on a log axis, of the bound span on a linear one), and compares its
+change over the feasible points with a stated fraction of the optimum's objective
+(:data:`UNDETERMINED_FRACTION`, 0.05 %). Below it, the variable is not determined by this
+objective within its bounds: the result is the range of values the objective cannot tell
+apart from the optimum, not a point. An optimum beside infeasible points is probed
+towards them first: a change cannot be read from points the constraints leave out.
 """
 
 from __future__ import annotations
@@ -29,6 +29,7 @@ __all__ = [
     "Determination",
     "determine_parameters",
     "edge_values",
+    "local_step",
     "parameter_label",
 ]
 
@@ -38,7 +39,8 @@ __all__ = [
 UNDETERMINED_FRACTION = 5e-4
 #: Points across each bound, both bounds included (evenly in search coordinates).
 LINE_POINTS = 5
-#: The local step, ±20 % of the optimum's value.
+#: The local step: ±20 % of the optimum's value on a log axis, of the bound span on a
+#: linear one (whose values can be 0 or negative, where a relative step does not move).
 LOCAL_STEP = 0.2
 #: Points between the optimum and an infeasible nearest neighbour (evenly in search
 #: coordinates): three put the nearest a quarter of the way, so a feasible region a
@@ -63,16 +65,16 @@ class Determination:
         bounds: The search bounds (lower, upper).
         change_bound_pct: Largest minus smallest objective over the feasible points
             across the bound, relative to the optimum's objective [%].
-        change_local_pct: The same over the optimum and its ±20 % neighbours [%]
-            (``None`` when neither neighbour is feasible and apart from the optimum).
-        determined: Whether ``change_bound_pct`` reaches ``fraction``, or no other value
-            tried meets the constraints (the constraints set the value).
+        change_local_pct: The same over the optimum and its two :func:`local_step`
+            neighbours [%] (``None`` when neither is feasible and apart from the optimum).
         range: The values whose objective is within ``fraction`` of the optimum's (with
             the bounds' points in between): the answer when not determined.
         fraction: The threshold, as a fraction of the optimum's objective.
         better: A value on the line whose objective is lower than the optimum's by more
             than ``fraction``, and by how much [%] (the search had not converged), if any.
         feasible: Smallest and largest feasible value tried (the optimum's included).
+        log: Whether the axis is searched in log (its local step is then ±20 % of the
+            value, else of the bound span).
     """
 
     name: str
@@ -80,16 +82,21 @@ class Determination:
     bounds: tuple[float, float]
     change_bound_pct: float
     change_local_pct: float | None
-    determined: bool
     range: tuple[float, float]
     fraction: float = UNDETERMINED_FRACTION
     better: tuple[float, float] | None = None
     feasible: tuple[float, float] | None = None
+    log: bool = False
 
     @property
     def pinned(self) -> bool:
         """Whether no value tried but the optimum's meets the constraints."""
         return self.feasible is not None and self.feasible[0] == self.feasible[1]
+
+    @property
+    def determined(self) -> bool:
+        """Whether ``change_bound_pct`` reaches ``fraction``, or the constraints set the value."""
+        return self.pinned or self.change_bound_pct >= 100.0 * self.fraction
 
     def statement(self) -> str:
         """One line for the summary."""
@@ -101,10 +108,11 @@ class Determination:
                 f"the feasible [{self.feasible[0]:.4g}, {self.feasible[1]:.4g}] of "
                 f"[{lo:.4g}, {hi:.4g}] {unit}"
             )
+        step = f"±{100 * LOCAL_STEP:g} %" + ("" if self.log else " of the bound span")
         local = (
-            f"{self.change_local_pct:.2g} % over ±{100 * LOCAL_STEP:g} %"
+            f"{self.change_local_pct:.2g} % over {step}"
             if self.change_local_pct is not None
-            else f"no feasible point at ±{100 * LOCAL_STEP:g} %"
+            else f"no feasible point at {step}"
         )
         where = f"{self.change_bound_pct:.2g} % over {span}, {local}"
         if self.pinned:
@@ -145,8 +153,24 @@ class Determination:
         }
 
 
+def local_step(value: float, span: float | None) -> tuple[float, float]:
+    """The two local neighbours of ``value`` on an axis, before any clipping to its bounds.
+
+    Args:
+        value: The optimum's value.
+        span: The axis's bound span (upper minus lower) on a linear axis, ``None`` on a
+            log one.
+
+    Returns:
+        ``value`` minus and plus :data:`LOCAL_STEP` of ``span``, or of ``value`` itself on
+        a log axis.
+    """
+    step = LOCAL_STEP * (value if span is None else span)
+    return value - step, value + step
+
+
 def line_values(space: SearchSpace, name: str, best: Values) -> tuple[list[float], list[float]]:
-    """The values of ``name`` tried across its bound and at ±20 % of ``best``'s."""
+    """The values of ``name`` tried across its bound and at ``best``'s :func:`local_step`."""
     k = space.names.index(name)
     (lo_x, hi_x), lo, hi, log = space.bounds()[k], space.lower[k], space.upper[k], space.log[k]
     across = []
@@ -154,8 +178,7 @@ def line_values(space: SearchSpace, name: str, best: Values) -> tuple[list[float
         x = lo_x + (hi_x - lo_x) * i / (LINE_POINTS - 1)
         across.append(min(max(math.exp(x) if log else x, lo), hi))
     across[0], across[-1] = lo, hi
-    v = best[name]
-    local = [min(max(v * (1 + s * LOCAL_STEP), lo), hi) for s in (-1, 1)]
+    local = [min(max(u, lo), hi) for u in local_step(best[name], None if log else hi - lo)]
     return across, local
 
 
@@ -205,18 +228,17 @@ def determine_parameters(
         # lower by more than the threshold: the search stopped short of the line's minimum
         gain = objective - low_f
         k = space.names.index(name)
-        pinned = all(v == best[name] for v, _ in ok)
         out[name] = Determination(
             name=name,
             value=float(best[name]),
             bounds=(space.lower[k], space.upper[k]),
             change_bound_pct=100.0 * bound_change / scale,
             change_local_pct=100.0 * _change([objective, *near]) / scale if near else None,
-            determined=pinned or bound_change >= fraction * scale,
             range=(min(flat), max(flat)) if flat else (best[name], best[name]),
             fraction=fraction,
             better=(low_v, 100.0 * gain / scale) if gain > fraction * scale else None,
             feasible=(min(v for v, _ in ok), max(v for v, _ in ok)) if ok else None,
+            log=space.log[k],
         )
     return out
 

@@ -23,7 +23,8 @@ is written.
 The result is compared with the identified toe (the design's base point) and with rigid
 feet on the optimum's gait, and its sensitivity is the objective's change for K and C
 ±20 % (the toe file's values when the design does not search them) and for every other
-free variable ±20 %.
+free variable ±20 % of its value when it is searched in log, else ±20 % of its bound span
+(within the bounds: a relative step does not move a value of 0).
 """
 
 from __future__ import annotations
@@ -37,7 +38,13 @@ from toeid.errors import InfeasibleError
 from toeid.parallel.engine import Engine, EngineOptions, Progress
 from toeid.sweep.axes import TOE_AXES, axis_unit
 from toeid.sweep.design import Design
-from toeid.sweep.determined import determine_parameters, parameter_label
+from toeid.sweep.determined import (
+    LINE_POINTS,
+    LOCAL_STEP,
+    determine_parameters,
+    local_step,
+    parameter_label,
+)
 from toeid.sweep.evaluate import SweepInputs, evaluate_point, failure_row, prepare_inputs
 from toeid.sweep.objectives import (
     OBJECTIVES,
@@ -67,8 +74,9 @@ __all__ = [
 #: Axes always searched in log (K and C span decades).
 _LOG_AXES = ("stiffness", "damping")
 
-#: Sensitivity step (±20 % in K and C).
-_STEP = 0.2
+#: The references run with the neighbours: the identified toe, rigid feet on the
+#: optimum's gait and on the base gait.
+_REFERENCES = 3
 
 
 def search_space(design: Design) -> SearchSpace:
@@ -152,24 +160,51 @@ def check_feasible(
     raise InfeasibleError(message, row=best)
 
 
+def _sensitivity_axes(space: SearchSpace) -> tuple[str, ...]:
+    """The axes of the sensitivity: K and C, searched or not, then every other free variable."""
+    return (*_LOG_AXES, *(n for n in space.names if n not in _LOG_AXES))
+
+
 def _neighbours(
     space: SearchSpace, best: dict[str, float], toe: dict[str, float]
 ) -> list[tuple[str, dict[str, float]]]:
-    """The ±20 % points of the sensitivity, labelled (``K-20%`` …).
+    """The local points of the sensitivity, labelled (``K-20%``, ``heel_off_deg+20%span``).
 
-    K and C move from the optimum's value, or the toe file's (``toe``) when the design
-    does not search them, then every other free variable. A step past a bound is taken
-    as it is (a lower objective there shows what the bound holds back).
+    K and C move ±20 % from the optimum's value, or the toe file's (``toe``) when the design
+    does not search them; so does another variable searched in log. A step past a bound
+    is taken as it is (a lower objective there shows what the bound holds back). A
+    linear variable moves ±20 % of its bound span, within the bounds; a step the bound
+    leaves at the optimum is not sent.
     """
     centre = {**toe, **best}
-    return [
-        (
-            f"{parameter_label(name)}{'+' if sign > 0 else '-'}{int(_STEP * 100)}%",
-            {**centre, name: centre[name] * (1 + sign * _STEP)},
-        )
-        for name in (*_LOG_AXES, *(n for n in space.names if n not in _LOG_AXES))
-        for sign in (-1, 1)
-    ]
+    pct = f"{int(100 * LOCAL_STEP)}%"
+    out = []
+    for name in _sensitivity_axes(space):
+        k = space.names.index(name) if name in space.names else None
+        v = centre[name]
+        if k is None or space.log[k]:
+            steps, suffix = local_step(v, None), pct
+        else:
+            lo, hi = space.lower[k], space.upper[k]
+            down, up = local_step(v, hi - lo)
+            steps, suffix = (max(down, lo), min(up, hi)), f"{pct}span"
+        for sign, u in zip("-+", steps, strict=True):
+            if u != v:
+                out.append((f"{parameter_label(name)}{sign}{suffix}", {**centre, name: u}))
+    return out
+
+
+def _largest_batch(space: SearchSpace, opts: OptimizeOptions, design: Design) -> int:
+    """The most points one engine run of :func:`optimize_design` gets.
+
+    A generation of differential evolution (Nelder–Mead asks for one point at a time), the
+    references with the sensitivity's neighbours, the determination's lines, the paired
+    draws.
+    """
+    n = len(space.names)
+    generation = population_size(n, opts.popsize) if opts.method != "nelder-mead" else 1
+    neighbours = _REFERENCES + 2 * len(_sensitivity_axes(space))
+    return max(generation, neighbours, (LINE_POINTS + 2) * n, design.uncertainty or 0)
 
 
 def _rows_batch(
@@ -213,10 +248,7 @@ def optimize_design(
     base_values = inputs.base_values
     evaluated: list[SweepRow] = []
     start = time.perf_counter()
-    # The largest batch: a generation of differential evolution, or the references and
-    # the ±20 % neighbours (Nelder–Mead asks for one point at a time).
-    batch = population_size(len(space.names), opts.popsize) if opts.method != "nelder-mead" else 1
-    with Engine[Any](engine, points=max(batch, 3 + 2 * len(_LOG_AXES))) as eng:
+    with Engine[Any](engine, points=_largest_batch(space, opts, design)) as eng:
         shared = eng.share(inputs)
         where = eng.where
 
@@ -260,7 +292,7 @@ def optimize_design(
         )
         optimum = cache[tuple(sorted(found.values.items()))]
         check_feasible(optimum, evaluated, opts, design)
-        # The references and the ±20 % neighbours, in one parallel batch.
+        # The references and the sensitivity's neighbours, in one parallel batch.
         best = found.values
         refs: list[tuple[dict[str, float], bool]] = [
             (dict(base_values), False),
@@ -278,7 +310,7 @@ def optimize_design(
         f_opt = objective_value(optimum, opts.objective)
         sensitivity: dict[str, dict[str, Any]] = {}
         active = list(space.at_bound(best))
-        for label, row in zip(labels, got[3:], strict=True):
+        for label, row in zip(labels, got[len(refs) :], strict=True):
             f = objective_value(row, opts.objective)
             v = constraint_violation(row, min_margin=opts.min_margin, ds_split=design.ds_split)
             sensitivity[label] = {

@@ -40,7 +40,9 @@ class OptimizeResult:
         base: The identified toe's row (every axis at its base value).
         rigid: Rigid feet on the optimum's gait.
         rigid_base: Rigid feet on the base gait.
-        sensitivity: ``K-20%`` … ``C+20%`` → {objective, change_pct, feasible}.
+        sensitivity: ``K-20%`` … ``C+20%`` (±20 % of the value), ``heel_off_deg-20%span``
+            … (±20 % of a linear variable's bound span) → {objective, change_pct,
+            feasible, min_zmp_margin_m}.
         active: The constraints (and bounds) active at the optimum.
         evaluations: Every evaluated row (the search's and the reports').
         iterations: Generations or iterations of the search.
@@ -198,7 +200,7 @@ class OptimizeResult:
             f"saving {pct(self.saving_pct(self.base))}",
             f"rigid feet: {self.objective(self.rigid):.3f} {unit}; saving "
             f"{pct(self.saving_pct(self.rigid))}",
-            "sensitivity at the optimum: "
+            "sensitivity at the optimum (±20 % of the value; span: of the bound span): "
             + ", ".join(
                 f"{k} {pct(v['change_pct'])}{'' if v['feasible'] else ' (infeasible)'}"
                 for k, v in self.sensitivity.items()
