@@ -13,31 +13,30 @@ import shutil
 import numpy as np
 import pytest
 from conftest import DATA
+from refusal import assert_refused
 from typer.testing import CliRunner
 
-from toeid.bench import FitOptions, fit_transmission, read_bench_log
+from toeid.bench import ColumnSpec, FitOptions, fit_transmission, read_bench_log
+from toeid.errors import ParameterError
 from toeid_cli.main import app
 
 KNEE = DATA / "bench" / "knee_trial1.csv"
 KI = 5.904  # data/bench/truth.yaml: knee torque_constant
 
 
-def _bench_fit(tmp_path, *args):
+def _command(tmp_path, args, ki):
     out = tmp_path / "transmission.yaml"
-    result = CliRunner().invoke(
-        app, ["bench-fit", *map(str, args), "--ki", str(KI), "-o", str(out), "--no-sensitivity"]
-    )
-    return result, out
+    return ["bench-fit", *map(str, args), "--ki", str(ki), "-o", str(out), "--no-sensitivity"]
 
 
-def _refused(tmp_path, *args):
-    """The one ``error:`` line of a bench-fit run that exits 2 and writes nothing."""
-    result, out = _bench_fit(tmp_path, *args)
-    assert result.exit_code == 2, result.output
-    lines = result.output.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error: "), result.output
-    assert not out.exists()
-    return lines[0]
+def _bench_fit(tmp_path, *args, ki=KI):
+    return CliRunner().invoke(app, _command(tmp_path, args, ki))
+
+
+def _refused(tmp_path, *args, ki=KI):
+    """The one ``error:`` line of a bench-fit run refused as :func:`assert_refused` checks."""
+    result = assert_refused(_command(tmp_path, args, ki), watch=[tmp_path, KNEE])
+    return next(line for line in result.stderr.splitlines() if line.startswith("error:"))
 
 
 def _knee_rows():
@@ -102,9 +101,37 @@ def test_a_unit_option_sets_the_unit_of_a_column_whose_name_states_none(tmp_path
     header, rows = _knee_rows()
     rows[:, 2] = np.degrees(rows[:, 2])
     log = _write(tmp_path / "deg.csv", header.replace("Angle (rad)", "Angle"), rows)
-    result, _ = _bench_fit(tmp_path, log, "--angle-unit", "deg", "--joint", "knee")
+    result = _bench_fit(tmp_path, log, "--angle-unit", "deg", "--joint", "knee")
     assert result.exit_code == 0, result.output
     assert "J = 4.585" in result.output  # as from the file in radians
+
+
+def _torque_log(tmp_path):
+    """The knee trial with its current replaced by the torque Ki·I, under ``tau_cmd (Nm)``."""
+    header, rows = _knee_rows()
+    rows[:, 3] *= KI
+    return _write(tmp_path / "torque.csv", header.replace("Current (A)", "tau_cmd (Nm)"), rows)
+
+
+def test_a_torque_column_as_the_current_is_fitted_with_ki_1(tmp_path):
+    # Refused as "a torque, not a current" before; a log of the commanded torque is valid.
+    log = _torque_log(tmp_path)
+    result = _bench_fit(tmp_path, log, "--current-col", "tau_cmd (Nm)", "--joint", "knee", ki=1)
+    assert result.exit_code == 0, result.output
+    assert "J = 4.585" in result.output  # as from the current times Ki
+
+
+def test_a_torque_column_as_the_current_with_another_ki_is_refused(tmp_path):
+    line = _refused(tmp_path, _torque_log(tmp_path), "--current-col", "tau_cmd (Nm)")
+    assert "the current column (tau_cmd (Nm) [N·m]) is a torque column: pass --ki 1" in line
+    assert line.endswith(f"got --ki {KI:g}")
+
+
+def test_a_torque_column_beside_a_current_column_is_refused(tmp_path):
+    log = _torque_log(tmp_path)
+    torque = read_bench_log(log, ColumnSpec(current="tau_cmd (Nm)"))
+    with pytest.raises(ParameterError, match=r"trial 'knee_trial1' logs a current; with ki=1"):
+        fit_transmission([*torque, *read_bench_log(KNEE)], ki=1.0)
 
 
 def _changed(tmp_path, name, change):
@@ -172,7 +199,7 @@ def test_the_angle_across_a_pause_in_the_logging_is_no_jump(tmp_path):
     # 1 s without samples: the joint moved meanwhile, as the log's own motion can.
     header, rows = _knee_rows()
     log = _write(tmp_path / "pause.csv", header, np.delete(rows, slice(2000, 2500), axis=0))
-    result, _ = _bench_fit(tmp_path, log, "--joint", "knee")
+    result = _bench_fit(tmp_path, log, "--joint", "knee")
     assert result.exit_code == 0, result.output
     assert "1 gap(s) in the timestamps" in result.output
 

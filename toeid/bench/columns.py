@@ -12,7 +12,13 @@ from collections.abc import Sequence
 from toeid.errors import DataError, ParameterError
 from toeid.io.columns import split_name
 
-__all__ = ["check_chosen_column", "check_unit_option", "classify_column", "is_index_column"]
+__all__ = [
+    "check_chosen_column",
+    "check_unit_option",
+    "classify_column",
+    "is_index_column",
+    "torque_symbol",
+]
 
 # The io unit table's quantities under the names bench options use.
 _QUANTITY = {
@@ -86,6 +92,12 @@ def is_index_column(name: str) -> bool:
     return low == "" or low.startswith("unnamed:") or low in ("index", "idx", "row", "sample")
 
 
+def torque_symbol(name: str) -> str | None:
+    """The torque unit a column's name states (``tau_cmd (Nm)`` → ``N·m``), or None."""
+    unit = split_name(name).unit
+    return unit.symbol if unit is not None and unit.quantity == "torque" else None
+
+
 def check_chosen_column(
     names: Sequence[str], index: int, quantity: str, wanted: str | int, *, where: str
 ) -> None:
@@ -98,12 +110,17 @@ def check_chosen_column(
         wanted: The option's value (name or index), for the message.
         where: The file, for messages.
 
+    A current column may hold anything but a time, an angle or an angular velocity: a
+    log of the commanded torque is fitted with Ki = 1 (:func:`torque_symbol`).
+
     Raises:
         DataError: ``--current-col 3`` names ``Speed (rad/sec)``, an angular velocity.
     """
     unit = split_name(names[index]).unit
     if unit is None or _QUANTITY.get(unit.quantity) == quantity:
         return
+    if quantity == "current" and unit.quantity not in _QUANTITY:
+        return  # e.g. a torque, fitted with Ki = 1 (the fit checks it)
     option = f"{quantity}={wanted!r}" if isinstance(wanted, str) else f"{quantity}={wanted}"
     raise DataError(
         f"{where}: {option} names {names[index]!r}, {_PHRASES[unit.quantity]} "

@@ -143,6 +143,27 @@ def check_ki(ki: float) -> None:
         )
 
 
+def _check_torque_trials(trials: Sequence[BenchTrial], ki: float) -> None:
+    """Refuse a torque logged as the current unless Ki = 1 and every trial logs one."""
+    torques = [t for t in trials if t.current_is_torque]
+    if not torques:
+        return
+    first = torques[0]
+    where = f"{first.path}: trial '{first.name}': the current column ({first.columns['current']})"
+    if ki != 1:
+        raise ParameterError(
+            f"{where} is a torque column: pass ki=1 (τ = Ki·I with the torque as I), got ki={ki:g}",
+            key="ki",
+        )
+    if len(torques) < len(trials):
+        other = next(t for t in trials if not t.current_is_torque)
+        raise ParameterError(
+            f"{where} is a torque column and trial '{other.name}' logs a current; with "
+            "ki=1 fit the trials that log a torque on their own",
+            key="ki",
+        )
+
+
 def fit_transmission(
     trials: Sequence[BenchTrial],
     *,
@@ -166,7 +187,8 @@ def fit_transmission(
         Per-trial and pooled fits with statistics, validation and warnings.
 
     Raises:
-        ParameterError: Bad Ki or options, mixed current units.
+        ParameterError: Bad Ki or options, mixed current units, a torque logged as the
+            current with Ki ≠ 1 or beside trials that log a current.
         DataError: A trial does not move, or is too short for the filter.
         IdentificationError: Too few usable samples, or a regressor column is zero.
     """
@@ -183,6 +205,7 @@ def fit_transmission(
             f"trials mix currents in raw driver units ({', '.join(raw[:3])}) and amperes "
             f"({', '.join(amps[:3])}); pass current_unit='raw' or current_unit='A' for all of them"
         )
+    _check_torque_trials(trials, ki)
     trials = _unique_names(trials)
     for trial in trials:
         _check_motion(trial)

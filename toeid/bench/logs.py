@@ -14,7 +14,7 @@ from __future__ import annotations
 import logging
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +26,7 @@ from toeid.bench.columns import (
     check_unit_option,
     classify_column,
     is_index_column,
+    torque_symbol,
 )
 from toeid.bench.timebase import clean_time, clock_seconds, resolve_time_unit
 from toeid.bench.trial import BenchTrial, bench_trial, make_trial
@@ -259,6 +260,10 @@ def read_bench_log(
             f"{p}: no angle column found; pass angle=NAME|INDEX or velocity=NAME|INDEX ({listing})"
         )
 
+    current_col = picked["current"][0]
+    torque = torque_symbol(table.names[current_col]) if header and current_col is not None else None
+    if torque is not None:  # the commanded torque, read in its unit
+        picked["current"] = (current_col, torque)
     given = {"time": spec.time_unit, "current": spec.current_unit, "angle": spec.angle_unit}
     overridden: list[str] = []
     for quantity, (index, stated) in picked.items():
@@ -334,7 +339,7 @@ def read_bench_log(
         log.info(msg)  # carried into the fit's warnings
 
     t = time_raw * unit_scale("time", time_unit)
-    current = data["current"] * unit_scale("current", current_unit)
+    current = data["current"] * unit_scale("torque" if torque else "current", current_unit)
     angle = None
     if "angle" in data:
         if angle_unit == "counts":
@@ -379,6 +384,8 @@ def read_bench_log(
                 line_of=table.line_of,
             )
         )
+        if torque is not None:
+            trials[-1] = replace(trials[-1], current_is_torque=True)
     if not trials:
         empty = [
             f"{q} ({table.label(used[q])})" for q, v in data.items() if not np.isfinite(v).any()

@@ -32,6 +32,8 @@ class BenchTrial:
         columns: Quantity → the column used (name or ``#index``) and the unit read.
         dropped_rows: Rows dropped because a used value was missing (NaN).
         warnings: Warnings raised while reading.
+        current_is_torque: The current column holds a torque in [N·m] (the commanded
+            one), to be fitted with Ki = 1.
     """
 
     name: str
@@ -45,6 +47,7 @@ class BenchTrial:
     columns: dict[str, str] = field(default_factory=dict)
     dropped_rows: int = 0
     warnings: tuple[str, ...] = ()
+    current_is_torque: bool = False
 
     @property
     def duration(self) -> float:
