@@ -178,3 +178,14 @@ def test_a_log_with_velocity_and_no_angle_uses_the_velocity(tmp_path):
     assert trial.angle is None
     np.testing.assert_allclose(trial.velocity, w, atol=1e-5)
     assert trial.columns["velocity"] == "vel_rpm [rpm]"
+
+
+def test_a_sample_counter_as_the_time_is_read_in_the_unit_given(tmp_path):
+    # A logger's `sample` counter at 1 kHz: the row number unless a unit says what a
+    # count is; with time_unit='ms' it was refused as the row number all the same.
+    rows = [f"{k},{math.sin(k / 50)},{1.0}" for k in range(200)]
+    path = _write(tmp_path / "counter.csv", "\n".join(["sample,angle,current", *rows]))
+    with pytest.raises(DataError, match=r"time='sample' names 'sample', the row number"):
+        read_bench_log(path, ColumnSpec(time="sample"))
+    (trial,) = read_bench_log(path, ColumnSpec(time="sample", time_unit="ms"))
+    assert trial.t == pytest.approx(np.arange(200) * 1e-3)

@@ -77,8 +77,14 @@ class ColumnSpec:
             )
 
 
-def _pick(table: Table, wanted: str | int | None, quantity: str) -> tuple[int | None, str | None]:
-    """Resolve a column: explicit name/index, else auto-detection; returns (index, unit)."""
+def _pick(
+    table: Table, wanted: str | int | None, quantity: str, *, time_unit: str | None = None
+) -> tuple[int | None, str | None]:
+    """Resolve a column: explicit name/index, else auto-detection; returns (index, unit).
+
+    A time column that counts the rows is refused unless ``time_unit`` is given (a
+    logger's sample counter at 1 kHz read in ms).
+    """
     names = table.names
     if wanted is not None:
         if isinstance(wanted, int) or (isinstance(wanted, str) and wanted.isdigit()):
@@ -100,10 +106,16 @@ def _pick(table: Table, wanted: str | int | None, quantity: str) -> tuple[int | 
             return index, None
         if quantity != "trial":
             check_chosen_column(names, index, quantity, wanted, where=str(table.path))
-        if quantity == "time" and is_index_column(names[index]) and _counts_rows(table, index):
+        if (
+            quantity == "time"
+            and time_unit is None
+            and is_index_column(names[index])
+            and _counts_rows(table, index)
+        ):
             raise DataError(
                 f"{table.path}: time={wanted!r} names {names[index]!r}, the row number "
-                f"(0, 1, 2, …), not a time; choose the time column; the columns are: "
+                f"(0, 1, 2, …), not a time; choose the time column, or pass time_unit='ms' "
+                "if it counts samples at 1 kHz; the columns are: "
                 + ", ".join(repr(n) for n in names)
             )
         return index, classify_column(names[index])[1]
@@ -240,7 +252,7 @@ def read_bench_log(
         if quantity == "velocity" and wanted is None and picked["angle"][0] is not None:
             picked[quantity] = (None, None)  # beside an angle, a velocity only on request
             continue
-        picked[quantity] = _pick(table, wanted, quantity)
+        picked[quantity] = _pick(table, wanted, quantity, time_unit=spec.time_unit)
 
     if header:
         listing = "columns: " + ", ".join(repr(c) for c in table.names)
