@@ -22,6 +22,7 @@ from toeid.simulate import (
     simulate_run,
     simulate_walk,
 )
+from toeid.simulate.diverge import DivergenceCheck, mujoco_warnings_logged
 from toeid.simulate.options import MAX_BANDWIDTH
 
 #: Samples of the standing reference (1 ms each).
@@ -65,6 +66,32 @@ def test_kp_scale_is_bounded_like_bandwidth_by_the_loop_it_makes():
     assert caught.value.key == "kp_scale"
     with pytest.raises(ParameterError, match=r"at most 16$"):
         SimulateOptions(bandwidth=25.0, kp_scale=16.5)
+
+
+PENDULUM = """<mujoco><worldbody><body><joint name="hinge"/><geom size="0.1" pos="0 0 -1"/>
+</body></worldbody><actuator><motor name="drive" joint="hinge"/></actuator></mujoco>"""
+
+
+def test_a_check_made_before_the_steps_sees_the_warnings_of_later_steps():
+    m = mujoco.MjModel.from_xml_string(PENDULUM)
+    d = mujoco.MjData(m)
+    check = DivergenceCheck(m, d, fix="lower the gain")
+    for _ in range(3):
+        mujoco.mj_step(m, d)
+        check(time=d.time, run="swing")
+    # a warning that is not about a number (the contact buffer) does not end the run
+    d.warning[mujoco.mjtWarning.mjWARN_CONTACTFULL].number = 1
+    check(time=d.time, run="swing")
+    d.qvel[0] = np.inf
+    with mujoco_warnings_logged():
+        mujoco.mj_step(m, d)  # MuJoCo warns, resets the data and carries on
+    with pytest.raises(SimulationError) as caught:
+        check(time=0.25, run="swing")
+    assert str(caught.value) == (
+        "the swing diverged at t = 0.250 s: MuJoCo found the velocity of hinge NaN, infinite "
+        "or huge; lower the gain"
+    )
+    assert (caught.value.time, caught.value.joint) == (0.25, "hinge")
 
 
 def test_a_control_that_is_not_a_number_ends_the_run_at_its_step(standing):

@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toeid.simulate.contacts import FOOT_COLUMNS, foot_forces
-from toeid.simulate.diverge import check_diverged, mujoco_warnings_logged
+from toeid.simulate.diverge import DivergenceCheck, mujoco_warnings_logged
 from toeid.simulate.fall import Fall, check_fall
 from toeid.simulate.gains import DriveGains
 from toeid.simulate.model import SimModel
@@ -129,7 +129,7 @@ def _settle(
     kd: F64,
     ctrl: F64,
     time: float,
-    fix: str,
+    diverged: DivergenceCheck,
 ) -> F64:
     """Hold the first sample's control with the pelvis free; the settled offset (3,) [m]."""
     import mujoco
@@ -143,7 +143,7 @@ def _settle(
     d.ctrl[:] = ctrl
     for k in range(round(time / ref.timestep)):
         mujoco.mj_step(m, d)
-        check_diverged(m, d, time=(k + 1) * ref.timestep, run="settling of the first pose", fix=fix)
+        diverged(time=(k + 1) * ref.timestep, run="settling of the first pose")
     d.time = ref.t[0]
     return np.array([0.0, 0.0, float(d.qpos[2] - ref.qpos[0, 2])])
 
@@ -175,7 +175,7 @@ def simulate_run(
         The record.
 
     Raises:
-        SimulationError: The run diverged (:func:`~toeid.simulate.diverge.check_diverged`).
+        SimulationError: The run diverged (:class:`~toeid.simulate.diverge.DivergenceCheck`).
     """
     with mujoco_warnings_logged():
         return _simulate(sim, ref, gains, assisted, fall, phase, contact, settle)
@@ -214,7 +214,8 @@ def _simulate(
         f"lower kp_scale={gains.kp_scale:g} or bandwidth={gains.bandwidth:g} (the PD's gains), "
         "or check the robot file's masses and torque limits"
     )
-    offset = _settle(sim, d, ref, kp[0], kd[0], ctrl[0], settle, fix)
+    diverged = DivergenceCheck(m, d, fix=fix)
+    offset = _settle(sim, d, ref, kp[0], kd[0], ctrl[0], settle, diverged)
     shift = np.pad(offset, (0, m.nq - 3))
     d.eq_active[sim.weld] = assisted
     d.mocap_quat[0] = ref.qpos[0, 3:7]
@@ -227,7 +228,7 @@ def _simulate(
         if assisted:
             d.mocap_pos[0], d.mocap_quat[0] = ref.qpos[i, :3] + offset, ref.qpos[i, 3:7]
         mujoco.mj_step(m, d)
-        check_diverged(m, d, time=float(ref.t[i] + ref.timestep), run=which, fix=fix)
+        diverged(time=float(ref.t[i] + ref.timestep), run=which)
         qpos[i], qvel[i] = d.qpos, d.qvel
         tau[i] = d.actuator_force
         feet[i], zmp[i] = foot_forces(sim, d)
