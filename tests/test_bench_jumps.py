@@ -5,8 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from toeid.bench import make_bench_trial, make_plateau_trial, sample_times
+from toeid.bench import bench_trial, make_bench_trial, make_plateau_trial, sample_times
 from toeid.bench.jumps import check_angle_jumps, find_angle_jumps
+from toeid.bench.signals import resample_trial
 
 TRUTH = {"inertia": 0.787, "viscous": 5.375, "coulomb": 2.852}  # data/bench/truth.yaml, knee
 
@@ -54,6 +55,20 @@ def test_a_sample_read_before_a_pause_in_the_logging_is_no_jump():
     t[2000:] += 0.020
     angle[2000] = angle[1999]
     assert find_angle_jumps(t, angle) == []
+
+
+def test_the_angle_is_judged_apart_across_the_gaps_the_fit_finds():
+    # A step of 4.5 median steps is no gap, one of 5.5 is: a jump across the first is
+    # found, across the second it is motion while nothing was logged.
+    t, angle = _trial(10)
+    t[1500:] += 3.5 * 2e-3
+    t[3500:] += 4.5 * 2e-3
+    angle[1500:] += 0.3
+    angle[3500:] += 0.3
+    (jump,) = find_angle_jumps(t, angle)
+    assert jump.row == 1500
+    trial = bench_trial("gaps", t, np.ones_like(t), velocity=np.gradient(angle, t))
+    assert resample_trial(trial).gaps == ((t[3499], t[3500]),)
 
 
 def _resting_log(hz, amplitude, start, stop, counts_per_rev):

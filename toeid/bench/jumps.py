@@ -22,6 +22,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from toeid.bench.timebase import mark_gaps
 from toeid.errors import DataError
 
 __all__ = ["JUMP_RULE", "AngleJump", "JumpRule", "check_angle_jumps", "find_angle_jumps"]
@@ -51,10 +52,6 @@ class JumpRule:
             a few counts of backlash or quantisation are never a jump.
         wrap_tolerance: A jump within this fraction of 2π of one turn is called an
             encoder wrap.
-        gap_steps: A time step longer than this many median steps is a gap in the
-            logging (as the fit takes it, :func:`toeid.bench.signals.resample_trial`):
-            the joint may move any amount meanwhile, so the angle is judged on each
-            side on its own.
     """
 
     window: int = 8
@@ -63,7 +60,6 @@ class JumpRule:
     noise_factor: float = 30.0
     resolution_factor: float = 10.0
     wrap_tolerance: float = 0.05
-    gap_steps: float = 5.0
 
 
 JUMP_RULE = JumpRule()
@@ -150,8 +146,7 @@ def find_angle_jumps(
     w = rule.window
     steps = np.full(angle.size - 1, np.nan)  # at the boundary after each sample
     offsets = np.full(angle.size, np.nan)
-    dt = np.diff(t)
-    gap = dt > rule.gap_steps * float(np.median(dt)) if dt.size else dt > 0
+    gap = mark_gaps(t)  # as the fit takes them: the joint may move any amount meanwhile
     ends = [0, *(np.flatnonzero(gap) + 1).tolist(), angle.size]
     for a, b in itertools.pairwise(ends):
         if b - a >= 4 * w:  # shorter stretches between gaps are not judged

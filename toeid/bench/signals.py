@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toeid.bench.logs import BenchTrial
+from toeid.bench.timebase import mark_gaps
 from toeid.errors import DataError, ParameterError
 
 __all__ = [
@@ -241,9 +242,9 @@ def resample_trial(trial: BenchTrial) -> UniformTrial:
     motion = trial.velocity if trial.velocity is not None else trial.angle
     assert motion is not None
     grid, (current, moved) = resample_uniform(trial.t, trial.current, motion)
-    steps = np.diff(trial.t)
-    long = np.flatnonzero(steps > 5.0 * float(np.median(steps)))
-    gaps = tuple((float(trial.t[k]), float(trial.t[k + 1])) for k in long)
+    spans = tuple(
+        (float(trial.t[k]), float(trial.t[k + 1])) for k in np.flatnonzero(mark_gaps(trial.t))
+    )
     return UniformTrial(
         name=trial.name,
         t=grid,
@@ -251,7 +252,7 @@ def resample_trial(trial: BenchTrial) -> UniformTrial:
         motion=moved,
         is_velocity=is_velocity,
         duration=trial.duration,
-        gaps=gaps,
+        gaps=spans,
     )
 
 

@@ -24,6 +24,7 @@ __all__ = [
     "clean_time",
     "clock_seconds",
     "guess_time_unit",
+    "mark_gaps",
     "repeated_rows",
     "resolve_time_unit",
     "split_resets",
@@ -33,10 +34,26 @@ __all__ = [
 WRAP_MODULI = (2.0**16, 2.0**24, 2.0**32)
 # A backward jump longer than this many median steps is a restart of the clock.
 RESET_STEPS = 100
+# A time step longer than this many median steps is a gap in the logging.
+GAP_STEPS = 5.0
 
 
 _TIME_OF_DAY = r"^\d{1,2}:\d{2}:\d{2}(?:[.,]\d+)?$"
 _DATE_TIME = r"^\d{4}-\d{2}-\d{2}[T ]\d{1,2}:\d{2}:\d{2}(?:[.,]\d+)?(?:Z|[+-]\d{2}:?\d{2})?$"
+
+
+def mark_gaps(t: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """Which time steps are gaps in the logging: longer than ``GAP_STEPS`` median steps.
+
+    Args:
+        t: (N,) strictly increasing time in [s].
+
+    Returns:
+        (N − 1,) one flag per step; the fit's resampling and the angle's jump check
+        both split a log there.
+    """
+    dt = np.diff(t)
+    return dt > GAP_STEPS * float(np.median(dt)) if dt.size else dt > 0
 
 
 def clock_seconds(column: pd.Series[Any]) -> NDArray[np.float64] | None:
