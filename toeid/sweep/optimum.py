@@ -200,7 +200,8 @@ class OptimizeResult:
             f"saving {pct(self.saving_pct(self.base))}",
             f"rigid feet: {self.objective(self.rigid):.3f} {unit}; saving "
             f"{pct(self.saving_pct(self.rigid))}",
-            "sensitivity at the optimum (±20 % of the value; span: of the bound span): "
+            "sensitivity at the optimum (±20 % of the value, or of the bound span where "
+            "labelled span): "
             + ", ".join(
                 f"{k} {pct(v['change_pct'])}{'' if v['feasible'] else ' (infeasible)'}"
                 for k, v in self.sensitivity.items()
