@@ -172,3 +172,16 @@ def test_a_track_timed_at_a_billion_frames_per_second_is_identified_not_crashed(
     scale = 240 / 1e9
     ident = identify_toe(t * scale, theta, inertia=J)
     assert ident.omega_n * scale == pytest.approx(60.3324, rel=1e-3)
+
+
+def test_a_half_cycle_too_long_for_its_wide_swing_is_named_and_a_small_one_is_not():
+    from toeid.vibration.segment import stalled_swing
+
+    period = 0.1
+    t = np.array([0.0, 0.05, 0.10, 0.15, 0.30, 0.35])  # 0.15 → 0.30: 1.5 periods
+    wide = np.array([1.0, -0.95, 0.9, -0.86, 0.82, -0.78])
+    assert stalled_swing(t, wide, noise_sd=0.001, period=period) == pytest.approx((0.15, 1.5, 0.84))
+    small = wide * 0.004  # a swing of 3.4 noise sd: a joint coming to rest
+    assert stalled_swing(t, small, noise_sd=0.001, period=period) is None
+    steady = np.array([0.0, 0.05, 0.10, 0.15, 0.20, 0.25])
+    assert stalled_swing(steady, wide, noise_sd=0.001, period=period) is None

@@ -131,3 +131,13 @@ def test_a_fit_cut_short_by_a_burst_of_repeated_frames_says_why(tmp_path):
     said = [w for w in ident.warnings if "repeated or missing unseen" in w]
     assert end > 2.9 or said, (end, ident.warnings)
     assert end > 2.9 or f"the fit ends at {end:.3f} s" in said[0]
+
+
+def test_two_tick_steps_of_a_fast_clip_in_coarse_ticks_are_rounding_not_gaps():
+    """960 fps in 1 ms ticks steps by 1 and 2 ms: no frame is missing."""
+    n = 2000
+    pts = np.round(np.arange(n) / 960.0 * 1000) / 1000
+    args = dict(indices=np.arange(n), nominal_fps=960.0, fps=None, duplicated=())
+    tb, _, warnings = build_timebase(pts, **args, container_frames=n, decoded_frames=n, tick=0.001)
+    assert tb.frame_rate == pytest.approx(960.0, rel=2e-4)
+    assert tb.dropped_frames == 0 and not tb.variable_frame_rate and warnings == []

@@ -61,6 +61,7 @@ def load_yaml(path: str | os.PathLike[str]) -> dict[str, object]:
     Raises:
         ParameterError: The file is missing, is not valid YAML, or is not a mapping.
     """
+    from toeid.io.layout import decode_table
     from toeid.io.paths import check_input_file
 
     p = Path(path)
@@ -73,10 +74,11 @@ def load_yaml(path: str | os.PathLike[str]) -> dict[str, object]:
             path=str(p),
         )
     try:
-        raw = p.read_bytes()
-        # PowerShell 5's ``>`` and Notepad's "Unicode" write UTF-16 with a byte-order mark
-        utf16 = raw.startswith((b"\xff\xfe", b"\xfe\xff"))
-        data = parse_yaml(raw.decode("utf-16" if utf16 else "utf-8"))
+        # UTF-16 with its byte-order mark (PowerShell 5's ``>``), UTF-8, else Latin-1
+        text = decode_table(p.read_bytes())
+        if text is None:
+            raise ParameterError(f"{p}: not a text file; pass a YAML file", path=str(p))
+        data = parse_yaml(text)
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
@@ -96,8 +98,6 @@ def load_yaml(path: str | os.PathLike[str]) -> dict[str, object]:
         raise ParameterError(f"{p}: not valid YAML{where}; fix the syntax", path=str(p)) from err
     except RecursionError as err:  # a last resort: the depth limit stops this first
         raise ParameterError(f"{p}: nested too deeply; fix the file", path=str(p)) from err
-    except UnicodeDecodeError as err:
-        raise ParameterError(f"{p}: not a text file; pass a YAML file", path=str(p)) from err
     except OSError as err:  # a regular file the system cannot read (EIO: /proc/self/mem)
         raise ParameterError(
             f"{p}: cannot be read ({err.strerror or err}); pass a YAML file", path=str(p)

@@ -39,6 +39,7 @@ from toeid.vibration.refusal import (
     check_motion,
 )
 from toeid.vibration.result import Quantity, ToeIdentification
+from toeid.vibration.sampling import sampling_rate
 from toeid.vibration.segment import (
     Release,
     decay_end,
@@ -140,7 +141,7 @@ def _check_start_not_held(t: FloatArray, x: FloatArray, start: float) -> None:
     if t.size < 20:
         return  # the window's own checks refuse it
     release = find_release(t, x)
-    per = early_period(t, x, release.index) / float(np.median(np.diff(t)))
+    per = early_period(t, x, release.index) * sampling_rate(t)
     if release.held and release.index >= max(5, 0.25 * per):
         raise ParameterError(
             f"start={start:g} s is {release.time - start:.3f} s before the release at "

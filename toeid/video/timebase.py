@@ -132,7 +132,7 @@ def build_timebase(
         if fps is not None:
             # the mean step, not the median: a jittered or rounded clock's median step
             # misstates the rate the file plays at (and so every time, by its ratio)
-            scale = sampling_rate(t) / fps
+            scale = sampling_rate(t, tick) / fps
             t, tick = t * scale, tick * scale
             source = "fps-override"
     else:
@@ -145,11 +145,11 @@ def build_timebase(
         source = "fps-override" if fps is not None else "nominal-fps"
     dt = np.diff(t)
     if dt.size:
-        frame_rate = sampling_rate(t)
+        frame_rate = sampling_rate(t, tick)
         step = 1.0 / frame_rate
         rel = dt / step
         multiple = np.rint(rel)
-        gaps = ~regular_steps(t)
+        gaps = ~regular_steps(t, tick)
         dropped = int(np.sum(np.maximum(multiple[gaps] - 1, 0)))
         rounding = 0.1 + tick / step  # a step one tick long or short is the clock's rounding
         irregular = (np.abs(rel - multiple) > rounding) | (multiple < 1)
