@@ -221,7 +221,7 @@ def test_a_toe_yaml_file_overrides_the_spring_through_read_toe_file(tmp_path):
                 "damping": 0.001,
                 "inertia": PAPER_J,
                 "natural_frequency": math.sqrt(k / PAPER_J),
-                "damping_ratio": 0.02,
+                "damping_ratio": 0.001 / (2 * math.sqrt(k * PAPER_J)),  # C = 2ζ·√(K·J)
             },
         },
     )
