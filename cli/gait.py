@@ -40,7 +40,7 @@ def gait(
     from toeid.errors import ParameterError
     from toeid.gait import plan_walk, read_gait_file
     from toeid.gait.output import write_gait_outputs
-    from toeid.gait.toe_step import check_toe_step
+    from toeid.gait.toe_step import dt_origin
     from toeid.io import atomic_output_dir, check_output_paths
     from toeid.params import read_toe_file
     from toeid.robot import load_robot
@@ -48,17 +48,17 @@ def gait(
     check_output_paths({"-o": out}, [robot, gait_file, toe], folders=("-o",))
     toe_params = read_toe_file(toe).toe_joint if toe is not None else None
     params = read_gait_file(gait_file)
-    where = f"--dt {dt}" if dt is not None else f"{gait_file or 'the shipped gait'}:dt"
-    try:
-        with flags_in_errors({"force": "--force"}):
+    flags = {"rigid_feet": "--rigid-feet", "toe": "--toe", "dt": "--dt", "force": "--force"}
+    with flags_in_errors(flags):
+        try:
             params = params.sampled(dt, force=force)
-    except ParameterError as err:
-        raise ParameterError(f"{where}: {err}") from err
-    with flags_in_errors({"rigid_feet": "--rigid-feet", "toe": "--toe", "dt": "--dt"}):
-        model = load_robot(robot, rigid_feet=rigid_feet, toe=toe_params)
-        check_toe_step(model, params.dt, source=None if dt is not None else where)
-        check_output_paths({"-o": out}, [Path(model.source["urdf"])], folders=("-o",))
-        result = plan_walk(model, params)
+            model = load_robot(robot, rigid_feet=rigid_feet, toe=toe_params)
+            check_output_paths({"-o": out}, [Path(model.source["urdf"])], folders=("-o",))
+            result = plan_walk(model, params)
+        except ParameterError as err:
+            if err.key != "dt":
+                raise
+            raise ParameterError(f"{dt_origin(dt, gait_file)}: {err}", key="dt") from err
     with flags_in_errors(OUT_DIR_FLAGS), atomic_output_dir(out) as tmp:
         write_gait_outputs(result, model, tmp, plots=not no_plots)
     typer.echo(result.summary())

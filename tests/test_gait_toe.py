@@ -117,7 +117,7 @@ def test_a_hugely_overdamped_toe_is_integrated_implicitly_and_matches_the_exact_
     ground = np.zeros(t.size, dtype=bool)
     ground[0] = True
     pivot, at = _still_pivot(0.5)
-    assert _ode_method(model, float(t[1] - t[0]), float(t[-1] - t[0])) == "Radau"
+    assert _ode_method(model, float(t[1] - t[0])) == "Radau"
     traj = simulate_toe(model, t, ground, pivot, at)
     wn = math.sqrt(k / j_o)
     lam1 = wn * (zeta + math.sqrt(zeta**2 - 1))
@@ -129,24 +129,25 @@ def test_a_hugely_overdamped_toe_is_integrated_implicitly_and_matches_the_exact_
     assert np.abs(traj.qt[free] - expected[free]).max() < 1e-8
 
 
-@pytest.mark.parametrize("stiffness", [1.9e12, 5e7])
-def test_a_toe_ringing_above_the_sampling_nyquist_rate_is_refused_at_once(stiffness, monkeypatch):
+@pytest.mark.parametrize(
+    ("stiffness", "fix"), [(1.9e12, "a toe this stiff is rigid"), (5e5, r"use dt <= 0\.0000122 s")]
+)
+def test_a_toe_ringing_faster_than_the_walks_step_shows_is_refused_before_integrating(
+    stiffness, fix, monkeypatch
+):
+    import dataclasses
+
     from toeid.errors import ParameterError
-    from toeid.gait import toe
+    from toeid.gait import read_gait_file, toe
+    from toeid.gait.walk import solve_walk
+    from toeid.robot import load_robot
 
     def never(*args, **kwargs):
         raise AssertionError("integrated before the refusal")
 
     monkeypatch.setattr(toe, "dop853", never)
     monkeypatch.setattr(toe, "radau", never)
-
-    model = ToeModel(
-        3.0e-4, 0.1, (0.038, 0.0), (0.07, 0.0), ToeSpring(stiffness, 0.0004, 0.0), 9.81
-    )
-    # dt = 1 ms: Nyquist rate 3,142 rad/s; ωn ≥ 4e5 rad/s rings > 2e5 rad over 0.5 s.
-    t = np.linspace(0.0, 0.5, 501)
-    ground = np.zeros(t.size, dtype=bool)
-    ground[0] = True
-    pivot, at = _still_pivot(0.5)
-    with pytest.raises(ParameterError, match=r"above the sampling's Nyquist rate π/dt = 3142"):
-        simulate_toe(model, t, ground, pivot, at)
+    robot = dataclasses.replace(load_robot(), toe_stiffness=stiffness)
+    # J 1.906e-4 kg·m²: ωn = 5.12e4 rad/s at K 5e5, a tenth of its period 1.227e-5 s
+    with pytest.raises(ParameterError, match=rf"a step of 0.001 s is too coarse.*{fix}"):
+        solve_walk(robot, read_gait_file(None), dt=1e-3)

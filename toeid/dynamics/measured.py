@@ -21,9 +21,15 @@ from toeid.dynamics.energy import sample_weights
 from toeid.dynamics.prediction import Prediction
 from toeid.errors import DataError
 from toeid.io.table import read_table
-from toeid.io.timestamps import check_increasing, check_no_gaps
+from toeid.io.timestamps import checked_times
 
-__all__ = ["MIN_SAMPLES", "OPPOSITE_CORRELATION", "MeasuredComparison", "compare_measured"]
+__all__ = [
+    "MIN_SAMPLES",
+    "OPPOSITE_CORRELATION",
+    "MeasuredComparison",
+    "compare_measured",
+    "motion_step",
+]
 
 #: Fewest log rows within the prediction's span: an energy ∫|τ·θ̇| dt from fewer is not an
 #: integral over the motion (two rows gave "error +1384 %" between 0.00 J and 0.00 J).
@@ -92,6 +98,30 @@ def _correlation(a: NDArray[np.float64], b: NDArray[np.float64]) -> float | None
     return None if norm == 0 else float(da @ db) / norm
 
 
+def motion_step(pred: Prediction) -> float:
+    """A tenth of the period of the prediction's fastest joint motion [s].
+
+    A joint's motion has the time scale RMS(θ̇)/RMS(θ̈) (1/ω for a sine of ω); a log step
+    up to a tenth of its period 2π/ω, the toe's rule
+    (:data:`toeid.gait.toe_step.SAMPLES_PER_PERIOD`), loses none of its energy.
+
+    Args:
+        pred: The prediction.
+
+    Returns:
+        The step [s]; 0 for a motion without accelerations.
+    """
+    from toeid.gait.toe_step import SAMPLES_PER_PERIOD
+
+    rate = np.sqrt(np.mean(pred.qd**2, axis=0))
+    acc = np.sqrt(np.mean(pred.qdd**2, axis=0))
+    moving = acc > 0
+    if not moving.any():
+        return 0.0
+    scale = float(np.min(rate[moving] / acc[moving]))
+    return 2.0 * np.pi * scale / SAMPLES_PER_PERIOD
+
+
 def compare_measured(
     pred: Prediction,
     path: str | os.PathLike[str],
@@ -109,7 +139,8 @@ def compare_measured(
 
     Raises:
         DataError: Unreadable file, times that repeat, go backwards or leave a gap
-            (:mod:`toeid.io.timestamps`), no usable column, no time overlap or fewer than
+            (:mod:`toeid.io.timestamps`; a step up to :func:`motion_step` is no gap), no
+            usable column, no time overlap or fewer than
             :data:`MIN_SAMPLES` rows in it, or a current column for a joint without Ki.
     """
     from toeid.io import sha256_file
@@ -121,14 +152,14 @@ def compare_measured(
             f"{p}: needs a t_s column (time [s]; or 't [ms]', 'time (s)'); columns are "
             f"{list(table.names) if table.header else 'unnamed (no header line)'}"
         )
-    t = table.si_columns(["t_s"])[:, 0]
-    if len(t) < 2:
-        raise DataError(f"{p}: {len(t)} row(s); t_s needs at least 2")
-    if not np.isfinite(t).all():
-        line = table.line_of(int(np.flatnonzero(~np.isfinite(t))[0]))
-        raise DataError(f"{p}: t_s is empty or not finite at line {line}; fill or drop the row")
-    check_increasing(t, path=p, line_of=table.line_of)
-    check_no_gaps(t, path=p, line_of=table.line_of)
+    t = checked_times(
+        table.si_columns(["t_s"])[:, 0],
+        path=p,
+        line_of=table.line_of,
+        at_least=2,
+        needs="t_s",
+        min_gap=motion_step(pred),
+    )
     lo, hi = max(t[0], pred.t[0]), min(t[-1], pred.t[-1])
     inside = (t >= lo) & (t <= hi)
     if inside.sum() < 2:

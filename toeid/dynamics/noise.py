@@ -20,9 +20,21 @@ from numpy.typing import NDArray
 from toeid.dynamics.derivatives import derivatives
 from toeid.errors import DataError
 
-__all__ = ["NOISE_LIMITS", "NoiseLimits", "acceleration_gain", "check_noise", "column_noise"]
+__all__ = [
+    "MIN_ROWS",
+    "NOISE_LIMITS",
+    "NoiseLimits",
+    "acceleration_gain",
+    "check_noise",
+    "column_noise",
+]
 
 F64 = NDArray[np.float64]
+
+#: Fewest rows whose noise :func:`column_noise` can tell: N rows leave N − 4 residuals
+#: about local cubics, and the median of 21 gives σ within about ±25 % (1 sd: 1.17/√21),
+#: so a column at half the noise limit is not taken for one above it (4 sd off).
+MIN_ROWS = 25
 
 
 @dataclass(frozen=True)

@@ -28,6 +28,7 @@ from toeid.dynamics.rigid import pivot_distance, with_heel_off_pivot
 from toeid.dynamics.sweep import SweepResult, sweep_toe
 from toeid.dynamics.trajectory import Trajectory, read_joint_trajectory
 from toeid.errors import ParameterError
+from toeid.gait.toe_step import check_toe_step, dt_origin
 from toeid.params.toe import ToeFile
 from toeid.params.transmission import JointTransmission, TransmissionFile
 
@@ -84,7 +85,6 @@ def run_prediction(
     """
     from toeid.dynamics.transmission import map_transmission
     from toeid.gait import read_gait_file
-    from toeid.gait.toe_step import check_toe_step
     from toeid.robot import load_robot
 
     opts = options or PredictOptions()
@@ -104,9 +104,8 @@ def run_prediction(
             logger.warning("rigid_feet: the toe file's K and C are not used")
     else:
         robot = load_robot(_path(robot_file), toe=toe.toe_joint if toe is not None else None)
-    if not opts.trajectory_given:
-        source = None if opts.dt is not None else f"{gait_file or 'the shipped gait'}:dt"
-        check_toe_step(robot, gait.dt, source=source)
+    if not opts.trajectory_given:  # planning checks it too; here before the rigid job starts
+        check_toe_step(robot, gait.dt, source=dt_origin(opts.dt, gait_file))
     if opts.compare_rigid and robot.rigid_feet:
         raise ParameterError("the rigid comparison needs a robot with passive toes")
     if opts.sweeping and robot.rigid_feet:
@@ -235,8 +234,7 @@ def _sampled(gait: GaitParams, gait_file: PathLike | None, opts: PredictOptions)
     try:
         return gait.sampled(opts.dt, bytes_per_sample=walks * BYTES_PER_SAMPLE, force=opts.force)
     except ParameterError as err:
-        where = f"dt={opts.dt}" if opts.dt is not None else f"{gait_file or 'the shipped gait'}:dt"
-        raise ParameterError(f"{where}: {err}", key="dt") from err
+        raise ParameterError(f"{dt_origin(opts.dt, gait_file)}: {err}", key="dt") from err
 
 
 def _send_plots(

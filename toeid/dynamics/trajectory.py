@@ -2,7 +2,9 @@
 
 A CSV trajectory (``--trajectory joints.csv``) has one row per sample and the columns
 
-- ``t_s``: time [s], strictly increasing (need not be uniform);
+- ``t_s``: time [s], strictly increasing (need not be uniform), at least
+  :data:`toeid.dynamics.noise.MIN_ROWS` rows; a standing or squatting log (no foot
+  lifting) is a motion like a walk;
 - ``base_x_m, base_y_m, base_z_m, base_roll_rad, base_pitch_rad, base_yaw_rad``: pelvis pose;
 - one column per joint of the robot, ``<joint>_rad`` (e.g. ``r_knee_rad``);
 - ``r_contact, l_contact``: ``sole``, ``toe``, ``heel``, ``tip`` or ``swing``;
@@ -36,12 +38,12 @@ from numpy.typing import NDArray
 
 from toeid.dynamics.contacts import CONTACT_LABELS
 from toeid.dynamics.derivatives import derivatives
-from toeid.dynamics.noise import check_noise
+from toeid.dynamics.noise import MIN_ROWS, check_noise
 from toeid.errors import DataError
 from toeid.gait.support import phase_labels
-from toeid.gait.toe_step import check_log_step
+from toeid.gait.toe_step import check_log_step, toe_step_limit
 from toeid.io.table import Table, read_table
-from toeid.io.timestamps import check_increasing, check_no_gaps
+from toeid.io.timestamps import checked_times
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -190,7 +192,7 @@ def read_joint_trajectory(
             f"{p}: missing column(s) {', '.join(missing)}; a joints file needs {', '.join(needed)}"
             " (units may differ, e.g. 'r_knee [deg]', 't/ms')"
         )
-    t = times(table, robot, at_least=4)
+    t = times(table, robot, at_least=MIN_ROWS, needs="a joints file (its noise check)")
     numeric = table.si_columns(columns)
     check_finite(table, numeric, columns)
     check_base(table, numeric[:, :6], t)
@@ -203,7 +205,6 @@ def read_joint_trajectory(
             "tiny time step?); check t_s and the values"
         )
     contact = labels(table, ("r_contact", "l_contact"))
-    check_holds_step(p, contact, t)
     check_noise(
         [table.label(_index(table, c)) for c in columns],
         ["m" if c.endswith("_m") else "rad" for c in columns],
@@ -271,7 +272,7 @@ def _read_gait_table(table: Table, robot: Robot) -> Trajectory:
             f"{p}: missing column(s) {', '.join(missing[:6])}{' …' if len(missing) > 6 else ''}"
             f"; is it from toeid gait for robot {robot.name!r} (rigid feet vs passive toes)?"
         )
-    t = times(table, robot, at_least=2)
+    t = times(table, robot, at_least=2, needs="a trajectory")
     arrays = {}
     for kind, names in _GAIT_BASE:
         cols = [f"base_{n}" for n in names]
@@ -315,7 +316,6 @@ def _read_gait_table(table: Table, robot: Robot) -> Trajectory:
         if side_table.lookup("margin_m") is not None:
             margin = side_table.si_columns(["margin_m"])[:, 0]
     contact = labels(side_table, ("r_contact", "l_contact"))
-    check_holds_step(p, contact, t)
     phase_col = side_table.lookup("phase")
     phase = (
         side_table.text(phase_col[0])
@@ -416,46 +416,34 @@ def _index(table: Table, name: str) -> int:
     return hit[0]
 
 
-def times(table: Table, robot: Robot, *, at_least: int) -> F64:
-    """The time column in [s]: numbers, finite, strictly increasing, without gaps.
+def times(table: Table, robot: Robot, *, at_least: int, needs: str) -> F64:
+    """The time column in [s]: enough rows, numbers, finite, strictly increasing, whole.
 
-    The increase and gap rules are :mod:`toeid.io.timestamps`' (a repeated time is a clock
-    coarser than the sampling); a bad value's file line is named. The median step must
-    show the robot's passive toe (:func:`toeid.gait.toe_step.check_log_step`).
+    The rules are :func:`toeid.io.timestamps.checked_times`' (a repeated time is a clock
+    coarser than the sampling); a bad value's file line is named. A step up to the toe's
+    step limit is a logger's stall, not a gap; the median step must show the robot's
+    passive toe (:func:`toeid.gait.toe_step.check_log_step`).
     """
     p = table.path
     t = table.si_columns(["t_s"])[:, 0]
-    if len(t) < at_least:
-        raise DataError(f"{p}: {len(t)} rows; a trajectory needs at least {at_least} samples")
-    if not np.isfinite(t).all():
-        i = int(np.flatnonzero(~np.isfinite(t))[0])
-        raise DataError(
-            f"{p}: t_s is empty or not finite at line {table.line_of(i)}; fill or drop the row"
-        )
-    if np.abs(t).max() > 1e7:
-        i = int(np.argmax(np.abs(t)))
+    with np.errstate(invalid="ignore"):
+        big = np.flatnonzero(np.abs(t) > 1e7)
+    if big.size:
+        i = int(big[0])
         raise DataError(
             f"{p}: t_s = {t[i]:.4g} s at line {table.line_of(i)} is beyond ±1e7 s; times in s"
         )
-    check_increasing(t, path=p, line_of=table.line_of)
-    check_no_gaps(t, path=p, line_of=table.line_of)
-    check_log_step(robot, float(np.median(np.diff(t))), path=str(p))
-    return np.asarray(t, dtype=np.float64)
-
-
-def check_holds_step(path: Path, contact: dict[str, NDArray[np.str_]], t: F64) -> None:
-    """Refuse a motion in which no foot lifts off and lands again (no step of a walk)."""
-    for side in ("r", "l"):
-        air = contact[side] == "swing"
-        lifts = np.flatnonzero(~air[:-1] & air[1:])
-        if lifts.size and np.any(~air[lifts[0] + 1 :]):
-            return
-    raise DataError(
-        f"{path}: {len(t)} rows over {t[-1] - t[0]:.4g} s (t = {t[0]:.6g}–{t[-1]:.6g} s) hold "
-        "no step: no foot lifts off (a contact turning to swing) and lands again; a walk's "
-        "torques and energy need at least one step, so log from before a foot's lift-off to "
-        "after its landing"
+    limit = toe_step_limit(robot)
+    t = checked_times(
+        t,
+        path=p,
+        line_of=table.line_of,
+        at_least=at_least,
+        needs=needs,
+        min_gap=0.0 if limit is None else limit,
     )
+    check_log_step(robot, float(np.median(np.diff(t))), path=str(p))
+    return t
 
 
 _MAX_BASE = (1e4, 1e4, 1e4, 100.0, 100.0, 100.0)  # [m] and [rad]: far beyond any walk

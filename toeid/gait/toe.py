@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from toeid.errors import KinematicsError, ParameterError
+from toeid.errors import KinematicsError
 from toeid.gait.ode import Flight, brent_root, dop853, radau
 from toeid.robot.params import ToeSpring
 
@@ -161,9 +161,6 @@ def _tip_contact(m: ToeModel, p: PivotMotion) -> tuple[F64, F64, F64]:
 
 MIN_DT = 1e-5
 """Finest sampling step a gait file allows [s] (``toeid.gait.params``)."""
-MAX_RING_RADIANS = 3e4
-"""Most radians of toe oscillation (ωn × walk length) followed above the Nyquist rate;
-ωn·T = 2.5e4 (ωn = 2,800 rad/s over a 9 s walk) takes ~25 s."""
 STIFF_STEPS = 20.0
 """Above this fastest-mode rate × sample step the toe ODE counts as stiff (implicit solver)."""
 
@@ -182,42 +179,17 @@ def fastest_rate(model: ToeModel) -> float:
     return wn * (zeta + math.sqrt(zeta * zeta - 1.0)) if zeta > 1 else wn
 
 
-def _ode_method(model: ToeModel, dt: float, span: float) -> str:
+def _ode_method(model: ToeModel, dt: float) -> str:
     """DOP853 for an ordinary toe; Radau (L-stable, implicit) when Eq. 9 is stiff.
 
     An explicit method's step is bounded by ~3/λ_max however smooth the motion is, so an
     overdamped toe with 2ζ·ωn·dt ≫ 1 (ζ = 1e9) would take minutes; Radau steps over
-    its decayed fast mode. A toe whose natural frequency is both above the sampling's
-    Nyquist rate (ωn·dt > π: its ringing cannot be shown at the samples) and so high
-    that following it over the walk takes more than ~:data:`MAX_RING_RADIANS` radians of
-    oscillation (K = 1.9e12 N·m/rad: minutes with either method) is refused.
+    its decayed fast mode.
 
     Args:
         model: The toe link.
         dt: Sample step [s].
-        span: Length of the walk [s].
-
-    Raises:
-        ParameterError: ωn·dt > π and ωn·span > :data:`MAX_RING_RADIANS`.
     """
-    k, c, i = model.stiffness, model.damping, model.inertia_about_joint
-    wn = math.sqrt(max(k, 0.0) / i)
-    if wn * dt > math.pi and wn * span > MAX_RING_RADIANS:
-        zeta = c / (2.0 * math.sqrt(k * i))
-        finer = math.pi / wn
-        fix = (
-            f"use rigid_feet=True, or sample with dt <= {finer:.3g} s"
-            if finer >= MIN_DT
-            else "use rigid_feet=True (a toe this stiff is rigid)"
-        )
-        raise ParameterError(
-            f"toe ωn = {wn:.4g} rad/s (K {k:.4g} N·m/rad, ζ {zeta:.3g}) is above the "
-            f"sampling's Nyquist rate π/dt = {math.pi / dt:.4g} rad/s, and following its "
-            f"{wn * span / (2 * math.pi):.3g} oscillations over the {span:.3g} s walk would "
-            f"take minutes or more (at most {MAX_RING_RADIANS / (2 * math.pi):.0f} are "
-            f"followed); {fix}",
-            key="stiffness",
-        )
     return "Radau" if fastest_rate(model) * dt > STIFF_STEPS else "DOP853"
 
 
@@ -249,9 +221,6 @@ def simulate_toe(
 
     Raises:
         KinematicsError: The integration fails.
-        ParameterError: The toe rings faster than the samples can show and too fast to
-            follow over the walk (ωn·dt > π and ωn·T > 3e4); an overdamped stiff toe
-            is integrated with Radau instead.
     """
     n = t.size
     qt = np.zeros(n)
@@ -267,9 +236,7 @@ def simulate_toe(
     ml, phi = model.lever
     inertia, damping, stiffness = model.inertia_about_joint, model.damping, model.stiffness
     rest, gravity = model.rest_angle, model.gravity
-    method = _ode_method(
-        model, float(np.median(np.diff(t))) if n > 1 else 1e-3, float(t[-1] - t[0]) if n else 0.0
-    )
+    method = _ode_method(model, float(np.median(np.diff(t))) if n > 1 else 1e-3)
 
     def one(tt: float) -> PivotMotion:
         return pivot(np.array([tt]))

@@ -18,25 +18,58 @@ from toeid.errors import DataError, ParameterError
 if TYPE_CHECKING:
     from toeid.robot import Robot
 
-__all__ = ["SAMPLES_PER_PERIOD", "check_log_step", "check_toe_step", "toe_step_limit"]
+__all__ = [
+    "SAMPLES_PER_PERIOD",
+    "check_log_step",
+    "check_toe_step",
+    "dt_origin",
+    "toe_omega_n",
+    "toe_step_limit",
+]
 
 #: Fewest samples per period 2π/ωn of the free toe.
 SAMPLES_PER_PERIOD = 10
+
+
+def toe_omega_n(robot: Robot) -> float | None:
+    """The passive toe's natural frequency ωn = √(K / (J + M·L²)) [rad/s] (Eq. 9).
+
+    Args:
+        robot: The robot (its toe K and the toe link's inertia about the joint).
+
+    Returns:
+        ωn, or ``None`` for rigid feet or a toe without stiffness.
+    """
+    inertia = robot.toe_link.inertia_about_joint
+    if robot.rigid_feet or not robot.toe_joints or robot.toe_stiffness <= 0 or inertia <= 0:
+        return None
+    return math.sqrt(robot.toe_stiffness / inertia)
 
 
 def toe_step_limit(robot: Robot) -> float | None:
     """The largest sample step [s] for the robot's passive toe: 2π/(ωn·10).
 
     Args:
-        robot: The robot (its toe K and the toe link's inertia about the joint).
+        robot: The robot.
 
     Returns:
-        The step [s], or ``None`` for rigid feet or a toe without stiffness.
+        The step [s], or ``None`` where :func:`toe_omega_n` is.
     """
-    inertia = robot.toe_link.inertia_about_joint
-    if robot.rigid_feet or not robot.toe_joints or robot.toe_stiffness <= 0 or inertia <= 0:
-        return None
-    return 2.0 * math.pi / (math.sqrt(robot.toe_stiffness / inertia) * SAMPLES_PER_PERIOD)
+    wn = toe_omega_n(robot)
+    return None if wn is None else 2.0 * math.pi / (wn * SAMPLES_PER_PERIOD)
+
+
+def dt_origin(dt: float | None, gait_file: object = None) -> str:
+    """Where a walk's sampling step comes from, to start its messages.
+
+    Args:
+        dt: The ``dt`` option, or ``None`` for the gait file's.
+        gait_file: The gait file, or ``None`` for the shipped gait.
+
+    Returns:
+        ``dt=<value>`` (a command shows its flag) or ``<gait file>:dt``.
+    """
+    return f"dt={dt}" if dt is not None else f"{gait_file or 'the shipped gait'}:dt"
 
 
 def check_toe_step(robot: Robot, dt: float, *, source: str | None = None) -> None:
@@ -45,8 +78,7 @@ def check_toe_step(robot: Robot, dt: float, *, source: str | None = None) -> Non
     Args:
         robot: The robot.
         dt: The walk's sample step [s].
-        source: Where ``dt`` comes from when not from the ``dt`` option (a gait file's
-            ``path:dt``), for the message.
+        source: Where ``dt`` comes from (:func:`dt_origin`), to start the message.
 
     Raises:
         ParameterError: ``dt`` above :func:`toe_step_limit` (``key`` is ``dt``).
@@ -56,16 +88,14 @@ def check_toe_step(robot: Robot, dt: float, *, source: str | None = None) -> Non
         return
     from toeid.gait.toe import MIN_DT
 
-    given = f"dt={dt:g}" if source is None else f"{source} = {dt:g}"
     fix = (
         f"use dt <= {_down(limit)} s"
         if limit >= MIN_DT
         else f"no step from {MIN_DT:g} s up follows it: a toe this stiff is rigid, use "
         "rigid_feet=True"
     )
-    raise ParameterError(
-        f"{given} s is too coarse for the passive toe: {_why(robot)}; {fix}", key="dt"
-    )
+    start = "" if source is None else f"{source}: "
+    raise ParameterError(f"{start}{_too_coarse(robot, f'a step of {dt:g} s', fix)}", key="dt")
 
 
 def check_log_step(robot: Robot, step: float, *, path: str) -> None:
@@ -82,19 +112,20 @@ def check_log_step(robot: Robot, step: float, *, path: str) -> None:
     limit = toe_step_limit(robot)
     if limit is None or step <= limit:
         return
-    raise DataError(
-        f"{path}: its median time step {step:.4g} s is too coarse for the passive toe: "
-        f"{_why(robot)}; log the motion at a step of at most {_down(limit)} s"
-    )
+    fix = f"log the motion at a step of at most {_down(limit)} s"
+    raise DataError(f"{path}: {_too_coarse(robot, f'its median time step {step:.4g} s', fix)}")
 
 
-def _why(robot: Robot) -> str:
-    wn = math.sqrt(robot.toe_stiffness / robot.toe_link.inertia_about_joint)
+def _too_coarse(robot: Robot, step: str, fix: str) -> str:
+    """The refusal of ``step`` (above :func:`toe_step_limit`), why, and ``fix``."""
+    wn = toe_omega_n(robot)
+    assert wn is not None  # a limit exists
     return (
-        f"it rings at ωn = {wn:.4g} rad/s (K {robot.toe_stiffness:.4g} N·m/rad, J "
-        f"{robot.toe_link.inertia_about_joint:.4g} kg·m²), a period 2π/ωn of "
-        f"{2 * math.pi / wn:.4g} s, and a step above a {SAMPLES_PER_PERIOD}th of it misses "
-        "the swing's peaks (its range, torques and energy come out wrong)"
+        f"{step} is too coarse for the passive toe: it rings at ωn = {wn:.4g} rad/s (K "
+        f"{robot.toe_stiffness:.4g} N·m/rad, J {robot.toe_link.inertia_about_joint:.4g} "
+        f"kg·m²), a period 2π/ωn of {2 * math.pi / wn:.4g} s, and a step above a "
+        f"{SAMPLES_PER_PERIOD}th of it misses the swing's peaks (its range, torques and "
+        f"energy come out wrong); {fix}"
     )
 
 

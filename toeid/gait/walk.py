@@ -21,6 +21,7 @@ from toeid.errors import KinematicsError, ModelError
 from toeid.gait.params import GaitParams
 from toeid.gait.plan import FootMotion, FootPoints, TaskPlan, plan_task_space
 from toeid.gait.toe import PivotMotion, ToeModel, ToeTrajectory, simulate_toe
+from toeid.gait.toe_step import check_toe_step
 from toeid.robot import LEG_JOINTS, SIDES, Robot
 from toeid.robot.params import ToeSpring
 
@@ -172,12 +173,15 @@ def solve_walk(robot: Robot, gait: GaitParams, *, dt: float | None = None) -> Jo
         KinematicsError: Unreachable ankle, singular knee or a joint out of its range
             (time, leg, joint, value and limit attached).
         ModelError: The robot lacks a joint the planner needs.
+        ParameterError: A step too coarse for the passive toe
+            (:func:`toeid.gait.toe_step.check_toe_step`).
     """
     from toeid.robot.kinematics import check_joint_ranges, configuration, solve_leg_ik
 
     step = gait.dt if dt is None else dt
     if not 0 < step <= gait.cycle_time / 20:
         raise KinematicsError(f"dt must lie in (0, {gait.cycle_time / 20:.3g}] s, got {step}")
+    check_toe_step(robot, step)
     _check_heel_off(robot, gait)
     plan = plan_task_space(gait, foot_points(robot))
     n = round(plan.duration / step) + 1
