@@ -139,10 +139,13 @@ def test_half_a_second_of_missing_rows_is_refused_as_a_gap_naming_line_and_times
     assert len(read_joint_trajectory(path, robot)) == len(table) - 3
 
 
-def test_five_rows_are_refused_as_too_short_to_hold_a_step(run):
+def test_five_rows_are_refused_as_too_short_with_the_rows_a_joints_file_needs(run):
+    from toeid.dynamics.noise import MIN_ROWS
+
     table = run["joints"].iloc[:5]
-    names = [f"5 rows over {4 * STEP:.4g} s", "no step", "lift-off"]
+    names = [f"5 row(s) over {4 * STEP:.4g} s", f"needs at least {MIN_ROWS} samples"]
     _refused(run, "five", table, names)
+    _refused(run, "short", run["joints"].iloc[: MIN_ROWS - 1], [f"{MIN_ROWS - 1} row(s)"])
 
 
 def test_times_rounded_coarser_than_the_sampling_are_called_so(run):
@@ -168,7 +171,7 @@ def test_the_largest_step_is_a_tenth_of_the_toes_period():
     assert toe_step_limit(robot) == pytest.approx(limit, rel=1e-12)
     assert toe_step_limit(robot) == pytest.approx(0.010414, rel=1e-4)  # K 0.6938, J 1.906e-4
     check_toe_step(robot, limit)
-    with pytest.raises(ParameterError, match=r"dt=0.0105 s .* use dt <= 0.0104 s"):
+    with pytest.raises(ParameterError, match=r"^a step of 0.0105 s .* use dt <= 0.0104 s$"):
         check_toe_step(robot, 0.0105)
     assert toe_step_limit(load_robot(rigid_feet=True)) is None
 
@@ -180,7 +183,12 @@ def test_a_dt_that_undersamples_the_toe_is_refused_before_planning(run, command)
     if command == "predict":
         toe += ["--transmission", str(root / "transmission.yaml")]
     args = [command, *toe, "-o", str(root / f"dt-{command}"), "--no-plots", "--dt", "0.04"]
-    names = ["--dt 0.04 s", "ωn = 60.33 rad/s", "2π/ωn of 0.1041 s", "dt <= 0.0104 s"]
+    names = [
+        "--dt 0.04: a step of 0.04 s",
+        "ωn = 60.33 rad/s",
+        "2π/ωn of 0.1041 s",
+        "dt <= 0.0104 s",
+    ]
     assert_refused(args, watch=[root / "toe.yaml"], names=names)
     assert not (root / f"dt-{command}").exists()
 
@@ -201,21 +209,67 @@ def test_a_gait_files_own_coarse_dt_is_named_by_its_file(run):
     (root / "coarse_gait.yaml").write_text(yaml.safe_dump(gait), encoding="utf-8")
     args = ["gait", "--toe", str(root / "toe.yaml"), "--gait", str(root / "coarse_gait.yaml")]
     args += ["-o", str(root / "dt-file"), "--no-plots"]
-    assert_refused(args, watch=[root / "coarse_gait.yaml"], names=["coarse_gait.yaml:dt = 0.02"])
+    assert_refused(
+        args, watch=[root / "coarse_gait.yaml"], names=["coarse_gait.yaml:dt: a step of 0.02 s"]
+    )
 
 
-def test_a_trajectory_that_holds_a_step_passes_the_step_check():
-    from toeid.dynamics.trajectory import check_holds_step
+def test_a_standing_log_is_read_and_predicted_still_or_squatting(run):
+    # the planned walk's first 0.3 s: both soles flat while the pelvis lowers and shifts
+    table, root = run["joints"], run["root"]
+    start = table[table["t_s"] <= 0.3]
+    assert (start["r_contact"] == "sole").all() and (start["l_contact"] == "sole").all()
+    squat = _predict(root, "squat", "--trajectory", _write(run, "squat", start))
+    assert squat.exit_code == 0, squat.output
+    series = pd.read_csv(root / "planned" / "timeseries.csv")
+    window = series[series["t_s"] <= 0.3]
+    power = window[[c for c in window.columns if c.endswith("_power_W")]].abs().sum(axis=1)
+    planned = float(np.trapezoid(power, window["t_s"]))
+    assert planned > 0.3
+    assert _energy(squat) == pytest.approx(planned, rel=0.02)
+    still = pd.concat([start.iloc[:1]] * 200, ignore_index=True)
+    still["t_s"] = np.arange(200) * STEP
+    held = _predict(root, "still", "--trajectory", _write(run, "still", still))
+    assert held.exit_code == 0, held.output
+    assert _energy(held) == 0.0  # the joints never move: ∫|τ·θ̇| is 0 whatever τ holds them
 
-    t = np.arange(6) * 0.1
-    walk = {
-        "r": np.array(["sole", "sole", "swing", "swing", "heel", "sole"]),
-        "l": np.array(["sole"] * 6),
-    }
-    check_holds_step(DATA, walk, t)
-    lifted = {"r": walk["r"][:4], "l": walk["l"][:4]}  # lifts off, never lands
-    with pytest.raises(DataError, match=r"4 rows over 0\.3 s"):
-        check_holds_step(DATA, lifted, t[:4])
+
+def test_an_11_ms_stall_in_a_1_khz_log_is_no_gap_but_half_a_second_is():
+    from toeid.dynamics.trajectory import STALL_STEPS
+    from toeid.io.timestamps import checked_times
+
+    def check(t, **kw):
+        return checked_times(t, path="log.csv", line_of=lambda i: i + 2, at_least=2, **kw)
+
+    t = np.arange(3000) * 1e-3
+    t[1500:] += 0.010  # one 11 ms step among 1 ms ones
+    longest = STALL_STEPS * toe_step_limit(load_robot())
+    assert check(t, min_gap=longest).size == 3000
+    with pytest.raises(DataError, match=r"a gap of 0\.011 s before line 1502"):
+        check(t)  # the median rule alone
+    t[2000:] += 0.5
+    with pytest.raises(DataError, match=r"a gap of 0\.501 s before line 2002.*0\.02083 s the"):
+        check(t, min_gap=longest)
+
+
+def test_a_1_khz_joints_file_with_a_logger_stall_of_11_ms_is_read(run):
+    from scipy.interpolate import CubicSpline
+
+    from toeid.dynamics import read_joint_trajectory
+
+    table = run["joints"]
+    step, stall = 1e-3, 0.011  # 11 median steps: a gap by the median rule alone
+    t = np.arange(round(table["t_s"].iloc[-1] / step) + 1) * step
+    labels = [c for c in table.columns if not pd.api.types.is_numeric_dtype(table[c])]
+    numbers = [c for c in table.columns if c not in labels and c != "t_s"]
+    fine = pd.DataFrame(CubicSpline(table["t_s"], table[numbers])(t), columns=numbers)
+    rows = np.searchsorted(table["t_s"].to_numpy(), t + 1e-9, side="right") - 1
+    fine[labels] = table[labels].to_numpy()[rows]
+    fine.insert(0, "t_s", t)
+    fine = fine.drop(index=range(600, 600 + round(stall / step) - 1))
+    assert np.diff(fine["t_s"]).max() == pytest.approx(stall)
+    path = _write(run, "stall", fine)
+    assert len(read_joint_trajectory(path, load_robot())) == len(fine)
 
 
 @pytest.mark.parametrize(
@@ -235,3 +289,27 @@ def test_a_measured_log_gets_the_same_time_rules(run, change, names):
     args += ["-o", root / f"m-{change}", "--no-plots", "--gait", root / "gait.yaml"]
     args += ["--measured", path]
     assert_refused(["predict", *map(str, args)], watch=[path.parent], names=names)
+
+
+def test_the_motion_step_is_a_tenth_of_the_fastest_joints_period():
+    from types import SimpleNamespace
+
+    from toeid.dynamics.measured import motion_step
+
+    t = np.linspace(0.0, 2 * np.pi, 20000, endpoint=False)  # whole periods of both
+    w = np.array([3.0, 12.0])  # [rad/s]: the second joint is the fastest
+    motion = SimpleNamespace(qd=np.cos(np.outer(t, w)) * w, qdd=-np.sin(np.outer(t, w)) * w**2)
+    assert motion_step(motion) == pytest.approx(2 * np.pi / 12.0 / 10, rel=1e-9)
+    still = SimpleNamespace(qd=np.zeros((5, 2)), qdd=np.zeros((5, 2)))
+    assert motion_step(still) == 0.0
+
+
+def test_a_measured_log_with_a_logger_stall_is_compared(run):
+    series = pd.read_csv(run["root"] / "planned" / "timeseries.csv")
+    log = pd.DataFrame({"t_s": series["t_s"], "r_knee_Nm": series["r_knee_tau_Nm"]})
+    log = log.drop(index=range(1000, 1010))  # a 22 ms step among 2 ms ones: a logger's stall
+    path = _write(run, "measured-stall", log)
+    root = run["root"]
+    res = _predict(root, "m-stall", "--gait", root / "gait.yaml", "--measured", path)
+    assert res.exit_code == 0, res.output
+    assert "measured" in res.output

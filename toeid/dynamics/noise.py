@@ -36,6 +36,9 @@ F64 = NDArray[np.float64]
 #: so a column at half the noise limit is not taken for one above it (4 sd off).
 MIN_ROWS = 25
 
+#: A column's scatter up to this many float64 roundings of its values counts as none.
+ROUNDING = 1e3
+
 
 @dataclass(frozen=True)
 class NoiseLimits:
@@ -143,6 +146,9 @@ def check_noise(
     step = float(np.median(np.diff(t)))
     gain = acceleration_gain(step, smooth) / step**2
     sigma = column_noise(t, values)
+    # scatter within float64's rounding of the values is arithmetic, not a sensor's noise
+    # (a joint held still scatters 1.6e-16 rad about its cubics)
+    sigma[sigma <= ROUNDING * np.finfo(np.float64).eps * np.abs(values).max(axis=0)] = 0.0
     noise = sigma * gain
     rms = np.sqrt(np.mean(acc**2, axis=0))
     motion = np.sqrt(np.maximum(rms**2 - noise**2, 0.0))

@@ -206,21 +206,30 @@ def _uncertainty(
     from toeid.dynamics.uncertainty import propagate_uncertainty
     from toeid.parallel.engine import EngineOptions
 
-    return propagate_uncertainty(
-        pred,
-        robot,
-        gait,
-        draws=draws,
-        toe=None if toe is None or robot.rigid_feet else toe.toe_joint,
-        transmission=transmission,
-        transmission_path=tpath,
-        rigid=rigid,
-        dt=opts.dt,
-        ds_split=opts.ds_split,
-        friction=opts.friction,
-        rng=opts.seed,
-        engine=EngineOptions(scheduler=opts.scheduler, workers=opts.workers),
-    )
+    try:
+        return propagate_uncertainty(
+            pred,
+            robot,
+            gait,
+            draws=draws,
+            toe=None if toe is None or robot.rigid_feet else toe.toe_joint,
+            transmission=transmission,
+            transmission_path=tpath,
+            rigid=rigid,
+            dt=opts.dt,
+            ds_split=opts.ds_split,
+            friction=opts.friction,
+            rng=opts.seed,
+            engine=EngineOptions(scheduler=opts.scheduler, workers=opts.workers),
+        )
+    except ParameterError as err:
+        if err.key != "dt":
+            raise
+        raise ParameterError(
+            f"uncertainty={draws}: a draw of the toe's K from the toe file's sd: {err} (the "
+            "nominal K passes; its draws reach stiffer toes)",
+            key="dt",
+        ) from err
 
 
 def _sampled(gait: GaitParams, gait_file: PathLike | None, opts: PredictOptions) -> GaitParams:

@@ -416,13 +416,20 @@ def _index(table: Table, name: str) -> int:
     return hit[0]
 
 
+#: A single step up to this many toe step limits (:func:`toe_step_limit`) is a logger's
+#: stall, not a gap: one step of 11, 21 or 52 ms in the shipped walk's 1 ms joints file,
+#: in the toe's swing, moved ∫|P| by 0.01, 0.04 and 0.03 % (1313.98 J); a fifth of the
+#: toe's period (20.8 ms) keeps its swing followed.
+STALL_STEPS = 2.0
+
+
 def times(table: Table, robot: Robot, *, at_least: int, needs: str) -> F64:
     """The time column in [s]: enough rows, numbers, finite, strictly increasing, whole.
 
     The rules are :func:`toeid.io.timestamps.checked_times`' (a repeated time is a clock
-    coarser than the sampling); a bad value's file line is named. A step up to the toe's
-    step limit is a logger's stall, not a gap; the median step must show the robot's
-    passive toe (:func:`toeid.gait.toe_step.check_log_step`).
+    coarser than the sampling); a bad value's file line is named. A step up to
+    :data:`STALL_STEPS` toe step limits is a logger's stall, not a gap; the median step
+    must show the robot's passive toe (:func:`toeid.gait.toe_step.check_log_step`).
     """
     p = table.path
     t = table.si_columns(["t_s"])[:, 0]
@@ -440,7 +447,7 @@ def times(table: Table, robot: Robot, *, at_least: int, needs: str) -> F64:
         line_of=table.line_of,
         at_least=at_least,
         needs=needs,
-        min_gap=0.0 if limit is None else limit,
+        min_gap=0.0 if limit is None else STALL_STEPS * limit,
     )
     check_log_step(robot, float(np.median(np.diff(t))), path=str(p))
     return t
