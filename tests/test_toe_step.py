@@ -32,3 +32,12 @@ def test_an_uncertainty_draw_too_stiff_for_the_step_is_named_as_a_draw(tmp_path,
     assert message.startswith("uncertainty=6: a draw of the toe's K from the toe file's sd: ")
     assert "a step of 0.01 s is too coarse" in message and "nominal K passes" in message
     assert err.value.key == "dt"
+
+
+def test_a_k_c_sweep_whose_stiffest_toe_the_step_cannot_show_is_refused_first(tmp_path, gait):
+    toe, tr = _files(tmp_path)
+    with pytest.raises(ParameterError) as err:
+        _predict(gait, toe, tr, sweep_stiffness=(0.6938, 20.0), sweep_damping=(0.0004,))
+    message = str(err.value)
+    assert message.startswith(f"sweep_stiffness=20 at {gait}:dt: a step of 0.01 s is too coarse")
+    assert "K 20 N·m/rad" in message and "use dt <= 0.00193 s" in message

@@ -104,12 +104,17 @@ def run_prediction(
             logger.warning("rigid_feet: the toe file's K and C are not used")
     else:
         robot = load_robot(_path(robot_file), toe=toe.toe_joint if toe is not None else None)
+    where = dt_origin(opts.dt, gait_file)
     if not opts.trajectory_given:  # planning checks it too; here before the rigid job starts
-        check_toe_step(robot, gait.dt, source=dt_origin(opts.dt, gait_file))
+        check_toe_step(robot, gait.dt, source=where)
     if opts.compare_rigid and robot.rigid_feet:
         raise ParameterError("the rigid comparison needs a robot with passive toes")
     if opts.sweeping and robot.rigid_feet:
         raise ParameterError("the K–C sweep needs a robot with passive toes")
+    if opts.sweep_stiffness and not opts.trajectory_given:  # its stiffest toe is planned first
+        k = max(opts.sweep_stiffness)
+        stiffest = dataclasses.replace(robot, toe_stiffness=k)
+        check_toe_step(stiffest, gait.dt, source=f"sweep_stiffness={k:g} at {where}")
     # Check the transmission file against the robot before any long computation.
     mapping = map_transmission(
         transmission, robot.actuated_joints, passive=robot.toe_joints, path=tpath
