@@ -157,7 +157,7 @@ def test_sweep_runs_in_parallel_and_summarises_table_iv(files):
         [
             *_base(files, out),
             "--sweep-stiffness",
-            "0.7,3",
+            "0.7,0.75",  # the 10 ms step shows K up to 0.7525
             "--sweep-damping",
             "0.0004,0.004",
             "--workers",
@@ -166,7 +166,7 @@ def test_sweep_runs_in_parallel_and_summarises_table_iv(files):
     )
     assert res.exit_code == 0, res.output
     sweep = yaml.safe_load((out / "summary.yaml").read_text(encoding="utf-8"))["sweep"]
-    assert sweep["stiffness"] == [0.7, 3.0] and len(sweep["points"]) == 4
+    assert sweep["stiffness"] == [0.7, 0.75] and len(sweep["points"]) == 4
     for joint, row in sweep["table_iv"].items():
         for what in ("torque", "power"):
             assert set(row[what]) == {"K", "C"}, (joint, what)

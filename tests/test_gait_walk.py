@@ -110,8 +110,9 @@ def test_eq9_toe_makes_the_swinging_toe_row_the_spring_damper_torque(robot, walk
 
 
 def test_a_very_stiff_toe_follows_the_sole():
-    stiff = load_robot(toe=_toe_params(2000.0, 0.5, 1.906e-4))
-    g = dataclasses.replace(read_gait_file(), steps=2, dt=2e-3)
+    # K 1000 (1441 times the paper's) rings at 2290 rad/s: a tenth of its period is 0.27 ms
+    stiff = load_robot(toe=_toe_params(1000.0, 0.5, 1.906e-4))
+    g = dataclasses.replace(read_gait_file(), steps=2, dt=2.5e-4)
     res = plan_walk(stiff, g)
     q = res.q[:, stiff.q_index("r_toe")]
     free = res.toe_state["r"] == "free"

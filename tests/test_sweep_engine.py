@@ -42,9 +42,13 @@ def test_the_serial_grid_has_a_row_per_point_with_its_status(serial):
     _, run = serial
     frame = run.to_frame()
     assert list(frame["point"]) == list(range(12))
-    reach = frame["stride_length"] == 0.4
-    assert set(frame.loc[~reach, "status"]) == {"unreachable"}
-    assert frame.loc[~reach, "message"].str.contains("out of reach").all()
+    # K 7 and 20 ring too fast for the design's 10 ms step (K 0.7525 at most): error rows
+    coarse = frame["stiffness"] > 0.7525
+    assert set(frame.loc[coarse, "status"]) == {"error"}
+    assert frame.loc[coarse, "message"].str.contains("too coarse for the passive toe").all()
+    reach = (frame["stride_length"] == 0.4) & ~coarse
+    assert set(frame.loc[~reach & ~coarse, "status"]) == {"unreachable"}
+    assert frame.loc[~reach & ~coarse, "message"].str.contains("out of reach").all()
     assert frame.loc[~reach, "energy"].isna().all()
     narrow = reach & (frame["pelvis_sway_max"] == 0.02)
     assert set(frame.loc[narrow, "status"]) == {"unstable"}

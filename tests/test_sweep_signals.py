@@ -137,7 +137,7 @@ def test_ctrl_c_during_a_predict_sweep_exits_130(tmp_path):
             "--gait",
             tmp_path / "gait.yaml",
             "--sweep-stiffness",
-            "50,300",
+            "0.5,0.7",  # the 10 ms step shows K up to 0.7525
             "--sweep-damping",
             "0.001,0.004",
             "--workers",
