@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 from toeid.dynamics.energy import sample_weights
 from toeid.dynamics.prediction import Prediction
 from toeid.errors import DataError
+from toeid.gait.toe_step import SAMPLES_PER_PERIOD
 from toeid.io.table import read_table
 from toeid.io.timestamps import checked_times
 
@@ -111,8 +112,6 @@ def motion_step(pred: Prediction) -> float:
     Returns:
         The step [s]; 0 for a motion without accelerations.
     """
-    from toeid.gait.toe_step import SAMPLES_PER_PERIOD
-
     rate = np.sqrt(np.mean(pred.qd**2, axis=0))
     acc = np.sqrt(np.mean(pred.qdd**2, axis=0))
     moving = acc > 0
