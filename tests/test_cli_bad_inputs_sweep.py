@@ -54,8 +54,8 @@ GIVE_UP = 600.0
 #: Dask's connect timeout in these tests (``distributed.comm.timeouts.connect``).
 CONNECT_TIMEOUT = "1s"
 
-AXES_2 = {"stiffness": "0.7,3", "damping": "0.0004"}
-AXES_4 = {"stiffness": "0.7,3", "damping": "0.0004,0.004"}
+AXES_2 = {"stiffness": "0.7,0.75", "damping": "0.0004"}  # the 10 ms step shows K <= 0.7525
+AXES_4 = {"stiffness": "0.7,0.75", "damping": "0.0004,0.004"}
 
 
 # -- peers on loopback ---------------------------------------------------------------------
