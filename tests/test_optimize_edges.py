@@ -99,7 +99,8 @@ def test_a_linear_step_stops_at_the_bound_and_a_step_it_leaves_at_the_optimum_is
 
 
 def test_a_gait_only_design_reports_the_sensitivity_of_the_toe_and_of_its_variable(tmp_path):
-    design = read_design(write_design(tmp_path, {"heel_off_deg": "5,20"}))
+    # 5 ms: the K+20 % neighbour (0.833 N·m/rad) rings too fast for 10 ms (K <= 0.7525)
+    design = read_design(write_design(tmp_path, {"heel_off_deg": "5,20"}, options={"dt": 0.005}))
     opts = OptimizeOptions(method="nelder-mead", maxiter=1, seed=1)
     runs = []
     res = optimize_design(

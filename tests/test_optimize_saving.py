@@ -37,7 +37,8 @@ OPTIONS = OptimizeOptions(maxiter=1, popsize=2, seed=3)
 
 
 def _design(folder, n=4, stated_sd=False):
-    path = write_design(folder, {"stiffness": "0.5,20"}, uncertainty=n)
+    # the 10 ms step shows K up to 0.7525
+    path = write_design(folder, {"stiffness": "0.5,0.75"}, uncertainty=n)
     if stated_sd:
         (folder / "toe.yaml").write_text(TOE_SD, encoding="utf-8")
         (folder / "transmission.yaml").write_text(TRANSMISSION_SD, encoding="utf-8")
@@ -63,11 +64,11 @@ def _pairs(design, optimum, n, seed=7):
 
 def test_files_without_a_stated_sd_give_the_deterministic_saving_bit_for_bit(tmp_path):
     design = _design(tmp_path)
-    inputs, rows, _ = _pairs(design, {"stiffness": 5.0}, 3)
+    inputs, rows, _ = _pairs(design, {"stiffness": 0.74}, 3)
     from toeid.sweep.evaluate import evaluate_point
 
     base = evaluate_point(inputs, inputs.base_values)
-    opt = evaluate_point(inputs, {"stiffness": 5.0})
+    opt = evaluate_point(inputs, {"stiffness": 0.74})
     for b, o in rows:
         assert b.to_dict() == base.to_dict() and o.to_dict() == opt.to_dict()
     fb, fo = objective_value(base, "energy"), objective_value(opt, "energy")
@@ -82,7 +83,7 @@ def test_paired_draws_give_a_narrower_saving_than_unpaired_ones(tmp_path):
     """The transmission draw is common to both walks of a pair and cancels from the saving;
     pairing each identified-toe walk with another draw's optimum does not cancel it."""
     design = _design(tmp_path, stated_sd=True)
-    _, rows, drawn = _pairs(design, {"stiffness": 5.0}, 6)
+    _, rows, drawn = _pairs(design, {"stiffness": 0.74}, 6)
     assert {"toe.stiffness", "toe.damping", "knee.inertia"} <= set(drawn)
     paired = saving_interval(rows, "energy", drawn=drawn, seed=7)
     shifted = [(rows[i][0], rows[(i + 1) % len(rows)][1]) for i in range(len(rows))]
@@ -151,8 +152,8 @@ def test_a_draw_without_numbers_refuses_the_interval_rather_than_giving_nan(tmp_
     from toeid.sweep.row import PointStatus, SweepRow
 
     design = _design(tmp_path)
-    _, rows, _ = _pairs(design, {"stiffness": 5.0}, 2)
+    _, rows, _ = _pairs(design, {"stiffness": 0.74}, 2)
     base, _ = rows[1]
-    lost = SweepRow({"stiffness": 5.0}, PointStatus.UNREACHABLE, "foot out of reach", base.joints)
+    lost = SweepRow({"stiffness": 0.74}, PointStatus.UNREACHABLE, "foot out of reach", base.joints)
     with pytest.raises(DataError, match=r"draw 2 of 2 gives no saving.*unreachable"):
         saving_interval([rows[0], (base, lost)], "energy", drawn=(), seed=7)
