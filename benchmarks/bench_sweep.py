@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import subprocess
 import sys
@@ -51,14 +52,26 @@ def _noop(shared, batch):
     return [(i, 0) for i, _ in batch]
 
 
+def _stiffest(dt: float) -> float:
+    """The stiffest toe whose period the step ``dt`` samples ten times [N·m/rad]."""
+    from toeid.gait.toe_step import SAMPLES_PER_PERIOD
+    from toeid.robot import load_robot
+
+    inertia = load_robot().toe_link.inertia_about_joint
+    return inertia * (2 * math.pi / (SAMPLES_PER_PERIOD * dt)) ** 2
+
+
 def _design(folder: Path, dt: float, n_k: int, n_c: int) -> Path:
+    # K from 0.2 up to the stiffest toe the step shows (3 N·m/rad at 5 ms): a stiffer
+    # point would be an error row, timed as nothing
+    stiffness = f"log:0.2:{0.999 * _stiffest(dt):.4g}:{n_k}"
     path = folder / "bench_design.yaml"
     path.write_text(
         yaml.safe_dump(
             {
                 "schema": "toeid/sweep/1",
                 "options": {"dt": dt},
-                "axes": {"stiffness": f"log:0.2:200:{n_k}", "damping": f"log:0.0001:0.01:{n_c}"},
+                "axes": {"stiffness": stiffness, "damping": f"log:0.0001:0.01:{n_c}"},
             }
         ),
         encoding="utf-8",
