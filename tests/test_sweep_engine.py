@@ -133,3 +133,19 @@ def test_without_on_failure_the_first_failed_task_fails_the_run():
             _fails_at_two, handle, items, point_seconds=0.01, on_failure=lambda item, err: -1.0
         )
     assert got == {0: 0.5, 1: 1.0, 2: -1.0, 3: -1.0}
+
+
+def test_the_summary_says_why_points_failed_each_status_once(serial):
+    from toeid.sweep.outputs import summary_text
+
+    _, run = serial
+    frame = run.to_frame()
+    text = summary_text(run)
+    for status in ("error", "unreachable", "unstable"):
+        n = int((frame["status"] == status).sum())
+        first = frame[frame["status"] == status].iloc[0]
+        line = [s for s in text.splitlines() if s.startswith(f"status {status}: ")]
+        assert len(line) == 1, text
+        assert line[0].startswith(f"status {status}: {n} point(s), the first at ")
+        assert line[0].endswith(first["message"])
+    assert "status ok" not in text

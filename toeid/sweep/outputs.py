@@ -143,6 +143,14 @@ def summary_text(run: SweepRun) -> str:
             f"∫|P| {p['energy']:.2f} J, ZMP margin {p['min_zmp_margin_m'] * 1e3:.1f} mm"
         )
     lines.append(f"Pareto front (energy vs ZMP margin): {len(d['pareto_front'])} points")
+    said: set[str] = set()
+    for r in run.rows:  # why points failed, each status's first reason (all in summary.yaml)
+        if r.status is PointStatus.OK or not r.message or r.status.value in said:
+            continue
+        said.add(r.status.value)
+        n = sum(q.status is r.status for q in run.rows)
+        vals = ", ".join(f"{a} {r.values[a]:.6g} {axis_unit(a)}" for a in run.design.names)
+        lines.append(f"status {r.status.value}: {n} point(s), the first at {vals}: {r.message}")
     return "\n".join(lines)
 
 
