@@ -14,7 +14,7 @@ from pathlib import Path
 
 from toeid.errors import ParameterError
 
-__all__ = ["check_input_file", "describe_os_error", "kind_of", "name_too_long"]
+__all__ = ["check_file_ending", "check_input_file", "describe_os_error", "kind_of", "name_too_long"]
 
 _KINDS = (
     (stat.S_ISDIR, "a folder"),
@@ -138,3 +138,25 @@ def check_input_file(
         raise ParameterError(
             f"{given} is {what}, not a file; pass a regular file", path=str(p), key=option
         )
+
+
+def check_file_ending(path: str | os.PathLike[str], ending: str, *, key: str, kind: str) -> None:
+    """Refuse an output name that does not end in ``ending``, the format written there.
+
+    Args:
+        path: The output file.
+        ending: Its one ending, e.g. ``".png"`` (any letter case passes).
+        key: The option, for the message (``plot``).
+        kind: What is written there, e.g. ``"the figure is a PNG"``.
+
+    Raises:
+        ParameterError: Another ending, or none.
+    """
+    p = Path(path)
+    if p.suffix.lower() == ending:
+        return
+    said = f"ends in {p.suffix}" if p.suffix else "has no file ending"
+    raise ParameterError(
+        f"{key}={str(path)!r} {said}, but {kind}; name it {p.with_suffix(ending).name!r}",
+        key=key,
+    )

@@ -21,6 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toeid.errors import ParameterError, ToeidError
+from toeid.io.paths import check_file_ending
 from toeid.simulate.model import SimModel
 from toeid.simulate.render import NO_BACKEND
 from toeid.simulate.rollout import Run
@@ -82,13 +83,7 @@ def check_film_path(path: str | os.PathLike[str]) -> None:
     Raises:
         ParameterError: Another suffix (the container is MP4 whatever the name says).
     """
-    suffix = Path(path).suffix
-    if suffix.lower() != ".mp4":
-        raise ParameterError(
-            f"video={str(path)!r}: the film is an MP4; name it with .mp4, not "
-            f"{suffix or 'no suffix'}",
-            key="video",
-        )
+    check_file_ending(path, ".mp4", key="video", kind="the film is an MP4")
 
 
 def frame_states(run: Run, fps: int) -> F64:

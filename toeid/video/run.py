@@ -18,6 +18,7 @@ from typing import Any
 
 from toeid.errors import ParameterError
 from toeid.io.atomic import check_written_by_toeid
+from toeid.io.paths import check_file_ending
 from toeid.io.staged import staged_outputs
 from toeid.params.toe import TOE_SCHEMA
 from toeid.vibration.pipeline import (
@@ -155,13 +156,7 @@ def check_identification_outputs(
     if track_csv is not None:
         check_written_by_toeid(track_csv, option="track_csv", mark=TRACK_MARK, force=force)
     if plot is not None:
-        suffix = Path(plot).suffix
-        if suffix.lower() != ".png":
-            raise ParameterError(
-                f"plot={str(plot)!r} {'ends in ' + suffix if suffix else 'has no file ending'}"
-                f", but the figure is a PNG; name it {Path(plot).with_suffix('.png').name!r}",
-                key="plot",
-            )
+        check_file_ending(plot, ".png", key="plot", kind="the figure is a PNG")
         check_written_by_toeid(
             plot, option="plot", mark=PNG_SIGNATURE, force=force, kind="a PNG image"
         )
