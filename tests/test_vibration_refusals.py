@@ -247,3 +247,14 @@ def test_real_cantilever_tracked_in_its_noise_gives_no_wrong_answer(tmp_path):
         lines = [ln for ln in err.splitlines() if ln.startswith("error:")]
         assert code == 2 and len(lines) == 1, err
         assert not out.exists()
+
+
+def test_the_real_cantilever_at_5_samples_a_cycle_is_not_said_to_lose_frames(tmp_path):
+    """At 30 fps a 5.8 Hz beam's turning points fall between frames: long half-cycles."""
+    if not CANTILEVER.exists():
+        pytest.skip(f"the real clip is not here: {CANTILEVER}")
+    args = [str(CANTILEVER), "--markers", "0", "--roi", "880,345,100,60", "--inertia", "1e-3"]
+    res = runner.invoke(app, ["video", *args, "-o", str(tmp_path / "beam.yaml")])
+    assert res.exit_code == 0, res.stderr
+    assert "samples per cycle" in res.stdout  # the clip is that coarse
+    assert "repeated or missing unseen" not in res.stdout + res.stderr

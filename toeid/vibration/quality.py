@@ -56,7 +56,8 @@ def decay_warnings(
             frame rate (it is refused unless the frame times rule the alias out).
         stalled: When the window ends at a half-cycle too long for its swing
             (:func:`toeid.vibration.segment.stalled_swing`): its start [s], length
-            [periods], swing, the noise sd, the window's end [s] and the signal unit.
+            [periods], swing, the noise sd, the window's end [s] and the signal unit;
+            said from :data:`MIN_SAMPLES_PER_CYCLE` samples a cycle on.
 
     Returns:
         The warnings, one sentence each.
@@ -114,7 +115,9 @@ def decay_warnings(
         )
     if decrement_problem is not None:
         out.append(decrement_problem)
-    if stalled is not None:
+    # Sampled under MIN_SAMPLES_PER_CYCLE a cycle, turning points fall between frames and
+    # a long half-cycle is the sampling's, not frames lost (the real 30 fps cantilever)
+    if stalled is not None and per_cycle >= MIN_SAMPLES_PER_CYCLE:
         t0, length, swing, noise, t_end, unit = stalled
         out.append(
             f"the fit ends at {t_end:.3f} s: the half-cycle from {t0:.3f} s lasts {length:.2f} "
