@@ -3,22 +3,15 @@
 from __future__ import annotations
 
 import gc
+import importlib
 import signal
 import sys
-from collections.abc import Callable, Iterable
+from collections.abc import Iterable
 from typing import Annotated
 
 import typer
 
 import toeid
-from toeid_cli import bench_fit as _bench_fit
-from toeid_cli import export as _export
-from toeid_cli import gait as _gait
-from toeid_cli import optimize as _optimize
-from toeid_cli import predict as _predict
-from toeid_cli import simulate as _simulate
-from toeid_cli import sweep as _sweep
-from toeid_cli import video as _video
 from toeid_cli.common import OneLineErrors, claim_process, command_done, note_interrupt
 
 
@@ -37,16 +30,17 @@ def _root(
     """Identify passive toes and transmissions of legged robots; predict what a gait costs."""
 
 
-#: Each sub-command's name and the function it runs.
-COMMANDS: dict[str, Callable[..., None]] = {
-    "bench-fit": _bench_fit.bench_fit,
-    "video": _video.video,
-    "gait": _gait.gait,
-    "predict": _predict.predict,
-    "sweep": _sweep.sweep,
-    "optimize": _optimize.optimize,
-    "export": _export.export,
-    "simulate": _simulate.simulate,
+#: Each sub-command's name and the function it runs, ``module:function`` in this
+#: package: a run loads the module of its own sub-command alone.
+COMMANDS: dict[str, str] = {
+    "bench-fit": "bench_fit:bench_fit",
+    "video": "video:video",
+    "gait": "gait:gait",
+    "predict": "predict:predict",
+    "sweep": "sweep:sweep",
+    "optimize": "optimize:optimize",
+    "export": "export:export",
+    "simulate": "simulate:simulate",
 }
 
 
@@ -62,11 +56,17 @@ def _typer_app(names: Iterable[str]) -> typer.Typer:
     )
     group.callback()(_root)
     for name in names:
-        group.command(name)(COMMANDS[name])
+        module, function = COMMANDS[name].split(":")
+        group.command(name)(getattr(importlib.import_module(f"toeid_cli.{module}"), function))
     return group
 
 
-app = _typer_app(COMMANDS)
+def __getattr__(name: str) -> typer.Typer:
+    """``app``: the group of every sub-command (``toeid --help``), built on first use."""
+    if name != "app":
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    group = globals()["app"] = _typer_app(COMMANDS)
+    return group
 
 
 def _on_interrupt(signum: int, frame: object) -> None:
@@ -89,10 +89,11 @@ def main() -> None:
     signal.signal(signal.SIGINT, _on_interrupt)
     signal.signal(signal.SIGTERM, _on_interrupt)
     # Typer builds every sub-command's options before it runs one (~0.01 s for all of
-    # them): a run that names its sub-command first gets a group of that one alone.
+    # them), and each sub-command's module loads its own: a run that names its
+    # sub-command first gets a group of that one alone.
     first = sys.argv[1] if len(sys.argv) > 1 else None
     try:
-        (_typer_app([first]) if first in COMMANDS else app)()
+        _typer_app([first] if first in COMMANDS else COMMANDS)()
     except SystemExit as done:
         if not done.code:
             signal.signal(signal.SIGINT, signal.SIG_IGN)

@@ -113,6 +113,13 @@ def video(
         if not {"OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS"} & set(os.environ):
             os.environ["OPENBLAS_NUM_THREADS"] = "1"
         os.environ.setdefault("OPENCV_FOR_THREADS_NUM", "1")
+    if own_process():
+        # Tracking and identifying a clip leave no reference cycles (a test holds them
+        # to that), so the collector only ever passes over live objects: the ~60 000
+        # that numpy, PyAV, OpenCV and toeid load, again and again while they load
+        # (0.015–0.020 s of a 5 s clip's run). Off, in this process alone: a caller's
+        # program keeps its collector.
+        gc.disable()
     from toeid.io import check_output_paths
     from toeid.vibration.options import parse_numbers
     from toeid.video.options import IdentifyOptions
@@ -142,12 +149,6 @@ def video(
         outputs = {"-o": output, "--plot": plot, "--track-csv": track_csv}
         check_output_paths(outputs, [path, from_track], files=tuple(outputs))
         check_identification_outputs(options, output, track_csv=track_csv, plot=plot, force=force)
-        # What is loaded by now (numpy, typer, toeid) stays to the process's end:
-        # frozen, it is out of the collector's full passes while the clip is tracked (one
-        # in a 5 s clip: 0.03–0.07 s over all of it). Not in a caller's program: there it
-        # would also keep the caller's garbage for good.
-        if own_process():
-            gc.freeze()
         report = run_identification(options, progress=_progress if sys.stderr.isatty() else None)
         # toe.yaml and the summary show the warnings with the flags that answer them
         ident = flags_in_notes(report.identification, _FLAGS, "warnings")

@@ -92,18 +92,26 @@ def _video_command(tmp_path, prelude: str, **kwargs) -> subprocess.CompletedProc
     return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, **kwargs)
 
 
-def test_the_video_command_tracks_with_what_it_loaded_frozen(tmp_path):
-    """Numpy, typer and toeid are out of the collector's full passes before tracking."""
-    prelude = (
+def test_the_video_command_tracks_with_the_collector_off_in_its_own_process_alone(tmp_path):
+    """Its work leaves no cycles (test_video_run.py), so nothing is lost; a caller keeps its own."""
+    spy = (
         "import gc, os, sys\n"
         "import toeid.video.track\n"
         "def track_video(*args, **kwargs):\n"
-        "    print(gc.get_freeze_count() > 0, 'numpy' in sys.modules, flush=True)\n"
+        "    print(gc.isenabled(), file=sys.__stdout__, flush=True)\n"
         "    os._exit(0)\n"
         "toeid.video.track.track_video = track_video"
     )
-    out = _video_command(tmp_path, prelude, check=True)
-    assert out.stdout.split() == ["True", "True"]
+    out = _video_command(tmp_path, spy, check=True)
+    assert out.stdout.split() == ["False"]
+    clip = tmp_path / "clip.mp4"
+    code = (
+        f"{spy}\nfrom typer.testing import CliRunner\nfrom toeid_cli.main import app\n"
+        f"CliRunner().invoke(app, ['video', {str(clip)!r}, '--inertia', '1e-4', '-o', "
+        f"{str(tmp_path / 'toe.yaml')!r}])\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["True"]
 
 
 def test_the_video_command_parses_its_options_without_pydantic(tmp_path):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import math
 from pathlib import Path
 
@@ -109,6 +110,28 @@ def test_write_identification_refuses_a_users_file_unless_forced(tmp_path: Path)
     assert not (tmp_path / "toe.yaml").exists()
     write_identification(report, mine, force=True)
     assert read_toe_file(mine).toe_joint.inertia == J
+
+
+def test_identifying_a_clip_leaves_no_reference_cycles(
+    tmp_path: Path, clip: tuple[Path, ClipTruth]
+) -> None:
+    """``toeid video`` runs with the collector off: its work must leave no cyclic garbage.
+
+    (Garbage in cycles would then stay until the process ends, a clip's worth of it
+    for a long clip.) The figure is left out: matplotlib's one figure holds cycles.
+    """
+    path, _ = clip
+    options = IdentifyOptions(inertia=J, video=path)
+    run_identification(options)  # everything it uses loaded
+    gc.collect()
+    gc.disable()
+    try:
+        report = run_identification(options)
+        write_identification(report, tmp_path / "toe.yaml", track_csv=tmp_path / "t.csv")
+        del report
+        assert gc.collect() == 0
+    finally:
+        gc.enable()
 
 
 @pytest.mark.parametrize("name", ["fig.jpg", "fig"])

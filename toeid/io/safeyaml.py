@@ -265,7 +265,10 @@ def _check_expanded(node: yaml.Node) -> None:
         size[key] = (count, depth)
         return count, depth
 
-    measure(node)
+    try:
+        measure(node)
+    finally:
+        del measure  # it refers to itself: a cycle the collector would have to find
 
 
 def parse_yaml(text: str) -> object:
