@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import atexit
 import gc
 import importlib
+import os
 import signal
 import sys
+import threading
 from collections.abc import Iterable
 from typing import Annotated
 
@@ -81,6 +84,26 @@ def _on_interrupt(signum: int, frame: object) -> None:
     raise KeyboardInterrupt
 
 
+def _end_finished_run() -> None:
+    """End the process of a run that succeeded now, without Python's teardown.
+
+    The teardown empties every module numpy, PyAV, OpenCV and toeid loaded, object by
+    object (0.01–0.02 s after toeid video), for memory the process's end gives back
+    anyway. The exit handlers run and the output streams are flushed first, as Python's
+    own exit does. It does it all instead (this returns) while another thread runs or
+    when a stream cannot be flushed (a closed pipe).
+    """
+    if threading.active_count() > 1:
+        return
+    atexit._run_exitfuncs()
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except (OSError, ValueError):
+        return
+    os._exit(0)
+
+
 def main() -> None:
     """Entry point of the console script."""
     claim_process()
@@ -98,6 +121,7 @@ def main() -> None:
         if not done.code:
             signal.signal(signal.SIGINT, signal.SIG_IGN)
             signal.signal(signal.SIGTERM, signal.SIG_IGN)
+            _end_finished_run()
         # The process ends here: frozen, the objects it holds spare Python's shutdown its
         # collector passes over all of them (~0.03 s after toeid video); their memory goes
         # back with the process. Exit handlers and thread joins still run.

@@ -52,20 +52,6 @@ def test_every_lazily_exported_name_is_its_modules_own_object(package):
         _ = package.nothing
 
 
-def test_a_finished_command_freezes_its_objects_for_a_quick_exit():
-    code = (
-        "import gc, sys\n"
-        "from toeid_cli.main import main\n"
-        "sys.argv = ['toeid', '--version']\n"
-        "try:\n"
-        "    main()\n"
-        "except SystemExit as done:\n"
-        "    print(done.code, gc.get_freeze_count() > 0)\n"
-    )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.splitlines()[-1] == "0 True"
-
-
 @pytest.mark.parametrize(
     "args", [["video", "--help"], ["video"], ["vidoe"], ["--help"]], ids="|".join
 )
@@ -176,3 +162,39 @@ def test_run_inside_a_program_the_video_command_freezes_nothing_and_sets_no_thre
     assert run.exit_code == 2
     assert gc.get_freeze_count() == before
     assert os.environ.get("OPENBLAS_NUM_THREADS") == threads
+
+
+@pytest.mark.parametrize("other_thread", [False, True], ids=["alone", "with-a-thread"])
+def test_a_finished_run_ends_after_its_exit_handlers_with_its_whole_output(tmp_path, other_thread):
+    """At once, without Python's teardown; while another thread runs, by Python's own exit."""
+    from conftest import DATA
+
+    clip = DATA / "video" / "toe_vibration_240fps.mp4"
+    prelude = (
+        "import atexit, os, sys, threading\n"
+        "atexit.register(lambda: print('exit handler'))\n"
+        "end = os._exit\n"
+        "def at_once(code):\n"
+        "    sys.__stdout__.write(f'at once {code}\\n'); sys.__stdout__.flush(); end(code)\n"
+        "os._exit = at_once\n"
+    )
+    if other_thread:
+        # a thread that outlives the command: it prints once the main thread is done
+        prelude += (
+            "waits = lambda: (threading.main_thread().join(), print('thread'))\n"
+            "threading.Thread(target=waits).start()\n"
+        )
+    code = (
+        f"{prelude}from toeid_cli.main import main\n"
+        f"sys.argv = ['toeid', 'video', {str(clip)!r}, '--inertia', '1.906e-4', '-o', "
+        f"{str(tmp_path / 'toe.yaml')!r}]\nmain()\n"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    lines = run.stdout.splitlines()
+    assert lines[0].startswith("free decay:")
+    wrote = lines.index(f"wrote {tmp_path / 'toe.yaml'}")
+    if other_thread:
+        assert "at once 0" not in lines and {"thread", "exit handler"} <= set(lines[wrote:])
+    else:
+        assert lines[wrote + 1 :] == ["exit handler", "at once 0"]
