@@ -103,16 +103,22 @@ timed(toeid.video.run, "identify_track", "fitting")
 timed(toeid.video.run, "track_provenance", "provenance")
 timed(toeid.video.run, "write_identification", "writing")
 out, sys.argv = sys.argv[1], ["toeid", *sys.argv[2:]]
+
+def report():  # an exit handler: a finished run ends the process from inside main()
+    lap("main")
+    spans["options"] = spans.pop("main") - sum(
+        spans[k] for k in ("tracking", "fitting", "provenance", "writing")
+    )
+    json.dump(spans, open(out, "w"))
+
+import atexit
+atexit.register(report)
 try:
     toeid_cli.main.main()
 except SystemExit as done:
     if done.code:
+        atexit.unregister(report)
         raise
-lap("main")
-spans["options"] = spans.pop("main") - sum(
-    spans[k] for k in ("tracking", "fitting", "provenance", "writing")
-)
-json.dump(spans, open(out, "w"))
 """
 
 TOEID_COLUMNS = (
