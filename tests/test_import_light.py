@@ -16,6 +16,7 @@ import sys
 import pytest
 
 import toeid
+import toeid.params
 import toeid.vibration
 import toeid.video
 
@@ -38,10 +39,14 @@ def test_importing_the_video_and_vibration_packages_loads_no_numpy_or_video_libr
 def test_the_video_command_imports_neither_scipy_nor_what_it_does_not_run():
     code = "import toeid_cli.main, toeid.video.run, toeid.video.track"
     unused = ("toeid.video.synth", "toeid.video.markerless", "toeid.vibration.plot")
+    # a track file's reader and the transmission file: a clip's run reads neither
+    unused += ("toeid.vibration.trackcsv", "toeid.params.transmission")
     assert _loaded(code, (*NEVER, *unused)) == []
 
 
-@pytest.mark.parametrize("package", [toeid.video, toeid.vibration], ids=lambda p: p.__name__)
+@pytest.mark.parametrize(
+    "package", [toeid.video, toeid.vibration, toeid.params], ids=lambda p: p.__name__
+)
 def test_every_lazily_exported_name_is_its_modules_own_object(package):
     for name in package.__all__:
         home = importlib.import_module(f"{package.__name__}.{package._HOME[name]}")

@@ -122,13 +122,12 @@ def test_identifying_a_clip_leaves_no_reference_cycles(
     """
     path, _ = clip
     options = IdentifyOptions(inertia=J, video=path)
-    run_identification(options)  # everything it uses loaded
+    outputs = {"output": tmp_path / "toe.yaml", "track_csv": tmp_path / "t.csv", "force": True}
+    write_identification(run_identification(options), **outputs)  # all it uses loaded
     gc.collect()
     gc.disable()
     try:
-        report = run_identification(options)
-        write_identification(report, tmp_path / "toe.yaml", track_csv=tmp_path / "t.csv")
-        del report
+        write_identification(run_identification(options), **outputs)
         assert gc.collect() == 0
     finally:
         gc.enable()

@@ -29,7 +29,6 @@ from toeid.vibration.pipeline import (
     write_track_csv,
 )
 from toeid.vibration.result import ToeIdentification
-from toeid.vibration.trackcsv import read_track_csv
 from toeid.video.options import IdentifyOptions
 
 __all__ = [
@@ -94,6 +93,8 @@ def run_identification(
     """
     track: TrackLike
     if options.from_track is not None:
+        from toeid.vibration.trackcsv import read_track_csv
+
         track = read_track_csv(options.from_track, pivot=options.pivot)
     else:
         from toeid.video.track import track_video
