@@ -6,6 +6,9 @@ import dataclasses
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 
 import toeid.video.placing as placing
 from toeid.video import make_vibration_clip
@@ -39,3 +42,15 @@ def test_a_clean_markers_look_rests_and_the_track_is_the_same(tmp_path, monkeypa
     # Two markers, every frame, without the rest; well under half with it.
     assert calls[0] >= 2 * (len(always.t) - 1)  # the first frame takes the looks
     assert with_rest < 0.5 * calls[0]
+
+
+@given(
+    arrays(
+        np.float64,
+        st.tuples(st.integers(1, 60), st.just(2)),
+        elements=st.floats(-1e6, 1e6, allow_nan=False),
+    )
+)
+def test_the_median_offset_is_numpys_median_to_the_bit(rows):
+    m = np.median(rows, axis=0)
+    assert placing._column_medians(rows) == (float(m[0]), float(m[1]))

@@ -27,6 +27,18 @@ from toeid.video.tuning import TUNING
 __all__ = ["LookPlacer", "Placed"]
 
 
+def _column_medians(rows: NDArray[np.float64]) -> tuple[float, float]:
+    """The median of each of the two columns of ``rows`` (finite), as ``np.median`` gives it.
+
+    The same numbers as ``np.median(rows, axis=0)`` (the middle value, or the mean of
+    the two middle ones) at a fifth of its cost on a few rows, made every few frames.
+    """
+    s = np.sort(rows, axis=0)
+    k = len(s) // 2
+    mid = s[k] if len(s) % 2 else (s[k - 1] + s[k]) / 2
+    return float(mid[0]), float(mid[1])
+
+
 class _Recent:
     """The last ``size`` rows of (centroid x, y, look x, y, their difference x, y) [px]."""
 
@@ -175,8 +187,7 @@ class LookPlacer:
         # frames; every few frames is often enough to follow them.
         due = len(f.xs) % s.every == 0 or len(diffs) <= s.settle
         if not self.by_look and len(diffs) and due:
-            off = np.median(diffs, axis=0)
-            self.off = (float(off[0]), float(off[1]))
+            self.off = _column_medians(diffs)
         lx, ly = m.x + self.off[0], m.y + self.off[1]
         trusted = len(diffs) >= s.settle and look.score >= s.trust
         usual = m.score >= s.keep * look.score and is_free(taken, lx, ly, f.radius)
