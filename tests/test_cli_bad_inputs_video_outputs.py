@@ -52,7 +52,7 @@ def no_work(monkeypatch: pytest.MonkeyPatch) -> None:
     def never(*args: object, **kwargs: object) -> None:
         raise AssertionError("the run started before the refusal")
 
-    monkeypatch.setattr("toeid.video.run.read_track_csv", never)
+    monkeypatch.setattr("toeid.vibration.trackcsv.read_track_csv", never)
     monkeypatch.setattr("toeid.video.track.track_video", never)
     monkeypatch.setattr("toeid.bench.run.read_bench_log", never)
 

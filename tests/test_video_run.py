@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-import gc
 import math
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -118,19 +119,27 @@ def test_identifying_a_clip_leaves_no_reference_cycles(
     """``toeid video`` runs with the collector off: its work must leave no cyclic garbage.
 
     (Garbage in cycles would then stay until the process ends, a clip's worth of it
-    for a long clip.) The figure is left out: matplotlib's one figure holds cycles.
+    for a long clip.) In a fresh interpreter, as the command runs: this one's other
+    tests leave threads and caches behind. The figure is left out: matplotlib's one
+    figure holds cycles.
     """
     path, _ = clip
-    options = IdentifyOptions(inertia=J, video=path)
-    outputs = {"output": tmp_path / "toe.yaml", "track_csv": tmp_path / "t.csv", "force": True}
-    write_identification(run_identification(options), **outputs)  # all it uses loaded
-    gc.collect()
-    gc.disable()
-    try:
-        write_identification(run_identification(options), **outputs)
-        assert gc.collect() == 0
-    finally:
-        gc.enable()
+    code = (
+        "import gc, sys\n"
+        "from toeid.video.options import IdentifyOptions\n"
+        "from toeid.video.run import run_identification, write_identification\n"
+        f"options = IdentifyOptions(inertia={J!r}, video={str(path)!r})\n"
+        f"outputs = dict(output={str(tmp_path / 'toe.yaml')!r}, "
+        f"track_csv={str(tmp_path / 't.csv')!r}, force=True)\n"
+        "write_identification(run_identification(options), **outputs)  # all it uses loaded\n"
+        "gc.collect()\n"
+        "gc.disable()\n"
+        "write_identification(run_identification(options), **outputs)\n"
+        "print(gc.collect())\n"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.split() == ["0"]
 
 
 @pytest.mark.parametrize("name", ["fig.jpg", "fig"])

@@ -228,47 +228,41 @@ def _check_expanded(node: yaml.Node) -> None:
     An alias is the same node object as its anchor, so sizes are memoised per node: a
     "billion laughs" file is measured in microseconds, never expanded.
     """
-    size: dict[int, tuple[int, int]] = {}
-    active: set[int] = set()
+    _measure(node, {}, set())
 
-    def measure(n: yaml.Node) -> tuple[int, int]:
-        key = id(n)
-        if key in size:
-            return size[key]
-        if key in active:
+
+def _measure(n: yaml.Node, size: dict[int, tuple[int, int]], active: set[int]) -> tuple[int, int]:
+    """(values, depth) of node ``n`` with its aliases expanded, memoised in ``size``."""
+    key = id(n)
+    if key in size:
+        return size[key]
+    if key in active:
+        raise RefusedYaml("an alias refers to the value that holds it; write it out", n.start_mark)
+    active.add(key)
+    children: list[yaml.Node] = []
+    if isinstance(n, yaml.SequenceNode):
+        children = list(n.value)
+    elif isinstance(n, yaml.MappingNode):
+        children = [x for pair in n.value for x in pair]
+    count, depth = 1, 1
+    for child in children:
+        c, d = _measure(child, size, active)
+        count += c
+        depth = max(depth, d + 1)
+        if count > MAX_NODES:
             raise RefusedYaml(
-                "an alias refers to the value that holds it; write it out", n.start_mark
+                f"it holds more than {MAX_NODES:,} values (aliases expanded); a "
+                "parameter file is small: is it the right file, or an alias bomb?",
+                n.start_mark,
             )
-        active.add(key)
-        children: list[yaml.Node] = []
-        if isinstance(n, yaml.SequenceNode):
-            children = list(n.value)
-        elif isinstance(n, yaml.MappingNode):
-            children = [x for pair in n.value for x in pair]
-        count, depth = 1, 1
-        for child in children:
-            c, d = measure(child)
-            count += c
-            depth = max(depth, d + 1)
-            if count > MAX_NODES:
-                raise RefusedYaml(
-                    f"it holds more than {MAX_NODES:,} values (aliases expanded); a "
-                    "parameter file is small: is it the right file, or an alias bomb?",
-                    n.start_mark,
-                )
-            if depth > MAX_DEPTH:
-                raise RefusedYaml(
-                    f"its aliases nest it deeper than {MAX_DEPTH} levels; write the values out",
-                    n.start_mark,
-                )
-        active.discard(key)
-        size[key] = (count, depth)
-        return count, depth
-
-    try:
-        measure(node)
-    finally:
-        del measure  # it refers to itself: a cycle the collector would have to find
+        if depth > MAX_DEPTH:
+            raise RefusedYaml(
+                f"its aliases nest it deeper than {MAX_DEPTH} levels; write the values out",
+                n.start_mark,
+            )
+    active.discard(key)
+    size[key] = (count, depth)
+    return count, depth
 
 
 def parse_yaml(text: str) -> object:
