@@ -141,3 +141,16 @@ def test_two_tick_steps_of_a_fast_clip_in_coarse_ticks_are_rounding_not_gaps():
     tb, _, warnings = build_timebase(pts, **args, container_frames=n, decoded_frames=n, tick=0.001)
     assert tb.frame_rate == pytest.approx(960.0, rel=2e-4)
     assert tb.dropped_frames == 0 and not tb.variable_frame_rate and warnings == []
+
+
+def test_the_fit_of_a_fast_clip_in_coarse_ticks_samples_at_its_frame_rate(tmp_path):
+    """The fit's sampling rate (its Nyquist and alias checks, its summary) reads the tick too."""
+    from toeid.vibration.pipeline import identify_track
+
+    path = tmp_path / "clip.mkv"
+    make_vibration_clip(path, **{**FAST, "fps": 960.0, "duration": 1.5})
+    track = track_video(path)
+    assert track.timebase.tick == pytest.approx(1e-3)
+    ident = identify_track(track, inertia=1.906e-4)
+    assert ident.fit.sampling_rate == pytest.approx(960.0, rel=1e-3)
+    assert " samples at 959.9 fps" in ident.summary()  # the mean step, to a tick's end rounding

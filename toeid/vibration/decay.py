@@ -252,12 +252,14 @@ class DecayFit:
         return out
 
 
-def fit_free_decay(t: FloatArray, theta: FloatArray) -> DecayFit:
+def fit_free_decay(t: FloatArray, theta: FloatArray, *, tick: float = 0.0) -> DecayFit:
     """Fit θ(t) = θ_eq + A·exp(−ζωn·τ)·cos(ωd·τ + φ) by nonlinear least squares.
 
     Args:
         t: Sample times in [s], shape (N,), strictly increasing.
         theta: Angle in [rad] (or displacement), shape (N,), the free decay only.
+        tick: Resolution of ``t`` [s] (0 if unknown), for the sampling rate
+            (:func:`toeid.vibration.sampling.sampling_rate`).
 
     Returns:
         The fit with its covariance.
@@ -272,7 +274,7 @@ def fit_free_decay(t: FloatArray, theta: FloatArray) -> DecayFit:
             f"only {x.size} samples in the free decay; need at least 10 "
             "(widen start= and end= or film at a higher frame rate)"
         )
-    fit = refit_free_decay(t, x, _initial_guess(t - float(t[0]), x))
+    fit = refit_free_decay(t, x, _initial_guess(t - float(t[0]), x), tick=tick)
     if fit.zeta >= 0.98:
         raise IdentificationError(
             f"no underdamped oscillation: the best fit has zeta = {fit.zeta:.2f}; "
@@ -293,6 +295,7 @@ def refit_free_decay(
     start: FloatArray,
     *,
     zeta_min: float = 0.0,
+    tick: float = 0.0,
 ) -> DecayFit:
     """The least-squares fit of :func:`fit_free_decay` from a given start, unchecked.
 
@@ -305,6 +308,7 @@ def refit_free_decay(
         theta: Signal (angle in [rad] or displacement), shape (N,).
         start: Start values (θ_eq, A, ζ, ωn, φ), τ counted from ``t[0]``.
         zeta_min: Lowest ζ the fit may reach (≥ −0.99); a negative ζ is a growing swing.
+        tick: Resolution of ``t`` [s], as for :func:`fit_free_decay`.
 
     Returns:
         The fit with its covariance.
@@ -349,7 +353,7 @@ def refit_free_decay(
         residual_lag1=lag1,
         r_squared=r2,
         n_samples=n,
-        sampling_rate=sampling_rate(t),
+        sampling_rate=sampling_rate(t, tick),
     )
 
 

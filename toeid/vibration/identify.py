@@ -127,13 +127,13 @@ def _window(t: FloatArray, start: float | None, end: float | None) -> tuple[int,
     return lo, hi
 
 
-def _fit_segment(t: FloatArray, x: FloatArray) -> tuple[DecayFit, Extrema]:
+def _fit_segment(t: FloatArray, x: FloatArray, tick: float) -> tuple[DecayFit, Extrema]:
     """The viscous fit of a segment and its extrema (relative to the fitted rest value)."""
-    fit = fit_free_decay(t, x)
+    fit = fit_free_decay(t, x, tick=tick)
     return fit, find_extrema(t, x - fit.theta_eq, period=2 * math.pi / fit.omega_d)
 
 
-def _check_start_not_held(t: FloatArray, x: FloatArray, start: float) -> None:
+def _check_start_not_held(t: FloatArray, x: FloatArray, start: float, tick: float) -> None:
     """Refuse a ``start`` a quarter period or more before the toe is let go.
 
     The samples before the release are the toe held still: no free decay fits them.
@@ -141,7 +141,7 @@ def _check_start_not_held(t: FloatArray, x: FloatArray, start: float) -> None:
     if t.size < 20:
         return  # the window's own checks refuse it
     release = find_release(t, x)
-    per = early_period(t, x, release.index) * sampling_rate(t)
+    per = early_period(t, x, release.index) * sampling_rate(t, tick)
     if release.held and release.index >= max(5, 0.25 * per):
         raise ParameterError(
             f"start={start:g} s is {release.time - start:.3f} s before the release at "
@@ -189,6 +189,7 @@ def identify_toe(
     quantity: Quantity = "angle",
     blur_px: float | None = None,
     tracking_floor: dict[str, float] | None = None,
+    tick: float = 0.0,
 ) -> ToeIdentification:
     """Identify the toe's ωn, ζ, K and C from a free decay θ(t).
 
@@ -207,6 +208,8 @@ def identify_toe(
             ``omega_n`` from the tracking (e.g. :data:`TRACKING_FLOOR` for a video), added
             in quadrature to the fit's standard errors; None: the signal is exact but for
             its white noise.
+        tick: Resolution of ``t`` [s] (a video stream's time base; 0 if unknown): a
+            960 fps clip in 1 ms ticks steps by 1 and 2 ms, at 960 fps, not 1000.
 
     Returns:
         The identification.
@@ -231,7 +234,7 @@ def identify_toe(
                 "the clip ends too soon after release, or pass start="
             )
     else:
-        _check_start_not_held(t_all[lo:hi], x_all[lo:hi], start)
+        _check_start_not_held(t_all[lo:hi], x_all[lo:hi], start, tick)
     from_rest = bool(release and release.held)
     disturbed_at: float | None = None
     if end is None:
@@ -245,7 +248,7 @@ def identify_toe(
             if sunk is not None and sunk - lo >= 20:
                 hi = sunk
     hi_free = hi  # the end of the free decay before it sinks into the noise
-    fit, extrema = _fit_segment(t_all[lo:hi], x_all[lo:hi])
+    fit, extrema = _fit_segment(t_all[lo:hi], x_all[lo:hi], tick)
     check_frequency(fit)
     # With an end the still tail may lie after the window: the record's noise is measured
     # on all of it from the window's start.
@@ -267,7 +270,7 @@ def identify_toe(
                     extrema.t, extrema.value, noise_sd=floor.sd, period=2 * math.pi / fit.omega_d
                 )
                 hi = new_hi
-                fit, extrema = _fit_segment(t_all[lo:hi], x_all[lo:hi])
+                fit, extrema = _fit_segment(t_all[lo:hi], x_all[lo:hi], tick)
                 check_frequency(fit)
     noise_floor = 3.0 * floor.sd
     diagnosis = diagnose_damping(extrema, min_amplitude=noise_floor)

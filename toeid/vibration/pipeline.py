@@ -101,6 +101,7 @@ def identify_track(
         quantity=quantity,
         blur_px=track.exposure_blur_px,
         tracking_floor=_tracking_floor(track),
+        tick=float(getattr(getattr(track, "timebase", None), "tick", 0.0)),
     )
     unit = str(track.source.get("unit", "px"))
     return dataclasses.replace(

@@ -44,6 +44,8 @@ class TimeBase:
         scale_sd: Relative standard uncertainty of the times' scale: with ``fps`` on a
             variable-frame-rate clip, the standard error of its mean step (intervals that
             vary by chance average to the given rate only so closely); else 0.
+        tick: Resolution of the times used [s] (the stream's time base, scaled with
+            them; 0 if unknown): a step one tick longer than the others is rounding.
     """
 
     source: str
@@ -57,6 +59,7 @@ class TimeBase:
     decoded_frames: int = 0
     interval_spread: float = 0.0
     scale_sd: float = 0.0
+    tick: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
         """Return the time base as plain YAML-ready values."""
@@ -72,6 +75,7 @@ class TimeBase:
             "decoded_frames": int(self.decoded_frames),
             "interval_spread": float(self.interval_spread),
             "scale_sd": float(self.scale_sd),
+            "tick": float(self.tick),
         }
 
 
@@ -142,6 +146,7 @@ def build_timebase(
                 "the video has neither timestamps nor a frame rate; pass the capture rate with fps="
             )
         t = indices.astype(np.float64) / rate
+        tick = 0.0  # frame indices over a rate: exact times
         source = "fps-override" if fps is not None else "nominal-fps"
     dt = np.diff(t)
     if dt.size:
@@ -199,6 +204,7 @@ def build_timebase(
         decoded_frames=int(decoded_frames),
         interval_spread=spread,
         scale_sd=scale_sd,
+        tick=float(tick),
     )
     out = t if keep is None else t[keep]
     return tb, out.astype(np.float64), warnings
