@@ -4,7 +4,20 @@ Each name loads its module on first use: the video command writes a toe file and
 never reads a transmission.
 """
 
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
 from toeid.lazy import lazy_names
+
+if TYPE_CHECKING:
+    from toeid.params.toe import TOE_SCHEMA, ToeFile, ToeJointParams, read_toe_file
+    from toeid.params.transmission import (
+        TRANSMISSION_SCHEMA,
+        JointTransmission,
+        TransmissionFile,
+        read_transmission_file,
+    )
 
 __all__ = [
     "TOE_SCHEMA",
