@@ -256,3 +256,32 @@ def _angles(path, t, theta):
     rows = "".join(f"{a},{b}\n" for a, b in zip(t, theta, strict=True))
     path.write_text("t_s,angle_rad\n" + rows)
     return path
+
+
+@pytest.mark.parametrize("unit", ["deg", "rad"])
+def test_an_angle_that_wraps_at_a_half_turn_is_read_as_one_motion(tmp_path, unit):
+    """Tracker gives θ in (−180°, 180°]: a link pointing left crosses the end of the range."""
+    t, theta = _signal()
+    turned = theta - theta[-1] + math.pi  # at rest pointing left: swings across ±π
+    wrapped = np.angle(np.exp(1j * turned))
+    assert np.ptp(wrapped) > 6  # the file itself jumps by a full turn
+    values = np.degrees(wrapped) if unit == "deg" else wrapped
+    path = tmp_path / "wrapped.csv"
+    rows = "".join(f"{a:.6f},{b:.8f}\n" for a, b in zip(t, values, strict=True))
+    path.write_text(f"t (s),theta ({unit})\n" + rows, encoding="utf-8")
+    series = read_track_csv(path)
+    assert np.allclose(series.signal - series.signal[0], turned - turned[0], atol=1e-6)
+
+
+def test_units_the_values_cannot_be_in_are_refused_with_the_likely_one(tmp_path):
+    t, theta = _signal()
+    degrees = tmp_path / "deg_as_rad.csv"
+    rows = "".join(f"{a:.6f},{math.degrees(b):.5f}\n" for a, b in zip(t, theta, strict=True))
+    degrees.write_text("t (s),theta (rad)\n" + rows, encoding="utf-8")
+    with pytest.raises(DataError, match=r"more than half a turn.*name the column 'theta \(deg\)'"):
+        read_track_csv(degrees)
+    millis = tmp_path / "ms_as_s.csv"
+    rows = "".join(f"{1e3 * a:.4f},{b:.7f}\n" for a, b in zip(t, theta, strict=True))
+    millis.write_text("t (s),theta (rad)\n" + rows, encoding="utf-8")
+    with pytest.raises(DataError, match=r"steps by 8\.333 s.*name the column 't \(ms\)'"):
+        read_track_csv(millis)

@@ -241,13 +241,20 @@ def read_track_csv(
     if bridged is not None:
         bridged = bridged[keep]
     steps = np.diff(t)
-    if not t_unit and steps.size and float(np.median(steps)) >= 0.5:
+    step = float(np.median(steps)) if steps.size else 0.0
+    if not t_unit and step >= 0.5:
         # No camera films a vibration at 2 frames/s: these are milliseconds (Kinovea).
         t, t_unit = t * 1e-3, "ms"
         warnings.append(
             f"time column '{header[i_time]}' has no unit and steps of "
-            f"{float(np.median(steps)):.4g}; read as milliseconds, put the unit in the header "
+            f"{step:.4g}; read as milliseconds, put the unit in the header "
             "(e.g. 'Time (ms)') if that is wrong"
+        )
+    elif step >= 0.5:
+        raise DataError(
+            f"{p}: the time column '{header[i_time]}' steps by {step:.4g} s: no camera "
+            "films a vibration at 2 frames a second or fewer; are the times in milliseconds? "
+            f"then name the column '{_with_unit(header[i_time], 'ms')}'"
         )
     if t.size < 20:
         raise DataError(f"{p}: only {t.size} rows with a time; a free decay needs at least 20")
@@ -307,7 +314,7 @@ def read_track_csv(
                 f"angle column '{header[col]}' has no unit; read as {why}; put the unit in "
                 "the header, e.g. 'θ (deg)', if that is wrong"
             )
-        signal = np.radians(values) if chosen == "deg" else values.copy()
+        signal = _unwrap_branch(np.radians(values) if chosen == "deg" else values)
         quantity = "angle"
         source["signal"] = f"angle column '{header[col]}'"
         source["angle_unit"] = chosen
@@ -352,6 +359,14 @@ def read_track_csv(
             f"{source.get('unit', 'rad') if quantity == 'displacement' else 'rad'}), far "
             "beyond the swing: a tracking glitch? fix or delete the row(s)"
         )
+    swing = float(np.nanmax(signal) - np.nanmin(signal))
+    if source.get("angle_unit") == "rad" and "angle" in roles and swing > math.pi:
+        name = header[roles.index("angle")]
+        raise DataError(
+            f"{p}: the angle column '{name}' swings {swing:.4g} rad ({math.degrees(swing):.4g}°), "
+            "more than half a turn: no toe vibrates so widely; are the values in degrees? "
+            f"then name the column '{_with_unit(name, 'deg')}'"
+        )
     for w in warnings:
         log.warning("%s", w)
     return TrackSeries(
@@ -390,6 +405,32 @@ def _position_unit(name: str) -> str:
     """The unit a position column names (``px``, ``m``, a word toeid does not know), or ""."""
     col = split_name(name)
     return col.unit.symbol if col.unit else (col.unit_text or "")
+
+
+def _with_unit(name: str, unit: str) -> str:
+    """The column name with its unit replaced: ``theta (rad)`` → ``theta (deg)``."""
+    base = re.sub(r"\s*[\[(][^\])]*[\])]\s*$|_(rad|deg|s|ms)$", "", name.strip()) or name
+    return f"{base} ({unit})"
+
+
+def _unwrap_branch(angle: FloatArray) -> FloatArray:
+    """An angle given in (−π, π] made continuous where it crosses ±π (Tracker's θ does).
+
+    Only a step from near one end of the range to near the other is a wrap (both sides
+    beyond ±π/2, of opposite signs); any other jump is left for the glitch check.
+    """
+    out = np.asarray(angle, dtype=float).copy()
+    good = np.flatnonzero(np.isfinite(out))
+    a = out[good]
+    step = np.diff(a)
+    wraps = (
+        (np.abs(step) > math.pi) & (np.abs(a[:-1]) > math.pi / 2) & (np.abs(a[1:]) > math.pi / 2)
+    )
+    wraps &= np.sign(a[:-1]) != np.sign(a[1:])
+    if wraps.any():
+        turns = np.concatenate([[0.0], np.cumsum(np.where(wraps, -np.sign(step), 0.0))])
+        out[good] = a + 2 * math.pi * turns
+    return out
 
 
 def _unwrap(angle: FloatArray) -> FloatArray:
