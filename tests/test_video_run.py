@@ -88,6 +88,8 @@ def test_a_track_file_identified_from_python_matches_the_command(tmp_path: Path)
         ),
         ({"video": Path("c.mp4"), "inertia": 0.0}, "inertia", "inertia must be > 0"),
         ({"video": Path("c.mp4"), "fps": -1.0}, "fps", "fps must be a capture rate"),
+        # a time-lapse rate (a typed 1e-6 for 1e6): every time 10⁶ × too long, ωn "0.0000"
+        ({"video": Path("c.mp4"), "fps": 1e-6}, "fps", r"in \[1, 1e\+06\] frames/s, got 1e-06"),
     ],
 )
 def test_identify_options_refuse_bad_combinations_by_keyword(

@@ -6,10 +6,12 @@ import math
 
 from toeid.errors import ParameterError
 
-__all__ = ["MAX_FPS", "check_video_options", "parse_numbers"]
+__all__ = ["MAX_FPS", "MIN_FPS", "check_video_options", "parse_numbers"]
 
 #: Highest capture rate accepted [frames/s]: beyond the fastest high-speed cameras.
 MAX_FPS = 1e6
+#: Lowest capture rate accepted [frames/s]: a time-lapse cannot follow a vibration.
+MIN_FPS = 1.0
 #: Largest coordinate accepted in --pivot / --roi [px].
 MAX_PIXELS = 1e6
 
@@ -80,10 +82,11 @@ def check_video_options(
         raise ParameterError(
             f"end must be > 0 s (from the clip's first frame), got {end}", key="end"
         )
-    if fps is not None and not (math.isfinite(fps) and 0 < fps <= MAX_FPS):
+    if fps is not None and not (math.isfinite(fps) and MIN_FPS <= fps <= MAX_FPS):
         raise ParameterError(
-            f"fps must be a capture rate in (0, {MAX_FPS:.0e}] frames/s, got {fps:g}; give "
-            "the rate the camera recorded at, e.g. 240 or 960 for a phone's slow motion",
+            f"fps must be a capture rate in [{MIN_FPS:g}, {MAX_FPS:.0e}] frames/s, got "
+            f"{fps:g}; give the rate the camera recorded at, e.g. 240 or 960 for a phone's "
+            "slow motion",
             key="fps",
         )
     if lever is not None and not (math.isfinite(lever) and 0 < lever <= MAX_PIXELS):
