@@ -95,3 +95,18 @@ def test_a_torque_logged_with_the_other_sign_is_said_though_its_energy_matches(
     assert flipped.joints["r_knee"]["error_pct"] == pytest.approx(0.0, abs=1e-6)
     assert "r_knee's measured torque runs against the predicted one" in flipped.summary()
     assert "runs against" not in same.summary()
+
+
+def test_a_log_whose_clock_runs_slow_is_said_to_not_follow_the_prediction(prediction, tmp_path):
+    """Its total energy can still come out close (a few %) while no torque matches."""
+    k = prediction.joints.index("r_knee")
+    tau = prediction.tau[:, k]
+    frame = pd.DataFrame({"t_s": 1.3 * prediction.t, "r_knee_Nm": tau})  # a clock 30 % slow
+    frame.to_csv(tmp_path / "slow.csv", index=False)
+    slow = compare_measured(prediction, tmp_path / "slow.csv", {})
+    assert abs(slow.joints["r_knee"]["torque_correlation"]) < 0.5
+    assert "the measured torque does not follow the predicted one (correlation r_knee" in (
+        slow.summary()
+    )
+    same = compare_measured(prediction, _log(prediction, tmp_path / "a.csv", r_knee_Nm=tau), {})
+    assert "does not follow" not in same.summary()

@@ -76,6 +76,7 @@ class MeasuredComparison:
                 f"  {j:<14} predicted {row['predicted']:8.2f} J  measured {row['measured']:8.2f} J"
                 f"  error {'–' if err is None else f'{err:+.1f} %'}"
             )
+        unrelated = []
         for j, row in self.joints.items():
             r = row.get("torque_correlation")
             if r is not None and r < OPPOSITE_CORRELATION:
@@ -84,12 +85,24 @@ class MeasuredComparison:
                     f"(correlation {r:+.2f}; its energy cannot show it): the log's sign "
                     "convention is the other one; negate its column"
                 )
+            elif r is not None and r < UNRELATED_CORRELATION:
+                unrelated.append(f"{j} {r:+.2f}")
+        if unrelated:
+            lines.append(
+                f"  warning: the measured torque does not follow the predicted one "
+                f"(correlation {', '.join(unrelated)}), so the energies above are no check of "
+                "the prediction: is the log of this walk, and does its time column run at "
+                "the logger's rate (its unit, its start)?"
+            )
         return "\n".join(lines)
 
 
 #: A measured torque whose correlation with the predicted one is below this runs against
 #: it: the log's sign convention is the other one (∫|τ·θ̇| cannot tell).
 OPPOSITE_CORRELATION = -0.5
+#: Below this (and above :data:`OPPOSITE_CORRELATION`) the measured torque does not follow
+#: the predicted one at all: a log of another run, or one whose clock runs off.
+UNRELATED_CORRELATION = 0.5
 
 
 def _correlation(a: NDArray[np.float64], b: NDArray[np.float64]) -> float | None:
