@@ -84,6 +84,8 @@ COMMANDS: dict[str, tuple[str, ...]] = {
     ),
 }
 FILE_OUTPUTS = ("export", "bench-fit", "video")
+#: The ending of each file output's name (an export's names its format).
+ENDING = {"export": ".xml", "bench-fit": ".yaml", "video": ".yaml"}
 
 
 def _log() -> str:
@@ -199,7 +201,7 @@ TOO_LONG_INPUTS = [
 def test_an_output_name_over_the_limit_is_one_line(
     inputs: Path, tmp_path: Path, command: str
 ) -> None:
-    out = tmp_path / (LONG + (".yaml" if command in FILE_OUTPUTS else ""))
+    out = tmp_path / (LONG + ENDING.get(command, ""))
     assert_refused(_args(command, inputs, out), watch=[tmp_path], names=("-o", "too long"))
 
 
@@ -297,7 +299,7 @@ def _holds(command: str, real: Path) -> bool:
 def test_an_output_link_updates_the_file_it_names_and_stays_a_link(
     inputs: Path, tmp_path: Path, command: str
 ) -> None:
-    real = tmp_path / "real.yaml"
+    real = tmp_path / f"real{ENDING[command]}"
     if command == "bench-fit":
         write_transmission(
             tmp_path,
@@ -311,7 +313,7 @@ def test_an_output_link_updates_the_file_it_names_and_stays_a_link(
             },
             name="real.yaml",
         )
-    link = tmp_path / "link.yaml"
+    link = tmp_path / f"link{ENDING[command]}"
     link.symlink_to(real.name)
     code, _, err = _run(_args(command, inputs, link))
     assert code == 0, err
@@ -320,7 +322,7 @@ def test_an_output_link_updates_the_file_it_names_and_stays_a_link(
     if command == "bench-fit":
         assert sorted(read_transmission_file(real).joints) == ["ankle_pitch", "knee"]
     # nothing else appeared beside them: no temporary, no lock file
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["in", "link.yaml", "real.yaml"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["in", link.name, real.name]
 
 
 def test_concurrent_merges_through_a_link_and_the_real_name_keep_both_joints(
@@ -565,7 +567,7 @@ def _interrupt_summary(monkeypatch: pytest.MonkeyPatch, command: str) -> None:
 def test_a_ctrl_c_after_the_commit_ends_with_exit_0(
     inputs: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, command: str
 ) -> None:
-    out = tmp_path / "out.yaml"
+    out = tmp_path / f"out{ENDING[command]}"
     _interrupt_summary(monkeypatch, command)
     code, _, err = _run(_args(command, inputs, out))
     assert code == 0, err

@@ -323,6 +323,11 @@ def _negative_inertia(f):
     return [], ["tr.yaml:joints.knee.inertia", "-0.1", "J must be >= 0"]
 
 
+def _xml_named_yaml(f):
+    out = str(f["dir"] / "model.yaml")
+    return ["--toe", str(f["toe"]), "-o", out], ["model.yaml", "ends in .yaml", "yaml"]
+
+
 def _bad_format(f):
     return ["--format", "sdf"], ["--format sdf is not one of", "mjcf, urdf, yaml"]
 
@@ -336,6 +341,7 @@ def _bad_format(f):
         _output_is_an_input,
         _output_is_the_urdf,
         _negative_inertia,
+        _xml_named_yaml,
         _bad_format,
     ],
 )

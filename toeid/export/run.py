@@ -67,16 +67,19 @@ class ExportResult:
         return "\n".join(lines)
 
 
-#: Endings of the two XML formats; an output ending in the other one's is refused (a
-#: ``.yaml`` ending names no simulator format and is left free).
-SUFFIXES: dict[str, Format] = {".xml": "mjcf", ".mjcf": "mjcf", ".urdf": "urdf"}
+#: Endings that name a format; an output ending in another format's is refused (a tool
+#: that goes by the ending would read the other format's text).
+SUFFIXES: dict[str, Format] = {
+    ".xml": "mjcf",
+    ".mjcf": "mjcf",
+    ".urdf": "urdf",
+    ".yaml": "yaml",
+    ".yml": "yaml",
+}
 
 
 def _check_suffix(out: Path, fmt: str) -> None:
-    """Refuse ``model.urdf`` written as MJCF, or ``model.xml`` as URDF or YAML.
-
-    A tool that goes by the ending would read the other format's text.
-    """
+    """Refuse ``model.urdf`` as MJCF, ``model.xml`` as URDF or YAML, ``model.yaml`` as XML."""
     named = SUFFIXES.get(out.suffix.lower())
     if named is not None and named != fmt:
         raise ParameterError(
