@@ -98,7 +98,7 @@ def test_a_time_header_over_values_in_another_unit_is_read_as_the_option_says(tm
     # `time (s)` over milliseconds at 2 ms steps: the step says ms, and so does the
     # refusal; the option then overrides the header's unit, with a note.
     rows = [f"{2 * k},{k * 0.01},{1.0}" for k in range(50)]
-    path = _write(tmp_path / "s.csv", "\n".join(["time (s),angle,current", *rows]))
+    path = _write(tmp_path / "s.csv", "\n".join(["time (s),angle,current (A)", *rows]))
     with pytest.raises(DataError, match=r"median time step 2 s .* \(pass time_unit='ms'\)"):
         read_bench_log(path)
     (trial,) = read_bench_log(path, ColumnSpec(time_unit="ms"))
@@ -189,3 +189,25 @@ def test_a_sample_counter_as_the_time_is_read_in_the_unit_given(tmp_path):
         read_bench_log(path, ColumnSpec(time="sample"))
     (trial,) = read_bench_log(path, ColumnSpec(time="sample", time_unit="ms"))
     assert trial.t == pytest.approx(np.arange(200) * 1e-3)
+
+
+def test_a_current_or_velocity_without_a_unit_is_said_with_the_unit_it_is_read_in(tmp_path):
+    """Logged in mA or deg/s under a bare name, J, C and B come out 1000 or 57 times off."""
+    t, angle, current = _rows()
+    rows = [f"{a:.4f},{b:.6f},{1e3 * c:.3f}" for a, b, c in zip(t, angle, current, strict=True)]
+    (bare,) = read_bench_log(
+        _write(tmp_path / "ma.csv", "\n".join(["t_s,angle_rad,Current", *rows]))
+    )
+    said = [w for w in bare.warnings if "column 'Current' has no unit" in w]
+    assert said and "read as A (peak 2000 A)" in said[0] and "current_unit='mA'" in said[0]
+    (named,) = read_bench_log(
+        _write(tmp_path / "a.csv", "\n".join(["t_s,angle_rad,current_mA", *rows]))
+    )
+    assert not any("no unit" in w for w in named.warnings)
+    speed = [
+        f"{a:.4f},{10 * math.cos(10 * a):.6f},{c:.4f}" for a, c in zip(t, current, strict=True)
+    ]
+    (vel,) = read_bench_log(
+        _write(tmp_path / "v.csv", "\n".join(["t_s,Velocity,current_A", *speed]))
+    )
+    assert any("velocity column 'Velocity' has no unit; read as rad/s" in w for w in vel.warnings)

@@ -162,6 +162,38 @@ def _unitless_angle_note(path: Path, label: str, angle: NDArray[np.float64]) -> 
     ]
 
 
+def _unitless_notes(
+    path: Path,
+    table: Table,
+    used: dict[str, int],
+    picked: dict[str, tuple[int | None, str | None]],
+    spec: ColumnSpec,
+    data: dict[str, NDArray[np.float64]],
+    keep: NDArray[np.bool_],
+) -> list[str]:
+    """The unit read for a current or velocity column whose name gives none.
+
+    As for the angle and the time: a current logged in mA, or a speed in deg/s or rpm,
+    under a bare name scales J, C and B by 1000, 57 or 9.5 without a word otherwise.
+    """
+    notes = []
+    for quantity, unit, option in (
+        ("current", "A", "current_unit='mA' or name it current_mA"),
+        ("velocity", "rad/s", "name it with its unit, e.g. velocity_deg_s"),
+    ):
+        if quantity not in used or picked[quantity][1] is not None:
+            continue
+        if quantity == "current" and spec.current_unit is not None:
+            continue
+        values = data[quantity][keep]
+        peak = float(np.max(np.abs(values))) if values.size else 0.0
+        notes.append(
+            f"{path.name}: {quantity} column {table.label(used[quantity])!r} has no unit; "
+            f"read as {unit} (peak {peak:.4g} {unit}); if that is wrong, {option}"
+        )
+    return notes
+
+
 def _only_jitters(values: NDArray[np.float64]) -> bool:
     """Whether a column spans at most 10 of its smallest steps (a joint at rest)."""
     v = values[np.isfinite(values)]
@@ -333,6 +365,8 @@ def read_bench_log(
         notes.append(f"{p.name}: dropped {dropped} of {n_rows} rows with a missing value")
     if "angle" in data and spec.angle_unit is None and picked["angle"][1] is None:
         notes += _unitless_angle_note(p, table.label(used["angle"]), data["angle"][keep])
+    if header:
+        notes += _unitless_notes(p, table, used, picked, spec, data, keep)
 
     trial_ids: NDArray[Any]
     if "trial" in used:
