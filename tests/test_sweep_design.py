@@ -101,6 +101,8 @@ def test_a_log_range_is_geometric_with_exact_ends(start, ratio, n):
         ("1:2:100001", "stiffness", "at most 10000"),
         ("1:2:2.5", "stiffness", "whole number"),
         ("1:1:3", "stiffness", "start equals stop"),
+        ("0.2:3:1", "stiffness", r"n = 1 keeps 0.2 alone and drops the stop 3"),
+        ("log:0.2:3:1", "stiffness", r"n = 1 keeps 0.2 alone"),
         ("1,2,1", "stiffness", "appears twice"),
         ("a,b", "stiffness", "not a list of numbers"),
         ("1:2", "stiffness", "three fields"),

@@ -189,6 +189,11 @@ def _parse_text(text: str, fail: Callable[[str], ParameterError]) -> tuple[list[
         raise fail(f"{count} values; one axis takes at most {MAX_AXIS_VALUES}")
     if count > 1 and start == stop:
         raise fail(f"start equals stop, so the {count} values would all be {start:g}")
+    if count == 1 and start != stop:
+        raise fail(
+            f"n = 1 keeps {start:g} alone and drops the stop {stop:g}; give n >= 2 for a "
+            f"range, or the one value {start:g}"
+        )
     if log:
         if start <= 0 or stop <= 0:
             raise fail(
