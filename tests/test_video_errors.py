@@ -23,10 +23,19 @@ def test_missing_file(tmp_path):
 
 
 def test_not_a_video(tmp_path):
-    p = tmp_path / "notes.mp4"
+    p = tmp_path / "notes.dat"
     p.write_text("these are not frames\n" * 50)
     with pytest.raises(VideoError, match="not a readable video"):
         track_video(p)
+
+
+def test_a_recording_cut_short_is_called_so(tmp_path, clip):
+    """A phone's MP4 stopped before it was closed lacks its index (written last)."""
+    whole = clip[0].read_bytes()
+    cut = tmp_path / "cut.mp4"
+    cut.write_bytes(whole[: int(0.9 * len(whole))])
+    with pytest.raises(VideoError, match=r"named as a MP4 video .* damaged or cut short"):
+        track_video(cut)
 
 
 def test_empty_file_and_folder(tmp_path):

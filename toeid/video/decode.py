@@ -165,6 +165,13 @@ def _open(path: Path) -> Any:
     try:
         container = av.open(os.fspath(path), "r")
     except (av.error.FFmpegError, UnicodeDecodeError) as err:
+        if path.suffix.lower() in _CONTAINERS and isinstance(err, av.error.InvalidDataError):
+            raise VideoError(
+                f"{str(path)!r} is named as a {path.suffix.lstrip('.').upper()} video but "
+                "cannot be opened as one (InvalidDataError): the file is damaged or cut short "
+                "(a recording stopped before the camera closed the file, or an unfinished "
+                "copy); copy it from the camera again"
+            ) from err
         raise VideoError(
             f"{str(path)!r} is not a readable video ({err.__class__.__name__}); "
             "pass an MP4/MOV/AVI/MKV file, or a track CSV with from_track="
@@ -217,6 +224,10 @@ def _info(path: Path, container: Any) -> VideoInfo:
         tick=float(stream.time_base) if stream.time_base else 0.0,
     )
 
+
+#: Endings of the video containers cameras write: such a file that FFmpeg cannot open is
+#: a damaged video, not some other kind of file.
+_CONTAINERS = frozenset({".mp4", ".m4v", ".mov", ".3gp", ".mkv", ".webm", ".avi", ".mts"})
 
 #: Frames decoded ahead of the caller by the background thread (each holds its own
 #: decoder buffer: a few hundred kB at 720p).
