@@ -112,8 +112,8 @@ def test_marker_option_parses_names_and_ranges():
 def test_still_clip_is_an_error_naming_the_candidates(tmp_path):
     # Nothing moves: a fit would be at the noise level, so there is no result.
     p = tmp_path / "static.mp4"
-    make_vibration_clip(p, fps=60.0, duration=0.3, release_deg=0.0, rng=0, distractors=True)
-    with pytest.raises(MarkerSearchError, match=r"no marker moves in frames 0–17") as err:
+    make_vibration_clip(p, fps=60.0, duration=0.5, release_deg=0.0, rng=0, distractors=True)
+    with pytest.raises(MarkerSearchError, match=r"no marker moves in frames 0–29") as err:
         track_video(p)
     assert len(err.value.candidates) >= 6
     assert all(c.verdict == "static" and c.moved < 1.0 for c in err.value.candidates)
@@ -127,3 +127,13 @@ def test_one_moving_marker_among_look_alikes(tmp_path):
     )
     with pytest.raises(TrackingError, match=r"only one moving marker found .*markers=1"):
         track_video(p)
+
+
+def test_a_clip_or_window_too_short_for_a_decay_says_so(tmp_path, clip):
+    short = tmp_path / "short.mp4"
+    make_vibration_clip(short, fps=60.0, duration=2 / 60, hold_s=0.0, rng=0)
+    with pytest.raises(VideoError, match=r"the clip holds 2 frames \(0\.0333 s at 60 fps\)"):
+        track_video(short)
+    with pytest.raises(ParameterError, match=r"start= and end= keep 4 frames") as err:
+        track_video(clip[0], start=0.2, end=0.25)
+    assert err.value.key == "start"

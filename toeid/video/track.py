@@ -365,6 +365,7 @@ def track_video(
             progress(clip.n_decoded, clip.expected)
     if progress is not None:
         progress(clip.n_decoded, max(clip.expected, clip.n_decoded))
+    _check_span(len(run.indices), clip)
     followers = [f for f in run.followers if not f.retired]
     if len(followers) < markers:
         raise_not_found([f.blob for f in followers], found.frame.index, spec)
@@ -385,6 +386,28 @@ def track_video(
             f"({found.time:.3f} s); the frames before are left out"
         )
     return _assemble(run, choice, clip, spec, max_gap, warns)
+
+
+#: Fewest frames tracked that can hold a free decay (the fit's own least number of samples).
+MIN_FRAMES = 20
+
+
+def _check_span(n: int, clip: _Clip) -> None:
+    """Refuse a clip, or a ``start``–``end`` window, too short to hold a free decay."""
+    if n >= MIN_FRAMES:
+        return
+    rate = clip.fps or clip.rate
+    held = f"{n} frame{'s' if n != 1 else ''} ({n / rate:.3g} s at {rate:.4g} fps)"
+    if clip.start is not None or clip.end is not None:
+        raise ParameterError(
+            f"start= and end= keep {held} of the clip; a free decay needs at least "
+            f"{MIN_FRAMES} and two cycles: widen the window",
+            key="start" if clip.start is not None else "end",
+        )
+    raise VideoError(
+        f"the clip holds {held}; a free decay needs at least {MIN_FRAMES} frames and two "
+        "cycles: film the toe from its release until it has rung down"
+    )
 
 
 def _assemble(
