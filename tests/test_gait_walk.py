@@ -245,3 +245,12 @@ def test_joint_speed_above_the_actuator_limit_is_warned(robot, caplog, monkeypat
     with caplog.at_level("WARNING", logger="toeid.gait.result"):
         plan_walk(limited, g)
     assert any("r_knee reaches" in r.getMessage() for r in caplog.records)
+
+
+def test_ankles_closer_than_the_soles_are_wide_are_refused_before_planning(robot):
+    width = robot.foot.sole_width
+    narrow = dataclasses.replace(read_gait_file(None), ankle_spacing=0.3 * width)
+    with pytest.raises(ParameterError, match=r"the feet would overlap") as err:
+        plan_walk(robot, narrow)
+    assert err.value.key == "ankle_spacing"
+    assert f"give ankle_spacing >= {width:g} m" in str(err.value)

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from toeid.errors import KinematicsError, ModelError
+from toeid.errors import KinematicsError, ModelError, ParameterError
 from toeid.gait.params import GaitParams
 from toeid.gait.plan import FootMotion, FootPoints, TaskPlan, plan_task_space
 from toeid.gait.toe import PivotMotion, ToeModel, ToeTrajectory, simulate_toe
@@ -158,6 +158,18 @@ def _check_heel_off(robot: Robot, gait: GaitParams) -> None:
             )
 
 
+def _check_feet_apart(robot: Robot, gait: GaitParams) -> None:
+    """Refuse ankles closer than the soles are wide: the swing foot would pass through the other."""
+    width = robot.foot.sole_width
+    if gait.ankle_spacing < width:
+        raise ParameterError(
+            f"ankle_spacing = {gait.ankle_spacing:g} m puts the ankles closer than the soles "
+            f"are wide ({width:g} m, the robot file's foot.sole_width): the feet would overlap; "
+            f"give ankle_spacing >= {width:g} m, or check the sole width",
+            key="ankle_spacing",
+        )
+
+
 def solve_walk(robot: Robot, gait: GaitParams, *, dt: float | None = None) -> JointTrajectory:
     """Plan the walk and solve it in joint space (IK, toe angles, q̇, q̈).
 
@@ -183,6 +195,7 @@ def solve_walk(robot: Robot, gait: GaitParams, *, dt: float | None = None) -> Jo
         raise KinematicsError(f"dt must lie in (0, {gait.cycle_time / 20:.3g}] s, got {step}")
     check_toe_step(robot, step)
     _check_heel_off(robot, gait)
+    _check_feet_apart(robot, gait)
     plan = plan_task_space(gait, foot_points(robot))
     n = round(plan.duration / step) + 1
     t = np.arange(n, dtype=np.float64) * step
