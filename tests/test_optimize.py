@@ -165,9 +165,10 @@ def test_the_optimum_is_the_best_feasible_point_and_the_savings_follow(small):
     feasible = [
         r for r in res.evaluations if res.feasible(r) and not math.isnan(r.values["stiffness"])
     ]
-    # the references, ±20 % and the determination lines (7 points per variable) come last
-    search_rows = res.evaluations[: -(3 + 4 + 2 * 7)]
-    best = min((r for r in search_rows if res.feasible(r)), key=lambda r: r.energy)
+    # the search's points and the determination's lines (to every bound), before the
+    # references and the ±20 % neighbours, which come last
+    searched = res.evaluations[: -(3 + 4)]
+    best = min((r for r in searched if res.feasible(r)), key=lambda r: r.energy)
     assert res.optimum.energy == best.energy and res.feasible(res.optimum)
     assert (
         0.5 <= res.optimum.values["stiffness"] <= 20
@@ -182,10 +183,12 @@ def test_the_optimum_is_the_best_feasible_point_and_the_savings_follow(small):
     assert res.rigid.status == "ok" and math.isnan(res.rigid.values["stiffness"])
     assert res.rigid.energy != res.optimum.energy
     assert set(res.sensitivity) == {"K-20%", "K+20%", "C-20%", "C+20%"}
-    k_up = res.sensitivity["K+20%"]
-    assert k_up["change_pct"] == pytest.approx(
-        100 * (k_up["objective"] - res.optimum.energy) / res.optimum.energy
-    )
+    for move in res.sensitivity.values():
+        if move["change_pct"] is not None:
+            assert move["change_pct"] == pytest.approx(
+                100 * (move["objective"] - res.optimum.energy) / res.optimum.energy
+            )
+    assert any(move["change_pct"] is not None for move in res.sensitivity.values())
     d = res.to_dict()
     assert d["schema"] == "toeid/optimize-result/1"
     assert d["search"]["variables"]["stiffness"] == {"lower": 0.5, "upper": 20.0, "log": True}

@@ -41,6 +41,7 @@ from toeid.sweep.design import Design
 from toeid.sweep.determined import (
     LINE_POINTS,
     LOCAL_STEP,
+    Determination,
     determine_parameters,
     local_step,
     parameter_label,
@@ -158,6 +159,26 @@ def check_feasible(
             f"infeasible samples at {at(best)}, {tried}); {axes} or raise the friction"
         )
     raise InfeasibleError(message, row=best)
+
+
+#: Times the determination's lines are drawn again through a better point they found.
+_RECENTRE = 3
+
+
+def _best_evaluated(
+    space: SearchSpace, evaluated: list[SweepRow], opts: OptimizeOptions, design: Design
+) -> SweepRow | None:
+    """The feasible toed point within the bounds with the lowest objective, if any."""
+    inside = [
+        row
+        for row in evaluated
+        if all(
+            math.isfinite(v := row.values.get(n, math.nan)) and lo <= v <= hi
+            for n, lo, hi in zip(space.names, space.lower, space.upper, strict=True)
+        )
+        and math.isfinite(_feasible_objective(row, opts, design))
+    ]
+    return min(inside, key=lambda r: candidate_cost(r, opts, design.ds_split), default=None)
 
 
 def _sensitivity_axes(space: SearchSpace) -> tuple[str, ...]:
@@ -292,8 +313,31 @@ def optimize_design(
         )
         optimum = cache[tuple(sorted(found.values.items()))]
         check_feasible(optimum, evaluated, opts, design)
-        # The references and the sensitivity's neighbours, in one parallel batch.
         best = found.values
+
+        def determine() -> dict[str, Determination]:
+            return determine_parameters(
+                space,
+                best,
+                objective_value(optimum, opts.objective),
+                lambda points: [_feasible_objective(r, opts, design) for r in rows(_toed(points))],
+            )
+
+        # The determination's lines reach every bound: a point on them may beat the
+        # search's own optimum (an objective that falls towards a bound the search
+        # stopped short of). The optimum is the best feasible point evaluated, and the
+        # lines are drawn again through it (a few times at most: a search far from
+        # converged is said by the determination's own "better" point).
+        for _ in range(_RECENTRE):
+            determination = determine()
+            better = _best_evaluated(space, evaluated, opts, design)
+            cost = candidate_cost(optimum, opts, design.ds_split)
+            if better is None or candidate_cost(better, opts, design.ds_split) >= cost:
+                break
+            optimum, best = better, {n: better.values[n] for n in space.names}
+        else:
+            determination = determine()
+        # The references and the sensitivity's neighbours, in one parallel batch.
         refs: list[tuple[dict[str, float], bool]] = [
             (dict(base_values), False),
             ({k: v for k, v in best.items() if k not in TOE_AXES}, True),
@@ -326,12 +370,6 @@ def optimize_design(
             ):
                 if v[key] and f < f_opt and f"{what} (blocks {label})" not in active:
                     active.append(f"{what} (blocks {label})")
-        determination = determine_parameters(
-            space,
-            best,
-            f_opt,
-            lambda points: [_feasible_objective(r, opts, design) for r in rows(_toed(points))],
-        )
         saving = None
         if design.uncertainty is not None:
             saving = _saving(eng, shared, inputs, design, opts, best, base_values)
