@@ -251,3 +251,12 @@ def test_a_refusal_states_every_problem_of_the_fit(tmp_path):
     assert "the model explains almost none of the current (pooled NRMSE 9" in line
     assert "; and J is not identifiable from these logs" in line
     assert "more problem" not in line
+
+
+def test_a_trial_too_short_to_fit_is_called_short_not_still(tmp_path):
+    """Ten samples of a joint moving at ~1 rad/s span only nine of its steps."""
+    header, rows = _knee_rows()
+    moving = rows[np.argmax(np.abs(np.diff(rows[:, 2])) > 0) :][:10]
+    line = _refused(tmp_path, _write(tmp_path / "ten.csv", header, moving))
+    assert "has 10 samples over" in line and "needs at least 50" in line
+    assert "does not move" not in line

@@ -342,7 +342,7 @@ ALREADY_RIGHT = [
     bench(
         "bench-3-rows",
         "{d}/log.csv",
-        names=("no motion",),
+        names=("has 3 samples", "at least 50"),
         **{"log.csv": lambda: "".join(_log().splitlines(keepends=True)[:4])},
     ),
     bench(

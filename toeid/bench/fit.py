@@ -42,9 +42,18 @@ log = logging.getLogger(__name__)
 
 # An angle whose whole span is at most this many of its smallest steps is jitter.
 JITTER_STEPS = 10
+# Fewest samples of a trial: fewer cannot tell motion from jitter, nor hold a swing.
+MIN_SAMPLES = 5 * JITTER_STEPS
 
 
 def _check_motion(trial: BenchTrial) -> None:
+    n = trial.t.size
+    if n < MIN_SAMPLES:
+        raise DataError(
+            f"trial '{trial.name}' ({trial.path}) has {n} samples over {trial.duration:.3g} s; "
+            f"a fit needs at least {MIN_SAMPLES}, over swings of the joint both ways: log "
+            "longer"
+        )
     if trial.angle is not None:
         span = float(np.ptp(trial.angle))
         if span == 0.0:
