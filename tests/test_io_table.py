@@ -275,3 +275,17 @@ def test_a_preamble_as_long_as_the_data_does_not_hide_the_delimiter(tmp_path: Pa
     table = read_table(path)
     assert (table.layout.sep, table.header, table.layout.skipped) == (",", False, 3)
     np.testing.assert_array_equal(table.numbers(0), [0.5, 1.5, 2.5])
+
+
+def test_a_units_row_under_the_names_gives_each_name_its_unit(tmp_path: Path) -> None:
+    """Loggers write names, then units, then data: the units row is no header of its own."""
+    path = tmp_path / "daq.csv"
+    path.write_text("Time,Angle,Current\nms,deg,mA\n0,10,-9140\n2,10.5,-9000\n4,11,-8800\n")
+    table = read_table(path)
+    assert table.names == ("Time (ms)", "Angle (deg)", "Current (mA)")
+    assert table.notes == ("daq.csv: read line 2 as the units of the names above it",)
+    assert table.numbers(0).tolist() == [0.0, 2.0, 4.0]
+    # a line of names above names is left alone: the nearest is the header
+    other = tmp_path / "titled.csv"
+    other.write_text("Trial,Knee,Bench\nTime,Angle,Current\n0,10,-9\n2,10.5,-9\n4,11,-8\n")
+    assert read_table(other).names == ("Time", "Angle", "Current")

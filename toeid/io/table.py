@@ -236,6 +236,7 @@ def read_table(
             f"{p}: no data rows (no line of numbers in its first {len(head)} lines); "
             f"is it a {kind}?"
         )
+    merged_units: int | None = None
     if layout.header is None:
         names: list[str] = []
         first, offset = head[layout.start][0] - 1, head[layout.start][2]
@@ -243,6 +244,10 @@ def read_table(
         names = list(layout.names or split_line(head[layout.header][1], layout.sep))
         number, line, start = head[layout.header]
         first, offset = number, start + len(line) + 1
+        names_line = _names_over_units(names, head, layout)
+        if names_line is not None:  # the line found is a units row under the names
+            names = [f"{n} ({u})" if u else n for n, u in zip(names_line, names, strict=True)]
+            merged_units = number
     body = text[offset:]  # the raw text from the first data line (or just below the header)
     numbers: Sequence[int]
     if _has_gaps(body):  # blank or # lines among the data: drop them
@@ -277,12 +282,15 @@ def read_table(
     cells = cells.iloc[:, :width]
     header = layout.header is not None
     notes = []
-    if layout.skipped:
+    skipped = layout.skipped - (merged_units is not None)  # the names line is not skipped
+    if skipped > 0:
         notes.append(
-            f"{p.name}: skipped {layout.skipped} line(s) before the "
+            f"{p.name}: skipped {skipped} line(s) before the "
             + ("column names" if header else "data")
             + f" (from line {head[0][0]}: {head[0][1].strip()[:40]!r})"
         )
+    if merged_units is not None:
+        notes.append(f"{p.name}: read line {merged_units} as the units of the names above it")
     if layout.decimal == ",":
         notes.append(f"{p.name}: read decimal commas ({layout.sep_name}-separated)")
     return Table(
@@ -294,6 +302,33 @@ def read_table(
         data_lines=numbers,
         notes=tuple(notes),
     )
+
+
+def _names_over_units(
+    cells: list[str], head: list[tuple[int, str, int]], layout: Layout
+) -> list[str] | None:
+    """The names line above a header line that holds only units (``ms,deg,mA``), if so.
+
+    A logger often writes the names, then the units, then the data; the line nearest the
+    data is then the units, and the names are the line above it, with as many fields.
+    """
+    units = [c.strip() for c in cells]
+    if layout.header is None or layout.header == 0 or not any(units):
+        return None
+    if not all(not u or split_name(f"q ({u})").unit is not None for u in units):
+        return None
+    above = [c.strip() for c in split_line(head[layout.header - 1][1], layout.sep)]
+    if len(above) != len(units) or not all(above) or any(_number(c) for c in above):
+        return None
+    return above
+
+
+def _number(cell: str) -> bool:
+    try:
+        float(cell.replace(",", "."))
+    except ValueError:
+        return False
+    return True
 
 
 def _head(text: str) -> list[tuple[int, str, int]]:
