@@ -215,7 +215,10 @@ def test_on_a_real_k_line_the_optimiser_finds_the_brute_force_minimum(tmp_path):
     from toeid.sweep import prepare_inputs
     from toeid.sweep.evaluate import evaluate_point
 
-    design = read_design(write_design(tmp_path, {"stiffness": "log:20:150:2"}))
+    # a 0.5 ms step: the toe rings at up to 890 rad/s at K = 150, and a step must be a
+    # tenth of its period or less
+    axes = {"stiffness": "log:20:150:2"}
+    design = read_design(write_design(tmp_path, axes, options={"dt": 0.0005}))
     inputs = prepare_inputs(design)
     grid = np.geomspace(20, 150, 25)
     energy = [evaluate_point(inputs, {"stiffness": float(k)}).energy for k in grid]
