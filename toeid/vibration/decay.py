@@ -92,7 +92,7 @@ def dominant_frequency(t: FloatArray, x: FloatArray) -> float:
     if n < 8 or float(np.ptp(x)) == 0.0:
         raise IdentificationError(
             f"no oscillation: the signal is constant or has only {n} samples; "
-            "check that the markers are on the moving toe link"
+            "check that what is tracked moves with the toe link"
         )
     dt = float(t[-1] - t[0]) / (n - 1)
     uniform = np.interp(t[0] + dt * np.arange(n), t, x)
@@ -283,8 +283,9 @@ def fit_free_decay(t: FloatArray, theta: FloatArray, *, tick: float = 0.0) -> De
     if fit.amplitude < 4 * fit.residual_sd:
         raise IdentificationError(
             f"no oscillation above the noise: fitted amplitude {fit.amplitude:.3g} vs residual "
-            f"sd {fit.residual_sd:.3g}; check the markers are on the moving toe link or pass "
-            "start= and end="
+            f"sd {fit.residual_sd:.3g}, so the record is not one decaying swing (a release or a "
+            "knock inside it, or points that do not move with the link); start after the "
+            "release with start=, end it with end=, or check what is tracked"
         )
     return fit
 
