@@ -326,3 +326,19 @@ def test_asymmetric_friction_fitted_symmetrically_is_reported_with_its_size():
     assert not any("asymmetric" in w for w in both.warnings)
     symmetric = fit_transmission(_trials(1, noise=0.05), ki=1.0, options=_quiet())
     assert not any("asymmetric" in w for w in symmetric.warnings)
+
+
+def test_trials_of_two_set_ups_are_said_to_fall_into_two_groups():
+    """Logs of two joints given as one joint's trials: a blend of both is written."""
+    rng = np.random.default_rng(4)
+    trials = []
+    for k, inertia in enumerate([0.787] * 3 + [0.52] * 3):
+        t = sample_times(12.0, dt=2e-3, rng=rng)
+        s = make_bench_trial(t, inertia=inertia, viscous=5.375, coulomb=2.852, rng=rng)
+        trials.append(bench_trial(f"trial{k + 1}", s.t, s.current, angle=s.angle))
+    mixed = fit_transmission(trials, ki=5.9, options=_quiet())
+    said = [w for w in mixed.warnings if w.startswith("the trials fall into two groups")]
+    assert said and "trial1, trial2, trial3" in said[0] and "trial4, trial5, trial6" in said[0]
+    assert not any("trial-to-trial sd" in w for w in mixed.warnings)  # not the residuals
+    one = fit_transmission(trials[:3], ki=5.9, options=_quiet())
+    assert not any("two groups" in w for w in one.warnings)

@@ -26,6 +26,47 @@ J_RELATIVE_SD_FAIL = 0.5
 CONDITION_FAIL = 1e4
 # A same-sign residual in both directions above this fraction of B is reported.
 OFFSET_WARN = 0.05
+# Trials whose sorted J splits into two groups this far apart (relative to J), each
+# group this many times tighter than the gap, are of two set-ups.
+GROUP_GAP_WARN = 0.1
+GROUP_TIGHTNESS = 5.0
+
+
+def _two_groups(trials: Sequence[TrialFit]) -> str | None:
+    """A warning when the trials' J falls into two groups far apart (two joints, two loads).
+
+    The trials are sorted by J and split at the widest gap; each side needs two trials
+    at least, and the gap must be :data:`GROUP_GAP_WARN` of J and
+    :data:`GROUP_TIGHTNESS` times the wider side's own range.
+    """
+    fits = sorted((t for t in trials if math.isfinite(t.params.get("J", math.nan))), key=_j)
+    if len(fits) < 4:
+        return None
+    js = np.array([_j(t) for t in fits])
+    k = int(np.argmax(np.diff(js))) + 1
+    low, high = js[:k], js[k:]
+    if min(low.size, high.size) < 2:
+        return None
+    gap = float(high[0] - low[-1])
+    within = max(float(np.ptp(low)), float(np.ptp(high)))
+    if gap < GROUP_GAP_WARN * float(np.abs(js).max()) or gap < GROUP_TIGHTNESS * within:
+        return None
+
+    def named(side: Sequence[TrialFit]) -> str:
+        names = [t.name for t in trials if any(t is u for u in side)]  # in the given order
+        return ", ".join(names[:3]) + (f" and {len(names) - 3} more" if len(names) > 3 else "")
+
+    m_low, m_high = float(np.mean(low)), float(np.mean(high))
+    return (
+        f"the trials fall into two groups: J ≈ {m_low:.4g} ({named(fits[:k])}) and J ≈ "
+        f"{m_high:.4g} ({named(fits[k:])}), {100 * (m_high - m_low) / m_high:.0f} % apart and "
+        "far beyond each group's own spread: are they all of this joint, with one gear and "
+        "one load? fit each group on its own"
+    )
+
+
+def _j(trial: TrialFit) -> float:
+    return float(trial.params["J"])
 
 
 def fit_warnings(
@@ -48,8 +89,11 @@ def fit_warnings(
     separable, and results that move much over the sensitivity table.
     """
     out: list[str] = []
+    groups = _two_groups(trials)
+    if groups is not None:
+        out.append(groups)
     big = {n: s.ratio for n, s in spread.items() if s.ratio > SPREAD_RATIO_WARN}
-    if big:
+    if big and groups is None:
         rho = float(np.nanmedian([t.rho1 for t in trials]))
         out.append(
             "trial-to-trial sd is "
