@@ -95,6 +95,21 @@ def test_draws_with_zero_sd_keep_every_value_exactly(tmp_path):
     assert np.array_equal(x, np.tile(dist.mean, (5, 1)))
 
 
+def test_an_sd_as_large_as_its_value_is_said_to_cut_the_normal(tmp_path, caplog):
+    """K 0.694 with sd 1.5: a third of the normal's draws are K <= 0 and are drawn again."""
+    big = parameter_distribution(_toe(tmp_path, _toe_with(stiffness_sd=1.5)), None)
+    with caplog.at_level("WARNING", logger="toeid.dynamics.draws"):
+        x = big.draw(200, np.random.default_rng(1))
+    assert np.all(x[:, 0] > 0)
+    said = [r.getMessage() for r in caplog.records]
+    assert len(said) == 1 and "the normal draws of toe K 32 % (sd 1.5 on 0.6938)" in said[0]
+    caplog.clear()
+    small = parameter_distribution(_toe(tmp_path, _toe_with(stiffness_sd=0.01)), None)
+    with caplog.at_level("WARNING", logger="toeid.dynamics.draws"):
+        small.draw(200, np.random.default_rng(1))
+    assert not caplog.records
+
+
 def test_the_toe_files_correlation_is_drawn_and_without_it_k_and_c_are_independent(tmp_path):
     with_rho = _toe(
         tmp_path, _toe_with(stiffness_sd=0.01, damping_sd=1e-5, stiffness_damping_correlation=0.8)

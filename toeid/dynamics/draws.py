@@ -17,6 +17,7 @@ a parameter's physical range (K ≤ 0, C, J or B < 0) is drawn again.
 from __future__ import annotations
 
 import dataclasses
+import logging
 import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -39,6 +40,11 @@ SYMBOLS = {"inertia": "J", "viscous": "C", "coulomb": "B"}
 _TOE_SYMBOLS = {"stiffness": "K", "damping": "C"}
 #: Draws of one batch redrawn at most this often before the sd is called too large.
 _MAX_REDRAWS = 100
+#: Share of a parameter's normal draws outside its physical range above which the
+#: truncation is said: the draws then follow a normal cut there, not the stated one.
+_TRUNCATION_NOTE = 0.01
+
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True, eq=False)
@@ -92,6 +98,7 @@ class ParameterDistribution:
         Raises:
             ParameterError: The sd is so large that draws keep leaving the physical range.
         """
+        self._note_truncation()
         root = self._root()
         out = np.empty((n, len(self.names)))
         todo = np.arange(n)
@@ -106,6 +113,21 @@ class ParameterDistribution:
             f"the parameter files' sd of {', '.join(bad)} is so large against the value that "
             "draws keep leaving the physical range (K > 0; C, J, B >= 0); check the sd"
         )
+
+    def _note_truncation(self) -> None:
+        """Say which parameters' normal draws leave their physical range often (the sd ≈ value)."""
+        cut = []
+        for name, mean, sd in zip(self.names, self.mean, self.sd, strict=True):
+            outside = 0.5 * math.erfc(mean / (sd * math.sqrt(2))) if sd > 0 else 0.0
+            if outside > _TRUNCATION_NOTE:
+                cut.append(f"{self.label(name)} {100 * outside:.0f} % (sd {sd:.3g} on {mean:.4g})")
+        if cut:
+            log.warning(
+                "the normal draws of %s fall outside the physical range (K > 0; C, J, B >= 0) "
+                "and are drawn again: the interval is of that normal cut at the range, whose "
+                "mean and sd differ from the files'",
+                ", ".join(cut),
+            )
 
     def _physical(self, x: F64) -> NDArray[np.bool_]:
         ok = np.ones(len(x), dtype=bool)
