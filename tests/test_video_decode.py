@@ -66,3 +66,37 @@ def test_a_failure_while_decoding_ahead_reaches_the_caller() -> None:
             seen.append(frame.index)
     assert seen == [0, 1, 2]
     assert not _decode_threads()
+
+
+def _turned(src: Path, dst: Path) -> Path:
+    """``src`` with its track header's display matrix turned by 90°, as phones store portrait."""
+    import struct
+
+    data = bytearray(src.read_bytes())
+    k = data.find(b"tkhd")
+    version = data[k + 4]
+    # version and flags, the times, track id, reserved, duration; reserved, layer, group,
+    # volume, reserved: then the 3×3 matrix (16.16 and 2.30 fixed point)
+    matrix = k + 4 + 4 + (32 if version == 1 else 20) + 16
+    height = struct.unpack(">I", data[matrix + 40 : matrix + 44])[0]
+    data[matrix : matrix + 36] = struct.pack(
+        ">9i", 0, 1 << 16, 0, -(1 << 16), 0, 0, height, 0, 1 << 30
+    )
+    dst.write_bytes(bytes(data))
+    return dst
+
+
+def test_a_clip_a_player_turns_is_said_and_its_roi_is_in_stored_pixels(clip: Path, tmp_path: Path):
+    from toeid.errors import ParameterError
+    from toeid.video import track_video
+
+    turned = _turned(clip, tmp_path / "portrait.mp4")
+    info = next(iter_frames(turned))[0]
+    assert abs(info.rotation) == 90
+    assert next(iter_frames(clip))[0].rotation == 0
+    track = track_video(turned)
+    assert any(f"shown turned by {info.rotation}°" in w for w in track.warnings)
+    assert not any("turned" in w for w in track_video(clip).warnings)
+    tall = (0, 0, 10, info.width + 10)
+    with pytest.raises(ParameterError, match=r"frame as stored \(a player shows it turned by"):
+        track_video(turned, roi=tall)

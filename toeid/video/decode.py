@@ -8,6 +8,7 @@ demand. The time base the timestamps imply is :mod:`toeid.video.timebase`.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import queue
 import threading
@@ -48,6 +49,26 @@ class VideoInfo:
     container_frames: int
     duration_s: float | None
     tick: float = 0.0  # resolution of the timestamps (the stream's time base) [s]
+    rotation: int = 0  # degrees a player turns the stored picture (its display matrix)
+
+    def frame_name(self) -> str:
+        """The frame as messages name it: its stored size, and how a player turns it."""
+        if not self.rotation:
+            return f"the {self.width}x{self.height} frame"
+        return (
+            f"the {self.width}x{self.height} frame as stored (a player shows it turned by "
+            f"{self.rotation}°; positions are the stored picture's)"
+        )
+
+    def rotation_warning(self) -> str | None:
+        """What a turned clip means for the positions and the angle, or None if it is not."""
+        if not self.rotation:
+            return None
+        return (
+            f"the clip is stored {self.width}x{self.height} and shown turned by "
+            f"{self.rotation}° (its display matrix): positions, --roi, --pivot and the rest "
+            "angle are in the stored picture, as the track table and the figure show it"
+        )
 
     def provenance(self) -> dict[str, object]:
         """The clip as a track's source records it: path, SHA-256, size, codec."""
@@ -151,6 +172,7 @@ class DecodedFrame:
     time: float | None
     gray: NDArray[np.uint8]
     bgr: ColorWindow | NDArray[np.uint8] | None = field(default=None)
+    rotation: int = 0  # the first frame's: degrees a player turns the picture
 
 
 def _open(path: Path) -> Any:
@@ -261,6 +283,8 @@ def iter_frames(
         if threads:
             frames = _ahead(frames)
         for frame in frames:
+            if frame.index == 0 and frame.rotation:
+                info = dataclasses.replace(info, rotation=frame.rotation)
             yield info, frame
     finally:
         if frames is not None:
@@ -295,7 +319,8 @@ def _decoded(path: Path, container: Any, color: bool) -> Generator[DecodedFrame,
             bgr: ColorWindow | NDArray[np.uint8] | None = None
             if color:
                 bgr = _color(frame, gray)
-            yield DecodedFrame(index=index, time=t, gray=gray, bgr=bgr)
+            turned = round(getattr(frame, "rotation", 0) or 0) if index == 0 else 0
+            yield DecodedFrame(index=index, time=t, gray=gray, bgr=bgr, rotation=turned)
             index += 1
     except av.error.FFmpegError as err:
         raise VideoError(

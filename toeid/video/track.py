@@ -58,8 +58,7 @@ def _validate(
     end: float | None,
     markers: int,
     pivot: tuple[float, float] | None,
-    width: int,
-    height: int,
+    info: VideoInfo,
 ) -> Bounds:
     if markers not in (1, 2):
         raise ParameterError(f"markers must be 1 or 2, got {markers} (or 0: markerless)")
@@ -69,12 +68,13 @@ def _validate(
         raise ParameterError(f"end={end} s must be after start={start} s", key="end")
     if start is not None and start < 0:
         raise ParameterError(f"start must be >= 0 s, got {start}", key="start")
+    width, height = info.width, info.height
     if roi is None:
         return Bounds(0, 0, width, height)
     x, y, w, h = (int(v) for v in roi)
     if w < 8 or h < 8 or x < 0 or y < 0 or x + w > width or y + h > height:
         raise ParameterError(
-            f"roi={x},{y},{w},{h} is not inside the {width}x{height} frame "
+            f"roi={x},{y},{w},{h} is not inside {info.frame_name()} "
             "(x,y,w,h with w,h >= 8); "
             f"e.g. roi=0,0,{width},{height}"
         )
@@ -121,9 +121,8 @@ class _Clip:
             if fr.index == 0:
                 self.info = info
                 self.bounds = _validate(
-                    self.roi, self.start, self.end, self.markers, self.pivot,
-                    info.width, info.height,
-                )  # fmt: skip
+                    self.roi, self.start, self.end, self.markers, self.pivot, info
+                )
                 scale = self.rate / self.fps if self.fps is not None else 1.0
                 self.expected = info.container_frames
                 if self.expected and self.end is not None:
@@ -449,7 +448,8 @@ def _assemble(
         tick=info.tick,
         decoded_frames=clip.n_decoded if clip.end is None else 0,
     )
-    warns = tb_warns + warns
+    turned = info.rotation_warning()
+    warns = [*([turned] if turned else []), *tb_warns, *warns]
     pos, idx = pos[keep], idx[keep]
     covs = [
         np.full((n_kept, 3), np.nan)[keep]
