@@ -25,7 +25,7 @@ from refusal import assert_refused
 from typer.testing import CliRunner
 
 import toeid
-from toeid.errors import ParameterError
+from toeid.errors import ModelError, ParameterError
 from toeid.export import (
     MODEL_SCHEMA,
     build_mjcf,
@@ -384,3 +384,46 @@ def test_docs_snippet_loads_the_export_and_the_robot_stands(files, monkeypatch, 
     stand = mujoco.MjModel.from_xml_path(str(files["dir"] / "surena.xml")).key("stand").qpos[2]
     assert height == pytest.approx(stand, abs=0.01)
     assert "r_knee armature 4.646 kg·m²" in out
+
+
+def _tetrahedron_stl(path):
+    """A binary STL of a 2 cm tetrahedron (80-byte header, count, 50 bytes a facet)."""
+    import struct
+
+    v = [(0, 0, 0), (0.02, 0, 0), (0, 0.02, 0), (0, 0, 0.02)]
+    facets = [(0, 2, 1), (0, 1, 3), (0, 3, 2), (1, 2, 3)]
+    body = b"".join(struct.pack("<12fH", 0, 0, 0, *v[a], *v[b], *v[c], 0) for a, b, c in facets)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_bytes(b"\0" * 80 + struct.pack("<I", len(facets)) + body)
+
+
+def _robot_with_mesh(files, filename):
+    robot = write_robot(files["dir"], rest_angle=0.0)
+    urdf = files["dir"] / "ros.urdf"
+    text = (ROBOTS / "surena3_like.urdf").read_text("utf-8")
+    mesh = f'<visual><geometry><mesh filename="{filename}"/></geometry></visual>'
+    urdf.write_text(text.replace('<link name="r_sole">', f'<link name="r_sole">{mesh}'), "utf-8")
+    robot.write_text(robot.read_text("utf-8").replace(str(ROBOTS / "surena3_like.urdf"), str(urdf)))
+    return robot
+
+
+def test_a_ros_urdfs_package_meshes_are_found_through_ros_package_path(files, monkeypatch):
+    robot = _robot_with_mesh(files, "package://surena_description/meshes/toe.stl")
+    out = files["dir"] / "x.xml"
+    monkeypatch.delenv("ROS_PACKAGE_PATH", raising=False)
+    with pytest.raises(ModelError, match=r"ROS package 'surena_description', which no folder"):
+        export_model(out, transmission=files["tr"], robot=robot)
+    assert not out.exists()
+    ros = files["dir"] / "ros_ws" / "src"
+    _tetrahedron_stl(ros / "surena_description" / "meshes" / "toe.stl")
+    monkeypatch.setenv("ROS_PACKAGE_PATH", str(ros))
+    export_model(out, transmission=files["tr"], robot=robot)
+    assert mujoco.MjModel.from_xml_path(str(out)).nmesh == 1
+
+
+def test_a_mesh_file_that_is_missing_is_named_with_its_link(files):
+    robot = _robot_with_mesh(files, "meshes/none.stl")
+    with pytest.raises(
+        ModelError, match=r"mesh 'meshes/none.stl' of link 'r_sole'.*does not exist"
+    ):
+        export_model(files["dir"] / "x.xml", transmission=files["tr"], robot=robot)

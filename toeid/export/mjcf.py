@@ -10,6 +10,7 @@ reference ``joint``, ``motor``, ``option``; Computation: "Passive forces", "Cons
 from __future__ import annotations
 
 import math
+import os
 import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -87,11 +88,43 @@ def urdf_spec(urdf: Path) -> mujoco.MjSpec:
     compiler.set("balanceinertia", "false")
     if root.find(".//mesh") is not None and "meshdir" not in compiler.attrib:
         compiler.set("meshdir", str(urdf.resolve().parent))
+    _resolve_meshes(urdf, root, compiler.get("meshdir", str(urdf.resolve().parent)))
     text = ET.tostring(root, encoding="unicode")
     try:
         return mujoco.MjSpec.from_string(text)
     except ValueError as err:
         raise ModelError(f"{urdf}: MuJoCo cannot read it ({err}); fix the URDF") from err
+
+
+def _resolve_meshes(urdf: Path, root: ET.Element, meshdir: str) -> None:
+    """Give every mesh of ``root`` the path of a file that exists, or refuse the URDF.
+
+    A ROS URDF names its meshes ``package://<package>/…``: the package is looked for in
+    the folders of ``ROS_PACKAGE_PATH``, as ROS does; ``file://`` is a plain path.
+    """
+    roots = [Path(d) for d in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if d]
+    for link in root.iter("link"):
+        for mesh in link.iter("mesh"):
+            name = mesh.get("filename", "")
+            where = f"{urdf}: mesh {name!r} of link {link.get('name')!r}"
+            if name.startswith("package://"):
+                package, _, rest = name[len("package://") :].partition("/")
+                found = [d / package / rest for d in roots if (d / package).is_dir()]
+                found += [d / rest for d in roots if d.name == package]
+                if not found:
+                    raise ModelError(
+                        f"{where} is in the ROS package {package!r}, which no folder of "
+                        f"ROS_PACKAGE_PATH ({os.environ.get('ROS_PACKAGE_PATH') or 'unset'}) "
+                        "holds; set ROS_PACKAGE_PATH to the folder that holds the package, "
+                        "or write the path relative to the URDF"
+                    )
+                path = found[0]
+            else:
+                path = Path(name[len("file://") :] if name.startswith("file://") else name)
+                path = path if path.is_absolute() else Path(meshdir) / path
+            if not path.is_file():
+                raise ModelError(f"{where}: {path} does not exist; fix the path or add the file")
+            mesh.set("filename", str(path.resolve()))
 
 
 def _limits(plan: ExportPlan, joint: str) -> tuple[float, float]:
