@@ -99,7 +99,8 @@ def map_transmission(
             )
         raise ParameterError(
             f"{path}:joints.{name}: the robot has no such joint; its joints are "
-            f"{', '.join(actuated)} (or the generic names without r_/l_)",
+            f"{', '.join(actuated)} (or the generic names without r_/l_); rename the entry, "
+            "or fit it again under that name (the joint option of bench-fit)",
             path=path,
             key=f"joints.{name}",
         )

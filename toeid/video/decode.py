@@ -66,7 +66,7 @@ class VideoInfo:
             return None
         return (
             f"the clip is stored {self.width}x{self.height} and shown turned by "
-            f"{self.rotation}° (its display matrix): positions, --roi, --pivot and the rest "
+            f"{self.rotation}° (its display matrix): positions, roi=, pivot= and the rest "
             "angle are in the stored picture, as the track table and the figure show it"
         )
 
