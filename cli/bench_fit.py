@@ -12,7 +12,7 @@ import typer
 from toeid.io.atomic import OUT_DIR
 from toeid.io.columns import AngleUnit, CurrentUnit, TimeUnit
 
-from .common import handle_errors
+from .common import file_name, handle_errors
 from .flags import flags_in_errors, flags_in_notes, with_flags
 
 
@@ -60,7 +60,10 @@ def bench_fit(
         str, typer.Option("--joint", help="Joint name; its entry is added or replaced.")
     ] = "joint",
     output: Annotated[
-        Path, typer.Option("-o", "--output", help="transmission.yaml to write or update.")
+        Path,
+        typer.Option(
+            "-o", "--output", help="transmission.yaml to write or update.", parser=file_name
+        ),
     ] = Path("transmission.yaml"),
     time_col: Annotated[
         str | None, typer.Option("--time-col", help="Time column name or 0-based index.")

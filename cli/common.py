@@ -11,6 +11,7 @@ import os
 import signal
 import sys
 from collections.abc import Callable, Iterator, Sequence
+from pathlib import Path
 from typing import Any, TypeVar
 
 import typer
@@ -77,6 +78,20 @@ def _stderr_logging(verbose: bool) -> Iterator[None]:
             root.addHandler(h)
         root.setLevel(saved[1])
         root.propagate = saved[2]
+
+
+def file_name(text: str) -> Path:
+    """An output file's name as typed (``parser=`` of a file option).
+
+    A name that ends in a folder separator names a folder: as a ``Path`` it would lose
+    the separator, and the file would be written under the folder's name.
+    """
+    if text.endswith(("/", os.sep)):
+        raise typer.BadParameter(
+            f"{text!r} ends in {text[-1]!r}, so it names a folder, not a file; give the "
+            f"file's name, e.g. {text}NAME"
+        )
+    return Path(text)
 
 
 def _error_line(message: str) -> str:

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from .common import handle_errors
+from .common import file_name, handle_errors
 from .flags import flags_in_errors
 
 
@@ -16,7 +16,9 @@ def export(
     transmission: Annotated[
         Path, typer.Option("--transmission", help="transmission.yaml from toeid bench-fit.")
     ],
-    output: Annotated[Path, typer.Option("-o", "--output", help="File to write.")],
+    output: Annotated[
+        Path, typer.Option("-o", "--output", help="File to write.", parser=file_name)
+    ],
     toe: Annotated[
         Path | None,
         typer.Option("--toe", help="toe.yaml from toeid video (default: the robot file's toe)."),

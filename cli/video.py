@@ -11,7 +11,7 @@ from typing import Annotated
 
 import typer
 
-from .common import handle_errors, own_process
+from .common import file_name, handle_errors, own_process
 from .flags import flags_in_errors, flags_in_notes, with_flags
 
 __all__ = ["video"]
@@ -38,9 +38,9 @@ def video(
     inertia_sd: Annotated[
         float | None, typer.Option("--inertia-sd", help="Standard uncertainty of J, in kg·m².")
     ] = None,
-    output: Annotated[Path, typer.Option("-o", "--output", help="toe.yaml to write.")] = Path(
-        "toe.yaml"
-    ),
+    output: Annotated[
+        Path, typer.Option("-o", "--output", help="toe.yaml to write.", parser=file_name)
+    ] = Path("toe.yaml"),
     fps: Annotated[
         float | None,
         typer.Option("--fps", help="Capture frame rate, when the container lies (slow motion)."),
@@ -83,10 +83,15 @@ def video(
     ] = None,
     track_csv: Annotated[
         Path | None,
-        typer.Option("--track-csv", help="Also write per-frame marker positions and angle."),
+        typer.Option(
+            "--track-csv",
+            help="Also write per-frame marker positions and angle.",
+            parser=file_name,
+        ),
     ] = None,
     plot: Annotated[
-        Path | None, typer.Option("--plot", help="Also write a diagnostic figure (PNG).")
+        Path | None,
+        typer.Option("--plot", help="Also write a diagnostic figure (PNG).", parser=file_name),
     ] = None,
     from_track: Annotated[
         Path | None,

@@ -167,6 +167,16 @@ def test_an_empty_output_name_is_refused_as_the_current_folder(
     assert_refused(_args(command, inputs, ""), watch=[tmp_path], names=("-o", "current folder"))
 
 
+@pytest.mark.parametrize("command", FILE_OUTPUTS)
+def test_an_output_name_ending_in_a_slash_is_refused_as_a_folder(
+    inputs: Path, tmp_path: Path, command: str
+) -> None:
+    """As a path it would lose the slash, and the file would take the folder's name."""
+    out = f"{tmp_path / 'newdir'}/"
+    names = ("-o", "newdir/' ends in '/'", "names a folder, not a file")
+    assert_refused(_args(command, inputs, out), watch=[tmp_path], names=names)
+
+
 def test_export_refuses_to_replace_a_file_toeid_did_not_write(inputs: Path, tmp_path: Path) -> None:
     notes = tmp_path / "notes.txt"
     notes.write_text("my own notes\n", encoding="utf-8")
