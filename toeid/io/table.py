@@ -22,8 +22,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toeid.errors import DataError, ParameterError
-from toeid.io.columns import Unit, find_column, split_name, units_of
-from toeid.io.layout import SNIFF_LINES, Layout, decode_table, sniff_layout, split_line
+from toeid.io.columns import Unit, find_column, parse_unit, split_name, units_of
+from toeid.io.layout import (
+    SNIFF_LINES,
+    Layout,
+    decode_table,
+    is_number,
+    sniff_layout,
+    split_line,
+)
 from toeid.io.paths import check_input_file
 
 if TYPE_CHECKING:
@@ -315,20 +322,12 @@ def _names_over_units(
     units = [c.strip() for c in cells]
     if layout.header is None or layout.header == 0 or not any(units):
         return None
-    if not all(not u or split_name(f"q ({u})").unit is not None for u in units):
+    if not all(not u or parse_unit(u) is not None for u in units):
         return None
     above = [c.strip() for c in split_line(head[layout.header - 1][1], layout.sep)]
-    if len(above) != len(units) or not all(above) or any(_number(c) for c in above):
+    if len(above) != len(units) or not all(above):
         return None
-    return above
-
-
-def _number(cell: str) -> bool:
-    try:
-        float(cell.replace(",", "."))
-    except ValueError:
-        return False
-    return True
+    return None if any(is_number(c, layout.decimal) for c in above) else above
 
 
 def _head(text: str) -> list[tuple[int, str, int]]:
