@@ -20,7 +20,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from toeid.errors import VideoError
+from toeid.errors import ParameterError, VideoError
 
 __all__ = [
     "ColorWindow",
@@ -59,6 +59,17 @@ class VideoInfo:
             f"the {self.width}x{self.height} frame as stored (a player shows it turned by "
             f"{self.rotation}°; positions are the stored picture's)"
         )
+
+    def check_roi(self, roi: tuple[int, int, int, int]) -> tuple[int, int, int, int]:
+        """``roi`` (x, y, w, h) [px] in whole pixels; refused unless 8 × 8 or more, in the frame."""
+        x, y, w, h = (int(v) for v in roi)
+        if w < 8 or h < 8 or x < 0 or y < 0 or x + w > self.width or y + h > self.height:
+            raise ParameterError(
+                f"roi={x},{y},{w},{h} is not inside {self.frame_name()} (x,y,w,h with "
+                f"w,h >= 8); e.g. roi=0,0,{self.width},{self.height}",
+                key="roi",
+            )
+        return x, y, w, h
 
     def rotation_warning(self) -> str | None:
         """What a turned clip means for the positions and the angle, or None if it is not."""

@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from toeid.errors import ParameterError, TrackingError, VideoError
-from toeid.video.decode import VideoInfo, iter_frames
+from toeid.video.decode import iter_frames
 from toeid.video.markertrack import MarkerTrack
 from toeid.video.signal import find_duplicates, marker_signal
 from toeid.video.timebase import build_timebase
@@ -134,27 +134,6 @@ class _Corners:
         self.low += list(xy)
         self.high += list(xy)
         return ids
-
-
-def _box(
-    roi: tuple[int, int, int, int] | None, info: VideoInfo | None
-) -> tuple[int, int, int, int]:
-    if roi is None:
-        raise ParameterError(
-            "markerless mode follows the texture inside roi=x,y,w,h: put it round the "
-            "vibrating part (the link or the beam's free end), e.g. roi=100,50,120,80",
-            key="roi",
-        )
-    assert info is not None  # a roi is checked against the clip's frame
-    x, y, w, h = (int(v) for v in roi)
-    width, height = info.width, info.height
-    if w < 8 or h < 8 or x < 0 or y < 0 or x + w > width or y + h > height:
-        raise ParameterError(
-            f"roi={x},{y},{w},{h} is not inside {info.frame_name()} "
-            f"(x,y,w,h with w,h >= 8); e.g. roi=0,0,{width},{height}",
-            key="roi",
-        )
-    return x, y, w, h
 
 
 class _Follower:
@@ -355,7 +334,11 @@ def track_texture(
     """
     opt = options if options is not None else TextureOptions()
     if roi is None:
-        _box(None, None)
+        raise ParameterError(
+            "markerless mode follows the texture inside roi=x,y,w,h: put it round the "
+            "vibrating part (the link or the beam's free end), e.g. roi=100,50,120,80",
+            key="roi",
+        )
     if fps is not None and not (math.isfinite(fps) and fps > 0):
         raise ParameterError(f"fps must be a positive frame rate, got {fps}", key="fps")
     if start is not None and end is not None and end <= start:
@@ -372,7 +355,7 @@ def track_texture(
     for info, fr in iter_frames(p):
         n_decoded = fr.index + 1
         if fr.index == 0:
-            box = _box(roi, info)
+            box = info.check_roi(roi)
             scale = (info.nominal_fps or 30.0) / fps if fps is not None else 1.0
         rate = (fps or info.nominal_fps) or 30.0
         t_frame = fr.time * scale if fr.time is not None else fr.index / rate

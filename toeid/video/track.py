@@ -68,17 +68,9 @@ def _validate(
         raise ParameterError(f"end={end} s must be after start={start} s", key="end")
     if start is not None and start < 0:
         raise ParameterError(f"start must be >= 0 s, got {start}", key="start")
-    width, height = info.width, info.height
     if roi is None:
-        return Bounds(0, 0, width, height)
-    x, y, w, h = (int(v) for v in roi)
-    if w < 8 or h < 8 or x < 0 or y < 0 or x + w > width or y + h > height:
-        raise ParameterError(
-            f"roi={x},{y},{w},{h} is not inside {info.frame_name()} "
-            "(x,y,w,h with w,h >= 8); "
-            f"e.g. roi=0,0,{width},{height}"
-        )
-    return Bounds.from_roi(x, y, w, h)
+        return Bounds(0, 0, info.width, info.height)
+    return Bounds.from_roi(*info.check_roi(roi))
 
 
 @dataclass
