@@ -53,7 +53,8 @@ def _two_groups(trials: Sequence[TrialFit]) -> str | None:
         return None
 
     def named(side: Sequence[TrialFit]) -> str:
-        names = [t.name for t in trials if any(t is u for u in side)]  # in the given order
+        ids = {id(u) for u in side}
+        names = [t.name for t in trials if id(t) in ids]  # in the given order
         return ", ".join(names[:3]) + (f" and {len(names) - 3} more" if len(names) > 3 else "")
 
     m_low, m_high = float(np.mean(low)), float(np.mean(high))
